@@ -1,0 +1,3 @@
+from nbody_eq.cli import main
+
+main()
