@@ -1,0 +1,390 @@
+"""Configuration format v1: YAML text -> validated, plain data (:class:`SystemConfig`).
+
+Every refusal is a :class:`~nbody_eq.errors.ConfigError` naming the file, the field path
+(``bodies[1].inertia``), what was found and what was expected.  YAML is read with ``safe_load`` only.
+The format is documented in ``docs/config.md``.
+"""
+
+from __future__ import annotations
+
+import difflib
+import math
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from nbody_eq.errors import ConfigError
+
+MAX_FILE_BYTES = 1_000_000
+MAX_BODIES = 64
+MAX_ABS_VALUE = 1e12  # any number in the file, in its own units
+EARTH_MU = 3.986004418e14  # m^3/s^2
+REL_TOL = 1e-9
+
+TOP_KEYS = ("name", "bodies", "joints", "orbit")
+BODY_KEYS = ("name", "mass", "inertia", "shape", "normal")
+JOINT_KEYS = ("name", "bodies", "points", "type", "axis", "axes", "stiffness", "damping")
+ORBIT_KEYS = ("period", "mean_motion", "radius", "mu")
+SHAPE_KINDS = ("box", "cylinder", "sphere")
+JOINT_TYPES = {"ball": 3, "hinge": 1, "universal": 2}  # type -> number of free rotation axes
+
+
+@dataclass(frozen=True)
+class BodyConfig:
+    """One rigid body: mass, central inertia matrix in body axes, optional planar normal."""
+
+    name: str
+    mass: float
+    inertia: np.ndarray  # 3x3, about the CM, body axes
+    normal: np.ndarray | None = None  # unit vector in body axes
+    shape: dict | None = None  # the homogeneous shape it came from, if any
+
+
+@dataclass(frozen=True)
+class JointConfig:
+    """A joint coupling point ``points[0]`` of ``bodies[0]`` with ``points[1]`` of ``bodies[1]``."""
+
+    name: str
+    bodies: tuple[int, int]  # indices into SystemConfig.bodies
+    points: tuple[np.ndarray, np.ndarray]  # body axes, from each body's CM
+    type: str = "ball"
+    axes: tuple[np.ndarray, ...] = ()  # hinge: (axis in body 0); universal: (axis in body 0, axis in body 1)
+    stiffness: tuple[float, ...] = ()  # one per free axis
+    damping: tuple[float, ...] = ()
+
+
+@dataclass(frozen=True)
+class SystemConfig:
+    """A validated configuration."""
+
+    name: str
+    bodies: tuple[BodyConfig, ...]
+    joints: tuple[JointConfig, ...]
+    mean_motion: float | None = None  # omega0 in rad/s, when an orbit is given
+    source: str = "<string>"
+    extra: dict = field(default_factory=dict)
+
+
+# --------------------------------------------------------------------------------------------- helpers
+class _Ctx:
+    """Carries the file name so every error can name it."""
+
+    def __init__(self, source: str):
+        self.source = source
+
+    def fail(self, path: str, message: str) -> ConfigError:
+        return ConfigError(message, file=self.source, field=path or None)
+
+
+def _describe(value: Any) -> str:
+    text = repr(value)
+    return text if len(text) <= 60 else text[:57] + "..."
+
+
+def _check_keys(ctx: _Ctx, path: str, mapping: Any, allowed: tuple[str, ...]) -> dict:
+    if not isinstance(mapping, dict):
+        raise ctx.fail(path, f"expected a mapping with keys {', '.join(allowed)}; found {_describe(mapping)}")
+    for key in mapping:
+        if not isinstance(key, str) or key not in allowed:
+            close = difflib.get_close_matches(str(key), allowed, n=1)
+            hint = f" (did you mean '{close[0]}'?)" if close else f"; valid keys: {', '.join(allowed)}"
+            where = f"{path}.{key}" if path else str(key)
+            raise ctx.fail(where, f"unknown key{hint}")
+    return mapping
+
+
+def _number(ctx: _Ctx, path: str, value: Any, *, positive: bool = False, nonneg: bool = False) -> float:
+    if isinstance(value, bool) or not isinstance(value, (int, float)):
+        raise ctx.fail(path, f"expected a number; found {_describe(value)}")
+    x = float(value)
+    if not math.isfinite(x):
+        raise ctx.fail(path, f"expected a finite number; found {value}")
+    if abs(x) > MAX_ABS_VALUE:
+        raise ctx.fail(path, f"number {value} is out of range (|x| <= {MAX_ABS_VALUE:g})")
+    if positive and x <= 0:
+        raise ctx.fail(path, f"expected a number > 0; found {value}")
+    if nonneg and x < 0:
+        raise ctx.fail(path, f"expected a number >= 0; found {value}")
+    return x
+
+
+def _vector(ctx: _Ctx, path: str, value: Any, length: int = 3) -> np.ndarray:
+    if not isinstance(value, (list, tuple)) or len(value) != length:
+        raise ctx.fail(path, f"expected a list of {length} numbers; found {_describe(value)}")
+    return np.array([_number(ctx, f"{path}[{k}]", v) for k, v in enumerate(value)])
+
+
+def _unit_vector(ctx: _Ctx, path: str, value: Any) -> np.ndarray:
+    v = _vector(ctx, path, value)
+    norm = float(np.linalg.norm(v))
+    if norm == 0.0:
+        raise ctx.fail(path, "expected a non-zero direction; found the zero vector")
+    return v / norm
+
+
+def _name(ctx: _Ctx, path: str, value: Any) -> str:
+    if isinstance(value, bool) or not isinstance(value, (str, int)) or str(value).strip() == "":
+        raise ctx.fail(path, f"expected a non-empty name; found {_describe(value)}")
+    text = str(value)
+    if len(text) > 200 or any(ch in text for ch in "\n\r\t"):
+        raise ctx.fail(path, "expected a single-line name of at most 200 characters")
+    return text
+
+
+# --------------------------------------------------------------------------------------------- inertia
+def shape_inertia(kind: str, params: Any, mass: float, ctx: _Ctx, path: str) -> np.ndarray:
+    """Central principal inertia of a homogeneous shape of the given mass (body axes)."""
+    if kind == "box":  # edges a, b, c along e1, e2, e3
+        if not isinstance(params, (list, tuple)) or len(params) != 3:
+            raise ctx.fail(f"{path}.box", f"expected a list of 3 edge lengths; found {_describe(params)}")
+        a, b, c = (_number(ctx, f"{path}.box[{k}]", v, positive=True) for k, v in enumerate(params))
+        return np.diag([b * b + c * c, a * a + c * c, a * a + b * b]) * mass / 12.0
+    if kind == "cylinder":  # axis along e1
+        p = _check_keys(ctx, f"{path}.cylinder", params, ("radius", "length"))
+        if "radius" not in p or "length" not in p:
+            raise ctx.fail(f"{path}.cylinder", "expected both 'radius' and 'length'")
+        r = _number(ctx, f"{path}.cylinder.radius", p["radius"], positive=True)
+        length = _number(ctx, f"{path}.cylinder.length", p["length"], positive=True)
+        transverse = mass * (3 * r * r + length * length) / 12.0
+        return np.diag([mass * r * r / 2.0, transverse, transverse])
+    if kind == "sphere":
+        p = _check_keys(ctx, f"{path}.sphere", params, ("radius",))
+        if "radius" not in p:
+            raise ctx.fail(f"{path}.sphere", "expected 'radius'")
+        r = _number(ctx, f"{path}.sphere.radius", p["radius"], positive=True)
+        return np.eye(3) * 0.4 * mass * r * r
+    raise AssertionError(kind)
+
+
+def check_physical_inertia(ctx: _Ctx, path: str, inertia: np.ndarray) -> None:
+    """Refuse inertia matrices that no mass distribution has: symmetric, positive definite, triangle."""
+    scale = float(np.max(np.abs(inertia)))
+    if scale == 0.0:
+        raise ctx.fail(path, "inertia is zero; expected a positive definite matrix")
+    if np.max(np.abs(inertia - inertia.T)) > REL_TOL * scale:
+        raise ctx.fail(path, "inertia matrix is not symmetric")
+    moments = np.linalg.eigvalsh(inertia)
+    if moments[0] <= REL_TOL * scale:
+        raise ctx.fail(path, f"inertia is not positive definite (principal moments {_fmt(moments)})")
+    if moments[0] + moments[1] < moments[2] * (1 - 1e-9):
+        raise ctx.fail(path, f"principal moments {_fmt(moments)} violate the triangle inequality "
+                       "I1 + I2 >= I3 (no real mass distribution has them)")
+
+
+def _fmt(values: np.ndarray) -> str:
+    return "[" + ", ".join(f"{v:.6g}" for v in values) + "]"
+
+
+# --------------------------------------------------------------------------------------------- sections
+def _parse_body(ctx: _Ctx, path: str, raw: Any) -> BodyConfig:
+    raw = _check_keys(ctx, path, raw, BODY_KEYS)
+    if "name" not in raw:
+        raise ctx.fail(f"{path}.name", "missing; every body needs a unique name")
+    name = _name(ctx, f"{path}.name", raw["name"])
+    if "mass" not in raw:
+        raise ctx.fail(f"{path}.mass", "missing; expected a number > 0")
+    mass = _number(ctx, f"{path}.mass", raw["mass"], positive=True)
+    has_inertia, has_shape = "inertia" in raw, "shape" in raw
+    if has_inertia and has_shape:
+        raise ctx.fail(path, "give either 'inertia' or 'shape', not both")
+    if not (has_inertia or has_shape):
+        raise ctx.fail(f"{path}.inertia", "missing; give 'inertia' (3 moments or a 3x3 matrix) or 'shape'")
+    shape = None
+    if has_inertia:
+        value = raw["inertia"]
+        ipath = f"{path}.inertia"
+        if isinstance(value, (list, tuple)) and len(value) == 3 and all(
+                isinstance(row, (list, tuple)) for row in value):
+            inertia = np.array([_vector(ctx, f"{ipath}[{k}]", row) for k, row in enumerate(value)])
+        elif isinstance(value, (list, tuple)) and len(value) == 3:
+            inertia = np.diag(_vector(ctx, ipath, value))
+        else:
+            raise ctx.fail(ipath, f"expected 3 principal moments or a 3x3 matrix; found {_describe(value)}")
+        check_physical_inertia(ctx, ipath, inertia)
+        inertia = 0.5 * (inertia + inertia.T)
+    else:
+        spath = f"{path}.shape"
+        value = raw["shape"]
+        if not isinstance(value, dict) or len(value) != 1:
+            raise ctx.fail(spath, f"expected one of {{box: [a, b, c]}}, {{cylinder: {{radius, length}}}}, "
+                           f"{{sphere: {{radius}}}}; found {_describe(value)}")
+        _check_keys(ctx, spath, value, SHAPE_KINDS)
+        kind, params = next(iter(value.items()))
+        inertia = shape_inertia(kind, params, mass, ctx, spath)
+        shape = {kind: params}
+    normal = None
+    if "normal" in raw:
+        npath = f"{path}.normal"
+        normal = _unit_vector(ctx, npath, raw["normal"])
+        image = inertia @ normal
+        moment = float(normal @ image)
+        if np.linalg.norm(image - moment * normal) > 1e-6 * np.max(np.abs(inertia)):
+            raise ctx.fail(npath, f"{_fmt(normal)} is not a principal axis of this body's inertia; "
+                           "a plane normal must be one")
+    return BodyConfig(name=name, mass=mass, inertia=inertia, normal=normal, shape=shape)
+
+
+def _per_axis(ctx: _Ctx, path: str, raw: Any, count: int) -> tuple[float, ...]:
+    if isinstance(raw, (list, tuple)):
+        if len(raw) != count:
+            raise ctx.fail(path, f"expected one number or a list of {count} (one per free axis); "
+                           f"found {len(raw)} values")
+        return tuple(_number(ctx, f"{path}[{k}]", v, nonneg=True) for k, v in enumerate(raw))
+    return (_number(ctx, path, raw, nonneg=True),) * count
+
+
+def _parse_joint(ctx: _Ctx, path: str, raw: Any, index: int, body_index: dict[str, int]) -> JointConfig:
+    raw = _check_keys(ctx, path, raw, JOINT_KEYS)
+    name = _name(ctx, f"{path}.name", raw["name"]) if "name" in raw else f"j{index + 1}"
+    pair = raw.get("bodies")
+    if not isinstance(pair, (list, tuple)) or len(pair) != 2:
+        raise ctx.fail(f"{path}.bodies", f"expected a list of two body names; found {_describe(pair)}")
+    ids = []
+    for k, body in enumerate(pair):
+        bname = _name(ctx, f"{path}.bodies[{k}]", body)
+        if bname not in body_index:
+            close = difflib.get_close_matches(bname, list(body_index), n=1)
+            hint = f" (did you mean '{close[0]}'?)" if close else ""
+            raise ctx.fail(f"{path}.bodies[{k}]", f"unknown body '{bname}'{hint}")
+        ids.append(body_index[bname])
+    if ids[0] == ids[1]:
+        raise ctx.fail(f"{path}.bodies", f"a joint must couple two different bodies; found '{pair[0]}' twice")
+    points = raw.get("points")
+    if not isinstance(points, (list, tuple)) or len(points) != 2:
+        raise ctx.fail(f"{path}.points", "expected two points [[x, y, z], [x, y, z]] (one per body, "
+                       f"in its axes from its CM); found {_describe(points)}")
+    pts = tuple(_vector(ctx, f"{path}.points[{k}]", p) for k, p in enumerate(points))
+    jtype = raw.get("type", "ball")
+    if jtype not in JOINT_TYPES:
+        raise ctx.fail(f"{path}.type", f"expected one of {', '.join(JOINT_TYPES)}; found {_describe(jtype)}")
+    axes: tuple[np.ndarray, ...] = ()
+    if jtype == "hinge":
+        if "axes" in raw or "axis" not in raw:
+            raise ctx.fail(f"{path}.axis", "a hinge needs 'axis' (its free axis, in the first body's axes)")
+        axes = (_unit_vector(ctx, f"{path}.axis", raw["axis"]),)
+    elif jtype == "universal":
+        value = raw.get("axes")
+        if "axis" in raw or not isinstance(value, (list, tuple)) or len(value) != 2:
+            raise ctx.fail(f"{path}.axes", "a universal joint needs 'axes': two directions, the first fixed "
+                           "in the first body, the second in the second")
+        axes = tuple(_unit_vector(ctx, f"{path}.axes[{k}]", v) for k, v in enumerate(value))
+    elif "axis" in raw or "axes" in raw:
+        key = "axis" if "axis" in raw else "axes"
+        raise ctx.fail(f"{path}.{key}", "a ball joint has no axes; set type: hinge or universal")
+    count = JOINT_TYPES[jtype]
+    stiffness = _per_axis(ctx, f"{path}.stiffness", raw.get("stiffness", 0.0), count)
+    damping = _per_axis(ctx, f"{path}.damping", raw.get("damping", 0.0), count)
+    return JointConfig(name=name, bodies=(ids[0], ids[1]), points=pts, type=jtype, axes=axes,
+                       stiffness=stiffness, damping=damping)
+
+
+def _check_tree(ctx: _Ctx, n: int, joints: list[JointConfig], names: list[str]) -> None:
+    if len(joints) != n - 1:
+        raise ctx.fail("joints", f"a tree of {n} bodies needs exactly {n - 1} joints; found {len(joints)}")
+    parent = list(range(n))
+
+    def root(i: int) -> int:
+        while parent[i] != i:
+            parent[i] = parent[parent[i]]
+            i = parent[i]
+        return i
+
+    for a, joint in enumerate(joints):
+        i, k = (root(b) for b in joint.bodies)
+        if i == k:
+            first, second = (names[b] for b in joint.bodies)
+            raise ctx.fail(f"joints[{a}]", f"joint '{joint.name}' closes a loop between '{first}' and "
+                           f"'{second}'; the joints must form a tree")
+        parent[i] = k
+    # n - 1 edges without a cycle on n vertices is connected; nothing more to check.
+
+
+def _parse_orbit(ctx: _Ctx, raw: Any) -> float:
+    raw = _check_keys(ctx, "orbit", raw, ORBIT_KEYS)
+    given = [k for k in ("period", "mean_motion", "radius") if k in raw]
+    if len(given) != 1:
+        raise ctx.fail("orbit", "give exactly one of 'period' (s), 'mean_motion' (rad/s) or 'radius' (m)")
+    if "mu" in raw and given[0] != "radius":
+        raise ctx.fail("orbit.mu", "'mu' is only used with 'radius'")
+    key = given[0]
+    value = _number(ctx, f"orbit.{key}", raw[key], positive=True)
+    if key == "period":
+        return 2 * math.pi / value
+    if key == "mean_motion":
+        return value
+    mu = _number(ctx, "orbit.mu", raw["mu"], positive=True) if "mu" in raw else EARTH_MU
+    return math.sqrt(mu / value**3)
+
+
+def parse_config(data: Any, source: str = "<string>") -> SystemConfig:
+    """Validate an already-loaded YAML document."""
+    ctx = _Ctx(source)
+    if not isinstance(data, dict):
+        raise ctx.fail("", f"expected a YAML mapping with keys {', '.join(TOP_KEYS)}; "
+                       f"found {type(data).__name__}")
+    _check_keys(ctx, "", data, TOP_KEYS)
+    name = _name(ctx, "name", data["name"]) if "name" in data else Path(source).stem
+    raw_bodies = data.get("bodies")
+    if not isinstance(raw_bodies, list) or not raw_bodies:
+        raise ctx.fail("bodies", f"expected a non-empty list of bodies; found {_describe(raw_bodies)}")
+    if len(raw_bodies) > MAX_BODIES:
+        raise ctx.fail("bodies", f"{len(raw_bodies)} bodies is more than the limit of {MAX_BODIES}")
+    bodies = [_parse_body(ctx, f"bodies[{i}]", b) for i, b in enumerate(raw_bodies)]
+    index: dict[str, int] = {}
+    for i, body in enumerate(bodies):
+        if body.name in index:
+            raise ctx.fail(f"bodies[{i}].name", f"duplicate body name '{body.name}'")
+        index[body.name] = i
+    raw_joints = data.get("joints", [])
+    if raw_joints is None:
+        raw_joints = []
+    if not isinstance(raw_joints, list):
+        raise ctx.fail("joints", f"expected a list of joints; found {_describe(raw_joints)}")
+    joints = [_parse_joint(ctx, f"joints[{a}]", j, a, index) for a, j in enumerate(raw_joints)]
+    seen: dict[str, int] = {}
+    for a, joint in enumerate(joints):
+        if joint.name in seen:
+            raise ctx.fail(f"joints[{a}].name", f"duplicate joint name '{joint.name}'")
+        seen[joint.name] = a
+    _check_tree(ctx, len(bodies), joints, [b.name for b in bodies])
+    mean_motion = _parse_orbit(ctx, data["orbit"]) if data.get("orbit") is not None else None
+    return SystemConfig(name=name, bodies=tuple(bodies), joints=tuple(joints), mean_motion=mean_motion,
+                        source=source)
+
+
+def load_config(path: str | Path) -> SystemConfig:
+    """Read and validate a configuration file."""
+    source = str(path)
+    ctx = _Ctx(source)
+    p = Path(path)
+    try:
+        size = p.stat().st_size
+        if size > MAX_FILE_BYTES:
+            raise ctx.fail("", f"file is {size} bytes, more than the limit of {MAX_FILE_BYTES}")
+        text = p.read_text(encoding="utf-8")
+    except FileNotFoundError:
+        raise ctx.fail("", "no such file") from None
+    except IsADirectoryError:
+        raise ctx.fail("", "is a directory, expected a YAML file") from None
+    except (OSError, UnicodeDecodeError) as exc:
+        raise ctx.fail("", f"cannot read file ({exc.__class__.__name__}: {exc})") from None
+    return parse_yaml(text, source)
+
+
+def parse_yaml(text: str, source: str = "<string>") -> SystemConfig:
+    """Parse YAML text (``safe_load`` only) and validate it."""
+    import yaml
+
+    ctx = _Ctx(source)
+    try:
+        data = yaml.safe_load(text)
+    except yaml.YAMLError as exc:
+        mark = getattr(exc, "problem_mark", None)
+        where = f"line {mark.line + 1}, column {mark.column + 1}: " if mark is not None else ""
+        problem = getattr(exc, "problem", None) or exc.__class__.__name__
+        raise ctx.fail("", f"malformed YAML: {where}{problem}") from None
+    except (RecursionError, ValueError, OverflowError) as exc:
+        raise ctx.fail("", f"malformed YAML ({exc.__class__.__name__})") from None
+    return parse_config(data, source)

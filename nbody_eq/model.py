@@ -1,0 +1,195 @@
+"""The system model: topology of the tree and the derived quantities of Wittenburg's Sätze 1–7.
+
+Conventions (SPEC §1): every body vector is in that body's own axes, measured from its CM.
+``B[i][k]`` is the vector in body-i axes from the *barycentre* of body i to its CM (k = i) or to the
+joint point of i on the path towards k (k != i).  ``R_i`` maps body-i components to orbit components.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from functools import cached_property
+
+import numpy as np
+
+from nbody_eq.config import SystemConfig
+
+
+@dataclass(frozen=True)
+class Body:
+    """A rigid body as the theory sees it."""
+
+    name: str
+    mass: float
+    inertia: np.ndarray  # I(i), 3x3 about the CM, body axes
+    normal: np.ndarray | None
+
+
+@dataclass(frozen=True)
+class Joint:
+    """Joint a: point ``points[0]`` of body ``bodies[0]`` coincides with ``points[1]`` of ``bodies[1]``."""
+
+    name: str
+    bodies: tuple[int, int]
+    points: tuple[np.ndarray, np.ndarray]
+    type: str = "ball"
+    axes: tuple[np.ndarray, ...] = ()
+    stiffness: tuple[float, ...] = ()
+    damping: tuple[float, ...] = ()
+
+    def point_on(self, body: int) -> np.ndarray:
+        """The joint point in the axes of ``body`` (one of the two bodies it couples)."""
+        return self.points[self.bodies.index(body)]
+
+    def other(self, body: int) -> int:
+        return self.bodies[1 - self.bodies.index(body)]
+
+
+class System:
+    """A tree of rigid bodies with its derived quantities (reference body: body 0).
+
+    >>> sys = System.from_config(cfg)          # doctest: +SKIP
+    >>> sys.augmented_inertia[0]               # K(1) of the paper, body-1 axes
+    """
+
+    def __init__(self, name: str, bodies: list[Body], joints: list[Joint], mean_motion: float | None = None):
+        self.name = name
+        self.bodies = tuple(bodies)
+        self.joints = tuple(joints)
+        self.mean_motion = mean_motion
+        self.n = len(bodies)
+
+    @classmethod
+    def from_config(cls, cfg: SystemConfig) -> System:
+        bodies = [Body(b.name, b.mass, np.asarray(b.inertia, float), b.normal) for b in cfg.bodies]
+        joints = [Joint(j.name, j.bodies, j.points, j.type, j.axes, j.stiffness, j.damping)
+                  for j in cfg.joints]
+        return cls(cfg.name, bodies, joints, cfg.mean_motion)
+
+    # ----------------------------------------------------------------------------------- topology
+    @cached_property
+    def masses(self) -> np.ndarray:
+        return np.array([b.mass for b in self.bodies])
+
+    @cached_property
+    def total_mass(self) -> float:
+        return float(self.masses.sum())
+
+    @cached_property
+    def inertias(self) -> np.ndarray:
+        """I(i) stacked, shape (n, 3, 3)."""
+        return np.array([b.inertia for b in self.bodies]).reshape(self.n, 3, 3)
+
+    @cached_property
+    def joints_of(self) -> tuple[tuple[int, ...], ...]:
+        """Indices of the joints at each body."""
+        return tuple(tuple(a for a, j in enumerate(self.joints) if i in j.bodies) for i in range(self.n))
+
+    @cached_property
+    def via_joint(self) -> np.ndarray:
+        """``via_joint[i, k]``: the joint of body i on the path from i to k (-1 for k = i)."""
+        via = -np.ones((self.n, self.n), dtype=int)
+        for i in range(self.n):
+            for a in self.joints_of[i]:
+                stack, seen = [self.joints[a].other(i)], {i}
+                while stack:  # every body in the subtree behind joint a
+                    k = stack.pop()
+                    seen.add(k)
+                    via[i, k] = a
+                    stack.extend(self.joints[b].other(k) for b in self.joints_of[k]
+                                 if self.joints[b].other(k) not in seen)
+        return via
+
+    @cached_property
+    def incidence(self) -> np.ndarray:
+        """S (n x (n-1)): +1 where body i is a joint's first body, -1 where it is its second."""
+        S = np.zeros((self.n, len(self.joints)))
+        for a, j in enumerate(self.joints):
+            S[j.bodies[0], a], S[j.bodies[1], a] = 1.0, -1.0
+        return S
+
+    @cached_property
+    def path_matrix(self) -> np.ndarray:
+        """T ((n-1) x n) relative to body 0: T_ai = +-1 when joint a lies on the path from body 0 to i,
+        the sign telling whether its first (+) or second (-) body is the one farther out.  T S = E."""
+        T = np.zeros((len(self.joints), self.n))
+        for i in range(1, self.n):
+            k = 0
+            while k != i:  # walk from the reference body towards i
+                a = self.via_joint[k, i]
+                farther = self.joints[a].other(k)
+                T[a, i] = 1.0 if self.joints[a].bodies[0] == farther else -1.0
+                k = farther
+        return T
+
+    def mass_beyond(self, body: int, joint: int) -> float:
+        """Mass of all bodies reached from ``body`` through ``joint``."""
+        return float(self.masses[self.via_joint[body] == joint].sum())
+
+    # ----------------------------------------------------------------------------------- Sätze 1–7
+    @cached_property
+    def barycentres(self) -> np.ndarray:
+        """b_i = (1/M) sum_a M_a c_ia: CM of the augmented body i, body-i axes, shape (n, 3)."""
+        b = np.zeros((self.n, 3))
+        for i in range(self.n):
+            for a in self.joints_of[i]:
+                b[i] += self.mass_beyond(i, a) * self.joints[a].point_on(i)
+        return b / self.total_mass
+
+    @cached_property
+    def B(self) -> np.ndarray:
+        """B[i, k] (body-i axes): barycentre of i -> CM of i (k = i) or -> joint point towards k."""
+        B = np.zeros((self.n, self.n, 3))
+        for i in range(self.n):
+            for k in range(self.n):
+                point = np.zeros(3) if k == i else self.joints[self.via_joint[i, k]].point_on(i)
+                B[i, k] = point - self.barycentres[i]
+        return B
+
+    @cached_property
+    def augmented_inertia(self) -> np.ndarray:
+        """K(i) = I(i) + sum_k m_k (|B_ik|^2 E - B_ik B_ik^T), shape (n, 3, 3)."""
+        B, m = self.B, self.masses
+        sq = np.einsum("ikx,ikx->ik", B, B)
+        outer = np.einsum("k,ikx,iky->ixy", m, B, B)
+        return self.inertias + np.einsum("k,ik->i", m, sq)[:, None, None] * np.eye(3) - outer
+
+    @cached_property
+    def A(self) -> np.ndarray:
+        """A (3n x 3n, symmetric), (2.1-4): A_ii = K(i), A_ij = M B_ij B_ji^T."""
+        blocks = self.total_mass * np.einsum("ijx,jiy->ijxy", self.B, self.B)
+        idx = np.arange(self.n)
+        blocks[idx, idx] = self.augmented_inertia
+        return blocks.transpose(0, 2, 1, 3).reshape(3 * self.n, 3 * self.n)
+
+    @cached_property
+    def A_blocks(self) -> np.ndarray:
+        """A as blocks, shape (n, n, 3, 3)."""
+        return self.A.reshape(self.n, 3, self.n, 3).transpose(0, 2, 1, 3)
+
+    @cached_property
+    def points_of(self) -> tuple[np.ndarray, ...]:
+        """Per body: its CM (origin) and its joint points, body axes, shape (1 + joints, 3)."""
+        return tuple(np.vstack([np.zeros(3)] + [self.joints[a].point_on(i) for a in self.joints_of[i]])
+                     for i in range(self.n))
+
+    @cached_property
+    def length_scale(self) -> float:
+        """A typical length: the largest of the B's and the bodies' radii of gyration."""
+        gyration = np.sqrt(np.max(np.linalg.eigvalsh(self.inertias), axis=1) / self.masses)
+        return float(max(np.max(np.linalg.norm(self.B, axis=2)), np.max(gyration)))
+
+    # ----------------------------------------------------------------------------------- positions
+    def cm_positions(self, rotations: np.ndarray) -> np.ndarray:
+        """CM of each body relative to the system CM in orbit axes, Satz 6: R(i) = sum_k R_k B_ki.
+
+        ``rotations`` has shape (..., n, 3, 3); the result (..., n, 3)."""
+        return np.einsum("...kxy,kiy->...ix", rotations, self.B)
+
+    def system_inertia(self, rotations: np.ndarray) -> np.ndarray:
+        """Inertia tensor of the whole system about its CM, orbit axes, shape (..., 3, 3)."""
+        rho = self.cm_positions(rotations)
+        own = np.einsum("...ixa,iab,...iyb->...xy", rotations, self.inertias, rotations)
+        sq = np.einsum("i,...ix,...ix->...", self.masses, rho, rho)
+        outer = np.einsum("i,...ix,...iy->...xy", self.masses, rho, rho)
+        return own + sq[..., None, None] * np.eye(3) - outer

@@ -1,0 +1,86 @@
+"""The equilibrium verifier, used by every enumerator: residual of (2.3-1) and system-inertia checks.
+
+All functions are vectorised over leading axes: ``rotations`` has shape (..., n, 3, 3) with
+``rotations[..., i, :, :] = R_i`` (body-i axes -> orbit axes, R_i = Θ(i)ᵀ).
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from nbody_eq.model import System
+
+
+def orbit_axes_in_body(rotations: np.ndarray, axis: int) -> np.ndarray:
+    """Θ_k(i): the components of orbit axis x_k (k = 0, 1, 2) in each body's axes, shape (..., n, 3)."""
+    return rotations[..., axis, :]
+
+
+def torques(system: System, rotations: np.ndarray) -> np.ndarray:
+    """Residual of (2.3-1) per body, in body axes, shape (..., n, 3):
+
+        Θ̃2(i) Σ_j A_ij Θ2(j) − 3 Θ̃3(i) Σ_j A_ij Θ3(j)
+
+    It equals the gradient of U/ω0² with respect to small rotations of each body about its own axes
+    (R_i -> R_i exp(ψ̃_i)), and vanishes exactly at the equilibria."""
+    u2, u3 = orbit_axes_in_body(rotations, 1), orbit_axes_in_body(rotations, 2)
+    w2 = np.einsum("ijxy,...jy->...ix", system.A_blocks, u2)
+    w3 = np.einsum("ijxy,...jy->...ix", system.A_blocks, u3)
+    return np.cross(u2, w2) - 3.0 * np.cross(u3, w3)
+
+
+def relative_residual(system: System, rotations: np.ndarray) -> np.ndarray:
+    """max_i |residual_i| divided by the size of the terms it is made of: dimensionless, so one
+    tolerance means the same for big and small systems.  Shape (...)."""
+    u2, u3 = orbit_axes_in_body(rotations, 1), orbit_axes_in_body(rotations, 2)
+    w2 = np.einsum("ijxy,...jy->...ix", system.A_blocks, u2)
+    w3 = np.einsum("ijxy,...jy->...ix", system.A_blocks, u3)
+    res = np.cross(u2, w2) - 3.0 * np.cross(u3, w3)
+    scale = np.linalg.norm(w2, axis=-1) + 3.0 * np.linalg.norm(w3, axis=-1)
+    return np.max(np.linalg.norm(res, axis=-1), axis=-1) / np.max(scale, axis=-1)
+
+
+def inertia_off_diagonality(system: System, rotations: np.ndarray) -> np.ndarray:
+    """Largest off-diagonal entry of the system inertia tensor (orbit axes) over its largest diagonal
+    entry; zero at every equilibrium (4.3-5).  Shape (...)."""
+    J = system.system_inertia(rotations)
+    off = np.abs(J - np.einsum("...xx->...x", J)[..., None] * np.eye(3))
+    return off.max(axis=(-2, -1)) / np.abs(np.einsum("...xx->...x", J)).max(axis=-1)
+
+
+def is_equilibrium(system: System, rotations: np.ndarray, tol: float = 1e-9) -> np.ndarray:
+    """Both checks at once: residual and diagonal system inertia below ``tol``."""
+    return (relative_residual(system, rotations) < tol) & (inertia_off_diagonality(system, rotations) < tol)
+
+
+# -------------------------------------------------------------------------------- independent forms
+def positions_by_tree_walk(system: System, rotations: np.ndarray) -> np.ndarray:
+    """CM positions in orbit axes relative to the system CM, computed by walking the joints from body 0
+    (no barycentres, no B's): an independent route to Satz 6.  Shape (..., n, 3)."""
+    lead = rotations.shape[:-3]
+    pos = np.zeros((*lead, system.n, 3))
+    done, stack = {0}, [0]
+    while stack:
+        i = stack.pop()
+        for a in system.joints_of[i]:
+            joint = system.joints[a]
+            k = joint.other(i)
+            if k in done:
+                continue
+            joint_point = pos[..., i, :] + rotations[..., i, :, :] @ joint.point_on(i)
+            pos[..., k, :] = joint_point - rotations[..., k, :, :] @ joint.point_on(k)
+            done.add(k)
+            stack.append(k)
+    cm = np.einsum("i,...ix->...x", system.masses, pos) / system.total_mass
+    return pos - cm[..., None, :]
+
+
+def effective_potential(system: System, rotations: np.ndarray) -> np.ndarray:
+    """U/ω0² = ½ ∫ [(ρ·x2)² − 3 (ρ·x3)²] dm from body positions (SPEC §3), shape (...).
+
+    Uses the tree walk, each body's second moment J = ½ tr(I) E − I, and nothing of (2.3-1)."""
+    rho = positions_by_tree_walk(system, rotations)
+    second = 0.5 * np.trace(system.inertias, axis1=1, axis2=2)[:, None, None] * np.eye(3) - system.inertias
+    J = np.einsum("...ixa,iab,...iyb->...xy", rotations, second, rotations)
+    J = J + np.einsum("i,...ix,...iy->...xy", system.masses, rho, rho)
+    return 0.5 * (J[..., 1, 1] - 3.0 * J[..., 2, 2])
