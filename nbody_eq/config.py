@@ -9,6 +9,7 @@ from __future__ import annotations
 
 import difflib
 import math
+import re
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
@@ -95,7 +96,12 @@ def _check_keys(ctx: _Ctx, path: str, mapping: Any, allowed: tuple[str, ...]) ->
     return mapping
 
 
+_NUMBER_TEXT = re.compile(r"[+-]?(\d+\.?\d*|\.\d+)([eE][+-]?\d+)?")
+
+
 def _number(ctx: _Ctx, path: str, value: Any, *, positive: bool = False, nonneg: bool = False) -> float:
+    if isinstance(value, str) and _NUMBER_TEXT.fullmatch(value.strip()):
+        value = float(value)  # YAML 1.1 reads 1e3 (no dot) as text; accept it as the number it spells
     if isinstance(value, bool) or not isinstance(value, (int, float)):
         raise ctx.fail(path, f"expected a number; found {_describe(value)}")
     x = float(value)
@@ -257,7 +263,7 @@ def _parse_joint(ctx: _Ctx, path: str, raw: Any, index: int, body_index: dict[st
                        f"in its axes from its CM); found {_describe(points)}")
     pts = tuple(_vector(ctx, f"{path}.points[{k}]", p) for k, p in enumerate(points))
     jtype = raw.get("type", "ball")
-    if jtype not in JOINT_TYPES:
+    if not isinstance(jtype, str) or jtype not in JOINT_TYPES:
         raise ctx.fail(f"{path}.type", f"expected one of {', '.join(JOINT_TYPES)}; found {_describe(jtype)}")
     axes: tuple[np.ndarray, ...] = ()
     if jtype == "hinge":

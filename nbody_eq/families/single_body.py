@@ -1,0 +1,37 @@
+"""Single rigid body (3.1): equilibrium exactly when the principal axes lie along the orbit axes."""
+
+from __future__ import annotations
+
+import itertools
+
+import numpy as np
+
+from nbody_eq.equivalence import principal_axes
+from nbody_eq.families import FamilyResult
+from nbody_eq.model import System
+
+
+def signed_permutations() -> np.ndarray:
+    """The 24 proper rotations that map the coordinate axes onto coordinate axes, shape (24, 3, 3)."""
+    mats = []
+    for perm in itertools.permutations(range(3)):
+        for signs in itertools.product((1.0, -1.0), repeat=3):
+            S = np.zeros((3, 3))
+            S[list(perm), range(3)] = signs
+            if np.linalg.det(S) > 0:
+                mats.append(S)
+    return np.array(mats)
+
+
+def principal_attitudes(inertia: np.ndarray) -> np.ndarray:
+    """The 24 attitudes R (body -> orbit) that put the principal axes along x1, x2, x3."""
+    _, axes = principal_axes(inertia)
+    return signed_permutations() @ axes.T
+
+
+def single_body_equilibria(system: System) -> FamilyResult:
+    """All 24 attitudes of a lone body; the classes (6 for a triaxial body) are formed by the caller."""
+    rotations = principal_attitudes(system.inertias[0])[:, None]
+    return FamilyResult("single-body", rotations, ["principal axes along orbit axes"] * len(rotations),
+                        summary=[{"family": "single-body", "branch": "-", "tuples": len(rotations),
+                                  "method": "exact (3.1)", "complete": True}])

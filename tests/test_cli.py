@@ -1,0 +1,87 @@
+"""The command line: help texts, describe, solve on a single body, output formats agree."""
+
+import csv
+import io
+import json
+from pathlib import Path
+
+import numpy as np
+import pytest
+from click.testing import CliRunner
+
+from nbody_eq.cli import main
+
+CONFIGS = Path(__file__).parent.parent / "configs"
+
+
+def run(*args):
+    return CliRunner().invoke(main, [str(a) for a in args])
+
+
+@pytest.mark.parametrize("command", [[], ["describe"], ["solve"]])
+def test_help_shows_an_example(command):
+    result = run(*command, "--help")
+    assert result.exit_code == 0
+    assert "Example" in result.output and "nbody-eq " in result.output
+
+
+def test_describe_json_has_the_contract_keys_and_paper_numbers():
+    result = run("describe", CONFIGS / "paper-3.3.yaml", "--format", "json")
+    assert result.exit_code == 0, result.output
+    doc = json.loads(result.stdout)
+    assert set(doc["bodies"][0]) >= {"name", "mass", "inertia", "barycentre", "augmented_inertia"}
+    assert doc["bodies"][0]["augmented_inertia"][1][1] == pytest.approx(357.653, abs=5e-4)
+    assert np.array(doc["A"]).shape == (6, 6)
+    assert np.array(doc["B"]).shape == (2, 2, 3)
+
+
+def test_describe_table_shows_the_paper_numbers():
+    out = run("describe", CONFIGS / "paper-3.3.yaml").output
+    for number in ("45.3333", "357.653", "159.18", "-138.24"):
+        assert number in out
+
+
+def test_single_body_has_six_classes_of_four():
+    result = run("solve", CONFIGS / "single-box.yaml", "--format", "json")
+    assert result.exit_code == 0, result.output
+    doc = json.loads(result.stdout)
+    assert doc["schema"] == "nbody-eq/solve/1"
+    assert doc["complete"] is True
+    eqs = doc["equilibria"]
+    assert len(eqs) == 6
+    assert all(e["multiplicity"] == 4 and e["families"] == ["single-body"] for e in eqs)
+    assert all(e["residual"] < 1e-12 for e in eqs)
+    # each class puts a different principal axis along each orbit axis
+    perms = {tuple(np.argmax(np.abs(np.array(e["rotations"][0])), axis=1)) for e in eqs}
+    assert len(perms) == 6
+
+
+def test_axisymmetric_single_body_has_three_classes():
+    import textwrap
+
+    from nbody_eq.config import parse_yaml
+    from nbody_eq.model import System
+    from nbody_eq.solve import solve_system
+
+    cfg = parse_yaml(textwrap.dedent("""\
+        bodies: [{name: rod, mass: 2, shape: {cylinder: {radius: 0.1, length: 2}}}]
+        """))
+    result = solve_system(System.from_config(cfg))
+    assert len(result.equilibria) == 3
+    assert all(e.multiplicity == "continuous" for e in result.equilibria)
+
+
+def test_formats_agree(tmp_path):
+    cfg = CONFIGS / "single-box.yaml"
+    doc = json.loads(run("solve", cfg, "--format", "json").stdout)
+    rows = list(csv.DictReader(io.StringIO(run("solve", cfg, "--format", "csv").stdout)))
+    lines = [json.loads(s) for s in run("solve", cfg, "--format", "jsonl").stdout.splitlines()]
+    table = run("solve", cfg).stdout
+    assert [r["id"] for r in rows] == [e["id"] for e in doc["equilibria"]]
+    assert [r["id"] for r in lines if r["record"] == "equilibrium"] == [e["id"] for e in doc["equilibria"]]
+    for row, eq in zip(rows, doc["equilibria"], strict=True):
+        assert np.allclose([float(row[k]) for k in row if k.startswith("R_")], np.ravel(eq["rotations"]))
+    assert all(e["id"] in table for e in doc["equilibria"])
+    out = tmp_path / "eq.json"
+    assert run("solve", cfg, "--format", "json", "-o", out).exit_code == 0
+    assert json.loads(out.read_text()) == doc
