@@ -42,12 +42,18 @@ class SolveResult:
     summary: list[dict] = field(default_factory=list)
 
 
-def geometric_families(system: System, rotations: np.ndarray, tol: float = GEOMETRY_TOL) -> list[list[str]]:
-    """For each tuple (m, n, 3, 3), the families whose geometric condition it meets: all CMs and joint
-    points in an orbit-frame plane, or on one line through the system CM."""
+def geometric_families(system: System, rotations: np.ndarray, tol: float = GEOMETRY_TOL) -> np.ndarray:
+    """For each tuple (m, n, 3, 3), which families' geometric condition it meets (m, 5) boolean in the
+    order of FAMILIES: all CMs and joint points in an orbit-frame plane, or on one line through the
+    system CM.
+
+    A body's ``normal`` restricts the families: planar-x1x2 (x1x3, x2x3) also needs that body axis along
+    +x3 (+x2, +x1); collinear needs one plane containing the line whose normal it is, for every such body."""
     rotations = np.asarray(rotations).reshape(-1, system.n, 3, 3)
+    member = np.zeros((len(rotations), len(FAMILIES)), dtype=bool)
     if system.n == 1:
-        return [["single-body"] for _ in range(len(rotations))]
+        member[:, 0] = True
+        return member
     cms = system.cm_positions(rotations)  # (m, n, 3)
     pts = [cms]
     for i in range(system.n):
@@ -55,18 +61,21 @@ def geometric_families(system: System, rotations: np.ndarray, tol: float = GEOME
         if len(local):
             pts.append(cms[:, i, None, :] + np.einsum("mxa,pa->mpx", rotations[:, i], local))
     P = np.concatenate(pts, axis=1) / system.length_scale  # (m, p, 3), from the system CM
-    flat = np.abs(P).max(axis=1)  # (m, 3): extent along each orbit axis
-    planar = {"planar-x1x2": flat[:, 2] <= tol, "planar-x1x3": flat[:, 1] <= tol,
-              "planar-x2x3": flat[:, 0] <= tol}
-    sv = np.linalg.svd(P, compute_uv=False)  # rank <= 1: one line through the CM
-    line = sv[:, 1] <= tol * np.maximum(sv[:, 0], 1.0)
-    out = []
-    for k in range(len(rotations)):
-        fams = [f for f in FAMILIES[1:4] if planar[f][k]]
-        if line[k]:
-            fams.append("collinear")
-        out.append(fams)
-    return out
+    extent = np.abs(P).max(axis=1)  # (m, 3): extent along each orbit axis
+    _, sv, vt = np.linalg.svd(P, full_matrices=False)
+    line = sv[:, 1] <= tol * np.maximum(sv[:, 0], 1.0)  # rank <= 1: one line through the CM
+    direction = vt[:, 0, :]  # (m, 3) the line's direction where ``line``
+    # normal_ok[:, p]: every body with a `normal` has it along +x_p
+    normal_ok = np.ones((len(rotations), 3), dtype=bool)
+    for i, body in enumerate(system.bodies):
+        if body.normal is not None:
+            image = rotations[:, i] @ body.normal  # (m, 3), orbit axes
+            normal_ok &= np.abs(image[:, None, :] - np.eye(3)[None]).max(axis=-1) <= 1e-7
+    in_plane = (extent <= tol) & normal_ok  # in_plane[:, p]: in the plane with normal x_p
+    line_ok = line & np.any((np.abs(direction) <= tol) & normal_ok, axis=1)
+    member[:, 1:4] = in_plane[:, [2, 1, 0]]  # planar-x1x2, -x1x3, -x2x3
+    member[:, 4] = line_ok
+    return member
 
 
 def enumerate_families(system: System, *, seed: int = 0) -> list[FamilyResult]:
@@ -121,8 +130,17 @@ def solve_system(system: System, *, seed: int = 0, stability: bool = True) -> So
         keep = ~bad
         rotations, residual, off = rotations[keep], residual[keep], off[keep]
         branches = [b for b, k in zip(branches, keep, strict=True) if k]
-    _, reps = classes(system, rotations)
-    fams = geometric_families(system, rotations[reps])
+    labels, _ = classes(system, rotations)
+    member = geometric_families(system, rotations)
+    # a class meets a family's condition when one of its tuples does (a `normal` singles out members);
+    # its representative is the first tuple that meets one
+    union = np.zeros((labels.max() + 1, len(FAMILIES)), dtype=bool)
+    np.logical_or.at(union, labels, member)
+    order = np.lexsort((np.arange(len(labels)), ~member.any(axis=1), labels))
+    reps = order[np.searchsorted(labels[order], np.arange(len(union)))]
+    keep = union.any(axis=1)
+    reps, union = reps[keep], union[keep]
+    fams = [[f for f, m in zip(FAMILIES, row, strict=True) if m] for row in union]
     mult = multiplicity(system)
     for k, (idx, families) in enumerate(zip(reps, fams, strict=True)):
         result.equilibria.append(Equilibrium(
