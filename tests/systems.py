@@ -23,9 +23,11 @@ def random_tree_edges(rng: np.random.Generator, n: int, chain: bool = False) -> 
 
 
 def random_system(rng: np.random.Generator, n: int, *, chain: bool = False, special: bool = False,
-                  diagonal: bool = False) -> System:
+                  diagonal: bool = False, planar: bool = False) -> System:
     """A random tree.  ``special``: diagonal inertia and every body's joint points on its e1 axis
-    (the special class of (3.3-2)); ``diagonal``: principal axes along the body axes."""
+    (the special class of (3.3-2)); ``planar``: diagonal inertia and joint points in the e1e2 plane
+    (general planar branches with normal ±e3); ``diagonal``: principal axes along the body axes."""
+    diagonal = diagonal or planar
     bodies = []
     for i in range(n):
         if special or diagonal:  # a box a x b x c along the body axes
@@ -38,6 +40,8 @@ def random_system(rng: np.random.Generator, n: int, *, chain: bool = False, spec
     for a, (i, k) in enumerate(random_tree_edges(rng, n, chain)):
         if special:
             pts = [[float(rng.uniform(-2, 2)), 0.0, 0.0], [float(rng.uniform(-2, 2)), 0.0, 0.0]]
+        elif planar:
+            pts = np.hstack([rng.uniform(-2, 2, (2, 2)), np.zeros((2, 1))]).tolist()
         else:
             pts = rng.uniform(-2, 2, (2, 3)).tolist()
         joints.append({"name": f"j{a}", "bodies": [f"b{i}", f"b{k}"], "points": pts})

@@ -25,6 +25,7 @@ import numpy as np
 from nbody_eq.equivalence import eigenspaces
 from nbody_eq.families import FamilyResult
 from nbody_eq.model import System
+from nbody_eq.verify import relative_residual
 
 AXIS_NAMES = ("x1", "x2", "x3")
 # family -> (normal axis p, in-plane axis a, in-plane axis b); (a, b) is (x1, x_weighted) for the
@@ -302,6 +303,15 @@ def describe_special_continuum(system: System, branch: Branch, raw: dict) -> lis
             entry["description"] = (
                 f"{branch.family} {branch.label(system)}: one-parameter family, sin φ[{free_name}] in "
                 f"[{span[0]:.6g}, {span[1]:.6g}], every cosine of either sign")
+            taus = np.array([lo, 0.5 * (lo + hi), hi])
+            S = np.tile(np.zeros(system.n), (3, 1))
+            S[:, Z] = sig
+            S[:, F] = np.clip(s0[None, :] + taus[:, None] * col[None, :], -1.0, 1.0)
+            C = np.sqrt(1.0 - S**2)
+            C[:, Z] = 0.0
+            R = attitudes(branch, C, S)
+            entry["samples"] = [r.tolist() for r in R]
+            entry["max_residual"] = float(np.max(relative_residual(system, R)))
         else:
             entry["free"] = [names[k] for k in free_idx[: null.shape[1]]]
             entry["description"] = (f"{branch.family} {branch.label(system)}: {null.shape[1]}-parameter "
