@@ -44,8 +44,10 @@ def test_identical_bodies_on_a_non_principal_line_find_their_matching_equilibria
     assert np.all(inertia_off_diagonality(system, R) < 1e-9)
     assert geometric_families(system, R)[:, 4].all()
     # the line is not along an orbit axis: it is a genuine match across bodies
-    joint_point = system.cm_positions(R)[:, 0] + R[:, 0] @ system.joints[0].points[0]
-    direction = joint_point / np.linalg.norm(joint_point, axis=1)[:, None]
+    cms = system.cm_positions(R)
+    pts = np.concatenate([cms, (cms[:, 0] + R[:, 0] @ system.joints[0].points[0])[:, None]], axis=1)
+    far = pts[np.arange(len(R)), np.argmax(np.linalg.norm(pts, axis=2), axis=1)]
+    direction = far / np.linalg.norm(far, axis=1)[:, None]
     assert np.all(np.abs(direction).max(axis=1) < 1 - 1e-6)
 
 

@@ -111,7 +111,7 @@ def test_special_class_count_matches_newton_from_a_dense_grid():
     system = random_system(rng, 2, special=True)
     br = branches(system, "planar-x1x2")[0][0]
     c, s, _ = special_class_sines(special_matrix(system, br))
-    exact = np.arctan2(s, c)
+    np.arctan2(s, c)
     P = polynomial_system(system, br)
 
     def f(phi):
