@@ -88,8 +88,9 @@ def features(system: System, rotations: np.ndarray) -> np.ndarray:
     rotations = np.asarray(rotations).reshape(-1, system.n, 3, 3)
     m = rotations.shape[0]
     inertia_scale = float(np.max(np.linalg.eigvalsh(system.inertias)))
-    parts = [np.einsum("mixa,iab,miyb->mixy", rotations, system.inertias, rotations).reshape(m, -1)
-             / inertia_scale]
+    tensors = rotations @ system.inertias @ np.swapaxes(rotations, -1, -2)  # (m, n, 3, 3), symmetric
+    iu = np.triu_indices(3)
+    parts = [tensors[..., iu[0], iu[1]].reshape(m, -1) / inertia_scale]
     for i in range(system.n):
         pts = system.points_of[i][1:]
         if len(pts):

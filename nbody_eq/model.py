@@ -184,12 +184,12 @@ class System:
         """CM of each body relative to the system CM in orbit axes, Satz 6: R(i) = sum_k R_k B_ki.
 
         ``rotations`` has shape (..., n, 3, 3); the result (..., n, 3)."""
-        return np.einsum("...kxy,kiy->...ix", rotations, self.B)
+        return np.einsum("...kxy,kiy->...ix", rotations, self.B, optimize=True)
 
     def system_inertia(self, rotations: np.ndarray) -> np.ndarray:
         """Inertia tensor of the whole system about its CM, orbit axes, shape (..., 3, 3)."""
         rho = self.cm_positions(rotations)
-        own = np.einsum("...ixa,iab,...iyb->...xy", rotations, self.inertias, rotations)
-        sq = np.einsum("i,...ix,...ix->...", self.masses, rho, rho)
-        outer = np.einsum("i,...ix,...iy->...xy", self.masses, rho, rho)
+        own = (rotations @ self.inertias @ np.swapaxes(rotations, -1, -2)).sum(axis=-3)
+        sq = np.einsum("i,...ix,...ix->...", self.masses, rho, rho, optimize=True)
+        outer = np.einsum("i,...ix,...iy->...xy", self.masses, rho, rho, optimize=True)
         return own + sq[..., None, None] * np.eye(3) - outer

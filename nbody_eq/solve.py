@@ -62,9 +62,10 @@ def geometric_families(system: System, rotations: np.ndarray, tol: float = GEOME
             pts.append(cms[:, i, None, :] + np.einsum("mxa,pa->mpx", rotations[:, i], local))
     P = np.concatenate(pts, axis=1) / system.length_scale  # (m, p, 3), from the system CM
     extent = np.abs(P).max(axis=1)  # (m, 3): extent along each orbit axis
-    _, sv, vt = np.linalg.svd(P, full_matrices=False)
-    line = sv[:, 1] <= tol * np.maximum(sv[:, 0], 1.0)  # rank <= 1: one line through the CM
-    direction = vt[:, 0, :]  # (m, 3) the line's direction where ``line``
+    # one line through the CM: every point is parallel to the farthest one
+    far = P[np.arange(len(P)), np.argmax(np.einsum("mpx,mpx->mp", P, P), axis=1)]  # (m, 3)
+    direction = far / np.maximum(np.linalg.norm(far, axis=1), 1e-300)[:, None]
+    line = np.abs(np.cross(P, direction[:, None, :])).max(axis=(1, 2)) <= tol
     # normal_ok[:, p]: every body with a `normal` has it along +x_p
     normal_ok = np.ones((len(rotations), 3), dtype=bool)
     for i, body in enumerate(system.bodies):
@@ -78,8 +79,9 @@ def geometric_families(system: System, rotations: np.ndarray, tol: float = GEOME
     return member
 
 
-def enumerate_families(system: System, *, seed: int = 0) -> list[FamilyResult]:
-    """Run every family enumerator that applies to this system."""
+def enumerate_families(system: System, *, seed: int = 0,
+                       families: tuple[str, ...] | None = None) -> list[FamilyResult]:
+    """Run every family enumerator that applies to this system (or only those in ``families``)."""
     if system.n == 1:
         from nbody_eq.families.single_body import single_body_equilibria
 
@@ -93,13 +95,18 @@ def enumerate_families(system: System, *, seed: int = 0) -> list[FamilyResult]:
         from nbody_eq.families.collinear import collinear_equilibria
     except ImportError:  # pragma: no cover
         collinear_equilibria = None
+    wanted = set(FAMILIES if not families else families)
     for family in FAMILIES[1:4]:
+        if family not in wanted:
+            continue
         if planar_equilibria is None:
             results.append(FamilyResult.empty(family, system.n, complete=False,
                                               diagnostics=[f"{family}: not enumerated by this version"]))
         else:
             results.append(planar_equilibria(system, family, seed=seed))
-    if collinear_equilibria is None:
+    if "collinear" not in wanted:
+        pass
+    elif collinear_equilibria is None:
         results.append(FamilyResult.empty("collinear", system.n, complete=False,
                                           diagnostics=["collinear: not enumerated by this version"]))
     else:
@@ -107,9 +114,12 @@ def enumerate_families(system: System, *, seed: int = 0) -> list[FamilyResult]:
     return results
 
 
-def solve_system(system: System, *, seed: int = 0, stability: bool = True) -> SolveResult:
-    """Every equilibrium the enumerators can certify, one per class of dynamical equivalence."""
-    found = enumerate_families(system, seed=seed)
+def solve_system(system: System, *, seed: int = 0, stability: bool = True,
+                 families: tuple[str, ...] | None = None) -> SolveResult:
+    """Every equilibrium the enumerators can certify, one per class of dynamical equivalence.
+
+    ``families`` restricts the enumeration (and ``complete`` then speaks of those families only)."""
+    found = enumerate_families(system, seed=seed, families=families)
     diagnostics = [d for r in found for d in r.diagnostics]
     continua = [c for r in found for c in r.continua]
     summary = [s for r in found for s in r.summary]

@@ -75,6 +75,7 @@ def collinear_equilibria(system: System) -> FamilyResult:
     complete = True
     names = [b.name for b in system.bodies]
     patterns = sign_patterns(max(len(folded) - 1, 0))
+    cache: dict[tuple, np.ndarray] = {}  # (body, candidate attitudes) -> its inequivalent ones
     for pattern in patterns:
         sigma = np.ones(system.n)
         sigma[folded[1:]] = pattern
@@ -122,7 +123,10 @@ def collinear_equilibria(system: System) -> FamilyResult:
                 if normal is not None:  # keep the attitudes with that axis along some +x_p
                     image = R @ normal
                     R = R[np.abs(image - np.eye(3)[np.argmax(image, axis=1)]).max(axis=1) <= 1e-9]
-                chosen.append(R[_body_classes(system, i, R)])
+                key = (i, R.round(9).tobytes())
+                if key not in cache:
+                    cache[key] = R[_body_classes(system, i, R)]
+                chosen.append(cache[key])
             if any(len(c) == 0 for c in chosen):
                 continue
             grid = np.stack(np.meshgrid(*[np.arange(len(c)) for c in chosen], indexing="ij"), -1).reshape(
