@@ -111,30 +111,33 @@ def collinear_equilibria(system: System) -> FamilyResult:
         candidates = per_body_L[folded[0]] if folded else np.eye(3)[:1]
         directions = candidates[np.unique(cluster(candidates, 1e-9), return_index=True)[1]]
         count = 0
+        restricted = any(b.normal is not None for b in system.bodies)
         for L in directions:
-            chosen = []
-            for i in range(system.n):
-                if per_body_L[i] is None:
-                    idx = np.arange(24)
-                else:
-                    idx = np.nonzero(np.max(np.abs(per_body_L[i] - L), axis=1) <= MATCH_TOL)[0]
-                R = per_body_R[i][idx]
-                normal = system.bodies[i].normal
-                if normal is not None:  # keep the attitudes with that axis along some +x_p
-                    image = R @ normal
-                    R = R[np.abs(image - np.eye(3)[np.argmax(image, axis=1)]).max(axis=1) <= 1e-9]
-                key = (i, R.round(9).tobytes())
-                if key not in cache:
-                    cache[key] = R[_body_classes(system, i, R)]
-                chosen.append(cache[key])
-            if any(len(c) == 0 for c in chosen):
-                continue
-            grid = np.stack(np.meshgrid(*[np.arange(len(c)) for c in chosen], indexing="ij"), -1).reshape(
-                -1, system.n)
-            tuples = np.stack([chosen[i][grid[:, i]] for i in range(system.n)], axis=1)
-            rotations.append(tuples)
-            labels += [f"{label} line:{_direction(L)}"] * len(tuples)
-            count += len(tuples)
+            # with `normal`s: the plane containing the line whose +normal they all point along
+            planes = [p for p in range(3) if abs(L[p]) <= MATCH_TOL] if restricted else [None]
+            for p in planes:
+                chosen = []
+                for i in range(system.n):
+                    if per_body_L[i] is None:
+                        idx = np.arange(24)
+                    else:
+                        idx = np.nonzero(np.max(np.abs(per_body_L[i] - L), axis=1) <= MATCH_TOL)[0]
+                    R = per_body_R[i][idx]
+                    normal = system.bodies[i].normal
+                    if normal is not None:
+                        R = R[np.abs(R @ normal - np.eye(3)[p]).max(axis=1) <= 1e-9]
+                    key = (i, R.round(9).tobytes())
+                    if key not in cache:
+                        cache[key] = R[_body_classes(system, i, R)]
+                    chosen.append(cache[key])
+                if any(len(c) == 0 for c in chosen):
+                    continue
+                grid = np.stack(np.meshgrid(*[np.arange(len(c)) for c in chosen], indexing="ij"),
+                                -1).reshape(-1, system.n)
+                tuples = np.stack([chosen[i][grid[:, i]] for i in range(system.n)], axis=1)
+                rotations.append(tuples)
+                labels += [f"{label} line:{_direction(L)}"] * len(tuples)
+                count += len(tuples)
         summary.append({"family": family, "branch": label, "tuples": count,
                         "method": "exact: fictitious bodies (3.7-3)", "complete": not degenerate})
     if not any(len(r) for r in rotations) and not continua:

@@ -1,0 +1,84 @@
+"""Benchmark: special-class chains (every body's joint points on its e1 axis).
+
+    python benchmarks/special_chain.py            # the two figures of issue 3, plus the scaling table
+    python benchmarks/special_chain.py --quick    # n = 4..7 only
+
+Prints, per run: bodies, branches, equilibria found (classes) per family, wall time, peak memory
+(ru_maxrss of this process, so run each case in a fresh process: the script re-invokes itself).
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import resource
+import subprocess
+import sys
+import time
+from collections import Counter
+
+
+def chain_config(n: int, restricted: bool, seed: int = 1) -> dict:
+    """A chain of homogeneous boxes, long along e1, joined end to end on their e1 axes."""
+    import numpy as np
+
+    rng = np.random.default_rng(seed)
+    bodies, joints = [], []
+    for i in range(n):
+        a, b, c = rng.uniform(0.5, 3.0, 3)
+        body = {"name": f"b{i}", "mass": float(rng.uniform(1.0, 5.0)),
+                "shape": {"box": [float(4 * a), float(b), float(c)]}}
+        if restricted:
+            body["normal"] = [0, 0, 1]
+        bodies.append(body)
+    for i in range(1, n):
+        joints.append({"bodies": [f"b{i - 1}", f"b{i}"],
+                       "points": [[float(rng.uniform(0.5, 2.0)), 0, 0],
+                                  [float(-rng.uniform(0.5, 2.0)), 0, 0]]})
+    return {"name": f"special-chain-{n}", "bodies": bodies, "joints": joints}
+
+
+def run_one(n: int, restricted: bool) -> dict:
+    from nbody_eq.config import parse_config
+    from nbody_eq.model import System
+    from nbody_eq.solve import solve_system
+
+    system = System.from_config(parse_config(chain_config(n, restricted)))
+    start = time.perf_counter()
+    result = solve_system(system, families=("planar-x1x2", "planar-x1x3", "collinear"))
+    wall = time.perf_counter() - start
+    counts = Counter(f for e in result.equilibria for f in e.families)
+    return {"n": n, "restricted": restricted, "equilibria": len(result.equilibria),
+            "x1x2": counts["planar-x1x2"], "x1x3": counts["planar-x1x3"], "collinear": counts["collinear"],
+            "branches": len({s["branch"] for s in result.summary if s["family"] != "collinear"}),
+            "complete": result.complete, "wall_s": round(wall, 2),
+            "peak_GB": round(resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1e6, 3)}
+
+
+def main() -> None:
+    parser = argparse.ArgumentParser(description=__doc__,
+                                     formatter_class=argparse.RawDescriptionHelpFormatter)
+    parser.add_argument("--one", nargs=2, metavar=("N", "RESTRICTED"), help=argparse.SUPPRESS)
+    parser.add_argument("--quick", action="store_true")
+    args = parser.parse_args()
+    if args.one:
+        print(json.dumps(run_one(int(args.one[0]), args.one[1] == "1")))
+        return
+    cases = [(n, True) for n in ((4, 5, 6, 7) if args.quick else (4, 5, 6, 7, 8, 9, 10))]
+    cases += [(n, False) for n in ((3, 4) if args.quick else (3, 4, 5, 6))]
+    from tabulate import tabulate
+
+    rows = []
+    for n, restricted in cases:
+        out = subprocess.run([sys.executable, __file__, "--one", str(n), "1" if restricted else "0"],
+                             capture_output=True, text=True, check=True)
+        row = json.loads(out.stdout.strip().splitlines()[-1])
+        row["us_per_eq"] = round(1e6 * row["wall_s"] / max(row["equilibria"], 1), 1)
+        rows.append(row)
+        print(tabulate([row.values()], headers=list(row.keys())), flush=True)
+    print()
+    print(tabulate([r.values() for r in rows], headers=list(rows[0].keys())))
+
+
+if __name__ == "__main__":
+    main()
