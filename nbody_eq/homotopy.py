@@ -135,8 +135,8 @@ class TrackResult:
     t: np.ndarray  # (N,) last t reached
     status: np.ndarray  # (N,) 0 = reached t=1, 1 = stalled in endgame zone, 2 = failed
     steps: np.ndarray  # (N,) accepted steps
-    history: np.ndarray  # (N, K, m) X at the endgame checkpoints (nan where not reached)
-    checkpoints: np.ndarray  # (K,) the values 1 - t of the checkpoints
+    history: np.ndarray  # (N, K, m) last K accepted X with 1 - t < endgame_start (oldest first, nan)
+    history_t: np.ndarray  # (N, K) the corresponding t
 
 
 REACHED, STALLED, FAILED = 0, 1, 2
@@ -219,15 +219,23 @@ def planar_residuals(P: np.ndarray, x: np.ndarray) -> np.ndarray:
 
 class QuadricHomotopy:
     """H(X, t) = (1 - t) gamma G(X) + t F(X) for quadric systems F_k = X^T A_k X, G_k = X_k^2 - X_0^2,
-    with a per-path affine chart row a . X - 1 appended.  Batched over paths."""
+    with a per-path affine chart row a . X - 1 appended.  Batched over paths.
+
+    ``A`` is (m - 1, m, m).  Forms that are diagonal (the circles) are detected and evaluated
+    without the dense product."""
 
     def __init__(self, A: np.ndarray, gamma: complex):
-        self.A = np.asarray(A, dtype=complex)
-        self.neq, self.m, _ = self.A.shape
+        A = np.asarray(A, dtype=float)
+        self.neq, self.m, _ = A.shape
         assert self.neq == self.m - 1
-        # X @ Amat -> (N, neq * m); row k of block = (A_k X)
-        self.Amat = np.ascontiguousarray(self.A.transpose(1, 0, 2).reshape(self.m, self.neq * self.m))
+        offdiag = np.abs(A - np.einsum("kaa->ka", A)[:, :, None] * np.eye(self.m)).max(axis=(1, 2))
+        self.dense = np.where(offdiag > 0)[0]
+        self.diag = np.where(offdiag == 0)[0]
+        self.D = np.einsum("kaa->ka", A)[self.diag]  # (nd, m)
+        nd_ = len(self.dense)
+        self.Amat = np.ascontiguousarray(A[self.dense].transpose(1, 0, 2).reshape(self.m, nd_ * self.m))
         self.gamma = complex(gamma)
+        self._idx = np.arange(self.neq)
 
     def start_solutions(self, half: bool = True) -> np.ndarray:
         k = self.m - 1
@@ -239,17 +247,22 @@ class QuadricHomotopy:
     def evaluate(self, X: np.ndarray, t: np.ndarray, chart: np.ndarray):
         """Return H (N, m), H_X (N, m, m), H_t (N, m)."""
         N, m = X.shape
-        AX = (X @ self.Amat).reshape(N, self.neq, m)
-        F = np.einsum("nka,na->nk", AX, X)
-        G = X[:, 1:] ** 2 - (X[:, :1] ** 2)
+        nd_ = len(self.dense)
+        AX = (X @ self.Amat).reshape(N, nd_, m)
+        X2 = X * X
+        F = np.empty((N, self.neq), dtype=complex)
+        F[:, self.dense] = (AX * X[:, None, :]).sum(axis=2)
+        F[:, self.diag] = X2 @ self.D.T
+        G = X2[:, 1:] - X2[:, :1]
         s = (1.0 - t)[:, None] * self.gamma
         tt = t[:, None]
         H = np.empty((N, m), dtype=complex)
         H[:, :-1] = s * G + tt * F
-        H[:, -1] = np.einsum("na,na->n", chart, X) - 1.0
+        H[:, -1] = (chart * X).sum(axis=1) - 1.0
         J = np.empty((N, m, m), dtype=complex)
-        J[:, :-1, :] = (2.0 * tt)[:, :, None] * AX
-        idx = np.arange(self.neq)
+        J[:, self.dense, :] = (2.0 * tt)[:, :, None] * AX
+        J[:, self.diag, :] = (2.0 * tt)[:, :, None] * (self.D[None, :, :] * X[:, None, :])
+        idx = self._idx
         J[:, idx, idx + 1] += 2.0 * s * X[:, 1:]
         J[:, :-1, 0] -= 2.0 * s * X[:, :1]
         J[:, -1, :] = chart
@@ -259,21 +272,21 @@ class QuadricHomotopy:
 
 
 def _solve(J: np.ndarray, b: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-    """Batched solve; returns (x, ok) with ok False where J is numerically singular."""
+    """Batched solve of J x = b, b (N, m) or (N, m, r); returns (x, ok), ok False where J is singular."""
+    vec = b.ndim == 2
+    bb = b[..., None] if vec else b
     try:
-        x = np.linalg.solve(J, b[..., None])[..., 0]
-        ok = np.all(np.isfinite(x), axis=1)
-        return x, ok
+        x = np.linalg.solve(J, bb)
     except np.linalg.LinAlgError:
-        x = np.zeros_like(b)
-        ok = np.zeros(len(b), dtype=bool)
+        x = np.zeros_like(bb)
         for p in range(len(b)):  # rare fallback: isolate the singular members
             try:
-                x[p] = np.linalg.solve(J[p], b[p])
-                ok[p] = np.all(np.isfinite(x[p]))
+                x[p] = np.linalg.solve(J[p], bb[p])
             except np.linalg.LinAlgError:
-                pass
-        return x, ok
+                x[p] = np.nan
+    ok = np.all(np.isfinite(x), axis=(1, 2))
+    x = np.where(ok[:, None, None], x, 0)
+    return (x[..., 0] if vec else x), ok
 
 
 def track_paths(
@@ -281,21 +294,25 @@ def track_paths(
     X0: np.ndarray,
     chart: np.ndarray,
     *,
-    h0: float = 0.02,
-    h_max: float = 0.1,
+    h0: float = 0.05,
+    h_max: float = 0.2,
     h_min: float = 1e-13,
-    newton_tol: float = 1e-9,
+    newton_tol: float = 1e-6,
     max_newton: int = 3,
     max_steps: int = 5000,
     endgame_start: float = 0.1,
-    endgame_decades: int = 12,
+    history: int = 8,
     stall_zone: float = 1e-6,
 ) -> TrackResult:
-    """Track all paths of ``hom`` (an object with ``evaluate(X, t, chart)``) from t = 0 to 1.
+    """Track all paths of ``hom`` (an object with ``evaluate(X, t, chart) -> (H, H_X, H_t)``) from
+    t = 0 to 1.
 
-    Every stage is batched over the active paths.  ``chart`` (N, m) is the per-path affine chart
-    (modified in place when a path's chart is re-chosen).  Paths whose step collapses below
-    ``h_min`` get status STALLED if 1 - t < ``stall_zone`` (endgame candidates), else FAILED.
+    Every stage is batched over the active paths: RK4 predictor (the first stage reuses the tangent
+    solved together with the last corrector step), ``max_newton`` Newton corrections (contraction
+    required, last update below ``newton_tol`` relative).  ``chart`` (N, m) is the per-path affine
+    chart (modified in place when a path's chart is re-chosen).  The last ``history`` accepted
+    points with 1 - t < ``endgame_start`` are kept for the endgame.  Paths whose step collapses
+    below ``h_min`` get status STALLED if 1 - t < ``stall_zone`` (endgame candidates), else FAILED.
     """
     X = np.array(X0, dtype=complex)
     chart = np.asarray(chart)
@@ -305,68 +322,73 @@ def track_paths(
     succ = np.zeros(N, dtype=np.int64)
     steps = np.zeros(N, dtype=np.int64)
     status = np.full(N, -1)
-    cps = endgame_start * 10.0 ** -np.arange(endgame_decades + 1)
-    tcp = 1.0 - cps  # checkpoint t values
-    history = np.full((N, len(cps), m), np.nan + 0j)
-    next_cp = np.zeros(N, dtype=np.int64)
-    active = np.arange(N)
+    hist_X = np.full((N, history, m), np.nan + 0j)
+    hist_t = np.full((N, history), np.nan)
+    nhist = np.zeros(N, dtype=np.int64)
     evaluate = hom.evaluate
+    _, J, Ht = evaluate(X, t, chart)
+    tang, okt = _solve(J, -Ht)
+    status[~okt] = FAILED
+    active = np.where(okt)[0]
     it = 0
     while active.size and it < max_steps:
         it += 1
-        Xa, ta, ha, ca = X[active], t[active], h[active], chart[active]
-        # land exactly on the next checkpoint / on t = 1
-        target = np.where(next_cp[active] < len(tcp), tcp[np.minimum(next_cp[active], len(tcp) - 1)], 1.0)
-        ha = np.minimum(ha, target - ta)
+        Xa, ta, ca = X[active], t[active], chart[active]
+        ha = np.minimum(h[active], 1.0 - ta)
         hc = ha[:, None]
+        t1 = np.where(ha >= 1.0 - ta, 1.0, ta + ha)
 
         # RK4 predictor on dX/dt = -H_X^{-1} H_t
-        def rhs(Y, tt, ca=ca):
-            _, J, Ht = evaluate(Y, tt, ca)
-            d, ok = _solve(J, -Ht)
-            return d, ok
-
-        k1, ok1 = rhs(Xa, ta)
-        k2, ok2 = rhs(Xa + 0.5 * hc * k1, ta + 0.5 * ha)
-        k3, ok3 = rhs(Xa + 0.5 * hc * k2, ta + 0.5 * ha)
-        k4, ok4 = rhs(Xa + hc * k3, ta + ha)
-        ok = ok1 & ok2 & ok3 & ok4
+        k1 = tang[active]
+        _, J, Ht = evaluate(Xa + 0.5 * hc * k1, ta + 0.5 * ha, ca)
+        k2, ok = _solve(J, -Ht)
+        _, J, Ht = evaluate(Xa + 0.5 * hc * k2, ta + 0.5 * ha, ca)
+        k3, ok3 = _solve(J, -Ht)
+        _, J, Ht = evaluate(Xa + hc * k3, t1, ca)
+        k4, ok4 = _solve(J, -Ht)
+        ok &= ok3 & ok4
         Y = Xa + hc / 6.0 * (k1 + 2 * k2 + 2 * k3 + k4)
-        t1 = ta + ha
-        # Newton corrector at t1
-        conv = np.zeros(len(active), dtype=bool)
+        # Newton corrector at t1; the last iteration also solves for the tangent
         prev = np.full(len(active), np.inf)
-        for _ in range(max_newton):
-            H, J, _ = evaluate(Y, t1, ca)
-            d, okn = _solve(J, -H)
+        for k in range(max_newton):
+            H, J, Ht = evaluate(Y, t1, ca)
+            if k == max_newton - 1:
+                sol, okn = _solve(J, -np.stack([H, Ht], axis=2))
+                d, tnew = sol[..., 0], sol[..., 1]
+            else:
+                d, okn = _solve(J, -H)
             ok &= okn
-            d = np.where(ok[:, None], d, 0)
             Y = Y + d
             nd = np.linalg.norm(d, axis=1) / np.maximum(np.linalg.norm(Y, axis=1), 1e-300)
-            ok &= nd < np.maximum(0.5 * prev, 1e-14)  # contraction
+            ok &= nd <= np.maximum(0.5 * prev, 1e-13)  # contraction
             prev = nd
-            conv |= ok & (nd < newton_tol)
-        acc = ok & conv & np.all(np.isfinite(Y), axis=1)
+        acc = ok & (nd < newton_tol) & np.all(np.isfinite(Y), axis=1)
         # accept
         ia = active[acc]
         X[ia] = Y[acc]
         t[ia] = t1[acc]
+        tang[ia] = tnew[acc]
         steps[ia] += 1
         succ[ia] += 1
         grow = ia[succ[ia] >= 3]
         h[grow] = np.minimum(2.0 * h[grow], h_max)
         succ[grow] = 0
-        # re-choose chart when |X| drifts
+        # endgame history (ring buffer)
+        eg = ia[1.0 - t[ia] < endgame_start]
+        if eg.size:
+            slot = nhist[eg] % history
+            hist_X[eg, slot] = X[eg]
+            hist_t[eg, slot] = t[eg]
+            nhist[eg] += 1
+        # re-choose chart when |X| drifts (tangent rescales with X; chart row stays consistent)
         nrm = np.linalg.norm(X[ia], axis=1)
         drift = ia[(nrm > 10.0) | (nrm < 0.1)]
         if drift.size:
-            Xd = X[drift] / np.linalg.norm(X[drift], axis=1)[:, None]
-            X[drift] = Xd
-            chart[drift] = Xd.conj()
-        # checkpoints
-        hit = ia[(next_cp[ia] < len(tcp)) & (t[ia] >= tcp[np.minimum(next_cp[ia], len(tcp) - 1)] - 1e-15)]
-        history[hit, next_cp[hit]] = X[hit]
-        next_cp[hit] += 1
+            sc = 1.0 / np.linalg.norm(X[drift], axis=1)
+            X[drift] *= sc[:, None]
+            chart[drift] = X[drift].conj()
+            _, J, Ht = evaluate(X[drift], t[drift], chart[drift])
+            tang[drift], _ = _solve(J, -Ht)
         # reject
         ir = active[~acc]
         h[ir] *= 0.5
@@ -378,7 +400,11 @@ def track_paths(
         status[dead] = np.where(1.0 - t[dead] < stall_zone, STALLED, FAILED)
         active = active[status[active] < 0]
     status[active] = FAILED  # ran out of steps
-    return TrackResult(X=X, t=t, status=status, steps=steps, history=history, checkpoints=cps)
+    # order the ring buffers chronologically
+    order = (nhist[:, None] + np.arange(history)[None, :]) % history
+    hist_X = np.take_along_axis(hist_X, order[:, :, None], axis=1)
+    hist_t = np.take_along_axis(hist_t, order, axis=1)
+    return TrackResult(X=X, t=t, status=status, steps=steps, history=hist_X, history_t=hist_t)
 
 
 # ----------------------------------------------------------------------------------------------
@@ -539,17 +565,20 @@ def _classify(hom, Ps, tr: TrackResult, chart, *, rcond_tol, inf_tol, inf_tol_ra
         cand = list(reached[~good])
     cand = np.array(sorted(cand + list(np.where(tr.status == STALLED)[0])), dtype=np.int64)
 
-    # 2. endgame candidates: convergence-rate test on x0 over the checkpoints
+    # 2. endgame candidates: convergence-rate test of x0 -> 0 against 1 - t over the last points
     if cand.size:
         hist = tr.history[cand]  # (c, K, m)
+        r = 1.0 - tr.history_t[cand]
         hx0 = np.abs(hist[:, :, 0]) / np.linalg.norm(hist, axis=2)
         last_x0 = x0rel[cand]
         for j, p in enumerate(cand):
-            h = hx0[j][np.isfinite(hx0[j])]
+            fin = np.isfinite(hx0[j]) & (r[j] > 0)
+            h, rr = hx0[j][fin], r[j][fin]
             diverge = last_x0[j] < inf_tol
-            if not diverge and len(h) >= 4 and last_x0[j] < inf_tol_rate:
-                ratios = h[-3:] / np.maximum(h[-4:-1], 1e-300)
-                diverge = bool(np.all(ratios < 0.9))
+            if not diverge and len(h) >= 4 and last_x0[j] < inf_tol_rate and rr[0] > 10 * rr[-1]:
+                # slopes d log|x0| / d log(1 - t) between consecutive points: x0 ~ (1 - t)^w, w > 0
+                slopes = np.diff(np.log(np.maximum(h, 1e-300))) / np.diff(np.log(rr))
+                diverge = bool(np.all(slopes[-3:] > 0.05))
             if diverge:
                 labels[p] = "inf"
         rest = cand[labels[cand] != "inf"]
@@ -575,7 +604,7 @@ def _run(P, Ps, A, rng, *, half_starts, opts, notes, retrack_rounds=2):
     S = half_starts
     X0 = S / (S @ a)[:, None]
     chart = np.tile(a, (len(S), 1))
-    trk = {k: opts[k] for k in ("h0", "h_max", "h_min", "newton_tol") if k in opts}
+    trk = {k: opts[k] for k in ("h0", "h_max", "h_min", "newton_tol", "max_newton") if k in opts}
     tr = track_paths(hom, X0, chart, **trk)
     cls = dict(
         rcond_tol=opts["rcond_tol"],
@@ -599,7 +628,7 @@ def _run(P, Ps, A, rng, *, half_starts, opts, notes, retrack_rounds=2):
         # re-track with the same gamma and tighter steps (the bijection start -> end is per gamma)
         retracked += bad.size
         shrink = 10.0 ** (rnd + 1)
-        trk2 = dict(trk, h0=opts["h0"] / shrink, h_max=opts["h_max"] / shrink, newton_tol=1e-11)
+        trk2 = dict(trk, h0=opts["h0"] / shrink, h_max=opts["h_max"] / shrink, newton_tol=1e-8)
         ch2 = np.tile(a, (bad.size, 1))
         tr2 = track_paths(hom, X0[bad], ch2, **trk2)
         l2, x2 = _classify(hom, Ps, tr2, ch2, **cls)
@@ -629,7 +658,8 @@ DEFAULTS = dict(
     h0=0.05,
     h_max=0.2,
     h_min=1e-13,
-    newton_tol=1e-9,
+    newton_tol=1e-6,
+    max_newton=3,
     rcond_tol=1e-9,
     inf_tol=1e-8,
     inf_tol_rate=1e-3,
