@@ -350,6 +350,7 @@ def track_paths(
         Y = Xa + hc / 6.0 * (k1 + 2 * k2 + 2 * k3 + k4)
         # Newton corrector at t1; the last iteration also solves for the tangent
         prev = np.full(len(active), np.inf)
+        conv = np.zeros(len(active), dtype=bool)
         for k in range(max_newton):
             H, J, Ht = evaluate(Y, t1, ca)
             if k == max_newton - 1:
@@ -360,9 +361,11 @@ def track_paths(
             ok &= okn
             Y = Y + d
             nd = np.linalg.norm(d, axis=1) / np.maximum(np.linalg.norm(Y, axis=1), 1e-300)
-            ok &= nd <= np.maximum(0.5 * prev, 1e-13)  # contraction
+            # contraction required until converged (after that the updates are round-off)
+            ok &= conv | (nd <= 0.5 * prev) | (nd < newton_tol)
+            conv |= nd < newton_tol
             prev = nd
-        acc = ok & (nd < newton_tol) & np.all(np.isfinite(Y), axis=1)
+        acc = ok & conv & np.all(np.isfinite(Y), axis=1)
         # accept
         ia = active[acc]
         X[ia] = Y[acc]
