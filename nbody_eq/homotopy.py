@@ -201,7 +201,6 @@ def random_planar_system(n: int, rng: np.random.Generator | int = 0, pattern: st
 def planar_residuals(P: np.ndarray, x: np.ndarray) -> np.ndarray:
     """Relative residuals (k, 2n) of solutions x (k, 2n): |f(x)| / (sum of |terms|)."""
     P = _symmetrise(P)
-    n = P.shape[0]
     x = np.atleast_2d(x)
     ax = np.abs(x)
     f = np.einsum("ka,iab,kb->ki", x, P, x)

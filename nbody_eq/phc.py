@@ -16,7 +16,14 @@ from dataclasses import dataclass
 
 import numpy as np
 
-__all__ = ["PhcResult", "phc_available", "planar_system_text", "parse_solutions", "run_phc", "solve_planar_phc"]
+__all__ = [
+    "PhcResult",
+    "phc_available",
+    "planar_system_text",
+    "parse_solutions",
+    "run_phc",
+    "solve_planar_phc",
+]
 
 _FLOAT = r"[-+]?\d+(?:\.\d*)?(?:[eE][-+]?\d+)?"
 
@@ -91,7 +98,9 @@ def parse_solutions(text: str, variables: list) -> list[dict]:
             continue
         m = re.search(r"^m\s*:\s*(\d+)", blk, flags=re.M)
         diag = re.search(
-            rf"==\s*err\s*:\s*({_FLOAT})\s*=\s*rco\s*:\s*({_FLOAT})\s*=\s*res\s*:\s*({_FLOAT})\s*=*\s*([^=\n]*)", blk
+            rf"==\s*err\s*:\s*({_FLOAT})\s*=\s*rco\s*:\s*({_FLOAT})\s*=\s*res\s*:\s*({_FLOAT})"
+            r"\s*=*\s*([^=\n]*)",
+            blk,
         )
         sols.append(
             dict(

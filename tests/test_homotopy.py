@@ -1,0 +1,187 @@
+"""Tests of the homotopy solver (issue 4, deliverable 1)."""
+
+import itertools
+
+import numpy as np
+import pytest
+
+from nbody_eq.homotopy import (
+    block_system,
+    planar_residuals,
+    random_planar_system,
+    solve_planar_system,
+    track_paths,
+)
+
+
+def _all_finite(res):
+    return np.vstack([res.real_solutions.astype(complex), res.complex_solutions])
+
+
+def _set_equal(a, b, tol=1e-8):
+    """Rows of a and b coincide as sets (up to tol)."""
+    a, b = np.atleast_2d(a), np.atleast_2d(b)
+    if len(a) != len(b):
+        return False
+    if len(a) == 0:
+        return True
+    da = np.array([np.min(np.linalg.norm(b - x, axis=1)) for x in a])
+    db = np.array([np.min(np.linalg.norm(a - y, axis=1)) for y in b])
+    return bool(da.max() < tol and db.max() < tol)
+
+
+@pytest.mark.parametrize("n", [1, 2, 3, 4])
+@pytest.mark.parametrize("pattern", ["full", "tree"])
+def test_random_systems_complete(n, pattern):
+    P = random_planar_system(n, 100 + n, pattern)
+    res = solve_planar_system(P, seed=1)
+    cert = res.certificate
+    # all 4^n solutions finite and regular on random members
+    assert cert.bezout == 4**n
+    assert cert.paths_tracked == 4**n // 2
+    assert cert.finite_regular == 4**n
+    assert cert.diverging == 0 and cert.singular == 0 and cert.failed == 0
+    assert cert.complete, cert.reason
+    X = _all_finite(res)
+    assert len(X) == 4**n  # distinct after deduplication
+    # distinctness
+    D = np.linalg.norm(X[:, None, :] - X[None, :, :], axis=2) + np.eye(len(X))
+    assert D.min() > 1e-6
+    # every returned solution satisfies all equations to 1e-10 relative
+    assert planar_residuals(P, X).max() < 1e-10
+    assert np.all(res.residuals < 1e-10)
+    # real solutions are real arrays on the circles
+    assert res.real_solutions.dtype == float
+    c, s = res.real_solutions[:, 0::2], res.real_solutions[:, 1::2]
+    assert np.allclose(c**2 + s**2, 1.0, atol=1e-12)
+    assert np.all(np.abs(res.complex_solutions.imag).max(axis=1) > 1e-8)
+
+
+@pytest.mark.parametrize("n", [2, 3])
+def test_pm_symmetry(n):
+    P = random_planar_system(n, 7, "full")
+    res = solve_planar_system(P, seed=0)
+    for S in (res.real_solutions, res.complex_solutions):
+        assert _set_equal(S, -S)
+    assert len(res.real_solutions) % 2 == 0
+
+
+def test_general_symmetric_P_not_block_structured():
+    # the interface takes general (even non-symmetric input) P; symmetrised internally
+    rng = np.random.default_rng(5)
+    P = rng.standard_normal((3, 6, 6))
+    res = solve_planar_system(P, seed=0)
+    assert res.certificate.complete
+    assert res.certificate.finite_regular == 64
+    assert planar_residuals(P, _all_finite(res)).max() < 1e-10
+
+
+def _n1(kind):
+    if kind == "cs":  # c s = 0: phi in {0, 90, 180, 270}
+        P = np.array([[[0.0, 0.5], [0.5, 0.0]]])
+        sols = np.array([[1, 0], [-1, 0], [0, 1], [0, -1]], dtype=float)
+    elif kind == "c2-3s2":  # c^2 = 3 s^2: phi = +-30, +-150 degrees
+        P = np.array([[[1.0, 0.0], [0.0, -3.0]]])
+        ang = np.deg2rad([30, -30, 150, -150])
+        sols = np.column_stack([np.cos(ang), np.sin(ang)])
+    elif kind == "complex":  # c^2 + 2 c s + 5 s^2 = 0: no real solution
+        P = np.array([[[1.0, 1.0], [1.0, 5.0]]])
+        sols = np.zeros((0, 2))
+    return P, sols
+
+
+@pytest.mark.parametrize("kind", ["cs", "c2-3s2", "complex"])
+def test_known_n1(kind):
+    P, sols = _n1(kind)
+    res = solve_planar_system(P, seed=3)
+    assert res.certificate.complete
+    assert _set_equal(res.real_solutions, sols, 1e-12)
+    assert len(res.real_solutions) + len(res.complex_solutions) == 4
+
+
+@pytest.mark.parametrize("k1,k2", [("cs", "c2-3s2"), ("cs", "complex"), ("c2-3s2", "c2-3s2")])
+def test_decoupled_n2_is_product(k1, k2):
+    (P1, s1), (P2, s2) = _n1(k1), _n1(k2)
+    M = np.zeros((2, 2, 2, 2))
+    M[0, 0], M[1, 1] = P1[0], P2[0]
+    P = block_system(M)
+    expected = np.array([np.concatenate([a, b]) for a, b in itertools.product(s1, s2)]).reshape(-1, 4)
+    res = solve_planar_system(P, seed=0)
+    assert res.certificate.complete and res.certificate.finite_regular == 16
+    assert _set_equal(res.real_solutions, expected, 1e-12)
+
+
+def test_all_solutions_at_infinity():
+    # c^2 + s^2 = 0 on the circle is impossible: all 4 paths diverge
+    res = solve_planar_system(np.eye(2)[None], seed=0)
+    cert = res.certificate
+    assert cert.diverging == 4 and cert.finite_regular == 0 and cert.singular == 0
+    assert cert.complete
+    assert len(res.real_solutions) == 0 and len(res.complex_solutions) == 0
+
+
+def _continuum_systems():
+    rng = np.random.default_rng(11)
+    zero = np.zeros((2, 4, 4))
+    zero[1] = random_planar_system(2, rng, "full")[1]  # f_1 identically zero
+    diff = zero.copy()
+    diff[0] = np.diag([1.0, 1.0, -1.0, -1.0])  # f_1 = (c1^2+s1^2-1) - (c2^2+s2^2-1): zero on the torus
+    free = np.zeros((1, 2, 2))  # n = 1, no torque: the whole circle
+    return {"f1=0": zero, "f1=circle-difference": diff, "n1-free": free}
+
+
+@pytest.mark.parametrize("name", list(_continuum_systems()))
+def test_positive_dimensional_reported_as_singular(name):
+    P = _continuum_systems()[name]
+    res = solve_planar_system(P, seed=0)
+    cert = res.certificate
+    # no isolated solutions are invented
+    assert len(res.real_solutions) == 0 and len(res.complex_solutions) == 0
+    assert cert.finite_regular == 0
+    assert cert.singular > 0
+    assert "singular" in cert.reason
+    # the singular points are on the solution set
+    assert len(res.singular_real) > 0
+    assert planar_residuals(P, res.singular_real).max() < 1e-10
+
+
+def test_mixed_isolated_and_continuum():
+    # body 1: c1 s1 = 0 (4 isolated angles); body 2: no torque (free): 4 circles of solutions
+    M = np.zeros((2, 2, 2, 2))
+    M[0, 0] = [[0.0, 0.5], [0.5, 0.0]]
+    res = solve_planar_system(block_system(M), seed=0)
+    assert len(res.real_solutions) == 0 and len(res.complex_solutions) == 0
+    cert = res.certificate
+    # (the closures of the circles reach infinity at c1 = s1 = 0, c2 = +-i s2: some paths end there)
+    assert cert.singular > 0 and cert.singular + cert.diverging == 16 and cert.finite_regular == 0
+    # real points found lie on the continua c1 s1 = 0
+    sr = res.singular_real
+    assert len(sr) > 0 and np.abs(sr[:, 0] * sr[:, 1]).max() < 1e-10
+
+
+def test_deterministic_for_seed():
+    P = random_planar_system(3, 42, "tree")
+    a = solve_planar_system(P, seed=5)
+    b = solve_planar_system(P, seed=5)
+    assert np.array_equal(a.real_solutions, b.real_solutions)
+    assert np.array_equal(a.complex_solutions, b.complex_solutions)
+    assert a.certificate == b.certificate
+    c = solve_planar_system(P, seed=6)  # another gamma: the same solution set
+    assert _set_equal(a.real_solutions, c.real_solutions)
+
+
+def test_track_paths_low_level_univariate_product():
+    # a trivially solvable homotopy through the generic interface: x_k^2 = target_k
+    from nbody_eq.homotopy import QuadricHomotopy
+
+    m = 3
+    A = np.zeros((2, m, m))
+    A[0, 1, 1], A[0, 0, 0] = 1.0, -4.0  # x1^2 - 4 x0^2
+    A[1, 2, 2], A[1, 0, 0] = 1.0, -9.0  # x2^2 - 9 x0^2
+    hom = QuadricHomotopy(A, np.exp(0.7j))
+    S = hom.start_solutions(half=False)
+    a = np.array([1.0, 0.3 + 0.2j, -0.1 + 0.5j])
+    tr = track_paths(hom, S / (S @ a)[:, None], np.tile(a, (len(S), 1)))
+    assert np.all(tr.status == 0)
+    x = tr.X[:, 1:] / tr.X[:, :1]
+    assert _set_equal(x, np.array(list(itertools.product([2, -2], [3, -3]))), 1e-9)
