@@ -62,6 +62,8 @@ real ones (|Im x| <= ``real_tol`` |x|) are then refined in real arithmetic the s
 
 from __future__ import annotations
 
+import contextlib
+import ctypes
 import dataclasses
 import itertools
 from collections.abc import Callable
@@ -81,6 +83,53 @@ __all__ = [
     "random_planar_system",
     "block_system",
 ]
+
+
+# ----------------------------------------------------------------------------------------------
+# BLAS threading: the tracker does many tiny BLAS calls; OpenBLAS worker threads spinning between
+# them compete with numpy's own work (and with other processes), so we run single-threaded.
+# ----------------------------------------------------------------------------------------------
+
+
+def _openblas_handles():
+    found = []
+    try:
+        with open("/proc/self/maps") as fh:
+            libs = sorted({ln.split()[-1] for ln in fh if "openblas" in ln.lower() and ".so" in ln})
+    except OSError:
+        return found
+    for lib in libs:
+        try:
+            h = ctypes.CDLL(lib)
+        except OSError:
+            continue
+        for get, set_ in (
+            ("scipy_openblas_get_num_threads64_", "scipy_openblas_set_num_threads64_"),
+            ("openblas_get_num_threads64_", "openblas_set_num_threads64_"),
+            ("openblas_get_num_threads", "openblas_set_num_threads"),
+        ):
+            if hasattr(h, get) and hasattr(h, set_):
+                found.append((getattr(h, get), getattr(h, set_)))
+                break
+    return found
+
+
+@contextlib.contextmanager
+def single_threaded_blas():
+    """Limit OpenBLAS (if it is the loaded BLAS) to one thread inside the block; no-op otherwise."""
+    handles = _openblas_handles()
+    old = []
+    for get, set_ in handles:
+        try:
+            old.append((set_, int(get())))
+            set_(1)
+        except Exception:  # pragma: no cover - exotic builds
+            pass
+    try:
+        yield
+    finally:
+        for set_, k in old:
+            set_(k)
 
 
 # ----------------------------------------------------------------------------------------------
@@ -686,6 +735,12 @@ def solve_planar_system(
     must meet.  ``real_tol``: a refined solution is real when |Im x| <= real_tol |x|.
     See the module docstring for the method and the certificate semantics.
     """
+    with single_threaded_blas():
+        return _solve_planar(P, seed=seed, tol=tol, real_tol=real_tol, max_restarts=max_restarts,
+                             options=options, progress=progress)
+
+
+def _solve_planar(P, *, seed, tol, real_tol, max_restarts, options, progress) -> PlanarSolveResult:
     Ps = _symmetrise(P)
     n = Ps.shape[0]
     A = _target_forms(Ps)
