@@ -267,23 +267,19 @@ def planar_residuals(P: np.ndarray, x: np.ndarray) -> np.ndarray:
 
 class QuadricHomotopy:
     """H(X, t) = (1 - t) gamma G(X) + t F(X) for quadric systems F_k = X^T A_k X, G_k = X_k^2 - X_0^2,
-    with a per-path affine chart row a . X - 1 appended.  Batched over paths.
-
-    ``A`` is (m - 1, m, m).  Forms that are diagonal (the circles) are detected and evaluated
-    without the dense product."""
+    with a per-path affine chart row a . X - 1 appended.  Batched over paths; ``A`` is (m - 1, m, m)."""
 
     def __init__(self, A: np.ndarray, gamma: complex):
         A = np.asarray(A, dtype=float)
         self.neq, self.m, _ = A.shape
         assert self.neq == self.m - 1
-        offdiag = np.abs(A - np.einsum("kaa->ka", A)[:, :, None] * np.eye(self.m)).max(axis=(1, 2))
-        self.dense = np.where(offdiag > 0)[0]
-        self.diag = np.where(offdiag == 0)[0]
-        self.D = np.einsum("kaa->ka", A)[self.diag]  # (nd, m)
-        nd_ = len(self.dense)
-        self.Amat = np.ascontiguousarray(A[self.dense].transpose(1, 0, 2).reshape(self.m, nd_ * self.m))
+        # one product X @ W gives A_k X for all k (a single small BLAS call per evaluation); the
+        # start system X_k^2 - X_0^2 is diagonal and is added through flat indices
+        self.W = np.ascontiguousarray(A.transpose(1, 0, 2).reshape(self.m, self.neq * self.m)).astype(complex)
+        k = np.arange(self.neq)
+        self._diag_flat = k * self.m + k + 1  # positions (k, k+1) in the (neq, m) block
+        self._col0_flat = k * self.m  # positions (k, 0)
         self.gamma = complex(gamma)
-        self._idx = np.arange(self.neq)
 
     def start_solutions(self, half: bool = True) -> np.ndarray:
         k = self.m - 1
@@ -295,24 +291,21 @@ class QuadricHomotopy:
     def evaluate(self, X: np.ndarray, t: np.ndarray, chart: np.ndarray):
         """Return H (N, m), H_X (N, m, m), H_t (N, m)."""
         N, m = X.shape
-        nd_ = len(self.dense)
-        AX = (X @ self.Amat).reshape(N, nd_, m)
+        neq = self.neq
+        AX = (X @ self.W).reshape(N, neq, m)
+        F = (AX @ X[:, :, None])[:, :, 0]
         X2 = X * X
-        F = np.empty((N, self.neq), dtype=complex)
-        F[:, self.dense] = (AX * X[:, None, :]).sum(axis=2)
-        F[:, self.diag] = X2 @ self.D.T
         G = X2[:, 1:] - X2[:, :1]
-        s = (1.0 - t)[:, None] * self.gamma
-        tt = t[:, None]
+        s = ((1.0 - t) * self.gamma)[:, None]
+        tt = t[:, None].astype(complex)
         H = np.empty((N, m), dtype=complex)
         H[:, :-1] = s * G + tt * F
         H[:, -1] = (chart * X).sum(axis=1) - 1.0
         J = np.empty((N, m, m), dtype=complex)
-        J[:, self.dense, :] = (2.0 * tt)[:, :, None] * AX
-        J[:, self.diag, :] = (2.0 * tt)[:, :, None] * (self.D[None, :, :] * X[:, None, :])
-        idx = self._idx
-        J[:, idx, idx + 1] += 2.0 * s * X[:, 1:]
-        J[:, :-1, 0] -= 2.0 * s * X[:, :1]
+        np.multiply((2.0 * tt)[:, :, None], AX, out=J[:, :-1])
+        Jf = J.reshape(N, m * m)
+        Jf[:, self._diag_flat] += 2.0 * s * X[:, 1:]
+        Jf[:, self._col0_flat] -= 2.0 * s * X[:, :1]
         J[:, -1, :] = chart
         Ht = np.zeros((N, m), dtype=complex)
         Ht[:, :-1] = F - self.gamma * G
