@@ -33,8 +33,8 @@ stay bounded and simply reach x_0 = 0.
 *Tracker.*  All active paths advance together: one RK4 predictor on the Davidenko equation and a
 Newton corrector, each stage a single ``np.linalg.solve`` on the stacked (N, 2n+1, 2n+1) Jacobians;
 finished / failed paths are masked out (the active set is compressed), step sizes are per path
-(grow after consecutive successes, halve on a rejected step).  The last stretch t in [1 - 1e-1, 1]
-passes through checkpoints 1 - t = 10^-1, ..., 10^-k where X is recorded (used by the endgame).
+(grow after consecutive successes, halve on a rejected step).  The last accepted points with
+1 - t < 0.1 are kept in a per-path ring buffer (used by the endgame).
 
 *Endgame / classification* (what is decided how):
   1. A path that reaches t = 1 and whose Newton iteration at t = 1 converges with a well
@@ -42,7 +42,7 @@ passes through checkpoints 1 - t = 10^-1, ..., 10^-k where X is recorded (used b
      infinity) if |x_0| / |X| < ``inf_tol``, else *finite regular*.
   2. Otherwise (the step size collapsed in the endgame zone, or the endpoint is ill-conditioned)
      the checkpoint history decides: |x_0|/|X| decreasing to below ``inf_tol`` (or below
-     ``inf_tol_rate`` with a consistent decrease rate over the last checkpoints) means *diverging*;
+     ``inf_tol_rate`` with d log|x_0| / d log(1 - t) > 0 over the last recorded points) means *diverging*;
      else the affine point is refined with Gauss-Newton (least-squares steps, quadratically
      convergent onto a solution component of constant rank) at t = 1; small residual and small
      rcond means *singular* (positive-dimensional component or multiple root).  Singular
