@@ -7,13 +7,14 @@ diagnostics to stderr.
 
 from __future__ import annotations
 
+import json
 import sys
 from pathlib import Path
 
 import click
 
 from nbody_eq import __version__
-from nbody_eq.errors import EXIT_INCOMPLETE, EXIT_OK, NbodyEqError
+from nbody_eq.errors import NbodyEqError
 
 FORMATS = ("table", "json", "jsonl", "csv")
 
@@ -76,54 +77,153 @@ def describe(config: str, fmt: str, output: str | None) -> None:
     _emit(text, output)
 
 
+FAMILY_CHOICE = click.Choice(["single-body", "planar-x1x2", "planar-x1x3", "planar-x2x3", "collinear"])
+
+
+def _gates(values: tuple[str, ...]):
+    from nbody_eq.batch import Gate
+
+    try:
+        return tuple(Gate.parse(v) for v in values)
+    except ValueError as exc:
+        raise click.BadParameter(str(exc), param_hint="--require") from None
+
+
+def _run_files(paths: tuple[str, ...], jobs: int, work, label: str):
+    """Outcomes of ``work(path)`` for every file, in input order, in parallel when ``jobs`` > 1; a
+    progress line on stderr when stderr is a terminal."""
+    from nbody_eq.batch import collect_files
+
+    files, missing = collect_files(paths)
+    progress = sys.stderr.isatty() and len(files) > 1
+    outcomes = []
+    if jobs > 1 and len(files) > 1:
+        from concurrent.futures import ProcessPoolExecutor
+
+        with ProcessPoolExecutor(max_workers=jobs) as pool:
+            for k, outcome in enumerate(pool.map(work, files)):
+                outcomes.append(outcome)
+                if progress:
+                    click.echo(f"\r{label}: {k + 1}/{len(files)} files", err=True, nl=False)
+    else:
+        for k, path in enumerate(files):
+            outcomes.append(work(path))
+            if progress:
+                click.echo(f"\r{label}: {k + 1}/{len(files)} files", err=True, nl=False)
+    if progress:
+        click.echo("", err=True)
+    return missing + outcomes
+
+
 @main.command()
-@click.argument("config", type=click.Path(dir_okay=False))
+@click.argument("paths", nargs=-1, required=True, type=click.Path())
 @click.option("--format", "fmt", type=click.Choice(FORMATS), default="table", show_default=True)
 @click.option("-o", "--output", type=click.Path(dir_okay=False, writable=True), help="Write to FILE.")
 @click.option("--seed", type=int, default=0, show_default=True, help="Seed of the homotopy solver.")
-@click.option("--family", "families", multiple=True,
-              type=click.Choice(["single-body", "planar-x1x2", "planar-x1x3", "planar-x2x3", "collinear"]),
-              help="Only equilibria of this family (repeatable).")
+@click.option("--family", "families", multiple=True, type=FAMILY_CHOICE,
+              help="Enumerate only this family (repeatable); 'complete' then speaks of these.")
 @click.option("--branch", "branch", default=None, help="Only equilibria whose branch label contains TEXT.")
 @click.option("--stable-only", is_flag=True, help="Only equilibria with verdict 'stable'.")
 @click.option("--all", "show_all", is_flag=True, help="List every equilibrium in the table.")
-def solve(config: str, fmt: str, output: str | None, seed: int, families: tuple[str, ...],
-          branch: str | None, stable_only: bool, show_all: bool) -> None:
-    """Find every planar, collinear (or single-body) equilibrium of CONFIG, with stability verdicts.
+@click.option("--require", "require", multiple=True, metavar="GATE",
+              help="Gate per file: 'stable', 'complete' or 'count:FAMILY>=N' (also <=, ==, >, <; FAMILY may "
+                   "be 'any'). A failed gate makes the exit code 3.")
+@click.option("--jobs", "-j", type=click.IntRange(1, 64), default=1, show_default=True,
+              help="Files solved in parallel.")
+def solve(paths: tuple[str, ...], fmt: str, output: str | None, seed: int, families: tuple[str, ...],
+          branch: str | None, stable_only: bool, show_all: bool, require: tuple[str, ...], jobs: int) -> None:
+    """Find every planar, collinear (or single-body) equilibrium, with stability verdicts.
 
-    Exit code 0 when the enumeration is complete, 1 when some family could not be certified complete
-    (the output says which and why), 2 for invalid input.
+    PATHS are configuration files or directories (their *.yaml and *.yml files, sorted). One file gives
+    one solve document; several give a batch document with one result per file, and one broken file
+    never hides the others.
+
+    Exit codes: 0 complete and every gate passed; 1 some enumeration could not be certified complete
+    (the output says which and why); 2 invalid input; 3 a --require gate failed; the highest applies.
 
     \b
     Examples:
       nbody-eq solve configs/paper-3.3.yaml
       nbody-eq solve configs/paper-3.6-all-branches.yaml --format json -o eq.json
       nbody-eq solve sat.yaml --family planar-x1x3 --stable-only
+      nbody-eq solve designs/ --require stable --format json -o results.json --jobs 2
     """
-    from nbody_eq import report
-    from nbody_eq.solve import solve_system
+    from functools import partial
 
-    try:
-        system = _load_system(config)
-        result = solve_system(system, seed=seed)
-    except NbodyEqError as exc:
-        _error(exc)
-    shown = [e for e in result.equilibria
-             if (not families or set(families) & set(e.families))
-             and (branch is None or branch in e.branch)
-             and (not stable_only or (e.stability or {}).get("verdict") == "stable")]
-    if fmt == "json":
-        text = report.dumps(report.solve_dict(result, shown))
-    elif fmt == "jsonl":
-        text = report.lines(report.solve_jsonl(result, shown))
-    elif fmt == "csv":
-        text = report.solve_csv(result, shown)
+    from nbody_eq import report
+    from nbody_eq.batch import BATCH_SCHEMA, overall_exit_code, solve_file
+
+    gates = _gates(require)
+    single = len(paths) == 1 and not Path(paths[0]).is_dir()
+    work = partial(solve_file, seed=seed, families=families, gates=gates)
+    outcomes = _run_files(paths, jobs, work, "solve")
+    view = partial(report.filter_document, branch=branch, stable_only=stable_only)
+    for o in outcomes:
+        if o.error:
+            click.echo(f"nbody-eq: error: {o.error}", err=True)
+        for d in (o.document or {}).get("diagnostics", []):
+            click.echo(f"nbody-eq: {o.file}: {d}", err=True)
+        for g in o.gate_failures:
+            click.echo(f"nbody-eq: {o.file}: gate failed: {g}", err=True)
+    code = overall_exit_code(outcomes)
+    if single:
+        doc = outcomes[0].document
+        if doc is None:
+            sys.exit(code)
+        shown = view(doc)
+        if fmt == "json":
+            text = report.dumps(shown)
+        elif fmt == "jsonl":
+            text = report.lines(report.solve_jsonl(shown))
+        elif fmt == "csv":
+            text = report.csv_text(*report.solve_csv_rows(shown))
+        else:
+            text = report.solve_table(shown, show_all=show_all, total=len(doc["equilibria"]))
     else:
-        text = report.solve_table(result, shown, show_all=show_all)
+        text = _batch_text(outcomes, fmt, view, show_all, code, BATCH_SCHEMA)
     _emit(text, output)
-    for d in result.diagnostics:
-        click.echo(f"nbody-eq: {config}: {d}", err=True)
-    sys.exit(EXIT_OK if result.complete else EXIT_INCOMPLETE)
+    sys.exit(code)
+
+
+def _batch_text(outcomes, fmt: str, view, show_all: bool, code: int, schema: str) -> str:
+    from tabulate import tabulate
+
+    from nbody_eq import report
+
+    def record(o):
+        return {"file": o.file, "status": o.status, "exit_code": o.exit_code, "error": o.error,
+                "gate_failures": o.gate_failures, "result": view(o.document) if o.document else None}
+
+    if fmt == "json":
+        return report.dumps({"schema": schema, "exit_code": code, "results": [record(o) for o in outcomes]})
+    if fmt == "jsonl":
+        out = []
+        for o in outcomes:
+            out.append(json.dumps({"schema": schema, "record": "file", "file": o.file, "status": o.status,
+                                   "exit_code": o.exit_code, "error": o.error,
+                                   "gate_failures": o.gate_failures}))
+            if o.document:
+                out += list(report.solve_jsonl(view(o.document), file=o.file))
+        return report.lines(out)
+    if fmt == "csv":
+        header, rows = None, []
+        for o in outcomes:
+            if o.document:
+                h, r = report.solve_csv_rows(view(o.document))
+                header = header or ["file", *h[:len(report.CSV_FIELDS)]]
+                rows += [[o.file, *row[:len(report.CSV_FIELDS)]] for row in r]
+        return report.csv_text(header or ["file", *report.CSV_FIELDS], rows)
+    rows = []
+    for o in outcomes:
+        doc = o.document or {}
+        eqs = doc.get("equilibria", [])
+        verdicts = [(e.get("stability") or {}).get("verdict") for e in eqs]
+        rows.append([o.file, o.status, len(eqs) if o.document else "-",
+                     sum(v == "stable" for v in verdicts) if o.document else "-",
+                     "yes" if doc.get("complete") else ("NO" if o.document else "-"),
+                     o.error or "; ".join(o.gate_failures)])
+    return tabulate(rows, headers=["file", "status", "equilibria", "stable", "complete", "error / gate"]) + \
+        f"\nexit code {code}\n"
 
 
 def _register_optional() -> None:

@@ -102,13 +102,13 @@ def equilibrium_dict(eq: Equilibrium) -> dict:
     })
 
 
-def solve_dict(result: SolveResult, equilibria: list[Equilibrium] | None = None) -> dict:
+def solve_dict(result: SolveResult) -> dict:
+    """The ``nbody-eq/solve/1`` document: the one source every output format is rendered from."""
     system = result.system
-    eqs = result.equilibria if equilibria is None else equilibria
     return _clean({
         "schema": SOLVE_SCHEMA,
         "system": {"name": system.name, "bodies": [b.name for b in system.bodies]},
-        "equilibria": [equilibrium_dict(e) for e in eqs],
+        "equilibria": [equilibrium_dict(e) for e in result.equilibria],
         "continua": result.continua,
         "summary": result.summary,
         "complete": result.complete,
@@ -116,39 +116,56 @@ def solve_dict(result: SolveResult, equilibria: list[Equilibrium] | None = None)
     })
 
 
-def solve_jsonl(result: SolveResult, equilibria: list[Equilibrium]) -> Iterator[str]:
-    """One JSON object per line: a header, each equilibrium, each continuum, and a trailer."""
-    system = result.system
-    yield json.dumps({"schema": SOLVE_SCHEMA, "record": "system", "name": system.name,
-                      "bodies": [b.name for b in system.bodies]})
-    for eq in equilibria:
-        yield json.dumps({"record": "equilibrium", **equilibrium_dict(eq)})
-    for c in result.continua:
-        yield json.dumps({"record": "continuum", **_clean(c)})
-    yield json.dumps({"record": "end", "complete": result.complete, "diagnostics": result.diagnostics,
-                      "count": len(equilibria)})
+def filter_document(doc: dict, *, families: tuple[str, ...] = (), branch: str | None = None,
+                    stable_only: bool = False) -> dict:
+    """A copy of a solve document holding only the equilibria the filters let through."""
+    def keep(e: dict) -> bool:
+        return ((not families or bool(set(families) & set(e["families"])))
+                and (branch is None or branch in e["branch"])
+                and (not stable_only or (e.get("stability") or {}).get("verdict") == "stable"))
+
+    if not (families or branch or stable_only):
+        return doc
+    return {**doc, "equilibria": [e for e in doc["equilibria"] if keep(e)]}
+
+
+def solve_jsonl(doc: dict, file: str | None = None) -> Iterator[str]:
+    """One JSON object per line: the system, each equilibrium, each continuum, and an end record."""
+    where = {"file": file} if file else {}
+    yield json.dumps({"schema": SOLVE_SCHEMA, "record": "system", **where, **doc["system"]})
+    for eq in doc["equilibria"]:
+        yield json.dumps({"record": "equilibrium", **where, **eq})
+    for c in doc["continua"]:
+        yield json.dumps({"record": "continuum", **where, **c})
+    yield json.dumps({"record": "end", **where, "complete": doc["complete"],
+                      "diagnostics": doc["diagnostics"], "count": len(doc["equilibria"])})
 
 
 CSV_FIELDS = ["id", "families", "branch", "multiplicity", "residual", "verdict"]
 
 
-def solve_csv(result: SolveResult, equilibria: list[Equilibrium]) -> str:
-    n = result.system.n
-    names = [b.name for b in result.system.bodies]
-    rot_fields = [f"R_{names[i]}_{r}{c}" for i in range(n) for r in (1, 2, 3) for c in (1, 2, 3)]
+def solve_csv_rows(doc: dict) -> tuple[list[str], list[list]]:
+    """Header and rows: one row per equilibrium, the rotations flattened row-major (R_<body>_<row><col>)."""
+    names = doc["system"]["bodies"]
+    header = CSV_FIELDS + [f"R_{name}_{r}{c}" for name in names for r in (1, 2, 3) for c in (1, 2, 3)]
+    rows = [[e["id"], ";".join(e["families"]), e["branch"], e["multiplicity"], e["residual"],
+             (e.get("stability") or {}).get("verdict", "")] + list(np.ravel(e["rotations"]))
+            for e in doc["equilibria"]]
+    return header, rows
+
+
+def csv_text(header: list[str], rows: list[list]) -> str:
     buf = io.StringIO()
     writer = csv.writer(buf, lineterminator="\n")
-    writer.writerow(CSV_FIELDS + rot_fields)
-    for eq in equilibria:
-        verdict = (eq.stability or {}).get("verdict", "")
-        writer.writerow([eq.id, ";".join(eq.families), eq.branch, eq.multiplicity, f"{eq.residual:.3e}",
-                         verdict] + [repr(_num(v)) for v in eq.rotations.reshape(-1)])
+    writer.writerow(header)
+    writer.writerows(rows)
     return buf.getvalue()
 
 
 def attitude_text(R: np.ndarray) -> str:
     """Compact attitude: where each body axis points, when it is along an orbit axis; else the
     orbit components of e1, e2, e3."""
+    R = np.asarray(R)
     parts = []
     for k in range(3):
         col = R[:, k]
@@ -160,39 +177,38 @@ def attitude_text(R: np.ndarray) -> str:
     return " ".join(parts)
 
 
-def solve_table(result: SolveResult, equilibria: list[Equilibrium], *, show_all: bool = False) -> str:
+def solve_table(doc: dict, *, show_all: bool = False, total: int | None = None) -> str:
+    """A summary per family and branch, then the equilibria (at most TABLE_ROW_LIMIT unless ``show_all``;
+    above the limit only the stable ones), continua and diagnostics."""
     from tabulate import tabulate
 
-    system = result.system
-    out = [f"System '{system.name}': {system.n} bodies; {len(result.equilibria)} equilibrium classes"
-           f"{'' if result.complete else ' (INCOMPLETE, see diagnostics)'}", ""]
-    if result.summary:
+    eqs = doc["equilibria"]
+    names = doc["system"]["bodies"]
+    count = len(eqs) if total is None else total
+    out = [f"System '{doc['system']['name']}': {len(names)} bodies; {count} equilibrium classes"
+           f"{'' if doc['complete'] else ' (INCOMPLETE, see diagnostics)'}", ""]
+    if doc["summary"]:
         out.append(tabulate([[s.get("family"), s.get("branch"), s.get("tuples"), s.get("method"),
-                              "yes" if s.get("complete") else "NO"] for s in result.summary],
+                              "yes" if s.get("complete") else "NO"] for s in doc["summary"]],
                             headers=["family", "branch", "solutions", "method", "complete"]))
         out.append("")
-    shown = equilibria
-    note = ""
-    if len(equilibria) > TABLE_ROW_LIMIT and not show_all:
-        stable = [e for e in equilibria if (e.stability or {}).get("verdict") == "stable"]
+    shown, note = eqs, ""
+    if len(eqs) > TABLE_ROW_LIMIT and not show_all:
+        stable = [e for e in eqs if (e.get("stability") or {}).get("verdict") == "stable"]
         shown = stable[:TABLE_ROW_LIMIT]
-        note = (f"{len(equilibria)} equilibria: showing the {len(shown)} stable ones; "
-                "--all lists every one, --format json holds everything")
-    names = [b.name for b in system.bodies]
-    rows = []
-    for eq in shown:
-        verdict = (eq.stability or {}).get("verdict", "-")
-        rows.append([eq.id, ",".join(eq.families), eq.branch, eq.multiplicity, verdict, f"{eq.residual:.1e}",
-                     "\n".join(f"{names[i]}: {attitude_text(R)}" for i, R in enumerate(eq.rotations))])
+        note = (f"{len(eqs)} equilibria: showing {len(shown)} stable ones; --all lists every one, "
+                "--format json holds everything")
+    rows = [[e["id"], ",".join(e["families"]), e["branch"], e["multiplicity"],
+             (e.get("stability") or {}).get("verdict", "-"), f"{e['residual']:.1e}",
+             "\n".join(f"{names[i]}: {attitude_text(R)}" for i, R in enumerate(e["rotations"]))]
+            for e in shown]
     if rows:
         out.append(tabulate(rows, headers=["id", "families", "branch", "mult", "stability", "residual",
                                            "attitude (body axes in orbit axes)"]))
     if note:
         out += ["", note]
-    for c in result.continua:
-        out.append(f"continuum: {c.get('description', c)}")
-    for d in result.diagnostics:
-        out.append(f"diagnostic: {d}")
+    out += [f"continuum: {c.get('description', c)}" for c in doc["continua"]]
+    out += [f"diagnostic: {d}" for d in doc["diagnostics"]]
     return "\n".join(out) + "\n"
 
 
