@@ -248,12 +248,13 @@ def random_planar_system(n: int, rng: np.random.Generator | int = 0, pattern: st
 
 
 def planar_residuals(P: np.ndarray, x: np.ndarray) -> np.ndarray:
-    """Relative residuals (k, 2n) of solutions x (k, 2n): |f(x)| / (sum of |terms|)."""
+    """Relative residuals (k, 2n) of solutions x (k, 2n): |f(x)| / (Σ|P_i| · max|x|²), the size the
+    equation's terms could have at this magnitude.  (Dividing by the sum of the terms' own sizes instead
+    fails where every term vanishes at once, as at c_i = 0 in the special class.)"""
     P = _symmetrise(P)
     x = np.atleast_2d(x)
-    ax = np.abs(x)
     f = np.einsum("ka,iab,kb->ki", x, P, x)
-    scale = np.einsum("ka,iab,kb->ki", ax, np.abs(P), ax)
+    scale = np.abs(P).sum(axis=(1, 2))[None, :] * np.max(np.abs(x), axis=1)[:, None] ** 2
     c, s = x[:, 0::2], x[:, 1::2]
     g = c * c + s * s - 1.0
     gs = np.abs(c) ** 2 + np.abs(s) ** 2 + 1.0

@@ -115,6 +115,9 @@ def parse_solutions(text: str, variables: list) -> list[dict]:
     return sols
 
 
+PHC_ATTEMPTS = 5
+
+
 def run_phc(system_text: str, variables: list, *, exe: str = "phc", timeout: float | None = None,
             extra_args: tuple = ()) -> tuple[list[dict], float, str]:
     """Run ``phc -b in out`` in a temporary directory; returns (solutions, wall seconds, output text)."""
@@ -126,8 +129,17 @@ def run_phc(system_text: str, variables: list, *, exe: str = "phc", timeout: flo
         with open(fin, "w") as fh:
             fh.write(system_text)
         t0 = time.perf_counter()
-        subprocess.run([path, "-b", *extra_args, fin, fout], cwd=d, check=True, timeout=timeout,
-                       stdin=subprocess.DEVNULL, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
+        # phc -b draws a new random seed each run, and on systems whose solutions have coordinates that
+        # are exactly zero (the special class) some seeds abort with CONSTRAINT_ERROR in its condition
+        # tables: rerun it (same system, new seed) a few times before giving up
+        for attempt in range(PHC_ATTEMPTS):
+            try:
+                subprocess.run([path, "-b", *extra_args, fin, fout], cwd=d, check=True, timeout=timeout,
+                               stdin=subprocess.DEVNULL, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
+                break
+            except subprocess.CalledProcessError:
+                if attempt == PHC_ATTEMPTS - 1:
+                    raise
         dt = time.perf_counter() - t0
         with open(fout) as fh:
             out = fh.read()
@@ -143,8 +155,22 @@ def solve_planar_phc(P: np.ndarray, *, real_tol: float = 1e-8, rco_tol: float = 
     double precision, so that the comparison with our solver is at the same accuracy).
     """
     text, names = planar_system_text(P)
-    sols, dt, out = run_phc(text, names, exe=exe, timeout=timeout)
+    T = np.eye(P.shape[1])
+    try:
+        sols, dt, out = run_phc(text, names, exe=exe, timeout=timeout)
+    except subprocess.CalledProcessError:
+        # phc keeps aborting on this exact system (it does on special-class systems, whose solutions
+        # have exactly zero coordinates): solve the equivalent system in coordinates y with
+        # (c_i, s_i) = Rot(θ_i) (y_2i, y_2i+1), θ_i = 0.1 + 0.3 i — a real orthogonal change of
+        # variables per body, which keeps the circle equations and maps real solutions to real ones
+        n = P.shape[1] // 2
+        for i in range(n):
+            a = 0.1 + 0.3 * i
+            T[2 * i:2 * i + 2, 2 * i:2 * i + 2] = [[np.cos(a), -np.sin(a)], [np.sin(a), np.cos(a)]]
+        text, names = planar_system_text(np.einsum("ab,ibc,cd->iad", T.T, P, T))
+        sols, dt, out = run_phc(text, names, exe=exe, timeout=timeout)
     X = np.array([s["x"] for s in sols]) if sols else np.zeros((0, len(names)), complex)
+    X = X @ T.T  # back to (c, s)
     norms = np.linalg.norm(X, axis=1) if len(X) else np.zeros(0)
     fin = norms < inf_norm
     keep = [s for s, f in zip(sols, fin, strict=True) if f]

@@ -1,0 +1,165 @@
+"""Real-solution counts of the enumerators against PHCpack on the identical branch systems, and the
+exact special-class method against the homotopy solver."""
+
+import os
+from collections import Counter
+from pathlib import Path
+
+import numpy as np
+import pytest
+from systems import random_system
+
+from nbody_eq.config import load_config
+from nbody_eq.families.planar import (
+    attitudes,
+    branches,
+    planar_equilibria,
+    polynomial_system,
+    special_class_sines,
+    special_matrix,
+)
+from nbody_eq.homotopy import solve_planar_system
+from nbody_eq.model import System
+from nbody_eq.phc import phc_available, solve_planar_phc
+from nbody_eq.solve import solve_system
+from nbody_eq.verify import inertia_off_diagonality, relative_residual
+
+CONFIGS = Path(__file__).parent.parent / "configs"
+
+
+def need_phc():
+    if phc_available() is None:
+        if os.environ.get("CI"):
+            pytest.fail("phc (PHCpack) is required in CI but not on PATH")
+        pytest.skip("phc (PHCpack) not on PATH")
+
+
+def counts(result):
+    return Counter(f for e in result.equilibria for f in e.families)
+
+
+def sample_branches(system, family, rng, k):
+    branch_list, reasons = branches(system, family)
+    assert branch_list, reasons
+    pick = rng.choice(len(branch_list), size=min(k, len(branch_list)), replace=False)
+    return [branch_list[i] for i in pick]
+
+
+# ------------------------------------------------------------------ special class (issue 3) vs PHCpack
+SPECIAL = [(n, chain, seed) for n in (2, 3, 4) for chain in (True, False) for seed in (1, 2)] + [(5, True, 1)]
+
+
+@pytest.mark.parametrize("n,chain,seed", SPECIAL)
+def test_special_class_counts_equal_phc(n, chain, seed):
+    need_phc()
+    rng = np.random.default_rng(10 * n + seed)
+    system = random_system(rng, n, special=True, chain=chain)
+    for family in ("planar-x1x2", "planar-x1x3"):
+        for br in sample_branches(system, family, rng, 2 if n < 4 else 1):
+            c, s, continua = special_class_sines(special_matrix(system, br))
+            assert not continua
+            phc = solve_planar_phc(polynomial_system(system, br))
+            assert len(c) == len(phc.real), (family, br.label(system))
+            R = attitudes(br, c, s)
+            assert np.all(relative_residual(system, R) < 1e-9)
+
+
+# ------------------------------------------------------------------ general planar (issue 4) vs PHCpack
+GENERAL = [(n, chain, seed) for n in (2, 3, 4) for chain in (True, False) for seed in (1,)] + [(5, False, 1)]
+
+
+@pytest.mark.parametrize("n,chain,seed", GENERAL)
+@pytest.mark.parametrize("family", ["planar-x1x2", "planar-x1x3", "planar-x2x3"])
+def test_general_planar_counts_equal_phc(n, chain, seed, family):
+    need_phc()
+    rng = np.random.default_rng(100 * n + seed)
+    system = random_system(rng, n, planar=True, chain=chain)
+    for br in sample_branches(system, family, rng, 1):
+        P = polynomial_system(system, br)
+        ours = solve_planar_system(P, seed=seed)
+        assert ours.certificate.complete, ours.certificate.reason
+        phc = solve_planar_phc(P)
+        assert len(ours.real_solutions) == len(phc.real)
+        sols = ours.real_solutions.reshape(-1, 2 * n)
+        R = attitudes(br, sols[:, 0::2], sols[:, 1::2])
+        assert np.all(relative_residual(system, R) < 1e-10)
+        assert np.all(inertia_off_diagonality(system, R) < 1e-10)
+
+
+@pytest.mark.skipif(os.environ.get("NBODY_EQ_SKIP_SLOW") == "1", reason="slow (phc takes ~80 s)")
+def test_general_planar_six_bodies_equals_phc():
+    need_phc()
+    rng = np.random.default_rng(66)
+    system = random_system(rng, 6, planar=True)
+    br = sample_branches(system, "planar-x2x3", rng, 1)[0]
+    P = polynomial_system(system, br)
+    ours = solve_planar_system(P, seed=0)
+    assert ours.certificate.complete, ours.certificate.reason
+    assert len(ours.real_solutions) == len(solve_planar_phc(P).real)
+
+
+# ------------------------------------------------------------------ exact special class vs homotopy
+@pytest.mark.parametrize("seed", range(4))
+def test_special_class_exact_equals_homotopy(seed):
+    rng = np.random.default_rng(200 + seed)
+    system = random_system(rng, 2 + seed % 3, special=True, chain=seed % 2 == 0)
+    for family in ("planar-x1x2", "planar-x1x3"):
+        br = sample_branches(system, family, rng, 1)[0]
+        c, s, _ = special_class_sines(special_matrix(system, br))
+        exact = np.stack([c, s], axis=-1).reshape(len(c), -1)
+        ours = solve_planar_system(polynomial_system(system, br), seed=seed)
+        assert ours.certificate.complete
+        found = ours.real_solutions.reshape(-1, exact.shape[1])
+        assert len(found) == len(exact)
+        dist = np.abs(found[:, None] - exact[None]).max(axis=2)
+        assert dist.min(axis=1).max() < 1e-8 and dist.min(axis=0).max() < 1e-8
+
+
+# ------------------------------------------------------------------ the paper's counts (SPEC §3)
+def test_paper_3_6_branch_has_12_real_of_16_in_each_plane():
+    system = System.from_config(load_config(CONFIGS / "paper-3.6.yaml"))
+    result = solve_system(system, stability=False)
+    assert result.complete
+    assert counts(result) == {"planar-x1x2": 12, "planar-x1x3": 12, "planar-x2x3": 12}
+    for s in result.summary:
+        if s["method"] == "homotopy continuation":
+            cert = s["certificate"]
+            assert cert["bezout"] == 16 and cert["finite_regular"] == 16
+
+
+def test_paper_3_6_all_branches_counts():
+    system = System.from_config(load_config(CONFIGS / "paper-3.6-all-branches.yaml"))
+    result = solve_system(system, stability=False)
+    assert result.complete
+    c = counts(result)
+    assert (c["planar-x1x2"], c["planar-x1x3"], c["planar-x2x3"]) == (48, 48, 56)
+    assert len(result.equilibria) == 152
+
+
+def test_paper_3_3_all_branches_x2x3_and_total():
+    system = System.from_config(load_config(CONFIGS / "paper-3.3-all-branches.yaml"))
+    result = solve_system(system, stability=False)
+    assert result.complete
+    c = counts(result)
+    assert c["planar-x2x3"] == 64
+    assert len(result.equilibria) == 144
+
+
+def test_seed_makes_runs_reproducible():
+    system = System.from_config(load_config(CONFIGS / "paper-3.6-all-branches.yaml"))
+    a = solve_system(system, seed=3, stability=False, families=("planar-x2x3",))
+    b = solve_system(system, seed=3, stability=False, families=("planar-x2x3",))
+    assert [e.branch for e in a.equilibria] == [e.branch for e in b.equilibria]
+    assert np.array_equal(np.array([e.rotations for e in a.equilibria]),
+                          np.array([e.rotations for e in b.equilibria]))
+    c = solve_system(system, seed=4, stability=False, families=("planar-x2x3",))
+    assert len(c.equilibria) == len(a.equilibria)
+
+
+def test_trees_go_through_the_general_solver():
+    rng = np.random.default_rng(5)
+    system = random_system(rng, 4, planar=True, chain=False)
+    result = planar_equilibria(system, "planar-x2x3", seed=1)
+    assert result.complete
+    assert len(result.rotations) > 0
+    assert np.all(relative_residual(system, result.rotations) < 1e-10)
