@@ -157,3 +157,53 @@ def random_equilibria(rng, n, count, three_d=True, tries=60):
         if len(out) == count:
             break
     return out
+
+
+# ------------------------------------------------------------------------------------------- planar
+PLANE_BASE = {  # body axes -> orbit axes with e3 along the plane normal (e1 at angle 0)
+    "x1x2": np.eye(3),
+    "x1x3": np.array([[1.0, 0, 0], [0, 0, 1], [0, -1, 0]]),  # e1 -> x1, e2 -> -x3, e3 -> x2
+    "x2x3": np.array([[0, 0, 1.0], [1, 0, 0], [0, 1, 0]]),  # e1 -> x2, e2 -> x3, e3 -> x1
+}
+
+
+def planar_rotations(plane, angles):
+    """R_i = R_base Rot_e3(φ_i): the bodies' e3 along the plane normal, φ_i from e1 about e3."""
+    base = PLANE_BASE[plane]
+    out = []
+    for a in np.atleast_1d(angles):
+        c, s = np.cos(a), np.sin(a)
+        out.append(base @ np.array([[c, -s, 0], [s, c, 0], [0, 0, 1]]))
+    return np.array(out)
+
+
+def planar_equilibria(system, plane, grid=24):
+    """All planar equilibria in ``plane`` (both bodies' e3 along the normal) by Newton from a grid."""
+    n = system.n
+
+    def f(ang):
+        return torques(system, planar_rotations(plane, ang))[:, 2]
+
+    found = []
+    starts = np.linspace(0, 2 * np.pi, grid, endpoint=False)
+    for start in np.array(np.meshgrid(*([starts] * n))).reshape(n, -1).T:
+        x = start.copy()
+        for _ in range(60):
+            r = f(x)
+            h = 1e-7
+            Jac = np.column_stack([(f(x + h * np.eye(n)[c]) - r) / h for c in range(n)])
+            try:
+                step = np.linalg.solve(Jac, -r)
+            except np.linalg.LinAlgError:
+                break
+            step = np.clip(step, -0.3, 0.3)
+            x = x + step
+            if np.abs(step).max() < 1e-13:
+                break
+        R = planar_rotations(plane, x)
+        if not is_equilibrium(system, R, tol=1e-11):
+            continue
+        x = np.mod(x, 2 * np.pi)
+        if not any(np.abs(np.angle(np.exp(1j * (x - y)))).max() < 1e-6 for y in found):
+            found.append(x)
+    return [planar_rotations(plane, x) for x in found]
