@@ -27,9 +27,7 @@ k/ω0² and c/ω0 (``stiffness_scale``); without an orbit they are read as alrea
 
 from __future__ import annotations
 
-import math
-from concurrent.futures import ThreadPoolExecutor
-from dataclasses import dataclass
+import os
 
 import numpy as np
 
@@ -47,8 +45,15 @@ EPS[0, 2, 1] = EPS[2, 1, 0] = EPS[1, 0, 2] = -1.0
 GEN = np.einsum("qar->aqr", EPS)  # GEN[a] = ẽ_a, the generator of rotations about axis a
 E2T = GEN[1]  # ẽ2
 # L_M(X)_xy = ε_xrp M_pq ε_qsy X_rs  is  Σ m a~ M b~  for  X = Σ m a bᵀ
-L_D = np.einsum("xrp,pq,qsy->xyrs", EPS, D, EPS)
-L_E2 = np.einsum("xrp,pq,qsy->xyrs", EPS, E2T, EPS)
+L_D = np.einsum("xrp,pq,qsy->xyrs", EPS, D, EPS).reshape(9, 9).T.copy()  # X9 @ L_D = L_D(X)9
+L_E2 = np.einsum("xrp,pq,qsy->xyrs", EPS, E2T, EPS).reshape(9, 9).T.copy()
+# M_ab = tr(D ẽ_a S ẽ_b) is linear in S
+M_OF_S = np.einsum("pq,aqr,bsp->abrs", D, GEN, GEN).reshape(9, 9).T.copy()
+
+
+def _lin9(X: np.ndarray, L: np.ndarray) -> np.ndarray:
+    """Apply a linear map on 3x3 matrices given as a 9x9 matrix (right-multiplication form)."""
+    return (X.reshape(*X.shape[:-2], 9) @ L).reshape(X.shape)
 
 
 def skew(v: np.ndarray) -> np.ndarray:
@@ -62,18 +67,16 @@ def _blocks_to_matrix(blocks: np.ndarray) -> np.ndarray:
     return np.swapaxes(blocks, -3, -2).reshape(*lead, 3 * n, 3 * n)
 
 
-def _x_sums(system: System, R: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-    """X_kl = Σ_i m_i b_ki b_liᵀ (..., n, n, 3, 3), J_k = R_k I_k R_kᵀ and K*_k, orbit axes."""
+def _x_sums(system: System, R: np.ndarray) -> tuple[np.ndarray, np.ndarray, None]:
+    """X_kl = Σ_i m_i b_ki b_liᵀ (..., n, n, 3, 3) with b_ki = R_k B_ki, and J_k = R_k I_k R_kᵀ (orbit axes).
+
+    X as one product: with W[(k, a), i] = √m_i (b_ki)_a, the 3n x 3n matrix of all X_kl is W Wᵀ."""
     n = system.n
-    Astar = np.einsum("...kab,klbc,...ldc->...klad", R, system.A_blocks, R)
+    b = np.einsum("...kab,kib->...kai", R, system.B * np.sqrt(system.masses)[None, :, None])
+    W = b.reshape(*R.shape[:-3], 3 * n, n)
+    X = (W @ np.swapaxes(W, -1, -2)).reshape(*R.shape[:-3], n, 3, n, 3)
     J = np.einsum("...kab,kbc,...kdc->...kad", R, system.inertias, R)
-    idx = np.arange(n)
-    Kstar = Astar[..., idx, idx, :, :]
-    diff = Kstar - J
-    Xd = 0.5 * np.trace(diff, axis1=-2, axis2=-1)[..., None, None] * np.eye(3) - diff
-    X = -Astar
-    X[..., idx, idx, :, :] = Xd
-    return X, J, Kstar
+    return np.swapaxes(X, -3, -2), J, None
 
 
 def linearise(system: System, rotations: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
@@ -81,42 +84,49 @@ def linearise(system: System, rotations: np.ndarray) -> tuple[np.ndarray, np.nda
 
     Coordinates: φ(i) = small rotation of body i about the orbit axes x1, x2, x3; rows/columns ordered
     body by body.  Batched over leading axes."""
-    R = np.asarray(rotations, float)
-    n = system.n
-    X, J, Kstar = _x_sums(system, R)
+    X, J, _ = _x_sums(system, np.asarray(rotations, float))
+    alpha, beta = _alpha_beta(X, J)
+    return alpha, beta, _gamma(X, J)
+
+
+def _gamma(X: np.ndarray, J: np.ndarray) -> np.ndarray:
+    """γ = Hessian of U/ω0² from the sums X and the bodies' inertias J (orbit axes)."""
+    n = X.shape[-3]
     eye = np.eye(3)
     idx = np.arange(n)
-    XT = np.swapaxes(X, -1, -2)
-    # α: the mass matrix
-    alpha = np.trace(X, axis1=-2, axis2=-1)[..., None, None] * eye - XT
-    alpha[..., idx, idx, :, :] += J
-    # γ: Hessian of U/ω0²
-    gamma = -np.einsum("xyrs,...klrs->...klxy", L_D, X)
+    gamma = -_lin9(X, L_D)
     Y = X.sum(axis=-3)  # Y_k = Σ_i m_i b_ki ρ_iᵀ
     YD = Y @ D
     diag = 0.5 * (YD + np.swapaxes(YD, -1, -2)) - np.trace(YD, axis1=-2, axis2=-1)[..., None, None] * eye
     S = 0.5 * np.trace(J, axis1=-2, axis2=-1)[..., None, None] * eye - J  # second moments of each body
     P = S @ D + D @ S
-    M = np.einsum("pq,aqr,...rs,bsp->...ab", D, GEN, S, GEN)
+    M = _lin9(S, M_OF_S)
     body = 0.5 * ((P - np.trace(P, axis1=-2, axis2=-1)[..., None, None] * eye) - (M + np.swapaxes(M, -1, -2)))
     gamma[..., idx, idx, :, :] += diag + body
-    # β: gyroscopic matrix
-    beta = -2.0 * np.einsum("xyrs,...klrs->...klxy", L_E2, X)
+    return _blocks_to_matrix(gamma)
+
+
+def _alpha_beta(X: np.ndarray, J: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """α (mass matrix) and β (gyroscopic matrix) from the sums X and the inertias J (orbit axes)."""
+    n = X.shape[-3]
+    eye = np.eye(3)
+    idx = np.arange(n)
+    alpha = np.trace(X, axis1=-2, axis2=-1)[..., None, None] * eye - np.swapaxes(X, -1, -2)
+    alpha[..., idx, idx, :, :] += J
+    beta = -2.0 * _lin9(X, L_E2)
     v = np.trace(J, axis1=-2, axis2=-1)[..., None] * eye[1] - 2.0 * J[..., :, 1]
     beta[..., idx, idx, :, :] += skew(v)
-    return _blocks_to_matrix(alpha), _blocks_to_matrix(beta), _blocks_to_matrix(gamma)
+    return _blocks_to_matrix(alpha), _blocks_to_matrix(beta)
 
 
 # ============================================================================================ verdicts
-def _map_chunks(func, arrays: tuple[np.ndarray, ...], chunk: int = 2048, workers: int = 2) -> np.ndarray:
-    """Apply ``func`` to chunks of the leading axis of ``arrays`` (in threads: LAPACK releases the GIL)."""
+def _map_chunks(func, arrays: tuple[np.ndarray, ...], chunk: int = 64) -> np.ndarray:
+    """Apply ``func`` to chunks of the leading axis of ``arrays`` and concatenate: small chunks keep the
+    (chunk, 3n, 3n) work arrays in cache, which is several times faster than one big batch."""
     count = len(arrays[0])
     if count <= chunk:
         return func(*arrays)
-    starts = range(0, count, chunk)
-    with ThreadPoolExecutor(workers) as pool:
-        parts = list(pool.map(lambda s: func(*(a[s:s + chunk] for a in arrays)), starts))
-    return np.concatenate(parts)
+    return np.concatenate([func(*(a[s:s + chunk] for a in arrays)) for s in range(0, count, chunk)])
 
 
 def hamiltonian_matrix(alpha: np.ndarray, beta: np.ndarray, gamma: np.ndarray) -> np.ndarray:
@@ -137,8 +147,7 @@ def hamiltonian_matrix(alpha: np.ndarray, beta: np.ndarray, gamma: np.ndarray) -
 
 def pencil_eigenvalues(alpha: np.ndarray, beta: np.ndarray, gamma: np.ndarray) -> np.ndarray:
     """Roots λ of det(λ²α + λβ + γ) = 0 (in units of ω0), shape (..., 6n), batched."""
-    return _map_chunks(lambda a, b, g: np.linalg.eigvals(hamiltonian_matrix(a, b, g)),
-                       (alpha, beta, gamma), chunk=512)
+    return _map_chunks(lambda a, b, g: np.linalg.eigvals(hamiltonian_matrix(a, b, g)), (alpha, beta, gamma))
 
 
 def axis_test(lams: np.ndarray, *, axis_rtol: float = AXIS_RTOL,
@@ -164,11 +173,108 @@ def inertia_criterion(system: System, rotations: np.ndarray) -> tuple[np.ndarray
     """(passes, moments): moments (..., 3) are the system's central moments about x1, x2, x3 (its
     principal moments at an equilibrium, where the system inertia is diagonal in orbit axes, 4.3-5);
     passes is I22 > I11 > I33 (4.3), strict by CRITERION_RTOL of the largest moment."""
-    J = system.system_inertia(np.asarray(rotations, float))
-    moments = np.einsum("...xx->...x", J)
+    R = np.asarray(rotations, float)
+    rho = system.cm_positions(R)
+    own = np.einsum("...ixa,ia,...ixa->...x", R, np.einsum("iaa->ia", system.inertias), R)
+    if np.any(system.inertias - np.einsum("iaa->ia", system.inertias)[..., None] * np.eye(3)):
+        own = np.einsum("...xx->...x", (R @ system.inertias @ np.swapaxes(R, -1, -2)).sum(axis=-3))
+    sq = np.einsum("i,...ix,...ix->...i", system.masses, rho, rho)
+    moments = own + sq.sum(axis=-1)[..., None] - np.einsum("i,...ix->...x", system.masses, rho * rho)
     tol = CRITERION_RTOL * np.abs(moments).max(axis=-1)
     ok = (moments[..., 1] - moments[..., 0] > tol) & (moments[..., 0] - moments[..., 2] > tol)
     return ok, moments
+
+
+VERDICTS = ("stable", "gyroscopic", "unstable", "undetermined")
+_STABLE, _GYRO, _UNSTABLE, _UNDET = range(4)
+# why: 0 plain, 1 singular γ, 2 odd count, 3 real root found by a sign change, 4 complex root off the axis,
+# 5 too close to the axis, 6 all roots on the axis
+
+
+def _classify_chunk(g: np.ndarray, alpha_beta, gamma_rtol: float, axis_rtol: float,
+                    unstable_rtol: float) -> np.ndarray:
+    """Verdict codes and numbers for a chunk of linearisations (k, m, m): array (k, 8) of
+    [verdict, why, negative count, min eigenvalue, smallest |eigenvalue|, max |eigenvalue|, x, y]
+    with x, y the evidence of ``why`` (growth rate / bracket, axis ratio).  ``alpha_beta(index)`` gives
+    α and β of the selected rows: only the undecided ones need them."""
+    k = len(g)
+    ev = np.linalg.eigvalsh(g)
+    scale = np.maximum(np.abs(ev).max(axis=-1), np.finfo(float).tiny)
+    tol = gamma_rtol * scale
+    singular = (np.abs(ev) <= tol[:, None]).any(axis=-1)
+    neg = (ev < -tol[:, None]).sum(axis=-1)
+    out = np.zeros((k, 8))
+    out[:, 2], out[:, 3], out[:, 4], out[:, 5] = neg, ev[:, 0], np.abs(ev).min(axis=-1), scale
+    out[:, 6:] = np.nan
+    verdict, why = out[:, 0], out[:, 1]
+    verdict[:] = _STABLE
+    odd = ~singular & (neg % 2 == 1)
+    verdict[odd], why[odd] = _UNSTABLE, 2
+    verdict[singular], why[singular] = _UNDET, 1
+    need = np.flatnonzero(~singular & (neg > 0) & (neg % 2 == 0))
+    if len(need) == 0:
+        return out
+    # Congruence with the Cholesky factor of α: λ²E + λĜ + K̂, K̂ with the inertia of γ.
+    a, b = alpha_beta(need)
+    gn = g[need]
+    m = g.shape[-1]
+    # Cheap certificate first: det(λ²α + λβ + γ) is > 0 at λ = 0 (even count) and for λ -> ∞, so a
+    # negative value at some real λ > 0 proves a real positive root in (0, λ).  Try λ near the square
+    # roots of the most negative eigenvalues of γ over the mean of α (roughly where an uncoupled
+    # negative mode would have its root); the certificate is exact, the guess only decides how often
+    # the eigenvalue problem below is needed.
+    kev = ev[need] / (np.trace(a, axis1=-2, axis2=-1) / m)[:, None]
+    bracket = np.full(len(need), np.nan)
+    for f in (0.3, 0.6, 1.0):  # each trial settles about half of what is left
+        for j in range(min(4, m)):
+            lam = f * np.sqrt(np.maximum(-kev[:, j], 0.0))
+            open_ = np.isnan(bracket) & (lam > 0)
+            if not open_.any():
+                continue
+            lo = lam[open_][:, None, None]
+            sign, _ = np.linalg.slogdet(lo * lo * a[open_] + lo * b[open_] + gn[open_])
+            hit = np.flatnonzero(open_)[sign < 0]
+            bracket[hit] = lam[hit]
+    found = ~np.isnan(bracket)
+    verdict[need[found]], why[need[found]], out[need[found], 6] = _UNSTABLE, 3, bracket[found]
+    rest = np.flatnonzero(~found)
+    if len(rest) == 0:
+        return out
+    lams = np.linalg.eigvals(hamiltonian_matrix(a[rest], b[rest], gn[rest]))
+    st, max_re, lam_scale = axis_test(lams, axis_rtol=axis_rtol, unstable_rtol=unstable_rtol)
+    idx = need[rest]
+    verdict[idx] = np.choose(st, [_GYRO, _UNSTABLE, _UNDET])
+    why[idx] = np.choose(st, [6, 4, 5])
+    out[idx, 6] = lams.real.max(axis=-1)
+    out[idx, 7] = max_re / lam_scale
+    return out
+
+
+def _describe(row: np.ndarray, gamma_rtol: float, axis_rtol: float, unstable_rtol: float) -> dict:
+    verdict, why, neg = VERDICTS[int(row[0])], int(row[1]), int(row[2])
+    reason = None
+    if why == 1:
+        reason = (f"gamma is singular within relative tolerance {gamma_rtol:g} (smallest |eigenvalue| "
+                  f"{row[4]:.3g} of {row[5]:.3g}): a continuum of equilibria or a degenerate case; the "
+                  "linearisation does not decide")
+    elif why == 2:
+        reason = (f"odd number ({neg}) of negative gamma eigenvalues: a real positive root of "
+                  "det(λ²α + λβ + γ)")
+    elif why == 3:
+        reason = (f"{neg} negative gamma eigenvalues; det(λ²α + λβ + γ) changes sign on the real axis: "
+                  f"a real root with growth rate between 0 and {row[6]:.6g} ω0")
+    elif why == 4:
+        reason = (f"{neg} negative gamma eigenvalues; a root of det(λ²α + λβ + γ) with growth rate "
+                  f"{row[6]:.6g} ω0")
+    elif why == 5:
+        reason = (f"{neg} negative gamma eigenvalues; a root of det(λ²α + λβ + γ) is too close to the "
+                  f"imaginary axis to decide (|Re λ|/max|λ| = {row[7]:.2g}, between {axis_rtol:g} and "
+                  f"{unstable_rtol:g})")
+    elif why == 6:
+        reason = (f"{neg} negative gamma eigenvalues, yet every root of det(λ²α + λβ + γ) is purely "
+                  "imaginary: stable without damping only, destroyed by any damping")
+    return {"verdict": verdict, "reason": reason, "negative_modes": neg,
+            "min_gamma_eigenvalue": float(row[3])}
 
 
 def classify(alpha: np.ndarray, beta: np.ndarray, gamma: np.ndarray, *, gamma_rtol: float = GAMMA_RTOL,
@@ -178,58 +284,31 @@ def classify(alpha: np.ndarray, beta: np.ndarray, gamma: np.ndarray, *, gamma_rt
     Cheap criteria first: γ positive definite -> stable (Kelvin–Tait–Chetaev); an odd number of
     negative eigenvalues -> unstable (det γ < 0, so the even polynomial det(λ²α+λβ+γ) has a real
     positive root); γ singular -> undetermined.  Only an even, non-zero number of negative eigenvalues
-    needs the quadratic eigenvalue problem."""
+    needs more: a sign change of det(λ²α+λβ+γ) on the real axis, and failing that the quadratic
+    eigenvalue problem (Hamiltonian form) with the axis test of :func:`axis_test`."""
     m = gamma.shape[-1]
     a, b, g = (x.reshape(-1, m, m) for x in (alpha, beta, gamma))
-    ev = _map_chunks(np.linalg.eigvalsh, (g,), chunk=4096)
-    scale = np.maximum(np.abs(ev).max(axis=-1), np.finfo(float).tiny)
-    tol = gamma_rtol * scale
-    singular = (np.abs(ev) <= tol[:, None]).any(axis=-1)
-    neg = (ev < -tol[:, None]).sum(axis=-1)
-    need = np.flatnonzero(~singular & (neg > 0) & (neg % 2 == 0))
-    status = np.zeros(len(g), dtype=int)
-    growth = np.full(len(g), np.nan)
-    ratio = np.full(len(g), np.nan)
-    if len(need):
-        lams = pencil_eigenvalues(a[need], b[need], g[need])
-        st, max_re, lam_scale = axis_test(lams, axis_rtol=axis_rtol, unstable_rtol=unstable_rtol)
-        status[need] = st
-        growth[need] = lams.real.max(axis=-1)
-        ratio[need] = max_re / lam_scale
-    out = []
-    for k in range(len(g)):
-        smallest = float(np.abs(ev[k]).min())
-        entry = {"verdict": "", "reason": None, "negative_modes": int(neg[k]),
-                 "min_gamma_eigenvalue": float(ev[k, 0])}
-        if singular[k]:
-            entry["verdict"] = "undetermined"
-            entry["reason"] = (f"gamma is singular within relative tolerance {gamma_rtol:g} (smallest "
-                               f"|eigenvalue| {smallest:.3g} of {scale[k]:.3g}): a continuum of equilibria "
-                               "or a degenerate case; the linearisation does not decide")
-        elif neg[k] == 0:
-            entry["verdict"] = "stable"
-        elif neg[k] % 2 == 1:
-            entry["verdict"] = "unstable"
-            entry["reason"] = (f"odd number ({int(neg[k])}) of negative gamma eigenvalues: a real "
-                               "positive root of det(λ²α + λβ + γ)")
-        elif status[k] == 0:
-            entry["verdict"] = "gyroscopic"
-            entry["reason"] = (f"{int(neg[k])} negative gamma eigenvalues, yet every root of "
-                               "det(λ²α + λβ + γ) is purely imaginary: stable without damping only")
-        elif status[k] == 1:
-            entry["verdict"] = "unstable"
-            entry["reason"] = (f"{int(neg[k])} negative gamma eigenvalues; a root of det(λ²α + λβ + γ) "
-                               f"with growth rate {growth[k]:.6g} ω0")
-        else:
-            entry["verdict"] = "undetermined"
-            entry["reason"] = (f"{int(neg[k])} negative gamma eigenvalues; a root of det(λ²α + λβ + γ) is "
-                               f"too close to the imaginary axis to decide (|Re λ|/max|λ| = {ratio[k]:.2g}, "
-                               f"between {axis_rtol:g} and {unstable_rtol:g})")
-        out.append(entry)
-    return out
+    tols = (gamma_rtol, axis_rtol, unstable_rtol)
+    rows = _map_chunks(lambda a, b, g: _classify_chunk(g, lambda i: (a[i], b[i]), *tols), (a, b, g))
+    return [_describe(row, *tols) for row in rows]
 
 
-def assess(system: System, rotations_batch: np.ndarray, **tolerances) -> list[dict]:
+PARALLEL_MIN = 20_000  # batches at least this large are split over worker processes
+
+
+def _assess_rows(system: System, R: np.ndarray, tols: tuple[float, float, float]) -> np.ndarray:
+    def chunk(Rc: np.ndarray) -> np.ndarray:
+        X, J, _ = _x_sums(system, Rc)
+        rows = _classify_chunk(_gamma(X, J), lambda i: _alpha_beta(X[i], J[i]), *tols)
+        ok, moments = inertia_criterion(system, Rc)
+        return np.column_stack([rows, ok, moments])
+
+    return _map_chunks(chunk, (R,))
+
+
+def assess(system: System, rotations_batch: np.ndarray, *, workers: int | None = None,
+           gamma_rtol: float = GAMMA_RTOL, axis_rtol: float = AXIS_RTOL,
+           unstable_rtol: float = UNSTABLE_RTOL) -> list[dict]:
     """The ``stability`` object of each equilibrium in a batch (N, n, 3, 3)::
 
         {"verdict": "stable" | "gyroscopic" | "unstable" | "undetermined",
@@ -239,23 +318,34 @@ def assess(system: System, rotations_batch: np.ndarray, **tolerances) -> list[di
          "negative_modes": int,           # negative eigenvalues of γ
          "min_gamma_eigenvalue": float}   # in mass·length² (γ = Hessian of U/ω0²)
 
-    Linearised in chunks so that 10⁵ equilibria of 10 bodies fit in memory."""
+    Works in chunks of 64; batches of at least PARALLEL_MIN are split over ``workers`` processes
+    (default: the number of CPUs; 1 = serial)."""
     R = np.asarray(rotations_batch, float)
     if R.ndim == 3:
         R = R[None]
     if len(R) == 0:
         return []
-    ok, moments = inertia_criterion(system, R)
+    tols = (gamma_rtol, axis_rtol, unstable_rtol)
+    workers = (os.cpu_count() or 1) if workers is None else workers
+    rows = None
+    if workers > 1 and len(R) >= PARALLEL_MIN:
+        import multiprocessing
+        from concurrent.futures import ProcessPoolExecutor
 
-    def lin(chunk):
-        return np.stack(linearise(system, chunk), axis=1)
-
-    out: list[dict] = []
-    step = 8192
-    for s in range(0, len(R), step):
-        abg = _map_chunks(lin, (R[s:s + step],), chunk=1024)
-        out.extend(classify(abg[:, 0], abg[:, 1], abg[:, 2], **tolerances))
-    for k, entry in enumerate(out):
-        entry["inertia_criterion"] = bool(ok[k])
-        entry["principal_moments"] = [float(x) for x in moments[k]]
+        try:
+            ctx = multiprocessing.get_context("fork")
+            parts = np.array_split(R, workers)
+            with ProcessPoolExecutor(workers, mp_context=ctx) as pool:
+                rows = np.concatenate(list(pool.map(_assess_rows, [system] * workers, parts,
+                                                    [tols] * workers)))
+        except (ValueError, OSError):  # no fork on this platform, or no processes allowed
+            rows = None
+    if rows is None:
+        rows = _assess_rows(system, R, tols)
+    out = []
+    for row in rows:
+        entry = _describe(row, *tols)
+        entry["inertia_criterion"] = bool(row[8])
+        entry["principal_moments"] = [float(x) for x in row[9:12]]
+        out.append(entry)
     return out
