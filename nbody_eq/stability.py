@@ -471,8 +471,8 @@ def analyse_mechanisms(system: System, rotations: np.ndarray, mechanisms: list[M
       (Kelvin–Tait–Chetaev), else unstable (undetermined when singular);
     - ``verdict_undamped``: the four-way verdict of the reduced, undamped pencil;
     - ``damped_eigenvalues``: roots with only the given dampers; ``asymptotically_stable`` when every
-      real part is negative (it cannot be while some motion — e.g. the rigid rotation of the whole
-      system — is undamped)."""
+      real part is negative (possible with joint dampers alone when the damping is pervasive, i.e. no
+      mode leaves the damped joints at rest)."""
     red = reduced_system(system, rotations, mechanisms)
     a, b, g, d = red["alpha"], red["beta"], red["gamma"], red["damping"]
     ev = np.linalg.eigvalsh(g)

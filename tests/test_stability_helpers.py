@@ -1,5 +1,5 @@
-"""Shared helpers for the stability tests: random systems, Newton on the verifier, independent
-finite-difference forms of α, β, γ."""
+"""Shared helpers for the stability tests (no tests here): random systems, Newton on the verifier,
+independent finite-difference forms of α, β, γ, planar equilibria by Newton."""
 
 from __future__ import annotations
 
@@ -74,12 +74,15 @@ def newton_equilibrium(system, R0, tol=1e-13):
 
 
 def is_three_dimensional(system, R, tol=1e-3):
-    """All CMs and joint points do not lie in one plane (nor on one line)."""
+    """Not in any of the families: the CMs and joint points neither span only a line nor lie in a plane
+    normal to an orbit axis (two bodies always have their three points in *some* plane)."""
     pos = positions_by_tree_walk(system, R)
     pts = [pos[i] + R[i] @ c for i in range(system.n) for c in system.points_of[i]]
     pts = np.array(pts) - np.mean(pts, axis=0)
-    s = np.linalg.svd(pts, compute_uv=False)
-    return s[-1] > tol * s[0]
+    _, s, vt = np.linalg.svd(pts)
+    if s[-1] > tol * s[0]:
+        return True
+    return s[1] > tol * s[0] and np.abs(vt[-1]).max() < 1 - tol
 
 
 def fd_gamma(system, R, h=1e-4):
@@ -89,7 +92,8 @@ def fd_gamma(system, R, h=1e-4):
     E = np.eye(n3) * h
     for a in range(n3):
         for b in range(a, n3):
-            H[a, b] = H[b, a] = (f(E[a] + E[b]) - f(E[a] - E[b]) - f(-E[a] + E[b]) + f(-E[a] - E[b])) / (4 * h * h)
+            H[a, b] = H[b, a] = (f(E[a] + E[b]) - f(E[a] - E[b]) - f(-E[a] + E[b])
+                                 + f(-E[a] - E[b])) / (4 * h * h)
     return H
 
 
@@ -140,8 +144,9 @@ def gyro_form(system, R0, phi):
 
 def fd_beta(system, R, h=1e-5):
     n3 = 3 * system.n
-    Jac = np.column_stack([(gyro_form(system, R, h * np.eye(n3)[c]) - gyro_form(system, R, -h * np.eye(n3)[c]))
-                           / (2 * h) for c in range(n3)])
+    E = np.eye(n3) * h
+    Jac = np.column_stack([(gyro_form(system, R, E[c]) - gyro_form(system, R, -E[c])) / (2 * h)
+                           for c in range(n3)])
     return Jac - Jac.T
 
 

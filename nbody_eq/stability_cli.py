@@ -1,0 +1,231 @@
+"""``nbody-eq stability CONFIG``: the stability of each equilibrium explained (SPEC §4, issue 5).
+
+The command object is :data:`stability`; the main CLI group registers it.  Equilibria come from
+``nbody_eq.solve.solve_system(system)`` (its ``.equilibria``: objects with ``id``, ``rotations``,
+``families``, ``branch``, ``multiplicity``), imported lazily.
+"""
+
+from __future__ import annotations
+
+import json
+
+import click
+import numpy as np
+
+from nbody_eq.errors import NbodyEqError
+from nbody_eq.stability import Mechanism, analyse, mechanisms_of
+
+SCHEMA = "nbody-eq/stability/1"
+JOINT_SPEC_HELP = ("NAME=TYPE[,axis=X:Y:Z | ,axes=X:Y:Z/X:Y:Z][,k=K[:K...]][,c=C[:C...]]; TYPE ball, hinge "
+                   "or universal; hinge axis in the first body's axes, universal axes: first in the first "
+                   "body, second in the second; k, c one value or one per free axis")
+
+
+def _numbers(text: str, what: str, spec: str) -> list[float]:
+    try:
+        values = [float(x) for x in text.split(":")]
+    except ValueError:
+        raise click.BadParameter(f"{spec!r}: {what} must be numbers separated by ':'",
+                                 param_hint="--joint") from None
+    if not all(np.isfinite(values)):
+        raise click.BadParameter(f"{spec!r}: {what} must be finite", param_hint="--joint")
+    return values
+
+
+def parse_joint_spec(spec: str, system) -> tuple[int, Mechanism]:
+    """``NAME=hinge,axis=0:0:1,k=2,c=0.1`` -> (joint index, Mechanism)."""
+    name, sep, rest = spec.partition("=")
+    if not sep or not rest:
+        raise click.BadParameter(f"{spec!r}: expected {JOINT_SPEC_HELP}", param_hint="--joint")
+    names = [j.name for j in system.joints]
+    if name not in names:
+        raise click.BadParameter(f"unknown joint '{name}' (joints: {', '.join(names) or 'none'})",
+                                 param_hint="--joint")
+    parts = rest.split(",")
+    jtype = parts[0].strip()
+    if jtype not in ("ball", "hinge", "universal"):
+        raise click.BadParameter(f"{spec!r}: joint type must be ball, hinge or universal; found {jtype!r}",
+                                 param_hint="--joint")
+    free = {"ball": 3, "hinge": 1, "universal": 2}[jtype]
+    fields: dict[str, str] = {}
+    for part in parts[1:]:
+        key, eq, value = part.partition("=")
+        key = key.strip()
+        if not eq or key not in ("axis", "axes", "k", "c") or key in fields:
+            raise click.BadParameter(f"{spec!r}: bad or repeated field {part!r}; expected {JOINT_SPEC_HELP}",
+                                     param_hint="--joint")
+        fields[key] = value.strip()
+    axes: list[np.ndarray] = []
+    if jtype == "hinge":
+        if "axis" not in fields or "axes" in fields:
+            raise click.BadParameter(f"{spec!r}: a hinge needs axis=X:Y:Z", param_hint="--joint")
+        axes = [np.array(_numbers(fields["axis"], "axis", spec))]
+    elif jtype == "universal":
+        if "axes" not in fields or "axis" in fields:
+            raise click.BadParameter(f"{spec!r}: a universal joint needs axes=X:Y:Z/X:Y:Z",
+                                     param_hint="--joint")
+        axes = [np.array(_numbers(a, "axes", spec)) for a in fields["axes"].split("/")]
+        if len(axes) != 2:
+            raise click.BadParameter(f"{spec!r}: a universal joint needs two axes", param_hint="--joint")
+    elif "axis" in fields or "axes" in fields:
+        raise click.BadParameter(f"{spec!r}: a ball joint has no axes", param_hint="--joint")
+    for axis in axes:
+        if axis.shape != (3,) or np.linalg.norm(axis) == 0:
+            raise click.BadParameter(f"{spec!r}: an axis needs three numbers, not all zero",
+                                     param_hint="--joint")
+    per_axis = {}
+    for key in ("k", "c"):
+        values = _numbers(fields[key], key, spec) if key in fields else [0.0]
+        if len(values) not in (1, free) or any(v < 0 for v in values):
+            raise click.BadParameter(f"{spec!r}: {key} needs one value >= 0 or {free} (one per free axis)",
+                                     param_hint="--joint")
+        per_axis[key] = tuple(values * free if len(values) == 1 else values)
+    axes = [a / np.linalg.norm(a) for a in axes]
+    if jtype == "universal" and np.linalg.norm(np.cross(*axes)) < 1e-9:
+        raise click.BadParameter(f"{spec!r}: the two axes of a universal joint must not be parallel",
+                                 param_hint="--joint")
+    return names.index(name), Mechanism(jtype, tuple(axes), per_axis["k"], per_axis["c"])
+
+
+def _fmt(x: float) -> str:
+    return f"{x:.6g}"
+
+
+def _vec(v) -> str:
+    return "(" + ", ".join(_fmt(x) for x in v) + ")"
+
+
+def render_table(doc: dict) -> str:
+    from tabulate import tabulate
+
+    count = len(doc["equilibria"])
+    out = [f"system {doc['system']}: {count} equilibri{'um' if count == 1 else 'a'}"
+           + ("" if doc["mean_motion"] is None else f", ω0 = {_fmt(doc['mean_motion'])} rad/s")]
+    for eq in doc["equilibria"]:
+        st = eq["stability"]
+        out.append("")
+        out.append(f"{eq['id']}  [{', '.join(eq['families']) or '-'}]  verdict: {st['verdict']}")
+        if st["reason"]:
+            out.append(f"  {st['reason']}")
+        inertia = eq["inertia"]
+        out.append(f"  inertia criterion I22 > I11 > I33: {'yes' if inertia['criterion'] else 'no'}; "
+                   f"system moments about x1, x2, x3: {_vec(inertia['moments'])}")
+        out.append(f"  gamma eigenvalues ({st['negative_modes']} negative): "
+                   + ", ".join(_fmt(x) for x in eq["gamma_eigenvalues"]))
+        pencil = eq["pencil"]
+        if pencil["frequencies"]:
+            rows = [[k + 1, _fmt(f)] + ([_fmt(pencil["frequencies_hz"][k]), _fmt(pencil["periods_s"][k])]
+                                        if "frequencies_hz" in pencil else [])
+                    for k, f in enumerate(pencil["frequencies"])]
+            si = "frequencies_hz" in pencil
+            headers = ["mode", "frequency [ω0]"] + (["[Hz]", "period [s]"] if si else [])
+            out.append(tabulate(rows, headers=headers, tablefmt="simple"))
+        if pencil["growth_rates"]:
+            out.append("  growth rates [ω0]: " + ", ".join(_fmt(g) for g in pencil["growth_rates"]))
+        forces = eq["joint_forces"]
+        if forces["joints"]:
+            si = "force_n" in forces["joints"][0]
+            rows = [[j["joint"], j["on"], *map(_fmt, j["force"])] + ([_vec(j["force_n"])] if si else [])
+                    for j in forces["joints"]]
+            out.append(f"  joint forces on the group beyond each joint, orbit axes [{forces['units']}]:")
+            out.append(tabulate(rows, headers=["joint", "on", "F1", "F2", "F3"] + (["[N]"] if si else []),
+                                tablefmt="simple"))
+        if "mechanisms" in eq:
+            m = eq["mechanisms"]
+            desc = "; ".join(f"{j['joint']}: {j['type']} k={_vec(j['stiffness'])} c={_vec(j['damping'])}"
+                             for j in m["joints"])
+            out.append(f"  with joint mechanisms ({desc}):")
+            asym = "asymptotically stable" if m["asymptotically_stable"] else "not asymptotically stable"
+            out.append(f"    complete damping: {m['verdict_complete_damping']}; "
+                       f"undamped: {m['verdict_undamped']}; "
+                       f"given dampers only: max Re λ = {_fmt(m['max_real_part'])} ω0 ({asym})")
+        if "min_stiffness" in eq:
+            ms = eq["min_stiffness"]
+            entries = ms["axes"] if ms["per_axis"] else [ms]
+            for e in entries:
+                label = f"axis {e['axes'][0] + 1}" if ms["per_axis"] else "all free axes"
+                head = f"  min stiffness at {ms['joint']} ({ms['type']}, {label}):"
+                if e["exists"]:
+                    si = f" = {_fmt(e['stiffness_si'])} N·m/rad" if "stiffness_si" in e else ""
+                    out.append(f"{head} {_fmt(e['stiffness'])} ω0²·mass·length²{si}"
+                               + (f" — {e['reason']}" if e["reason"] else ""))
+                else:
+                    out.append(f"{head} none exists — {e['reason']}")
+        if "modes" in eq:
+            out.append("  mode shapes (φ per body about x1, x2, x3; complex amplitudes, largest = 1):")
+            for mode in eq["modes"]:
+                lam = mode["lambda"]
+                shape = "; ".join(f"{b}: " + ", ".join(f"{re:+.3f}{im:+.3f}i" for re, im in v)
+                                  for b, v in mode["shape"].items())
+                out.append(f"    λ = {lam[0]:+.6g}{lam[1]:+.6g}i: {shape}")
+    if doc["diagnostics"]:
+        out.append("")
+        out.extend(f"note: {d}" for d in doc["diagnostics"])
+    return "\n".join(out)
+
+
+@click.command("stability")
+@click.argument("config", type=click.Path(dir_okay=False))
+@click.option("--equilibrium", "ids", multiple=True, metavar="ID", help="Only these equilibria (repeatable).")
+@click.option("--format", "fmt", type=click.Choice(["table", "json"]), default="table", show_default=True)
+@click.option("--modes", is_flag=True, help="Also print the mode shapes.")
+@click.option("--joint", "joint_specs", multiple=True, metavar="SPEC",
+              help="Build a joint as a hinge/universal/ball with springs and dampers: " + JOINT_SPEC_HELP)
+@click.option("--min-stiffness", "min_joint", metavar="JOINT",
+              help="Smallest spring at JOINT that makes the equilibrium stable with damping.")
+@click.option("--per-axis", is_flag=True, help="With --min-stiffness: one free axis at a time.")
+def stability(config, ids, fmt, modes, joint_specs, min_joint, per_axis):
+    """Explain the stability of the equilibria of CONFIG: γ eigenvalues, natural frequencies, the
+    inertia criterion, joint forces, joint mechanisms and the smallest stabilising spring.
+
+    Spring constants are in N·m/rad (dampers N·m·s/rad) when the config gives an orbit; without one
+    they are read in units of ω0²·mass·length² (ω0·mass·length²)."""
+    from nbody_eq.config import load_config
+    from nbody_eq.model import System
+
+    try:
+        system = System.from_config(load_config(config))
+    except NbodyEqError as exc:
+        raise click.UsageError(str(exc)) from None
+    overrides = dict(parse_joint_spec(spec, system) for spec in joint_specs)
+    names = [j.name for j in system.joints]
+    min_index = None
+    if min_joint is not None:
+        if min_joint not in names:
+            raise click.BadParameter(f"unknown joint '{min_joint}' (joints: {', '.join(names) or 'none'})",
+                                     param_hint="--min-stiffness")
+        min_index = names.index(min_joint)
+    elif per_axis:
+        raise click.UsageError("--per-axis needs --min-stiffness JOINT")
+    try:
+        from nbody_eq.solve import solve_system
+    except ImportError:
+        raise click.UsageError("the equilibrium enumerators (nbody_eq.solve) are not available") from None
+    result = solve_system(system)
+    known = {e.id: e for e in result.equilibria}
+    for eid in ids:
+        if eid not in known:
+            raise click.BadParameter(f"unknown equilibrium '{eid}' ({len(known)} found: "
+                                     f"{', '.join(list(known)[:5])}{', ...' if len(known) > 5 else ''})",
+                                     param_hint="--equilibrium")
+    chosen = [known[i] for i in dict.fromkeys(ids)] if ids else list(result.equilibria)
+    mechs = mechanisms_of(system, overrides)
+    equilibria = []
+    for eq in chosen:
+        try:
+            detail = analyse(system, eq.rotations, modes=modes, mechanisms=mechs,
+                             min_stiffness_joint=min_index, per_axis=per_axis)
+        except ValueError as exc:
+            raise click.UsageError(str(exc)) from None
+        equilibria.append({"id": eq.id, "families": list(eq.families), "branch": eq.branch,
+                           "multiplicity": eq.multiplicity,
+                           "rotations": np.asarray(eq.rotations).tolist(), **detail})
+    doc = {"schema": SCHEMA, "system": system.name, "mean_motion": system.mean_motion,
+           "units": {"gamma": "mass·length²", "frequencies": "omega0 (rad per radian of orbit)",
+                     "stiffness": "N·m/rad" if system.mean_motion else "omega0²·mass·length²"},
+           "complete": bool(result.complete), "diagnostics": list(result.diagnostics),
+           "equilibria": equilibria}
+    if fmt == "json":
+        click.echo(json.dumps(doc, indent=2, ensure_ascii=False))
+    else:
+        click.echo(render_table(doc))

@@ -1,0 +1,132 @@
+"""The ``nbody-eq stability`` command, with a stand-in for the enumerators (``nbody_eq.solve``)."""
+
+from __future__ import annotations
+
+import json
+import sys
+import types
+from pathlib import Path
+
+import numpy as np
+import pytest
+from click.testing import CliRunner
+from test_stability_helpers import planar_equilibria
+
+from nbody_eq.config import load_config
+from nbody_eq.model import System
+from nbody_eq.stability_cli import stability
+
+ROOT = Path(__file__).resolve().parents[1]
+PAPER = str(ROOT / "configs" / "paper-3.6.yaml")
+DEBRA = str(ROOT / "configs" / "single-debra-delp.yaml")
+
+
+def _fake_solve(monkeypatch, equilibria_by_config):
+    def solve_system(system, *, seed=0, stability=True):
+        eqs = [types.SimpleNamespace(id=f"E{k + 1:04d}", rotations=R, families=[fam], branch="b",
+                                     multiplicity=1)
+               for k, (fam, R) in enumerate(equilibria_by_config[system.name])]
+        return types.SimpleNamespace(equilibria=eqs, complete=True, diagnostics=[])
+
+    module = types.ModuleType("nbody_eq.solve")
+    module.solve_system = solve_system
+    monkeypatch.setitem(sys.modules, "nbody_eq.solve", module)
+
+
+@pytest.fixture(scope="module")
+def paper_x1x3():
+    system = System.from_config(load_config(PAPER))
+    return system, planar_equilibria(system, "x1x3")
+
+
+@pytest.fixture
+def cli(monkeypatch, paper_x1x3):
+    from test_stability import single_body_attitudes
+
+    _, eqs = paper_x1x3
+    _fake_solve(monkeypatch, {"paper-3.6": [("planar-x1x3", R) for R in eqs],
+                              "single-debra-delp": [("single body", R[None])
+                                                    for R in single_body_attitudes()]})
+    runner = CliRunner()
+    return lambda *args: runner.invoke(stability, list(args))
+
+
+def _json(result):
+    assert result.exit_code == 0, result.output
+    doc = json.loads(result.output)
+    assert doc["schema"] == "nbody-eq/stability/1"
+    return doc
+
+
+def test_json_paper_verdicts_and_forces(cli):
+    doc = _json(cli(PAPER, "--format", "json"))
+    eqs = doc["equilibria"]
+    assert len(eqs) == 12
+    stable = [e for e in eqs if e["stability"]["verdict"] == "stable"]
+    assert len(stable) == 2
+    assert all(round(e["stability"]["min_gamma_eigenvalue"], 2) == 18.73 for e in stable)
+    for e in stable:  # stable: every root on the imaginary axis, 6 frequencies
+        assert len(e["pencil"]["frequencies"]) == 6 and not e["pencil"]["growth_rates"]
+        assert e["inertia"]["criterion"]
+        forces = e["joint_forces"]
+        total = np.sum([b["force"] for b in forces["bodies"]], axis=0)
+        assert np.allclose(total, 0, atol=1e-9)
+        assert np.allclose(forces["joints"][0]["force"], forces["bodies"][1]["force"])  # box2 is beyond j1
+        assert "force_n" not in forces["joints"][0]  # no orbit given
+
+
+def test_min_stiffness_exists_and_not(cli):
+    doc = _json(cli(PAPER, "--format", "json", "--min-stiffness", "j1"))
+    passing = [e for e in doc["equilibria"]
+               if e["inertia"]["criterion"] and e["stability"]["verdict"] != "stable"]
+    assert len(passing) == 2
+    for e in passing:
+        ms = e["min_stiffness"]
+        assert ms["exists"] and 0 < ms["stiffness"] < np.inf
+    failing = [e for e in doc["equilibria"] if not e["inertia"]["criterion"]]
+    assert failing and all(not e["min_stiffness"]["exists"] for e in failing)
+
+
+def test_joint_override_hinge(cli):
+    doc = _json(cli(PAPER, "--format", "json", "--equilibrium", "E0001", "--equilibrium", "E0002",
+                    "--joint", "j1=hinge,axis=0:0:1,k=5000,c=10"))
+    assert [e["id"] for e in doc["equilibria"]] == ["E0001", "E0002"]
+    for e in doc["equilibria"]:
+        m = e["mechanisms"]
+        assert m["joints"][0]["type"] == "hinge" and m["free_coordinates"] == 4
+        if not e["inertia"]["criterion"]:
+            assert m["verdict_complete_damping"] == "unstable"
+
+
+def test_table_and_modes(cli):
+    result = cli(DEBRA, "--modes")
+    assert result.exit_code == 0, result.output
+    assert "gyroscopic" in result.output and "Hz" in result.output and "mode shapes" in result.output
+    doc = _json(cli(DEBRA, "--format", "json", "--modes"))
+    gyro = [e for e in doc["equilibria"] if e["stability"]["verdict"] == "gyroscopic"]
+    assert len(gyro) == 4
+    e = gyro[0]
+    assert len(e["modes"]) == 3 and len(e["pencil"]["periods_s"]) == 3
+    assert np.isclose(e["pencil"]["orbit_period_s"], 5400)
+
+
+@pytest.mark.parametrize("args, word", [
+    (["--equilibrium", "E9999"], "E9999"),
+    (["--min-stiffness", "nope"], "nope"),
+    (["--joint", "nope=hinge,axis=0:0:1"], "nope"),
+    (["--joint", "j1=hinge"], "axis"),
+    (["--joint", "j1=hinge,axis=0:0:0"], "axis"),
+    (["--joint", "j1=universal,axes=1:0:0/1:0:0"], "parallel"),
+    (["--joint", "j1=spring,axis=0:0:1"], "type"),
+    (["--joint", "j1=hinge,axis=0:0:1,k=-1"], "k"),
+    (["--per-axis"], "--min-stiffness"),
+])
+def test_errors_exit_2(cli, args, word):
+    result = cli(PAPER, *args)
+    assert result.exit_code == 2
+    assert word in result.output
+
+
+def test_missing_config_exit_2(cli, tmp_path):
+    result = cli(str(tmp_path / "missing.yaml"))
+    assert result.exit_code == 2 and "missing.yaml" in result.output
