@@ -10,6 +10,7 @@ the mix of cheap and expensive cases is printed with the figure.
 from __future__ import annotations
 
 import argparse
+import os
 import sys
 import time
 from collections import Counter
@@ -51,15 +52,16 @@ def main() -> None:
     rng = np.random.default_rng(args.seed)
     system = chain(args.bodies, rng)
     R = random_rotations(rng, (args.count, args.bodies))
-    t0 = time.perf_counter()
+    t0, c0 = time.perf_counter(), os.times()
     verdicts = assess(system, R)
-    elapsed = time.perf_counter() - t0
+    elapsed, c1 = time.perf_counter() - t0, os.times()
+    cpu = sum(c1[:4]) - sum(c0[:4])  # this process and its workers
     mix = Counter(v["verdict"] for v in verdicts)
     even = sum(1 for v in verdicts if v["negative_modes"] > 0 and v["negative_modes"] % 2 == 0)
     qep = sum(1 for v in verdicts if v["reason"] and ("growth rate " in v["reason"] and "between 0" not in
                                                      v["reason"] or "imaginary" in v["reason"]))
     print(f"{args.count} fabricated attitude tuples, {args.bodies} bodies: verdicts in {elapsed:.2f} s "
-          f"({elapsed / args.count * 1e6:.1f} µs each)")
+          f"({elapsed / args.count * 1e6:.1f} µs each; {cpu:.2f} s CPU over {os.cpu_count()} cores)")
     print(f"  {even} had an even number > 0 of negative γ eigenvalues (not decided by γ alone); "
           f"{qep} of them needed the quadratic eigenvalue problem; verdicts {dict(mix)}")
 
