@@ -113,6 +113,7 @@ def solve_dict(result: SolveResult) -> dict:
         "summary": result.summary,
         "complete": result.complete,
         "diagnostics": result.diagnostics,
+        "notes": result.notes,
     })
 
 
@@ -208,6 +209,7 @@ def solve_table(doc: dict, *, show_all: bool = False, total: int | None = None) 
     if note:
         out += ["", note]
     out += [f"continuum: {c.get('description', c)}" for c in doc["continua"]]
+    out += [f"note: {m}" for m in doc.get("notes", [])]
     out += [f"diagnostic: {d}" for d in doc["diagnostics"]]
     return "\n".join(out) + "\n"
 

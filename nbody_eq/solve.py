@@ -40,6 +40,7 @@ class SolveResult:
     complete: bool = True
     diagnostics: list[str] = field(default_factory=list)
     summary: list[dict] = field(default_factory=list)
+    notes: list[str] = field(default_factory=list)
 
 
 def geometric_families(system: System, rotations: np.ndarray, tol: float = GEOMETRY_TOL) -> np.ndarray:
@@ -86,30 +87,12 @@ def enumerate_families(system: System, *, seed: int = 0,
         from nbody_eq.families.single_body import single_body_equilibria
 
         return [single_body_equilibria(system)]
-    results = []
-    try:
-        from nbody_eq.families.planar import planar_equilibria
-    except ImportError:  # pragma: no cover - during development of the planar families
-        planar_equilibria = None
-    try:
-        from nbody_eq.families.collinear import collinear_equilibria
-    except ImportError:  # pragma: no cover
-        collinear_equilibria = None
+    from nbody_eq.families.collinear import collinear_equilibria
+    from nbody_eq.families.planar import planar_equilibria
+
     wanted = set(FAMILIES if not families else families)
-    for family in FAMILIES[1:4]:
-        if family not in wanted:
-            continue
-        if planar_equilibria is None:
-            results.append(FamilyResult.empty(family, system.n, complete=False,
-                                              diagnostics=[f"{family}: not enumerated by this version"]))
-        else:
-            results.append(planar_equilibria(system, family, seed=seed))
-    if "collinear" not in wanted:
-        pass
-    elif collinear_equilibria is None:
-        results.append(FamilyResult.empty("collinear", system.n, complete=False,
-                                          diagnostics=["collinear: not enumerated by this version"]))
-    else:
+    results = [planar_equilibria(system, family, seed=seed) for family in FAMILIES[1:4] if family in wanted]
+    if "collinear" in wanted:
         results.append(collinear_equilibria(system))
     return results
 
@@ -126,7 +109,8 @@ def solve_system(system: System, *, seed: int = 0, stability: bool = True,
     complete = all(r.complete for r in found)
     rotations = np.concatenate([r.rotations for r in found]) if found else np.zeros((0, system.n, 3, 3))
     branches = [b for r in found for b in r.branches]
-    result = SolveResult(system, [], continua, complete, diagnostics, summary)
+    notes = [m for r in found for m in r.notes]
+    result = SolveResult(system, [], continua, complete, diagnostics, summary, notes)
     if len(rotations) == 0:
         return result
     residual = relative_residual(system, rotations)
@@ -162,12 +146,9 @@ def solve_system(system: System, *, seed: int = 0, stability: bool = True,
 
 
 def attach_stability(result: SolveResult) -> None:
-    """Fill each equilibrium's ``stability`` from the stability module, when it is available."""
-    try:
-        from nbody_eq.stability import assess
-    except ImportError:
-        result.diagnostics.append("stability: verdicts not available in this version")
-        return
+    """Fill each equilibrium's ``stability`` (SPEC §4), batched over all of them."""
+    from nbody_eq.stability import assess
+
     if not result.equilibria:
         return
     verdicts = assess(result.system, np.array([e.rotations for e in result.equilibria]))

@@ -56,11 +56,11 @@ def test_non_principal_line_and_ordinary_body_have_none_and_say_why():
     result = collinear_equilibria(system)
     assert len(result.rotations) == 0
     assert result.complete
-    assert any("a" in d and "principal" in d for d in result.diagnostics)
+    assert any("a" in d and "principal" in d for d in result.notes)
 
 
 def test_bodies_off_a_line_make_collinear_impossible():
     system = random_system(np.random.default_rng(3), 3)
     result = collinear_equilibria(system)
     assert len(result.rotations) == 0
-    assert any("impossible" in d for d in result.diagnostics)
+    assert any("impossible" in d for d in result.notes)

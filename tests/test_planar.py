@@ -179,7 +179,7 @@ def test_impossible_family_says_why():
                    {"bodies": ["arm2", "arm3"], "points": [[0, 0, 1], [-1, 0, 0]]}]}))
     result = planar_equilibria(system, "planar-x1x2")
     assert len(result.rotations) == 0 and result.complete
-    assert any("arm2" in d and "impossible" in d for d in result.diagnostics)
+    assert any("arm2" in d and "impossible" in d for d in result.notes)
 
 
 def test_cylinder_box_chain_has_no_duplicates():

@@ -21,6 +21,7 @@ class FamilyResult:
     diagnostics: list[str] = field(default_factory=list)
     complete: bool = True
     summary: list[dict] = field(default_factory=list)  # per branch: label, count, method, certificate
+    notes: list[str] = field(default_factory=list)  # information, not problems: why a family is impossible
 
     @classmethod
     def empty(cls, family: str, n: int, **kwargs) -> FamilyResult:

@@ -66,12 +66,12 @@ def collinear_equilibria(system: System) -> FamilyResult:
     family = "collinear"
     lines, reasons = body_lines(system)
     if reasons:
-        return FamilyResult.empty(family, system.n, diagnostics=reasons, summary=[{
+        return FamilyResult.empty(family, system.n, notes=reasons, summary=[{
             "family": family, "branch": "-", "tuples": 0, "method": "impossible: " + "; ".join(
                 r.split(": ", 1)[1] for r in reasons), "complete": True}])
     S24 = signed_permutations()
     folded = [i for i, d in enumerate(lines) if d is not None]
-    rotations, labels, continua, diagnostics, summary = [], [], [], [], []
+    rotations, labels, continua, diagnostics, summary, notes = [], [], [], [], [], []
     complete = True
     names = [b.name for b in system.bodies]
     patterns = sign_patterns(max(len(folded) - 1, 0))
@@ -144,11 +144,11 @@ def collinear_equilibria(system: System) -> FamilyResult:
         non_principal = [names[i] for i, d in enumerate(lines) if d is not None and not _principal(
             system.inertias[i], d)]
         if non_principal:
-            diagnostics.append("collinear: none: the line directions that put the fictitious bodies of "
+            notes.append("collinear: none: the line directions that put the fictitious bodies of "
                                f"{', '.join(non_principal)} (line not a principal axis) on their principal "
                                "axes match no common direction for all bodies")
     R_all = np.concatenate(rotations) if rotations else np.zeros((0, system.n, 3, 3))
-    return FamilyResult(family, R_all, labels, continua, diagnostics, complete, summary)
+    return FamilyResult(family, R_all, labels, continua, diagnostics, complete, summary, notes)
 
 
 def _principal(inertia: np.ndarray, d: np.ndarray) -> bool:

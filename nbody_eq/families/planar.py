@@ -337,7 +337,7 @@ def planar_equilibria(system: System, family: str, *, seed: int = 0) -> FamilyRe
     """Every equilibrium of one planar family, over every branch."""
     branch_list, reasons = branches(system, family)
     if reasons:
-        return FamilyResult.empty(family, system.n, diagnostics=reasons,
+        return FamilyResult.empty(family, system.n, notes=reasons,
                                   summary=[{"family": family, "branch": "-", "tuples": 0,
                                             "method": "impossible: " + "; ".join(r.split(": ", 1)[1]
                                                                                for r in reasons),
