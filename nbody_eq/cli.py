@@ -41,7 +41,30 @@ def _emit(text: str, output: str | None) -> None:
         click.echo(text, nl=False)
 
 
-@click.group(context_settings={"help_option_names": ["-h", "--help"]})
+class LazyGroup(click.Group):
+    """A group whose subcommands in other modules are imported only when used (light start-up)."""
+
+    lazy = {"stability": "nbody_eq.stability_cli:stability", "shell": "nbody_eq.shell_cli:shell",
+            "plot": "nbody_eq.plot_cli:plot"}
+
+    def list_commands(self, ctx: click.Context) -> list[str]:
+        return sorted([*super().list_commands(ctx), *(k for k in self.lazy if self._available(k))])
+
+    def get_command(self, ctx: click.Context, name: str) -> click.Command | None:
+        if name in self.lazy and self._available(name):
+            import importlib
+
+            module, attr = self.lazy[name].split(":")
+            return getattr(importlib.import_module(module), attr)
+        return super().get_command(ctx, name)
+
+    def _available(self, name: str) -> bool:
+        import importlib.util
+
+        return importlib.util.find_spec(self.lazy[name].split(":")[0]) is not None
+
+
+@click.group(cls=LazyGroup, context_settings={"help_option_names": ["-h", "--help"]})
 @click.version_option(__version__, prog_name="nbody-eq")
 def main() -> None:
     """Equilibrium attitudes of multibody satellites in circular orbit (gravity gradient), their
@@ -75,6 +98,50 @@ def describe(config: str, fmt: str, output: str | None) -> None:
         _error(exc)
     text = report.dumps(report.describe_dict(system)) if fmt == "json" else report.describe_table(system)
     _emit(text, output)
+
+
+@main.command()
+@click.argument("paths", nargs=-1, required=True, type=click.Path())
+@click.option("--strict", is_flag=True, help="Treat plausibility warnings as errors.")
+def validate(paths: tuple[str, ...], strict: bool) -> None:
+    """Check configuration files (and the *.yaml / *.yml files in directories): schema, physics
+    (inertias, tree), plausibility (joint points inside their bodies' shapes, units). Fast, for
+    pre-commit hooks: nothing is solved.
+
+    Exit code 0 when every file is valid, 2 when any is not (or, with --strict, has a warning).
+
+    \b
+    Example:
+      nbody-eq validate configs/ designs/new-sat.yaml
+    """
+    import numpy as np
+
+    from nbody_eq.batch import collect_files
+    from nbody_eq.config import load_config, plausibility_warnings
+    from nbody_eq.errors import ConfigError
+    from nbody_eq.model import System
+
+    files, missing = collect_files(paths)
+    bad = len(missing)
+    for o in missing:
+        click.echo(f"nbody-eq: error: {o.error}", err=True)
+    for path in files:
+        try:
+            cfg = load_config(path)
+            system = System.from_config(cfg)
+            if not (np.all(np.isfinite(system.A)) and np.all(np.isfinite(system.B))):
+                raise ConfigError("derived quantities (B, A) are not finite", file=path)
+        except NbodyEqError as exc:
+            click.echo(f"nbody-eq: error: {exc}", err=True)
+            bad += 1
+            continue
+        warnings = plausibility_warnings(cfg)
+        for w in warnings:
+            click.echo(f"nbody-eq: warning: {w}", err=True)
+        bad += bool(strict and warnings)
+        click.echo(f"ok  {path}: {system.n} bodies, {len(system.joints)} joints, mass {system.total_mass:.6g}"
+                   + (f", {len(warnings)} warning(s)" if warnings else ""))
+    sys.exit(2 if bad else 0)
 
 
 FAMILY_CHOICE = click.Choice(["single-body", "planar-x1x2", "planar-x1x3", "planar-x2x3", "collinear"])
@@ -224,16 +291,3 @@ def _batch_text(outcomes, fmt: str, view, show_all: bool, code: int, schema: str
                      o.error or "; ".join(o.gate_failures)])
     return tabulate(rows, headers=["file", "status", "equilibria", "stable", "complete", "error / gate"]) + \
         f"\nexit code {code}\n"
-
-
-def _register_optional() -> None:
-    """Subcommands that live in their own modules."""
-    for module, name in (("nbody_eq.stability_cli", "stability"), ("nbody_eq.shell_cli", "shell")):
-        try:
-            mod = __import__(module, fromlist=[name])
-        except ImportError:
-            continue
-        main.add_command(getattr(mod, name))
-
-
-_register_optional()

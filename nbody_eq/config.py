@@ -394,3 +394,34 @@ def parse_yaml(text: str, source: str = "<string>") -> SystemConfig:
     except (RecursionError, ValueError, OverflowError) as exc:
         raise ctx.fail("", f"malformed YAML ({exc.__class__.__name__})") from None
     return parse_config(data, source)
+
+
+def plausibility_warnings(cfg: SystemConfig) -> list[str]:
+    """Physics-plausibility checks that do not make a file invalid but usually mean a mistake."""
+    warnings = []
+    for a, joint in enumerate(cfg.joints):
+        for k, body_index in enumerate(joint.bodies):
+            body = cfg.bodies[body_index]
+            point = joint.points[k]
+            where = f"joints[{a}].points[{k}]"
+            if body.shape:
+                kind, params = next(iter(body.shape.items()))
+                if kind == "box":
+                    outside = np.any(np.abs(point) > 0.5 * np.asarray(params, float) * 1.01)
+                elif kind == "cylinder":
+                    outside = (abs(point[0]) > 0.505 * params["length"]
+                               or np.hypot(point[1], point[2]) > 1.01 * params["radius"])
+                else:
+                    outside = np.linalg.norm(point) > 1.01 * params["radius"]
+                if outside:
+                    warnings.append(f"{cfg.source}: {where}: joint point lies outside body "
+                                    f"'{body.name}''s {kind}")
+            else:
+                gyration = math.sqrt(float(np.max(np.linalg.eigvalsh(body.inertia))) / body.mass)
+                if np.linalg.norm(point) > 20 * gyration:
+                    warnings.append(f"{cfg.source}: {where}: joint point is {np.linalg.norm(point):.3g} from "
+                                    f"the CM of '{body.name}', over 20 radii of gyration (units?)")
+    masses = [b.mass for b in cfg.bodies]
+    if max(masses) > 1e9 * min(masses):
+        warnings.append(f"{cfg.source}: bodies: masses span more than 9 orders of magnitude (units?)")
+    return warnings
