@@ -212,3 +212,29 @@ def test_cylinder_box_chain_has_no_duplicates():
     assert limits.max() + 1 == len(exact_R)
     both = cluster(features(exact, np.concatenate([exact_R, near_R])), tol=1e-5)
     assert set(both[:len(exact_R)]) == set(both)
+
+
+@pytest.mark.parametrize("family", ["planar-x1x2", "planar-x2x3"])
+def test_turning_a_special_bodys_normal_over_gives_only_equivalent_tuples(family):
+    """The enumerator keeps one sign of the normal of a body whose points lie on a principal line;
+    solving the dropped sign explicitly finds nothing new."""
+    import dataclasses
+
+    from nbody_eq.equivalence import cluster, features
+    from nbody_eq.families.planar import Branch
+    from nbody_eq.homotopy import solve_planar_system
+
+    system = load("paper-3.3-all-branches.yaml")
+    reported = planar_equilibria(system, family).rotations
+    flipped_all = []
+    for br in branches(system, family)[0]:
+        for k in range(system.n):
+            placements = list(br.placements)
+            placements[k] = dataclasses.replace(placements[k], normal=-placements[k].normal)
+            flipped = Branch(family, tuple(placements))
+            sols = solve_planar_system(polynomial_system(system, flipped)).real_solutions
+            flipped_all.append(attitudes(flipped, sols[:, 0::2], sols[:, 1::2]))
+    flipped_all = np.concatenate(flipped_all)
+    assert np.all(relative_residual(system, flipped_all) < 1e-9)
+    labels = cluster(features(system, np.concatenate([reported, flipped_all])))
+    assert set(labels[len(reported):]) <= set(labels[:len(reported)])

@@ -141,7 +141,16 @@ def body_placements(system: System, i: int, family: str) -> tuple[list[BodyPlace
                         f"its joint points, so it cannot lie along {AXIS_NAMES[p]}")
         d = basis[0] if rank == 1 else principal_directions_perpendicular_to(inertia, n)[0]
         candidates = [(n, d, rank == 0 or (rank == 1 and _is_principal(inertia, d)))]
-    return [BodyPlacement(n, d, axis_label(n), s) for n, d, s in candidates], None
+    # For a placement whose points lie on its principal line d (special), turning the normal over
+    # (n -> -n) is the half-turn about d: it fixes the body's points and inertia, so the tuples are
+    # dynamically equivalent (SPEC §3) - keep one sign.  Otherwise both signs are distinct branches.
+    kept, seen = [], []
+    for n, d, special in candidates:
+        if special and any(np.allclose(n, -m) for m in seen):
+            continue
+        seen.append(n)
+        kept.append((n, d, special))
+    return [BodyPlacement(n, d, axis_label(n), s) for n, d, s in kept], None
 
 
 def branches(system: System, family: str) -> tuple[list[Branch], list[str]]:
@@ -321,18 +330,6 @@ def describe_special_continuum(system: System, branch: Branch, raw: dict) -> lis
 
 
 # ----------------------------------------------------------------------------------------- driver
-def _special_reduced(branch_list: list[Branch]) -> list[Branch]:
-    """In the special class, turning a normal over (n -> -n) is the half-turn about the body's line d,
-    which fixes its points and its inertia: a dynamically equivalent tuple.  Keep one sign per axis."""
-    seen, out = set(), []
-    for br in branch_list:
-        key = tuple(tuple(np.round(np.abs(pl.normal), 9)) for pl in br.placements)
-        if key not in seen:
-            seen.add(key)
-            out.append(br)
-    return out
-
-
 def planar_equilibria(system: System, family: str, *, seed: int = 0) -> FamilyResult:
     """Every equilibrium of one planar family, over every branch."""
     branch_list, reasons = branches(system, family)
@@ -346,7 +343,7 @@ def planar_equilibria(system: System, family: str, *, seed: int = 0) -> FamilyRe
     general = [b for b in branch_list if not b.special]
     rotations, labels, continua, diagnostics, summary = [], [], [], [], []
     complete = True
-    for br in _special_reduced(special):
+    for br in special:
         c, s, raw_continua = special_class_sines(special_matrix(system, br))
         R = attitudes(br, c, s)
         rotations.append(R)
