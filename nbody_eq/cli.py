@@ -58,6 +58,14 @@ class LazyGroup(click.Group):
             return getattr(importlib.import_module(module), attr)
         return super().get_command(ctx, name)
 
+    def invoke(self, ctx: click.Context):
+        """Usage errors of any subcommand leave as one line on stderr, exit code 2."""
+        try:
+            return super().invoke(ctx)
+        except click.UsageError as exc:
+            click.echo(f"nbody-eq: error: {' '.join(exc.format_message().split())}", err=True)
+            ctx.exit(2)
+
     def _available(self, name: str) -> bool:
         import importlib.util
 

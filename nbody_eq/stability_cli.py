@@ -164,29 +164,14 @@ def render_table(doc: dict) -> str:
     return "\n".join(out)
 
 
-@click.command("stability")
-@click.argument("config", type=click.Path(dir_okay=False))
-@click.option("--equilibrium", "ids", multiple=True, metavar="ID", help="Only these equilibria (repeatable).")
-@click.option("--format", "fmt", type=click.Choice(["table", "json"]), default="table", show_default=True)
-@click.option("--modes", is_flag=True, help="Also print the mode shapes.")
-@click.option("--joint", "joint_specs", multiple=True, metavar="SPEC",
-              help="Build a joint as a hinge/universal/ball with springs and dampers: " + JOINT_SPEC_HELP)
-@click.option("--min-stiffness", "min_joint", metavar="JOINT",
-              help="Smallest spring at JOINT that makes the equilibrium stable with damping.")
-@click.option("--per-axis", is_flag=True, help="With --min-stiffness: one free axis at a time.")
-def stability(config, ids, fmt, modes, joint_specs, min_joint, per_axis):
-    """Explain the stability of the equilibria of CONFIG: γ eigenvalues, natural frequencies, the
-    inertia criterion, joint forces, joint mechanisms and the smallest stabilising spring.
-
-    Spring constants are in N·m/rad (dampers N·m·s/rad) when the config gives an orbit; without one
-    they are read in units of ω0²·mass·length² (ω0·mass·length²)."""
+def stability_document(path: str, ids: tuple[str, ...], modes: bool, joint_specs: tuple[str, ...],
+                       min_joint: str | None, per_axis: bool) -> dict:
+    """The ``nbody-eq/stability/1`` document of one file (raises NbodyEqError or click errors)."""
     from nbody_eq.config import load_config
     from nbody_eq.model import System
+    from nbody_eq.solve import solve_system
 
-    try:
-        system = System.from_config(load_config(config))
-    except NbodyEqError as exc:
-        raise click.UsageError(str(exc)) from None
+    system = System.from_config(load_config(path))
     overrides = dict(parse_joint_spec(spec, system) for spec in joint_specs)
     names = [j.name for j in system.joints]
     min_index = None
@@ -195,13 +180,7 @@ def stability(config, ids, fmt, modes, joint_specs, min_joint, per_axis):
             raise click.BadParameter(f"unknown joint '{min_joint}' (joints: {', '.join(names) or 'none'})",
                                      param_hint="--min-stiffness")
         min_index = names.index(min_joint)
-    elif per_axis:
-        raise click.UsageError("--per-axis needs --min-stiffness JOINT")
-    try:
-        from nbody_eq.solve import solve_system
-    except ImportError:
-        raise click.UsageError("the equilibrium enumerators (nbody_eq.solve) are not available") from None
-    result = solve_system(system)
+    result = solve_system(system, stability=False)
     known = {e.id: e for e in result.equilibria}
     for eid in ids:
         if eid not in known:
@@ -220,12 +199,72 @@ def stability(config, ids, fmt, modes, joint_specs, min_joint, per_axis):
         equilibria.append({"id": eq.id, "families": list(eq.families), "branch": eq.branch,
                            "multiplicity": eq.multiplicity,
                            "rotations": np.asarray(eq.rotations).tolist(), **detail})
-    doc = {"schema": SCHEMA, "system": system.name, "mean_motion": system.mean_motion,
-           "units": {"gamma": "mass·length²", "frequencies": "omega0 (rad per radian of orbit)",
-                     "stiffness": "N·m/rad" if system.mean_motion else "omega0²·mass·length²"},
-           "complete": bool(result.complete), "diagnostics": list(result.diagnostics),
-           "equilibria": equilibria}
+    return {"schema": SCHEMA, "system": system.name, "mean_motion": system.mean_motion,
+            "units": {"gamma": "mass·length²", "frequencies": "omega0 (rad per radian of orbit)",
+                      "stiffness": "N·m/rad" if system.mean_motion else "omega0²·mass·length²"},
+            "complete": bool(result.complete), "diagnostics": list(result.diagnostics),
+            "equilibria": equilibria}
+
+
+@click.command("stability")
+@click.argument("paths", nargs=-1, required=True, type=click.Path())
+@click.option("--equilibrium", "ids", multiple=True, metavar="ID", help="Only these equilibria (repeatable).")
+@click.option("--format", "fmt", type=click.Choice(["table", "json"]), default="table", show_default=True)
+@click.option("--modes", is_flag=True, help="Also print the mode shapes.")
+@click.option("--joint", "joint_specs", multiple=True, metavar="SPEC",
+              help="Build a joint as a hinge/universal/ball with springs and dampers: " + JOINT_SPEC_HELP)
+@click.option("--min-stiffness", "min_joint", metavar="JOINT",
+              help="Smallest spring at JOINT that makes the equilibrium stable with damping.")
+@click.option("--per-axis", is_flag=True, help="With --min-stiffness: one free axis at a time.")
+def stability(paths, ids, fmt, modes, joint_specs, min_joint, per_axis):
+    """Explain the stability of the equilibria of each CONFIG (files or directories): γ eigenvalues,
+    natural frequencies, the inertia criterion, joint forces, joint mechanisms and the smallest
+    stabilising spring.
+
+    Spring constants are in N·m/rad (dampers N·m·s/rad) when the config gives an orbit; without one
+    they are read in units of ω0²·mass·length² (ω0·mass·length²).  Exit codes as for solve.
+
+    \b
+    Examples:
+      nbody-eq stability configs/paper-3.6.yaml --equilibrium E0018
+      nbody-eq stability configs/paper-3.6.yaml --equilibrium E0014 --min-stiffness j1
+      nbody-eq stability configs/hinged-panels.yaml --joint hinge1=hinge,axis=0:0:1,k=0.5,c=0.1
+    """
+    from pathlib import Path
+
+    from nbody_eq.batch import collect_files
+
+    if per_axis and min_joint is None:
+        raise click.UsageError("--per-axis needs --min-stiffness JOINT")
+    files, missing = collect_files(paths)
+    single = len(paths) == 1 and not Path(paths[0]).is_dir()
+    results = [{"file": o.file, "exit_code": o.exit_code, "error": o.error, "result": None} for o in missing]
+    for path in files:
+        try:
+            doc = stability_document(path, ids, modes, joint_specs, min_joint, per_axis)
+            results.append({"file": path, "exit_code": 0 if doc["complete"] else 1, "error": None,
+                            "result": doc})
+        except NbodyEqError as exc:
+            results.append({"file": path, "exit_code": exc.exit_code, "error": str(exc), "result": None})
+        except click.ClickException as exc:
+            if single:
+                raise
+            results.append({"file": path, "exit_code": 2, "error": f"{path}: {exc.format_message()}",
+                            "result": None})
+    for r in results:
+        if r["error"]:
+            click.echo(f"nbody-eq: error: {r['error']}", err=True)
+    code = max((r["exit_code"] for r in results), default=0)
+    docs = [r["result"] for r in results if r["result"]]
     if fmt == "json":
-        click.echo(json.dumps(doc, indent=2, ensure_ascii=False))
+        out = docs[0] if single and docs else {"schema": "nbody-eq/stability-batch/1", "exit_code": code,
+                                               "results": results}
+        if not (single and not docs):
+            click.echo(json.dumps(out, indent=2, ensure_ascii=False))
     else:
-        click.echo(render_table(doc))
+        for r in results:
+            if r["result"]:
+                if not single:
+                    click.echo(f"== {r['file']}")
+                click.echo(render_table(r["result"]))
+    raise SystemExit(code)

@@ -18,7 +18,7 @@ def run(*args):
     return CliRunner().invoke(main, [str(a) for a in args])
 
 
-@pytest.mark.parametrize("command", [[], ["describe"], ["solve"]])
+@pytest.mark.parametrize("command", [[], ["describe"], ["solve"], ["stability"], ["validate"], ["shell"]])
 def test_help_shows_an_example(command):
     result = run(*command, "--help")
     assert result.exit_code == 0
@@ -85,3 +85,22 @@ def test_formats_agree(tmp_path):
     out = tmp_path / "eq.json"
     assert run("solve", cfg, "--format", "json", "-o", out).exit_code == 0
     assert json.loads(out.read_text()) == doc
+
+
+def test_stability_accepts_several_files_and_keeps_going(tmp_path):
+    bad = tmp_path / "bad.yaml"
+    bad.write_text("bodies: [{name: a, mass: 0, inertia: [1, 1, 1]}]\n")
+    result = run("stability", CONFIGS / "single-box.yaml", bad, CONFIGS / "single-lagrange.yaml",
+                 "--format", "json")
+    assert result.exit_code == 2
+    doc = json.loads(result.stdout)
+    assert doc["schema"] == "nbody-eq/stability-batch/1"
+    assert [r["error"] is None for r in doc["results"]] == [True, False, True]
+    assert "bodies[0].mass" in result.stderr
+    assert all(r["result"]["equilibria"] for r in doc["results"] if r["result"])
+
+
+def test_usage_errors_are_one_line():
+    result = run("stability", CONFIGS / "paper-3.6.yaml", "--equilibrium", "E9999")
+    assert result.exit_code == 2
+    assert result.stderr.strip().count("\n") == 0 and "E9999" in result.stderr
