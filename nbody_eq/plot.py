@@ -1,0 +1,339 @@
+"""Pictures (optional extra ``nbody-eq[plot]``): equilibria in the orbit frame, and shell speeds v(r).
+
+matplotlib is imported lazily, inside the functions, with the ``Agg`` backend; without it every drawing
+function raises :class:`PlotUnavailable` (exit code 2) with a one-line install hint.
+
+Orbit frame: x1 along the flight direction, x2 the orbit normal, x3 the local vertical away from the
+Earth.  ``R_i`` maps body axes to orbit axes: column k is body axis e_k, and a point p of body i (body
+axes, from its CM) sits at ``cm_i + R_i @ p``.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Sequence
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from nbody_eq.errors import NbodyEqError
+
+INSTALL_HINT = "plotting needs matplotlib: pip install 'nbody-eq[plot]'"
+FORMATS = ("png", "svg", "pdf")
+GALLERY_CAP = 24
+# the paper's three projections: (horizontal axis, vertical axis) as orbit-axis indices
+PROJECTIONS = ((0, 1), (0, 2), (1, 2))
+COLORS = ("tab:blue", "tab:orange", "tab:green", "tab:red", "tab:purple", "tab:brown", "tab:pink",
+          "tab:olive", "tab:cyan", "tab:gray")
+
+
+class PlotUnavailable(NbodyEqError):
+    """matplotlib is not installed (or cannot be imported)."""
+
+
+def pyplot():
+    """``matplotlib.pyplot`` on the non-interactive Agg backend, or :class:`PlotUnavailable`."""
+    try:
+        import matplotlib
+
+        matplotlib.use("Agg", force=True)
+        import matplotlib.pyplot as plt
+    except ImportError:
+        raise PlotUnavailable(INSTALL_HINT) from None
+    return plt
+
+
+def output_format(path: str | Path) -> str:
+    """The figure format from the file name's extension (png, svg or pdf)."""
+    ext = Path(path).suffix.lower().lstrip(".")
+    if ext not in FORMATS:
+        raise NbodyEqError(f"{path}: cannot tell the figure format; the file name must end in "
+                           f"{', '.join('.' + f for f in FORMATS)}")
+    return ext
+
+
+# --------------------------------------------------------------------------------------------- geometry
+def equivalent_box(mass: float, inertia: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """Edge lengths (a, b, c) and axes (columns, body axes) of the homogeneous box with the same mass and
+    principal moments: I1 = m(b²+c²)/12 etc., so a² = 6(I2+I3-I1)/m; negative squares clip at 0."""
+    moments, axes = np.linalg.eigh(0.5 * (inertia + inertia.T))
+    total = moments.sum()
+    squares = 6.0 * (total - 2.0 * moments) / mass
+    return np.sqrt(np.clip(squares, 0.0, None)), axes
+
+
+def _number(x: Any) -> float:
+    return float(x)
+
+
+def body_outline(mass: float, inertia: np.ndarray, shape: dict | None) -> dict:
+    """What to draw for one body, in body axes: ``{"kind": "box", "edges": (a, b, c), "axes": 3x3}``,
+    ``{"kind": "cylinder", "radius", "length"}`` (axis e1) or ``{"kind": "sphere", "radius"}``."""
+    if shape:
+        kind, params = next(iter(shape.items()))
+        if kind == "box":
+            return {"kind": "box", "edges": np.array([_number(v) for v in params]), "axes": np.eye(3)}
+        if kind == "cylinder":
+            return {"kind": "cylinder", "radius": _number(params["radius"]),
+                    "length": _number(params["length"])}
+        if kind == "sphere":
+            return {"kind": "sphere", "radius": _number(params["radius"])}
+    edges, axes = equivalent_box(mass, inertia)
+    return {"kind": "box", "edges": edges, "axes": axes, "equivalent": True}
+
+
+_CUBE = np.array([[sx, sy, sz] for sx in (-1, 1) for sy in (-1, 1) for sz in (-1, 1)], dtype=float) / 2
+_CUBE_EDGES = [(i, j) for i in range(8) for j in range(i + 1, 8) if np.sum(_CUBE[i] != _CUBE[j]) == 1]
+
+
+def outline_points(outline: dict, n_circle: int = 48) -> tuple[np.ndarray, list[np.ndarray]]:
+    """Points of the body's surface whose convex hull is the body (body axes, from the CM), and the
+    polylines to draw as its wire frame."""
+    if outline["kind"] == "box":
+        corners = (_CUBE * outline["edges"]) @ outline["axes"].T
+        return corners, [corners[[i, j]] for i, j in _CUBE_EDGES]
+    t = np.linspace(0.0, 2 * np.pi, n_circle + 1)
+    if outline["kind"] == "cylinder":
+        r, half = outline["radius"], outline["length"] / 2
+        rims = [np.column_stack([np.full_like(t, x), r * np.cos(t), r * np.sin(t)]) for x in (-half, half)]
+        sides = [np.array([[-half, r * c, r * s], [half, r * c, r * s]])
+                 for c, s in ((1, 0), (0, 1), (-1, 0), (0, -1))]
+        return np.vstack(rims), rims + sides
+    r = outline["radius"]  # sphere: three great circles; the hull of their points is (nearly) the sphere
+    c, s, z = r * np.cos(t), r * np.sin(t), np.zeros_like(t)
+    circles = [np.column_stack(v) for v in ((c, s, z), (c, z, s), (z, c, s))]
+    return np.vstack(circles), circles
+
+
+def _hull_2d(points: np.ndarray) -> np.ndarray:
+    """Convex hull of 2-D points (Andrew's monotone chain), counter-clockwise; degenerate input ok."""
+    pts = sorted(set(map(tuple, np.round(points, 12))))
+    if len(pts) <= 2:
+        return np.array(pts)
+
+    def cross(o, a, b):
+        return (a[0] - o[0]) * (b[1] - o[1]) - (a[1] - o[1]) * (b[0] - o[0])
+
+    lower: list = []
+    for p in pts:
+        while len(lower) >= 2 and cross(lower[-2], lower[-1], p) <= 0:
+            lower.pop()
+        lower.append(p)
+    upper: list = []
+    for p in reversed(pts):
+        while len(upper) >= 2 and cross(upper[-2], upper[-1], p) <= 0:
+            upper.pop()
+        upper.append(p)
+    return np.array(lower[:-1] + upper[:-1])
+
+
+def scene(system, rotations: np.ndarray, shapes: Sequence[dict | None] | None = None) -> dict:
+    """Everything to draw for one attitude tuple, in orbit axes from the system CM."""
+    rotations = np.asarray(rotations, dtype=float)
+    cms = system.cm_positions(rotations)
+    shapes = list(shapes) if shapes is not None else [None] * system.n
+    bodies = []
+    for i, body in enumerate(system.bodies):
+        outline = body_outline(body.mass, body.inertia, shapes[i])
+        hull, wires = outline_points(outline)
+        R = rotations[i]
+        bodies.append({"name": body.name, "cm": cms[i], "outline": outline,
+                       "hull": cms[i] + hull @ R.T, "wires": [cms[i] + w @ R.T for w in wires],
+                       "axis1": R[:, 0]})
+    joints = []
+    for joint in system.joints:
+        i = joint.bodies[0]
+        joints.append({"name": joint.name, "at": cms[i] + rotations[i] @ joint.points[0]})
+    extent = max([np.abs(b["hull"]).max() for b in bodies] + [np.abs(j["at"]).max() for j in joints] + [1e-9])
+    return {"bodies": bodies, "joints": joints, "extent": float(extent)}
+
+
+# --------------------------------------------------------------------------------------------- drawing
+_OUT_OF_PAGE = {(0, 1): (2, +1), (0, 2): (1, -1), (1, 2): (0, +1)}  # (axis, sign) towards the viewer
+
+
+def _draw_projection(ax, sc: dict, proj: tuple[int, int], half: float, *, labels: bool = True,
+                     legend_names: bool = True) -> None:
+    h, v = proj
+    depth_axis, depth_sign = _OUT_OF_PAGE[proj]
+    order = sorted(range(len(sc["bodies"])), key=lambda k: depth_sign * sc["bodies"][k]["cm"][depth_axis])
+    placed: list[tuple[np.ndarray, list[str]]] = []  # CM labels, merged where CMs nearly coincide
+    for z, k in enumerate(order):  # far bodies first
+        b = sc["bodies"][k]
+        color = COLORS[k % len(COLORS)]
+        hull = _hull_2d(b["hull"][:, [h, v]])
+        if len(hull) >= 3:
+            ax.fill(hull[:, 0], hull[:, 1], facecolor=color, alpha=0.35, edgecolor=color, linewidth=1.2,
+                    zorder=2 + z, label=b["name"] if legend_names else None)
+        for w in b["wires"]:
+            ax.plot(w[:, h], w[:, v], color=color, linewidth=0.5, alpha=0.8, zorder=2 + z)
+        at = b["cm"][[h, v]]
+        ax.plot(*at, marker="+", color="black", markersize=7, mew=1.2, zorder=50)
+        near = next((p for p in placed if np.linalg.norm(p[0] - at) < 0.08 * half), None)
+        if near is None:
+            placed.append((at, [b["name"]]))
+        else:
+            near[1].append(b["name"])
+    if labels:
+        for at, names_here in placed:
+            ax.annotate(", ".join(names_here), tuple(at), xytext=(4, 3), textcoords="offset points",
+                        fontsize=7, zorder=51)
+    for j in sc["joints"]:
+        ax.plot(j["at"][h], j["at"][v], "o", color="black", markersize=4, zorder=52)
+    ax.plot(0, 0, marker="x", color="0.35", markersize=5, zorder=40)  # the system CM
+    # orbit axes, in the upper-left corner (the panel is square: equal aspect, equal limits)
+    names = ("x1", "x2", "x3")
+    o, arm = np.array([0.07, 0.78]), 0.14
+    grey = {"color": "0.3", "fontsize": 7, "transform": ax.transAxes}
+    for axis, d in ((h, (arm, 0)), (v, (0, arm))):
+        ax.annotate("", xy=tuple(o + d), xytext=tuple(o), xycoords="axes fraction",
+                    arrowprops={"arrowstyle": "->", "color": "0.3", "lw": 0.9})
+        ax.text(*(o + 1.15 * np.array(d) + (0.0 if d[0] else -0.015, 0.0 if d[1] else -0.01)),
+                names[axis], ha="left", va="center" if d[0] else "bottom", **grey)
+    ax.text(*o, "⊙" if depth_sign > 0 else "⊗", ha="center", va="center", **grey)
+    ax.text(o[0] + 0.02, o[1] - 0.05, f"{names[depth_axis]} {'out of' if depth_sign > 0 else 'into'} page",
+            ha="left", va="center", **grey)
+    # flight direction and Earth
+    tv = {"fontsize": 7, "color": "darkred", "transform": ax.transAxes}
+    arrow = {"arrowstyle": "-|>", "color": "darkred", "lw": 1.2}
+    if h == 0:
+        ax.annotate("", xy=(0.30, 0.05), xytext=(0.05, 0.05), xycoords="axes fraction", arrowprops=arrow)
+        ax.text(0.05, 0.08, "flight (+x1)", **tv)
+    if v == 2:
+        ax.annotate("", xy=(0.95, 0.05), xytext=(0.95, 0.30), xycoords="axes fraction", arrowprops=arrow)
+        ax.text(0.93, 0.33, "Earth (−x3)", ha="right", **tv)
+    if depth_axis == 0:
+        ax.text(0.05, 0.05, "⊙ flight (+x1, out of page)", **tv)
+    if depth_axis == 2:
+        ax.text(0.95, 0.05, "⊗ Earth (−x3, into page)", ha="right", **tv)
+    ax.set_xlim(-half, half)
+    ax.set_ylim(-half, half)
+    ax.set_aspect("equal", adjustable="box")
+    ax.set_xlabel(names[h], fontsize=8, labelpad=1)
+    ax.set_ylabel(names[v], fontsize=8, labelpad=1)
+    ax.tick_params(labelsize=6)
+    ax.grid(True, linewidth=0.3, alpha=0.5)
+    ax.set_title(f"{names[h]}{names[v]}-plane", fontsize=8)
+
+
+def _verdict(eq) -> str:
+    return (eq.stability or {}).get("verdict", "not assessed")
+
+
+def equilibrium_title(system, eq) -> str:
+    return f"{system.name}  {eq.id}  [{', '.join(eq.families) or '—'}]  {_verdict(eq)}"
+
+
+def _save(fig, path: str | Path) -> None:
+    fmt = output_format(path)
+    try:
+        fig.savefig(path, format=fmt, dpi=120)
+    except OSError as exc:
+        raise NbodyEqError(f"cannot write {path}: {exc.strerror or exc}") from None
+
+
+def draw_equilibrium(system, eq, path: str | Path, shapes: Sequence[dict | None] | None = None) -> None:
+    """One equilibrium in the three projections, side by side, to ``path`` (.png, .svg or .pdf)."""
+    output_format(path)
+    plt = pyplot()
+    sc = scene(system, eq.rotations, shapes)
+    half = 1.15 * sc["extent"]
+    fig, axes = plt.subplots(1, 3, figsize=(12, 4.6), layout="constrained")
+    for ax, proj in zip(axes, PROJECTIONS, strict=True):
+        _draw_projection(ax, sc, proj, half, legend_names=ax is axes[0])
+    fig.suptitle(equilibrium_title(system, eq), fontsize=11)
+    reason = (eq.stability or {}).get("reason")
+    foot = "   ".join(t for t in (f"branch {eq.branch}" if eq.branch else "", str(reason or "")) if t)
+    fig.supxlabel(foot + "   (+ CM, • joint, × system CM)", fontsize=7, color="0.3")
+    fig.legend(loc="upper right", fontsize=7, frameon=False)
+    try:
+        _save(fig, path)
+    finally:
+        plt.close(fig)
+
+
+def draw_gallery(system, equilibria: Sequence, path: str | Path,
+                 shapes: Sequence[dict | None] | None = None, *, title: str = "stable equilibria",
+                 cap: int = GALLERY_CAP) -> int:
+    """One row of three projections per equilibrium (at most ``cap``); returns how many were drawn."""
+    output_format(path)
+    plt = pyplot()
+    shown = list(equilibria)[:cap]
+    if not shown:
+        fig = plt.figure(figsize=(6, 2))
+        fig.text(0.5, 0.5, f"{system.name}: no {title}", ha="center", va="center", fontsize=12)
+        try:
+            _save(fig, path)
+        finally:
+            plt.close(fig)
+        return 0
+    scenes = [scene(system, eq.rotations, shapes) for eq in shown]
+    half = 1.15 * max(sc["extent"] for sc in scenes)  # one scale for the whole gallery
+    fig = plt.figure(figsize=(11, 3.6 * len(shown) + 0.5), layout="constrained")
+    rows = fig.subfigures(len(shown), 1, squeeze=False)[:, 0]
+    for k, (sub, eq, sc) in enumerate(zip(rows, shown, scenes, strict=True)):
+        axes = sub.subplots(1, 3)
+        for col, (ax, proj) in enumerate(zip(axes, PROJECTIONS, strict=True)):
+            _draw_projection(ax, sc, proj, half, legend_names=k == 0 and col == 0)
+        sub.suptitle(f"{eq.id}  [{', '.join(eq.families) or '—'}]  {_verdict(eq)}", fontsize=9,
+                     fontweight="bold")
+    heading = f"{system.name}: {len(equilibria)} {title}"
+    if len(equilibria) > len(shown):
+        heading += f" (first {len(shown)} shown)"
+    fig.suptitle(heading, fontsize=12)
+    handles, names = rows[0].axes[0].get_legend_handles_labels()
+    fig.legend(handles, names, loc="upper right", fontsize=7, frameon=False)
+    try:
+        _save(fig, path)
+    finally:
+        plt.close(fig)
+    return len(shown)
+
+
+# --------------------------------------------------------------------------------------------- shell
+def draw_shell(rows: Sequence[dict], path: str | Path, *, quantity: str = "v", title: str = "") -> None:
+    """v(r) (``quantity="v"``) or ω(r) (``"omega"``) over the rows, with the friction band
+    [v_min, v_max] ([omega_min, omega_max]) shaded where the rows carry one; an unbounded upper edge is
+    shaded to the top of the axes."""
+    output_format(path)
+    plt = pyplot()
+    lo_key, hi_key = f"{quantity}_min", f"{quantity}_max"
+    unit = {"v": "m/s", "omega": "rad/s"}[quantity]
+    groups: dict[tuple, list[dict]] = {}
+    for row in rows:
+        groups.setdefault((row.get("mode"), row.get("mu")), []).append(row)
+    finite = [row[quantity] for row in rows] + [row[k] for row in rows for k in (lo_key, hi_key)
+                                                if row.get(k) is not None]
+    top = 1.1 * max(finite) if finite else 1.0
+    fig, ax = plt.subplots(figsize=(7, 4.5), layout="constrained")
+    for k, ((mode, mu), group) in enumerate(groups.items()):
+        group = sorted(group, key=lambda row: row["r"])
+        color = COLORS[k % len(COLORS)]
+        r = np.array([row["r"] for row in group])
+        y = np.array([row[quantity] for row in group])
+        many = len(group) > 1
+        name = "frictionless" if mode is None else f"{mode}, μ = {mu:g}"
+        ax.plot(r, y, "-" if many else "o", color=color, marker="o" if len(group) <= 20 else None,
+                markersize=3, label=f"{quantity} ({name})" if mode is not None else quantity)
+        if mode is not None and lo_key in group[0]:
+            lo = np.array([row[lo_key] for row in group], dtype=float)
+            hi = np.array([top * 10 if row[hi_key] is None else row[hi_key] for row in group], dtype=float)
+            if many:
+                ax.fill_between(r, lo, hi, color=color, alpha=0.2, linewidth=0,
+                                label=f"[{lo_key}, {hi_key}] ({name})")
+            else:
+                ax.vlines(r, lo, hi, color=color, alpha=0.5, linewidth=6, label=f"[{lo_key}, {hi_key}]")
+            if any(row[hi_key] is None for row in group):
+                ax.text(0.02, 0.97, f"{hi_key} unbounded where the band reaches the top", fontsize=7,
+                        transform=ax.transAxes, va="top", color="0.3")
+    ax.set_ylim(0, top)
+    ax.set_xlabel("r (m), distance of the contact point from the axis")
+    ax.set_ylabel(f"{'v' if quantity == 'v' else 'ω'} ({unit})")
+    ax.grid(True, linewidth=0.3, alpha=0.5)
+    ax.legend(fontsize=8)
+    if title:
+        ax.set_title(title, fontsize=10)
+    try:
+        _save(fig, path)
+    finally:
+        plt.close(fig)
