@@ -277,7 +277,7 @@ def draw_gallery(system, equilibria: Sequence, path: str | Path,
             _draw_projection(ax, sc, proj, half, legend_names=k == 0 and col == 0)
         sub.suptitle(f"{eq.id}  [{', '.join(eq.families) or '—'}]  {_verdict(eq)}", fontsize=9,
                      fontweight="bold")
-    heading = f"{system.name}: {len(equilibria)} {title}"
+    heading = f"{system.name}: {len(equilibria)} {title if len(equilibria) != 1 else title.replace('equilibria', 'equilibrium')}"
     if len(equilibria) > len(shown):
         heading += f" (first {len(shown)} shown)"
     fig.suptitle(heading, fontsize=12)
@@ -298,6 +298,7 @@ def draw_shell(rows: Sequence[dict], path: str | Path, *, quantity: str = "v", t
     output_format(path)
     plt = pyplot()
     lo_key, hi_key = f"{quantity}_min", f"{quantity}_max"
+    symbol = {"v": "v", "omega": "ω"}[quantity]
     unit = {"v": "m/s", "omega": "rad/s"}[quantity]
     groups: dict[tuple, list[dict]] = {}
     for row in rows:
@@ -314,21 +315,22 @@ def draw_shell(rows: Sequence[dict], path: str | Path, *, quantity: str = "v", t
         many = len(group) > 1
         name = "frictionless" if mode is None else f"{mode}, μ = {mu:g}"
         ax.plot(r, y, "-" if many else "o", color=color, marker="o" if len(group) <= 20 else None,
-                markersize=3, label=f"{quantity} ({name})" if mode is not None else quantity)
+                markersize=3, label=f"{symbol} ({name})" if mode is not None else symbol)
         if mode is not None and lo_key in group[0]:
             lo = np.array([row[lo_key] for row in group], dtype=float)
             hi = np.array([top * 10 if row[hi_key] is None else row[hi_key] for row in group], dtype=float)
             if many:
                 ax.fill_between(r, lo, hi, color=color, alpha=0.2, linewidth=0,
-                                label=f"[{lo_key}, {hi_key}] ({name})")
+                                label=f"friction band [{symbol}_min, {symbol}_max] ({name})")
             else:
-                ax.vlines(r, lo, hi, color=color, alpha=0.5, linewidth=6, label=f"[{lo_key}, {hi_key}]")
+                ax.vlines(r, lo, hi, color=color, alpha=0.5, linewidth=6,
+                          label=f"friction band [{symbol}_min, {symbol}_max] ({name})")
             if any(row[hi_key] is None for row in group):
                 ax.text(0.02, 0.97, f"{hi_key} unbounded where the band reaches the top", fontsize=7,
                         transform=ax.transAxes, va="top", color="0.3")
     ax.set_ylim(0, top)
     ax.set_xlabel("r (m), distance of the contact point from the axis")
-    ax.set_ylabel(f"{'v' if quantity == 'v' else 'ω'} ({unit})")
+    ax.set_ylabel(f"{symbol} ({unit})")
     ax.grid(True, linewidth=0.3, alpha=0.5)
     ax.legend(fontsize=8)
     if title:

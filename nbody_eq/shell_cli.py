@@ -331,6 +331,10 @@ def render(rows: list[dict[str, Any]], fmt: str, notes: list[str]) -> str:
               show_default=True)
 @click.option("-o", "--output", type=click.Path(dir_okay=False, writable=True),
               help="Write here instead of stdout.")
+@click.option("--plot", "plot_file", type=click.Path(dir_okay=False, writable=True), metavar="FILE",
+              help="Also draw v(r) over the rows, friction band shaded, to FILE (.png, .svg or .pdf; "
+                   "needs nbody-eq[plot]). Most useful with --r-range.")
+@click.option("--plot-omega", is_flag=True, help="With --plot: draw omega(r) instead of v(r).")
 @click.pass_context
 def shell(ctx: click.Context, **opts: Any) -> None:
     """Speeds of a ball circling inside a rotating shell of revolution.
@@ -354,6 +358,10 @@ def shell(ctx: click.Context, **opts: Any) -> None:
       nbody-eq shell --surface cone --half-angle 40 --rpm 60
       nbody-eq shell --surface paraboloid --focal-length 0.25 --r 0.1 --planet moon
     """
+    if opts["plot_omega"] and not opts["plot_file"]:
+        raise phys.ShellError("--plot-omega needs --plot FILE")
+    if opts["plot_file"]:
+        _plot_ready(opts["plot_file"])
     surface = build_surface(opts["surface"], opts)
     field = build_field(ctx, opts)
     friction_opts = ("mu_static", "mu_sliding", "rolling_resistance", "mu")
@@ -388,3 +396,38 @@ def shell(ctx: click.Context, **opts: Any) -> None:
             fh.write(text)
     else:
         click.echo(text, nl=False)
+    if opts["plot_file"]:
+        _plot_rows(rows, opts, surface)
+
+
+def _plot_ready(path: str) -> None:
+    """Refuse a --plot file name without a known extension, or a missing matplotlib, before any work."""
+    from nbody_eq import plot
+    from nbody_eq.errors import NbodyEqError
+
+    try:
+        plot.output_format(path)
+        plot.pyplot()
+    except NbodyEqError as exc:
+        raise _Fail(str(exc)) from None
+
+
+def _plot_title(opts: dict[str, Any]) -> str:
+    shape = ", ".join(f"{_flag(k)[2:]} {opts[k]:g}" if isinstance(opts[k], float) else f"{_flag(k)[2:]} {opts[k]}"
+                      for k in SHAPE_OPTIONS[opts["surface"]] if opts.get(k) is not None)
+    where = f" on {opts['planet']}" if opts.get("planet") else ""
+    return f"{opts['surface']} ({shape}){where}" if shape else opts["surface"] + where
+
+
+def _plot_rows(rows: list[dict[str, Any]], opts: dict[str, Any], surface: phys.Surface) -> None:
+    from nbody_eq import plot
+    from nbody_eq.errors import NbodyEqError
+
+    if not rows:
+        click.echo("nbody-eq shell: --plot: no rows to draw; nothing written", err=True)
+        return
+    try:
+        plot.draw_shell(rows, opts["plot_file"], quantity="omega" if opts["plot_omega"] else "v",
+                        title=_plot_title(opts))
+    except NbodyEqError as exc:
+        raise _Fail(str(exc)) from None
