@@ -10,6 +10,7 @@ axes, from its CM) sits at ``cm_i + R_i @ p``.
 
 from __future__ import annotations
 
+import textwrap
 from collections.abc import Sequence
 from pathlib import Path
 from typing import Any
@@ -216,6 +217,14 @@ def _draw_projection(ax, sc: dict, proj: tuple[int, int], half: float, *, labels
     ax.set_title(f"{names[h]}{names[v]}-plane", fontsize=8)
 
 
+def _legend(fig, ax, system) -> None:
+    """The bodies' colours, in the configuration's order (the panels draw far bodies first)."""
+    handles, names = ax.get_legend_handles_labels()
+    order = {b.name: k for k, b in enumerate(system.bodies)}
+    pairs = sorted(zip(handles, names, strict=True), key=lambda hn: order.get(hn[1], len(order)))
+    fig.legend([h for h, _ in pairs], [n for _, n in pairs], loc="upper right", fontsize=7, frameon=False)
+
+
 def _verdict(eq) -> str:
     return (eq.stability or {}).get("verdict", "not assessed")
 
@@ -244,8 +253,9 @@ def draw_equilibrium(system, eq, path: str | Path, shapes: Sequence[dict | None]
     fig.suptitle(equilibrium_title(system, eq), fontsize=11)
     reason = (eq.stability or {}).get("reason")
     foot = "   ".join(t for t in (f"branch {eq.branch}" if eq.branch else "", str(reason or "")) if t)
-    fig.supxlabel(foot + "   (+ CM, • joint, × system CM)", fontsize=7, color="0.3")
-    fig.legend(loc="upper right", fontsize=7, frameon=False)
+    foot = textwrap.fill(foot + "   (+ CM, • joint, × system CM)", 200)
+    fig.supxlabel(foot, fontsize=7, color="0.3")
+    _legend(fig, axes[0], system)
     try:
         _save(fig, path)
     finally:
@@ -277,12 +287,12 @@ def draw_gallery(system, equilibria: Sequence, path: str | Path,
             _draw_projection(ax, sc, proj, half, legend_names=k == 0 and col == 0)
         sub.suptitle(f"{eq.id}  [{', '.join(eq.families) or '—'}]  {_verdict(eq)}", fontsize=9,
                      fontweight="bold")
-    heading = f"{system.name}: {len(equilibria)} {title if len(equilibria) != 1 else title.replace('equilibria', 'equilibrium')}"
+    noun = title if len(equilibria) != 1 else title.replace("equilibria", "equilibrium")
+    heading = f"{system.name}: {len(equilibria)} {noun}"
     if len(equilibria) > len(shown):
         heading += f" (first {len(shown)} shown)"
     fig.suptitle(heading, fontsize=12)
-    handles, names = rows[0].axes[0].get_legend_handles_labels()
-    fig.legend(handles, names, loc="upper right", fontsize=7, frameon=False)
+    _legend(fig, rows[0].axes[0], system)
     try:
         _save(fig, path)
     finally:

@@ -413,8 +413,8 @@ def _plot_ready(path: str) -> None:
 
 
 def _plot_title(opts: dict[str, Any]) -> str:
-    shape = ", ".join(f"{_flag(k)[2:]} {opts[k]:g}" if isinstance(opts[k], float) else f"{_flag(k)[2:]} {opts[k]}"
-                      for k in SHAPE_OPTIONS[opts["surface"]] if opts.get(k) is not None)
+    shape = ", ".join(f"{_flag(k)[2:]} {_cell(opts[k])}" for k in SHAPE_OPTIONS[opts["surface"]]
+                      if opts.get(k) is not None)
     where = f" on {opts['planet']}" if opts.get("planet") else ""
     return f"{opts['surface']} ({shape}){where}" if shape else opts["surface"] + where
 
