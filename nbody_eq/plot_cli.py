@@ -51,8 +51,8 @@ def _plot(config: str, equilibrium: str | None, stable: bool, output: str, seed:
 
     Each body is drawn as its shape (box, cylinder or sphere from the configuration; for a body given
     by its inertia, the homogeneous box with the same mass and principal moments) with its CM (+) and
-    the joints (dots); the orbit axes sit at the system CM. x1 is the flight direction, x2 the orbit
-    normal, x3 the local vertical pointing away from the Earth.
+    the joints (dots); x marks the system CM and a triad in each panel's corner shows the orbit axes.
+    x1 is the flight direction, x2 the orbit normal, x3 the local vertical pointing away from the Earth.
 
     Exit codes: 0 written; 1 written, but the enumeration could not be certified complete (ids and the
     gallery may miss equilibria); 2 invalid input, unknown id, or matplotlib missing.
