@@ -19,22 +19,23 @@ from collections import Counter
 
 
 def chain_config(n: int, restricted: bool, seed: int = 1) -> dict:
-    """A chain of homogeneous boxes, long along e1, joined end to end on their e1 axes."""
+    """A chain of homogeneous boxes, long along e1, joined at the centres of their end faces (the
+    paper's §3.3 pattern): every body's points on its e1 axis (the special class)."""
     import numpy as np
 
     rng = np.random.default_rng(seed)
-    bodies, joints = [], []
+    bodies, joints, lengths = [], [], []
     for i in range(n):
-        a, b, c = rng.uniform(0.5, 3.0, 3)
-        body = {"name": f"b{i}", "mass": float(rng.uniform(1.0, 5.0)),
-                "shape": {"box": [float(4 * a), float(b), float(c)]}}
+        length, width, height = rng.uniform(4.0, 8.0), rng.uniform(1.0, 3.0), rng.uniform(0.5, 1.0)
+        body = {"name": f"b{i}", "mass": float(10 ** rng.uniform(0.0, 2.0) * length * width * height),
+                "shape": {"box": [float(length), float(width), float(height)]}}
         if restricted:
             body["normal"] = [0, 0, 1]
         bodies.append(body)
+        lengths.append(length)
     for i in range(1, n):
         joints.append({"bodies": [f"b{i - 1}", f"b{i}"],
-                       "points": [[float(rng.uniform(0.5, 2.0)), 0, 0],
-                                  [float(-rng.uniform(0.5, 2.0)), 0, 0]]})
+                       "points": [[float(lengths[i - 1] / 2), 0, 0], [float(-lengths[i] / 2), 0, 0]]})
     return {"name": f"special-chain-{n}", "bodies": bodies, "joints": joints}
 
 
