@@ -113,16 +113,16 @@ def cluster(feats: np.ndarray, tol: float = MATCH_TOL) -> np.ndarray:
     w /= w.sum()
     proj = feats @ w
     order = np.argsort(proj, kind="stable")
-    sp, sf = proj[order], feats[order]
+    sp = proj[order]
     rows, cols = [], []
     for gap in range(1, m):
         near = sp[gap:] - sp[:-gap] <= tol
         if not near.any():
             break
-        idx = np.nonzero(near)[0]
-        same = np.max(np.abs(sf[idx + gap] - sf[idx]), axis=1) <= tol
-        rows.append(order[idx[same]])
-        cols.append(order[idx[same] + gap])
+        a, b = order[:-gap][near], order[gap:][near]
+        same = np.max(np.abs(feats[a] - feats[b]), axis=1) <= tol
+        rows.append(a[same])
+        cols.append(b[same])
     if not rows:
         return _first_seen_labels(np.arange(m))
     r, c = np.concatenate(rows), np.concatenate(cols)

@@ -63,10 +63,18 @@ def geometric_families(system: System, rotations: np.ndarray, tol: float = GEOME
             pts.append(cms[:, i, None, :] + np.einsum("mxa,pa->mpx", rotations[:, i], local))
     P = np.concatenate(pts, axis=1) / system.length_scale  # (m, p, 3), from the system CM
     extent = np.abs(P).max(axis=1)  # (m, 3): extent along each orbit axis
-    # one line through the CM: every point is parallel to the farthest one
-    far = P[np.arange(len(P)), np.argmax(np.einsum("mpx,mpx->mp", P, P), axis=1)]  # (m, 3)
-    direction = far / np.maximum(np.linalg.norm(far, axis=1), 1e-300)[:, None]
-    line = np.abs(np.cross(P, direction[:, None, :])).max(axis=(1, 2)) <= tol
+    # one line through the CM: the points' second-moment matrix has rank 1 (a cheap screen: the sum of
+    # its principal 2x2 minors vanishes), then every point is parallel to the farthest one
+    M = np.einsum("mpx,mpy->mxy", P, P, optimize=True)
+    trace = np.einsum("mxx->m", M)
+    minors = 0.5 * (trace**2 - np.einsum("mxy,myx->m", M, M))
+    candidate = np.nonzero(minors <= 1e-8 * trace**2 + 1e-300)[0]
+    line = np.zeros(len(P), dtype=bool)
+    direction = np.zeros((len(P), 3))
+    Pc = P[candidate]
+    far = Pc[np.arange(len(Pc)), np.argmax(np.einsum("mpx,mpx->mp", Pc, Pc), axis=1)]
+    direction[candidate] = far / np.maximum(np.linalg.norm(far, axis=1), 1e-300)[:, None]
+    line[candidate] = np.abs(np.cross(Pc, direction[candidate][:, None, :])).max(axis=(1, 2)) <= tol
     # normal_ok[:, p]: every body with a `normal` has it along +x_p
     normal_ok = np.ones((len(rotations), 3), dtype=bool)
     for i, body in enumerate(system.bodies):
@@ -128,8 +136,8 @@ def solve_system(system: System, *, seed: int = 0, stability: bool = True,
     member = geometric_families(system, rotations)
     # a class meets a family's condition when one of its tuples does (a `normal` singles out members);
     # its representative is the first tuple that meets one
-    union = np.zeros((labels.max() + 1, len(FAMILIES)), dtype=bool)
-    np.logical_or.at(union, labels, member)
+    union = np.stack([np.bincount(labels, weights=member[:, k], minlength=labels.max() + 1) > 0
+                      for k in range(len(FAMILIES))], axis=1)
     order = np.lexsort((np.arange(len(labels)), ~member.any(axis=1), labels))
     reps = order[np.searchsorted(labels[order], np.arange(len(union)))]
     keep = union.any(axis=1)

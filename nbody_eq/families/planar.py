@@ -174,10 +174,12 @@ def attitudes(branch: Branch, c: np.ndarray, s: np.ndarray) -> np.ndarray:
     u = c[..., None] * E[a] + s[..., None] * E[b]  # image of d, (m, n, 3)
     v = np.cross(E[p], u)  # image of t = n x d
     w = np.broadcast_to(E[p], u.shape)
-    body = np.array([[pl.reference, np.cross(pl.normal, pl.reference), pl.normal]
-                     for pl in branch.placements])
-    images = np.stack([u, v, w], axis=-1)  # columns: images of d, t, n
-    return images @ body  # (m, n, 3, 3) @ (n, 3, 3): R = [Rd Rt Rn] [d t n]^T
+    d = np.array([pl.reference for pl in branch.placements])
+    nn = np.array([pl.normal for pl in branch.placements])
+    t = np.cross(nn, d)
+    # R = [Rd Rt Rn] [d t n]^T = (Rd) dᵀ + (Rt) tᵀ + (Rn) nᵀ, as outer products (fast for many tuples)
+    return (u[..., :, None] * d[:, None, :] + v[..., :, None] * t[:, None, :]
+            + w[..., :, None] * nn[:, None, :])
 
 
 def polynomial_system(system: System, branch: Branch) -> np.ndarray:
