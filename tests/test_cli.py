@@ -104,3 +104,26 @@ def test_usage_errors_are_one_line():
     result = run("stability", CONFIGS / "paper-3.6.yaml", "--equilibrium", "E9999")
     assert result.exit_code == 2
     assert result.stderr.strip().count("\n") == 0 and "E9999" in result.stderr
+
+
+def test_an_uncertified_branch_exits_1_and_still_writes_the_output(monkeypatch):
+    """A branch the homotopy solver cannot certify: exit code 1, a diagnostic naming the branch, and the
+    rest of the output still written."""
+    import nbody_eq.homotopy as homotopy
+
+    real = homotopy.solve_planar_system
+
+    def failing(P, **kwargs):
+        result = real(P, **kwargs)
+        result.certificate.complete = False
+        result.certificate.reason = "2 paths failed after re-tracking (simulated)"
+        return result
+
+    monkeypatch.setattr(homotopy, "solve_planar_system", failing)
+    result = run("solve", CONFIGS / "paper-3.6.yaml", "--format", "json")
+    assert result.exit_code == 1
+    doc = json.loads(result.stdout)
+    assert doc["complete"] is False
+    assert len(doc["equilibria"]) == 36
+    assert any("planar-x2x3 box1:+e3 box2:+e3" in d and "simulated" in d for d in doc["diagnostics"])
+    assert "simulated" in result.stderr
