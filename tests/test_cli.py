@@ -18,7 +18,7 @@ def run(*args):
     return CliRunner().invoke(main, [str(a) for a in args])
 
 
-@pytest.mark.parametrize("command", [[], ["describe"], ["solve"], ["stability"], ["validate"], ["shell"]])
+@pytest.mark.parametrize("command", [[], ["describe"], ["solve"], ["stability"], ["validate"], ["shell"], ["plot"]])
 def test_help_shows_an_example(command):
     result = run(*command, "--help")
     assert result.exit_code == 0
