@@ -95,8 +95,9 @@ def solve_file(path: str, seed: int = 0, families: tuple[str, ...] = (),
         result = solve_system(system, seed=seed, families=families or None)
     except NbodyEqError as exc:
         return FileOutcome(path, exc.exit_code, str(exc))
-    except (MemoryError, RecursionError) as exc:  # a numerical failure, reported, not a traceback
-        return FileOutcome(path, EXIT_INCOMPLETE, f"{path}: {exc.__class__.__name__} while solving")
+    except Exception as exc:  # noqa: BLE001 - a failure in one file must not lose the batch
+        return FileOutcome(path, EXIT_INCOMPLETE,
+                           f"{path}: numerical failure while solving ({exc.__class__.__name__}: {exc})")
     doc = report.solve_dict(result)
     code = EXIT_OK if result.complete else EXIT_INCOMPLETE
     failures = [f"{g.text}: {why}" for g in gates if (why := g.check(doc))]

@@ -194,7 +194,8 @@ def _run_files(paths: tuple[str, ...], jobs: int, work, label: str):
 @click.argument("paths", nargs=-1, required=True, type=click.Path())
 @click.option("--format", "fmt", type=click.Choice(FORMATS), default="table", show_default=True)
 @click.option("-o", "--output", type=click.Path(dir_okay=False, writable=True), help="Write to FILE.")
-@click.option("--seed", type=int, default=0, show_default=True, help="Seed of the homotopy solver.")
+@click.option("--seed", type=click.IntRange(0, 2**32 - 1), default=0, show_default=True,
+              help="Seed of the homotopy solver.")
 @click.option("--family", "families", multiple=True, type=FAMILY_CHOICE,
               help="Enumerate only this family (repeatable); 'complete' then speaks of these.")
 @click.option("--branch", "branch", default=None, help="Only equilibria whose branch label contains TEXT.")

@@ -17,10 +17,12 @@ from typing import Any
 import numpy as np
 
 from nbody_eq.errors import ConfigError
+from nbody_eq.inertia import is_principal_axis
 
 MAX_FILE_BYTES = 1_000_000
 MAX_BODIES = 64
 MAX_ABS_VALUE = 1e12  # any number in the file, in its own units
+MIN_POSITIVE = 1e-30  # masses and principal moments (their products must not underflow)
 EARTH_MU = 3.986004418e14  # m^3/s^2
 REL_TOL = 1e-9
 
@@ -140,28 +142,32 @@ def _name(ctx: _Ctx, path: str, value: Any) -> str:
 
 
 # --------------------------------------------------------------------------------------------- inertia
-def shape_inertia(kind: str, params: Any, mass: float, ctx: _Ctx, path: str) -> np.ndarray:
-    """Central principal inertia of a homogeneous shape of the given mass (body axes)."""
-    if kind == "box":  # edges a, b, c along e1, e2, e3
+def parse_shape(kind: str, params: Any, ctx: _Ctx, path: str) -> Any:
+    """The validated sizes of a homogeneous shape, as floats (box: [a, b, c]; cylinder: {radius,
+    length}; sphere: {radius})."""
+    if kind == "box":
         if not isinstance(params, (list, tuple)) or len(params) != 3:
             raise ctx.fail(f"{path}.box", f"expected a list of 3 edge lengths; found {_describe(params)}")
-        a, b, c = (_number(ctx, f"{path}.box[{k}]", v, positive=True) for k, v in enumerate(params))
+        return [_number(ctx, f"{path}.box[{k}]", v, positive=True) for k, v in enumerate(params)]
+    keys = {"cylinder": ("radius", "length"), "sphere": ("radius",)}[kind]
+    p = _check_keys(ctx, f"{path}.{kind}", params, keys)
+    missing = [k for k in keys if k not in p]
+    if missing:
+        raise ctx.fail(f"{path}.{kind}", f"expected {' and '.join(repr(k) for k in keys)}; "
+                       f"missing {', '.join(missing)}")
+    return {k: _number(ctx, f"{path}.{kind}.{k}", p[k], positive=True) for k in keys}
+
+
+def shape_inertia(kind: str, size: Any, mass: float) -> np.ndarray:
+    """Central principal inertia of a homogeneous shape of the given mass (body axes)."""
+    if kind == "box":  # edges a, b, c along e1, e2, e3
+        a, b, c = size
         return np.diag([b * b + c * c, a * a + c * c, a * a + b * b]) * mass / 12.0
     if kind == "cylinder":  # axis along e1
-        p = _check_keys(ctx, f"{path}.cylinder", params, ("radius", "length"))
-        if "radius" not in p or "length" not in p:
-            raise ctx.fail(f"{path}.cylinder", "expected both 'radius' and 'length'")
-        r = _number(ctx, f"{path}.cylinder.radius", p["radius"], positive=True)
-        length = _number(ctx, f"{path}.cylinder.length", p["length"], positive=True)
+        r, length = size["radius"], size["length"]
         transverse = mass * (3 * r * r + length * length) / 12.0
         return np.diag([mass * r * r / 2.0, transverse, transverse])
-    if kind == "sphere":
-        p = _check_keys(ctx, f"{path}.sphere", params, ("radius",))
-        if "radius" not in p:
-            raise ctx.fail(f"{path}.sphere", "expected 'radius'")
-        r = _number(ctx, f"{path}.sphere.radius", p["radius"], positive=True)
-        return np.eye(3) * 0.4 * mass * r * r
-    raise AssertionError(kind)
+    return np.eye(3) * 0.4 * mass * size["radius"] ** 2  # sphere
 
 
 def check_physical_inertia(ctx: _Ctx, path: str, inertia: np.ndarray) -> None:
@@ -174,6 +180,8 @@ def check_physical_inertia(ctx: _Ctx, path: str, inertia: np.ndarray) -> None:
     moments = np.linalg.eigvalsh(inertia)
     if moments[0] <= REL_TOL * scale:
         raise ctx.fail(path, f"inertia is not positive definite (principal moments {_fmt(moments)})")
+    if moments[0] < MIN_POSITIVE:
+        raise ctx.fail(path, f"principal moments {_fmt(moments)} are below the limit of {MIN_POSITIVE:g}")
     if moments[0] + moments[1] < moments[2] * (1 - 1e-9):
         raise ctx.fail(path, f"principal moments {_fmt(moments)} violate the triangle inequality "
                        "I1 + I2 >= I3 (no real mass distribution has them)")
@@ -192,6 +200,8 @@ def _parse_body(ctx: _Ctx, path: str, raw: Any) -> BodyConfig:
     if "mass" not in raw:
         raise ctx.fail(f"{path}.mass", "missing; expected a number > 0")
     mass = _number(ctx, f"{path}.mass", raw["mass"], positive=True)
+    if mass < MIN_POSITIVE:
+        raise ctx.fail(f"{path}.mass", f"mass {mass:g} is below the limit of {MIN_POSITIVE:g}")
     has_inertia, has_shape = "inertia" in raw, "shape" in raw
     if has_inertia and has_shape:
         raise ctx.fail(path, "give either 'inertia' or 'shape', not both")
@@ -218,15 +228,15 @@ def _parse_body(ctx: _Ctx, path: str, raw: Any) -> BodyConfig:
                            f"{{sphere: {{radius}}}}; found {_describe(value)}")
         _check_keys(ctx, spath, value, SHAPE_KINDS)
         kind, params = next(iter(value.items()))
-        inertia = shape_inertia(kind, params, mass, ctx, spath)
-        shape = {kind: params}
+        size = parse_shape(kind, params, ctx, spath)
+        inertia = shape_inertia(kind, size, mass)
+        check_physical_inertia(ctx, spath, inertia)
+        shape = {kind: size}
     normal = None
     if "normal" in raw:
         npath = f"{path}.normal"
         normal = _unit_vector(ctx, npath, raw["normal"])
-        image = inertia @ normal
-        moment = float(normal @ image)
-        if np.linalg.norm(image - moment * normal) > 1e-6 * np.max(np.abs(inertia)):
+        if not is_principal_axis(inertia, normal, tol=1e-6):
             raise ctx.fail(npath, f"{_fmt(normal)} is not a principal axis of this body's inertia; "
                            "a plane normal must be one")
     return BodyConfig(name=name, mass=mass, inertia=inertia, normal=normal, shape=shape)
@@ -379,13 +389,35 @@ def load_config(path: str | Path) -> SystemConfig:
     return parse_yaml(text, source)
 
 
+def _unique_key_loader():
+    """yaml.SafeLoader, except that a mapping with a repeated key is an error (not 'last one wins')."""
+    import yaml
+
+    class UniqueKeyLoader(yaml.SafeLoader):
+        def construct_mapping(self, node, deep=False):
+            seen = set()
+            for key_node, _ in node.value:
+                key = self.construct_object(key_node, deep=True)
+                try:
+                    duplicate = key in seen
+                except TypeError:  # an unhashable key: let the safe constructor refuse it
+                    break
+                if duplicate:
+                    raise yaml.constructor.ConstructorError(
+                        None, None, f"duplicate key {key!r}", key_node.start_mark)
+                seen.add(key)
+            return super().construct_mapping(node, deep=deep)
+
+    return UniqueKeyLoader
+
+
 def parse_yaml(text: str, source: str = "<string>") -> SystemConfig:
     """Parse YAML text (``safe_load`` only) and validate it."""
     import yaml
 
     ctx = _Ctx(source)
     try:
-        data = yaml.safe_load(text)
+        data = yaml.load(text, Loader=_unique_key_loader())  # a SafeLoader that refuses duplicate keys
     except yaml.YAMLError as exc:
         mark = getattr(exc, "problem_mark", None)
         where = f"line {mark.line + 1}, column {mark.column + 1}: " if mark is not None else ""

@@ -11,31 +11,10 @@ from __future__ import annotations
 
 import numpy as np
 
+from nbody_eq.inertia import eigenspaces
 from nbody_eq.model import System
 
-DEGENERACY_TOL = 1e-9  # relative, between principal moments
 MATCH_TOL = 1e-7  # relative, for features of equivalent tuples
-
-
-def principal_axes(inertia: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-    """Principal moments (ascending) and axes (columns, right-handed) of a 3x3 inertia matrix."""
-    moments, axes = np.linalg.eigh(inertia)
-    if np.linalg.det(axes) < 0:
-        axes[:, 2] *= -1
-    return moments, axes
-
-
-def eigenspaces(inertia: np.ndarray) -> list[np.ndarray]:
-    """Orthonormal bases (3 x d) of the eigenspaces of an inertia matrix, repeated moments grouped."""
-    moments, axes = principal_axes(inertia)
-    scale = max(abs(moments[-1]), 1e-300)
-    groups: list[list[int]] = [[0]]
-    for k in (1, 2):
-        if moments[k] - moments[groups[-1][-1]] <= DEGENERACY_TOL * scale:
-            groups[-1].append(k)
-        else:
-            groups.append([k])
-    return [axes[:, g] for g in groups]
 
 
 def symmetry_order(inertia: np.ndarray, points: np.ndarray, length: float) -> int | None:
@@ -82,20 +61,25 @@ def multiplicity(system: System) -> int | str:
     return total
 
 
-def features(system: System, rotations: np.ndarray) -> np.ndarray:
-    """Per tuple, the quantities that define its class, made dimensionless: every body's inertia tensor
-    and joint points in orbit axes.  Shape (m, f)."""
-    rotations = np.asarray(rotations).reshape(-1, system.n, 3, 3)
-    m = rotations.shape[0]
-    inertia_scale = float(np.max(np.linalg.eigvalsh(system.inertias)))
-    tensors = rotations @ system.inertias @ np.swapaxes(rotations, -1, -2)  # (m, n, 3, 3), symmetric
+def body_features(system: System, i: int, R: np.ndarray) -> np.ndarray:
+    """What fixes body i's part of a class, for attitudes R (m, 3, 3): its inertia tensor and its joint
+    points in orbit axes, each made dimensionless by the body's own size (so that a small body among
+    large ones is still told apart).  Shape (m, f_i)."""
+    inertia = system.inertias[i]
+    moment = float(np.max(np.linalg.eigvalsh(inertia)))
     iu = np.triu_indices(3)
-    parts = [tensors[..., iu[0], iu[1]].reshape(m, -1) / inertia_scale]
-    for i in range(system.n):
-        pts = system.points_of[i][1:]
-        if len(pts):
-            parts.append(np.einsum("mxa,pa->mpx", rotations[:, i], pts).reshape(m, -1) / system.length_scale)
-    return np.hstack(parts)
+    tensor = (R @ inertia @ np.swapaxes(R, -1, -2))[..., iu[0], iu[1]] / moment
+    pts = system.points_of[i][1:]
+    if not len(pts):
+        return tensor
+    length = max(float(np.max(np.linalg.norm(pts, axis=1))), np.sqrt(moment / system.masses[i]))
+    return np.hstack([tensor, np.einsum("mxa,pa->mpx", R, pts).reshape(len(R), -1) / length])
+
+
+def features(system: System, rotations: np.ndarray) -> np.ndarray:
+    """Per tuple, the quantities that define its class: every body's features.  Shape (m, f)."""
+    rotations = np.asarray(rotations).reshape(-1, system.n, 3, 3)
+    return np.hstack([body_features(system, i, rotations[:, i]) for i in range(system.n)])
 
 
 def cluster(feats: np.ndarray, tol: float = MATCH_TOL) -> np.ndarray:

@@ -324,7 +324,8 @@ def draw_shell(rows: Sequence[dict], path: str | Path, *, quantity: str = "v", t
         y = np.array([row[quantity] for row in group])
         many = len(group) > 1
         name = "frictionless" if mode is None else f"{mode}, μ = {mu:g}"
-        ax.plot(r, y, "-" if many else "o", color=color, marker="o" if len(group) <= 20 else None,
+        ax.plot(r, y, linestyle="-" if many else "none", color=color,
+                marker="o" if len(group) <= 20 else None,
                 markersize=3, label=f"{symbol} ({name})" if mode is not None else symbol)
         if mode is not None and lo_key in group[0]:
             lo = np.array([row[lo_key] for row in group], dtype=float)

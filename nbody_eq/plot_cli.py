@@ -45,7 +45,8 @@ def _id_range(equilibria) -> str:
               "(one row of three projections each, at most 24).")
 @click.option("-o", "--output", required=True, type=click.Path(dir_okay=False, writable=True),
               help="Figure file; the format follows the extension: .png, .svg or .pdf.")
-@click.option("--seed", type=int, default=0, show_default=True, help="Seed of the homotopy solver.")
+@click.option("--seed", type=click.IntRange(0, 2**32 - 1), default=0, show_default=True,
+              help="Seed of the homotopy solver.")
 def _plot(config: str, equilibrium: str | None, stable: bool, output: str, seed: int) -> None:
     """Draw an equilibrium of CONFIG in the orbit frame, in the projections x1x2, x1x3 and x2x3.
 

@@ -26,6 +26,7 @@ SHAPE_OPTIONS = {
     "profile": ("profile_poly", "profile_table"),
 }
 POSITIONS = ("r", "r_range", "elevation", "speed", "omega", "rpm")
+MAX_RANGE_COUNT = 100_000
 
 
 def _flag(name: str) -> str:
@@ -173,6 +174,8 @@ def _parse_range(text: str) -> list[float]:
         raise phys.ShellError(f"--r-range COUNT must be an integer, got {parts[2]!r}") from None
     if count < 1:
         raise phys.ShellError(f"--r-range COUNT must be >= 1, got {count}")
+    if count > MAX_RANGE_COUNT:
+        raise phys.ShellError(f"--r-range COUNT {count} is more than the limit of {MAX_RANGE_COUNT}")
     if count == 1:
         return [start]
     step = (stop - start) / (count - 1)

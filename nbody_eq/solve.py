@@ -132,6 +132,8 @@ def solve_system(system: System, *, seed: int = 0, stability: bool = True,
         keep = ~bad
         rotations, residual, off = rotations[keep], residual[keep], off[keep]
         branches = [b for b, k in zip(branches, keep, strict=True) if k]
+    if len(rotations) == 0:
+        return result
     labels, _ = classes(system, rotations)
     member = geometric_families(system, rotations)
     # a class meets a family's condition when one of its tuples does (a `normal` singles out members);
@@ -141,6 +143,10 @@ def solve_system(system: System, *, seed: int = 0, stability: bool = True,
     order = np.lexsort((np.arange(len(labels)), ~member.any(axis=1), labels))
     reps = order[np.searchsorted(labels[order], np.arange(len(union)))]
     keep = union.any(axis=1)
+    dropped = int((~keep).sum())
+    if dropped:
+        result.diagnostics.append(f"{dropped} verified equilibrium class(es) meet no family's geometric "
+                                  "condition (with the bodies' `normal`s) and are not listed")
     reps, union = reps[keep], union[keep]
     fams = [[f for f, m in zip(FAMILIES, row, strict=True) if m] for row in union]
     mult = multiplicity(system)

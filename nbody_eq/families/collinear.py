@@ -14,13 +14,15 @@ from __future__ import annotations
 
 import numpy as np
 
-from nbody_eq.equivalence import cluster, eigenspaces
+from nbody_eq.equivalence import body_features, cluster
 from nbody_eq.families import FamilyResult
 from nbody_eq.families.planar import axis_label, point_span, sign_patterns
 from nbody_eq.families.single_body import signed_permutations
+from nbody_eq.inertia import eigenspaces, is_principal_axis
 from nbody_eq.model import System
 
 MATCH_TOL = 1e-9
+MAX_TUPLES = 5_000_000  # per line direction and fold pattern
 
 
 def body_lines(system: System) -> tuple[list[np.ndarray | None], list[str]]:
@@ -52,12 +54,7 @@ def _body_classes(system: System, i: int, R: np.ndarray) -> np.ndarray:
     """Indices of R (m, 3, 3) that are pairwise inequivalent for body i alone."""
     if len(R) == 0:
         return np.zeros(0, dtype=int)
-    scale = float(np.max(np.linalg.eigvalsh(system.inertias[i])))
-    feats = [np.einsum("mxa,ab,myb->mxy", R, system.inertias[i], R).reshape(len(R), -1) / scale]
-    pts = system.points_of[i][1:]
-    if len(pts):
-        feats.append(np.einsum("mxa,pa->mpx", R, pts).reshape(len(R), -1) / system.length_scale)
-    _, first = np.unique(cluster(np.hstack(feats)), return_index=True)
+    _, first = np.unique(cluster(body_features(system, i, R)), return_index=True)
     return np.sort(first)
 
 
@@ -132,6 +129,12 @@ def collinear_equilibria(system: System) -> FamilyResult:
                     chosen.append(cache[key])
                 if any(len(c) == 0 for c in chosen):
                     continue
+                size = int(np.prod([len(c) for c in chosen], dtype=float))
+                if size > MAX_TUPLES:
+                    complete = False
+                    diagnostics.append(f"collinear {label}: not enumerated: {size} attitude tuples exceed "
+                                       f"the limit of {MAX_TUPLES}")
+                    continue
                 grid = np.stack(np.meshgrid(*[np.arange(len(c)) for c in chosen], indexing="ij"),
                                 -1).reshape(-1, system.n)
                 tuples = np.stack([chosen[i][grid[:, i]] for i in range(system.n)], axis=1)
@@ -141,7 +144,7 @@ def collinear_equilibria(system: System) -> FamilyResult:
         summary.append({"family": family, "branch": label, "tuples": count,
                         "method": "exact: fictitious bodies (3.7-3)", "complete": not degenerate})
     if not any(len(r) for r in rotations) and not continua:
-        non_principal = [names[i] for i, d in enumerate(lines) if d is not None and not _principal(
+        non_principal = [names[i] for i, d in enumerate(lines) if d is not None and not is_principal_axis(
             system.inertias[i], d)]
         if non_principal:
             notes.append("collinear: none: the line directions that put the fictitious bodies of "
@@ -149,11 +152,6 @@ def collinear_equilibria(system: System) -> FamilyResult:
                                "axes match no common direction for all bodies")
     R_all = np.concatenate(rotations) if rotations else np.zeros((0, system.n, 3, 3))
     return FamilyResult(family, R_all, labels, continua, diagnostics, complete, summary, notes)
-
-
-def _principal(inertia: np.ndarray, d: np.ndarray) -> bool:
-    image = inertia @ d
-    return bool(np.linalg.norm(image - (d @ image) * d) <= 1e-9 * np.max(np.abs(inertia)))
 
 
 def _direction(L: np.ndarray) -> str:

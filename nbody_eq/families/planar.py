@@ -22,8 +22,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from nbody_eq.equivalence import eigenspaces
 from nbody_eq.families import FamilyResult
+from nbody_eq.inertia import eigenspaces, is_principal_axis
 from nbody_eq.model import System
 from nbody_eq.verify import relative_residual
 
@@ -34,6 +34,9 @@ PLANES = {"planar-x1x2": (2, 0, 1), "planar-x1x3": (1, 0, 2), "planar-x2x3": (0,
 WEIGHTS = np.array([0.0, 1.0, -3.0])  # w_k of the orbit axes in U/ω0² = ½ Σ_k w_k (−x_kᵀ 𝒥 x_k)
 SPAN_TOL = 1e-9
 SINE_TOL = 1e-12
+MAX_BRANCHES = 4096  # per family
+MAX_SPECIAL_BODIES = 11  # up to 4^n solutions per branch
+MAX_HOMOTOPY_BODIES = 8  # 4^n / 2 paths per branch
 
 
 @dataclass(frozen=True)
@@ -44,6 +47,7 @@ class BodyPlacement:
     reference: np.ndarray  # d, body axes, unit, perpendicular to n
     label: str  # e.g. "+e3"
     special: bool  # d is a principal axis carrying all the body's points (or the body has none)
+    spinner: bool = False  # points all at the CM and equal in-plane moments: its angle is a symmetry
 
 
 @dataclass(frozen=True)
@@ -82,11 +86,6 @@ def point_span(points: np.ndarray, length: float) -> tuple[int, np.ndarray]:
     return rank, full
 
 
-def _is_principal(inertia: np.ndarray, v: np.ndarray) -> bool:
-    image = inertia @ v
-    return bool(np.linalg.norm(image - (v @ image) * v) <= 1e-9 * np.max(np.abs(inertia)))
-
-
 def principal_directions_perpendicular_to(inertia: np.ndarray, d: np.ndarray) -> list[np.ndarray]:
     """Principal directions of ``inertia`` perpendicular to ``d`` — one representative per direction,
     chosen inside degenerate eigenspaces."""
@@ -113,23 +112,24 @@ def body_placements(system: System, i: int, family: str) -> tuple[list[BodyPlace
         return [], f"body {body.name}'s joint points and CM do not lie in one plane"
     if rank == 2:
         n = basis[2]
-        if not _is_principal(inertia, n):
+        if not is_principal_axis(inertia, n):
             return [], (f"body {body.name}'s joint points and CM are not in a plane perpendicular to a "
                         "principal axis")
         d = principal_directions_perpendicular_to(inertia, n)[0]
         candidates = [(n, d, False), (-n, d, False)]
     elif rank == 1:
         d = basis[0]
-        special = _is_principal(inertia, d)
+        special = is_principal_axis(inertia, d)
         for n in principal_directions_perpendicular_to(inertia, d):
             candidates += [(n, d, special), (-n, d, special)]
         if not candidates:
             return [], f"body {body.name}'s joint line has no principal axis perpendicular to it"
-    else:  # all points at the CM: any principal axis may be the normal
+    else:  # all points at the CM: any principal axis may be the normal; inside a degenerate
+        # eigenspace every choice is equivalent (turning within it fixes the points), so one per space
         for space in eigenspaces(inertia):
-            for n in space.T:
-                d = principal_directions_perpendicular_to(inertia, n)[0]
-                candidates += [(n, d, True), (-n, d, True)]
+            n = space[:, 0]
+            d = principal_directions_perpendicular_to(inertia, n)[0]
+            candidates += [(n, d, True), (-n, d, True)]
     if body.normal is not None:  # the user's choice: this axis along +x_p (a principal axis, checked)
         n = body.normal
         if rank == 2:
@@ -140,7 +140,7 @@ def body_placements(system: System, i: int, family: str) -> tuple[list[BodyPlace
             return [], (f"body {body.name}'s normal {axis_label(n)} is not perpendicular to the plane of "
                         f"its joint points, so it cannot lie along {AXIS_NAMES[p]}")
         d = basis[0] if rank == 1 else principal_directions_perpendicular_to(inertia, n)[0]
-        candidates = [(n, d, rank == 0 or (rank == 1 and _is_principal(inertia, d)))]
+        candidates = [(n, d, rank == 0 or (rank == 1 and is_principal_axis(inertia, d)))]
     # For a placement whose points lie on its principal line d (special), turning the normal over
     # (n -> -n) is the half-turn about d: it fixes the body's points and inertia, so the tuples are
     # dynamically equivalent (SPEC §3) - keep one sign.  Otherwise both signs are distinct branches.
@@ -150,7 +150,11 @@ def body_placements(system: System, i: int, family: str) -> tuple[list[BodyPlace
             continue
         seen.append(n)
         kept.append((n, d, special))
-    return [BodyPlacement(n, d, axis_label(n), s) for n, d, s in kept], None
+    def spinner(n: np.ndarray, d: np.ndarray) -> bool:
+        t = np.cross(n, d)
+        return rank == 0 and abs(d @ inertia @ d - t @ inertia @ t) <= 1e-9 * np.max(np.abs(inertia))
+
+    return [BodyPlacement(n, d, axis_label(n), s, spinner(n, d)) for n, d, s in kept], None
 
 
 def branches(system: System, family: str) -> tuple[list[Branch], list[str]]:
@@ -341,12 +345,30 @@ def planar_equilibria(system: System, family: str, *, seed: int = 0) -> FamilyRe
                                             "method": "impossible: " + "; ".join(r.split(": ", 1)[1]
                                                                                for r in reasons),
                                             "complete": True}])
+    if len(branch_list) > MAX_BRANCHES:
+        return FamilyResult.empty(family, system.n, complete=False, diagnostics=[
+            f"{family}: not enumerated: {len(branch_list)} branches exceed the limit of {MAX_BRANCHES}; "
+            "give some bodies a `normal` to restrict them"])
     special = [b for b in branch_list if b.special]
     general = [b for b in branch_list if not b.special]
+    if special and system.n > MAX_SPECIAL_BODIES:
+        return FamilyResult.empty(family, system.n, complete=False, diagnostics=[
+            f"{family}: not enumerated: {system.n} bodies exceed the limit of {MAX_SPECIAL_BODIES} for the "
+            "special class (up to 4^n solutions per branch)"])
     rotations, labels, continua, diagnostics, summary = [], [], [], [], []
     complete = True
     for br in special:
-        c, s, raw_continua = special_class_sines(special_matrix(system, br))
+        # a spinner's angle changes nothing (a symmetry): fix it at 0 and solve for the others
+        live = ~np.array([pl.spinner for pl in br.placements])
+        H = special_matrix(system, br)
+        c_live, s_live, raw_continua = special_class_sines(H[np.ix_(live, live)])
+        c, s = _with_spinners_fixed(live, c_live, s_live)
+        for raw in raw_continua:
+            for key in ("free_mask", "fixed_mask"):
+                full = np.zeros(system.n, dtype=bool)
+                full[live] = raw[key]
+                raw[key] = full
+            raw["H"] = H
         R = attitudes(br, c, s)
         rotations.append(R)
         labels += [br.label(system)] * len(R)
@@ -367,6 +389,14 @@ def planar_equilibria(system: System, family: str, *, seed: int = 0) -> FamilyRe
     return FamilyResult(family, R_all, labels, continua, diagnostics, complete, summary)
 
 
+def _with_spinners_fixed(live: np.ndarray, c: np.ndarray, s: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """Full (c, s) arrays from those of the live bodies, the spinners at angle 0."""
+    C = np.ones((len(c), len(live)))
+    S = np.zeros((len(c), len(live)))
+    C[:, live], S[:, live] = c, s
+    return C, S
+
+
 def _general_branches(system: System, general: list[Branch], seed: int):
     """Branches outside the special class: the homotopy solver (issue 4)."""
     try:
@@ -381,9 +411,29 @@ def _general_branches(system: System, general: list[Branch], seed: int):
     rotations, labels, continua, diagnostics, summary = [], [], [], [], []
     complete = True
     for br in general:
-        res = solve_planar_system(polynomial_system(system, br), seed=seed)
+        live = ~np.array([pl.spinner for pl in br.placements])
+        variables = np.repeat(live, 2)
+        if not live.any():  # every body a spinner: the one configuration, nothing to solve
+            R = attitudes(br, np.ones((1, system.n)), np.zeros((1, system.n)))
+            rotations.append(R)
+            labels.append(br.label(system))
+            summary.append({"family": br.family, "branch": br.label(system), "tuples": 1,
+                            "method": "exact (every body symmetric about the normal)", "complete": True})
+            continue
+        if live.sum() > MAX_HOMOTOPY_BODIES:
+            complete = False
+            diagnostics.append(f"{br.family} {br.label(system)}: not enumerated: {int(live.sum())} bodies "
+                               f"exceed the limit of {MAX_HOMOTOPY_BODIES} for the general solver "
+                               f"(4^n/2 = {4 ** int(live.sum()) // 2} paths)")
+            summary.append({"family": br.family, "branch": br.label(system), "tuples": 0,
+                            "method": "not enumerated (size limit)", "complete": False})
+            continue
+        P = polynomial_system(system, br)[np.ix_(live, variables, variables)]
+        res = solve_planar_system(P, seed=seed)
         cert = res.certificate
-        sols = np.asarray(res.real_solutions).reshape(-1, 2 * system.n)
+        sols = np.asarray(res.real_solutions).reshape(-1, 2 * int(live.sum()))
+        sols = np.stack(_with_spinners_fixed(live, sols[:, 0::2], sols[:, 1::2]), axis=-1).reshape(
+            len(sols), 2 * system.n)
         R = attitudes(br, sols[:, 0::2], sols[:, 1::2])
         rotations.append(R)
         labels += [br.label(system)] * len(R)
@@ -393,8 +443,9 @@ def _general_branches(system: System, general: list[Branch], seed: int):
         if not ok:
             diagnostics.append(f"{br.family} {br.label(system)}: not certified complete: "
                                f"{cert_dict.get('reason', 'see certificate')}")
-        singular = np.asarray(getattr(res, "singular_real", np.zeros((0, 2 * system.n)))).reshape(
-            -1, 2 * system.n)
+        singular = np.asarray(res.singular_real).reshape(-1, 2 * int(live.sum()))
+        singular = np.stack(_with_spinners_fixed(live, singular[:, 0::2], singular[:, 1::2]),
+                            axis=-1).reshape(len(singular), 2 * system.n)
         for x in singular:
             continua.append({"family": br.family, "branch": br.label(system), "kind": "singular endpoint",
                              "point": {"c": x[0::2].tolist(), "s": x[1::2].tolist()},

@@ -6,8 +6,8 @@ import itertools
 
 import numpy as np
 
-from nbody_eq.equivalence import principal_axes
 from nbody_eq.families import FamilyResult
+from nbody_eq.inertia import principal_axes
 from nbody_eq.model import System
 
 
