@@ -7,7 +7,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from nbody_eq.equivalence import classes, multiplicity
+from nbody_eq.equivalence import cluster, features, multiplicity
 from nbody_eq.families import FAMILIES, FamilyResult
 from nbody_eq.model import System
 from nbody_eq.verify import inertia_off_diagonality, relative_residual
@@ -121,8 +121,7 @@ def solve_system(system: System, *, seed: int = 0, stability: bool = True,
     result = SolveResult(system, [], continua, complete, diagnostics, summary, notes)
     if len(rotations) == 0:
         return result
-    residual = relative_residual(system, rotations)
-    off = inertia_off_diagonality(system, rotations)
+    residual, off, feats, member = _per_tuple_checks(system, rotations)
     bad = (residual >= RESIDUAL_TOL) | (off >= RESIDUAL_TOL) | ~np.isfinite(residual)
     if bad.any():
         result.complete = False
@@ -131,11 +130,11 @@ def solve_system(system: System, *, seed: int = 0, stability: bool = True,
             f"{float(np.nanmax(residual)):.2e}); they are not reported")
         keep = ~bad
         rotations, residual, off = rotations[keep], residual[keep], off[keep]
+        feats, member = feats[keep], member[keep]
         branches = [b for b, k in zip(branches, keep, strict=True) if k]
     if len(rotations) == 0:
         return result
-    labels, _ = classes(system, rotations)
-    member = geometric_families(system, rotations)
+    labels = cluster(feats)
     # a class meets a family's condition when one of its tuples does (a `normal` singles out members);
     # its representative is the first tuple that meets one
     union = np.stack([np.bincount(labels, weights=member[:, k], minlength=labels.max() + 1) > 0
@@ -157,6 +156,15 @@ def solve_system(system: System, *, seed: int = 0, stability: bool = True,
     if stability:
         attach_stability(result)
     return result
+
+
+def _per_tuple_checks(system: System, rotations: np.ndarray, chunk: int = 8192):
+    """Verifier, class features and family membership of every tuple, a chunk at a time (the work
+    arrays then stay small; several times faster than whole-array passes for 10⁵–10⁶ tuples)."""
+    parts = [(relative_residual(system, R), inertia_off_diagonality(system, R), features(system, R),
+              geometric_families(system, R))
+             for R in (rotations[k:k + chunk] for k in range(0, len(rotations), chunk))]
+    return tuple(np.concatenate(column) for column in zip(*parts, strict=True))
 
 
 def attach_stability(result: SolveResult) -> None:
