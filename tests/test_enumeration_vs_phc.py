@@ -55,7 +55,8 @@ def test_special_class_counts_equal_phc(n, chain, seed):
     rng = np.random.default_rng(10 * n + seed)
     system = random_system(rng, n, special=True, chain=chain)
     for family in ("planar-x1x2", "planar-x1x3"):
-        for br in sample_branches(system, family, rng, 2 if n < 4 else 1):
+        # every branch up to n = 3; one sampled branch per plane beyond (phc takes 1.5 s at n = 4)
+        for br in sample_branches(system, family, rng, 4 ** n if n <= 3 else 1):
             c, s, continua = special_class_sines(special_matrix(system, br))
             assert not continua
             phc = solve_planar_phc(polynomial_system(system, br))
