@@ -39,17 +39,17 @@ def chain_config(n: int, restricted: bool, seed: int = 1) -> dict:
     return {"name": f"special-chain-{n}", "bodies": bodies, "joints": joints}
 
 
-def run_one(n: int, restricted: bool) -> dict:
+def run_one(n: int, restricted: bool, verdicts: bool = True) -> dict:
     from nbody_eq.config import parse_config
     from nbody_eq.model import System
     from nbody_eq.solve import solve_system
 
     system = System.from_config(parse_config(chain_config(n, restricted)))
     start = time.perf_counter()
-    result = solve_system(system, families=("planar-x1x2", "planar-x1x3", "collinear"))
+    result = solve_system(system, families=("planar-x1x2", "planar-x1x3", "collinear"), stability=verdicts)
     wall = time.perf_counter() - start
     counts = Counter(f for e in result.equilibria for f in e.families)
-    return {"n": n, "restricted": restricted, "equilibria": len(result.equilibria),
+    return {"n": n, "restricted": restricted, "verdicts": verdicts, "equilibria": len(result.equilibria),
             "x1x2": counts["planar-x1x2"], "x1x3": counts["planar-x1x3"], "collinear": counts["collinear"],
             "branches": len({s["branch"] for s in result.summary if s["family"] != "collinear"}),
             "complete": result.complete, "wall_s": round(wall, 2),
@@ -59,19 +59,20 @@ def run_one(n: int, restricted: bool) -> dict:
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__,
                                      formatter_class=argparse.RawDescriptionHelpFormatter)
-    parser.add_argument("--one", nargs=2, metavar=("N", "RESTRICTED"), help=argparse.SUPPRESS)
+    parser.add_argument("--one", nargs=3, metavar=("N", "RESTRICTED", "VERDICTS"), help=argparse.SUPPRESS)
     parser.add_argument("--quick", action="store_true")
     args = parser.parse_args()
     if args.one:
-        print(json.dumps(run_one(int(args.one[0]), args.one[1] == "1")))
+        print(json.dumps(run_one(int(args.one[0]), args.one[1] == "1", args.one[2] == "1")))
         return
-    cases = [(n, True) for n in ((4, 5, 6, 7) if args.quick else (4, 5, 6, 7, 8, 9, 10))]
-    cases += [(n, False) for n in ((3, 4) if args.quick else (3, 4, 5, 6))]
+    cases = [(n, True, v) for n in ((4, 5, 6, 7) if args.quick else (4, 5, 6, 7, 8, 9, 10)) for v in (0, 1)]
+    cases += [(n, False, v) for n in ((3, 4) if args.quick else (3, 4, 5, 6)) for v in (0, 1)]
     from tabulate import tabulate
 
     rows = []
-    for n, restricted in cases:
-        out = subprocess.run([sys.executable, __file__, "--one", str(n), "1" if restricted else "0"],
+    for n, restricted, verdicts in cases:
+        out = subprocess.run([sys.executable, __file__, "--one", str(n), "1" if restricted else "0",
+                              str(verdicts)],
                              capture_output=True, text=True, check=True)
         row = json.loads(out.stdout.strip().splitlines()[-1])
         row["us_per_eq"] = round(1e6 * row["wall_s"] / max(row["equilibria"], 1), 1)

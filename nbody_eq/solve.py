@@ -117,6 +117,8 @@ def solve_system(system: System, *, seed: int = 0, stability: bool = True,
     complete = all(r.complete for r in found)
     rotations = np.concatenate([r.rotations for r in found]) if found else np.zeros((0, system.n, 3, 3))
     branches = [b for r in found for b in r.branches]
+    for r in found:  # the concatenated copy is the one kept (halves the peak for 10⁵–10⁶ tuples)
+        r.rotations = None
     notes = [m for r in found for m in r.notes]
     result = SolveResult(system, [], continua, complete, diagnostics, summary, notes)
     if len(rotations) == 0:
@@ -161,10 +163,20 @@ def solve_system(system: System, *, seed: int = 0, stability: bool = True,
 def _per_tuple_checks(system: System, rotations: np.ndarray, chunk: int = 8192):
     """Verifier, class features and family membership of every tuple, a chunk at a time (the work
     arrays then stay small; several times faster than whole-array passes for 10⁵–10⁶ tuples)."""
-    parts = [(relative_residual(system, R), inertia_off_diagonality(system, R), features(system, R),
-              geometric_families(system, R))
-             for R in (rotations[k:k + chunk] for k in range(0, len(rotations), chunk))]
-    return tuple(np.concatenate(column) for column in zip(*parts, strict=True))
+    m = len(rotations)
+    residual, off = np.empty(m), np.empty(m)
+    member = np.empty((m, len(FAMILIES)), dtype=bool)
+    feats = None
+    for k in range(0, m, chunk):
+        R = rotations[k:k + chunk]
+        f = features(system, R)
+        if feats is None:
+            feats = np.empty((m, f.shape[1]))
+        residual[k:k + chunk] = relative_residual(system, R)
+        off[k:k + chunk] = inertia_off_diagonality(system, R)
+        feats[k:k + chunk] = f
+        member[k:k + chunk] = geometric_families(system, R)
+    return residual, off, feats, member
 
 
 def attach_stability(result: SolveResult) -> None:

@@ -172,18 +172,22 @@ def branches(system: System, family: str) -> tuple[list[Branch], list[str]]:
 
 # ----------------------------------------------------------------------------------------- attitudes
 def attitudes(branch: Branch, c: np.ndarray, s: np.ndarray) -> np.ndarray:
-    """R_i for (c_i, s_i) of shape (m, n): d_i -> c x_a + s x_b, n_i -> x_p.  Shape (m, n, 3, 3)."""
+    """R_i for (c_i, s_i) of shape (m, n): d_i -> c x_a + s x_b, n_i -> x_p.  Shape (m, n, 3, 3).
+
+    R = [Rd Rt Rn][d t n]ᵀ with Rd = c x_a + s x_b, Rt = x_p × Rd, Rn = x_p is linear in (c, s):
+    R = c C_i + s S_i + N_i with constant matrices per body."""
     p, a, b = PLANES[branch.family]
     E = np.eye(3)
-    u = c[..., None] * E[a] + s[..., None] * E[b]  # image of d, (m, n, 3)
-    v = np.cross(E[p], u)  # image of t = n x d
-    w = np.broadcast_to(E[p], u.shape)
     d = np.array([pl.reference for pl in branch.placements])
     nn = np.array([pl.normal for pl in branch.placements])
     t = np.cross(nn, d)
-    # R = [Rd Rt Rn] [d t n]^T = (Rd) dᵀ + (Rt) tᵀ + (Rn) nᵀ, as outer products (fast for many tuples)
-    return (u[..., :, None] * d[:, None, :] + v[..., :, None] * t[:, None, :]
-            + w[..., :, None] * nn[:, None, :])
+    C = E[a][None, :, None] * d[:, None, :] + np.cross(E[p], E[a])[None, :, None] * t[:, None, :]
+    S = E[b][None, :, None] * d[:, None, :] + np.cross(E[p], E[b])[None, :, None] * t[:, None, :]
+    N = E[p][None, :, None] * nn[:, None, :]
+    R = c[..., None, None] * C
+    R += s[..., None, None] * S
+    R += N
+    return R
 
 
 def polynomial_system(system: System, branch: Branch) -> np.ndarray:
