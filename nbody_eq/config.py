@@ -10,7 +10,7 @@ from __future__ import annotations
 import difflib
 import math
 import re
-from dataclasses import dataclass, field
+from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
@@ -67,7 +67,6 @@ class SystemConfig:
     joints: tuple[JointConfig, ...]
     mean_motion: float | None = None  # omega0 in rad/s, when an orbit is given
     source: str = "<string>"
-    extra: dict = field(default_factory=dict)
 
 
 # --------------------------------------------------------------------------------------------- helpers
