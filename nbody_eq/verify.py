@@ -23,25 +23,24 @@ def torques(system: System, rotations: np.ndarray) -> np.ndarray:
 
     It equals the gradient of U/ω0² with respect to small rotations of each body about its own axes
     (R_i -> R_i exp(ψ̃_i)), and vanishes exactly at the equilibria."""
-    u2, u3, w2, w3 = _orbit_axes_and_images(system, rotations)
-    return np.cross(u2, w2) - 3.0 * np.cross(u3, w3)
+    return _torques_and_scale(system, rotations)[0]
 
 
-def _orbit_axes_and_images(system: System, rotations: np.ndarray):
-    """Θ2(i), Θ3(i) and Σ_j A_ij Θ2(j), Σ_j A_ij Θ3(j), each (..., n, 3); one BLAS product with A."""
+def _torques_and_scale(system: System, rotations: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """The residual of (2.3-1) per body and the size of the terms it is made of, |Σ A Θ2| + 3 |Σ A Θ3|
+    (both (..., n, ...)); one BLAS product with A per orbit axis."""
     u2, u3 = orbit_axes_in_body(rotations, 1), orbit_axes_in_body(rotations, 2)
     lead = u2.shape[:-2]
     w2 = (u2.reshape(*lead, 3 * system.n) @ system.A).reshape(u2.shape)  # A is symmetric
     w3 = (u3.reshape(*lead, 3 * system.n) @ system.A).reshape(u3.shape)
-    return u2, u3, w2, w3
+    scale = np.linalg.norm(w2, axis=-1) + 3.0 * np.linalg.norm(w3, axis=-1)
+    return np.cross(u2, w2) - 3.0 * np.cross(u3, w3), scale
 
 
 def relative_residual(system: System, rotations: np.ndarray) -> np.ndarray:
     """max_i |residual_i| divided by the size of the terms it is made of: dimensionless, so one
     tolerance means the same for big and small systems.  Shape (...)."""
-    u2, u3, w2, w3 = _orbit_axes_and_images(system, rotations)
-    res = np.cross(u2, w2) - 3.0 * np.cross(u3, w3)
-    scale = np.linalg.norm(w2, axis=-1) + 3.0 * np.linalg.norm(w3, axis=-1)
+    res, scale = _torques_and_scale(system, rotations)
     return np.max(np.linalg.norm(res, axis=-1), axis=-1) / np.max(scale, axis=-1)
 
 

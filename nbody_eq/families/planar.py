@@ -59,6 +59,12 @@ class Branch:
     def special(self) -> bool:
         return self.family != "planar-x2x3" and all(p.special for p in self.placements)
 
+    def triads(self) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """Per body, body axes: the in-plane reference d, t = n × d, and the normal n; each (n, 3)."""
+        d = np.array([pl.reference for pl in self.placements])
+        nn = np.array([pl.normal for pl in self.placements])
+        return d, np.cross(nn, d), nn
+
     def label(self, system: System) -> str:
         return " ".join(f"{b.name}:{p.label}" for b, p in zip(system.bodies, self.placements, strict=True))
 
@@ -178,9 +184,7 @@ def attitudes(branch: Branch, c: np.ndarray, s: np.ndarray) -> np.ndarray:
     R = c C_i + s S_i + N_i with constant matrices per body."""
     p, a, b = PLANES[branch.family]
     E = np.eye(3)
-    d = np.array([pl.reference for pl in branch.placements])
-    nn = np.array([pl.normal for pl in branch.placements])
-    t = np.cross(nn, d)
+    d, t, nn = branch.triads()
     C = E[a][None, :, None] * d[:, None, :] + np.cross(E[p], E[a])[None, :, None] * t[:, None, :]
     S = E[b][None, :, None] * d[:, None, :] + np.cross(E[p], E[b])[None, :, None] * t[:, None, :]
     N = E[p][None, :, None] * nn[:, None, :]
@@ -195,9 +199,7 @@ def polynomial_system(system: System, branch: Branch) -> np.ndarray:
     p, a, b = PLANES[branch.family]
     n = system.n
     E = np.eye(3)
-    d = np.array([pl.reference for pl in branch.placements])
-    nn = np.array([pl.normal for pl in branch.placements])
-    t = np.cross(nn, d)
+    d, t, nn = branch.triads()
     # Θ_k(j) = R_jᵀ x_k = d (u·x_k) + t ((x_p × u)·x_k) + n δ_pk, linear in (c_j, s_j) for k != p
     G = np.zeros((n, 3, 3, 2))  # (body, orbit axis k, body component, c|s)
     for col, axis in enumerate((a, b)):
@@ -218,8 +220,7 @@ def polynomial_system(system: System, branch: Branch) -> np.ndarray:
 # ----------------------------------------------------------------------------------------- special
 def special_matrix(system: System, branch: Branch) -> np.ndarray:
     """H of the factored equations (3.3-3): H_ii = (K_dd − K_tt)(i), H_ij = A_ij,dd = M b_ij b_ji."""
-    d = np.array([pl.reference for pl in branch.placements])
-    t = np.cross(np.array([pl.normal for pl in branch.placements]), d)
+    d, t, _ = branch.triads()
     H = np.einsum("ix,ijxy,jy->ij", d, system.A_blocks, d)
     K = system.augmented_inertia
     H[np.diag_indices(system.n)] = (np.einsum("ix,ixy,iy->i", d, K, d) - np.einsum("ix,ixy,iy->i", t, K, t))
