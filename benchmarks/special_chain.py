@@ -41,8 +41,8 @@ def chain_config(n: int, restricted: bool, seed: int = 1) -> dict:
 
 def run_one(n: int, restricted: bool, verdicts: bool = True) -> dict:
     from nbody_eq.config import parse_config
+    from nbody_eq.equilibria.enumerate import solve_system
     from nbody_eq.model import System
-    from nbody_eq.solve import solve_system
 
     system = System.from_config(parse_config(chain_config(n, restricted)))
     start = time.perf_counter()

@@ -16,11 +16,12 @@ import sys
 import time
 
 sys.path.insert(0, os.path.join(os.path.dirname(os.path.abspath(__file__)), ".."))
+sys.path.insert(0, os.path.join(os.path.dirname(os.path.abspath(__file__)), "..", "tests"))
 
 import numpy as np  # noqa: E402
+from oracles.phc import phc_available, solve_planar_phc  # noqa: E402
 
 from nbody_eq.homotopy import random_planar_system, solve_planar_system  # noqa: E402
-from nbody_eq.phc import phc_available, solve_planar_phc  # noqa: E402
 
 
 def _peak_mb() -> float:

@@ -17,7 +17,7 @@ from typing import Any
 import numpy as np
 
 from nbody_eq.errors import ConfigError
-from nbody_eq.inertia import is_principal_axis
+from nbody_eq.model.inertia import is_principal_axis
 
 MAX_FILE_BYTES = 1_000_000
 MAX_BODIES = 64

@@ -60,8 +60,8 @@ def test_axisymmetric_single_body_has_three_classes():
     import textwrap
 
     from nbody_eq.config import parse_yaml
+    from nbody_eq.equilibria.enumerate import solve_system
     from nbody_eq.model import System
-    from nbody_eq.solve import solve_system
 
     cfg = parse_yaml(textwrap.dedent("""\
         bodies: [{name: rod, mass: 2, shape: {cylinder: {radius: 0.1, length: 2}}}]

@@ -5,11 +5,11 @@ import pytest
 from systems import random_system
 
 from nbody_eq.config import parse_config
-from nbody_eq.equivalence import classes
-from nbody_eq.families.collinear import collinear_equilibria
+from nbody_eq.equilibria.collinear import collinear_equilibria
+from nbody_eq.equilibria.enumerate import geometric_families
+from nbody_eq.equilibria.equivalence import classes
+from nbody_eq.equilibria.residual import inertia_off_diagonality, relative_residual
 from nbody_eq.model import System
-from nbody_eq.solve import geometric_families
-from nbody_eq.verify import inertia_off_diagonality, relative_residual
 
 
 @pytest.mark.parametrize("n", [2, 3, 4])

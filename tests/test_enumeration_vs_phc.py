@@ -7,10 +7,12 @@ from pathlib import Path
 
 import numpy as np
 import pytest
+from oracles.phc import phc_available, solve_planar_phc
 from systems import random_system
 
 from nbody_eq.config import load_config
-from nbody_eq.families.planar import (
+from nbody_eq.equilibria.enumerate import solve_system
+from nbody_eq.equilibria.planar import (
     attitudes,
     branches,
     planar_equilibria,
@@ -18,11 +20,9 @@ from nbody_eq.families.planar import (
     special_class_sines,
     special_matrix,
 )
+from nbody_eq.equilibria.residual import inertia_off_diagonality, relative_residual
 from nbody_eq.homotopy import solve_planar_system
 from nbody_eq.model import System
-from nbody_eq.phc import phc_available, solve_planar_phc
-from nbody_eq.solve import solve_system
-from nbody_eq.verify import inertia_off_diagonality, relative_residual
 
 CONFIGS = Path(__file__).parent.parent / "configs"
 

@@ -4,11 +4,11 @@ from pathlib import Path
 
 import numpy as np
 import pytest
+from oracles.potential import positions_by_tree_walk
 from systems import random_rotations, random_system
 
 from nbody_eq.config import load_config
 from nbody_eq.model import System
-from nbody_eq.verify import positions_by_tree_walk
 
 CONFIGS = Path(__file__).parent.parent / "configs"
 

@@ -4,9 +4,9 @@ import os
 
 import numpy as np
 import pytest
+from oracles.phc import phc_available, planar_system_text, solve_planar_phc
 
 from nbody_eq.homotopy import planar_residuals, random_planar_system, solve_planar_system
-from nbody_eq.phc import phc_available, planar_system_text, solve_planar_phc
 
 
 @pytest.fixture(scope="module", autouse=True)

@@ -9,8 +9,9 @@ from scipy.optimize import brentq
 from systems import random_system
 
 from nbody_eq.config import load_config, parse_config
-from nbody_eq.equivalence import classes
-from nbody_eq.families.planar import (
+from nbody_eq.equilibria.enumerate import solve_system
+from nbody_eq.equilibria.equivalence import classes
+from nbody_eq.equilibria.planar import (
     attitudes,
     branches,
     planar_equilibria,
@@ -18,9 +19,8 @@ from nbody_eq.families.planar import (
     special_class_sines,
     special_matrix,
 )
+from nbody_eq.equilibria.residual import inertia_off_diagonality, relative_residual, torques
 from nbody_eq.model import System
-from nbody_eq.solve import solve_system
-from nbody_eq.verify import inertia_off_diagonality, relative_residual, torques
 
 CONFIGS = Path(__file__).parent.parent / "configs"
 PUBLISHED_3_3 = [(90, 90), (90, -90), (-90, 90), (-90, -90), (0, 0), (0, 180), (180, 0), (180, 180),
@@ -195,7 +195,7 @@ def test_cylinder_box_chain_has_no_duplicates():
     assert all(e.multiplicity == "continuous" for e in result.equilibria)
     # nothing missing: a nearly axisymmetric rod is triaxial; its equilibria, seen with the true rod's
     # inertia, must collapse onto exactly the rod's classes
-    from nbody_eq.equivalence import cluster, features
+    from nbody_eq.equilibria.equivalence import cluster, features
 
     near = System.from_config(parse_config({
         "bodies": [{"name": "rod", "mass": 5, "inertia": [0.1, 6.7166666, 6.7166666 * (1 + 1e-7)]},
@@ -220,8 +220,8 @@ def test_turning_a_special_bodys_normal_over_gives_only_equivalent_tuples(family
     solving the dropped sign explicitly finds nothing new."""
     import dataclasses
 
-    from nbody_eq.equivalence import cluster, features
-    from nbody_eq.families.planar import Branch
+    from nbody_eq.equilibria.equivalence import cluster, features
+    from nbody_eq.equilibria.planar import Branch
     from nbody_eq.homotopy import solve_planar_system
 
     system = load("paper-3.3-all-branches.yaml")

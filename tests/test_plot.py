@@ -8,12 +8,12 @@ import numpy as np
 import pytest
 from click.testing import CliRunner
 
-from nbody_eq import plot as draw
+from nbody_eq.cli.plot import plot
+from nbody_eq.cli.shell import shell
 from nbody_eq.config import load_config, parse_yaml
+from nbody_eq.equilibria.enumerate import solve_system
 from nbody_eq.model import System
-from nbody_eq.plot_cli import plot
-from nbody_eq.shell_cli import shell
-from nbody_eq.solve import solve_system
+from nbody_eq.render import figures as draw
 
 pytest.importorskip("matplotlib")
 import matplotlib.image as mpimg  # noqa: E402

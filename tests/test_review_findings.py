@@ -8,10 +8,10 @@ from click.testing import CliRunner
 
 from nbody_eq.cli import main
 from nbody_eq.config import parse_yaml
-from nbody_eq.equivalence import classes
+from nbody_eq.equilibria.enumerate import solve_system
+from nbody_eq.equilibria.equivalence import classes
+from nbody_eq.equilibria.residual import relative_residual
 from nbody_eq.model import System
-from nbody_eq.solve import solve_system
-from nbody_eq.verify import relative_residual
 
 CONFIGS = Path(__file__).parent.parent / "configs"
 
@@ -85,7 +85,7 @@ def test_duplicate_keys_are_refused(tmp_path):
 
 
 def test_shell_range_count_is_bounded():
-    from nbody_eq.shell_cli import shell
+    from nbody_eq.cli.shell import shell
 
     result = CliRunner().invoke(shell, ["--surface", "paraboloid", "--focal-length", "0.25",
                                         "--r-range", "0:1:100000000"])
@@ -93,7 +93,7 @@ def test_shell_range_count_is_bounded():
 
 
 def test_a_numerical_failure_in_one_file_keeps_the_batch(tmp_path, monkeypatch):
-    import nbody_eq.solve as solve_module
+    import nbody_eq.equilibria.enumerate as solve_module
 
     real = solve_module.solve_system
 
@@ -111,7 +111,7 @@ def test_a_numerical_failure_in_one_file_keeps_the_batch(tmp_path, monkeypatch):
 
 
 def test_size_limits_say_so_instead_of_running_away():
-    from nbody_eq.families import planar
+    from nbody_eq.equilibria import planar
 
     system = System.from_config(parse_yaml("""
 bodies:

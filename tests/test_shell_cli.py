@@ -9,7 +9,7 @@ import pytest
 from click.testing import CliRunner
 
 from nbody_eq import shell as ph
-from nbody_eq.shell_cli import shell
+from nbody_eq.cli.shell import shell
 
 PAR = ["--surface", "paraboloid", "--focal-length", "0.25"]
 RPM_PAR = math.sqrt(ph.G_STANDARD / 0.5) * 30 / math.pi  # 42.2909 rpm

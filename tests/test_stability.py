@@ -24,8 +24,9 @@ from test_stability_helpers import (
 
 from nbody_eq import stability as S
 from nbody_eq.config import load_config, parse_config
+from nbody_eq.equilibria.residual import is_equilibrium
 from nbody_eq.model import System
-from nbody_eq.verify import is_equilibrium
+from nbody_eq.stability import verdict as V
 
 ROOT = Path(__file__).resolve().parents[1]
 
@@ -216,12 +217,12 @@ def test_assess_in_worker_processes_agrees():
     rng = np.random.default_rng(11)
     system = random_system(rng, 3)
     R = np.array([[random_rotation(rng) for _ in range(3)] for _ in range(200)])
-    old = S.PARALLEL_MIN
+    old = V.PARALLEL_MIN
     try:
-        S.PARALLEL_MIN = 10
+        V.PARALLEL_MIN = 10
         par = S.assess(system, R, workers=2)
     finally:
-        S.PARALLEL_MIN = old
+        V.PARALLEL_MIN = old
     assert par == S.assess(system, R, workers=1)
 
 

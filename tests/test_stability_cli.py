@@ -1,4 +1,4 @@
-"""The ``nbody-eq stability`` command, with a stand-in for the enumerators (``nbody_eq.solve``)."""
+"""The ``nbody-eq stability`` command, with a stand-in for the enumerators (``nbody_eq.equilibria.enumerate``)."""
 
 from __future__ import annotations
 
@@ -12,9 +12,9 @@ import pytest
 from click.testing import CliRunner
 from test_stability_helpers import planar_equilibria
 
+from nbody_eq.cli.stability import stability
 from nbody_eq.config import load_config
 from nbody_eq.model import System
-from nbody_eq.stability_cli import stability
 
 ROOT = Path(__file__).resolve().parents[1]
 PAPER = str(ROOT / "configs" / "paper-3.6.yaml")
@@ -28,9 +28,9 @@ def _fake_solve(monkeypatch, equilibria_by_config):
                for k, (fam, R) in enumerate(equilibria_by_config[system.name])]
         return types.SimpleNamespace(equilibria=eqs, complete=True, diagnostics=[])
 
-    module = types.ModuleType("nbody_eq.solve")
+    module = types.ModuleType("nbody_eq.equilibria.enumerate")
     module.solve_system = solve_system
-    monkeypatch.setitem(sys.modules, "nbody_eq.solve", module)
+    monkeypatch.setitem(sys.modules, "nbody_eq.equilibria.enumerate", module)
 
 
 @pytest.fixture(scope="module")

@@ -4,12 +4,13 @@ independent finite-difference forms of α, β, γ, planar equilibria by Newton."
 from __future__ import annotations
 
 import numpy as np
+from oracles.potential import effective_potential, positions_by_tree_walk
 from scipy.linalg import expm, expm_frechet
 from scipy.optimize import least_squares
 
 from nbody_eq.config import parse_config
+from nbody_eq.equilibria.residual import is_equilibrium, torques
 from nbody_eq.model import System
-from nbody_eq.verify import effective_potential, is_equilibrium, positions_by_tree_walk, torques
 
 
 def hat(v):

@@ -2,16 +2,16 @@
 
 import numpy as np
 import pytest
+from oracles.potential import effective_potential
 from scipy.spatial.transform import Rotation
 from systems import random_rotations, random_system
 
-from nbody_eq.families.single_body import principal_attitudes
-from nbody_eq.verify import (
-    effective_potential,
+from nbody_eq.equilibria.residual import (
     inertia_off_diagonality,
     relative_residual,
     torques,
 )
+from nbody_eq.equilibria.single_body import principal_attitudes
 
 
 def fd_gradient(system, R, h=1e-6):

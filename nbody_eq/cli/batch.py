@@ -85,10 +85,10 @@ def collect_files(paths: tuple[str, ...]) -> tuple[list[str], list[FileOutcome]]
 def solve_file(path: str, seed: int = 0, families: tuple[str, ...] = (),
                gates: tuple[Gate, ...] = ()) -> FileOutcome:
     """Solve one file; every failure becomes an outcome, nothing raises."""
-    from nbody_eq import report
     from nbody_eq.config import load_config
+    from nbody_eq.equilibria.enumerate import solve_system
     from nbody_eq.model import System
-    from nbody_eq.solve import solve_system
+    from nbody_eq.render import documents as report
 
     try:
         system = System.from_config(load_config(path))

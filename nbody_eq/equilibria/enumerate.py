@@ -7,10 +7,10 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from nbody_eq.equivalence import cluster, features, multiplicity
-from nbody_eq.families import FAMILIES, FamilyResult
+from nbody_eq.equilibria import FAMILIES, FamilyResult
+from nbody_eq.equilibria.equivalence import cluster, features, multiplicity
+from nbody_eq.equilibria.residual import inertia_off_diagonality, relative_residual
 from nbody_eq.model import System
-from nbody_eq.verify import inertia_off_diagonality, relative_residual
 
 RESIDUAL_TOL = 1e-9
 GEOMETRY_TOL = 1e-7  # relative to the system's length scale
@@ -92,11 +92,11 @@ def enumerate_families(system: System, *, seed: int = 0,
                        families: tuple[str, ...] | None = None) -> list[FamilyResult]:
     """Run every family enumerator that applies to this system (or only those in ``families``)."""
     if system.n == 1:
-        from nbody_eq.families.single_body import single_body_equilibria
+        from nbody_eq.equilibria.single_body import single_body_equilibria
 
         return [single_body_equilibria(system)]
-    from nbody_eq.families.collinear import collinear_equilibria
-    from nbody_eq.families.planar import planar_equilibria
+    from nbody_eq.equilibria.collinear import collinear_equilibria
+    from nbody_eq.equilibria.planar import planar_equilibria
 
     wanted = set(FAMILIES if not families else families)
     results = [planar_equilibria(system, family, seed=seed) for family in FAMILIES[1:4] if family in wanted]

@@ -63,7 +63,7 @@ def _plot(config: str, equilibrium: str | None, stable: bool, output: str, seed:
       nbody-eq plot configs/paper-3.6.yaml --equilibrium E0018 -o e18.png
       nbody-eq plot configs/paper-3.6.yaml --stable -o stable.svg
     """
-    from nbody_eq import plot as draw
+    from nbody_eq.render import figures as draw
 
     if (equilibrium is None) == (not stable):
         _fail("give exactly one of --equilibrium ID or --stable")
@@ -71,8 +71,8 @@ def _plot(config: str, equilibrium: str | None, stable: bool, output: str, seed:
         draw.output_format(output)
         draw.pyplot()  # fail before the solve when matplotlib is missing
         from nbody_eq.config import load_config
+        from nbody_eq.equilibria.enumerate import solve_system
         from nbody_eq.model import System
-        from nbody_eq.solve import solve_system
 
         cfg = load_config(config)
         system = System.from_config(cfg)

@@ -44,8 +44,8 @@ def _emit(text: str, output: str | None) -> None:
 class LazyGroup(click.Group):
     """A group whose subcommands in other modules are imported only when used (light start-up)."""
 
-    lazy = {"stability": "nbody_eq.stability_cli:stability", "shell": "nbody_eq.shell_cli:shell",
-            "plot": "nbody_eq.plot_cli:plot"}
+    lazy = {"stability": "nbody_eq.cli.stability:stability", "shell": "nbody_eq.cli.shell:shell",
+            "plot": "nbody_eq.cli.plot:plot"}
 
     def list_commands(self, ctx: click.Context) -> list[str]:
         return sorted([*super().list_commands(ctx), *(k for k in self.lazy if self._available(k))])
@@ -98,7 +98,7 @@ def describe(config: str, fmt: str, output: str | None) -> None:
     Example:
       nbody-eq describe configs/paper-3.3.yaml --format json
     """
-    from nbody_eq import report
+    from nbody_eq.render import documents as report
 
     try:
         system = _load_system(config)
@@ -124,7 +124,7 @@ def validate(paths: tuple[str, ...], strict: bool) -> None:
     """
     import numpy as np
 
-    from nbody_eq.batch import collect_files
+    from nbody_eq.cli.batch import collect_files
     from nbody_eq.config import load_config, plausibility_warnings
     from nbody_eq.errors import ConfigError
     from nbody_eq.model import System
@@ -156,7 +156,7 @@ FAMILY_CHOICE = click.Choice(["single-body", "planar-x1x2", "planar-x1x3", "plan
 
 
 def _gates(values: tuple[str, ...]):
-    from nbody_eq.batch import Gate
+    from nbody_eq.cli.batch import Gate
 
     try:
         return tuple(Gate.parse(v) for v in values)
@@ -167,7 +167,7 @@ def _gates(values: tuple[str, ...]):
 def _run_files(paths: tuple[str, ...], jobs: int, work, label: str):
     """Outcomes of ``work(path)`` for every file, in input order, in parallel when ``jobs`` > 1; a
     progress line on stderr when stderr is a terminal."""
-    from nbody_eq.batch import collect_files
+    from nbody_eq.cli.batch import collect_files
 
     files, missing = collect_files(paths)
     progress = sys.stderr.isatty() and len(files) > 1
@@ -226,8 +226,8 @@ def solve(paths: tuple[str, ...], fmt: str, output: str | None, seed: int, famil
     """
     from functools import partial
 
-    from nbody_eq import report
-    from nbody_eq.batch import BATCH_SCHEMA, overall_exit_code, solve_file
+    from nbody_eq.cli.batch import BATCH_SCHEMA, overall_exit_code, solve_file
+    from nbody_eq.render import documents as report
 
     gates = _gates(require)
     single = len(paths) == 1 and not Path(paths[0]).is_dir()
@@ -264,7 +264,7 @@ def solve(paths: tuple[str, ...], fmt: str, output: str | None, seed: int, famil
 def _batch_text(outcomes, fmt: str, view, show_all: bool, code: int, schema: str) -> str:
     from tabulate import tabulate
 
-    from nbody_eq import report
+    from nbody_eq.render import documents as report
 
     def record(o):
         return {"file": o.file, "status": o.status, "exit_code": o.exit_code, "error": o.error,

@@ -22,10 +22,10 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from nbody_eq.families import FamilyResult
-from nbody_eq.inertia import eigenspaces, is_principal_axis
+from nbody_eq.equilibria import FamilyResult
+from nbody_eq.equilibria.residual import relative_residual
 from nbody_eq.model import System
-from nbody_eq.verify import relative_residual
+from nbody_eq.model.inertia import eigenspaces, is_principal_axis
 
 AXIS_NAMES = ("x1", "x2", "x3")
 # family -> (normal axis p, in-plane axis a, in-plane axis b); (a, b) is (x1, x_weighted) for the

@@ -405,8 +405,8 @@ def shell(ctx: click.Context, **opts: Any) -> None:
 
 def _plot_ready(path: str) -> None:
     """Refuse a --plot file name without a known extension, or a missing matplotlib, before any work."""
-    from nbody_eq import plot
     from nbody_eq.errors import NbodyEqError
+    from nbody_eq.render import figures as plot
 
     try:
         plot.output_format(path)
@@ -423,8 +423,8 @@ def _plot_title(opts: dict[str, Any]) -> str:
 
 
 def _plot_rows(rows: list[dict[str, Any]], opts: dict[str, Any], surface: phys.Surface) -> None:
-    from nbody_eq import plot
     from nbody_eq.errors import NbodyEqError
+    from nbody_eq.render import figures as plot
 
     if not rows:
         click.echo("nbody-eq shell: --plot: no rows to draw; nothing written", err=True)

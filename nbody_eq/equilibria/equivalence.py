@@ -11,8 +11,8 @@ from __future__ import annotations
 
 import numpy as np
 
-from nbody_eq.inertia import eigenspaces
 from nbody_eq.model import System
+from nbody_eq.model.inertia import eigenspaces
 
 MATCH_TOL = 1e-7  # relative, for features of equivalent tuples
 

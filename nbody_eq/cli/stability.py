@@ -1,8 +1,6 @@
 """``nbody-eq stability CONFIG``: the stability of each equilibrium explained (SPEC §4, issue 5).
 
-The command object is :data:`stability`; the main CLI group registers it.  Equilibria come from
-``nbody_eq.solve.solve_system(system)`` (its ``.equilibria``: objects with ``id``, ``rotations``,
-``families``, ``branch``, ``multiplicity``), imported lazily.
+The command object is :data:`stability`; the main CLI group registers it.
 """
 
 from __future__ import annotations
@@ -168,8 +166,8 @@ def stability_document(path: str, ids: tuple[str, ...], modes: bool, joint_specs
                        min_joint: str | None, per_axis: bool) -> dict:
     """The ``nbody-eq/stability/1`` document of one file (raises NbodyEqError or click errors)."""
     from nbody_eq.config import load_config
+    from nbody_eq.equilibria.enumerate import solve_system
     from nbody_eq.model import System
-    from nbody_eq.solve import solve_system
 
     system = System.from_config(load_config(path))
     overrides = dict(parse_joint_spec(spec, system) for spec in joint_specs)
@@ -232,7 +230,7 @@ def stability(paths, ids, fmt, modes, joint_specs, min_joint, per_axis):
     """
     from pathlib import Path
 
-    from nbody_eq.batch import collect_files
+    from nbody_eq.cli.batch import collect_files
 
     if per_axis and min_joint is None:
         raise click.UsageError("--per-axis needs --min-stiffness JOINT")

@@ -9,10 +9,12 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 from functools import cached_property
+from typing import TYPE_CHECKING
 
 import numpy as np
 
-from nbody_eq.config import SystemConfig
+if TYPE_CHECKING:
+    from nbody_eq.config import SystemConfig
 
 
 @dataclass(frozen=True)

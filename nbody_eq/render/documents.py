@@ -12,8 +12,8 @@ from collections.abc import Iterable, Iterator
 
 import numpy as np
 
+from nbody_eq.equilibria.enumerate import Equilibrium, SolveResult
 from nbody_eq.model import System
-from nbody_eq.solve import Equilibrium, SolveResult
 
 SOLVE_SCHEMA = "nbody-eq/solve/1"
 DESCRIBE_SCHEMA = "nbody-eq/describe/1"

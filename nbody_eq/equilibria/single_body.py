@@ -6,9 +6,9 @@ import itertools
 
 import numpy as np
 
-from nbody_eq.families import FamilyResult
-from nbody_eq.inertia import principal_axes
+from nbody_eq.equilibria import FamilyResult
 from nbody_eq.model import System
+from nbody_eq.model.inertia import principal_axes
 
 
 def signed_permutations() -> np.ndarray:

@@ -14,12 +14,12 @@ from __future__ import annotations
 
 import numpy as np
 
-from nbody_eq.equivalence import body_features, cluster
-from nbody_eq.families import FamilyResult
-from nbody_eq.families.planar import axis_label, point_span, sign_patterns
-from nbody_eq.families.single_body import signed_permutations
-from nbody_eq.inertia import eigenspaces, is_principal_axis
+from nbody_eq.equilibria import FamilyResult
+from nbody_eq.equilibria.equivalence import body_features, cluster
+from nbody_eq.equilibria.planar import axis_label, point_span, sign_patterns
+from nbody_eq.equilibria.single_body import signed_permutations
 from nbody_eq.model import System
+from nbody_eq.model.inertia import eigenspaces, is_principal_axis
 
 MATCH_TOL = 1e-9
 MAX_TUPLES = 5_000_000  # per line direction and fold pattern
