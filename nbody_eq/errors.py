@@ -26,3 +26,8 @@ class ConfigError(NbodyEqError):
     def one_line(self) -> str:
         parts = [p for p in (self.file, self.field) if p]
         return ": ".join([*parts, self.detail])
+
+
+class UsageError(NbodyEqError):
+    """A call that cannot be carried out as asked: an unknown family, equilibrium id or joint name, a
+    saved result that belongs to another system, …"""

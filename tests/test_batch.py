@@ -36,7 +36,7 @@ def test_broken_files_do_not_hide_the_others(designs):
     result = run("solve", designs, "--format", "json")
     assert result.exit_code == 2
     doc = json.loads(result.stdout)
-    assert doc["schema"] == "nbody-eq/batch/1"
+    assert doc["schema"] == "nbody-eq/batch/2"
     files = [Path(r["file"]).name for r in doc["results"]]
     assert files == sorted(SMALL) + ["zz-bad-mass.yml", "zz-broken-yaml.yaml"]
     ok = [r for r in doc["results"] if r["status"] == "ok"]

@@ -46,7 +46,9 @@ def sample_branches(system, family, rng, k):
 
 
 # ------------------------------------------------------------------ special class (issue 3) vs PHCpack
-SPECIAL = [(n, chain, seed) for n in (2, 3, 4) for chain in (True, False) for seed in (1, 2)] + [(5, True, 1)]
+SLOW = pytest.mark.slow  # phc takes 15-30 s at n = 5; stored answers in test_phc_reference.py
+SPECIAL = [(n, chain, seed) for n in (2, 3, 4) for chain in (True, False) for seed in (1, 2)] + [
+    pytest.param(5, True, 1, marks=SLOW)]
 
 
 @pytest.mark.parametrize("n,chain,seed", SPECIAL)
@@ -66,7 +68,8 @@ def test_special_class_counts_equal_phc(n, chain, seed):
 
 
 # ------------------------------------------------------------------ general planar (issue 4) vs PHCpack
-GENERAL = [(n, chain, seed) for n in (2, 3, 4) for chain in (True, False) for seed in (1,)] + [(5, False, 1)]
+GENERAL = [(n, chain, seed) for n in (2, 3, 4) for chain in (True, False) for seed in (1,)] + [
+    pytest.param(5, False, 1, marks=SLOW)]
 
 
 @pytest.mark.parametrize("n,chain,seed", GENERAL)
@@ -87,7 +90,7 @@ def test_general_planar_counts_equal_phc(n, chain, seed, family):
         assert np.all(inertia_off_diagonality(system, R) < 1e-10)
 
 
-@pytest.mark.skipif(os.environ.get("NBODY_EQ_SKIP_SLOW") == "1", reason="slow (phc takes ~80 s)")
+@pytest.mark.slow  # phc takes 80-160 s
 def test_general_planar_six_bodies_equals_phc():
     need_phc()
     rng = np.random.default_rng(66)
@@ -123,8 +126,8 @@ def test_paper_3_6_branch_has_12_real_of_16_in_each_plane():
     assert result.complete
     assert counts(result) == {"planar-x1x2": 12, "planar-x1x3": 12, "planar-x2x3": 12}
     for s in result.summary:
-        if s["method"] == "homotopy continuation":
-            cert = s["certificate"]
+        if s.method == "homotopy continuation":
+            cert = s.certificate
             assert cert["bezout"] == 16 and cert["finite_regular"] == 16
 
 

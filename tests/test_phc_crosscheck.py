@@ -18,7 +18,8 @@ def require_phc():
 
 
 CASES = [(n, pat, seed) for n in (2, 3, 4) for pat in ("full", "tree", "chain") for seed in (1, 2)]
-CASES = [c for c in CASES if not (c[0] == 4 and c[2] == 2)] + [(5, "tree", 1)]
+CASES = [c for c in CASES if not (c[0] == 4 and c[2] == 2)] + [
+    pytest.param(5, "tree", 1, marks=pytest.mark.slow)]  # phc: 15 s; stored answer in test_phc_reference.py
 
 
 def _match(a, b, tol):

@@ -93,16 +93,16 @@ def test_shell_range_count_is_bounded():
 
 
 def test_a_numerical_failure_in_one_file_keeps_the_batch(tmp_path, monkeypatch):
-    import nbody_eq.equilibria.enumerate as solve_module
+    import nbody_eq.cli.pipeline as solve_module
 
-    real = solve_module.solve_system
+    real = solve_module.solve
 
     def flaky(system, **kwargs):
         if system.name == "single-lagrange":
             raise FloatingPointError("simulated")
         return real(system, **kwargs)
 
-    monkeypatch.setattr(solve_module, "solve_system", flaky)
+    monkeypatch.setattr(solve_module, "solve", flaky)
     result = run("solve", CONFIGS / "single-box.yaml", CONFIGS / "single-lagrange.yaml", "--format", "json")
     assert result.exit_code == 1
     doc = json.loads(result.stdout)

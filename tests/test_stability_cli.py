@@ -3,58 +3,37 @@
 from __future__ import annotations
 
 import json
-import sys
-import types
 from pathlib import Path
 
 import numpy as np
 import pytest
 from click.testing import CliRunner
-from test_stability_helpers import planar_equilibria
 
 from nbody_eq.cli.stability import stability
-from nbody_eq.config import load_config
-from nbody_eq.model import System
 
 ROOT = Path(__file__).resolve().parents[1]
 PAPER = str(ROOT / "configs" / "paper-3.6.yaml")
 DEBRA = str(ROOT / "configs" / "single-debra-delp.yaml")
 
 
-def _fake_solve(monkeypatch, equilibria_by_config):
-    def solve_system(system, *, seed=0, stability=True):
-        eqs = [types.SimpleNamespace(id=f"E{k + 1:04d}", rotations=R, families=[fam], branch="b",
-                                     multiplicity=1)
-               for k, (fam, R) in enumerate(equilibria_by_config[system.name])]
-        return types.SimpleNamespace(equilibria=eqs, complete=True, diagnostics=[])
-
-    module = types.ModuleType("nbody_eq.equilibria.enumerate")
-    module.solve_system = solve_system
-    monkeypatch.setitem(sys.modules, "nbody_eq.equilibria.enumerate", module)
-
-
-@pytest.fixture(scope="module")
-def paper_x1x3():
-    system = System.from_config(load_config(PAPER))
-    return system, planar_equilibria(system, "x1x3")
-
-
 @pytest.fixture
-def cli(monkeypatch, paper_x1x3):
-    from test_stability import single_body_attitudes
-
-    _, eqs = paper_x1x3
-    _fake_solve(monkeypatch, {"paper-3.6": [("planar-x1x3", R) for R in eqs],
-                              "single-debra-delp": [("single body", R[None])
-                                                    for R in single_body_attitudes()]})
+def cli():
+    """The real command; the paper's system listed in its x1x3 plane (12 equilibria, §4.4)."""
     runner = CliRunner()
-    return lambda *args: runner.invoke(stability, list(args))
+
+    def run(*args):
+        args = list(args)
+        if args and args[0] == PAPER and "--family" not in args:
+            args += ["--family", "planar-x1x3"]
+        return runner.invoke(stability, args)
+
+    return run
 
 
 def _json(result):
     assert result.exit_code == 0, result.output
     doc = json.loads(result.output)
-    assert doc["schema"] == "nbody-eq/stability/1"
+    assert doc["schema"] == "nbody-eq/stability/2"
     return doc
 
 
@@ -88,9 +67,10 @@ def test_min_stiffness_exists_and_not(cli):
 
 
 def test_joint_override_hinge(cli):
-    doc = _json(cli(PAPER, "--format", "json", "--equilibrium", "E0001", "--equilibrium", "E0002",
+    first, second = [e["id"] for e in _json(cli(PAPER, "--format", "json"))["equilibria"][:2]]
+    doc = _json(cli(PAPER, "--format", "json", "--equilibrium", first, "--equilibrium", second,
                     "--joint", "j1=hinge,axis=0:0:1,k=5000,c=10"))
-    assert [e["id"] for e in doc["equilibria"]] == ["E0001", "E0002"]
+    assert [e["id"] for e in doc["equilibria"]] == [first, second]
     for e in doc["equilibria"]:
         m = e["mechanisms"]
         assert m["joints"][0]["type"] == "hinge" and m["free_coordinates"] == 4
@@ -104,7 +84,7 @@ def test_table_and_modes(cli):
     assert "gyroscopic" in result.output and "Hz" in result.output and "mode shapes" in result.output
     doc = _json(cli(DEBRA, "--format", "json", "--modes"))
     gyro = [e for e in doc["equilibria"] if e["stability"]["verdict"] == "gyroscopic"]
-    assert len(gyro) == 4
+    assert len(gyro) == 1  # one class (of four attitudes) in the DeBra–Delp region
     e = gyro[0]
     assert len(e["modes"]) == 3 and len(e["pencil"]["periods_s"]) == 3
     assert np.isclose(e["pencil"]["orbit_period_s"], 5400)

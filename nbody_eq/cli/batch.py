@@ -1,50 +1,62 @@
-"""Batch runs over many configuration files: file collection, per-file outcomes that never raise,
-gates (``--require``), and the exit-code contract (the highest code of any file wins)."""
+"""Batch runs over many configuration files: which files a set of paths names (every directory entry
+accounted for), per-file outcomes that never raise, parallel workers whose death loses only their own
+file, gates (``--require``), and the exit-code contract (the highest code of any file wins)."""
 
 from __future__ import annotations
 
 import operator
 import re
+import stat
+import sys
+from collections.abc import Callable, Iterator
 from dataclasses import dataclass, field
 from pathlib import Path
+from typing import Any
 
 from nbody_eq.errors import EXIT_GATE, EXIT_INCOMPLETE, EXIT_INVALID, EXIT_OK, NbodyEqError
 
 BATCH_SCHEMA = "nbody-eq/batch/1"
-FAMILY_NAMES = ("single-body", "planar-x1x2", "planar-x1x3", "planar-x2x3", "collinear", "any")
+GATE_FAMILIES = ("single-body", "planar-x1x2", "planar-x1x3", "planar-x2x3", "collinear", "spatial", "any")
+CONFIG_SUFFIXES = (".yaml", ".yml")
+STDIN = "-"
 _OPS = {">=": operator.ge, "<=": operator.le, "==": operator.eq, ">": operator.gt, "<": operator.lt}
 _COUNT = re.compile(r"count:(?P<family>[a-z0-9-]+)(?P<op>>=|<=|==|>|<)(?P<n>\d+)")
 
 
 @dataclass(frozen=True)
 class Gate:
-    """A regression check on one file's result: ``stable`` or ``count:FAMILY>=N`` (also <=, ==, >, <)."""
+    """A regression check on one file's result: ``stable``, ``complete`` or ``count:FAMILY>=N``
+    (also <=, ==, >, <; FAMILY may be ``any``)."""
 
     text: str
 
     @classmethod
     def parse(cls, text: str) -> Gate:
         text = text.strip()
-        if text == "stable" or text == "complete":
+        if text in ("stable", "complete"):
             return cls(text)
         m = _COUNT.fullmatch(text.replace(" ", ""))
-        if not m or m["family"] not in FAMILY_NAMES:
+        if not m or m["family"] not in GATE_FAMILIES:
             raise ValueError(f"unknown gate {text!r}; expected 'stable', 'complete' or "
-                             f"'count:FAMILY>=N' with FAMILY one of {', '.join(FAMILY_NAMES)}")
+                             f"'count:FAMILY>=N' with FAMILY one of {', '.join(GATE_FAMILIES)}")
         return cls(text.replace(" ", ""))
 
-    def check(self, doc: dict) -> str | None:
-        """None when the gate passes, else why it failed."""
-        eqs = doc["equilibria"]
+    def check(self, result: Any) -> str | None:
+        """None when the gate passes on this SolveResult, else why it failed.  ``stable`` counts only
+        feasible equilibria (no two bodies with shapes passing through each other)."""
+        from nbody_eq.stability import Verdict
+
+        eqs = result.equilibria
         if self.text == "stable":
-            if not any((e.get("stability") or {}).get("verdict") == "stable" for e in eqs):
-                return "no stable equilibrium"
+            if not any(e.verdict is Verdict.STABLE and e.feasible for e in eqs):
+                return "no stable equilibrium" + (" without interference" if any(
+                    e.verdict is Verdict.STABLE for e in eqs) else "")
             return None
         if self.text == "complete":
-            return None if doc["complete"] else "enumeration not complete"
+            return None if result.complete else "enumeration not complete"
         m = _COUNT.fullmatch(self.text)
         family, op, n = m["family"], m["op"], int(m["n"])
-        count = len(eqs) if family == "any" else sum(family in e["families"] for e in eqs)
+        count = len(eqs) if family == "any" else sum(family in e.families for e in eqs)
         return None if _OPS[op](count, n) else f"count of {family} is {count}, required {op}{n}"
 
 
@@ -55,56 +67,151 @@ class FileOutcome:
     file: str
     exit_code: int
     error: str | None = None
-    document: dict | None = None  # the nbody-eq/solve/1 document
+    result: Any = None  # the SolveResult (or another command's result object)
     gate_failures: list[str] = field(default_factory=list)
 
     @property
     def status(self) -> str:
         return {EXIT_OK: "ok", EXIT_INCOMPLETE: "incomplete", EXIT_INVALID: "invalid",
-                EXIT_GATE: "gate-failed"}[self.exit_code]
+                EXIT_GATE: "gate-failed"}.get(self.exit_code, "failed")
 
 
+# ------------------------------------------------------------------------------------------ files
 def collect_files(paths: tuple[str, ...]) -> tuple[list[str], list[FileOutcome]]:
-    """Expand directories (``*.yaml``, ``*.yml`` inside, sorted); missing paths become invalid outcomes."""
-    files, missing = [], []
+    """The files ``paths`` name, in order (directories: their ``*.yaml``/``*.yml`` entries, sorted), and
+    an invalid outcome for each path or entry that cannot be read as a config: missing paths, empty
+    directories, and directory entries with a config suffix that are not regular files (dangling
+    symlinks, symlink loops, FIFOs, sub-directories) — never silently skipped."""
+    files, invalid = [], []
     for raw in paths:
+        if raw == STDIN:
+            files.append(raw)
+            continue
         p = Path(raw)
         if p.is_dir():
-            found = sorted(q for q in p.iterdir() if q.suffix in (".yaml", ".yml") and q.is_file())
-            if not found:
-                missing.append(FileOutcome(raw, EXIT_INVALID,
+            entries = sorted(q for q in p.iterdir() if q.suffix in CONFIG_SUFFIXES)
+            found = 0
+            for q in entries:
+                why = _not_a_regular_file(q)
+                if why:
+                    invalid.append(FileOutcome(str(q), EXIT_INVALID, f"{q}: {why}; expected a regular file"))
+                else:
+                    files.append(str(q))
+                    found += 1
+            if not entries:
+                invalid.append(FileOutcome(raw, EXIT_INVALID,
                                            f"{raw}: directory holds no *.yaml or *.yml file"))
-            files += [str(q) for q in found]
-        elif p.exists():
-            files.append(raw)
+        elif p.exists() or p.is_symlink():
+            files.append(raw)  # load_config refuses non-regular files with its own message
         else:
-            missing.append(FileOutcome(raw, EXIT_INVALID, f"{raw}: no such file or directory"))
-    return files, missing
+            invalid.append(FileOutcome(raw, EXIT_INVALID, f"{raw}: no such file or directory"))
+    return files, invalid
 
 
-def solve_file(path: str, seed: int = 0, families: tuple[str, ...] = (),
-               gates: tuple[Gate, ...] = ()) -> FileOutcome:
-    """Solve one file; every failure becomes an outcome, nothing raises."""
-    from nbody_eq.config import load_config
-    from nbody_eq.equilibria.enumerate import solve_system
-    from nbody_eq.model import System
-    from nbody_eq.render import documents as report
-
+def _not_a_regular_file(path: Path) -> str | None:
     try:
-        system = System.from_config(load_config(path))
-        result = solve_system(system, seed=seed, families=families or None)
-    except NbodyEqError as exc:
-        return FileOutcome(path, exc.exit_code, str(exc))
-    except Exception as exc:  # noqa: BLE001 - a failure in one file must not lose the batch
-        return FileOutcome(path, EXIT_INCOMPLETE,
-                           f"{path}: numerical failure while solving ({exc.__class__.__name__}: {exc})")
-    doc = report.solve_dict(result)
-    code = EXIT_OK if result.complete else EXIT_INCOMPLETE
-    failures = [f"{g.text}: {why}" for g in gates if (why := g.check(doc))]
-    if failures:
-        code = max(code, EXIT_GATE)
-    return FileOutcome(path, code, None, doc, failures)
+        mode = path.stat().st_mode
+    except FileNotFoundError:
+        return "dangling symbolic link" if path.is_symlink() else "no such file"
+    except OSError as exc:  # ELOOP and friends
+        return f"cannot be read ({exc.strerror or exc})"
+    if stat.S_ISREG(mode):
+        return None
+    if stat.S_ISDIR(mode):
+        return "a directory"
+    if stat.S_ISFIFO(mode):
+        return "a FIFO (named pipe)"
+    return "not a regular file"
+
+
+# ------------------------------------------------------------------------------------------ running
+def run_files(files: list[str], work: Callable[[str], FileOutcome], jobs: int = 1,
+              progress: Callable[[str], None] | None = None, label: str = "solve") -> Iterator[FileOutcome]:
+    """Outcomes of ``work(path)`` for every file, yielded in input order as soon as each is known.
+
+    With ``jobs`` > 1 the files go to worker processes.  A worker that dies (killed by the OS, out of
+    memory, a crash in native code) loses only its own file: the files that were in flight are
+    retried one at a time in a fresh worker, and one that kills its worker again is reported as failed
+    with the reason; the batch goes on."""
+    if jobs <= 1 or len(files) <= 1:
+        for k, path in enumerate(files):
+            yield work(path)
+            if progress:
+                progress(f"{label}: {k + 1}/{len(files)} files")
+        return
+    yield from _parallel(files, work, jobs, progress, label)
+
+
+def _parallel(files, work, jobs, progress, label) -> Iterator[FileOutcome]:
+    import multiprocessing
+    from concurrent.futures import FIRST_COMPLETED, ProcessPoolExecutor, wait
+    from concurrent.futures.process import BrokenProcessPool
+
+    ctx = multiprocessing.get_context("spawn" if sys.platform == "win32" else "fork")
+    done: dict[int, FileOutcome] = {}
+    queue = list(range(len(files)))
+    suspects: list[int] = []
+    emitted = 0
+
+    def drain() -> Iterator[FileOutcome]:
+        nonlocal emitted
+        while emitted in done:
+            yield done.pop(emitted)
+            emitted += 1
+            if progress:
+                progress(f"{label}: {emitted}/{len(files)} files")
+
+    while queue or suspects:
+        if suspects:  # one at a time in a fresh worker: a second death is this file's own
+            k = suspects.pop(0)
+            with ProcessPoolExecutor(1, mp_context=ctx) as pool:
+                try:
+                    done[k] = pool.submit(work, files[k]).result()
+                except BrokenProcessPool:
+                    done[k] = FileOutcome(files[k], EXIT_INCOMPLETE,
+                                          f"{files[k]}: the worker process solving this file died (killed by "
+                                          "the operating system, e.g. out of memory); no result")
+            yield from drain()
+            continue
+        pool = ProcessPoolExecutor(jobs, mp_context=ctx)
+        try:
+            running = {}
+            while queue or running:
+                while queue and len(running) < jobs:
+                    k = queue.pop(0)
+                    running[pool.submit(work, files[k])] = k
+                finished, _ = wait(running, return_when=FIRST_COMPLETED)
+                broken = False
+                for fut in finished:
+                    k = running.pop(fut)
+                    try:
+                        done[k] = fut.result()
+                    except BrokenProcessPool:
+                        suspects.append(k)
+                        broken = True
+                if broken:
+                    suspects.extend(running.values())
+                    suspects.sort()
+                    break
+                yield from drain()
+        finally:
+            pool.shutdown(wait=False, cancel_futures=True)
+    yield from drain()
 
 
 def overall_exit_code(outcomes: list[FileOutcome]) -> int:
     return max((o.exit_code for o in outcomes), default=EXIT_OK)
+
+
+def guarded(work: Callable[[str], FileOutcome], path: str) -> FileOutcome:
+    """``work(path)`` with every failure turned into an outcome (a bug in one file must not lose the
+    batch)."""
+    try:
+        return work(path)
+    except NbodyEqError as exc:
+        return FileOutcome(path, exc.exit_code, str(exc))
+    except MemoryError:
+        return FileOutcome(path, EXIT_INCOMPLETE, f"{path}: out of memory while solving")
+    except Exception as exc:  # noqa: BLE001 - a failure in one file must not lose the batch
+        return FileOutcome(path, EXIT_INCOMPLETE,
+                           f"{path}: numerical failure while solving ({exc.__class__.__name__}: {exc})")

@@ -1,57 +1,164 @@
-"""Enumerate every equilibrium of a system: run the family enumerators, verify, merge classes of
-dynamical equivalence, label families geometrically, attach stability verdicts."""
+"""The solve pipeline: run the family enumerators, verify every candidate, merge classes of dynamical
+equivalence, label families geometrically, number the classes canonically, attach verdicts.
+
+Canonical ids.  Every class gets the id ``E<k>`` from its rank in one canonical order that depends on
+the system only — not on the solver's seed, the listing filters or the job count:
+
+1. its *primary family*: the first of :data:`~nbody_eq.equilibria.FAMILIES` whose geometric condition
+   it meets (fully spatial classes last);
+2. its class key: the dimensionless quantities that define the class (every body's inertia tensor and
+   joint points in orbit axes, each scaled by the body's own size; :func:`equivalence.features`),
+   averaged over the class and compared lexicographically after rounding to ``KEY_DECIMALS``.
+
+Every family but ``spatial`` is always enumerated (they are cheap next to it), so the ids of the
+planar, collinear and single-body classes never depend on which families are listed or whether the
+spatial family was searched; spatial classes come after all of them.
+"""
 
 from __future__ import annotations
 
-from dataclasses import dataclass, field
+import re
+from collections.abc import Callable, Iterable, Mapping
+from dataclasses import dataclass, field, replace
 
 import numpy as np
 
-from nbody_eq.equilibria import FAMILIES, FamilyResult
+from nbody_eq.equilibria import FAMILIES, GEOMETRIC_FAMILIES, Family, FamilyResult
 from nbody_eq.equilibria.equivalence import cluster, features, multiplicity
 from nbody_eq.equilibria.residual import inertia_off_diagonality, relative_residual
 from nbody_eq.model import System
 
-RESIDUAL_TOL = 1e-9
-GEOMETRY_TOL = 1e-7  # relative to the system's length scale
+RESIDUAL_TOL = 1e-10  # relative residual of (2.3-1) and inertia off-diagonality a verified tuple stays below
+GEOMETRY_TOL = 1e-7  # relative to the system's length scale: "in the plane", "on the line"
+KEY_DECIMALS = 8  # class keys are rounded to this many decimals before they are compared
+SPATIAL_MAX_BODIES = 3  # the spatial family is searched by default up to this many bodies
+_ID = re.compile(r"[Ee]?0*(\d+)")
 
 
-@dataclass
+@dataclass(frozen=True)
 class Equilibrium:
-    """One class of dynamically equivalent equilibrium attitude tuples."""
+    """One class of dynamically equivalent equilibrium attitude tuples (SPEC §3)."""
 
-    id: str
-    rotations: np.ndarray  # (n, 3, 3), R_i = Θ(i)ᵀ, body axes -> orbit axes
-    families: list[str]
-    multiplicity: int | str
-    residual: float
-    off_diagonality: float
+    id: str  # canonical: the same in every command, whatever the seed, filter or job count
+    rotations: np.ndarray  # (n, 3, 3): R_i = Θ(i)ᵀ maps body-i components to orbit components
+    families: tuple[str, ...]  # every family whose condition the class meets, in canonical order
+    multiplicity: int | str  # attitude tuples per class, or "continuous"
+    residual: float  # relative residual of (2.3-1) of the representative
+    off_diagonality: float  # of the system inertia in orbit axes (zero at an equilibrium, 4.3-5)
+    branch: str  # the branch label of the representative
+    stability: object | None = None  # a StabilityVerdict (nbody_eq.stability), when computed
+    interference: tuple[tuple[str, str], ...] | None = None  # pairs of bodies that overlap; None: not judged
+
+    @property
+    def verdict(self):
+        """The :class:`~nbody_eq.stability.Verdict`, or None when stability was not computed."""
+        return None if self.stability is None else self.stability.verdict
+
+    @property
+    def feasible(self) -> bool:
+        """No two bodies with shapes pass through each other (True when nothing could be judged)."""
+        return not self.interference
+
+
+@dataclass(frozen=True)
+class BranchSummary:
+    """What one branch of one family gave, and how it was solved."""
+
+    family: str
     branch: str
-    stability: dict | None = None
+    solutions: int  # attitude tuples found (before classes are formed)
+    method: str
+    complete: bool
+    certificate: Mapping | None = None  # homotopy path accounting, when a homotopy was used
+    continua: int = 0
 
 
-@dataclass
+@dataclass(frozen=True)
+class Continuum:
+    """A positive-dimensional set of equilibria (or a singular point on one), never listed as isolated."""
+
+    family: str
+    branch: str
+    kind: str
+    description: str
+    details: Mapping = field(default_factory=dict)  # JSON-ready particulars (ranges, samples, ...)
+
+
+@dataclass(frozen=True)
+class FamilyScope:
+    """Whether a family was searched, and if not, why."""
+
+    family: str
+    searched: bool
+    reason: str | None = None
+
+
+@dataclass(frozen=True)
 class SolveResult:
-    """Everything ``nbody-eq solve`` reports for one system."""
+    """Everything one solve found for one system."""
 
     system: System
-    equilibria: list[Equilibrium]
-    continua: list[dict] = field(default_factory=list)
-    complete: bool = True
-    diagnostics: list[str] = field(default_factory=list)
-    summary: list[dict] = field(default_factory=list)
-    notes: list[str] = field(default_factory=list)
+    equilibria: tuple[Equilibrium, ...]
+    continua: tuple[Continuum, ...] = ()
+    summary: tuple[BranchSummary, ...] = ()
+    complete: bool = True  # every searched family certified complete and every candidate verified
+    diagnostics: tuple[str, ...] = ()  # problems
+    notes: tuple[str, ...] = ()  # information: why a family is impossible for this system
+    scope: tuple[FamilyScope, ...] = ()
+    seed: int = 0
+    total: int | None = None  # classes before listing filters (None: no filter applied)
+
+    def find(self, wanted: str) -> Equilibrium | None:
+        """The equilibrium named ``wanted`` ('E0018', 'e18' and '18' all name E0018), or None."""
+        m = _ID.fullmatch(wanted.strip())
+        if m is None:
+            return None
+        key = canonical_id(int(m.group(1)) - 1)
+        return next((e for e in self.equilibria if e.id == key), None)
+
+    @property
+    def searched(self) -> tuple[str, ...]:
+        return tuple(s.family for s in self.scope if s.searched)
+
+    def filtered(self, *, families: Iterable[str] | None = None, branch: str | None = None,
+                 stable_only: bool = False, feasible_only: bool = False,
+                 ids: Iterable[str] | None = None) -> SolveResult:
+        """The same result listing only the equilibria these filters let through (ids unchanged)."""
+        fams = set(families or ())
+        wanted = None if ids is None else {self.find(i).id for i in ids if self.find(i) is not None}
+
+        def keep(e: Equilibrium) -> bool:
+            from nbody_eq.stability import Verdict
+
+            return ((not fams or bool(fams & set(e.families)))
+                    and (branch is None or branch in e.branch)
+                    and (not stable_only or e.verdict is Verdict.STABLE)
+                    and (not feasible_only or e.feasible)
+                    and (wanted is None or e.id in wanted))
+
+        if not (fams or branch or stable_only or feasible_only or ids is not None):
+            return self
+        total = len(self.equilibria) if self.total is None else self.total
+        return replace(self, equilibria=tuple(e for e in self.equilibria if keep(e)), total=total)
 
 
-def geometric_families(system: System, rotations: np.ndarray, tol: float = GEOMETRY_TOL) -> np.ndarray:
-    """For each tuple (m, n, 3, 3), which families' geometric condition it meets (m, 5) boolean in the
-    order of FAMILIES: all CMs and joint points in an orbit-frame plane, or on one line through the
-    system CM.
+def canonical_id(rank: int) -> str:
+    """The id of the class of this rank (0-based) in the canonical order."""
+    return f"E{rank + 1:04d}"
 
-    A body's ``normal`` restricts the families: planar-x1x2 (x1x3, x2x3) also needs that body axis along
-    +x3 (+x2, +x1); collinear needs one plane containing the line whose normal it is, for every such body."""
+
+# ----------------------------------------------------------------------------------------- geometry
+def geometric_families(system: System, rotations: np.ndarray, tol: float = GEOMETRY_TOL,
+                       *, with_normals: bool = True) -> np.ndarray:
+    """For each tuple (m, n, 3, 3), which geometric families' condition it meets: (m, 5) boolean in the
+    order of GEOMETRIC_FAMILIES: all CMs and joint points in an orbit-frame plane, or on one line
+    through the system CM.
+
+    With ``with_normals``, a body's ``normal`` restricts the families: planar-x1x2 (x1x3, x2x3) also
+    needs that body axis along +x3 (+x2, +x1); collinear needs one plane containing the line whose
+    normal it is, for every such body."""
     rotations = np.asarray(rotations).reshape(-1, system.n, 3, 3)
-    member = np.zeros((len(rotations), len(FAMILIES)), dtype=bool)
+    member = np.zeros((len(rotations), len(GEOMETRIC_FAMILIES)), dtype=bool)
     if system.n == 1:
         member[:, 0] = True
         return member
@@ -68,7 +175,7 @@ def geometric_families(system: System, rotations: np.ndarray, tol: float = GEOME
     M = np.einsum("mpx,mpy->mxy", P, P, optimize=True)
     trace = np.einsum("mxx->m", M)
     minors = 0.5 * (trace**2 - np.einsum("mxy,myx->m", M, M))
-    candidate = np.nonzero(minors <= 1e-8 * trace**2 + 1e-300)[0]
+    candidate = np.nonzero(minors <= tol * trace**2 + 1e-300)[0]
     line = np.zeros(len(P), dtype=bool)
     direction = np.zeros((len(P), 3))
     Pc = P[candidate]
@@ -77,10 +184,11 @@ def geometric_families(system: System, rotations: np.ndarray, tol: float = GEOME
     line[candidate] = np.abs(np.cross(Pc, direction[candidate][:, None, :])).max(axis=(1, 2)) <= tol
     # normal_ok[:, p]: every body with a `normal` has it along +x_p
     normal_ok = np.ones((len(rotations), 3), dtype=bool)
-    for i, body in enumerate(system.bodies):
-        if body.normal is not None:
-            image = rotations[:, i] @ body.normal  # (m, 3), orbit axes
-            normal_ok &= np.abs(image[:, None, :] - np.eye(3)[None]).max(axis=-1) <= 1e-7
+    if with_normals:
+        for i, body in enumerate(system.bodies):
+            if body.normal is not None:
+                image = rotations[:, i] @ body.normal  # (m, 3), orbit axes
+                normal_ok &= np.abs(image[:, None, :] - np.eye(3)[None]).max(axis=-1) <= tol
     in_plane = (extent <= tol) & normal_ok  # in_plane[:, p]: in the plane with normal x_p
     line_ok = line & np.any((np.abs(direction) <= tol) & normal_ok, axis=1)
     member[:, 1:4] = in_plane[:, [2, 1, 0]]  # planar-x1x2, -x1x3, -x2x3
@@ -88,9 +196,26 @@ def geometric_families(system: System, rotations: np.ndarray, tol: float = GEOME
     return member
 
 
-def enumerate_families(system: System, *, seed: int = 0,
-                       families: tuple[str, ...] | None = None) -> list[FamilyResult]:
-    """Run every family enumerator that applies to this system (or only those in ``families``)."""
+# ----------------------------------------------------------------------------------------- pipeline
+def spatial_scope(system: System, spatial: bool | None) -> FamilyScope:
+    """Whether the spatial family will be searched for this system (``spatial`` None: by size)."""
+    if system.n == 1:
+        return FamilyScope(Family.SPATIAL.value, False, "a single body has only its 24 principal attitudes")
+    try:
+        from nbody_eq.equilibria import spatial as _spatial  # noqa: F401
+    except ImportError:
+        return FamilyScope(Family.SPATIAL.value, False, "not available in this version")
+    if spatial is False:
+        return FamilyScope(Family.SPATIAL.value, False, "not requested (--no-spatial)")
+    if spatial is None and system.n > SPATIAL_MAX_BODIES:
+        return FamilyScope(Family.SPATIAL.value, False,
+                           f"not searched: n = {system.n} > {SPATIAL_MAX_BODIES} bodies")
+    return FamilyScope(Family.SPATIAL.value, True)
+
+
+def enumerate_families(system: System, *, seed: int = 0, spatial: bool = False,
+                       progress: Callable[[str], None] | None = None) -> list[FamilyResult]:
+    """Run every family enumerator that applies to this system (``spatial`` also the spatial one)."""
     if system.n == 1:
         from nbody_eq.equilibria.single_body import single_body_equilibria
 
@@ -98,75 +223,145 @@ def enumerate_families(system: System, *, seed: int = 0,
     from nbody_eq.equilibria.collinear import collinear_equilibria
     from nbody_eq.equilibria.planar import planar_equilibria
 
-    wanted = set(FAMILIES if not families else families)
-    results = [planar_equilibria(system, family, seed=seed) for family in FAMILIES[1:4] if family in wanted]
-    if "collinear" in wanted:
-        results.append(collinear_equilibria(system))
+    results = []
+    for family in (Family.PLANAR_X1X2, Family.PLANAR_X1X3, Family.PLANAR_X2X3):
+        if progress:
+            progress(f"{family.value}: enumerating")
+        results.append(planar_equilibria(system, family.value, seed=seed))
+    if progress:
+        progress("collinear: enumerating")
+    results.append(collinear_equilibria(system))
+    if spatial:
+        from nbody_eq.equilibria.spatial import spatial_equilibria
+
+        if progress:
+            progress("spatial: enumerating")
+        results.append(spatial_equilibria(system, seed=seed))
     return results
 
 
-def solve_system(system: System, *, seed: int = 0, stability: bool = True,
-                 families: tuple[str, ...] | None = None) -> SolveResult:
-    """Every equilibrium the enumerators can certify, one per class of dynamical equivalence.
+def solve(system: System, *, families: Iterable[str] | None = None, seed: int = 0, stability: bool = True,
+          spatial: bool | None = None, progress: Callable[[str], None] | None = None) -> SolveResult:
+    """Every equilibrium of ``system`` the enumerators can certify, one per class of dynamical
+    equivalence, numbered canonically.
 
-    ``families`` restricts the enumeration (and ``complete`` then speaks of those families only)."""
-    found = enumerate_families(system, seed=seed, families=families)
+    ``families`` lists only the classes in these families (the ids stay those of the full set);
+    ``spatial`` searches the spatial family (None: for systems of up to ``SPATIAL_MAX_BODIES`` bodies, and
+    only when the listing wants it); ``stability`` attaches a verdict to every listed equilibrium;
+    ``seed`` seeds the homotopy solver (the answer does not depend on it); ``progress`` receives short
+    messages about long work."""
+    wanted = _check_families(families)
+    if spatial is None and wanted and Family.SPATIAL.value not in wanted:
+        spatial = False  # nothing listed needs it, and no other id depends on it
+    scope_spatial = spatial_scope(system, spatial)
+    found = enumerate_families(system, seed=seed, spatial=scope_spatial.searched, progress=progress)
+    scope = tuple(FamilyScope(r.family, True) for r in found)
+    if system.n > 1:
+        scope += (scope_spatial,)
     diagnostics = [d for r in found for d in r.diagnostics]
-    continua = [c for r in found for c in r.continua]
-    summary = [s for r in found for s in r.summary]
+    continua = tuple(_continuum(c) for r in found for c in r.continua)
+    summary = tuple(_branch_summary(s) for r in found for s in r.summary)
+    notes = tuple(m for r in found for m in r.notes)
     complete = all(r.complete for r in found)
     rotations = np.concatenate([r.rotations for r in found]) if found else np.zeros((0, system.n, 3, 3))
     branches = [b for r in found for b in r.branches]
+    source = np.concatenate([np.full(len(r.rotations), FAMILIES.index(r.family)) for r in found]) \
+        if found else np.zeros(0, dtype=int)
     for r in found:  # the concatenated copy is the one kept (halves the peak for 10⁵–10⁶ tuples)
         r.rotations = None
-    notes = [m for r in found for m in r.notes]
-    result = SolveResult(system, [], continua, complete, diagnostics, summary, notes)
+    equilibria, more_diagnostics, verified = _classes(system, rotations, branches, source)
+    diagnostics += more_diagnostics
+    complete &= verified
+    result = SolveResult(system, tuple(equilibria), continua, summary, complete, tuple(diagnostics), notes,
+                         scope, seed)
+    result = result.filtered(families=wanted)
+    if stability and result.equilibria:
+        result = attach_stability(result)
+    return result
+
+
+def _check_families(families: Iterable[str] | None) -> tuple[str, ...]:
+    wanted = tuple(str(f) for f in families or ())
+    unknown = [f for f in wanted if f not in FAMILIES]
+    if unknown:
+        from nbody_eq.errors import UsageError
+
+        raise UsageError(f"unknown family {unknown[0]!r}; expected one of {', '.join(FAMILIES)}")
+    return wanted
+
+
+def _classes(system: System, rotations: np.ndarray, branches: list[str], source: np.ndarray
+             ) -> tuple[list[Equilibrium], list[str], bool]:
+    """Verify the candidate tuples, form the classes, and number them canonically."""
+    diagnostics: list[str] = []
     if len(rotations) == 0:
-        return result
-    residual, off, feats, member = _per_tuple_checks(system, rotations)
+        return [], diagnostics, True
+    residual, off, feats, member, plain = _per_tuple_checks(system, rotations)
     bad = (residual >= RESIDUAL_TOL) | (off >= RESIDUAL_TOL) | ~np.isfinite(residual)
+    verified = not bad.any()
     if bad.any():
-        result.complete = False
-        result.diagnostics.append(
+        diagnostics.append(
             f"{int(bad.sum())} candidate tuple(s) failed the verifier (worst relative residual "
             f"{float(np.nanmax(residual)):.2e}); they are not reported")
         keep = ~bad
         rotations, residual, off = rotations[keep], residual[keep], off[keep]
-        feats, member = feats[keep], member[keep]
+        feats, member, plain, source = feats[keep], member[keep], plain[keep], source[keep]
         branches = [b for b, k in zip(branches, keep, strict=True) if k]
     if len(rotations) == 0:
-        return result
+        return [], diagnostics, verified
     labels = cluster(feats)
+    count = int(labels.max()) + 1
     # a class meets a family's condition when one of its tuples does (a `normal` singles out members);
-    # its representative is the first tuple that meets one
-    union = np.stack([np.bincount(labels, weights=member[:, k], minlength=labels.max() + 1) > 0
-                      for k in range(len(FAMILIES))], axis=1)
-    order = np.lexsort((np.arange(len(labels)), ~member.any(axis=1), labels))
-    reps = order[np.searchsorted(labels[order], np.arange(len(union)))]
-    keep = union.any(axis=1)
-    dropped = int((~keep).sum())
+    # it is spatial when it meets none of them even without the normals, and came from the spatial search
+    union = np.zeros((count, len(FAMILIES)), dtype=bool)
+    for k in range(len(GEOMETRIC_FAMILIES)):
+        union[:, k] = np.bincount(labels, weights=member[:, k], minlength=count) > 0
+    any_plain = np.bincount(labels, weights=plain, minlength=count) > 0
+    from_spatial = np.bincount(labels, weights=source == FAMILIES.index(Family.SPATIAL.value),
+                               minlength=count) > 0
+    union[:, -1] = ~any_plain & from_spatial
+    listed = union.any(axis=1)
+    dropped = int((~listed).sum())
     if dropped:
-        result.diagnostics.append(f"{dropped} verified equilibrium class(es) meet no family's geometric "
-                                  "condition (with the bodies' `normal`s) and are not listed")
-    reps, union = reps[keep], union[keep]
-    fams = [[f for f, m in zip(FAMILIES, row, strict=True) if m] for row in union]
+        diagnostics.append(f"{dropped} verified equilibrium class(es) meet no family's geometric condition "
+                           "with the bodies' `normal`s and are not listed")
+    primary = np.argmax(union, axis=1)
+    # class key: the mean features of its tuples (dimensionless), rounded
+    sums = np.zeros((count, feats.shape[1]))
+    np.add.at(sums, labels, feats)
+    key = np.round(sums / np.bincount(labels, minlength=count)[:, None], KEY_DECIMALS)
+    order = np.lexsort(tuple(key[:, c] for c in reversed(range(key.shape[1]))) + (primary,))
+    order = order[listed[order]]
+    # representative: a tuple found by the primary family's own enumerator if there is one, then the
+    # one with the smallest projection of its attitudes (tuples of a class differ by O(1) there)
+    w = np.random.default_rng(2718).uniform(0.5, 1.0, 9 * system.n)
+    proj = rotations.reshape(len(rotations), -1) @ w
+    foreign = source != primary[labels]
+    pick = np.lexsort((proj, foreign, labels))
+    first = pick[np.searchsorted(labels[pick], np.arange(count))]
     mult = multiplicity(system)
-    for k, (idx, families) in enumerate(zip(reps, fams, strict=True)):
-        result.equilibria.append(Equilibrium(
-            id=f"E{k + 1:04d}", rotations=rotations[idx], families=families, multiplicity=mult,
+    equilibria = []
+    for rank, c in enumerate(order):
+        idx = first[c]
+        R = rotations[idx].copy()
+        R.setflags(write=False)
+        equilibria.append(Equilibrium(
+            id=canonical_id(rank), rotations=R,
+            families=tuple(f for f, m in zip(FAMILIES, union[c], strict=True) if m), multiplicity=mult,
             residual=float(residual[idx]), off_diagonality=float(off[idx]), branch=branches[idx]))
-    if stability:
-        attach_stability(result)
-    return result
+    return equilibria, diagnostics, verified
 
 
 def _per_tuple_checks(system: System, rotations: np.ndarray, chunk: int = 8192):
-    """Verifier, class features and family membership of every tuple, a chunk at a time (the work
-    arrays then stay small; several times faster than whole-array passes for 10⁵–10⁶ tuples)."""
+    """Verifier, class features and family membership (with and without the bodies' normals) of every
+    tuple, a chunk at a time (the work arrays then stay small; several times faster than whole-array
+    passes for 10⁵–10⁶ tuples)."""
     m = len(rotations)
     residual, off = np.empty(m), np.empty(m)
-    member = np.empty((m, len(FAMILIES)), dtype=bool)
+    member = np.empty((m, len(GEOMETRIC_FAMILIES)), dtype=bool)
+    plain = np.empty(m, dtype=bool)
     feats = None
+    restricted = any(b.normal is not None for b in system.bodies)
     for k in range(0, m, chunk):
         R = rotations[k:k + chunk]
         f = features(system, R)
@@ -176,15 +371,34 @@ def _per_tuple_checks(system: System, rotations: np.ndarray, chunk: int = 8192):
         off[k:k + chunk] = inertia_off_diagonality(system, R)
         feats[k:k + chunk] = f
         member[k:k + chunk] = geometric_families(system, R)
-    return residual, off, feats, member
+        plain[k:k + chunk] = (geometric_families(system, R, with_normals=False) if restricted
+                              else member[k:k + chunk]).any(axis=1)
+    return residual, off, feats, member, plain
 
 
-def attach_stability(result: SolveResult) -> None:
-    """Fill each equilibrium's ``stability`` (SPEC §4), batched over all of them."""
-    from nbody_eq.stability import assess
+def attach_stability(result: SolveResult) -> SolveResult:
+    """The result with a verdict on each listed equilibrium (SPEC §4), batched over all of them: the
+    verdict of the system as configured (joint mechanisms from the file)."""
+    from nbody_eq.stability import assess_as_configured
 
-    if not result.equilibria:
-        return
-    verdicts = assess(result.system, np.array([e.rotations for e in result.equilibria]))
-    for eq, verdict in zip(result.equilibria, verdicts, strict=True):
-        eq.stability = verdict
+    verdicts = assess_as_configured(result.system, np.array([e.rotations for e in result.equilibria]))
+    return replace(result, equilibria=tuple(replace(e, stability=v)
+                                            for e, v in zip(result.equilibria, verdicts, strict=True)))
+
+
+def _branch_summary(s: Mapping) -> BranchSummary:
+    return BranchSummary(family=s["family"], branch=s["branch"], solutions=int(s.get("tuples", 0)),
+                         method=s["method"], complete=bool(s["complete"]), certificate=s.get("certificate"),
+                         continua=int(s.get("continua", 0)))
+
+
+def _continuum(c: Mapping) -> Continuum:
+    details = {k: v for k, v in c.items() if k not in ("family", "branch", "kind", "description")}
+    return Continuum(family=c.get("family", ""), branch=c.get("branch", ""), kind=c.get("kind", ""),
+                     description=c.get("description", ""), details=details)
+
+
+def solve_system(system: System, *, seed: int = 0, stability: bool = True,
+                 families: tuple[str, ...] | None = None, spatial: bool | None = None) -> SolveResult:
+    """Former name of :func:`solve` (kept for callers of 0.1)."""
+    return solve(system, families=families, seed=seed, stability=stability, spatial=spatial)

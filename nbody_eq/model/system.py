@@ -60,13 +60,16 @@ class System:
         self.joints = tuple(joints)
         self.mean_motion = mean_motion
         self.n = len(bodies)
+        self.config: SystemConfig | None = None
 
     @classmethod
     def from_config(cls, cfg: SystemConfig) -> System:
         bodies = [Body(b.name, b.mass, np.asarray(b.inertia, float), b.normal) for b in cfg.bodies]
         joints = [Joint(j.name, j.bodies, j.points, j.type, j.axes, j.stiffness, j.damping)
                   for j in cfg.joints]
-        return cls(cfg.name, bodies, joints, cfg.mean_motion)
+        system = cls(cfg.name, bodies, joints, cfg.mean_motion)
+        system.config = cfg  # what the file said (shapes, source), for outputs that show it
+        return system
 
     # ----------------------------------------------------------------------------------- topology
     @cached_property

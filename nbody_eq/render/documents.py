@@ -1,26 +1,37 @@
-"""Output: JSON (schema ``nbody-eq/solve/1``, ``nbody-eq/describe/1``), JSON lines, CSV and tables.
+"""The versioned JSON documents (``docs/schema.md``) every output format is rendered from, and the way
+back: a saved solve document read as a :class:`~nbody_eq.equilibria.enumerate.SolveResult`.
 
-The JSON contracts are documented in ``docs/schema.md``; keys may be added, never change meaning."""
+Within a schema version keys may be added, never change meaning.  Numbers are rounded to
+``DIGITS`` significant digits (residuals to 3); non-finite numbers are written as ``null``."""
 
 from __future__ import annotations
 
-import csv
-import io
+import hashlib
 import json
 import math
-from collections.abc import Iterable, Iterator
+from collections.abc import Iterable
 
 import numpy as np
 
-from nbody_eq.equilibria.enumerate import Equilibrium, SolveResult
+from nbody_eq import __version__
+from nbody_eq.equilibria.enumerate import (
+    BranchSummary,
+    Continuum,
+    Equilibrium,
+    FamilyScope,
+    SolveResult,
+)
+from nbody_eq.errors import UsageError
 from nbody_eq.model import System
 
-SOLVE_SCHEMA = "nbody-eq/solve/1"
+SOLVE_SCHEMA = "nbody-eq/solve/2"
 DESCRIBE_SCHEMA = "nbody-eq/describe/1"
-TABLE_ROW_LIMIT = 200
+BATCH_SCHEMA = "nbody-eq/batch/2"
+VALIDATE_SCHEMA = "nbody-eq/validate/1"
+DIGITS = 12
 
 
-def _num(x: float, digits: int = 12) -> float | None:
+def number(x: float, digits: int = DIGITS) -> float | None:
     """A float for JSON: rounded to ``digits`` significant digits, None for non-finite values."""
     x = float(x)
     if not math.isfinite(x):
@@ -28,31 +39,66 @@ def _num(x: float, digits: int = 12) -> float | None:
     return float(f"{x:.{digits}g}")
 
 
-def _matrix(a: np.ndarray, digits: int = 12) -> list:
-    return [[_num(v, digits) for v in row] for row in np.asarray(a)]
-
-
-def _clean(obj):
-    """Make numpy scalars/arrays and non-finite floats JSON-safe, recursively."""
+def clean(obj):
+    """Make numpy scalars/arrays, tuples, enums and non-finite floats JSON-safe, recursively."""
     if isinstance(obj, dict):
-        return {k: _clean(v) for k, v in obj.items()}
+        return {str(k): clean(v) for k, v in obj.items()}
     if isinstance(obj, (list, tuple)):
-        return [_clean(v) for v in obj]
+        return [clean(v) for v in obj]
     if isinstance(obj, np.ndarray):
-        return _clean(obj.tolist())
+        return clean(obj.tolist())
     if isinstance(obj, (np.bool_, bool)):
         return bool(obj)
     if isinstance(obj, (np.integer, int)):
         return int(obj)
     if isinstance(obj, (np.floating, float)):
-        return _num(obj)
+        return number(obj)
+    if hasattr(obj, "value") and isinstance(obj.value, str):  # str Enums
+        return obj.value
     return obj
 
 
-# ------------------------------------------------------------------------------------------- describe
+def dumps(doc: dict) -> str:
+    return json.dumps(doc, indent=2, allow_nan=False, ensure_ascii=False) + "\n"
+
+
+def lines(records: Iterable[dict]) -> str:
+    return "".join(json.dumps(r, allow_nan=False, ensure_ascii=False) + "\n" for r in records)
+
+
+# ------------------------------------------------------------------------------------------ system
+def fingerprint(system: System) -> str:
+    """A digest of everything the equilibria depend on (masses, inertias, joints and their points,
+    normals): a saved result is reused only for the system it was computed for."""
+    h = hashlib.sha256()
+    for b in system.bodies:
+        h.update(b.name.encode())
+        h.update(np.asarray([b.mass], float).tobytes())
+        h.update(np.asarray(b.inertia, float).tobytes())
+        h.update(b"-" if b.normal is None else np.asarray(b.normal, float).tobytes())
+    for j in system.joints:
+        h.update(j.name.encode())
+        h.update(np.asarray(j.bodies, np.int64).tobytes())
+        for p in j.points:
+            h.update(np.asarray(p, float).tobytes())
+        h.update(j.type.encode())
+        for a in j.axes:
+            h.update(np.asarray(a, float).tobytes())
+        h.update(np.asarray(j.stiffness, float).tobytes() + np.asarray(j.damping, float).tobytes())
+    h.update(np.asarray([system.mean_motion or 0.0], float).tobytes())
+    return h.hexdigest()[:16]
+
+
+def system_dict(system: System) -> dict:
+    return {"name": system.name, "bodies": [b.name for b in system.bodies],
+            "source": None if system.config is None else system.config.source,
+            "fingerprint": fingerprint(system)}
+
+
+# ------------------------------------------------------------------------------------------ describe
 def describe_dict(system: System) -> dict:
     """The derived quantities of SPEC §2, as the ``describe --format json`` document."""
-    return _clean({
+    return clean({
         "schema": DESCRIBE_SCHEMA,
         "system": {"name": system.name, "total_mass": system.total_mass},
         "bodies": [{"name": b.name, "mass": b.mass, "inertia": b.inertia,
@@ -65,158 +111,133 @@ def describe_dict(system: System) -> dict:
     })
 
 
-def describe_table(system: System) -> str:
-    from tabulate import tabulate
-
-    names = [b.name for b in system.bodies]
-    out = [f"System '{system.name}': {system.n} bodies, {len(system.joints)} joints, "
-           f"total mass {system.total_mass:.6g}", ""]
-    rows = []
-    for i, b in enumerate(system.bodies):
-        K = system.augmented_inertia[i]
-        rows.append([b.name, f"{b.mass:.6g}", _vec(np.diag(b.inertia)), _vec(system.barycentres[i]),
-                     _vec(np.diag(K)), _vec([-K[0, 1], -K[0, 2], -K[1, 2]])])
-    out.append(tabulate(rows, headers=["body", "mass", "I11 I22 I33", "barycentre b_i",
-                                       "K11 K22 K33", "K12 K13 K23 (products)"]))
-    out += ["", "B_ik: barycentre of i -> CM of i (k = i) or joint point towards k, body-i axes"]
-    out.append(tabulate([[names[i]] + [_vec(system.B[i, k]) for k in range(system.n)]
-                         for i in range(system.n)], headers=["i \\ k", *names]))
-    out += ["", "A (2.1-4): A_ii = K(i), A_ij = M B_ij B_jiᵀ  (rows/columns: body.axis)"]
-    labels = [f"{names[i]}.{x}" for i in range(system.n) for x in (1, 2, 3)]
-    out.append(tabulate([[labels[r]] + [f"{v:.6g}" for v in system.A[r]] for r in range(3 * system.n)],
-                        headers=["", *labels]))
-    return "\n".join(out) + "\n"
-
-
-def _vec(v) -> str:
-    return "(" + ", ".join(f"{x:.6g}" for x in v) + ")"
-
-
-# ------------------------------------------------------------------------------------------- solve
+# ------------------------------------------------------------------------------------------ solve
 def equilibrium_dict(eq: Equilibrium) -> dict:
-    return _clean({
-        "id": eq.id, "families": eq.families, "rotations": [_matrix(R) for R in eq.rotations],
-        "multiplicity": eq.multiplicity, "residual": _num(eq.residual, 3),
-        "inertia_off_diagonality": _num(eq.off_diagonality, 3), "branch": eq.branch,
-        "stability": eq.stability,
+    return clean({
+        "id": eq.id, "families": list(eq.families), "rotations": eq.rotations,
+        "multiplicity": eq.multiplicity, "residual": number(eq.residual, 3),
+        "inertia_off_diagonality": number(eq.off_diagonality, 3), "branch": eq.branch,
+        "verdict": None if eq.stability is None else eq.stability.verdict.value,
+        "stability": None if eq.stability is None else eq.stability.as_dict(),
+        "interference": None if eq.interference is None else [list(p) for p in eq.interference],
     })
+
+
+def summary_dict(s: BranchSummary) -> dict:
+    return clean({"family": s.family, "branch": s.branch, "tuples": s.solutions, "method": s.method,
+                  "complete": s.complete, "continua": s.continua,
+                  **({"certificate": dict(s.certificate)} if s.certificate is not None else {})})
+
+
+def continuum_dict(c: Continuum) -> dict:
+    return clean({"family": c.family, "branch": c.branch, "kind": c.kind, "description": c.description,
+                  **dict(c.details)})
 
 
 def solve_dict(result: SolveResult) -> dict:
-    """The ``nbody-eq/solve/1`` document: the one source every output format is rendered from."""
-    system = result.system
-    return _clean({
+    """The ``nbody-eq/solve/2`` document: the one source every output format is rendered from."""
+    return {
         "schema": SOLVE_SCHEMA,
-        "system": {"name": system.name, "bodies": [b.name for b in system.bodies]},
+        "version": __version__,
+        "system": system_dict(result.system),
+        "scope": [{"family": s.family, "searched": s.searched, "reason": s.reason} for s in result.scope],
+        "seed": result.seed,
+        "total": len(result.equilibria) if result.total is None else result.total,
         "equilibria": [equilibrium_dict(e) for e in result.equilibria],
-        "continua": result.continua,
-        "summary": result.summary,
-        "complete": result.complete,
-        "diagnostics": result.diagnostics,
-        "notes": result.notes,
-    })
+        "continua": [continuum_dict(c) for c in result.continua],
+        "summary": [summary_dict(s) for s in result.summary],
+        "complete": bool(result.complete),
+        "diagnostics": list(result.diagnostics),
+        "notes": list(result.notes),
+    }
 
 
-def filter_document(doc: dict, *, families: tuple[str, ...] = (), branch: str | None = None,
-                    stable_only: bool = False) -> dict:
-    """A copy of a solve document holding only the equilibria the filters let through."""
-    def keep(e: dict) -> bool:
-        return ((not families or bool(set(families) & set(e["families"])))
-                and (branch is None or branch in e["branch"])
-                and (not stable_only or (e.get("stability") or {}).get("verdict") == "stable"))
+def read_saved(path: str, system: System) -> SolveResult:
+    """The solve result saved in ``path`` (``nbody-eq solve --format json``), refused with a clear
+    message unless it was computed for ``system`` (same fingerprint)."""
+    from nbody_eq.stability import StabilityVerdict
 
-    if not (families or branch or stable_only):
-        return doc
-    return {**doc, "equilibria": [e for e in doc["equilibria"] if keep(e)]}
+    try:
+        with open(path, encoding="utf-8") as fh:
+            doc = json.load(fh)
+    except FileNotFoundError:
+        raise UsageError(f"{path}: no such file") from None
+    except (OSError, UnicodeDecodeError, json.JSONDecodeError) as exc:
+        raise UsageError(f"{path}: not a readable JSON document ({exc.__class__.__name__}: {exc})") from None
+    if not isinstance(doc, dict) or doc.get("schema") != SOLVE_SCHEMA:
+        found = doc.get("schema") if isinstance(doc, dict) else type(doc).__name__
+        raise UsageError(f"{path}: expected a '{SOLVE_SCHEMA}' document (from 'nbody-eq solve FILE --format "
+                         f"json'); found {found!r}")
+    saved = (doc.get("system") or {}).get("fingerprint")
+    if saved != fingerprint(system):
+        here = system.config.source if system.config else system.name
+        raise UsageError(f"{path}: the saved result belongs to another system "
+                         f"('{doc['system'].get('name')}', fingerprint {saved}) than {here} "
+                         f"(fingerprint {fingerprint(system)}); solve it again")
+    try:
+        equilibria = tuple(Equilibrium(
+            id=e["id"], rotations=np.asarray(e["rotations"], float).reshape(system.n, 3, 3),
+            families=tuple(e["families"]), multiplicity=e["multiplicity"],
+            residual=float(e["residual"] or 0.0), off_diagonality=float(e["inertia_off_diagonality"] or 0.0),
+            branch=e["branch"],
+            stability=None if e.get("stability") is None else StabilityVerdict.from_dict(e["stability"]),
+            interference=None if e.get("interference") is None else
+            tuple(tuple(p) for p in e["interference"]))
+            for e in doc["equilibria"])
+        summary = tuple(BranchSummary(s["family"], s["branch"], int(s["tuples"]), s["method"],
+                                      bool(s["complete"]), s.get("certificate"), int(s.get("continua", 0)))
+                        for s in doc["summary"])
+        continua = tuple(Continuum(c["family"], c["branch"], c["kind"], c["description"],
+                                   {k: v for k, v in c.items() if k not in ("family", "branch", "kind",
+                                                                            "description")})
+                         for c in doc["continua"])
+        scope = tuple(FamilyScope(s["family"], bool(s["searched"]), s.get("reason")) for s in doc["scope"])
+    except (KeyError, TypeError, ValueError) as exc:
+        raise UsageError(f"{path}: damaged solve document ({exc.__class__.__name__}: {exc})") from None
+    total = doc.get("total")
+    return SolveResult(system, equilibria, continua, summary, bool(doc["complete"]),
+                       tuple(doc["diagnostics"]), tuple(doc["notes"]), scope, int(doc.get("seed", 0)),
+                       None if total == len(equilibria) else total)
 
 
-def solve_jsonl(doc: dict, file: str | None = None) -> Iterator[str]:
-    """One JSON object per line: the system, each equilibrium, each continuum, and an end record."""
+# ------------------------------------------------------------------------------------------ rows
+CSV_FIELDS = ["id", "families", "branch", "multiplicity", "residual", "verdict", "interference"]
+
+
+def solve_records(doc: dict, file: str | None = None) -> Iterable[dict]:
+    """JSON-lines records: the system, each equilibrium, each continuum, and an end record."""
     where = {"file": file} if file else {}
-    yield json.dumps({"schema": SOLVE_SCHEMA, "record": "system", **where, **doc["system"]})
+    yield {"schema": SOLVE_SCHEMA, "record": "system", **where, **doc["system"], "scope": doc["scope"]}
     for eq in doc["equilibria"]:
-        yield json.dumps({"record": "equilibrium", **where, **eq})
+        yield {"record": "equilibrium", **where, **eq}
     for c in doc["continua"]:
-        yield json.dumps({"record": "continuum", **where, **c})
-    yield json.dumps({"record": "end", **where, "complete": doc["complete"],
-                      "diagnostics": doc["diagnostics"], "count": len(doc["equilibria"])})
+        yield {"record": "continuum", **where, **c}
+    yield {"record": "end", **where, "complete": doc["complete"], "diagnostics": doc["diagnostics"],
+           "count": len(doc["equilibria"]), "total": doc["total"]}
 
 
-CSV_FIELDS = ["id", "families", "branch", "multiplicity", "residual", "verdict"]
-
-
-def solve_csv_rows(doc: dict) -> tuple[list[str], list[list]]:
-    """Header and rows: one row per equilibrium, the rotations flattened row-major (R_<body>_<row><col>)."""
+def solve_rows(doc: dict, *, rotations: bool = True) -> tuple[list[str], list[list]]:
+    """CSV header and rows: one row per equilibrium, the rotations flattened row-major
+    (R_<body>_<row><col>)."""
     names = doc["system"]["bodies"]
-    header = CSV_FIELDS + [f"R_{name}_{r}{c}" for name in names for r in (1, 2, 3) for c in (1, 2, 3)]
-    rows = [[e["id"], ";".join(e["families"]), e["branch"], e["multiplicity"], e["residual"],
-             (e.get("stability") or {}).get("verdict", "")] + list(np.ravel(e["rotations"]))
-            for e in doc["equilibria"]]
+    header = list(CSV_FIELDS)
+    if rotations:
+        header += [f"R_{name}_{r}{c}" for name in names for r in (1, 2, 3) for c in (1, 2, 3)]
+    rows = []
+    for e in doc["equilibria"]:
+        inter = "" if e["interference"] is None else ";".join("+".join(p) for p in e["interference"])
+        row = [e["id"], ";".join(e["families"]), e["branch"], e["multiplicity"], e["residual"],
+               e["verdict"] or "", inter]
+        rows.append(row + (list(np.ravel(e["rotations"])) if rotations else []))
     return header, rows
 
 
-def csv_text(header: list[str], rows: list[list]) -> str:
+def csv_text(header: list[str], rows: Iterable[list]) -> str:
+    import csv
+    import io
+
     buf = io.StringIO()
     writer = csv.writer(buf, lineterminator="\n")
     writer.writerow(header)
     writer.writerows(rows)
     return buf.getvalue()
-
-
-def attitude_text(R: np.ndarray) -> str:
-    """Compact attitude: where each body axis points, when it is along an orbit axis; else the
-    orbit components of e1, e2, e3."""
-    R = np.asarray(R)
-    parts = []
-    for k in range(3):
-        col = R[:, k]
-        j = int(np.argmax(np.abs(col)))
-        if abs(abs(col[j]) - 1.0) < 1e-9:
-            parts.append(f"e{k + 1}{'-' if col[j] < 0 else '+'}x{j + 1}")
-        else:
-            parts.append(f"e{k + 1}=({col[0]:+.4f},{col[1]:+.4f},{col[2]:+.4f})")
-    return " ".join(parts)
-
-
-def solve_table(doc: dict, *, show_all: bool = False, total: int | None = None) -> str:
-    """A summary per family and branch, then the equilibria (at most TABLE_ROW_LIMIT unless ``show_all``;
-    above the limit only the stable ones), continua and diagnostics."""
-    from tabulate import tabulate
-
-    eqs = doc["equilibria"]
-    names = doc["system"]["bodies"]
-    count = len(eqs) if total is None else total
-    out = [f"System '{doc['system']['name']}': {len(names)} bodies; {count} equilibrium classes"
-           f"{'' if doc['complete'] else ' (INCOMPLETE, see diagnostics)'}", ""]
-    if doc["summary"]:
-        out.append(tabulate([[s.get("family"), s.get("branch"), s.get("tuples"), s.get("method"),
-                              "yes" if s.get("complete") else "NO"] for s in doc["summary"]],
-                            headers=["family", "branch", "solutions", "method", "complete"]))
-        out.append("")
-    shown, note = eqs, ""
-    if len(eqs) > TABLE_ROW_LIMIT and not show_all:
-        stable = [e for e in eqs if (e.get("stability") or {}).get("verdict") == "stable"]
-        shown = stable[:TABLE_ROW_LIMIT]
-        note = (f"{len(eqs)} equilibria: showing {len(shown)} stable ones; --all lists every one, "
-                "--format json holds everything")
-    rows = [[e["id"], ",".join(e["families"]), e["branch"], e["multiplicity"],
-             (e.get("stability") or {}).get("verdict", "-"), f"{e['residual']:.1e}",
-             "\n".join(f"{names[i]}: {attitude_text(R)}" for i, R in enumerate(e["rotations"]))]
-            for e in shown]
-    if rows:
-        out.append(tabulate(rows, headers=["id", "families", "branch", "mult", "stability", "residual",
-                                           "attitude (body axes in orbit axes)"]))
-    if note:
-        out += ["", note]
-    out += [f"continuum: {c.get('description', c)}" for c in doc["continua"]]
-    out += [f"note: {m}" for m in doc.get("notes", [])]
-    out += [f"diagnostic: {d}" for d in doc["diagnostics"]]
-    return "\n".join(out) + "\n"
-
-
-def dumps(doc: dict) -> str:
-    return json.dumps(doc, indent=2, allow_nan=False) + "\n"
-
-
-def lines(items: Iterable[str]) -> str:
-    return "".join(f"{s}\n" for s in items)

@@ -22,7 +22,10 @@ from nbody_eq.stability.mechanisms import (
 )
 from nbody_eq.stability.verdict import (
     VERDICTS,
+    StabilityVerdict,
+    Verdict,
     assess,
+    assess_as_configured,
     axis_test,
     classify,
     hamiltonian_matrix,
@@ -34,4 +37,5 @@ __all__ = [
     "FREE_AXES", "VERDICTS", "Mechanism", "analyse", "analyse_mechanisms", "assess", "axis_test", "classify",
     "free_coordinates", "hamiltonian_matrix", "inertia_criterion", "joint_axes", "joint_forces",
     "linearise", "mechanisms_of", "min_stiffness", "pencil_eigenvalues", "reduced_system",
+    "StabilityVerdict", "Verdict", "assess_as_configured",
 ]

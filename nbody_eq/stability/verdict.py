@@ -4,6 +4,8 @@ det(λ²α + λβ + γ) = 0 in Hamiltonian form, and the inertia criterion I22 >
 from __future__ import annotations
 
 import os
+from dataclasses import dataclass
+from enum import StrEnum
 
 import numpy as np
 
@@ -245,3 +247,56 @@ def assess(system: System, rotations_batch: np.ndarray, *, workers: int | None =
         out.append(entry)
     return out
 
+
+
+# ------------------------------------------------------------------ typed verdicts (API contract)
+class Verdict(StrEnum):
+    """The four verdicts (Wittenburg §4.2)."""
+
+    STABLE = "stable"  # γ positive definite: stable with any damping (Kelvin–Tait–Chetaev)
+    GYROSCOPIC = "gyroscopic"  # every root on the imaginary axis, γ indefinite: destroyed by damping
+    UNSTABLE = "unstable"  # a root with positive real part
+    UNDETERMINED = "undetermined"  # the linearisation does not decide
+
+    def __str__(self) -> str:
+        return self.value
+
+
+@dataclass(frozen=True)
+class StabilityVerdict:
+    """The verdict of one equilibrium and the numbers behind it."""
+
+    verdict: Verdict
+    reason: str | None
+    negative_modes: int
+    min_gamma_eigenvalue: float
+    inertia_criterion: bool
+    principal_moments: tuple[float, float, float]
+    removed_spins: tuple[str, ...] = ()
+    ball_joint: StabilityVerdict | None = None
+
+    def as_dict(self) -> dict:
+        """JSON-ready form (the ``stability`` object of the solve schema)."""
+        return {"verdict": self.verdict.value, "reason": self.reason, "negative_modes": self.negative_modes,
+                "min_gamma_eigenvalue": self.min_gamma_eigenvalue,
+                "inertia_criterion": self.inertia_criterion,
+                "principal_moments": list(self.principal_moments),
+                "removed_spins": list(self.removed_spins),
+                "ball_joint": None if self.ball_joint is None else self.ball_joint.as_dict()}
+
+    @classmethod
+    def from_dict(cls, d: dict) -> StabilityVerdict:
+        """Inverse of :meth:`as_dict` (reading a saved solve document)."""
+        ball = d.get("ball_joint")
+        return cls(Verdict(d["verdict"]), d.get("reason"), int(d.get("negative_modes", 0)),
+                   float(d.get("min_gamma_eigenvalue") or 0.0), bool(d.get("inertia_criterion")),
+                   tuple(float(x) for x in d.get("principal_moments") or (0.0, 0.0, 0.0)),
+                   tuple(d.get("removed_spins") or ()), None if ball is None else cls.from_dict(ball))
+
+
+def assess_as_configured(system: System, rotations: np.ndarray, *, workers: int | None = None
+                         ) -> list[StabilityVerdict]:
+    """Typed verdicts of a batch of equilibria (N, n, 3, 3)."""
+    return [StabilityVerdict(Verdict(d["verdict"]), d["reason"], d["negative_modes"],
+                             d["min_gamma_eigenvalue"], d["inertia_criterion"], tuple(d["principal_moments"]))
+            for d in assess(system, rotations, workers=workers)]

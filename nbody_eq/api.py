@@ -1,0 +1,99 @@
+"""The public Python API (re-exported by :mod:`nbody_eq`): load a system, solve it, explain one
+equilibrium.  Commands are thin layers over these functions; nothing here prints or exits.
+
+>>> import nbody_eq as nq                                         # doctest: +SKIP
+>>> result = nq.solve(nq.load_system("configs/paper-3.3.yaml"))  # doctest: +SKIP
+"""
+
+from __future__ import annotations
+
+import os
+import sys
+from collections.abc import Mapping
+from dataclasses import dataclass
+from pathlib import Path
+
+from nbody_eq.model import System
+from nbody_eq.stability.verdict import StabilityVerdict, Verdict
+
+STDIN = "-"
+
+
+def load_system(source: str | os.PathLike) -> System:
+    """The system described by ``source``: a path to a YAML file, ``"-"`` for standard input, or the
+    YAML text itself (any string containing a line break).  Raises :class:`~nbody_eq.errors.ConfigError`
+    naming the file, the field and what was expected."""
+    from nbody_eq.config import MAX_FILE_BYTES, load_config, parse_yaml
+    from nbody_eq.errors import ConfigError
+
+    if isinstance(source, str) and "\n" in source:
+        cfg = parse_yaml(source, "<string>")
+    elif str(source) == STDIN:
+        data = sys.stdin.buffer.read(MAX_FILE_BYTES + 1) if hasattr(sys.stdin, "buffer") else \
+            sys.stdin.read(MAX_FILE_BYTES + 1).encode()
+        if len(data) > MAX_FILE_BYTES:
+            raise ConfigError(f"more than the limit of {MAX_FILE_BYTES} bytes", file="<stdin>")
+        try:
+            text = data.decode("utf-8-sig")
+        except UnicodeDecodeError as exc:
+            raise ConfigError(f"cannot read: not UTF-8 text ({exc.reason})", file="<stdin>") from None
+        cfg = parse_yaml(text, "<stdin>")
+    else:
+        cfg = load_config(Path(source))
+    return System.from_config(cfg)
+
+
+@dataclass(frozen=True)
+class StabilityReport:
+    """Everything known about the stability of one equilibrium (``nbody-eq stability``)."""
+
+    id: str | None
+    verdict: StabilityVerdict
+    gamma_eigenvalues: tuple[float, ...]
+    pencil: Mapping  # eigenvalues, frequencies and growth rates (units of ω0; Hz and s with an orbit)
+    inertia: Mapping  # the system's moments about x1, x2, x3 and the criterion I22 > I11 > I33 (4.3)
+    joint_forces: Mapping  # (2.2-1), orbit axes
+    mechanisms: Mapping | None = None  # with hinges / universal joints / springs / dampers (§4.5)
+    min_stiffness: Mapping | None = None
+    modes: tuple[Mapping, ...] | None = None
+
+    def as_dict(self) -> dict:
+        out = {"stability": self.verdict.as_dict(), "gamma_eigenvalues": list(self.gamma_eigenvalues),
+               "pencil": dict(self.pencil), "inertia": dict(self.inertia),
+               "joint_forces": dict(self.joint_forces)}
+        for key in ("mechanisms", "min_stiffness"):
+            if getattr(self, key) is not None:
+                out[key] = dict(getattr(self, key))
+        if self.modes is not None:
+            out["modes"] = [dict(m) for m in self.modes]
+        return out
+
+
+def analyse(system: System, equilibrium, *, mechanisms=None, min_stiffness: str | None = None,
+            per_axis: bool = False, modes: bool = False) -> StabilityReport:
+    """The stability of one equilibrium (an :class:`~nbody_eq.equilibria.enumerate.Equilibrium` or its
+    rotations (n, 3, 3)) explained: verdict, γ eigenvalues, pencil, inertia criterion, joint forces, the
+    joint mechanisms (``mechanisms``: one :class:`~nbody_eq.stability.Mechanism` per joint; default: as
+    configured) and, with ``min_stiffness`` (a joint name), the smallest stabilising spring there."""
+    import numpy as np
+
+    from nbody_eq.errors import UsageError
+    from nbody_eq.stability.analyse import analyse as detailed
+
+    rotations = getattr(equilibrium, "rotations", equilibrium)
+    joint = None
+    if min_stiffness is not None:
+        names = [j.name for j in system.joints]
+        if min_stiffness not in names:
+            raise UsageError(f"unknown joint '{min_stiffness}' (joints: {', '.join(names) or 'none'})")
+        joint = names.index(min_stiffness)
+    d = detailed(system, np.asarray(rotations, float), modes=modes, mechanisms=mechanisms,
+                 min_stiffness_joint=joint, per_axis=per_axis)
+    st = d["stability"]
+    verdict = st if isinstance(st, StabilityVerdict) else StabilityVerdict(
+        Verdict(st["verdict"]), st["reason"], st["negative_modes"], st["min_gamma_eigenvalue"],
+        st["inertia_criterion"], tuple(st["principal_moments"]), tuple(st.get("removed_spins", ())))
+    return StabilityReport(getattr(equilibrium, "id", None), verdict, tuple(d["gamma_eigenvalues"]),
+                           d["pencil"], d["inertia"], d["joint_forces"], d.get("mechanisms"),
+                           d.get("min_stiffness"),
+                           None if "modes" not in d else tuple(d["modes"]))

@@ -1,0 +1,37 @@
+"""The one pipeline every command that needs equilibria goes through: load the file, then solve it or
+read a saved result of it (``--from``)."""
+
+from __future__ import annotations
+
+from collections.abc import Callable
+from dataclasses import dataclass
+
+from nbody_eq.api import load_system
+from nbody_eq.equilibria.enumerate import SolveResult, solve
+from nbody_eq.model import System
+
+
+@dataclass(frozen=True)
+class SolveRequest:
+    """How to obtain the equilibria of a file (the options shared by solve, stability and plot)."""
+
+    seed: int = 0
+    families: tuple[str, ...] = ()
+    spatial: bool | None = None
+    saved: str | None = None  # a saved solve document to reuse instead of solving
+    stability: bool = True
+
+
+def equilibria_of(path: str, request: SolveRequest,
+                  progress: Callable[[str], None] | None = None) -> tuple[System, SolveResult]:
+    """The system in ``path`` and its equilibria (solved, or read from ``request.saved``)."""
+    system = load_system(path)
+    if request.saved:
+        from nbody_eq.render.documents import read_saved
+
+        result = read_saved(request.saved, system)
+        if request.families:
+            result = result.filtered(families=request.families)
+        return system, result
+    return system, solve(system, families=request.families or None, seed=request.seed,
+                         stability=request.stability, spatial=request.spatial, progress=progress)

@@ -1,0 +1,70 @@
+"""``nbody-eq validate PATHS…``: schema, physics and plausibility checks; nothing is solved."""
+
+from __future__ import annotations
+
+import sys
+
+import click
+
+from nbody_eq.cli.options import command, emit, error, output_options, warn
+
+
+@command("validate")
+@click.argument("paths", nargs=-1, required=True, type=click.Path(allow_dash=True))
+@click.option("--strict", is_flag=True, help="Treat plausibility warnings as errors.")
+@output_options()
+def validate(paths: tuple[str, ...], strict: bool, fmt: str, output: str | None) -> None:
+    """Check configuration files (and the *.yaml / *.yml files in directories; - reads stdin): schema,
+    physics (inertias, tree), plausibility (joint points inside their bodies' shapes, units). Fast, for
+    pre-commit hooks: nothing is solved.
+
+    Exit code 0 when every file is valid, 2 when any is not (or, with --strict, has a warning).
+
+    \b
+    Example:
+      nbody-eq validate configs/ designs/new-sat.yaml
+    """
+    import numpy as np
+
+    from nbody_eq.api import load_system
+    from nbody_eq.cli.batch import collect_files
+    from nbody_eq.config import plausibility_warnings
+    from nbody_eq.errors import ConfigError, NbodyEqError
+    from nbody_eq.render import documents
+
+    files, invalid = collect_files(paths)
+    records = [{"file": o.file, "status": "invalid", "error": o.error, "warnings": [], "bodies": None,
+                "joints": None, "total_mass": None} for o in invalid]
+    for path in files:
+        record = {"file": path, "status": "ok", "error": None, "warnings": [], "bodies": None, "joints": None,
+                  "total_mass": None}
+        try:
+            system = load_system(path)
+            if not (np.all(np.isfinite(system.A)) and np.all(np.isfinite(system.B))):
+                raise ConfigError("derived quantities (B, A) are not finite", file=path)
+            record.update(bodies=system.n, joints=len(system.joints), total_mass=system.total_mass,
+                          warnings=plausibility_warnings(system.config))
+            if strict and record["warnings"]:
+                record["status"] = "invalid"
+        except NbodyEqError as exc:
+            record.update(status="invalid", error=str(exc))
+        records.append(record)
+    for r in records:
+        if r["error"]:
+            error(r["error"])
+        for w in r["warnings"]:
+            warn(w)
+    if fmt == "table":
+        text = "".join(f"{r['status']:<8}{r['file']}: " + (
+            r["error"] or f"{r['bodies']} bodies, {r['joints']} joints, mass {r['total_mass']:.6g}"
+            + (f", {len(r['warnings'])} warning(s)" if r["warnings"] else "")) + "\n" for r in records)
+    elif fmt == "json":
+        text = documents.dumps(documents.clean({"schema": documents.VALIDATE_SCHEMA, "files": records}))
+    elif fmt == "jsonl":
+        text = documents.lines(documents.clean({"record": "file", **r}) for r in records)
+    else:
+        text = documents.csv_text(["file", "status", "bodies", "joints", "total_mass", "error", "warnings"],
+                                  [[r["file"], r["status"], r["bodies"], r["joints"], r["total_mass"],
+                                    r["error"] or "", "; ".join(r["warnings"])] for r in records])
+    emit(text, output)
+    sys.exit(2 if any(r["status"] != "ok" for r in records) else 0)

@@ -1,0 +1,207 @@
+"""Tables for people (tabulate), rendered from the JSON documents of :mod:`documents`."""
+
+from __future__ import annotations
+
+import numpy as np
+
+from nbody_eq.model import System
+
+TABLE_ROW_LIMIT = 200  # equilibria listed in a table before it shows only the stable ones
+
+
+def _fmt(x: float | None) -> str:
+    return "-" if x is None else f"{x:.6g}"
+
+
+def _vec(v) -> str:
+    return "(" + ", ".join(_fmt(x) for x in v) + ")"
+
+
+def _tabulate(rows, headers, **kw) -> str:
+    from tabulate import tabulate
+
+    return tabulate(rows, headers=headers, **kw)
+
+
+# ------------------------------------------------------------------------------------------ describe
+def describe_table(system: System) -> str:
+    names = [b.name for b in system.bodies]
+    out = [f"System '{system.name}': {system.n} bodies, {len(system.joints)} joints, "
+           f"total mass {system.total_mass:.6g}", ""]
+    rows = []
+    for i, b in enumerate(system.bodies):
+        K = system.augmented_inertia[i]
+        rows.append([b.name, f"{b.mass:.6g}", _vec(np.diag(b.inertia)), _vec(system.barycentres[i]),
+                     _vec(np.diag(K)), _vec([-K[0, 1], -K[0, 2], -K[1, 2]])])
+    out.append(_tabulate(rows, ["body", "mass", "I11 I22 I33", "barycentre b_i", "K11 K22 K33",
+                                "K12 K13 K23 (products)"]))
+    out += ["", "B_ik: barycentre of i -> CM of i (k = i) or joint point towards k, body-i axes"]
+    out.append(_tabulate([[names[i]] + [_vec(system.B[i, k]) for k in range(system.n)]
+                          for i in range(system.n)], ["i \\ k", *names]))
+    out += ["", "A (2.1-4): A_ii = K(i), A_ij = M B_ij B_jiᵀ  (rows/columns: body.axis)"]
+    labels = [f"{names[i]}.{x}" for i in range(system.n) for x in (1, 2, 3)]
+    out.append(_tabulate([[labels[r]] + [f"{v:.6g}" for v in system.A[r]] for r in range(3 * system.n)],
+                         ["", *labels]))
+    return "\n".join(out) + "\n"
+
+
+# ------------------------------------------------------------------------------------------ solve
+def attitude_text(R) -> str:
+    """Compact attitude: where each body axis points, when it is along an orbit axis; else the orbit
+    components of e1, e2, e3."""
+    R = np.asarray(R)
+    parts = []
+    for k in range(3):
+        col = R[:, k]
+        j = int(np.argmax(np.abs(col)))
+        if abs(abs(col[j]) - 1.0) < 1e-9:
+            parts.append(f"e{k + 1}{'-' if col[j] < 0 else '+'}x{j + 1}")
+        else:
+            parts.append(f"e{k + 1}=({col[0]:+.4f},{col[1]:+.4f},{col[2]:+.4f})")
+    return " ".join(parts)
+
+
+def scope_text(doc: dict) -> str:
+    """Which families were searched, and why the others were not."""
+    searched = [s["family"] for s in doc["scope"] if s["searched"]]
+    skipped = [f"{s['family']} {s['reason']}" if s["reason"].startswith("not ") else
+               f"{s['family']} not searched: {s['reason']}" for s in doc["scope"] if not s["searched"]]
+    return "searched: " + (", ".join(searched) or "nothing") + ("; " + "; ".join(skipped) if skipped else "")
+
+
+def headline(doc: dict) -> str:
+    names = doc["system"]["bodies"]
+    shown = len(doc["equilibria"])
+    total = doc["total"]
+    listed = "" if shown == total else f" ({shown} listed)"
+    return (f"System '{doc['system']['name']}': {len(names)} bodies; {total} equilibrium classes{listed}"
+            f"{'' if doc['complete'] else ' (INCOMPLETE, see diagnostics)'} — {scope_text(doc)}")
+
+
+def solve_table(doc: dict, *, show_all: bool = False) -> str:
+    """A summary per family and branch, then the equilibria (at most TABLE_ROW_LIMIT unless ``show_all``;
+    above the limit only the stable ones), continua, notes and diagnostics."""
+    eqs = doc["equilibria"]
+    names = doc["system"]["bodies"]
+    out = [headline(doc), ""]
+    if doc["summary"]:
+        out.append(_tabulate([[s["family"], s["branch"], s["tuples"], s["method"],
+                               "yes" if s["complete"] else "NO"] for s in doc["summary"]],
+                             ["family", "branch", "solutions", "method", "complete"]))
+        out.append("")
+    shown, note = eqs, ""
+    if len(eqs) > TABLE_ROW_LIMIT and not show_all:
+        stable = [e for e in eqs if e["verdict"] == "stable"]
+        shown = stable[:TABLE_ROW_LIMIT]
+        note = (f"{len(eqs)} equilibria: showing {len(shown)} stable ones; --all lists every one, "
+                "--format json holds everything")
+    judged = any(e["interference"] is not None for e in eqs)
+    rows = []
+    for e in shown:
+        verdict = e["verdict"] or "-"
+        ball = (e.get("stability") or {}).get("ball_joint")
+        if ball is not None:
+            verdict += f" (ball joints: {ball['verdict']})"
+        row = [e["id"], ",".join(e["families"]), e["branch"], e["multiplicity"], verdict]
+        if judged:
+            row.append("-" if e["interference"] is None else
+                       ("none" if not e["interference"] else
+                        "OVERLAP " + ", ".join("+".join(p) for p in e["interference"])))
+        row += [f"{e['residual']:.1e}",
+                "\n".join(f"{names[i]}: {attitude_text(R)}" for i, R in enumerate(e["rotations"]))]
+        rows.append(row)
+    if rows:
+        out.append(_tabulate(rows, ["id", "families", "branch", "mult", "stability"]
+                             + (["interference"] if judged else [])
+                             + ["residual", "attitude (body axes in orbit axes)"]))
+    if note:
+        out += ["", note]
+    out += [f"continuum: {c['description']}" for c in doc["continua"]]
+    out += [f"note: {m}" for m in doc["notes"]]
+    out += [f"diagnostic: {d}" for d in doc["diagnostics"]]
+    return "\n".join(out) + "\n"
+
+
+def batch_table(outcomes: list[dict], code: int) -> str:
+    """One row per file of a batch (the records of the batch document)."""
+    rows = []
+    for o in outcomes:
+        doc = o["result"]
+        eqs = doc["equilibria"] if doc else []
+        rows.append([o["file"], o["status"], doc["total"] if doc else "-",
+                     sum(e["verdict"] == "stable" for e in eqs) if doc else "-",
+                     ("yes" if doc["complete"] else "NO") if doc else "-",
+                     o["error"] or "; ".join(o["gate_failures"])])
+    return _tabulate(rows, ["file", "status", "equilibria", "stable", "complete", "error / gate"]) + \
+        f"\nexit code {code}\n"
+
+
+# ------------------------------------------------------------------------------------------ stability
+def stability_table(doc: dict) -> str:
+    """The ``nbody-eq stability`` report of one file, for people."""
+    count = len(doc["equilibria"])
+    out = [f"system {doc['system']['name']}: {count} equilibri{'um' if count == 1 else 'a'}"
+           + ("" if doc["mean_motion"] is None else f", ω0 = {_fmt(doc['mean_motion'])} rad/s")]
+    for eq in doc["equilibria"]:
+        st = eq["stability"]
+        out.append("")
+        out.append(f"{eq['id']}  [{', '.join(eq['families']) or '-'}]  verdict: {st['verdict']}")
+        if st["reason"]:
+            out.append(f"  {st['reason']}")
+        if st.get("removed_spins"):
+            out.append(f"  free spins removed before classifying: {', '.join(st['removed_spins'])}")
+        inertia = eq["inertia"]
+        out.append(f"  inertia criterion I22 > I11 > I33: {'yes' if inertia['criterion'] else 'no'}; "
+                   f"system moments about x1, x2, x3: {_vec(inertia['moments'])}")
+        out.append(f"  gamma eigenvalues ({st['negative_modes']} negative): "
+                   + ", ".join(_fmt(x) for x in eq["gamma_eigenvalues"]))
+        pencil = eq["pencil"]
+        if pencil["frequencies"]:
+            si = "frequencies_hz" in pencil
+            rows = [[k + 1, _fmt(f)] + ([_fmt(pencil["frequencies_hz"][k]), _fmt(pencil["periods_s"][k])]
+                                        if si else [])
+                    for k, f in enumerate(pencil["frequencies"])]
+            out.append(_tabulate(rows, ["mode", "frequency [ω0]"] + (["frequency [Hz]", "period [s]"] if si
+                                                                      else []), tablefmt="simple"))
+        if pencil["growth_rates"]:
+            out.append("  growth rates [ω0]: " + ", ".join(_fmt(g) for g in pencil["growth_rates"]))
+        forces = eq["joint_forces"]
+        if forces["joints"]:
+            si = "force_n" in forces["joints"][0]
+            rows = [[j["joint"], j["on"], *map(_fmt, j["force"]), *(map(_fmt, j["force_n"]) if si else [])]
+                    for j in forces["joints"]]
+            out.append(f"  joint forces on the group beyond each joint, orbit axes [{forces['units']}]:")
+            out.append(_tabulate(rows, ["joint", "on", "F1", "F2", "F3"]
+                                 + (["F1 [N]", "F2 [N]", "F3 [N]"] if si else []), tablefmt="simple"))
+        if "mechanisms" in eq:
+            m = eq["mechanisms"]
+            desc = "; ".join(f"{j['joint']}: {j['type']} k={_vec(j['stiffness'])} c={_vec(j['damping'])}"
+                             for j in m["joints"])
+            out.append(f"  with joint mechanisms ({desc}):")
+            asym = "asymptotically stable" if m["asymptotically_stable"] else "not asymptotically stable"
+            out.append(f"    complete damping: {m['verdict_complete_damping']}; "
+                       f"undamped: {m['verdict_undamped']}; "
+                       f"given dampers only: max Re λ = {_fmt(m['max_real_part'])} ω0 ({asym})")
+        if "min_stiffness" in eq:
+            ms = eq["min_stiffness"]
+            entries = ms["axes"] if ms["per_axis"] else [ms]
+            for e in entries:
+                label = f"axis {e['axes'][0] + 1}" if ms["per_axis"] else "all free axes"
+                head = f"  min stiffness at {ms['joint']} ({ms['type']}, {label}):"
+                if e["exists"]:
+                    si = f" = {_fmt(e['stiffness_si'])} N·m/rad" if "stiffness_si" in e else ""
+                    out.append(f"{head} {e['stiffness']:.10g} ω0²·mass·length²{si}"
+                               + (f" — {e['reason']}" if e["reason"] else ""))
+                else:
+                    out.append(f"{head} none exists — {e['reason']}")
+        if "modes" in eq:
+            out.append("  mode shapes (φ per body about x1, x2, x3; complex amplitudes, largest = 1):")
+            for mode in eq["modes"]:
+                lam = mode["lambda"]
+                shape = "; ".join(f"{b}: " + ", ".join(f"{re:+.3f}{im:+.3f}i" for re, im in v)
+                                  for b, v in mode["shape"].items())
+                out.append(f"    λ = {lam[0]:+.6g}{lam[1]:+.6g}i: {shape}")
+    if doc["diagnostics"]:
+        out.append("")
+        out.extend(f"diagnostic: {d}" for d in doc["diagnostics"])
+    return "\n".join(out) + "\n"

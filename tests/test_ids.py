@@ -1,0 +1,101 @@
+"""One equilibrium, one id: the same id names the same equilibrium in solve, stability and plot, whatever
+the seed, the family filter or the job count."""
+
+from __future__ import annotations
+
+import json
+import shutil
+from pathlib import Path
+
+import numpy as np
+import pytest
+from click.testing import CliRunner
+
+import nbody_eq as nq
+from nbody_eq.cli import main
+
+CONFIGS = Path(__file__).parent.parent / "configs"
+SYSTEM = CONFIGS / "paper-3.6-all-branches.yaml"  # its x2x3 branches go through the seeded homotopy
+
+
+def run(*args):
+    return CliRunner().invoke(main, [str(a) for a in args])
+
+
+def ids_and_rotations(*args, config: Path = SYSTEM) -> dict[str, np.ndarray]:
+    result = run("solve", config, "--format", "json", *args)
+    assert result.exit_code == 0, result.stderr
+    return {e["id"]: np.array(e["rotations"]) for e in json.loads(result.stdout)["equilibria"]}
+
+
+@pytest.fixture(scope="module")
+def reference() -> dict[str, np.ndarray]:
+    return ids_and_rotations()
+
+
+def same_equilibrium(system: nq.System, R1: np.ndarray, R2: np.ndarray) -> bool:
+    """Dynamically equivalent: every body's inertia tensor and joint points equal in orbit axes."""
+    from nbody_eq.equilibria.equivalence import features
+
+    return bool(np.max(np.abs(features(system, R1[None]) - features(system, R2[None]))) < 1e-8)
+
+
+def test_ids_do_not_depend_on_the_seed(reference):
+    system = nq.load_system(str(SYSTEM))
+    for seed in range(1, 10):
+        other = ids_and_rotations("--seed", seed)
+        assert other.keys() == reference.keys()
+        assert all(same_equilibrium(system, reference[k], other[k]) for k in reference)
+
+
+@pytest.mark.parametrize("config, family", [(SYSTEM, "planar-x1x2"), (SYSTEM, "planar-x1x3"),
+                                             (SYSTEM, "planar-x2x3"), (CONFIGS / "chain-3.yaml", "collinear")])
+def test_ids_do_not_depend_on_the_family_filter(config, family):
+    system = nq.load_system(str(config))
+    full = ids_and_rotations(config=config)
+    listed = ids_and_rotations("--family", family, "--seed", 3, config=config)
+    assert listed and set(listed) < set(full)
+    assert all(same_equilibrium(system, full[k], R) for k, R in listed.items())
+
+
+def test_ids_do_not_depend_on_the_job_count(reference, tmp_path):
+    for name in ("paper-3.6-all-branches.yaml", "paper-3.3.yaml", "single-box.yaml"):
+        shutil.copy(CONFIGS / name, tmp_path / name)
+    docs = []
+    for jobs in ("1", "2"):
+        result = run("solve", tmp_path, "--format", "json", "--jobs", jobs)
+        assert result.exit_code == 0, result.stderr
+        docs.append(json.loads(result.stdout))
+    assert docs[0] == docs[1]
+    mine = next(r for r in docs[1]["results"] if r["file"].endswith("paper-3.6-all-branches.yaml"))
+    assert {e["id"] for e in mine["result"]["equilibria"]} == set(reference)
+
+
+def test_stability_and_plot_name_the_same_equilibrium(reference, monkeypatch, tmp_path):
+    system = nq.load_system(str(SYSTEM))
+    stable = [e["id"] for e in json.loads(run("solve", SYSTEM, "--family", "planar-x2x3", "--seed", 5,
+                                              "--format", "json").stdout)["equilibria"]][:3]
+    for eid in stable:
+        doc = json.loads(run("stability", SYSTEM, "-e", eid, "--seed", 8, "--format", "json").stdout)
+        assert [e["id"] for e in doc["equilibria"]] == [eid]
+        assert same_equilibrium(system, reference[eid], np.array(doc["equilibria"][0]["rotations"]))
+    drawn = []
+    from nbody_eq.render import figures
+
+    monkeypatch.setattr(figures, "draw_equilibrium", lambda system, eq, path, shapes: drawn.append(eq))
+    for eid in stable:
+        assert run("plot", SYSTEM, "-e", eid.lower().replace("e00", "e"), "--seed", 9,
+                   "-o", tmp_path / "x.png").exit_code == 0
+    assert [e.id for e in drawn] == stable
+    assert all(same_equilibrium(system, reference[e.id], e.rotations) for e in drawn)
+
+
+def test_saved_results_are_reused_and_refused_for_another_system(reference, tmp_path):
+    saved = tmp_path / "eq.json"
+    assert run("solve", SYSTEM, "--format", "json", "-o", saved).exit_code == 0
+    eid = next(iter(reference))
+    doc = json.loads(run("stability", SYSTEM, "--from", saved, "-e", eid, "--format", "json").stdout)
+    assert np.allclose(doc["equilibria"][0]["rotations"], reference[eid])
+    other = run("stability", CONFIGS / "paper-3.6.yaml", "--from", saved)
+    assert other.exit_code == 2 and "another system" in other.stderr
+    assert len(other.stderr.strip().splitlines()) == 1
