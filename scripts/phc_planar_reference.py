@@ -57,7 +57,9 @@ def main() -> None:
                               "seconds": round(res.seconds, 1)}
         print(f"{key}: {len(res.real)} real of {len(res.solutions)} finite in {res.seconds:.1f} s",
               flush=True)
-    OUT.write_text(json.dumps(data, indent=1) + "\n")
+    for case in data["cases"].values():  # solutions to 12 digits (the test compares to 1e-6)
+        case["real"] = [[float(f"{x:.12g}") for x in r] for r in case["real"]]
+    OUT.write_text(json.dumps(data, separators=(",", ":")) + "\n")
     print(f"wrote {OUT}")
 
 
