@@ -301,51 +301,74 @@ def draw_gallery(system, equilibria: Sequence, path: str | Path,
 
 
 # --------------------------------------------------------------------------------------------- shell
-def draw_shell(rows: Sequence[dict], path: str | Path, *, quantity: str = "v", title: str = "") -> None:
-    """v(r) (``quantity="v"``) or ω(r) (``"omega"``) over the rows, with the friction band
-    [v_min, v_max] ([omega_min, omega_max]) shaded where the rows carry one; an unbounded upper edge is
-    shaded to the top of the axes."""
+def draw_shell(data: dict, path: str | Path, *, quantity: str = "v", title: str = "") -> None:
+    """The shell's v(r) (``quantity="v"``) or ω(r) (``"omega"``) from ``nbody_eq.shell.report.plot_data``:
+    the densely sampled curve (labelled frictionless, or rolling), the friction band [v_min, v_max]
+    shaded where there is one (an unbounded upper edge to the top of the axes), the contact-point speed
+    of a finite ball (dashed), the table's rows as markers, r_min/r_max as vertical lines, an
+    inversion's target as a horizontal line and its allowed radius intervals along the axis."""
     output_format(path)
     plt = pyplot()
+    curve, points = data["curve"], data.get("points", [])
     lo_key, hi_key = f"{quantity}_min", f"{quantity}_max"
     symbol = {"v": "v", "omega": "ω"}[quantity]
     unit = {"v": "m/s", "omega": "rad/s"}[quantity]
+    what = "rolling without slipping" if data.get("motion") == "rolling" else "frictionless"
+    target = data.get("target")
+    target_y = None
+    if target is not None and target[0] == quantity:
+        target_y = target[1]
     groups: dict[tuple, list[dict]] = {}
-    for row in rows:
+    for row in curve:
         groups.setdefault((row.get("mode"), row.get("mu")), []).append(row)
-    finite = [row[quantity] for row in rows] + [row[k] for row in rows for k in (lo_key, hi_key)
-                                                if row.get(k) is not None]
+    finite = [row[quantity] for row in curve + points] + [row[k] for row in curve for k in (lo_key, hi_key)
+                                                           if row.get(k) is not None]
+    if target_y is not None:
+        finite.append(target_y)
     top = 1.1 * max(finite) if finite else 1.0
-    fig, ax = plt.subplots(figsize=(7, 4.5), layout="constrained")
+    fig, ax = plt.subplots(figsize=(7.5, 4.8), layout="constrained")
     for k, ((mode, mu), group) in enumerate(groups.items()):
         group = sorted(group, key=lambda row: row["r"])
         color = COLORS[k % len(COLORS)]
         r = np.array([row["r"] for row in group])
         y = np.array([row[quantity] for row in group])
-        many = len(group) > 1
-        name = "frictionless" if mode is None else f"{mode}, μ = {mu:g}"
-        ax.plot(r, y, linestyle="-" if many else "none", color=color,
-                marker="o" if len(group) <= 20 else None,
-                markersize=3, label=f"{symbol} ({name})" if mode is not None else symbol)
-        if mode is not None and lo_key in group[0]:
+        regime = "" if mode in (None, "frictionless") else f"; band: {mode}, μ = {mu:g}"
+        label = f"{symbol} ({what}{', ball centre' if data.get('finite_ball') and quantity == 'v' else ''})"
+        if len(groups) > 1:
+            label += regime
+        ax.plot(r, y, "-", color=color, linewidth=1.5, label=label)
+        if quantity == "v" and data.get("finite_ball") and "v_contact" in group[0]:
+            ax.plot(r, [row["v_contact"] for row in group], "--", color=color, linewidth=1,
+                    label=f"v_contact ({what}, contact point)")
+        if mode not in (None, "frictionless") and lo_key in group[0]:
             lo = np.array([row[lo_key] for row in group], dtype=float)
             hi = np.array([top * 10 if row[hi_key] is None else row[hi_key] for row in group], dtype=float)
-            if many:
-                ax.fill_between(r, lo, hi, color=color, alpha=0.2, linewidth=0,
-                                label=f"friction band [{symbol}_min, {symbol}_max] ({name})")
-            else:
-                ax.vlines(r, lo, hi, color=color, alpha=0.5, linewidth=6,
-                          label=f"friction band [{symbol}_min, {symbol}_max] ({name})")
+            ax.fill_between(r, lo, hi, color=color, alpha=0.2, linewidth=0,
+                            label=f"friction band [{symbol}_min, {symbol}_max] ({mode}, μ = {mu:g})")
             if any(row[hi_key] is None for row in group):
                 ax.text(0.02, 0.97, f"{hi_key} unbounded where the band reaches the top", fontsize=7,
                         transform=ax.transAxes, va="top", color="0.3")
+    if points:
+        ax.plot([row["r"] for row in points], [row[quantity] for row in points], "o", color="black",
+                markersize=3.5, label="table rows", zorder=5)
+    for name, x in data.get("limits", []):
+        ax.axvline(x, color="0.35", linestyle=":", linewidth=1)
+        ax.text(x, 0.02, f" {name} = {x:.4g} m", rotation=90, fontsize=7, va="bottom",
+                transform=ax.get_xaxis_transform(), color="0.25")
+    if target_y is not None:
+        ax.axhline(target_y, color="tab:red", linewidth=1, linestyle="-.",
+                   label=f"target {symbol} = {target_y:.4g} {unit}")
+    for i, (a, b) in enumerate(data.get("intervals", [])):
+        right = b if np.isfinite(b) else ax.get_xlim()[1]
+        ax.axvspan(a, right, ymin=0, ymax=0.03, color="tab:green", alpha=0.7,
+                   label="allowed r for the target" if i == 0 else None)
     ax.set_ylim(0, top)
     ax.set_xlabel("r (m), distance of the contact point from the axis")
     ax.set_ylabel(f"{symbol} ({unit})")
     ax.grid(True, linewidth=0.3, alpha=0.5)
-    ax.legend(fontsize=8)
+    ax.legend(fontsize=7.5)
     if title:
-        ax.set_title(title, fontsize=10)
+        ax.set_title(title, fontsize=9)
     try:
         _save(fig, path)
     finally:

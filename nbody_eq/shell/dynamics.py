@@ -1,0 +1,128 @@
+"""Equations of motion of a ball rolling without slipping on a resting surface of revolution.
+
+The non-holonomic Newton-Euler system, in the fixed frame, per unit ball mass (J = k m a²):
+
+    c dv_c/dt = b g_vec + F/m,     k a² dΩ/dt = -a n × F/m,     v_c = a Ω × n   (no slip),
+
+with n the unit normal at the contact towards the ball's centre, b the buoyancy and c the centrifugal
+(inertia) coefficient of :mod:`nbody_eq.shell.fluid` (1 and 1 in vacuum).  Differentiating the
+constraint and eliminating the contact force F gives the tangential acceleration
+
+    (k + c) a_tan = b g_tan + k a (Ω × dn/dt)_tan,    a_n = a (Ω × dn/dt)·n,
+
+and then F and dΩ/dt.  The state is y = (r, φ, Ω_x, Ω_y, Ω_z): the *contact* radius and azimuth
+(the centre's velocity follows from Ω).  Conserved: E = ½ c v_c² + ½ k a² |Ω|² + b g z_c.
+
+This is a general integrator, independent of the steady-state formulas of
+:mod:`nbody_eq.shell.rolling`; the tests use it to confirm them.  Homogeneous gravity only.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import numpy as np
+
+from nbody_eq.shell.constants import G_STANDARD, INERTIA_SOLID
+from nbody_eq.shell.surfaces import Surface
+
+Vec = tuple[float, float, float]
+
+
+def _cross(u: Vec, v: Vec) -> Vec:
+    return (u[1] * v[2] - u[2] * v[1], u[2] * v[0] - u[0] * v[2], u[0] * v[1] - u[1] * v[0])
+
+
+def _dot(u: Vec, v: Vec) -> float:
+    return u[0] * v[0] + u[1] * v[1] + u[2] * v[2]
+
+
+@dataclass(frozen=True)
+class RollingBall:
+    """A ball of radius ``a`` rolling on ``surface`` under gravity ``g`` (m/s²)."""
+
+    surface: Surface
+    a: float
+    inertia_ratio: float = INERTIA_SOLID
+    g: float = G_STANDARD
+    buoyancy: float = 1.0
+    centrifugal: float = 1.0
+
+    def frame(self, r: float, phi: float) -> tuple[Vec, Vec, Vec, float, float]:
+        """(n, t, e_φ, sin α, cos α) at contact radius r, azimuth φ; t points up the meridian."""
+        s = float(self.surface.s(r))
+        q = math.hypot(1.0, s)
+        sa, ca = s / q, 1.0 / q
+        c, sn = math.cos(phi), math.sin(phi)
+        n = (-sa * c, -sa * sn, ca)
+        t = (ca * c, ca * sn, sa)
+        return n, t, (-sn, c, 0.0), sa, ca
+
+    def centre(self, r: float, phi: float) -> Vec:
+        """The ball's centre (m)."""
+        s = float(self.surface.s(r))
+        q = math.hypot(1.0, s)
+        rho, z = r - self.a * s / q, float(self.surface.h(r)) + self.a / q
+        return (rho * math.cos(phi), rho * math.sin(phi), z)
+
+    def velocity(self, y) -> Vec:
+        """v_c = a Ω × n."""
+        n = self.frame(y[0], y[1])[0]
+        return tuple(self.a * x for x in _cross((y[2], y[3], y[4]), n))
+
+    def rhs(self, t: float, y) -> list[float]:
+        """dy/dt for y = (r, φ, Ω_x, Ω_y, Ω_z)."""
+        r, phi = y[0], y[1]
+        omega: Vec = (y[2], y[3], y[4])
+        a, k, c = self.a, self.inertia_ratio, self.centrifugal
+        n, tt, ep, sa, ca = self.frame(r, phi)
+        s, s2 = float(self.surface.s(r)), float(self.surface.s2(r))
+        alpha_r = s2 / (1 + s * s)  # dα/dr
+        v = tuple(a * x for x in _cross(omega, n))
+        rho = r - a * sa
+        stretch = (1 - a * ca * alpha_r) / ca  # |d(centre)/dr| along t
+        r_dot = _dot(v, tt) / stretch
+        phi_dot = _dot(v, ep) / rho
+        n_dot = tuple(-alpha_r * r_dot * tt[i] - sa * phi_dot * ep[i] for i in range(3))
+        w = _cross(omega, n_dot)
+        w_n = _dot(w, n)
+        grav = (0.0, 0.0, -self.buoyancy * self.g)
+        g_n = _dot(grav, n)
+        acc = tuple((grav[i] - g_n * n[i] + k * a * (w[i] - w_n * n[i])) / (k + c) + a * w_n * n[i]
+                    for i in range(3))
+        force = tuple(c * acc[i] - grav[i] for i in range(3))  # F/m
+        spin = _cross(n, force)
+        return [r_dot, phi_dot, *(-x / (k * a) for x in spin)]
+
+    def energy(self, y) -> float:
+        """½ c v² + ½ k a² |Ω|² + b g z_c per unit mass (J/kg)."""
+        v = self.velocity(y)
+        z = self.centre(y[0], y[1])[2]
+        om2 = y[2] ** 2 + y[3] ** 2 + y[4] ** 2
+        return 0.5 * self.centrifugal * _dot(v, v) + 0.5 * self.inertia_ratio * self.a**2 * om2 \
+            + self.buoyancy * self.g * z
+
+    def state(self, r: float, speed: float, spin: float = 0.0, radial_speed: float = 0.0) -> list[float]:
+        """y at contact radius r, φ = 0: the centre moving at ``speed`` along e_φ (and ``radial_speed``
+        up the meridian), the ball spinning at ``spin`` (rad/s) about the normal; from v_c = a Ω × n,
+        Ω = (n × v_c)/a + spin n."""
+        n, t, ep, _, _ = self.frame(r, 0.0)
+        # v_c = a Ω × n: Ω = (n × v_c)/a + p n
+        vel = tuple(speed * ep[i] + radial_speed * t[i] for i in range(3))
+        om = tuple(x / self.a for x in _cross(n, vel))
+        return [r, 0.0, *(om[i] + spin * n[i] for i in range(3))]
+
+    def integrate(self, y0, t_end: float, samples: int = 2000, rtol: float = 1e-11,
+                  atol: float = 1e-13) -> tuple[np.ndarray, np.ndarray]:
+        """(t, y) on ``samples`` equally spaced times from 0 to t_end (DOP853, dense output)."""
+        from scipy.integrate import solve_ivp
+
+        scale = np.array([y0[0], 1.0, *([max(abs(x) for x in y0[2:])] * 3)])
+        sol = solve_ivp(self.rhs, (0.0, t_end), y0, method="DOP853", rtol=rtol, atol=atol * scale,
+                        dense_output=True)
+        if not sol.success:
+            raise RuntimeError(sol.message)
+        ts = np.linspace(0.0, t_end, samples)
+        return ts, sol.sol(ts)
+
