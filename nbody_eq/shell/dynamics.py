@@ -71,8 +71,8 @@ class RollingBall:
         n = self.frame(y[0], y[1])[0]
         return tuple(self.a * x for x in _cross((y[2], y[3], y[4]), n))
 
-    def rhs(self, t: float, y) -> list[float]:
-        """dy/dt for y = (r, φ, Ω_x, Ω_y, Ω_z)."""
+    def _solve(self, y) -> tuple[float, float, Vec, Vec]:
+        """(dr/dt, dφ/dt, F/m, n) at state y: the constraint solved for the contact force."""
         r, phi = y[0], y[1]
         omega: Vec = (y[2], y[3], y[4])
         a, k, c = self.a, self.inertia_ratio, self.centrifugal
@@ -92,8 +92,20 @@ class RollingBall:
         acc = tuple((grav[i] - g_n * n[i] + k * a * (w[i] - w_n * n[i])) / (k + c) + a * w_n * n[i]
                     for i in range(3))
         force = tuple(c * acc[i] - grav[i] for i in range(3))  # F/m
+        return r_dot, phi_dot, force, n
+
+    def rhs(self, t: float, y) -> list[float]:
+        """dy/dt for y = (r, φ, Ω_x, Ω_y, Ω_z)."""
+        r_dot, phi_dot, force, n = self._solve(y)
         spin = _cross(n, force)
-        return [r_dot, phi_dot, *(-x / (k * a) for x in spin)]
+        return [r_dot, phi_dot, *(-x / (self.inertia_ratio * self.a) for x in spin)]
+
+    def contact_force(self, y) -> tuple[float, float]:
+        """(normal, tangential magnitude) of the contact force per unit ball mass at state y (m/s²)."""
+        _, _, force, n = self._solve(y)
+        normal = _dot(force, n)
+        tangential = math.sqrt(max(_dot(force, force) - normal * normal, 0.0))
+        return normal, tangential
 
     def energy(self, y) -> float:
         """½ c v² + ½ k a² |Ω|² + b g z_c per unit mass (J/kg)."""

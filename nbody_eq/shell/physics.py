@@ -25,7 +25,8 @@ import functools
 import math
 from dataclasses import dataclass
 from dataclasses import field as dc_field
-from typing import Any
+from functools import cached_property
+from typing import Any, NamedTuple
 
 from nbody_eq.shell.constants import INERTIA_HOLLOW, INERTIA_SOLID
 from nbody_eq.shell.errors import ShellError
@@ -76,38 +77,37 @@ class Setup:
         check_orbit_possible(self.fluid, self.theory)
 
     # --- the coefficients of the balance c ω² r_c (+ rolling k ω² r_c) = b g s ---------------------
-    @property
+    @cached_property
     def buoyancy(self) -> float:
         """b = 1 - ρ_f/ρ_b (1 without fluid); negative: the shell must be turned over."""
         return 1.0 if self.fluid is None else self.fluid.buoyancy
 
-    @property
+    @cached_property
     def centrifugal(self) -> float:
         """c, the coefficient of m ω² r_c (1 without fluid)."""
         return 1.0 if self.fluid is None else self.fluid.centrifugal(self.theory)
 
-    @property
+    @cached_property
     def rolling_inertia(self) -> float:
         """k in the balance: the rolling ball's spin inertia (0 for a carried ball)."""
         return self.inertia_ratio if self.motion == "rolling" else 0.0
 
-    @property
+    @cached_property
     def kappa(self) -> float:
         """g_eff / g of the orbit: b / (c + k)."""
         return self.buoyancy / (self.centrifugal + self.rolling_inertia)
 
-    @property
+    @cached_property
     def turned_over(self) -> bool:
         return self.kappa < 0
 
-    @property
+    @cached_property
     def rate_at_centre(self) -> bool:
         """True: ω = sqrt(a / r_c) (physics); False: ω = sqrt(a / r) at the contact radius (seed §1.4-1.7)."""
         return self.theory == "physics"
 
 
-@dataclass(frozen=True)
-class Point:
+class Point(NamedTuple):
     """The geometry at contact radius r: height, slope, centre (r_c, z_c), local gravity g and the
     slope s_r against it (where gravity acts: the centre in physics, the contact point in the seed)."""
 
@@ -134,13 +134,13 @@ def locate(setup: Setup, r: float) -> Point:
     if a is not None:
         root = math.hypot(1.0, s)
         r_c, z_c = r - a * s / root, h + a / root  # (1.2)
-        if r_c <= 0:
-            raise ShellError(f"a ball of radius {a:g} m cannot touch the shell at r = {r:g} m "
-                             f"(its centre would cross the axis)")
         kappa_m = float(surface.s2(r)) / root**3  # curvature of the meridian
         if a * kappa_m >= 1:
             raise ShellError(f"at r = {r:g} m the meridian curves tighter (radius {1 / kappa_m:.4g} m) than "
                              f"the ball ({a:g} m): it cannot touch at one point")
+        if r_c <= 0:
+            raise ShellError(f"a ball of radius {a:g} m cannot touch the shell at r = {r:g} m "
+                             f"(its centre would cross the axis)")
     x, z = (r_c, z_c) if setup.rate_at_centre else (r, h)
     g, s_r = setup.field.at(x, z, s)
     if setup.field.is_planet and not (s_r > 0 and setup.field.planet_radius + z - s * x > 0):

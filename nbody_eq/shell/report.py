@@ -31,7 +31,7 @@ from nbody_eq.shell.physics import Setup, limit_radii, orbit
 
 FORMATS = ("table", "json", "jsonl", "csv")
 
-#: the unit of every row key ("1": dimensionless, "": not a number)
+#: the unit of every row key ("1": dimensionless, shown as "-" in tables; "": not a number)
 UNITS = {"r": "m", "elevation": "deg", "h": "m", "slope": "1", "s_r": "1", "r_m": "m", "omega": "rad/s",
          "rpm": "1/min", "period": "s", "v": "m/s", "v_contact": "m/s", "g_eff": "m/s^2", "turned_over": "",
          "mode": "", "mu": "1", "delta": "1", "omega_min": "rad/s", "omega_max": "rad/s", "v_min": "m/s",
@@ -136,9 +136,19 @@ def _cell(x: Any) -> Any:
     return x
 
 
-def _header(key: str) -> str:
+def _unit(key: str) -> str:
+    """The unit as tables show it."""
     unit = UNITS.get(key, "")
-    return f"{key} ({unit})" if unit else key
+    return "-" if unit == "1" else unit
+
+
+def _header(key: str) -> str:
+    return f"{key} ({_unit(key)})" if _unit(key) else key
+
+
+def _suffix(key: str, value: Any) -> str:
+    unit = UNITS.get(key, "")
+    return f" {unit}" if unit not in ("", "1") and value is not None else ""
 
 
 def _interval_lines(doc: dict[str, Any], intervals) -> list[str]:
@@ -158,12 +168,19 @@ def render_table(doc: dict[str, Any], intervals=()) -> str:
     rows = doc["rows"]
     parts = []
     if len(rows) == 1:
-        parts.append(tabulate([(k, _cell(v), UNITS.get(k, "")) for k, v in rows[0].items()],
+        parts.append(tabulate([(k, _cell(v), _unit(k)) for k, v in rows[0].items()],
                               headers=("quantity", "value", "unit"), disable_numparse=True))
     elif rows:
         keys = _keys(rows)
+        # columns with one value in every row move below the table, to keep it narrow
+        same = [k for k in keys if k not in ("r", "error") and all(k in row for row in rows)
+                and len({repr(_cell(row[k])) for row in rows}) == 1]
+        keys = [k for k in keys if k not in same]
         parts.append(tabulate([[_cell(row.get(k)) for k in keys] for row in rows],
                               headers=[_header(k) for k in keys], disable_numparse=True))
+        if same:
+            parts.append("in every row: " + ", ".join(
+                f"{k} = {_cell(rows[0][k])}{_suffix(k, rows[0][k])}" for k in same))
     parts += _interval_lines(doc, intervals)
     if doc["message"]:
         parts.append(doc["message"])

@@ -35,8 +35,7 @@ def safe(fun: Callable[[float], float], x: float) -> float:
     from nbody_eq.shell.errors import ShellError
 
     try:
-        with np.errstate(all="ignore"):
-            return float(fun(x))
+        return float(fun(x))
     except (ShellError, ValueError, ZeroDivisionError, OverflowError):
         return math.nan
 
@@ -47,7 +46,8 @@ def roots(fun: Callable[[float], float], surface: Surface, rtol: float) -> Radii
     from scipy.optimize import brentq
 
     xs = grid(surface)
-    ys = np.array([safe(fun, x) for x in xs])
+    with np.errstate(all="ignore"):
+        ys = np.array([safe(fun, x) for x in xs])
     finite = np.isfinite(ys)
     if finite.all() and np.all(np.abs(ys) <= rtol):
         return EVERY
