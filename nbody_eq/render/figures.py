@@ -321,11 +321,13 @@ def draw_shell(data: dict, path: str | Path, *, quantity: str = "v", title: str 
     groups: dict[tuple, list[dict]] = {}
     for row in curve:
         groups.setdefault((row.get("mode"), row.get("mu")), []).append(row)
-    finite = [row[quantity] for row in curve + points] + [row[k] for row in curve for k in (lo_key, hi_key)
-                                                           if row.get(k) is not None]
-    if target_y is not None:
-        finite.append(target_y)
-    top = 1.1 * max(finite) if finite else 1.0
+    # the y range: the rows, the target and most of the curve (a curve rising without bound near a rim
+    # or a limit would otherwise squash everything else)
+    shown = [row[quantity] for row in points] + ([target_y] if target_y is not None else [])
+    values = [row[k] for row in curve for k in (quantity, hi_key) if row.get(k) is not None]
+    if values:
+        shown.append(float(np.quantile(values, 0.9)))
+    top = 1.15 * max(shown) if shown else 1.0
     fig, ax = plt.subplots(figsize=(7.5, 4.8), layout="constrained")
     for k, ((mode, mu), group) in enumerate(groups.items()):
         group = sorted(group, key=lambda row: row["r"])
@@ -351,10 +353,18 @@ def draw_shell(data: dict, path: str | Path, *, quantity: str = "v", title: str 
     if points:
         ax.plot([row["r"] for row in points], [row[quantity] for row in points], "o", color="black",
                 markersize=3.5, label="table rows", zorder=5)
+    r_lo, r_hi = (min(row["r"] for row in curve), max(row["r"] for row in curve)) if curve else (0, 0)
+    outside = []
     for name, x in data.get("limits", []):
+        if not r_lo <= x <= r_hi:
+            outside.append(f"{name} = {x:.4g} m")
+            continue
         ax.axvline(x, color="0.35", linestyle=":", linewidth=1)
         ax.text(x, 0.02, f" {name} = {x:.4g} m", rotation=90, fontsize=7, va="bottom",
                 transform=ax.get_xaxis_transform(), color="0.25")
+    if outside:
+        ax.text(0.98, 0.03, "outside the plot: " + ", ".join(outside), fontsize=7, ha="right",
+                transform=ax.transAxes, color="0.25")
     if target_y is not None:
         ax.axhline(target_y, color="tab:red", linewidth=1, linestyle="-.",
                    label=f"target {symbol} = {target_y:.4g} {unit}")

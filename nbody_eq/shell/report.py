@@ -256,6 +256,13 @@ def plot_data(setup: Setup, frictions: list[Friction] | None, position: Position
     limit radii, the inversion's target and the allowed intervals -- what ``draw_shell`` needs."""
     lo, hi = _plot_span(setup, solution)
     regimes = list(frictions) if (frictions and setup.motion == "carried") else [None]
+    limits = []
+    for fr in regimes:
+        if fr is not None and fr.mu > 0 and setup.motion == "carried" and setup.surface.name != "cone":
+            limits += [(name, x) for name, x in zip(("r_min", "r_max"), limit_radii(setup, fr), strict=True)
+                       if x is not None]
+    if position.kind != "r_range" and math.isfinite(setup.surface.r_hi) and limits:  # show them too
+        lo, hi = min(lo, *(x for _, x in limits)), max(hi, *(x for _, x in limits))
     closed = setup.surface.closed
     radii = np.linspace(lo, hi, samples) if closed else np.linspace(lo, hi, samples + 2)[1:-1]
     curve = []
@@ -265,12 +272,6 @@ def plot_data(setup: Setup, frictions: list[Friction] | None, position: Position
                 curve.append(orbit(setup, float(r), fr))
             except (ShellError, ValueError, ZeroDivisionError, OverflowError):
                 continue
-    limits = []
-    for fr in regimes:
-        if fr is not None and fr.mu > 0 and setup.motion == "carried" and setup.surface.name != "cone":
-            r_min, r_max = limit_radii(setup, fr)
-            limits += [(name, x) for name, x in (("r_min", r_min), ("r_max", r_max))
-                       if x is not None and lo <= x <= hi]
     target = None
     if position.is_inversion:
         target = (position.target_kind, position.target)
