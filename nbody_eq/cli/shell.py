@@ -16,6 +16,7 @@ import click
 from nbody_eq import shell as lib
 from nbody_eq.errors import EXIT_INVALID, NbodyEqError
 from nbody_eq.shell import report
+from nbody_eq.shell.constants import EVERY_RTOL
 from nbody_eq.shell.tables import parse_number
 
 SURFACES = ("sphere", "cone", "ellipsoid", "paraboloid", "hyperboloid", "profile")
@@ -200,7 +201,7 @@ def build_setup(ctx: click.Context, opts: dict[str, Any]) -> tuple[lib.Setup, li
 @click.option("--planet", type=click.Choice(sorted(lib.PLANETS)), help="Macro shell standing on this planet.")
 @click.option("--planet-radius", type=POSITIVE, help="Macro shell: planet radius R_p (m).")
 @click.option("--planet-mass", type=POSITIVE, help="Macro shell: planet mass m_p (kg).")
-@click.option("--rtol", type=POSITIVE, default=1e-6, show_default=True,
+@click.option("--rtol", type=POSITIVE, default=EVERY_RTOL, show_default=True,
               help="Relative tolerance for 'every radius works' (e.g. the paraboloid's rate).")
 @click.option("--format", "fmt", type=click.Choice(report.FORMATS), default="table", show_default=True)
 @click.option("-o", "--output", type=click.Path(dir_okay=False, writable=True),

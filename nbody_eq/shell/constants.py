@@ -3,8 +3,6 @@ its meaning.  Nothing here depends on anything else in the package."""
 
 from __future__ import annotations
 
-import math
-
 # --- physics ----------------------------------------------------------------------------------
 G_STANDARD = 9.80665  # standard gravity, m/s^2
 G_NEWTON = 6.67430e-11  # gravitational constant, m^3 kg^-1 s^-2 (CODATA 2018)
@@ -28,11 +26,15 @@ TABLE_DIGITS = 6  # significant digits in tables
 EVERY_RTOL = 1e-6  # an inversion holds "at every radius" when |q(r)/target - 1| <= this on the whole grid
 GRID_POINTS = 2001  # sample points when bracketing roots / interval ends on a surface's radius range
 UNBOUNDED_DECADES = 6  # an unbounded range is sampled from 10^-6 to 10^6 characteristic lengths
-ROOT_RTOL = 4 * 2.220446049250313e-16  # relative precision of brentq and of the bisection of interval ends
+ROOT_RTOL = 4 * 2.0**-52  # relative precision of brentq and of the bisection of interval ends
+BRENTQ_XTOL = 1e-300  # brentq's absolute tolerance: none to speak of, the relative ROOT_RTOL decides
 BISECTION_STEPS = 200  # upper bound on bisection steps for an interval end (reached only for denormals)
+#: an interval end is named after a band edge when that edge matches the target this closely (the end is
+#: found by bisection to ROOT_RTOL, so a genuine edge matches to ~1e-15; anything else is a domain limit)
+EDGE_MATCH_RTOL = 1e-9
+INTEGRATION_RTOL = 1e-11  # relative tolerance of the rolling ball's equations of motion (DOP853)
+INTEGRATION_ATOL = 1e-13  # absolute tolerance, times the state's scale (radius, 1 rad, spin)
 PLOT_SAMPLES = 400  # points of a drawn curve, whatever the number of table rows
 MAX_RANGE_COUNT = 100_000  # the largest COUNT of --r-range
 MAX_PROFILE_BYTES = 1_000_000  # the largest profile table read (bytes actually read, not the size claimed)
 MAX_PROFILE_ROWS = 100_000  # the largest number of data rows in a profile table
-
-assert math.isclose(ROOT_RTOL, 4 * 2.0**-52)

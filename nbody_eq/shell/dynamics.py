@@ -24,7 +24,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from nbody_eq.shell.constants import G_STANDARD, INERTIA_SOLID
+from nbody_eq.shell.constants import G_STANDARD, INERTIA_SOLID, INTEGRATION_ATOL, INTEGRATION_RTOL
 from nbody_eq.shell.surfaces import Surface
 
 Vec = tuple[float, float, float]
@@ -125,8 +125,8 @@ class RollingBall:
         om = tuple(x / self.a for x in _cross(n, vel))
         return [r, 0.0, *(om[i] + spin * n[i] for i in range(3))]
 
-    def integrate(self, y0, t_end: float, samples: int = 2000, rtol: float = 1e-11,
-                  atol: float = 1e-13) -> tuple[np.ndarray, np.ndarray]:
+    def integrate(self, y0, t_end: float, samples: int = 2000, rtol: float = INTEGRATION_RTOL,
+                  atol: float = INTEGRATION_ATOL) -> tuple[np.ndarray, np.ndarray]:
         """(t, y) on ``samples`` equally spaced times from 0 to t_end (DOP853, dense output)."""
         from scipy.integrate import solve_ivp
 

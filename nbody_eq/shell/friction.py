@@ -40,10 +40,28 @@ class Friction:
 FRICTIONLESS = Friction("frictionless", 1.0, 0.0)
 
 
-def _check_signs(**values: float | None) -> None:
-    for name, val in values.items():
+def check_friction_options(mu_static: float | None, mu_sliding: float | None,
+                           rolling_resistance: float | None, ball_radius: float | None, mu: float | None,
+                           rolling: bool | None) -> float | None:
+    """Refuse negative coefficients and mixed styles (``mu`` with ``rolling``, or material data);
+    return μ'/a when a rolling resistance is given."""
+    for name, val in (("mu-static", mu_static), ("mu-sliding", mu_sliding), ("mu", mu),
+                      ("rolling-resistance", rolling_resistance)):
         if val is not None and not (math.isfinite(val) and val >= 0):
-            raise ShellError(f"--{name.replace('_', '-')} must be >= 0, got {val:g}")
+            raise ShellError(f"--{name} must be >= 0, got {val:g}")
+    if mu is not None:
+        if any(x is not None for x in (mu_static, mu_sliding, rolling_resistance)):
+            raise ShellError("--mu replaces --mu-static/--mu-sliding/--rolling-resistance; give one style")
+        if rolling is None:
+            raise ShellError("--mu needs --rolling or --sliding")
+        return None
+    if rolling is not None:
+        raise ShellError("--rolling/--sliding go with --mu")
+    if rolling_resistance is None:
+        return None
+    if ball_radius is None:
+        raise ShellError("--rolling-resistance (a length) needs --ball-radius")
+    return rolling_resistance / ball_radius
 
 
 def decide_friction(mu_static: float | None = None, mu_sliding: float | None = None,
@@ -63,27 +81,16 @@ def decide_friction(mu_static: float | None = None, mu_sliding: float | None = N
     Without μ_H: μ' alone means rolling, μ_G alone sliding; a ball without rolling resistance is held
     by nothing (frictionless).
     """
-    _check_signs(mu_static=mu_static, mu_sliding=mu_sliding, rolling_resistance=rolling_resistance, mu=mu)
+    mu_roll = check_friction_options(mu_static, mu_sliding, rolling_resistance, ball_radius, mu, rolling)
     d_roll = 1.0 / (1.0 + inertia_ratio) if theory == "schroeer" else 1.0  # (2.1)
 
     def regime(mode: str, value: float) -> Friction:
         if value == 0:
             return FRICTIONLESS
-        return Friction(mode, d_roll if mode in ("rolling", "undecided-rolling") else 1.0, value)
+        return Friction(mode, d_roll if mode == "rolling" else 1.0, value)
 
     if mu is not None:
-        if any(x is not None for x in (mu_static, mu_sliding, rolling_resistance)):
-            raise ShellError("--mu replaces --mu-static/--mu-sliding/--rolling-resistance; give one style")
-        if rolling is None:
-            raise ShellError("--mu needs --rolling or --sliding")
         return [regime("rolling" if rolling else "sliding", mu)]
-    if rolling is not None:
-        raise ShellError("--rolling/--sliding go with --mu")
-    mu_roll = None
-    if rolling_resistance is not None:
-        if ball_radius is None:
-            raise ShellError("--rolling-resistance (a length) needs --ball-radius")
-        mu_roll = rolling_resistance / ball_radius
     if mu_static is None:
         if mu_roll is not None and mu_sliding is not None:
             raise ShellError("rolling or sliding? give --mu-static to decide between --rolling-resistance "

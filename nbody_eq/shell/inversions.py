@@ -15,7 +15,7 @@ import math
 from dataclasses import dataclass, field
 from typing import Any
 
-from nbody_eq.shell.constants import EVERY_RTOL, MAX_RANGE_COUNT
+from nbody_eq.shell.constants import EDGE_MATCH_RTOL, EVERY_RTOL, MAX_RANGE_COUNT
 from nbody_eq.shell.errors import ShellError
 from nbody_eq.shell.friction import FRICTIONLESS, Friction
 from nbody_eq.shell.physics import Setup, band_limits, locate, omega_of, orbit, quantity
@@ -24,9 +24,6 @@ from nbody_eq.shell.surfaces import EVERY, Paraboloid, Radii, Sphere, _Every
 
 POSITIONS = ("r", "r_range", "elevation", "speed", "omega", "rpm")
 UNITS = {"speed": "m/s", "omega": "rad/s", "rpm": "rpm"}
-#: a band edge is named at an interval end when it matches the target this closely (the end is found
-#: by bisection to ROOT_RTOL, so a genuine edge matches to ~1e-15; anything else is a domain limit)
-EDGE_MATCH_RTOL = 1e-9
 
 
 @dataclass(frozen=True)

@@ -73,6 +73,11 @@ def describe_setup(setup: Setup, frictions: list[Friction] | None) -> dict[str, 
 def notes_for(setup: Setup, frictions: list[Friction] | None, solution: Solution) -> list[str]:
     """Plain-language remarks that belong with the numbers."""
     notes = list(solution.notes)
+    if setup.ball_radius is not None:
+        which = ("the seed's: omega = sqrt(g s/r) at the contact radius, v = r_m omega"
+                 if setup.theory == "schroeer" else "both turn at omega about the axis")
+        notes.append(f"v is the speed of the ball's centre (radius r_m), v_contact that of its contact "
+                     f"point (radius r); {which}")
     if setup.theory == "schroeer":
         notes.append("model schroeer: the document's formulas as written (docs/shell.md lists what they "
                      "get wrong)")
@@ -244,7 +249,7 @@ def _plot_span(setup: Setup, solution: Solution) -> tuple[float, float]:
     rs += [x for iv in solution.intervals for x in (iv.lo, iv.hi) if math.isfinite(x) and x > 0]
     hi_surface = surface.r_hi if math.isfinite(surface.r_hi) else None
     lo, hi = (min(rs), max(rs)) if rs else (0.0, 0.0)
-    if hi - lo <= 1e-9 * max(hi, 1e-300) or solution.intervals or len(rs) <= 2:
+    if hi <= lo or solution.intervals or len(rs) <= 2:  # a point or an inversion: the whole surface
         lo = surface.r_lo
         hi = hi_surface if hi_surface is not None else 1.5 * max(hi, surface.scale)
     return lo, hi

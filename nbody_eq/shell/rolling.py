@@ -32,6 +32,7 @@ import math
 from dataclasses import dataclass
 
 from nbody_eq.shell.errors import ShellError
+from nbody_eq.shell.friction import check_friction_options
 
 
 @dataclass(frozen=True)
@@ -47,27 +48,13 @@ def rolling_contact(mu_static: float | None = None, mu_sliding: float | None = N
                     rolling_resistance: float | None = None, ball_radius: float | None = None,
                     mu: float | None = None, rolling: bool | None = None) -> RollingContact:
     """The friction options read for a ball rolling around a resting shell."""
-    for name, val in (("mu-static", mu_static), ("mu-sliding", mu_sliding), ("mu", mu),
-                      ("rolling-resistance", rolling_resistance)):
-        if val is not None and not (math.isfinite(val) and val >= 0):
-            raise ShellError(f"--{name} must be >= 0, got {val:g}")
+    mu_roll = check_friction_options(mu_static, mu_sliding, rolling_resistance, ball_radius, mu, rolling)
     sliding = ("a sliding ball loses speed to friction: no steady orbit in a resting shell "
                "(--motion rolling is for a ball that rolls)")
     if mu is not None:
-        if any(x is not None for x in (mu_static, mu_sliding, rolling_resistance)):
-            raise ShellError("--mu replaces --mu-static/--mu-sliding/--rolling-resistance; give one style")
-        if rolling is None:
-            raise ShellError("--mu needs --rolling or --sliding")
         if not rolling:
             raise ShellError(sliding)
         return RollingContact(mu_roll=mu)
-    if rolling is not None:
-        raise ShellError("--rolling/--sliding go with --mu")
-    mu_roll = None
-    if rolling_resistance is not None:
-        if ball_radius is None:
-            raise ShellError("--rolling-resistance (a length) needs --ball-radius")
-        mu_roll = rolling_resistance / ball_radius
     if mu_sliding is not None and (mu_static is None or (mu_roll is not None and mu_roll > mu_static)):
         raise ShellError(sliding)
     if mu_static is not None and mu_roll is not None and mu_roll > mu_static:

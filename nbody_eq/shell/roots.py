@@ -15,7 +15,13 @@ from collections.abc import Callable
 
 import numpy as np
 
-from nbody_eq.shell.constants import BISECTION_STEPS, GRID_POINTS, ROOT_RTOL, UNBOUNDED_DECADES
+from nbody_eq.shell.constants import (
+    BISECTION_STEPS,
+    BRENTQ_XTOL,
+    GRID_POINTS,
+    ROOT_RTOL,
+    UNBOUNDED_DECADES,
+)
 from nbody_eq.shell.surfaces import EVERY, Radii, Surface, _Every
 
 
@@ -59,7 +65,7 @@ def roots(fun: Callable[[float], float], surface: Surface, rtol: float) -> Radii
         if y0 == 0:
             found.append(float(xs[i]))
         elif y0 * y1 < 0:
-            found.append(float(brentq(fun, xs[i], xs[i + 1], xtol=1e-300, rtol=ROOT_RTOL)))
+            found.append(float(brentq(fun, xs[i], xs[i + 1], xtol=BRENTQ_XTOL, rtol=ROOT_RTOL)))
     if finite[-1] and ys[-1] == 0:
         found.append(float(xs[-1]))
     return found
