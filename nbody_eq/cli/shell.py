@@ -188,7 +188,8 @@ def build_setup(ctx: click.Context, opts: dict[str, Any]) -> tuple[lib.Setup, li
 @click.option("--inertia-ratio", type=POSITIVE,
               help="J/(m a²) of the ball: 0.4 solid (default), 0.6667 thin-walled (ping-pong).")
 @click.option("--mu-static", type=FLOAT, help="Static friction coefficient μ_H.")
-@click.option("--mu-sliding", type=FLOAT, help="Sliding friction coefficient μ_G (used by --model schroeer).")
+@click.option("--mu-sliding", type=FLOAT,
+              help="Sliding friction coefficient μ_G (physics: used only without --mu-static).")
 @click.option("--rolling-resistance", type=FLOAT, help="Rolling resistance μ' (a length, m); μ = μ'/a.")
 @click.option("--mu", "mu", type=FLOAT, help="Friction coefficient in use, with --rolling or --sliding.")
 @click.option("--rolling/--sliding", "rolling", default=None,
