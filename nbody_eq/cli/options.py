@@ -59,6 +59,10 @@ class OneLineCommand(click.Command):
             fail(exc.format_message())
         except NbodyEqError as exc:
             fail(str(exc), exc.exit_code)
+        except OSError as exc:  # a file that cannot be read or written
+            fail(f"{exc.filename or ''}: {exc.strerror or exc}".lstrip(": "))
+        except (ArithmeticError, ValueError) as exc:  # numerics out of range: still one line, exit 2
+            fail(f"cannot evaluate: {type(exc).__name__}: {exc}")
         except KeyboardInterrupt:
             click.echo("", err=True)
             error("interrupted")

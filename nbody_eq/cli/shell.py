@@ -14,48 +14,12 @@ from typing import Any
 import click
 
 from nbody_eq import shell as lib
-from nbody_eq.errors import EXIT_INVALID, NbodyEqError
+from nbody_eq.cli.options import command, emit, note
 from nbody_eq.shell import report
 from nbody_eq.shell.constants import EVERY_RTOL
 from nbody_eq.shell.tables import parse_number
 
 SURFACES = ("sphere", "cone", "ellipsoid", "paraboloid", "hyperboloid", "profile")
-
-
-class _Fail(click.ClickException):
-    """One line ``nbody-eq: error: ...`` on stderr, exit code 2."""
-
-    exit_code = EXIT_INVALID
-
-    def __init__(self, message: str) -> None:
-        super().__init__(" ".join(str(message).split()))
-
-    def show(self, file: Any = None) -> None:
-        click.echo(f"nbody-eq: error: {self.format_message()}", err=True)
-
-
-class _OneLineCommand(click.Command):
-    """Click usage errors and library errors alike become a :class:`_Fail`."""
-
-    def parse_args(self, ctx: click.Context, args: list[str]) -> list[str]:
-        try:
-            return super().parse_args(ctx, args)
-        except click.UsageError as exc:
-            raise _Fail(exc.format_message()) from None
-
-    def invoke(self, ctx: click.Context) -> Any:
-        try:
-            return super().invoke(ctx)
-        except _Fail:
-            raise
-        except click.UsageError as exc:
-            raise _Fail(exc.format_message()) from None
-        except NbodyEqError as exc:
-            raise _Fail(str(exc)) from None
-        except OSError as exc:
-            raise _Fail(f"{exc.filename or ''}: {exc.strerror or exc}".lstrip(": ")) from None
-        except (ArithmeticError, ValueError) as exc:  # numerics out of range: still one line, exit 2
-            raise _Fail(f"cannot evaluate: {type(exc).__name__}: {exc}") from None
 
 
 class _Number(click.ParamType):
@@ -153,7 +117,7 @@ def build_setup(ctx: click.Context, opts: dict[str, Any]) -> tuple[lib.Setup, li
     return setup, frictions
 
 
-@click.command("shell", cls=_OneLineCommand)
+@command("shell")
 @click.option("--surface", type=click.Choice(SURFACES), required=True,
               help="Shape of the shell of revolution.")
 @click.option("--shell-radius", type=POSITIVE, help="Sphere: inner radius R_K (m).")
@@ -245,14 +209,9 @@ def shell(ctx: click.Context, **opts: Any) -> None:
     solution = lib.solve(setup, frictions, position, rtol=opts["rtol"])
     doc = report.document(setup, frictions, position, solution)
     text = report.render(doc, opts["fmt"], solution.intervals)
-    if opts["output"]:
-        with open(opts["output"], "w", encoding="utf-8") as fh:
-            fh.write(text)
-    else:
-        click.echo(text, nl=False)
-    if opts["fmt"] != "table":
-        for line in ([doc["message"]] if doc["message"] else []):
-            click.echo(f"nbody-eq shell: {line}", err=True)
+    emit(text, opts["output"])
+    if opts["fmt"] != "table" and doc["message"]:
+        note(doc["message"])
     if opts["plot_file"]:
         _plot(setup, frictions, position, solution, opts)
 
@@ -271,7 +230,7 @@ def _plot(setup: lib.Setup, frictions, position: lib.Position, solution: lib.Sol
 
     data = report.plot_data(setup, frictions, position, solution)
     if not data["curve"]:
-        click.echo("nbody-eq shell: --plot: nothing to draw; nothing written", err=True)
+        note("--plot: nothing to draw; nothing written")
         return
     figures.draw_shell(data, opts["plot_file"], quantity="omega" if opts["plot_omega"] else "v",
                        title=report.plot_title(setup))
