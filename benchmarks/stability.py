@@ -56,10 +56,10 @@ def main() -> None:
     verdicts = assess(system, R)
     elapsed, c1 = time.perf_counter() - t0, os.times()
     cpu = sum(c1[:4]) - sum(c0[:4])  # this process and its workers
-    mix = Counter(v["verdict"] for v in verdicts)
-    even = sum(1 for v in verdicts if v["negative_modes"] > 0 and v["negative_modes"] % 2 == 0)
-    qep = sum(1 for v in verdicts if v["reason"] and ("growth rate " in v["reason"] and "between 0" not in
-                                                     v["reason"] or "imaginary" in v["reason"]))
+    mix = Counter(v.verdict.value for v in verdicts)
+    even = sum(1 for v in verdicts if v.negative_modes > 0 and v.negative_modes % 2 == 0)
+    qep = sum(1 for v in verdicts if v.reason and ("growth rate " in v.reason and "between 0" not in
+                                                   v.reason or "imaginary" in v.reason))
     print(f"{args.count} fabricated attitude tuples, {args.bodies} bodies: verdicts in {elapsed:.2f} s "
           f"({elapsed / args.count * 1e6:.1f} µs each; {cpu:.2f} s CPU over {os.cpu_count()} cores)")
     print(f"  {even} had an even number > 0 of negative γ eigenvalues (not decided by γ alone); "

@@ -114,30 +114,30 @@ def test_every_triaxial_body_has_one_stable_class(moments):
     system = body(m)
     P = single_body_attitudes()
     res = S.assess(system, P[:, None])
-    stable = [R for R, r in zip(P, res, strict=True) if r["verdict"] == "stable"]
+    stable = [R for R, r in zip(P, res, strict=True) if r.verdict == "stable"]
     assert len(stable) == 4  # one class of six
     for R in stable:
         I = np.diag(R @ system.inertias[0] @ R.T)
         assert I[1] == max(I) and I[2] == min(I)
-    assert all(r["inertia_criterion"] == (r["verdict"] == "stable") for r in res)
+    assert all(r.inertia_criterion == (r.verdict == "stable") for r in res)
 
 
 def test_debra_delp_body():
     system = System.from_config(load_config(ROOT / "configs" / "single-debra-delp.yaml"))
     P = single_body_attitudes()
     res = S.assess(system, P[:, None])
-    classes = Counter(r["verdict"] for r in res)
+    classes = Counter(r.verdict for r in res)
     assert classes == {"stable": 4, "gyroscopic": 4, "unstable": 16}  # 1 + 1 + 4 classes of 4
     for R, r in zip(P, res, strict=True):
         I = np.diag(R @ system.inertias[0] @ R.T)
-        if r["verdict"] == "gyroscopic":
-            assert np.allclose(I, [1.0, 0.8, 0.9]) and r["negative_modes"] == 2
-            assert not r["inertia_criterion"]
+        if r.verdict == "gyroscopic":
+            assert np.allclose(I, [1.0, 0.8, 0.9]) and r.negative_modes == 2
+            assert not r.inertia_criterion
 
 
 def test_no_gyroscopic_class_for_3_4_2():
     res = S.assess(body([3, 4, 2]), single_body_attitudes()[:, None])
-    assert Counter(r["verdict"] for r in res) == {"stable": 4, "unstable": 20}
+    assert Counter(r.verdict for r in res) == {"stable": 4, "unstable": 20}
 
 
 def test_debra_delp_region_boundary():
@@ -154,7 +154,7 @@ def test_debra_delp_region_boundary():
             continue
         r = S.assess(body([I11, I22, I33]), np.eye(3)[None, None])[0]
         expected = "gyroscopic" if margin > 0 else "unstable"
-        assert r["verdict"] == expected, (I11, I22, I33, r)
+        assert r.verdict == expected, (I11, I22, I33, r)
         seen[expected] += 1
     assert seen["gyroscopic"] > 5 and seen["unstable"] > 5
 
@@ -172,15 +172,15 @@ def test_paper_36_verdicts(paper):
     for plane, eqs in planes.items():
         assert is_equilibrium(system, np.array(eqs), tol=1e-10).all()
         for r in S.assess(system, np.array(eqs)):
-            if r["inertia_criterion"]:
+            if r.inertia_criterion:
                 passing.append((plane, r))
             else:
-                assert r["verdict"] == "unstable"  # 4.3
+                assert r.verdict == "unstable"  # 4.3
     assert len(passing) == 4 and {p for p, _ in passing} == {"x1x3"}
-    stable = [r for _, r in passing if r["verdict"] == "stable"]
-    other = [r for _, r in passing if r["verdict"] != "stable"]
-    assert len(stable) == 2 and all(round(r["min_gamma_eigenvalue"], 2) == 18.73 for r in stable)
-    assert all(round(r["min_gamma_eigenvalue"], 2) == -229.92 for r in other)
+    stable = [r for _, r in passing if r.verdict == "stable"]
+    other = [r for _, r in passing if r.verdict != "stable"]
+    assert len(stable) == 2 and all(round(r.min_gamma_eigenvalue, 2) == 18.73 for r in stable)
+    assert all(round(r.min_gamma_eigenvalue, 2) == -229.92 for r in other)
 
 
 def test_classify_matches_full_eigenvalue_problem():
@@ -193,16 +193,32 @@ def test_classify_matches_full_eigenvalue_problem():
     lams = S.pencil_eigenvalues(a, b, g)
     for r, lam in zip(res, lams, strict=True):
         growth = lam.real.max() / np.abs(lam).max()
-        if r["verdict"] == "unstable":
+        if r.verdict == "unstable":
             assert growth > 1e-7
-        elif r["verdict"] in ("stable", "gyroscopic"):
+        elif r.verdict in ("stable", "gyroscopic"):
             assert growth < 1e-8
 
 
-def test_singular_gamma_is_undetermined():
-    """An axisymmetric body (I11 = I33 along x1, x3): γ has a zero eigenvalue."""
+def test_axisymmetric_body_spin_is_removed():
+    """An axisymmetric body (I11 = I33, symmetry axis e2 along x2): γ has a zero eigenvalue, the spin
+    about x2.  Removed, the rest is diag(4(I22−I33), I22−I11) > 0: stable, and the spin is named."""
     r = S.assess(body([2.0, 3.0, 2.0]), np.eye(3)[None, None])[0]
-    assert r["verdict"] == "undetermined" and "singular" in r["reason"]
+    assert r.verdict == "stable" and r.removed_spins == ("b",) and r.negative_modes == 0
+    assert np.isclose(r.min_gamma_eigenvalue, 1.0) and r.inertia_criterion
+    # the same body with its symmetry axis along x3 (I11 = I22 of the body along x1, x2): yaw is the
+    # spin; roll 4(I22−I33) and pitch 3(I11−I33) < 0 remain — unstable
+    flipped = S.assess(body([2.0, 2.0, 3.0]), np.eye(3)[None, None])[0]
+    assert flipped.verdict == "unstable" and flipped.negative_modes == 2 and not flipped.inertia_criterion
+
+
+def test_critical_reduced_problem_is_undetermined():
+    """A zero mode that is no free spin, every root on the axis: undetermined; with a growing mode
+    beside it: unstable whatever the zero does."""
+    alpha, beta = np.eye(2), np.zeros((2, 2))
+    zero_and_oscillator = S.classify(alpha, beta, np.diag([0.0, 1.0]))[0]
+    assert zero_and_oscillator.verdict == "undetermined" and "singular" in zero_and_oscillator.reason
+    zero_and_divergence = S.classify(alpha, beta, np.diag([0.0, -1.0]))[0]
+    assert zero_and_divergence.verdict == "unstable" and "growth rate 1 " in zero_and_divergence.reason
 
 
 def test_axis_test_too_close():
@@ -232,7 +248,7 @@ def test_ball_joints_without_springs_reduce_to_the_full_system(random_3d_equilib
         mech = S.mechanisms_of(system)
         m = S.analyse_mechanisms(system, R, mech)
         assert m["free_coordinates"] == 3 * system.n
-        assert m["verdict_undamped"] == S.assess(system, R[None])[0]["verdict"]
+        assert m["verdict_undamped"] == S.assess(system, R[None])[0].verdict
         ev = np.linalg.eigvalsh(S.linearise(system, R)[2])
         assert (np.sign(m["reduced_gamma_eigenvalues"]) == np.sign(ev)).all()  # congruent: same inertia
 
@@ -243,12 +259,12 @@ def test_hinge_reduction_keeps_structure(random_3d_equilibria):
     mech = [S.Mechanism("hinge", (rng.normal(size=3),), (1.5,), (0.2,)),
             S.Mechanism("universal", (rng.normal(size=3), rng.normal(size=3)), (0.3, 2.0), (0.1, 0.0))]
     red = S.reduced_system(system, R, mech[:system.n - 1])
-    assert red["N"].shape == (3 * system.n, 3 + 1 + 2)
-    assert np.allclose(red["beta"], -red["beta"].T) and np.allclose(red["gamma"], red["gamma"].T)
+    assert red.N.shape == (3 * system.n, 3 + 1 + 2)
+    assert np.allclose(red.beta, -red.beta.T) and np.allclose(red.gamma, red.gamma.T)
     # φ = N q satisfies the hinge constraint: the relative rotation lies along the hinge axis
     i, k = system.joints[0].bodies
     f = R[i] @ (mech[0].axes[0] / np.linalg.norm(mech[0].axes[0]))
-    rel_rot = red["N"][3 * k:3 * k + 3] - red["N"][3 * i:3 * i + 3]
+    rel_rot = red.N[3 * k:3 * k + 3] - red.N[3 * i:3 * i + 3]
     assert np.allclose(np.cross(rel_rot.T, f), 0)
 
 
@@ -257,7 +273,7 @@ def test_inertia_criterion_violation_unstable_whatever_the_joints(paper):
     system, planes = paper
     rng = np.random.default_rng(9)
     eqs = [R for p in planes.values() for R in p]
-    bad = [R for R, r in zip(eqs, S.assess(system, np.array(eqs)), strict=True) if not r["inertia_criterion"]]
+    bad = [R for R, r in zip(eqs, S.assess(system, np.array(eqs)), strict=True) if not r.inertia_criterion]
     assert len(bad) == 32
     for R in bad:
         for _ in range(3):
@@ -275,8 +291,8 @@ def test_min_stiffness_paper(paper):
     system, planes = paper
     eqs = planes["x1x3"]
     res = S.assess(system, np.array(eqs))
-    other = [R for R, r in zip(eqs, res, strict=True) if r["inertia_criterion"] and r["verdict"] != "stable"]
-    stable = [R for R, r in zip(eqs, res, strict=True) if r["verdict"] == "stable"]
+    other = [R for R, r in zip(eqs, res, strict=True) if r.inertia_criterion and r.verdict != "stable"]
+    stable = [R for R, r in zip(eqs, res, strict=True) if r.verdict == "stable"]
     for R in other:
         out = S.min_stiffness(system, R, 0)
         assert out["exists"] and 0 < out["stiffness"] < 1e6
@@ -297,7 +313,7 @@ def test_min_stiffness_units_with_orbit(paper):
     system, planes = paper
     eqs = planes["x1x3"]
     res = S.assess(system, np.array(eqs))
-    R = next(R for R, r in zip(eqs, res, strict=True) if r["inertia_criterion"] and r["verdict"] != "stable")
+    R = next(R for R, r in zip(eqs, res, strict=True) if r.inertia_criterion and r.verdict != "stable")
     k = S.min_stiffness(system, R, 0)["stiffness"]
     w0 = 2 * np.pi / 5400
     orbit = System(system.name, list(system.bodies), list(system.joints), mean_motion=w0)
@@ -310,7 +326,7 @@ def test_damped_eigenvalues(paper):
     pervasive: every mode moves the joint); without dampers every root stays on the axis."""
     system, planes = paper
     eqs = planes["x1x3"]
-    R = next(R for R, r in zip(eqs, S.assess(system, np.array(eqs)), strict=True) if r["verdict"] == "stable")
+    R = next(R for R, r in zip(eqs, S.assess(system, np.array(eqs)), strict=True) if r.verdict == "stable")
     damped = S.analyse_mechanisms(system, R, [S.Mechanism("ball", (), (0.0,) * 3, (50.0,) * 3)])
     assert damped["verdict_complete_damping"] == "stable"
     assert damped["asymptotically_stable"] and damped["max_real_part"] < 0

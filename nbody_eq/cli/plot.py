@@ -73,13 +73,15 @@ def _plot(config: str, equilibrium: str | None, stable: bool, output: str, seed:
         from nbody_eq.config import load_config
         from nbody_eq.equilibria.enumerate import solve_system
         from nbody_eq.model import System
+        from nbody_eq.stability import Verdict
 
         cfg = load_config(config)
         system = System.from_config(cfg)
         result = solve_system(system, seed=seed)
         shapes = [b.shape for b in cfg.bodies]
         if stable:
-            chosen = [e for e in result.equilibria if (e.stability or {}).get("verdict") == "stable"]
+            chosen = [e for e in result.equilibria
+                      if e.stability is not None and e.stability.verdict is Verdict.STABLE]
             drawn = draw.draw_gallery(system, chosen, output, shapes)
             if len(chosen) > drawn:
                 click.echo(f"nbody-eq: note: {len(chosen)} stable equilibria, the first {drawn} drawn",

@@ -89,8 +89,8 @@ def _fmt(x: float) -> str:
     return f"{x:.6g}"
 
 
-def _vec(v) -> str:
-    return "(" + ", ".join(_fmt(x) for x in v) + ")"
+def _list(v) -> str:
+    return ", ".join(_fmt(x) for x in v)
 
 
 def render_table(doc: dict) -> str:
@@ -102,37 +102,45 @@ def render_table(doc: dict) -> str:
     for eq in doc["equilibria"]:
         st = eq["stability"]
         out.append("")
-        out.append(f"{eq['id']}  [{', '.join(eq['families']) or '-'}]  verdict: {st['verdict']}")
+        out.append(f"{eq['id']}  [{', '.join(eq['families']) or '-'}]  verdict: {st['verdict']}"
+                   + (f"  (with frictionless ball joints: {st['ball_joint']['verdict']})"
+                      if st.get("ball_joint") else ""))
         if st["reason"]:
             out.append(f"  {st['reason']}")
+        coords = eq.get("coordinates", {})
+        if coords.get("removed_spins"):
+            out.append(f"  free spins removed (cyclic coordinates): {', '.join(coords['removed_spins'])}")
         inertia = eq["inertia"]
         out.append(f"  inertia criterion I22 > I11 > I33: {'yes' if inertia['criterion'] else 'no'}; "
-                   f"system moments about x1, x2, x3: {_vec(inertia['moments'])}")
+                   f"system moments about x1, x2, x3: {_list(inertia['moments'])}")
         out.append(f"  gamma eigenvalues ({st['negative_modes']} negative): "
-                   + ", ".join(_fmt(x) for x in eq["gamma_eigenvalues"]))
+                   + (", ".join(_fmt(x) for x in eq["gamma_eigenvalues"]) or "none"))
         pencil = eq["pencil"]
         if pencil["frequencies"]:
-            rows = [[k + 1, _fmt(f)] + ([_fmt(pencil["frequencies_hz"][k]), _fmt(pencil["periods_s"][k])]
-                                        if "frequencies_hz" in pencil else [])
-                    for k, f in enumerate(pencil["frequencies"])]
             si = "frequencies_hz" in pencil
-            headers = ["mode", "frequency [ω0]"] + (["[Hz]", "period [s]"] if si else [])
+            rows = [[k + 1, _fmt(f)] + ([_fmt(pencil["frequencies_hz"][k]), _fmt(pencil["periods_s"][k])]
+                                        if si else [])
+                    for k, f in enumerate(pencil["frequencies"])]
+            headers = ["mode", "frequency [ω0]"] + (["frequency [Hz]", "period [s]"] if si else [])
             out.append(tabulate(rows, headers=headers, tablefmt="simple"))
         if pencil["growth_rates"]:
             out.append("  growth rates [ω0]: " + ", ".join(_fmt(g) for g in pencil["growth_rates"]))
+        if pencil.get("zero_roots"):
+            out.append(f"  {pencil['zero_roots']} numerically zero root(s), not listed as modes")
         forces = eq["joint_forces"]
         if forces["joints"]:
-            si = "force_n" in forces["joints"][0]
-            rows = [[j["joint"], j["on"], *map(_fmt, j["force"])] + ([_vec(j["force_n"])] if si else [])
-                    for j in forces["joints"]]
-            out.append(f"  joint forces on the group beyond each joint, orbit axes [{forces['units']}]:")
-            out.append(tabulate(rows, headers=["joint", "on", "F1", "F2", "F3"] + (["[N]"] if si else []),
-                                tablefmt="simple"))
+            si = "force_si" in forces["joints"][0]
+            key, unit = ("force_si", "N") if si else ("force", forces["units"])
+            rows = [[j["joint"], j["on"], *map(_fmt, j[key])] for j in forces["joints"]]
+            out.append(f"  joint forces on the group beyond each joint, orbit axes [{unit}]:")
+            out.append(tabulate(rows, headers=["joint", "on", "F1", "F2", "F3"], tablefmt="simple"))
         if "mechanisms" in eq:
             m = eq["mechanisms"]
-            desc = "; ".join(f"{j['joint']}: {j['type']} k={_vec(j['stiffness'])} c={_vec(j['damping'])}"
+            desc = "; ".join(f"{j['joint']}: {j['type']}"
+                             + (f", k = {_list(j['stiffness'])}" if any(j["stiffness"]) else "")
+                             + (f", c = {_list(j['damping'])}" if any(j["damping"]) else "")
                              for j in m["joints"])
-            out.append(f"  with joint mechanisms ({desc}):")
+            out.append(f"  joint mechanisms ({desc}):")
             asym = "asymptotically stable" if m["asymptotically_stable"] else "not asymptotically stable"
             out.append(f"    complete damping: {m['verdict_complete_damping']}; "
                        f"undamped: {m['verdict_undamped']}; "

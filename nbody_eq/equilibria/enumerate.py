@@ -4,6 +4,7 @@ dynamical equivalence, label families geometrically, attach stability verdicts."
 from __future__ import annotations
 
 from dataclasses import dataclass, field
+from typing import TYPE_CHECKING
 
 import numpy as np
 
@@ -11,6 +12,9 @@ from nbody_eq.equilibria import FAMILIES, FamilyResult
 from nbody_eq.equilibria.equivalence import cluster, features, multiplicity
 from nbody_eq.equilibria.residual import inertia_off_diagonality, relative_residual
 from nbody_eq.model import System
+
+if TYPE_CHECKING:
+    from nbody_eq.stability import StabilityVerdict
 
 RESIDUAL_TOL = 1e-9
 GEOMETRY_TOL = 1e-7  # relative to the system's length scale
@@ -27,7 +31,7 @@ class Equilibrium:
     residual: float
     off_diagonality: float
     branch: str
-    stability: dict | None = None
+    stability: StabilityVerdict | None = None
 
 
 @dataclass
@@ -180,11 +184,12 @@ def _per_tuple_checks(system: System, rotations: np.ndarray, chunk: int = 8192):
 
 
 def attach_stability(result: SolveResult) -> None:
-    """Fill each equilibrium's ``stability`` (SPEC §4), batched over all of them."""
-    from nbody_eq.stability import assess
+    """Fill each equilibrium's ``stability`` (SPEC §4): the verdict of the system as configured, with
+    the all-ball-joint verdict beside it where it differs; batched over all of them."""
+    from nbody_eq.stability import assess_as_configured
 
     if not result.equilibria:
         return
-    verdicts = assess(result.system, np.array([e.rotations for e in result.equilibria]))
+    verdicts = assess_as_configured(result.system, np.array([e.rotations for e in result.equilibria]))
     for eq, verdict in zip(result.equilibria, verdicts, strict=True):
         eq.stability = verdict

@@ -98,7 +98,7 @@ def equilibrium_dict(eq: Equilibrium) -> dict:
         "id": eq.id, "families": eq.families, "rotations": [_matrix(R) for R in eq.rotations],
         "multiplicity": eq.multiplicity, "residual": _num(eq.residual, 3),
         "inertia_off_diagonality": _num(eq.off_diagonality, 3), "branch": eq.branch,
-        "stability": eq.stability,
+        "stability": None if eq.stability is None else eq.stability.as_dict(),
     })
 
 

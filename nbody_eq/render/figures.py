@@ -226,7 +226,7 @@ def _legend(fig, ax, system) -> None:
 
 
 def _verdict(eq) -> str:
-    return (eq.stability or {}).get("verdict", "not assessed")
+    return "not assessed" if eq.stability is None else eq.stability.verdict.value
 
 
 def equilibrium_title(system, eq) -> str:
@@ -251,7 +251,7 @@ def draw_equilibrium(system, eq, path: str | Path, shapes: Sequence[dict | None]
     for ax, proj in zip(axes, PROJECTIONS, strict=True):
         _draw_projection(ax, sc, proj, half, legend_names=ax is axes[0])
     fig.suptitle(equilibrium_title(system, eq), fontsize=11)
-    reason = (eq.stability or {}).get("reason")
+    reason = None if eq.stability is None else eq.stability.reason
     foot = "   ".join(t for t in (f"branch {eq.branch}" if eq.branch else "", str(reason or "")) if t)
     foot = textwrap.fill(foot + "   (+ CM, • joint, × system CM)", 200)
     fig.supxlabel(foot, fontsize=7, color="0.3")

@@ -1,39 +1,60 @@
 """Everything ``nbody-eq stability`` reports for one equilibrium: verdict, γ eigenvalues, pencil
 frequencies and growth rates, inertia criterion, joint forces, mechanisms, smallest stabilising spring,
-mode shapes."""
+mode shapes — all in the coordinates the verdict is judged in (the joints as built, free spins of
+symmetric bodies removed)."""
 
 from __future__ import annotations
 
 import math
+from dataclasses import replace
 
 import numpy as np
 
 from nbody_eq.model import System
 from nbody_eq.stability.forces import joint_forces
-from nbody_eq.stability.linearise import linearise
-from nbody_eq.stability.mechanisms import Mechanism, analyse_mechanisms, mechanisms_of, min_stiffness
+from nbody_eq.stability.mechanisms import (
+    JudgedCoordinates,
+    analyse_mechanisms,
+    judged_coordinates,
+    mechanisms_of,
+    min_stiffness,
+)
+from nbody_eq.stability.reduction import Mechanism, all_free_balls, ball_joints
 from nbody_eq.stability.verdict import (
     UNSTABLE_RTOL,
     assess,
     hamiltonian_matrix,
-    inertia_criterion,
-    pencil_eigenvalues,
 )
 
+ZERO_ROOT_RTOL = 1e-7  # |λ| below this times max |λ|: a numerically zero root, not a mode or a growth rate
+SHAPE_ZERO = 1e-12  # |Im λ| below this times max(1, |λ|): a real root (one mode per conjugate pair)
 
-def _mode_shapes(alpha: np.ndarray, beta: np.ndarray, gamma: np.ndarray, system: System) -> list[dict]:
-    """One mode per conjugate pair (Im λ >= 0): λ and φ per body, complex [re, im], scaled so the
-    largest component is 1."""
-    H = hamiltonian_matrix(alpha, beta, gamma)
+
+def _mode_shapes(judged: JudgedCoordinates, system: System) -> list[dict]:
+    """One mode per conjugate pair (Im λ >= 0) of the reduced pencil: λ and φ per body (orbit axes),
+    complex [re, im], scaled so the largest component is 1.  The removed spins follow the mode with
+    their momenta at the equilibrium values: ψ = −α_UU⁻¹ (λ α_UQ + β_UQ) q / λ."""
+    p = judged.pencil
+    H = hamiltonian_matrix(p.alpha, p.beta, p.gamma)
     lams, vecs = np.linalg.eig(H)
-    m = alpha.shape[-1]
-    L = np.linalg.cholesky(alpha)
+    m = p.alpha.shape[-1]
+    L = np.linalg.cholesky(p.alpha)
+    scale = max(float(np.abs(lams).max(initial=0.0)), np.finfo(float).tiny)
+    if p.cyclic:
+        T = p.basis
+        a, b = T.T @ judged.alpha @ T, T.T @ judged.beta @ T
     out = []
     for k in np.argsort(np.abs(lams.imag) + 1e-300 * np.abs(lams.real)):
         lam = lams[k]
-        if lam.imag < -1e-12 * max(1.0, abs(lam)) or (abs(lam.imag) <= 1e-12 and lam.real < 0):
+        if lam.imag < -SHAPE_ZERO * max(1.0, abs(lam)) or (abs(lam.imag) <= SHAPE_ZERO and lam.real < 0):
             continue
-        phi = np.linalg.solve(L.T, vecs[:m, k])
+        if abs(lam) <= ZERO_ROOT_RTOL * scale:
+            continue
+        q = np.linalg.solve(L.T, vecs[:m, k])
+        if p.cyclic:
+            psi = -np.linalg.solve(a[m:, m:], (lam * a[m:, :m] + b[m:, :m]) @ q) / lam
+            q = T @ np.concatenate([q, psi])
+        phi = judged.to_phi @ q
         phi = phi / phi[np.argmax(np.abs(phi))]
         shape = {system.bodies[i].name: [[float(z.real), float(z.imag)] for z in phi[3 * i:3 * i + 3]]
                  for i in range(system.n)}
@@ -42,43 +63,60 @@ def _mode_shapes(alpha: np.ndarray, beta: np.ndarray, gamma: np.ndarray, system:
     return out
 
 
+def _pencil(judged: JudgedCoordinates, w0: float | None) -> dict:
+    """Roots of the reduced pencil, its natural frequencies (roots on the axis, Im λ > 0, numerically zero
+    roots left out) and growth rates (Re λ > 0 off the axis), in ω0 and, with an orbit, in Hz and s."""
+    p = judged.pencil
+    lams = (np.linalg.eigvals(hamiltonian_matrix(p.alpha, p.beta, p.gamma)) if p.alpha.shape[-1]
+            else np.zeros(0, complex))
+    lams = lams[np.lexsort((lams.imag, -lams.real))]
+    scale = max(float(np.abs(lams).max(initial=0.0)), np.finfo(float).tiny)
+    on_axis = np.abs(lams.real) <= UNSTABLE_RTOL * scale
+    freqs = np.sort(lams.imag[on_axis & (lams.imag > ZERO_ROOT_RTOL * scale)])
+    growth = sorted({round(float(x), 12) for x in lams.real[lams.real > UNSTABLE_RTOL * scale]}, reverse=True)
+    out = {"eigenvalues": [[float(x.real), float(x.imag)] for x in lams],
+           "frequencies": freqs.tolist(), "growth_rates": growth,
+           "zero_roots": int((np.abs(lams) <= ZERO_ROOT_RTOL * scale).sum())}
+    if w0:
+        out["frequencies_hz"] = (freqs * w0 / (2 * math.pi)).tolist()
+        out["periods_s"] = (2 * math.pi / (freqs * w0)).tolist() if len(freqs) else []
+        out["orbit_period_s"] = 2 * math.pi / w0
+    return out
+
+
 def analyse(system: System, rotations: np.ndarray, *, modes: bool = False,
             mechanisms: list[Mechanism] | None = None, min_stiffness_joint: int | None = None,
             per_axis: bool = False) -> dict:
-    """Everything ``nbody-eq stability`` reports for one equilibrium (JSON-ready)."""
+    """Everything ``nbody-eq stability`` reports for one equilibrium (JSON-ready).  ``mechanisms``:
+    None = the joints as configured; the verdict, γ eigenvalues, pencil and modes are those of this
+    build (free spins removed), with the all-ball-joint verdict beside it when its class differs."""
     R = np.asarray(rotations, float)
-    alpha, beta, gamma = linearise(system, R)
-    verdict = assess(system, R[None], workers=1)[0]
-    ev = np.linalg.eigvalsh(gamma)
-    lams = pencil_eigenvalues(alpha, beta, gamma)
-    lams = lams[np.lexsort((lams.imag, -lams.real))]
+    mechs = mechanisms_of(system) if mechanisms is None else list(mechanisms)
+    verdict = assess(system, R[None], mechanisms=mechs, workers=1)[0]
+    if not all_free_balls(mechs):
+        ball = assess(system, R[None], mechanisms=ball_joints(system), workers=1)[0]
+        if ball.verdict is not verdict.verdict:
+            verdict = replace(verdict, ball_joint=ball)
+    judged = judged_coordinates(system, R, mechs)
+    ev = np.linalg.eigvalsh(judged.pencil.potential) if judged.pencil.potential.shape[-1] else np.zeros(0)
     w0 = system.mean_motion
-    on_axis = np.abs(lams.real) <= UNSTABLE_RTOL * max(float(np.abs(lams).max()), 1e-300)
-    freqs = np.sort(lams.imag[on_axis & (lams.imag > 0)])
-    growth = sorted({round(float(x), 12) for x in lams.real[lams.real > 0] if not np.isclose(x, 0.0)},
-                    reverse=True)
-    pencil = {"eigenvalues": [[float(x.real), float(x.imag)] for x in lams],
-              "frequencies": freqs.tolist(), "growth_rates": [g for g in growth if g > 0]}
-    if w0:
-        pencil["frequencies_hz"] = (freqs * w0 / (2 * math.pi)).tolist()
-        pencil["periods_s"] = (2 * math.pi / (freqs * w0)).tolist() if len(freqs) else []
-        pencil["orbit_period_s"] = 2 * math.pi / w0
-    ok, moments = inertia_criterion(system, R)
     forces = joint_forces(system, R)
-    scale_n = w0**2 if w0 else None
-    out = {"stability": verdict, "gamma_eigenvalues": ev.tolist(), "pencil": pencil,
-           "inertia": {"moments": [float(x) for x in moments], "criterion": bool(ok),
+    si = w0**2 if w0 else None
+    out = {"stability": verdict.as_dict(), "coordinates": {
+               "free": int(judged.alpha.shape[0]), "removed_spins": list(judged.removed_spins),
+               "joints": "as configured" if mechanisms is None else "as given"},
+           "gamma_eigenvalues": ev.tolist(), "pencil": _pencil(judged, w0),
+           "inertia": {"moments": list(verdict.principal_moments), "criterion": verdict.inertia_criterion,
                        "statement": "I22 > I11 > I33 (moments about x1, x2, x3)"},
            "joint_forces": {
-               "units": "omega0²·mass·length"
-                        + (" (force_n: newtons, for mass in kg and length in m)" if w0 else ""),
+               "units": "omega0²·mass·length",
+               **({"units_si": "N (for mass in kg and length in m)"} if w0 else {}),
                "bodies": [{"body": system.bodies[i].name, "force": forces["bodies"][i].tolist(),
-                           **({"force_n": (forces["bodies"][i] * scale_n).tolist()} if w0 else {})}
+                           **({"force_si": (forces["bodies"][i] * si).tolist()} if w0 else {})}
                           for i in range(system.n)],
-               "joints": [{**j, **({"force_n": (np.asarray(j["force"]) * scale_n).tolist()} if w0 else {})}
+               "joints": [{**j, **({"force_si": (np.asarray(j["force"]) * si).tolist()} if w0 else {})}
                           for j in forces["joints"]]}}
-    mechs = mechanisms if mechanisms is not None else mechanisms_of(system)
-    if any(m.type != "ball" or np.any(m.values("stiffness")) or np.any(m.values("damping")) for m in mechs):
+    if not all_free_balls(mechs) or any(np.any(m.values("damping")) for m in mechs):
         out["mechanisms"] = {
             "joints": [{"joint": system.joints[a].name, "type": m.type,
                         "axes": [list(map(float, x)) for x in m.axes],
@@ -89,5 +127,6 @@ def analyse(system: System, rotations: np.ndarray, *, modes: bool = False,
         out["min_stiffness"] = min_stiffness(system, R, min_stiffness_joint, per_axis=per_axis,
                                              mechanisms=mechs)
     if modes:
-        out["modes"] = _mode_shapes(alpha, beta, gamma, system)
+        out["modes"] = _mode_shapes(judged, system)
     return out
+

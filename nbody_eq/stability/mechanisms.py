@@ -1,6 +1,6 @@
 """Joint mechanisms (Wittenburg §2.3, §4.5): hinges and universal joints with springs and dampers,
-relaxed at the equilibrium.  Worked in the joints' free coordinates φ = N q, which keeps the reduced
-matrices symmetric/skew so that Kelvin–Tait–Chetaev applies again."""
+relaxed at the equilibrium, judged in the joints' free coordinates φ = N q (see :mod:`.reduction`);
+the smallest stabilising spring."""
 
 from __future__ import annotations
 
@@ -10,188 +10,182 @@ import numpy as np
 
 from nbody_eq.model import System
 from nbody_eq.stability.linearise import linearise
+from nbody_eq.stability.reduction import (
+    FREE_AXES,
+    Mechanism,
+    ReducedPencil,
+    all_free_balls,
+    complement_basis,
+    cyclic_groups,
+    free_coordinates,
+    free_spins,
+    joint_axes,
+    mechanisms_of,
+    routh_reduce,
+    spin_columns,
+    spin_directions,
+    springs_and_dampers,
+    stiffness_scale,
+)
 from nbody_eq.stability.verdict import (
     AXIS_RTOL,
+    CYCLIC_WEIGHT,
     GAMMA_RTOL,
-    classify,
+    assess,
     hamiltonian_matrix,
     inertia_criterion,
 )
 
-FREE_AXES = {"ball": 3, "hinge": 1, "universal": 2}
+__all__ = ["FREE_AXES", "JointCoordinates", "Mechanism", "analyse_mechanisms", "free_coordinates",
+           "joint_axes", "judged_coordinates", "mechanisms_of", "min_stiffness", "reduced_system",
+           "stiffness_scale"]
 
 
 @dataclass(frozen=True)
-class Mechanism:
-    """How a joint is built: ``type`` ball | hinge | universal; ``axes`` as in the config (hinge: its
-    axis in the first body's axes; universal: first axis in the first body, second in the second;
-    ball: none — its three free axes are the first body's e1, e2, e3); ``stiffness`` and ``damping``
-    per free axis, in N·m/rad and N·m·s/rad when the orbit is given, else in units of ω0²·mass·length²
-    and ω0·mass·length²."""
+class JointCoordinates:
+    """One equilibrium's linearisation in the joints' free coordinates q (φ = N q): α = Nᵀ α N,
+    β = Nᵀ β N (skew), γ = Nᵀ γ N + diag(k/ω0²) (symmetric), ``damping`` diag(c/ω0); ``spring`` k/ω0²
+    per column; ``columns`` the owner of each column ((-1, axis) reference body, (joint, axis))."""
 
-    type: str = "ball"
-    axes: tuple[np.ndarray, ...] = ()
-    stiffness: tuple[float, ...] = ()
-    damping: tuple[float, ...] = ()
-
-    @classmethod
-    def of(cls, joint) -> Mechanism:
-        return cls(joint.type, tuple(joint.axes), tuple(joint.stiffness), tuple(joint.damping))
-
-    @property
-    def free(self) -> int:
-        return FREE_AXES[self.type]
-
-    def values(self, which: str) -> np.ndarray:
-        raw = getattr(self, which)
-        return np.zeros(self.free) if len(raw) == 0 else np.broadcast_to(np.asarray(raw, float), (self.free,))
+    N: np.ndarray
+    columns: list[tuple[int, int]]
+    alpha: np.ndarray
+    beta: np.ndarray
+    gamma: np.ndarray
+    gamma_joints_free: np.ndarray
+    damping: np.ndarray
+    spring: np.ndarray
 
 
-def mechanisms_of(system: System, overrides: dict[int, Mechanism] | None = None) -> list[Mechanism]:
-    """The mechanism of every joint: the config's, replaced by ``overrides`` (joint index -> Mechanism)."""
-    overrides = overrides or {}
-    return [overrides.get(a, Mechanism.of(j)) for a, j in enumerate(system.joints)]
-
-
-def joint_axes(system: System, rotations: np.ndarray, a: int, mech: Mechanism) -> np.ndarray:
-    """The free axes of joint a at the equilibrium, orbit axes, as columns (3, d)."""
-    R = np.asarray(rotations, float)
-    first, second = system.joints[a].bodies
-    if mech.type == "ball":
-        return R[first].copy()
-    if mech.type == "hinge":
-        f = R[first] @ np.asarray(mech.axes[0], float)
-        return (f / np.linalg.norm(f))[:, None]
-    if mech.type == "universal":
-        f1 = R[first] @ np.asarray(mech.axes[0], float)
-        f2 = R[second] @ np.asarray(mech.axes[1], float)
-        F = np.column_stack([f1 / np.linalg.norm(f1), f2 / np.linalg.norm(f2)])
-        if np.linalg.norm(np.cross(F[:, 0], F[:, 1])) < 1e-9:
-            raise ValueError(f"joint '{system.joints[a].name}': the two axes of a universal joint must not "
-                             "be parallel")
-        return F
-    raise ValueError(f"joint '{system.joints[a].name}': unknown joint type '{mech.type}'")
-
-
-def free_coordinates(system: System, rotations: np.ndarray, mechanisms: list[Mechanism]
-                     ) -> tuple[np.ndarray, list[tuple[int, int]]]:
-    """N (3n x m) with φ = N q: q = the reference body's rotation (3) and, per joint in index order, the
-    rotation of the farther body relative to the nearer one about each free axis.  Also the owner of
-    every column: (-1, axis) for the reference body, (joint, axis) otherwise."""
-    n = system.n
-    cols: list[tuple[int, int]] = [(-1, 0), (-1, 1), (-1, 2)]
-    axes = []
-    for a, mech in enumerate(mechanisms):
-        F = joint_axes(system, rotations, a, mech)
-        axes.append((len(cols), F))
-        cols.extend((a, s) for s in range(F.shape[1]))
-    N = np.zeros((3 * n, len(cols)))
-    N[0:3, 0:3] = np.eye(3)
-    done, stack = {0}, [0]
-    while stack:  # from the reference body outwards
-        i = stack.pop()
-        for a in system.joints_of[i]:
-            k = system.joints[a].other(i)
-            if k in done:
-                continue
-            start, F = axes[a]
-            N[3 * k:3 * k + 3] = N[3 * i:3 * i + 3]
-            N[3 * k:3 * k + 3, start:start + F.shape[1]] += F
-            done.add(k)
-            stack.append(k)
-    return N, cols
-
-
-def stiffness_scale(system: System) -> tuple[float, float]:
-    """Factors turning spring and damper constants into the dimensionless time of the linearisation:
-    (1/ω0², 1/ω0) with an orbit, (1, 1) without (constants then read in units of ω0²·mass·length² and
-    ω0·mass·length²)."""
-    w = system.mean_motion
-    return (1.0 / w**2, 1.0 / w) if w else (1.0, 1.0)
-
-
-def reduced_system(system: System, rotations: np.ndarray, mechanisms: list[Mechanism]) -> dict:
-    """α, β, γ, Δ in the free coordinates: Nᵀ α N, Nᵀ β N (still skew), Nᵀ γ N + diag(k/ω0²) (still
-    symmetric), diag(c/ω0).  Springs are relaxed at the equilibrium, so it stays one."""
+def reduced_system(system: System, rotations: np.ndarray, mechanisms: list[Mechanism]) -> JointCoordinates:
+    """α, β, γ, Δ of one equilibrium in the joints' free coordinates (springs relaxed there, §4.5)."""
     R = np.asarray(rotations, float)
     alpha, beta, gamma = linearise(system, R)
     N, cols = free_coordinates(system, R, mechanisms)
-    ks, cs = stiffness_scale(system)
-    k = np.zeros(len(cols))
-    c = np.zeros(len(cols))
-    for col, (a, s) in enumerate(cols):
-        if a >= 0:
-            k[col] = mechanisms[a].values("stiffness")[s] * ks
-            c[col] = mechanisms[a].values("damping")[s] * cs
-    return {"N": N, "columns": cols, "alpha": N.T @ alpha @ N, "beta": N.T @ beta @ N,
-            "gamma": N.T @ gamma @ N + np.diag(k), "gamma_joints_free": N.T @ gamma @ N,
-            "damping": np.diag(c), "spring": k}
+    k, c = springs_and_dampers(system, mechanisms, cols)
+    NT = N.T
+    free = NT @ gamma @ N
+    return JointCoordinates(N, cols, NT @ alpha @ N, NT @ beta @ N, free + np.diag(k), free, np.diag(c), k)
+
+
+@dataclass(frozen=True)
+class JudgedCoordinates:
+    """The coordinates a verdict is judged in, for one equilibrium: ``to_phi`` (3n, m) maps them to φ
+    (E for spring-free ball joints), α, β, γ, Δ there; ``pencil`` the Routh-reduced pencil with the free
+    spins of ``removed_spins`` taken out (its basis T: columns [complement | spins])."""
+
+    to_phi: np.ndarray
+    alpha: np.ndarray
+    beta: np.ndarray
+    gamma: np.ndarray
+    damping: np.ndarray
+    pencil: ReducedPencil
+    removed_spins: tuple[str, ...]
+
+
+def judged_coordinates(system: System, rotations: np.ndarray,
+                       mechanisms: list[Mechanism] | None = None) -> JudgedCoordinates:
+    """The verdict's coordinates for one equilibrium (as :func:`~nbody_eq.stability.assess` uses them)."""
+    R = np.asarray(rotations, float)
+    mechanisms = mechanisms_of(system) if mechanisms is None else list(mechanisms)
+    spins = free_spins(system)
+    U = spin_directions(system, spins, R[None])
+    if all_free_balls(mechanisms):
+        alpha, beta, gamma = linearise(system, R)
+        to_phi, N, sprung = np.eye(3 * system.n), None, None
+        # ball dampers act on the relative rotations q = N⁻¹ φ (N square for ball joints): N⁻ᵀ Δ N⁻¹
+        Nq, cols = free_coordinates(system, R, mechanisms)
+        Ninv = np.linalg.inv(Nq)
+        damping = Ninv.T @ np.diag(springs_and_dampers(system, mechanisms, cols)[1]) @ Ninv
+    else:
+        red = reduced_system(system, R, mechanisms)
+        alpha, beta, gamma, damping, to_phi = red.alpha, red.beta, red.gamma, red.damping, red.N
+        N, sprung = red.N[None], red.spring > 0
+    group = cyclic_groups(U, N, sprung)[0]
+    c = group.basis.shape[-1]
+    T = complement_basis(group.basis)[0] if c else None
+    names = [system.bodies[b].name for b in spin_columns(spins)]
+    removed = tuple(dict.fromkeys(nm for nm, w in zip(names, group.weights[0], strict=True)
+                                  if w > CYCLIC_WEIGHT))
+    return JudgedCoordinates(to_phi, alpha, beta, gamma, damping, routh_reduce(alpha, beta, gamma, T, c),
+                             removed)
 
 
 def analyse_mechanisms(system: System, rotations: np.ndarray, mechanisms: list[Mechanism]) -> dict:
-    """Stability with the given joint mechanisms (springs relaxed at the equilibrium):
+    """Stability with the given joint mechanisms (springs relaxed at the equilibrium), JSON-ready:
 
-    - ``verdict_complete_damping``: stable iff the reduced stiffness is positive definite
+    - ``verdict_complete_damping``: stable iff the stiffness modulo the free spins is positive definite
       (Kelvin–Tait–Chetaev), else unstable (undetermined when singular);
-    - ``verdict_undamped``: the four-way verdict of the reduced, undamped pencil;
-    - ``damped_eigenvalues``: roots with only the given dampers; ``asymptotically_stable`` when every
-      real part is negative (possible with joint dampers alone when the damping is pervasive, i.e. no
-      mode leaves the damped joints at rest)."""
-    red = reduced_system(system, rotations, mechanisms)
-    a, b, g, d = red["alpha"], red["beta"], red["gamma"], red["damping"]
-    ev = np.linalg.eigvalsh(g)
-    scale = max(float(np.abs(ev).max()), np.finfo(float).tiny)
-    if np.abs(ev).min() <= GAMMA_RTOL * scale:
+    - ``verdict_undamped``: the four-way verdict of the reduced, undamped pencil (:func:`assess`);
+    - ``damped_eigenvalues``: roots with only the given dampers (free spins removed);
+      ``asymptotically_stable`` when every real part is negative (possible with joint dampers alone when
+      the damping is pervasive, i.e. no mode leaves the damped joints at rest)."""
+    R = np.asarray(rotations, float)
+    judged = judged_coordinates(system, R, mechanisms)
+    p = judged.pencil
+    ev = np.linalg.eigvalsh(p.potential)
+    scale = max(float(np.abs(ev).max(initial=0.0)), np.finfo(float).tiny)
+    if len(ev) == 0 or np.abs(ev).min() <= GAMMA_RTOL * scale:
         complete = "undetermined"
     else:
         complete = "stable" if ev[0] > 0 else "unstable"
-    undamped = classify(a, b, g)[0]
-    lams = np.linalg.eigvals(hamiltonian_matrix(a, b + d, g))
+    undamped = assess(system, R[None], mechanisms=mechanisms, workers=1)[0]
+    damping = judged.damping
+    if p.cyclic:  # the dampers in the complement (a damper on a spin would make it non-cyclic: not here)
+        m = damping.shape[0] - p.cyclic
+        damping = (p.basis.T @ damping @ p.basis)[:m, :m]
+    lams = (np.linalg.eigvals(hamiltonian_matrix(p.alpha, p.beta + damping, p.gamma)) if len(ev)
+            else np.zeros(0, complex))
     lams = lams[np.lexsort((lams.imag, -lams.real))]
-    lam_scale = max(float(np.abs(lams).max()), np.finfo(float).tiny)
-    max_re = float(lams.real.max())
-    return {"free_coordinates": len(red["columns"]), "reduced_gamma_eigenvalues": ev.tolist(),
-            "verdict_complete_damping": complete, "verdict_undamped": undamped["verdict"],
-            "reason_undamped": undamped["reason"],
+    lam_scale = max(float(np.abs(lams).max(initial=0.0)), np.finfo(float).tiny)
+    max_re = float(lams.real.max(initial=-np.inf)) if len(lams) else 0.0
+    return {"free_coordinates": int(judged.alpha.shape[0]), "removed_spins": list(judged.removed_spins),
+            "reduced_gamma_eigenvalues": ev.tolist(),
+            "verdict_complete_damping": complete, "verdict_undamped": undamped.verdict.value,
+            "reason_undamped": undamped.reason,
             "damped_eigenvalues": [[float(x.real), float(x.imag)] for x in lams],
             "max_real_part": max_re,
-            "asymptotically_stable": bool(max_re < -AXIS_RTOL * lam_scale)}
+            "asymptotically_stable": bool(len(lams) and max_re < -AXIS_RTOL * lam_scale)}
 
 
 def min_stiffness(system: System, rotations: np.ndarray, joint: int, *, per_axis: bool = False,
-                  mechanisms: list[Mechanism] | None = None, rtol: float = 1e-10) -> dict:
+                  mechanisms: list[Mechanism] | None = None) -> dict:
     """The smallest spring stiffness at ``joint`` that makes the equilibrium stable with damping (the
-    reduced stiffness positive definite), the same on all its free axes — or, with ``per_axis``, on
-    each free axis alone, the others keeping their given springs.  The smallest eigenvalue of
-    Γ(k) = Γ0 + k P (P the projector on the joint's columns) is concave and non-decreasing in k and
-    tends, as k -> ∞, to the smallest eigenvalue of Γ0 with the joint locked; if that is not positive no
-    spring helps.  Otherwise: bracket by doubling, then bisection.
+    stiffness modulo the free spins positive definite), the same on all its free axes — or, with
+    ``per_axis``, on each free axis alone, the others keeping their given springs.  JSON-ready.
 
-    Stiffness is reported dimensionless (units of ω0²·mass·length²) and, with an orbit, in N·m/rad."""
+    Exact: with the joint's columns J (spring k on each) and the rest K taken modulo the free spins
+    (basis Z), Γ(k) = [[A + kE, BZ], [ZᵀBᵀ, ZᵀCZ]] is positive definite iff the locked part ZᵀCZ is
+    and k > k* = −λ_min(A − BZ(ZᵀCZ)⁻¹ZᵀBᵀ) (Schur complement); if the locked part is not positive
+    definite no spring helps.  Stiffness is reported dimensionless (units of ω0²·mass·length²) and,
+    with an orbit, in N·m/rad."""
+    R = np.asarray(rotations, float)
     mechanisms = mechanisms or mechanisms_of(system)
     mech = mechanisms[joint]
-    red = reduced_system(system, rotations, mechanisms)
-    cols = red["columns"]
-    G0 = red["gamma"]
+    red = reduced_system(system, R, mechanisms)
+    cols = red.columns
     own = [c for c, (a, _) in enumerate(cols) if a == joint]
     targets = [[c] for c in own] if per_axis else [own]
     ks, _ = stiffness_scale(system)
-    scale = max(float(np.abs(np.linalg.eigvalsh(G0)).max()), np.finfo(float).tiny)
+    scale = max(float(np.abs(np.linalg.eigvalsh(red.gamma)).max()), np.finfo(float).tiny)
     tol = GAMMA_RTOL * scale
+    U = spin_directions(system, free_spins(system), R[None])
     results = []
     for target in targets:
-        base = G0.copy()
-        base[target, target] -= red["spring"][target]  # replace, not add to, the given springs there
-        P = np.zeros(len(cols))
-        P[target] = 1.0
-
-        def smallest(k: float, base=base, P=P) -> float:
-            return float(np.linalg.eigvalsh(base + k * np.diag(P))[0])
-
+        base = red.gamma.copy()
+        base[target, target] -= red.spring[target]  # replace, not add to, the given springs there
         keep = [c for c in range(len(cols)) if c not in target]
-        locked = float(np.linalg.eigvalsh(base[np.ix_(keep, keep)])[0])
-        entry: dict = {"axes": [int(cols[c][1]) for c in target], "locked_min_eigenvalue": locked}
-        if smallest(0.0) > tol:
+        sprung = red.spring > 0
+        sprung[target] = True  # the spring to be found acts there: spins through these axes are not free
+        W = cyclic_groups(U, red.N[None], sprung)[0].basis[0][keep]  # zero on the target columns
+        Z = complement_basis(W)[:, :len(keep) - W.shape[1]] if W.shape[1] else np.eye(len(keep))
+        A, B = base[np.ix_(target, target)], base[np.ix_(target, keep)] @ Z
+        C = Z.T @ base[np.ix_(keep, keep)] @ Z
+        locked = float(np.linalg.eigvalsh(C)[0]) if len(C) else np.inf
+        now = float(np.linalg.eigvalsh(np.block([[A, B], [B.T, C]]))[0])
+        entry: dict = {"axes": [int(cols[c][1]) for c in target],
+                       "locked_min_eigenvalue": locked if np.isfinite(locked) else None}
+        if now > tol:
             entry.update(exists=True, stiffness=0.0,
                          reason="already stable with damping without a spring on these axes")
         elif locked <= tol:
@@ -199,15 +193,10 @@ def min_stiffness(system: System, rotations: np.ndarray, joint: int, *, per_axis
                          reason=("no stiffness suffices: even with the joint locked about these axes the "
                                  f"reduced stiffness has smallest eigenvalue {locked:.6g}"
                                  + (" (the system violates the inertia criterion, 4.3)"
-                                    if not bool(inertia_criterion(system, rotations)[0]) else "")))
+                                    if not bool(inertia_criterion(system, R)[0]) else "")))
         else:
-            lo, hi = 0.0, scale
-            while smallest(hi) <= tol:
-                lo, hi = hi, 2.0 * hi
-            while hi - lo > rtol * hi:
-                mid = 0.5 * (lo + hi)
-                lo, hi = (mid, hi) if smallest(mid) <= tol else (lo, mid)
-            entry.update(exists=True, stiffness=hi, reason=None)
+            schur = A - B @ np.linalg.solve(C, B.T) if len(C) else A
+            entry.update(exists=True, stiffness=max(float(-np.linalg.eigvalsh(schur)[0]), 0.0), reason=None)
         if entry["stiffness"] is not None and system.mean_motion:
             entry["stiffness_si"] = entry["stiffness"] / ks
         results.append(entry)

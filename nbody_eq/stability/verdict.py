@@ -1,23 +1,144 @@
-"""Stability verdicts (Wittenburg §4.2–4.3): Kelvin–Tait–Chetaev on γ, the gyroscopic pencil
-det(λ²α + λβ + γ) = 0 in Hamiltonian form, and the inertia criterion I22 > I11 > I33 (4.3)."""
+"""Stability verdicts (Wittenburg §4.2–4.3, §4.5; SPEC §4, §6 "Symmetric bodies").
+
+The system is judged as configured — its joints' free coordinates with their springs (§4.5) — and
+with the free spins of symmetric bodies removed (Routh's reduction, :mod:`.reduction`):
+
+- **stable**: the stiffness modulo the spins, γ_QQ, is positive definite — stable with any positive
+  definite damping (Kelvin–Tait–Chetaev, 4.2); the removed spins drift freely, nothing restores them;
+- **gyroscopic**: γ_QQ is not positive definite, yet every root of the reduced pencil
+  det(λ²α_r + λG_r + Γ_r) = 0 (4.2-1) is purely imaginary: stable without damping only;
+- **unstable**: a root with positive real part (a real one proven by the parity of Γ_r's negative
+  eigenvalues or a sign change of the determinant, else found by the eigenvalues) — whatever else is
+  singular;
+- **undetermined**: the reduced problem is critical (γ_QQ singular — a continuum, a bifurcation — and
+  no root off the axis), a root too close to the axis to decide, or nothing is left once the spins
+  are removed.
+
+"Singular" is judged twice: first γ's eigenvalues against its largest (cheap), then, for the rows that
+fail, the mode stiffnesses μ = eig(α_r⁻¹ γ_QQ) — squared frequencies in units of ω0², unit-free —
+against their largest: a thin boom's roll stiffness is tiny next to the bus's, but not next to its own
+roll inertia.
+"""
 
 from __future__ import annotations
 
 import os
+from collections.abc import Callable
+from dataclasses import dataclass, replace
+from enum import IntEnum, StrEnum
 
 import numpy as np
 
 from nbody_eq.model import System
 from nbody_eq.stability.linearise import _alpha_beta, _gamma, _x_sums
+from nbody_eq.stability.reduction import (
+    FreeSpin,
+    Mechanism,
+    ReducedPencil,
+    all_free_balls,
+    ball_joints,
+    complement_basis,
+    cyclic_groups,
+    free_columns,
+    free_coordinates,
+    free_spins,
+    mechanisms_of,
+    potential_modulo,
+    rigid_rotation_is_cyclic,
+    routh_reduce,
+    spin_columns,
+    spin_directions,
+    springs_and_dampers,
+)
 
-GAMMA_RTOL = 1e-8  # |eigenvalue of γ| below this times max |eigenvalue|: γ counts as singular
+GAMMA_RTOL = 1e-8  # |eigenvalue of γ| below this times max |eigenvalue|: γ may be singular (screen)
+MODE_RTOL = 1e-8  # |μ| (mode stiffness, ω0²) below this times max |μ|: a zero mode — γ is singular
 AXIS_RTOL = 1e-9  # |Re λ| below this times max |λ|: on the imaginary axis
-UNSTABLE_RTOL = 1e-6  # |Re λ| above this times max |λ|: off the axis for sure
+UNSTABLE_RTOL = 1e-6  # Re λ above this times max |λ|: off the axis for sure (growth rate > 0)
 CRITERION_RTOL = 1e-9  # strictness of I22 > I11 > I33, relative to the largest moment
+PARALLEL_MIN = 20_000  # batches at least this large are split over worker processes
+CYCLIC_WEIGHT = 1e-6  # a spin direction with at least this weight in the cyclic basis counts as removed
+CHUNK = 64  # rows per batched linear-algebra call: keeps the (chunk, m, m) work arrays in cache
 
-def _map_chunks(func, arrays: tuple[np.ndarray, ...], chunk: int = 64) -> np.ndarray:
-    """Apply ``func`` to chunks of the leading axis of ``arrays`` and concatenate: small chunks keep the
-    (chunk, 3n, 3n) work arrays in cache, which is several times faster than one big batch."""
+
+class Verdict(StrEnum):
+    """The four verdicts (module docstring); a ``str`` subclass, ``Verdict.STABLE == "stable"``."""
+
+    STABLE = "stable"
+    GYROSCOPIC = "gyroscopic"
+    UNSTABLE = "unstable"
+    UNDETERMINED = "undetermined"
+
+
+VERDICTS = tuple(v.value for v in Verdict)
+
+
+class _Why(IntEnum):
+    """Why a verdict was reached (the evidence behind ``reason``)."""
+
+    PLAIN = 0  # γ_QQ positive definite, no spin removed
+    SPINS_REMOVED = 1  # γ_QQ positive definite after removing free spins
+    SINGULAR = 2  # γ_QQ singular and no root off the axis
+    SINGULAR_GROWTH = 3  # γ_QQ singular, but a root off the axis
+    ODD = 4  # odd number of negative eigenvalues of Γ_r: a real positive root
+    REAL_ROOT = 5  # det(λ²α + λβ + γ) changes sign on the positive real axis
+    COMPLEX_ROOT = 6  # a root off the axis, found by the eigenvalues
+    TOO_CLOSE = 7  # a root too close to the axis to decide
+    ON_AXIS = 8  # every root on the axis (even number > 0 of negative modes)
+    SPIN_STABILISED = 9  # Γ_r positive definite while γ_QQ is not: the spin momenta stabilise
+    NOTHING_LEFT = 10  # every coordinate is a free spin
+
+
+_VERDICT_OF = {_Why.PLAIN: Verdict.STABLE, _Why.SPINS_REMOVED: Verdict.STABLE,
+               _Why.SINGULAR: Verdict.UNDETERMINED, _Why.SINGULAR_GROWTH: Verdict.UNSTABLE,
+               _Why.ODD: Verdict.UNSTABLE, _Why.REAL_ROOT: Verdict.UNSTABLE,
+               _Why.COMPLEX_ROOT: Verdict.UNSTABLE, _Why.TOO_CLOSE: Verdict.UNDETERMINED,
+               _Why.ON_AXIS: Verdict.GYROSCOPIC, _Why.SPIN_STABILISED: Verdict.GYROSCOPIC,
+               _Why.NOTHING_LEFT: Verdict.UNDETERMINED}
+
+
+@dataclass(frozen=True)
+class StabilityVerdict:
+    """The verdict on one equilibrium (module docstring), with its evidence.
+
+    ``negative_modes`` and ``min_gamma_eigenvalue`` (mass·length²) are those of γ_QQ, the stiffness in
+    the verdict's coordinates with the free spins removed; ``principal_moments`` the system's central
+    moments about x1, x2, x3; ``inertia_criterion`` I22 > I11 > I33 (4.3; an equality is accepted for a
+    rigid rotation of the whole system that is itself a free spin); ``removed_spins`` the bodies whose
+    free spin was removed; ``ball_joint`` the verdict with frictionless ball joints everywhere, given
+    only when its class differs from this one's."""
+
+    verdict: Verdict
+    reason: str | None
+    negative_modes: int
+    min_gamma_eigenvalue: float
+    inertia_criterion: bool
+    principal_moments: tuple[float, float, float]
+    removed_spins: tuple[str, ...] = ()
+    ball_joint: StabilityVerdict | None = None
+
+    def as_dict(self) -> dict:
+        """JSON-ready form (keys as the fields; ``verdict`` its string, tuples as lists)."""
+        return {"verdict": self.verdict.value, "reason": self.reason,
+                "negative_modes": self.negative_modes, "min_gamma_eigenvalue": self.min_gamma_eigenvalue,
+                "inertia_criterion": self.inertia_criterion,
+                "principal_moments": list(self.principal_moments), "removed_spins": list(self.removed_spins),
+                "ball_joint": None if self.ball_joint is None else self.ball_joint.as_dict()}
+
+
+@dataclass(frozen=True)
+class Classification:
+    """The pencil's verdict without the system's inertia data (:func:`classify`)."""
+
+    verdict: Verdict
+    reason: str | None
+    negative_modes: int
+    min_gamma_eigenvalue: float
+
+
+# ------------------------------------------------------------------------------------------- pencil
+def _map_chunks(func, arrays: tuple[np.ndarray, ...], chunk: int = CHUNK) -> np.ndarray:
+    """Apply ``func`` to chunks of the leading axis of ``arrays`` and concatenate."""
     count = len(arrays[0])
     if count <= chunk:
         return func(*arrays)
@@ -27,7 +148,7 @@ def _map_chunks(func, arrays: tuple[np.ndarray, ...], chunk: int = 64) -> np.nda
 def hamiltonian_matrix(alpha: np.ndarray, beta: np.ndarray, gamma: np.ndarray) -> np.ndarray:
     """The first-order form of α x'' + β x' + γ x = 0 (time in units of 1/ω0), after the congruence
     with the Cholesky factor of α: [[0, E], [−K̂, −Ĝ]], K̂ = L⁻¹γL⁻ᵀ, Ĝ = L⁻¹βL⁻ᵀ.  With β skew and γ
-    symmetric its spectrum is symmetric about both axes (Hamiltonian structure).  Shape (..., 6n, 6n)."""
+    symmetric its spectrum is symmetric about both axes (Hamiltonian structure).  Shape (..., 2m, 2m)."""
     L = np.linalg.cholesky(alpha)
     Linv = np.linalg.inv(L)
     Kh = Linv @ gamma @ np.swapaxes(Linv, -1, -2)
@@ -41,7 +162,7 @@ def hamiltonian_matrix(alpha: np.ndarray, beta: np.ndarray, gamma: np.ndarray) -
 
 
 def pencil_eigenvalues(alpha: np.ndarray, beta: np.ndarray, gamma: np.ndarray) -> np.ndarray:
-    """Roots λ of det(λ²α + λβ + γ) = 0 (in units of ω0), shape (..., 6n), batched."""
+    """Roots λ of det(λ²α + λβ + γ) = 0 (4.2-1; in units of ω0), shape (..., 2m), batched."""
     return _map_chunks(lambda a, b, g: np.linalg.eigvals(hamiltonian_matrix(a, b, g)), (alpha, beta, gamma))
 
 
@@ -52,9 +173,9 @@ def axis_test(lams: np.ndarray, *, axis_rtol: float = AXIS_RTOL,
     1 = off the axis (a root with Re λ > unstable_rtol·max|λ| *and* its mirror image −λ̄ present, as the
     structure demands), 2 = too close to the axis to decide (or the computed spectrum lacks the mirror
     symmetry it must have)."""
-    scale = np.maximum(np.abs(lams).max(axis=-1), np.finfo(float).tiny)
+    scale = np.maximum(np.abs(lams).max(axis=-1, initial=0.0), np.finfo(float).tiny)
     re = lams.real
-    max_re = np.abs(re).max(axis=-1)
+    max_re = np.abs(re).max(axis=-1, initial=0.0)
     hi = unstable_rtol * scale
     n_right = (re > hi[..., None]).sum(axis=-1)
     n_left = (re < -hi[..., None]).sum(axis=-1)
@@ -64,62 +185,62 @@ def axis_test(lams: np.ndarray, *, axis_rtol: float = AXIS_RTOL,
     return status, max_re, scale
 
 
-def inertia_criterion(system: System, rotations: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-    """(passes, moments): moments (..., 3) are the system's central moments about x1, x2, x3 (its
-    principal moments at an equilibrium, where the system inertia is diagonal in orbit axes, 4.3-5);
-    passes is I22 > I11 > I33 (4.3), strict by CRITERION_RTOL of the largest moment."""
-    R = np.asarray(rotations, float)
-    rho = system.cm_positions(R)
-    own = np.einsum("...ixa,ia,...ixa->...x", R, np.einsum("iaa->ia", system.inertias), R)
-    if np.any(system.inertias - np.einsum("iaa->ia", system.inertias)[..., None] * np.eye(3)):
-        own = np.einsum("...xx->...x", (R @ system.inertias @ np.swapaxes(R, -1, -2)).sum(axis=-3))
-    sq = np.einsum("i,...ix,...ix->...i", system.masses, rho, rho)
-    moments = own + sq.sum(axis=-1)[..., None] - np.einsum("i,...ix->...x", system.masses, rho * rho)
-    tol = CRITERION_RTOL * np.abs(moments).max(axis=-1)
-    ok = (moments[..., 1] - moments[..., 0] > tol) & (moments[..., 0] - moments[..., 2] > tol)
-    return ok, moments
+def mode_stiffness(gamma: np.ndarray, alpha: np.ndarray) -> np.ndarray:
+    """μ = eigenvalues of α⁻¹γ (ascending; squared frequencies, negative for divergence, in units of
+    ω0²), from the congruence with the Cholesky factor of α (same signs as γ's eigenvalues)."""
+    Linv = np.linalg.inv(np.linalg.cholesky(alpha))
+    return np.linalg.eigvalsh(Linv @ gamma @ np.swapaxes(Linv, -1, -2))
 
 
-VERDICTS = ("stable", "gyroscopic", "unstable", "undetermined")
-_STABLE, _GYRO, _UNSTABLE, _UNDET = range(4)
-# why: 0 plain, 1 singular γ, 2 odd count, 3 real root found by a sign change, 4 complex root off the axis,
-# 5 too close to the axis, 6 all roots on the axis
+# ------------------------------------------------------------------------------------------- decisions
+@dataclass
+class _Codes:
+    """Per-row verdict evidence of a batch (internal; arrays indexed by row)."""
+
+    why: np.ndarray  # _Why codes
+    negative: np.ndarray  # negative eigenvalues of γ_QQ
+    min_ev: np.ndarray  # smallest eigenvalue of γ_QQ
+    small_ev: np.ndarray  # smallest |eigenvalue| of γ_QQ
+    scale: np.ndarray  # largest |eigenvalue| of γ_QQ
+    rate: np.ndarray  # growth rate (or bracket), ω0
+    ratio: np.ndarray  # max |Re λ| / max |λ| when too close to decide
+
+    @classmethod
+    def empty(cls, k: int) -> _Codes:
+        nan = np.full(k, np.nan)
+        return cls(np.zeros(k, int), np.zeros(k, int), nan.copy(), nan.copy(), nan.copy(), nan.copy(),
+                   nan.copy())
+
+    def put(self, rows: np.ndarray, other: _Codes) -> None:
+        for name in self.__dataclass_fields__:
+            getattr(self, name)[rows] = getattr(other, name)
 
 
-def _classify_chunk(g: np.ndarray, alpha_beta, gamma_rtol: float, axis_rtol: float,
-                    unstable_rtol: float) -> np.ndarray:
-    """Verdict codes and numbers for a chunk of linearisations (k, m, m): array (k, 8) of
-    [verdict, why, negative count, min eigenvalue, smallest |eigenvalue|, max |eigenvalue|, x, y]
-    with x, y the evidence of ``why`` (growth rate / bracket, axis ratio).  ``alpha_beta(index)`` gives
-    α and β of the selected rows: only the undecided ones need them."""
-    k = len(g)
+def _screen(g: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+    """(ev, scale, near, negative): eigenvalues of a batch of symmetric matrices, the largest |ev|,
+    whether one is within GAMMA_RTOL of zero, and how many are below it."""
     ev = np.linalg.eigvalsh(g)
     scale = np.maximum(np.abs(ev).max(axis=-1), np.finfo(float).tiny)
-    tol = gamma_rtol * scale
-    singular = (np.abs(ev) <= tol[:, None]).any(axis=-1)
-    neg = (ev < -tol[:, None]).sum(axis=-1)
-    out = np.zeros((k, 8))
-    out[:, 2], out[:, 3], out[:, 4], out[:, 5] = neg, ev[:, 0], np.abs(ev).min(axis=-1), scale
-    out[:, 6:] = np.nan
-    verdict, why = out[:, 0], out[:, 1]
-    verdict[:] = _STABLE
-    odd = ~singular & (neg % 2 == 1)
-    verdict[odd], why[odd] = _UNSTABLE, 2
-    verdict[singular], why[singular] = _UNDET, 1
-    need = np.flatnonzero(~singular & (neg > 0) & (neg % 2 == 0))
-    if len(need) == 0:
-        return out
-    # Congruence with the Cholesky factor of α: λ²E + λĜ + K̂, K̂ with the inertia of γ.
-    a, b = alpha_beta(need)
-    gn = g[need]
+    tol = GAMMA_RTOL * scale[:, None]
+    return ev, scale, (np.abs(ev) <= tol).any(axis=-1), (ev < -tol).sum(axis=-1)
+
+
+def _refine(g: np.ndarray, alpha: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """(singular, negative) from the mode stiffnesses μ (rows that failed the screen)."""
+    mu = mode_stiffness(g, alpha)
+    tol = MODE_RTOL * np.maximum(np.abs(mu).max(axis=-1), np.finfo(float).tiny)[:, None]
+    return (np.abs(mu) <= tol).any(axis=-1), (mu < -tol).sum(axis=-1)
+
+
+def _real_root_bracket(a: np.ndarray, b: np.ndarray, g: np.ndarray, ev: np.ndarray) -> np.ndarray:
+    """A λ > 0 with det(λ²α + λβ + γ) < 0, or NaN: with an even number of negative eigenvalues of a
+    nonsingular γ the determinant is > 0 at λ = 0 and for λ -> ∞, so a negative value proves a real
+    positive root in (0, λ).  Trial points near the square roots of the most negative eigenvalues of γ
+    over the mean of α (where an uncoupled negative mode has its root); the certificate is exact, the
+    guess only decides how often the eigenvalue problem is needed."""
     m = g.shape[-1]
-    # Cheap certificate first: det(λ²α + λβ + γ) is > 0 at λ = 0 (even count) and for λ -> ∞, so a
-    # negative value at some real λ > 0 proves a real positive root in (0, λ).  Try λ near the square
-    # roots of the most negative eigenvalues of γ over the mean of α (roughly where an uncoupled
-    # negative mode would have its root); the certificate is exact, the guess only decides how often
-    # the eigenvalue problem below is needed.
-    kev = ev[need] / (np.trace(a, axis1=-2, axis2=-1) / m)[:, None]
-    bracket = np.full(len(need), np.nan)
+    kev = ev / (np.trace(a, axis1=-2, axis2=-1) / m)[:, None]
+    bracket = np.full(len(g), np.nan)
     for f in (0.3, 0.6, 1.0):  # each trial settles about half of what is left
         for j in range(min(4, m)):
             lam = f * np.sqrt(np.maximum(-kev[:, j], 0.0))
@@ -127,102 +248,265 @@ def _classify_chunk(g: np.ndarray, alpha_beta, gamma_rtol: float, axis_rtol: flo
             if not open_.any():
                 continue
             lo = lam[open_][:, None, None]
-            sign, _ = np.linalg.slogdet(lo * lo * a[open_] + lo * b[open_] + gn[open_])
+            sign, _ = np.linalg.slogdet(lo * lo * a[open_] + lo * b[open_] + g[open_])
             hit = np.flatnonzero(open_)[sign < 0]
             bracket[hit] = lam[hit]
-    found = ~np.isnan(bracket)
-    verdict[need[found]], why[need[found]], out[need[found], 6] = _UNSTABLE, 3, bracket[found]
-    rest = np.flatnonzero(~found)
-    if len(rest) == 0:
+    return bracket
+
+
+def _decide(gp: np.ndarray, reduced: Callable[[np.ndarray], ReducedPencil], cyclic: int) -> _Codes:
+    """Verdict evidence for a batch of stiffnesses γ_QQ (k, m, m); ``reduced(rows)`` gives the reduced
+    pencil of the selected rows (only the rows γ_QQ does not decide need it)."""
+    k, m = gp.shape[0], gp.shape[-1]
+    out = _Codes.empty(k)
+    if m == 0:
+        out.why[:] = _Why.NOTHING_LEFT
+        out.negative[:], out.min_ev[:], out.small_ev[:], out.scale[:] = 0, np.nan, np.nan, np.nan
         return out
-    lams = np.linalg.eigvals(hamiltonian_matrix(a[rest], b[rest], gn[rest]))
-    st, max_re, lam_scale = axis_test(lams, axis_rtol=axis_rtol, unstable_rtol=unstable_rtol)
-    idx = need[rest]
-    verdict[idx] = np.choose(st, [_GYRO, _UNSTABLE, _UNDET])
-    why[idx] = np.choose(st, [6, 4, 5])
-    out[idx, 6] = lams.real.max(axis=-1)
-    out[idx, 7] = max_re / lam_scale
+    ev, scale, near, neg = _screen(gp)
+    out.min_ev, out.small_ev, out.scale = ev[:, 0], np.abs(ev).min(axis=-1), scale
+    out.why[:] = _Why.SPINS_REMOVED if cyclic else _Why.PLAIN
+    # without spins removed Γ_r = γ: an odd count of negative eigenvalues proves a real root (det γ < 0)
+    parity = ~near & (neg % 2 == 1) if cyclic == 0 else np.zeros(k, bool)
+    out.why[parity] = _Why.ODD
+    idx = np.flatnonzero((near | (neg > 0)) & ~parity)
+    out.negative = neg
+    if len(idx) == 0:
+        return out
+    red = reduced(idx)
+    singular = near[idx].copy()
+    if singular.any():  # second look at the rows the screen flagged: the mode stiffnesses
+        rows = np.flatnonzero(singular)
+        singular[rows], neg_mu = _refine(gp[idx[rows]], red.alpha[rows])
+        out.negative[idx[rows]] = neg_mu
+    negI = out.negative[idx]
+    why = np.full(len(idx), _Why.SPINS_REMOVED if cyclic else _Why.PLAIN)
+    pencil = np.zeros(len(idx), bool)  # rows for the eigenvalue problem
+    why[singular] = _Why.SINGULAR
+    pencil[singular] = True
+    open_ = ~singular & (negI > 0)
+    if cyclic:  # the undamped motion is decided by the Routh stiffness Γ_r, not γ_QQ
+        ev_r, _, near_r, neg_r = _screen(red.gamma)
+        if near_r.any():
+            rows = np.flatnonzero(near_r)
+            sing_r, neg_r[rows] = _refine(red.gamma[rows], red.alpha[rows])
+            near_r[rows] = sing_r
+    else:
+        ev_r, near_r, neg_r = ev[idx], np.zeros(len(idx), bool), negI
+    pencil[open_ & near_r] = True  # Γ_r singular: critical unless a root leaves the axis
+    why[open_ & near_r] = _Why.SINGULAR
+    rest = open_ & ~near_r
+    why[rest & (neg_r % 2 == 1)] = _Why.ODD
+    why[rest & (neg_r == 0)] = _Why.SPIN_STABILISED
+    even = np.flatnonzero(rest & (neg_r > 0) & (neg_r % 2 == 0))
+    if len(even):
+        bracket = _real_root_bracket(red.alpha[even], red.beta[even], red.gamma[even], ev_r[even])
+        found = ~np.isnan(bracket)
+        why[even[found]] = _Why.REAL_ROOT
+        out.rate[idx[even[found]]] = bracket[found]
+        pencil[even[~found]] = True
+        why[even[~found]] = _Why.ON_AXIS
+    rows = np.flatnonzero(pencil)
+    if len(rows):
+        lams = np.linalg.eigvals(hamiltonian_matrix(red.alpha[rows], red.beta[rows], red.gamma[rows]))
+        status, max_re, lam_scale = axis_test(lams)
+        crit = why[rows] == _Why.SINGULAR
+        new = np.where(status == 1, np.where(crit, _Why.SINGULAR_GROWTH, _Why.COMPLEX_ROOT),
+                       np.where(crit, _Why.SINGULAR, np.where(status == 0, _Why.ON_AXIS, _Why.TOO_CLOSE)))
+        why[rows] = new
+        out.rate[idx[rows]] = lams.real.max(axis=-1)
+        out.ratio[idx[rows]] = max_re / lam_scale
+    out.why[idx] = why
     return out
 
 
-def _describe(row: np.ndarray, gamma_rtol: float, axis_rtol: float, unstable_rtol: float) -> dict:
-    verdict, why, neg = VERDICTS[int(row[0])], int(row[1]), int(row[2])
-    reason = None
-    if why == 1:
-        reason = (f"gamma is singular within relative tolerance {gamma_rtol:g} (smallest |eigenvalue| "
-                  f"{row[4]:.3g} of {row[5]:.3g}): a continuum of equilibria or a degenerate case; the "
-                  "linearisation does not decide")
-    elif why == 2:
-        reason = (f"odd number ({neg}) of negative gamma eigenvalues: a real positive root of "
-                  "det(λ²α + λβ + γ)")
-    elif why == 3:
-        reason = (f"{neg} negative gamma eigenvalues; det(λ²α + λβ + γ) changes sign on the real axis: "
-                  f"a real root with growth rate between 0 and {row[6]:.6g} ω0")
-    elif why == 4:
-        reason = (f"{neg} negative gamma eigenvalues; a root of det(λ²α + λβ + γ) with growth rate "
-                  f"{row[6]:.6g} ω0")
-    elif why == 5:
-        reason = (f"{neg} negative gamma eigenvalues; a root of det(λ²α + λβ + γ) is too close to the "
-                  f"imaginary axis to decide (|Re λ|/max|λ| = {row[7]:.2g}, between {axis_rtol:g} and "
-                  f"{unstable_rtol:g})")
-    elif why == 6:
-        reason = (f"{neg} negative gamma eigenvalues, yet every root of det(λ²α + λβ + γ) is purely "
-                  "imaginary: stable without damping only, destroyed by any damping")
-    return {"verdict": verdict, "reason": reason, "negative_modes": neg,
-            "min_gamma_eigenvalue": float(row[3])}
+def _reason(why: int, neg: int, min_ev: float, small: float, scale: float, rate: float, ratio: float,
+            spins: tuple[str, ...]) -> str | None:
+    removed = f" (free spins of {', '.join(spins)} removed)" if spins else ""
+    pencil = "det(λ²α + λβ + γ)"
+    if why == _Why.PLAIN:
+        return None
+    if why == _Why.SPINS_REMOVED:
+        return (f"gamma positive definite once the free spins of {', '.join(spins)} about their symmetry "
+                "lines are removed (cyclic coordinates: they drift, nothing restores them)")
+    if why == _Why.NOTHING_LEFT:
+        return "every rotation is a free spin (cyclic coordinate): nothing restores or disturbs the attitude"
+    if why == _Why.SINGULAR:
+        return (f"gamma{removed} is singular (smallest |eigenvalue| {small:.3g} of {scale:.3g}): a "
+                "continuum of equilibria or a degenerate case, and no root has a positive real part; "
+                "the linearisation does not decide")
+    if why == _Why.SINGULAR_GROWTH:
+        return (f"gamma{removed} is singular, but a root of {pencil} has growth rate {rate:.6g} ω0")
+    if why == _Why.ODD:
+        return (f"odd number of negative eigenvalues of the stiffness{removed}: a real positive root of "
+                f"{pencil}")
+    if why == _Why.REAL_ROOT:
+        return (f"{neg} negative gamma eigenvalues{removed}; {pencil} changes sign on the real axis: a "
+                f"real root with growth rate between 0 and {rate:.6g} ω0")
+    if why == _Why.COMPLEX_ROOT:
+        return f"{neg} negative gamma eigenvalues{removed}; a root of {pencil} with growth rate {rate:.6g} ω0"
+    if why == _Why.TOO_CLOSE:
+        return (f"{neg} negative gamma eigenvalues{removed}; a root of {pencil} is too close to the "
+                f"imaginary axis to decide (|Re λ|/max|λ| = {ratio:.2g}, between {AXIS_RTOL:g} and "
+                f"{UNSTABLE_RTOL:g})")
+    if why == _Why.ON_AXIS:
+        return (f"{neg} negative gamma eigenvalues{removed}, yet every root of {pencil} is purely "
+                "imaginary: stable without damping only, destroyed by any damping")
+    if why == _Why.SPIN_STABILISED:
+        return (f"{neg} negative gamma eigenvalues{removed}, but with the spin momenta conserved the "
+                "reduced stiffness is positive definite: stable without damping only (and while the "
+                "spins are undamped)")
+    raise ValueError(f"unknown reason code {why}")
 
 
-def classify(alpha: np.ndarray, beta: np.ndarray, gamma: np.ndarray, *, gamma_rtol: float = GAMMA_RTOL,
-             axis_rtol: float = AXIS_RTOL, unstable_rtol: float = UNSTABLE_RTOL) -> list[dict]:
-    """Verdicts for a batch of linearisations (..., m, m) -> flat list of dicts (see :func:`assess`).
+def _classification(c: _Codes, r: int, spins: tuple[str, ...]) -> Classification:
+    why = int(c.why[r])
+    return Classification(_VERDICT_OF[_Why(why)],
+                          _reason(why, int(c.negative[r]), c.min_ev[r], c.small_ev[r], c.scale[r], c.rate[r],
+                                  c.ratio[r], spins),
+                          int(c.negative[r]), float(c.min_ev[r]))
 
-    Cheap criteria first: γ positive definite -> stable (Kelvin–Tait–Chetaev); an odd number of
-    negative eigenvalues -> unstable (det γ < 0, so the even polynomial det(λ²α+λβ+γ) has a real
-    positive root); γ singular -> undetermined.  Only an even, non-zero number of negative eigenvalues
-    needs more: a sign change of det(λ²α+λβ+γ) on the real axis, and failing that the quadratic
-    eigenvalue problem (Hamiltonian form) with the axis test of :func:`axis_test`."""
+
+def classify(alpha: np.ndarray, beta: np.ndarray, gamma: np.ndarray, *,
+             cyclic: np.ndarray | None = None) -> list[Classification]:
+    """Verdicts for a batch of linearisations (..., m, m) -> flat list.  ``cyclic`` (..., m, c):
+    orthonormal directions of cyclic coordinates (γ·cyclic = 0) to remove first (Routh)."""
     m = gamma.shape[-1]
     a, b, g = (x.reshape(-1, m, m) for x in (alpha, beta, gamma))
-    tols = (gamma_rtol, axis_rtol, unstable_rtol)
-    rows = _map_chunks(lambda a, b, g: _classify_chunk(g, lambda i: (a[i], b[i]), *tols), (a, b, g))
-    return [_describe(row, *tols) for row in rows]
+    c = 0 if cyclic is None else cyclic.shape[-1]
+    T = complement_basis(cyclic.reshape(-1, m, c)) if c else None
+    gp = potential_modulo(g, T, c)
+    codes = _decide(gp, lambda i: routh_reduce(a[i], b[i], g[i], None if T is None else T[i], c), c)
+    return [_classification(codes, r, ()) for r in range(len(g))]
 
 
-PARALLEL_MIN = 20_000  # batches at least this large are split over worker processes
+# ------------------------------------------------------------------------------------------- inertia
+def inertia_criterion(system: System, rotations: np.ndarray, exempt: np.ndarray | None = None
+                      ) -> tuple[np.ndarray, np.ndarray]:
+    """(passes, moments): moments (..., 3) are the system's central moments about x1, x2, x3 (its
+    principal moments at an equilibrium, where the system inertia is diagonal in orbit axes, 4.3-5);
+    passes is I22 > I11 > I33 (4.3), strict by CRITERION_RTOL of the largest moment.  ``exempt``
+    (..., 3): rigid rotations of the whole system about x1, x2, x3 that are free spins — the moment
+    difference that stiffens them (I22 − I33, I11 − I33, I22 − I11) may then be zero."""
+    R = np.asarray(rotations, float)
+    rho = system.cm_positions(R)
+    own = np.einsum("...ixa,ia,...ixa->...x", R, np.einsum("iaa->ia", system.inertias), R)
+    if np.any(system.inertias - np.einsum("iaa->ia", system.inertias)[..., None] * np.eye(3)):
+        own = np.einsum("...xx->...x", (R @ system.inertias @ np.swapaxes(R, -1, -2)).sum(axis=-3))
+    sq = np.einsum("i,...ix,...ix->...i", system.masses, rho, rho)
+    moments = own + sq.sum(axis=-1)[..., None] - np.einsum("i,...ix->...x", system.masses, rho * rho)
+    tol = (CRITERION_RTOL * np.abs(moments).max(axis=-1))[..., None]
+    I11, I22, I33 = moments[..., 0], moments[..., 1], moments[..., 2]
+    diff = np.stack([I22 - I33, I11 - I33, I22 - I11], axis=-1)  # stiffness of the rigid x1, x2, x3 turns
+    ok = diff > tol
+    if exempt is not None:
+        ok |= exempt & (np.abs(diff) <= tol)
+    return ok.all(axis=-1), moments
 
 
-def _assess_rows(system: System, R: np.ndarray, tols: tuple[float, float, float]) -> np.ndarray:
-    def chunk(Rc: np.ndarray) -> np.ndarray:
-        X, J, _ = _x_sums(system, Rc)
-        rows = _classify_chunk(_gamma(X, J), lambda i: _alpha_beta(X[i], J[i]), *tols)
-        ok, moments = inertia_criterion(system, Rc)
-        return np.column_stack([rows, ok, moments])
+# ------------------------------------------------------------------------------------------- assess
+@dataclass(frozen=True)
+class _Plan:
+    """What a batch of verdicts needs from the system besides the attitudes."""
 
-    return _map_chunks(chunk, (R,))
+    mechanisms: tuple[Mechanism, ...] | None  # None: frictionless ball joints, φ itself
+    spins: tuple[FreeSpin, ...]
+    springs: np.ndarray | None  # per free coordinate, dimensionless
+
+    @classmethod
+    def of(cls, system: System, mechanisms: list[Mechanism]) -> _Plan:
+        spins = free_spins(system)
+        if all_free_balls(mechanisms):
+            return cls(None, spins, None)
+        cols = free_columns(mechanisms)
+        return cls(tuple(mechanisms), spins, springs_and_dampers(system, mechanisms, cols)[0])
 
 
-def assess(system: System, rotations_batch: np.ndarray, *, workers: int | None = None,
-           gamma_rtol: float = GAMMA_RTOL, axis_rtol: float = AXIS_RTOL,
-           unstable_rtol: float = UNSTABLE_RTOL) -> list[dict]:
-    """The ``stability`` object of each equilibrium in a batch (N, n, 3, 3)::
+@dataclass
+class _Batch:
+    """Verdict evidence of a batch of equilibria (internal)."""
 
-        {"verdict": "stable" | "gyroscopic" | "unstable" | "undetermined",
-         "reason": str | None,            # why, for everything but plain "stable"
-         "inertia_criterion": bool,       # I22 > I11 > I33 for the system's central moments (4.3)
-         "principal_moments": [I11, I22, I33],   # system moments about x1, x2, x3
-         "negative_modes": int,           # negative eigenvalues of γ
-         "min_gamma_eigenvalue": float}   # in mass·length² (γ = Hessian of U/ω0²)
+    codes: _Codes
+    removed: np.ndarray  # (k, s) bool: spin column removed
+    criterion: np.ndarray  # (k,) bool
+    moments: np.ndarray  # (k, 3)
 
-    Works in chunks of 64; batches of at least PARALLEL_MIN are split over ``workers`` processes
-    (default: the number of CPUs; 1 = serial)."""
-    R = np.asarray(rotations_batch, float)
+    @classmethod
+    def concat(cls, parts: list[_Batch]) -> _Batch:
+        if len(parts) == 1:
+            return parts[0]
+        codes = _Codes(*(np.concatenate([getattr(p.codes, f) for p in parts])
+                         for f in _Codes.__dataclass_fields__))
+        return cls(codes, np.concatenate([p.removed for p in parts]),
+                   np.concatenate([p.criterion for p in parts]), np.concatenate([p.moments for p in parts]))
+
+
+def _assess_chunk(system: System, plan: _Plan, R: np.ndarray) -> _Batch:
+    X, J, _ = _x_sums(system, R)
+    gamma = _gamma(X, J)
+    U = spin_directions(system, plan.spins, R)
+    N = None
+    if plan.mechanisms is not None:
+        N, _ = free_coordinates(system, R, list(plan.mechanisms))
+        gamma = np.swapaxes(N, -1, -2) @ gamma @ N + np.diag(plan.springs)
+    k = len(R)
+    codes = _Codes.empty(k)
+    removed = np.zeros((k, U.shape[-1]), bool)
+    exempt = np.zeros((k, 3), bool)
+    sprung = None if plan.springs is None else plan.springs > 0
+    for group in cyclic_groups(U, N, sprung):
+        rows, W = group.rows, group.basis
+        c = W.shape[-1]
+        T = complement_basis(W) if c else None
+        Nr = None if N is None else N[rows]
+
+        def reduced(i, rows=rows, T=T, c=c, Nr=Nr):
+            a, b = _alpha_beta(X[rows[i]], J[rows[i]])
+            if Nr is not None:
+                NT = np.swapaxes(Nr[i], -1, -2)
+                a, b = NT @ a @ Nr[i], NT @ b @ Nr[i]
+            return routh_reduce(a, b, gamma[rows[i]], None if T is None else T[i], c)
+
+        codes.put(rows, _decide(potential_modulo(gamma[rows], T, c), reduced, c))
+        removed[rows] = group.weights > CYCLIC_WEIGHT
+        if c:
+            exempt[rows] = rigid_rotation_is_cyclic(W, system.n, in_phi=N is None)
+    criterion, moments = inertia_criterion(system, R, exempt)
+    return _Batch(codes, removed, criterion, moments)
+
+
+def _assess_rows(system: System, plan: _Plan, R: np.ndarray) -> _Batch:
+    return _Batch.concat([_assess_chunk(system, plan, R[s:s + CHUNK]) for s in range(0, len(R), CHUNK)])
+
+
+def _verdicts(system: System, batch: _Batch, plan: _Plan) -> list[StabilityVerdict]:
+    names = [system.bodies[b].name for b in spin_columns(plan.spins)]
+    out = []
+    for r in range(len(batch.criterion)):
+        spins = tuple(dict.fromkeys(n for n, on in zip(names, batch.removed[r], strict=True) if on))
+        c = _classification(batch.codes, r, spins)
+        m = batch.moments[r]
+        out.append(StabilityVerdict(c.verdict, c.reason, c.negative_modes, c.min_gamma_eigenvalue,
+                                    bool(batch.criterion[r]), (float(m[0]), float(m[1]), float(m[2])), spins))
+    return out
+
+
+def assess(system: System, rotations: np.ndarray, *, mechanisms: list[Mechanism] | None = None,
+           workers: int | None = None) -> list[StabilityVerdict]:
+    """The verdict of each equilibrium in a batch (N, n, 3, 3) (or one, (n, 3, 3)).
+
+    ``mechanisms``: None = the joints as configured (types, springs; §4.5, relaxed at each
+    equilibrium); a list of :class:`Mechanism` (one per joint) to judge another build.  Free spins of
+    symmetric bodies are removed first (module docstring).  Works in chunks of CHUNK; batches of at
+    least PARALLEL_MIN are split over ``workers`` processes (default: the number of CPUs; 1 = serial)."""
+    R = np.asarray(rotations, float)
     if R.ndim == 3:
         R = R[None]
     if len(R) == 0:
         return []
-    tols = (gamma_rtol, axis_rtol, unstable_rtol)
+    plan = _Plan.of(system, mechanisms_of(system) if mechanisms is None else list(mechanisms))
     workers = (os.cpu_count() or 1) if workers is None else workers
-    rows = None
+    batch = None
     if workers > 1 and len(R) >= PARALLEL_MIN:
         import multiprocessing
         from concurrent.futures import ProcessPoolExecutor
@@ -231,17 +515,28 @@ def assess(system: System, rotations_batch: np.ndarray, *, workers: int | None =
             ctx = multiprocessing.get_context("fork")
             parts = np.array_split(R, workers)
             with ProcessPoolExecutor(workers, mp_context=ctx) as pool:
-                rows = np.concatenate(list(pool.map(_assess_rows, [system] * workers, parts,
-                                                    [tols] * workers)))
+                batch = _Batch.concat(list(pool.map(_assess_rows, [system] * workers, [plan] * workers,
+                                                    parts)))
         except (ValueError, OSError):  # no fork on this platform, or no processes allowed
-            rows = None
-    if rows is None:
-        rows = _assess_rows(system, R, tols)
-    out = []
-    for row in rows:
-        entry = _describe(row, *tols)
-        entry["inertia_criterion"] = bool(row[8])
-        entry["principal_moments"] = [float(x) for x in row[9:12]]
-        out.append(entry)
-    return out
+            batch = None
+    if batch is None:
+        batch = _assess_rows(system, plan, R)
+    return _verdicts(system, batch, plan)
 
+
+def assess_as_configured(system: System, rotations: np.ndarray, *,
+                         workers: int | None = None) -> list[StabilityVerdict]:
+    """The verdict of the system as configured (:func:`assess` with ``mechanisms=None``), with
+    ``ball_joint`` set to the all-ball-joint verdict wherever its class differs (only possible when some
+    joint is not a spring-free ball joint)."""
+    configured = assess(system, rotations, workers=workers)
+    if all_free_balls(mechanisms_of(system)):
+        return configured
+    balls = assess(system, rotations, mechanisms=ball_joints(system), workers=workers)
+    return [v if v.verdict is b.verdict else replace(v, ball_joint=b)
+            for v, b in zip(configured, balls, strict=True)]
+
+
+__all__ = ["AXIS_RTOL", "CRITERION_RTOL", "GAMMA_RTOL", "MODE_RTOL", "UNSTABLE_RTOL", "VERDICTS",
+           "Classification", "StabilityVerdict", "Verdict", "assess", "assess_as_configured", "axis_test",
+           "classify", "hamiltonian_matrix", "inertia_criterion", "mode_stiffness", "pencil_eigenvalues"]

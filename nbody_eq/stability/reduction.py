@@ -1,0 +1,326 @@
+"""The coordinates a verdict is judged in: the joints' free coordinates (Wittenburg §4.5) with the
+free spins of symmetric bodies removed (SPEC §6 "Symmetric bodies"), batched over equilibria.
+
+**Joint mechanisms (§4.5).** A hinge (1 free axis) or universal joint (2) replaces a ball joint in the
+configuration of a ball-joint equilibrium, its springs relaxed there, so the equilibrium stays one.
+Small motions are φ = N q: q = the reference body's rotation (3) and, per joint, the rotation of the
+farther body relative to the nearer one about each free axis.  Nᵀ α N, Nᵀ β N, Nᵀ γ N + diag(k/ω0²)
+stay symmetric / skew / symmetric (the constraint torques P* of (4.5-3) do no work on φ = N q), so
+Kelvin–Tait–Chetaev applies again — unlike (4.5-6), whose coefficient matrix is not symmetric.
+
+**Free spins.** A body whose inertia is axisymmetric about a line through its CM and all its joint
+points (or isotropic, with its points on one line through the CM — or all at its CM: three spins)
+can turn about that line without moving anything else.  The turn angle ψ is a cyclic coordinate:
+γ u = 0 for its direction u, and its momentum p = uᵀ(α φ̇ + β φ) is conserved.  Routh's reduction
+with p at its equilibrium value (a different p is a neighbouring steady spin) leaves, in coordinates
+q_Q of a complement of the spins,
+
+    α_r = α_QQ − α_QU α_UU⁻¹ α_UQ,   G_r = β_QQ + α_QU α_UU⁻¹ β_QUᵀ − β_QU α_UU⁻¹ α_QUᵀ,
+    Γ_r = γ_QQ + β_QU α_UU⁻¹ β_QUᵀ,
+
+whose pencil det(λ²α_r + λG_r + Γ_r) has the roots of the full pencil less the 2c zero roots of the
+c spins (the spins' block of the first-order system is triangular with zero diagonal).  With damping
+that may also act on the spins, stability needs γ_QQ (the potential modulo the spins) positive
+definite; Γ_r ≥ γ_QQ decides the undamped motion (verdict.py).
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from nbody_eq.model import System
+from nbody_eq.model.inertia import eigenspaces
+
+FREE_AXES = {"ball": 3, "hinge": 1, "universal": 2}
+SPIN_LINE_RTOL = 1e-9  # a joint point this close (× the system's length scale) to a line lies on it
+CYCLIC_RTOL = 1e-9  # singular value (of unit spin directions) below this: the joints allow the spin
+PARALLEL_RTOL = 1e-9  # |f1 × f2| of a universal joint's unit axes below this: parallel (refused)
+CONTAINED_RTOL = 1e-9  # 1 − |projection|² below this: a unit direction lies in a subspace
+
+
+@dataclass(frozen=True)
+class Mechanism:
+    """How a joint is built: ``type`` ball | hinge | universal; ``axes`` as in the config (hinge: its
+    axis in the first body's axes; universal: first axis in the first body, second in the second;
+    ball: none — its three free axes are the first body's e1, e2, e3); ``stiffness`` and ``damping``
+    per free axis, in N·m/rad and N·m·s/rad when the orbit is given, else in units of ω0²·mass·length²
+    and ω0·mass·length²."""
+
+    type: str = "ball"
+    axes: tuple[np.ndarray, ...] = ()
+    stiffness: tuple[float, ...] = ()
+    damping: tuple[float, ...] = ()
+
+    @classmethod
+    def of(cls, joint) -> Mechanism:
+        """The mechanism a model joint is configured with."""
+        return cls(joint.type, tuple(joint.axes), tuple(joint.stiffness), tuple(joint.damping))
+
+    @property
+    def free(self) -> int:
+        """Number of free rotation axes."""
+        return FREE_AXES[self.type]
+
+    @property
+    def is_free_ball(self) -> bool:
+        """A ball joint without springs: the joint of the equilibrium model (2.3-1)."""
+        return self.type == "ball" and not np.any(self.values("stiffness"))
+
+    def values(self, which: str) -> np.ndarray:
+        """``stiffness`` or ``damping`` per free axis (zeros when not given)."""
+        raw = getattr(self, which)
+        return np.zeros(self.free) if len(raw) == 0 else np.broadcast_to(np.asarray(raw, float), (self.free,))
+
+
+def mechanisms_of(system: System, overrides: dict[int, Mechanism] | None = None) -> list[Mechanism]:
+    """The mechanism of every joint: the config's, replaced by ``overrides`` (joint index -> Mechanism)."""
+    overrides = overrides or {}
+    return [overrides.get(a, Mechanism.of(j)) for a, j in enumerate(system.joints)]
+
+
+def ball_joints(system: System) -> list[Mechanism]:
+    """Frictionless ball joints everywhere: the model the equilibria are found with."""
+    return [Mechanism() for _ in system.joints]
+
+
+def all_free_balls(mechanisms: list[Mechanism]) -> bool:
+    """Whether every joint is a ball joint without springs (then φ itself is the coordinate)."""
+    return all(m.is_free_ball for m in mechanisms)
+
+
+def joint_axes(system: System, rotations: np.ndarray, a: int, mech: Mechanism) -> np.ndarray:
+    """The free axes of joint a at the equilibrium, orbit axes, as columns (..., 3, d); batched."""
+    R = np.asarray(rotations, float)
+    first, second = system.joints[a].bodies
+    if mech.type == "ball":
+        return R[..., first, :, :].copy()
+    if mech.type == "hinge":
+        f = np.asarray(mech.axes[0], float)
+        return (R[..., first, :, :] @ (f / np.linalg.norm(f)))[..., None]
+    if mech.type == "universal":
+        f1, f2 = (np.asarray(x, float) / np.linalg.norm(x) for x in mech.axes[:2])
+        F = np.stack([R[..., first, :, :] @ f1, R[..., second, :, :] @ f2], axis=-1)
+        if np.any(np.linalg.norm(np.cross(F[..., 0], F[..., 1]), axis=-1) < PARALLEL_RTOL):
+            raise ValueError(f"joint '{system.joints[a].name}': the two axes of a universal joint must not "
+                             "be parallel")
+        return F
+    raise ValueError(f"joint '{system.joints[a].name}': unknown joint type '{mech.type}'")
+
+
+def free_columns(mechanisms: list[Mechanism]) -> list[tuple[int, int]]:
+    """The owner of every free coordinate: (-1, axis) for the reference body, (joint, axis) otherwise."""
+    return [(-1, 0), (-1, 1), (-1, 2)] + [(a, s) for a, m in enumerate(mechanisms) for s in range(m.free)]
+
+
+def free_coordinates(system: System, rotations: np.ndarray, mechanisms: list[Mechanism]
+                     ) -> tuple[np.ndarray, list[tuple[int, int]]]:
+    """N (..., 3n, m) with φ = N q: q = the reference body's rotation (3) and, per joint in index
+    order, the rotation of the farther body relative to the nearer one about each free axis.  Also the
+    owner of every column: (-1, axis) for the reference body, (joint, axis) otherwise.  Batched."""
+    R = np.asarray(rotations, float)
+    lead = R.shape[:-3]
+    n = system.n
+    cols: list[tuple[int, int]] = [(-1, 0), (-1, 1), (-1, 2)]
+    axes = []
+    for a, mech in enumerate(mechanisms):
+        F = joint_axes(system, R, a, mech)
+        axes.append((len(cols), F))
+        cols.extend((a, s) for s in range(F.shape[-1]))
+    N = np.zeros((*lead, 3 * n, len(cols)))
+    N[..., 0:3, 0:3] = np.eye(3)
+    done, stack = {0}, [0]
+    while stack:  # from the reference body outwards
+        i = stack.pop()
+        for a in system.joints_of[i]:
+            k = system.joints[a].other(i)
+            if k in done:
+                continue
+            start, F = axes[a]
+            N[..., 3 * k:3 * k + 3, :] = N[..., 3 * i:3 * i + 3, :]
+            N[..., 3 * k:3 * k + 3, start:start + F.shape[-1]] += F
+            done.add(k)
+            stack.append(k)
+    return N, cols
+
+
+def stiffness_scale(system: System) -> tuple[float, float]:
+    """Factors turning spring and damper constants into the dimensionless time of the linearisation:
+    (1/ω0², 1/ω0) with an orbit, (1, 1) without (constants then read in units of ω0²·mass·length² and
+    ω0·mass·length²)."""
+    w = system.mean_motion
+    return (1.0 / w**2, 1.0 / w) if w else (1.0, 1.0)
+
+
+def springs_and_dampers(system: System, mechanisms: list[Mechanism], columns: list[tuple[int, int]]
+                        ) -> tuple[np.ndarray, np.ndarray]:
+    """Spring and damper constants per free coordinate, dimensionless (units of ω0²·mass·length² and
+    ω0·mass·length²; 0 for the reference body's columns)."""
+    ks, cs = stiffness_scale(system)
+    k, c = np.zeros(len(columns)), np.zeros(len(columns))
+    for col, (a, s) in enumerate(columns):
+        if a >= 0:
+            k[col] = mechanisms[a].values("stiffness")[s] * ks
+            c[col] = mechanisms[a].values("damping")[s] * cs
+    return k, c
+
+
+# ------------------------------------------------------------------------------------------- free spins
+@dataclass(frozen=True)
+class FreeSpin:
+    """Body ``body`` may turn about ``axes`` (body axes, orthonormal columns (3, d)) without moving any
+    other body or changing its own inertia in orbit axes: d = 1 for a line of symmetry through all its
+    joint points, d = 3 for an isotropic body whose joint points are all at its CM."""
+
+    body: int
+    axes: np.ndarray
+
+
+def free_spins(system: System) -> tuple[FreeSpin, ...]:
+    """The free spins of the system's bodies (SPEC §6), decided in body axes: inertia symmetry by
+    :data:`~nbody_eq.model.inertia.DEGENERACY_TOL`, points on the line by :data:`SPIN_LINE_RTOL`."""
+    tol = SPIN_LINE_RTOL * system.length_scale
+    out = []
+    for i in range(system.n):
+        points = system.points_of[i][1:]  # joint points (the CM is the origin)
+        spaces = eigenspaces(system.inertias[i])
+        if len(spaces) == 1:  # isotropic: any line through the CM is a symmetry line
+            far = points[np.argmax(np.linalg.norm(points, axis=1))] if len(points) else np.zeros(3)
+            if np.linalg.norm(far) <= tol:
+                out.append(FreeSpin(i, np.eye(3)))
+                continue
+            axis = far / np.linalg.norm(far)
+        elif len(spaces) == 2:  # axisymmetric: the axis is the eigenvector of the distinct moment
+            axis = next(s for s in spaces if s.shape[1] == 1)[:, 0]
+        else:
+            continue
+        if np.all(np.linalg.norm(np.cross(points, axis), axis=-1) <= tol):
+            out.append(FreeSpin(i, axis[:, None] / np.linalg.norm(axis)))
+    return tuple(out)
+
+
+def spin_columns(spins: tuple[FreeSpin, ...]) -> np.ndarray:
+    """The body of every spin direction (one per axis of every free spin)."""
+    return np.array([s.body for s in spins for _ in range(s.axes.shape[1])], dtype=int)
+
+
+def spin_directions(system: System, spins: tuple[FreeSpin, ...], rotations: np.ndarray) -> np.ndarray:
+    """Unit spin directions in φ-space (orbit axes, body by body), (..., 3n, s), orthonormal."""
+    R = np.asarray(rotations, float)
+    s = sum(sp.axes.shape[1] for sp in spins)
+    U = np.zeros((*R.shape[:-3], 3 * system.n, s))
+    col = 0
+    for sp in spins:
+        d = sp.axes.shape[1]
+        U[..., 3 * sp.body:3 * sp.body + 3, col:col + d] = R[..., sp.body, :, :] @ sp.axes
+        col += d
+    return U
+
+
+@dataclass(frozen=True)
+class CyclicGroup:
+    """Rows of a batch sharing the number of cyclic coordinates: ``rows`` (indices into the batch),
+    ``basis`` (r, m, c) orthonormal cyclic directions in the working coordinates, ``weights`` (r, s)
+    how much of each spin direction they hold (0 = that spin is locked by a joint or a spring)."""
+
+    rows: np.ndarray
+    basis: np.ndarray
+    weights: np.ndarray
+
+
+def cyclic_groups(U: np.ndarray, N: np.ndarray | None, sprung: np.ndarray | None) -> list[CyclicGroup]:
+    """The cyclic directions in the working coordinates q (φ = N q; N None: q = φ), per row.
+
+    A combination U c of spin directions is cyclic when the joints allow it (U c = N w for some w) and
+    no spring acts on it (w zero on every sprung column).  With w = N⁺ U c this is the null space of
+    [(N N⁺ − E) U; (N⁺ U)_sprung]; its basis C gives w = N⁺ U C, orthonormalised."""
+    k, _, s = U.shape
+    if s == 0:
+        return [CyclicGroup(np.arange(k), np.zeros((k, U.shape[1] if N is None else N.shape[-1], 0)),
+                            np.zeros((k, 0)))]
+    if N is None:
+        return [CyclicGroup(np.arange(k), U, np.ones((k, s)))]
+    NT = np.swapaxes(N, -1, -2)
+    M = np.linalg.solve(NT @ N, NT @ U)  # N⁺ U, (k, m, s)
+    blocks = [N @ M - U]
+    if sprung is not None and sprung.any():
+        blocks.append(M[:, sprung, :])
+    _, sigma, Vt = np.linalg.svd(np.concatenate(blocks, axis=1))
+    count = (sigma <= CYCLIC_RTOL).sum(axis=-1)
+    groups = []
+    for c in np.unique(count):
+        rows = np.flatnonzero(count == c)
+        C = np.swapaxes(Vt[rows, s - c:, :], -1, -2)  # (r, s, c): the null space
+        W = np.linalg.qr(M[rows] @ C)[0] if c else np.zeros((len(rows), N.shape[-1], 0))
+        groups.append(CyclicGroup(rows, W, np.linalg.norm(C, axis=-1)))
+    return groups
+
+
+def rigid_rotation_is_cyclic(W: np.ndarray, n: int, *, in_phi: bool) -> np.ndarray:
+    """(..., 3) booleans: whether the rigid rotation of the whole system about x1, x2, x3 lies in the span
+    of the orthonormal cyclic directions W (..., m, c).  In φ (``in_phi``) it is φ(i) = e_k for every
+    body; in the joints' free coordinates q, the reference body's rotation (the first three columns)."""
+    m = W.shape[-2]
+    rigid = np.tile(np.eye(3), (n, 1)) / np.sqrt(n) if in_phi else np.eye(m, 3)  # unit columns
+    proj = np.swapaxes(W, -1, -2) @ rigid  # (..., c, 3)
+    return 1.0 - (proj * proj).sum(axis=-2) <= CONTAINED_RTOL
+
+
+# ------------------------------------------------------------------------------------------- Routh
+@dataclass(frozen=True)
+class ReducedPencil:
+    """α_r q̈ + G_r q̇ + Γ_r q = 0 in the complement of the cyclic coordinates (Routh, spin momenta at
+    their equilibrium values), batched (..., m − c, m − c):
+
+    - ``alpha``, ``beta``, ``gamma``: α_r, G_r (skew), Γ_r — the undamped pencil;
+    - ``potential``: γ_QQ, the stiffness modulo the spins — Kelvin–Tait–Chetaev;
+    - ``basis``: T (..., m, m) orthogonal, columns [complement Q | cyclic W] in the working coordinates;
+    - ``cyclic``: c, the number of cyclic coordinates removed."""
+
+    alpha: np.ndarray
+    beta: np.ndarray
+    gamma: np.ndarray
+    potential: np.ndarray
+    basis: np.ndarray | None
+    cyclic: int
+
+
+def complement_basis(W: np.ndarray) -> np.ndarray:
+    """T (..., m, m) orthogonal: an orthonormal complement of the orthonormal columns W (..., m, c),
+    then W itself."""
+    c = W.shape[-1]
+    Q = np.linalg.qr(W, mode="complete")[0]
+    return np.concatenate([Q[..., :, c:], W], axis=-1)
+
+
+def _congruent(T: np.ndarray, X: np.ndarray) -> np.ndarray:
+    return np.swapaxes(T, -1, -2) @ X @ T
+
+
+def potential_modulo(gamma: np.ndarray, T: np.ndarray | None, c: int) -> np.ndarray:
+    """γ_QQ: the stiffness in the complement of the c cyclic coordinates (T from :func:`complement_basis`)."""
+    if T is None or c == 0:
+        return gamma
+    m = gamma.shape[-1] - c
+    return _congruent(T, gamma)[..., :m, :m]
+
+
+def routh_reduce(alpha: np.ndarray, beta: np.ndarray, gamma: np.ndarray, T: np.ndarray | None,
+                 c: int) -> ReducedPencil:
+    """Routh's reduction of α q̈ + β q̇ + γ q = 0 by the last c columns of T (cyclic: γ T_U = 0)."""
+    if T is None or c == 0:
+        return ReducedPencil(alpha, beta, gamma, gamma, T, 0)
+    m = alpha.shape[-1] - c
+    a, b, g = _congruent(T, alpha), _congruent(T, beta), _congruent(T, gamma)
+    aQQ, aQU, aUU = a[..., :m, :m], a[..., :m, m:], a[..., m:, m:]
+    bQQ, bQU = b[..., :m, :m], b[..., :m, m:]
+    X = np.linalg.solve(aUU, np.swapaxes(aQU, -1, -2))  # α_UU⁻¹ α_UQ
+    Y = np.linalg.solve(aUU, np.swapaxes(bQU, -1, -2))  # α_UU⁻¹ β_QUᵀ
+    a_r = aQQ - aQU @ X
+    aY = aQU @ Y
+    b_r = bQQ + aY - np.swapaxes(aY, -1, -2)
+    g_r = g[..., :m, :m] + bQU @ Y
+    sym = lambda x: 0.5 * (x + np.swapaxes(x, -1, -2))  # noqa: E731
+    return ReducedPencil(sym(a_r), 0.5 * (b_r - np.swapaxes(b_r, -1, -2)), sym(g_r), sym(g[..., :m, :m]),
+                         T, c)
