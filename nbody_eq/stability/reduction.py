@@ -31,9 +31,10 @@ from dataclasses import dataclass
 import numpy as np
 
 from nbody_eq.model import System
-from nbody_eq.model.inertia import eigenspaces
 
 FREE_AXES = {"ball": 3, "hinge": 1, "universal": 2}
+SPIN_SYMMETRY_RTOL = 1e-7  # principal moments this close (× the body's largest) are equal for a free spin:
+# the tolerance (equivalence.MATCH_TOL) at which the enumerator merges a body's roll variants into one class
 SPIN_LINE_RTOL = 1e-9  # a joint point this close (× the system's length scale) to a line lies on it
 CYCLIC_RTOL = 1e-9  # singular value (of unit spin directions) below this: the joints allow the spin
 PARALLEL_RTOL = 1e-9  # |f1 × f2| of a universal joint's unit axes below this: parallel (refused)
@@ -177,14 +178,28 @@ class FreeSpin:
     axes: np.ndarray
 
 
+def _eigenspaces(inertia: np.ndarray) -> list[np.ndarray]:
+    """Orthonormal bases (3, d) of the eigenspaces of an inertia matrix, moments within
+    SPIN_SYMMETRY_RTOL of the largest grouped."""
+    moments, axes = np.linalg.eigh(inertia)
+    tol = SPIN_SYMMETRY_RTOL * abs(moments[-1])
+    groups: list[list[int]] = [[0]]
+    for k in (1, 2):
+        if moments[k] - moments[groups[-1][-1]] <= tol:
+            groups[-1].append(k)
+        else:
+            groups.append([k])
+    return [axes[:, g] for g in groups]
+
+
 def free_spins(system: System) -> tuple[FreeSpin, ...]:
     """The free spins of the system's bodies (SPEC §6), decided in body axes: inertia symmetry by
-    :data:`~nbody_eq.model.inertia.DEGENERACY_TOL`, points on the line by :data:`SPIN_LINE_RTOL`."""
+    :data:`SPIN_SYMMETRY_RTOL`, points on the line by :data:`SPIN_LINE_RTOL`."""
     tol = SPIN_LINE_RTOL * system.length_scale
     out = []
     for i in range(system.n):
         points = system.points_of[i][1:]  # joint points (the CM is the origin)
-        spaces = eigenspaces(system.inertias[i])
+        spaces = _eigenspaces(system.inertias[i])
         if len(spaces) == 1:  # isotropic: any line through the CM is a symmetry line
             far = points[np.argmax(np.linalg.norm(points, axis=1))] if len(points) else np.zeros(3)
             if np.linalg.norm(far) <= tol:
