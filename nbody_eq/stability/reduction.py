@@ -291,7 +291,12 @@ class ReducedPencil:
     - ``alpha``, ``beta``, ``gamma``: α_r, G_r (skew), Γ_r — the undamped pencil;
     - ``potential``: γ_QQ, the stiffness modulo the spins — Kelvin–Tait–Chetaev;
     - ``basis``: T (..., m, m) orthogonal, columns [complement Q | cyclic W] in the working coordinates;
-    - ``cyclic``: c, the number of cyclic coordinates removed."""
+    - ``cyclic``: c, the number of cyclic coordinates removed;
+    - ``commuting`` (...,): W ᵀβ W = 0, the spins' momenta are conserved and Routh's reduction is exact.
+      Where not (several turning axes of one isotropic body coupled through joints), the spin angles
+      still drop out (γ W = 0) but their rates η keep a dynamics: ``first_order`` (..., 2(m − c) + c, …)
+      is then the system d/dt (q, q̇, η) = A (q, q̇, η), whose roots are those of the full pencil less c
+      zeros."""
 
     alpha: np.ndarray
     beta: np.ndarray
@@ -299,6 +304,8 @@ class ReducedPencil:
     potential: np.ndarray
     basis: np.ndarray | None
     cyclic: int
+    commuting: np.ndarray
+    first_order: np.ndarray | None = None
 
 
 def complement_basis(W: np.ndarray) -> np.ndarray:
@@ -321,11 +328,23 @@ def potential_modulo(gamma: np.ndarray, T: np.ndarray | None, c: int) -> np.ndar
     return _congruent(T, gamma)[..., :m, :m]
 
 
+def velocity_reduced(a: np.ndarray, b: np.ndarray, gQQ: np.ndarray, c: int) -> np.ndarray:
+    """A of d/dt (q, x) = A (q, x), x = (q̇, η): the first-order system without the spin angles, from α,
+    β in the basis T (..., m, m) and γ_QQ: q̇ = [E 0] x, α ẋ = −β x − [γ_QQ; 0] q."""
+    m = a.shape[-1]
+    r = m - c
+    A = np.zeros((*a.shape[:-2], r + m, r + m))
+    A[..., :r, r:2 * r] = np.eye(r)
+    rhs = np.concatenate([np.concatenate([gQQ, np.zeros((*a.shape[:-2], c, r))], axis=-2), b], axis=-1)
+    A[..., r:, :] = -np.linalg.solve(a, rhs)
+    return A
+
+
 def routh_reduce(alpha: np.ndarray, beta: np.ndarray, gamma: np.ndarray, T: np.ndarray | None,
                  c: int) -> ReducedPencil:
     """Routh's reduction of α q̈ + β q̇ + γ q = 0 by the last c columns of T (cyclic: γ T_U = 0)."""
     if T is None or c == 0:
-        return ReducedPencil(alpha, beta, gamma, gamma, T, 0)
+        return ReducedPencil(alpha, beta, gamma, gamma, T, 0, np.ones(alpha.shape[:-2], bool))
     m = alpha.shape[-1] - c
     a, b, g = _congruent(T, alpha), _congruent(T, beta), _congruent(T, gamma)
     aQQ, aQU, aUU = a[..., :m, :m], a[..., :m, m:], a[..., m:, m:]
@@ -337,5 +356,9 @@ def routh_reduce(alpha: np.ndarray, beta: np.ndarray, gamma: np.ndarray, T: np.n
     b_r = bQQ + aY - np.swapaxes(aY, -1, -2)
     g_r = g[..., :m, :m] + bQU @ Y
     sym = lambda x: 0.5 * (x + np.swapaxes(x, -1, -2))  # noqa: E731
-    return ReducedPencil(sym(a_r), 0.5 * (b_r - np.swapaxes(b_r, -1, -2)), sym(g_r), sym(g[..., :m, :m]),
-                         T, c)
+    gQQ = sym(g[..., :m, :m])
+    big = np.maximum(np.abs(b).max(axis=(-2, -1)), np.finfo(float).tiny)
+    commuting = np.abs(b[..., m:, m:]).max(axis=(-2, -1)) <= CYCLIC_RTOL * big
+    first = None if commuting.all() else velocity_reduced(a, b, gQQ, c)
+    return ReducedPencil(sym(a_r), 0.5 * (b_r - np.swapaxes(b_r, -1, -2)), sym(g_r), gQQ, T, c, commuting,
+                         first)

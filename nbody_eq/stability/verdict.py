@@ -254,6 +254,22 @@ def _real_root_bracket(a: np.ndarray, b: np.ndarray, g: np.ndarray, ev: np.ndarr
     return bracket
 
 
+def _roots(red: ReducedPencil, rows: np.ndarray) -> np.ndarray:
+    """Roots of the reduced problem for the selected rows: the Routh pencil (4.2-1) in Hamiltonian form,
+    or, where the spin momenta are not conserved, the first-order system without the spin angles."""
+    loose = ~red.commuting[rows]
+    if not loose.any():
+        return np.linalg.eigvals(hamiltonian_matrix(red.alpha[rows], red.beta[rows], red.gamma[rows]))
+    m = red.alpha.shape[-1]
+    lams = np.zeros((len(rows), 2 * m + red.cyclic), complex)
+    tight = rows[~loose]
+    if len(tight):  # the Routh roots and, in place of the spin rates' roots, c zeros
+        lams[~loose, :2 * m] = np.linalg.eigvals(hamiltonian_matrix(red.alpha[tight], red.beta[tight],
+                                                                    red.gamma[tight]))
+    lams[loose] = np.linalg.eigvals(red.first_order[rows[loose]])
+    return lams
+
+
 def _decide(gp: np.ndarray, reduced: Callable[[np.ndarray], ReducedPencil], cyclic: int) -> _Codes:
     """Verdict evidence for a batch of stiffnesses γ_QQ (k, m, m); ``reduced(rows)`` gives the reduced
     pencil of the selected rows (only the rows γ_QQ does not decide need it)."""
@@ -285,6 +301,7 @@ def _decide(gp: np.ndarray, reduced: Callable[[np.ndarray], ReducedPencil], cycl
     why[singular] = _Why.SINGULAR
     pencil[singular] = True
     open_ = ~singular & (negI > 0)
+    loose = ~red.commuting  # spin momenta not conserved: only the eigenvalues of the first-order system
     if cyclic:  # the undamped motion is decided by the Routh stiffness Γ_r, not γ_QQ
         ev_r, _, near_r, neg_r = _screen(red.gamma)
         if near_r.any():
@@ -293,6 +310,9 @@ def _decide(gp: np.ndarray, reduced: Callable[[np.ndarray], ReducedPencil], cycl
             near_r[rows] = sing_r
     else:
         ev_r, near_r, neg_r = ev[idx], np.zeros(len(idx), bool), negI
+    pencil[open_ & loose] = True
+    why[open_ & loose] = _Why.ON_AXIS
+    open_ &= ~loose
     pencil[open_ & near_r] = True  # Γ_r singular: critical unless a root leaves the axis
     why[open_ & near_r] = _Why.SINGULAR
     rest = open_ & ~near_r
@@ -308,7 +328,7 @@ def _decide(gp: np.ndarray, reduced: Callable[[np.ndarray], ReducedPencil], cycl
         why[even[~found]] = _Why.ON_AXIS
     rows = np.flatnonzero(pencil)
     if len(rows):
-        lams = np.linalg.eigvals(hamiltonian_matrix(red.alpha[rows], red.beta[rows], red.gamma[rows]))
+        lams = _roots(red, rows)
         status, max_re, lam_scale = axis_test(lams)
         crit = why[rows] == _Why.SINGULAR
         new = np.where(status == 1, np.where(crit, _Why.SINGULAR_GROWTH, _Why.COMPLEX_ROOT),

@@ -12,10 +12,11 @@ body positions found by walking the tree (no barycentres, no B's, no α, β, γ 
 - gyroscopic matrix: g(s)·ṡ, the part of T_in linear in ṡ, differentiated by central differences in s;
 - stiffness: central differences of the complex-step gradient of U.
 
-The verdict then follows the definitions directly: the caller names the free-spin coordinates; the
-2c roots of smallest modulus are theirs (a cyclic coordinate gives a double zero root); the others
-decide: a root with positive real part -> unstable; the stiffness without the spin rows and columns
-positive definite -> stable; every root on the imaginary axis -> gyroscopic; else undetermined.
+The verdict then follows the definitions directly: the caller names the free-spin coordinates; their
+stiffness rows and columns must vanish (checked, then set to exact zeros); the numerically zero roots
+are theirs; the other roots decide: one with positive real part -> unstable; the stiffness without the
+spin rows and columns positive definite -> stable; every root on the imaginary axis -> gyroscopic; else
+undetermined.
 Eigenvalues by scipy's generalised eigensolver on the companion form.  Time in units of 1/ω0.
 """
 
@@ -28,6 +29,7 @@ import scipy.linalg
 
 CS = 1e-30  # complex step
 FD = 1e-5  # central-difference step in s (radians)
+ZERO_ROOT = 1e-6  # |λ| below this times max |λ|: a zero root (of the spins; Jordan blocks spread to ~1e-8)
 
 
 def skew(v: np.ndarray) -> np.ndarray:
@@ -155,13 +157,15 @@ def verdict(system, coords: Coordinates, *, springs: np.ndarray | None = None, g
     M, G, K = matrices(system, coords)
     if springs is not None:
         K = K + np.diag(springs)
+    spin = coords.spin
+    assert np.abs(K[spin]).max(initial=0.0) <= 1e-7 * np.abs(K).max(), "a 'spin' coordinate is stiff"
+    K[spin], K[:, spin] = 0.0, 0.0
     m = len(M)
     A = np.block([[np.zeros((m, m)), np.eye(m)], [-K, -G]])
     B = np.block([[np.eye(m), np.zeros((m, m))], [np.zeros((m, m)), M]])
     lam = scipy.linalg.eig(A, B, right=False)
-    c = int(coords.spin.sum())
-    lam = lam[np.argsort(np.abs(lam))][2 * c:]
-    keep = ~coords.spin
+    lam = lam[np.abs(lam) > ZERO_ROOT * np.abs(lam).max()]
+    keep = ~spin
     ev = np.linalg.eigvalsh(K[np.ix_(keep, keep)]) if keep.any() else np.zeros(0)
     scale = max(np.abs(lam).max(initial=0.0), 1e-300)
     growth = float(lam.real.max(initial=0.0))
