@@ -26,6 +26,7 @@ from nbody_eq.stability import (
     assess_as_configured,
     ball_joints,
     free_spins,
+    judged_coordinates,
     linearise,
 )
 
@@ -300,3 +301,37 @@ def test_verdict_as_dict_is_json(solved):
     assert set(d) == {"verdict", "reason", "negative_modes", "min_gamma_eigenvalue", "inertia_criterion",
                       "principal_moments", "removed_spins", "ball_joint"}
     assert isinstance(v, StabilityVerdict) and d["principal_moments"] == list(v.principal_moments)
+
+
+def test_sphere_on_a_universal_joint_at_its_centre():
+    """Two free turning axes of one isotropic body, coupled through a universal joint: their momenta are
+    not conserved (Wᵀβ W ≠ 0), Routh does not apply; the first-order system without the spin angles
+    does.  Against the oracle in hand-built joint coordinates, a DeBra–Delp body carrying the sphere."""
+    cfg = {"name": "u", "bodies": [{"name": "body", "mass": 1.0, "inertia": [1.0, 0.8, 0.9]},
+                                   {"name": "ball", "mass": 1.0, "shape": {"sphere": {"radius": 0.5}}}],
+           "joints": [{"bodies": ["body", "ball"], "points": [[0.0, 0, 0], [0, 0, 0]], "type": "universal",
+                       "axes": [[0, 1, 1], [1, 0, 0]]}]}
+    system = System.from_config(parse_config(cfg))
+    P = np.array([M for M in (np.diag(sg)[list(perm)] for perm in itertools.permutations(range(3))
+                              for sg in itertools.product((1, -1), repeat=3)) if np.linalg.det(M) > 0])
+    R = np.stack([P, P], axis=1)
+    verdicts = assess(system, R)
+    f = np.array([0, 1, 1.0]) / np.sqrt(2)
+    loose = 0
+    for Rk, v in zip(R, verdicts, strict=True):
+        N = np.zeros((6, 5))
+        N[:, :3] = np.tile(np.eye(3), (2, 1))
+        N[3:, 3], N[3:, 4] = Rk[0] @ f, Rk[1] @ [1.0, 0, 0]
+        o = oracle.verdict(system, oracle.Coordinates(Rk, N, np.array([0, 0, 0, 1, 1], bool)))
+        assert (o.verdict, o.negative_modes) == (v.verdict.value, v.negative_modes)
+        assert v.removed_spins == ("ball",)
+        loose += not bool(judged_coordinates(system, Rk).pencil.commuting)
+    assert loose >= 8
+    assert Counter(v.verdict for v in verdicts) == {Verdict.STABLE: 4, Verdict.UNSTABLE: 20}
+    k = next(k for k in range(len(R)) if not bool(judged_coordinates(system, R[k]).pencil.commuting))
+    doc = analyse(system, R[k], modes=True)  # the report works in that case too
+    r = doc["coordinates"]["free"] - 2
+    assert len(doc["pencil"]["eigenvalues"]) == 2 * r + 2
+    assert doc["stability"] == assess_as_configured(system, R[k:k + 1])[0].as_dict()
+    assert doc["modes"] and all(max(abs(complex(*z)) for b in m["shape"].values() for z in b) > 0.99
+                                for m in doc["modes"])

@@ -24,6 +24,7 @@ from nbody_eq.stability.verdict import (
     UNSTABLE_RTOL,
     assess,
     hamiltonian_matrix,
+    reduced_roots,
 )
 
 ZERO_ROOT_RTOL = 1e-7  # |λ| below this times max |λ|: a numerically zero root, not a mode or a growth rate
@@ -31,14 +32,18 @@ SHAPE_ZERO = 1e-12  # |Im λ| below this times max(1, |λ|): a real root (one mo
 
 
 def _mode_shapes(judged: JudgedCoordinates, system: System) -> list[dict]:
-    """One mode per conjugate pair (Im λ >= 0) of the reduced pencil: λ and φ per body (orbit axes),
-    complex [re, im], scaled so the largest component is 1.  The removed spins follow the mode with
-    their momenta at the equilibrium values: ψ = −α_UU⁻¹ (λ α_UQ + β_UQ) q / λ."""
+    """One mode per conjugate pair (Im λ >= 0) of the reduced problem: λ and φ per body (orbit axes),
+    complex [re, im], scaled so the largest component is 1.  The removed spins follow the mode with their
+    momenta at the equilibrium values: ψ = −α_UU⁻¹ (λ α_UQ + β_UQ) q / λ (Routh), or ψ = η / λ from the
+    first-order system where the spin momenta are not conserved."""
     p = judged.pencil
-    H = hamiltonian_matrix(p.alpha, p.beta, p.gamma)
-    lams, vecs = np.linalg.eig(H)
-    m = p.alpha.shape[-1]
-    L = np.linalg.cholesky(p.alpha)
+    r = p.alpha.shape[-1]
+    loose = p.cyclic and not bool(p.commuting)
+    if loose:
+        lams, vecs = np.linalg.eig(p.first_order)
+    else:
+        lams, vecs = np.linalg.eig(hamiltonian_matrix(p.alpha, p.beta, p.gamma))
+        L = np.linalg.cholesky(p.alpha)
     scale = max(float(np.abs(lams).max(initial=0.0)), np.finfo(float).tiny)
     if p.cyclic:
         T = p.basis
@@ -50,10 +55,13 @@ def _mode_shapes(judged: JudgedCoordinates, system: System) -> list[dict]:
             continue
         if abs(lam) <= ZERO_ROOT_RTOL * scale:
             continue
-        q = np.linalg.solve(L.T, vecs[:m, k])
-        if p.cyclic:
-            psi = -np.linalg.solve(a[m:, m:], (lam * a[m:, :m] + b[m:, :m]) @ q) / lam
-            q = T @ np.concatenate([q, psi])
+        if loose:
+            q = T @ np.concatenate([vecs[:r, k], vecs[2 * r:, k] / lam])
+        else:
+            q = np.linalg.solve(L.T, vecs[:r, k])
+            if p.cyclic:
+                psi = -np.linalg.solve(a[r:, r:], (lam * a[r:, :r] + b[r:, :r]) @ q) / lam
+                q = T @ np.concatenate([q, psi])
         phi = judged.to_phi @ q
         phi = phi / phi[np.argmax(np.abs(phi))]
         shape = {system.bodies[i].name: [[float(z.real), float(z.imag)] for z in phi[3 * i:3 * i + 3]]
@@ -66,9 +74,7 @@ def _mode_shapes(judged: JudgedCoordinates, system: System) -> list[dict]:
 def _pencil(judged: JudgedCoordinates, w0: float | None) -> dict:
     """Roots of the reduced pencil, its natural frequencies (roots on the axis, Im λ > 0, numerically zero
     roots left out) and growth rates (Re λ > 0 off the axis), in ω0 and, with an orbit, in Hz and s."""
-    p = judged.pencil
-    lams = (np.linalg.eigvals(hamiltonian_matrix(p.alpha, p.beta, p.gamma)) if p.alpha.shape[-1]
-            else np.zeros(0, complex))
+    lams = reduced_roots(judged.pencil)
     lams = lams[np.lexsort((lams.imag, -lams.real))]
     scale = max(float(np.abs(lams).max(initial=0.0)), np.finfo(float).tiny)
     on_axis = np.abs(lams.real) <= UNSTABLE_RTOL * scale

@@ -270,6 +270,18 @@ def _roots(red: ReducedPencil, rows: np.ndarray) -> np.ndarray:
     return lams
 
 
+def reduced_roots(red: ReducedPencil) -> np.ndarray:
+    """The roots of one (unbatched) reduced problem, free spins removed (:func:`_roots`)."""
+    if red.alpha.shape[-1] == 0 and red.first_order is None:
+        return np.zeros(0, complex)
+    batch = ReducedPencil(red.alpha[None], red.beta[None], red.gamma[None], red.potential[None],
+                          None if red.basis is None else red.basis[None], red.cyclic,
+                          np.atleast_1d(red.commuting),
+                          None if red.first_order is None else red.first_order[None])
+    lams = _roots(batch, np.array([0]))[0]
+    return lams
+
+
 def _decide(gp: np.ndarray, reduced: Callable[[np.ndarray], ReducedPencil], cyclic: int) -> _Codes:
     """Verdict evidence for a batch of stiffnesses γ_QQ (k, m, m); ``reduced(rows)`` gives the reduced
     pencil of the selected rows (only the rows γ_QQ does not decide need it)."""
@@ -559,4 +571,5 @@ def assess_as_configured(system: System, rotations: np.ndarray, *,
 
 __all__ = ["AXIS_RTOL", "CRITERION_RTOL", "GAMMA_RTOL", "MODE_RTOL", "UNSTABLE_RTOL", "VERDICTS",
            "Classification", "StabilityVerdict", "Verdict", "assess", "assess_as_configured", "axis_test",
-           "classify", "hamiltonian_matrix", "inertia_criterion", "mode_stiffness", "pencil_eigenvalues"]
+           "classify", "hamiltonian_matrix", "inertia_criterion", "mode_stiffness", "pencil_eigenvalues",
+           "reduced_roots"]
