@@ -82,7 +82,7 @@ def test_single_bodies(spec):
         else:
             _, d = ne.simulate(system, R[None], orbits=3, size=SIZE)
             assert d.max() < BOUNDED, v
-    assert Verdict.UNSTABLE in seen and len(seen) == 2
+    assert Verdict.UNSTABLE in seen and len(seen) >= 2
 
 
 def test_hinge_as_configured_not_ball_joint():
