@@ -13,6 +13,8 @@ from typing import TYPE_CHECKING
 
 import numpy as np
 
+from nbody_eq.model.shapes import Shape
+
 if TYPE_CHECKING:
     from nbody_eq.config import SystemConfig
 
@@ -25,6 +27,7 @@ class Body:
     mass: float
     inertia: np.ndarray  # I(i), 3x3 about the CM, body axes
     normal: np.ndarray | None
+    shape: Shape | None = None  # the solid, when the config gives one (interference tests)
 
 
 @dataclass(frozen=True)
@@ -63,7 +66,8 @@ class System:
 
     @classmethod
     def from_config(cls, cfg: SystemConfig) -> System:
-        bodies = [Body(b.name, b.mass, np.asarray(b.inertia, float), b.normal) for b in cfg.bodies]
+        bodies = [Body(b.name, b.mass, np.asarray(b.inertia, float), b.normal, Shape.from_config(b.shape))
+                  for b in cfg.bodies]
         joints = [Joint(j.name, j.bodies, j.points, j.type, j.axes, j.stiffness, j.damping)
                   for j in cfg.joints]
         return cls(cfg.name, bodies, joints, cfg.mean_motion)
