@@ -129,8 +129,8 @@ def render_table(doc: dict) -> str:
             out.append(f"  {pencil['zero_roots']} numerically zero root(s), not listed as modes")
         forces = eq["joint_forces"]
         if forces["joints"]:
-            si = "force_si" in forces["joints"][0]
-            key, unit = ("force_si", "N") if si else ("force", forces["units"])
+            si = "force_n" in forces["joints"][0]
+            key, unit = ("force_n", "N") if si else ("force", forces["units"])
             rows = [[j["joint"], j["on"], *map(_fmt, j[key])] for j in forces["joints"]]
             out.append(f"  joint forces on the group beyond each joint, orbit axes [{unit}]:")
             out.append(tabulate(rows, headers=["joint", "on", "F1", "F2", "F3"], tablefmt="simple"))

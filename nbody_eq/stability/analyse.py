@@ -116,11 +116,11 @@ def analyse(system: System, rotations: np.ndarray, *, modes: bool = False,
                        "statement": "I22 > I11 > I33 (moments about x1, x2, x3)"},
            "joint_forces": {
                "units": "omega0²·mass·length",
-               **({"units_si": "N (for mass in kg and length in m)"} if w0 else {}),
+               **({"force_n_units": "N (for mass in kg and length in m)"} if w0 else {}),
                "bodies": [{"body": system.bodies[i].name, "force": forces["bodies"][i].tolist(),
-                           **({"force_si": (forces["bodies"][i] * si).tolist()} if w0 else {})}
+                           **({"force_n": (forces["bodies"][i] * si).tolist()} if w0 else {})}
                           for i in range(system.n)],
-               "joints": [{**j, **({"force_si": (np.asarray(j["force"]) * si).tolist()} if w0 else {})}
+               "joints": [{**j, **({"force_n": (np.asarray(j["force"]) * si).tolist()} if w0 else {})}
                           for j in forces["joints"]]}}
     if not all_free_balls(mechs) or any(np.any(m.values("damping")) for m in mechs):
         out["mechanisms"] = {
