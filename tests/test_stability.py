@@ -369,3 +369,17 @@ def test_analyse_json_ready(paper):
     doc = S.analyse(system, R, modes=True, min_stiffness_joint=0, per_axis=True)
     json.dumps(doc)
     assert len(doc["gamma_eigenvalues"]) == 6 and len(doc["pencil"]["eigenvalues"]) == 12
+
+
+def test_min_stiffness_is_exact():
+    """paper-3.3-all-branches, box1 with e3 along x1 and box2 with e2 along x2, both along x3 (the boxes
+    stretched along the vertical, box2 on its side): the smallest stabilising ball-joint spring is
+    exactly 120/7 (Schur complement, not a bisection); just above it stable, just below unstable."""
+    system = System.from_config(load_config(ROOT / "configs" / "paper-3.3-all-branches.yaml"))
+    R = np.array([[[0.0, 1, 0], [0, 0, 1], [1, 0, 0]], [[0.0, 0, -1], [0, 1, 0], [1, 0, 0]]])
+    assert is_equilibrium(system, R, tol=1e-12)
+    out = S.min_stiffness(system, R, 0)
+    assert out["exists"] and abs(out["stiffness"] - 120 / 7) <= 1e-12 * 120 / 7
+    for factor, verdict in ((1 + 1e-6, "stable"), (1 - 1e-6, "unstable")):
+        mech = [S.Mechanism("ball", (), (out["stiffness"] * factor,) * 3)]
+        assert S.assess(system, R[None], mechanisms=mech)[0].verdict == verdict
