@@ -512,15 +512,31 @@ def _assess_rows(system: System, plan: _Plan, R: np.ndarray) -> _Batch:
 
 
 def _verdicts(system: System, batch: _Batch, plan: _Plan) -> list[StabilityVerdict]:
+    """The verdict objects of a batch (plain Python values first: numpy scalars are slow to box)."""
     names = [system.bodies[b].name for b in spin_columns(plan.spins)]
+    c = batch.codes
+    why, neg, min_ev = c.why.tolist(), c.negative.tolist(), c.min_ev.tolist()
+    small, scale, rate, ratio = c.small_ev.tolist(), c.scale.tolist(), c.rate.tolist(), c.ratio.tolist()
+    crit, moments = batch.criterion.tolist(), [tuple(m) for m in batch.moments.tolist()]
+    removed = ([tuple(dict.fromkeys(n for n, on in zip(names, row, strict=True) if on))
+                for row in batch.removed.tolist()] if names else [()] * len(why))
+    fixed: dict[tuple, str | None] = {}  # reasons without numbers, shared
     out = []
-    for r in range(len(batch.criterion)):
-        spins = tuple(dict.fromkeys(n for n, on in zip(names, batch.removed[r], strict=True) if on))
-        c = _classification(batch.codes, r, spins)
-        m = batch.moments[r]
-        out.append(StabilityVerdict(c.verdict, c.reason, c.negative_modes, c.min_gamma_eigenvalue,
-                                    bool(batch.criterion[r]), (float(m[0]), float(m[1]), float(m[2])), spins))
+    for r, w in enumerate(why):
+        spins = removed[r]
+        if w in _FIXED_REASONS:
+            key = (w, neg[r], spins)
+            if key not in fixed:
+                fixed[key] = _reason(w, neg[r], 0.0, 0.0, 0.0, 0.0, 0.0, spins)
+            reason = fixed[key]
+        else:
+            reason = _reason(w, neg[r], min_ev[r], small[r], scale[r], rate[r], ratio[r], spins)
+        out.append(StabilityVerdict(_VERDICT_OF[w], reason, neg[r], min_ev[r], crit[r], moments[r], spins))
     return out
+
+
+_FIXED_REASONS = {_Why.PLAIN, _Why.SPINS_REMOVED, _Why.NOTHING_LEFT, _Why.ODD, _Why.ON_AXIS,
+                  _Why.SPIN_STABILISED}
 
 
 def assess(system: System, rotations: np.ndarray, *, mechanisms: list[Mechanism] | None = None,
