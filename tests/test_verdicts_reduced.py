@@ -175,9 +175,10 @@ def test_configured_mechanisms_match_the_oracle(solved):
 
 
 def test_solve_agrees_with_stability_command(solved):
-    """`solve` (what --require stable counts) and `stability` judge the same satellite."""
+    """`solve` (what --require stable counts) and `stability` judge the same satellite, for every
+    equilibrium of hinged-panels."""
     system, result = solved["hinged-panels"]
-    for e in result.equilibria[::2]:
+    for e in result.equilibria:
         doc = analyse(system, e.rotations)
         assert doc["stability"] == e.stability.as_dict()
         assert doc["mechanisms"]["verdict_undamped"] == e.stability.verdict.value

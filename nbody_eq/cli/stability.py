@@ -198,7 +198,7 @@ def stability_document(path: str, ids: tuple[str, ...], modes: bool, joint_specs
     equilibria = []
     for eq in chosen:
         try:
-            detail = analyse(system, eq.rotations, modes=modes, mechanisms=mechs,
+            detail = analyse(system, eq.rotations, modes=modes, mechanisms=mechs if overrides else None,
                              min_stiffness_joint=min_index, per_axis=per_axis)
         except ValueError as exc:
             raise click.UsageError(str(exc)) from None
