@@ -130,3 +130,17 @@ def test_errors_exit_2(cli, args, word):
 def test_missing_config_exit_2(cli, tmp_path):
     result = cli(str(tmp_path / "missing.yaml"))
     assert result.exit_code == 2 and "missing.yaml" in result.output
+
+
+def test_table_has_no_leaked_keys_tuples_or_zero_modes():
+    """dumbbell (real enumeration): forces in newton columns, no `force_n`, no tuple cells, no mode of
+    numerically zero frequency (the free spins are removed, not listed as modes)."""
+    result = CliRunner().invoke(stability, [str(ROOT / "configs" / "dumbbell.yaml")])
+    assert result.exit_code == 0, result.output
+    out = result.output
+    assert "force_n" not in out and "(0, 0, 0)" not in out and "[N]:" in out
+    assert "free spins removed (cyclic coordinates): boom, tip" in out
+    assert out.count("verdict: stable") == 2 and "verdict: undetermined" not in out
+    freqs = [float(line.split()[1]) for line in out.splitlines()
+             if line.strip()[:1].isdigit() and len(line.split()) == 4 and "." in line.split()[1]]
+    assert freqs and min(freqs) > 1e-3
