@@ -14,7 +14,7 @@ from dataclasses import dataclass
 from pathlib import Path
 
 from nbody_eq.model import System
-from nbody_eq.stability.verdict import StabilityVerdict, Verdict
+from nbody_eq.stability.verdict import StabilityVerdict
 
 STDIN = "-"
 
@@ -53,6 +53,7 @@ class StabilityReport:
     pencil: Mapping  # eigenvalues, frequencies and growth rates (units of ω0; Hz and s with an orbit)
     inertia: Mapping  # the system's moments about x1, x2, x3 and the criterion I22 > I11 > I33 (4.3)
     joint_forces: Mapping  # (2.2-1), orbit axes
+    coordinates: Mapping | None = None  # the verdict's coordinates: free ones, removed spins
     mechanisms: Mapping | None = None  # with hinges / universal joints / springs / dampers (§4.5)
     min_stiffness: Mapping | None = None
     modes: tuple[Mapping, ...] | None = None
@@ -61,7 +62,7 @@ class StabilityReport:
         out = {"stability": self.verdict.as_dict(), "gamma_eigenvalues": list(self.gamma_eigenvalues),
                "pencil": dict(self.pencil), "inertia": dict(self.inertia),
                "joint_forces": dict(self.joint_forces)}
-        for key in ("mechanisms", "min_stiffness"):
+        for key in ("coordinates", "mechanisms", "min_stiffness"):
             if getattr(self, key) is not None:
                 out[key] = dict(getattr(self, key))
         if self.modes is not None:
@@ -90,10 +91,8 @@ def analyse(system: System, equilibrium, *, mechanisms=None, min_stiffness: str 
     d = detailed(system, np.asarray(rotations, float), modes=modes, mechanisms=mechanisms,
                  min_stiffness_joint=joint, per_axis=per_axis)
     st = d["stability"]
-    verdict = st if isinstance(st, StabilityVerdict) else StabilityVerdict(
-        Verdict(st["verdict"]), st["reason"], st["negative_modes"], st["min_gamma_eigenvalue"],
-        st["inertia_criterion"], tuple(st["principal_moments"]), tuple(st.get("removed_spins", ())))
+    verdict = st if isinstance(st, StabilityVerdict) else StabilityVerdict.from_dict(st)
     return StabilityReport(getattr(equilibrium, "id", None), verdict, tuple(d["gamma_eigenvalues"]),
-                           d["pencil"], d["inertia"], d["joint_forces"], d.get("mechanisms"),
-                           d.get("min_stiffness"),
+                           d["pencil"], d["inertia"], d["joint_forces"], d.get("coordinates"),
+                           d.get("mechanisms"), d.get("min_stiffness"),
                            None if "modes" not in d else tuple(d["modes"]))

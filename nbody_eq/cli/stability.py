@@ -115,7 +115,7 @@ def stability_document(path: str, request, ids: tuple[str, ...], *, modes: bool,
                              f"{', '.join(have[:5])}{', ...' if len(have) > 5 else ''})")
         chosen.append(e)
     chosen = chosen or list(result.equilibria)
-    mechs = mechanisms_of(system, overrides)
+    mechs = mechanisms_of(system, overrides) if overrides else None  # None: as configured
     equilibria, diagnostics = [], list(result.diagnostics)
     for eq in chosen:
         try:

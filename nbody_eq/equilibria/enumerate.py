@@ -20,6 +20,7 @@ from __future__ import annotations
 import re
 from collections.abc import Callable, Iterable, Mapping
 from dataclasses import dataclass, field, replace
+from typing import TYPE_CHECKING
 
 import numpy as np
 
@@ -27,6 +28,9 @@ from nbody_eq.equilibria import FAMILIES, GEOMETRIC_FAMILIES, Family, FamilyResu
 from nbody_eq.equilibria.equivalence import cluster, features, multiplicity
 from nbody_eq.equilibria.residual import inertia_off_diagonality, relative_residual
 from nbody_eq.model import System
+
+if TYPE_CHECKING:
+    from nbody_eq.stability import StabilityVerdict, Verdict
 
 RESIDUAL_TOL = 1e-10  # relative residual of (2.3-1) and inertia off-diagonality a verified tuple stays below
 GEOMETRY_TOL = 1e-7  # relative to the system's length scale: "in the plane", "on the line"
@@ -46,11 +50,11 @@ class Equilibrium:
     residual: float  # relative residual of (2.3-1) of the representative
     off_diagonality: float  # of the system inertia in orbit axes (zero at an equilibrium, 4.3-5)
     branch: str  # the branch label of the representative
-    stability: object | None = None  # a StabilityVerdict (nbody_eq.stability), when computed
+    stability: StabilityVerdict | None = None  # for the system as configured, when computed
     interference: tuple[tuple[str, str], ...] | None = None  # pairs of bodies that overlap; None: not judged
 
     @property
-    def verdict(self):
+    def verdict(self) -> Verdict | None:
         """The :class:`~nbody_eq.stability.Verdict`, or None when stability was not computed."""
         return None if self.stability is None else self.stability.verdict
 
@@ -275,6 +279,8 @@ def solve(system: System, *, families: Iterable[str] | None = None, seed: int = 
     result = SolveResult(system, tuple(equilibria), continua, summary, complete, tuple(diagnostics), notes,
                          scope, seed)
     result = result.filtered(families=wanted)
+    if result.equilibria and any(b.shape is not None for b in system.bodies):
+        result = attach_interference(result)
     if stability and result.equilibria:
         result = attach_stability(result)
     return result
@@ -384,6 +390,16 @@ def attach_stability(result: SolveResult) -> SolveResult:
     verdicts = assess_as_configured(result.system, np.array([e.rotations for e in result.equilibria]))
     return replace(result, equilibria=tuple(replace(e, stability=v)
                                             for e, v in zip(result.equilibria, verdicts, strict=True)))
+
+
+def attach_interference(result: SolveResult) -> SolveResult:
+    """The result with, on each listed equilibrium, the pairs of bodies with shapes that pass through
+    each other (:mod:`~nbody_eq.equilibria.interference`); bodies without a shape are never judged."""
+    from nbody_eq.equilibria.interference import interference
+
+    pairs = interference(result.system, np.array([e.rotations for e in result.equilibria]))
+    return replace(result, equilibria=tuple(replace(e, interference=p)
+                                            for e, p in zip(result.equilibria, pairs, strict=True)))
 
 
 def _branch_summary(s: Mapping) -> BranchSummary:

@@ -17,6 +17,10 @@ def _vec(v) -> str:
     return "(" + ", ".join(_fmt(x) for x in v) + ")"
 
 
+def _list(v) -> str:
+    return ", ".join(_fmt(x) for x in v)
+
+
 def _tabulate(rows, headers, **kw) -> str:
     from tabulate import tabulate
 
@@ -145,16 +149,19 @@ def stability_table(doc: dict) -> str:
     for eq in doc["equilibria"]:
         st = eq["stability"]
         out.append("")
-        out.append(f"{eq['id']}  [{', '.join(eq['families']) or '-'}]  verdict: {st['verdict']}")
+        out.append(f"{eq['id']}  [{', '.join(eq['families']) or '-'}]  verdict: {st['verdict']}"
+                   + (f"  (with frictionless ball joints: {st['ball_joint']['verdict']})"
+                      if st.get("ball_joint") else ""))
         if st["reason"]:
             out.append(f"  {st['reason']}")
-        if st.get("removed_spins"):
-            out.append(f"  free spins removed before classifying: {', '.join(st['removed_spins'])}")
+        coords = eq.get("coordinates", {})
+        if coords.get("removed_spins"):
+            out.append(f"  free spins removed (cyclic coordinates): {', '.join(coords['removed_spins'])}")
         inertia = eq["inertia"]
         out.append(f"  inertia criterion I22 > I11 > I33: {'yes' if inertia['criterion'] else 'no'}; "
-                   f"system moments about x1, x2, x3: {_vec(inertia['moments'])}")
+                   f"system moments about x1, x2, x3: {_list(inertia['moments'])}")
         out.append(f"  gamma eigenvalues ({st['negative_modes']} negative): "
-                   + ", ".join(_fmt(x) for x in eq["gamma_eigenvalues"]))
+                   + (_list(eq["gamma_eigenvalues"]) or "none"))
         pencil = eq["pencil"]
         if pencil["frequencies"]:
             si = "frequencies_hz" in pencil
@@ -164,20 +171,23 @@ def stability_table(doc: dict) -> str:
             out.append(_tabulate(rows, ["mode", "frequency [ω0]"] + (["frequency [Hz]", "period [s]"] if si
                                                                       else []), tablefmt="simple"))
         if pencil["growth_rates"]:
-            out.append("  growth rates [ω0]: " + ", ".join(_fmt(g) for g in pencil["growth_rates"]))
+            out.append("  growth rates [ω0]: " + _list(pencil["growth_rates"]))
+        if pencil.get("zero_roots"):
+            out.append(f"  {pencil['zero_roots']} numerically zero root(s), not listed as modes")
         forces = eq["joint_forces"]
         if forces["joints"]:
             si = "force_n" in forces["joints"][0]
-            rows = [[j["joint"], j["on"], *map(_fmt, j["force"]), *(map(_fmt, j["force_n"]) if si else [])]
-                    for j in forces["joints"]]
-            out.append(f"  joint forces on the group beyond each joint, orbit axes [{forces['units']}]:")
-            out.append(_tabulate(rows, ["joint", "on", "F1", "F2", "F3"]
-                                 + (["F1 [N]", "F2 [N]", "F3 [N]"] if si else []), tablefmt="simple"))
+            key, unit = ("force_n", "N") if si else ("force", forces["units"])
+            rows = [[j["joint"], j["on"], *map(_fmt, j[key])] for j in forces["joints"]]
+            out.append(f"  joint forces on the group beyond each joint, orbit axes [{unit}]:")
+            out.append(_tabulate(rows, ["joint", "on", "F1", "F2", "F3"], tablefmt="simple"))
         if "mechanisms" in eq:
             m = eq["mechanisms"]
-            desc = "; ".join(f"{j['joint']}: {j['type']} k={_vec(j['stiffness'])} c={_vec(j['damping'])}"
+            desc = "; ".join(f"{j['joint']}: {j['type']}"
+                             + (f", k = {_list(j['stiffness'])}" if any(j["stiffness"]) else "")
+                             + (f", c = {_list(j['damping'])}" if any(j["damping"]) else "")
                              for j in m["joints"])
-            out.append(f"  with joint mechanisms ({desc}):")
+            out.append(f"  joint mechanisms ({desc}):")
             asym = "asymptotically stable" if m["asymptotically_stable"] else "not asymptotically stable"
             out.append(f"    complete damping: {m['verdict_complete_damping']}; "
                        f"undamped: {m['verdict_undamped']}; "
