@@ -1,0 +1,111 @@
+"""Where a sweep's tasks run: in this process (``jobs=1``), in local worker processes (``jobs>1``), or
+on an existing Dask cluster (``dask_scheduler``).  The driver only submits tasks and waits for any of
+them to finish, so the output does not depend on the executor (tasks are deterministic functions of
+their inputs and the driver orders everything by sample)."""
+
+from __future__ import annotations
+
+import sys
+from collections.abc import Callable, Iterable
+from concurrent.futures import FIRST_COMPLETED, Future
+from typing import Any
+
+from nbody_eq.errors import UsageError
+
+CLUSTER_HINT = "--dask-scheduler needs dask.distributed: pip install 'nbody-eq[cluster]'"
+
+
+class Executor:
+    """The interface: ``submit(fn, *args) -> future``, ``wait(futures) -> finished futures``,
+    ``result(future)``, ``close()``."""
+
+    name = "serial"
+
+    def submit(self, fn: Callable, *args: Any) -> Any:
+        fut: Future = Future()
+        try:
+            fut.set_result(fn(*args))
+        except BaseException as exc:  # noqa: BLE001 - delivered through the future
+            if isinstance(exc, KeyboardInterrupt):
+                raise
+            fut.set_exception(exc)
+        return fut
+
+    def wait(self, futures: Iterable[Any]) -> list[Any]:
+        return [f for f in futures if f.done()]
+
+    def result(self, future: Any) -> Any:
+        return future.result()
+
+    def close(self) -> None:
+        pass
+
+    def __enter__(self) -> Executor:
+        return self
+
+    def __exit__(self, *exc: Any) -> None:
+        self.close()
+
+
+class ProcessExecutor(Executor):
+    """``jobs`` local worker processes (fork where available)."""
+
+    name = "processes"
+
+    def __init__(self, jobs: int):
+        import multiprocessing
+        from concurrent.futures import ProcessPoolExecutor
+
+        ctx = multiprocessing.get_context("spawn" if sys.platform == "win32" else "fork")
+        self.jobs = jobs
+        self.pool = ProcessPoolExecutor(jobs, mp_context=ctx)
+
+    def submit(self, fn: Callable, *args: Any) -> Any:
+        return self.pool.submit(fn, *args)
+
+    def wait(self, futures: Iterable[Any]) -> list[Any]:
+        from concurrent.futures import wait
+
+        futures = list(futures)
+        return list(wait(futures, return_when=FIRST_COMPLETED).done) if futures else []
+
+    def close(self) -> None:
+        self.pool.shutdown(wait=False, cancel_futures=True)
+
+
+class DaskExecutor(Executor):
+    """The workers of an existing Dask cluster (``dask.distributed.Client(address)``).  The workers must
+    be able to import ``nbody_eq`` (install the package on them)."""
+
+    name = "dask"
+
+    def __init__(self, address: str):
+        try:
+            from distributed import Client
+        except ImportError:
+            raise UsageError(CLUSTER_HINT) from None
+        try:
+            self.client = Client(address, timeout="10s", set_as_default=False)
+        except (OSError, TimeoutError, ValueError) as exc:
+            raise UsageError(f"--dask-scheduler {address}: cannot connect ({exc.__class__.__name__}: "
+                             f"{exc})") from None
+
+    def submit(self, fn: Callable, *args: Any) -> Any:
+        return self.client.submit(fn, *args, pure=False)
+
+    def wait(self, futures: Iterable[Any]) -> list[Any]:
+        from distributed import wait
+
+        futures = list(futures)
+        return list(wait(futures, return_when="FIRST_COMPLETED").done) if futures else []
+
+    def close(self) -> None:
+        self.client.close()
+
+
+def make_executor(jobs: int = 1, dask_scheduler: str | None = None) -> Executor:
+    if dask_scheduler:
+        return DaskExecutor(dask_scheduler)
+    if jobs > 1:
+        return ProcessExecutor(jobs)
+    return Executor()

@@ -1,0 +1,437 @@
+"""The sweep driver: which samples are solved from scratch, which are tracked, how tracking is
+certified, the order results come out in, and the events between samples.
+
+Samples lie on lines: a one-parameter sweep is one line; a two-parameter sweep has one line per value
+of the second parameter, along which the first varies (sample index = line × count₁ + position).
+On each line (docs/sweep.md, "Tracking and its certificate"):
+
+1. the coarse anchors — every ``anchor_every``-th sample and the last — are solved from scratch;
+2. the samples between two neighbouring solved samples are tracked from the lower one
+   (:func:`tasks.track_interval`) and accepted only when certified against the upper one;
+3. where that fails, the samples it names are solved from scratch ("re-solved") and the pieces are
+   tracked again, down to neighbouring samples, which are simply both solved.
+
+Every task is a deterministic function of its inputs and every decision depends only on one
+interval's results, so the output does not depend on the executor or the order tasks finish in.
+Samples are handed to ``on_sample`` in sample order as soon as they are final; then the events of a
+one-parameter sweep are located (:mod:`nbody_eq.sweep.events`).
+"""
+
+from __future__ import annotations
+
+import bisect
+from collections.abc import Callable, Sequence
+from dataclasses import dataclass, field, replace
+
+import numpy as np
+
+from nbody_eq.errors import EXIT_GATE, EXIT_INCOMPLETE, EXIT_INVALID, EXIT_OK
+from nbody_eq.sweep.executors import Executor
+from nbody_eq.sweep.records import SCHEMA, Counts, Event, Point, SampleRecord
+from nbody_eq.sweep.tasks import (
+    Interval,
+    IntervalOutcome,
+    Partial,
+    Problem,
+    Solution,
+    certify_partial,
+    solve_values,
+    track_interval,
+)
+from nbody_eq.sweep.track import VERDICTS
+
+DEFAULT_ANCHOR_EVERY = 8
+DEFAULT_EVENT_RTOL = 1e-3  # events are located to this fraction of the gap between two samples
+
+
+@dataclass(frozen=True)
+class Settings:
+    """How a sweep is computed (all of it goes into the output's header)."""
+
+    track: bool = True
+    anchor_every: int = DEFAULT_ANCHOR_EVERY
+    events: bool = True
+    event_tol: float | None = None  # absolute, in the parameter's units; None: event_rtol × the gap
+    event_rtol: float = DEFAULT_EVENT_RTOL
+    coordinate: str | None = None
+    seed: int = 0
+    spatial: bool | None = None
+
+    def as_dict(self) -> dict:
+        return {"track": self.track, "anchor_every": self.anchor_every if self.track else 1,
+                "events": self.events, "event_tol": self.event_tol,
+                "event_rtol": None if self.event_tol is not None else self.event_rtol,
+                "coordinate": self.coordinate, "seed": self.seed, "spatial": self.spatial}
+
+
+@dataclass(frozen=True)
+class Sweep:
+    """A sweep to run: the problem (file, parameters, solver options) and the settings."""
+
+    problem: Problem
+    settings: Settings
+    system: dict  # name, bodies, source, fingerprint of the file's own system
+
+    @property
+    def params(self):
+        return self.problem.params
+
+    @property
+    def shape(self) -> tuple[int, ...]:
+        return tuple(p.count for p in self.params)
+
+    @property
+    def size(self) -> int:
+        return int(np.prod(self.shape))
+
+    @property
+    def lines(self) -> int:
+        return self.shape[1] if len(self.shape) > 1 else 1
+
+    @property
+    def points(self) -> bool:
+        """Per-sample points (branch, coordinate, verdict) and curves: one-parameter sweeps."""
+        return len(self.params) == 1
+
+    def values(self, index: int) -> tuple[float, ...]:
+        grid = self.grid(index)
+        return tuple(float(p.values[g]) for p, g in zip(self.params, grid, strict=True))
+
+    def grid(self, index: int) -> tuple[int, ...]:
+        n1 = self.shape[0]
+        return (index % n1, index // n1) if len(self.shape) > 1 else (index,)
+
+    def header(self) -> dict:
+        from nbody_eq import __version__
+
+        return {"schema": SCHEMA, "record": "sweep", "version": __version__, "system": dict(self.system),
+                "parameters": [p.as_dict() for p in self.params], "samples": self.size,
+                "settings": self.settings.as_dict()}
+
+
+@dataclass(frozen=True)
+class SweepResult:
+    sweep: Sweep
+    samples: tuple[SampleRecord, ...]
+    events: tuple[Event, ...] = ()
+    notes: tuple[str, ...] = ()
+
+    @property
+    def complete(self) -> bool:
+        return all(s.ok for s in self.samples)
+
+    def exit_code(self, gate_failures: Sequence[str] = ()) -> int:
+        code = EXIT_OK
+        for s in self.samples:
+            code = max(code, {"ok": EXIT_OK, "invalid": EXIT_INVALID}.get(s.status, EXIT_INCOMPLETE))
+        return max(code, EXIT_GATE) if gate_failures else code
+
+
+def make_sweep(config: str, varies: Sequence[str], settings: Settings) -> Sweep:
+    """Read the file, parse the ``--vary`` texts, check the coordinate: every mistake is one
+    :class:`~nbody_eq.errors.UsageError` or ConfigError for the whole sweep."""
+    from nbody_eq.api import load_system
+    from nbody_eq.errors import UsageError
+    from nbody_eq.render.documents import system_dict
+    from nbody_eq.sweep.parameters import MAX_SAMPLES, load_raw, parse_vary
+    from nbody_eq.sweep.track import Coordinate
+
+    if not 1 <= len(varies) <= 2:
+        raise UsageError(f"give one or two --vary parameters; found {len(varies)}")
+    raw, source = load_raw(config)
+    params = tuple(parse_vary(v, raw) for v in varies)
+    if len(params) == 2 and params[0].path == params[1].path:
+        raise UsageError(f"--vary {params[0].address!r} is given twice")
+    if int(np.prod([p.count for p in params])) > MAX_SAMPLES:
+        raise UsageError(f"{int(np.prod([p.count for p in params]))} samples is more than the limit of "
+                         f"{MAX_SAMPLES}")
+    system = load_system(config)
+    try:
+        Coordinate.parse(settings.coordinate, [b.name for b in system.bodies])
+    except ValueError as exc:
+        raise UsageError(f"--coordinate: {exc}") from None
+    if settings.anchor_every < 1:
+        raise UsageError("--anchor-every must be at least 1")
+    problem = Problem(raw, source, params, settings.seed, settings.spatial, settings.coordinate)
+    return Sweep(problem, settings, system_dict(system))
+
+
+# ------------------------------------------------------------------------------------------ lines
+@dataclass
+class _Line:
+    """The state of one line: its solved samples, intervals and what has been handed out."""
+
+    number: int
+    count: int
+    start: int  # first position computed (resume: the coarse anchor at or before the first missing one)
+    anchors: list[int] = field(default_factory=list)  # sorted positions solved (or being solved)
+    solutions: dict[int, Solution] = field(default_factory=dict)
+    kind: dict[int, str] = field(default_factory=dict)  # anchor | re-solved | solved
+    why: dict[int, str] = field(default_factory=dict)  # re-solved: the tracking failure that asked for it
+    outcomes: dict[tuple[int, int], IntervalOutcome] = field(default_factory=dict)
+    running: set = field(default_factory=set)  # intervals being tracked
+    partials: dict[tuple[int, int], Partial] = field(default_factory=dict)  # accepted, to be certified
+    next: int = 0  # next position to hand out
+    ids: dict[int, str] = field(default_factory=dict)  # class index at the last anchor -> branch id
+    ids_at: int = -1  # which anchor ``ids`` belongs to
+
+    def neighbours(self, pos: int) -> tuple[int | None, int | None]:
+        k = bisect.bisect_left(self.anchors, pos)
+        lo = self.anchors[k - 1] if k > 0 else None
+        hi_k = k + 1 if k < len(self.anchors) and self.anchors[k] == pos else k
+        hi = self.anchors[hi_k] if hi_k < len(self.anchors) else None
+        return lo, hi
+
+
+class Driver:
+    """Runs one sweep on one executor (see the module docstring)."""
+
+    def __init__(self, sweep: Sweep, executor: Executor, *, on_sample: Callable[[SampleRecord], None] | None,
+                 progress: Callable[[str], None] | None, kept: Sequence[SampleRecord] = ()):
+        self.sweep = sweep
+        self.ex = executor
+        self.on_sample = on_sample
+        self.progress = progress
+        self.kept = list(kept)
+        self.records: list[SampleRecord | None] = [None] * sweep.size
+        for r in self.kept:
+            self.records[r.index] = r
+        self.pending: dict = {}  # future -> (kind, line, key)
+        self.notes: list[str] = []
+        self.next_branch = 1 + max((int(p.branch[1:]) for r in self.kept for p in (r.points or ())),
+                                   default=0)
+        self.emit_line = 0
+        self.counts = {"solved": 0, "tracked": 0}
+
+    # -------------------------------------------------------------------------------- set-up
+    def _coarse(self, count: int) -> list[int]:
+        k = self.sweep.settings.anchor_every if self.sweep.settings.track else 1
+        return sorted(set(range(0, count, k)) | {count - 1})
+
+    def _lines(self) -> list[_Line]:
+        n1 = self.sweep.shape[0]
+        first_missing = len(self.kept)
+        lines = []
+        for number in range(self.sweep.lines):
+            begin, end = number * n1, (number + 1) * n1
+            if end <= first_missing:
+                continue  # finished before the resume
+            coarse = self._coarse(n1)
+            start = 0
+            if begin < first_missing:
+                pos = first_missing - begin
+                start = max(c for c in coarse if c <= pos - 1)
+            line = _Line(number, n1, start, next=max(start, first_missing - begin))
+            for c in coarse:
+                if c >= start:
+                    self._solve(line, c, "anchor" if self.sweep.settings.track else "solved")
+            lines.append(line)
+        return lines
+
+    # -------------------------------------------------------------------------------- tasks
+    def _index(self, line: _Line, pos: int) -> int:
+        return line.number * line.count + pos
+
+    def _solve(self, line: _Line, pos: int, kind: str, why: str | None = None) -> None:
+        bisect.insort(line.anchors, pos)
+        line.kind[pos] = kind
+        if why:
+            line.why[pos] = why
+        fut = self.ex.submit(solve_values, self.sweep.problem, self.sweep.values(self._index(line, pos)))
+        self.pending[fut] = ("solve", line, pos)
+
+    def _maybe_track(self, line: _Line, a: int | None, b: int | None) -> None:
+        if a is None or b is None or a not in line.solutions or b not in line.solutions:
+            return
+        if (a, b) in line.outcomes or (a, b) in line.running:
+            return
+        values = tuple(self.sweep.values(self._index(line, q)) for q in range(a, b + 1))
+        job = Interval(a, b, values, 0, line.solutions[a], line.solutions[b], self.sweep.settings.track)
+        line.running.add((a, b))
+        partial = line.partials.pop((a, b), None)
+        if partial is not None:
+            fut = self.ex.submit(certify_partial, self.sweep.problem, job, partial)
+        else:
+            fut = self.ex.submit(track_interval, self.sweep.problem, job)
+        self.pending[fut] = ("track", line, (a, b))
+
+    def _finished(self, fut) -> None:
+        kind, line, key = self.pending.pop(fut)
+        if kind == "solve":
+            try:
+                sol = self.ex.result(fut)
+            except Exception as exc:  # noqa: BLE001 - a worker that died, a lost connection
+                sol = Solution(self.sweep.values(self._index(line, key)), "failed",
+                               f"the worker solving this sample failed ({exc.__class__.__name__}: {exc})")
+            line.solutions[key] = sol
+            self.counts["solved"] += 1
+            lo, hi = line.neighbours(key)
+            self._maybe_track(line, lo, key)
+            self._maybe_track(line, key, hi)
+            return
+        a, b = key
+        line.running.discard(key)
+        try:
+            out = self.ex.result(fut)
+        except Exception as exc:  # noqa: BLE001
+            mid = (a + b) // 2
+            out = IntervalOutcome(a, b, "failed" if b - a > 1 else "linked",
+                                  tuple([-1] * line.solutions[a].total), split=(mid,) if b - a > 1 else (),
+                                  reason=f"the worker tracking this interval failed ({exc})")
+        if out.status == "failed":
+            why = f"tracking from sample {self._index(line, a)} to {self._index(line, b)}: {out.reason}"
+            if out.partial is not None:
+                line.partials[(out.partial.a, out.partial.b)] = out.partial
+            for pos in out.split:
+                if pos not in line.solutions and pos not in line.anchors:
+                    self._solve(line, pos, "re-solved", why)
+            if not any(a < p < b for p in out.split):  # cannot happen; never loop forever
+                self._solve(line, (a + b) // 2, "re-solved", why)
+            return
+        line.outcomes[key] = out
+
+    # -------------------------------------------------------------------------------- records
+    def _new_branch(self) -> str:
+        name = f"B{self.next_branch:04d}"
+        self.next_branch += 1
+        return name
+
+    def _anchor_record(self, line: _Line, pos: int) -> SampleRecord:
+        sol = line.solutions[pos]
+        index = self._index(line, pos)
+        counts = None
+        if sol.status in ("ok", "incomplete"):
+            counts = Counts.of(sol.total, sol.family_counts(), sol.verdict_counts())
+        points = None
+        if self.sweep.points:
+            ids = self._branch_ids(line, pos, sol)
+            points = tuple(sorted((Point(ids[j], float(sol.coordinate[j]), VERDICTS[sol.verdicts[j]], sol.ids[j])
+                                   for j in range(sol.total)), key=lambda p: p.branch)) if counts else ()
+        return SampleRecord(index, self.sweep.grid(index), sol.values, sol.status, line.kind[pos], sol.complete,
+                            counts, sol.error, sol.diagnostics, None, points, line.why.get(pos))
+
+    def _branch_ids(self, line: _Line, pos: int, sol: Solution) -> dict[int, str]:
+        """Branch ids of the classes solved at ``pos``: carried over from the previous solved sample
+        through the interval's link, new ones for the rest (in class order)."""
+        ids: dict[int, str] = {}
+        if pos == line.start and pos < len(self.kept) - line.number * line.count:
+            kept = self.records[self._index(line, pos)]
+            by_id = {p.id: p.branch for p in (kept.points or ()) if p.id is not None}
+            ids = {j: by_id[c] for j, c in enumerate(sol.ids) if c in by_id}
+        elif pos > line.start:
+            a, _ = line.neighbours(pos)
+            out = line.outcomes.get((a, pos))
+            if out is not None and line.ids_at == a:
+                for j, target in enumerate(out.link):
+                    if target >= 0 and j in line.ids:
+                        ids[int(target)] = line.ids[j]
+        for j in range(sol.total):
+            if j not in ids:
+                ids[j] = self._new_branch()
+        line.ids, line.ids_at = ids, pos
+        return ids
+
+    def _tracked_record(self, line: _Line, pos: int, a: int, b: int) -> SampleRecord:
+        out = line.outcomes[(a, b)]
+        t = out.interior[pos - a - 1]
+        start = line.solutions[a]
+        index = self._index(line, pos)
+        fams = start.family_counts()
+        counts = Counts.of(start.total, fams, {v: int((t.verdicts == k).sum()) for k, v in enumerate(VERDICTS)})
+        points = None
+        if self.sweep.points:
+            points = tuple(sorted((Point(line.ids[j], float(t.coordinate[j]), VERDICTS[t.verdicts[j]])
+                                   for j in range(start.total)), key=lambda p: p.branch))
+        return SampleRecord(index, self.sweep.grid(index), self.sweep.values(index), "ok", "tracked", True,
+                            counts, None, (), (self._index(line, a), self._index(line, b)), points)
+
+    def _hand_out(self, line: _Line) -> bool:
+        """Hand out the line's samples that are final, in order; True when the line is done."""
+        while line.next < line.count:
+            pos = line.next
+            if pos in line.anchors:
+                if pos not in line.solutions:
+                    return False
+                if pos > line.start:
+                    a, _ = line.neighbours(pos)
+                    if (a, pos) not in line.outcomes:
+                        return False
+                record = self._anchor_record(line, pos)
+            else:
+                a, b = line.neighbours(pos)
+                out = line.outcomes.get((a, b))
+                if out is None or out.status != "certified":
+                    return False
+                record = self._tracked_record(line, pos, a, b)
+                self.counts["tracked"] += 1
+            self._deliver(record)
+            line.next += 1
+            if pos in line.anchors:  # what lies before this anchor is no longer needed
+                for q in [q for q in line.solutions if q < pos]:
+                    del line.solutions[q]
+                for key in [k for k in line.outcomes if k[1] <= pos]:
+                    del line.outcomes[key]
+        return True
+
+    def _deliver(self, record: SampleRecord) -> None:
+        if record.index < len(self.kept):
+            if self.records[record.index] != record:
+                self.notes.append(f"sample {record.index}: the recomputed result differs from the one in the "
+                                  "file being resumed; the file's is kept")
+            return
+        self.records[record.index] = record
+        if self.on_sample is not None:
+            self.on_sample(record)
+
+    # -------------------------------------------------------------------------------- main loop
+    def run(self) -> SweepResult:
+        lines = self._lines()
+        order = sorted(lines, key=lambda ln: ln.number)
+        while True:
+            while order and self._hand_out(order[0]):
+                order.pop(0)
+            if self.progress:
+                done = sum(r is not None for r in self.records)
+                self.progress(f"sweep: {done}/{self.sweep.size} samples ({self.counts['solved']} solved from "
+                              f"scratch, {self.counts['tracked']} tracked)")
+            if not self.pending:
+                break
+            finished = self.ex.wait(list(self.pending))
+            for fut in sorted(finished, key=lambda f: self._order_key(self.pending[f])):
+                self._finished(fut)
+        if order:  # cannot happen: every interval ends certified, linked or split down to neighbours
+            raise RuntimeError("sweep stopped with unfinished samples")
+        samples = tuple(r for r in self.records if r is not None)
+        events: tuple[Event, ...] = ()
+        if self.sweep.points and self.sweep.settings.events:
+            from nbody_eq.sweep.events import locate_events
+
+            events = locate_events(self.sweep, samples, self.ex, self.progress)
+        return SweepResult(self.sweep, samples, events, tuple(self.notes))
+
+    @staticmethod
+    def _order_key(item) -> tuple:
+        kind, line, key = item
+        return (line.number, key if isinstance(key, tuple) else (key, key), kind)
+
+
+def run_sweep(sweep: Sweep, executor: Executor | None = None, *,
+              on_sample: Callable[[SampleRecord], None] | None = None,
+              progress: Callable[[str], None] | None = None,
+              kept: Sequence[SampleRecord] = ()) -> SweepResult:
+    """Run ``sweep`` (default: in this process); ``on_sample`` receives every new sample record in
+    sample order as soon as it is final; ``kept`` are the records of a previous, interrupted run of the
+    same sweep (a prefix, in order), which are not computed again."""
+    from nbody_eq.sweep.executors import Executor as Serial
+
+    own = executor is None
+    ex = Serial() if own else executor
+    try:
+        return Driver(sweep, ex, on_sample=on_sample, progress=progress, kept=kept).run()
+    finally:
+        if own:
+            ex.close()
+
+
+def with_samples(result: SweepResult, samples: Sequence[SampleRecord]) -> SweepResult:
+    return replace(result, samples=tuple(samples))
