@@ -48,15 +48,38 @@ def _counts(sol: Solution) -> Counts:
 def count_events(problem: Problem, gap: Gap) -> tuple[Event, ...]:
     """Bisect a count change with full solves (never raises)."""
     try:
-        return tuple(_bisect_counts(problem, gap, gap.lo, gap.hi, None, None, gap.below.signature(),
-                                    gap.above.signature(), 0))
+        return tuple(
+            _bisect_counts(
+                problem, gap, gap.lo, gap.hi, None, None, gap.below.signature(), gap.above.signature(), 0
+            )
+        )
     except Exception as exc:  # noqa: BLE001
-        return (Event("bifurcation", 0.5 * (gap.lo + gap.hi), (gap.lo, gap.hi), gap.tolerance, gap.between,
-                      gap.below, gap.above, False, note=f"not located: {exc.__class__.__name__}: {exc}"),)
+        return (
+            Event(
+                "bifurcation",
+                0.5 * (gap.lo + gap.hi),
+                (gap.lo, gap.hi),
+                gap.tolerance,
+                gap.between,
+                gap.below,
+                gap.above,
+                False,
+                note=f"not located: {exc.__class__.__name__}: {exc}",
+            ),
+        )
 
 
-def _bisect_counts(problem: Problem, gap: Gap, lo: float, hi: float, sol_lo: Solution | None,
-                   sol_hi: Solution | None, sig_lo: tuple, sig_hi: tuple, depth: int) -> list[Event]:
+def _bisect_counts(
+    problem: Problem,
+    gap: Gap,
+    lo: float,
+    hi: float,
+    sol_lo: Solution | None,
+    sol_hi: Solution | None,
+    sig_lo: tuple,
+    sig_hi: tuple,
+    depth: int,
+) -> list[Event]:
     note = None
     for _ in range(MAX_BISECTIONS):
         if abs(hi - lo) <= gap.tolerance:
@@ -72,21 +95,28 @@ def _bisect_counts(problem: Problem, gap: Gap, lo: float, hi: float, sol_lo: Sol
         elif sig == sig_hi:
             hi, sol_hi = mid, s
         elif depth < MAX_SPLITS:
-            return (_bisect_counts(problem, gap, lo, mid, sol_lo, s, sig_lo, sig, depth + 1)
-                    + _bisect_counts(problem, gap, mid, hi, s, sol_hi, sig, sig_hi, depth + 1))
+            return _bisect_counts(problem, gap, lo, mid, sol_lo, s, sig_lo, sig, depth + 1) + _bisect_counts(
+                problem, gap, mid, hi, s, sol_hi, sig, sig_hi, depth + 1
+            )
         else:
             note = "several events closer together than the bisection could separate"
             break
     sol_lo = sol_lo if sol_lo is not None else solve_values(problem, (lo,))
     sol_hi = sol_hi if sol_hi is not None else solve_values(problem, (hi,))
     below, above = _counts(sol_lo), _counts(sol_hi)
-    confirmed = (sol_lo.usable and sol_hi.usable and sol_lo.signature() == sig_lo
-                 and sol_hi.signature() == sig_hi and sig_lo != sig_hi)
+    confirmed = (
+        sol_lo.usable
+        and sol_hi.usable
+        and sol_lo.signature() == sig_lo
+        and sol_hi.signature() == sig_hi
+        and sig_lo != sig_hi
+    )
     if not confirmed and note is None:
         note = "the solves at the bracket ends do not show the change of the neighbouring samples"
     kind = _kind(problem, sol_lo, sol_hi, lo, hi) if confirmed else "bifurcation"
-    return [Event(kind, 0.5 * (lo + hi), (lo, hi), gap.tolerance, gap.between, below, above, confirmed,
-                  note=note)]
+    return [
+        Event(kind, 0.5 * (lo + hi), (lo, hi), gap.tolerance, gap.between, below, above, confirmed, note=note)
+    ]
 
 
 def _kind(problem: Problem, sol_lo: Solution, sol_hi: Solution, lo: float, hi: float) -> str:
@@ -117,12 +147,24 @@ def stability_events(problem: Problem, gap: Gap) -> tuple[Event, ...]:
     try:
         return tuple(_stability_events(problem, gap))
     except Exception as exc:  # noqa: BLE001
-        return (Event("stability", 0.5 * (gap.lo + gap.hi), (gap.lo, gap.hi), gap.tolerance, gap.between,
-                      gap.below, gap.above, False, note=f"not located: {exc.__class__.__name__}: {exc}"),)
+        return (
+            Event(
+                "stability",
+                0.5 * (gap.lo + gap.hi),
+                (gap.lo, gap.hi),
+                gap.tolerance,
+                gap.between,
+                gap.below,
+                gap.above,
+                False,
+                note=f"not located: {exc.__class__.__name__}: {exc}",
+            ),
+        )
 
 
-def _state(problem: Problem, p: float, R: np.ndarray, p_from: float | None = None,
-           R_from: np.ndarray | None = None) -> tuple[np.ndarray, int] | None:
+def _state(
+    problem: Problem, p: float, R: np.ndarray, p_from: float | None = None, R_from: np.ndarray | None = None
+) -> tuple[np.ndarray, int] | None:
     """The class continued to ``p`` (from ``R_from`` at ``p_from``, or corrected in place) and its
     verdict code; None when it cannot be continued."""
     build = problem.system
@@ -147,8 +189,19 @@ def _state(problem: Problem, p: float, R: np.ndarray, p_from: float | None = Non
 def _stability_events(problem: Problem, gap: Gap) -> list[Event]:
     sol = solve_values(problem, (gap.lo,))
     if not sol.usable:
-        return [Event("stability", 0.5 * (gap.lo + gap.hi), (gap.lo, gap.hi), gap.tolerance, gap.between,
-                      gap.below, gap.above, False, note=f"the solve at the lower sample is {sol.status}")]
+        return [
+            Event(
+                "stability",
+                0.5 * (gap.lo + gap.hi),
+                (gap.lo, gap.hi),
+                gap.tolerance,
+                gap.between,
+                gap.below,
+                gap.above,
+                False,
+                note=f"the solve at the lower sample is {sol.status}",
+            )
+        ]
     lo_sys = problem.system((gap.lo,))
     start = track.Branches.start(lo_sys, sol.rotations)
     v_lo = track.verdicts(lo_sys, start.rotations, start.spectrum)
@@ -163,14 +216,26 @@ def _stability_events(problem: Problem, gap: Gap) -> list[Event]:
     sol_hi = solve_values(problem, (gap.hi,))
     link = -np.ones(len(keep), dtype=int)
     if sol_hi.usable and len(keep):
-        link = track.match(track.features(system(gap.hi), end.rotations), track.features(system(gap.hi),
-                                                                                        sol_hi.rotations))
+        link = track.match(
+            track.features(system(gap.hi), end.rotations), track.features(system(gap.hi), sol_hi.rotations)
+        )
     if not sol_hi.usable or (link < 0).any() or len(keep) != sol.total or sol_hi.total != sol.total:
         lost = sol.total - int((link >= 0).sum())
-        return [Event("bifurcation", 0.5 * (gap.lo + gap.hi), (gap.lo, gap.hi), abs(gap.hi - gap.lo), gap.between,
-                      gap.below, gap.above, False, classes=lost,
-                      note=f"{lost} class(es) below do not continue to classes above (they leave the searched "
-                           "families, or others join them, in equal numbers); not narrowed down")]
+        return [
+            Event(
+                "bifurcation",
+                0.5 * (gap.lo + gap.hi),
+                (gap.lo, gap.hi),
+                abs(gap.hi - gap.lo),
+                gap.between,
+                gap.below,
+                gap.above,
+                False,
+                classes=lost,
+                note=f"{lost} class(es) below do not continue to classes above (they leave the searched "
+                "families, or others join them, in equal numbers); not narrowed down",
+            )
+        ]
     v_hi = track.verdicts(system(gap.hi), end.rotations, end.spectrum)
     changed = [(int(j), int(v_lo[j]), int(v)) for j, v in zip(keep, v_hi, strict=True) if v != v_lo[j]]
     located = []
@@ -209,14 +274,30 @@ def _stability_events(problem: Problem, gap: Gap) -> list[Event]:
         below, above = _counts(solve_values(problem, (lo,))), _counts(solve_values(problem, (hi,)))
         names = track.VERDICTS
         k = len(g)
-        confirmed = (below.signature() == above.signature()
-                     and below.verdict(names[a]) - above.verdict(names[a]) >= k
-                     and above.verdict(names[b]) - below.verdict(names[b]) >= k)
+        confirmed = (
+            below.signature() == above.signature()
+            and below.verdict(names[a]) - above.verdict(names[a]) >= k
+            and above.verdict(names[b]) - below.verdict(names[b]) >= k
+        )
         note = None if all(x[6] for x in g) else "a class could not be continued across the whole bracket"
         if not confirmed:
             note = (note + "; " if note else "") + "the solves at the bracket ends do not show the change"
-        events.append(Event("stability", 0.5 * (lo + hi), (lo, hi), gap.tolerance, gap.between, below, above,
-                            confirmed, k, (names[a], names[b]), g[0][5], note))
+        events.append(
+            Event(
+                "stability",
+                0.5 * (lo + hi),
+                (lo, hi),
+                gap.tolerance,
+                gap.between,
+                below,
+                above,
+                confirmed,
+                k,
+                (names[a], names[b]),
+                g[0][5],
+                note,
+            )
+        )
     return events
 
 
@@ -245,8 +326,9 @@ def _branch_change(s: SampleRecord, t: SampleRecord) -> bool:
     return before != after
 
 
-def locate_events(sweep, samples: Sequence[SampleRecord], executor,
-                  progress: Callable[[str], None] | None = None) -> tuple[Event, ...]:
+def locate_events(
+    sweep, samples: Sequence[SampleRecord], executor, progress: Callable[[str], None] | None = None
+) -> tuple[Event, ...]:
     """Every event of a one-parameter sweep, in parameter order (tasks on ``executor``)."""
     todo = gaps(samples, sweep.settings.event_tol, sweep.settings.event_rtol)
     pending = {}
@@ -263,9 +345,22 @@ def locate_events(sweep, samples: Sequence[SampleRecord], executor,
             try:
                 found[k] = executor.result(fut)
             except Exception as exc:  # noqa: BLE001
-                found[k] = (Event("bifurcation" if g.kind == "count" else "stability", 0.5 * (g.lo + g.hi),
-                                  (g.lo, g.hi), g.tolerance, g.between, g.below, g.above, False,
-                                  note=f"not located: the worker failed ({exc})"),)
+                found[k] = (
+                    Event(
+                        "bifurcation" if g.kind == "count" else "stability",
+                        0.5 * (g.lo + g.hi),
+                        (g.lo, g.hi),
+                        g.tolerance,
+                        g.between,
+                        g.below,
+                        g.above,
+                        False,
+                        note=f"not located: the worker failed ({exc})",
+                    ),
+                )
     events = [e for k in range(len(todo)) for e in found[k]]
-    return tuple(sorted(events, key=lambda e: (e.between, e.parameter if e.bracket[0] <= e.bracket[1]
-                                                else -e.parameter)))
+    return tuple(
+        sorted(
+            events, key=lambda e: (e.between, e.parameter if e.bracket[0] <= e.bracket[1] else -e.parameter)
+        )
+    )

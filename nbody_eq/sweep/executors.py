@@ -87,8 +87,9 @@ class DaskExecutor(Executor):
         try:
             self.client = Client(address, timeout="10s", set_as_default=False)
         except (OSError, TimeoutError, ValueError) as exc:
-            raise UsageError(f"--dask-scheduler {address}: cannot connect ({exc.__class__.__name__}: "
-                             f"{exc})") from None
+            raise UsageError(
+                f"--dask-scheduler {address}: cannot connect ({exc.__class__.__name__}: {exc})"
+            ) from None
 
     def submit(self, fn: Callable, *args: Any) -> Any:
         return self.client.submit(fn, *args, pure=False)

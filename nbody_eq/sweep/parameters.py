@@ -75,17 +75,26 @@ class Parameter:
         return k if abs(v[k] - self.file_value) <= 1e-12 * max(1.0, abs(self.file_value)) else None
 
     def as_dict(self) -> dict:
-        return {"address": self.address, "field": self.field, "lo": self.lo, "hi": self.hi,
-                "count": self.count, "spacing": self.spacing, "file_value": self.file_value,
-                "file_sample": self.file_sample()}
+        return {
+            "address": self.address,
+            "field": self.field,
+            "lo": self.lo,
+            "hi": self.hi,
+            "count": self.count,
+            "spacing": self.spacing,
+            "file_value": self.file_value,
+            "file_sample": self.file_sample(),
+        }
 
 
 def parse_vary(text: str, raw: Mapping) -> Parameter:
     """``ADDRESS=lo:hi:count[:log]`` checked against the parsed (unvalidated) YAML mapping ``raw``."""
     text = "".join(str(text).split())
     if "=" not in text:
-        raise UsageError(f"--vary {text!r}: expected ADDRESS=lo:hi:count or ADDRESS=lo:hi:count:log, "
-                         "e.g. 'bodies.tip.mass=1:20:96'")
+        raise UsageError(
+            f"--vary {text!r}: expected ADDRESS=lo:hi:count or ADDRESS=lo:hi:count:log, "
+            "e.g. 'bodies.tip.mass=1:20:96'"
+        )
     address, _, rng = text.rpartition("=")
     path, field, current = resolve(raw, address)
     parts = rng.split(":")
@@ -127,8 +136,10 @@ def resolve(raw: Mapping, address: str) -> tuple[tuple[PathKey, ...], str, float
     for seg in address.split("."):
         m = _SEGMENT.fullmatch(seg)
         if m is None or (m["key"] is None and not m["idx"]):
-            raise UsageError(f"{where}: cannot read the address at {seg!r}; expected names separated by "
-                             "'.' with optional [index], e.g. 'joints.j1.points[1][2]'")
+            raise UsageError(
+                f"{where}: cannot read the address at {seg!r}; expected names separated by "
+                "'.' with optional [index], e.g. 'joints.j1.points[1][2]'"
+            )
         if m["key"] is not None:
             tokens.append(m["key"])
         tokens.extend(int(i) for i in _INDEX.findall(m["idx"] or ""))
@@ -139,7 +150,12 @@ def resolve(raw: Mapping, address: str) -> tuple[tuple[PathKey, ...], str, float
     while k < len(tokens):
         tok = tokens[k]
         if isinstance(node, Mapping) and isinstance(tok, str):
-            if not path and tok in ("bodies", "joints") and k + 1 < len(tokens) and isinstance(tokens[k + 1], str):
+            if (
+                not path
+                and tok in ("bodies", "joints")
+                and k + 1 < len(tokens)
+                and isinstance(tokens[k + 1], str)
+            ):
                 items = node.get(tok)
                 if not isinstance(items, list):
                     raise UsageError(f"{where}: the file has no list '{tok}'")
@@ -150,12 +166,19 @@ def resolve(raw: Mapping, address: str) -> tuple[tuple[PathKey, ...], str, float
                 k += 2
                 continue
             if tok not in node:
-                if len(path) == 2 and path[0] in OPTIONAL_NUMBERS and tok in OPTIONAL_NUMBERS[path[0]] \
-                        and k == len(tokens) - 1:
+                if (
+                    len(path) == 2
+                    and path[0] in OPTIONAL_NUMBERS
+                    and tok in OPTIONAL_NUMBERS[path[0]]
+                    and k == len(tokens) - 1
+                ):
                     return (*path, tok), f"{field}.{tok}", None
                 close = difflib.get_close_matches(tok, [str(x) for x in node], n=1)
-                hint = f" (did you mean '{close[0]}'?)" if close else \
-                    f"; it has {', '.join(map(str, node)) or 'no fields'}"
+                hint = (
+                    f" (did you mean '{close[0]}'?)"
+                    if close
+                    else f"; it has {', '.join(map(str, node)) or 'no fields'}"
+                )
                 raise UsageError(f"{where}: {field or 'the file'} has no field '{tok}'{hint}")
             path.append(tok)
             field = f"{field}.{tok}" if field else tok
@@ -174,8 +197,10 @@ def resolve(raw: Mapping, address: str) -> tuple[tuple[PathKey, ...], str, float
         k += 1
     value = _as_number(node)
     if value is None:
-        raise UsageError(f"{where}: {field} is {_kind(node)}, not a number"
-                         + (" (address one entry with [index])" if isinstance(node, list) else ""))
+        raise UsageError(
+            f"{where}: {field} is {_kind(node)}, not a number"
+            + (" (address one entry with [index])" if isinstance(node, list) else "")
+        )
     return tuple(path), field, value
 
 

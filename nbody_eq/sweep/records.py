@@ -29,8 +29,11 @@ class Counts:
 
     @classmethod
     def of(cls, total: int, families: Mapping[str, int], verdicts: Mapping[str, int]) -> Counts:
-        return cls(int(total), tuple(int(families.get(f, 0)) for f in FAMILY_ORDER),
-                   tuple(int(verdicts.get(v, 0)) for v in VERDICTS))
+        return cls(
+            int(total),
+            tuple(int(families.get(f, 0)) for f in FAMILY_ORDER),
+            tuple(int(verdicts.get(v, 0)) for v in VERDICTS),
+        )
 
     def family(self, name: str) -> int:
         return self.families[FAMILY_ORDER.index(name)]
@@ -42,8 +45,11 @@ class Counts:
         return (self.total, *self.families)
 
     def as_dict(self) -> dict:
-        return {"total": self.total, "families": dict(zip(FAMILY_ORDER, self.families, strict=True)),
-                "verdicts": dict(zip(VERDICTS, self.verdicts, strict=True))}
+        return {
+            "total": self.total,
+            "families": dict(zip(FAMILY_ORDER, self.families, strict=True)),
+            "verdicts": dict(zip(VERDICTS, self.verdicts, strict=True)),
+        }
 
     @classmethod
     def from_dict(cls, d: Mapping) -> Counts:
@@ -65,8 +71,12 @@ class Point:
 
     @classmethod
     def from_list(cls, x: list) -> Point:
-        return cls(str(x[0]), float("nan") if x[1] is None else float(x[1]), str(x[2]),
-                   None if x[3] is None else str(x[3]))
+        return cls(
+            str(x[0]),
+            float("nan") if x[1] is None else float(x[1]),
+            str(x[2]),
+            None if x[3] is None else str(x[3]),
+        )
 
 
 @dataclass(frozen=True)
@@ -95,13 +105,27 @@ class SampleRecord:
         return self.status == "ok"
 
     def as_dict(self) -> dict:
-        d = {"index": self.index, "grid": list(self.grid), "values": [_num(v) for v in self.values],
-             "status": self.status, "method": self.method, "complete": self.complete}
-        d.update(self.counts.as_dict() if self.counts is not None else
-                 {"total": None, "families": None, "verdicts": None})
-        d.update({"error": self.error, "diagnostics": list(self.diagnostics),
-                  "certified_by": None if self.certified_by is None else list(self.certified_by),
-                  "reason": self.reason})
+        d = {
+            "index": self.index,
+            "grid": list(self.grid),
+            "values": [_num(v) for v in self.values],
+            "status": self.status,
+            "method": self.method,
+            "complete": self.complete,
+        }
+        d.update(
+            self.counts.as_dict()
+            if self.counts is not None
+            else {"total": None, "families": None, "verdicts": None}
+        )
+        d.update(
+            {
+                "error": self.error,
+                "diagnostics": list(self.diagnostics),
+                "certified_by": None if self.certified_by is None else list(self.certified_by),
+                "reason": self.reason,
+            }
+        )
         if self.points is not None:
             d["points"] = [p.as_list() for p in self.points]
         return d
@@ -110,11 +134,20 @@ class SampleRecord:
     def from_dict(cls, d: Mapping) -> SampleRecord:
         counts = None if d.get("total") is None else Counts.from_dict(d)
         pts = d.get("points")
-        return cls(int(d["index"]), tuple(int(x) for x in d["grid"]), tuple(float(v) for v in d["values"]),
-                   str(d["status"]), str(d["method"]), bool(d["complete"]), counts, d.get("error"),
-                   tuple(d.get("diagnostics") or ()),
-                   None if d.get("certified_by") is None else tuple(int(x) for x in d["certified_by"]),
-                   None if pts is None else tuple(Point.from_list(p) for p in pts), d.get("reason"))
+        return cls(
+            int(d["index"]),
+            tuple(int(x) for x in d["grid"]),
+            tuple(float(v) for v in d["values"]),
+            str(d["status"]),
+            str(d["method"]),
+            bool(d["complete"]),
+            counts,
+            d.get("error"),
+            tuple(d.get("diagnostics") or ()),
+            None if d.get("certified_by") is None else tuple(int(x) for x in d["certified_by"]),
+            None if pts is None else tuple(Point.from_list(p) for p in pts),
+            d.get("reason"),
+        )
 
 
 @dataclass(frozen=True)
@@ -141,9 +174,17 @@ class Event:
     note: str | None = None
 
     def as_dict(self) -> dict:
-        return {"kind": self.kind, "parameter": _num(self.parameter),
-                "bracket": [_num(self.bracket[0]), _num(self.bracket[1])], "tolerance": _num(self.tolerance),
-                "between": list(self.between), "below": self.below.as_dict(), "above": self.above.as_dict(),
-                "confirmed": self.confirmed, "classes": self.classes,
-                "change": None if self.change is None else list(self.change),
-                "value": _num(self.value), "note": self.note}
+        return {
+            "kind": self.kind,
+            "parameter": _num(self.parameter),
+            "bracket": [_num(self.bracket[0]), _num(self.bracket[1])],
+            "tolerance": _num(self.tolerance),
+            "between": list(self.between),
+            "below": self.below.as_dict(),
+            "above": self.above.as_dict(),
+            "confirmed": self.confirmed,
+            "classes": self.classes,
+            "change": None if self.change is None else list(self.change),
+            "value": _num(self.value),
+            "note": self.note,
+        }

@@ -58,10 +58,16 @@ class Settings:
     spatial: bool | None = None
 
     def as_dict(self) -> dict:
-        return {"track": self.track, "anchor_every": self.anchor_every if self.track else 1,
-                "events": self.events, "event_tol": self.event_tol,
-                "event_rtol": None if self.event_tol is not None else self.event_rtol,
-                "coordinate": self.coordinate, "seed": self.seed, "spatial": self.spatial}
+        return {
+            "track": self.track,
+            "anchor_every": self.anchor_every if self.track else 1,
+            "events": self.events,
+            "event_tol": self.event_tol,
+            "event_rtol": None if self.event_tol is not None else self.event_rtol,
+            "coordinate": self.coordinate,
+            "seed": self.seed,
+            "spatial": self.spatial,
+        }
 
 
 @dataclass(frozen=True)
@@ -104,9 +110,15 @@ class Sweep:
     def header(self) -> dict:
         from nbody_eq import __version__
 
-        return {"schema": SCHEMA, "record": "sweep", "version": __version__, "system": dict(self.system),
-                "parameters": [p.as_dict() for p in self.params], "samples": self.size,
-                "settings": self.settings.as_dict()}
+        return {
+            "schema": SCHEMA,
+            "record": "sweep",
+            "version": __version__,
+            "system": dict(self.system),
+            "parameters": [p.as_dict() for p in self.params],
+            "samples": self.size,
+            "settings": self.settings.as_dict(),
+        }
 
 
 @dataclass(frozen=True)
@@ -143,8 +155,9 @@ def make_sweep(config: str, varies: Sequence[str], settings: Settings) -> Sweep:
     if len(params) == 2 and params[0].path == params[1].path:
         raise UsageError(f"--vary {params[0].address!r} is given twice")
     if int(np.prod([p.count for p in params])) > MAX_SAMPLES:
-        raise UsageError(f"{int(np.prod([p.count for p in params]))} samples is more than the limit of "
-                         f"{MAX_SAMPLES}")
+        raise UsageError(
+            f"{int(np.prod([p.count for p in params]))} samples is more than the limit of {MAX_SAMPLES}"
+        )
     system = load_system(config)
     try:
         Coordinate.parse(settings.coordinate, [b.name for b in system.bodies])
@@ -186,8 +199,15 @@ class _Line:
 class Driver:
     """Runs one sweep on one executor (see the module docstring)."""
 
-    def __init__(self, sweep: Sweep, executor: Executor, *, on_sample: Callable[[SampleRecord], None] | None,
-                 progress: Callable[[str], None] | None, kept: Sequence[SampleRecord] = ()):
+    def __init__(
+        self,
+        sweep: Sweep,
+        executor: Executor,
+        *,
+        on_sample: Callable[[SampleRecord], None] | None,
+        progress: Callable[[str], None] | None,
+        kept: Sequence[SampleRecord] = (),
+    ):
         self.sweep = sweep
         self.ex = executor
         self.on_sample = on_sample
@@ -198,8 +218,9 @@ class Driver:
             self.records[r.index] = r
         self.pending: dict = {}  # future -> (kind, line, key)
         self.notes: list[str] = []
-        self.next_branch = 1 + max((int(p.branch[1:]) for r in self.kept for p in (r.points or ())),
-                                   default=0)
+        self.next_branch = 1 + max(
+            (int(p.branch[1:]) for r in self.kept for p in (r.points or ())), default=0
+        )
         self.emit_line = 0
         self.counts = {"solved": 0, "tracked": 0}
 
@@ -261,8 +282,11 @@ class Driver:
             try:
                 sol = self.ex.result(fut)
             except Exception as exc:  # noqa: BLE001 - a worker that died, a lost connection
-                sol = Solution(self.sweep.values(self._index(line, key)), "failed",
-                               f"the worker solving this sample failed ({exc.__class__.__name__}: {exc})")
+                sol = Solution(
+                    self.sweep.values(self._index(line, key)),
+                    "failed",
+                    f"the worker solving this sample failed ({exc.__class__.__name__}: {exc})",
+                )
             line.solutions[key] = sol
             self.counts["solved"] += 1
             lo, hi = line.neighbours(key)
@@ -275,9 +299,14 @@ class Driver:
             out = self.ex.result(fut)
         except Exception as exc:  # noqa: BLE001
             mid = (a + b) // 2
-            out = IntervalOutcome(a, b, "failed" if b - a > 1 else "linked",
-                                  tuple([-1] * line.solutions[a].total), split=(mid,) if b - a > 1 else (),
-                                  reason=f"the worker tracking this interval failed ({exc})")
+            out = IntervalOutcome(
+                a,
+                b,
+                "failed" if b - a > 1 else "linked",
+                tuple([-1] * line.solutions[a].total),
+                split=(mid,) if b - a > 1 else (),
+                reason=f"the worker tracking this interval failed ({exc})",
+            )
         if out.status == "failed":
             why = f"tracking from sample {self._index(line, a)} to {self._index(line, b)}: {out.reason}"
             if out.partial is not None:
@@ -305,10 +334,33 @@ class Driver:
         points = None
         if self.sweep.points:
             ids = self._branch_ids(line, pos, sol)
-            points = tuple(sorted((Point(ids[j], float(sol.coordinate[j]), VERDICTS[sol.verdicts[j]], sol.ids[j])
-                                   for j in range(sol.total)), key=lambda p: p.branch)) if counts else ()
-        return SampleRecord(index, self.sweep.grid(index), sol.values, sol.status, line.kind[pos], sol.complete,
-                            counts, sol.error, sol.diagnostics, None, points, line.why.get(pos))
+            points = (
+                tuple(
+                    sorted(
+                        (
+                            Point(ids[j], float(sol.coordinate[j]), VERDICTS[sol.verdicts[j]], sol.ids[j])
+                            for j in range(sol.total)
+                        ),
+                        key=lambda p: p.branch,
+                    )
+                )
+                if counts
+                else ()
+            )
+        return SampleRecord(
+            index,
+            self.sweep.grid(index),
+            sol.values,
+            sol.status,
+            line.kind[pos],
+            sol.complete,
+            counts,
+            sol.error,
+            sol.diagnostics,
+            None,
+            points,
+            line.why.get(pos),
+        )
 
     def _branch_ids(self, line: _Line, pos: int, sol: Solution) -> dict[int, str]:
         """Branch ids of the classes solved at ``pos``: carried over from the previous solved sample
@@ -337,13 +389,33 @@ class Driver:
         start = line.solutions[a]
         index = self._index(line, pos)
         fams = start.family_counts()
-        counts = Counts.of(start.total, fams, {v: int((t.verdicts == k).sum()) for k, v in enumerate(VERDICTS)})
+        counts = Counts.of(
+            start.total, fams, {v: int((t.verdicts == k).sum()) for k, v in enumerate(VERDICTS)}
+        )
         points = None
         if self.sweep.points:
-            points = tuple(sorted((Point(line.ids[j], float(t.coordinate[j]), VERDICTS[t.verdicts[j]])
-                                   for j in range(start.total)), key=lambda p: p.branch))
-        return SampleRecord(index, self.sweep.grid(index), self.sweep.values(index), "ok", "tracked", True,
-                            counts, None, (), (self._index(line, a), self._index(line, b)), points)
+            points = tuple(
+                sorted(
+                    (
+                        Point(line.ids[j], float(t.coordinate[j]), VERDICTS[t.verdicts[j]])
+                        for j in range(start.total)
+                    ),
+                    key=lambda p: p.branch,
+                )
+            )
+        return SampleRecord(
+            index,
+            self.sweep.grid(index),
+            self.sweep.values(index),
+            "ok",
+            "tracked",
+            True,
+            counts,
+            None,
+            (),
+            (self._index(line, a), self._index(line, b)),
+            points,
+        )
 
     def _hand_out(self, line: _Line) -> bool:
         """Hand out the line's samples that are final, in order; True when the line is done."""
@@ -376,8 +448,10 @@ class Driver:
     def _deliver(self, record: SampleRecord) -> None:
         if record.index < len(self.kept):
             if self.records[record.index] != record:
-                self.notes.append(f"sample {record.index}: the recomputed result differs from the one in the "
-                                  "file being resumed; the file's is kept")
+                self.notes.append(
+                    f"sample {record.index}: the recomputed result differs from the one in the "
+                    "file being resumed; the file's is kept"
+                )
             return
         self.records[record.index] = record
         if self.on_sample is not None:
@@ -392,8 +466,10 @@ class Driver:
                 order.pop(0)
             if self.progress:
                 done = sum(r is not None for r in self.records)
-                self.progress(f"sweep: {done}/{self.sweep.size} samples ({self.counts['solved']} solved from "
-                              f"scratch, {self.counts['tracked']} tracked)")
+                self.progress(
+                    f"sweep: {done}/{self.sweep.size} samples ({self.counts['solved']} solved from "
+                    f"scratch, {self.counts['tracked']} tracked)"
+                )
             if not self.pending:
                 break
             finished = self.ex.wait(list(self.pending))
@@ -415,10 +491,14 @@ class Driver:
         return (line.number, key if isinstance(key, tuple) else (key, key), kind)
 
 
-def run_sweep(sweep: Sweep, executor: Executor | None = None, *,
-              on_sample: Callable[[SampleRecord], None] | None = None,
-              progress: Callable[[str], None] | None = None,
-              kept: Sequence[SampleRecord] = ()) -> SweepResult:
+def run_sweep(
+    sweep: Sweep,
+    executor: Executor | None = None,
+    *,
+    on_sample: Callable[[SampleRecord], None] | None = None,
+    progress: Callable[[str], None] | None = None,
+    kept: Sequence[SampleRecord] = (),
+) -> SweepResult:
     """Run ``sweep`` (default: in this process); ``on_sample`` receives every new sample record in
     sample order as soon as it is final; ``kept`` are the records of a previous, interrupted run of the
     same sweep (a prefix, in order), which are not computed again."""

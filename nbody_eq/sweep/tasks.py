@@ -89,17 +89,26 @@ def solve_values(problem: Problem, values: Sequence[float]) -> Solution:
         R = np.array([e.rotations for e in result.equilibria], float).reshape(-1, system.n, 3, 3)
         coord = problem.coordinate_of(system)
         return Solution(
-            values, "ok" if result.complete else "incomplete", None, bool(result.complete),
-            tuple(result.diagnostics), R, tuple(e.id for e in result.equilibria),
+            values,
+            "ok" if result.complete else "incomplete",
+            None,
+            bool(result.complete),
+            tuple(result.diagnostics),
+            R,
+            tuple(e.id for e in result.equilibria),
             tuple(tuple(e.families) for e in result.equilibria),
             np.array([track.VERDICTS.index(str(e.verdict)) for e in result.equilibria], dtype=np.int8),
-            np.array([e.stability.negative_modes for e in result.equilibria], dtype=int), coord(R))
+            np.array([e.stability.negative_modes for e in result.equilibria], dtype=int),
+            coord(R),
+        )
     except NbodyEqError as exc:
         return Solution(values, "failed", str(exc))
     except MemoryError:
         return Solution(values, "failed", "out of memory while solving")
     except Exception as exc:  # noqa: BLE001 - one sample's failure must not lose the sweep
-        return Solution(values, "failed", f"numerical failure while solving ({exc.__class__.__name__}: {exc})")
+        return Solution(
+            values, "failed", f"numerical failure while solving ({exc.__class__.__name__}: {exc})"
+        )
 
 
 # ------------------------------------------------------------------------------------------ tracking
@@ -171,9 +180,14 @@ def track_interval(problem: Problem, job: Interval) -> IntervalOutcome:
     except Exception as exc:  # noqa: BLE001 - a failure here must only cost re-solves
         mid = (job.a + job.b) // 2
         split = (mid,) if job.b - job.a > 1 else ()
-        return IntervalOutcome(job.a, job.b, "failed" if split else "linked",
-                               tuple([-1] * job.start.total), split=split,
-                               reason=f"tracking raised {exc.__class__.__name__}: {exc}")
+        return IntervalOutcome(
+            job.a,
+            job.b,
+            "failed" if split else "linked",
+            tuple([-1] * job.start.total),
+            split=split,
+            reason=f"tracking raised {exc.__class__.__name__}: {exc}",
+        )
 
 
 def _builder(problem: Problem, job: Interval, base: tuple[float, ...]):
@@ -205,7 +219,7 @@ def _link(problem: Problem, job: Interval) -> IntervalOutcome:
     start = track.Branches.start(build(p[0]), s.rotations)
     here, keep = start, np.arange(s.total)
     for k in range(1, len(p)):
-        here, kept = track.follow(here, p[k - 1], p[k], build)
+        here, kept = track.follow(here, p[k - 1], p[k], build, strict=False)
         keep = keep[kept]
     link = -np.ones(s.total, dtype=int)
     sys_b = build(p[-1])
@@ -219,8 +233,14 @@ def _track_interval(problem: Problem, job: Interval) -> IntervalOutcome:
         return _link(problem, job)
     s, e = job.start, job.end
     if not (s.usable and e.usable):
-        return IntervalOutcome(a, b, "failed", tuple([-1] * s.total), split=((a + b) // 2,),
-                               reason="an end of the interval is not a complete solve")
+        return IntervalOutcome(
+            a,
+            b,
+            "failed",
+            tuple([-1] * s.total),
+            split=((a + b) // 2,),
+            reason="an end of the interval is not a complete solve",
+        )
     p = _line(job)
     build = _builder(problem, job, job.values[0])
     branches = track.Branches.start(build(p[0]), s.rotations)
@@ -236,11 +256,13 @@ def _track_interval(problem: Problem, job: Interval) -> IntervalOutcome:
             partial = None
             if at - 1 > a + 1:  # what was accepted up to at-1 is certified later against its solve
                 partial = Partial(a, at - 1, tuple(interior[:-1]), before.rotations, before_codes)
-            return IntervalOutcome(a, b, "failed", split=split, reason=f"sample {at}: {failure.reason}",
-                                   partial=partial)
+            return IntervalOutcome(
+                a, b, "failed", split=split, reason=f"sample {at}: {failure.reason}", partial=partial
+            )
         system = build(p[k])
-        codes, witness = track.verdicts(system, branches.rotations, branches.spectrum, witness,
-                                        with_witness=True)
+        codes, witness = track.verdicts(
+            system, branches.rotations, branches.spectrum, witness, with_witness=True
+        )
         if k < len(p) - 1:
             interior.append(Tracked(problem.coordinate_of(system)(branches.rotations), codes))
     sys_b = build(p[-1])
@@ -255,10 +277,20 @@ def _track_interval(problem: Problem, job: Interval) -> IntervalOutcome:
         if failure is not None:
             at = a + k
             split = tuple(x for x in (at, at + 1) if a < x < b)
-            return IntervalOutcome(a, b, "failed", split=split,
-                                   reason=f"at b: {why}; backward from b: sample {at}: {failure.reason}")
-    return IntervalOutcome(a, b, "failed", split=((a + b) // 2,),
-                           reason=f"at b: {why}; the backward pass found no failure either")
+            return IntervalOutcome(
+                a,
+                b,
+                "failed",
+                split=split,
+                reason=f"at b: {why}; backward from b: sample {at}: {failure.reason}",
+            )
+    return IntervalOutcome(
+        a,
+        b,
+        "failed",
+        split=((a + b) // 2,),
+        reason=f"at b: {why}; the backward pass found no failure either",
+    )
 
 
 def _mismatch(s: Solution, e: Solution, link: np.ndarray, codes: np.ndarray) -> str | None:
@@ -285,7 +317,9 @@ def certify_partial(problem: Problem, job: Interval, partial: Partial) -> Interv
             system = problem.system(job.values[-1])
             link = track.match(track.features(system, partial.rotations), track.features(system, e.rotations))
             if _mismatch(job.start, e, link, partial.verdicts) is None:
-                return IntervalOutcome(job.a, job.b, "certified", tuple(int(x) for x in link), partial.interior)
+                return IntervalOutcome(
+                    job.a, job.b, "certified", tuple(int(x) for x in link), partial.interior
+                )
     except Exception:  # noqa: BLE001 - fall back to tracking again
         pass
     return track_interval(problem, job)

@@ -51,9 +51,14 @@ STABLE, GYROSCOPIC, UNSTABLE, UNDETERMINED = range(4)
 def skew(v: np.ndarray) -> np.ndarray:
     """ṽ (..., 3, 3) for v (..., 3)."""
     z = np.zeros(v.shape[:-1])
-    return np.stack([np.stack([z, -v[..., 2], v[..., 1]], -1),
-                     np.stack([v[..., 2], z, -v[..., 0]], -1),
-                     np.stack([-v[..., 1], v[..., 0], z], -1)], -2)
+    return np.stack(
+        [
+            np.stack([z, -v[..., 2], v[..., 1]], -1),
+            np.stack([v[..., 2], z, -v[..., 0]], -1),
+            np.stack([-v[..., 1], v[..., 0], z], -1),
+        ],
+        -2,
+    )
 
 
 def expmap(phi: np.ndarray) -> np.ndarray:
@@ -174,8 +179,10 @@ class Coordinate:
         text = (text or f"tilt:{body_names[0]}").strip()
         m = _COORD.fullmatch(text)
         if m is None:
-            raise ValueError(f"unknown coordinate {text!r}; expected tilt:BODY[:eK], roll:BODY, pitch:BODY, "
-                             "yaw:BODY or R:BODY[r][c]")
+            raise ValueError(
+                f"unknown coordinate {text!r}; expected tilt:BODY[:eK], roll:BODY, pitch:BODY, "
+                "yaw:BODY or R:BODY[r][c]"
+            )
         name = m["body"] or body_names[0]
         if name not in body_names:
             raise ValueError(f"coordinate {text!r}: no body named {name!r} (bodies: {', '.join(body_names)})")
@@ -275,8 +282,9 @@ class Spectrum:
         return Spectrum(self.alpha[idx], self.beta[idx], self.gamma[idx], self.w[idx], self.V[idx])
 
 
-def correct(system: System, start: np.ndarray, chord: Spectrum | None
-            ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+def correct(
+    system: System, start: np.ndarray, chord: Spectrum | None
+) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     """Newton's corrector from ``start`` (m, n, 3, 3): chord iterations with ``chord`` (γ at the last
     accepted points), then full Newton for the tuples the chord did not settle.  An iteration ends when
     its correction is below ``STEP_TOL``; a tuple has converged when its relative residual of (2.3-1) is
@@ -364,9 +372,17 @@ class Branches:
 
     def take(self, idx: np.ndarray) -> Branches:
         f = None if self.feats is None else self.feats[idx]
-        return Branches(self.rotations[idx], self.spectrum.take(idx), self.zeros0[idx], self.negative0[idx],
-                        None if self.previous is None else self.previous[idx], self.last_step, f,
-                        None if f is None else np.zeros(len(idx)), 0.0 if f is None else nearest_gap(f))
+        return Branches(
+            self.rotations[idx],
+            self.spectrum.take(idx),
+            self.zeros0[idx],
+            self.negative0[idx],
+            None if self.previous is None else self.previous[idx],
+            self.last_step,
+            f,
+            None if f is None else np.zeros(len(idx)),
+            0.0 if f is None else nearest_gap(f),
+        )
 
     def __len__(self) -> int:
         return len(self.rotations)
@@ -380,8 +396,15 @@ class StepFailure:
     reason: str
 
 
-def _check(system: System, old: Branches, R: np.ndarray, conv: np.ndarray, first: np.ndarray,
-           spec: Spectrum, strict: bool = True) -> tuple[np.ndarray, list[str], tuple]:
+def _check(
+    system: System,
+    old: Branches,
+    R: np.ndarray,
+    conv: np.ndarray,
+    first: np.ndarray,
+    spec: Spectrum,
+    strict: bool = True,
+) -> tuple[np.ndarray, list[str], tuple]:
     """Per-branch failure mask of a candidate step and the reasons (one phrase per kind)."""
     reasons = []
     fail = ~conv
@@ -402,11 +425,15 @@ def _check(system: System, old: Branches, R: np.ndarray, conv: np.ndarray, first
         index[:] = False
         near[:] = False
     if index.any():
-        reasons.append(f"the Morse index (negative eigenvalues of γ) changed on {int(index.sum())} "
-                       "branch(es): a fold or branch point was crossed")
+        reasons.append(
+            f"the Morse index (negative eigenvalues of γ) changed on {int(index.sum())} "
+            "branch(es): a fold or branch point was crossed"
+        )
     if near.any():
-        reasons.append(f"γ is nearly singular on {int(near.sum())} branch(es) (smallest |eigenvalue| "
-                       f"{float(small[near].min()):.2e} of the largest): close to a fold or branch point")
+        reasons.append(
+            f"γ is nearly singular on {int(near.sum())} branch(es) (smallest |eigenvalue| "
+            f"{float(small[near].min()):.2e} of the largest): close to a fold or branch point"
+        )
     fail |= index | near
     f = features(system, R)
     moved = old.moved + np.linalg.norm(f - old.feats, axis=1) if old.feats is not None else None
@@ -422,8 +449,9 @@ def _check(system: System, old: Branches, R: np.ndarray, conv: np.ndarray, first
     return fail | together, reasons, book
 
 
-def advance(old: Branches, p_from: float, p_to: float, build, depth: int = 0, *, strict: bool = True
-            ) -> tuple[Branches, StepFailure | None]:
+def advance(
+    old: Branches, p_from: float, p_to: float, build, depth: int = 0, *, strict: bool = True
+) -> tuple[Branches, StepFailure | None]:
     """Follow every branch from parameter ``p_from`` to ``p_to`` (``build(p)`` gives the System),
     halving the step when it fails.  Returns the branches at ``p_to`` and None, or the last accepted
     branches and the failure.  ``strict=False`` lets a branch change its Morse index or pass close to
@@ -443,7 +471,9 @@ def advance(old: Branches, p_from: float, p_to: float, build, depth: int = 0, *,
     fail, reasons, (f, moved, gap) = _check(system, old, R, conv, first, spec, strict)
     if not fail.any():
         return Branches(R, spec, old.zeros0, old.negative0, R0, p_to - p_from, f, moved, gap), None
-    structural = not (~conv).any() and not any("Newton" in r or "turned" in r or "ran into" in r for r in reasons)
+    structural = not (~conv).any() and not any(
+        "Newton" in r or "turned" in r or "ran into" in r for r in reasons
+    )
     if depth >= MAX_HALVINGS or (structural and depth >= 1):  # halving cannot undo a change of index
         return old, StepFailure(np.flatnonzero(fail), "; ".join(reasons))
     mid = 0.5 * (p_from + p_to)
@@ -453,8 +483,9 @@ def advance(old: Branches, p_from: float, p_to: float, build, depth: int = 0, *,
     return advance(half, mid, p_to, build, depth + 1, strict=strict)
 
 
-def follow(old: Branches, p_from: float, p_to: float, build, *, strict: bool = True
-           ) -> tuple[Branches, np.ndarray]:
+def follow(
+    old: Branches, p_from: float, p_to: float, build, *, strict: bool = True
+) -> tuple[Branches, np.ndarray]:
     """Like :func:`advance`, but for linking two solved samples: branches that fail are dropped
     instead of failing the step.  Returns the surviving branches and their indices into ``old``."""
     keep = np.arange(len(old))
@@ -478,8 +509,14 @@ def plain_joints(system: System) -> bool:
     return all(j.type == "ball" and not any(j.stiffness) and not any(j.damping) for j in system.joints)
 
 
-def verdicts(system: System, rotations: np.ndarray, spec: Spectrum, witness: np.ndarray | None = None,
-             *, with_witness: bool = False):
+def verdicts(
+    system: System,
+    rotations: np.ndarray,
+    spec: Spectrum,
+    witness: np.ndarray | None = None,
+    *,
+    with_witness: bool = False,
+):
     """Verdict codes (index into VERDICTS) of tracked equilibria, for the system as configured.
 
     With plain ball joints and a regular γ the cheap criteria decide: γ positive definite -> stable
@@ -503,8 +540,9 @@ def verdicts(system: System, rotations: np.ndarray, spec: Spectrum, witness: np.
     if classify is None or (spec.zeros > 0).any():
         from nbody_eq.stability import assess_as_configured
 
-        out = np.array([VERDICTS.index(str(v.verdict)) for v in assess_as_configured(system, rotations)],
-                       dtype=np.int8)
+        out = np.array(
+            [VERDICTS.index(str(v.verdict)) for v in assess_as_configured(system, rotations)], dtype=np.int8
+        )
         return (out, wit) if with_witness else out
     neg = spec.negative
     out[neg == 0] = STABLE

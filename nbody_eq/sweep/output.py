@@ -1,0 +1,366 @@
+"""A sweep's outputs (docs/sweep.md): the JSON document ``nbody-eq/sweep/1``, JSON lines and CSV
+streamed as samples finish, a table for people; reading a partial JSON-lines output back for
+``--resume``; the ``--require`` gates on sweeps."""
+
+from __future__ import annotations
+
+import json
+import re
+from collections.abc import Sequence
+from dataclasses import dataclass
+from pathlib import Path
+from typing import IO
+
+from nbody_eq.errors import UsageError
+from nbody_eq.sweep.records import SCHEMA, SampleRecord
+from nbody_eq.sweep.run import Sweep, SweepResult
+from nbody_eq.sweep.tasks import FAMILY_ORDER
+from nbody_eq.sweep.track import VERDICTS
+
+STREAMED = ("jsonl", "csv")
+
+
+# ------------------------------------------------------------------------------------------ gates
+_RANGE = re.compile(r"(?P<gate>[^@]+)@(?P<lo>[^:]+):(?P<hi>[^:]+)")
+_COUNT = re.compile(r"count:(?P<family>[a-z0-9-]+)(?P<op>>=|<=|==|>|<)(?P<n>\d+)")
+_OPS = {">=": int.__ge__, "<=": int.__le__, "==": int.__eq__, ">": int.__gt__, "<": int.__lt__}
+
+
+@dataclass(frozen=True)
+class SweepGate:
+    """A ``--require`` gate checked on every sample (or on those whose first parameter lies in
+    ``[lo, hi]``): ``stable`` (a stable equilibrium), ``complete`` (solved or tracked and certified) or
+    ``count:FAMILY>=N`` (also <=, ==, >, <; FAMILY may be ``any``), optionally ``@lo:hi``."""
+
+    text: str
+    gate: str
+    lo: float | None = None
+    hi: float | None = None
+
+    @classmethod
+    def parse(cls, text: str) -> SweepGate:
+        from nbody_eq.cli.batch import Gate
+
+        raw = "".join(text.split())
+        lo = hi = None
+        m = _RANGE.fullmatch(raw)
+        if m:
+            try:
+                lo, hi = sorted((float(m["lo"]), float(m["hi"])))
+            except ValueError:
+                raise ValueError(f"gate {text!r}: the range after '@' must be lo:hi (numbers)") from None
+            raw = m["gate"]
+        return cls(text.strip(), Gate.parse(raw).text, lo, hi)
+
+    def applies(self, s: SampleRecord) -> bool:
+        return self.lo is None or self.lo <= s.values[0] <= self.hi
+
+    def why(self, s: SampleRecord) -> str | None:
+        """None when the sample passes, else why not."""
+        if not s.ok or s.counts is None:
+            return f"sample is {s.status}"
+        if self.gate == "complete":
+            return None
+        if self.gate == "stable":
+            return None if s.counts.verdict("stable") > 0 else "no stable equilibrium"
+        m = _COUNT.fullmatch(self.gate)
+        family, op, n = m["family"], m["op"], int(m["n"])
+        count = s.counts.total if family == "any" else s.counts.family(family)
+        return None if _OPS[op](count, n) else f"count of {family} is {count}, required {op}{n}"
+
+    def check(self, samples: Sequence[SampleRecord]) -> str | None:
+        chosen = [s for s in samples if self.applies(s)]
+        if not chosen:
+            return f"{self.text}: no sample in the range"
+        failed = [(s, w) for s in chosen if (w := self.why(s))]
+        if not failed:
+            return None
+        s, w = failed[0]
+        return (
+            f"{self.text}: fails at {len(failed)} of {len(chosen)} samples (first: sample {s.index} at "
+            f"{', '.join(f'{v:.12g}' for v in s.values)}: {w})"
+        )
+
+
+# ------------------------------------------------------------------------------------------ documents
+def curves(result: SweepResult) -> list[dict]:
+    """One entry per branch of a one-parameter sweep: its points (parameter, coordinate, verdict)."""
+    from nbody_eq.render.documents import number
+
+    by: dict[str, list] = {}
+    for s in result.samples:
+        for p in s.points or ():
+            by.setdefault(p.branch, []).append([number(s.values[0]), number(p.value), p.verdict])
+    return [{"branch": b, "points": pts} for b, pts in sorted(by.items())]
+
+
+def summary(result: SweepResult) -> dict:
+    samples = result.samples
+    method = {
+        m: [s.index for s in samples if s.method == m] for m in ("anchor", "re-solved", "tracked", "solved")
+    }
+    return {
+        "samples": len(samples),
+        "solved": sum(len(method[m]) for m in ("anchor", "re-solved", "solved")),
+        "tracked": len(method["tracked"]),
+        "re_solved": method["re-solved"],
+        "failed": [s.index for s in samples if not s.ok],
+        "events": len(result.events),
+        "complete": result.complete,
+    }
+
+
+def document(result: SweepResult, gate_failures: Sequence[str], code: int) -> dict:
+    """The ``nbody-eq/sweep/1`` JSON document."""
+    head = result.sweep.header()
+    head.pop("record")
+    return {
+        **head,
+        "samples": [s.as_dict() for s in result.samples],
+        "events": [e.as_dict() for e in result.events],
+        "curves": curves(result) if result.sweep.points else [],
+        "summary": summary(result),
+        "notes": list(result.notes),
+        "gate_failures": list(gate_failures),
+        "exit_code": code,
+    }
+
+
+def end_record(result: SweepResult, gate_failures: Sequence[str], code: int) -> dict:
+    return {
+        "record": "end",
+        **summary(result),
+        "notes": list(result.notes),
+        "gate_failures": list(gate_failures),
+        "exit_code": code,
+    }
+
+
+def csv_header(sweep: Sweep) -> list[str]:
+    grid = ["i"] if len(sweep.params) == 1 else ["i", "j"]
+    return [
+        "index",
+        *grid,
+        *(p.address for p in sweep.params),
+        "status",
+        "method",
+        "complete",
+        "total",
+        *(f"family:{f}" for f in FAMILY_ORDER),
+        *VERDICTS,
+        "certified_by",
+        "error",
+        "reason",
+    ]
+
+
+def csv_row(s: SampleRecord) -> list:
+    from nbody_eq.render.documents import number
+
+    c = s.counts
+    return [
+        s.index,
+        *s.grid,
+        *(number(v) for v in s.values),
+        s.status,
+        s.method,
+        s.complete,
+        "" if c is None else c.total,
+        *(("",) * len(FAMILY_ORDER) if c is None else c.families),
+        *(("",) * len(VERDICTS) if c is None else c.verdicts),
+        "" if s.certified_by is None else f"{s.certified_by[0]}-{s.certified_by[1]}",
+        s.error or "",
+        s.reason or "",
+    ]
+
+
+def _csv_line(row: list) -> str:
+    import csv
+    import io
+
+    buf = io.StringIO()
+    csv.writer(buf, lineterminator="\n").writerow(row)
+    return buf.getvalue()
+
+
+def table(result: SweepResult, gate_failures: Sequence[str]) -> str:
+    from tabulate import tabulate
+
+    sw = result.sweep
+    s = summary(result)
+    ranges = "; ".join(f"{p.address} = {p.lo:g} … {p.hi:g} ({p.count}, {p.spacing})" for p in sw.params)
+    lines = [
+        f"Sweep of '{sw.system['name']}' ({sw.system['source']}): {ranges}",
+        f"{s['samples']} samples: {s['solved']} solved from scratch ({len(s['re_solved'])} re-solved where "
+        f"tracking could not be certified), {s['tracked']} tracked and certified; {len(s['failed'])} failed; "
+        f"{s['events']} events",
+        "",
+    ]
+    rows = []
+    for r in result.samples:
+        c = r.counts
+        rows.append(
+            [
+                r.index,
+                *(f"{v:.6g}" for v in r.values),
+                *(("-",) * 5 if c is None else (c.total, *c.verdicts)),
+                r.method,
+                "yes" if r.complete else "no",
+                r.status if r.error is None else f"{r.status}: {r.error}",
+            ]
+        )
+    lines.append(
+        tabulate(
+            rows,
+            headers=[
+                "index",
+                *(p.address for p in sw.params),
+                "total",
+                *VERDICTS,
+                "method",
+                "complete",
+                "status",
+            ],
+            disable_numparse=True,
+        )
+    )
+    if result.events:
+        lines += ["", "events:"]
+        ev = []
+        for e in result.events:
+            what = (
+                f"{e.classes} class(es) {e.change[0]} -> {e.change[1]}"
+                if e.change
+                else f"total {e.below.total} -> {e.above.total}, stable {e.below.verdict('stable')} -> "
+                f"{e.above.verdict('stable')}"
+            )
+            ev.append(
+                [
+                    e.kind,
+                    f"{e.parameter:.9g}",
+                    f"±{e.tolerance / 2:.2g}",
+                    f"{e.between[0]}-{e.between[1]}",
+                    what,
+                    "yes" if e.confirmed else "no",
+                    e.note or "",
+                ]
+            )
+        lines.append(
+            tabulate(
+                ev,
+                headers=["kind", "parameter", "within", "between", "change", "confirmed", "note"],
+                disable_numparse=True,
+            )
+        )
+    for n in result.notes:
+        lines.append(f"note: {n}")
+    for g in gate_failures:
+        lines.append(f"gate failed: {g}")
+    return "\n".join(lines) + "\n"
+
+
+# ------------------------------------------------------------------------------------------ streaming
+class Stream:
+    """Writes the streamed formats record by record (flushed: a killed sweep keeps what it finished)
+    to stdout or straight to the output file; the other formats are written once, atomically."""
+
+    def __init__(self, sweep: Sweep, fmt: str, output: str | None, *, resume_from: int | None = None):
+        import sys
+
+        self.sweep, self.fmt, self.output = sweep, fmt, output
+        self.fh: IO[str] | None = None
+        if fmt not in STREAMED:
+            return
+        if output and output != "-":
+            try:
+                if resume_from is not None:
+                    self.fh = open(output, "r+", encoding="utf-8")  # noqa: SIM115 - closed in close()
+                    self.fh.seek(resume_from)
+                    self.fh.truncate()
+                else:
+                    self.fh = open(output, "w", encoding="utf-8")  # noqa: SIM115
+            except OSError as exc:
+                raise UsageError(f"cannot write output file {output}: {exc.strerror}") from None
+        else:
+            self.fh = sys.stdout
+        if resume_from is None:
+            if fmt == "jsonl":
+                self._write(json.dumps(sweep.header(), ensure_ascii=False) + "\n")
+            else:
+                self._write(_csv_line(csv_header(sweep)))
+
+    def _write(self, text: str) -> None:
+        assert self.fh is not None
+        self.fh.write(text)
+        self.fh.flush()
+
+    def sample(self, s: SampleRecord) -> None:
+        if self.fh is None:
+            return
+        if self.fmt == "jsonl":
+            self._write(
+                json.dumps({"record": "sample", **s.as_dict()}, allow_nan=False, ensure_ascii=False) + "\n"
+            )
+        else:
+            self._write(_csv_line(csv_row(s)))
+
+    def finish(self, result: SweepResult, gate_failures: Sequence[str], code: int) -> None:
+        if self.fmt == "jsonl":
+            for e in result.events:
+                self._write(
+                    json.dumps({"record": "event", **e.as_dict()}, allow_nan=False, ensure_ascii=False) + "\n"
+                )
+            self._write(json.dumps(end_record(result, gate_failures, code), ensure_ascii=False) + "\n")
+        elif self.fmt not in STREAMED:
+            from nbody_eq.cli.options import emit
+            from nbody_eq.render.documents import dumps
+
+            text = (
+                dumps(document(result, gate_failures, code))
+                if self.fmt == "json"
+                else table(result, gate_failures)
+            )
+            emit(text, self.output)
+
+    def close(self) -> None:
+        import sys
+
+        if self.fh is not None and self.fh is not sys.stdout:
+            self.fh.close()
+        self.fh = None
+
+
+def read_partial(path: str, sweep: Sweep) -> tuple[list[SampleRecord], int]:
+    """The finished samples of an interrupted ``--format jsonl`` output of this same sweep (a prefix in
+    sample order) and the byte offset where they end.  Refused when the file is another sweep's."""
+    p = Path(path)
+    if not p.exists():
+        return [], -1
+    data = p.read_bytes()
+    kept: list[SampleRecord] = []
+    offset = 0
+    header_ok = False
+    for line in data.splitlines(keepends=True):
+        if not line.endswith(b"\n"):
+            break  # a half-written last line
+        try:
+            rec = json.loads(line)
+        except ValueError:
+            break
+        if not header_ok:
+            if not isinstance(rec, dict) or rec.get("schema") != SCHEMA or rec.get("record") != "sweep":
+                raise UsageError(f"--resume: {path} is not a '{SCHEMA}' JSON-lines output")
+            if rec != json.loads(json.dumps(sweep.header())):
+                raise UsageError(
+                    f"--resume: {path} belongs to another sweep (its header differs: file, "
+                    "parameters, settings or version)"
+                )
+            header_ok = True
+        elif rec.get("record") == "sample" and rec.get("index") == len(kept):
+            kept.append(SampleRecord.from_dict(rec))
+        else:
+            break
+        offset += len(line)
+    if not header_ok:
+        return [], -1
+    return kept, offset
