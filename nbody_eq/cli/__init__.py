@@ -23,7 +23,7 @@ COMMANDS = {
     "stability": ("nbody_eq.cli.stability:stability",
                   "Explain the stability of equilibria: eigenvalues, frequencies, forces, springs."),
     "plot": ("nbody_eq.cli.plot:plot", "Draw an equilibrium (or the stable ones) in the orbit frame."),
-    "sweep": ("nbody_eq.cli.sweep:sweep", "How the equilibria and their stability change with design parameters."),
+    "sweep": ("nbody_eq.cli.sweep:sweep", "How the equilibria and their stability change with parameters."),
     "shell": ("nbody_eq.cli.shell:shell", "Speeds of a ball circling inside a rotating shell."),
 }
 

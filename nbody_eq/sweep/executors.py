@@ -85,7 +85,7 @@ class DaskExecutor(Executor):
         except ImportError:
             raise UsageError(CLUSTER_HINT) from None
         try:
-            self.client = Client(address, timeout="10s", set_as_default=False)
+            self.client = Client(address, timeout="10s")
         except (OSError, TimeoutError, ValueError) as exc:
             raise UsageError(
                 f"--dask-scheduler {address}: cannot connect ({exc.__class__.__name__}: {exc})"
@@ -98,7 +98,10 @@ class DaskExecutor(Executor):
         from distributed import wait
 
         futures = list(futures)
-        return list(wait(futures, return_when="FIRST_COMPLETED").done) if futures else []
+        if not futures:
+            return []
+        with self.client.as_current():
+            return list(wait(futures, return_when="FIRST_COMPLETED").done)
 
     def close(self) -> None:
         self.client.close()

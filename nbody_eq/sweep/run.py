@@ -242,7 +242,7 @@ class Driver:
             if begin < first_missing:
                 pos = first_missing - begin
                 start = max(c for c in coarse if c <= pos - 1)
-            line = _Line(number, n1, start, next=max(start, first_missing - begin))
+            line = _Line(number, n1, start, next=start)
             for c in coarse:
                 if c >= start:
                     self._solve(line, c, "anchor" if self.sweep.settings.track else "solved")
@@ -447,7 +447,7 @@ class Driver:
 
     def _deliver(self, record: SampleRecord) -> None:
         if record.index < len(self.kept):
-            if self.records[record.index] != record:
+            if self.records[record.index].as_dict() != record.as_dict():
                 self.notes.append(
                     f"sample {record.index}: the recomputed result differs from the one in the "
                     "file being resumed; the file's is kept"
