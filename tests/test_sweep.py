@@ -69,7 +69,7 @@ def test_36_the_files_sample_reproduces_solve_exactly(sweep36):
 
 def test_36_counts_change_only_at_events_confirmed_by_solves_either_side(sweep36):
     samples, events = sweep36["samples"], sweep36["events"]
-    changes = [(a["index"], b["index"]) for a, b in zip(samples, samples[1:])
+    changes = [(a["index"], b["index"]) for a, b in zip(samples, samples[1:], strict=False)
                if signature(sample_counts(a)) != signature(sample_counts(b))]
     assert changes == [(0, 1)]  # 144 classes at 0.6, 152 from 0.8 on
     assert [tuple(e["between"]) for e in events if e["kind"] != "stability"] == changes

@@ -116,7 +116,7 @@ class Sweep:
             "version": __version__,
             "system": dict(self.system),
             "parameters": [p.as_dict() for p in self.params],
-            "samples": self.size,
+            "sample_count": self.size,
             "settings": self.settings.as_dict(),
         }
 
