@@ -222,3 +222,23 @@ def test_bifurcation_diagram_is_drawn(tmp_path):
     assert r.exit_code == 0, r.output
     assert (tmp_path / "d.png").stat().st_size > 20_000 and "pitchfork" in r.stdout
     assert np.isfinite(float(r.stdout.split("pitchfork")[1].split()[0]))
+
+
+def test_a_stability_change_is_located_at_the_debra_delp_boundary():
+    """A single body I11 = 1 > I33 = 0.9 > I22 = x: gyroscopic (DeBra–Delp, SPEC §4) while
+    1 + 3 kR + kR kY > 4 sqrt(kR kY); the sweep's event must sit on that boundary, found independently."""
+    from scipy.optimize import brentq
+
+    r = run(CONFIGS / "single-debra-delp.yaml", "--vary", "bodies.body.inertia[1]=0.5:0.8:7", "--format", "json", "-q")
+    assert r.exit_code == 0, r.output
+    doc = json.loads(r.stdout)
+    (e,) = doc["events"]
+    assert e["kind"] == "stability" and e["confirmed"] and e["change"] == ["unstable", "gyroscopic"]
+    assert e["below"]["total"] == e["above"]["total"] == 6 and e["classes"] == 1
+
+    def margin(x):
+        kr, ky = x - 0.9, (x - 1.0) / 0.9
+        return 1 + 3 * kr + kr * ky - 4 * np.sqrt(kr * ky)
+
+    boundary = brentq(margin, 0.75, 0.8)
+    assert abs(e["parameter"] - boundary) <= e["tolerance"]

@@ -58,7 +58,7 @@ from nbody_eq.cli.options import (
     type=click.IntRange(1, 10_000),
     default=None,
     metavar="K",
-    help="Solve every K-th sample from scratch and track the ones between (default 8).",
+    help="Solve every K-th sample from scratch and track the ones between (default 16).",
 )
 @click.option("--no-events", "no_events", is_flag=True, help="Do not locate events between samples.")
 @click.option(

@@ -40,7 +40,7 @@ from nbody_eq.sweep.tasks import (
 )
 from nbody_eq.sweep.track import VERDICTS
 
-DEFAULT_ANCHOR_EVERY = 8
+DEFAULT_ANCHOR_EVERY = 16  # benchmarks/sweep.py: 5.5x faster than solving every sample (8: 3.5x)
 DEFAULT_EVENT_RTOL = 1e-3  # events are located to this fraction of the gap between two samples
 
 
