@@ -140,12 +140,21 @@ def _map(result):
             ax.pcolormesh(
                 x, y, np.ma.masked_where(~bad, np.ones(shape)), hatch="xx", alpha=0.0, shading="flat"
             )
-        fig.colorbar(mesh, ax=ax, label=label)
+        from matplotlib.ticker import MaxNLocator
+
+        bar = fig.colorbar(mesh, ax=ax, label=label)
+        bar.locator = MaxNLocator(integer=True)
+        bar.update_ticks()
         if shape[0] * shape[1] <= 400:
             xc, yc = p1.values, p2.values
+            lo, hi = (
+                np.nanmin(data) if np.isfinite(data).any() else 0,
+                np.nanmax(data) if np.isfinite(data).any() else 1,
+            )
             for j in range(shape[0]):
                 for i in range(shape[1]):
                     if np.isfinite(data[j, i]):
+                        bright = hi > lo and (data[j, i] - lo) / (hi - lo) > 0.6
                         ax.text(
                             xc[i],
                             yc[j],
@@ -153,7 +162,7 @@ def _map(result):
                             ha="center",
                             va="center",
                             fontsize=7,
-                            color="w",
+                            color="k" if bright else "w",
                         )
         ax.set_xlabel(p1.address)
         ax.set_ylabel(p2.address)
