@@ -218,7 +218,7 @@ def test_invalid_samples_are_reported_not_dropped(tmp_path):
 
 
 def test_bifurcation_diagram_is_drawn(tmp_path):
-    r = run(P33, "--vary", "bodies.box2.mass=8:14:7", "-q", "--plot", tmp_path / "d.png", "--coordinate", "yaw:box2")
+    r = run(P33, "--vary", "bodies.box2.mass=8:14:7", "-q", "--plot", tmp_path / "d.png", "--coordinate", "tilt:box2")
     assert r.exit_code == 0, r.output
     assert (tmp_path / "d.png").stat().st_size > 20_000 and "pitchfork" in r.stdout
     assert np.isfinite(float(r.stdout.split("pitchfork")[1].split()[0]))
