@@ -13,7 +13,8 @@ from pathlib import Path
 
 import numpy as np
 
-from nbody_eq.render.figures import _save, output_format, pyplot
+from nbody_eq.errors import NbodyEqError
+from nbody_eq.render.figures import output_format, pyplot
 
 VERDICT_COLORS = {
     "stable": "tab:green",
@@ -36,8 +37,12 @@ def draw_sweep(result, path: str | Path) -> None:
         fig = _diagram(result)
     else:
         fig = _map(result)
-    _save(fig, path)
-    pyplot().close(fig)
+    try:
+        fig.savefig(path, format=output_format(path), dpi=120)
+    except OSError as exc:
+        raise NbodyEqError(f"cannot write {path}: {exc.strerror or exc}") from None
+    finally:
+        pyplot().close(fig)
 
 
 def _title(result) -> str:

@@ -20,6 +20,7 @@ class Executor:
     ``result(future)``, ``close()``."""
 
     name = "serial"
+    capacity = 1  # tasks in flight at a time
 
     def submit(self, fn: Callable, *args: Any) -> Any:
         fut: Future = Future()
@@ -56,12 +57,21 @@ class ProcessExecutor(Executor):
         import multiprocessing
         from concurrent.futures import ProcessPoolExecutor
 
-        ctx = multiprocessing.get_context("spawn" if sys.platform == "win32" else "fork")
+        self.ctx = multiprocessing.get_context("spawn" if sys.platform == "win32" else "fork")
         self.jobs = jobs
-        self.pool = ProcessPoolExecutor(jobs, mp_context=ctx)
+        self.capacity = 2 * jobs
+        self.pool = ProcessPoolExecutor(jobs, mp_context=self.ctx)
 
     def submit(self, fn: Callable, *args: Any) -> Any:
-        return self.pool.submit(fn, *args)
+        from concurrent.futures import ProcessPoolExecutor
+        from concurrent.futures.process import BrokenProcessPool
+
+        try:
+            return self.pool.submit(fn, *args)
+        except BrokenProcessPool:  # a worker died (the OS killed it): its tasks fail, the rest go on
+            self.pool.shutdown(wait=False, cancel_futures=True)
+            self.pool = ProcessPoolExecutor(self.jobs, mp_context=self.ctx)
+            return self.pool.submit(fn, *args)
 
     def wait(self, futures: Iterable[Any]) -> list[Any]:
         from concurrent.futures import wait

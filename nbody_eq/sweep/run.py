@@ -223,6 +223,9 @@ class Driver:
         )
         self.emit_line = 0
         self.counts = {"solved": 0, "tracked": 0}
+        self.queue: list = []
+        self.seq = 0
+        self.capacity = max(1, int(getattr(executor, "capacity", 1)))
 
     # -------------------------------------------------------------------------------- set-up
     def _coarse(self, count: int) -> list[int]:
@@ -258,8 +261,13 @@ class Driver:
         line.kind[pos] = kind
         if why:
             line.why[pos] = why
-        fut = self.ex.submit(solve_values, self.sweep.problem, self.sweep.values(self._index(line, pos)))
-        self.pending[fut] = ("solve", line, pos)
+        self._enqueue(
+            self._index(line, pos),
+            ("solve", line, pos),
+            solve_values,
+            self.sweep.problem,
+            self.sweep.values(self._index(line, pos)),
+        )
 
     def _maybe_track(self, line: _Line, a: int | None, b: int | None) -> None:
         if a is None or b is None or a not in line.solutions or b not in line.solutions:
@@ -271,10 +279,33 @@ class Driver:
         line.running.add((a, b))
         partial = line.partials.pop((a, b), None)
         if partial is not None:
-            fut = self.ex.submit(certify_partial, self.sweep.problem, job, partial)
+            self._enqueue(
+                self._index(line, a),
+                ("track", line, (a, b)),
+                certify_partial,
+                self.sweep.problem,
+                job,
+                partial,
+            )
         else:
-            fut = self.ex.submit(track_interval, self.sweep.problem, job)
-        self.pending[fut] = ("track", line, (a, b))
+            self._enqueue(
+                self._index(line, a), ("track", line, (a, b)), track_interval, self.sweep.problem, job
+            )
+
+    def _enqueue(self, priority: int, what: tuple, fn, *args) -> None:
+        """Queue a task; the earliest samples' tasks go to the executor first, at most ``capacity`` at a
+        time, so that results come out early in sample order (streaming) whatever the executor."""
+        import heapq
+
+        self.seq += 1
+        heapq.heappush(self.queue, (priority, self.seq, what, fn, args))
+
+    def _pump(self) -> None:
+        import heapq
+
+        while self.queue and len(self.pending) < self.capacity:
+            _, _, what, fn, args = heapq.heappop(self.queue)
+            self.pending[self.ex.submit(fn, *args)] = what
 
     def _finished(self, fut) -> None:
         kind, line, key = self.pending.pop(fut)
@@ -470,6 +501,7 @@ class Driver:
                     f"sweep: {done}/{self.sweep.size} samples ({self.counts['solved']} solved from "
                     f"scratch, {self.counts['tracked']} tracked)"
                 )
+            self._pump()
             if not self.pending:
                 break
             finished = self.ex.wait(list(self.pending))
