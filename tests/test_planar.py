@@ -155,8 +155,17 @@ def test_two_body_continuum_condition_after_3_3_5():
     K, A = system.augmented_inertia, system.A
     assert (K[0, 0, 0] - K[0, 1, 1]) * (K[1, 0, 0] - K[1, 1, 1]) == pytest.approx(A[0, 3] ** 2, rel=1e-9)
     result = planar_equilibria(system, "planar-x1x2")
-    families = [c for c in result.continua if c["dimension"] == 1 and not c["fixed"]]
+    families = [c for c in result.continua
+                if c["kind"] == "special-class linear family" and c["dimension"] == 1 and not c["fixed"]]
     assert families, result.continua
+    # where the family meets a subset with cos = 0 the Jacobian is singular: such points are continuum
+    # points (one rule with the homotopy), never isolated equilibria
+    ends = [c for c in result.continua if c["kind"] == "singular endpoint"]
+    for c in ends:
+        R = attitudes(branches(system, "planar-x1x2")[0][0], np.array([c["point"]["c"]]),
+                      np.array([c["point"]["s"]]))
+        assert relative_residual(system, R)[0] < 1e-9
+        assert not np.any(np.all(np.isclose(result.rotations, R[0], atol=1e-9), axis=(1, 2, 3)))
     cont = families[0]
     lo, hi = cont["range"][f"sin_phi[{cont['free'][0]}]"]
     assert -1 <= lo < hi <= 1
@@ -167,7 +176,7 @@ def test_two_body_continuum_condition_after_3_3_5():
     assert np.abs(R[0] - R[-1]).max() > 1e-3
     # a slightly different joint point has no continuum
     assert not [c for c in planar_equilibria(two_box_system(x0 + 0.1), "planar-x1x2").continua
-                if not c["fixed"]]
+                if not c.get("fixed")]
 
 
 def test_impossible_family_says_why():

@@ -8,6 +8,7 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from nbody_eq.equilibria import FAMILIES, FamilyResult
+from nbody_eq.equilibria.budget import Budget  # issue 11 (robust): limits from counts
 from nbody_eq.equilibria.equivalence import cluster, features, multiplicity
 from nbody_eq.equilibria.residual import inertia_off_diagonality, relative_residual
 from nbody_eq.model import System
@@ -88,29 +89,36 @@ def geometric_families(system: System, rotations: np.ndarray, tol: float = GEOME
     return member
 
 
-def enumerate_families(system: System, *, seed: int = 0,
-                       families: tuple[str, ...] | None = None) -> list[FamilyResult]:
-    """Run every family enumerator that applies to this system (or only those in ``families``)."""
+def enumerate_families(system: System, *, seed: int = 0, families: tuple[str, ...] | None = None,
+                       budget: Budget | None = None) -> list[FamilyResult]:
+    """Run every family enumerator that applies to this system (or only those in ``families``), all
+    drawing on one ``budget`` of attitude tuples (default: :meth:`Budget.for_system`)."""
+    budget = budget if budget is not None else Budget.for_system(system.n)  # issue 11 (robust)
     if system.n == 1:
         from nbody_eq.equilibria.single_body import single_body_equilibria
 
-        return [single_body_equilibria(system)]
+        return [single_body_equilibria(system, budget=budget)]
     from nbody_eq.equilibria.collinear import collinear_equilibria
     from nbody_eq.equilibria.planar import planar_equilibria
 
     wanted = set(FAMILIES if not families else families)
-    results = [planar_equilibria(system, family, seed=seed) for family in FAMILIES[1:4] if family in wanted]
+    results = [planar_equilibria(system, family, seed=seed, budget=budget)
+               for family in FAMILIES[1:4] if family in wanted]
     if "collinear" in wanted:
-        results.append(collinear_equilibria(system))
+        results.append(collinear_equilibria(system, budget=budget))
     return results
 
 
 def solve_system(system: System, *, seed: int = 0, stability: bool = True,
-                 families: tuple[str, ...] | None = None) -> SolveResult:
+                 families: tuple[str, ...] | None = None, max_equilibria: int | None = None) -> SolveResult:
     """Every equilibrium the enumerators can certify, one per class of dynamical equivalence.
 
-    ``families`` restricts the enumeration (and ``complete`` then speaks of those families only)."""
-    found = enumerate_families(system, seed=seed, families=families)
+    ``families`` restricts the enumeration (and ``complete`` then speaks of those families only).
+    ``max_equilibria``: the most attitude tuples (equilibria before classes are merged) the solve may
+    build, over all families (default ``budget.MAX_EQUILIBRIA``; lowered to what fits the memory); a
+    family that would exceed it is not enumerated: a diagnostic, ``complete`` false."""
+    budget = Budget.for_system(system.n, max_equilibria, stability)  # issue 11 (robust)
+    found = enumerate_families(system, seed=seed, families=families, budget=budget)
     diagnostics = [d for r in found for d in r.diagnostics]
     continua = [c for r in found for c in r.continua]
     summary = [s for r in found for s in r.summary]

@@ -18,25 +18,43 @@ x2 resp. x3): 2ⁿ linear systems, solved exactly here.  All other branches go t
 from __future__ import annotations
 
 import itertools
-from dataclasses import dataclass
+import math
+from dataclasses import dataclass, field
 
 import numpy as np
 
 from nbody_eq.equilibria import FamilyResult
+from nbody_eq.equilibria.budget import (
+    MAX_BRANCHES,
+    MAX_HOMOTOPY_BODIES,
+    MAX_HOMOTOPY_PATHS,
+    MAX_SPECIAL_BODIES,
+    Budget,
+)
 from nbody_eq.equilibria.residual import relative_residual
 from nbody_eq.model import System
-from nbody_eq.model.inertia import eigenspaces, is_principal_axis
+from nbody_eq.model.inertia import eigenspaces, is_principal_axis, principal_axis_deviation
+from nbody_eq.tolerances import (
+    DIRECTION_TOL,
+    EPS,
+    PRINCIPAL_AXIS_TOL,
+    RANK_TOL,
+    SINE_TOL,
+    SINGULAR_RCOND,
+    SPAN_TOL,
+    SPINNER_TOL,
+)
 
 AXIS_NAMES = ("x1", "x2", "x3")
 # family -> (normal axis p, in-plane axis a, in-plane axis b); (a, b) is (x1, x_weighted) for the
 # special class: the weighted axis is x2 for x1x2 and x3 for x1x3.
 PLANES = {"planar-x1x2": (2, 0, 1), "planar-x1x3": (1, 0, 2), "planar-x2x3": (0, 1, 2)}
 WEIGHTS = np.array([0.0, 1.0, -3.0])  # w_k of the orbit axes in U/ω0² = ½ Σ_k w_k (−x_kᵀ 𝒥 x_k)
-SPAN_TOL = 1e-9
-SINE_TOL = 1e-12
-MAX_BRANCHES = 4096  # per family
-MAX_SPECIAL_BODIES = 11  # up to 4^n solutions per branch
-MAX_HOMOTOPY_BODIES = 8  # 4^n / 2 paths per branch
+SNAP_NOTE_FLOOR = 1e3 * EPS  # below this a "treated as special" deviation is round-off: no note
+
+
+class LimitExceeded(ValueError):
+    """A count, taken before anything is built, exceeds a limit (the message says which)."""
 
 
 @dataclass(frozen=True)
@@ -73,23 +91,33 @@ class Branch:
 def axis_label(v: np.ndarray) -> str:
     """'+e3' for a body axis, else the components."""
     k = int(np.argmax(np.abs(v)))
-    if abs(abs(v[k]) - 1.0) < 1e-9:
+    if abs(abs(v[k]) - 1.0) < DIRECTION_TOL:
         return f"{'-' if v[k] < 0 else '+'}e{k + 1}"
     return "(" + ",".join(f"{x:+.4f}" for x in v) + ")"
 
 
 def point_span(points: np.ndarray, length: float) -> tuple[int, np.ndarray]:
-    """Rank of the body's joint points (from its CM) and the right singular vectors."""
-    if len(points) == 0:
-        return 0, np.eye(3)
-    _, sv, vt = np.linalg.svd(np.asarray(points).reshape(-1, 3))
+    """Rank of the body's joint points (from its CM) and the right singular vectors (a basis whose
+    first ``rank`` rows span the points).  Singular values <= SPAN_TOL · ``length`` count as zero."""
+    rank, basis, _ = point_span_detail(points, length)
+    return rank, basis
+
+
+def point_span_detail(points: np.ndarray, length: float) -> tuple[int, np.ndarray, float]:
+    """As :func:`point_span`, and the largest singular value treated as zero, relative to ``length``
+    (how far the points are from the line/plane they are taken to lie in)."""
+    pts = np.asarray(points, float).reshape(-1, 3)
+    if len(pts) == 0:
+        return 0, np.eye(3), 0.0
+    _, sv, vt = np.linalg.svd(pts)
     sv = np.concatenate([sv, np.zeros(3 - len(sv))])
-    full = np.vstack([vt, np.zeros((3 - len(vt), 3))]) if len(vt) < 3 else vt
+    full = vt
     rank = int(np.sum(sv > SPAN_TOL * length))
     if len(vt) < 3:  # complete the basis
         q, _ = np.linalg.qr(np.vstack([vt, np.eye(3)]).T)
         full = q.T[:3]
-    return rank, full
+    dropped = float(np.max(sv[rank:], initial=0.0)) / length if length > 0 else 0.0
+    return rank, full, dropped
 
 
 def principal_directions_perpendicular_to(inertia: np.ndarray, d: np.ndarray) -> list[np.ndarray]:
@@ -99,7 +127,7 @@ def principal_directions_perpendicular_to(inertia: np.ndarray, d: np.ndarray) ->
     for space in eigenspaces(inertia):  # v = Q y with dᵀ Q y = 0
         row = (d @ space)[None, :]
         _, sv, vt = np.linalg.svd(row)
-        rank = int(sv[0] > 1e-9)
+        rank = int(sv[0] > DIRECTION_TOL)
         for y in vt[rank:]:
             v = space @ y
             out.append(v / np.linalg.norm(v))
@@ -139,9 +167,9 @@ def body_placements(system: System, i: int, family: str) -> tuple[list[BodyPlace
     if body.normal is not None:  # the user's choice: this axis along +x_p (a principal axis, checked)
         n = body.normal
         if rank == 2:
-            admissible = abs(abs(n @ basis[2]) - 1.0) < 1e-9
+            admissible = abs(abs(n @ basis[2]) - 1.0) < DIRECTION_TOL
         else:
-            admissible = rank == 0 or abs(n @ basis[0]) < 1e-9
+            admissible = rank == 0 or abs(n @ basis[0]) < DIRECTION_TOL
         if not admissible:
             return [], (f"body {body.name}'s normal {axis_label(n)} is not perpendicular to the plane of "
                         f"its joint points, so it cannot lie along {AXIS_NAMES[p]}")
@@ -156,23 +184,61 @@ def body_placements(system: System, i: int, family: str) -> tuple[list[BodyPlace
             continue
         seen.append(n)
         kept.append((n, d, special))
+
     def spinner(n: np.ndarray, d: np.ndarray) -> bool:
         t = np.cross(n, d)
-        return rank == 0 and abs(d @ inertia @ d - t @ inertia @ t) <= 1e-9 * np.max(np.abs(inertia))
+        return rank == 0 and abs(d @ inertia @ d - t @ inertia @ t) <= SPINNER_TOL * np.max(np.abs(inertia))
 
     return [BodyPlacement(n, d, axis_label(n), s, spinner(n, d)) for n, d, s in kept], None
 
 
-def branches(system: System, family: str) -> tuple[list[Branch], list[str]]:
-    """Every combination of the bodies' placements, or the reasons this family is impossible."""
+def snapped_geometry_notes(system: System) -> list[str]:
+    """Notes naming the bodies whose geometry is within the tolerances of special, but not exactly
+    (points nearly on a line or in a plane, a joint line nearly a principal axis): the enumeration
+    treats them as special, which can change the count against the exactly-given numbers."""
+    notes = []
+    for i, body in enumerate(system.bodies):
+        rank, basis, dropped = point_span_detail(system.points_of[i][1:], system.length_scale)
+        kind = {1: "on one line", 2: "in one plane"}.get(rank)
+        if kind and dropped > SNAP_NOTE_FLOOR:
+            notes.append(f"body {body.name}'s joint points and CM are {dropped:.2g} (relative to the length "
+                         f"scale) from lying {kind}; treated as {kind} (SPAN_TOL = {SPAN_TOL:g})")
+        if rank == 1:
+            dev = principal_axis_deviation(body.inertia, basis[0])
+            if SNAP_NOTE_FLOOR < dev <= PRINCIPAL_AXIS_TOL:
+                notes.append(f"body {body.name}'s joint line is {dev:.2g} (relative) from a principal axis; "
+                             "treated as one (special class)")
+    return notes
+
+
+def placements_per_body(system: System, family: str) -> tuple[list[list[BodyPlacement]], list[str]]:
+    """Every body's admissible placements, or the reasons this family is impossible."""
     per_body, reasons = [], []
     for i in range(system.n):
         placements, reason = body_placements(system, i, family)
         if reason:
             reasons.append(f"{family} impossible: {reason}")
         per_body.append(placements)
+    return per_body, reasons
+
+
+def branch_count(per_body: list[list[BodyPlacement]]) -> int:
+    """Number of branches: the product of the per-body placement counts (exact integer)."""
+    return math.prod(len(p) for p in per_body)
+
+
+def branches(system: System, family: str, limit: int = MAX_BRANCHES) -> tuple[list[Branch], list[str]]:
+    """Every combination of the bodies' placements, or the reasons this family is impossible.
+
+    The number of branches is counted first; more than ``limit`` raises :class:`LimitExceeded` before
+    any is built."""
+    per_body, reasons = placements_per_body(system, family)
     if reasons:
         return [], reasons
+    count = branch_count(per_body)
+    if count > limit:
+        raise LimitExceeded(f"{family}: not enumerated: {count} branches exceed the limit of {limit}; "
+                            "give some bodies a `normal` to restrict them")
     return [Branch(family, combo) for combo in itertools.product(*per_body)], []
 
 
@@ -217,6 +283,38 @@ def polynomial_system(system: System, branch: Branch) -> np.ndarray:
     return 0.5 * (P + P.transpose(0, 2, 1))
 
 
+def equilibrate(P: np.ndarray) -> np.ndarray:
+    """The same polynomial system with each torque equation f_i scaled by a power of two so that its
+    largest coefficient is in [0.5, 1) (exact: no rounding).  The circle equations have coefficients 1,
+    so every row of the Jacobian is O(1) and the solvers' rcond tests are relative (issue 11).  The
+    solution set is unchanged; an identically zero equation is left as it is."""
+    P = np.array(P, dtype=float)
+    peak = np.abs(P).max(axis=(1, 2))
+    ok = np.isfinite(peak) & (peak > 0)
+    exponent = np.zeros(len(P))
+    exponent[ok] = -np.floor(np.log2(peak[ok])) - 1.0
+    return P * np.exp2(exponent)[:, None, None]
+
+
+def affine_jacobian_rcond(P: np.ndarray, x: np.ndarray) -> np.ndarray:
+    """σ_min/σ_max of the Jacobian of (xᵀP_i x, c_i² + s_i² − 1) at points x (m, 2n): the quantity the
+    homotopy solver tests against its ``rcond_tol`` (SINGULAR_RCOND), computed the same way."""
+    x = np.atleast_2d(x)
+    n = P.shape[0]
+    if len(x) == 0:
+        return np.zeros(0)
+    J = np.zeros((len(x), 2 * n, 2 * n))
+    J[:, :n, :] = 2.0 * np.einsum("iab,kb->kia", P, x)
+    idx = np.arange(n)
+    J[:, n + idx, 2 * idx] = 2.0 * x[:, 0::2]
+    J[:, n + idx, 2 * idx + 1] = 2.0 * x[:, 1::2]
+    out = np.empty(len(x))
+    for k in range(0, len(x), 4096):
+        sv = np.linalg.svd(J[k:k + 4096], compute_uv=False)
+        out[k:k + 4096] = sv[:, -1] / np.maximum(sv[:, 0], 1e-300)
+    return out
+
+
 # ----------------------------------------------------------------------------------------- special
 def special_matrix(system: System, branch: Branch) -> np.ndarray:
     """H of the factored equations (3.3-3): H_ii = (K_dd − K_tt)(i), H_ij = A_ij,dd = M b_ij b_ji."""
@@ -228,20 +326,68 @@ def special_matrix(system: System, branch: Branch) -> np.ndarray:
 
 
 def sign_patterns(k: int) -> np.ndarray:
-    """Every pattern of k signs, shape (2^k, k)."""
-    return np.array(list(itertools.product((1.0, -1.0), repeat=k)), dtype=float).reshape(2**k, k)
+    """Every pattern of k signs, shape (2^k, k) (+1 first), built by bit arithmetic; k <= 24."""
+    if k > 24:
+        raise LimitExceeded(f"{2 ** k} sign patterns of {k} signs: more than the limit of 2^24")
+    bits = (np.arange(2**k, dtype=np.int64)[:, None] >> np.arange(k - 1, -1, -1)) & 1
+    return (1.0 - 2.0 * bits).astype(float).reshape(2**k, k)
 
 
-def special_class_sines(H: np.ndarray) -> tuple[np.ndarray, np.ndarray, list[dict]]:
-    """All real solutions of c_i [H s]_i = 0, c_i² + s_i² = 1 (3.3-2..4) by the 2ⁿ linear systems.
+@dataclass
+class SpecialRoots:
+    """The real solutions of c_i [H s]_i = 0, c_i² + s_i² = 1 before they are expanded by the signs of
+    their cosines: per subset F of bodies with cos φ_i != 0, the sine rows (k, n).  Each row stands for
+    2^|F| tuples."""
 
-    Returns (c, s) arrays of shape (m, n) — each isolated solution with every sign of its cosines —
-    and the rank-deficient subsets (continua) as dicts."""
+    n: int
+    free: list[np.ndarray] = field(default_factory=list)  # F masks
+    sines: list[np.ndarray] = field(default_factory=list)  # (k, n) rows per F
+    continua: list[dict] = field(default_factory=list)  # rank-deficient subsets (raw)
+
+    def count(self) -> int:
+        """Tuples the rows expand to (exact integer)."""
+        return sum(len(s) * 2 ** int(F.sum()) for F, s in zip(self.free, self.sines, strict=True))
+
+    def rows(self) -> tuple[np.ndarray, np.ndarray]:
+        """All rows with every cosine positive, (c, s) each (k, n), and the F mask of each, (k, n)."""
+        if not self.sines:
+            return np.zeros((0, self.n)), np.zeros((0, self.n)), np.zeros((0, self.n), dtype=bool)
+        S = np.vstack(self.sines)
+        F = np.vstack([np.repeat(f[None], len(s), axis=0)
+                       for f, s in zip(self.free, self.sines, strict=True)])
+        C = np.where(F, np.sqrt(np.clip(1.0 - S**2, 0.0, None)), 0.0)
+        return C, S, F
+
+    def expand(self, keep: np.ndarray | None = None) -> tuple[np.ndarray, np.ndarray]:
+        """(c, s) of shape (m, n): every kept row with every sign of its cosines."""
+        C0, S0, F = self.rows()
+        if keep is not None:
+            C0, S0, F = C0[keep], S0[keep], F[keep]
+        cs_out, ss_out = [], []
+        for mask in np.unique(F, axis=0) if len(F) else []:
+            rows = np.all(F == mask, axis=1)
+            nf = int(mask.sum())
+            signs = np.ones((2**nf, self.n))
+            signs[:, mask] = sign_patterns(nf)
+            cs_out.append((C0[rows][:, None, :] * signs[None]).reshape(-1, self.n))
+            ss_out.append(np.repeat(S0[rows], 2**nf, axis=0))
+        if not cs_out:
+            return np.zeros((0, self.n)), np.zeros((0, self.n))
+        return np.vstack(cs_out), np.vstack(ss_out)
+
+
+def special_class_roots(H: np.ndarray) -> SpecialRoots:
+    """Solve the 2ⁿ linear systems of (3.3-2..4) — for every subset Z of bodies with cos φ_i = 0
+    (sin φ_i = ±1, every sign pattern) the others' sines from H_FF s_F = −H_FZ σ — keeping the real
+    solutions (|s| <= 1) with interior free sines (|s| = 1 belongs to a larger Z).  Nothing is expanded
+    by cosine signs: :meth:`SpecialRoots.count` gives the number of tuples first."""
     n = H.shape[0]
-    scale = np.max(np.abs(H))
-    cs_out, ss_out, continua = [], [], []
+    if n > 24:
+        raise LimitExceeded(f"special class of {n} bodies: 3^{n} linear solves exceed any limit")
+    scale = np.max(np.abs(H)) if H.size else 0.0
+    out = SpecialRoots(n)
     for zmask in itertools.product((False, True), repeat=n):
-        Z = np.array(zmask)
+        Z = np.array(zmask, dtype=bool)
         F = ~Z
         nz, nf = int(Z.sum()), int(F.sum())
         sigma = sign_patterns(nz)
@@ -251,27 +397,28 @@ def special_class_sines(H: np.ndarray) -> tuple[np.ndarray, np.ndarray, list[dic
             HFF = H[np.ix_(F, F)]
             rhs = -(H[np.ix_(F, Z)] @ sigma.T)  # (nf, 2^nz)
             sv = np.linalg.svd(HFF, compute_uv=False)
-            if sv[-1] <= 1e-10 * max(scale, sv[0]):
-                continua.append({"free_mask": F.copy(), "fixed_mask": Z.copy(), "H": H, "sigma": sigma})
+            if sv[-1] <= RANK_TOL * max(scale, sv[0]):
+                out.continua.append({"free_mask": F.copy(), "fixed_mask": Z.copy(), "H": H, "sigma": sigma})
                 continue
             s[:, F] = np.linalg.solve(HFF, rhs).T
         real = np.all(np.abs(s[:, F]) <= 1.0 + SINE_TOL, axis=1)
         s = np.clip(s[real], -1.0, 1.0)
-        # interior sines (|s| < 1) give two cosines each; |s| = 1 belongs to a larger Z
-        interior = np.abs(s[:, F]) < 1.0 - SINE_TOL
-        keep = np.all(interior, axis=1)
-        s = s[keep]
-        if len(s) == 0:
-            continue
-        cos_signs = sign_patterns(nf)
-        S = np.repeat(s, len(cos_signs), axis=0)
-        C = np.zeros_like(S)
-        C[:, F] = np.tile(cos_signs, (len(s), 1)) * np.sqrt(1.0 - S[:, F] ** 2)
-        cs_out.append(C)
-        ss_out.append(S)
-    if not cs_out:
-        return np.zeros((0, n)), np.zeros((0, n)), continua
-    return np.vstack(cs_out), np.vstack(ss_out), continua
+        s = s[np.all(np.abs(s[:, F]) < 1.0 - SINE_TOL, axis=1)]
+        if len(s):
+            out.free.append(F.copy())
+            out.sines.append(s)
+    return out
+
+
+def special_class_sines(H: np.ndarray) -> tuple[np.ndarray, np.ndarray, list[dict]]:
+    """All real solutions of c_i [H s]_i = 0, c_i² + s_i² = 1 (3.3-2..4) by the 2ⁿ linear systems.
+
+    Returns (c, s) arrays of shape (m, n) — each isolated solution with every sign of its cosines —
+    and the rank-deficient subsets (continua) as dicts.  (No singular-Jacobian screening: that needs the
+    polynomial system; :func:`planar_equilibria` applies it.)"""
+    roots = special_class_roots(H)
+    c, s = roots.expand()
+    return c, s, roots.continua
 
 
 def describe_special_continuum(system: System, branch: Branch, raw: dict) -> list[dict]:
@@ -282,7 +429,7 @@ def describe_special_continuum(system: System, branch: Branch, raw: dict) -> lis
     HFF = H[np.ix_(F, F)]
     out = []
     u, sv, vt = np.linalg.svd(HFF)
-    rank = int(np.sum(sv > 1e-10 * max(np.max(np.abs(H)), sv[0])))
+    rank = int(np.sum(sv > RANK_TOL * max(np.max(np.abs(H)), sv[0])))
     null = vt[rank:].T  # (nf, k)
     for sig in sigma:
         rhs = -(H[np.ix_(F, Z)] @ sig)
@@ -340,50 +487,106 @@ def describe_special_continuum(system: System, branch: Branch, raw: dict) -> lis
     return out
 
 
+def singular_point_entry(system: System, branch: Branch, x: np.ndarray, how: str) -> dict:
+    """A continuum entry for a singular real solution x = (c_1, s_1, ...) of a branch's system."""
+    return {"family": branch.family, "branch": branch.label(system), "kind": "singular endpoint",
+            "point": {"c": x[0::2].tolist(), "s": x[1::2].tolist()},
+            "description": f"{branch.family} {branch.label(system)}: singular real solution ({how}; "
+                           "positive-dimensional solution set or multiple root through this point)"}
+
+
 # ----------------------------------------------------------------------------------------- driver
-def planar_equilibria(system: System, family: str, *, seed: int = 0) -> FamilyResult:
-    """Every equilibrium of one planar family, over every branch."""
-    branch_list, reasons = branches(system, family)
+def _empty(family: str, n: int, diagnostic: str) -> FamilyResult:
+    return FamilyResult.empty(family, n, complete=False, diagnostics=[diagnostic], summary=[
+        {"family": family, "branch": "-", "tuples": 0, "method": "not enumerated (size limit)",
+         "complete": False}])
+
+
+def planar_equilibria(system: System, family: str, *, seed: int = 0,
+                      budget: Budget | None = None) -> FamilyResult:
+    """Every equilibrium of one planar family, over every branch.
+
+    Works on the nondimensionalised system (the attitudes are the same).  Every count — branches,
+    special-class tuples, homotopy paths — is taken before anything is built and checked against the
+    limits (:mod:`nbody_eq.equilibria.budget`); over a limit, the family is reported incomplete with a
+    diagnostic."""
+    system = system.dimensionless
+    budget = budget if budget is not None else Budget.for_system(system.n)
+    per_body, reasons = placements_per_body(system, family)
     if reasons:
         return FamilyResult.empty(family, system.n, notes=reasons,
                                   summary=[{"family": family, "branch": "-", "tuples": 0,
                                             "method": "impossible: " + "; ".join(r.split(": ", 1)[1]
                                                                                for r in reasons),
                                             "complete": True}])
-    if len(branch_list) > MAX_BRANCHES:
-        return FamilyResult.empty(family, system.n, complete=False, diagnostics=[
-            f"{family}: not enumerated: {len(branch_list)} branches exceed the limit of {MAX_BRANCHES}; "
-            "give some bodies a `normal` to restrict them"])
+    count = branch_count(per_body)
+    if count > MAX_BRANCHES:
+        return _empty(family, system.n, f"{family}: not enumerated: {count} branches exceed the limit of "
+                                        f"{MAX_BRANCHES}; give some bodies a `normal` to restrict them")
+    branch_list = [Branch(family, combo) for combo in itertools.product(*per_body)]
     special = [b for b in branch_list if b.special]
     general = [b for b in branch_list if not b.special]
-    if special and system.n > MAX_SPECIAL_BODIES:
-        return FamilyResult.empty(family, system.n, complete=False, diagnostics=[
-            f"{family}: not enumerated: {system.n} bodies exceed the limit of {MAX_SPECIAL_BODIES} for the "
-            "special class (up to 4^n solutions per branch)"])
+
+    def live_of(br: Branch) -> np.ndarray:
+        return ~np.array([pl.spinner for pl in br.placements])
+
+    too_big = [br for br in special if int(live_of(br).sum()) > MAX_SPECIAL_BODIES]
+    if too_big:
+        return _empty(family, system.n, f"{family}: not enumerated: {int(live_of(too_big[0]).sum())} bodies "
+                                        f"exceed the limit of {MAX_SPECIAL_BODIES} for the special class "
+                                        "(up to 4^n solutions per branch)")
+    paths = sum(4 ** int(live_of(br).sum()) // 2 for br in general
+                if 0 < int(live_of(br).sum()) <= MAX_HOMOTOPY_BODIES)
+    if paths > MAX_HOMOTOPY_PATHS:
+        return _empty(family, system.n, f"{family}: not enumerated: {len(general)} general branch(es) need "
+                                        f"{paths} homotopy paths, more than the limit of {MAX_HOMOTOPY_PATHS}"
+                                        "; give some bodies a `normal` to restrict the branches")
     rotations, labels, continua, diagnostics, summary = [], [], [], [], []
+    notes = snapped_geometry_notes(system)
     complete = True
     for br in special:
         # a spinner's angle changes nothing (a symmetry): fix it at 0 and solve for the others
-        live = ~np.array([pl.spinner for pl in br.placements])
+        live = live_of(br)
         H = special_matrix(system, br)
-        c_live, s_live, raw_continua = special_class_sines(H[np.ix_(live, live)])
-        c, s = _with_spinners_fixed(live, c_live, s_live)
+        roots = special_class_roots(H[np.ix_(live, live)])
+        raw_continua = roots.continua
         for raw in raw_continua:
             for key in ("free_mask", "fixed_mask"):
                 full = np.zeros(system.n, dtype=bool)
                 full[live] = raw[key]
                 raw[key] = full
             raw["H"] = H
-        R = attitudes(br, c, s)
-        rotations.append(R)
-        labels += [br.label(system)] * len(R)
         for raw in raw_continua:
             continua += describe_special_continuum(system, br, raw)
-        summary.append({"family": family, "branch": br.label(system), "tuples": len(R),
+        # one rule with the homotopy: a root whose Jacobian is singular is not an isolated equilibrium
+        # (the rcond does not depend on the signs of the cosines: test the rows before expanding)
+        c0, s0, _ = roots.rows()
+        P = equilibrate(_live_system(system, br, live))
+        x0 = np.stack([c0, s0], axis=-1).reshape(len(c0), -1)
+        singular = affine_jacobian_rcond(P, x0) <= SINGULAR_RCOND
+        if singular.any():
+            cs, ss = _expand_rows(roots, singular)
+            cs, ss = _with_spinners_fixed(live, cs, ss)
+            for x in np.stack([cs, ss], axis=-1).reshape(len(cs), -1):
+                continua.append(singular_point_entry(system, br, x, "special class, singular Jacobian"))
+        tuples = _expand_count(roots, ~singular)
+        label = br.label(system)
+        if not budget.admit(tuples):
+            complete = False
+            diagnostics.append(budget.refusal(f"{family} {label}", tuples))
+            summary.append({"family": family, "branch": label, "tuples": 0,
+                            "method": "not enumerated (size limit)", "complete": False})
+            continue
+        c, s = _expand_rows(roots, ~singular)
+        c, s = _with_spinners_fixed(live, c, s)
+        R = attitudes(br, c, s)
+        rotations.append(R)
+        labels += [label] * len(R)
+        summary.append({"family": family, "branch": label, "tuples": len(R),
                         "method": "exact: 2^n linear systems (3.3-3)", "complete": True,
-                        "continua": sum(1 for _ in raw_continua)})
+                        "continua": len(raw_continua) + int(singular.sum())})
     if general:
-        R_gen, lab_gen, cont_gen, diag_gen, summ_gen, ok = _general_branches(system, general, seed)
+        R_gen, lab_gen, cont_gen, diag_gen, summ_gen, ok = _general_branches(system, general, seed, budget)
         rotations += R_gen
         labels += lab_gen
         continua += cont_gen
@@ -391,7 +594,22 @@ def planar_equilibria(system: System, family: str, *, seed: int = 0) -> FamilyRe
         summary += summ_gen
         complete &= ok
     R_all = np.concatenate(rotations) if rotations else np.zeros((0, system.n, 3, 3))
-    return FamilyResult(family, R_all, labels, continua, diagnostics, complete, summary)
+    return FamilyResult(family, R_all, labels, continua, diagnostics, complete, summary, notes)
+
+
+def _live_system(system: System, br: Branch, live: np.ndarray) -> np.ndarray:
+    """The branch's polynomial system restricted to the live (non-spinner) bodies."""
+    variables = np.repeat(live, 2)
+    return polynomial_system(system, br)[np.ix_(live, variables, variables)]
+
+
+def _expand_rows(roots: SpecialRoots, keep: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    return roots.expand(keep)
+
+
+def _expand_count(roots: SpecialRoots, keep: np.ndarray) -> int:
+    _, _, F = roots.rows()
+    return int(np.sum(np.exp2(F[keep].sum(axis=1)))) if len(F) else 0
 
 
 def _with_spinners_fixed(live: np.ndarray, c: np.ndarray, s: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
@@ -402,61 +620,68 @@ def _with_spinners_fixed(live: np.ndarray, c: np.ndarray, s: np.ndarray) -> tupl
     return C, S
 
 
-def _general_branches(system: System, general: list[Branch], seed: int):
-    """Branches outside the special class: the homotopy solver (issue 4)."""
-    try:
-        from nbody_eq.homotopy import solve_planar_system
-    except ImportError:
-        family = general[0].family
-        diag = [f"{family}: {len(general)} branch(es) outside the special class not enumerated "
-                "(general planar solver not available in this version)"]
-        summ = [{"family": family, "branch": br.label(system), "tuples": 0, "method": "not enumerated",
-                 "complete": False} for br in general]
-        return [], [], [], diag, summ, False
+def _general_branches(system: System, general: list[Branch], seed: int, budget: Budget):
+    """Branches outside the special class: the homotopy solver, on the equilibrated system."""
+    from nbody_eq.homotopy import solve_planar_system
+
     rotations, labels, continua, diagnostics, summary = [], [], [], [], []
     complete = True
     for br in general:
         live = ~np.array([pl.spinner for pl in br.placements])
-        variables = np.repeat(live, 2)
+        label = br.label(system)
         if not live.any():  # every body a spinner: the one configuration, nothing to solve
+            if not budget.admit(1):
+                complete = False
+                diagnostics.append(budget.refusal(f"{br.family} {label}", 1))
+                continue
             R = attitudes(br, np.ones((1, system.n)), np.zeros((1, system.n)))
             rotations.append(R)
-            labels.append(br.label(system))
-            summary.append({"family": br.family, "branch": br.label(system), "tuples": 1,
+            labels.append(label)
+            summary.append({"family": br.family, "branch": label, "tuples": 1,
                             "method": "exact (every body symmetric about the normal)", "complete": True})
             continue
-        if live.sum() > MAX_HOMOTOPY_BODIES:
+        k = int(live.sum())
+        if k > MAX_HOMOTOPY_BODIES:
             complete = False
-            diagnostics.append(f"{br.family} {br.label(system)}: not enumerated: {int(live.sum())} bodies "
+            diagnostics.append(f"{br.family} {label}: not enumerated: {k} bodies "
                                f"exceed the limit of {MAX_HOMOTOPY_BODIES} for the general solver "
-                               f"(4^n/2 = {4 ** int(live.sum()) // 2} paths)")
-            summary.append({"family": br.family, "branch": br.label(system), "tuples": 0,
+                               f"(4^n/2 = {4 ** k // 2} paths)")
+            summary.append({"family": br.family, "branch": label, "tuples": 0,
                             "method": "not enumerated (size limit)", "complete": False})
             continue
-        P = polynomial_system(system, br)[np.ix_(live, variables, variables)]
-        res = solve_planar_system(P, seed=seed)
+        if budget.remaining == 0:  # nothing could be kept: do not solve
+            complete = False
+            diagnostics.append(budget.refusal(f"{br.family} {label}", f"up to {4 ** k}"))
+            summary.append({"family": br.family, "branch": label, "tuples": 0,
+                            "method": "not enumerated (size limit)", "complete": False})
+            continue
+        P = equilibrate(_live_system(system, br, live))
+        res = solve_planar_system(P, seed=seed, options={"rcond_tol": SINGULAR_RCOND})
         cert = res.certificate
-        sols = np.asarray(res.real_solutions).reshape(-1, 2 * int(live.sum()))
+        sols = np.asarray(res.real_solutions).reshape(-1, 2 * k)
+        if not budget.admit(len(sols)):
+            complete = False
+            diagnostics.append(budget.refusal(f"{br.family} {label}", len(sols)))
+            summary.append({"family": br.family, "branch": label, "tuples": 0,
+                            "method": "not kept (size limit)", "complete": False})
+            continue
         sols = np.stack(_with_spinners_fixed(live, sols[:, 0::2], sols[:, 1::2]), axis=-1).reshape(
             len(sols), 2 * system.n)
         R = attitudes(br, sols[:, 0::2], sols[:, 1::2])
         rotations.append(R)
-        labels += [br.label(system)] * len(R)
+        labels += [label] * len(R)
         cert_dict = cert if isinstance(cert, dict) else dict(vars(cert))
         ok = bool(cert_dict.get("complete"))
         complete &= ok
         if not ok:
-            diagnostics.append(f"{br.family} {br.label(system)}: not certified complete: "
+            diagnostics.append(f"{br.family} {label}: not certified complete: "
                                f"{cert_dict.get('reason', 'see certificate')}")
-        singular = np.asarray(res.singular_real).reshape(-1, 2 * int(live.sum()))
+        singular = np.asarray(res.singular_real).reshape(-1, 2 * k)
         singular = np.stack(_with_spinners_fixed(live, singular[:, 0::2], singular[:, 1::2]),
                             axis=-1).reshape(len(singular), 2 * system.n)
         for x in singular:
-            continua.append({"family": br.family, "branch": br.label(system), "kind": "singular endpoint",
-                             "point": {"c": x[0::2].tolist(), "s": x[1::2].tolist()},
-                             "description": f"{br.family} {br.label(system)}: singular real solution "
-                                            "(positive-dimensional solution set through this point)"})
-        summary.append({"family": br.family, "branch": br.label(system), "tuples": len(R),
+            continua.append(singular_point_entry(system, br, x, "homotopy endpoint"))
+        summary.append({"family": br.family, "branch": label, "tuples": len(R),
                         "method": "homotopy continuation", "complete": ok,
-                        "certificate": {k: v for k, v in cert_dict.items() if k != "reason"}})
+                        "certificate": {k_: v for k_, v in cert_dict.items() if k_ != "reason"}})
     return rotations, labels, continua, diagnostics, summary, complete

@@ -7,6 +7,7 @@ import itertools
 import numpy as np
 
 from nbody_eq.equilibria import FamilyResult
+from nbody_eq.equilibria.budget import Budget
 from nbody_eq.model import System
 from nbody_eq.model.inertia import principal_axes
 
@@ -29,8 +30,13 @@ def principal_attitudes(inertia: np.ndarray) -> np.ndarray:
     return signed_permutations() @ axes.T
 
 
-def single_body_equilibria(system: System) -> FamilyResult:
-    """All 24 attitudes of a lone body; the classes (6 for a triaxial body) are formed by the caller."""
+def single_body_equilibria(system: System, budget: Budget | None = None) -> FamilyResult:
+    """All 24 attitudes of a lone body; the classes (6 for a triaxial body) are formed by the caller.
+    Works on the nondimensionalised system (the attitudes are the same)."""
+    system = system.dimensionless
+    if budget is not None and not budget.admit(24):
+        return FamilyResult.empty("single-body", 1, complete=False,
+                                  diagnostics=[budget.refusal("single-body", 24)])
     rotations = principal_attitudes(system.inertias[0])[:, None]
     return FamilyResult("single-body", rotations, ["principal axes along orbit axes"] * len(rotations),
                         summary=[{"family": "single-body", "branch": "-", "tuples": len(rotations),

@@ -1,11 +1,11 @@
 """Principal axes of inertia matrices: the one place that decides what "principal" and "repeated
-moment" mean (relative tolerances)."""
+moment" mean (relative tolerances, :mod:`nbody_eq.tolerances`)."""
 
 from __future__ import annotations
 
 import numpy as np
 
-DEGENERACY_TOL = 1e-9  # relative, between principal moments
+from nbody_eq.tolerances import DEGENERACY_TOL, PRINCIPAL_AXIS_TOL
 
 
 def principal_axes(inertia: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
@@ -17,7 +17,8 @@ def principal_axes(inertia: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
 
 
 def eigenspaces(inertia: np.ndarray) -> list[np.ndarray]:
-    """Orthonormal bases (3 x d) of the eigenspaces of an inertia matrix, repeated moments grouped."""
+    """Orthonormal bases (3 x d) of the eigenspaces of an inertia matrix, repeated moments grouped
+    (moments within DEGENERACY_TOL of the largest moment are one)."""
     moments, axes = principal_axes(inertia)
     scale = max(abs(moments[-1]), 1e-300)
     groups: list[list[int]] = [[0]]
@@ -29,8 +30,12 @@ def eigenspaces(inertia: np.ndarray) -> list[np.ndarray]:
     return [axes[:, g] for g in groups]
 
 
-def is_principal_axis(inertia: np.ndarray, v: np.ndarray, tol: float = 1e-9) -> bool:
-    """Whether the unit vector v is a principal axis: I v parallel to v, within ``tol`` relative."""
+def principal_axis_deviation(inertia: np.ndarray, v: np.ndarray) -> float:
+    """|I v − (vᵀ I v) v| / max|I_ab| for a unit vector v: 0 exactly when v is a principal axis."""
     image = inertia @ v
-    return bool(np.linalg.norm(image - (v @ image) * v) <= tol * np.max(np.abs(inertia)))
+    return float(np.linalg.norm(image - (v @ image) * v) / max(float(np.max(np.abs(inertia))), 1e-300))
 
+
+def is_principal_axis(inertia: np.ndarray, v: np.ndarray, tol: float = PRINCIPAL_AXIS_TOL) -> bool:
+    """Whether the unit vector v is a principal axis: I v parallel to v, within ``tol`` relative."""
+    return principal_axis_deviation(inertia, v) <= tol

@@ -13,6 +13,8 @@ from typing import TYPE_CHECKING
 
 import numpy as np
 
+from nbody_eq.model.scaling import Units, nondimensionalise, units_of
+
 if TYPE_CHECKING:
     from nbody_eq.config import SystemConfig
 
@@ -60,6 +62,8 @@ class System:
         self.joints = tuple(joints)
         self.mean_motion = mean_motion
         self.n = len(bodies)
+        # set on the result of nondimensionalise(): the units of this system in those of the original
+        self.units_from_original: Units | None = None
 
     @classmethod
     def from_config(cls, cfg: SystemConfig) -> System:
@@ -177,9 +181,23 @@ class System:
 
     @cached_property
     def length_scale(self) -> float:
-        """A typical length: the largest of the B's and the bodies' radii of gyration."""
+        """A typical length: the largest of the B's and the bodies' radii of gyration (> 0: every body
+        has a positive definite inertia).  The length unit of :attr:`dimensionless`."""
         gyration = np.sqrt(np.max(np.linalg.eigvalsh(self.inertias), axis=1) / self.masses)
-        return float(max(np.max(np.linalg.norm(self.B, axis=2)), np.max(gyration)))
+        return float(max(float(np.max(np.linalg.norm(self.B, axis=2), initial=0.0)),
+                         float(np.max(gyration, initial=0.0))))
+
+    # ----------------------------------------------------------------------------------- units
+    @property
+    def units(self) -> Units:
+        """Mass and length units chosen from the data (total mass, :attr:`length_scale`)."""
+        return units_of(self)
+
+    @cached_property
+    def dimensionless(self) -> System:
+        """This system in the units of :attr:`units` (total mass 1, length scale 1): what every solver
+        works on, so that no answer depends on the units of the configuration (issue 11)."""
+        return nondimensionalise(self)
 
     # ----------------------------------------------------------------------------------- positions
     def cm_positions(self, rotations: np.ndarray) -> np.ndarray:

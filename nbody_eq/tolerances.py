@@ -1,0 +1,96 @@
+"""Every numerical tolerance of the configuration checks and the equilibrium enumeration, in one place.
+
+Every tolerance here is *relative*: it compares like quantities (a residual with the size of the terms
+it is made of, a singular value with the largest one, a length with the system's length scale, two
+unit vectors), and the solvers apply them to the nondimensionalised system (mass unit = total mass,
+length unit = :attr:`System.length_scale`, see :mod:`nbody_eq.model.scaling`).  So none of them, and
+no answer, depends on the units the configuration is written in.
+
+The documentation quotes this module; change a value here and only here.
+"""
+
+from __future__ import annotations
+
+# ------------------------------------------------------------------ round-off
+EPS = 2.220446049250313e-16
+"""Machine epsilon of float64 (the unit of the round-off floors below)."""
+
+# ------------------------------------------------------------------ inertia and geometry of one body
+DEGENERACY_TOL = 1e-9
+"""Two principal moments are one repeated moment when they differ by at most this times the largest
+moment (:func:`nbody_eq.model.inertia.eigenspaces`)."""
+
+PRINCIPAL_AXIS_TOL = 1e-9
+"""A unit vector v is a principal axis of I when |I v − (vᵀ I v) v| <= this · max|I_ab|."""
+
+NORMAL_AXIS_TOL = 1e-6
+"""Config check: a user's ``normal`` must be a principal axis within this (looser than
+PRINCIPAL_AXIS_TOL: it is typed in decimal digits); it is then used exactly as given."""
+
+INERTIA_REL_TOL = 1e-9
+"""Config check: an inertia matrix is symmetric, and positive definite, to this relative to its largest
+entry; the triangle inequality I1 + I2 >= I3 may fail by this fraction of I3."""
+
+SPAN_TOL = 1e-9
+"""A body's joint points (from its CM) span a lower-dimensional set (a line, a plane) when the
+singular values dropped are at most this times the system's length scale.  Geometry within this of
+special (points on a principal axis, in a principal plane) is treated as special; the enumeration then
+reports a note naming the bodies whose points were off by a nonzero amount below it."""
+
+DIRECTION_TOL = 1e-9
+"""Two unit vectors (plane normals, line directions, orbit-axis images of body axes) are the same when
+their components differ by at most this."""
+
+SPINNER_TOL = 1e-9
+"""A body with all its points at its CM is symmetric about a plane normal (its angle is cyclic) when its
+two in-plane moments differ by at most this times its largest inertia entry."""
+
+# ------------------------------------------------------------------ the verifier
+RESIDUAL_TOL = 1e-9
+"""An attitude tuple is an equilibrium when the residual of (2.3-1) is at most this times the size of
+the terms it is made of (|Σ A Θ2| + 3 |Σ A Θ3| per body) and the system inertia tensor's off-diagonal
+part is at most this times its diagonal (4.3-5)."""
+
+# ------------------------------------------------------------------ planar: special class (3.3-2..4)
+SINE_TOL = 1e-12
+"""A computed sine with |s| <= 1 + SINE_TOL is real (clipped to [−1, 1]); one with |s| >= 1 − SINE_TOL
+belongs to the subset where that cosine is zero (counted there, not twice)."""
+
+RANK_TOL = 1e-10
+"""A linear system of the special class is rank-deficient (its solutions form a continuum) when its
+smallest singular value is at most this times the largest (of H_FF and of H)."""
+
+SINGULAR_RCOND = 1e-9
+"""One rule for every planar solver: a solution of the planar polynomial system (rows equilibrated,
+see ``planar.equilibrate``) whose affine Jacobian has σ_min/σ_max <= SINGULAR_RCOND is a *singular*
+point — a point on a positive-dimensional component or a multiple root — reported as a continuum,
+never as an isolated equilibrium.  Passed to the homotopy solver as its ``rcond_tol`` and applied to the
+exact special-class solutions."""
+
+# ------------------------------------------------------------------ dynamical equivalence (classes)
+MERGE_FLOOR = 64 * EPS
+"""Two attitude tuples whose class features (dimensionless: body inertia tensors / largest moment,
+joint points in orbit axes / body size) differ by at most this (max norm) are the same equilibrium:
+a round-off floor, far below any distance the verifier can resolve."""
+
+MERGE_FACTOR = 10.0
+"""Beyond the floor, two tuples are merged only when their features differ by at most this times the
+sum of their attitude accuracies (the size of the Newton correction the verifier's residual allows,
+‖J⁺ r‖ plus its round-off, in radians; features change by at most 2 per radian)."""
+
+NEAR_TOL = 1e-7
+"""Tuples whose features differ by more than the merge bound but at most this are distinct equilibria
+close together (near-special geometry); the enumeration reports a note."""
+
+RESOLUTION_TOL = 1e-8
+"""A pair within the merge bound whose accuracy is worse than this cannot be resolved (the verifier
+is not accurate enough to tell one equilibrium from two): both are kept and a diagnostic makes the
+enumeration incomplete, rather than a silent merge."""
+
+SYMMETRY_RANK_TOL = 1e-10
+"""In the accuracy estimate, singular values of the torque Jacobian at most this times the largest
+belong to exact symmetries (a body spinning about its symmetry axis) and are left out."""
+
+SYMMETRY_POINT_TOL = 1e-9
+"""A body's symmetry group (multiplicity of a class): a rotation fixes a joint point when it moves it by
+at most this times the system's length scale."""
