@@ -6,6 +6,17 @@ unit vectors), and the solvers apply them to the nondimensionalised system (mass
 length unit = :attr:`System.length_scale`, see :mod:`nbody_eq.model.scaling`).  So none of them, and
 no answer, depends on the units the configuration is written in.
 
+Two kinds, kept three orders of magnitude apart:
+
+- *structural* decisions (points on a line, an axis principal, two moments equal, two directions the
+  same) are made at round-off level (1e-12): geometry that close to special is treated as special, and
+  the tuples computed for the idealised geometry then have residuals ~1e-12;
+- the *verifier* accepts a tuple at RESIDUAL_TOL = 1e-9.
+
+A structural tolerance as loose as the verifier's would let near-special input produce quasi-equilibria
+(residual ~ the distance from special) that pass verification and are merged with, or counted instead
+of, the true ones (issue 11, item 2).
+
 The documentation quotes this module; change a value here and only here.
 """
 
@@ -16,32 +27,44 @@ EPS = 2.220446049250313e-16
 """Machine epsilon of float64 (the unit of the round-off floors below)."""
 
 # ------------------------------------------------------------------ inertia and geometry of one body
-DEGENERACY_TOL = 1e-9
+DEGENERACY_TOL = 1e-12
 """Two principal moments are one repeated moment when they differ by at most this times the largest
 moment (:func:`nbody_eq.model.inertia.eigenspaces`)."""
 
-PRINCIPAL_AXIS_TOL = 1e-9
-"""A unit vector v is a principal axis of I when |I v − (vᵀ I v) v| <= this · max|I_ab|."""
+PRINCIPAL_AXIS_TOL = 1e-12
+"""A unit vector v is a principal axis of I when |I v − (vᵀ I v) v| <= this · max|I_ab| (decides the
+special class and the admissible plane normals).  Round-off level on purpose: geometry 1e-9 off special
+has distinct equilibria 1e-9 apart, which the verifier resolves; snapping it to special would merge
+them (issue 11, item 2)."""
 
 NORMAL_AXIS_TOL = 1e-6
 """Config check: a user's ``normal`` must be a principal axis within this (looser than
-PRINCIPAL_AXIS_TOL: it is typed in decimal digits); it is then used exactly as given."""
+PRINCIPAL_AXIS_TOL: it is typed in decimal digits); it is then replaced by that principal axis."""
 
 INERTIA_REL_TOL = 1e-9
 """Config check: an inertia matrix is symmetric, and positive definite, to this relative to its largest
 entry; the triangle inequality I1 + I2 >= I3 may fail by this fraction of I3."""
 
-SPAN_TOL = 1e-9
+SPAN_TOL = 1e-12
 """A body's joint points (from its CM) span a lower-dimensional set (a line, a plane) when the
-singular values dropped are at most this times the system's length scale.  Geometry within this of
-special (points on a principal axis, in a principal plane) is treated as special; the enumeration then
-reports a note naming the bodies whose points were off by a nonzero amount below it."""
+singular values dropped are at most this times the system's length scale.  Geometry within this (or
+PRINCIPAL_AXIS_TOL) of special is treated as special — the tuples computed for the idealised geometry
+then have residuals ~1e-12, far below RESIDUAL_TOL — and the enumeration reports a note naming the
+bodies whose points were off by more than round-off (1e3·EPS)."""
 
-DIRECTION_TOL = 1e-9
-"""Two unit vectors (plane normals, line directions, orbit-axis images of body axes) are the same when
-their components differ by at most this."""
+DIRECTION_TOL = 1e-12
+"""Two unit vectors derived from the input (plane normals, line directions, orbit-axis images of body
+axes) are parallel, or perpendicular, when the sine, or cosine, of their angle is at most this.
+Directions computed from eigenvectors get in addition what the eigen-decomposition can resolve
+(EIGENVECTOR_NOISE / relative gap of the moments)."""
 
-SPINNER_TOL = 1e-9
+EIGENVECTOR_NOISE = 16 * 2.220446049250313e-16
+"""Round-off of a computed eigenvector: this divided by the relative gap to the nearest other moment."""
+
+LABEL_TOL = 1e-9
+"""Cosmetic only: a unit vector within this of a body axis is labelled '+e3' etc."""
+
+SPINNER_TOL = 1e-12
 """A body with all its points at its CM is symmetric about a plane normal (its angle is cyclic) when its
 two in-plane moments differ by at most this times its largest inertia entry."""
 
@@ -91,6 +114,6 @@ SYMMETRY_RANK_TOL = 1e-10
 """In the accuracy estimate, singular values of the torque Jacobian at most this times the largest
 belong to exact symmetries (a body spinning about its symmetry axis) and are left out."""
 
-SYMMETRY_POINT_TOL = 1e-9
+SYMMETRY_POINT_TOL = 1e-12
 """A body's symmetry group (multiplicity of a class): a rotation fixes a joint point when it moves it by
 at most this times the system's length scale."""

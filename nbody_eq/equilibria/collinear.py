@@ -17,13 +17,13 @@ import numpy as np
 from nbody_eq.equilibria import FamilyResult
 from nbody_eq.equilibria.budget import MAX_FOLD_PATTERNS, Budget
 from nbody_eq.equilibria.equivalence import body_features, cluster
-from nbody_eq.equilibria.planar import axis_label, point_span, snapped_geometry_notes
+from nbody_eq.equilibria.planar import axis_label, point_span
 from nbody_eq.equilibria.single_body import signed_permutations
 from nbody_eq.model import System
-from nbody_eq.model.inertia import eigenspaces, is_principal_axis
+from nbody_eq.model.inertia import eigenspaces, eigenvector_tol, is_principal_axis
 from nbody_eq.tolerances import DIRECTION_TOL, MERGE_FLOOR
 
-MATCH_TOL = DIRECTION_TOL  # line directions of two bodies are the same
+MATCH_TOL = DIRECTION_TOL  # line directions of two bodies are the same (plus eigenvector round-off)
 
 
 def body_lines(system: System) -> tuple[list[np.ndarray | None], list[str]]:
@@ -77,10 +77,11 @@ def _pattern(index: int, k: int) -> np.ndarray:
 def collinear_equilibria(system: System, budget: Budget | None = None) -> FamilyResult:
     """Every collinear equilibrium, over every fold pattern.
 
-    Works on the nondimensionalised system.  The fold patterns (2^(k-1) for k bodies with a line) are
-    counted first (limit MAX_FOLD_PATTERNS); then a first pass counts the tuples of every pattern from
-    the bodies' candidate counts, and nothing is built unless they fit the budget."""
-    system = system.dimensionless
+    Works on the canonical system (nondimensionalised, near-special geometry made exact).  The fold
+    patterns (2^(k-1) for k bodies with a line) are counted first (limit MAX_FOLD_PATTERNS); then a
+    first pass counts the tuples of every pattern from the bodies' candidate counts, and nothing is
+    built unless they fit the budget."""
+    system = system.canonical
     budget = budget if budget is not None else Budget.for_system(system.n)
     family = "collinear"
     lines, reasons = body_lines(system)
@@ -98,7 +99,7 @@ def collinear_equilibria(system: System, budget: Budget | None = None) -> Family
                                                  "method": "not enumerated (size limit)", "complete": False}])
     S24 = signed_permutations()
     names = [b.name for b in system.bodies]
-    continua, diagnostics, notes = [], [], snapped_geometry_notes(system)
+    continua, diagnostics, notes = [], [], list(system.idealisation_notes)
     complete = True
     coupling, outer = _line_coupling(system, lines)
     restricted = any(b.normal is not None for b in system.bodies)
@@ -112,9 +113,10 @@ def collinear_equilibria(system: System, budget: Budget | None = None) -> Family
         Kbar = system.augmented_inertia + outer * (sigma * (coupling @ sigma))[:, None, None]
         label = "fold " + " ".join(f"{names[i]}:{'+' if sigma[i] > 0 else '-'}"
                                    for i in folded) if folded else "fold -"
-        per_body_R, per_body_L, degenerate = [], [], []
+        per_body_R, per_body_L, degenerate, tols = [], [], [], []
         for i in range(system.n):
             spaces = eigenspaces(Kbar[i])
+            tols.append(eigenvector_tol(Kbar[i]))
             axes = np.hstack(spaces)
             if np.linalg.det(axes) < 0:
                 axes[:, -1] *= -1
@@ -123,7 +125,8 @@ def collinear_equilibria(system: System, budget: Budget | None = None) -> Family
             d = lines[i]
             per_body_L.append(None if d is None else sigma[i] * (R @ d))
             if d is not None and len(spaces) < 3:
-                on_axis = any(s.shape[1] == 1 and abs(abs(s[:, 0] @ d) - 1) < DIRECTION_TOL for s in spaces)
+                on_axis = any(s.shape[1] == 1 and np.linalg.norm(np.cross(s[:, 0], d)) <= tols[i]
+                              for s in spaces)
                 if not on_axis:
                     degenerate.append(i)
         if degenerate:
@@ -140,22 +143,24 @@ def collinear_equilibria(system: System, budget: Budget | None = None) -> Family
             continue
         # common line directions L: candidates of the first folded body, matched by every other one
         candidates = per_body_L[folded[0]] if folded else np.eye(3)[:1]
-        directions = candidates[np.unique(cluster(candidates, DIRECTION_TOL), return_index=True)[1]]
+        first_tol = tols[folded[0]] if folded else DIRECTION_TOL
+        directions = candidates[np.unique(cluster(candidates, first_tol), return_index=True)[1]]
         count = 0
         for L in directions:
             # with `normal`s: the plane containing the line whose +normal they all point along
-            planes = [p for p in range(3) if abs(L[p]) <= MATCH_TOL] if restricted else [None]
+            planes = [p for p in range(3) if abs(L[p]) <= first_tol] if restricted else [None]
             for p in planes:
                 keys = []
                 for i in range(system.n):
                     if per_body_L[i] is None:
                         idx = np.arange(24)
                     else:
-                        idx = np.nonzero(np.max(np.abs(per_body_L[i] - L), axis=1) <= MATCH_TOL)[0]
+                        idx = np.nonzero(np.max(np.abs(per_body_L[i] - L), axis=1)
+                                         <= first_tol + tols[i])[0]
                     R = per_body_R[i][idx]
                     normal = system.bodies[i].normal
                     if normal is not None:
-                        R = R[np.abs(R @ normal - np.eye(3)[p]).max(axis=1) <= DIRECTION_TOL]
+                        R = R[np.abs(R @ normal - np.eye(3)[p]).max(axis=1) <= tols[i]]
                     key = (i, R.round(9).tobytes())
                     if key not in cache:
                         cache[key] = R[_body_classes(system, i, R)]

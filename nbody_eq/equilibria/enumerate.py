@@ -9,7 +9,7 @@ import numpy as np
 
 from nbody_eq.equilibria import FAMILIES, FamilyResult
 from nbody_eq.equilibria.budget import Budget  # issue 11 (robust): limits from counts
-from nbody_eq.equilibria.equivalence import cluster, features, multiplicity
+from nbody_eq.equilibria.equivalence import equivalence_classes, features, multiplicity
 from nbody_eq.equilibria.residual import inertia_off_diagonality, relative_residual
 from nbody_eq.model import System
 
@@ -144,7 +144,13 @@ def solve_system(system: System, *, seed: int = 0, stability: bool = True,
         branches = [b for b, k in zip(branches, keep, strict=True) if k]
     if len(rotations) == 0:
         return result
-    labels = cluster(feats)
+    # issue 11 (robust): merge only within the verifier's accuracy; unresolvable pairs are a diagnostic
+    merged = equivalence_classes(system, rotations, feats)
+    labels = merged.labels
+    result.notes = list(dict.fromkeys(result.notes + merged.notes))
+    if merged.diagnostics:
+        result.complete = False
+        result.diagnostics += merged.diagnostics
     # a class meets a family's condition when one of its tuples does (a `normal` singles out members);
     # its representative is the first tuple that meets one
     union = np.stack([np.bincount(labels, weights=member[:, k], minlength=labels.max() + 1) > 0

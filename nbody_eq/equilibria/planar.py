@@ -33,11 +33,14 @@ from nbody_eq.equilibria.budget import (
 )
 from nbody_eq.equilibria.residual import relative_residual
 from nbody_eq.model import System
-from nbody_eq.model.inertia import eigenspaces, is_principal_axis, principal_axis_deviation
+from nbody_eq.model.inertia import (
+    eigenspaces,
+    eigenvector_tol,
+    is_principal_axis,
+)
 from nbody_eq.tolerances import (
     DIRECTION_TOL,
-    EPS,
-    PRINCIPAL_AXIS_TOL,
+    LABEL_TOL,
     RANK_TOL,
     SINE_TOL,
     SINGULAR_RCOND,
@@ -50,7 +53,6 @@ AXIS_NAMES = ("x1", "x2", "x3")
 # special class: the weighted axis is x2 for x1x2 and x3 for x1x3.
 PLANES = {"planar-x1x2": (2, 0, 1), "planar-x1x3": (1, 0, 2), "planar-x2x3": (0, 1, 2)}
 WEIGHTS = np.array([0.0, 1.0, -3.0])  # w_k of the orbit axes in U/ω0² = ½ Σ_k w_k (−x_kᵀ 𝒥 x_k)
-SNAP_NOTE_FLOOR = 1e3 * EPS  # below this a "treated as special" deviation is round-off: no note
 
 
 class LimitExceeded(ValueError):
@@ -91,7 +93,7 @@ class Branch:
 def axis_label(v: np.ndarray) -> str:
     """'+e3' for a body axis, else the components."""
     k = int(np.argmax(np.abs(v)))
-    if abs(abs(v[k]) - 1.0) < DIRECTION_TOL:
+    if abs(abs(v[k]) - 1.0) < LABEL_TOL:
         return f"{'-' if v[k] < 0 else '+'}e{k + 1}"
     return "(" + ",".join(f"{x:+.4f}" for x in v) + ")"
 
@@ -124,10 +126,11 @@ def principal_directions_perpendicular_to(inertia: np.ndarray, d: np.ndarray) ->
     """Principal directions of ``inertia`` perpendicular to ``d`` — one representative per direction,
     chosen inside degenerate eigenspaces."""
     out = []
+    tol = eigenvector_tol(inertia)
     for space in eigenspaces(inertia):  # v = Q y with dᵀ Q y = 0
         row = (d @ space)[None, :]
         _, sv, vt = np.linalg.svd(row)
-        rank = int(sv[0] > DIRECTION_TOL)
+        rank = int(sv[0] > tol)
         for y in vt[rank:]:
             v = space @ y
             out.append(v / np.linalg.norm(v))
@@ -167,9 +170,9 @@ def body_placements(system: System, i: int, family: str) -> tuple[list[BodyPlace
     if body.normal is not None:  # the user's choice: this axis along +x_p (a principal axis, checked)
         n = body.normal
         if rank == 2:
-            admissible = abs(abs(n @ basis[2]) - 1.0) < DIRECTION_TOL
+            admissible = np.linalg.norm(np.cross(n, basis[2])) <= DIRECTION_TOL
         else:
-            admissible = rank == 0 or abs(n @ basis[0]) < DIRECTION_TOL
+            admissible = rank == 0 or abs(n @ basis[0]) <= DIRECTION_TOL
         if not admissible:
             return [], (f"body {body.name}'s normal {axis_label(n)} is not perpendicular to the plane of "
                         f"its joint points, so it cannot lie along {AXIS_NAMES[p]}")
@@ -190,25 +193,6 @@ def body_placements(system: System, i: int, family: str) -> tuple[list[BodyPlace
         return rank == 0 and abs(d @ inertia @ d - t @ inertia @ t) <= SPINNER_TOL * np.max(np.abs(inertia))
 
     return [BodyPlacement(n, d, axis_label(n), s, spinner(n, d)) for n, d, s in kept], None
-
-
-def snapped_geometry_notes(system: System) -> list[str]:
-    """Notes naming the bodies whose geometry is within the tolerances of special, but not exactly
-    (points nearly on a line or in a plane, a joint line nearly a principal axis): the enumeration
-    treats them as special, which can change the count against the exactly-given numbers."""
-    notes = []
-    for i, body in enumerate(system.bodies):
-        rank, basis, dropped = point_span_detail(system.points_of[i][1:], system.length_scale)
-        kind = {1: "on one line", 2: "in one plane"}.get(rank)
-        if kind and dropped > SNAP_NOTE_FLOOR:
-            notes.append(f"body {body.name}'s joint points and CM are {dropped:.2g} (relative to the length "
-                         f"scale) from lying {kind}; treated as {kind} (SPAN_TOL = {SPAN_TOL:g})")
-        if rank == 1:
-            dev = principal_axis_deviation(body.inertia, basis[0])
-            if SNAP_NOTE_FLOOR < dev <= PRINCIPAL_AXIS_TOL:
-                notes.append(f"body {body.name}'s joint line is {dev:.2g} (relative) from a principal axis; "
-                             "treated as one (special class)")
-    return notes
 
 
 def placements_per_body(system: System, family: str) -> tuple[list[list[BodyPlacement]], list[str]]:
@@ -506,11 +490,12 @@ def planar_equilibria(system: System, family: str, *, seed: int = 0,
                       budget: Budget | None = None) -> FamilyResult:
     """Every equilibrium of one planar family, over every branch.
 
-    Works on the nondimensionalised system (the attitudes are the same).  Every count — branches,
+    Works on the canonical system (nondimensionalised, near-special geometry made exact; the attitudes
+    are the same).  Every count — branches,
     special-class tuples, homotopy paths — is taken before anything is built and checked against the
     limits (:mod:`nbody_eq.equilibria.budget`); over a limit, the family is reported incomplete with a
     diagnostic."""
-    system = system.dimensionless
+    system = system.canonical
     budget = budget if budget is not None else Budget.for_system(system.n)
     per_body, reasons = placements_per_body(system, family)
     if reasons:
@@ -542,7 +527,7 @@ def planar_equilibria(system: System, family: str, *, seed: int = 0,
                                         f"{paths} homotopy paths, more than the limit of {MAX_HOMOTOPY_PATHS}"
                                         "; give some bodies a `normal` to restrict the branches")
     rotations, labels, continua, diagnostics, summary = [], [], [], [], []
-    notes = snapped_geometry_notes(system)
+    notes = list(system.idealisation_notes)
     complete = True
     for br in special:
         # a spinner's angle changes nothing (a symmetry): fix it at 0 and solve for the others

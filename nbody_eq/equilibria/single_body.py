@@ -32,8 +32,8 @@ def principal_attitudes(inertia: np.ndarray) -> np.ndarray:
 
 def single_body_equilibria(system: System, budget: Budget | None = None) -> FamilyResult:
     """All 24 attitudes of a lone body; the classes (6 for a triaxial body) are formed by the caller.
-    Works on the nondimensionalised system (the attitudes are the same)."""
-    system = system.dimensionless
+    Works on the canonical system (:attr:`System.canonical`; the attitudes are the same)."""
+    system = system.canonical
     if budget is not None and not budget.admit(24):
         return FamilyResult.empty("single-body", 1, complete=False,
                                   diagnostics=[budget.refusal("single-body", 24)])

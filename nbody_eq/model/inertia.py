@@ -5,7 +5,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from nbody_eq.tolerances import DEGENERACY_TOL, PRINCIPAL_AXIS_TOL
+from nbody_eq.tolerances import DEGENERACY_TOL, DIRECTION_TOL, EIGENVECTOR_NOISE, PRINCIPAL_AXIS_TOL
 
 
 def principal_axes(inertia: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
@@ -39,3 +39,13 @@ def principal_axis_deviation(inertia: np.ndarray, v: np.ndarray) -> float:
 def is_principal_axis(inertia: np.ndarray, v: np.ndarray, tol: float = PRINCIPAL_AXIS_TOL) -> bool:
     """Whether the unit vector v is a principal axis: I v parallel to v, within ``tol`` relative."""
     return principal_axis_deviation(inertia, v) <= tol
+
+
+def eigenvector_tol(inertia: np.ndarray) -> float:
+    """How closely the computed principal axes of ``inertia`` (3x3) determine directions: DIRECTION_TOL
+    plus EIGENVECTOR_NOISE over the smallest relative gap between its distinct moments."""
+    moments = np.linalg.eigvalsh(inertia)
+    top = max(float(np.abs(moments).max()), 1e-300)
+    gaps = np.diff(moments) / top
+    gaps = gaps[gaps > DEGENERACY_TOL]
+    return DIRECTION_TOL + (EIGENVECTOR_NOISE / float(gaps.min()) if len(gaps) else 0.0)

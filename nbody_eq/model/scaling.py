@@ -67,3 +67,123 @@ def nondimensionalise(system: System) -> System:
     out.units_from_original = units
     out.__dict__["dimensionless"] = out  # idempotent: already in its own units
     return out
+
+
+def idealise(system: System) -> System:
+    """The system with geometry that is within the structural tolerances of special made exactly special
+    (:mod:`nbody_eq.tolerances`), so that the solvers' structural decisions, the verifier and the classes
+    all speak of one and the same system:
+
+    - principal moments within DEGENERACY_TOL of each other are made equal (their mean);
+    - a body's joint points within SPAN_TOL of a line or a plane through its CM are projected onto it;
+    - such a line within PRINCIPAL_AXIS_TOL of a principal axis is turned onto it; a line within
+      DIRECTION_TOL of perpendicular to a principal axis is made perpendicular; a plane whose normal is
+      within PRINCIPAL_AXIS_TOL of a principal axis is turned onto it.
+
+    Every change larger than round-off (1e3·EPS) is listed in ``result.idealisation_notes``; the
+    equilibria of the result then verify on the original to ~1e-12, far below RESIDUAL_TOL."""
+    from nbody_eq.model.system import Body, Joint, System
+    from nbody_eq.tolerances import (
+        DEGENERACY_TOL,
+        DIRECTION_TOL,
+        EPS,
+        PRINCIPAL_AXIS_TOL,
+        SPAN_TOL,
+    )
+
+    floor = 1e3 * EPS
+    notes: list[str] = []
+    length = system.length_scale
+    inertias, new_points = [], {}
+    for i, body in enumerate(system.bodies):
+        inertia = np.asarray(body.inertia, float)
+        moments, axes = np.linalg.eigh(inertia)
+        top = max(float(np.abs(moments).max()), 1e-300)
+        groups, start = [], 0
+        for k in (1, 2, 3):
+            if k == 3 or moments[k] - moments[k - 1] > DEGENERACY_TOL * top:
+                groups.append(list(range(start, k)))
+                start = k
+        spread = max(float(moments[g[-1]] - moments[g[0]]) for g in groups) / top
+        if spread > floor:
+            for g in groups:
+                moments[g] = moments[g].mean()
+            inertia = axes @ np.diag(moments) @ axes.T
+            inertia = 0.5 * (inertia + inertia.T)
+            notes.append(f"body {body.name}: principal moments {spread:.2g} (relative) apart made equal "
+                         f"(DEGENERACY_TOL = {DEGENERACY_TOL:g})")
+        inertias.append(inertia)
+        spaces = [axes[:, g] for g in groups]  # eigenspaces of the idealised inertia
+        joint_ids = system.joints_of[i]
+        P = np.array([system.joints[a].point_on(i) for a in joint_ids], float).reshape(-1, 3)
+        if len(P) == 0:
+            continue
+        _, sv, vt = np.linalg.svd(P)
+        sv = np.concatenate([sv, np.zeros(3 - len(sv))])
+        rank = int(np.sum(sv > SPAN_TOL * length))
+        changed = []
+        if 0 < rank < 3 and sv[rank] > floor * length:
+            basis = vt[:rank]
+            P = (P @ basis.T) @ basis
+            shape = "on one line" if rank == 1 else "in one plane"
+            changed.append(f"{sv[rank] / length:.2g} from lying {shape}")
+        if rank == 0 and np.abs(P).max() > 0:
+            changed.append(f"{np.abs(P).max() / length:.2g} from its CM")
+            P = np.zeros_like(P)
+        if rank == 1:
+            d = vt[0]
+            for space in spaces:
+                inside = space @ (space.T @ d)  # projection onto the eigenspace
+                off = float(np.linalg.norm(d - inside))
+                if 0 < off <= PRINCIPAL_AXIS_TOL and np.linalg.norm(inside) > 0:
+                    if off > floor:
+                        changed.append(f"its line {off:.2g} from a principal axis")
+                    d = inside / np.linalg.norm(inside)
+                    P = np.outer(P @ d, d)
+                    break
+            else:
+                for space in spaces:
+                    if space.shape[1] != 1:
+                        continue
+                    v = space[:, 0]
+                    cos = float(d @ v)
+                    if 0 < abs(cos) <= DIRECTION_TOL:
+                        if abs(cos) > floor:
+                            changed.append(f"its line {abs(cos):.2g} from perpendicular to a principal axis")
+                        d = d - cos * v
+                        d /= np.linalg.norm(d)
+                        P = np.outer(P @ d, d)
+        elif rank == 2:
+            normal = vt[2]
+            for space in spaces:
+                if space.shape[1] != 1:
+                    continue
+                v = space[:, 0]
+                off = float(np.linalg.norm(np.cross(normal, v)))
+                if 0 < off <= PRINCIPAL_AXIS_TOL:
+                    if off > floor:
+                        changed.append(f"its plane's normal {off:.2g} from a principal axis")
+                    P = P - np.outer(P @ v, v)
+                    break
+        if changed:
+            notes.append(f"body {body.name}'s joint points: " + "; ".join(changed) + " (relative); treated "
+                         "as exactly special (SPAN_TOL, PRINCIPAL_AXIS_TOL, DIRECTION_TOL)")
+        for a, p in zip(joint_ids, P, strict=True):
+            new_points[(a, i)] = p
+    bodies = [Body(b.name, b.mass, inertias[i], b.normal) for i, b in enumerate(system.bodies)]
+    joints = [Joint(j.name, j.bodies, tuple(new_points.get((a, k), np.asarray(p, float))
+                                           for k, p in zip(j.bodies, j.points, strict=True)),
+                    j.type, j.axes, j.stiffness, j.damping)
+              for a, j in enumerate(system.joints)]
+    out = System(system.name, bodies, joints, system.mean_motion)
+    out.units_from_original = system.units_from_original
+    out.idealisation_notes = notes
+    out.__dict__["dimensionless"] = out
+    out.__dict__["canonical"] = out
+    return out
+
+
+def canonical_form(system: System) -> System:
+    """What every solver works on: the nondimensionalised system (:func:`nondimensionalise`),
+    idealised (:func:`idealise`).  Its equilibria are the attitude tuples of the original system."""
+    return idealise(system.dimensionless)

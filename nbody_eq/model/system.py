@@ -13,7 +13,7 @@ from typing import TYPE_CHECKING
 
 import numpy as np
 
-from nbody_eq.model.scaling import Units, nondimensionalise, units_of
+from nbody_eq.model.scaling import Units, canonical_form, nondimensionalise, units_of
 
 if TYPE_CHECKING:
     from nbody_eq.config import SystemConfig
@@ -64,6 +64,7 @@ class System:
         self.n = len(bodies)
         # set on the result of nondimensionalise(): the units of this system in those of the original
         self.units_from_original: Units | None = None
+        self.idealisation_notes: list[str] = []  # set on the result of canonical_form()
 
     @classmethod
     def from_config(cls, cfg: SystemConfig) -> System:
@@ -198,6 +199,13 @@ class System:
         """This system in the units of :attr:`units` (total mass 1, length scale 1): what every solver
         works on, so that no answer depends on the units of the configuration (issue 11)."""
         return nondimensionalise(self)
+
+    @cached_property
+    def canonical(self) -> System:
+        """What the solvers and the equivalence classes work on: :attr:`dimensionless`, with geometry
+        within the structural tolerances of special made exactly special (notes in its
+        ``idealisation_notes``)."""
+        return canonical_form(self)
 
     # ----------------------------------------------------------------------------------- positions
     def cm_positions(self, rotations: np.ndarray) -> np.ndarray:
