@@ -9,7 +9,9 @@ from __future__ import annotations
 
 import difflib
 import math
+import os
 import re
+import stat
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
@@ -17,14 +19,18 @@ from typing import Any
 import numpy as np
 
 from nbody_eq.errors import ConfigError
-from nbody_eq.model.inertia import is_principal_axis
+from nbody_eq.model.inertia import eigenspaces, is_principal_axis
+from nbody_eq.tolerances import INERTIA_REL_TOL, NORMAL_AXIS_TOL
 
-MAX_FILE_BYTES = 1_000_000
+MAX_FILE_BYTES = 1_000_000  # bytes read from a file at most (one more is read to detect a bigger one)
+MAX_YAML_NODES = 200_000  # YAML nodes after alias expansion (a 342-byte alias bomb expands to 10^9)
 MAX_BODIES = 64
 MAX_ABS_VALUE = 1e12  # any number in the file, in its own units
 MIN_POSITIVE = 1e-30  # masses and principal moments (their products must not underflow)
+MAX_MEAN_MOTION = 1e12  # rad/s, the orbit's ω0 after derivation (ω0² and forces stay finite)
+MIN_MEAN_MOTION = 1e-30  # rad/s
 EARTH_MU = 3.986004418e14  # m^3/s^2
-REL_TOL = 1e-9
+REL_TOL = INERTIA_REL_TOL
 
 TOP_KEYS = ("name", "bodies", "joints", "orbit")
 BODY_KEYS = ("name", "mass", "inertia", "shape", "normal")
@@ -80,9 +86,45 @@ class _Ctx:
         return ConfigError(message, file=self.source, field=path or None)
 
 
-def _describe(value: Any) -> str:
-    text = repr(value)
-    return text if len(text) <= 60 else text[:57] + "..."
+def _describe(value: Any, limit: int = 60) -> str:
+    """A short repr of a YAML value, built piece by piece so that a huge (or alias-shared, exponentially
+    large) value costs no more than ``limit`` characters."""
+    out: list[str] = []
+    size = 0
+
+    def emit(text: str) -> bool:
+        nonlocal size
+        out.append(text)
+        size += len(text)
+        return size <= limit
+
+    def walk(v: Any, depth: int) -> bool:
+        if depth > 8:
+            return emit("...")
+        if isinstance(v, dict):
+            if not emit("{"):
+                return False
+            for k, (key, item) in enumerate(v.items()):
+                if (k and not emit(", ")) or not walk(key, depth + 1) or not emit(": ") \
+                        or not walk(item, depth + 1):
+                    return False
+            return emit("}")
+        if isinstance(v, (list, tuple)):
+            if not emit("["):
+                return False
+            for k, item in enumerate(v):
+                if (k and not emit(", ")) or not walk(item, depth + 1):
+                    return False
+            return emit("]")
+        if isinstance(v, int) and not isinstance(v, bool) and v.bit_length() > 200:
+            return emit(f"<integer of about {int(v.bit_length() * 0.30103) + 1} digits>")
+        if isinstance(v, str) and len(v) > limit:
+            return emit(repr(v[:limit]))
+        return emit(repr(v))
+
+    walk(value, 0)
+    text = "".join(out)
+    return text if len(text) <= limit else text[:limit - 3] + "..."
 
 
 def _check_keys(ctx: _Ctx, path: str, mapping: Any, allowed: tuple[str, ...]) -> dict:
@@ -105,6 +147,8 @@ def _number(ctx: _Ctx, path: str, value: Any, *, positive: bool = False, nonneg:
         value = float(value)  # YAML 1.1 reads 1e3 (no dot) as text; accept it as the number it spells
     if isinstance(value, bool) or not isinstance(value, (int, float)):
         raise ctx.fail(path, f"expected a number; found {_describe(value)}")
+    if isinstance(value, int) and abs(value) > MAX_ABS_VALUE:  # before float(): no OverflowError
+        raise ctx.fail(path, f"number {_describe(value)} is out of range (|x| <= {MAX_ABS_VALUE:g})")
     x = float(value)
     if not math.isfinite(x):
         raise ctx.fail(path, f"expected a finite number; found {value}")
@@ -235,10 +279,20 @@ def _parse_body(ctx: _Ctx, path: str, raw: Any) -> BodyConfig:
     if "normal" in raw:
         npath = f"{path}.normal"
         normal = _unit_vector(ctx, npath, raw["normal"])
-        if not is_principal_axis(inertia, normal, tol=1e-6):
+        if not is_principal_axis(inertia, normal, tol=NORMAL_AXIS_TOL):
             raise ctx.fail(npath, f"{_fmt(normal)} is not a principal axis of this body's inertia; "
                            "a plane normal must be one")
+        normal = _nearest_principal_axis(inertia, normal)
     return BodyConfig(name=name, mass=mass, inertia=inertia, normal=normal, shape=shape)
+
+
+def _nearest_principal_axis(inertia: np.ndarray, v: np.ndarray) -> np.ndarray:
+    """The principal axis nearest to the unit vector v (its projection onto the eigenspace it is closest
+    to), so that a typed ``normal`` is exactly principal; v itself when it already is, to round-off."""
+    best = max(eigenspaces(inertia), key=lambda space: float(np.linalg.norm(space.T @ v)))
+    w = best @ (best.T @ v)
+    w = w / np.linalg.norm(w)
+    return v if np.max(np.abs(w - v)) <= 1e-15 else w
 
 
 def _per_axis(ctx: _Ctx, path: str, raw: Any, count: int) -> tuple[float, ...]:
@@ -326,11 +380,20 @@ def _parse_orbit(ctx: _Ctx, raw: Any) -> float:
     key = given[0]
     value = _number(ctx, f"orbit.{key}", raw[key], positive=True)
     if key == "period":
-        return 2 * math.pi / value
-    if key == "mean_motion":
-        return value
-    mu = _number(ctx, "orbit.mu", raw["mu"], positive=True) if "mu" in raw else EARTH_MU
-    return math.sqrt(mu / value**3)
+        omega = 2 * math.pi / value
+    elif key == "mean_motion":
+        omega = value
+    else:
+        mu = _number(ctx, "orbit.mu", raw["mu"], positive=True) if "mu" in raw else EARTH_MU
+        cube = value**3
+        if not (math.isfinite(cube) and cube > 0):
+            raise ctx.fail("orbit.radius", f"radius {value:g} cubed is not a positive finite number "
+                           f"({cube!r})")
+        omega = math.sqrt(mu / cube) if math.isfinite(mu / cube) else math.inf
+    if not (math.isfinite(omega) and MIN_MEAN_MOTION <= omega <= MAX_MEAN_MOTION):
+        raise ctx.fail(f"orbit.{key}", f"gives a mean motion ω0 = {omega:.3g} rad/s, outside the range "
+                       f"[{MIN_MEAN_MOTION:g}, {MAX_MEAN_MOTION:g}]")
+    return omega
 
 
 def parse_config(data: Any, source: str = "<string>") -> SystemConfig:
@@ -369,61 +432,159 @@ def parse_config(data: Any, source: str = "<string>") -> SystemConfig:
                         source=source)
 
 
-def load_config(path: str | Path) -> SystemConfig:
-    """Read and validate a configuration file."""
+def read_config_text(path: str | Path) -> str:
+    """The text of a configuration file, read safely: only regular files (a FIFO, a device, a socket
+    is refused without blocking on it), at most MAX_FILE_BYTES (counted in bytes actually read: a file
+    whose size the system reports as 0, like /dev/zero, cannot make it read more), UTF-8."""
     source = str(path)
     ctx = _Ctx(source)
-    p = Path(path)
     try:
-        size = p.stat().st_size
-        if size > MAX_FILE_BYTES:
-            raise ctx.fail("", f"file is {size} bytes, more than the limit of {MAX_FILE_BYTES}")
-        text = p.read_text(encoding="utf-8")
+        info = os.stat(source)
     except FileNotFoundError:
         raise ctx.fail("", "no such file") from None
-    except IsADirectoryError:
-        raise ctx.fail("", "is a directory, expected a YAML file") from None
-    except (OSError, UnicodeDecodeError) as exc:
-        raise ctx.fail("", f"cannot read file ({exc.__class__.__name__}: {exc})") from None
-    return parse_yaml(text, source)
+    except OSError as exc:
+        raise ctx.fail("", f"cannot read file ({exc.__class__.__name__}: {exc.strerror or exc})") from None
+    if stat.S_ISDIR(info.st_mode):
+        raise ctx.fail("", "is a directory, expected a YAML file")
+    if not stat.S_ISREG(info.st_mode):
+        mode = info.st_mode
+        kind = ("a FIFO" if stat.S_ISFIFO(mode) else "a character device" if stat.S_ISCHR(mode)
+                else "a block device" if stat.S_ISBLK(mode) else "a socket" if stat.S_ISSOCK(mode)
+                else "not a regular file")
+        raise ctx.fail("", f"is {kind}, expected a regular YAML file")
+    if info.st_size > MAX_FILE_BYTES:
+        raise ctx.fail("", f"file is {info.st_size} bytes, more than the limit of {MAX_FILE_BYTES}")
+    try:  # O_NONBLOCK: should the path have become a FIFO since the stat, opening it does not block
+        fd = os.open(source, os.O_RDONLY | getattr(os, "O_NONBLOCK", 0) | getattr(os, "O_NOCTTY", 0))
+    except OSError as exc:
+        raise ctx.fail("", f"cannot read file ({exc.__class__.__name__}: {exc.strerror or exc})") from None
+    try:
+        if not stat.S_ISREG(os.fstat(fd).st_mode):
+            raise ctx.fail("", "is not a regular file, expected a YAML file")
+        chunks, total = [], 0
+        while total <= MAX_FILE_BYTES:
+            chunk = os.read(fd, min(1 << 16, MAX_FILE_BYTES + 1 - total))
+            if not chunk:
+                break
+            chunks.append(chunk)
+            total += len(chunk)
+    except OSError as exc:
+        raise ctx.fail("", f"cannot read file ({exc.__class__.__name__}: {exc.strerror or exc})") from None
+    finally:
+        os.close(fd)
+    if total > MAX_FILE_BYTES:
+        raise ctx.fail("", f"file is more than the limit of {MAX_FILE_BYTES} bytes")
+    try:
+        return b"".join(chunks).decode("utf-8")
+    except UnicodeDecodeError as exc:
+        raise ctx.fail("", f"not UTF-8 text (byte {exc.start}: {exc.reason})") from None
+
+
+def load_config(path: str | Path) -> SystemConfig:
+    """Read and validate a configuration file (:func:`read_config_text`, :func:`parse_yaml`)."""
+    return parse_yaml(read_config_text(path), str(path))
 
 
 def _unique_key_loader():
-    """yaml.SafeLoader, except that a mapping with a repeated key is an error (not 'last one wins')."""
+    """yaml.SafeLoader, except that
+
+    - a mapping with a repeated key is an error (not 'last one wins'); merge keys (``<<: *anchor``) are
+      accepted, and a key given explicitly overrides a merged one, as YAML specifies;
+    - a document whose node graph, with every alias expanded, has more than MAX_YAML_NODES nodes is
+      refused before anything is constructed (alias bombs)."""
     import yaml
 
     class UniqueKeyLoader(yaml.SafeLoader):
+        def compose_document(self):
+            node = super().compose_document()
+            _check_expanded_size(node, yaml)
+            return node
+
         def construct_mapping(self, node, deep=False):
-            seen = set()
-            for key_node, _ in node.value:
-                key = self.construct_object(key_node, deep=True)
-                try:
-                    duplicate = key in seen
-                except TypeError:  # an unhashable key: let the safe constructor refuse it
-                    break
-                if duplicate:
-                    raise yaml.constructor.ConstructorError(
-                        None, None, f"duplicate key {key!r}", key_node.start_mark)
-                seen.add(key)
+            if isinstance(node, yaml.MappingNode):
+                seen = set()
+                for key_node, _ in node.value:
+                    if key_node.tag == "tag:yaml.org,2002:merge":
+                        continue
+                    key = self.construct_object(key_node, deep=True)
+                    try:
+                        duplicate = key in seen
+                    except TypeError:  # an unhashable key: let the safe constructor refuse it
+                        break
+                    if duplicate:
+                        raise yaml.constructor.ConstructorError(
+                            None, None, f"duplicate key {_describe(key)}", key_node.start_mark)
+                    seen.add(key)
             return super().construct_mapping(node, deep=deep)
 
     return UniqueKeyLoader
 
 
+def _check_expanded_size(root: Any, yaml: Any) -> None:
+    """Raise yaml.YAMLError when the node graph under ``root``, aliases expanded, exceeds MAX_YAML_NODES
+    nodes (counted on the shared graph with memoisation: linear in its real size)."""
+    if root is None:
+        return
+    size: dict[int, int] = {}
+    stack = [(root, False)]
+    while stack:
+        node, done = stack.pop()
+        key = id(node)
+        if key in size and not done:
+            continue
+        children = []
+        if isinstance(node, yaml.SequenceNode):
+            children = list(node.value)
+        elif isinstance(node, yaml.MappingNode):
+            children = [n for pair in node.value for n in pair]
+        if not done:
+            size[key] = -1  # in progress (YAML graphs from aliases are acyclic)
+            stack.append((node, True))
+            stack.extend((c, False) for c in children if id(c) not in size)
+            continue
+        total = 1 + sum(max(size.get(id(c), 1), 1) for c in children)
+        size[key] = total
+        if total > MAX_YAML_NODES:
+            raise yaml.YAMLError(f"the document expands to more than {MAX_YAML_NODES} YAML nodes "
+                                 "(aliases expanded); refusing it")
+
+
+def _yaml_error_text(exc: Exception, text: str) -> str:
+    """'line L, column C: problem' for any YAML error, ReaderError included (which has a position)."""
+    import yaml
+
+    mark = getattr(exc, "problem_mark", None) or getattr(exc, "context_mark", None)
+    if isinstance(exc, yaml.reader.ReaderError):
+        pos = int(getattr(exc, "position", 0))
+        line = text.count("\n", 0, pos) + 1
+        column = pos - (text.rfind("\n", 0, pos) + 1) + 1
+        char = exc.character
+        what = f"#x{char:04x}" if isinstance(char, int) else repr(char)
+        return f"line {line}, column {column}: unacceptable character {what} ({exc.reason})"
+    where = f"line {mark.line + 1}, column {mark.column + 1}: " if mark is not None else ""
+    problem = getattr(exc, "problem", None) or (str(exc) if type(exc) is yaml.YAMLError else None) \
+        or exc.__class__.__name__
+    return f"{where}{problem}"
+
+
 def parse_yaml(text: str, source: str = "<string>") -> SystemConfig:
-    """Parse YAML text (``safe_load`` only) and validate it."""
+    """Parse YAML text (a safe loader only) and validate it."""
     import yaml
 
     ctx = _Ctx(source)
+    if len(text) > MAX_FILE_BYTES:
+        raise ctx.fail("", f"text is more than the limit of {MAX_FILE_BYTES} characters")
     try:
         data = yaml.load(text, Loader=_unique_key_loader())  # a SafeLoader that refuses duplicate keys
     except yaml.YAMLError as exc:
-        mark = getattr(exc, "problem_mark", None)
-        where = f"line {mark.line + 1}, column {mark.column + 1}: " if mark is not None else ""
-        problem = getattr(exc, "problem", None) or exc.__class__.__name__
-        raise ctx.fail("", f"malformed YAML: {where}{problem}") from None
-    except (RecursionError, ValueError, OverflowError) as exc:
-        raise ctx.fail("", f"malformed YAML ({exc.__class__.__name__})") from None
+        raise ctx.fail("", f"malformed YAML: {_yaml_error_text(exc, text)}") from None
+    except (RecursionError, MemoryError) as exc:
+        raise ctx.fail("", f"malformed YAML: nested too deeply ({exc.__class__.__name__})") from None
+    except (ValueError, OverflowError) as exc:  # e.g. an integer of more than 4300 digits
+        detail = f"{exc.__class__.__name__}: {str(exc)[:80]}"
+        if "integer string conversion" in str(exc):
+            detail = "an integer literal with more digits than Python converts (4300)"
+        raise ctx.fail("", f"malformed YAML ({detail})") from None
     return parse_config(data, source)
 
 

@@ -18,16 +18,21 @@ from __future__ import annotations
 import os
 from dataclasses import dataclass
 
-MAX_EQUILIBRIA = 100_000
-"""Default of ``solve_system(max_equilibria=...)``: attitude tuples over all families.  At 11 bodies
-with verdicts and JSON output about 6 GB and a few minutes at the limit (measured on the 2-core,
-24 GB reference machine); raise it explicitly for bigger runs."""
+MAX_EQUILIBRIA = 50_000
+"""Default of ``solve_system(max_equilibria=...)``: attitude tuples over all families.  Measured on the
+2-core, 24 GB reference machine, with verdicts and JSON output: ~1.8 ms and ~36 kB (peak) per class at
+11 and 14 bodies, so a run at the limit takes a few minutes and ~2 GB; raise it explicitly for bigger
+runs (the memory bound below still applies)."""
 
 MAX_BRANCHES = 4096
 """Planar branches per family (product of the bodies' placement counts), counted before any is built."""
 
 MAX_SPECIAL_BODIES = 11
 """Special class: 2^n linear systems with up to 3^n right-hand sides per branch."""
+
+MAX_SPECIAL_SUBSETS = 1 << 16
+"""Special class: linear systems solved over all special branches of a family, Σ 2^n (~0.3 ms each:
+~20 s at the limit); counted from the branches before any is solved."""
 
 MAX_HOMOTOPY_BODIES = 8
 """General planar branches: 4^n / 2 paths each."""

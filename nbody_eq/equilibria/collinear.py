@@ -16,12 +16,12 @@ import numpy as np
 
 from nbody_eq.equilibria import FamilyResult
 from nbody_eq.equilibria.budget import MAX_FOLD_PATTERNS, Budget
-from nbody_eq.equilibria.equivalence import body_features, cluster
+from nbody_eq.equilibria.equivalence import body_features
 from nbody_eq.equilibria.planar import axis_label, point_span
 from nbody_eq.equilibria.single_body import signed_permutations
 from nbody_eq.model import System
-from nbody_eq.model.inertia import eigenspaces, eigenvector_tol, is_principal_axis
-from nbody_eq.tolerances import DIRECTION_TOL, MERGE_FLOOR
+from nbody_eq.model.inertia import eigenspaces, is_principal_axis
+from nbody_eq.tolerances import DEGENERACY_TOL, DIRECTION_TOL, EIGENVECTOR_NOISE, MERGE_FLOOR
 
 MATCH_TOL = DIRECTION_TOL  # line directions of two bodies are the same (plus eigenvector round-off)
 
@@ -59,19 +59,88 @@ def _line_coupling(system: System, lines: list[np.ndarray | None]) -> tuple[np.n
     return C, D
 
 
-def _body_classes(system: System, i: int, R: np.ndarray) -> np.ndarray:
-    """Indices of R (m, 3, 3) that are pairwise inequivalent for body i alone (the candidates are exact
-    images of each other under signed permutations: equivalent ones agree to round-off)."""
-    if len(R) == 0:
+def _unique_rows(X: np.ndarray, tol: float) -> np.ndarray:
+    """Indices of the rows of X (m <= 24 or so) not within ``tol`` (max norm) of an earlier kept row."""
+    if len(X) == 0:
         return np.zeros(0, dtype=int)
-    _, first = np.unique(cluster(body_features(system, i, R), 1e3 * MERGE_FLOOR), return_index=True)
-    return np.sort(first)
+    near = np.abs(X[:, None, :] - X[None, :, :]).max(axis=2) <= tol
+    keep: list[int] = []
+    for k in range(len(X)):
+        if not any(near[k, j] for j in keep):
+            keep.append(k)
+    return np.array(keep, dtype=int)
 
 
 def _pattern(index: int, k: int) -> np.ndarray:
     """Fold pattern number ``index`` of k signs (+1 first), without building all 2^k."""
     bits = (index >> np.arange(k - 1, -1, -1)) & 1 if k else np.zeros(0, dtype=int)
     return 1.0 - 2.0 * bits
+
+
+class _PatternState:
+    """Per fold pattern: the fictitious bodies' 24 candidate attitudes each, their line images, the
+    tolerances, the candidates' classes of equivalence per body, the common line directions.  The last
+    pattern is kept (the building pass revisits patterns in order)."""
+
+    def __init__(self, system: System, lines: list[np.ndarray | None], folded: list[int]):
+        self.system, self.folded = system, folded
+        self.coupling, self.outer = _line_coupling(system, lines)
+        self.D = np.array([np.zeros(3) if d is None else d for d in lines])
+        self.has_line = np.array([d is not None for d in lines])
+        self.normals = np.array([np.zeros(3) if b.normal is None else b.normal for b in system.bodies])
+        self.has_normal = np.array([b.normal is not None for b in system.bodies])
+        self.S24 = signed_permutations()
+        self.names = [b.name for b in system.bodies]
+        self._classes: dict[bytes, np.ndarray] = {}
+        self._index: int | None = None
+
+    def at(self, index: int) -> _PatternState:
+        if index == self._index:
+            return self
+        system, folded = self.system, self.folded
+        sigma = np.ones(system.n)
+        sigma[folded[1:]] = _pattern(index, len(folded) - 1)
+        Kbar = system.augmented_inertia + self.outer * (sigma * (self.coupling @ sigma))[:, None, None]
+        self.label = "fold " + " ".join(f"{self.names[i]}:{'+' if sigma[i] > 0 else '-'}"
+                                        for i in folded) if folded else "fold -"
+        moments, V = np.linalg.eigh(Kbar)  # batched over bodies
+        V[np.linalg.det(V) < 0, :, 2] *= -1
+        top = np.maximum(np.abs(moments).max(axis=1), 1e-300)
+        gaps = np.diff(moments, axis=1) / top[:, None]
+        smallest_gap = np.where(gaps > DEGENERACY_TOL, gaps, np.inf).min(axis=1)
+        self.tols = DIRECTION_TOL + EIGENVECTOR_NOISE / smallest_gap
+        # the 24 attitudes per body with K̄(i)'s principal axes along the orbit axes: R = S Vᵀ
+        self.R_all = np.einsum("sab,ncb->nsac", self.S24, V)  # (n, 24, 3, 3)
+        self.L_all = sigma[:, None, None] * np.einsum("nsab,nb->nsa", self.R_all, self.D)
+        self.images = np.einsum("nsab,nb->nsa", self.R_all, self.normals)
+        self.degenerate = []
+        for i in np.nonzero(self.has_line & (gaps.min(axis=1) <= DEGENERACY_TOL))[0]:
+            if not any(sp.shape[1] == 1 and np.linalg.norm(np.cross(sp[:, 0], self.D[i])) <= self.tols[i]
+                       for sp in eigenspaces(Kbar[i])):
+                self.degenerate.append(int(i))
+        onehot = np.zeros((system.n, 24, 24), dtype=bool)
+        for i in range(system.n):
+            key = i.to_bytes(2, "little") + V[i].tobytes()
+            if key not in self._classes:
+                self._classes[key] = _class_labels(system, i, self.R_all[i])
+            onehot[i, np.arange(24), self._classes[key]] = True
+        self.onehot = onehot
+        if folded:  # common line directions: candidates of the first folded body
+            self.first_tol = float(self.tols[folded[0]])
+            candidates = self.L_all[folded[0]]
+            self.directions = candidates[_unique_rows(candidates, self.first_tol)]
+        else:
+            self.first_tol, self.directions = DIRECTION_TOL, np.eye(3)[:1]
+        self._index = index
+        return self
+
+
+def _class_labels(system: System, i: int, R: np.ndarray) -> np.ndarray:
+    """For candidate attitudes R (m, 3, 3) of body i: the index of the first candidate equivalent to each
+    (for body i alone; equivalent candidates agree to round-off)."""
+    F = body_features(system, i, R)
+    near = np.abs(F[:, None, :] - F[None, :, :]).max(axis=2) <= 1e3 * MERGE_FLOOR
+    return np.argmax(near, axis=1)
 
 
 def collinear_equilibria(system: System, budget: Budget | None = None) -> FamilyResult:
@@ -97,85 +166,68 @@ def collinear_equilibria(system: System, budget: Budget | None = None) -> Family
             f"more than the limit of {MAX_FOLD_PATTERNS}; give the bodies a `normal` or use --family "
             "to leave collinear out"], summary=[{"family": family, "branch": "-", "tuples": 0,
                                                  "method": "not enumerated (size limit)", "complete": False}])
-    S24 = signed_permutations()
     names = [b.name for b in system.bodies]
     continua, diagnostics, notes = [], [], list(system.idealisation_notes)
     complete = True
-    coupling, outer = _line_coupling(system, lines)
     restricted = any(b.normal is not None for b in system.bodies)
-    cache: dict[tuple, np.ndarray] = {}  # (body, candidate attitudes) -> its inequivalent ones
-    plan = []  # (label, line label, [cache keys per body], size) - counted before anything is built
+    state = _PatternState(system, lines, folded)
+    built: list[np.ndarray] = []  # tuples, built pattern by pattern while the count fits the budget
+    labels: list[str] = []
     per_pattern_count: list[tuple[str, int, bool]] = []
     total = 0
     for index in range(n_patterns):
-        sigma = np.ones(system.n)
-        sigma[folded[1:]] = _pattern(index, len(folded) - 1)
-        Kbar = system.augmented_inertia + outer * (sigma * (coupling @ sigma))[:, None, None]
-        label = "fold " + " ".join(f"{names[i]}:{'+' if sigma[i] > 0 else '-'}"
-                                   for i in folded) if folded else "fold -"
-        per_body_R, per_body_L, degenerate, tols = [], [], [], []
-        for i in range(system.n):
-            spaces = eigenspaces(Kbar[i])
-            tols.append(eigenvector_tol(Kbar[i]))
-            axes = np.hstack(spaces)
-            if np.linalg.det(axes) < 0:
-                axes[:, -1] *= -1
-            R = S24 @ axes.T  # the 24 attitudes with K̄(i)'s principal axes along the orbit axes
-            per_body_R.append(R)
-            d = lines[i]
-            per_body_L.append(None if d is None else sigma[i] * (R @ d))
-            if d is not None and len(spaces) < 3:
-                on_axis = any(s.shape[1] == 1 and np.linalg.norm(np.cross(s[:, 0], d)) <= tols[i]
-                              for s in spaces)
-                if not on_axis:
-                    degenerate.append(i)
-        if degenerate:
+        st = state.at(index)
+        if st.degenerate:
             complete = False
-            who = ", ".join(names[i] for i in degenerate)
-            continua.append({"family": family, "branch": label, "kind": "repeated fictitious moments",
-                             "bodies": [names[i] for i in degenerate],
-                             "description": f"collinear {label}: fictitious bodies of {who} have repeated "
-                                            "principal moments with the line off their symmetry axis: the "
-                                            "line may turn continuously; not enumerated as isolated points"})
-            diagnostics.append(f"collinear {label}: continuum from repeated fictitious moments of {who} "
+            who = ", ".join(names[i] for i in st.degenerate)
+            continua.append({"family": family, "branch": st.label, "kind": "repeated fictitious moments",
+                             "bodies": [names[i] for i in st.degenerate],
+                             "description": f"collinear {st.label}: fictitious bodies of {who} have "
+                                            "repeated principal moments with the line off their symmetry "
+                                            "axis: the line may turn continuously; not enumerated as "
+                                            "isolated points"})
+            diagnostics.append(f"collinear {st.label}: continuum from repeated fictitious moments of {who} "
                                "is reported but not enumerated")
-            per_pattern_count.append((label, 0, False))
+            per_pattern_count.append((st.label, 0, False))
             continue
-        # common line directions L: candidates of the first folded body, matched by every other one
-        candidates = per_body_L[folded[0]] if folded else np.eye(3)[:1]
-        first_tol = tols[folded[0]] if folded else DIRECTION_TOL
-        directions = candidates[np.unique(cluster(candidates, first_tol), return_index=True)[1]]
-        count = 0
-        for L in directions:
-            # with `normal`s: the plane containing the line whose +normal they all point along
-            planes = [p for p in range(3) if abs(L[p]) <= first_tol] if restricted else [None]
-            for p in planes:
-                keys = []
-                for i in range(system.n):
-                    if per_body_L[i] is None:
-                        idx = np.arange(24)
-                    else:
-                        idx = np.nonzero(np.max(np.abs(per_body_L[i] - L), axis=1)
-                                         <= first_tol + tols[i])[0]
-                    R = per_body_R[i][idx]
-                    normal = system.bodies[i].normal
-                    if normal is not None:
-                        R = R[np.abs(R @ normal - np.eye(3)[p]).max(axis=1) <= tols[i]]
-                    key = (i, R.round(9).tobytes())
-                    if key not in cache:
-                        cache[key] = R[_body_classes(system, i, R)]
-                    keys.append(key)
-                size = 1
-                for key in keys:
-                    size *= len(cache[key])
-                if size == 0:
-                    continue
-                plan.append((label, f"{label} line:{_direction(L)}", keys, size))
-                count += size
-                total += size
-        per_pattern_count.append((label, count, True))
-        if total > budget.remaining:  # already too many: stop counting
+        # every (line direction, plane) combination at once: admissible candidates (k, P, n, 24)
+        dirs = st.directions
+        match = np.where(state.has_line[None, :, None],
+                         np.abs(st.L_all[None] - dirs[:, None, None, :]).max(axis=3)
+                         <= (st.first_tol + st.tols)[None, :, None], True)  # (k, n, 24)
+        if restricted:  # with `normal`s: the plane containing the line whose +normal they all point along
+            valid = np.abs(dirs) <= st.first_tol  # (k, 3): plane p contains the line
+            normal_ok = np.where(state.has_normal[None, :, None],
+                                 np.abs(st.images[None] - np.eye(3)[:, None, None, :]).max(axis=3)
+                                 <= st.tols[None, :, None], True)  # (3, n, 24)
+            ok = match[:, None] & normal_ok[None] & valid[:, :, None, None]
+        else:
+            ok = match[:, None]
+        chosen = ok[..., None] & st.onehot[None, None]  # (k, P, n, 24 candidates, 24 classes)
+        present = chosen.any(axis=3)  # (k, P, n, 24 classes)
+        counts = present.sum(axis=3)  # (k, P, n)
+        sizes = np.prod(counts.astype(object), axis=2)  # exact integers
+        count = int(sizes.sum())
+        total += count
+        per_pattern_count.append((st.label, count, True))
+        if total > budget.remaining:  # already too many: stop counting, build nothing more
             break
+        if count == 0:
+            continue
+        first = np.argmax(chosen, axis=3)  # (k, P, n, 24): first admissible candidate of each class
+        single = np.all(counts == 1, axis=2) & (sizes > 0)  # one class per body: a direct gather
+        ks, ps = np.nonzero(single)
+        if len(ks):
+            cls = np.argmax(present[ks, ps], axis=2)  # (c, n)
+            picks = np.take_along_axis(first[ks, ps], cls[..., None], axis=2)[..., 0]  # (c, n)
+            built.append(st.R_all[np.arange(system.n)[None, :], picks])
+            labels += [f"{st.label} line:{_direction(st.directions[k])}" for k in ks]
+        for k, p in zip(*np.nonzero(~single & (sizes > 0)), strict=True):
+            picks = [first[k, p, i][present[k, p, i]] for i in range(system.n)]
+            size = int(sizes[k, p])
+            grid = np.unravel_index(np.arange(size), [len(q) for q in picks])
+            built.append(np.stack([st.R_all[i][picks[i][grid[i]]] for i in range(system.n)], axis=1))
+            labels += [f"{st.label} line:{_direction(st.directions[k])}"] * size
     if not budget.admit(total):
         more = " at least" if len(per_pattern_count) < n_patterns else ""
         return FamilyResult.empty(family, system.n, complete=False, continua=continua, notes=notes,
@@ -183,14 +235,8 @@ def collinear_equilibria(system: System, budget: Budget | None = None) -> Family
                                                budget.refusal("collinear", f"{more} {total}".strip())],
                                   summary=[{"family": family, "branch": "-", "tuples": 0,
                                             "method": "not enumerated (size limit)", "complete": False}])
-    rotations, labels = [], []
-    for _, line_label, keys, _size in plan:
-        chosen = [cache[key] for key in keys]
-        grid = np.stack(np.meshgrid(*[np.arange(len(c)) for c in chosen], indexing="ij"),
-                        -1).reshape(-1, system.n)
-        tuples = np.stack([chosen[i][grid[:, i]] for i in range(system.n)], axis=1)
-        rotations.append(tuples)
-        labels += [line_label] * len(tuples)
+    R_all = np.concatenate(built) if built else np.zeros((0, system.n, 3, 3))
+    rotations = [R_all]
     summary = [{"family": family, "branch": label, "tuples": count,
                 "method": "exact: fictitious bodies (3.7-3)", "complete": ok}
                for label, count, ok in per_pattern_count]
@@ -201,7 +247,6 @@ def collinear_equilibria(system: System, budget: Budget | None = None) -> Family
             notes.append("collinear: none: the line directions that put the fictitious bodies of "
                          f"{', '.join(non_principal)} (line not a principal axis) on their principal "
                          "axes match no common direction for all bodies")
-    R_all = np.concatenate(rotations) if rotations else np.zeros((0, system.n, 3, 3))
     return FamilyResult(family, R_all, labels, continua, diagnostics, complete, summary, notes)
 
 

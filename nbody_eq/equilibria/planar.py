@@ -29,6 +29,7 @@ from nbody_eq.equilibria.budget import (
     MAX_HOMOTOPY_BODIES,
     MAX_HOMOTOPY_PATHS,
     MAX_SPECIAL_BODIES,
+    MAX_SPECIAL_SUBSETS,
     Budget,
 )
 from nbody_eq.equilibria.residual import relative_residual
@@ -273,7 +274,7 @@ def equilibrate(P: np.ndarray) -> np.ndarray:
     so every row of the Jacobian is O(1) and the solvers' rcond tests are relative (issue 11).  The
     solution set is unchanged; an identically zero equation is left as it is."""
     P = np.array(P, dtype=float)
-    peak = np.abs(P).max(axis=(1, 2))
+    peak = np.abs(P).max(axis=(1, 2), initial=0.0)
     ok = np.isfinite(peak) & (peak > 0)
     exponent = np.zeros(len(P))
     exponent[ok] = -np.floor(np.log2(peak[ok])) - 1.0
@@ -287,6 +288,8 @@ def affine_jacobian_rcond(P: np.ndarray, x: np.ndarray) -> np.ndarray:
     n = P.shape[0]
     if len(x) == 0:
         return np.zeros(0)
+    if n == 0:  # nothing to solve (every body a spinner): the one point is regular
+        return np.ones(len(x))
     J = np.zeros((len(x), 2 * n, 2 * n))
     J[:, :n, :] = 2.0 * np.einsum("iab,kb->kia", P, x)
     idx = np.arange(n)
@@ -347,6 +350,8 @@ class SpecialRoots:
         C0, S0, F = self.rows()
         if keep is not None:
             C0, S0, F = C0[keep], S0[keep], F[keep]
+        if self.n == 0:  # no live body: each row is the one configuration
+            return np.zeros((len(C0), 0)), np.zeros((len(C0), 0))
         cs_out, ss_out = [], []
         for mask in np.unique(F, axis=0) if len(F) else []:
             rows = np.all(F == mask, axis=1)
@@ -520,6 +525,12 @@ def planar_equilibria(system: System, family: str, *, seed: int = 0,
         return _empty(family, system.n, f"{family}: not enumerated: {int(live_of(too_big[0]).sum())} bodies "
                                         f"exceed the limit of {MAX_SPECIAL_BODIES} for the special class "
                                         "(up to 4^n solutions per branch)")
+    subsets = sum(2 ** int(live_of(br).sum()) for br in special)
+    if subsets > MAX_SPECIAL_SUBSETS:
+        return _empty(family, system.n, f"{family}: not enumerated: {len(special)} special-class branch(es) "
+                                        f"need {subsets} linear systems, more than the limit of "
+                                        f"{MAX_SPECIAL_SUBSETS}; give some bodies a `normal` to restrict "
+                                        "the branches")
     paths = sum(4 ** int(live_of(br).sum()) // 2 for br in general
                 if 0 < int(live_of(br).sum()) <= MAX_HOMOTOPY_BODIES)
     if paths > MAX_HOMOTOPY_PATHS:
@@ -529,7 +540,22 @@ def planar_equilibria(system: System, family: str, *, seed: int = 0,
     rotations, labels, continua, diagnostics, summary = [], [], [], [], []
     notes = list(system.idealisation_notes)
     complete = True
+    oversize = [br for br in general if int(live_of(br).sum()) > MAX_HOMOTOPY_BODIES]
+    if oversize:  # one diagnostic for all of them, nothing solved
+        k = max(int(live_of(br).sum()) for br in oversize)
+        complete = False
+        diagnostics.append(f"{family}: {len(oversize)} general branch(es) not enumerated: up to {k} bodies "
+                           f"exceed the limit of {MAX_HOMOTOPY_BODIES} for the general solver "
+                           f"(4^n/2 = {4 ** k // 2} paths per branch)")
+        summary.append({"family": family, "branch": f"{len(oversize)} branch(es)", "tuples": 0,
+                        "method": "not enumerated (size limit)", "complete": False})
+        general = [br for br in general if int(live_of(br).sum()) <= MAX_HOMOTOPY_BODIES]
+    skipped = 0  # branches left out once the budget is exhausted (one diagnostic for all of them)
     for br in special:
+        if budget.remaining == 0:
+            skipped += 1
+            complete = False
+            continue
         # a spinner's angle changes nothing (a symmetry): fix it at 0 and solve for the others
         live = live_of(br)
         H = special_matrix(system, br)
@@ -543,6 +569,14 @@ def planar_equilibria(system: System, family: str, *, seed: int = 0,
             raw["H"] = H
         for raw in raw_continua:
             continua += describe_special_continuum(system, br, raw)
+        label = br.label(system)
+        upper = roots.count()  # tuples before the singular-Jacobian screen: refuse early, cheaply
+        if upper > budget.remaining:
+            complete = False
+            diagnostics.append(budget.refusal(f"{family} {label}", upper))
+            summary.append({"family": family, "branch": label, "tuples": 0,
+                            "method": "not enumerated (size limit)", "complete": False})
+            continue
         # one rule with the homotopy: a root whose Jacobian is singular is not an isolated equilibrium
         # (the rcond does not depend on the signs of the cosines: test the rows before expanding)
         c0, s0, _ = roots.rows()
@@ -554,14 +588,7 @@ def planar_equilibria(system: System, family: str, *, seed: int = 0,
             cs, ss = _with_spinners_fixed(live, cs, ss)
             for x in np.stack([cs, ss], axis=-1).reshape(len(cs), -1):
                 continua.append(singular_point_entry(system, br, x, "special class, singular Jacobian"))
-        tuples = _expand_count(roots, ~singular)
-        label = br.label(system)
-        if not budget.admit(tuples):
-            complete = False
-            diagnostics.append(budget.refusal(f"{family} {label}", tuples))
-            summary.append({"family": family, "branch": label, "tuples": 0,
-                            "method": "not enumerated (size limit)", "complete": False})
-            continue
+        budget.admit(_expand_count(roots, ~singular))
         c, s = _expand_rows(roots, ~singular)
         c, s = _with_spinners_fixed(live, c, s)
         R = attitudes(br, c, s)
@@ -570,6 +597,9 @@ def planar_equilibria(system: System, family: str, *, seed: int = 0,
         summary.append({"family": family, "branch": label, "tuples": len(R),
                         "method": "exact: 2^n linear systems (3.3-3)", "complete": True,
                         "continua": len(raw_continua) + int(singular.sum())})
+    if skipped:
+        diagnostics.append(f"{family}: {skipped} more special-class branch(es) not enumerated: the limit "
+                           f"of {budget.limit} attitude tuples ({budget.reason}) is used up")
     if general:
         R_gen, lab_gen, cont_gen, diag_gen, summ_gen, ok = _general_branches(system, general, seed, budget)
         rotations += R_gen
@@ -607,10 +637,9 @@ def _with_spinners_fixed(live: np.ndarray, c: np.ndarray, s: np.ndarray) -> tupl
 
 def _general_branches(system: System, general: list[Branch], seed: int, budget: Budget):
     """Branches outside the special class: the homotopy solver, on the equilibrated system."""
-    from nbody_eq.homotopy import solve_planar_system
-
     rotations, labels, continua, diagnostics, summary = [], [], [], [], []
     complete = True
+    skipped = 0
     for br in general:
         live = ~np.array([pl.spinner for pl in br.placements])
         label = br.label(system)
@@ -626,20 +655,14 @@ def _general_branches(system: System, general: list[Branch], seed: int, budget: 
                             "method": "exact (every body symmetric about the normal)", "complete": True})
             continue
         k = int(live.sum())
-        if k > MAX_HOMOTOPY_BODIES:
-            complete = False
-            diagnostics.append(f"{br.family} {label}: not enumerated: {k} bodies "
-                               f"exceed the limit of {MAX_HOMOTOPY_BODIES} for the general solver "
-                               f"(4^n/2 = {4 ** k // 2} paths)")
-            summary.append({"family": br.family, "branch": label, "tuples": 0,
-                            "method": "not enumerated (size limit)", "complete": False})
-            continue
         if budget.remaining == 0:  # nothing could be kept: do not solve
             complete = False
-            diagnostics.append(budget.refusal(f"{br.family} {label}", f"up to {4 ** k}"))
+            skipped += 1
             summary.append({"family": br.family, "branch": label, "tuples": 0,
                             "method": "not enumerated (size limit)", "complete": False})
             continue
+        from nbody_eq.homotopy import solve_planar_system  # imported only when there is work for it
+
         P = equilibrate(_live_system(system, br, live))
         res = solve_planar_system(P, seed=seed, options={"rcond_tol": SINGULAR_RCOND})
         cert = res.certificate
@@ -669,4 +692,7 @@ def _general_branches(system: System, general: list[Branch], seed: int, budget: 
         summary.append({"family": br.family, "branch": label, "tuples": len(R),
                         "method": "homotopy continuation", "complete": ok,
                         "certificate": {k_: v for k_, v in cert_dict.items() if k_ != "reason"}})
+    if skipped:
+        diagnostics.append(f"{general[0].family}: {skipped} general branch(es) not solved: the limit of "
+                           f"{budget.limit} attitude tuples ({budget.reason}) is used up")
     return rotations, labels, continua, diagnostics, summary, complete
