@@ -187,3 +187,18 @@ def canonical_form(system: System) -> System:
     """What every solver works on: the nondimensionalised system (:func:`nondimensionalise`),
     idealised (:func:`idealise`).  Its equilibria are the attitude tuples of the original system."""
     return idealise(system.dimensionless)
+
+
+def rescaled(system: System, mass: float = 1.0, length: float = 1.0) -> System:
+    """The same system in other units: every mass times ``mass``, every length times ``length``
+    (inertias times mass · length², springs and dampers likewise).  Its equilibria are the same attitude
+    tuples; used by the scale-invariance tests."""
+    from nbody_eq.model.system import Body, Joint, System
+
+    inertia = mass * length**2
+    bodies = [Body(b.name, b.mass * mass, np.asarray(b.inertia, float) * inertia, b.normal)
+              for b in system.bodies]
+    joints = [Joint(j.name, j.bodies, tuple(np.asarray(p, float) * length for p in j.points), j.type, j.axes,
+                    tuple(k * inertia for k in j.stiffness), tuple(c * inertia for c in j.damping))
+              for j in system.joints]
+    return System(system.name, bodies, joints, system.mean_motion)

@@ -23,6 +23,7 @@ __all__ = [
     "parse_solutions",
     "run_phc",
     "solve_planar_phc",
+    "rotation_matrix",
 ]
 
 _FLOAT = r"[-+]?\d+(?:\.\d*)?(?:[eE][-+]?\d+)?"
@@ -146,6 +147,15 @@ def run_phc(system_text: str, variables: list, *, exe: str = "phc", timeout: flo
     return parse_solutions(out, variables), dt, out
 
 
+def rotation_matrix(n: int) -> np.ndarray:
+    """T (2n x 2n): block-diagonal rotations by θ_i = 0.1 + 0.3 i, (c, s) = T y."""
+    T = np.eye(2 * n)
+    for i in range(n):
+        a = 0.1 + 0.3 * i
+        T[2 * i:2 * i + 2, 2 * i:2 * i + 2] = [[np.cos(a), -np.sin(a)], [np.sin(a), np.cos(a)]]
+    return T
+
+
 def solve_planar_phc(P: np.ndarray, *, real_tol: float = 1e-8, rco_tol: float = 1e-8, inf_norm: float = 1e8,
                      refine: bool = True, exe: str = "phc", timeout: float | None = None) -> PhcResult:
     """Solve the planar system with ``phc -b``; classify real solutions ourselves.
@@ -154,21 +164,14 @@ def solve_planar_phc(P: np.ndarray, *, real_tol: float = 1e-8, rco_tol: float = 
     rco < ``rco_tol``; real when |Im x| <= real_tol |x| (after an optional real Newton polish in
     double precision, so that the comparison with our solver is at the same accuracy).
     """
-    text, names = planar_system_text(P)
-    T = np.eye(P.shape[1])
-    try:
-        sols, dt, out = run_phc(text, names, exe=exe, timeout=timeout)
-    except subprocess.CalledProcessError:
-        # phc keeps aborting on this exact system (it does on special-class systems, whose solutions
-        # have exactly zero coordinates): solve the equivalent system in coordinates y with
-        # (c_i, s_i) = Rot(θ_i) (y_2i, y_2i+1), θ_i = 0.1 + 0.3 i — a real orthogonal change of
-        # variables per body, which keeps the circle equations and maps real solutions to real ones
-        n = P.shape[1] // 2
-        for i in range(n):
-            a = 0.1 + 0.3 * i
-            T[2 * i:2 * i + 2, 2 * i:2 * i + 2] = [[np.cos(a), -np.sin(a)], [np.sin(a), np.cos(a)]]
-        text, names = planar_system_text(np.einsum("ab,ibc,cd->iad", T.T, P, T))
-        sols, dt, out = run_phc(text, names, exe=exe, timeout=timeout)
+    # Always solve the equivalent system in rotated coordinates y, (c_i, s_i) = Rot(θ_i) (y_2i, y_2i+1),
+    # θ_i = 0.1 + 0.3 i: a real orthogonal change of variables per body that keeps the circle equations
+    # and maps real solutions to real ones.  Solutions with exactly-zero coordinates (the special class:
+    # cos φ_i = 0) are where phc's own tables fail (it aborts, or undercounts them); a cross-check must
+    # not share the blind spots of the thing it checks, so no coordinate of a solution is special here.
+    T = rotation_matrix(P.shape[1] // 2)
+    text, names = planar_system_text(np.einsum("ab,ibc,cd->iad", T.T, P, T))
+    sols, dt, out = run_phc(text, names, exe=exe, timeout=timeout)
     X = np.array([s["x"] for s in sols]) if sols else np.zeros((0, len(names)), complex)
     X = X @ T.T  # back to (c, s)
     norms = np.linalg.norm(X, axis=1) if len(X) else np.zeros(0)
