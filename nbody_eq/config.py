@@ -225,7 +225,7 @@ def check_physical_inertia(ctx: _Ctx, path: str, inertia: np.ndarray) -> None:
         raise ctx.fail(path, f"inertia is not positive definite (principal moments {_fmt(moments)})")
     if moments[0] < MIN_POSITIVE:
         raise ctx.fail(path, f"principal moments {_fmt(moments)} are below the limit of {MIN_POSITIVE:g}")
-    if moments[0] + moments[1] < moments[2] * (1 - 1e-9):
+    if moments[0] + moments[1] < moments[2] * (1 - REL_TOL):
         raise ctx.fail(path, f"principal moments {_fmt(moments)} violate the triangle inequality "
                        "I1 + I2 >= I3 (no real mass distribution has them)")
 

@@ -12,8 +12,8 @@ from nbody_eq.equilibria.budget import Budget  # issue 11 (robust): limits from 
 from nbody_eq.equilibria.equivalence import equivalence_classes, features, multiplicity
 from nbody_eq.equilibria.residual import inertia_off_diagonality, relative_residual
 from nbody_eq.model import System
+from nbody_eq.tolerances import RESIDUAL_TOL  # issue 11 (robust): one place for tolerances
 
-RESIDUAL_TOL = 1e-9
 GEOMETRY_TOL = 1e-7  # relative to the system's length scale
 
 
@@ -127,7 +127,7 @@ def solve_system(system: System, *, seed: int = 0, stability: bool = True,
     branches = [b for r in found for b in r.branches]
     for r in found:  # the concatenated copy is the one kept (halves the peak for 10⁵–10⁶ tuples)
         r.rotations = None
-    notes = [m for r in found for m in r.notes]
+    notes = list(dict.fromkeys(m for r in found for m in r.notes))  # issue 11 (robust): each note once
     result = SolveResult(system, [], continua, complete, diagnostics, summary, notes)
     if len(rotations) == 0:
         return result

@@ -9,6 +9,7 @@ from __future__ import annotations
 import numpy as np
 
 from nbody_eq.model import System
+from nbody_eq.tolerances import RESIDUAL_TOL
 
 
 def orbit_axes_in_body(rotations: np.ndarray, axis: int) -> np.ndarray:
@@ -52,6 +53,6 @@ def inertia_off_diagonality(system: System, rotations: np.ndarray) -> np.ndarray
     return off.max(axis=(-2, -1)) / np.abs(np.einsum("...xx->...x", J)).max(axis=-1)
 
 
-def is_equilibrium(system: System, rotations: np.ndarray, tol: float = 1e-9) -> np.ndarray:
-    """Both checks at once: residual and diagonal system inertia below ``tol``."""
+def is_equilibrium(system: System, rotations: np.ndarray, tol: float = RESIDUAL_TOL) -> np.ndarray:
+    """Both checks at once: residual and diagonal system inertia below ``tol`` (RESIDUAL_TOL)."""
     return (relative_residual(system, rotations) < tol) & (inertia_off_diagonality(system, rotations) < tol)
