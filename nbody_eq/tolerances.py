@@ -17,6 +17,11 @@ A structural tolerance as loose as the verifier's would let near-special input p
 (residual ~ the distance from special) that pass verification and are merged with, or counted instead
 of, the true ones (issue 11, item 2).
 
+Not here (yet): ``GEOMETRY_TOL`` of ``equilibria/enumerate.py`` (family labels, 1e-7 of the length
+scale) and the homotopy solver's own options (``homotopy/solver.py`` DEFAULTS), of which ``rcond_tol`` is
+set to SINGULAR_RCOND by the planar enumerator.  Limits (counts, memory) are in
+:mod:`nbody_eq.equilibria.budget`; input ranges in :mod:`nbody_eq.config`.
+
 The documentation quotes this module; change a value here and only here.
 """
 
@@ -58,7 +63,7 @@ axes) are parallel, or perpendicular, when the sine, or cosine, of their angle i
 Directions computed from eigenvectors get in addition what the eigen-decomposition can resolve
 (EIGENVECTOR_NOISE / relative gap of the moments)."""
 
-EIGENVECTOR_NOISE = 16 * 2.220446049250313e-16
+EIGENVECTOR_NOISE = 16 * EPS
 """Round-off of a computed eigenvector: this divided by the relative gap to the nearest other moment."""
 
 LABEL_TOL = 1e-9
@@ -83,6 +88,14 @@ RANK_TOL = 1e-10
 """A linear system of the special class is rank-deficient (its solutions form a continuum) when its
 smallest singular value is at most this times the largest (of H_FF and of H)."""
 
+CONSISTENCY_TOL = 1e-9
+"""A rank-deficient special-class system H_FF s = r has solutions (a continuum) when the least-squares
+residual |H_FF s0 − r| is at most this times |H_FF|·|s0| + |r|."""
+
+NULL_COMPONENT_TOL = 64 * EPS
+"""A component of a unit null vector of H_FF at most this is zero (that sine does not move along the
+continuum)."""
+
 SINGULAR_RCOND = 1e-9
 """One rule for every planar solver: a solution of the planar polynomial system (rows equilibrated,
 see ``planar.equilibrate``) whose affine Jacobian has σ_min/σ_max <= SINGULAR_RCOND is a *singular*
@@ -97,9 +110,11 @@ joint points in orbit axes / body size) differ by at most this (max norm) are th
 a round-off floor, far below any distance the verifier can resolve."""
 
 MERGE_FACTOR = 10.0
-"""Beyond the floor, two tuples are merged only when their features differ by at most this times the
-sum of their attitude accuracies (the size of the Newton correction the verifier's residual allows,
-‖J⁺ r‖ plus its round-off, in radians; features change by at most 2 per radian)."""
+"""Beyond the floor, two tuples are compared after Newton refinement in extended precision
+(``equivalence.refine_tuples``) and merged only when their refined features differ by at most this
+times the sum of their attitude accuracies (the size of the next Newton correction ‖J⁺ τ‖, plus the
+round-off of τ over σ_min(J), plus the rounding to double; radians — features change by at most 2 per
+radian)."""
 
 NEAR_TOL = 1e-7
 """Tuples whose features differ by more than the merge bound but at most this are distinct equilibria

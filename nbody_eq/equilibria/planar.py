@@ -40,8 +40,10 @@ from nbody_eq.model.inertia import (
     is_principal_axis,
 )
 from nbody_eq.tolerances import (
+    CONSISTENCY_TOL,
     DIRECTION_TOL,
     LABEL_TOL,
+    NULL_COMPONENT_TOL,
     RANK_TOL,
     SINE_TOL,
     SINGULAR_RCOND,
@@ -423,7 +425,8 @@ def describe_special_continuum(system: System, branch: Branch, raw: dict) -> lis
     for sig in sigma:
         rhs = -(H[np.ix_(F, Z)] @ sig)
         s0, *_ = np.linalg.lstsq(HFF, rhs, rcond=None)
-        if np.linalg.norm(HFF @ s0 - rhs) > 1e-9 * max(1.0, np.linalg.norm(rhs)) * max(1.0, sv[0]):
+        scale = sv[0] * np.linalg.norm(s0) + np.linalg.norm(rhs)
+        if np.linalg.norm(HFF @ s0 - rhs) > CONSISTENCY_TOL * max(scale, 1e-300):
             continue  # inconsistent: no solution in this subset
         entry = {
             "family": branch.family, "branch": branch.label(system), "kind": "special-class linear family",
@@ -440,7 +443,7 @@ def describe_special_continuum(system: System, branch: Branch, raw: dict) -> lis
             # s_F = s0 + τ col; parametrise by the sine of the body with the largest component
             lo, hi = -np.inf, np.inf
             for v0, dv in zip(s0, col, strict=True):
-                if abs(dv) > 1e-14:
+                if abs(dv) > NULL_COMPONENT_TOL:
                     a, b = sorted(((-1 - v0) / dv, (1 - v0) / dv))
                     lo, hi = max(lo, a), min(hi, b)
                 elif abs(v0) > 1:
