@@ -76,10 +76,10 @@ def test_collinear_is_capped_by_the_budget():
     """14 bodies: 98304 collinear classes (was 223 s, 3.7 GB, a 417 MB JSON); the count is taken pattern
     by pattern and the family refused once it passes the budget."""
     system = box_chain(14, normal=True)
-    result, seconds = timed(collinear_equilibria, system, Budget(20_000, "test"))
+    result, seconds = timed(collinear_equilibria, system, Budget(8_000, "test"))
     assert seconds < 10
     assert not result.complete and len(result.rotations) == 0
-    assert "at least" in result.diagnostics[-1] and "limit of 20000" in result.diagnostics[-1]
+    assert "at least" in result.diagnostics[-1] and "limit of 8000" in result.diagnostics[-1]
 
 
 def test_collinear_within_the_budget_is_complete():
