@@ -54,10 +54,11 @@ def validate(paths: tuple[str, ...], strict: bool, fmt: str, output: str | None)
             error(r["error"])
         for w in r["warnings"]:
             warn(w)
-    if fmt == "table":
-        text = "".join(f"{r['status']:<8}{r['file']}: " + (
-            r["error"] or f"{r['bodies']} bodies, {r['joints']} joints, mass {r['total_mass']:.6g}"
-            + (f", {len(r['warnings'])} warning(s)" if r["warnings"] else "")) + "\n" for r in records)
+    if fmt == "table":  # the valid files; the errors went to stderr
+        text = "".join(f"ok  {r['file']}: {r['bodies']} bodies, {r['joints']} joints, "
+                       f"mass {r['total_mass']:.6g}"
+                       + (f", {len(r['warnings'])} warning(s)" if r["warnings"] else "") + "\n"
+                       for r in records if r["error"] is None)
     elif fmt == "json":
         text = documents.dumps(documents.clean({"schema": documents.VALIDATE_SCHEMA, "files": records}))
     elif fmt == "jsonl":

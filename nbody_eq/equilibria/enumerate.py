@@ -25,14 +25,15 @@ from typing import TYPE_CHECKING
 import numpy as np
 
 from nbody_eq.equilibria import FAMILIES, GEOMETRIC_FAMILIES, Family, FamilyResult
-from nbody_eq.equilibria.equivalence import cluster, features, multiplicity
+from nbody_eq.equilibria.budget import Budget
+from nbody_eq.equilibria.equivalence import equivalence_classes, features, multiplicity
 from nbody_eq.equilibria.residual import inertia_off_diagonality, relative_residual
 from nbody_eq.model import System
+from nbody_eq.tolerances import RESIDUAL_TOL
 
 if TYPE_CHECKING:
     from nbody_eq.stability import StabilityVerdict, Verdict
 
-RESIDUAL_TOL = 1e-10  # relative residual of (2.3-1) and inertia off-diagonality a verified tuple stays below
 GEOMETRY_TOL = 1e-7  # relative to the system's length scale: "in the plane", "on the line"
 KEY_DECIMALS = 8  # class keys are rounded to this many decimals before they are compared
 SPATIAL_MAX_BODIES = 3  # the spatial family is searched by default up to this many bodies
@@ -217,13 +218,15 @@ def spatial_scope(system: System, spatial: bool | None) -> FamilyScope:
     return FamilyScope(Family.SPATIAL.value, True)
 
 
-def enumerate_families(system: System, *, seed: int = 0, spatial: bool = False,
+def enumerate_families(system: System, *, seed: int = 0, spatial: bool = False, budget: Budget | None = None,
                        progress: Callable[[str], None] | None = None) -> list[FamilyResult]:
-    """Run every family enumerator that applies to this system (``spatial`` also the spatial one)."""
+    """Run every family enumerator that applies to this system (``spatial`` also the spatial one), all
+    drawing on one ``budget`` of attitude tuples (default: :meth:`Budget.for_system`)."""
+    budget = budget if budget is not None else Budget.for_system(system.n)
     if system.n == 1:
         from nbody_eq.equilibria.single_body import single_body_equilibria
 
-        return [single_body_equilibria(system)]
+        return [single_body_equilibria(system, budget=budget)]
     from nbody_eq.equilibria.collinear import collinear_equilibria
     from nbody_eq.equilibria.planar import planar_equilibria
 
@@ -231,10 +234,10 @@ def enumerate_families(system: System, *, seed: int = 0, spatial: bool = False,
     for family in (Family.PLANAR_X1X2, Family.PLANAR_X1X3, Family.PLANAR_X2X3):
         if progress:
             progress(f"{family.value}: enumerating")
-        results.append(planar_equilibria(system, family.value, seed=seed))
+        results.append(planar_equilibria(system, family.value, seed=seed, budget=budget))
     if progress:
         progress("collinear: enumerating")
-    results.append(collinear_equilibria(system))
+    results.append(collinear_equilibria(system, budget=budget))
     if spatial:
         from nbody_eq.equilibria.spatial import spatial_equilibria
 
@@ -245,27 +248,33 @@ def enumerate_families(system: System, *, seed: int = 0, spatial: bool = False,
 
 
 def solve(system: System, *, families: Iterable[str] | None = None, seed: int = 0, stability: bool = True,
-          spatial: bool | None = None, progress: Callable[[str], None] | None = None) -> SolveResult:
+          spatial: bool | None = None, max_equilibria: int | None = None,
+          progress: Callable[[str], None] | None = None) -> SolveResult:
     """Every equilibrium of ``system`` the enumerators can certify, one per class of dynamical
     equivalence, numbered canonically.
 
     ``families`` lists only the classes in these families (the ids stay those of the full set);
     ``spatial`` searches the spatial family (None: for systems of up to ``SPATIAL_MAX_BODIES`` bodies, and
     only when the listing wants it); ``stability`` attaches a verdict to every listed equilibrium;
+    ``max_equilibria`` caps the attitude tuples (equilibria before classes are merged) the solve may build
+    over all families (default ``budget.MAX_EQUILIBRIA``, lowered to what fits the memory): a family that
+    would exceed it is not enumerated (a diagnostic, ``complete`` false);
     ``seed`` seeds the homotopy solver (the answer does not depend on it); ``progress`` receives short
     messages about long work."""
     wanted = _check_families(families)
     if spatial is None and wanted and Family.SPATIAL.value not in wanted:
         spatial = False  # nothing listed needs it, and no other id depends on it
     scope_spatial = spatial_scope(system, spatial)
-    found = enumerate_families(system, seed=seed, spatial=scope_spatial.searched, progress=progress)
+    budget = Budget.for_system(system.n, max_equilibria, stability)
+    found = enumerate_families(system, seed=seed, spatial=scope_spatial.searched, budget=budget,
+                               progress=progress)
     scope = tuple(FamilyScope(r.family, True) for r in found)
     if system.n > 1:
         scope += (scope_spatial,)
     diagnostics = [d for r in found for d in r.diagnostics]
     continua = tuple(_continuum(c) for r in found for c in r.continua)
     summary = tuple(_branch_summary(s) for r in found for s in r.summary)
-    notes = tuple(m for r in found for m in r.notes)
+    notes = tuple(dict.fromkeys(m for r in found for m in r.notes))  # each note once
     complete = all(r.complete for r in found)
     rotations = np.concatenate([r.rotations for r in found]) if found else np.zeros((0, system.n, 3, 3))
     branches = [b for r in found for b in r.branches]
@@ -273,8 +282,9 @@ def solve(system: System, *, families: Iterable[str] | None = None, seed: int = 
         if found else np.zeros(0, dtype=int)
     for r in found:  # the concatenated copy is the one kept (halves the peak for 10⁵–10⁶ tuples)
         r.rotations = None
-    equilibria, more_diagnostics, verified = _classes(system, rotations, branches, source)
+    equilibria, more_diagnostics, more_notes, verified = _classes(system, rotations, branches, source)
     diagnostics += more_diagnostics
+    notes = tuple(dict.fromkeys(notes + tuple(more_notes)))
     complete &= verified
     result = SolveResult(system, tuple(equilibria), continua, summary, complete, tuple(diagnostics), notes,
                          scope, seed)
@@ -297,11 +307,12 @@ def _check_families(families: Iterable[str] | None) -> tuple[str, ...]:
 
 
 def _classes(system: System, rotations: np.ndarray, branches: list[str], source: np.ndarray
-             ) -> tuple[list[Equilibrium], list[str], bool]:
-    """Verify the candidate tuples, form the classes, and number them canonically."""
+             ) -> tuple[list[Equilibrium], list[str], list[str], bool]:
+    """Verify the candidate tuples, form the classes, and number them canonically.  Returns the
+    equilibria, diagnostics, notes, and whether every candidate verified and every class is resolved."""
     diagnostics: list[str] = []
     if len(rotations) == 0:
-        return [], diagnostics, True
+        return [], diagnostics, [], True
     residual, off, feats, member, plain = _per_tuple_checks(system, rotations)
     bad = (residual >= RESIDUAL_TOL) | (off >= RESIDUAL_TOL) | ~np.isfinite(residual)
     verified = not bad.any()
@@ -314,8 +325,12 @@ def _classes(system: System, rotations: np.ndarray, branches: list[str], source:
         feats, member, plain, source = feats[keep], member[keep], plain[keep], source[keep]
         branches = [b for b, k in zip(branches, keep, strict=True) if k]
     if len(rotations) == 0:
-        return [], diagnostics, verified
-    labels = cluster(feats)
+        return [], diagnostics, [], verified
+    # merge only within the verifier's accuracy; pairs it cannot resolve are a diagnostic
+    merged = equivalence_classes(system, rotations, feats)
+    labels = merged.labels
+    diagnostics += merged.diagnostics
+    verified &= not merged.diagnostics
     count = int(labels.max()) + 1
     # a class meets a family's condition when one of its tuples does (a `normal` singles out members);
     # it is spatial when it meets none of them even without the normals, and came from the spatial search
@@ -355,7 +370,7 @@ def _classes(system: System, rotations: np.ndarray, branches: list[str], source:
             id=canonical_id(rank), rotations=R,
             families=tuple(f for f, m in zip(FAMILIES, union[c], strict=True) if m), multiplicity=mult,
             residual=float(residual[idx]), off_diagonality=float(off[idx]), branch=branches[idx]))
-    return equilibria, diagnostics, verified
+    return equilibria, diagnostics, list(merged.notes), verified
 
 
 def _per_tuple_checks(system: System, rotations: np.ndarray, chunk: int = 8192):
@@ -415,6 +430,8 @@ def _continuum(c: Mapping) -> Continuum:
 
 
 def solve_system(system: System, *, seed: int = 0, stability: bool = True,
-                 families: tuple[str, ...] | None = None, spatial: bool | None = None) -> SolveResult:
+                 families: tuple[str, ...] | None = None, spatial: bool | None = None,
+                 max_equilibria: int | None = None) -> SolveResult:
     """Former name of :func:`solve` (kept for callers of 0.1)."""
-    return solve(system, families=families, seed=seed, stability=stability, spatial=spatial)
+    return solve(system, families=families, seed=seed, stability=stability, spatial=spatial,
+                 max_equilibria=max_equilibria)
