@@ -104,6 +104,15 @@ def family_options(f: Callable) -> Callable:
                              "full set.")(f)
 
 
+def limit_option(f: Callable) -> Callable:
+    from nbody_eq.equilibria.budget import MAX_EQUILIBRIA
+
+    return click.option("--max-equilibria", type=click.IntRange(1), default=None, metavar="N",
+                        help=f"Most attitude tuples a solve may build, over all families (default "
+                             f"{MAX_EQUILIBRIA:,}, lowered to what fits the memory); a family that would "
+                             "exceed it is not enumerated: a diagnostic and exit 1.")(f)
+
+
 def quiet_option(f: Callable) -> Callable:
     return click.option("-q", "--quiet", is_flag=True, help="No progress messages on stderr.")(f)
 

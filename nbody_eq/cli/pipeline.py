@@ -20,6 +20,7 @@ class SolveRequest:
     spatial: bool | None = None
     saved: str | None = None  # a saved solve document to reuse instead of solving
     stability: bool = True
+    max_equilibria: int | None = None
 
 
 def equilibria_of(path: str, request: SolveRequest,
@@ -34,4 +35,5 @@ def equilibria_of(path: str, request: SolveRequest,
             result = result.filtered(families=request.families)
         return system, result
     return system, solve(system, families=request.families or None, seed=request.seed,
-                         stability=request.stability, spatial=request.spatial, progress=progress)
+                         stability=request.stability, spatial=request.spatial,
+                         max_equilibria=request.max_equilibria, progress=progress)

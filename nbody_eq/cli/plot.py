@@ -13,6 +13,7 @@ from nbody_eq.cli.options import (
     command,
     family_options,
     from_option,
+    limit_option,
     note,
     quiet_option,
     seed_option,
@@ -30,10 +31,12 @@ from nbody_eq.errors import EXIT_INCOMPLETE, UsageError
               help="Figure file; the format follows the extension: .png, .svg or .pdf.")
 @seed_option
 @family_options
+@limit_option
 @from_option
 @quiet_option
 def plot(config: str, equilibrium: str | None, stable: bool, output: str, seed: int,
-         families: tuple[str, ...], spatial: bool | None, saved: str | None, quiet: bool) -> None:
+         families: tuple[str, ...], spatial: bool | None, max_equilibria: int | None, saved: str | None,
+         quiet: bool) -> None:
     """Draw an equilibrium of CONFIG in the orbit frame, in the projections x1x2, x1x3 and x2x3.
 
     Each body is drawn as its shape (box, cylinder or sphere from the configuration; for a body given
@@ -60,8 +63,9 @@ def plot(config: str, equilibrium: str | None, stable: bool, output: str, seed: 
     draw.pyplot()  # fail before the solve when matplotlib is missing
     progress = Progress(quiet)
     try:
-        system, result = equilibria_of(config, SolveRequest(seed=seed, families=families, spatial=spatial,
-                                                            saved=saved), progress=progress)
+        request = SolveRequest(seed=seed, families=families, spatial=spatial, saved=saved,
+                               max_equilibria=max_equilibria)
+        system, result = equilibria_of(config, request, progress=progress)
     finally:
         progress.done()
     shapes = [b.shape for b in system.config.bodies]

@@ -16,6 +16,7 @@ from nbody_eq.cli.options import (
     emit,
     error,
     family_options,
+    limit_option,
     note,
     output_options,
     quiet_option,
@@ -59,6 +60,7 @@ def _gates(values: tuple[str, ...]):
 @output_options()
 @seed_option
 @family_options
+@limit_option
 @click.option("--branch", "branch", default=None, help="Only equilibria whose branch label contains TEXT.")
 @click.option("--stable-only", is_flag=True, help="Only equilibria with verdict 'stable'.")
 @click.option("--feasible-only", is_flag=True,
@@ -71,8 +73,8 @@ def _gates(values: tuple[str, ...]):
               help="Files solved in parallel.")
 @quiet_option
 def solve(paths: tuple[str, ...], fmt: str, output: str | None, seed: int, families: tuple[str, ...],
-          spatial: bool | None, branch: str | None, stable_only: bool, feasible_only: bool, show_all: bool,
-          require: tuple[str, ...], jobs: int, quiet: bool) -> None:
+          spatial: bool | None, max_equilibria: int | None, branch: str | None, stable_only: bool,
+          feasible_only: bool, show_all: bool, require: tuple[str, ...], jobs: int, quiet: bool) -> None:
     """Find every equilibrium — single-body, planar, collinear and (up to 3 bodies) spatial — with
     stability verdicts for the system as configured (its joint types, springs and dampers).
 
@@ -95,7 +97,7 @@ def solve(paths: tuple[str, ...], fmt: str, output: str | None, seed: int, famil
     from nbody_eq.render import documents
 
     gates = _gates(require)
-    request = SolveRequest(seed=seed, families=families, spatial=spatial)
+    request = SolveRequest(seed=seed, families=families, spatial=spatial, max_equilibria=max_equilibria)
     single = len(paths) == 1 and (paths[0] == "-" or not os.path.isdir(paths[0]))
     files, invalid = collect_files(paths)
     stream = not single and fmt == "jsonl" and not output  # batch records go out as each file finishes
