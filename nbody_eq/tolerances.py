@@ -15,7 +15,7 @@ Two kinds, kept three orders of magnitude apart:
 
 A structural tolerance as loose as the verifier's would let near-special input produce quasi-equilibria
 (residual ~ the distance from special) that pass verification and are merged with, or counted instead
-of, the true ones (issue 11, item 2).
+of, the true ones.
 
 Not here (yet): ``GEOMETRY_TOL`` of ``equilibria/enumerate.py`` (family labels, 1e-7 of the length
 scale) and the homotopy solver's own options (``homotopy/solver.py`` DEFAULTS), of which ``rcond_tol`` is
@@ -40,7 +40,7 @@ PRINCIPAL_AXIS_TOL = 1e-12
 """A unit vector v is a principal axis of I when |I v − (vᵀ I v) v| <= this · max|I_ab| (decides the
 special class and the admissible plane normals).  Round-off level on purpose: geometry 1e-9 off special
 has distinct equilibria 1e-9 apart, which the verifier resolves; snapping it to special would merge
-them (issue 11, item 2)."""
+them."""
 
 NORMAL_AXIS_TOL = 1e-6
 """Config check: a user's ``normal`` must be a principal axis within this (looser than

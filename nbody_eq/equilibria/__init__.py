@@ -1,4 +1,4 @@
-"""Equilibrium families (SPEC §3) and what their enumerators hand to the pipeline.
+"""Equilibrium families (docs/physics.md §3) and what their enumerators hand to the pipeline.
 
 Each enumerator (:mod:`single_body`, :mod:`planar`, :mod:`collinear`, :mod:`spatial`) returns a
 :class:`FamilyResult`: candidate attitude tuples with their branch labels, continua, diagnostics, and

@@ -1,4 +1,4 @@
-"""Limits of an enumeration, checked from counts before anything is built (issue 11, item 3).
+"""Limits of an enumeration, checked from counts before anything is built.
 
 Every family enumerator counts what it would build — branches (product of per-body placement counts),
 special-class tuples (from the solved linear systems, before they are expanded by cosine signs),

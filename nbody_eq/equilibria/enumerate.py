@@ -42,7 +42,7 @@ _ID = re.compile(r"[Ee]?0*(\d+)")
 
 @dataclass(frozen=True)
 class Equilibrium:
-    """One class of dynamically equivalent equilibrium attitude tuples (SPEC §3)."""
+    """One class of dynamically equivalent equilibrium attitude tuples (docs/physics.md §3)."""
 
     id: str  # canonical: the same in every command, whatever the seed, filter or job count
     rotations: np.ndarray  # (n, 3, 3): R_i = Θ(i)ᵀ maps body-i components to orbit components
@@ -398,8 +398,8 @@ def _per_tuple_checks(system: System, rotations: np.ndarray, chunk: int = 8192):
 
 
 def attach_stability(result: SolveResult) -> SolveResult:
-    """The result with a verdict on each listed equilibrium (SPEC §4), batched over all of them: the
-    verdict of the system as configured (joint mechanisms from the file)."""
+    """The result with a verdict on each listed equilibrium (docs/physics.md §4), batched over all of
+    them: the verdict of the system as configured (joint mechanisms from the file)."""
     from nbody_eq.stability import assess_as_configured
 
     verdicts = assess_as_configured(result.system, np.array([e.rotations for e in result.equilibria]))

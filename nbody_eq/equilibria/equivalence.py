@@ -1,5 +1,5 @@
-"""Dynamical equivalence (SPEC §3): two attitude tuples are the same equilibrium when every body has
-the same inertia tensor and the same joint-point positions in orbit axes.
+"""Dynamical equivalence (docs/physics.md §3): two attitude tuples are the same equilibrium when every
+body has the same inertia tensor and the same joint-point positions in orbit axes.
 
 Tuple R' is equivalent to R exactly when R_i' = R_i Q_i with Q_i in the body's symmetry group
 G_i = {Q in SO(3): Q I Q^T = I, Q c = c for each of its joint points c}.  The multiplicity of a class is
@@ -7,7 +7,7 @@ the product of the |G_i|, or "continuous" when some G_i is a continuous group (a
 with all its points on the axis, a sphere with its points on one line).
 
 
-Merging (issue 11, item 2): two tuples are put in one class only when their (dimensionless) features
+Merging: two tuples are put in one class only when their (dimensionless) features
 agree to round-off (MERGE_FLOOR) or to within what the verifier's accuracy allows: MERGE_FACTOR times
 the sum of their attitude accuracies (:func:`attitude_accuracy`).  A pair that close whose accuracy is
 too poor to tell (RESOLUTION_TOL) is kept apart with a diagnostic; distinct tuples closer than NEAR_TOL

@@ -1,5 +1,5 @@
 """Bodies that pass through each other: every pair of bodies with a ``shape`` tested for
-interpenetration at each equilibrium (issue 13).
+interpenetration at each equilibrium.
 
 Two solids *interfere* when their interiors overlap deeper than INTERFERENCE_RTOL of their size:
 touching — as bodies joined at points of their surfaces do at the joint — is not interference, any

@@ -183,7 +183,8 @@ def body_placements(system: System, i: int, family: str) -> tuple[list[BodyPlace
         candidates = [(n, d, rank == 0 or (rank == 1 and is_principal_axis(inertia, d)))]
     # For a placement whose points lie on its principal line d (special), turning the normal over
     # (n -> -n) is the half-turn about d: it fixes the body's points and inertia, so the tuples are
-    # dynamically equivalent (SPEC §3) - keep one sign.  Otherwise both signs are distinct branches.
+    # dynamically equivalent (docs/physics.md §3) - keep one sign.  Otherwise both signs are distinct
+    # branches.
     kept, seen = [], []
     for n, d, special in candidates:
         if special and any(np.allclose(n, -m) for m in seen):
@@ -273,7 +274,7 @@ def polynomial_system(system: System, branch: Branch) -> np.ndarray:
 def equilibrate(P: np.ndarray) -> np.ndarray:
     """The same polynomial system with each torque equation f_i scaled by a power of two so that its
     largest coefficient is in [0.5, 1) (exact: no rounding).  The circle equations have coefficients 1,
-    so every row of the Jacobian is O(1) and the solvers' rcond tests are relative (issue 11).  The
+    so every row of the Jacobian is O(1) and the solvers' rcond tests are relative.  The
     solution set is unchanged; an identically zero equation is left as it is."""
     P = np.array(P, dtype=float)
     peak = np.abs(P).max(axis=(1, 2), initial=0.0)

@@ -1,6 +1,6 @@
 """Nondimensionalisation: every solver works on the system expressed in units chosen from its data.
 
-Units (SPEC §3: the equilibrium conditions (2.3-1) are homogeneous in A, and A scales as
+Units (docs/physics.md §3: the equilibrium conditions (2.3-1) are homogeneous in A, and A scales as
 mass · length², so the solution set does not depend on them):
 
 - mass unit   = the system's total mass M;

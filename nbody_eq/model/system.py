@@ -1,6 +1,6 @@
 """The system model: topology of the tree and the derived quantities of Wittenburg's Sätze 1–7.
 
-Conventions (SPEC §1): every body vector is in that body's own axes, measured from its CM.
+Conventions (docs/physics.md §1): every body vector is in that body's own axes, measured from its CM.
 ``B[i][k]`` is the vector in body-i axes from the *barycentre* of body i to its CM (k = i) or to the
 joint point of i on the path towards k (k != i).  ``R_i`` maps body-i components to orbit components.
 """
@@ -203,7 +203,7 @@ class System:
     @cached_property
     def dimensionless(self) -> System:
         """This system in the units of :attr:`units` (total mass 1, length scale 1): what every solver
-        works on, so that no answer depends on the units of the configuration (issue 11)."""
+        works on, so that no answer depends on the units of the configuration."""
         return nondimensionalise(self)
 
     @cached_property

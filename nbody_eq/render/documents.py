@@ -97,7 +97,7 @@ def system_dict(system: System) -> dict:
 
 # ------------------------------------------------------------------------------------------ describe
 def describe_dict(system: System) -> dict:
-    """The derived quantities of SPEC §2, as the ``describe --format json`` document."""
+    """The derived quantities of docs/physics.md §2, as the ``describe --format json`` document."""
     return clean({
         "schema": DESCRIBE_SCHEMA,
         "system": {"name": system.name, "total_mass": system.total_mass},

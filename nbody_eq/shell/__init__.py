@@ -1,4 +1,4 @@
-"""Speeds of a ball circling inside a rotating shell of revolution (Schröer 2013; SPEC §5-6).
+"""Speeds of a ball circling inside a rotating shell of revolution (Schröer 2013; docs/physics.md §5-6).
 
 Layers, all pure (no click; the only I/O is the bounded reading of a profile table):
 

@@ -3,7 +3,7 @@
 A surface knows only its geometry.  The closed forms take the effective gravity ``g`` of the question
 (buoyancy, added mass and rolling inertia already folded in, see :mod:`nbody_eq.shell.physics`) and
 return ``None`` when the surface has none, so that the caller root-finds on the general formula.
-Equation numbers refer to the seed ``001_8648675f9dd47843.txt`` (Schröer 2013).
+Equation numbers refer to Schröer (2013), summarised in docs/physics.md §5.
 
 A ball of radius a touching the surface at radius r has its centre on the *parallel surface* at distance
 a along the normal: r_c = r - a s/sqrt(1+s²) (1.2).  For the sphere and the cone the parallel surface is
@@ -308,7 +308,7 @@ class Hyperboloid(Surface):
 
     def r_of_slope(self, s):
         # k r / sqrt(b² + r²) = s -> r = s b / sqrt(k² - s²): only while s < a/b.  The seed's
-        # r_max = δ b² / sqrt(a² μ² - δ² b²) (§2.7) is real only if a/b > δ/μ, not "≈ b" (SPEC §5).
+        # r_max = δ b² / sqrt(a² μ² - δ² b²) (§2.7) is real only if a/b > δ/μ, not "≈ b" (docs/physics.md §5).
         return [s * self.b / math.sqrt(self.k**2 - s * s)] if s < self.k else []
 
     def r_of_speed(self, v, g):

@@ -100,8 +100,8 @@ def length_scale(system: System) -> float:
 
 def features(system: System, rotations: np.ndarray) -> np.ndarray:
     """Class invariants (m, F) of attitude tuples (m, n, 3, 3): every body's inertia tensor and joint
-    points in orbit axes (SPEC §3, dynamical equivalence), made dimensionless by the body's trace of
-    inertia and the system's length scale.  Equivalent tuples have equal invariants."""
+    points in orbit axes (docs/physics.md §3, dynamical equivalence), made dimensionless by the body's
+    trace of inertia and the system's length scale.  Equivalent tuples have equal invariants."""
     R = np.asarray(rotations, float).reshape(-1, system.n, 3, 3)
     iu = np.triu_indices(3)
     parts = []
