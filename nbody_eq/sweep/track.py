@@ -92,26 +92,12 @@ def orthonormalise(R: np.ndarray) -> np.ndarray:
 
 
 # ------------------------------------------------------------------------------------------ invariants
-def length_scale(system: System) -> float:
-    """A length of the system: its largest joint-point distance from a body CM (1 for a single body)."""
-    norms = [float(np.linalg.norm(p)) for j in system.joints for p in j.points]
-    return max([x for x in norms if x > 0.0], default=1.0)
-
-
 def features(system: System, rotations: np.ndarray) -> np.ndarray:
-    """Class invariants (m, F) of attitude tuples (m, n, 3, 3): every body's inertia tensor and joint
-    points in orbit axes (docs/physics.md §3, dynamical equivalence), made dimensionless by the body's
-    trace of inertia and the system's length scale.  Equivalent tuples have equal invariants."""
-    R = np.asarray(rotations, float).reshape(-1, system.n, 3, 3)
-    iu = np.triu_indices(3)
-    parts = []
-    L = length_scale(system)
-    for i, body in enumerate(system.bodies):
-        J = R[:, i] @ body.inertia @ np.swapaxes(R[:, i], -1, -2) / np.trace(body.inertia)
-        parts.append(J[:, iu[0], iu[1]])
-        for a in system.joints_of[i]:
-            parts.append(R[:, i] @ system.joints[a].point_on(i) / L)
-    return np.concatenate(parts, axis=1)
+    """Class invariants (m, F) of attitude tuples (m, n, 3, 3): those the enumeration merges classes by
+    (:func:`nbody_eq.equilibria.equivalence.features`); equivalent tuples have equal invariants."""
+    from nbody_eq.equilibria.equivalence import features as class_features
+
+    return class_features(system, rotations)
 
 
 def match(fa: np.ndarray, fb: np.ndarray, tol: float = MATCH_TOL) -> np.ndarray:
