@@ -54,19 +54,7 @@ def count_events(problem: Problem, gap: Gap) -> tuple[Event, ...]:
             )
         )
     except Exception as exc:  # noqa: BLE001
-        return (
-            Event(
-                "bifurcation",
-                0.5 * (gap.lo + gap.hi),
-                (gap.lo, gap.hi),
-                gap.tolerance,
-                gap.between,
-                gap.below,
-                gap.above,
-                False,
-                note=f"not located: {exc.__class__.__name__}: {exc}",
-            ),
-        )
+        return (_unlocated("bifurcation", gap, exc),)
 
 
 def _bisect_counts(
@@ -141,25 +129,19 @@ def _kind(problem: Problem, sol_lo: Solution, sol_hi: Solution, lo: float, hi: f
     return "bifurcation"
 
 
+def _unlocated(kind: str, gap: Gap, exc: Exception) -> Event:
+    """An event known to lie in ``gap`` that could not be located (the reason in its note)."""
+    return Event(kind, 0.5 * (gap.lo + gap.hi), (gap.lo, gap.hi), gap.tolerance, gap.between, gap.below,
+                 gap.above, False, note=f"not located: {exc.__class__.__name__}: {exc}")
+
+
 # ------------------------------------------------------------------------------------------ stability
 def stability_events(problem: Problem, gap: Gap) -> tuple[Event, ...]:
     """Locate the verdict changes between two samples with the same counts (never raises)."""
     try:
         return tuple(_stability_events(problem, gap))
     except Exception as exc:  # noqa: BLE001
-        return (
-            Event(
-                "stability",
-                0.5 * (gap.lo + gap.hi),
-                (gap.lo, gap.hi),
-                gap.tolerance,
-                gap.between,
-                gap.below,
-                gap.above,
-                False,
-                note=f"not located: {exc.__class__.__name__}: {exc}",
-            ),
-        )
+        return (_unlocated("stability", gap, exc),)
 
 
 def _state(

@@ -27,6 +27,8 @@ from dataclasses import dataclass
 import numpy as np
 import scipy.linalg
 
+from .potential import positions_by_tree_walk
+
 CS = 1e-30  # complex step
 FD = 1e-5  # central-difference step in s (radians)
 ZERO_ROOT = 1e-6  # |λ| below this times max |λ|: a zero root (of the spins; Jordan blocks spread to ~1e-8)
@@ -50,20 +52,7 @@ def small_rotation(phi: np.ndarray) -> np.ndarray:
 def tree_positions(system, R: np.ndarray) -> np.ndarray:
     """CM positions relative to the system CM (orbit axes) by walking the joints from body 0;
     complex-safe, batched over leading axes of R (..., n, 3, 3)."""
-    pos = np.zeros((*R.shape[:-3], system.n, 3), dtype=R.dtype)
-    done, stack = {0}, [0]
-    while stack:
-        i = stack.pop()
-        for a in system.joints_of[i]:
-            joint = system.joints[a]
-            k = joint.other(i)
-            if k in done:
-                continue
-            pos[..., k, :] = pos[..., i, :] + R[..., i, :, :] @ joint.point_on(i) - R[..., k, :, :] @ joint.point_on(k)
-            done.add(k)
-            stack.append(k)
-    cm = np.einsum("i,...ix->...x", system.masses, pos) / system.masses.sum()
-    return pos - cm[..., None, :]
+    return positions_by_tree_walk(system, R)
 
 
 @dataclass(frozen=True)

@@ -12,7 +12,7 @@ def positions_by_tree_walk(system: System, rotations: np.ndarray) -> np.ndarray:
     """CM positions in orbit axes relative to the system CM, computed by walking the joints from body 0
     (no barycentres, no B's): an independent route to Satz 6.  Shape (..., n, 3)."""
     lead = rotations.shape[:-3]
-    pos = np.zeros((*lead, system.n, 3))
+    pos = np.zeros((*lead, system.n, 3), dtype=np.result_type(rotations, float))  # complex-safe
     done, stack = {0}, [0]
     while stack:
         i = stack.pop()
@@ -30,7 +30,7 @@ def positions_by_tree_walk(system: System, rotations: np.ndarray) -> np.ndarray:
 
 
 def effective_potential(system: System, rotations: np.ndarray) -> np.ndarray:
-    """U/ω0² = ½ ∫ [(ρ·x2)² − 3 (ρ·x3)²] dm from body positions (SPEC §3), shape (...).
+    """U/ω0² = ½ ∫ [(ρ·x2)² − 3 (ρ·x3)²] dm from body positions (docs/physics.md §3), shape (...).
 
     Uses the tree walk, each body's second moment J = ½ tr(I) E − I, and nothing of (2.3-1)."""
     rho = positions_by_tree_walk(system, rotations)
