@@ -2,6 +2,7 @@
 
     python benchmarks/special_chain.py            # the two figures of issue 3, plus the scaling table
     python benchmarks/special_chain.py --quick    # n = 4..7 only
+    python benchmarks/special_chain.py --one 11 1 1   # one case: n, restricted (one branch), verdicts
 
 Prints, per run: bodies, branches, equilibria found (classes) per family, wall time, peak memory
 (ru_maxrss of this process, so run each case in a fresh process: the script re-invokes itself).
@@ -40,19 +41,30 @@ def chain_config(n: int, restricted: bool, seed: int = 1) -> dict:
 
 
 def run_one(n: int, restricted: bool, verdicts: bool = True) -> dict:
-    from nbody_eq.config import parse_config
-    from nbody_eq.equilibria.enumerate import solve_system
-    from nbody_eq.model import System
+    """One solve in this process; ``ref_ratio`` is its CPU time over that of a reference pass in the same
+    process (the verifier — residual of (2.3-1) — over the same number of attitude tuples), so that the
+    figure does not depend on how busy the machine is."""
+    import numpy as np
 
-    system = System.from_config(parse_config(chain_config(n, restricted)))
-    start = time.perf_counter()
-    result = solve_system(system, families=("planar-x1x2", "planar-x1x3", "collinear"), stability=verdicts)
-    wall = time.perf_counter() - start
+    import nbody_eq as nq
+    from nbody_eq.config import parse_config
+    from nbody_eq.equilibria.residual import relative_residual
+
+    system = nq.System.from_config(parse_config(chain_config(n, restricted)))
+    start, cpu = time.perf_counter(), time.process_time()
+    result = nq.solve(system, skip=("planar-x2x3", "spatial"), stability=verdicts, max_equilibria=10**8)
+    wall, cpu = time.perf_counter() - start, time.process_time() - cpu
+    R = np.array([e.rotations for e in result.equilibria]) if result.equilibria else np.zeros((0, n, 3, 3))
+    ref = time.process_time()
+    for k in range(0, len(R), 8192):
+        relative_residual(system, R[k:k + 8192])
+    ref = max(time.process_time() - ref, 1e-9)
     counts = Counter(f for e in result.equilibria for f in e.families)
     return {"n": n, "restricted": restricted, "verdicts": verdicts, "equilibria": len(result.equilibria),
             "x1x2": counts["planar-x1x2"], "x1x3": counts["planar-x1x3"], "collinear": counts["collinear"],
-            "branches": len({s["branch"] for s in result.summary if s["family"] != "collinear"}),
-            "complete": result.complete, "wall_s": round(wall, 2),
+            "branches": len({s.branch for s in result.summary if s.family != "collinear"}),
+            "complete": result.complete,
+            "wall_s": round(wall, 2), "cpu_s": round(cpu, 2), "ref_ratio": round(cpu / ref, 1),
             "peak_GB": round(resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1e6, 3)}
 
 
@@ -65,7 +77,8 @@ def main() -> None:
     if args.one:
         print(json.dumps(run_one(int(args.one[0]), args.one[1] == "1", args.one[2] == "1")))
         return
-    cases = [(n, True, v) for n in ((4, 5, 6, 7) if args.quick else (4, 5, 6, 7, 8, 9, 10)) for v in (0, 1)]
+    parser_n = (4, 5, 6, 7) if args.quick else (4, 5, 6, 7, 8, 9, 10, 11)
+    cases = [(n, True, v) for n in parser_n for v in (0, 1)]
     cases += [(n, False, v) for n in ((3, 4) if args.quick else (3, 4, 5, 6)) for v in (0, 1)]
     from tabulate import tabulate
 

@@ -96,6 +96,9 @@ def seed_option(f: Callable) -> Callable:
 
 def family_options(f: Callable) -> Callable:
     """``--family`` (repeatable listing filter) and ``--spatial/--no-spatial``."""
+    f = click.option("--skip", "skip", multiple=True, type=click.Choice(FAMILY_NAMES[1:]),
+                     help="Do not search this family at all (repeatable), to save time; ids are then "
+                          "numbered over the searched families (skipping spatial changes no other id).")(f)
     f = click.option("--spatial/--no-spatial", "spatial", default=None,
                      help="Search (or skip) the fully three-dimensional equilibria; default: searched for "
                           "up to 3 bodies.")(f)

@@ -18,6 +18,7 @@ class SolveRequest:
     seed: int = 0
     families: tuple[str, ...] = ()
     spatial: bool | None = None
+    skip: tuple[str, ...] = ()
     saved: str | None = None  # a saved solve document to reuse instead of solving
     stability: bool = True
     max_equilibria: int | None = None
@@ -35,5 +36,5 @@ def equilibria_of(path: str, request: SolveRequest,
             result = result.filtered(families=request.families)
         return system, result
     return system, solve(system, families=request.families or None, seed=request.seed,
-                         stability=request.stability, spatial=request.spatial,
+                         stability=request.stability, spatial=request.spatial, skip=request.skip,
                          max_equilibria=request.max_equilibria, progress=progress)

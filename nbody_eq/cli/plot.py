@@ -35,8 +35,8 @@ from nbody_eq.errors import EXIT_INCOMPLETE, UsageError
 @from_option
 @quiet_option
 def plot(config: str, equilibrium: str | None, stable: bool, output: str, seed: int,
-         families: tuple[str, ...], spatial: bool | None, max_equilibria: int | None, saved: str | None,
-         quiet: bool) -> None:
+         families: tuple[str, ...], spatial: bool | None, skip: tuple[str, ...],
+         max_equilibria: int | None, saved: str | None, quiet: bool) -> None:
     """Draw an equilibrium of CONFIG in the orbit frame, in the projections x1x2, x1x3 and x2x3.
 
     Each body is drawn as its shape (box, cylinder or sphere from the configuration; for a body given
@@ -63,7 +63,7 @@ def plot(config: str, equilibrium: str | None, stable: bool, output: str, seed: 
     draw.pyplot()  # fail before the solve when matplotlib is missing
     progress = Progress(quiet)
     try:
-        request = SolveRequest(seed=seed, families=families, spatial=spatial, saved=saved,
+        request = SolveRequest(seed=seed, families=families, spatial=spatial, skip=skip, saved=saved,
                                max_equilibria=max_equilibria)
         system, result = equilibria_of(config, request, progress=progress)
     finally:

@@ -73,8 +73,9 @@ def _gates(values: tuple[str, ...]):
               help="Files solved in parallel.")
 @quiet_option
 def solve(paths: tuple[str, ...], fmt: str, output: str | None, seed: int, families: tuple[str, ...],
-          spatial: bool | None, max_equilibria: int | None, branch: str | None, stable_only: bool,
-          feasible_only: bool, show_all: bool, require: tuple[str, ...], jobs: int, quiet: bool) -> None:
+          spatial: bool | None, skip: tuple[str, ...], max_equilibria: int | None, branch: str | None,
+          stable_only: bool, feasible_only: bool, show_all: bool, require: tuple[str, ...], jobs: int,
+          quiet: bool) -> None:
     """Find every equilibrium — single-body, planar, collinear and (up to 3 bodies) spatial — with
     stability verdicts for the system as configured (its joint types, springs and dampers).
 
@@ -97,7 +98,8 @@ def solve(paths: tuple[str, ...], fmt: str, output: str | None, seed: int, famil
     from nbody_eq.render import documents
 
     gates = _gates(require)
-    request = SolveRequest(seed=seed, families=families, spatial=spatial, max_equilibria=max_equilibria)
+    request = SolveRequest(seed=seed, families=families, spatial=spatial, skip=skip,
+                           max_equilibria=max_equilibria)
     single = len(paths) == 1 and (paths[0] == "-" or not os.path.isdir(paths[0]))
     files, invalid = collect_files(paths)
     stream = not single and fmt == "jsonl" and not output  # batch records go out as each file finishes

@@ -161,8 +161,8 @@ def _rows(doc: dict) -> list[list]:
               help="Smallest spring at JOINT that makes the equilibrium stable with damping.")
 @click.option("--per-axis", is_flag=True, help="With --min-stiffness: one free axis at a time.")
 @quiet_option
-def stability(paths, ids, fmt, output, seed, families, spatial, max_equilibria, saved, modes, joint_specs,
-              min_joint, per_axis, quiet):
+def stability(paths, ids, fmt, output, seed, families, spatial, skip, max_equilibria, saved, modes,
+              joint_specs, min_joint, per_axis, quiet):
     """Explain the stability of the equilibria of each CONFIG (files, directories, or - for stdin): γ
     eigenvalues, natural frequencies, the inertia criterion, joint forces, joint mechanisms and the
     smallest stabilising spring.
@@ -188,8 +188,8 @@ def stability(paths, ids, fmt, output, seed, families, spatial, max_equilibria, 
 
     if per_axis and min_joint is None:
         raise UsageError("--per-axis needs --min-stiffness JOINT")
-    request = SolveRequest(seed=seed, families=families, spatial=spatial, saved=saved, stability=False,
-                           max_equilibria=max_equilibria)
+    request = SolveRequest(seed=seed, families=families, spatial=spatial, skip=skip, saved=saved,
+                           stability=False, max_equilibria=max_equilibria)
     single = len(paths) == 1 and (paths[0] == "-" or not os.path.isdir(paths[0]))
     if saved and not single:
         raise UsageError("--from applies to one config file")

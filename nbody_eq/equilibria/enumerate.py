@@ -211,7 +211,7 @@ def spatial_scope(system: System, spatial: bool | None) -> FamilyScope:
     except ImportError:
         return FamilyScope(Family.SPATIAL.value, False, "not available in this version")
     if spatial is False:
-        return FamilyScope(Family.SPATIAL.value, False, "not requested (--no-spatial)")
+        return FamilyScope(Family.SPATIAL.value, False, "not requested (--no-spatial or --skip)")
     if spatial is None and system.n > SPATIAL_MAX_BODIES:
         return FamilyScope(Family.SPATIAL.value, False,
                            f"not searched: n = {system.n} > {SPATIAL_MAX_BODIES} bodies")
@@ -219,9 +219,12 @@ def spatial_scope(system: System, spatial: bool | None) -> FamilyScope:
 
 
 def enumerate_families(system: System, *, seed: int = 0, spatial: bool = False, budget: Budget | None = None,
-                       progress: Callable[[str], None] | None = None) -> list[FamilyResult]:
-    """Run every family enumerator that applies to this system (``spatial`` also the spatial one), all
-    drawing on one ``budget`` of attitude tuples (default: :meth:`Budget.for_system`)."""
+                       skip: Iterable[str] = (), progress: Callable[[str], None] | None = None
+                       ) -> list[FamilyResult]:
+    """Run every family enumerator that applies to this system but those in ``skip`` (``spatial`` also
+    the spatial one), all drawing on one ``budget`` of attitude tuples (default:
+    :meth:`Budget.for_system`)."""
+    skip = set(skip)
     budget = budget if budget is not None else Budget.for_system(system.n)
     if system.n == 1:
         from nbody_eq.equilibria.single_body import single_body_equilibria
@@ -232,12 +235,15 @@ def enumerate_families(system: System, *, seed: int = 0, spatial: bool = False, 
 
     results = []
     for family in (Family.PLANAR_X1X2, Family.PLANAR_X1X3, Family.PLANAR_X2X3):
+        if family.value in skip:
+            continue
         if progress:
             progress(f"{family.value}: enumerating")
         results.append(planar_equilibria(system, family.value, seed=seed, budget=budget))
-    if progress:
-        progress("collinear: enumerating")
-    results.append(collinear_equilibria(system, budget=budget))
+    if Family.COLLINEAR.value not in skip:
+        if progress:
+            progress("collinear: enumerating")
+        results.append(collinear_equilibria(system, budget=budget))
     if spatial:
         from nbody_eq.equilibria.spatial import spatial_equilibria
 
@@ -248,7 +254,7 @@ def enumerate_families(system: System, *, seed: int = 0, spatial: bool = False, 
 
 
 def solve(system: System, *, families: Iterable[str] | None = None, seed: int = 0, stability: bool = True,
-          spatial: bool | None = None, max_equilibria: int | None = None,
+          spatial: bool | None = None, skip: Iterable[str] = (), max_equilibria: int | None = None,
           progress: Callable[[str], None] | None = None) -> SolveResult:
     """Every equilibrium of ``system`` the enumerators can certify, one per class of dynamical
     equivalence, numbered canonically.
@@ -256,21 +262,29 @@ def solve(system: System, *, families: Iterable[str] | None = None, seed: int = 
     ``families`` lists only the classes in these families (the ids stay those of the full set);
     ``spatial`` searches the spatial family (None: for systems of up to ``SPATIAL_MAX_BODIES`` bodies, and
     only when the listing wants it); ``stability`` attaches a verdict to every listed equilibrium;
+    ``skip`` leaves these families unsearched altogether (their scope says so; the ids are then numbered
+    over the searched families only — the spatial family comes last, so skipping it changes no other id);
     ``max_equilibria`` caps the attitude tuples (equilibria before classes are merged) the solve may build
     over all families (default ``budget.MAX_EQUILIBRIA``, lowered to what fits the memory): a family that
     would exceed it is not enumerated (a diagnostic, ``complete`` false);
     ``seed`` seeds the homotopy solver (the answer does not depend on it); ``progress`` receives short
     messages about long work."""
     wanted = _check_families(families)
+    skipped = _check_families(skip)
+    if Family.SPATIAL.value in skipped:
+        spatial = False
     if spatial is None and wanted and Family.SPATIAL.value not in wanted:
         spatial = False  # nothing listed needs it, and no other id depends on it
     scope_spatial = spatial_scope(system, spatial)
     budget = Budget.for_system(system.n, max_equilibria, stability)
     found = enumerate_families(system, seed=seed, spatial=scope_spatial.searched, budget=budget,
-                               progress=progress)
-    scope = tuple(FamilyScope(r.family, True) for r in found)
+                               skip=skipped if system.n > 1 else (), progress=progress)
+    scope = tuple(FamilyScope(r.family, True) for r in found if r.family != Family.SPATIAL.value)
+    scope += tuple(FamilyScope(f, False, "not requested (--skip)")
+                   for f in FAMILIES[1:5] if f in skipped and system.n > 1)
     if system.n > 1:
         scope += (scope_spatial,)
+    scope = tuple(sorted(scope, key=lambda s: FAMILIES.index(s.family)))
     diagnostics = [d for r in found for d in r.diagnostics]
     continua = tuple(_continuum(c) for r in found for c in r.continua)
     summary = tuple(_branch_summary(s) for r in found for s in r.summary)

@@ -70,7 +70,10 @@ def scope_text(doc: dict) -> str:
     searched = [s["family"] for s in doc["scope"] if s["searched"]]
     skipped = [f"{s['family']} {s['reason']}" if s["reason"].startswith("not ") else
                f"{s['family']} not searched: {s['reason']}" for s in doc["scope"] if not s["searched"]]
-    return "searched: " + (", ".join(searched) or "nothing") + ("; " + "; ".join(skipped) if skipped else "")
+    text = "searched: " + (", ".join(searched) or "nothing") + ("; " + "; ".join(skipped) if skipped else "")
+    if any("--skip" in (s["reason"] or "") for s in doc["scope"]):
+        text += " (ids numbered over the searched families)"
+    return text
 
 
 def headline(doc: dict) -> str:
