@@ -25,6 +25,7 @@ from nbody_eq.model import System
 from nbody_eq.model.shapes import Shape, ShapeKind
 
 INTERFERENCE_RTOL = 1e-9  # overlap depth below this × (sum of the two bounding radii): touching, not overlap
+CHUNK = 1024  # equilibria per batched pair test
 PARALLEL_EDGES = 1e-9  # |e_a × e_b| below this (unit edges): parallel, no separating axis from the pair
 
 
@@ -44,16 +45,17 @@ def _polytope_depth(A: Shape, RA: np.ndarray, cA: np.ndarray, B: Shape, RB: np.n
     projections over the candidate axes (> 0: they overlap; <= 0: an axis separates them)."""
     vA, nA, eA = A.polytope
     vB, nB, eB = B.polytope
-    PA = cA[:, None, :] + np.einsum("nxa,va->nvx", RA, vA)  # (N, V, 3) orbit axes
-    PB = cB[:, None, :] + np.einsum("nxa,va->nvx", RB, vB)
-    NA, NB = np.einsum("nxa,fa->nfx", RA, nA), np.einsum("nxa,fa->nfx", RB, nB)
-    EA, EB = np.einsum("nxa,ea->nex", RA, eA), np.einsum("nxa,ea->nex", RB, eB)
+    RAt, RBt = np.swapaxes(RA, -1, -2), np.swapaxes(RB, -1, -2)
+    PA = cA[:, None, :] + vA @ RAt  # (N, V, 3) orbit axes
+    PB = cB[:, None, :] + vB @ RBt
+    NA, NB = nA @ RAt, nB @ RBt  # face normals, orbit axes
+    EA, EB = eA @ RAt, eB @ RBt  # edge directions
     cross = np.cross(EA[:, :, None, :], EB[:, None, :, :]).reshape(len(cA), -1, 3)
     keep = np.linalg.norm(cross, axis=-1) > PARALLEL_EDGES
     cross = np.where(keep[..., None], _unit(cross), NA[:, :1, :])  # parallel edges: a harmless repeat
     axes = np.concatenate([NA, NB, cross], axis=1)  # (N, axes, 3)
-    pa = np.einsum("nvx,nax->nav", PA, axes)
-    pb = np.einsum("nvx,nax->nav", PB, axes)
+    pa = axes @ np.swapaxes(PA, -1, -2)  # (N, axes, V): projections of the vertices
+    pb = axes @ np.swapaxes(PB, -1, -2)
     overlap = np.minimum(pa.max(axis=-1) - pb.min(axis=-1), pb.max(axis=-1) - pa.min(axis=-1))
     return overlap.min(axis=-1)
 
@@ -97,8 +99,15 @@ def pair_depths(system: System, rotations: np.ndarray) -> tuple[list[tuple[int, 
         return pairs, depths
     centres = system.cm_positions(R)
     for col, (i, k) in enumerate(pairs):
-        depths[:, col] = overlap_depth(system.bodies[i].shape, R[:, i], centres[:, i],
-                                       system.bodies[k].shape, R[:, k], centres[:, k])
+        A, B = system.bodies[i].shape, system.bodies[k].shape
+        # bounding spheres apart: certainly apart (most pairs of a chain); the exact test for the rest
+        gap = np.linalg.norm(centres[:, i] - centres[:, k], axis=-1) - (A.bounding_radius + B.bounding_radius)
+        depths[:, col] = -gap
+        near = np.flatnonzero(gap < 0.0)
+        for start in range(0, len(near), CHUNK):  # chunks keep the (rows, axes, vertices) arrays in cache
+            rows = near[start:start + CHUNK]
+            depths[rows, col] = overlap_depth(A, R[rows, i], centres[rows, i],
+                                              B, R[rows, k], centres[rows, k])
     return pairs, depths
 
 
