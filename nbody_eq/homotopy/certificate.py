@@ -8,8 +8,11 @@ from dataclasses import dataclass
 
 @dataclass
 class Certificate:
-    """Path accounting for one system.  All counts are over the *full* set of 4^n paths (each
-    tracked path counts for itself and its sigma-mirror), except ``paths_tracked``."""
+    """Path accounting for one system.  ``bezout`` is the number of start solutions (the Bézout
+    number for a total-degree start, the generic root count for a parameter homotopy); all counts
+    are over that full set (each tracked path counts for its whole orbit under the sign symmetry,
+    ``symmetry`` paths), except ``paths_tracked``.  ``complete``: finite_regular + singular +
+    diverging = bezout, nothing failed, every regular endpoint distinct and verified."""
 
     bezout: int
     paths_tracked: int = 0
@@ -24,6 +27,7 @@ class Certificate:
     reason: str = ""
     method: str = ""
     seed: int = 0
+    symmetry: int = 1
 
     def as_dict(self) -> dict:
         return dataclasses.asdict(self)

@@ -1,40 +1,26 @@
-"""Certified, vectorised homotopy continuation for the planar equilibrium systems (issue 4).
+"""Certified, vectorised homotopy continuation for square systems of quadrics (issues 4 and 12).
 
-The system, in x = (c_1, s_1, ..., c_n, s_n), is
-
-    f_i(x) = x^T P_i x = 0            (i = 1..n, P_i real symmetric 2n x 2n)
-    g_i(x) = c_i^2 + s_i^2 - 1 = 0    (i = 1..n)
-
-2n quadrics, Bezout number 4^n.
+One mechanism for every caller: the target is a :class:`~nbody_eq.homotopy.system.QuadricSystem`
+(forms Xᵀ Q_k X in projective coordinates X = (x_0, x), each form scaled to max |entry| = 1, with a
+declared group of sign symmetries), the start is either a start system of the same degrees with all
+its solutions known (total-degree / product start, γ-trick) or a parameter homotopy from a generic
+instance whose finite solutions are known (:class:`ParameterStart`).  The planar systems of
+:func:`solve_planar_system` and the spatial systems of :mod:`nbody_eq.equilibria.spatial` are both
+just forms given to :func:`solve_quadric_system`.
 
 Method
 ------
-*Total-degree homotopy in projective space.*  With the homogenising coordinate x_0 and
-X = (x_0, x) the target equations are quadratic forms X^T A_k X (the torque forms do not involve
-x_0, the circles are c_i^2 + s_i^2 - x_0^2).  The start system is X_k^2 - x_0^2 = 0 (k = 1..2n),
-whose 4^n solutions are (1, +-1, ..., +-1), and
+*Projective homotopy.*  H(X, t) = (1 − t) γ G(X) + t F(X) (random complex γ), or Σ_j t^j C_j(X) along
+a path in parameter space, plus a random affine chart a · X = 1 re-chosen whenever |X| drifts, so
+paths going to infinity stay bounded and reach x_0 = 0.
 
-    H(X, t) = (1 - t) * gamma * G(X) + t * F(X),   plus a random affine chart  a . X = 1,
+*Symmetry.*  If a sign change x -> s x maps every target equation to ±itself (characters c_k) and
+the start system transforms with the same characters, H(s X, t) = diag(c) H(X, t) for every t: the
+path from s·X_start is the s-image of the path from X_start.  One start solution per orbit is
+tracked (the group acts freely on the start solutions); every endpoint stands for its orbit.
 
-with a random complex gamma.  A parameter homotopy from the special class was not chosen: it needs
-a generic *complex* member of the special class with all 4^n solutions known, which is tied to the
-block structure, while the total-degree start is structure-free (the interface takes general
-symmetric P_i) and on this family has no wasted paths (random members have all 4^n solutions finite).
-
-*Symmetry.*  Every equation is even, so sigma: (x_0, x) -> (x_0, -x) maps H(., t) to itself for all
-t and the start solution (1, e) to (1, -e).  Hence the path from (1, -e) is the sigma-image of the
-path from (1, e).  Only start points with e_1 = +1 are tracked (4^n / 2 paths); every finite
-endpoint x stands for the pair {x, -x}.
-
-*Projective tracking.*  Paths are tracked in projective space on an affine chart a . X = 1; the
-chart of a path is re-chosen (a = conj(X)/|X|^2) whenever |X| drifts, so paths going to infinity
-stay bounded and simply reach x_0 = 0.
-
-*Tracker.*  All active paths advance together: one RK4 predictor on the Davidenko equation and a
-Newton corrector, each stage a single ``np.linalg.solve`` on the stacked (N, 2n+1, 2n+1) Jacobians;
-finished / failed paths are masked out (the active set is compressed), step sizes are per path
-(grow after consecutive successes, halve on a rejected step).  The last accepted points with
-1 - t < 0.1 are kept in a per-path ring buffer (used by the endgame).
+*Tracker* (:func:`~nbody_eq.homotopy.tracker.track_paths`): all active paths advance together (RK4
+predictor, Newton corrector, per-path step sizes), in chunks (cache, memory, progress reports).
 
 *Endgame / classification* (what is decided how):
   1. A path that reaches t = 1 and whose Newton iteration at t = 1 converges with a well
@@ -42,47 +28,134 @@ finished / failed paths are masked out (the active set is compressed), step size
      infinity) if |x_0| / |X| < ``inf_tol``, else *finite regular*.
   2. Otherwise (the step size collapsed in the endgame zone, or the endpoint is ill-conditioned)
      the checkpoint history decides: |x_0|/|X| decreasing to below ``inf_tol`` (or below
-     ``inf_tol_rate`` with d log|x_0| / d log(1 - t) > 0 over the last recorded points) means *diverging*;
-     else the affine point is refined with Gauss-Newton (least-squares steps, quadratically
-     convergent onto a solution component of constant rank) at t = 1; small residual and small
-     rcond means *singular* (positive-dimensional component or multiple root).  Singular
-     endpoints are never reported as isolated solutions.
+     ``inf_tol_rate`` with d log|x_0| / d log(1 − t) > 0 over the last recorded points) means
+     *diverging*; else the affine point is refined with Gauss–Newton (least-squares steps onto a
+     solution component of constant rank) at t = 1; small residual and small rcond means *singular*
+     (positive-dimensional component or multiple root).  Singular endpoints are never reported as
+     isolated solutions.
   3. A path whose step size collapsed before the endgame zone, or whose endpoint could not be
      classified, is *failed*.
-  Regular endpoints reached by two paths (x_p = +-x_q: at least one jumped) and failed paths are
-  re-tracked with the *same* gamma and tighter step control (the start -> end bijection is a
-  property of one gamma, so re-tracking a subset with a new gamma would not fill the gap), and if
-  problems remain the whole run is repeated with a new random gamma and chart (``max_restarts``);
-  regular solutions are merged over runs, the certificate is that of the best run.
+  Regular endpoints reached by two paths (x_p = g x_q for a group element g: a path jumped) and
+  failed paths are re-tracked with the *same* homotopy and tighter step control (the start -> end
+  bijection is a property of one homotopy), and if problems remain the whole run is repeated with a
+  new γ (or a new bent parameter path) and chart; regular solutions are merged over runs, the
+  certificate is that of the best run.
 
 *Refinement.*  Finite endpoints are refined by Newton on the affine system with residuals
-accumulated in extended precision (np.longdouble) and corrections solved in double precision;
-real ones (|Im x| <= ``real_tol`` |x|) are then refined in real arithmetic the same way.
+accumulated in extended precision (np.longdouble); real ones (|Im x| <= ``real_tol`` |x|) are then
+refined in real arithmetic the same way.  All tolerances are relative (the forms are scaled, the
+unknowns of the callers are O(1)), so the answer does not depend on the units of the data.
 """
 
 from __future__ import annotations
 
+import dataclasses
+import time
 from collections.abc import Callable
 from dataclasses import dataclass, field
+from enum import IntEnum
 
 import numpy as np
 from scipy.spatial import cKDTree
 
 from nbody_eq.homotopy.blas import single_threaded_blas
 from nbody_eq.homotopy.certificate import Certificate
-from nbody_eq.homotopy.tracker import REACHED, STALLED, QuadricHomotopy, TrackResult, _solve, track_paths
+from nbody_eq.homotopy.system import QuadricSystem, SignSymmetry, StartSystem, total_degree_start
+from nbody_eq.homotopy.tracker import (
+    AT_INFINITY,
+    POWER_MIN,
+    POWER_SPREAD,
+    REACHED,
+    STALLED,
+    QuadricHomotopy,
+    TrackResult,
+    _solve,
+    track_paths,
+)
 
 __all__ = [
-    "PlanarSolveResult",
     "Certificate",
-    "TrackResult",
+    "Endpoint",
+    "ParameterStart",
+    "PlanarSolveResult",
     "QuadricHomotopy",
-    "track_paths",
-    "solve_planar_system",
-    "planar_residuals",
-    "random_planar_system",
+    "QuadricSolveResult",
+    "SolveOptions",
+    "TrackResult",
     "block_system",
+    "planar_residuals",
+    "planar_system",
+    "random_planar_system",
+    "solve_planar_system",
+    "solve_quadric_system",
+    "track_paths",
 ]
+
+Progress = Callable[[str], None] | None
+
+
+class Endpoint(IntEnum):
+    """How a tracked path ended (after the endgame)."""
+
+    REGULAR = 0  # finite, nonsingular: an isolated solution
+    SINGULAR = 1  # finite, singular Jacobian: a multiple root or a point of a positive-dimensional set
+    DIVERGING = 2  # x_0 -> 0: a solution at infinity
+    FAILED = 3  # not classified
+
+
+@dataclass(frozen=True)
+class SolveOptions:
+    """Step control and tolerances, every one relative (forms scaled to max |entry| = 1, unknowns O(1))."""
+
+    h0: float = 0.05  # first step in t
+    h_max: float = 0.2  # largest step in t
+    h_min: float = 1e-13  # a step below this ends a path (stalled in the endgame zone, else failed)
+    newton_tol: float = 1e-6  # corrector: relative size of the last Newton update
+    max_newton: int = 3  # corrector iterations per step
+    rcond_tol: float = 1e-9  # reciprocal condition number below which an endpoint is singular
+    inf_tol: float = 1e-8  # |x_0| / |X| below which an endpoint is at infinity
+    inf_tol_rate: float = 1e-3  # ... or below this with x_0 -> 0 as a power of (1 - t)
+    refine_tol: float = 1e-10  # relative residual every reported solution meets
+    dedupe_tol: float = 1e-7  # relative distance below which two endpoints are the same point
+    real_tol: float = 1e-8  # |Im x| <= real_tol |x|: a real solution
+    max_restarts: int = 2  # whole new runs (new γ / parameter path) when paths stay unaccounted
+    retrack_rounds: int = 2  # rounds of re-tracking failed and jumped paths with tighter steps
+    chunk: int = 4096  # paths tracked together (cache, memory, progress)
+
+    def replace(self, **changes) -> SolveOptions:
+        return dataclasses.replace(self, **changes)
+
+
+@dataclass(frozen=True, eq=False)
+class ParameterStart:
+    """A parameter homotopy: a generic (complex) instance of the target's family whose ``count``
+    finite solutions are known (``solutions`` (N, m), projective with x_0 = 1, one per orbit of the
+    symmetry if ``representatives``), and ``path(rng)``: the forms (J, neq, m, m) of
+    H(X, t) = Σ_j t^j Xᵀ C_j X from that instance (t = 0) to the target (t = 1) — straight for
+    ``rng=None``, bent by a random complex detour otherwise (restarts).  ``provenance``: how the
+    start solutions were certified complete."""
+
+    solutions: np.ndarray
+    count: int
+    path: Callable[[np.random.Generator | None], np.ndarray]
+    representatives: bool = True
+    provenance: str = ""
+
+
+@dataclass(frozen=True, eq=False)
+class QuadricSolveResult:
+    """All isolated solutions of a quadric system, each orbit of the symmetry given in full."""
+
+    real_solutions: np.ndarray  # (k, nvar) float
+    complex_solutions: np.ndarray  # (m, nvar) complex: finite regular non-real solutions
+    singular_real: np.ndarray  # (p, nvar) float: real points on singular components
+    singular_solutions: np.ndarray  # (q, nvar) complex: every singular finite endpoint
+    certificate: Certificate
+    residuals: np.ndarray  # (k,) max relative residual per real solution
+
+    @property
+    def finite_solutions(self) -> np.ndarray:
+        return np.vstack([self.real_solutions.astype(complex), self.complex_solutions])
 
 
 @dataclass
@@ -100,9 +173,8 @@ class PlanarSolveResult:
         return np.vstack([self.real_solutions.astype(complex), self.complex_solutions])
 
 
-
 # ----------------------------------------------------------------------------------------------
-# systems
+# the planar systems (issue 4): x^T P_i x = 0, c_i^2 + s_i^2 = 1
 # ----------------------------------------------------------------------------------------------
 
 
@@ -113,17 +185,19 @@ def _symmetrise(P: np.ndarray) -> np.ndarray:
     return 0.5 * (P + P.transpose(0, 2, 1))
 
 
-def _target_forms(P: np.ndarray) -> np.ndarray:
-    """The 2n quadratic forms A_k on X = (x0, x) of the homogenised target system."""
-    n = P.shape[0]
+def planar_system(P: np.ndarray) -> QuadricSystem:
+    """The planar system as forms on X = (x_0, c_1, s_1, ..., c_n, s_n), with its symmetry x -> −x
+    (every equation even)."""
+    Ps = _symmetrise(P)
+    n = Ps.shape[0]
     m = 2 * n + 1
     A = np.zeros((2 * n, m, m))
-    A[:n, 1:, 1:] = P
+    A[:n, 1:, 1:] = Ps
     for i in range(n):
-        A[n + i, 1 + 2 * i, 1 + 2 * i] = 1.0
-        A[n + i, 2 + 2 * i, 2 + 2 * i] = 1.0
+        A[n + i, 1 + 2 * i, 1 + 2 * i] = A[n + i, 2 + 2 * i, 2 + 2 * i] = 1.0
         A[n + i, 0, 0] = -1.0
-    return A
+    flip = SignSymmetry(-np.ones((1, 2 * n)), np.ones((1, 2 * n)))
+    return QuadricSystem.from_forms(A, flip)
 
 
 def block_system(M: np.ndarray) -> np.ndarray:
@@ -171,38 +245,33 @@ def planar_residuals(P: np.ndarray, x: np.ndarray) -> np.ndarray:
     return np.hstack([np.abs(f) / np.maximum(scale, 1e-300), np.abs(g) / gs])
 
 
-# ----------------------------------------------------------------------------------------------
-# homotopy and batched tracker
-# ----------------------------------------------------------------------------------------------
+def solve_planar_system(
+    P: np.ndarray,
+    *,
+    seed: int = 0,
+    tol: float = 1e-10,
+    real_tol: float = 1e-8,
+    max_restarts: int = 2,
+    options: dict | None = None,
+    progress: Progress = None,
+) -> PlanarSolveResult:
+    """All isolated solutions of x^T P_i x = 0, c_i^2 + s_i^2 = 1 (i = 1..n) by homotopy continuation.
+
+    ``P`` (n, 2n, 2n) real, symmetrised here.  ``tol``: relative residual every returned solution
+    must meet.  ``real_tol``: a refined solution is real when |Im x| <= real_tol |x|.
+    Total-degree start X_k² = X_0², the ± symmetry halves the paths; see the module docstring."""
+    n = np.asarray(P).shape[0]
+    opts = SolveOptions(refine_tol=tol, real_tol=real_tol, max_restarts=max_restarts)
+    if options:
+        opts = opts.replace(**options)
+    res = solve_quadric_system(planar_system(P), seed=seed, options=opts, progress=progress)
+    return PlanarSolveResult(n, res.real_solutions, res.complex_solutions, res.singular_real,
+                             res.singular_solutions, res.certificate, res.residuals)
+
 
 # ----------------------------------------------------------------------------------------------
 # endpoint processing
 # ----------------------------------------------------------------------------------------------
-
-
-def _affine_eval(Ps: np.ndarray, x: np.ndarray, extended: bool = False):
-    """Affine system f (N, 2n) and Jacobian (N, 2n, 2n) at x (N, 2n); Ps (n, 2n, 2n)."""
-    n = Ps.shape[0]
-    if extended:
-        xe = x.astype(np.clongdouble)
-        Pe = Ps.astype(np.longdouble)
-        Px = np.einsum("iab,kb->kia", Pe, xe)
-        f_t = np.einsum("kia,ka->ki", Px, xe)
-        c, s = xe[:, 0::2], xe[:, 1::2]
-        g = c * c + s * s - 1
-        F = np.hstack([f_t, g])
-        F = F.astype(complex) if np.iscomplexobj(x) else F.real.astype(float)
-        return F, None
-    Px = np.einsum("iab,kb->kia", Ps, x)
-    f_t = np.einsum("kia,ka->ki", Px, x)
-    c, s = x[:, 0::2], x[:, 1::2]
-    g = c * c + s * s - 1
-    J = np.zeros((x.shape[0], 2 * n, 2 * n), dtype=x.dtype)
-    J[:, :n, :] = 2 * Px
-    idx = np.arange(n)
-    J[:, n + idx, 2 * idx] = 2 * c
-    J[:, n + idx, 2 * idx + 1] = 2 * s
-    return np.hstack([f_t, g]), J
 
 
 def _rcond(J: np.ndarray) -> np.ndarray:
@@ -212,17 +281,18 @@ def _rcond(J: np.ndarray) -> np.ndarray:
     return sv[:, -1] / np.maximum(sv[:, 0], 1e-300)
 
 
-def _refine(Ps: np.ndarray, x: np.ndarray, iters: int = 6, lstsq: bool = False):
-    """Newton (or Gauss-Newton with ``lstsq``) on the affine system; final residuals in extended
-    precision.  Returns refined x, last relative correction, rcond of the Jacobian."""
+def _refine(system: QuadricSystem, x: np.ndarray, iters: int = 6, lstsq: bool = False):
+    """Newton (or Gauss–Newton with ``lstsq``) on the affine system; the last two residuals in
+    extended precision.  Returns refined x, last relative correction, rcond of the Jacobian."""
     x = x.copy()
     last = np.full(len(x), np.inf)
+    if len(x) == 0:
+        return x, last, np.zeros(0)
     for k in range(iters):
-        F, J = _affine_eval(Ps, x)
-        if k >= iters - 2:  # extended-precision residual for the last corrections
-            F, _ = _affine_eval(Ps, x, extended=True)
-        if lstsq:
-            # min-norm Gauss-Newton step via pseudo-inverse (batched SVD)
+        F, J = system.affine(x)
+        if k >= iters - 2:
+            F, _ = system.affine(x, extended=True)
+        if lstsq:  # min-norm Gauss–Newton step via the pseudo-inverse (batched SVD)
             U, S, Vh = np.linalg.svd(J)
             cut = S > 1e-10 * S[:, :1]
             Sinv = np.where(cut, 1.0 / np.where(cut, S, 1.0), 0.0)
@@ -231,41 +301,35 @@ def _refine(Ps: np.ndarray, x: np.ndarray, iters: int = 6, lstsq: bool = False):
         else:
             d, ok = _solve(J, -F)
             d = np.where(ok[:, None], d, 0)
-            if not ok.all():
-                last[~ok] = np.inf
         x = x + d
         last = np.linalg.norm(d, axis=1) / np.maximum(np.linalg.norm(x, axis=1), 1e-300)
-    _, J = _affine_eval(Ps, x)
+    _, J = system.affine(x)
     return x, last, _rcond(J)
 
 
-def _pair_duplicates(x: np.ndarray, tol: float) -> np.ndarray:
-    """Indices p such that x_p coincides with +-x_q for some q != p (both members flagged)."""
+def _orbit_pairs(x: np.ndarray, symmetry: SignSymmetry, tol: float) -> np.ndarray:
+    """Pairs (p, q), p != q, with x_p = g x_q for some group element g (within tol, relative)."""
     N = len(x)
     if N == 0:
-        return np.zeros(0, dtype=np.int64)
-    Z = np.vstack([x, -x])
-    E = np.hstack([Z.real, Z.imag])
-    scale = max(1.0, float(np.max(np.linalg.norm(E, axis=1))))
-    pairs = cKDTree(E).query_pairs(tol * scale, output_type="ndarray")
-    bad = set()
-    for a, b in pairs:
-        pa, pb = a % N, b % N
-        if pa != pb:
-            bad.add(pa)
-            bad.add(pb)
-    return np.array(sorted(bad), dtype=np.int64)
-
-
-def _dedupe(x: np.ndarray, tol: float, symmetric: bool = True) -> np.ndarray:
-    """Unique representatives (up to sign if ``symmetric``) of rows of x."""
-    if len(x) == 0:
-        return x
-    Z = np.vstack([x, -x]) if symmetric else x
+        return np.zeros((0, 2), dtype=np.int64)
+    Z = symmetry.orbit(x)
     E = np.hstack([Z.real, Z.imag]) if np.iscomplexobj(Z) else Z
     scale = max(1.0, float(np.max(np.linalg.norm(E, axis=1))))
-    pairs = cKDTree(E).query_pairs(tol * scale, output_type="ndarray")
+    pairs = cKDTree(E).query_pairs(tol * scale, output_type="ndarray") % N
+    return pairs[pairs[:, 0] != pairs[:, 1]]
+
+
+def _jumped(x: np.ndarray, symmetry: SignSymmetry, tol: float) -> np.ndarray:
+    """Indices of endpoints that coincide with (an image of) another one: some path jumped."""
+    pairs = _orbit_pairs(x, symmetry, tol)
+    return np.unique(pairs.ravel()) if len(pairs) else np.zeros(0, dtype=np.int64)
+
+
+def _dedupe(x: np.ndarray, symmetry: SignSymmetry, tol: float) -> np.ndarray:
+    """One representative per orbit among the rows of x."""
     N = len(x)
+    if N == 0:
+        return x
     parent = np.arange(N)
 
     def find(a):
@@ -274,288 +338,289 @@ def _dedupe(x: np.ndarray, tol: float, symmetric: bool = True) -> np.ndarray:
             a = parent[a]
         return a
 
-    for a, b in pairs:
-        ra, rb = find(a % N), find(b % N)
+    for a, b in _orbit_pairs(x, symmetry, tol):
+        ra, rb = find(a), find(b)
         if ra != rb:
             parent[max(ra, rb)] = min(ra, rb)
     keep = np.array([find(i) == i for i in range(N)])
     return x[keep]
 
 
-def _with_mirrors(x: np.ndarray) -> np.ndarray:
-    return np.vstack([x, -x]) if len(x) else x
+def _orbits(x: np.ndarray, symmetry: SignSymmetry, tol: float) -> np.ndarray:
+    """Every image of every row, each distinct point once (a point fixed by an element appears once)."""
+    if len(x) == 0:
+        return x
+    Z = symmetry.orbit(x)
+    return _dedupe(Z, SignSymmetry.trivial(x.shape[1]), tol)
 
 
-@dataclass
-class _RunOutcome:
-    regular: np.ndarray  # complex (k, 2n) finite regular, one per tracked path (after dedupe of jumps)
-    singular: np.ndarray
-    n_regular: int
-    n_singular: int
-    n_diverging: int
-    n_failed: int
-    n_duplicates: int
-    retracked: int
-    paths: int
-    notes: list
-
-
-def _classify(hom, Ps, tr: TrackResult, chart, *, rcond_tol, inf_tol, inf_tol_rate, refine_tol):
-    """Classify tracked endpoints. Returns labels (N,) in {'reg','sing','inf','fail'} and x (N, 2n)."""
+def _classify(hom, system: QuadricSystem, tr: TrackResult, chart: np.ndarray, opts: SolveOptions):
+    """Endpoint labels (N,) and affine endpoints x (N, nvar) of tracked paths."""
     N, m = tr.X.shape
-    labels = np.full(N, "fail", dtype=object)
+    labels = np.full(N, Endpoint.FAILED, dtype=np.int8)
     xs = np.full((N, m - 1), np.nan + 0j)
-    X = tr.X
-    nX = np.linalg.norm(X, axis=1)
-    x0rel = np.abs(X[:, 0]) / np.maximum(nX, 1e-300)
+    X = tr.X.copy()
+    x0rel = np.abs(X[:, 0]) / np.maximum(np.linalg.norm(X, axis=1), 1e-300)
 
-    # 1. reached t = 1: Newton at t = 1 in projective chart, check conditioning
-    reached = np.where(tr.status == REACHED)[0]
-    cand = []
+    # 1. reached t = 1: Newton at t = 1 in the projective chart, then the conditioning decides
+    reached = np.nonzero(tr.status == REACHED)[0]
+    cand = np.zeros(0, dtype=np.int64)
     if reached.size:
         Y = X[reached].copy()
         ones = np.ones(len(reached))
+        ok = np.ones(len(reached), dtype=bool)
         for _ in range(3):
             H, J, _ = hom.evaluate(Y, ones, chart[reached])
             d, ok = _solve(J, -H)
             Y = Y + np.where(ok[:, None], d, 0)
         nd = np.linalg.norm(d, axis=1) / np.linalg.norm(Y, axis=1)
-        H, J, _ = hom.evaluate(Y, ones, chart[reached])
-        rc = _rcond(J)
-        good = ok & (nd < 1e-10) & (rc > rcond_tol)
+        _, J, _ = hom.evaluate(Y, ones, chart[reached])
+        good = ok & (nd < 1e-10) & (_rcond(J) > opts.rcond_tol)
         X[reached[good]] = Y[good]
         x0r = np.abs(Y[:, 0]) / np.linalg.norm(Y, axis=1)
-        inf_ = good & (x0r < inf_tol)
-        labels[reached[inf_]] = "inf"
-        fin = reached[good & ~inf_]
-        labels[fin] = "reg"
+        labels[reached[good & (x0r < opts.inf_tol)]] = Endpoint.DIVERGING
+        fin = reached[good & (x0r >= opts.inf_tol)]
+        labels[fin] = Endpoint.REGULAR
         xs[fin] = X[fin, 1:] / X[fin, :1]
-        cand = list(reached[~good])
-    cand = np.array(sorted(cand + list(np.where(tr.status == STALLED)[0])), dtype=np.int64)
+        cand = reached[~good]
+    cand = np.sort(np.concatenate([cand, np.nonzero(tr.status == STALLED)[0]]))
+    labels[tr.status == AT_INFINITY] = Endpoint.DIVERGING  # the tracker's power-law test
 
     # 2. endgame candidates: convergence-rate test of x0 -> 0 against 1 - t over the last points
     if cand.size:
-        hist = tr.history[cand]  # (c, K, m)
+        hist = tr.history[cand]
         r = 1.0 - tr.history_t[cand]
         hx0 = np.abs(hist[:, :, 0]) / np.linalg.norm(hist, axis=2)
-        last_x0 = x0rel[cand]
         for j, p in enumerate(cand):
             fin = np.isfinite(hx0[j]) & (r[j] > 0)
             h, rr = hx0[j][fin], r[j][fin]
-            diverge = last_x0[j] < inf_tol
-            if not diverge and len(h) >= 4 and last_x0[j] < inf_tol_rate and rr[0] > 10 * rr[-1]:
+            diverge = x0rel[p] < opts.inf_tol
+            if not diverge and len(h) >= 4 and x0rel[p] < opts.inf_tol_rate and rr[0] > 2 * rr[-1]:
                 # slopes d log|x0| / d log(1 - t) between consecutive points: x0 ~ (1 - t)^w, w > 0
-                slopes = np.diff(np.log(np.maximum(h, 1e-300))) / np.diff(np.log(rr))
-                diverge = bool(np.all(slopes[-3:] > 0.05))
+                keep = np.concatenate([[True], np.diff(np.log(rr)) < -1e-3])  # distinct points only
+                h, rr = h[keep], rr[keep]
+                if len(h) >= 4:
+                    slopes = (np.diff(np.log(np.maximum(h, 1e-300))) / np.diff(np.log(rr)))[-3:]
+                    diverge = bool(np.all(slopes > POWER_MIN)
+                                   and np.ptp(slopes) <= 2 * POWER_SPREAD * np.mean(slopes))
             if diverge:
-                labels[p] = "inf"
-        rest = cand[labels[cand] != "inf"]
+                labels[p] = Endpoint.DIVERGING
+        rest = cand[labels[cand] != Endpoint.DIVERGING]
         if rest.size:
-            xa = X[rest, 1:] / X[rest, :1]
-            xr, last, rc = _refine(Ps, xa, iters=8, lstsq=True)
-            res = planar_residuals(Ps, xr).max(axis=1)
-            okr = np.isfinite(res) & (res < refine_tol)
+            xr, _, rc = _refine(system, X[rest, 1:] / X[rest, :1], iters=8, lstsq=True)
+            res = system.residuals(xr).max(axis=1)
+            okr = np.isfinite(res) & (res < opts.refine_tol)
             xs[rest] = xr
-            labels[rest[okr & (rc <= rcond_tol)]] = "sing"
-            # a well-conditioned point with tiny residual: regular after all (slow convergence only)
-            labels[rest[okr & (rc > rcond_tol)]] = "reg"
+            labels[rest[okr & (rc <= opts.rcond_tol)]] = Endpoint.SINGULAR
+            # well conditioned with a tiny residual: regular after all (slow convergence only)
+            labels[rest[okr & (rc > opts.rcond_tol)]] = Endpoint.REGULAR
     return labels, xs
 
 
-def _run(P, Ps, A, rng, *, half_starts, opts, notes, retrack_rounds=2):
-    n = Ps.shape[0]
-    m = 2 * n + 1
+@dataclass(frozen=True, eq=False)
+class _RunOutcome:
+    regular: np.ndarray  # complex (k, nvar) finite regular, one per tracked path
+    singular: np.ndarray
+    counts: dict  # Endpoint -> number of start solutions (tracked paths x orbit size)
+    duplicates: int
+    retracked: int
+    paths: int
+    notes: tuple[str, ...]
+
+    @property
+    def unaccounted(self) -> int:
+        return self.counts[Endpoint.FAILED]
+
+
+def _track_chunked(hom, X0, chart, trk: dict, opts: SolveOptions, progress: Progress, label: str):
+    """track_paths over chunks of ``opts.chunk`` paths; one TrackResult for all."""
+    parts = []
+    N = len(X0)
+    t0 = time.perf_counter()
+    for lo in range(0, N, opts.chunk):
+        hi = min(N, lo + opts.chunk)
+        ch = chart[lo:hi]
+        parts.append(track_paths(hom, X0[lo:hi], ch, **trk))
+        chart[lo:hi] = ch
+        if progress and N > opts.chunk:
+            progress(f"{label}: {hi}/{N} paths tracked ({time.perf_counter() - t0:.1f} s)")
+    if len(parts) == 1:
+        return parts[0]
+    return TrackResult(*(np.concatenate([getattr(p, f.name) for p in parts])
+                         for f in dataclasses.fields(TrackResult)))
+
+
+def _homotopy(system: QuadricSystem, start, rng: np.random.Generator, attempt: int):
+    if isinstance(start, ParameterStart):
+        forms = start.path(None if attempt == 0 else rng)
+        return QuadricHomotopy.polynomial(forms)
     gamma = np.exp(2j * np.pi * rng.random())
+    return QuadricHomotopy(system.forms, gamma, start_forms=start.forms)
+
+
+def _run(system: QuadricSystem, start, starts: np.ndarray, order: int, rng, attempt: int,
+         opts: SolveOptions, progress: Progress) -> _RunOutcome:
+    m = system.nvar + 1
+    hom = _homotopy(system, start, rng, attempt)
     a = rng.standard_normal(m) + 1j * rng.standard_normal(m)
     a /= np.linalg.norm(a)
-    hom = QuadricHomotopy(A, gamma)
-    S = half_starts
-    X0 = S / (S @ a)[:, None]
-    chart = np.tile(a, (len(S), 1))
-    trk = {k: opts[k] for k in ("h0", "h_max", "h_min", "newton_tol", "max_newton") if k in opts}
-    tr = track_paths(hom, X0, chart, **trk)
-    cls = dict(
-        rcond_tol=opts["rcond_tol"],
-        inf_tol=opts["inf_tol"],
-        inf_tol_rate=opts["inf_tol_rate"],
-        refine_tol=opts["refine_tol"],
-    )
-    labels, xs = _classify(hom, Ps, tr, chart, **cls)
-    retracked = 0
-    ndup = 0
-    for rnd in range(retrack_rounds + 1):
-        reg = np.where(labels == "reg")[0]
-        xr, _, _ = _refine(Ps, xs[reg]) if reg.size else (xs[reg], None, None)
-        xs[reg] = xr
-        dup = reg[_pair_duplicates(xr, opts["dedupe_tol"])]
+    X0 = starts / (starts @ a)[:, None]
+    chart = np.tile(a, (len(starts), 1))
+    trk = dict(h0=opts.h0, h_max=opts.h_max, h_min=opts.h_min, newton_tol=opts.newton_tol,
+               max_newton=opts.max_newton, infinity_tol=opts.inf_tol_rate)
+    tr = _track_chunked(hom, X0, chart, trk, opts, progress, f"attempt {attempt}")
+    labels, xs = _classify(hom, system, tr, chart, opts)
+    retracked, ndup = 0, 0
+    sym = system.symmetry
+    for rnd in range(opts.retrack_rounds + 1):
+        reg = np.nonzero(labels == Endpoint.REGULAR)[0]
+        xs[reg], _, _ = _refine(system, xs[reg])
+        dup = reg[_jumped(xs[reg], sym, opts.dedupe_tol)]
         if rnd == 0:
             ndup = len(dup)
-        bad = np.concatenate([dup, np.where(labels == "fail")[0]]).astype(np.int64)
-        if bad.size == 0 or rnd == retrack_rounds:
+        bad = np.concatenate([dup, np.nonzero(labels == Endpoint.FAILED)[0]]).astype(np.int64)
+        if bad.size == 0 or rnd == opts.retrack_rounds:
             break
-        # re-track with the same gamma and tighter steps (the bijection start -> end is per gamma)
+        # re-track with the same homotopy and tighter steps (the bijection start -> end is per homotopy)
         retracked += bad.size
         shrink = 10.0 ** (rnd + 1)
-        trk2 = dict(trk, h0=opts["h0"] / shrink, h_max=opts["h_max"] / shrink, newton_tol=1e-8)
+        trk2 = dict(trk, h0=opts.h0 / shrink, h_max=opts.h_max / shrink, newton_tol=1e-8)
         ch2 = np.tile(a, (bad.size, 1))
-        tr2 = track_paths(hom, X0[bad], ch2, **trk2)
-        l2, x2 = _classify(hom, Ps, tr2, ch2, **cls)
-        labels[bad] = l2
-        xs[bad] = x2
-    reg = np.where(labels == "reg")[0]
-    dup = reg[_pair_duplicates(xs[reg], opts["dedupe_tol"])]
-    ndup_final = len(dup)
-    if ndup_final:
-        notes.append(f"{ndup_final} regular endpoints still coincide after re-tracking (path jumping)")
-    sing = np.where(labels == "sing")[0]
-    return _RunOutcome(
-        regular=xs[reg],
-        singular=xs[sing],
-        n_regular=2 * len(reg),
-        n_singular=2 * len(sing),
-        n_diverging=2 * int(np.sum(labels == "inf")),
-        n_failed=2 * int(np.sum(labels == "fail")),
-        n_duplicates=ndup,
-        retracked=retracked,
-        paths=len(S),
-        notes=notes,
-    )
+        tr2 = _track_chunked(hom, X0[bad], ch2, trk2, opts, progress, f"attempt {attempt} re-track")
+        labels[bad], xs[bad] = _classify(hom, system, tr2, ch2, opts)
+    reg = np.nonzero(labels == Endpoint.REGULAR)[0]
+    notes = []
+    jumped = len(_jumped(xs[reg], sym, opts.dedupe_tol))
+    if jumped:
+        notes.append(f"{jumped} regular endpoints still coincide after re-tracking (path jumping)")
+    counts = {e: order * int(np.sum(labels == e)) for e in Endpoint}
+    return _RunOutcome(xs[reg], xs[labels == Endpoint.SINGULAR], counts, ndup, retracked, len(starts),
+                       tuple(notes))
 
 
-DEFAULTS = dict(
-    h0=0.05,
-    h_max=0.2,
-    h_min=1e-13,
-    newton_tol=1e-6,
-    max_newton=3,
-    rcond_tol=1e-9,
-    inf_tol=1e-8,
-    inf_tol_rate=1e-3,
-    refine_tol=1e-10,
-    dedupe_tol=1e-7,
-)
-
-
-def solve_planar_system(
-    P: np.ndarray,
+def solve_quadric_system(
+    system: QuadricSystem,
+    start: StartSystem | ParameterStart | None = None,
     *,
     seed: int = 0,
-    tol: float = 1e-10,
-    real_tol: float = 1e-8,
-    max_restarts: int = 2,
-    options: dict | None = None,
-    progress: Callable[[str], None] | None = None,
-) -> PlanarSolveResult:
-    """All isolated solutions of x^T P_i x = 0, c_i^2 + s_i^2 = 1 (i = 1..n) by homotopy continuation.
-
-    ``P`` (n, 2n, 2n) real, symmetrised here.  ``tol``: relative residual every returned solution
-    must meet.  ``real_tol``: a refined solution is real when |Im x| <= real_tol |x|.
-    See the module docstring for the method and the certificate semantics.
-    """
+    options: SolveOptions | None = None,
+    progress: Progress = None,
+    method: str = "",
+) -> QuadricSolveResult:
+    """All isolated solutions of ``system`` by homotopy continuation from ``start`` (default: the
+    total-degree start X_k² = X_0²).  The system's symmetry is used when the start carries it (one
+    path per orbit).  ``progress`` receives one-line reports (never printed here).  See the module
+    docstring for the method and the certificate semantics."""
+    opts = options or SolveOptions()
     with single_threaded_blas():
-        return _solve_planar(P, seed=seed, tol=tol, real_tol=real_tol, max_restarts=max_restarts,
-                             options=options, progress=progress)
+        return _solve_system(system, start, seed, opts, progress, method)
 
 
-def _solve_planar(P, *, seed, tol, real_tol, max_restarts, options, progress) -> PlanarSolveResult:
-    Ps = _symmetrise(P)
-    n = Ps.shape[0]
-    A = _target_forms(Ps)
-    opts = dict(DEFAULTS)
-    opts["refine_tol"] = tol
-    if options:
-        opts.update(options)
+def _solve_system(system: QuadricSystem, start, seed: int, opts: SolveOptions, progress: Progress,
+           method: str) -> QuadricSolveResult:
+    nvar = system.nvar
+    sym = system.symmetry
+    start = start if start is not None else total_degree_start(nvar)
+    if isinstance(start, ParameterStart):
+        for C in start.path(None):
+            if not sym.acts_on(C, tol=1e-9):
+                raise ValueError("the parameter homotopy does not carry the target's sign symmetry")
+        starts, count = start.solutions, start.count
+        order = sym.order if start.representatives else 1
+        kind = "parameter homotopy from a generic instance"
+    else:
+        start = start.representatives_for(sym)
+        starts, count = start.solutions, start.count
+        order = sym.order if start.representatives else 1
+        kind = "total-degree" if np.all(start.forms[:, 0, 0] != 0) else "product-start"
+        kind += " projective homotopy, gamma trick"
     rng = np.random.default_rng(seed)
-    bezout = 4**n
-    hom0 = QuadricHomotopy(A, 1.0)
-    starts = hom0.start_solutions(half=True)
     best: _RunOutcome | None = None
     all_regular = []
     restarts = 0
-    notes: list[str] = []
-    for attempt in range(max_restarts + 1):
-        run_notes: list[str] = []
-        out = _run(P, Ps, A, rng, half_starts=starts, opts=opts, notes=run_notes)
+
+    def badness(o: _RunOutcome) -> int:
+        total = sum(o.counts[e] for e in (Endpoint.REGULAR, Endpoint.SINGULAR, Endpoint.DIVERGING))
+        return o.unaccounted + abs(count - total) + (len(o.notes) > 0)
+
+    for attempt in range(opts.max_restarts + 1):
+        out = _run(system, start, starts, order, rng, attempt, opts, progress)
         all_regular.append(out.regular)
-        total = out.n_regular + out.n_singular + out.n_diverging
-        ok = out.n_failed == 0 and total == bezout and not run_notes
         if progress:
-            progress(f"attempt {attempt}: reg={out.n_regular} sing={out.n_singular} inf={out.n_diverging} "
-                     f"fail={out.n_failed}")
-        if best is None or ok or (out.n_failed + abs(bezout - total)) < (
-            best.n_failed + abs(bezout - best.n_regular - best.n_singular - best.n_diverging)
-        ):
+            c = out.counts
+            progress(f"attempt {attempt}: regular={c[Endpoint.REGULAR]} singular={c[Endpoint.SINGULAR]} "
+                     f"diverging={c[Endpoint.DIVERGING]} failed={c[Endpoint.FAILED]} (of {count})")
+        if best is None or badness(out) < badness(best):
             best = out
-            notes = run_notes
-        if ok:
+        if badness(out) == 0:
             break
         restarts += 1
     assert best is not None
-    restarts = min(restarts, max_restarts)
+    restarts = min(restarts, opts.max_restarts)
 
-    # merge regular solutions over runs, dedupe up to sign, split real / complex
-    reg = np.vstack(all_regular) if all_regular else np.zeros((0, 2 * n), complex)
-    reg = _dedupe(reg, opts["dedupe_tol"]) if len(reg) else reg
+    # merge regular solutions over runs, one per orbit, split real / complex
+    reg = np.vstack(all_regular) if all_regular else np.zeros((0, nvar), complex)
+    reg = _dedupe(reg, sym, opts.dedupe_tol)
     if len(reg):
-        reg, _, _ = _refine(Ps, reg, iters=3)
-        res = planar_residuals(Ps, reg).max(axis=1)
-        reg = reg[res < tol]
-    is_real = np.linalg.norm(reg.imag, axis=1) <= real_tol * np.linalg.norm(reg, axis=1)
+        reg, _, _ = _refine(system, reg, iters=3)
+        reg = reg[system.residuals(reg).max(axis=1) < opts.refine_tol]
+    is_real = np.linalg.norm(reg.imag, axis=1) <= opts.real_tol * np.linalg.norm(reg, axis=1)
     xr = reg[is_real].real.copy()
     if len(xr):
-        xr, _, _ = _refine(Ps, xr, iters=3)
-        rres = planar_residuals(Ps, xr).max(axis=1)
-        xr = xr[rres < tol]
+        xr, _, _ = _refine(system, xr, iters=3)
+        xr = xr[system.residuals(xr).max(axis=1) < opts.refine_tol]
     xc = reg[~is_real]
     # singular endpoints: real points on the components
     sing = best.singular
-    sreal = np.zeros((0, 2 * n))
+    sreal = np.zeros((0, nvar))
     if len(sing):
         near = np.linalg.norm(sing.imag, axis=1) <= 1e-6 * np.linalg.norm(sing, axis=1)
         cand = np.vstack([sing[near].real, sing.real]) if near.any() else sing.real
-        xsr, _, rc = _refine(Ps, cand, iters=10, lstsq=True)
-        rres = planar_residuals(Ps, xsr).max(axis=1)
-        keep = (rres < tol) & (rc <= opts["rcond_tol"])
-        sreal = _dedupe(xsr[keep], opts["dedupe_tol"]) if keep.any() else sreal
-        sing = _dedupe(sing, opts["dedupe_tol"])
+        xsr, _, rc = _refine(system, cand, iters=10, lstsq=True)
+        keep = (system.residuals(xsr).max(axis=1) < opts.refine_tol) & (rc <= opts.rcond_tol)
+        sreal = _dedupe(xsr[keep], sym, opts.dedupe_tol) if keep.any() else sreal
+        sing = _dedupe(sing, sym, opts.dedupe_tol)
 
+    c = best.counts
+    symmetry_note = f", sign symmetry of order {order} (1/{order} of the paths)" if order > 1 else ""
     cert = Certificate(
-        bezout=bezout,
+        bezout=count,
         paths_tracked=best.paths,
-        finite_regular=best.n_regular,
-        singular=best.n_singular,
-        diverging=best.n_diverging,
-        failed=best.n_failed,
+        finite_regular=c[Endpoint.REGULAR],
+        singular=c[Endpoint.SINGULAR],
+        diverging=c[Endpoint.DIVERGING],
+        failed=c[Endpoint.FAILED],
         retracked=best.retracked,
-        duplicates=best.n_duplicates,
+        duplicates=best.duplicates,
         restarts=restarts,
         seed=seed,
-        method="total-degree projective homotopy, gamma trick, +-symmetry (half the paths), "
-        "RK4 + Newton, endgame = rcond + x0 convergence-rate test, Gauss-Newton on singular ends",
+        symmetry=order,
+        method=(method or kind) + symmetry_note
+        + ", RK4 + Newton, endgame = rcond + x0 convergence-rate test, Gauss-Newton on singular ends"
+        + (f"; start: {start.provenance}" if isinstance(start, ParameterStart) and start.provenance else ""),
     )
     total = cert.finite_regular + cert.singular + cert.diverging
-    reasons = list(notes)
+    reasons = list(best.notes)
     if cert.failed:
         reasons.append(f"{cert.failed} paths failed after re-tracking")
-    if total != bezout:
-        reasons.append(f"finite_regular + singular + diverging = {total} != bezout {bezout}")
-    if 2 * len(reg) != cert.finite_regular and not reasons:
-        reasons.append(f"{2 * len(reg)} distinct verified regular solutions != {cert.finite_regular} paths")
+    if total != count:
+        reasons.append(f"finite_regular + singular + diverging = {total} != {count} start solutions")
+    if order * len(reg) != cert.finite_regular and not reasons:
+        reasons.append(f"{order * len(reg)} distinct verified regular solutions != "
+                       f"{cert.finite_regular} paths")
     cert.complete = not reasons
     if cert.singular:
         reasons.append(
             f"{cert.singular} singular endpoints (positive-dimensional components or multiple roots); "
-            f"{len(sreal)} real points on them, reported as continua, not as isolated solutions"
-        )
+            f"{len(sreal)} real points on them (up to symmetry), not reported as isolated solutions")
     cert.reason = "; ".join(reasons) if reasons else "all paths accounted for"
-    xr_full = _with_mirrors(xr) if len(xr) else np.zeros((0, 2 * n))
-    return PlanarSolveResult(
-        n=n,
+    tol = opts.dedupe_tol
+    xr_full = _orbits(xr, sym, tol) if len(xr) else np.zeros((0, nvar))
+    return QuadricSolveResult(
         real_solutions=xr_full,
-        complex_solutions=_with_mirrors(xc) if len(xc) else np.zeros((0, 2 * n), complex),
-        singular_real=_with_mirrors(sreal) if len(sreal) else np.zeros((0, 2 * n)),
-        singular_solutions=_with_mirrors(sing) if len(sing) else np.zeros((0, 2 * n), complex),
+        complex_solutions=_orbits(xc, sym, tol) if len(xc) else np.zeros((0, nvar), complex),
+        singular_real=_orbits(sreal, sym, tol) if len(sreal) else np.zeros((0, nvar)),
+        singular_solutions=_orbits(sing, sym, tol) if len(sing) else np.zeros((0, nvar), complex),
         certificate=cert,
-        residuals=planar_residuals(Ps, xr_full).max(axis=1) if len(xr_full) else np.zeros(0),
+        residuals=system.residuals(xr_full).max(axis=1) if len(xr_full) else np.zeros(0),
     )
-

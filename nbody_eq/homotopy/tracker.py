@@ -6,40 +6,99 @@ from __future__ import annotations
 
 import itertools
 from dataclasses import dataclass
+from enum import IntEnum
 
 import numpy as np
 
 
-@dataclass
+class PathStatus(IntEnum):
+    """How the tracker left a path."""
+
+    REACHED = 0  # t = 1 reached
+    STALLED = 1  # step size collapsed inside the endgame zone (an endgame candidate)
+    FAILED = 2  # step size collapsed before the endgame zone, or out of steps
+    AT_INFINITY = 3  # x_0 -> 0 as a steady power of (1 - t), with |x_0| / |X| already small
+
+
+# the power-law test of a path going to infinity: x_0 ~ C (1 - t)^w with w >= POWER_MIN, the slope
+# d log|x_0| / d log(1 - t) steady to POWER_SPREAD (relative) over POWER_POINTS consecutive accepted
+# points spanning a factor POWER_SPAN in (1 - t), and |x_0| / |X| below the caller's infinity_tol
+POWER_MIN = 0.05
+POWER_SPREAD = 0.02
+POWER_POINTS = 4
+POWER_SPAN = 8.0
+
+
+REACHED, STALLED, FAILED, AT_INFINITY = (PathStatus.REACHED, PathStatus.STALLED, PathStatus.FAILED,
+                                          PathStatus.AT_INFINITY)
+
+
+@dataclass(frozen=True, eq=False)
 class TrackResult:
+    """Where every path ended: arrays over the N tracked paths."""
+
     X: np.ndarray  # (N, m) endpoint (or last point) in projective coordinates
     t: np.ndarray  # (N,) last t reached
-    status: np.ndarray  # (N,) 0 = reached t=1, 1 = stalled in endgame zone, 2 = failed
+    status: np.ndarray  # (N,) PathStatus values
     steps: np.ndarray  # (N,) accepted steps
     history: np.ndarray  # (N, K, m) last K accepted X with 1 - t < endgame_start (oldest first, nan)
     history_t: np.ndarray  # (N, K) the corresponding t
 
 
-REACHED, STALLED, FAILED = 0, 1, 2
-
-
 class QuadricHomotopy:
-    """H(X, t) = (1 - t) gamma G(X) + t F(X) for quadric systems F_k = X^T A_k X, G_k = X_k^2 - X_0^2,
-    with a per-path affine chart row a . X - 1 appended.  Batched over paths; ``A`` is (m - 1, m, m)."""
+    """H(X, t) = Σ_j φ_j(t) Xᵀ C_j,k X (k = 1..m-1), with a per-path affine chart row a · X − 1.
 
-    def __init__(self, A: np.ndarray, gamma: complex):
-        A = np.asarray(A, dtype=float)
-        self.neq, self.m, _ = A.shape
-        assert self.neq == self.m - 1
-        # one product X @ W gives A_k X for all k (a single small BLAS call per evaluation); the
-        # start system X_k^2 - X_0^2 is diagonal and is added through flat indices
-        self.W = np.ascontiguousarray(A.transpose(1, 0, 2).reshape(self.m, self.neq * self.m)).astype(complex)
-        k = np.arange(self.neq)
-        self._diag_flat = k * self.m + k + 1  # positions (k, k+1) in the (neq, m) block
-        self._col0_flat = k * self.m  # positions (k, 0)
+    ``QuadricHomotopy(A, gamma)`` is the total-degree homotopy (1 − t) γ G(X) + t F(X) for the
+    target forms ``A`` (m − 1, m, m) and the start system ``start_forms`` (default G_k = X_k² − X_0²);
+    :meth:`polynomial` builds a parameter homotopy whose forms are polynomial in t (φ_j = t^j).
+    Batched over paths: one product X @ W gives every C_j,k X at once."""
+
+    def __init__(self, A: np.ndarray, gamma: complex = 1.0, start_forms: np.ndarray | None = None):
+        A = np.asarray(A)
+        neq, m, _ = A.shape
+        if start_forms is None:
+            start_forms = np.zeros((neq, m, m))
+            k = np.arange(neq)
+            start_forms[k, k + 1, k + 1] = 1.0
+            start_forms[:, 0, 0] = -1.0
         self.gamma = complex(gamma)
+        self._setup(np.stack([np.asarray(start_forms, dtype=complex), A.astype(complex)]), kind="linear")
+
+    @classmethod
+    def polynomial(cls, forms_by_power: np.ndarray) -> QuadricHomotopy:
+        """H(X, t) = Σ_j t^j Xᵀ C_j X for ``forms_by_power`` (J, m − 1, m, m)."""
+        self = cls.__new__(cls)
+        self.gamma = 1.0 + 0j
+        self._setup(np.asarray(forms_by_power, dtype=complex), kind="polynomial")
+        return self
+
+    def _setup(self, forms: np.ndarray, kind: str) -> None:
+        self.kind = kind
+        self.nterms, self.neq, self.m, _ = forms.shape
+        assert self.neq == self.m - 1
+        self.forms = 0.5 * (forms + forms.transpose(0, 1, 3, 2))
+        # one product X @ W gives every C_j,k X: W[a, (j, k, b)] = C_j,k[b, a] (symmetric forms).
+        # Real forms (every total-degree homotopy of real data) take a real product on the stacked
+        # real and imaginary parts of X: a quarter of the flops of the complex one.
+        W = np.ascontiguousarray(self.forms.transpose(3, 0, 1, 2).reshape(self.m, -1))
+        self.real = bool(np.all(W.imag == 0))
+        self.W = W.real.copy() if self.real else W
+
+    def coefficients(self, t: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """φ_j(t) and φ_j'(t), each (N, J)."""
+        t = np.asarray(t, dtype=float)
+        if self.kind == "linear":
+            phi = np.stack([(1.0 - t) * self.gamma, t.astype(complex)], axis=1)
+            dphi = np.broadcast_to(np.array([-self.gamma, 1.0 + 0j]), phi.shape)
+            return phi, dphi
+        j = np.arange(self.nterms)
+        phi = t[:, None] ** j[None, :]
+        dphi = np.zeros_like(phi)
+        dphi[:, 1:] = j[None, 1:] * t[:, None] ** (j[None, 1:] - 1)
+        return phi.astype(complex), dphi.astype(complex)
 
     def start_solutions(self, half: bool = True) -> np.ndarray:
+        """Solutions of the default start system X_k² = X_0²; ``half``: those with X_1 = +1."""
         k = self.m - 1
         signs = np.array(list(itertools.product((1.0, -1.0), repeat=k - 1 if half else k)))
         if half:
@@ -49,40 +108,45 @@ class QuadricHomotopy:
     def evaluate(self, X: np.ndarray, t: np.ndarray, chart: np.ndarray):
         """Return H (N, m), H_X (N, m, m), H_t (N, m)."""
         N, m = X.shape
-        neq = self.neq
-        AX = (X @ self.W).reshape(N, neq, m)
-        F = (AX @ X[:, :, None])[:, :, 0]
-        X2 = X * X
-        G = X2[:, 1:] - X2[:, :1]
-        s = ((1.0 - t) * self.gamma)[:, None]
-        tt = t[:, None].astype(complex)
+        neq, J = self.neq, self.nterms
+        if self.real:
+            P = np.concatenate([X.real, X.imag]) @ self.W
+            CX = (P[:N] + 1j * P[N:]).reshape(N, J, neq, m)
+        else:
+            CX = (X @ self.W).reshape(N, J, neq, m)
+        Fj = np.matmul(CX.reshape(N, J * neq, m), X[:, :, None]).reshape(N, J, neq)  # X^T C_j,k X
+        phi, dphi = self.coefficients(t)
         H = np.empty((N, m), dtype=complex)
-        H[:, :-1] = s * G + tt * F
+        H[:, :-1] = (phi[:, :, None] * Fj).sum(axis=1)
         H[:, -1] = (chart * X).sum(axis=1) - 1.0
-        J = np.empty((N, m, m), dtype=complex)
-        np.multiply((2.0 * tt)[:, :, None], AX, out=J[:, :-1])
-        Jf = J.reshape(N, m * m)
-        Jf[:, self._diag_flat] += 2.0 * s * X[:, 1:]
-        Jf[:, self._col0_flat] -= 2.0 * s * X[:, :1]
-        J[:, -1, :] = chart
+        Jac = np.empty((N, m, m), dtype=complex)
+        top = Jac[:, :-1]
+        np.multiply((2.0 * phi[:, 0])[:, None, None], CX[:, 0], out=top)
+        for j in range(1, J):
+            top += (2.0 * phi[:, j])[:, None, None] * CX[:, j]
+        Jac[:, -1, :] = chart
         Ht = np.zeros((N, m), dtype=complex)
-        Ht[:, :-1] = F - self.gamma * G
-        return H, J, Ht
+        Ht[:, :-1] = (dphi[:, :, None] * Fj).sum(axis=1)
+        return H, Jac, Ht
+
+
+def _solve_stack(J: np.ndarray, b: np.ndarray) -> np.ndarray:
+    """np.linalg.solve over a stack; an exactly singular member (LAPACK's zero pivot) is isolated by
+    bisection (O(log N) extra solves per bad member instead of N single solves) and gets nan."""
+    try:
+        return np.linalg.solve(J, b)
+    except np.linalg.LinAlgError:
+        if len(J) == 1:
+            return np.full_like(b, np.nan)
+        mid = len(J) // 2
+        return np.concatenate([_solve_stack(J[:mid], b[:mid]), _solve_stack(J[mid:], b[mid:])])
 
 
 def _solve(J: np.ndarray, b: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     """Batched solve of J x = b, b (N, m) or (N, m, r); returns (x, ok), ok False where J is singular."""
     vec = b.ndim == 2
     bb = b[..., None] if vec else b
-    try:
-        x = np.linalg.solve(J, bb)
-    except np.linalg.LinAlgError:
-        x = np.zeros_like(bb)
-        for p in range(len(b)):  # rare fallback: isolate the singular members
-            try:
-                x[p] = np.linalg.solve(J[p], bb[p])
-            except np.linalg.LinAlgError:
-                x[p] = np.nan
+    x = _solve_stack(J, bb) if len(J) else np.zeros_like(bb)
     ok = np.all(np.isfinite(x), axis=(1, 2))
     x = np.where(ok[:, None, None], x, 0)
     return (x[..., 0] if vec else x), ok
@@ -102,6 +166,7 @@ def track_paths(
     endgame_start: float = 0.1,
     history: int = 8,
     stall_zone: float = 1e-6,
+    infinity_tol: float | None = None,
 ) -> TrackResult:
     """Track all paths of ``hom`` (an object with ``evaluate(X, t, chart) -> (H, H_X, H_t)``) from
     t = 0 to 1.
@@ -112,6 +177,9 @@ def track_paths(
     chart (modified in place when a path's chart is re-chosen).  The last ``history`` accepted
     points with 1 - t < ``endgame_start`` are kept for the endgame.  Paths whose step collapses
     below ``h_min`` get status STALLED if 1 - t < ``stall_zone`` (endgame candidates), else FAILED.
+    With ``infinity_tol``, a path in the endgame zone whose |x_0| / |X| is below it and falls as a
+    steady power of (1 - t) (see POWER_*) stops early with status AT_INFINITY: paths to solutions at
+    infinity are usually singular there, and tracking them down to h_min is most of the work.
     """
     X = np.array(X0, dtype=complex)
     chart = np.asarray(chart)
@@ -124,6 +192,12 @@ def track_paths(
     hist_X = np.full((N, history, m), np.nan + 0j)
     hist_t = np.full((N, history), np.nan)
     nhist = np.zeros(N, dtype=np.int64)
+    # power-law test state: last log|x0|/|X|, last log(1 - t), last slope, run length, run start
+    p_lx = np.full(N, np.nan)
+    p_ls = np.full(N, np.nan)
+    p_slope = np.full(N, np.nan)
+    p_run = np.zeros(N, dtype=np.int64)
+    p_s0 = np.zeros(N)
     evaluate = hom.evaluate
     _, J, Ht = evaluate(X, t, chart)
     tang, okt = _solve(J, -Ht)
@@ -182,6 +256,19 @@ def track_paths(
             hist_X[eg, slot] = X[eg]
             hist_t[eg, slot] = t[eg]
             nhist[eg] += 1
+            if infinity_tol is not None:
+                eg = eg[t[eg] < 1.0]
+                x0rel = np.abs(X[eg, 0]) / np.linalg.norm(X[eg], axis=1)
+                lx, ls = np.log(np.maximum(x0rel, 1e-300)), np.log(1.0 - t[eg])
+                with np.errstate(invalid="ignore", divide="ignore"):
+                    slope = (lx - p_lx[eg]) / (ls - p_ls[eg])
+                steady = (slope >= POWER_MIN) & (np.abs(slope - p_slope[eg]) <= POWER_SPREAD * slope)
+                p_run[eg] = np.where(steady, p_run[eg] + 1, 0)
+                p_s0[eg] = np.where(steady & (p_run[eg] == 1), np.exp(p_ls[eg]), p_s0[eg])
+                p_lx[eg], p_ls[eg], p_slope[eg] = lx, ls, slope
+                gone = eg[(p_run[eg] >= POWER_POINTS - 2) & (x0rel < infinity_tol)
+                          & (p_s0[eg] >= POWER_SPAN * (1.0 - t[eg]))]
+                status[gone] = AT_INFINITY
         # re-choose chart when |X| drifts (tangent rescales with X; chart row stays consistent)
         nrm = np.linalg.norm(X[ia], axis=1)
         drift = ia[(nrm > 10.0) | (nrm < 0.1)]

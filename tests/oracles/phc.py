@@ -180,9 +180,9 @@ def solve_planar_phc(P: np.ndarray, *, real_tol: float = 1e-8, rco_tol: float = 
     isreal = (np.linalg.norm(X.imag, axis=1) <= real_tol * np.linalg.norm(X, axis=1)) if len(X) else fin[:0]
     real = X[isreal & ~sing].real.copy()
     if refine and len(real):
-        from nbody_eq.homotopy.solver import _refine, _symmetrise
+        from nbody_eq.homotopy.solver import _refine, planar_system
 
-        real, _, _ = _refine(_symmetrise(P), real, iters=3)
+        real, _, _ = _refine(planar_system(P), real, iters=3)
     return PhcResult(
         solutions=X,
         err=np.array([s["err"] for s in keep]),
