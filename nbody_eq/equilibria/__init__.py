@@ -7,7 +7,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-FAMILIES = ("single-body", "planar-x1x2", "planar-x1x3", "planar-x2x3", "collinear")
+FAMILIES = ("single-body", "planar-x1x2", "planar-x1x3", "planar-x2x3", "collinear", "spatial")
 
 
 @dataclass

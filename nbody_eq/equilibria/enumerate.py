@@ -3,6 +3,7 @@ dynamical equivalence, label families geometrically, attach stability verdicts."
 
 from __future__ import annotations
 
+from collections.abc import Callable
 from dataclasses import dataclass, field
 
 import numpy as np
@@ -85,11 +86,12 @@ def geometric_families(system: System, rotations: np.ndarray, tol: float = GEOME
     line_ok = line & np.any((np.abs(direction) <= tol) & normal_ok, axis=1)
     member[:, 1:4] = in_plane[:, [2, 1, 0]]  # planar-x1x2, -x1x3, -x2x3
     member[:, 4] = line_ok
+    member[:, 5] = True  # spatial: every equilibrium (solve_system keeps it only when searched)
     return member
 
 
-def enumerate_families(system: System, *, seed: int = 0,
-                       families: tuple[str, ...] | None = None) -> list[FamilyResult]:
+def enumerate_families(system: System, *, seed: int = 0, families: tuple[str, ...] | None = None,
+                       progress: Callable[[str], None] | None = None) -> list[FamilyResult]:
     """Run every family enumerator that applies to this system (or only those in ``families``)."""
     if system.n == 1:
         from nbody_eq.equilibria.single_body import single_body_equilibria
@@ -102,15 +104,20 @@ def enumerate_families(system: System, *, seed: int = 0,
     results = [planar_equilibria(system, family, seed=seed) for family in FAMILIES[1:4] if family in wanted]
     if "collinear" in wanted:
         results.append(collinear_equilibria(system))
+    if "spatial" in wanted:
+        from nbody_eq.equilibria.spatial import spatial_equilibria
+
+        results.append(spatial_equilibria(system, seed=seed, progress=progress))
     return results
 
 
 def solve_system(system: System, *, seed: int = 0, stability: bool = True,
-                 families: tuple[str, ...] | None = None) -> SolveResult:
+                 families: tuple[str, ...] | None = None,
+                 progress: Callable[[str], None] | None = None) -> SolveResult:
     """Every equilibrium the enumerators can certify, one per class of dynamical equivalence.
 
     ``families`` restricts the enumeration (and ``complete`` then speaks of those families only)."""
-    found = enumerate_families(system, seed=seed, families=families)
+    found = enumerate_families(system, seed=seed, families=families, progress=progress)
     diagnostics = [d for r in found for d in r.diagnostics]
     continua = [c for r in found for c in r.continua]
     summary = [s for r in found for s in r.summary]
@@ -124,6 +131,7 @@ def solve_system(system: System, *, seed: int = 0, stability: bool = True,
     if len(rotations) == 0:
         return result
     residual, off, feats, member = _per_tuple_checks(system, rotations)
+    member[:, FAMILIES.index("spatial")] = any(r.family == "spatial" and r.summary for r in found)
     bad = (residual >= RESIDUAL_TOL) | (off >= RESIDUAL_TOL) | ~np.isfinite(residual)
     if bad.any():
         result.complete = False

@@ -275,9 +275,12 @@ def solve_planar_system(
 
 
 def _rcond(J: np.ndarray) -> np.ndarray:
+    """Reciprocal condition number of each Jacobian after scaling its rows to unit norm, so that the
+    regular / singular decision does not depend on how the equations are scaled."""
     if len(J) == 0:
         return np.zeros(0)
-    sv = np.linalg.svd(J, compute_uv=False)
+    rows = np.linalg.norm(J, axis=2, keepdims=True)
+    sv = np.linalg.svd(J / np.where(rows > 0, rows, 1.0), compute_uv=False)
     return sv[:, -1] / np.maximum(sv[:, 0], 1e-300)
 
 

@@ -1,0 +1,564 @@
+"""Spatial equilibria (issue 12): every isolated equilibrium attitude, planar or fully 3-D, for n <= 3.
+
+The system (SPEC §6, from (2.3-1)).  Unknowns per body i: u_i = x2 and w_i = x3 (orbit normal and
+local vertical) in body-i axes; x1 = u_i × w_i and R_i = [x1; x2; x3] (rows) follow.  Per body
+
+    T_i = u_i × (A u)_i − 3 w_i × (A w)_i = 0        (three quadrics, (2.3-1); (A u)_i = Σ_j A_ij u_j)
+    |u_i|² = 1,  |w_i|² = 1,  u_i · w_i = 0,
+
+6n quadrics in 6n unknowns, Bézout number 2^(6n).  Variables x = (u_1, w_1, ..., u_n, w_n).
+
+Symmetry: u -> −u (all bodies; the half-turn of the whole system about x3) and w -> −w (about x2)
+map solutions to solutions; every equation is even under both except u_i · w_i, which is odd.  The
+start system carries the same characters (a product start whose u_i3 w_i3 − κ u_i1 w_i1 pairs with
+u_i · w_i, :func:`~nbody_eq.homotopy.system.product_start`), so a quarter of the paths is tracked.
+
+Method (measured, see :mod:`benchmarks.spatial`): a total-degree homotopy is complete by Bézout
+accounting, but three quarters of its paths diverge (n = 2: 960 of 4096 endpoints finite; n = 3:
+about 1/6 of 262 144).  A *parameter homotopy* tracks only the finite solutions of a generic complex
+member of the system's family, computed once per tree shape (by that total-degree homotopy, with its
+certificate, and checked by monodromy loops) and shipped as package data.  The family: every tree
+of n <= 3 bodies has, after relabelling (the middle body of three second), A_ii = K_i (any
+symmetric matrix) and A_ij = p_ij q_jiᵀ with the vectors of (2.1-4) M^½ B_ij, B_ij shared by the
+bodies behind one joint (n = 3: A_01 = p qᵀ, A_02 = p sᵀ, A_12 = r sᵀ).  Every system of that
+shape is a member, so the parameter homotopy from the generic member reaches every isolated
+solution (coefficient-parameter theorem); its certificate accounts for the generic root count.
+
+Nondimensional: A is divided by its largest entry (the forms are then scaled row by row to
+max |entry| = 1 by :class:`~nbody_eq.homotopy.system.QuadricSystem`), the unknowns are unit vectors,
+every tolerance is relative: the answer does not change when masses or lengths are rescaled.
+
+Singular endpoints, explained (SPEC §6):
+  * a body that can spin freely (axisymmetric with its points on the axis, a sphere with its points
+    on a line through the centre or at it) turns every equilibrium into a continuum: the Jacobian's
+    kernel is spanned by the spins (δu = a × u, δw = a × w).  Such endpoints are reported once per
+    class, with the spin fixed, and listed as continua — not counted as lost paths.
+  * planar structure: the planar and collinear solutions of such systems are singular (or lie on
+    positive-dimensional sets) for the spatial system; an endpoint whose bodies' points all lie in
+    an orbit-frame plane or on one line is left to the exact planar / collinear enumerators.
+  Any other singular endpoint leaves the family incomplete.
+"""
+
+from __future__ import annotations
+
+import time
+from collections.abc import Callable
+from dataclasses import dataclass
+from functools import cache
+from importlib import resources
+
+import numpy as np
+
+from nbody_eq.equilibria import FamilyResult
+from nbody_eq.equilibria.equivalence import symmetry_order
+from nbody_eq.equilibria.residual import relative_residual
+from nbody_eq.homotopy import (
+    ParameterStart,
+    QuadricSolveResult,
+    QuadricSystem,
+    SignSymmetry,
+    SolveOptions,
+    StartSystem,
+    product_start,
+    solve_quadric_system,
+)
+from nbody_eq.model import System
+from nbody_eq.model.inertia import eigenspaces
+
+__all__ = [
+    "MAX_SPATIAL_BODIES",
+    "SpatialFamily",
+    "attitudes",
+    "family_of",
+    "spatial_equilibria",
+    "spatial_forms",
+    "spatial_start",
+    "spatial_symmetry",
+    "spatial_system",
+]
+
+MAX_SPATIAL_BODIES = 3  # 2^(6n) paths: n = 4 would be 1.7e7 for a total-degree start
+RESIDUAL_TOL = 1e-10  # relative residual of (2.3-1) every reported equilibrium meets
+REAL_TOL = 1e-8  # |Im x| <= REAL_TOL |x|: a real solution
+GEOMETRY_TOL = 1e-7  # relative (to the length scale): a point on a plane / line, for explaining ends
+KERNEL_TOL = 1e-7  # relative singular value below which a Jacobian direction is in the kernel
+START_KAPPA = 1.0  # κ of the product start's odd equations (any nonzero value gives regular starts)
+
+_EPS = np.zeros((3, 3, 3))
+_EPS[0, 1, 2] = _EPS[1, 2, 0] = _EPS[2, 0, 1] = 1.0
+_EPS[0, 2, 1] = _EPS[2, 1, 0] = _EPS[1, 0, 2] = -1.0
+
+
+# ----------------------------------------------------------------------------------------- system
+def _u(i: int) -> np.ndarray:
+    """Positions of u_i in X = (x0, x)."""
+    return 1 + 6 * i + np.arange(3)
+
+
+def _w(i: int) -> np.ndarray:
+    return 4 + 6 * i + np.arange(3)
+
+
+def torque_forms(A_blocks: np.ndarray) -> np.ndarray:
+    """The forms (6n, 6n + 1, 6n + 1) of T_i (rows 6i..6i+2), linear in A (real or complex):
+    [u_i × A_ij u_j]_a = Σ ε_abc u_i,b (A_ij)_cd u_j,d, and −3 times the same in w."""
+    n = A_blocks.shape[0]
+    m = 6 * n + 1
+    Q = np.zeros((6 * n, m, m), dtype=np.result_type(A_blocks, float))
+    for i in range(n):
+        for j in range(n):
+            M = np.einsum("abc,cd->abd", _EPS, A_blocks[i, j])
+            for a in range(3):
+                Q[6 * i + a][np.ix_(_u(i), _u(j))] += M[a]
+                Q[6 * i + a][np.ix_(_w(i), _w(j))] -= 3.0 * M[a]
+    return Q
+
+
+def constraint_forms(n: int) -> np.ndarray:
+    """|u_i|² − 1, |w_i|² − 1, u_i · w_i in rows 6i+3..6i+5 (the others zero)."""
+    m = 6 * n + 1
+    Q = np.zeros((6 * n, m, m))
+    for i in range(n):
+        Q[6 * i + 3][_u(i), _u(i)] = 1.0
+        Q[6 * i + 4][_w(i), _w(i)] = 1.0
+        Q[6 * i + 3][0, 0] = Q[6 * i + 4][0, 0] = -1.0
+        Q[6 * i + 5][_u(i), _w(i)] = Q[6 * i + 5][_w(i), _u(i)] = 0.5
+    return Q
+
+
+def spatial_forms(A_blocks: np.ndarray) -> np.ndarray:
+    """All 6n forms of the spatial system for A (n, n, 3, 3)."""
+    return torque_forms(A_blocks) + constraint_forms(A_blocks.shape[0])
+
+
+@cache
+def spatial_symmetry(n: int) -> SignSymmetry:
+    """u -> −u and w -> −w (all bodies at once); u_i · w_i is odd under both, the rest even."""
+    su = np.tile(np.r_[-np.ones(3), np.ones(3)], n)
+    chars = np.tile(np.r_[np.ones(5), -1.0], n)
+    return SignSymmetry(np.array([su, -su]), np.array([chars, chars]))
+
+
+@cache
+def spatial_start(n: int) -> StartSystem:
+    """The equivariant product start, per body (variables u1 u2 u3 w1 w2 w3 = 6i + 0..5):
+    u1² = u2² = w1² = w2² = x0² (equations 6i..6i+3), u3² = w3² (6i+4), u3 w3 = κ u1 w1 (6i+5)."""
+    squares, pairs = [], []
+    for i in range(n):
+        b = 6 * i
+        squares += [(b, b), (b + 1, b + 1), (b + 2, b + 3), (b + 3, b + 4)]
+        pairs.append((b + 4, b + 5, b + 2, b + 5, b, b + 3))
+    return product_start(6 * n, squares, pairs, kappa=START_KAPPA)
+
+
+def spatial_system(A_blocks: np.ndarray) -> QuadricSystem:
+    """The spatial system for A (n, n, 3, 3), made dimensionless (A / max |A|), with its symmetry."""
+    A = np.asarray(A_blocks)
+    return QuadricSystem.from_forms(spatial_forms(A / np.max(np.abs(A))), spatial_symmetry(A.shape[0]))
+
+
+def attitudes(x: np.ndarray) -> np.ndarray:
+    """R_i (k, n, 3, 3) with rows x1 = u × w, x2 = u, x3 = w (body axes) from solutions x (k, 6n)."""
+    x = np.asarray(x).reshape(len(x), -1, 6)
+    u, w = x[..., :3], x[..., 3:]
+    return np.stack([np.cross(u, w), u, w], axis=-2)
+
+
+def unknowns(rotations: np.ndarray) -> np.ndarray:
+    """x (k, 6n) from attitudes R (k, n, 3, 3): the inverse of :func:`attitudes`."""
+    R = np.asarray(rotations)
+    return np.concatenate([R[..., 1, :], R[..., 2, :]], axis=-1).reshape(len(R), -1)
+
+
+# ----------------------------------------------------------------------------------------- families
+@dataclass(frozen=True)
+class SpatialFamily:
+    """A point of the parameter family of one tree shape (module docstring): the diagonal blocks K
+    (n, 3, 3) and the joint vectors V (nv, 3); A_ij = V[left] V[right]ᵀ per :attr:`pairs`."""
+
+    K: np.ndarray
+    V: np.ndarray
+
+    @property
+    def n(self) -> int:
+        return self.K.shape[0]
+
+    @staticmethod
+    def pairs(n: int) -> dict[tuple[int, int], tuple[int, int]]:
+        """(i, j) -> (index of p_ij, index of q_ji) in V, i < j."""
+        if n == 2:
+            return {(0, 1): (0, 1)}
+        if n == 3:  # chain 0 - 1 - 2: p = B_01 = B_02, q = B_10, r = B_12, s = B_21 = B_20
+            return {(0, 1): (0, 1), (0, 2): (0, 3), (1, 2): (2, 3)}
+        raise ValueError(f"no spatial parameter family for n = {n}")
+
+    def A_blocks(self) -> np.ndarray:
+        n = self.n
+        A = np.zeros((n, n, 3, 3), dtype=np.result_type(self.K, self.V))
+        A[np.arange(n), np.arange(n)] = self.K
+        for (i, j), (a, b) in self.pairs(n).items():
+            A[i, j] = np.outer(self.V[a], self.V[b])
+            A[j, i] = A[i, j].T
+        return A
+
+    def along(self, other: SpatialFamily, t: float, bend: SpatialFamily | None = None) -> SpatialFamily:
+        """(1 − t) self + t other (+ t (1 − t) bend)."""
+        K = (1 - t) * self.K + t * other.K
+        V = (1 - t) * self.V + t * other.V
+        if bend is not None:
+            K = K + t * (1 - t) * bend.K
+            V = V + t * (1 - t) * bend.V
+        return SpatialFamily(K, V)
+
+    @classmethod
+    def random(cls, n: int, rng: np.random.Generator) -> SpatialFamily:
+        """A generic complex member."""
+        nv = 2 if n == 2 else 4
+        G = rng.standard_normal((n, 3, 3)) + 1j * rng.standard_normal((n, 3, 3))
+        V = rng.standard_normal((nv, 3)) + 1j * rng.standard_normal((nv, 3))
+        return cls(0.5 * (G + G.transpose(0, 2, 1)), V)
+
+
+def family_of(system: System) -> tuple[np.ndarray, SpatialFamily]:
+    """The permutation ``order`` (bodies in the family's order: the middle body of three second) and
+    the system's point of its family, dimensionless (A / max |A|).  A_ij = M B_ij B_jiᵀ (2.1-4)."""
+    n = system.n
+    if n == 2:
+        order = np.array([0, 1])
+    elif n == 3:
+        degree = np.array([len(j) for j in system.joints_of])
+        mid = int(np.argmax(degree))
+        ends = [k for k in range(3) if k != mid]
+        order = np.array([ends[0], mid, ends[1]])
+    else:
+        raise ValueError(f"no spatial parameter family for n = {n}")
+    B = system.B[np.ix_(order, order)] * np.sqrt(system.total_mass)
+    if n == 2:
+        V = np.array([B[0, 1], B[1, 0]])
+    else:
+        V = np.array([B[0, 1], B[1, 0], B[1, 2], B[2, 1]])
+    K = system.augmented_inertia[order]
+    scale = float(np.max(np.abs(system.A)))
+    fam = SpatialFamily(K / scale, V / np.sqrt(scale))
+    A = system.A_blocks[np.ix_(order, order)] / scale
+    if np.max(np.abs(fam.A_blocks() - A)) > 1e-12:  # the family's structure is (2.1-4)'s
+        raise AssertionError("the system is not a member of its spatial parameter family")
+    return order, fam
+
+
+def family_forms_along(start: SpatialFamily, target: SpatialFamily,
+                       bend: SpatialFamily | None = None) -> np.ndarray:
+    """Forms (J, 6n, m, m) of H(X, t) = Σ_j t^j C_j along start -> target: the forms are linear in
+    A, A is quadratic in the parameters, which are linear (quadratic when bent) in t; the
+    coefficients are found by interpolation at J points (exact for polynomials of degree < J)."""
+    J = 5 if bend is not None else 3
+    ts = 0.5 - 0.5 * np.cos(np.pi * (np.arange(J) + 0.5) / J)  # Chebyshev points in (0, 1)
+    samples = np.stack([torque_forms(start.along(target, t, bend).A_blocks()) for t in ts])
+    V = np.vander(ts, J, increasing=True)
+    coef = np.linalg.solve(V, samples.reshape(J, -1)).reshape(samples.shape)
+    coef[0] = coef[0] + constraint_forms(start.n)
+    return coef
+
+
+# ----------------------------------------------------------------------------------------- start data
+@dataclass(frozen=True, eq=False)
+class StartData:
+    """Finite solutions of a generic complex member of one tree shape's family (package data)."""
+
+    family: SpatialFamily
+    solutions: np.ndarray  # (N / 4, 6n) complex: one per orbit of the symmetry
+    count: int  # N, the generic root count
+    provenance: str
+
+
+def start_data_path(n: int):
+    return resources.files("nbody_eq.homotopy") / "data" / f"spatial_n{n}.npz"
+
+
+@cache
+def start_data(n: int) -> StartData | None:
+    """The shipped start solutions for n bodies, refined by Newton on their own system (stored in
+    single precision), or None if there are none for this n."""
+    path = start_data_path(n)
+    if not path.is_file():
+        return None
+    with path.open("rb") as fh, np.load(fh) as z:
+        fam = SpatialFamily(z["K"], z["V"])
+        x = z["solutions"].astype(complex)
+        count, provenance = int(z["count"]), str(z["provenance"])
+    system = QuadricSystem.from_forms(spatial_forms(fam.A_blocks()), spatial_symmetry(n))
+    from nbody_eq.homotopy.solver import _refine
+
+    x, _, _ = _refine(system, x, iters=4)
+    if not np.all(system.residuals(x).max(axis=1) < 1e-12):
+        raise RuntimeError(f"the shipped spatial start solutions for n = {n} do not refine")
+    return StartData(fam, x, count, provenance)
+
+
+def parameter_start(data: StartData, target: SpatialFamily) -> ParameterStart:
+    """The parameter homotopy from the shipped generic member to ``target``; restarts bend the path
+    through a random complex detour."""
+    def path(rng: np.random.Generator | None) -> np.ndarray:
+        bend = None if rng is None else SpatialFamily.random(target.n, rng)
+        if bend is not None:
+            scale = np.max(np.abs(target.A_blocks()))
+            bend = SpatialFamily(bend.K * scale, bend.V * np.sqrt(scale))
+        return family_forms_along(data.family, target, bend)
+
+    X = np.hstack([np.ones((len(data.solutions), 1)), data.solutions])
+    return ParameterStart(X, data.count, path, representatives=True, provenance=data.provenance)
+
+
+# ----------------------------------------------------------------------------------------- free spins
+def spin_axes(system: System, i: int) -> np.ndarray:
+    """Body axes (k, 3) about which body i turns freely (SPEC §6): one for an axisymmetric body with
+    its points on the axis (or a sphere with its points on one line), three for a sphere with every
+    point at its centre, none otherwise."""
+    body = system.bodies[i]
+    if symmetry_order(body.inertia, system.points_of[i], system.length_scale) is not None:
+        return np.zeros((0, 3))
+    spaces = eigenspaces(body.inertia)
+    pts = system.points_of[i][1:]
+    off = pts[np.linalg.norm(pts, axis=1) > 1e-9 * system.length_scale] if len(pts) else pts
+    if len(spaces) == 1 and len(off) == 0:
+        return np.eye(3)
+    if len(off):
+        axis = off[0] / np.linalg.norm(off[0])
+    else:
+        axis = next(s for s in spaces if s.shape[1] == 1)[:, 0]
+    return axis[None, :]
+
+
+def spin_generators(axes: list[np.ndarray], x: np.ndarray) -> np.ndarray:
+    """Tangent vectors (N, g, 6n) of the free spins at points x (N, 6n): δu_i = a × u_i, δw_i = a × w_i
+    for every free axis a of every body i."""
+    N = len(x)
+    xs = x.reshape(N, -1, 6)
+    gens = []
+    for i, ax in enumerate(axes):
+        for a in ax:
+            g = np.zeros_like(xs)
+            g[:, i, :3] = np.cross(a, xs[:, i, :3])
+            g[:, i, 3:] = np.cross(a, xs[:, i, 3:])
+            gens.append(g.reshape(N, -1))
+    return np.stack(gens, axis=1) if gens else np.zeros((N, 0, x.shape[1]), dtype=x.dtype)
+
+
+def _fix_spins(axes: list[np.ndarray], x: np.ndarray) -> np.ndarray | None:
+    """A real point of the spin orbit of the (complex) point x (6n,), or None when the orbit has none:
+    every spin-invariant — the other bodies' u, w; a spinner's axis in orbit axes
+    d = (a·(u×w), a·u, a·w) — must be real; the spinner then gets the rotation taking a to d."""
+    xs = x.reshape(-1, 6).copy()
+    out = np.zeros(xs.shape)
+    for i, ax in enumerate(axes):
+        u, w = xs[i, :3], xs[i, 3:]
+        if len(ax) == 0:
+            if np.linalg.norm(xs[i].imag) > REAL_TOL * np.linalg.norm(xs[i]):
+                return None
+            out[i] = xs[i].real
+        elif len(ax) == 3:  # any attitude: the identity
+            out[i] = [0, 1, 0, 0, 0, 1]
+        else:
+            a = ax[0]
+            d = np.array([a @ np.cross(u, w), a @ u, a @ w])
+            if np.linalg.norm(d.imag) > REAL_TOL * max(np.linalg.norm(d), 1e-300):
+                return None
+            d = d.real / np.linalg.norm(d.real)
+            R = _rotation_taking(a, d)  # body -> orbit, R a = d
+            out[i] = np.r_[R[1], R[2]]
+    return out.reshape(-1)
+
+
+def _rotation_taking(a: np.ndarray, d: np.ndarray) -> np.ndarray:
+    """The rotation about a × d taking the unit vector a to the unit vector d."""
+    v, c = np.cross(a, d), float(a @ d)
+    if np.linalg.norm(v) < 1e-12:
+        if c > 0:
+            return np.eye(3)
+        p = np.eye(3)[int(np.argmin(np.abs(a)))]
+        p = p - (p @ a) * a
+        p /= np.linalg.norm(p)
+        return 2.0 * np.outer(p, p) - np.eye(3)  # half-turn about a line perpendicular to a
+    V = np.array([[0, -v[2], v[1]], [v[2], 0, -v[0]], [-v[1], v[0], 0]])
+    return np.eye(3) + V + V @ V / (1.0 + c)
+
+
+# ----------------------------------------------------------------------------------------- explaining
+def point_positions(system: System, rotations: np.ndarray) -> np.ndarray:
+    """Every CM and joint point relative to the system CM in orbit axes (k, p, 3) — algebraic in the
+    attitudes, so complex attitudes of complex endpoints work too (Satz 6)."""
+    R = np.asarray(rotations)
+    cms = np.einsum("mkxy,kiy->mix", R, system.B)
+    pts = [cms]
+    for i in range(system.n):
+        local = system.points_of[i][1:]
+        if len(local):
+            pts.append(cms[:, i, None, :] + np.einsum("mxa,pa->mpx", R[:, i], local))
+    return np.concatenate(pts, axis=1) / system.length_scale
+
+
+def geometric_structure(system: System, rotations: np.ndarray) -> list[str | None]:
+    """Per (possibly complex) attitude tuple: "planar-x1x2" / "planar-x1x3" / "planar-x2x3" when every
+    point lies in that orbit plane, "collinear" when all lie on one line through the CM, else None."""
+    P = point_positions(system, rotations)
+    out: list[str | None] = []
+    names = ("planar-x2x3", "planar-x1x3", "planar-x1x2")  # by normal x1, x2, x3
+    for Pk in P:
+        extent = np.abs(Pk).max(axis=0)
+        sv = np.linalg.svd(Pk, compute_uv=False)
+        if sv[0] > 0 and sv[1] <= GEOMETRY_TOL * sv[0]:
+            out.append("collinear")
+        elif extent.min() <= GEOMETRY_TOL:
+            out.append(names[int(np.argmin(extent))])
+        else:
+            out.append(None)
+    return out
+
+
+@dataclass(frozen=True)
+class SingularEnd:
+    """What a singular endpoint is: ``kind`` "spin" (the kernel is the free spins), "planar-…" or
+    "collinear" (left to the exact enumerators), or "unexplained"."""
+
+    kind: str
+    kernel: int  # dimension of the Jacobian's kernel
+    point: np.ndarray  # (6n,) complex, refined
+
+
+def explain_singular(system: System, qs: QuadricSystem, order: np.ndarray, axes: list[np.ndarray],
+                     x: np.ndarray) -> list[SingularEnd]:
+    """Classify singular endpoints x (k, 6n) (family order of bodies)."""
+    if len(x) == 0:
+        return []
+    _, J = qs.affine(x)
+    rows = np.linalg.norm(J, axis=2, keepdims=True)
+    J = J / np.where(rows > 0, rows, 1.0)
+    sv = np.linalg.svd(J, compute_uv=False)
+    kernel = np.sum(sv <= KERNEL_TOL * sv[:, :1], axis=1)
+    G = spin_generators(axes, x)
+    nspin = G.shape[1]
+    if nspin:
+        JG = np.einsum("kab,kgb->kga", J, G)
+        spins_in_kernel = np.all(np.linalg.norm(JG, axis=2) <= 1e-6 * np.linalg.norm(G, axis=2), axis=1)
+    else:
+        spins_in_kernel = np.ones(len(x), dtype=bool)
+    inverse = np.argsort(order)
+    shapes = geometric_structure(system, attitudes(x)[:, inverse])
+    out = []
+    for k in range(len(x)):
+        if nspin and spins_in_kernel[k] and kernel[k] == nspin:
+            kind = "spin"
+        elif shapes[k] is not None:
+            kind = shapes[k]
+        else:
+            kind = "unexplained"
+        out.append(SingularEnd(kind, int(kernel[k]), x[k]))
+    return out
+
+
+# ----------------------------------------------------------------------------------------- driver
+METHODS = ("auto", "parameter", "total-degree")
+
+
+def spatial_equilibria(system: System, *, seed: int = 0, method: str = "auto",
+                       progress: Callable[[str], None] | None = None,
+                       options: SolveOptions | None = None) -> FamilyResult:
+    """Every isolated equilibrium of the full problem (planar ones included), for n <= 3.
+
+    ``method``: "parameter" (from the shipped generic member of the tree shape's family), "total-degree"
+    (2^(6n) paths, Bézout accounting), or "auto" (parameter when start data exist).  ``progress``
+    receives one-line reports of long solves (the library never prints).  The result's summary row
+    carries the certificate; its notes say why the family was or was not searched."""
+    family = "spatial"
+    n = system.n
+    if method not in METHODS:
+        raise ValueError(f"method must be one of {METHODS}, got {method!r}")
+    if n == 1:
+        return FamilyResult.empty(family, n, notes=["spatial: not searched, n = 1 (the single-body family "
+                                                    "is exact)"])
+    if n > MAX_SPATIAL_BODIES:
+        return FamilyResult.empty(family, n, notes=[
+            f"spatial: not searched, n = {n} > {MAX_SPATIAL_BODIES} (2^(6n) = {2 ** (6 * n)} paths); only "
+            "the planar and collinear families were enumerated"])
+    t0 = time.perf_counter()
+    order, fam = family_of(system)
+    qs = spatial_system(fam.A_blocks())
+    data = start_data(n) if method in ("auto", "parameter") else None
+    if method == "parameter" and data is None:
+        raise FileNotFoundError(f"no spatial start data for n = {n} ({start_data_path(n)})")
+    report = (lambda msg: progress(f"spatial n = {n}: {msg}")) if progress else None
+    if data is not None:
+        start = parameter_start(data, fam)
+        label = f"parameter homotopy from a generic member ({data.count} start solutions)"
+    else:
+        start = spatial_start(n)
+        label = f"total-degree homotopy ({2 ** (6 * n)} start solutions)"
+    if report:
+        report(f"{label}, {len(start.solutions) if data else 2 ** (6 * n) // 4} paths tracked")
+    res = solve_quadric_system(qs, start, seed=seed, options=options, progress=report,
+                               method=label.split(" (")[0])
+    return _family_result(system, qs, order, res, label, time.perf_counter() - t0)
+
+
+def _family_result(system: System, qs: QuadricSystem, order: np.ndarray, res: QuadricSolveResult,
+                   label: str, seconds: float) -> FamilyResult:
+    family = "spatial"
+    n = system.n
+    inverse = np.argsort(order)
+    cert = res.certificate
+    axes_body = [spin_axes(system, i) for i in range(n)]
+    axes = [axes_body[k] for k in order]  # family order
+    spinners = [system.bodies[i].name for i in range(n) if len(axes_body[i])]
+    diagnostics, notes = [], []
+    # isolated real solutions
+    x = res.real_solutions
+    R = attitudes(x)[:, inverse] if len(x) else np.zeros((0, n, 3, 3))
+    # singular endpoints: free spins (reported once per class, spin fixed), planar structure (left to
+    # the exact enumerators), or unexplained
+    ends = explain_singular(system, qs, order, axes, res.singular_solutions)
+    kinds: dict[str, int] = {}
+    for e in ends:
+        kinds[e.kind] = kinds.get(e.kind, 0) + 1
+    spun = []
+    for e in ends:
+        if e.kind == "spin":
+            y = _fix_spins(axes, e.point)
+            if y is not None:
+                spun.append(y)
+    if spun:
+        from nbody_eq.homotopy.solver import _dedupe, _refine
+
+        ys = _dedupe(np.array(spun), SignSymmetry.trivial(6 * n), 1e-7)
+        ys, _, _ = _refine(qs, ys, iters=6, lstsq=True)
+        R = np.concatenate([R, attitudes(ys)[:, inverse]])
+    if len(R):
+        residual = relative_residual(system, R)
+        bad = ~(residual < RESIDUAL_TOL)
+        if bad.any():
+            diagnostics.append(f"spatial: {int(bad.sum())} real solution(s) failed the verifier (worst "
+                               f"relative residual {float(np.nanmax(residual)):.2e}); not reported")
+            R = R[~bad]
+    unexplained = kinds.get("unexplained", 0)
+    complete = bool(cert.complete) and unexplained == 0 and not diagnostics
+    if not cert.complete:
+        diagnostics.append(f"spatial: not certified complete: {cert.reason}")
+    if unexplained:
+        diagnostics.append(f"spatial: {unexplained} singular endpoint(s) neither free spins nor planar / "
+                           "collinear: isolated spatial equilibria may be missing (multiple roots or a "
+                           "positive-dimensional set)")
+    explained = {k: v for k, v in kinds.items() if k != "unexplained"}
+    if spinners:
+        notes.append(f"spatial: {', '.join(spinners)} turn(s) freely about their axis: every equilibrium is "
+                     "a continuum of attitudes (the spin), listed once with the spin fixed")
+    planar_ends = sum(v for k, v in explained.items() if k != "spin")
+    if planar_ends:
+        notes.append(f"spatial: {planar_ends} singular endpoint(s) lie on planar / collinear configurations "
+                     "(planar structure); the exact planar and collinear enumerators are the authority "
+                     "for those")
+    notes.append(f"spatial: searched (n = {n} <= {MAX_SPATIAL_BODIES}), {label}, {seconds:.1f} s")
+    certificate = {k: v for k, v in cert.as_dict().items() if k != "reason"}
+    certificate["singular_explained"] = explained
+    certificate["singular_unexplained"] = unexplained
+    summary = [{"family": family, "branch": "-", "tuples": len(R), "method": label, "complete": complete,
+                "certificate": certificate, "reason": cert.reason}]
+    return FamilyResult(family, R, ["spatial"] * len(R), [], diagnostics, complete, summary, notes)
