@@ -27,6 +27,7 @@ POWER_MIN = 0.05
 POWER_SPREAD = 0.02
 POWER_POINTS = 4
 POWER_SPAN = 8.0
+FINITE_X0 = 0.1  # |x_0| / |X| above this: a path that is not (yet) heading to infinity
 
 
 REACHED, STALLED, FAILED, AT_INFINITY = (PathStatus.REACHED, PathStatus.STALLED, PathStatus.FAILED,
@@ -167,6 +168,7 @@ def track_paths(
     history: int = 8,
     stall_zone: float = 1e-6,
     infinity_tol: float | None = None,
+    endgame_stop: float = 1e-6,
 ) -> TrackResult:
     """Track all paths of ``hom`` (an object with ``evaluate(X, t, chart) -> (H, H_X, H_t)``) from
     t = 0 to 1.
@@ -176,7 +178,10 @@ def track_paths(
     required, last update below ``newton_tol`` relative).  ``chart`` (N, m) is the per-path affine
     chart (modified in place when a path's chart is re-chosen).  The last ``history`` accepted
     points with 1 - t < ``endgame_start`` are kept for the endgame.  Paths whose step collapses
-    below ``h_min`` get status STALLED if 1 - t < ``stall_zone`` (endgame candidates), else FAILED.
+    below ``h_min`` get status STALLED if 1 - t < ``stall_zone`` (endgame candidates), else FAILED;
+    a path closer than ``endgame_stop`` to t = 1 whose step is refused while it is clearly finite
+    (|x_0| / |X| >= FINITE_X0) is STALLED at once (an ill-conditioned or singular end: the endgame's
+    Gauss–Newton at t = 1 takes over); paths heading to infinity go on to the power-law test.
     With ``infinity_tol``, a path in the endgame zone whose |x_0| / |X| is below it and falls as a
     steady power of (1 - t) (see POWER_*) stops early with status AT_INFINITY: paths to solutions at
     infinity are usually singular there, and tracking them down to h_min is most of the work.
@@ -287,6 +292,9 @@ def track_paths(
         status[done] = REACHED
         dead = ir[h[ir] < h_min]
         status[dead] = np.where(1.0 - t[dead] < stall_zone, STALLED, FAILED)
+        near = ir[1.0 - t[ir] < endgame_stop]
+        refused = near[np.abs(X[near, 0]) >= FINITE_X0 * np.linalg.norm(X[near], axis=1)]
+        status[refused] = STALLED
         active = active[status[active] < 0]
     status[active] = FAILED  # ran out of steps
     # order the ring buffers chronologically
