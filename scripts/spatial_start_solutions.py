@@ -62,6 +62,19 @@ def monodromy_loop(fam0: SpatialFamily, x: np.ndarray, rng: np.random.Generator)
     return cur, "ok"
 
 
+def describe_singular(system: QuadricSystem, x: np.ndarray) -> str:
+    """Norms, residuals and kernel dimensions of singular endpoints (positive-dimensional components
+    are harmless for the parameter homotopy, which starts from the isolated solutions only)."""
+    if len(x) == 0:
+        return ""
+    _, J = system.affine(x)
+    sv = np.linalg.svd(J / np.linalg.norm(J, axis=2, keepdims=True), compute_uv=False)
+    kernel = np.sum(sv <= 1e-7 * sv[:, :1], axis=1)
+    return (f"{len(x)} singular endpoints: |x| in [{np.linalg.norm(x, axis=1).min():.3g}, "
+            f"{np.linalg.norm(x, axis=1).max():.3g}], max residual {system.residuals(x).max():.2e}, "
+            f"kernel dimensions {np.bincount(kernel).tolist()}")
+
+
 def main(argv=None) -> int:
     ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     ap.add_argument("--n", type=int, nargs="+", default=[2, 3])
@@ -79,8 +92,13 @@ def main(argv=None) -> int:
         cert = res.certificate
         dt = time.perf_counter() - t0
         log(f"n = {n}: total degree in {dt:.0f} s: {cert}")
-        if not cert.complete or cert.singular or cert.failed:
-            log("not a clean certificate: the member is not generic enough, or tracking failed")
+        np.savez(os.path.join(os.environ.get("TMPDIR", "/tmp"), f"spatial_start_n{n}_raw.npz"),
+                 finite=res.finite_solutions, singular=res.singular_solutions)
+        sing_note = describe_singular(system, res.singular_solutions)
+        if sing_note:
+            log(sing_note)
+        if not cert.complete or cert.failed:
+            log("not a clean certificate: tracking failed")
             return 1
         x = _dedupe(res.finite_solutions, sym, 1e-7)
         assert len(x) * sym.order == cert.finite_regular
@@ -100,7 +118,8 @@ def main(argv=None) -> int:
             checks.append(f"loop {loop}: permutation of the set ({moved} of {len(x)} moved)")
         provenance = (f"generic complex member (seed {args.seed}), {cert.finite_regular} finite solutions by "
                       f"total degree ({cert.bezout} start solutions: {cert.finite_regular} finite regular, "
-                      f"{cert.diverging} diverging, 0 singular, 0 failed); monodromy "
+                      f"{cert.diverging} diverging, {cert.singular} singular"
+                      + (f" [{sing_note}]" if sing_note else "") + ", 0 failed); monodromy "
                       + "; ".join(checks))
         path = start_data_path(n)
         os.makedirs(os.path.dirname(str(path)), exist_ok=True)

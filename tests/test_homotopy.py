@@ -185,3 +185,92 @@ def test_track_paths_low_level_univariate_product():
     assert np.all(tr.status == 0)
     x = tr.X[:, 1:] / tr.X[:, :1]
     assert _set_equal(x, np.array(list(itertools.product([2, -2], [3, -3]))), 1e-9)
+
+
+# ------------------------------------------------------------------ the general core (issue 12)
+def _spatial_n1(seed=3):
+    from systems import random_system
+
+    from nbody_eq.equilibria.spatial import spatial_system
+
+    return spatial_system(random_system(np.random.default_rng(seed), 1).A_blocks)
+
+
+def test_declared_symmetry_is_checked_on_the_forms():
+    from nbody_eq.homotopy import QuadricSystem, SignSymmetry
+
+    qs = _spatial_n1()
+    wrong = SignSymmetry(-np.ones((1, 6)), -np.ones((1, 6)))  # u.w is even under x -> -x, not odd
+    with pytest.raises(ValueError):
+        QuadricSystem.from_forms(qs.forms, wrong)
+    assert qs.symmetry.acts_on(qs.forms) and qs.symmetry.order == 4
+
+
+def test_product_start_is_regular_equivariant_and_complete():
+    from nbody_eq.equilibria.spatial import spatial_start, spatial_symmetry
+
+    for n in (1, 2):
+        start = spatial_start(n)
+        X = start.solutions
+        assert len(X) == start.count == 2 ** (6 * n)
+        G = np.einsum("na,kab,nb->nk", X, start.forms, X)
+        assert np.abs(G).max() < 1e-14
+        J = 2 * np.einsum("kab,nb->nka", start.forms, X)[:, :, 1:]
+        assert np.abs(np.linalg.det(J)).min() > 1e-6
+        assert len(np.unique(np.round(X, 12), axis=0)) == len(X)
+        sym = spatial_symmetry(n)
+        assert sym.acts_on(start.forms)
+        reps = start.representatives_for(sym)
+        assert len(reps.solutions) * 4 == len(X)
+        # the orbits of the representatives are all the start solutions
+        orbit = sym.orbit(reps.solutions[:, 1:])
+        assert len(np.unique(np.round(orbit, 12), axis=0)) == len(X)
+
+
+def test_symmetry_reduction_gives_the_same_solutions():
+    from nbody_eq.equilibria.spatial import spatial_start
+    from nbody_eq.homotopy import QuadricSystem, SignSymmetry, solve_quadric_system
+
+    qs = _spatial_n1()
+    plain = QuadricSystem.from_forms(qs.forms, SignSymmetry.trivial(6))
+    a = solve_quadric_system(qs, spatial_start(1), seed=1)
+    b = solve_quadric_system(plain, spatial_start(1), seed=1)
+    assert a.certificate.complete and b.certificate.complete
+    assert a.certificate.paths_tracked == 16 and b.certificate.paths_tracked == 64
+    assert a.certificate.finite_regular == b.certificate.finite_regular == 24
+    assert _set_equal(a.real_solutions, b.real_solutions, 1e-10)
+    assert len(a.real_solutions) == 24  # the 24 attitudes of a single body
+
+
+def test_parameter_homotopy_univariate():
+    from nbody_eq.homotopy import ParameterStart, QuadricSystem, solve_quadric_system
+
+    def forms(a):  # x_k^2 - a_k x_0^2
+        F = np.zeros((2, 3, 3), dtype=complex)
+        F[0, 1, 1] = F[1, 2, 2] = 1.0
+        F[0, 0, 0], F[1, 0, 0] = -a[0], -a[1]
+        return F
+
+    a0, a1 = np.array([0.3 + 0.8j, -0.5 + 0.2j]), np.array([4.0, 9.0])
+    s0, s1 = np.sqrt(a0)
+    roots = np.array(list(itertools.product([s0, -s0], [s1, -s1])))
+    start = ParameterStart(np.hstack([np.ones((4, 1)), roots]), 4,
+                           lambda rng: np.stack([forms(a0), forms(a1) - forms(a0)]), representatives=False)
+    res = solve_quadric_system(QuadricSystem.from_forms(forms(a1).real), start)
+    assert res.certificate.complete and res.certificate.finite_regular == 4
+    assert _set_equal(res.real_solutions, np.array(list(itertools.product([2, -2], [3, -3]))), 1e-12)
+
+
+def test_singular_decision_does_not_depend_on_row_scaling():
+    from nbody_eq.homotopy.solver import _rcond
+
+    rng = np.random.default_rng(0)
+    J = rng.standard_normal((5, 4, 4)) + 1j * rng.standard_normal((5, 4, 4))
+    D = np.diag([1e8, 1.0, 1e-6, 3.0])
+    assert np.allclose(_rcond(J), _rcond(D @ J), rtol=1e-6)
+
+
+def test_planar_solver_runs_on_the_general_core():
+    res = solve_planar_system(random_planar_system(2, 5, "full"), seed=0)
+    assert res.certificate.symmetry == 2 and res.certificate.paths_tracked == 8
+    assert "gamma trick" in res.certificate.method

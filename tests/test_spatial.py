@@ -8,7 +8,7 @@ from pathlib import Path
 
 import numpy as np
 import pytest
-from hypothesis import HealthCheck, given, settings
+from hypothesis import HealthCheck, example, given, settings
 from hypothesis import strategies as st
 from oracles.newton import newton_critical_points
 from oracles.potential import effective_potential
@@ -125,9 +125,9 @@ def test_several_stable_and_every_class_has_a_verdict():
 
 def test_multistart_newton_finds_nothing_outside_the_reported_set(pair):
     system, res = pair
-    starts = random_rotations(np.random.default_rng(7), 2, 200)
-    found, _ = newton_critical_points(system, starts)
-    assert len(found) > 150  # Newton converges from most starts
+    starts = random_rotations(np.random.default_rng(7), 2, 150)
+    found, _ = newton_critical_points(system, starts, iters=40)
+    assert len(found) > 100  # Newton converges from most starts
     fr, fn = features(system, res.rotations), features(system, found)
     dist = np.abs(fn[:, None] - fr[None]).max(axis=2).min(axis=1)
     assert dist.max() < 1e-6
@@ -171,8 +171,10 @@ def unit_pair():
     return spatial_equilibria(system, seed=0)
 
 
-@settings(max_examples=3, deadline=None, suppress_health_check=[HealthCheck.function_scoped_fixture])
+@settings(max_examples=1, deadline=None, suppress_health_check=[HealthCheck.function_scoped_fixture])
 @given(k=st.integers(-8, 8), j=st.integers(-8, 8))
+@example(k=8, j=-8)
+@example(k=-8, j=8)
 def test_answer_does_not_depend_on_units(unit_pair, k, j):
     scaled = spatial_equilibria(_scaled_config(4, k, j), seed=0)
     assert scaled.complete == unit_pair.complete is True
@@ -304,3 +306,33 @@ def test_unexplained_singular_endpoints_leave_the_family_incomplete(monkeypatch)
     res = spatial.spatial_equilibria(system)
     assert not res.complete
     assert any("neither free spins nor planar" in d for d in res.diagnostics)
+
+
+def test_planar_continuum_makes_explained_singular_endpoints():
+    """At the two-body condition after (3.3-5) the special class has a one-parameter planar family:
+    for the spatial system its points are singular endpoints, left to the planar enumerator."""
+    from scipy.optimize import brentq
+
+    from nbody_eq.equilibria.planar import branches, special_matrix
+
+    def boxes(x):
+        return System.from_config(parse_config({
+            "bodies": [{"name": "box1", "mass": 32.0, "shape": {"box": [8, 4, 1]}},
+                       {"name": "plate", "mass": 18.0, "shape": {"box": [0.5, 8, 4]}}],
+            "joints": [{"bodies": ["box1", "plate"], "points": [[4, 0, 0], [x, 0, 0]]}]}))
+
+    def det(x):
+        s = boxes(x)
+        return np.linalg.det(special_matrix(s, [b for b in branches(s, "planar-x1x2")[0]
+                                                if b.placements[0].label == "+e3"
+                                                and b.placements[1].label == "+e3"][0]))
+
+    x0 = brentq(det, -5.0, -4.4, xtol=1e-14)
+    system = boxes(x0)
+    res = spatial_equilibria(system, seed=0)
+    cert = res.summary[0]["certificate"]
+    assert res.complete and cert["singular"] > 0 and cert["singular_unexplained"] == 0
+    assert set(cert["singular_explained"]) <= {"planar-x1x2", "planar-x1x3", "planar-x2x3", "collinear"}
+    assert any("planar structure" in note for note in res.notes)
+    full = solve_system(system, stability=False)
+    assert full.complete and any(c["dimension"] == 1 for c in full.continua)

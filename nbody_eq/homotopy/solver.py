@@ -27,9 +27,10 @@ predictor, Newton corrector, per-path step sizes), in chunks (cache, memory, pro
      conditioned Jacobian (rcond > ``rcond_tol``) is *regular*; it is *diverging* (solution at
      infinity) if |x_0| / |X| < ``inf_tol``, else *finite regular*.
   2. Otherwise (the step size collapsed in the endgame zone, or the endpoint is ill-conditioned)
-     the checkpoint history decides: |x_0|/|X| decreasing to below ``inf_tol`` (or below
-     ``inf_tol_rate`` with d log|x_0| / d log(1 − t) > 0 over the last recorded points) means
-     *diverging*; else the affine point is refined with Gauss–Newton (least-squares steps onto a
+     the checkpoint history decides: |x_0|/|X| below ``inf_tol``, or falling as a steady power
+     of (1 − t) over the last recorded points (the tracker stops such paths early once
+     |x_0|/|X| < ``inf_tol_rate``), means *diverging*; else the affine point is refined with
+     Gauss–Newton (least-squares steps onto a
      solution component of constant rank) at t = 1; small residual and small rcond means *singular*
      (positive-dimensional component or multiple root).  Singular endpoints are never reported as
      isolated solutions.
@@ -63,7 +64,9 @@ from nbody_eq.homotopy.certificate import Certificate
 from nbody_eq.homotopy.system import QuadricSystem, SignSymmetry, StartSystem, total_degree_start
 from nbody_eq.homotopy.tracker import (
     AT_INFINITY,
+    FINITE_X0,
     POWER_MIN,
+    POWER_SPAN,
     POWER_SPREAD,
     REACHED,
     STALLED,
@@ -114,7 +117,7 @@ class SolveOptions:
     max_newton: int = 3  # corrector iterations per step
     rcond_tol: float = 1e-9  # reciprocal condition number below which an endpoint is singular
     inf_tol: float = 1e-8  # |x_0| / |X| below which an endpoint is at infinity
-    inf_tol_rate: float = 1e-3  # ... or below this with x_0 -> 0 as a power of (1 - t)
+    inf_tol_rate: float = 1e-3  # the tracker stops a path below this when x_0 -> 0 as a power of (1 - t)
     refine_tol: float = 1e-10  # relative residual every reported solution meets
     dedupe_tol: float = 1e-7  # relative distance below which two endpoints are the same point
     real_tol: float = 1e-8  # |Im x| <= real_tol |x|: a real solution
@@ -398,11 +401,13 @@ def _classify(hom, system: QuadricSystem, tr: TrackResult, chart: np.ndarray, op
             fin = np.isfinite(hx0[j]) & (r[j] > 0)
             h, rr = hx0[j][fin], r[j][fin]
             diverge = x0rel[p] < opts.inf_tol
-            if not diverge and len(h) >= 4 and x0rel[p] < opts.inf_tol_rate and rr[0] > 2 * rr[-1]:
-                # slopes d log|x0| / d log(1 - t) between consecutive points: x0 ~ (1 - t)^w, w > 0
+            if not diverge and len(h) >= 4 and x0rel[p] < FINITE_X0:
+                # slopes d log|x0| / d log(1 - t) between consecutive points: x0 ~ (1 - t)^w, w > 0, steady
+                # over the recorded points (a finite end has x0 -> const, slopes -> 0, not steady); a
+                # slow power (small w) may leave |x0| far from 0 at the last point
                 keep = np.concatenate([[True], np.diff(np.log(rr)) < -1e-3])  # distinct points only
                 h, rr = h[keep], rr[keep]
-                if len(h) >= 4:
+                if len(h) >= 4 and rr[-4] >= POWER_SPAN * rr[-1]:
                     slopes = (np.diff(np.log(np.maximum(h, 1e-300))) / np.diff(np.log(rr)))[-3:]
                     diverge = bool(np.all(slopes > POWER_MIN)
                                    and np.ptp(slopes) <= 2 * POWER_SPREAD * np.mean(slopes))
