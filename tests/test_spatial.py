@@ -336,3 +336,35 @@ def test_planar_continuum_makes_explained_singular_endpoints():
     assert any("planar structure" in note for note in res.notes)
     full = solve_system(system, stability=False)
     assert full.complete and any(c["dimension"] == 1 for c in full.continua)
+
+
+# ----------------------------------------------------------------------------------------- three bodies
+@pytest.mark.slow
+def test_random_triple_complete_and_verified():
+    system = random_system(np.random.default_rng(5), 3)
+    res = spatial_equilibria(system, seed=0)
+    assert res.complete, res.diagnostics
+    cert = res.summary[0]["certificate"]
+    assert cert["finite_regular"] + cert["singular"] + cert["diverging"] == cert["bezout"]
+    assert cert["failed"] == 0 and cert["paths_tracked"] * 4 == cert["bezout"]
+    R = res.rotations
+    assert len(R) > 1000 and classes_of(system, R) == len(R)
+    assert relative_residual(system, R).max() < 1e-10
+    assert np.abs(fd_gradients(system, R[:200])).max() / np.max(np.abs(system.A)) < 1e-7
+    found, _ = newton_critical_points(system, random_rotations(np.random.default_rng(1), 3, 60), iters=40)
+    dist = np.abs(features(system, found)[:, None] - features(system, R)[None]).max(axis=2).min(axis=1)
+    assert len(found) > 20 and dist.max() < 1e-6
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("config", ["chain-3.yaml", "dumbbell.yaml", "cylinder-chain.yaml"])
+def test_three_body_configs_union_without_duplicates(config):
+    system = load(config)
+    full = solved(config)
+    exact = solved(config, PLANAR_AND_COLLINEAR)
+    assert full.complete, full.diagnostics
+    reps = np.array([e.rotations for e in full.equilibria])
+    assert len(np.unique(cluster(features(system, reps)))) == len(reps)
+    assert relative_residual(system, reps).max() < 1e-9
+    other = [e for e in full.equilibria if e.families != ["spatial"]]
+    assert len(other) == len(exact.equilibria)

@@ -83,6 +83,8 @@ REAL_TOL = 1e-8  # |Im x| <= REAL_TOL |x|: a real solution
 GEOMETRY_TOL = 1e-7  # relative (to the length scale): a point on a plane / line, for explaining ends
 KERNEL_TOL = 1e-7  # relative singular value below which a Jacobian direction is in the kernel
 START_KAPPA = 1.0  # κ of the product start's odd equations (any nonzero value gives regular starts)
+SCALE_GAP = 30.0  # a K_i or joint vector whose size differs from the start member's by more: rescale first
+VANISHING_RATIO = 1e-8  # size, relative to the largest, given to a vanishing joint vector when rescaling
 
 _EPS = np.zeros((3, 3, 3))
 _EPS[0, 1, 2] = _EPS[1, 2, 0] = _EPS[2, 0, 1] = 1.0
@@ -192,6 +194,19 @@ class SpatialFamily:
             return {(0, 1): (0, 1), (0, 2): (0, 3), (1, 2): (2, 3)}
         raise ValueError(f"no spatial parameter family for n = {n}")
 
+    @staticmethod
+    def owners(n: int) -> np.ndarray:
+        """The body each vector of V belongs to (p_ij is body i's: B_ij, from its barycentre)."""
+        return np.array([0, 1]) if n == 2 else np.array([0, 1, 1, 2])
+
+    def sizes(self) -> tuple[np.ndarray, np.ndarray]:
+        """max |entry| of every K_i (n,) and of every joint vector (nv,)."""
+        return np.abs(self.K).max(axis=(1, 2)), np.abs(self.V).max(axis=1)
+
+    def scaled(self, alpha: np.ndarray, beta: np.ndarray) -> SpatialFamily:
+        """K_i times α_i, vector v times β_v: A_ij = p qᵀ -> β_p β_q p qᵀ."""
+        return SpatialFamily(self.K * alpha[:, None, None], self.V * beta[:, None])
+
     def A_blocks(self) -> np.ndarray:
         n = self.n
         A = np.zeros((n, n, 3, 3), dtype=np.result_type(self.K, self.V))
@@ -219,26 +234,28 @@ class SpatialFamily:
         return cls(0.5 * (G + G.transpose(0, 2, 1)), V)
 
 
-def family_of(system: System) -> tuple[np.ndarray, SpatialFamily]:
-    """The permutation ``order`` (bodies in the family's order: the middle body of three second) and
-    the system's point of its family, dimensionless (A / max |A|).  A_ij = M B_ij B_jiᵀ (2.1-4)."""
-    n = system.n
+def family_of(system: System, bodies: list[int] | None = None) -> tuple[np.ndarray, SpatialFamily]:
+    """``order`` (the bodies, or the subset ``bodies``, in the family's order: the middle body of
+    three second) and the system's point of that family, dimensionless (A / max |A|).  A_ij =
+    M B_ij B_jiᵀ (2.1-4); the A of any two bodies of a tree has this form too."""
+    bodies = list(range(system.n)) if bodies is None else list(bodies)
+    n = len(bodies)
     if n == 2:
-        order = np.array([0, 1])
-    elif n == 3:
+        order = np.array(bodies)
+    elif n == 3 and system.n == 3:
         degree = np.array([len(j) for j in system.joints_of])
         mid = int(np.argmax(degree))
         ends = [k for k in range(3) if k != mid]
         order = np.array([ends[0], mid, ends[1]])
     else:
-        raise ValueError(f"no spatial parameter family for n = {n}")
+        raise ValueError(f"no spatial parameter family for {n} of {system.n} bodies")
     B = system.B[np.ix_(order, order)] * np.sqrt(system.total_mass)
     if n == 2:
         V = np.array([B[0, 1], B[1, 0]])
     else:
         V = np.array([B[0, 1], B[1, 0], B[1, 2], B[2, 1]])
     K = system.augmented_inertia[order]
-    scale = float(np.max(np.abs(system.A)))
+    scale = float(np.max(np.abs(system.A_blocks[np.ix_(order, order)])))
     fam = SpatialFamily(K / scale, V / np.sqrt(scale))
     A = system.A_blocks[np.ix_(order, order)] / scale
     if np.max(np.abs(fam.A_blocks() - A)) > 1e-12:  # the family's structure is (2.1-4)'s
@@ -296,17 +313,68 @@ def start_data(n: int) -> StartData | None:
 
 
 def parameter_start(data: StartData, target: SpatialFamily) -> ParameterStart:
-    """The parameter homotopy from the shipped generic member to ``target``; restarts bend the path
-    through a random complex detour."""
+    """The parameter homotopy from the start member to ``target``; restarts bend the path through
+    a random complex detour of the target's body sizes."""
     def path(rng: np.random.Generator | None) -> np.ndarray:
-        bend = None if rng is None else SpatialFamily.random(target.n, rng)
-        if bend is not None:
-            scale = np.max(np.abs(target.A_blocks()))
-            bend = SpatialFamily(bend.K * scale, bend.V * np.sqrt(scale))
+        bend = None
+        if rng is not None:
+            k, v = target.sizes()
+            bend = SpatialFamily.random(target.n, rng).scaled(k, v)
         return family_forms_along(data.family, target, bend)
 
     X = np.hstack([np.ones((len(data.solutions), 1)), data.solutions])
     return ParameterStart(X, data.count, path, representatives=True, provenance=data.provenance)
+
+
+def size_ratios(data: StartData, target: SpatialFamily) -> tuple[np.ndarray, np.ndarray]:
+    """(α, β): how much larger each K_i and each joint vector is in the target than in the start
+    member (a vanishing vector — a joint at the CM of a body with one joint — gets VANISHING_RATIO)."""
+    (k0, v0), (k1, v1) = data.family.sizes(), target.sizes()
+    return (np.maximum(k1, VANISHING_RATIO * k1.max()) / k0,
+            np.maximum(v1, VANISHING_RATIO * np.sqrt(k1.max())) / v0)
+
+
+def rescaled_start(data: StartData, alpha: np.ndarray, beta: np.ndarray, *, seed: int,
+                   options: SolveOptions | None,
+                   progress: Callable[[str], None] | None) -> tuple[StartData | None, str]:
+    """The start member with K_i scaled by α_i and joint vector v by β_v, and its solutions, by
+    the homotopy H(x, τ) = Σ_i α_i^τ T[K_i](x) + Σ_(i<j) (β_p β_q)^τ T[A_ij](x) + constraints (T[·]:
+    the torque forms of that part of the start's A; exponential in τ, i.e. linear in log scale).
+    A straight parameter path to a target with a body much smaller than the others would pass close
+    to the degenerate member in which that body vanishes (solutions near infinity, path jumping);
+    rescaled first, the straight leg joins members of matched sizes.  (None, reason) if not clean."""
+    fam, n = data.family, data.family.n
+    forms, rates = [constraint_forms(n).astype(complex)], [0.0]
+    for i in range(n):
+        part = np.zeros((n, n, 3, 3), dtype=complex)
+        part[i, i] = fam.K[i]
+        forms.append(torque_forms(part))
+        rates.append(np.log(alpha[i]))
+    A0 = fam.A_blocks()
+    for (i, j), (a, b) in SpatialFamily.pairs(n).items():
+        part = np.zeros_like(A0)
+        part[i, j], part[j, i] = A0[i, j], A0[j, i]
+        forms.append(torque_forms(part))
+        rates.append(np.log(beta[a]) + np.log(beta[b]))
+    forms, rates = np.stack(forms), np.array(rates)
+    end = np.einsum("j,jkab->kab", np.exp(rates), forms)
+    qs = QuadricSystem.from_forms(end, spatial_symmetry(n))
+    from nbody_eq.homotopy import QuadricHomotopy
+
+    hom = QuadricHomotopy.exponential(forms, rates)
+    X = np.hstack([np.ones((len(data.solutions), 1)), data.solutions])
+    leg = ParameterStart(X, data.count, lambda rng: hom, representatives=True)
+    res = solve_quadric_system(qs, leg, seed=seed, options=options, progress=progress,
+                               method="rescaling leg")
+    cert = res.certificate
+    if not cert.complete or cert.finite_regular != data.count:
+        return None, f"rescaling the start member failed: {cert.reason}"
+    from nbody_eq.homotopy.solver import _dedupe
+
+    x = _dedupe(res.finite_solutions, spatial_symmetry(n), 1e-7)
+    note = (f"start member rescaled to the target's sizes (K by {', '.join(f'{r:.2g}' for r in alpha)}; "
+            f"vectors by {', '.join(f'{r:.2g}' for r in beta)}; {cert.finite_regular} regular)")
+    return StartData(fam.scaled(alpha, beta), x, data.count, data.provenance + "; " + note), note
 
 
 # ----------------------------------------------------------------------------------------- free spins
@@ -442,8 +510,9 @@ def explain_singular(system: System, qs: QuadricSystem, order: np.ndarray, axes:
         spins_in_kernel = np.all(np.linalg.norm(JG, axis=2) <= 1e-6 * np.linalg.norm(G, axis=2), axis=1)
     else:
         spins_in_kernel = np.ones(len(x), dtype=bool)
-    inverse = np.argsort(order)
-    shapes = geometric_structure(system, attitudes(x)[:, inverse])
+    full = np.tile(np.eye(3, dtype=complex), (len(x), system.n, 1, 1))  # decoupled bodies: any attitude
+    full[:, order] = attitudes(x)
+    shapes = geometric_structure(system, full)
     out = []
     for k in range(len(x)):
         if nspin and spins_in_kernel[k] and kernel[k] == nspin:
@@ -460,6 +529,12 @@ def explain_singular(system: System, qs: QuadricSystem, order: np.ndarray, axes:
 METHODS = ("auto", "parameter", "total-degree")
 
 
+def attached_at_centre(system: System, i: int) -> bool:
+    """Every joint point of body i is at its CM: then B_ik = 0, A_ik = 0 (k != i) and K_i = I_i — the
+    body's attitude enters no other body's equation, nor theirs its own: it is decoupled exactly."""
+    return bool(np.all(np.linalg.norm(system.B[i], axis=1) <= 1e-12 * system.length_scale))
+
+
 def spatial_equilibria(system: System, *, seed: int = 0, method: str = "auto",
                        progress: Callable[[str], None] | None = None,
                        options: SolveOptions | None = None) -> FamilyResult:
@@ -468,7 +543,10 @@ def spatial_equilibria(system: System, *, seed: int = 0, method: str = "auto",
     ``method``: "parameter" (from the shipped generic member of the tree shape's family), "total-degree"
     (2^(6n) paths, Bézout accounting), or "auto" (parameter when start data exist).  ``progress``
     receives one-line reports of long solves (the library never prints).  The result's summary row
-    carries the certificate; its notes say why the family was or was not searched."""
+    carries the certificate; its notes say why the family was or was not searched.
+
+    Bodies attached at their CM are decoupled (:func:`attached_at_centre`): their equilibria are their
+    principal attitudes (3.1), combined with every equilibrium of the others."""
     family = "spatial"
     n = system.n
     if method not in METHODS:
@@ -481,12 +559,84 @@ def spatial_equilibria(system: System, *, seed: int = 0, method: str = "auto",
             f"spatial: not searched, n = {n} > {MAX_SPATIAL_BODIES} (2^(6n) = {2 ** (6 * n)} paths); only "
             "the planar and collinear families were enumerated"])
     t0 = time.perf_counter()
-    order, fam = family_of(system)
+    loose = [i for i in range(n) if attached_at_centre(system, i)]
+    live = [i for i in range(n) if i not in loose]
+    notes = [f"spatial: {system.bodies[i].name} is attached at its CM: decoupled, its principal attitudes "
+             "(3.1) combine with every equilibrium of the other bodies" for i in loose]
+    from nbody_eq.equilibria.single_body import principal_attitudes
+
+    parts = [(np.array(live), None)]
+    if len(live) >= 2:
+        part = _solve_coupled(system, live, seed=seed, method=method, progress=progress, options=options)
+        parts = [(part.order, part)]
+        R_live = part.rotations
+    elif len(live) == 1:
+        R_live = principal_attitudes(system.augmented_inertia[live[0]])[:, None]
+    else:
+        R_live = np.zeros((1, 0, 3, 3))
+    R = np.zeros((len(R_live), n, 3, 3))
+    R[:, parts[0][0]] = R_live
+    for i in loose:  # every principal attitude of each decoupled body with every tuple so far
+        # (a free sphere: one attitude stands for all)
+        P = np.eye(3)[None] if len(spin_axes(system, i)) == 3 else principal_attitudes(system.inertias[i])
+        R = np.repeat(R, len(P), axis=0)
+        R[:, i] = np.tile(P, (len(R) // len(P), 1, 1))
+    diagnostics = []
+    if len(R):
+        residual = relative_residual(system, R)
+        bad = ~(residual < RESIDUAL_TOL)
+        if bad.any():
+            diagnostics.append(f"spatial: {int(bad.sum())} real solution(s) failed the verifier (worst "
+                               f"relative residual {float(np.nanmax(residual)):.2e}); not reported")
+            R = R[~bad]
+    seconds = time.perf_counter() - t0
+    part = parts[0][1]
+    if part is None:
+        label = "exact: every body but one decoupled (3.1)"
+        summary = [{"family": family, "branch": "-", "tuples": len(R), "method": label,
+                    "complete": not diagnostics}]
+        notes.append(f"spatial: searched (n = {n} <= {MAX_SPATIAL_BODIES}), {label}, {seconds:.1f} s")
+        return FamilyResult(family, R, ["spatial"] * len(R), [], diagnostics, not diagnostics, summary, notes)
+    complete = part.complete and not diagnostics
+    notes += part.notes + [f"spatial: searched (n = {n} <= {MAX_SPATIAL_BODIES}), {part.label}, "
+                           f"{seconds:.1f} s"]
+    summary = [{"family": family, "branch": "-", "tuples": len(R), "method": part.label,
+                "complete": complete, "certificate": part.certificate, "reason": part.reason}]
+    return FamilyResult(family, R, ["spatial"] * len(R), [], part.diagnostics + diagnostics, complete,
+                        summary, notes)
+
+
+@dataclass(frozen=True, eq=False)
+class _Coupled:
+    """The solve of the coupled bodies ``order`` (family order): their real equilibrium attitudes
+    (k, len(order), 3, 3) in that order, the certificate (with the singular endpoints explained)."""
+
+    order: np.ndarray
+    rotations: np.ndarray
+    complete: bool
+    certificate: dict
+    reason: str
+    label: str
+    diagnostics: list[str]
+    notes: list[str]
+
+
+def _solve_coupled(system: System, bodies: list[int], *, seed: int, method: str,
+                   progress: Callable[[str], None] | None, options: SolveOptions | None) -> _Coupled:
+    n = len(bodies)
+    order, fam = family_of(system, bodies)
     qs = spatial_system(fam.A_blocks())
     data = start_data(n) if method in ("auto", "parameter") else None
     if method == "parameter" and data is None:
         raise FileNotFoundError(f"no spatial start data for n = {n} ({start_data_path(n)})")
     report = (lambda msg: progress(f"spatial n = {n}: {msg}")) if progress else None
+    if data is not None:
+        alpha, beta = size_ratios(data, fam)
+        if np.max(np.abs(np.log(np.concatenate([alpha, beta])))) > np.log(SCALE_GAP):
+            scaled, why = rescaled_start(data, alpha, beta, seed=seed, options=options, progress=report)
+            if report:
+                report(why)
+            data = scaled
     if data is not None:
         start = parameter_start(data, fam)
         label = f"parameter homotopy from a generic member ({data.count} start solutions)"
@@ -497,49 +647,32 @@ def spatial_equilibria(system: System, *, seed: int = 0, method: str = "auto",
         report(f"{label}, {len(start.solutions) if data else 2 ** (6 * n) // 4} paths tracked")
     res = solve_quadric_system(qs, start, seed=seed, options=options, progress=report,
                                method=label.split(" (")[0])
-    return _family_result(system, qs, order, res, label, time.perf_counter() - t0)
+    return _coupled_result(system, qs, order, res, label)
 
 
-def _family_result(system: System, qs: QuadricSystem, order: np.ndarray, res: QuadricSolveResult,
-                   label: str, seconds: float) -> FamilyResult:
-    family = "spatial"
-    n = system.n
-    inverse = np.argsort(order)
+def _coupled_result(system: System, qs: QuadricSystem, order: np.ndarray, res: QuadricSolveResult,
+                    label: str) -> _Coupled:
+    n = len(order)
     cert = res.certificate
-    axes_body = [spin_axes(system, i) for i in range(n)]
-    axes = [axes_body[k] for k in order]  # family order
-    spinners = [system.bodies[i].name for i in range(n) if len(axes_body[i])]
+    axes = [spin_axes(system, i) for i in order]  # family order
+    spinners = [system.bodies[i].name for i in order if len(spin_axes(system, i))]
     diagnostics, notes = [], []
-    # isolated real solutions
     x = res.real_solutions
-    R = attitudes(x)[:, inverse] if len(x) else np.zeros((0, n, 3, 3))
+    R = attitudes(x) if len(x) else np.zeros((0, n, 3, 3))
     # singular endpoints: free spins (reported once per class, spin fixed), planar structure (left to
     # the exact enumerators), or unexplained
     ends = explain_singular(system, qs, order, axes, res.singular_solutions)
     kinds: dict[str, int] = {}
     for e in ends:
         kinds[e.kind] = kinds.get(e.kind, 0) + 1
-    spun = []
-    for e in ends:
-        if e.kind == "spin":
-            y = _fix_spins(axes, e.point)
-            if y is not None:
-                spun.append(y)
+    spun = [y for y in (_fix_spins(axes, e.point) for e in ends if e.kind == "spin") if y is not None]
     if spun:
         from nbody_eq.homotopy.solver import _dedupe, _refine
 
         ys = _dedupe(np.array(spun), SignSymmetry.trivial(6 * n), 1e-7)
         ys, _, _ = _refine(qs, ys, iters=6, lstsq=True)
-        R = np.concatenate([R, attitudes(ys)[:, inverse]])
-    if len(R):
-        residual = relative_residual(system, R)
-        bad = ~(residual < RESIDUAL_TOL)
-        if bad.any():
-            diagnostics.append(f"spatial: {int(bad.sum())} real solution(s) failed the verifier (worst "
-                               f"relative residual {float(np.nanmax(residual)):.2e}); not reported")
-            R = R[~bad]
+        R = np.concatenate([R, attitudes(ys)])
     unexplained = kinds.get("unexplained", 0)
-    complete = bool(cert.complete) and unexplained == 0 and not diagnostics
     if not cert.complete:
         diagnostics.append(f"spatial: not certified complete: {cert.reason}")
     if unexplained:
@@ -555,10 +688,8 @@ def _family_result(system: System, qs: QuadricSystem, order: np.ndarray, res: Qu
         notes.append(f"spatial: {planar_ends} singular endpoint(s) lie on planar / collinear configurations "
                      "(planar structure); the exact planar and collinear enumerators are the authority "
                      "for those")
-    notes.append(f"spatial: searched (n = {n} <= {MAX_SPATIAL_BODIES}), {label}, {seconds:.1f} s")
     certificate = {k: v for k, v in cert.as_dict().items() if k != "reason"}
     certificate["singular_explained"] = explained
     certificate["singular_unexplained"] = unexplained
-    summary = [{"family": family, "branch": "-", "tuples": len(R), "method": label, "complete": complete,
-                "certificate": certificate, "reason": cert.reason}]
-    return FamilyResult(family, R, ["spatial"] * len(R), [], diagnostics, complete, summary, notes)
+    return _Coupled(order, R, bool(cert.complete) and unexplained == 0, certificate, cert.reason, label,
+                    diagnostics, notes)

@@ -27,9 +27,9 @@ predictor, Newton corrector, per-path step sizes), in chunks (cache, memory, pro
      conditioned Jacobian (rcond > ``rcond_tol``) is *regular*; it is *diverging* (solution at
      infinity) if |x_0| / |X| < ``inf_tol``, else *finite regular*.
   2. Otherwise (the step size collapsed in the endgame zone, or the endpoint is ill-conditioned)
-     the checkpoint history decides: |x_0|/|X| below ``inf_tol``, or falling as a steady power
-     of (1 − t) over the last recorded points (the tracker stops such paths early once
-     |x_0|/|X| < ``inf_tol_rate``), means *diverging*; else the affine point is refined with
+     the checkpoint history decides: |x_0|/|X| below ``inf_tol_rate`` (numerically at infinity:
+     the callers' unknowns are O(1)), or falling as a steady power of (1 − t) over the last
+     recorded points, means *diverging*; else the affine point is refined with
      Gauss–Newton (least-squares steps onto a
      solution component of constant rank) at t = 1; small residual and small rcond means *singular*
      (positive-dimensional component or multiple root).  Singular endpoints are never reported as
@@ -133,10 +133,10 @@ class SolveOptions:
 class ParameterStart:
     """A parameter homotopy: a generic (complex) instance of the target's family whose ``count``
     finite solutions are known (``solutions`` (N, m), projective with x_0 = 1, one per orbit of the
-    symmetry if ``representatives``), and ``path(rng)``: the forms (J, neq, m, m) of
-    H(X, t) = Σ_j t^j Xᵀ C_j X from that instance (t = 0) to the target (t = 1) — straight for
-    ``rng=None``, bent by a random complex detour otherwise (restarts).  ``provenance``: how the
-    start solutions were certified complete."""
+    symmetry if ``representatives``), and ``path(rng)``: the homotopy from that instance (t = 0) to
+    the target (t = 1) — a :class:`QuadricHomotopy`, or the forms (J, neq, m, m) of
+    H(X, t) = Σ_j t^j Xᵀ C_j X — straight for ``rng=None``, bent by a random complex detour
+    otherwise (restarts).  ``provenance``: how the start solutions were certified complete."""
 
     solutions: np.ndarray
     count: int
@@ -400,7 +400,9 @@ def _classify(hom, system: QuadricSystem, tr: TrackResult, chart: np.ndarray, op
         for j, p in enumerate(cand):
             fin = np.isfinite(hx0[j]) & (r[j] > 0)
             h, rr = hx0[j][fin], r[j][fin]
-            diverge = x0rel[p] < opts.inf_tol
+            # numerically at infinity: |x| > 1 / inf_tol_rate (the callers' unknowns are O(1): unit
+            # vectors, points on circles; nothing real lives there)
+            diverge = x0rel[p] < opts.inf_tol_rate
             if not diverge and len(h) >= 4 and x0rel[p] < FINITE_X0:
                 # slopes d log|x0| / d log(1 - t) between consecutive points: x0 ~ (1 - t)^w, w > 0, steady
                 # over the recorded points (a finite end has x0 -> const, slopes -> 0, not steady); a
@@ -460,8 +462,8 @@ def _track_chunked(hom, X0, chart, trk: dict, opts: SolveOptions, progress: Prog
 
 def _homotopy(system: QuadricSystem, start, rng: np.random.Generator, attempt: int):
     if isinstance(start, ParameterStart):
-        forms = start.path(None if attempt == 0 else rng)
-        return QuadricHomotopy.polynomial(forms)
+        path = start.path(None if attempt == 0 else rng)
+        return path if isinstance(path, QuadricHomotopy) else QuadricHomotopy.polynomial(path)
     gamma = np.exp(2j * np.pi * rng.random())
     return QuadricHomotopy(system.forms, gamma, start_forms=start.forms)
 
@@ -530,7 +532,8 @@ def _solve_system(system: QuadricSystem, start, seed: int, opts: SolveOptions, p
     sym = system.symmetry
     start = start if start is not None else total_degree_start(nvar)
     if isinstance(start, ParameterStart):
-        for C in start.path(None):
+        path = start.path(None)
+        for C in (path.forms if isinstance(path, QuadricHomotopy) else path):
             if not sym.acts_on(C, tol=1e-9):
                 raise ValueError("the parameter homotopy does not carry the target's sign symmetry")
         starts, count = start.solutions, start.count

@@ -73,6 +73,16 @@ class QuadricHomotopy:
         self._setup(np.asarray(forms_by_power, dtype=complex), kind="polynomial")
         return self
 
+    @classmethod
+    def exponential(cls, forms: np.ndarray, rates: np.ndarray) -> QuadricHomotopy:
+        """H(X, t) = Σ_j exp(r_j t) Xᵀ C_j X for ``forms`` (J, m − 1, m, m) and real ``rates`` r (J,):
+        rescales parts of a system smoothly in log scale (a body's share by ρ^t, r = log ρ)."""
+        self = cls.__new__(cls)
+        self.gamma = 1.0 + 0j
+        self.rates = np.asarray(rates, dtype=float)
+        self._setup(np.asarray(forms, dtype=complex), kind="exponential")
+        return self
+
     def _setup(self, forms: np.ndarray, kind: str) -> None:
         self.kind = kind
         self.nterms, self.neq, self.m, _ = forms.shape
@@ -92,6 +102,9 @@ class QuadricHomotopy:
             phi = np.stack([(1.0 - t) * self.gamma, t.astype(complex)], axis=1)
             dphi = np.broadcast_to(np.array([-self.gamma, 1.0 + 0j]), phi.shape)
             return phi, dphi
+        if self.kind == "exponential":
+            phi = np.exp(t[:, None] * self.rates[None, :]).astype(complex)
+            return phi, phi * self.rates[None, :]
         j = np.arange(self.nterms)
         phi = t[:, None] ** j[None, :]
         dphi = np.zeros_like(phi)
@@ -169,6 +182,7 @@ def track_paths(
     stall_zone: float = 1e-6,
     infinity_tol: float | None = None,
     endgame_stop: float = 1e-6,
+    settled_tol: float = 1e-2,
 ) -> TrackResult:
     """Track all paths of ``hom`` (an object with ``evaluate(X, t, chart) -> (H, H_X, H_t)``) from
     t = 0 to 1.
@@ -179,9 +193,12 @@ def track_paths(
     chart (modified in place when a path's chart is re-chosen).  The last ``history`` accepted
     points with 1 - t < ``endgame_start`` are kept for the endgame.  Paths whose step collapses
     below ``h_min`` get status STALLED if 1 - t < ``stall_zone`` (endgame candidates), else FAILED;
-    a path closer than ``endgame_stop`` to t = 1 whose step is refused while it is clearly finite
-    (|x_0| / |X| >= FINITE_X0) is STALLED at once (an ill-conditioned or singular end: the endgame's
-    Gauss–Newton at t = 1 takes over); paths heading to infinity go on to the power-law test.
+    A path closer than ``endgame_stop`` to t = 1 whose step is refused, that is clearly finite
+    (|x_0| / |X| >= FINITE_X0) and has settled (its last accepted step moved it by less than
+    ``settled_tol`` relative) is STALLED at once: an ill-conditioned or singular end, which the
+    endgame's Gauss–Newton at t = 1 takes over (tracking on into a cluster of paths near a singular
+    set only invites jumping).  Paths still moving go on: the solutions of a badly scaled target may
+    move by O(1) within 1e-7 of t = 1.
     With ``infinity_tol``, a path in the endgame zone whose |x_0| / |X| is below it and falls as a
     steady power of (1 - t) (see POWER_*) stops early with status AT_INFINITY: paths to solutions at
     infinity are usually singular there, and tracking them down to h_min is most of the work.
@@ -203,6 +220,7 @@ def track_paths(
     p_slope = np.full(N, np.nan)
     p_run = np.zeros(N, dtype=np.int64)
     p_s0 = np.zeros(N)
+    moved = np.full(N, np.inf)  # relative size of the last accepted step
     evaluate = hom.evaluate
     _, J, Ht = evaluate(X, t, chart)
     tang, okt = _solve(J, -Ht)
@@ -246,6 +264,7 @@ def track_paths(
         acc = ok & conv & np.all(np.isfinite(Y), axis=1)
         # accept
         ia = active[acc]
+        moved[ia] = np.linalg.norm(Y[acc] - Xa[acc], axis=1) / np.linalg.norm(Y[acc], axis=1)
         X[ia] = Y[acc]
         t[ia] = t1[acc]
         tang[ia] = tnew[acc]
@@ -292,9 +311,9 @@ def track_paths(
         status[done] = REACHED
         dead = ir[h[ir] < h_min]
         status[dead] = np.where(1.0 - t[dead] < stall_zone, STALLED, FAILED)
-        near = ir[1.0 - t[ir] < endgame_stop]
-        refused = near[np.abs(X[near, 0]) >= FINITE_X0 * np.linalg.norm(X[near], axis=1)]
-        status[refused] = STALLED
+        near = ir[(1.0 - t[ir] < endgame_stop) & (moved[ir] < settled_tol)]
+        settled = near[np.abs(X[near, 0]) >= FINITE_X0 * np.linalg.norm(X[near], axis=1)]
+        status[settled] = STALLED
         active = active[status[active] < 0]
     status[active] = FAILED  # ran out of steps
     # order the ring buffers chronologically
