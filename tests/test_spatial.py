@@ -368,3 +368,34 @@ def test_three_body_configs_union_without_duplicates(config):
     assert relative_residual(system, reps).max() < 1e-9
     other = [e for e in full.equilibria if e.families != ["spatial"]]
     assert len(other) == len(exact.equilibria)
+
+
+# ----------------------------------------------------------------------------------------- scales
+def _bus_and(small: dict, points) -> System:
+    return System.from_config(parse_config({
+        "name": "bus+small", "bodies": [{"name": "bus", "mass": 1000.0, "shape": {"box": [3.0, 2.5, 2.0]}},
+                                        dict(small, name="small")],
+        "joints": [{"bodies": ["bus", "small"], "points": points}]}))
+
+
+def test_a_body_attached_at_its_centre_is_decoupled_exactly():
+    system = _bus_and({"mass": 0.1, "inertia": [2e-4, 4e-4, 5e-4]}, [[1.0, 0.3, 0.2], [0, 0, 0]])
+    res = spatial_equilibria(system)
+    assert res.complete and len(res.rotations) == 24 * 24  # bus alone (3.1) x sensor alone (3.1)
+    assert any("attached at its CM" in n for n in res.notes)
+    assert relative_residual(system, res.rotations).max() < 1e-10
+
+
+@pytest.mark.slow
+def test_a_small_appendage_falls_back_to_total_degree_when_needed():
+    system = _bus_and({"mass": 0.2, "shape": {"box": [0.1, 0.08, 0.05]}},
+                      [[1.5, 0.3, 0.2], [0.05, 0.02, 0.01]])
+    res = spatial_equilibria(system)
+    assert res.complete, res.diagnostics
+    td = spatial_equilibria(system, method="total-degree")
+    assert len(res.rotations) == len(td.rotations) > 100
+    a, b = unknowns(res.rotations), unknowns(td.rotations)
+    assert np.abs(a[:, None] - b[None]).max(axis=2).min(axis=1).max() < 1e-9
+    found, _ = newton_critical_points(system, random_rotations(np.random.default_rng(4), 2, 100), iters=40)
+    dist = np.abs(features(system, found)[:, None] - features(system, res.rotations)[None]).max(axis=2)
+    assert dist.min(axis=1).max() < 1e-6

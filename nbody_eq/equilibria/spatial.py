@@ -41,6 +41,7 @@ Singular endpoints, explained (SPEC §6):
 
 from __future__ import annotations
 
+import dataclasses
 import time
 from collections.abc import Callable
 from dataclasses import dataclass
@@ -83,8 +84,7 @@ REAL_TOL = 1e-8  # |Im x| <= REAL_TOL |x|: a real solution
 GEOMETRY_TOL = 1e-7  # relative (to the length scale): a point on a plane / line, for explaining ends
 KERNEL_TOL = 1e-7  # relative singular value below which a Jacobian direction is in the kernel
 START_KAPPA = 1.0  # κ of the product start's odd equations (any nonzero value gives regular starts)
-SCALE_GAP = 30.0  # a K_i or joint vector whose size differs from the start member's by more: rescale first
-VANISHING_RATIO = 1e-8  # size, relative to the largest, given to a vanishing joint vector when rescaling
+FALLBACK_MAX_BODIES = 2  # "auto": a parameter solve that is not clean is redone by total degree up to this n
 
 _EPS = np.zeros((3, 3, 3))
 _EPS[0, 1, 2] = _EPS[1, 2, 0] = _EPS[2, 0, 1] = 1.0
@@ -324,57 +324,6 @@ def parameter_start(data: StartData, target: SpatialFamily) -> ParameterStart:
 
     X = np.hstack([np.ones((len(data.solutions), 1)), data.solutions])
     return ParameterStart(X, data.count, path, representatives=True, provenance=data.provenance)
-
-
-def size_ratios(data: StartData, target: SpatialFamily) -> tuple[np.ndarray, np.ndarray]:
-    """(α, β): how much larger each K_i and each joint vector is in the target than in the start
-    member (a vanishing vector — a joint at the CM of a body with one joint — gets VANISHING_RATIO)."""
-    (k0, v0), (k1, v1) = data.family.sizes(), target.sizes()
-    return (np.maximum(k1, VANISHING_RATIO * k1.max()) / k0,
-            np.maximum(v1, VANISHING_RATIO * np.sqrt(k1.max())) / v0)
-
-
-def rescaled_start(data: StartData, alpha: np.ndarray, beta: np.ndarray, *, seed: int,
-                   options: SolveOptions | None,
-                   progress: Callable[[str], None] | None) -> tuple[StartData | None, str]:
-    """The start member with K_i scaled by α_i and joint vector v by β_v, and its solutions, by
-    the homotopy H(x, τ) = Σ_i α_i^τ T[K_i](x) + Σ_(i<j) (β_p β_q)^τ T[A_ij](x) + constraints (T[·]:
-    the torque forms of that part of the start's A; exponential in τ, i.e. linear in log scale).
-    A straight parameter path to a target with a body much smaller than the others would pass close
-    to the degenerate member in which that body vanishes (solutions near infinity, path jumping);
-    rescaled first, the straight leg joins members of matched sizes.  (None, reason) if not clean."""
-    fam, n = data.family, data.family.n
-    forms, rates = [constraint_forms(n).astype(complex)], [0.0]
-    for i in range(n):
-        part = np.zeros((n, n, 3, 3), dtype=complex)
-        part[i, i] = fam.K[i]
-        forms.append(torque_forms(part))
-        rates.append(np.log(alpha[i]))
-    A0 = fam.A_blocks()
-    for (i, j), (a, b) in SpatialFamily.pairs(n).items():
-        part = np.zeros_like(A0)
-        part[i, j], part[j, i] = A0[i, j], A0[j, i]
-        forms.append(torque_forms(part))
-        rates.append(np.log(beta[a]) + np.log(beta[b]))
-    forms, rates = np.stack(forms), np.array(rates)
-    end = np.einsum("j,jkab->kab", np.exp(rates), forms)
-    qs = QuadricSystem.from_forms(end, spatial_symmetry(n))
-    from nbody_eq.homotopy import QuadricHomotopy
-
-    hom = QuadricHomotopy.exponential(forms, rates)
-    X = np.hstack([np.ones((len(data.solutions), 1)), data.solutions])
-    leg = ParameterStart(X, data.count, lambda rng: hom, representatives=True)
-    res = solve_quadric_system(qs, leg, seed=seed, options=options, progress=progress,
-                               method="rescaling leg")
-    cert = res.certificate
-    if not cert.complete or cert.finite_regular != data.count:
-        return None, f"rescaling the start member failed: {cert.reason}"
-    from nbody_eq.homotopy.solver import _dedupe
-
-    x = _dedupe(res.finite_solutions, spatial_symmetry(n), 1e-7)
-    note = (f"start member rescaled to the target's sizes (K by {', '.join(f'{r:.2g}' for r in alpha)}; "
-            f"vectors by {', '.join(f'{r:.2g}' for r in beta)}; {cert.finite_regular} regular)")
-    return StartData(fam.scaled(alpha, beta), x, data.count, data.provenance + "; " + note), note
 
 
 # ----------------------------------------------------------------------------------------- free spins
@@ -631,23 +580,28 @@ def _solve_coupled(system: System, bodies: list[int], *, seed: int, method: str,
         raise FileNotFoundError(f"no spatial start data for n = {n} ({start_data_path(n)})")
     report = (lambda msg: progress(f"spatial n = {n}: {msg}")) if progress else None
     if data is not None:
-        alpha, beta = size_ratios(data, fam)
-        if np.max(np.abs(np.log(np.concatenate([alpha, beta])))) > np.log(SCALE_GAP):
-            scaled, why = rescaled_start(data, alpha, beta, seed=seed, options=options, progress=report)
-            if report:
-                report(why)
-            data = scaled
-    if data is not None:
-        start = parameter_start(data, fam)
         label = f"parameter homotopy from a generic member ({data.count} start solutions)"
-    else:
-        start = spatial_start(n)
-        label = f"total-degree homotopy ({2 ** (6 * n)} start solutions)"
+        if report:
+            report(f"{label}, {len(data.solutions)} paths tracked")
+        res = solve_quadric_system(qs, parameter_start(data, fam), seed=seed, options=options,
+                                   progress=report, method="parameter homotopy from a generic member")
+        out = _coupled_result(system, qs, order, res, label)
+        if out.complete or method == "parameter" or n > FALLBACK_MAX_BODIES:
+            return out
+        # badly scaled targets (a small body among large ones) can defeat the parameter path; the
+        # total-degree homotopy works on the row-scaled target itself
+        why = f"the parameter homotopy was not clean ({res.certificate.reason}); total degree instead"
+        if report:
+            report(why)
+    label = f"total-degree homotopy ({2 ** (6 * n)} start solutions)"
     if report:
-        report(f"{label}, {len(start.solutions) if data else 2 ** (6 * n) // 4} paths tracked")
-    res = solve_quadric_system(qs, start, seed=seed, options=options, progress=report,
-                               method=label.split(" (")[0])
-    return _coupled_result(system, qs, order, res, label)
+        report(f"{label}, {2 ** (6 * n) // 4} paths tracked")
+    res = solve_quadric_system(qs, spatial_start(n), seed=seed, options=options, progress=report,
+                               method="total-degree homotopy")
+    out = _coupled_result(system, qs, order, res, label)
+    if data is not None:
+        out = dataclasses.replace(out, notes=[f"spatial: {why}"] + out.notes)
+    return out
 
 
 def _coupled_result(system: System, qs: QuadricSystem, order: np.ndarray, res: QuadricSolveResult,

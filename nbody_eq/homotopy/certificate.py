@@ -12,7 +12,9 @@ class Certificate:
     number for a total-degree start, the generic root count for a parameter homotopy); all counts
     are over that full set (each tracked path counts for its whole orbit under the sign symmetry,
     ``symmetry`` paths), except ``paths_tracked``.  ``complete``: finite_regular + singular +
-    diverging = bezout, nothing failed, every regular endpoint distinct and verified."""
+    diverging = bezout, nothing failed, every regular endpoint distinct and verified.  *Diverging*
+    means at infinity or numerically there (|x| > 1e3, see SolveOptions.inf_tol_rate): no real
+    solution of the callers' systems (unit vectors, points on circles) can be among them."""
 
     bezout: int
     paths_tracked: int = 0

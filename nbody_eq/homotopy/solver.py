@@ -117,7 +117,11 @@ class SolveOptions:
     max_newton: int = 3  # corrector iterations per step
     rcond_tol: float = 1e-9  # reciprocal condition number below which an endpoint is singular
     inf_tol: float = 1e-8  # |x_0| / |X| below which an endpoint is at infinity
-    inf_tol_rate: float = 1e-3  # the tracker stops a path below this when x_0 -> 0 as a power of (1 - t)
+    # |x_0| / |X| below inf_tol_rate: numerically at infinity (|x| > 1e3; the callers' unknowns are O(1):
+    # unit vectors, points on circles, so no real solution lives there).  The tracker stops a path
+    # there once x_0 falls as a steady power of (1 - t); such ends count as *diverging* — which may
+    # include complex finite solutions of huge norm in nearly degenerate systems.
+    inf_tol_rate: float = 1e-3
     refine_tol: float = 1e-10  # relative residual every reported solution meets
     dedupe_tol: float = 1e-7  # relative distance below which two endpoints are the same point
     real_tol: float = 1e-8  # |Im x| <= real_tol |x|: a real solution

@@ -73,16 +73,6 @@ class QuadricHomotopy:
         self._setup(np.asarray(forms_by_power, dtype=complex), kind="polynomial")
         return self
 
-    @classmethod
-    def exponential(cls, forms: np.ndarray, rates: np.ndarray) -> QuadricHomotopy:
-        """H(X, t) = Σ_j exp(r_j t) Xᵀ C_j X for ``forms`` (J, m − 1, m, m) and real ``rates`` r (J,):
-        rescales parts of a system smoothly in log scale (a body's share by ρ^t, r = log ρ)."""
-        self = cls.__new__(cls)
-        self.gamma = 1.0 + 0j
-        self.rates = np.asarray(rates, dtype=float)
-        self._setup(np.asarray(forms, dtype=complex), kind="exponential")
-        return self
-
     def _setup(self, forms: np.ndarray, kind: str) -> None:
         self.kind = kind
         self.nterms, self.neq, self.m, _ = forms.shape
@@ -102,9 +92,6 @@ class QuadricHomotopy:
             phi = np.stack([(1.0 - t) * self.gamma, t.astype(complex)], axis=1)
             dphi = np.broadcast_to(np.array([-self.gamma, 1.0 + 0j]), phi.shape)
             return phi, dphi
-        if self.kind == "exponential":
-            phi = np.exp(t[:, None] * self.rates[None, :]).astype(complex)
-            return phi, phi * self.rates[None, :]
         j = np.arange(self.nterms)
         phi = t[:, None] ** j[None, :]
         dphi = np.zeros_like(phi)
