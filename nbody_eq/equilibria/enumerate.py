@@ -36,7 +36,7 @@ if TYPE_CHECKING:
 
 GEOMETRY_TOL = 1e-7  # relative to the system's length scale: "in the plane", "on the line"
 KEY_DECIMALS = 8  # class keys are rounded to this many decimals before they are compared
-SPATIAL_MAX_BODIES = 3  # the spatial family is searched by default up to this many bodies
+SPATIAL_MAX_BODIES = 2  # the spatial family is searched by default up to this many bodies (--spatial: 3)
 _ID = re.compile(r"[Ee]?0*(\d+)")
 
 
@@ -249,7 +249,7 @@ def enumerate_families(system: System, *, seed: int = 0, spatial: bool = False, 
 
         if progress:
             progress("spatial: enumerating")
-        results.append(spatial_equilibria(system, seed=seed))
+        results.append(spatial_equilibria(system, seed=seed, progress=progress))
     return results
 
 
@@ -357,9 +357,10 @@ def _classes(system: System, rotations: np.ndarray, branches: list[str], source:
     union[:, -1] = ~any_plain & from_spatial
     listed = union.any(axis=1)
     dropped = int((~listed).sum())
-    if dropped:
-        diagnostics.append(f"{dropped} verified equilibrium class(es) meet no family's geometric condition "
-                           "with the bodies' `normal`s and are not listed")
+    notes = []
+    if dropped:  # planar or collinear, but on a branch the bodies' `normal`s exclude (the user's choice)
+        notes.append(f"{dropped} equilibrium class(es) found lie on planar or collinear branches that the "
+                     "bodies' `normal`s exclude; not listed (remove `normal` to list them)")
     primary = np.argmax(union, axis=1)
     # class key: the mean features of its tuples (dimensionless), rounded
     sums = np.zeros((count, feats.shape[1]))
@@ -384,7 +385,7 @@ def _classes(system: System, rotations: np.ndarray, branches: list[str], source:
             id=canonical_id(rank), rotations=R,
             families=tuple(f for f, m in zip(FAMILIES, union[c], strict=True) if m), multiplicity=mult,
             residual=float(residual[idx]), off_diagonality=float(off[idx]), branch=branches[idx]))
-    return equilibria, diagnostics, list(merged.notes), verified
+    return equilibria, diagnostics, list(merged.notes) + notes, verified
 
 
 def _per_tuple_checks(system: System, rotations: np.ndarray, chunk: int = 8192):
