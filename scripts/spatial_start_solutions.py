@@ -17,6 +17,7 @@ Takes about half a minute for n = 2 and 20-40 minutes for n = 3 on one core; pro
 from __future__ import annotations
 
 import argparse
+import json
 import os
 import sys
 import time
@@ -80,28 +81,35 @@ def main(argv=None) -> int:
     ap.add_argument("--n", type=int, nargs="+", default=[2, 3])
     ap.add_argument("--seed", type=int, default=20260512)
     ap.add_argument("--loops", type=int, default=1)
+    ap.add_argument("--from-raw", action="store_true",
+                    help="reuse the total-degree result of an earlier run ($TMPDIR/spatial_start_n*_raw.npz)")
     args = ap.parse_args(argv)
     for n in args.n:
         rng = np.random.default_rng([args.seed, n])
         fam = SpatialFamily.random(n, rng)
         sym = spatial_symmetry(n)
         system = QuadricSystem.from_forms(spatial_forms(fam.A_blocks()), sym)
-        t0 = time.perf_counter()
-        res = solve_quadric_system(system, spatial_start(n), seed=args.seed, progress=log,
-                                   options=SolveOptions(chunk=2048))
-        cert = res.certificate
-        dt = time.perf_counter() - t0
-        log(f"n = {n}: total degree in {dt:.0f} s: {cert}")
-        np.savez(os.path.join(os.environ.get("TMPDIR", "/tmp"), f"spatial_start_n{n}_raw.npz"),
-                 finite=res.finite_solutions, singular=res.singular_solutions)
-        sing_note = describe_singular(system, res.singular_solutions)
+        raw = os.path.join(os.environ.get("TMPDIR", "/tmp"), f"spatial_start_n{n}_raw.npz")
+        if args.from_raw:
+            with np.load(raw) as z:
+                finite, singular = z["finite"], z["singular"]
+                cert = json.loads(str(z["certificate"]))
+        else:
+            t0 = time.perf_counter()
+            res = solve_quadric_system(system, spatial_start(n), seed=args.seed, progress=log,
+                                       options=SolveOptions(chunk=2048))
+            log(f"n = {n}: total degree in {time.perf_counter() - t0:.0f} s: {res.certificate}")
+            finite, singular = res.finite_solutions, res.singular_solutions
+            cert = res.certificate.as_dict()
+            np.savez(raw, finite=finite, singular=singular, certificate=json.dumps(cert))
+        sing_note = describe_singular(system, singular)
         if sing_note:
             log(sing_note)
-        if not cert.complete or cert.failed:
+        if not cert["complete"] or cert["failed"]:
             log("not a clean certificate: tracking failed")
             return 1
-        x = _dedupe(res.finite_solutions, sym, 1e-7)
-        assert len(x) * sym.order == cert.finite_regular
+        x = _dedupe(finite, sym, 1e-7)
+        assert len(x) * sym.order == cert["finite_regular"]
         checks = []
         for loop in range(args.loops):
             y, status = monodromy_loop(fam, x, rng)
@@ -116,15 +124,15 @@ def main(argv=None) -> int:
                 log("monodromy found solutions outside the set: it is incomplete")
                 return 1
             checks.append(f"loop {loop}: permutation of the set ({moved} of {len(x)} moved)")
-        provenance = (f"generic complex member (seed {args.seed}), {cert.finite_regular} finite solutions by "
-                      f"total degree ({cert.bezout} start solutions: {cert.finite_regular} finite regular, "
-                      f"{cert.diverging} diverging, {cert.singular} singular"
+        provenance = (f"generic complex member (seed {args.seed}), {cert['finite_regular']} finite solutions "
+                      f"by total degree ({cert['bezout']} start solutions: {cert['finite_regular']} finite "
+                      f"regular, {cert['diverging']} diverging, {cert['singular']} singular"
                       + (f" [{sing_note}]" if sing_note else "") + ", 0 failed); monodromy "
                       + "; ".join(checks))
         path = start_data_path(n)
         os.makedirs(os.path.dirname(str(path)), exist_ok=True)
         np.savez_compressed(str(path), K=fam.K, V=fam.V, solutions=x.astype(np.complex64),
-                            count=cert.finite_regular, provenance=provenance)
+                            count=cert["finite_regular"], provenance=provenance)
         log(f"wrote {path}: {provenance}")
     return 0
 

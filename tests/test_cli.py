@@ -124,6 +124,6 @@ def test_an_uncertified_branch_exits_1_and_still_writes_the_output(monkeypatch):
     assert result.exit_code == 1
     doc = json.loads(result.stdout)
     assert doc["complete"] is False
-    assert len(doc["equilibria"]) == 36
+    assert sum(e["families"] != ["spatial"] for e in doc["equilibria"]) == 36  # + the fully 3-D ones
     assert any("planar-x2x3 box1:+e3 box2:+e3" in d and "simulated" in d for d in doc["diagnostics"])
     assert "simulated" in result.stderr

@@ -25,6 +25,8 @@ from nbody_eq.homotopy import solve_planar_system
 from nbody_eq.model import System
 
 CONFIGS = Path(__file__).parent.parent / "configs"
+PLANAR_AND_COLLINEAR = ("planar-x1x2", "planar-x1x3", "planar-x2x3", "collinear")  # the spatial family
+# (on by default for n <= 3) adds the fully 3-D classes: see tests/test_spatial.py for the union
 
 
 def need_phc():
@@ -119,7 +121,7 @@ def test_special_class_exact_equals_homotopy(seed):
 # ------------------------------------------------------------------ the paper's counts (SPEC §3)
 def test_paper_3_6_branch_has_12_real_of_16_in_each_plane():
     system = System.from_config(load_config(CONFIGS / "paper-3.6.yaml"))
-    result = solve_system(system, stability=False)
+    result = solve_system(system, stability=False, families=PLANAR_AND_COLLINEAR)
     assert result.complete
     assert counts(result) == {"planar-x1x2": 12, "planar-x1x3": 12, "planar-x2x3": 12}
     for s in result.summary:
@@ -130,7 +132,7 @@ def test_paper_3_6_branch_has_12_real_of_16_in_each_plane():
 
 def test_paper_3_6_all_branches_counts():
     system = System.from_config(load_config(CONFIGS / "paper-3.6-all-branches.yaml"))
-    result = solve_system(system, stability=False)
+    result = solve_system(system, stability=False, families=PLANAR_AND_COLLINEAR)
     assert result.complete
     c = counts(result)
     assert (c["planar-x1x2"], c["planar-x1x3"], c["planar-x2x3"]) == (48, 48, 56)

@@ -236,9 +236,10 @@ def test_free_spinner_reported_once_per_class_and_no_path_lost():
     res = spatial_equilibria(system, seed=0)
     assert res.complete, res.diagnostics
     cert = res.summary[0]["certificate"]
-    assert cert["failed"] == 0 and cert["singular"] > 0
-    assert cert["singular_explained"] == {"spin": cert["singular"]} and cert["singular_unexplained"] == 0
-    assert any("turn(s) freely" in note for note in res.notes)
+    # the spin is broken for the solve (isolated, regular ends), every solution projected back
+    assert cert["failed"] == 0 and cert["spin_broken"] > 0 and cert["singular_unexplained"] == 0
+    assert cert["finite_regular"] == cert["bezout"]
+    assert any("turn(s) freely" in note and "projected back" in note for note in res.notes)
     R = res.rotations
     assert relative_residual(system, R).max() < 1e-10
     assert classes_of(system, R) == len(R)

@@ -31,12 +31,20 @@ every tolerance is relative: the answer does not change when masses or lengths a
 Singular endpoints, explained (SPEC §6):
   * a body that can spin freely (axisymmetric with its points on the axis, a sphere with its points
     on a line through the centre or at it) turns every equilibrium into a continuum: the Jacobian's
-    kernel is spanned by the spins (δu = a × u, δw = a × w).  Such endpoints are reported once per
-    class, with the spin fixed, and listed as continua — not counted as lost paths.
+    kernel is spanned by the spins (δu = a × u, δw = a × w).  Such endpoints give one equilibrium
+    per class with the spin fixed (the class's multiplicity is "continuous"; a note says so) — they
+    are never counted as lost paths.  (Every spin circle receives endpoints: near the target, the
+    homotopy perturbs the system generically and the circle breaks into isolated solutions.)
+  * a body attached at its CM (every joint point there) is decoupled exactly and taken out of the
+    system: its principal attitudes (3.1) combine with every equilibrium of the others.
   * planar structure: the planar and collinear solutions of such systems are singular (or lie on
     positive-dimensional sets) for the spatial system; an endpoint whose bodies' points all lie in
     an orbit-frame plane or on one line is left to the exact planar / collinear enumerators.
   Any other singular endpoint leaves the family incomplete.
+
+Badly scaled targets (a small body among large ones) can defeat the straight parameter path (path
+jumping near t = 1); with ``method="auto"`` a parameter solve that is not clean is redone by the
+total-degree homotopy for n = 2 (seconds); for n = 3 the result says it is incomplete.
 """
 
 from __future__ import annotations
@@ -69,13 +77,18 @@ from nbody_eq.model.inertia import eigenspaces
 __all__ = [
     "MAX_SPATIAL_BODIES",
     "SpatialFamily",
+    "attached_at_centre",
     "attitudes",
+    "explain_singular",
     "family_of",
+    "geometric_structure",
     "spatial_equilibria",
     "spatial_forms",
     "spatial_start",
     "spatial_symmetry",
     "spatial_system",
+    "spin_axes",
+    "unknowns",
 ]
 
 MAX_SPATIAL_BODIES = 3  # 2^(6n) paths: n = 4 would be 1.7e7 for a total-degree start
@@ -84,6 +97,7 @@ REAL_TOL = 1e-8  # |Im x| <= REAL_TOL |x|: a real solution
 GEOMETRY_TOL = 1e-7  # relative (to the length scale): a point on a plane / line, for explaining ends
 KERNEL_TOL = 1e-7  # relative singular value below which a Jacobian direction is in the kernel
 START_KAPPA = 1.0  # κ of the product start's odd equations (any nonzero value gives regular starts)
+SPIN_BREAK = 1e-3  # relative triaxiality given to a free spinner's K_i to isolate its equilibria
 FALLBACK_MAX_BODIES = 2  # "auto": a parameter solve that is not clean is redone by total degree up to this n
 
 _EPS = np.zeros((3, 3, 3))
@@ -570,11 +584,30 @@ class _Coupled:
     notes: list[str]
 
 
+def spin_breaking(fam: SpatialFamily, axes: list[np.ndarray], size: float = SPIN_BREAK) -> SpatialFamily:
+    """The family point with every free spinner's K_i made triaxial: K_i + size |K_i| (e_p e_pᵀ − e_q e_qᵀ),
+    e_p, e_q perpendicular to its axis.  Each spin circle of equilibria then breaks into isolated,
+    regular solutions within O(size) of it (the critical points of the perturbation on the circle)."""
+    K = fam.K.copy()
+    for i, ax in enumerate(axes):
+        if len(ax) == 1:
+            a = ax[0]
+            p = np.cross(a, [0.6, -0.48, 0.64])
+            p /= np.linalg.norm(p)
+            q = np.cross(a, p)
+            K[i] = K[i] + size * np.max(np.abs(K[i])) * (np.outer(p, p) - np.outer(q, q))
+    return SpatialFamily(K, fam.V)
+
+
 def _solve_coupled(system: System, bodies: list[int], *, seed: int, method: str,
                    progress: Callable[[str], None] | None, options: SolveOptions | None) -> _Coupled:
     n = len(bodies)
     order, fam = family_of(system, bodies)
     qs = spatial_system(fam.A_blocks())
+    axes = [spin_axes(system, i) for i in order]  # family order
+    broken = any(len(ax) == 1 for ax in axes)
+    solved = spin_breaking(fam, axes) if broken else fam  # the system actually tracked to
+    qs_solved = spatial_system(solved.A_blocks()) if broken else qs
     data = start_data(n) if method in ("auto", "parameter") else None
     if method == "parameter" and data is None:
         raise FileNotFoundError(f"no spatial start data for n = {n} ({start_data_path(n)})")
@@ -583,9 +616,9 @@ def _solve_coupled(system: System, bodies: list[int], *, seed: int, method: str,
         label = f"parameter homotopy from a generic member ({data.count} start solutions)"
         if report:
             report(f"{label}, {len(data.solutions)} paths tracked")
-        res = solve_quadric_system(qs, parameter_start(data, fam), seed=seed, options=options,
+        res = solve_quadric_system(qs_solved, parameter_start(data, solved), seed=seed, options=options,
                                    progress=report, method="parameter homotopy from a generic member")
-        out = _coupled_result(system, qs, order, res, label)
+        out = _coupled_result(system, qs, qs_solved, order, axes, res, label)
         if out.complete or method == "parameter" or n > FALLBACK_MAX_BODIES:
             return out
         # badly scaled targets (a small body among large ones) can defeat the parameter path; the
@@ -596,47 +629,71 @@ def _solve_coupled(system: System, bodies: list[int], *, seed: int, method: str,
     label = f"total-degree homotopy ({2 ** (6 * n)} start solutions)"
     if report:
         report(f"{label}, {2 ** (6 * n) // 4} paths tracked")
-    res = solve_quadric_system(qs, spatial_start(n), seed=seed, options=options, progress=report,
+    res = solve_quadric_system(qs_solved, spatial_start(n), seed=seed, options=options, progress=report,
                                method="total-degree homotopy")
-    out = _coupled_result(system, qs, order, res, label)
+    out = _coupled_result(system, qs, qs_solved, order, axes, res, label)
     if data is not None:
         out = dataclasses.replace(out, notes=[f"spatial: {why}"] + out.notes)
     return out
 
 
-def _coupled_result(system: System, qs: QuadricSystem, order: np.ndarray, res: QuadricSolveResult,
-                    label: str) -> _Coupled:
+def _coupled_result(system: System, qs: QuadricSystem, qs_solved: QuadricSystem, order: np.ndarray,
+                    axes: list[np.ndarray], res: QuadricSolveResult, label: str) -> _Coupled:
+    """Real equilibria of the coupled bodies from the solve of ``qs_solved`` (``qs`` itself, or its
+    spin-broken neighbour: then every real solution is projected onto ``qs`` by Gauss–Newton, its
+    spin fixed, and the circle it lies on checked nondegenerate: kernel = the spins)."""
+    from nbody_eq.homotopy.solver import _dedupe, _refine
+
     n = len(order)
     cert = res.certificate
-    axes = [spin_axes(system, i) for i in order]  # family order
-    spinners = [system.bodies[i].name for i in order if len(spin_axes(system, i))]
+    spinners = [system.bodies[i].name for i, ax in zip(order, axes, strict=True) if len(ax)]
+    broken = qs_solved is not qs
     diagnostics, notes = [], []
+    kinds: dict[str, int] = {}
     x = res.real_solutions
+    if broken and len(x):
+        y, _, _ = _refine(qs, x, iters=8, lstsq=True)  # onto the exact spin circles
+        ok = qs.residuals(y).max(axis=1) < RESIDUAL_TOL
+        fixed = [_fix_spins(axes, v) for v in y[ok]]
+        y = np.array([v for v in fixed if v is not None]).reshape(-1, 6 * n)
+        lost = len(x) - len(y)
+        if lost:
+            kinds["unexplained"] = kinds.get("unexplained", 0) + lost
+        y = _dedupe(y, SignSymmetry.trivial(6 * n), 1e-7)
+        y, _, _ = _refine(qs, y, iters=4, lstsq=True)
+        ends = explain_singular(system, qs, order, axes, y.astype(complex))
+        regular_circle = np.array([e.kind == "spin" for e in ends], dtype=bool)
+        degenerate = int(np.sum(~regular_circle))
+        if degenerate:  # a circle whose kernel is more than the spins: other equilibria may hide there
+            kinds["degenerate circle"] = degenerate
+        x = y
     R = attitudes(x) if len(x) else np.zeros((0, n, 3, 3))
     # singular endpoints: free spins (reported once per class, spin fixed), planar structure (left to
     # the exact enumerators), or unexplained
-    ends = explain_singular(system, qs, order, axes, res.singular_solutions)
-    kinds: dict[str, int] = {}
+    ends = explain_singular(system, qs_solved, order, axes, res.singular_solutions)
     for e in ends:
         kinds[e.kind] = kinds.get(e.kind, 0) + 1
     spun = [y for y in (_fix_spins(axes, e.point) for e in ends if e.kind == "spin") if y is not None]
     if spun:
-        from nbody_eq.homotopy.solver import _dedupe, _refine
-
         ys = _dedupe(np.array(spun), SignSymmetry.trivial(6 * n), 1e-7)
         ys, _, _ = _refine(qs, ys, iters=6, lstsq=True)
         R = np.concatenate([R, attitudes(ys)])
-    unexplained = kinds.get("unexplained", 0)
+    unexplained = kinds.get("unexplained", 0) + kinds.get("degenerate circle", 0)
     if not cert.complete:
         diagnostics.append(f"spatial: not certified complete: {cert.reason}")
-    if unexplained:
-        diagnostics.append(f"spatial: {unexplained} singular endpoint(s) neither free spins nor planar / "
-                           "collinear: isolated spatial equilibria may be missing (multiple roots or a "
-                           "positive-dimensional set)")
-    explained = {k: v for k, v in kinds.items() if k != "unexplained"}
+    if kinds.get("unexplained"):
+        diagnostics.append(f"spatial: {kinds['unexplained']} singular endpoint(s) neither free spins nor "
+                           "planar / collinear: isolated spatial equilibria may be missing (multiple roots "
+                           "or a positive-dimensional set)")
+    if kinds.get("degenerate circle"):
+        diagnostics.append(f"spatial: {kinds['degenerate circle']} spin circle(s) are degenerate (the "
+                           "Jacobian's kernel is more than the spins): equilibria may be missing there")
+    explained = {k: v for k, v in kinds.items() if k not in ("unexplained", "degenerate circle")}
     if spinners:
         notes.append(f"spatial: {', '.join(spinners)} turn(s) freely about their axis: every equilibrium is "
-                     "a continuum of attitudes (the spin), listed once with the spin fixed")
+                     "a continuum of attitudes (the spin), listed once with the spin fixed"
+                     + (f"; solved with the spin broken (K_i made triaxial by {SPIN_BREAK:g} relative), "
+                        "every solution projected back onto the exact system" if broken else ""))
     planar_ends = sum(v for k, v in explained.items() if k != "spin")
     if planar_ends:
         notes.append(f"spatial: {planar_ends} singular endpoint(s) lie on planar / collinear configurations "
@@ -645,5 +702,7 @@ def _coupled_result(system: System, qs: QuadricSystem, order: np.ndarray, res: Q
     certificate = {k: v for k, v in cert.as_dict().items() if k != "reason"}
     certificate["singular_explained"] = explained
     certificate["singular_unexplained"] = unexplained
+    if broken:
+        certificate["spin_broken"] = SPIN_BREAK
     return _Coupled(order, R, bool(cert.complete) and unexplained == 0, certificate, cert.reason, label,
                     diagnostics, notes)
