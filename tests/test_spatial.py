@@ -304,7 +304,7 @@ def test_unexplained_singular_endpoints_leave_the_family_incomplete(monkeypatch)
                          res.certificate, res.residuals[1:])
 
     monkeypatch.setattr(spatial, "solve_quadric_system", fake)
-    res = spatial.spatial_equilibria(system)
+    res = spatial.spatial_equilibria(system, method="parameter")  # no total-degree fallback
     assert not res.complete
     assert any("neither free spins nor planar" in d for d in res.diagnostics)
 

@@ -28,15 +28,18 @@ Nondimensional: A is divided by its largest entry (the forms are then scaled row
 max |entry| = 1 by :class:`~nbody_eq.homotopy.system.QuadricSystem`), the unknowns are unit vectors,
 every tolerance is relative: the answer does not change when masses or lengths are rescaled.
 
-Singular endpoints, explained (SPEC §6):
-  * a body that can spin freely (axisymmetric with its points on the axis, a sphere with its points
-    on a line through the centre or at it) turns every equilibrium into a continuum: the Jacobian's
-    kernel is spanned by the spins (δu = a × u, δw = a × w).  Such endpoints give one equilibrium
-    per class with the spin fixed (the class's multiplicity is "continuous"; a note says so) — they
-    are never counted as lost paths.  (Every spin circle receives endpoints: near the target, the
-    homotopy perturbs the system generically and the circle breaks into isolated solutions.)
-  * a body attached at its CM (every joint point there) is decoupled exactly and taken out of the
-    system: its principal attitudes (3.1) combine with every equilibrium of the others.
+Free spins (SPEC §6): a body that can spin freely (axisymmetric with its points on the axis, a
+sphere with its points on one line) turns every equilibrium into a circle of attitudes, singular
+for the spatial system.  The spin is taken out of the solve: the body's K_i is made triaxial by a
+relative SPIN_BREAK (a member of the same family), each nondegenerate circle then breaks into
+isolated regular solutions within O(SPIN_BREAK) of it (the critical points of the perturbation on
+the circle), and every real one is projected back onto the exact system by Gauss–Newton, its spin
+fixed canonically (one equilibrium per class; the class's multiplicity is "continuous").  The
+circle is checked nondegenerate there (the Jacobian's kernel is exactly the spins), otherwise the
+family is incomplete.  A body attached at its CM (every joint point there) is decoupled exactly and
+taken out of the system: its principal attitudes (3.1) combine with every equilibrium of the others.
+
+Singular endpoints, explained:
   * planar structure: the planar and collinear solutions of such systems are singular (or lie on
     positive-dimensional sets) for the spatial system; an endpoint whose bodies' points all lie in
     an orbit-frame plane or on one line is left to the exact planar / collinear enumerators.

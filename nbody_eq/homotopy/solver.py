@@ -94,6 +94,7 @@ __all__ = [
 ]
 
 Progress = Callable[[str], None] | None
+PROGRESS_EVERY = 10.0  # seconds between progress reports of a long tracking run
 
 
 class Endpoint(IntEnum):
@@ -126,7 +127,7 @@ class SolveOptions:
     real_tol: float = 1e-8  # |Im x| <= real_tol |x|: a real solution
     max_restarts: int = 2  # whole new runs (new γ / parameter path) when paths stay unaccounted
     retrack_rounds: int = 2  # rounds of re-tracking failed and jumped paths with tighter steps
-    chunk: int = 4096  # paths tracked together (cache, memory, progress)
+    chunk: int = 512  # paths tracked together: small enough for the work arrays to stay in cache
 
     def replace(self, **changes) -> SolveOptions:
         return dataclasses.replace(self, **changes)
@@ -485,14 +486,16 @@ def _track_chunked(hom, X0, chart, trk: dict, opts: SolveOptions, progress: Prog
     """track_paths over chunks of ``opts.chunk`` paths; one TrackResult for all."""
     parts = []
     N = len(X0)
-    t0 = time.perf_counter()
+    t0 = last = time.perf_counter()
     for lo in range(0, N, opts.chunk):
         hi = min(N, lo + opts.chunk)
         ch = chart[lo:hi]
         parts.append(track_paths(hom, X0[lo:hi], ch, **trk))
         chart[lo:hi] = ch
-        if progress and N > opts.chunk:
-            progress(f"{label}: {hi}/{N} paths tracked ({time.perf_counter() - t0:.1f} s)")
+        now = time.perf_counter()
+        if progress and N > opts.chunk and (now - last >= PROGRESS_EVERY or hi == N):
+            progress(f"{label}: {hi}/{N} paths tracked ({now - t0:.1f} s)")
+            last = now
     if len(parts) == 1:
         return parts[0]
     return TrackResult(*(np.concatenate([getattr(p, f.name) for p in parts])

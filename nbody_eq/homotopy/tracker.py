@@ -78,12 +78,19 @@ class QuadricHomotopy:
         self.nterms, self.neq, self.m, _ = forms.shape
         assert self.neq == self.m - 1
         self.forms = 0.5 * (forms + forms.transpose(0, 1, 3, 2))
-        # one product X @ W gives every C_j,k X: W[a, (j, k, b)] = C_j,k[b, a] (symmetric forms).
-        # Real forms (every total-degree homotopy of real data) take a real product on the stacked
-        # real and imaginary parts of X: a quarter of the flops of the complex one.
-        W = np.ascontiguousarray(self.forms.transpose(3, 0, 1, 2).reshape(self.m, -1))
-        self.real = bool(np.all(W.imag == 0))
-        self.W = W.real.copy() if self.real else W
+        # per term j, one product X @ W_j gives C_j,k X for the equations k where C_j is not zero
+        # (W_j[a, (k, b)] = C_j,k[b, a], symmetric forms); real forms (every total-degree homotopy of
+        # real data) take a real product on the stacked real and imaginary parts of X: a quarter of
+        # the flops of the complex one
+        self._terms = []
+        for C in self.forms:
+            rows = np.nonzero(np.any(C != 0, axis=(1, 2)))[0]
+            W = np.ascontiguousarray(C[rows].transpose(2, 0, 1).reshape(self.m, -1))
+            real = bool(np.all(W.imag == 0))
+            full = len(rows) == self.neq
+            self._terms.append((W.real.copy() if real else W, real, slice(None) if full else rows, len(rows)))
+        # the dense W[a, (j, k, b)] = C_j,k[b, a], for callers that want every C_j,k X at once
+        self.W = np.ascontiguousarray(self.forms.transpose(3, 0, 1, 2).reshape(self.m, -1))
 
     def coefficients(self, t: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         """φ_j(t) and φ_j'(t), each (N, J)."""
@@ -109,25 +116,31 @@ class QuadricHomotopy:
     def evaluate(self, X: np.ndarray, t: np.ndarray, chart: np.ndarray):
         """Return H (N, m), H_X (N, m, m), H_t (N, m)."""
         N, m = X.shape
-        neq, J = self.neq, self.nterms
-        if self.real:
-            P = np.concatenate([X.real, X.imag]) @ self.W
-            CX = (P[:N] + 1j * P[N:]).reshape(N, J, neq, m)
-        else:
-            CX = (X @ self.W).reshape(N, J, neq, m)
-        Fj = np.matmul(CX.reshape(N, J * neq, m), X[:, :, None]).reshape(N, J, neq)  # X^T C_j,k X
         phi, dphi = self.coefficients(t)
-        H = np.empty((N, m), dtype=complex)
-        H[:, :-1] = (phi[:, :, None] * Fj).sum(axis=1)
-        H[:, -1] = (chart * X).sum(axis=1) - 1.0
-        Jac = np.empty((N, m, m), dtype=complex)
-        top = Jac[:, :-1]
-        np.multiply((2.0 * phi[:, 0])[:, None, None], CX[:, 0], out=top)
-        for j in range(1, J):
-            top += (2.0 * phi[:, j])[:, None, None] * CX[:, j]
-        Jac[:, -1, :] = chart
+        H = np.zeros((N, m), dtype=complex)
         Ht = np.zeros((N, m), dtype=complex)
-        Ht[:, :-1] = (dphi[:, :, None] * Fj).sum(axis=1)
+        Jac = np.zeros((N, m, m), dtype=complex)
+        top = Jac[:, :-1]
+        stacked = None
+        for j, (W, real, rows, k) in enumerate(self._terms):
+            if k == 0:
+                continue
+            if real:
+                if stacked is None:
+                    stacked = np.concatenate([X.real, X.imag])
+                P = stacked @ W
+                CX = (P[:N] + 1j * P[N:]).reshape(N, k, m)
+            else:
+                CX = (X @ W).reshape(N, k, m)
+            Fj = np.matmul(CX, X[:, :, None])[:, :, 0]  # X^T C_j,k X
+            H[:, :-1][:, rows] += phi[:, j:j + 1] * Fj
+            Ht[:, :-1][:, rows] += dphi[:, j:j + 1] * Fj
+            if isinstance(rows, slice):
+                top += (2.0 * phi[:, j])[:, None, None] * CX
+            else:
+                top[:, rows] += (2.0 * phi[:, j])[:, None, None] * CX
+        H[:, -1] = (chart * X).sum(axis=1) - 1.0
+        Jac[:, -1, :] = chart
         return H, Jac, Ht
 
 
