@@ -241,9 +241,10 @@ def test_free_spinner_reported_once_per_class_and_no_path_lost():
     res = spatial_equilibria(system, seed=0)
     assert res.complete, res.diagnostics
     cert = res.summary[0]["certificate"]
-    assert cert["failed"] == 0 and cert["singular"] > 0
-    assert cert["singular_explained"] == {"spin": cert["singular"]} and cert["singular_unexplained"] == 0
-    assert any("turn(s) freely" in note for note in res.notes)
+    # the spin is broken for the solve (isolated, regular ends), every solution projected back
+    assert cert["failed"] == 0 and cert["spin_broken"] > 0 and cert["singular_unexplained"] == 0
+    assert cert["finite_regular"] == cert["bezout"]
+    assert any("turn(s) freely" in note and "projected back" in note for note in res.notes)
     R = res.rotations
     assert relative_residual(system, R).max() < 1e-10
     assert classes_of(system, R) == len(R)
@@ -308,7 +309,7 @@ def test_unexplained_singular_endpoints_leave_the_family_incomplete(monkeypatch)
                          res.certificate, res.residuals[1:])
 
     monkeypatch.setattr(spatial, "solve_quadric_system", fake)
-    res = spatial.spatial_equilibria(system)
+    res = spatial.spatial_equilibria(system, method="parameter")  # no total-degree fallback
     assert not res.complete
     assert any("neither free spins nor planar" in d for d in res.diagnostics)
 
