@@ -31,7 +31,7 @@ def off_axis(y: float, z: float = 0.0) -> System:
 @pytest.mark.parametrize("offset", [1e-6, 1e-7, 1e-9, 1e-11])
 def test_off_axis_joint_point_keeps_every_distinct_equilibrium(offset):
     """Was 192 / 96 / 144 classes at 1e-6 / 1e-7 / 1e-9, all 'complete'."""
-    result = solve_system(off_axis(offset), stability=False)
+    result = solve_system(off_axis(offset), stability=False, spatial=False)
     assert result.complete
     assert len(result.equilibria) == 192
     R = np.array([e.rotations for e in result.equilibria])
@@ -41,13 +41,13 @@ def test_off_axis_joint_point_keeps_every_distinct_equilibrium(offset):
 
 
 def test_off_axis_in_the_other_direction():
-    result = solve_system(off_axis(0.0, 1e-9), stability=False)
+    result = solve_system(off_axis(0.0, 1e-9), stability=False, spatial=False)
     assert result.complete and len(result.equilibria) == 192
 
 
 @pytest.mark.parametrize("offset,noted", [(1e-12, True), (1e-14, False), (0.0, False)])
 def test_round_off_close_to_special_is_special(offset, noted):
-    result = solve_system(off_axis(offset), stability=False)
+    result = solve_system(off_axis(offset), stability=False, spatial=False)
     assert result.complete and len(result.equilibria) == 144
     assert any("treated as exactly special" in n for n in result.notes) == noted
 
@@ -70,7 +70,7 @@ def test_torque_jacobian_is_the_derivative_of_the_residual():
 
 def test_refinement_pulls_a_perturbed_copy_onto_the_same_equilibrium():
     system = System.from_config(load_config(CONFIGS / "paper-3.3-all-branches.yaml")).canonical
-    result = solve_system(system, stability=False)
+    result = solve_system(system, stability=False, spatial=False)
     R = np.array([e.rotations for e in result.equilibria[:10]])
     kick = Rotation.from_rotvec(np.full((10 * 2, 3), 3e-11)).as_matrix().reshape(10, 2, 3, 3)
     noisy = R @ kick
@@ -84,7 +84,7 @@ def test_refinement_pulls_a_perturbed_copy_onto_the_same_equilibrium():
 
 def test_distinct_but_close_tuples_are_not_merged():
     """Two verified tuples 1e-10 apart in their features, each accurate to ~1e-15: two classes."""
-    result = solve_system(off_axis(1e-9), stability=False)
+    result = solve_system(off_axis(1e-9), stability=False, spatial=False)
     merged = equivalence_classes(result.system, np.array([e.rotations for e in result.equilibria]))
     assert merged.labels.max() + 1 == 192 and not merged.diagnostics
 
@@ -93,7 +93,7 @@ def test_unresolvable_pair_is_a_diagnostic_not_a_merge(monkeypatch):
     """Two tuples whose accuracy is poor (an accuracy function that says 1e-6 rad) and that are 1e-8
     apart: kept apart, and the enumeration is told it cannot vouch for the count."""
     system = System.from_config(load_config(CONFIGS / "paper-3.3-all-branches.yaml"))
-    R = np.array([e.rotations for e in solve_system(system, stability=False).equilibria[:1]])
+    R = np.array([e.rotations for e in solve_system(system, stability=False, spatial=False).equilibria[:1]])
     near = R @ Rotation.from_rotvec(np.full((2, 3), 1e-8)).as_matrix()[None]
     import nbody_eq.equilibria.equivalence as eq
 

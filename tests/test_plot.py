@@ -126,7 +126,7 @@ def test_unknown_id_exit_2_names_it(tmp_path):
     out = tmp_path / "x.png"
     res = run(plot, PAPER_36, "--equilibrium", "E0999", "-o", out)
     assert res.exit_code == 2
-    assert "E0999" in res.stderr and "E0001..E0036" in res.stderr
+    assert "E0999" in res.stderr and "E0001..E0276" in res.stderr
     assert res.stderr.startswith("nbody-eq: error: ") and len(res.stderr.strip().splitlines()) == 1
     assert not out.exists()
 

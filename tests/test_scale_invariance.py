@@ -64,8 +64,11 @@ def paper_3_6():
 
 
 def test_unscaled_counts_are_the_published_ones(paper_3_3, paper_3_6):
+    # 144 and 152 planar / collinear classes (§3.3, §3.6); §3.6 has 240 fully spatial ones besides
     assert len(paper_3_3[1].equilibria) == 144 and paper_3_3[1].complete
-    assert len(paper_3_6[1].equilibria) == 152 and paper_3_6[1].complete
+    found = paper_3_6[1]
+    assert found.complete and len(found.equilibria) == 392
+    assert sum(e.families != ("spatial",) for e in found.equilibria) == 152
 
 
 @pytest.mark.parametrize("k,j", SCALES)
@@ -112,7 +115,8 @@ def test_si_station_pair_equals_its_rescaled_copy():
     16 bogus singular continua against 192 before)."""
     si = load(DATA / "station-pair-si.yaml")
     base = solve_system(si, stability=True)
-    assert base.complete and len(base.equilibria) == 192 and not base.continua
+    assert base.complete and not base.continua
+    assert sum(e.families != ("spatial",) for e in base.equilibria) == 192
     for mass, length in [(1e-5, 1.0), (1e-5, 1e-3), (1.0, 1e-3)]:
         assert_same(base, solve_system(rescaled(si, mass, length), stability=True), verdicts=True)
 

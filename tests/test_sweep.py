@@ -22,15 +22,17 @@ MASS = "bodies.box2.mass=2:40:20"  # paper-3.3: the file's value 18 is sample 8;
 FAMILIES = ("single-body", "planar-x1x2", "planar-x1x3", "planar-x2x3", "collinear", "spatial")
 
 
-def run(*args):
-    return CliRunner().invoke(main, ["sweep", *[str(a) for a in args]])
+def run(*args, spatial=False):
+    """The sweep command; the planar and collinear families only unless ``spatial`` (the spatial search
+    is the expensive part of a sample, and one test below covers it)."""
+    return CliRunner().invoke(main, ["sweep", *[str(a) for a in args], "--spatial" if spatial else "--no-spatial"])
 
 
-def solve_at(path, setter):
+def solve_at(path, setter, spatial=False):
     """An independent solve: the file with one field changed, through the config layer."""
     raw = yaml.safe_load(Path(path).read_text())
     setter(raw)
-    return nq.solve(nq.System.from_config(parse_config(raw, "test")))
+    return nq.solve(nq.System.from_config(parse_config(raw, "test")), spatial=spatial)
 
 
 def counts(result):
@@ -62,7 +64,7 @@ def test_36_the_files_sample_reproduces_solve_exactly(sweep36):
     assert param["file_value"] == 2.0 and param["file_sample"] == 7
     sample = sweep36["samples"][7]
     assert sample["values"] == [2.0] and sample["status"] == "ok"
-    direct = counts(nq.solve(nq.load_system(P36)))
+    direct = counts(nq.solve(nq.load_system(P36), spatial=False))
     assert direct["total"] == 152  # SPEC §3.6, all branches
     assert sample_counts(sample) == direct
 
@@ -101,6 +103,21 @@ def test_36_a_tracked_sample_equals_an_independent_solve(sweep36):
     assert sample_counts(s) == direct
 
 
+def test_a_sweep_with_the_spatial_family_counts_what_solve_finds(tmp_path):
+    out = tmp_path / "spatial.json"
+    r = run(CONFIGS / "paper-3.6.yaml", "--vary", "bodies.box2.mass=17:19:3", "--format", "json", "-o", out,
+            "-q", spatial=True)
+    assert r.exit_code == 0, r.output
+    doc = json.loads(out.read_text())
+    assert [s["status"] for s in doc["samples"]] == ["ok"] * 3
+    for s in doc["samples"]:
+        x = s["values"][0]
+        direct = counts(solve_at(CONFIGS / "paper-3.6.yaml",
+                                 lambda raw, x=x: raw["bodies"][1].__setitem__("mass", x), spatial=True))
+        assert direct["families"]["spatial"] > 0  # the test would prove nothing without spatial classes
+        assert sample_counts(s) == direct, x
+
+
 # ------------------------------------------------------------------------------------------ tracking
 @pytest.fixture(scope="module")
 def mass_sweeps(tmp_path_factory):
@@ -128,7 +145,7 @@ def test_pitchfork_between_samples_and_curves(mass_sweeps):
     assert e["kind"] == "pitchfork" and tuple(e["between"]) == (4, 5) and 10 < e["parameter"] < 12
     assert (e["below"]["total"], e["above"]["total"]) == (40, 48)
     assert doc["samples"][8]["values"] == [18.0]
-    assert sample_counts(doc["samples"][8]) == counts(nq.solve(nq.load_system(P33)))
+    assert sample_counts(doc["samples"][8]) == counts(nq.solve(nq.load_system(P33), spatial=False))
     # curves: every branch's points are in parameter order, one per sample it exists at
     assert sum(len(c["points"]) for c in doc["curves"]) == sum(s["total"] for s in doc["samples"])
     long = [c for c in doc["curves"] if len(c["points"]) == 20]

@@ -53,7 +53,6 @@ total-degree homotopy for n = 2 (seconds); for n = 3 the result says it is incom
 from __future__ import annotations
 
 import dataclasses
-import time
 from collections.abc import Callable
 from dataclasses import dataclass
 from functools import cache
@@ -524,14 +523,13 @@ def spatial_equilibria(system: System, *, seed: int = 0, method: str = "auto",
         return FamilyResult.empty(family, n, notes=[
             f"spatial: not searched, n = {n} > {MAX_SPATIAL_BODIES} (2^(6n) = {2 ** (6 * n)} paths); only "
             "the planar and collinear families were enumerated"])
-    t0 = time.perf_counter()
     loose = [i for i in range(n) if attached_at_centre(system, i)]
     live = [i for i in range(n) if i not in loose]
     notes = [f"spatial: {system.bodies[i].name} is attached at its CM: decoupled, its principal attitudes "
              "(3.1) combine with every equilibrium of the other bodies" for i in loose]
     from nbody_eq.equilibria.single_body import principal_attitudes
 
-    parts = [(np.array(live), None)]
+    parts = [(np.array(live, dtype=int), None)]
     if len(live) >= 2:
         part = _solve_coupled(system, live, seed=seed, method=method, progress=progress, options=options)
         parts = [(part.order, part)]
@@ -555,17 +553,15 @@ def spatial_equilibria(system: System, *, seed: int = 0, method: str = "auto",
             diagnostics.append(f"spatial: {int(bad.sum())} real solution(s) failed the verifier (worst "
                                f"relative residual {float(np.nanmax(residual)):.2e}); not reported")
             R = R[~bad]
-    seconds = time.perf_counter() - t0
     part = parts[0][1]
     if part is None:
         label = "exact: every body but one decoupled (3.1)"
         summary = [{"family": family, "branch": "-", "tuples": len(R), "method": label,
                     "complete": not diagnostics}]
-        notes.append(f"spatial: searched (n = {n} <= {MAX_SPATIAL_BODIES}), {label}, {seconds:.1f} s")
+        notes.append(f"spatial: searched (n = {n} <= {MAX_SPATIAL_BODIES}), {label}")
         return FamilyResult(family, R, ["spatial"] * len(R), [], diagnostics, not diagnostics, summary, notes)
     complete = part.complete and not diagnostics
-    notes += part.notes + [f"spatial: searched (n = {n} <= {MAX_SPATIAL_BODIES}), {part.label}, "
-                           f"{seconds:.1f} s"]
+    notes += part.notes + [f"spatial: searched (n = {n} <= {MAX_SPATIAL_BODIES}), {part.label}"]
     summary = [{"family": family, "branch": "-", "tuples": len(R), "method": part.label,
                 "complete": complete, "certificate": part.certificate, "reason": part.reason}]
     return FamilyResult(family, R, ["spatial"] * len(R), [], part.diagnostics + diagnostics, complete,
