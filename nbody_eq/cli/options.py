@@ -101,7 +101,7 @@ def family_options(f: Callable) -> Callable:
                           "numbered over the searched families (skipping spatial changes no other id).")(f)
     f = click.option("--spatial/--no-spatial", "spatial", default=None,
                      help="Search (or skip) the fully three-dimensional equilibria; default: searched for "
-                          "up to 3 bodies.")(f)
+                          "2 bodies (and for 3 when --family spatial is given); 3 bodies take minutes.")(f)
     return click.option("--family", "families", multiple=True, type=click.Choice(FAMILY_NAMES),
                         help="List only equilibria of this family (repeatable). Ids stay those of the "
                              "full set.")(f)

@@ -76,8 +76,8 @@ def solve(paths: tuple[str, ...], fmt: str, output: str | None, seed: int, famil
           spatial: bool | None, skip: tuple[str, ...], max_equilibria: int | None, branch: str | None,
           stable_only: bool, feasible_only: bool, show_all: bool, require: tuple[str, ...], jobs: int,
           quiet: bool) -> None:
-    """Find every equilibrium — single-body, planar, collinear and (up to 3 bodies) spatial — with
-    stability verdicts for the system as configured (its joint types, springs and dampers).
+    """Find every equilibrium — single-body, planar, collinear and spatial (2 bodies; 3 with --spatial) —
+    with stability verdicts for the system as configured (its joint types, springs and dampers).
 
     PATHS are configuration files, directories (their *.yaml and *.yml files, sorted) or - for stdin.
     One file gives one solve document; several give a batch document with one result per file, and one

@@ -36,7 +36,7 @@ if TYPE_CHECKING:
 
 GEOMETRY_TOL = 1e-7  # relative to the system's length scale: "in the plane", "on the line"
 KEY_DECIMALS = 8  # class keys are rounded to this many decimals before they are compared
-SPATIAL_MAX_BODIES = 2  # the spatial family is searched by default up to this many bodies (--spatial: 3)
+SPATIAL_MAX_BODIES = 2  # searched by default up to this many bodies (n = 3 on request: minutes, see README)
 _ID = re.compile(r"[Ee]?0*(\d+)")
 
 
@@ -212,9 +212,13 @@ def spatial_scope(system: System, spatial: bool | None) -> FamilyScope:
         return FamilyScope(Family.SPATIAL.value, False, "not available in this version")
     if spatial is False:
         return FamilyScope(Family.SPATIAL.value, False, "not requested (--no-spatial or --skip)")
+    if system.n > _spatial.MAX_SPATIAL_BODIES:
+        return FamilyScope(Family.SPATIAL.value, False,
+                           f"not searched: n = {system.n} > {_spatial.MAX_SPATIAL_BODIES} bodies")
     if spatial is None and system.n > SPATIAL_MAX_BODIES:
         return FamilyScope(Family.SPATIAL.value, False,
-                           f"not searched: n = {system.n} > {SPATIAL_MAX_BODIES} bodies")
+                           f"not searched by default: n = {system.n} > {SPATIAL_MAX_BODIES} bodies "
+                           f"(--spatial searches it: minutes)")
     return FamilyScope(Family.SPATIAL.value, True)
 
 
@@ -260,8 +264,9 @@ def solve(system: System, *, families: Iterable[str] | None = None, seed: int = 
     equivalence, numbered canonically.
 
     ``families`` lists only the classes in these families (the ids stay those of the full set);
-    ``spatial`` searches the spatial family (None: for systems of up to ``SPATIAL_MAX_BODIES`` bodies, and
-    only when the listing wants it); ``stability`` attaches a verdict to every listed equilibrium;
+    ``spatial`` searches the spatial family (None: for systems of up to ``SPATIAL_MAX_BODIES`` bodies
+    unless ``families`` leaves it out, and whenever ``families`` names it); ``stability`` attaches a
+    verdict to every listed equilibrium;
     ``skip`` leaves these families unsearched altogether (their scope says so; the ids are then numbered
     over the searched families only — the spatial family comes last, so skipping it changes no other id);
     ``max_equilibria`` caps the attitude tuples (equilibria before classes are merged) the solve may build
@@ -273,9 +278,14 @@ def solve(system: System, *, families: Iterable[str] | None = None, seed: int = 
     skipped = _check_families(skip)
     if Family.SPATIAL.value in skipped:
         spatial = False
-    if spatial is None and wanted and Family.SPATIAL.value not in wanted:
-        spatial = False  # nothing listed needs it, and no other id depends on it
+    by_listing = spatial is None and bool(wanted)
+    if by_listing:
+        # nothing listed needs it (and no other id depends on it), or the listing asks for it by name
+        spatial = Family.SPATIAL.value in wanted
     scope_spatial = spatial_scope(system, spatial)
+    if by_listing and not spatial and scope_spatial.reason.startswith("not requested"):
+        scope_spatial = FamilyScope(Family.SPATIAL.value, False,
+                                    "not needed for the families listed (--family)")
     budget = Budget.for_system(system.n, max_equilibria, stability)
     found = enumerate_families(system, seed=seed, spatial=scope_spatial.searched, budget=budget,
                                skip=skipped if system.n > 1 else (), progress=progress)
