@@ -1,4 +1,4 @@
-"""Benchmark of the spatial family (issue 12): n = 2 against ``phc -b`` on the identical system, and
+"""Benchmark of the spatial family: n = 2 against ``phc -b`` on the identical system, and
 n = 3, on random generic systems (joint points off every principal plane).
 
     python benchmarks/spatial.py [--seed 1] [--no-phc] [--no-n3] [--total-degree]

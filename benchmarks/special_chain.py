@@ -1,6 +1,6 @@
 """Benchmark: special-class chains (every body's joint points on its e1 axis).
 
-    python benchmarks/special_chain.py            # the two figures of issue 3, plus the scaling table
+    python benchmarks/special_chain.py            # the two headline figures, plus the scaling table
     python benchmarks/special_chain.py --quick    # n = 4..7 only
     python benchmarks/special_chain.py --one 11 1 1   # one case: n, restricted (one branch), verdicts
 

@@ -1,4 +1,4 @@
-"""Benchmark of `nbody-eq sweep` (issue 16): a 200-sample sweep of the 3-body chain (configs/chain-3.yaml,
+"""Benchmark of `nbody-eq sweep`: a 200-sample sweep of the 3-body chain (configs/chain-3.yaml,
 1056 equilibrium classes) over the tip box's mass, tracked (solved from scratch every K-th sample and
 where tracking cannot be certified, continuation in between) against solving every sample from
 scratch.  Prints the wall times, their ratio and checks that both give the same counts per sample.

@@ -1,4 +1,4 @@
-"""Benchmark: our homotopy solver vs ``phc -b`` on identical random chain systems (issue 4).
+"""Benchmark: our homotopy solver vs ``phc -b`` on identical random chain systems.
 
     python benchmarks/vs_phc.py [--min-n 3] [--max-n 6] [--n7] [--seed 0]
 

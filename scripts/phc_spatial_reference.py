@@ -1,5 +1,5 @@
 """Regenerate tests/data/phc_spatial_reference.json: PHCpack's answers for the spatial system of random
-generic pairs (issue 12, deliverable 5).  One ``phc -b`` run takes 3-8 minutes here, so the tests
+generic pairs.  One ``phc -b`` run takes 3-8 minutes here, so the tests
 compare against this stored data; ``tests/test_spatial_phc.py`` keeps one live comparison (n = 1).
 
     python scripts/phc_spatial_reference.py [--seeds 1 2 3]

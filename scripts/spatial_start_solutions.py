@@ -1,4 +1,4 @@
-"""Compute the start solutions of the spatial parameter homotopies (package data, issue 12).
+"""Compute the start solutions of the spatial parameter homotopies (package data).
 
     python scripts/spatial_start_solutions.py [--n 2 3] [--seed 20260512] [--loops 1]
 

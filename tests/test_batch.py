@@ -16,8 +16,11 @@ SMALL = ["single-box.yaml", "single-lagrange.yaml", "single-debra-delp.yaml", "p
 SPHERE = "bodies: [{name: ball, mass: 1, shape: {sphere: {radius: 1}}}]\n"
 
 
-def run(*args):
-    return CliRunner().invoke(main, [str(a) for a in args])
+def run(*args, spatial=False):
+    """The CLI; ``solve`` on the planar and collinear families only unless ``spatial`` (the batch
+    machinery does not depend on the families, and the spatial search is most of a solve's time)."""
+    extra = ["--no-spatial"] if args[0] == "solve" and not spatial else []
+    return CliRunner().invoke(main, [str(a) for a in args] + extra)
 
 
 @pytest.fixture()
@@ -75,8 +78,8 @@ def test_invalid_beats_gate_beats_incomplete(designs):
 
 
 def test_jobs_give_byte_identical_json(designs):
-    one = run("solve", designs, "--format", "json", "--jobs", "1")
-    two = run("solve", designs, "--format", "json", "--jobs", "2")
+    one = run("solve", designs, "--format", "json", "--jobs", "1", spatial=True)
+    two = run("solve", designs, "--format", "json", "--jobs", "2", spatial=True)
     assert one.exit_code == two.exit_code == 2
     assert one.stdout == two.stdout
 

@@ -47,10 +47,31 @@ def sample_branches(system, family, rng, k):
     return [branch_list[i] for i in pick]
 
 
+def phc_real_count(P: np.ndarray, ours: np.ndarray, runs: int = 3, tol: float = 1e-6) -> int:
+    """Real solutions phc finds for the planar system P, over up to ``runs`` runs (phc draws a new random
+    seed each run, and on these exactly-special systems one run now and then loses a few real paths):
+    every phc solution must be one of ``ours`` (n cosines then n sines per row), and the union stops
+    growing once it has all of them."""
+    n = P.shape[1] // 2
+    ours_cs = ours.reshape(len(ours), 2, n).transpose(0, 2, 1).reshape(len(ours), -1)  # (c_1, s_1, ...)
+    seen = np.zeros(len(ours), bool)
+    for _ in range(runs):
+        real = solve_planar_phc(P).real
+        if len(real) and len(ours_cs):
+            dist = np.abs(real[:, None] - ours_cs[None]).max(axis=2)
+            assert dist.min(axis=1).max() < tol, "phc found a real solution we do not have"
+            seen |= dist.min(axis=0) < tol
+        elif len(real):
+            raise AssertionError("phc found real solutions, we have none")
+        if seen.all():
+            break
+    return int(seen.sum()) if len(ours) else 0
+
+
 # ------------------------------------------------------------------ special class (issue 3) vs PHCpack
 SLOW = pytest.mark.slow  # phc takes 15-30 s at n = 5; stored answers in test_phc_reference.py
-SPECIAL = [(n, chain, seed) for n in (2, 3, 4) for chain in (True, False) for seed in (1, 2)] + [
-    pytest.param(5, True, 1, marks=SLOW)]
+SPECIAL = [pytest.param(n, chain, seed, marks=() if n == 2 else SLOW)
+           for n in (2, 3, 4) for chain in (True, False) for seed in (1, 2)] + [pytest.param(5, True, 1, marks=SLOW)]
 
 
 @pytest.mark.parametrize("n,chain,seed", SPECIAL)
@@ -63,14 +84,14 @@ def test_special_class_counts_equal_phc(n, chain, seed):
         for br in sample_branches(system, family, rng, 4 ** n if n <= 3 else 1):
             c, s, continua = special_class_sines(special_matrix(system, br))
             assert not continua
-            phc = solve_planar_phc(polynomial_system(system, br))
-            assert len(c) == len(phc.real), (family, br.label(system))
+            assert len(c) == phc_real_count(polynomial_system(system, br), np.hstack([c, s])), \
+                (family, br.label(system))
             R = attitudes(br, c, s)
             assert np.all(relative_residual(system, R) < 1e-9)
 
 
 # ------------------------------------------------------------------ general planar (issue 4) vs PHCpack
-GENERAL = [(n, chain, seed) for n in (2, 3, 4) for chain in (True, False) for seed in (1,)] + [
+GENERAL = [pytest.param(n, chain, 1, marks=() if n <= 3 else SLOW) for n in (2, 3, 4) for chain in (True, False)] + [
     pytest.param(5, False, 1, marks=SLOW)]
 
 

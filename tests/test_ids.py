@@ -41,9 +41,10 @@ def same_equilibrium(system: nq.System, R1: np.ndarray, R2: np.ndarray) -> bool:
 
 
 def test_ids_do_not_depend_on_the_seed(reference):
+    # the command's own solve (seed 0) against the library's with seeds 1-9 (verdicts do not enter ids)
     system = nq.load_system(str(SYSTEM))
     for seed in range(1, 10):
-        other = ids_and_rotations("--seed", seed)
+        other = {e.id: e.rotations for e in nq.solve(system, seed=seed, stability=False).equilibria}
         assert other.keys() == reference.keys()
         assert all(same_equilibrium(system, reference[k], other[k]) for k in reference)
 

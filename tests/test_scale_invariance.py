@@ -19,7 +19,9 @@ CONFIGS = ROOT / "configs"
 DATA = Path(__file__).parent / "data"
 
 # corners and a few inner points of the (k, j) square; the whole grid is the slow test below
-SCALES = [(-8, -8), (-8, 8), (8, -8), (8, 8), (7, 0), (0, -6), (-5, 3), (3, 5)]
+# the four corners of the 10^±8 box in every run; interior points with the slow tests
+SCALES = [(-8, -8), (-8, 8), (8, -8), (8, 8)] + [pytest.param(k, j, marks=pytest.mark.slow)
+                                                 for k, j in [(7, 0), (0, -6), (-5, 3), (3, 5)]]
 FULL_GRID = [(k, j) for k in range(-8, 9, 2) for j in range(-8, 9, 2)]
 
 

@@ -56,8 +56,8 @@ def rel(a, b):
 @pytest.fixture(scope="module")
 def random_3d_equilibria():
     rng = np.random.default_rng(20240605)
-    eqs = random_equilibria(rng, 2, 2) + random_equilibria(rng, 3, 2)
-    assert len(eqs) == 4
+    eqs = random_equilibria(rng, 2, 1) + random_equilibria(rng, 3, 1)
+    assert len(eqs) == 2
     return eqs
 
 

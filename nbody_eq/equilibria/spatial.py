@@ -1,6 +1,6 @@
-"""Spatial equilibria (issue 12): every isolated equilibrium attitude, planar or fully 3-D, for n <= 3.
+"""Spatial equilibria: every isolated equilibrium attitude, planar or fully 3-D, for n <= 3.
 
-The system (SPEC §6, from (2.3-1)).  Unknowns per body i: u_i = x2 and w_i = x3 (orbit normal and
+The system (docs/physics.md §3 "spatial", from (2.3-1)).  Unknowns per body i: u_i = x2 and w_i = x3 (orbit normal and
 local vertical) in body-i axes; x1 = u_i × w_i and R_i = [x1; x2; x3] (rows) follow.  Per body
 
     T_i = u_i × (A u)_i − 3 w_i × (A w)_i = 0        (three quadrics, (2.3-1); (A u)_i = Σ_j A_ij u_j)
@@ -28,7 +28,7 @@ Nondimensional: A is divided by its largest entry (the forms are then scaled row
 max |entry| = 1 by :class:`~nbody_eq.homotopy.system.QuadricSystem`), the unknowns are unit vectors,
 every tolerance is relative: the answer does not change when masses or lengths are rescaled.
 
-Free spins (SPEC §6): a body that can spin freely (axisymmetric with its points on the axis, a
+Free spins (docs/physics.md §4): a body that can spin freely (axisymmetric with its points on the axis, a
 sphere with its points on one line) turns every equilibrium into a circle of attitudes, singular
 for the spatial system.  The spin is taken out of the solve: the body's K_i is made triaxial by a
 relative SPIN_BREAK (a member of the same family), each nondegenerate circle then breaks into
@@ -344,7 +344,7 @@ def parameter_start(data: StartData, target: SpatialFamily) -> ParameterStart:
 
 # ----------------------------------------------------------------------------------------- free spins
 def spin_axes(system: System, i: int) -> np.ndarray:
-    """Body axes (k, 3) about which body i turns freely (SPEC §6): one for an axisymmetric body with
+    """Body axes (k, 3) about which body i turns freely (docs/physics.md §4): one for an axisymmetric body with
     its points on the axis (or a sphere with its points on one line), three for a sphere with every
     point at its centre, none otherwise."""
     body = system.bodies[i]

@@ -1,4 +1,4 @@
-"""Certified, vectorised homotopy continuation for square systems of quadrics (issues 4 and 12).
+"""Certified, vectorised homotopy continuation for square systems of quadrics (planar branches and the spatial family).
 
 One mechanism for every caller: the target is a :class:`~nbody_eq.homotopy.system.QuadricSystem`
 (forms Xᵀ Q_k X in projective coordinates X = (x_0, x), each form scaled to max |entry| = 1, with a
@@ -181,7 +181,7 @@ class PlanarSolveResult:
 
 
 # ----------------------------------------------------------------------------------------------
-# the planar systems (issue 4): x^T P_i x = 0, c_i^2 + s_i^2 = 1
+# the planar systems: x^T P_i x = 0, c_i^2 + s_i^2 = 1
 # ----------------------------------------------------------------------------------------------
 
 

@@ -31,7 +31,7 @@ import numpy as np
 
 from nbody_eq.model import System
 
-D = np.diag([0.0, 1.0, -3.0])  # U/ω0² = ½ Σ ρᵀ D ρ dm (SPEC §3)
+D = np.diag([0.0, 1.0, -3.0])  # U/ω0² = ½ Σ ρᵀ D ρ dm (docs/physics.md §3)
 EPS = np.zeros((3, 3, 3))
 EPS[0, 1, 2] = EPS[1, 2, 0] = EPS[2, 0, 1] = 1.0
 EPS[0, 2, 1] = EPS[2, 1, 0] = EPS[1, 0, 2] = -1.0

@@ -1,5 +1,5 @@
 """The coordinates a verdict is judged in: the joints' free coordinates (Wittenburg §4.5) with the
-free spins of symmetric bodies removed (SPEC §6 "Symmetric bodies"), batched over equilibria.
+free spins of symmetric bodies removed (docs/physics.md §4 "Symmetric bodies"), batched over equilibria.
 
 **Joint mechanisms (§4.5).** A hinge (1 free axis) or universal joint (2) replaces a ball joint in the
 configuration of a ball-joint equilibrium, its springs relaxed there, so the equilibrium stays one.
@@ -193,7 +193,7 @@ def _eigenspaces(inertia: np.ndarray) -> list[np.ndarray]:
 
 
 def free_spins(system: System) -> tuple[FreeSpin, ...]:
-    """The free spins of the system's bodies (SPEC §6), decided in body axes: inertia symmetry by
+    """The free spins of the system's bodies (docs/physics.md §4), decided in body axes: inertia symmetry by
     :data:`SPIN_SYMMETRY_RTOL`, points on the line by :data:`SPIN_LINE_RTOL`."""
     tol = SPIN_LINE_RTOL * system.length_scale
     out = []

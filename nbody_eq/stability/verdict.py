@@ -1,4 +1,4 @@
-"""Stability verdicts (Wittenburg §4.2–4.3, §4.5; SPEC §4, §6 "Symmetric bodies").
+"""Stability verdicts (Wittenburg §4.2–4.3, §4.5; docs/physics.md §4).
 
 The system is judged as configured — its joints' free coordinates with their springs (§4.5) — and
 with the free spins of symmetric bodies removed (Routh's reduction, :mod:`.reduction`):
