@@ -127,3 +127,22 @@ def test_an_uncertified_branch_exits_1_and_still_writes_the_output(monkeypatch):
     assert sum(e["families"] != ["spatial"] for e in doc["equilibria"]) == 36  # + the fully 3-D ones
     assert any("planar-x2x3 box1:+e3 box2:+e3" in d and "simulated" in d for d in doc["diagnostics"])
     assert "simulated" in result.stderr
+
+
+def test_progress_goes_to_stderr_only_and_quiet_silences_it(monkeypatch):
+    """Every progress message on stderr (here without the 2 s of silence a plain stderr waits for),
+    stdout exactly the document, and nothing at all on stderr with --quiet."""
+    from nbody_eq.cli import options
+
+    init = options.Progress.__init__
+    monkeypatch.setattr(options.Progress, "__init__",
+                        lambda self, quiet=False, **kw: init(self, quiet, min_interval=0.0))
+    config = CONFIGS / "paper-3.6-all-branches.yaml"
+    loud = CliRunner().invoke(main, ["solve", str(config), "--format", "json"])
+    assert loud.exit_code == 0, loud.stderr
+    assert json.loads(loud.stdout)["complete"]  # stdout parses: no message leaked into it
+    lines = loud.stderr.splitlines()
+    assert any(x.startswith("nbody-eq: planar-x2x3") for x in lines)
+    assert any("spatial n = 2" in x and "regular=" in x for x in lines)  # the homotopy's own path counts
+    quiet = CliRunner().invoke(main, ["solve", str(config), "--format", "json", "--quiet"])
+    assert quiet.exit_code == 0 and quiet.stderr == "" and quiet.stdout == loud.stdout

@@ -243,7 +243,7 @@ def enumerate_families(system: System, *, seed: int = 0, spatial: bool = False, 
             continue
         if progress:
             progress(f"{family.value}: enumerating")
-        results.append(planar_equilibria(system, family.value, seed=seed, budget=budget))
+        results.append(planar_equilibria(system, family.value, seed=seed, budget=budget, progress=progress))
     if Family.COLLINEAR.value not in skip:
         if progress:
             progress("collinear: enumerating")

@@ -19,6 +19,8 @@ from __future__ import annotations
 
 import itertools
 import math
+import time
+from collections.abc import Callable
 from dataclasses import dataclass, field
 
 import numpy as np
@@ -495,8 +497,8 @@ def _empty(family: str, n: int, diagnostic: str) -> FamilyResult:
          "complete": False}])
 
 
-def planar_equilibria(system: System, family: str, *, seed: int = 0,
-                      budget: Budget | None = None) -> FamilyResult:
+def planar_equilibria(system: System, family: str, *, seed: int = 0, budget: Budget | None = None,
+                      progress: Callable[[str], None] | None = None) -> FamilyResult:
     """Every equilibrium of one planar family, over every branch.
 
     Works on the canonical system (nondimensionalised, near-special geometry made exact; the attitudes
@@ -555,7 +557,9 @@ def planar_equilibria(system: System, family: str, *, seed: int = 0,
                         "method": "not enumerated (size limit)", "complete": False})
         general = [br for br in general if int(live_of(br).sum()) <= MAX_HOMOTOPY_BODIES]
     skipped = 0  # branches left out once the budget is exhausted (one diagnostic for all of them)
+    report = BranchProgress(family, len(special) + len(general), progress)
     for br in special:
+        report.next(br.label(system))
         if budget.remaining == 0:
             skipped += 1
             complete = False
@@ -605,7 +609,8 @@ def planar_equilibria(system: System, family: str, *, seed: int = 0,
         diagnostics.append(f"{family}: {skipped} more special-class branch(es) not enumerated: the limit "
                            f"of {budget.limit} attitude tuples ({budget.reason}) is used up")
     if general:
-        R_gen, lab_gen, cont_gen, diag_gen, summ_gen, ok = _general_branches(system, general, seed, budget)
+        R_gen, lab_gen, cont_gen, diag_gen, summ_gen, ok = _general_branches(system, general, seed, budget,
+                                                                              report)
         rotations += R_gen
         labels += lab_gen
         continua += cont_gen
@@ -639,12 +644,39 @@ def _with_spinners_fixed(live: np.ndarray, c: np.ndarray, s: np.ndarray) -> tupl
     return C, S
 
 
-def _general_branches(system: System, general: list[Branch], seed: int, budget: Budget):
+class BranchProgress:
+    """Sparse progress of a family's branch loop: a line when a branch starts after ``every`` seconds of
+    silence (and the homotopy's own path counts, prefixed with the branch, in between)."""
+
+    def __init__(self, family: str, total: int, sink: Callable[[str], None] | None, every: float = 2.0):
+        self.family, self.total, self.sink, self.every = family, total, sink, every
+        self.done = 0
+        self.last = time.monotonic()
+        self.label = ""
+
+    def next(self, label: str) -> None:
+        self.done += 1
+        self.label = label
+        now = time.monotonic()
+        if self.sink and now - self.last >= self.every:
+            self.sink(f"{self.family}: branch {self.done}/{self.total} ({label})")
+            self.last = now
+
+    def paths(self, message: str) -> None:
+        """A message of the homotopy solver about the current branch."""
+        if self.sink:
+            self.sink(f"{self.family} {self.label}: {message}")
+            self.last = time.monotonic()
+
+
+def _general_branches(system: System, general: list[Branch], seed: int, budget: Budget,
+                      report: BranchProgress):
     """Branches outside the special class: the homotopy solver, on the equilibrated system."""
     rotations, labels, continua, diagnostics, summary = [], [], [], [], []
     complete = True
     skipped = 0
     for br in general:
+        report.next(br.label(system))
         live = ~np.array([pl.spinner for pl in br.placements])
         label = br.label(system)
         if not live.any():  # every body a spinner: the one configuration, nothing to solve
@@ -668,7 +700,8 @@ def _general_branches(system: System, general: list[Branch], seed: int, budget: 
         from nbody_eq.homotopy import solve_planar_system  # imported only when there is work for it
 
         P = equilibrate(_live_system(system, br, live))
-        res = solve_planar_system(P, seed=seed, options={"rcond_tol": SINGULAR_RCOND})
+        res = solve_planar_system(P, seed=seed, options={"rcond_tol": SINGULAR_RCOND},
+                                  progress=report.paths if report.sink else None)
         cert = res.certificate
         sols = np.asarray(res.real_solutions).reshape(-1, 2 * k)
         if not budget.admit(len(sols)):

@@ -1,7 +1,8 @@
 """Spatial equilibria: every isolated equilibrium attitude, planar or fully 3-D, for n <= 3.
 
-The system (docs/physics.md §3 "spatial", from (2.3-1)).  Unknowns per body i: u_i = x2 and w_i = x3 (orbit normal and
-local vertical) in body-i axes; x1 = u_i × w_i and R_i = [x1; x2; x3] (rows) follow.  Per body
+The system (docs/physics.md §3 "spatial", from (2.3-1)).  Unknowns per body i: u_i = x2 and
+w_i = x3 (orbit normal and local vertical) in body-i axes; x1 = u_i × w_i and R_i = [x1; x2; x3]
+(rows) follow.  Per body
 
     T_i = u_i × (A u)_i − 3 w_i × (A w)_i = 0        (three quadrics, (2.3-1); (A u)_i = Σ_j A_ij u_j)
     |u_i|² = 1,  |w_i|² = 1,  u_i · w_i = 0,
@@ -344,8 +345,8 @@ def parameter_start(data: StartData, target: SpatialFamily) -> ParameterStart:
 
 # ----------------------------------------------------------------------------------------- free spins
 def spin_axes(system: System, i: int) -> np.ndarray:
-    """Body axes (k, 3) about which body i turns freely (docs/physics.md §4): one for an axisymmetric body with
-    its points on the axis (or a sphere with its points on one line), three for a sphere with every
+    """Body axes (k, 3) about which body i turns freely (docs/physics.md §4): one for an axisymmetric
+    body with its points on the axis (or a sphere with its points on one line), three for a sphere with every
     point at its centre, none otherwise."""
     body = system.bodies[i]
     if symmetry_order(body.inertia, system.points_of[i], system.length_scale) is not None:

@@ -1,4 +1,4 @@
-"""Certified, vectorised homotopy continuation for square systems of quadrics (planar branches and the spatial family).
+"""Certified, vectorised homotopy continuation for square systems of quadrics (planar branches, spatial).
 
 One mechanism for every caller: the target is a :class:`~nbody_eq.homotopy.system.QuadricSystem`
 (forms Xᵀ Q_k X in projective coordinates X = (x_0, x), each form scaled to max |entry| = 1, with a
