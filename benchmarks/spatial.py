@@ -13,29 +13,17 @@ from __future__ import annotations
 
 import argparse
 import os
-import resource
 import sys
 import time
 
-sys.path.insert(0, os.path.join(os.path.dirname(os.path.abspath(__file__)), ".."))
-sys.path.insert(0, os.path.join(os.path.dirname(os.path.abspath(__file__)), "..", "tests"))
-
+sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
 import numpy as np  # noqa: E402
+from common import peak_mb, same_solutions  # noqa: E402  (also puts the checkout and tests/ on sys.path)
 from oracles.phc import phc_available  # noqa: E402
 from oracles.phc_spatial import solve_spatial_phc  # noqa: E402
 from systems import random_system  # noqa: E402
 
 from nbody_eq.equilibria.spatial import family_of, spatial_equilibria, spatial_system, unknowns  # noqa: E402
-
-
-def _peak_mb() -> float:
-    return resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024.0  # Linux: kB
-
-
-def _same(a: np.ndarray, b: np.ndarray, tol: float = 1e-6) -> bool:
-    if len(a) != len(b):
-        return False
-    return len(a) == 0 or float(np.abs(a[:, None] - b[None]).max(axis=2).min(axis=1).max()) < tol
 
 
 def _progress(msg: str) -> None:
@@ -76,14 +64,14 @@ def main(argv=None) -> int:
         c = res.summary[0]["certificate"]
         ours[method] = (res, wall)
         line = _row(2, method, wall, f"{cpu:.2f}", c, len(res.rotations), "", str(res.complete),
-                    f"{_peak_mb():.0f}")
+                    f"{peak_mb():.0f}")
         rows.append(line)
         print(line, flush=True)
     if have_phc:
         _, fam = family_of(pair)
         ph = solve_spatial_phc(spatial_system(fam.A_blocks()))
         x = unknowns(ours["parameter"][0].rotations)
-        same = "yes" if _same(x, ph.real) else "NO"
+        same = "yes" if same_solutions(x, ph.real) else "NO"
         counts = {"paths_tracked": 4096, "finite_regular": len(ph.finite) - ph.singular,
                   "singular": ph.singular, "diverging": 4096 - len(ph.finite), "failed": "-"}
         line = _row(2, "phc -b", ph.seconds, "-", counts, len(ph.real), same, "-", "-")
@@ -99,7 +87,7 @@ def main(argv=None) -> int:
         c = res.summary[0]["certificate"]
         solver = "parameter" if c["bezout"] < 2**18 else "total-degree"
         line = _row(3, solver, wall, f"{cpu:.2f}", c, len(res.rotations), "", str(res.complete),
-                    f"{_peak_mb():.0f}")
+                    f"{peak_mb():.0f}")
         rows.append(line)
         print(line, flush=True)
     print("\n" + "\n".join(rows))

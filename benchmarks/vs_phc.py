@@ -11,29 +11,15 @@ from __future__ import annotations
 
 import argparse
 import os
-import resource
 import sys
 import time
 
-sys.path.insert(0, os.path.join(os.path.dirname(os.path.abspath(__file__)), ".."))
-sys.path.insert(0, os.path.join(os.path.dirname(os.path.abspath(__file__)), "..", "tests"))
-
+sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
 import numpy as np  # noqa: E402
+from common import peak_mb, same_solutions  # noqa: E402  (also puts the checkout and tests/ on sys.path)
 from oracles.phc import phc_available, solve_planar_phc  # noqa: E402
 
 from nbody_eq.homotopy import random_planar_system, solve_planar_system  # noqa: E402
-
-
-def _peak_mb() -> float:
-    return resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024.0  # Linux: kB
-
-
-def _match(a: np.ndarray, b: np.ndarray, tol: float = 1e-6) -> bool:
-    if len(a) != len(b):
-        return False
-    if len(a) == 0:
-        return True
-    return max(np.min(np.linalg.norm(b - x, axis=1)) for x in a) < tol
 
 
 def main(argv=None) -> int:
@@ -64,15 +50,15 @@ def main(argv=None) -> int:
         if have_phc and n < 7:
             ph = solve_planar_phc(P)
             tp, npr = ph.seconds, len(ph.real)
-            same = "yes" if _match(res.real_solutions, ph.real) and nr == npr else "NO"
+            same = "yes" if same_solutions(res.real_solutions, ph.real) and nr == npr else "NO"
             line = f"{n:>2} {4**n:>6} {ours:>9.2f} {tp:>9.2f} {tp / ours:>6.1f}x {nr:>9} {npr:>8} {same:>5}"
         else:
             line = f"{n:>2} {4**n:>6} {ours:>9.2f} {'-':>9} {'-':>7} {nr:>9} {'-':>8} {'-':>5}"
         line += f" {str(res.certificate.complete):>8}"
         if n == 7:
-            line += f"   peak RSS {_peak_mb():.0f} MB"
+            line += f"   peak RSS {peak_mb():.0f} MB"
         print(line, flush=True)
-    print(f"\npeak RSS of this process: {_peak_mb():.0f} MB")
+    print(f"\npeak RSS of this process: {peak_mb():.0f} MB")
     return 0
 
 

@@ -129,10 +129,11 @@ def _kind(problem: Problem, sol_lo: Solution, sol_hi: Solution, lo: float, hi: f
     return "bifurcation"
 
 
-def _unlocated(kind: str, gap: Gap, exc: Exception) -> Event:
+def _unlocated(kind: str, gap: Gap, why: Exception | str) -> Event:
     """An event known to lie in ``gap`` that could not be located (the reason in its note)."""
+    note = f"not located: {why.__class__.__name__}: {why}" if isinstance(why, Exception) else why
     return Event(kind, 0.5 * (gap.lo + gap.hi), (gap.lo, gap.hi), gap.tolerance, gap.between, gap.below,
-                 gap.above, False, note=f"not located: {exc.__class__.__name__}: {exc}")
+                 gap.above, False, note=note)
 
 
 # ------------------------------------------------------------------------------------------ stability
@@ -171,19 +172,7 @@ def _state(
 def _stability_events(problem: Problem, gap: Gap) -> list[Event]:
     sol = solve_values(problem, (gap.lo,))
     if not sol.usable:
-        return [
-            Event(
-                "stability",
-                0.5 * (gap.lo + gap.hi),
-                (gap.lo, gap.hi),
-                gap.tolerance,
-                gap.between,
-                gap.below,
-                gap.above,
-                False,
-                note=f"the solve at the lower sample is {sol.status}",
-            )
-        ]
+        return [_unlocated("stability", gap, f"the solve at the lower sample is {sol.status}")]
     lo_sys = problem.system((gap.lo,))
     start = track.Branches.start(lo_sys, sol.rotations)
     v_lo = track.verdicts(lo_sys, start.rotations, start.spectrum)
@@ -327,19 +316,8 @@ def locate_events(
             try:
                 found[k] = executor.result(fut)
             except Exception as exc:  # noqa: BLE001
-                found[k] = (
-                    Event(
-                        "bifurcation" if g.kind == "count" else "stability",
-                        0.5 * (g.lo + g.hi),
-                        (g.lo, g.hi),
-                        g.tolerance,
-                        g.between,
-                        g.below,
-                        g.above,
-                        False,
-                        note=f"not located: the worker failed ({exc})",
-                    ),
-                )
+                found[k] = (_unlocated("bifurcation" if g.kind == "count" else "stability", g,
+                                       f"not located: the worker failed ({exc})"),)
     events = [e for k in range(len(todo)) for e in found[k]]
     return tuple(
         sorted(
