@@ -18,11 +18,19 @@ with the free spins of symmetric bodies removed (Routh's reduction, :mod:`.reduc
 fail, the mode stiffnesses μ = eig(α_r⁻¹ γ_QQ) — squared frequencies in units of ω0², unit-free —
 against their largest: a thin boom's roll stiffness is tiny next to the bus's, but not next to its own
 roll inertia.
+
+**Cost** (issue 14).  A batch is judged once per class of equilibria whose linearisations agree up to
+signs (:func:`_sign_classes`: a listing holds the 180° turns of the whole system and bodies turned
+about the line of their points — four equilibria per class for a special chain).  With frictionless
+ball joints and no free spins the general path (:func:`_assess_chunk`: the full α, β, γ per
+equilibrium) gives way to :func:`_assess_plain`, which splits γ and the pencil over their exact blocks
+between axis classes (:mod:`.blocks`; planar and collinear equilibria) and leaves every row it cannot
+decide as clearly as the general path would to the general path.  Both reach the same verdicts, the
+numbers in them to round-off (tests/test_stability_fastpath.py).
 """
 
 from __future__ import annotations
 
-import os
 from collections.abc import Callable
 from dataclasses import dataclass, replace
 from enum import IntEnum, StrEnum
@@ -30,6 +38,7 @@ from enum import IntEnum, StrEnum
 import numpy as np
 
 from nbody_eq.model import System
+from nbody_eq.stability import blocks
 from nbody_eq.stability.linearise import _alpha_beta, _gamma, _x_sums
 from nbody_eq.stability.reduction import (
     FreeSpin,
@@ -56,9 +65,21 @@ MODE_RTOL = 1e-8  # |μ| (mode stiffness, ω0²) below this times max |μ|: a ze
 AXIS_RTOL = 1e-9  # |Re λ| below this times max |λ|: on the imaginary axis
 UNSTABLE_RTOL = 1e-6  # Re λ above this times max |λ|: off the axis for sure (growth rate > 0)
 CRITERION_RTOL = 1e-9  # strictness of I22 > I11 > I33, relative to the largest moment
-PARALLEL_MIN = 20_000  # batches at least this large are split over worker processes
+PARALLEL_MIN = 20_000  # batches at least this large are split over worker processes (when asked for)
+# Worker processes by default: none.  Measured (benchmarks/stability.py, 2 shared cores, issue 14):
+# two processes against one, CPU / wall, at 160184 real equilibria of a 9-body special chain 1.07 /
+# 1.06, at 10⁵ fabricated attitudes of a 10-body chain 1.02 / 1.02 — forking and merging cost more than
+# the second, busy core gives back.  ``workers`` > 1 still splits batches of PARALLEL_MIN or more.
+DEFAULT_WORKERS = 1
 CYCLIC_WEIGHT = 1e-6  # a spin direction with at least this weight in the cyclic basis counts as removed
 CHUNK = 64  # rows per batched linear-algebra call: keeps the (chunk, m, m) work arrays in cache
+PASS = 2048  # rows per pass of the fast path (_assess_plain): α, β, γ of a pass's undecided rows take
+# a few tens of MB at n = 10, and the per-call overheads of its loops are spread over many rows
+SCREEN_MARGIN = 2.0  # the fast path leaves a row to the general one when an eigenvalue of γ lies within
+# this factor of the GAMMA_RTOL threshold: only there can the two constructions' round-off disagree
+AXIS_MARGIN = 10.0  # ... or when a root's |Re λ| lies within this factor of UNSTABLE_RTOL·max|λ|
+SIGN_CLASSES_MIN = 64  # smaller batches are not grouped into sign classes: a fixed cost of ~1.7 ms (13 µs a
+# row at 256 rows, 2-3 µs at 10⁵) that only pays when there is something to share
 
 
 class Verdict(StrEnum):
@@ -361,6 +382,21 @@ def _decide(gp: np.ndarray, reduced: Callable[[np.ndarray], ReducedPencil], cycl
     return out
 
 
+_RATE_REASONS = {_Why.SINGULAR_GROWTH, _Why.REAL_ROOT, _Why.COMPLEX_ROOT}  # the text around a growth rate
+
+
+def _rate_reason(why: int, neg: int, spins: tuple[str, ...]) -> tuple[str, str]:
+    """(head, tail) of a reason that quotes a growth rate (formatted .6g between them)."""
+    removed = f" (free spins of {', '.join(spins)} removed)" if spins else ""
+    pencil = "det(λ²α + λβ + γ)"
+    if why == _Why.SINGULAR_GROWTH:
+        return f"gamma{removed} is singular, but a root of {pencil} has growth rate ", " ω0"
+    if why == _Why.REAL_ROOT:
+        return (f"{neg} negative gamma eigenvalues{removed}; {pencil} changes sign on the real axis: a "
+                "real root with growth rate between 0 and "), " ω0"
+    return f"{neg} negative gamma eigenvalues{removed}; a root of {pencil} with growth rate ", " ω0"
+
+
 def _reason(why: int, neg: int, min_ev: float, small: float, scale: float, rate: float, ratio: float,
             spins: tuple[str, ...]) -> str | None:
     removed = f" (free spins of {', '.join(spins)} removed)" if spins else ""
@@ -376,16 +412,12 @@ def _reason(why: int, neg: int, min_ev: float, small: float, scale: float, rate:
         return (f"gamma{removed} is singular (smallest |eigenvalue| {small:.3g} of {scale:.3g}): a "
                 "continuum of equilibria or a degenerate case, and no root has a positive real part; "
                 "the linearisation does not decide")
-    if why == _Why.SINGULAR_GROWTH:
-        return (f"gamma{removed} is singular, but a root of {pencil} has growth rate {rate:.6g} ω0")
+    if why in _RATE_REASONS:
+        head, tail = _rate_reason(why, neg, spins)
+        return f"{head}{rate:.6g}{tail}"
     if why == _Why.ODD:
         return (f"odd number of negative eigenvalues of the stiffness{removed}: a real positive root of "
                 f"{pencil}")
-    if why == _Why.REAL_ROOT:
-        return (f"{neg} negative gamma eigenvalues{removed}; {pencil} changes sign on the real axis: a "
-                f"real root with growth rate between 0 and {rate:.6g} ω0")
-    if why == _Why.COMPLEX_ROOT:
-        return f"{neg} negative gamma eigenvalues{removed}; a root of {pencil} with growth rate {rate:.6g} ω0"
     if why == _Why.TOO_CLOSE:
         return (f"{neg} negative gamma eigenvalues{removed}; a root of {pencil} is too close to the "
                 f"imaginary axis to decide (|Re λ|/max|λ| = {ratio:.2g}, between {AXIS_RTOL:g} and "
@@ -430,7 +462,12 @@ def inertia_criterion(system: System, rotations: np.ndarray, exempt: np.ndarray 
     (..., 3): rigid rotations of the whole system about x1, x2, x3 that are free spins — the moment
     difference that stiffens them (I22 − I33, I11 − I33, I22 − I11) may then be zero."""
     R = np.asarray(rotations, float)
-    rho = system.cm_positions(R)
+    return _criterion(system, R, system.cm_positions(R), exempt)
+
+
+def _criterion(system: System, R: np.ndarray, rho: np.ndarray, exempt: np.ndarray | None
+               ) -> tuple[np.ndarray, np.ndarray]:
+    """:func:`inertia_criterion` from the bodies' CMs ``rho`` (..., n, 3)."""
     own = np.einsum("...ixa,ia,...ixa->...x", R, np.einsum("iaa->ia", system.inertias), R)
     if np.any(system.inertias - np.einsum("iaa->ia", system.inertias)[..., None] * np.eye(3)):
         own = np.einsum("...xx->...x", (R @ system.inertias @ np.swapaxes(R, -1, -2)).sum(axis=-3))
@@ -454,6 +491,11 @@ class _Plan:
     spins: tuple[FreeSpin, ...]
     springs: np.ndarray | None  # per free coordinate, dimensionless
 
+    @property
+    def plain(self) -> bool:
+        """Frictionless ball joints and no free spins: the fast path (:func:`_assess_plain`)."""
+        return self.mechanisms is None and not self.spins
+
     @classmethod
     def of(cls, system: System, mechanisms: list[Mechanism]) -> _Plan:
         spins = free_spins(system)
@@ -465,12 +507,17 @@ class _Plan:
 
 @dataclass
 class _Batch:
-    """Verdict evidence of a batch of equilibria (internal)."""
+    """Verdict evidence of a batch of equilibria (internal).  ``rows``: per equilibrium, its row of the
+    evidence (None: one row each) — equilibria whose linearisations agree up to signs share one."""
 
     codes: _Codes
     removed: np.ndarray  # (k, s) bool: spin column removed
     criterion: np.ndarray  # (k,) bool
     moments: np.ndarray  # (k, 3)
+    rows: np.ndarray | None = None
+
+    def __len__(self) -> int:
+        return len(self.codes.why) if self.rows is None else len(self.rows)
 
     @classmethod
     def concat(cls, parts: list[_Batch]) -> _Batch:
@@ -478,8 +525,14 @@ class _Batch:
             return parts[0]
         codes = _Codes(*(np.concatenate([getattr(p.codes, f) for p in parts])
                          for f in _Codes.__dataclass_fields__))
+        rows = None
+        if any(p.rows is not None for p in parts):
+            offsets = np.cumsum([0] + [len(p.codes.why) for p in parts[:-1]])
+            rows = np.concatenate([(np.arange(len(p)) if p.rows is None else p.rows) + o
+                                   for p, o in zip(parts, offsets, strict=True)])
         return cls(codes, np.concatenate([p.removed for p in parts]),
-                   np.concatenate([p.criterion for p in parts]), np.concatenate([p.moments for p in parts]))
+                   np.concatenate([p.criterion for p in parts]), np.concatenate([p.moments for p in parts]),
+                   rows)
 
 
 def _assess_chunk(system: System, plan: _Plan, R: np.ndarray) -> _Batch:
@@ -516,12 +569,231 @@ def _assess_chunk(system: System, plan: _Plan, R: np.ndarray) -> _Batch:
     return _Batch(codes, removed, criterion, moments)
 
 
-def _assess_rows(system: System, plan: _Plan, R: np.ndarray) -> _Batch:
+def _assess_general(system: System, plan: _Plan, R: np.ndarray) -> _Batch:
+    """Verdict evidence of a batch, any joints and spins (the reference for :func:`_assess_plain`)."""
     return _Batch.concat([_assess_chunk(system, plan, R[s:s + CHUNK]) for s in range(0, len(R), CHUNK)])
+
+
+def _assess_rows(system: System, plan: _Plan, R: np.ndarray) -> _Batch:
+    """Verdict evidence of a batch, one row each: the fast path (:func:`_assess_plain`) for
+    frictionless ball joints without free spins (whatever the batch size: a row's verdict does not
+    depend on the batch it comes in), else the general one."""
+    if plan.plain:
+        return _Batch.concat([_assess_plain(system, R[s:s + PASS]) for s in range(0, len(R), PASS)])
+    return _assess_general(system, plan, R)
+
+
+def _sign_classes(system: System, R: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """(representatives, rows): the equilibria of a batch grouped by what their linearisation is made
+    of, up to one sign per orbit axis, exactly — the first row of each class, and per row its class.
+
+    What it is made of: per body k, R_k d for the distinct vectors d among its B_ki (so b_ki) and
+    J_k = R_k I_k R_kᵀ — a body turned about a line that holds its points, its inertia unchanged, gives
+    the same; and the listing holds the 180° turns of the whole system (SPEC §3), which flip these by
+    one P = diag(±1, ±1, ±1): b'_ki = P b_ki, J'_k = P J_k P.  Then α' = S α S, γ' = S γ S and
+    β' = ±S β S (S = P on every body's φ; the sign of P_11 P_33, the orbit rate being a pseudovector
+    along x2), so det(λ²α' + λβ' + γ') = det(λ²α ± λβ + γ): the same on the real axis (transpose), the
+    same roots, the same eigenvalues of γ — the same verdict."""
+    k = len(R)
+    dirs = [np.unique(system.B[body], axis=0).T for body in range(system.n)]  # (3, d_k) per body
+    upper = np.triu_indices(3)
+    hashes = np.empty((k, 2), np.uint64)
+    for s in range(0, k, PASS):
+        Rs = R[s:s + PASS]
+        vecs = np.concatenate([Rs[:, body] @ dirs[body] for body in range(system.n)], axis=-1)  # (p, 3, Σd)
+        first = (vecs != 0).argmax(axis=-1)  # the first non-zero entry per axis fixes P (+1 if none)
+        sign = np.where(np.take_along_axis(vecs, first[..., None], axis=-1)[..., 0] < 0, -1.0, 1.0)
+        J = blocks.inertias(system, Rs) * (sign[:, None, :, None] * sign[:, None, None, :])
+        key = np.concatenate([(vecs * sign[..., None]).reshape(len(Rs), -1),
+                              J[:, :, upper[0], upper[1]].reshape(len(Rs), -1)], axis=-1) + 0.0  # no −0
+        hashes[s:s + PASS] = _hash128(key)
+    _, reps, rows = np.unique(hashes.view(np.dtype((np.void, 16)))[:, 0], return_index=True,
+                              return_inverse=True)
+    return reps, rows.reshape(-1)
+
+
+def _hash128(key: np.ndarray) -> np.ndarray:
+    """(k, 2) uint64: two independent 64-bit hashes of each row's bits (multiply–xorshift per word, as
+    splitmix64 mixes): equal rows hash equal; distinct ones collide with probability ~2⁻¹²⁸."""
+    words = np.ascontiguousarray(key).view(np.uint64)
+    out = np.empty((len(words), 2), np.uint64)
+    for i, (h0, mult) in enumerate(HASH_CONSTANTS):
+        h = np.full(len(words), h0, np.uint64)
+        for c in range(words.shape[1]):
+            h ^= words[:, c]
+            h *= mult
+            h ^= h >> np.uint64(31)
+        out[:, i] = h
+    return out
+
+
+HASH_CONSTANTS = ((np.uint64(0x9E3779B97F4A7C15), np.uint64(0xBF58476D1CE4E5B9)),
+                  (np.uint64(0xD6E8FEB86659FD93), np.uint64(0x94D049BB133111EB)))  # splitmix64's
+
+
+# ------------------------------------------------------------------------------------------- fast path
+def _eigvalsh(g: np.ndarray) -> np.ndarray:
+    """Eigenvalues of a batch of symmetric matrices, CHUNK rows per call."""
+    return _map_chunks(np.linalg.eigvalsh, (g,))
+
+
+def _sorted_union(parts: list[np.ndarray]) -> np.ndarray:
+    """Eigenvalues of a block-diagonal matrix from its blocks' (ascending)."""
+    return parts[0] if len(parts) == 1 else np.sort(np.concatenate(parts, axis=-1), axis=-1)
+
+
+def _trials(parts: list[tuple[np.ndarray, np.ndarray, np.ndarray]], kev: np.ndarray,
+            bracket: np.ndarray) -> None:
+    """:func:`_real_root_bracket`'s trial points, in its order, with the determinant as the product
+    over the pencil parts ``parts`` (α, β, γ each); fills ``bracket`` (NaN: no sign change found)."""
+    m = kev.shape[-1]
+    for f in (0.3, 0.6, 1.0):
+        for j in range(min(4, m)):
+            lam = f * np.sqrt(np.maximum(-kev[:, j], 0.0))
+            sub = np.flatnonzero(np.isnan(bracket) & (lam > 0))
+            if not len(sub):
+                continue
+            lo = lam[sub][:, None, None]
+            sign = np.ones(len(sub))
+            for a, b, g in parts:
+                M = np.multiply(a[sub], lo * lo)  # λ²α + λβ + γ, summed in the general path's order
+                M += np.multiply(b[sub], lo)
+                M += g[sub]
+                sign *= np.linalg.slogdet(M)[0]
+            hit = sub[sign < 0]
+            bracket[hit] = lam[hit]
+
+
+def _plain_roots(parts, colours, bound: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """(rate, ratio, clear) from the roots of the pencil parts (α, β, γ each; ``colours`` per part or
+    None): clear where every root's |Re λ| is off the UNSTABLE_RTOL band by AXIS_MARGIN either way and a
+    root lies off the axis (with its mirror image) — the general path's COMPLEX_ROOT for sure; ``bound``
+    bounds |λ| of the parts left out (positive definite γ: roots on the axis)."""
+    roots = []
+    for (a, b, g), colour in zip(parts, colours, strict=True):
+        if colour is not None:
+            roots.append(_map_chunks(lambda x, y, z, c=colour: blocks.mu_roots(x, y, z, c), (a, b, g)))
+        else:
+            roots.append(pencil_eigenvalues(a, b, g))
+    lams = np.concatenate(roots, axis=-1)
+    s_lo = np.maximum(np.abs(lams).max(axis=-1), np.finfo(float).tiny)
+    s_hi = np.maximum(s_lo, bound)
+    re = lams.real
+    hi = (AXIS_MARGIN * UNSTABLE_RTOL * s_hi)[:, None]
+    lo = (UNSTABLE_RTOL / AXIS_MARGIN * s_lo)[:, None]
+    between = ((np.abs(re) > lo) & (np.abs(re) <= hi)).any(axis=-1)
+    n_right, n_left = (re > hi).sum(axis=-1), (re < -hi).sum(axis=-1)
+    clear = ~between & (n_right > 0) & (n_right == n_left)
+    return re.max(axis=-1), np.abs(re).max(axis=-1) / s_lo, clear
+
+
+def _plain_pencil(inp: blocks.Inputs, st: blocks.Structure, ev: np.ndarray, pd: np.ndarray,
+                  gammas: list[np.ndarray], inertia_min: float
+                  ) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+    """Rows of one structure with an even number > 0 of negative eigenvalues of a non-singular γ:
+    (why, rate, ratio, unsure) — REAL_ROOT where :func:`_real_root_bracket`'s trials find a sign change
+    (the same trial points in the same order, the determinant as a product over the pencil's parts),
+    else COMPLEX_ROOT from the parts' roots where they decide it clearly; ``unsure`` rows are left to
+    the general path.  ``pd`` (k, γ parts): γ's part positive definite; ``gammas``: γ's parts."""
+    k, m = len(ev), ev.shape[-1]
+    # tr α = Σ_k (2 tr X_kk + tr J_k), tr X_kk = Σ_i m_i |b_ki|²
+    alpha_trace = 2.0 * (inp.b * inp.b).sum(axis=(1, 2, 3)) + np.trace(inp.J, axis1=-2, axis2=-1).sum(axis=-1)
+    kev = ev / (alpha_trace / m)[:, None]
+    bracket = np.full(k, np.nan)
+    why = np.full(k, _Why.REAL_ROOT)
+    rate, ratio, unsure = bracket.copy(), np.full(k, np.nan), np.zeros(k, bool)
+    part_pd = np.stack([pd[:, list(p.gamma)].all(axis=-1) for p in st.pencil], axis=-1)  # (k, parts)
+    for value in np.unique(part_pd @ (1 << np.arange(len(st.pencil)))):
+        rows = np.flatnonzero(part_pd @ (1 << np.arange(len(st.pencil))) == value)
+        sub = inp.take(rows)
+        live = [p for i, p in enumerate(st.pencil) if not (value >> i) & 1]
+        mats = [blocks.pencil_part(sub, p.classes, gammas[p.gamma[0]][rows] if len(p.gamma) == 1 else None)
+                for p in live]
+        local = np.full(len(rows), np.nan)
+        _trials(mats, kev[rows], local)
+        bracket[rows] = local
+        todo = np.flatnonzero(np.isnan(local))
+        if not len(todo):
+            continue
+        bound = np.zeros(len(todo))
+        roots = [tuple(x[todo] for x in mat) for mat in mats]
+        for i, p in enumerate(st.pencil):
+            if not (value >> i) & 1:
+                continue
+            if inertia_min > 0:  # roots on the axis: |ω| <= |b̂|/a + √(c/a), a >= λmin(α) >= min body moment
+                beta = blocks.alpha_beta_part(sub.take(todo), p.classes)[1]
+                beta_norm = np.linalg.norm(beta, axis=(-2, -1))
+                bound = np.maximum(bound, beta_norm / inertia_min + np.sqrt(ev[rows[todo], -1] / inertia_min))
+            else:  # no bound on α from the bodies' moments: its roots too
+                roots.append(blocks.pencil_part(sub.take(todo), p.classes))
+                live.append(p)
+        r, q, clear = _plain_roots(roots, [p.colours for p in live], bound)
+        out = rows[todo]
+        why[out], rate[out], ratio[out], unsure[out[~clear]] = _Why.COMPLEX_ROOT, r, q, True
+    found = ~np.isnan(bracket)
+    rate[found] = bracket[found]
+    return why, rate, ratio, unsure
+
+
+def _assess_plain(system: System, R: np.ndarray) -> _Batch:
+    """Verdict evidence for frictionless ball joints without free spins, from the linearisation split
+    over its exact blocks (:mod:`.blocks`): the verdicts of :func:`_assess_chunk` (to round-off in the
+    reported numbers) at a fraction of the cost for planar and collinear equilibria.  Rows it cannot
+    decide clearly — an eigenvalue of γ or a root near a threshold, a singular γ, every root on the
+    axis — go the general way."""
+    k, m = len(R), 3 * system.n
+    inp = blocks.inputs(system, R)
+    key = blocks.zero_key(inp)
+    ev = np.empty((k, m))
+    groups = []
+    for value in np.unique(key):
+        rows = np.flatnonzero(key == value)
+        st = blocks.structure(int(value))
+        sub = inp if len(rows) == k else inp.take(rows)
+        gammas = [blocks.gamma_part(sub, p) for p in st.gamma]
+        parts = [_eigvalsh(g) for g in gammas]
+        ev[rows] = _sorted_union(parts)
+        groups.append((rows, st, sub, np.stack([e[:, 0] > 0 for e in parts], axis=-1), gammas))
+    absev = np.abs(ev)
+    scale = np.maximum(absev.max(axis=-1), np.finfo(float).tiny)
+    tol = GAMMA_RTOL * scale[:, None]
+    neg = (ev < -tol).sum(axis=-1)
+    codes = _Codes.empty(k)
+    codes.min_ev, codes.small_ev, codes.scale, codes.negative = ev[:, 0], absev.min(axis=-1), scale, neg
+    codes.why[:] = _Why.PLAIN
+    codes.why[neg % 2 == 1] = _Why.ODD
+    general = (absev <= SCREEN_MARGIN * tol).any(axis=-1)
+    even = ~general & (neg > 0) & (neg % 2 == 0)
+    inertia_min = float(np.linalg.eigvalsh(system.inertias).min())
+    for rows, st, sub, pd, gammas in groups:
+        local = np.flatnonzero(even[rows])
+        if not len(local):
+            continue
+        out = rows[local]
+        why, codes.rate[out], codes.ratio[out], unsure = _plain_pencil(
+            sub.take(local), st, ev[out], pd[local], [g[local] for g in gammas], inertia_min)
+        codes.why[out] = why
+        general[out[unsure]] = True
+    criterion, moments = _plain_criterion(system, R)
+    rows = np.flatnonzero(general)
+    if len(rows):
+        codes.put(rows, _assess_general(system, _Plan(None, (), None), R[rows]).codes)
+    return _Batch(codes, np.zeros((k, 0), bool), criterion, moments)
+
+
+def _plain_criterion(system: System, R: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """:func:`inertia_criterion` with the CMs R(i) = Σ_k R_k B_ki summed equilibrium by equilibrium,
+    so that the moments do not depend on the batch a row comes in (cm_positions' one product over the
+    batch may round differently with its neighbours)."""
+    rho = np.swapaxes(R @ np.swapaxes(system.B, -1, -2), -1, -2).sum(axis=-3)  # (k, n, 3)
+    return _criterion(system, R, rho, None)
 
 
 def _verdicts(system: System, batch: _Batch, plan: _Plan) -> list[StabilityVerdict]:
     """The verdict objects of a batch (plain Python values first: numpy scalars are slow to box)."""
+    if batch.rows is not None:  # one object per class of equal verdicts (immutable: shared)
+        shared = _verdicts(system, replace(batch, rows=None), plan)
+        return [shared[r] for r in batch.rows.tolist()]
     names = [system.bodies[b].name for b in spin_columns(plan.spins)]
     c = batch.codes
     why, neg, min_ev = c.why.tolist(), c.negative.tolist(), c.min_ev.tolist()
@@ -530,6 +802,7 @@ def _verdicts(system: System, batch: _Batch, plan: _Plan) -> list[StabilityVerdi
     removed = ([tuple(dict.fromkeys(n for n, on in zip(names, row, strict=True) if on))
                 for row in batch.removed.tolist()] if names else [()] * len(why))
     fixed: dict[tuple, str | None] = {}  # reasons without numbers, shared
+    around: dict[tuple, tuple[str, str]] = {}  # the text around a growth rate, shared
     out = []
     for r, w in enumerate(why):
         spins = removed[r]
@@ -538,6 +811,12 @@ def _verdicts(system: System, batch: _Batch, plan: _Plan) -> list[StabilityVerdi
             if key not in fixed:
                 fixed[key] = _reason(w, neg[r], 0.0, 0.0, 0.0, 0.0, 0.0, spins)
             reason = fixed[key]
+        elif w in _RATE_REASONS:
+            key = (w, neg[r], spins)
+            if key not in around:
+                around[key] = _rate_reason(w, neg[r], spins)
+            head, tail = around[key]
+            reason = f"{head}{rate[r]:.6g}{tail}"
         else:
             reason = _reason(w, neg[r], min_ev[r], small[r], scale[r], rate[r], ratio[r], spins)
         out.append(StabilityVerdict(_VERDICT_OF[w], reason, neg[r], min_ev[r], crit[r], moments[r], spins))
@@ -554,31 +833,37 @@ def assess(system: System, rotations: np.ndarray, *, mechanisms: list[Mechanism]
 
     ``mechanisms``: None = the joints as configured (types, springs; §4.5, relaxed at each
     equilibrium); a list of :class:`Mechanism` (one per joint) to judge another build.  Free spins of
-    symmetric bodies are removed first (module docstring).  Works in chunks of CHUNK; batches of at
-    least PARALLEL_MIN are split over ``workers`` processes (default: the number of CPUs; 1 = serial)."""
+    symmetric bodies are removed first (module docstring).  Equilibria whose linearisations agree up
+    to signs are judged once (:func:`_sign_classes`; they share one verdict object); frictionless ball
+    joints without free spins take the fast path (:func:`_assess_plain`).  ``workers`` > 1 splits
+    batches of at least PARALLEL_MIN over that many processes (default DEFAULT_WORKERS: serial)."""
     R = np.asarray(rotations, float)
     if R.ndim == 3:
         R = R[None]
     if len(R) == 0:
         return []
     plan = _Plan.of(system, mechanisms_of(system) if mechanisms is None else list(mechanisms))
-    workers = (os.cpu_count() or 1) if workers is None else workers
-    batch = None
-    if workers > 1 and len(R) >= PARALLEL_MIN:
-        import multiprocessing
-        from concurrent.futures import ProcessPoolExecutor
-
-        try:
-            ctx = multiprocessing.get_context("fork")
-            parts = np.array_split(R, workers)
-            with ProcessPoolExecutor(workers, mp_context=ctx) as pool:
-                batch = _Batch.concat(list(pool.map(_assess_rows, [system] * workers, [plan] * workers,
-                                                    parts)))
-        except (ValueError, OSError):  # no fork on this platform, or no processes allowed
-            batch = None
+    reps, rows = _sign_classes(system, R) if plan.plain and len(R) >= SIGN_CLASSES_MIN else (None, None)
+    todo = R if reps is None else R[reps]
+    workers = DEFAULT_WORKERS if workers is None else workers
+    batch = _in_processes(system, plan, todo, workers) if workers > 1 and len(todo) >= PARALLEL_MIN else None
     if batch is None:
-        batch = _assess_rows(system, plan, R)
-    return _verdicts(system, batch, plan)
+        batch = _assess_rows(system, plan, todo)
+    return _verdicts(system, batch if rows is None else replace(batch, rows=rows), plan)
+
+
+def _in_processes(system: System, plan: _Plan, R: np.ndarray, workers: int) -> _Batch | None:
+    """:func:`_assess_rows` split over ``workers`` forked processes (None where that is not possible)."""
+    import multiprocessing
+    from concurrent.futures import ProcessPoolExecutor
+
+    try:
+        ctx = multiprocessing.get_context("fork")
+        parts = np.array_split(R, workers)
+        with ProcessPoolExecutor(workers, mp_context=ctx) as pool:
+            return _Batch.concat(list(pool.map(_assess_rows, [system] * workers, [plan] * workers, parts)))
+    except (ValueError, OSError):  # no fork on this platform, or no processes allowed
+        return None
 
 
 def assess_as_configured(system: System, rotations: np.ndarray, *,
