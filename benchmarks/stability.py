@@ -11,23 +11,30 @@ Workloads (one row each in the table):
 - ``fabricated``: ``--count`` random attitude tuples of a random 10-body chain (not equilibria: γ is
   indefinite every way, nothing decouples — the worst case for the verdict code).
 
-Figures are CPU seconds per equilibrium (``time.process_time``; ``os.times`` with the worker
-processes' time when they run), the minimum of ``--repeat`` runs, measured in one process and given as
-ratios against the reference run of the same batch (the machine is noisy; the runs are interleaved):
+BLAS runs on one thread (``OPENBLAS_NUM_THREADS=1`` unless set: idle OpenBLAS threads spin and bill
+whichever run comes next).  Figures are CPU seconds per equilibrium (``os.times``, with the worker
+processes' time when they run), the minimum of ``--repeat`` runs (a batch under SMALL rows is judged
+repeatedly per run), measured in one process and given as ratios against the reference run of the
+same batch (the machine is noisy; the runs are interleaved):
 
 - ``floor``: batched ``np.linalg.eigvalsh`` of the batch's γ matrices (from :func:`nbody_eq.stability.
   linearise`, 3n x 3n, untimed), in chunks of :data:`nbody_eq.stability.verdict.CHUNK` as production;
-- ``serial``: ``assess_as_configured(system, R, workers=1)``; ``serial/floor`` is the figure of the issue;
-- ``default``: ``assess_as_configured(system, R)`` (the default worker count), and ``procs``: with
-  ``workers=os.cpu_count()`` forced — CPU and wall time against ``serial``.
+- ``serial``: ``assess_as_configured(system, R, workers=1)`` (production: the fast path, one verdict per
+  sign class); ``serial/floor`` is the figure of the issue; ``classes``: how many rows were judged;
+- ``per-row``: the same without the sign classes (the fast path on every row);
+- ``general``: every row the general way (one full α, β, γ per equilibrium; the code before);
+- ``default``: ``assess_as_configured(system, R)`` (the default worker count: 1, so ≈ 1 — the noise),
+  and ``procs``: ``workers=os.cpu_count()`` forced (PARALLEL_MIN lowered so that they run) — CPU and
+  wall time against ``serial``.
 
-    python -m benchmarks.stability                       # chain-8 (all 58840) and fabricated 10⁵
-    python -m benchmarks.stability --chain 8 9 10        # + chain-9 (160184), chain-10 (494104)
+    python benchmarks/stability.py        # chain-8 (all 58840), paper-3.6-all-branches, fabricated 10⁵
+    python benchmarks/stability.py --chain 8 9 10 --no-general   # + chain-9 (160184), chain-10 (494104)
 """
 
 from __future__ import annotations
 
 import argparse
+import contextlib
 import hashlib
 import json
 import os
@@ -38,7 +45,13 @@ from collections import Counter
 from collections.abc import Callable
 from pathlib import Path
 
-import numpy as np
+# One BLAS thread unless asked otherwise (before numpy loads OpenBLAS): process_time bills every thread
+# of the process, and after a threaded call (the general path's large products) OpenBLAS's idle threads
+# spin for a while — the floor or the next run would pay for the previous one's threads.
+for _var in ("OPENBLAS_NUM_THREADS", "OMP_NUM_THREADS", "MKL_NUM_THREADS"):
+    os.environ.setdefault(_var, "1")
+
+import numpy as np  # noqa: E402
 
 sys.path.insert(0, str(Path(__file__).resolve().parents[1]))  # run from a checkout
 
@@ -48,6 +61,7 @@ from nbody_eq.model import System  # noqa: E402
 from nbody_eq.stability import assess_as_configured, linearise  # noqa: E402
 from nbody_eq.stability import verdict as V  # noqa: E402
 
+SMALL = 5000  # rows per timed run at least (a small batch is judged repeatedly)
 FLOOR_BLOCK = 4096  # rows whose γ is built (untimed) at a time for the floor: bounds memory at n = 10
 
 
@@ -104,6 +118,12 @@ def timed(run: Callable[[], float | None]) -> tuple[float, float]:
     return (cpu_now() - c0 if own is None else own), wall
 
 
+def repeated(run: Callable[[], float | None], times: int) -> float | None:
+    """``run`` ``times`` times; the sum of its own CPU times if it reports them (:func:`timed`)."""
+    own = [run() for _ in range(times)]
+    return None if own[0] is None else sum(own)
+
+
 def floor_run(system: System, R: np.ndarray) -> float:
     """CPU seconds of the batched eigvalsh of γ over the batch (γ built untimed, chunks of CHUNK)."""
     total = 0.0
@@ -133,29 +153,72 @@ def mix(verdicts: list) -> str:
             + ", ".join(f"{k} {c}" for k, c in sorted(classes.items())))
 
 
-def measure(name: str, system: System, R: np.ndarray, repeat: int, procs: bool) -> dict:
-    """One table row: floor, serial, default (and forced processes), per equilibrium, and ratios; the
-    runs interleaved ``repeat`` times (the minimum of each kept), so that drift hits them alike."""
+@contextlib.contextmanager
+def patched(**values):
+    """nbody_eq.stability.verdict's module constants (and functions) set to ``values`` for a while."""
+    old = {k: getattr(V, k) for k in values}
+    try:
+        for k, v in values.items():
+            setattr(V, k, v)
+        yield
+    finally:
+        for k, v in old.items():
+            setattr(V, k, v)
+
+
+def per_row(system: System, R: np.ndarray) -> None:
+    """The fast path on every row: no sign classes."""
+    with patched(SIGN_CLASSES_MIN=10 ** 18):
+        assess_as_configured(system, R, workers=1)
+
+
+def general(system: System, R: np.ndarray) -> None:
+    """Every row the general way (one full α, β, γ each; the verdict code before issue 14, item 3)."""
+    plain = V._Plan(None, (), None)
+    with patched(SIGN_CLASSES_MIN=10 ** 18, _assess_plain=lambda s, r: V._assess_general(s, plain, r)):
+        assess_as_configured(system, R, workers=1)
+
+
+def forced_procs(system: System, R: np.ndarray, cores: int) -> None:
+    """``workers=cores`` with PARALLEL_MIN lowered so that the processes run whatever the batch size
+    (the sign classes leave a quarter of a chain's listing to judge: below PARALLEL_MIN at n = 8)."""
+    with patched(PARALLEL_MIN=2 * cores):
+        assess_as_configured(system, R, workers=cores)
+
+
+def measure(name: str, system: System, R: np.ndarray, repeat: int, procs: bool, slow: bool) -> dict:
+    """One table row: floor, serial (production), per-row, general (and forced processes), per
+    equilibrium, and ratios; the runs interleaved ``repeat`` times (the minimum of each kept), so
+    that drift hits them alike."""
     N = len(R)
+    inner = -(-SMALL // N)  # a small batch runs this many times per timed run (timer resolution)
     verdicts = assess_as_configured(system, R, workers=1)  # warm-up, and the mix
+    reps = len(V._sign_classes(system, R)[0]) if N >= V.SIGN_CLASSES_MIN else N
     cores = os.cpu_count() or 1
     runs: dict[str, Callable[[], float | None]] = {
         "floor": lambda: floor_run(system, R),
         "serial": lambda: assess_as_configured(system, R, workers=1) and None,
-        "default": lambda: assess_as_configured(system, R) and None}
+        "default": lambda: assess_as_configured(system, R) and None,
+        "per-row": lambda: per_row(system, R)}
+    if slow:
+        runs["general"] = lambda: general(system, R)
     if procs:
-        runs["procs"] = lambda: assess_as_configured(system, R, workers=cores) and None
+        runs["procs"] = lambda: forced_procs(system, R, cores)
     best: dict[str, tuple[float, float]] = {}
     for _ in range(repeat):
         for key, run in runs.items():
-            cpu, wall = timed(run)
+            cpu, wall = timed(lambda run=run: repeated(run, inner))
+            cpu, wall = cpu / inner, wall / inner
             old = best.get(key, (np.inf, np.inf))
             best[key] = (min(old[0], cpu), min(old[1], wall))
-    floor, (serial, serial_wall), (default, default_wall) = best["floor"][0], best["serial"], best["default"]
-    row = {"workload": name, "bodies": system.n, "N": N,
-           "floor µs": round(1e6 * floor / N, 1), "serial µs": round(1e6 * serial / N, 1),
+    floor, (serial, serial_wall) = best["floor"][0], best["serial"]
+    row = {"workload": name, "bodies": system.n, "N": N, "classes": reps,
+           "floor µs": round(1e6 * floor / N, 2), "serial µs": round(1e6 * serial / N, 2),
            "serial/floor": round(serial / floor, 2),
-           "default/serial cpu": round(default / serial, 2), "wall": round(default_wall / serial_wall, 2)}
+           "per-row/floor": round(best["per-row"][0] / floor, 2)}
+    if slow:
+        row["general/floor"] = round(best["general"][0] / floor, 2)
+    row["default/serial"] = round(best["default"][0] / serial, 2)
     if procs:
         forced, forced_wall = best["procs"]
         row[f"{cores} procs/serial cpu"] = round(forced / serial, 2)
@@ -164,16 +227,28 @@ def measure(name: str, system: System, R: np.ndarray, repeat: int, procs: bool) 
     return row
 
 
+def config_equilibria(name: str) -> tuple[System, np.ndarray]:
+    """An example config (configs/NAME.yaml) and its equilibria (``solve``, planar families)."""
+    import nbody_eq
+
+    system = nbody_eq.load_system(Path(__file__).resolve().parents[1] / "configs" / f"{name}.yaml")
+    result = nbody_eq.solve(system, stability=False, spatial=False)
+    return system, np.array([e.rotations for e in result.equilibria])
+
+
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--chain", type=int, nargs="*", default=[8], help="special chains of these sizes")
     parser.add_argument("--count", type=int, default=100_000, help="fabricated attitude tuples")
     parser.add_argument("--limit", type=int, default=None,
                         help="at most this many equilibria per chain (a random subset; default: all)")
+    parser.add_argument("--config", nargs="*", default=["paper-3.6-all-branches"],
+                        help="example configs (configs/NAME.yaml): their planar equilibria")
     parser.add_argument("--bodies", type=int, default=10, help="bodies of the fabricated chain")
     parser.add_argument("--repeat", type=int, default=3)
     parser.add_argument("--no-fabricated", action="store_true")
     parser.add_argument("--no-procs", action="store_true", help="skip the forced worker-process run")
+    parser.add_argument("--no-general", action="store_true", help="skip the general-path run")
     parser.add_argument("--seed", type=int, default=0)
     parser.add_argument("--cache", type=Path, default=Path(tempfile.gettempdir()) / "nbody-eq-bench")
     args = parser.parse_args()
@@ -183,12 +258,16 @@ def main() -> None:
         system, R = chain_equilibria(n, args.cache)
         if args.limit is not None and len(R) > args.limit:
             R = R[np.sort(rng.choice(len(R), args.limit, replace=False))]
-        rows.append(measure(f"chain-{n}", system, R, args.repeat, not args.no_procs))
+        rows.append(measure(f"chain-{n}", system, R, args.repeat, not args.no_procs, not args.no_general))
+        print(json.dumps(rows[-1], ensure_ascii=False), file=sys.stderr, flush=True)
+    for name in args.config:
+        system, R = config_equilibria(name)
+        rows.append(measure(name, system, R, max(args.repeat, 10), not args.no_procs, not args.no_general))
         print(json.dumps(rows[-1], ensure_ascii=False), file=sys.stderr, flush=True)
     if not args.no_fabricated:
         system = fabricated_chain(args.bodies, rng)
         R = random_rotations(rng, (args.count, args.bodies))
-        rows.append(measure("fabricated", system, R, args.repeat, not args.no_procs))
+        rows.append(measure("fabricated", system, R, args.repeat, not args.no_procs, not args.no_general))
     from tabulate import tabulate
 
     print(f"CPU per equilibrium, min of {args.repeat}; PARALLEL_MIN = {V.PARALLEL_MIN}, "
