@@ -70,6 +70,8 @@ PARALLEL_MIN = 20_000  # batches at least this large are split over worker proce
 # two processes against one, CPU / wall, at 160184 real equilibria of a 9-body special chain 1.07 /
 # 1.06, at 10⁵ fabricated attitudes of a 10-body chain 1.02 / 1.02 — forking and merging cost more than
 # the second, busy core gives back.  ``workers`` > 1 still splits batches of PARALLEL_MIN or more.
+# Again after the fast path (forced to run, 2 processes against 1, CPU / wall): 58840 equilibria of
+# an 8-body chain 1.26 / 1.26, paper-3.6-all-branches 7.6 / 7.0, 10⁵ fabricated 10-body attitudes 0.98 / 0.98.
 DEFAULT_WORKERS = 1
 CYCLIC_WEIGHT = 1e-6  # a spin direction with at least this weight in the cyclic basis counts as removed
 CHUNK = 64  # rows per batched linear-algebra call: keeps the (chunk, m, m) work arrays in cache
