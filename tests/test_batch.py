@@ -116,7 +116,7 @@ def test_validate(designs, tmp_path):
 
 @pytest.mark.parametrize("config", sorted(p.name for p in CONFIGS.glob("*.yaml")))
 def test_every_example_config_solves_completely(config):
-    result = run("solve", CONFIGS / config, "--format", "json")
+    result = run("solve", CONFIGS / config, "--format", "json", spatial=True)  # the default search
     assert result.exit_code == 0, result.stderr
     doc = json.loads(result.stdout)
     assert doc["complete"] and doc["equilibria"]
