@@ -91,10 +91,13 @@ def solve_table(doc: dict, *, show_all: bool = False) -> str:
     eqs = doc["equilibria"]
     names = doc["system"]["bodies"]
     out = [headline(doc), ""]
-    if doc["summary"]:
-        out.append(_tabulate([[s["family"], s["branch"], s["tuples"], s["method"],
-                               "yes" if s["complete"] else "NO"] for s in doc["summary"]],
-                             ["family", "branch", "solutions", "method", "complete"]))
+    unsearched = [s for s in doc.get("scope", ()) if not s["searched"]]
+    if doc["summary"] or unsearched:
+        rows = [[s["family"], s["branch"], s["tuples"], s["method"], "yes" if s["complete"] else "NO"]
+                for s in doc["summary"]]
+        rows += [[s["family"], "-", "-", s["reason"] if s["reason"].startswith("not ") else
+                  f"not searched: {s['reason']}", "-"] for s in unsearched]
+        out.append(_tabulate(rows, ["family", "branch", "solutions", "method", "complete"]))
         out.append("")
     shown, note = eqs, ""
     if len(eqs) > TABLE_ROW_LIMIT and not show_all:
