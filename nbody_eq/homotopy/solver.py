@@ -34,8 +34,16 @@ predictor, Newton corrector, per-path step sizes), in chunks (cache, memory, pro
      solution component of constant rank) at t = 1; small residual and small rcond means *singular*
      (positive-dimensional component or multiple root).  Singular endpoints are never reported as
      isolated solutions.
-  3. A path whose step size collapsed before the endgame zone, or whose endpoint could not be
-     classified, is *failed*.
+  3. A path still unclassified — typically its step size collapsed in round-off near a singular end
+     (at infinity the Jacobian degenerates as x_0 -> 0) before the tests of 2. could decide — gets
+     the *Cauchy-loop endgame* (:func:`_loop_endgame`): from its recorded endgame points (a
+     geometric sequence in 1 − t) it is tracked around t = 1 in complex t until it closes; the cycle
+     number c and the winding number k of x_0 in a fixed chart (the argument principle: x_0 has k
+     zeros in the disc of the Puiseux parameter (1 − t)^(1/c)) are computed at successive radii and
+     decide once two agree: k >= 1 *diverging* (x_0 ~ (1 − t)^(k/c)), k = 0 finite — the Cauchy
+     integral of the loop, refined by Gauss–Newton at t = 1, is *singular* or *regular* as in 2.
+  4. A path whose endpoint could not be classified by any of these (for instance its step size
+     collapsed before the endgame zone) is *failed*.
   Regular endpoints reached by two paths (x_p = g x_q for a group element g: a path jumped) and
   failed paths are re-tracked with the *same* homotopy and tighter step control (the start -> end
   bijection is a property of one homotopy), and if problems remain the whole run is repeated with a
@@ -72,6 +80,7 @@ from nbody_eq.homotopy.tracker import (
     QuadricHomotopy,
     TrackResult,
     _solve,
+    cauchy_loops,
     track_paths,
 )
 
@@ -94,6 +103,10 @@ __all__ = [
 ]
 
 Progress = Callable[[str], None] | None
+HISTORY_RATIO = 2.0  # the endgame history keeps points whose 1 - t fall by this factor (geometric)
+LOOP_MIN_RATIO = 2.0  # Cauchy loops only at recorded points with 1 - t >= this times the last one
+LOOP_ZONE = 1e-3  # only paths that got this close to t = 1 are looped (their trouble is the endgame)
+LOOP_X0_MEAN = 1e-2  # Cauchy integral of x_0 at t = 1 below this relative to |x_0| on the loop: x_0(1) = 0
 PROGRESS_EVERY = 10.0  # seconds between progress reports of a long tracking run
 
 
@@ -127,6 +140,7 @@ class SolveOptions:
     real_tol: float = 1e-8  # |Im x| <= real_tol |x|: a real solution
     max_restarts: int = 2  # whole new runs (new γ / parameter path) when paths stay unaccounted
     retrack_rounds: int = 2  # rounds of re-tracking failed and jumped paths with tighter steps
+    loop_radii: int = 4  # Cauchy-loop endgame for unclassified paths: at most this many radii (0: off)
     chunk: int = 512  # paths tracked together: small enough for the work arrays to stay in cache
 
     def replace(self, **changes) -> SolveOptions:
@@ -464,6 +478,68 @@ def _classify(hom, system: QuadricSystem, tr: TrackResult, chart: np.ndarray, op
             labels[rest[okr & (rc <= opts.rcond_tol)]] = Endpoint.SINGULAR
             # well conditioned with a tiny residual: regular after all (slow convergence only)
             labels[rest[okr & (rc > opts.rcond_tol)]] = Endpoint.REGULAR
+
+    # 3. still unclassified (the step size collapsed near a singular end, or the tests above could not
+    # decide): Cauchy loops around t = 1 from the recorded points of the path's endgame
+    todo = np.nonzero((labels == Endpoint.FAILED) & (1.0 - tr.t < LOOP_ZONE))[0]
+    if todo.size and opts.loop_radii:
+        lab, xl = _loop_endgame(hom, system, tr, todo, opts)
+        labels[todo], xs[todo] = lab, xl
+    return labels, xs
+
+
+def _loop_endgame(hom, system: QuadricSystem, tr: TrackResult, idx: np.ndarray, opts: SolveOptions):
+    """Cauchy-loop endgame (:func:`~nbody_eq.homotopy.tracker.cauchy_loops`) for the paths ``idx``.
+
+    Only paths that came within LOOP_ZONE of t = 1 are looped.  Loops are run at the recorded
+    endgame points of each path, smallest 1 − t first (at least
+    LOOP_MIN_RATIO times the last 1 − t reached: the last points of a path dying in round-off are not
+    trusted), up to ``opts.loop_radii`` radii; a path is decided when two consecutive radii give the
+    same cycle number c and winding k of x_0 (the loops are inside the endgame's operating zone: no
+    other branch point between them):
+      * k >= 1 and the Cauchy integral of x_0 ~ 0 relative to |x_0| on the loop: *diverging*, x_0 ~
+        (1 − t)^(k/c) -> 0 (the argument principle counts the zeros of x_0(s), s = (1 − t)^(1/c));
+      * k = 0: finite; the Cauchy integral of X is refined by Gauss–Newton at t = 1, and the
+        residual and conditioning decide *singular* / *regular* as for a stalled end.
+    Anything else stays *failed*."""
+    n_idx = len(idx)
+    labels = np.full(n_idx, Endpoint.FAILED, dtype=np.int8)
+    xs = np.full((n_idx, tr.X.shape[1] - 1), np.nan + 0j)
+    r_last = 1.0 - tr.t[idx]
+    rs = 1.0 - tr.history_t[idx]
+    usable = np.isfinite(rs) & (rs >= LOOP_MIN_RATIO * r_last[:, None]) & (rs > 0)
+    rs = np.where(usable, rs, np.inf)
+    order = np.argsort(rs, axis=1)  # smallest usable radius first
+    prev = prev_X = None
+    undecided = np.ones(n_idx, dtype=bool)
+    finite_X = np.full((n_idx, tr.X.shape[1]), np.nan + 0j)
+    for j in range(min(opts.loop_radii, rs.shape[1])):
+        col = order[:, j]
+        rj = rs[np.arange(n_idx), col]
+        go = np.nonzero(undecided & np.isfinite(rj))[0]
+        if not go.size:
+            break
+        L = cauchy_loops(hom, tr.history[idx[go], col[go]], rj[go], newton_tol=opts.newton_tol)
+        cur = np.zeros((n_idx, 3))
+        cur[go] = np.stack([L.cycle, L.winding, L.x0_mean], axis=1)
+        if prev is not None and prev_X is not None:
+            same = (cur[go, 0] > 0) & (cur[go, 0] == prev[go, 0]) & (cur[go, 1] == prev[go, 1])
+            inf = go[same & (cur[go, 1] >= 1) & (cur[go, 2] <= LOOP_X0_MEAN)]
+            labels[inf] = Endpoint.DIVERGING
+            fin = same & (cur[go, 1] == 0)
+            finite_X[go[fin]] = prev_X[go[fin]]
+            undecided[go[same]] = False
+        prev = cur
+        prev_X = np.full((n_idx, tr.X.shape[1]), np.nan + 0j)
+        prev_X[go] = L.X_mean
+    fin = np.nonzero(np.all(np.isfinite(finite_X), axis=1) & (np.abs(finite_X[:, 0]) > 0))[0]
+    if fin.size:
+        xr, _, rc = _refine(system, finite_X[fin, 1:] / finite_X[fin, :1], iters=8, lstsq=True)
+        res = system.residuals(xr).max(axis=1)
+        okr = np.isfinite(res) & (res < opts.refine_tol)
+        xs[fin] = xr
+        labels[fin[okr & (rc <= opts.rcond_tol)]] = Endpoint.SINGULAR
+        labels[fin[okr & (rc > opts.rcond_tol)]] = Endpoint.REGULAR
     return labels, xs
 
 
@@ -519,7 +595,7 @@ def _run(system: QuadricSystem, start, starts: np.ndarray, order: int, rng, atte
     X0 = starts / (starts @ a)[:, None]
     chart = np.tile(a, (len(starts), 1))
     trk = dict(h0=opts.h0, h_max=opts.h_max, h_min=opts.h_min, newton_tol=opts.newton_tol,
-               max_newton=opts.max_newton, infinity_tol=opts.inf_tol_rate)
+               max_newton=opts.max_newton, infinity_tol=opts.inf_tol_rate, history_ratio=HISTORY_RATIO)
     tr = _track_chunked(hom, X0, chart, trk, opts, progress, f"attempt {attempt}")
     labels, xs = _classify(hom, system, tr, chart, opts)
     retracked, ndup = 0, 0
@@ -649,7 +725,8 @@ def _solve_system(system: QuadricSystem, start, seed: int, opts: SolveOptions, p
         seed=seed,
         symmetry=order,
         method=(method or kind) + symmetry_note
-        + ", RK4 + Newton, endgame = rcond + x0 convergence-rate test, Gauss-Newton on singular ends"
+        + ", RK4 + Newton, endgame = rcond + x0 convergence-rate test + Cauchy loops (cycle number, "
+        "winding of x0), Gauss-Newton on singular ends"
         + (f"; start: {start.provenance}" if isinstance(start, ParameterStart) and start.provenance else ""),
     )
     total = cert.finite_regular + cert.singular + cert.diverging

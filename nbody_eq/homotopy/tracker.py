@@ -93,8 +93,9 @@ class QuadricHomotopy:
         self.W = np.ascontiguousarray(self.forms.transpose(3, 0, 1, 2).reshape(self.m, -1))
 
     def coefficients(self, t: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-        """φ_j(t) and φ_j'(t), each (N, J)."""
-        t = np.asarray(t, dtype=float)
+        """φ_j(t) and φ_j'(t), each (N, J); t real, or complex (the endgame's loops around t = 1)."""
+        t = np.asarray(t)
+        t = t.astype(complex) if np.iscomplexobj(t) else t.astype(float)
         if self.kind == "linear":
             phi = np.stack([(1.0 - t) * self.gamma, t.astype(complex)], axis=1)
             dphi = np.broadcast_to(np.array([-self.gamma, 1.0 + 0j]), phi.shape)
@@ -183,6 +184,7 @@ def track_paths(
     infinity_tol: float | None = None,
     endgame_stop: float = 1e-6,
     settled_tol: float = 1e-2,
+    history_ratio: float = 1.0,
 ) -> TrackResult:
     """Track all paths of ``hom`` (an object with ``evaluate(X, t, chart) -> (H, H_X, H_t)``) from
     t = 0 to 1.
@@ -191,7 +193,9 @@ def track_paths(
     solved together with the last corrector step), ``max_newton`` Newton corrections (contraction
     required, last update below ``newton_tol`` relative).  ``chart`` (N, m) is the per-path affine
     chart (modified in place when a path's chart is re-chosen).  The last ``history`` accepted
-    points with 1 - t < ``endgame_start`` are kept for the endgame.  Paths whose step collapses
+    points with 1 - t < ``endgame_start`` are kept for the endgame (with ``history_ratio`` > 1 only
+    points whose 1 - t is below the last kept one's by that factor: a geometric sequence that the
+    round-off steps of a path dying near a singular end do not overwrite).  Paths whose step collapses
     below ``h_min`` get status STALLED if 1 - t < ``stall_zone`` (endgame candidates), else FAILED;
     A path closer than ``endgame_stop`` to t = 1 whose step is refused, that is clearly finite
     (|x_0| / |X| >= FINITE_X0) and has settled (its last accepted step moved it by less than
@@ -214,6 +218,7 @@ def track_paths(
     hist_X = np.full((N, history, m), np.nan + 0j)
     hist_t = np.full((N, history), np.nan)
     nhist = np.zeros(N, dtype=np.int64)
+    last_r = np.full(N, np.inf)  # 1 - t of the last kept history point
     # power-law test state: last log|x0|/|X|, last log(1 - t), last slope, run length, run start
     p_lx = np.full(N, np.nan)
     p_ls = np.full(N, np.nan)
@@ -221,8 +226,13 @@ def track_paths(
     p_run = np.zeros(N, dtype=np.int64)
     p_s0 = np.zeros(N)
     moved = np.full(N, np.inf)  # relative size of the last accepted step
-    evaluate = hom.evaluate
-    _, J, Ht = evaluate(X, t, chart)
+    # a homotopy with per-path data (the endgame's loops) evaluates rows ``idx`` of the paths
+    rows_eval = getattr(hom, "evaluate_rows", None)
+
+    def evaluate(X, t, chart, idx):
+        return rows_eval(X, t, chart, idx) if rows_eval is not None else hom.evaluate(X, t, chart)
+
+    _, J, Ht = evaluate(X, t, chart, np.arange(N))
     tang, okt = _solve(J, -Ht)
     status[~okt] = FAILED
     active = np.where(okt)[0]
@@ -236,11 +246,11 @@ def track_paths(
 
         # RK4 predictor on dX/dt = -H_X^{-1} H_t
         k1 = tang[active]
-        _, J, Ht = evaluate(Xa + 0.5 * hc * k1, ta + 0.5 * ha, ca)
+        _, J, Ht = evaluate(Xa + 0.5 * hc * k1, ta + 0.5 * ha, ca, active)
         k2, ok = _solve(J, -Ht)
-        _, J, Ht = evaluate(Xa + 0.5 * hc * k2, ta + 0.5 * ha, ca)
+        _, J, Ht = evaluate(Xa + 0.5 * hc * k2, ta + 0.5 * ha, ca, active)
         k3, ok3 = _solve(J, -Ht)
-        _, J, Ht = evaluate(Xa + hc * k3, t1, ca)
+        _, J, Ht = evaluate(Xa + hc * k3, t1, ca, active)
         k4, ok4 = _solve(J, -Ht)
         ok &= ok3 & ok4
         Y = Xa + hc / 6.0 * (k1 + 2 * k2 + 2 * k3 + k4)
@@ -248,7 +258,7 @@ def track_paths(
         prev = np.full(len(active), np.inf)
         conv = np.zeros(len(active), dtype=bool)
         for k in range(max_newton):
-            H, J, Ht = evaluate(Y, t1, ca)
+            H, J, Ht = evaluate(Y, t1, ca, active)
             if k == max_newton - 1:
                 sol, okn = _solve(J, -np.stack([H, Ht], axis=2))
                 d, tnew = sol[..., 0], sol[..., 1]
@@ -276,10 +286,12 @@ def track_paths(
         # endgame history (ring buffer)
         eg = ia[1.0 - t[ia] < endgame_start]
         if eg.size:
-            slot = nhist[eg] % history
-            hist_X[eg, slot] = X[eg]
-            hist_t[eg, slot] = t[eg]
-            nhist[eg] += 1
+            keep = eg[(1.0 - t[eg]) * history_ratio <= last_r[eg]]
+            slot = nhist[keep] % history
+            hist_X[keep, slot] = X[keep]
+            hist_t[keep, slot] = t[keep]
+            nhist[keep] += 1
+            last_r[keep] = 1.0 - t[keep]
             if infinity_tol is not None:
                 eg = eg[t[eg] < 1.0]
                 x0rel = np.abs(X[eg, 0]) / np.linalg.norm(X[eg], axis=1)
@@ -300,7 +312,7 @@ def track_paths(
             sc = 1.0 / np.linalg.norm(X[drift], axis=1)
             X[drift] *= sc[:, None]
             chart[drift] = X[drift].conj()
-            _, J, Ht = evaluate(X[drift], t[drift], chart[drift])
+            _, J, Ht = evaluate(X[drift], t[drift], chart[drift], drift)
             tang[drift], _ = _solve(J, -Ht)
         # reject
         ir = active[~acc]
@@ -321,3 +333,98 @@ def track_paths(
     hist_X = np.take_along_axis(hist_X, order[:, :, None], axis=1)
     hist_t = np.take_along_axis(hist_t, order, axis=1)
     return TrackResult(X=X, t=t, status=status, steps=steps, history=hist_X, history_t=hist_t)
+
+
+# ------------------------------------------------------------------------------------------ endgame
+# Cauchy loops around t = 1: a path's Puiseux series x(t) = Σ a_k (1 - t)^(k/c) is analytic in
+# s = (1 - t)^(1/c); tracked once around the circle |1 - t| = r it returns to its start after exactly
+# c turns (the cycle number).  In a fixed generic affine chart the homogenising coordinate x_0(s) is
+# analytic in |s| <= r^(1/c) and, by the argument principle, its winding number k about 0 over the c
+# turns counts its zeros there: k >= 1 with the only singular point at s = 0 means x_0 -> 0 as
+# (1 - t)^(k/c) (a solution at infinity, valuation k/c), k = 0 a finite endpoint (x_0(0) != 0).
+LOOP_STEPS = 64  # steps per turn when none is refused (2π/64 in arg(1 - t))
+LOOP_MAX_STEPS = 400  # accepted + refused steps per turn before a loop counts as failed
+LOOP_MAX_CYCLE = 8  # turns tried before a path's cycle number counts as unknown
+LOOP_CLOSE = 1e-6  # relative distance (fixed chart) at which a loop is back at its start
+LOOP_ARG_STEP = 1.5  # largest |Δ arg x_0| between recorded points for a winding count (radians)
+
+
+class _Circle:
+    """The homotopy along t(σ) = 1 − r e^{2πiσ}, σ in [0, 1]: one turn about t = 1 at radius r."""
+
+    def __init__(self, hom, r: np.ndarray):
+        self.hom, self.r = hom, np.asarray(r, dtype=float)
+
+    def evaluate_rows(self, X, sigma, chart, idx):
+        e = np.exp(2j * np.pi * np.asarray(sigma))
+        r = self.r[idx]
+        H, J, Ht = self.hom.evaluate(X, 1.0 - r * e, chart)
+        return H, J, Ht * (-2j * np.pi * r * e)[:, None]
+
+
+@dataclass(frozen=True, eq=False)
+class LoopResult:
+    """Cauchy loops of N paths: cycle number c (0: unknown), winding k of x_0 over the c turns,
+    |mean of x_0| / mean |x_0| over the loop (the Cauchy integral of x_0 at t = 1, relative), and
+    the Cauchy integral of X (fixed chart) — the endpoint estimate of a finite path."""
+
+    cycle: np.ndarray
+    winding: np.ndarray
+    x0_mean: np.ndarray
+    X_mean: np.ndarray
+
+
+def cauchy_loops(hom, X: np.ndarray, r: np.ndarray, *, newton_tol: float = 1e-8,
+                 max_cycle: int = LOOP_MAX_CYCLE) -> LoopResult:
+    """Track the points X (N, m) on their paths at t = 1 − r (N,) around t = 1 until each closes
+    (at most ``max_cycle`` turns); count the winding of x_0 in the fixed chart conj(X)/|X|²."""
+    X = np.asarray(X, dtype=complex)
+    N, m = X.shape
+    X = X / np.linalg.norm(X, axis=1)[:, None]
+    a0 = X.conj()  # a0 · X = 1 at the start: a chart in which the endpoint is finite
+    cycle = np.zeros(N, dtype=np.int64)
+    arg = np.zeros(N)
+    ok = np.ones(N, dtype=bool)
+    sums = np.zeros((N, m), dtype=complex)  # ∫ X dθ over the turns so far (fixed chart)
+    abs0 = np.zeros(N)  # ∫ |x_0| dθ
+    Xc = X.copy()
+    active = np.arange(N)
+    for turn in range(1, max_cycle + 1):
+        if not active.size:
+            break
+        circle = _Circle(hom, np.asarray(r, dtype=float)[active])
+        chart = a0[active].copy()
+        tr = track_paths(circle, Xc[active], chart, h0=1.0 / LOOP_STEPS, h_max=1.0 / LOOP_STEPS,
+                         h_min=1e-9, newton_tol=newton_tol, max_newton=3, max_steps=LOOP_MAX_STEPS,
+                         endgame_start=2.0, history=LOOP_MAX_STEPS + 1, stall_zone=0.0,
+                         endgame_stop=0.0)
+        done = tr.status == REACHED
+        for j, p in enumerate(active):
+            if not done[j]:
+                ok[p] = False
+                continue
+            fin = np.isfinite(tr.history_t[j])
+            P = np.vstack([Xc[p][None], tr.history[j][fin]])
+            th = np.concatenate([[0.0], tr.history_t[j][fin]]) * 2 * np.pi
+            Pa = P / (P @ a0[p])[:, None]  # the fixed chart
+            d = np.angle(Pa[1:, 0] / Pa[:-1, 0])
+            if not np.all(np.isfinite(d)) or np.max(np.abs(d)) > LOOP_ARG_STEP:
+                ok[p] = False
+                continue
+            arg[p] += d.sum()
+            w = np.diff(th)
+            sums[p] += (0.5 * w[:, None] * (Pa[1:] + Pa[:-1])).sum(axis=0)
+            abs0[p] += (0.5 * w * (np.abs(Pa[1:, 0]) + np.abs(Pa[:-1, 0]))).sum()
+            Xc[p] = Pa[-1]
+        back = np.linalg.norm(Xc[active] - X[active], axis=1)  # X is in the chart a0 (a0 · X = 1)
+        closed = ok[active] & (back <= LOOP_CLOSE * np.linalg.norm(Xc[active], axis=1))
+        cycle[active[closed]] = turn
+        active = active[ok[active] & ~closed]
+    cycle[~ok] = 0
+    winding = np.rint(arg / (2 * np.pi)).astype(np.int64)
+    whole = np.abs(arg / (2 * np.pi) - winding) < 0.1
+    cycle[~whole] = 0
+    turns = np.maximum(cycle, 1)[:, None]
+    X_mean = sums / (2 * np.pi * turns)
+    x0_mean = np.abs(X_mean[:, 0]) / np.maximum(abs0 / (2 * np.pi * turns[:, 0]), 1e-300)
+    return LoopResult(cycle, winding, x0_mean, X_mean)
