@@ -274,3 +274,34 @@ def test_planar_solver_runs_on_the_general_core():
     res = solve_planar_system(random_planar_system(2, 5, "full"), seed=0)
     assert res.certificate.symmetry == 2 and res.certificate.paths_tracked == 8
     assert "gamma trick" in res.certificate.method
+
+
+@pytest.mark.parametrize("form, cycle, winding", [
+    ({(0, 1): 0.5, (0, 0): -2.0}, [1, 1], [0, 1]),  # x0 (x1 - 2 x0): x1 = 2 and a regular root at infinity
+    ({(1, 1): 1.0, (0, 1): -2.0, (0, 0): 4.0}, [2, 2], [0, 0]),  # (x1 - 2 x0)^2: a double root, cycle 2
+    ({(0, 0): 1.0}, [2, 2], [1, 1]),  # x0^2: both paths to infinity as (1 - t)^(1/2)
+])
+def test_cauchy_loops_count_cycle_and_winding_of_x0(form, cycle, winding):
+    """The loop endgame's invariants on univariate quadrics whose Puiseux series are known."""
+    from nbody_eq.homotopy import QuadricHomotopy
+    from nbody_eq.homotopy.tracker import cauchy_loops
+
+    A = np.zeros((1, 2, 2))
+    for (a, b), v in form.items():
+        A[0, a, b] = A[0, b, a] = v
+    hom = QuadricHomotopy(A, np.exp(0.7j))
+    S = hom.start_solutions(half=False)
+    a = np.array([1.0, 0.3 + 0.2j])
+    tr = track_paths(hom, S / (S @ a)[:, None], np.tile(a, (len(S), 1)), h_max=1e-3, endgame_start=1.0,
+                     history_ratio=2.0)
+    r = 1.0 - tr.history_t
+    r[~(r > 0)] = np.nan
+    pick = np.nanargmin(np.abs(np.log(r / 3e-3)), axis=1)  # the recorded point nearest 1 - t = 3e-3
+    k = np.arange(len(S))
+    assert np.all(r[k, pick] < 1e-2)
+    L = cauchy_loops(hom, tr.history[k, pick], r[k, pick])
+    order = np.argsort(L.winding, kind="stable")
+    assert list(L.cycle[order]) == cycle and list(L.winding[order]) == winding
+    assert np.all(L.x0_mean[L.winding > 0] < 1e-8)
+    fin = L.winding == 0
+    assert np.allclose(L.X_mean[fin, 1] / L.X_mean[fin, 0], 2.0, atol=1e-8)
