@@ -363,13 +363,21 @@ def test_random_triple_complete_and_verified():
 
 
 @pytest.mark.long
-@pytest.mark.parametrize("config", ["chain-3.yaml", "dumbbell.yaml", "cylinder-chain.yaml"])
-def test_three_body_configs_union_without_duplicates(config):
-    """Minutes each.  These special-class chains have planar structure: a few hundred of the 38,912
-    parameter paths may stay unresolved (chain-3: 312), and then the family must say so."""
+@pytest.mark.parametrize("config, certified", [("chain-3.yaml", True), ("dumbbell.yaml", False),
+                                               ("cylinder-chain.yaml", True)])
+def test_three_body_configs_union_without_duplicates(config, certified):
+    """Minutes each.  These special-class chains have planar structure: 512 of the 38,912 parameter
+    paths go to infinity (x_0 ~ (1 - t)^2, the step size dies in round-off), counted as diverging by
+    the Cauchy-loop endgame, so chain-3 and cylinder-chain are certified complete.  The dumbbell (two
+    free spinners, solved spin-broken) may still leave a few paths unresolved, and must then say so."""
     system = load(config)
     full = solve_system(system, spatial=True, stability=False)
     exact = solved(config, PLANAR_AND_COLLINEAR)
+    spatial = next(row for row in full.summary if row.family == "spatial")
+    if certified:
+        assert full.complete and spatial.complete, full.diagnostics
+        cert = spatial.certificate
+        assert cert["failed"] == 0 and cert["finite_regular"] + cert["diverging"] == cert["bezout"]
     if not full.complete:
         assert any(d.startswith("spatial: not certified complete") for d in full.diagnostics), full.diagnostics
         assert exact.complete

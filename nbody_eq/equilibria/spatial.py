@@ -45,6 +45,13 @@ Singular endpoints, explained:
     an orbit-frame plane or on one line is left to the exact planar / collinear enumerators.
   Any other singular endpoint leaves the family incomplete.
 
+Paths to infinity: a member with structure (joint points on principal axes) has fewer finite roots
+than the generic one; e.g. for configs/chain-3.yaml 512 of the 38,912 paths go to infinity, the end
+bodies' u_i, w_i growing along the isotropic cone (u·u = w·w = u·w = 0, |u| = √3 |w|) while the middle
+body's stay finite, x_0 ~ (1 − t)^2.  Their Jacobian degenerates as x_0 -> 0, so the step size dies in
+round-off near t = 1; the solver's Cauchy-loop endgame (cycle number and winding of x_0 around t = 1,
+:mod:`nbody_eq.homotopy.solver`) counts them as diverging.
+
 Badly scaled targets (a small body among large ones) can defeat the straight parameter path (path
 jumping near t = 1); with ``method="auto"`` a parameter solve that is not clean is redone by the
 total-degree homotopy for n = 2 (seconds); for n = 3 the result says it is incomplete.
