@@ -180,6 +180,10 @@ def solve_planar_phc(P: np.ndarray, *, real_tol: float = 1e-8, rco_tol: float = 
     X = X[fin]
     rco = np.array([s["rco"] for s in keep])
     sing = rco < rco_tol
+    if refine and len(X):  # phc's own accuracy can leave a real root with |Im x| ~ 1e-7: polish first
+        from nbody_eq.homotopy.solver import _refine, planar_system
+
+        X = np.where(sing[:, None], X, _refine(planar_system(P), X.astype(complex), iters=3)[0])
     isreal = (np.linalg.norm(X.imag, axis=1) <= real_tol * np.linalg.norm(X, axis=1)) if len(X) else fin[:0]
     real = X[isreal & ~sing].real.copy()
     if refine and len(real):
