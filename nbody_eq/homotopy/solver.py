@@ -570,7 +570,8 @@ def _track_chunked(hom, X0, chart, trk: dict, opts: SolveOptions, progress: Prog
         chart[lo:hi] = ch
         now = time.perf_counter()
         if progress and N > opts.chunk and (now - last >= PROGRESS_EVERY or hi == N):
-            progress(f"{label}: {hi}/{N} paths tracked ({now - t0:.1f} s)")
+            left = "" if hi == N else f", about {(now - t0) * (N - hi) / hi:.0f} s left"
+            progress(f"{label}: {hi}/{N} paths tracked ({now - t0:.1f} s{left})")
             last = now
     if len(parts) == 1:
         return parts[0]
