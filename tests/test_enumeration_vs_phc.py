@@ -113,7 +113,7 @@ def test_general_planar_counts_equal_phc(n, chain, seed, family):
         assert np.all(inertia_off_diagonality(system, R) < 1e-10)
 
 
-@pytest.mark.slow  # phc takes 80-160 s
+@pytest.mark.long  # phc takes 80-180 s; its answer is also stored (test_phc_reference.py, general-6)
 def test_general_planar_six_bodies_equals_phc():
     need_phc()
     rng = np.random.default_rng(66)

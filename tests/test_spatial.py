@@ -415,5 +415,10 @@ def test_a_small_appendage_falls_back_to_total_degree_when_needed():
     a, b = unknowns(res.rotations), unknowns(td.rotations)
     assert np.abs(a[:, None] - b[None]).max(axis=2).min(axis=1).max() < 1e-9
     found, _ = newton_critical_points(system, random_rotations(np.random.default_rng(4), 2, 100), iters=40)
-    dist = np.abs(features(system, found)[:, None] - features(system, res.rotations)[None]).max(axis=2)
-    assert dist.min(axis=1).max() < 1e-6
+    ours = features(system, res.rotations)
+    dist = np.abs(features(system, found)[:, None] - ours[None]).max(axis=2)
+    # Newton converges slowly in the appendage's coordinates (1e-6 .. 1e-4 here): every point it finds
+    # must still be unmistakably one of ours, far closer to it than any two of ours are to each other
+    sep = np.abs(ours[:, None] - ours[None]).max(axis=2)
+    np.fill_diagonal(sep, np.inf)
+    assert dist.min(axis=1).max() < min(1e-3, 0.01 * sep.min())
