@@ -471,13 +471,7 @@ def _classify(hom, system: QuadricSystem, tr: TrackResult, chart: np.ndarray, op
                 labels[p] = Endpoint.DIVERGING
         rest = cand[labels[cand] != Endpoint.DIVERGING]
         if rest.size:
-            xr, _, rc = _refine(system, X[rest, 1:] / X[rest, :1], iters=8, lstsq=True)
-            res = system.residuals(xr).max(axis=1)
-            okr = np.isfinite(res) & (res < opts.refine_tol)
-            xs[rest] = xr
-            labels[rest[okr & (rc <= opts.rcond_tol)]] = Endpoint.SINGULAR
-            # well conditioned with a tiny residual: regular after all (slow convergence only)
-            labels[rest[okr & (rc > opts.rcond_tol)]] = Endpoint.REGULAR
+            _settle(system, rest, X[rest, 1:] / X[rest, :1], labels, xs, opts)
 
     # 3. still unclassified (the step size collapsed near a singular end, or the tests above could not
     # decide): Cauchy loops around t = 1 from the recorded points of the path's endgame
@@ -534,13 +528,21 @@ def _loop_endgame(hom, system: QuadricSystem, tr: TrackResult, idx: np.ndarray, 
         prev_X[go] = L.X_mean
     fin = np.nonzero(np.all(np.isfinite(finite_X), axis=1) & (np.abs(finite_X[:, 0]) > 0))[0]
     if fin.size:
-        xr, _, rc = _refine(system, finite_X[fin, 1:] / finite_X[fin, :1], iters=8, lstsq=True)
-        res = system.residuals(xr).max(axis=1)
-        okr = np.isfinite(res) & (res < opts.refine_tol)
-        xs[fin] = xr
-        labels[fin[okr & (rc <= opts.rcond_tol)]] = Endpoint.SINGULAR
-        labels[fin[okr & (rc > opts.rcond_tol)]] = Endpoint.REGULAR
+        _settle(system, fin, finite_X[fin, 1:] / finite_X[fin, :1], labels, xs, opts)
     return labels, xs
+
+
+def _settle(system: QuadricSystem, idx: np.ndarray, x: np.ndarray, labels: np.ndarray, xs: np.ndarray,
+            opts: SolveOptions) -> None:
+    """Gauss–Newton on the affine points ``x`` of the paths ``idx`` at t = 1; each one that converges is
+    singular or regular by its Jacobian's rcond (well conditioned with a tiny residual: regular after
+    all, the convergence was only slow).  Writes ``xs[idx]`` and ``labels``."""
+    xr, _, rc = _refine(system, x, iters=8, lstsq=True)
+    res = system.residuals(xr).max(axis=1)
+    okr = np.isfinite(res) & (res < opts.refine_tol)
+    xs[idx] = xr
+    labels[idx[okr & (rc <= opts.rcond_tol)]] = Endpoint.SINGULAR
+    labels[idx[okr & (rc > opts.rcond_tol)]] = Endpoint.REGULAR
 
 
 @dataclass(frozen=True, eq=False)
