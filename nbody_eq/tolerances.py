@@ -79,6 +79,27 @@ RESIDUAL_TOL = 1e-9
 the terms it is made of (|Σ A Θ2| + 3 |Σ A Θ3| per body) and the system inertia tensor's off-diagonal
 part is at most this times its diagonal (4.3-5)."""
 
+# ------------------------------------------------------------------ spatial family
+SPATIAL_RESIDUAL_TOL = 1e-10
+"""Stricter than RESIDUAL_TOL: a spatial endpoint (refined by Newton on the 6n quadrics, unknowns unit
+vectors, rows scaled to max |coefficient| = 1) is kept only when every equation's residual is at most
+this; the reported equilibria then also pass the verifier."""
+
+SPATIAL_REAL_TOL = 1e-8
+"""A spatial endpoint is real when |Im x| <= this times |x| (before its real Newton polish)."""
+
+SPATIAL_GEOMETRY_TOL = 1e-7
+"""Relative to the length scale: a joint point on an orbit-frame plane or line, when a singular spatial
+endpoint is explained by planar structure."""
+
+SPATIAL_KERNEL_TOL = 1e-7
+"""A singular value of the spatial Jacobian at most this times the largest is in its kernel (the free
+spins' directions, checked to be exactly the kernel)."""
+
+SPIN_BREAK = 1e-3
+"""Relative triaxiality given to a free spinner's augmented inertia for the spatial solve: each circle of
+equilibria breaks into isolated points within O(SPIN_BREAK), projected back onto the exact system."""
+
 # ------------------------------------------------------------------ planar: special class (3.3-2..4)
 SINE_TOL = 1e-12
 """A computed sine with |s| <= 1 + SINE_TOL is real (clipped to [−1, 1]); one with |s| >= 1 − SINE_TOL

@@ -83,6 +83,11 @@ from nbody_eq.homotopy import (
 )
 from nbody_eq.model import System
 from nbody_eq.model.inertia import eigenspaces
+from nbody_eq.tolerances import SPATIAL_GEOMETRY_TOL as GEOMETRY_TOL
+from nbody_eq.tolerances import SPATIAL_KERNEL_TOL as KERNEL_TOL
+from nbody_eq.tolerances import SPATIAL_REAL_TOL as REAL_TOL
+from nbody_eq.tolerances import SPATIAL_RESIDUAL_TOL as RESIDUAL_TOL
+from nbody_eq.tolerances import SPIN_BREAK
 
 __all__ = [
     "MAX_SPATIAL_BODIES",
@@ -102,12 +107,7 @@ __all__ = [
 ]
 
 MAX_SPATIAL_BODIES = 3  # 2^(6n) paths: n = 4 would be 1.7e7 for a total-degree start
-RESIDUAL_TOL = 1e-10  # relative residual of (2.3-1) every reported equilibrium meets
-REAL_TOL = 1e-8  # |Im x| <= REAL_TOL |x|: a real solution
-GEOMETRY_TOL = 1e-7  # relative (to the length scale): a point on a plane / line, for explaining ends
-KERNEL_TOL = 1e-7  # relative singular value below which a Jacobian direction is in the kernel
 START_KAPPA = 1.0  # κ of the product start's odd equations (any nonzero value gives regular starts)
-SPIN_BREAK = 1e-3  # relative triaxiality given to a free spinner's K_i to isolate its equilibria
 FALLBACK_MAX_BODIES = 2  # "auto": a parameter solve that is not clean is redone by total degree up to this n
 
 _EPS = np.zeros((3, 3, 3))
