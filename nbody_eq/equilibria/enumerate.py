@@ -202,8 +202,10 @@ def geometric_families(system: System, rotations: np.ndarray, tol: float = GEOME
 
 
 # ----------------------------------------------------------------------------------------- pipeline
-def spatial_scope(system: System, spatial: bool | None) -> FamilyScope:
-    """Whether the spatial family will be searched for this system (``spatial`` None: by size)."""
+def spatial_scope(system: System, spatial: bool | None,
+                  declined: str = "not requested (--no-spatial or --skip)") -> FamilyScope:
+    """Whether the spatial family will be searched for this system (``spatial`` None: by size;
+    False: not, for the reason ``declined``)."""
     if system.n == 1:
         return FamilyScope(Family.SPATIAL.value, False, "a single body has only its 24 principal attitudes")
     try:
@@ -211,7 +213,7 @@ def spatial_scope(system: System, spatial: bool | None) -> FamilyScope:
     except ImportError:
         return FamilyScope(Family.SPATIAL.value, False, "not available in this version")
     if spatial is False:
-        return FamilyScope(Family.SPATIAL.value, False, "not requested (--no-spatial or --skip)")
+        return FamilyScope(Family.SPATIAL.value, False, declined)
     if system.n > _spatial.MAX_SPATIAL_BODIES:
         return FamilyScope(Family.SPATIAL.value, False,
                            f"not searched: n = {system.n} > {_spatial.MAX_SPATIAL_BODIES} bodies")
@@ -278,14 +280,12 @@ def solve(system: System, *, families: Iterable[str] | None = None, seed: int = 
     skipped = _check_families(skip)
     if Family.SPATIAL.value in skipped:
         spatial = False
-    by_listing = spatial is None and bool(wanted)
-    if by_listing:
+    declined = "not requested (--no-spatial or --skip)"
+    if spatial is None and wanted:
         # nothing listed needs it (and no other id depends on it), or the listing asks for it by name
         spatial = Family.SPATIAL.value in wanted
-    scope_spatial = spatial_scope(system, spatial)
-    if by_listing and not spatial and scope_spatial.reason.startswith("not requested"):
-        scope_spatial = FamilyScope(Family.SPATIAL.value, False,
-                                    "not needed for the families listed (--family)")
+        declined = "not needed for the families listed (--family)"
+    scope_spatial = spatial_scope(system, spatial, declined)
     budget = Budget.for_system(system.n, max_equilibria, stability)
     found = enumerate_families(system, seed=seed, spatial=scope_spatial.searched, budget=budget,
                                skip=skipped if system.n > 1 else (), progress=progress)

@@ -559,7 +559,8 @@ def planar_equilibria(system: System, family: str, *, seed: int = 0, budget: Bud
     skipped = 0  # branches left out once the budget is exhausted (one diagnostic for all of them)
     report = BranchProgress(family, len(special) + len(general), progress)
     for br in special:
-        report.next(br.label(system))
+        label = br.label(system)
+        report.next(label)
         if budget.remaining == 0:
             skipped += 1
             complete = False
@@ -577,7 +578,6 @@ def planar_equilibria(system: System, family: str, *, seed: int = 0, budget: Bud
             raw["H"] = H
         for raw in raw_continua:
             continua += describe_special_continuum(system, br, raw)
-        label = br.label(system)
         upper = roots.count()  # tuples before the singular-Jacobian screen: refuse early, cheaply
         if upper > budget.remaining:
             complete = False
@@ -676,9 +676,9 @@ def _general_branches(system: System, general: list[Branch], seed: int, budget: 
     complete = True
     skipped = 0
     for br in general:
-        report.next(br.label(system))
-        live = ~np.array([pl.spinner for pl in br.placements])
         label = br.label(system)
+        report.next(label)
+        live = ~np.array([pl.spinner for pl in br.placements])
         if not live.any():  # every body a spinner: the one configuration, nothing to solve
             if not budget.admit(1):
                 complete = False

@@ -65,11 +65,15 @@ def attitude_text(R) -> str:
     return " ".join(parts)
 
 
+def _why_not(scope: dict) -> str:
+    """Why a family was not searched, as a phrase starting with 'not'."""
+    return scope["reason"] if scope["reason"].startswith("not ") else f"not searched: {scope['reason']}"
+
+
 def scope_text(doc: dict) -> str:
     """Which families were searched, and why the others were not."""
     searched = [s["family"] for s in doc["scope"] if s["searched"]]
-    skipped = [f"{s['family']} {s['reason']}" if s["reason"].startswith("not ") else
-               f"{s['family']} not searched: {s['reason']}" for s in doc["scope"] if not s["searched"]]
+    skipped = [f"{s['family']} {_why_not(s)}" for s in doc["scope"] if not s["searched"]]
     text = "searched: " + (", ".join(searched) or "nothing") + ("; " + "; ".join(skipped) if skipped else "")
     if any("--skip" in (s["reason"] or "") for s in doc["scope"]):
         text += " (ids numbered over the searched families)"
@@ -95,8 +99,7 @@ def solve_table(doc: dict, *, show_all: bool = False) -> str:
     if doc["summary"] or unsearched:
         rows = [[s["family"], s["branch"], s["tuples"], s["method"], "yes" if s["complete"] else "NO"]
                 for s in doc["summary"]]
-        rows += [[s["family"], "-", "-", s["reason"] if s["reason"].startswith("not ") else
-                  f"not searched: {s['reason']}", "-"] for s in unsearched]
+        rows += [[s["family"], "-", "-", _why_not(s), "-"] for s in unsearched]
         out.append(_tabulate(rows, ["family", "branch", "solutions", "method", "complete"]))
         out.append("")
     shown, note = eqs, ""
