@@ -141,7 +141,7 @@ def test_memory_limit_respects_rlimit():
     assert int(out.stdout) == int(0.5 * (3 << 30))
 
 
-def test_limit_cases_in_a_subprocess_with_little_memory():
+def test_limit_cases_in_a_subprocess_with_little_memory(tmp_path):
     """The 64-body reproducers through the CLI, each under RLIMIT_AS = 1.5 GB (the interpreter, numpy
     and its BLAS reserve ~0.5 GB of address space; the resident peak is < 100 MB), within 20 s, exit 1
     with diagnostics."""
@@ -156,13 +156,13 @@ def test_limit_cases_in_a_subprocess_with_little_memory():
                           for b in system.bodies],
                "joints": [{"name": j.name, "bodies": [system.bodies[k].name for k in j.bodies],
                            "points": [p.tolist() for p in j.points]} for j in system.joints]}
-        path = Path(f"/tmp/nbody-eq-limits-{name}.yaml")
+        path = tmp_path / f"limits-{name}.yaml"
         path.write_text(yaml.safe_dump(cfg))
         code = ("import resource, sys\nresource.setrlimit(resource.RLIMIT_AS, (1536 << 20, 1536 << 20))\n"
                 "from nbody_eq.cli import main\nsys.argv = ['nbody-eq', 'solve', sys.argv[1], '--format', "
-                "'json', '-o', '/dev/null']\nmain()")
+                "'json', '-o', sys.argv[2]]\nmain()")
         t0 = time.perf_counter()
-        proc = subprocess.run([sys.executable, "-c", code, str(path)], capture_output=True, text=True,
+        proc = subprocess.run([sys.executable, "-c", code, str(path), str(tmp_path / f"{name}.json")], capture_output=True, text=True,
                               timeout=120, cwd=ROOT)
         assert proc.returncode == 1, proc.stderr[-2000:]
         assert time.perf_counter() - t0 < 20
