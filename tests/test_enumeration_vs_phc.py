@@ -1,13 +1,12 @@
 """Real-solution counts of the enumerators against PHCpack on the identical branch systems, and the
 exact special-class method against the homotopy solver."""
 
-import os
 from collections import Counter
 from pathlib import Path
 
 import numpy as np
 import pytest
-from oracles.phc import phc_available, solve_planar_phc
+from oracles.phc import solve_planar_phc
 from systems import random_system
 
 from nbody_eq.config import load_config
@@ -28,12 +27,6 @@ CONFIGS = Path(__file__).parent.parent / "configs"
 PLANAR_AND_COLLINEAR = ("planar-x1x2", "planar-x1x3", "planar-x2x3", "collinear")  # the spatial family
 # (on by default for n <= 3) adds the fully 3-D classes: see tests/test_spatial.py for the union
 
-
-def need_phc():
-    if phc_available() is None:
-        if os.environ.get("CI"):
-            pytest.fail("phc (PHCpack) is required in CI but not on PATH")
-        pytest.skip("phc (PHCpack) not on PATH")
 
 
 def counts(result):
@@ -75,8 +68,7 @@ SPECIAL = [pytest.param(n, chain, seed, marks=() if n == 2 else SLOW)
 
 
 @pytest.mark.parametrize("n,chain,seed", SPECIAL)
-def test_special_class_counts_equal_phc(n, chain, seed):
-    need_phc()
+def test_special_class_counts_equal_phc(need_phc, n, chain, seed):
     rng = np.random.default_rng(10 * n + seed)
     system = random_system(rng, n, special=True, chain=chain)
     for family in ("planar-x1x2", "planar-x1x3"):
@@ -97,8 +89,7 @@ GENERAL = [pytest.param(n, chain, 1, marks=() if n <= 3 else SLOW) for n in (2, 
 
 @pytest.mark.parametrize("n,chain,seed", GENERAL)
 @pytest.mark.parametrize("family", ["planar-x1x2", "planar-x1x3", "planar-x2x3"])
-def test_general_planar_counts_equal_phc(n, chain, seed, family):
-    need_phc()
+def test_general_planar_counts_equal_phc(need_phc, n, chain, seed, family):
     rng = np.random.default_rng(100 * n + seed)
     system = random_system(rng, n, planar=True, chain=chain)
     for br in sample_branches(system, family, rng, 1):
@@ -114,8 +105,7 @@ def test_general_planar_counts_equal_phc(n, chain, seed, family):
 
 
 @pytest.mark.long  # phc takes 80-180 s; its answer is also stored (test_phc_reference.py, general-6)
-def test_general_planar_six_bodies_equals_phc():
-    need_phc()
+def test_general_planar_six_bodies_equals_phc(need_phc):
     rng = np.random.default_rng(66)
     system = random_system(rng, 6, planar=True)
     br = sample_branches(system, "planar-x2x3", rng, 1)[0]

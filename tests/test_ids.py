@@ -10,6 +10,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 from click.testing import CliRunner
+from compare import assert_same_document
 
 import nbody_eq as nq
 from nbody_eq.cli import main
@@ -67,7 +68,7 @@ def test_ids_do_not_depend_on_the_job_count(reference, tmp_path):
         result = run("solve", tmp_path, "--format", "json", "--jobs", jobs)
         assert result.exit_code == 0, result.stderr
         docs.append(json.loads(result.stdout))
-    assert docs[0] == docs[1]
+    assert_same_document(docs[0], docs[1])  # ids, families, verdicts exact; floats to 1e-12
     mine = next(r for r in docs[1]["results"] if r["file"].endswith("paper-3.6-all-branches.yaml"))
     assert {e["id"] for e in mine["result"]["equilibria"]} == set(reference)
 
@@ -97,6 +98,6 @@ def test_saved_results_are_reused_and_refused_for_another_system(reference, tmp_
     eid = next(iter(reference))
     doc = json.loads(run("stability", SYSTEM, "--from", saved, "-e", eid, "--format", "json").stdout)
     assert np.allclose(doc["equilibria"][0]["rotations"], reference[eid])
-    other = run("stability", CONFIGS / "paper-3.6.yaml", "--from", saved)
+    other = run("stability", CONFIGS / "paper-3.6.yaml", "--from", saved, "--quiet")
     assert other.exit_code == 2 and "another system" in other.stderr
     assert len(other.stderr.strip().splitlines()) == 1

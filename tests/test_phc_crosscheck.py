@@ -1,20 +1,16 @@
 """Cross-check of the homotopy solver against PHCpack (``phc -b``) on identical systems."""
 
-import os
 
 import numpy as np
 import pytest
-from oracles.phc import phc_available, planar_system_text, solve_planar_phc
+from oracles.phc import planar_system_text, solve_planar_phc
 
 from nbody_eq.homotopy import planar_residuals, random_planar_system, solve_planar_system
 
 
-@pytest.fixture(scope="module", autouse=True)
-def require_phc():
-    if phc_available() is None:
-        if os.environ.get("CI"):
-            pytest.fail("phc (PHCpack) is required in CI but not on PATH")
-        pytest.skip("phc (PHCpack) not on PATH")
+@pytest.fixture(autouse=True)
+def require_phc(need_phc):
+    """Every test here runs phc."""
 
 
 CASES = [(n, pat, seed) for n in (2, 3, 4) for pat in ("full", "tree", "chain") for seed in (1, 2)]

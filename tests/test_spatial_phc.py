@@ -5,12 +5,10 @@ One ``phc -b`` run on a pair takes minutes, so the pairs are compared with store
 records the phc version); one live comparison (a single body, 64 paths) runs in seconds."""
 
 import json
-import os
 from pathlib import Path
 
 import numpy as np
 import pytest
-from oracles.phc import phc_available
 from oracles.phc_spatial import quadric_system_text, solve_spatial_phc
 from systems import random_system
 
@@ -22,12 +20,6 @@ from nbody_eq.model import System
 REFERENCE = Path(__file__).parent / "data" / "phc_spatial_reference.json"
 
 
-def need_phc():
-    if phc_available() is None:
-        if os.environ.get("CI"):
-            pytest.fail("phc (PHCpack) is required in CI but not on PATH")
-        pytest.skip("phc (PHCpack) not on PATH")
-
 
 def _same_set(a, b, tol=1e-7):
     if len(a) != len(b):
@@ -36,8 +28,7 @@ def _same_set(a, b, tol=1e-7):
     return len(a) == 0 or (d.min(axis=1).max() < tol and d.min(axis=0).max() < tol)
 
 
-def test_live_single_body_equals_phc():
-    need_phc()
+def test_live_single_body_equals_phc(need_phc):
     from nbody_eq.equilibria.spatial import spatial_start
 
     qs = spatial_system(random_system(np.random.default_rng(3), 1).A_blocks)
@@ -62,13 +53,16 @@ def test_written_text_is_the_identical_system():
 
 
 def _cases():
+    """The stored cases; a missing or empty golden file is one failing case, never zero cases."""
     if not REFERENCE.is_file():
-        return []
-    return json.loads(REFERENCE.read_text())["cases"]
+        return [pytest.param(None, id="missing-reference")]
+    return json.loads(REFERENCE.read_text())["cases"] or [pytest.param(None, id="no-cases")]
 
 
 @pytest.mark.parametrize("case", _cases(), ids=lambda c: f"seed{c['seed']}")
 def test_random_pairs_equal_stored_phc(case):
+    if case is None:
+        pytest.fail(f"{REFERENCE} is missing or has no cases: regenerate it with scripts/phc_spatial_reference.py")
     system = System.from_config(parse_config(case["config"]))
     res = spatial_equilibria(system, seed=0)
     assert res.complete, res.diagnostics
@@ -81,8 +75,7 @@ def test_random_pairs_equal_stored_phc(case):
 
 
 def test_reference_records_its_provenance():
-    if not REFERENCE.is_file():
-        pytest.skip("no stored phc reference")
+    assert REFERENCE.is_file(), f"{REFERENCE} is missing: regenerate it with scripts/phc_spatial_reference.py"
     data = json.loads(REFERENCE.read_text())
     assert data["phc_version"].startswith("PHCv") and data["generator"] == "scripts/phc_spatial_reference.py"
     assert len(data["cases"]) >= 3

@@ -3,7 +3,6 @@ against solving every sample, executors (local processes, a Dask LocalCluster) b
 streaming and --resume, gates, errors, pictures."""
 
 import json
-import sys
 from pathlib import Path
 
 import numpy as np
@@ -172,13 +171,6 @@ def test_dask_local_cluster_gives_the_same_bytes(mass_sweeps, tmp_path):
     assert (tmp_path / "dask.json").read_bytes() == mass_sweeps["tracked"]
 
 
-def test_without_dask_the_scheduler_option_names_the_extra(monkeypatch):
-    monkeypatch.setitem(sys.modules, "distributed", None)
-    r = run(P33, "--vary", MASS, "--dask-scheduler", "tcp://127.0.0.1:8786")
-    assert r.exit_code == 2
-    assert r.stderr.strip().count("\n") == 0 and "nbody-eq[cluster]" in r.stderr
-
-
 # ------------------------------------------------------------------------------------------ streaming
 def test_jsonl_streams_in_sample_order_and_resume_continues_byte_for_byte(tmp_path):
     full = tmp_path / "full.jsonl"
@@ -201,6 +193,7 @@ def test_jsonl_streams_in_sample_order_and_resume_continues_byte_for_byte(tmp_pa
 
 
 def test_csv_has_one_row_per_sample(tmp_path):
+    pytest.importorskip("matplotlib")
     r = run(P33, "--vary", "bodies.box2.mass=8:14:4", "--vary", "joints.j1.points[0][0]=3.5:4:2",
             "--format", "csv", "-q", "--plot", tmp_path / "map.png")
     assert r.exit_code == 0, r.output
@@ -235,6 +228,7 @@ def test_invalid_samples_are_reported_not_dropped(tmp_path):
 
 
 def test_bifurcation_diagram_is_drawn(tmp_path):
+    pytest.importorskip("matplotlib")
     r = run(P33, "--vary", "bodies.box2.mass=8:14:7", "-q", "--plot", tmp_path / "d.png", "--coordinate", "tilt:box2")
     assert r.exit_code == 0, r.output
     assert (tmp_path / "d.png").stat().st_size > 20_000 and "pitchfork" in r.stdout

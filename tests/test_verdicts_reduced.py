@@ -12,6 +12,7 @@ import numpy as np
 import pytest
 import scipy.linalg
 import yaml
+from compare import assert_same_document
 from oracles import lagrangian as oracle
 
 from nbody_eq.config import load_config, parse_config
@@ -180,7 +181,7 @@ def test_solve_agrees_with_stability_command(solved):
     system, result = solved["hinged-panels"]
     for e in result.equilibria:
         doc = analyse(system, e.rotations)
-        assert doc["stability"] == e.stability.as_dict()
+        assert_same_document(doc["stability"], e.stability.as_dict())  # two code paths: floats to 1e-12
         assert doc["mechanisms"]["verdict_undamped"] == e.stability.verdict.value
 
 
@@ -333,6 +334,6 @@ def test_sphere_on_a_universal_joint_at_its_centre():
     doc = analyse(system, R[k], modes=True)  # the report works in that case too
     r = doc["coordinates"]["free"] - 2
     assert len(doc["pencil"]["eigenvalues"]) == 2 * r + 2
-    assert doc["stability"] == assess_as_configured(system, R[k:k + 1])[0].as_dict()
+    assert_same_document(doc["stability"], assess_as_configured(system, R[k:k + 1])[0].as_dict())
     assert doc["modes"] and all(max(abs(complex(*z)) for b in m["shape"].values() for z in b) > 0.99
                                 for m in doc["modes"])

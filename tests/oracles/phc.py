@@ -16,6 +16,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from oracles.polish import newton_polish, quadric_forms_planar
+
 __all__ = [
     "PhcResult",
     "phc_available",
@@ -181,15 +183,11 @@ def solve_planar_phc(P: np.ndarray, *, real_tol: float = 1e-8, rco_tol: float = 
     rco = np.array([s["rco"] for s in keep])
     sing = rco < rco_tol
     if refine and len(X):  # phc's own accuracy can leave a real root with |Im x| ~ 1e-7: polish first
-        from nbody_eq.homotopy.solver import _refine, planar_system
-
-        X = np.where(sing[:, None], X, _refine(planar_system(P), X.astype(complex), iters=3)[0])
+        X = np.where(sing[:, None], X, newton_polish(quadric_forms_planar(P), X.astype(complex), iters=3))
     isreal = (np.linalg.norm(X.imag, axis=1) <= real_tol * np.linalg.norm(X, axis=1)) if len(X) else fin[:0]
     real = X[isreal & ~sing].real.copy()
     if refine and len(real):
-        from nbody_eq.homotopy.solver import _refine, planar_system
-
-        real, _, _ = _refine(planar_system(P), real, iters=3)
+        real = newton_polish(quadric_forms_planar(P), real, iters=3)
     return PhcResult(
         solutions=X,
         err=np.array([s["err"] for s in keep]),

@@ -13,6 +13,7 @@ import numpy as np
 
 from nbody_eq.homotopy import QuadricSystem
 from oracles.phc import phc_available, run_phc
+from oracles.polish import newton_polish
 
 __all__ = ["PhcSpatialResult", "phc_version", "quadric_system_text", "solve_spatial_phc", "variable_names"]
 
@@ -71,8 +72,6 @@ def solve_spatial_phc(system: QuadricSystem, *, real_tol: float = 1e-8, rco_tol:
     """``phc -b`` on the system; finite = not tagged "no solution" by phc and norm below ``inf_norm``;
     real regular = rco >= ``rco_tol``
     and |Im x| <= ``real_tol`` |x|, then polished by Newton (double precision) on the same forms."""
-    from nbody_eq.homotopy.solver import _refine
-
     text, names = quadric_system_text(system)
     sols, seconds, _ = run_phc(text, names, exe=exe, timeout=timeout)
     X = np.array([s["x"] for s in sols]) if sols else np.zeros((0, len(names)), complex)
@@ -84,7 +83,7 @@ def solve_spatial_phc(system: QuadricSystem, *, real_tol: float = 1e-8, rco_tol:
     isreal = np.linalg.norm(X.imag, axis=1) <= real_tol * np.linalg.norm(X, axis=1) if len(X) else regular
     real = X[regular & isreal].real.copy()
     if len(real):
-        real, _, _ = _refine(system, real, iters=3)
+        real = newton_polish(system.forms, real, iters=3)
     return PhcSpatialResult(X, rco, real, int(np.sum(~regular)), seconds, phc_version(exe))
 
 
