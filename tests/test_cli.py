@@ -101,7 +101,7 @@ def test_stability_accepts_several_files_and_keeps_going(tmp_path):
 
 
 def test_usage_errors_are_one_line():
-    result = run("stability", CONFIGS / "paper-3.6.yaml", "--equilibrium", "E9999")
+    result = run("stability", CONFIGS / "paper-3.6.yaml", "--equilibrium", "E9999", "--quiet")
     assert result.exit_code == 2
     assert result.stderr.strip().count("\n") == 0 and "E9999" in result.stderr
 

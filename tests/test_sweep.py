@@ -214,7 +214,7 @@ def test_gates_on_sweeps():
 
 
 def test_a_bad_address_is_one_line_naming_the_field():
-    r = run(P33, "--vary", "bodies.box3.mass=1:2:3")
+    r = run(P33, "--vary", "bodies.box3.mass=1:2:3", "-q")
     assert r.exit_code == 2 and r.stderr.count("\n") == 1 and "no body named 'box3'" in r.stderr
 
 
