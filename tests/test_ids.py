@@ -41,10 +41,12 @@ def same_equilibrium(system: nq.System, R1: np.ndarray, R2: np.ndarray) -> bool:
     return bool(np.max(np.abs(features(system, R1[None]) - features(system, R2[None]))) < 1e-8)
 
 
-def test_ids_do_not_depend_on_the_seed(reference):
-    # the command's own solve (seed 0) against the library's with seeds 1-9 (verdicts do not enter ids)
+@pytest.mark.parametrize("seeds", [(1, 7), pytest.param((2, 3, 4, 5, 6, 8, 9), marks=pytest.mark.slow)])
+def test_ids_do_not_depend_on_the_seed(reference, seeds):
+    # the command's own solve (seed 0) against the library's with seeds 1-9 (verdicts do not enter ids);
+    # two of them in the fast run, the rest with -m slow
     system = nq.load_system(str(SYSTEM))
-    for seed in range(1, 10):
+    for seed in seeds:
         other = {e.id: e.rotations for e in nq.solve(system, seed=seed, stability=False).equilibria}
         assert other.keys() == reference.keys()
         assert all(same_equilibrium(system, reference[k], other[k]) for k in reference)
