@@ -15,7 +15,6 @@ from typing import Any
 
 from nbody_eq.errors import EXIT_GATE, EXIT_INCOMPLETE, EXIT_INVALID, EXIT_OK, NbodyEqError
 
-BATCH_SCHEMA = "nbody-eq/batch/1"
 GATE_FAMILIES = ("single-body", "planar-x1x2", "planar-x1x3", "planar-x2x3", "collinear", "spatial", "any")
 CONFIG_SUFFIXES = (".yaml", ".yml")
 STDIN = "-"
@@ -25,19 +24,20 @@ _COUNT = re.compile(r"count:(?P<family>[a-z0-9-]+)(?P<op>>=|<=|==|>|<)(?P<n>\d+)
 
 @dataclass(frozen=True)
 class Gate:
-    """A regression check on one file's result: ``stable``, ``complete`` or ``count:FAMILY>=N``
-    (also <=, ==, >, <; FAMILY may be ``any``)."""
+    """A regression check on one file's result: ``stable``, ``complete`` (every family searched and
+    certified), ``complete:searched`` (every searched family certified) or ``count:FAMILY>=N`` (also <=,
+    ==, >, <; FAMILY may be ``any``)."""
 
     text: str
 
     @classmethod
     def parse(cls, text: str) -> Gate:
         text = text.strip()
-        if text in ("stable", "complete"):
+        if text in ("stable", "complete", "complete:searched"):
             return cls(text)
         m = _COUNT.fullmatch(text.replace(" ", ""))
         if not m or m["family"] not in GATE_FAMILIES:
-            raise ValueError(f"unknown gate {text!r}; expected 'stable', 'complete' or "
+            raise ValueError(f"unknown gate {text!r}; expected 'stable', 'complete', 'complete:searched' or "
                              f"'count:FAMILY>=N' with FAMILY one of {', '.join(GATE_FAMILIES)}")
         return cls(text.replace(" ", ""))
 
@@ -52,8 +52,12 @@ class Gate:
                 return "no stable equilibrium" + (" without interference" if any(
                     e.verdict is Verdict.STABLE for e in eqs) else "")
             return None
-        if self.text == "complete":
-            return None if result.complete else "enumeration not complete"
+        if self.text == "complete":  # every family searched and certified
+            return None if result.complete else \
+                f"not complete: {result.incompleteness.removeprefix('incomplete: ')}"
+        if self.text == "complete:searched":  # every searched family certified
+            return None if result.complete_searched else \
+                "the searched families could not be certified complete (see diagnostics)"
         m = _COUNT.fullmatch(self.text)
         family, op, n = m["family"], m["op"], int(m["n"])
         count = len(eqs) if family == "any" else sum(family in e.families for e in eqs)

@@ -87,5 +87,5 @@ def plot(config: str, equilibrium: str | None, stable: bool, output: str, seed: 
         draw.draw_equilibrium(system, eq, output, shapes)
     for d in result.diagnostics:
         note(f"{config}: {d}")
-    if not result.complete:
+    if not result.complete_searched:  # a drawing claims nothing about the families not searched
         sys.exit(EXIT_INCOMPLETE)

@@ -67,8 +67,10 @@ def _gates(values: tuple[str, ...]):
               help="Only equilibria in which no two bodies with shapes pass through each other.")
 @click.option("--all", "show_all", is_flag=True, help="List every equilibrium in the table.")
 @click.option("--require", "require", multiple=True, metavar="GATE",
-              help="Gate per file: 'stable' (a feasible stable equilibrium), 'complete' or 'count:FAMILY>=N' "
-                   "(also <=, ==, >, <; FAMILY may be 'any'). A failed gate makes the exit code 3.")
+              help="Gate per file: 'stable' (a feasible stable equilibrium), 'complete' (every family "
+                   "searched and certified), 'complete:searched' (every searched family certified) or "
+                   "'count:FAMILY>=N' (also <=, ==, >, <; FAMILY may be 'any'). A failed gate makes the exit "
+                   "code 3.")
 @click.option("--jobs", "-j", type=click.IntRange(1, 64), default=1, show_default=True,
               help="Files solved in parallel.")
 @quiet_option
@@ -83,9 +85,10 @@ def solve(paths: tuple[str, ...], fmt: str, output: str | None, seed: int, famil
     One file gives one solve document; several give a batch document with one result per file, and one
     broken file (or a worker that dies) never hides the others.
 
-    Exit codes: 0 complete and every gate passed; 1 some enumeration could not be certified complete
-    (the output says which and why); 2 invalid input; 3 a --require gate failed; the highest applies;
-    130 interrupted.
+    Exit codes: 0 complete (every family searched and certified) and every gate passed; 1 incomplete:
+    a family was not searched (by default for 3 or more bodies, --skip, a limit) or could not be
+    certified complete (the output says which and why); 2 invalid input; 3 a --require gate failed;
+    the highest applies; 130 interrupted.
 
     \b
     Examples:
@@ -146,6 +149,9 @@ def _report(o: FileOutcome) -> None:
         error(o.error)
     for d in (o.result.diagnostics if o.result is not None else ()):
         note(f"{o.file}: {d}")
+    if o.result is not None and not o.result.complete and not any(g.startswith("complete:")
+                                                                   for g in o.gate_failures):
+        note(f"{o.file}: {o.result.incompleteness}")
     for g in o.gate_failures:
         note(f"{o.file}: gate failed: {g}")
 

@@ -24,8 +24,8 @@ from nbody_eq.cli.options import (
 )
 from nbody_eq.errors import UsageError
 
-SCHEMA = "nbody-eq/stability/2"
-BATCH_SCHEMA = "nbody-eq/stability-batch/2"
+SCHEMA = "nbody-eq/stability/3"
+BATCH_SCHEMA = "nbody-eq/stability-batch/3"
 JOINT_SPEC_HELP = ("NAME=TYPE[,axis=X:Y:Z | ,axes=X:Y:Z/X:Y:Z][,k=K[:K...]][,c=C[:C...]]; TYPE ball, hinge "
                    "or universal; hinge axis in the first body's axes, universal axes: first in the first "
                    "body, second in the second; k, c one value or one per free axis")
@@ -95,7 +95,7 @@ def _numbers(text: str, what: str, spec: str) -> list[float]:
 
 def stability_document(path: str, request, ids: tuple[str, ...], *, modes: bool, joint_specs: tuple[str, ...],
                        min_joint: str | None, per_axis: bool, progress=None) -> dict:
-    """The ``nbody-eq/stability/2`` document of one file."""
+    """The ``nbody-eq/stability/3`` document of one file."""
     from nbody_eq.api import analyse
     from nbody_eq.cli.pipeline import equilibria_of
     from nbody_eq.render.documents import clean, system_dict
@@ -131,7 +131,9 @@ def stability_document(path: str, request, ids: tuple[str, ...], *, modes: bool,
     return clean({"schema": SCHEMA, "system": system_dict(system), "mean_motion": system.mean_motion,
                   "units": {"gamma": "mass·length²", "frequencies": "omega0 (rad per radian of orbit)",
                             "stiffness": "N·m/rad" if system.mean_motion else "omega0²·mass·length²"},
-                  "complete": bool(result.complete), "diagnostics": diagnostics, "equilibria": equilibria})
+                  "complete": bool(result.complete), "complete_searched": bool(result.complete_searched),
+                  "incompleteness": result.incompleteness, "diagnostics": diagnostics,
+                  "equilibria": equilibria})
 
 
 STABILITY_CSV = ["id", "families", "branch", "verdict", "negative_modes", "min_gamma_eigenvalue",

@@ -44,6 +44,7 @@ class FamilyResult:
     complete: bool = True
     summary: list[dict] = field(default_factory=list)  # per branch: label, count, method, certificate
     notes: list[str] = field(default_factory=list)  # information, not problems: why a family is impossible
+    unsearched: str | None = None  # why the family was not searched at all (a limit), for its scope
 
     @classmethod
     def empty(cls, family: str, n: int, **kwargs) -> FamilyResult:

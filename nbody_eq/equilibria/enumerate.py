@@ -106,7 +106,7 @@ class SolveResult:
     equilibria: tuple[Equilibrium, ...]
     continua: tuple[Continuum, ...] = ()
     summary: tuple[BranchSummary, ...] = ()
-    complete: bool = True  # every searched family certified complete and every candidate verified
+    complete_searched: bool = True  # every searched (and every listed) family certified, candidates verified
     diagnostics: tuple[str, ...] = ()  # problems
     notes: tuple[str, ...] = ()  # information: why a family is impossible for this system
     scope: tuple[FamilyScope, ...] = ()
@@ -124,6 +124,17 @@ class SolveResult:
     @property
     def searched(self) -> tuple[str, ...]:
         return tuple(s.family for s in self.scope if s.searched)
+
+    @property
+    def complete(self) -> bool:
+        """Every equilibrium of the system was found: every family searched and certified complete
+        (``complete_searched`` is the narrower claim about the searched families only)."""
+        return self.complete_searched and all(s.searched for s in self.scope)
+
+    @property
+    def incompleteness(self) -> str | None:
+        """Why the result is not complete, in words for people (None when it is)."""
+        return incompleteness(self.scope, self.complete_searched)
 
     def filtered(self, *, families: Iterable[str] | None = None, branch: str | None = None,
                  stable_only: bool = False, feasible_only: bool = False,
@@ -145,6 +156,30 @@ class SolveResult:
             return self
         total = len(self.equilibria) if self.total is None else self.total
         return replace(self, equilibria=tuple(e for e in self.equilibria if keep(e)), total=total)
+
+
+FAMILY_WORDS = {"single-body": "single-body equilibria", "planar-x1x2": "planar-x1x2 equilibria",
+                "planar-x1x3": "planar-x1x3 equilibria", "planar-x2x3": "planar-x2x3 equilibria",
+                "collinear": "collinear equilibria", "spatial": "3-D equilibria"}
+
+
+def incompleteness(scope: Iterable[FamilyScope], complete_searched: bool) -> str | None:
+    """Why a result with this ``scope`` is not complete ("incomplete: the 3-D equilibria were not
+    searched (n = 4 > 3 bodies)"), or None when every family was searched and certified."""
+    reasons = [f"the {FAMILY_WORDS.get(s.family, s.family)} were not searched ({_detail(s.reason)})"
+               for s in scope if not s.searched]
+    if not complete_searched:
+        reasons.append("a searched family could not be certified complete (see diagnostics)")
+    return "incomplete: " + "; ".join(reasons) if reasons else None
+
+
+def _detail(reason: str | None) -> str:
+    """A scope reason without the 'not searched' its context already says."""
+    text = (reason or "no reason given").removeprefix("not searched").removeprefix(":").strip()
+    if text.startswith("not requested ("):
+        return text.removeprefix("not requested (").removesuffix(")")
+    head, sep, tail = text.partition(" (")  # no nested parentheses: 'by default: n = 3 > 2 bodies; …'
+    return f"{head}; {tail.removesuffix(')')}" if sep and tail.endswith(")") else text
 
 
 def canonical_id(rank: int) -> str:
@@ -251,12 +286,28 @@ def enumerate_families(system: System, *, seed: int = 0, spatial: bool = False, 
             progress("collinear: enumerating")
         results.append(collinear_equilibria(system, budget=budget))
     if spatial:
-        from nbody_eq.equilibria.spatial import spatial_equilibria
-
-        if progress:
-            progress("spatial: enumerating")
-        results.append(spatial_equilibria(system, seed=seed, progress=progress))
+        results.append(_spatial_within(system, budget, seed=seed, progress=progress))
     return results
+
+
+def _spatial_within(system: System, budget: Budget, *, seed: int,
+                    progress: Callable[[str], None] | None) -> FamilyResult:
+    """The spatial family, searched only when the most attitude tuples it can produce (its generic root
+    count, known before any path is tracked) fit the budget; else not searched, because of the limit."""
+    from nbody_eq.equilibria.spatial import spatial_equilibria, spatial_tuple_bound
+
+    bound = spatial_tuple_bound(system)
+    if not budget.admit(bound):
+        why = (f"up to {bound} attitude tuples (its generic root count, known before any path is tracked) "
+               f"exceed the {budget.remaining} left of the limit of {budget.limit} ({budget.reason})")
+        return FamilyResult.empty(Family.SPATIAL.value, system.n, complete=False,
+                                  diagnostics=[f"spatial: not searched because of the limit: {why}"],
+                                  unsearched=f"not searched because of the limit: {why}")
+    if progress:
+        progress("spatial: enumerating")
+    result = spatial_equilibria(system, seed=seed, progress=progress)
+    budget.release(bound - len(result.rotations))
+    return result
 
 
 def solve(system: System, *, families: Iterable[str] | None = None, seed: int = 0, stability: bool = True,
@@ -289,17 +340,22 @@ def solve(system: System, *, families: Iterable[str] | None = None, seed: int = 
     budget = Budget.for_system(system.n, max_equilibria, stability)
     found = enumerate_families(system, seed=seed, spatial=scope_spatial.searched, budget=budget,
                                skip=skipped if system.n > 1 else (), progress=progress)
-    scope = tuple(FamilyScope(r.family, True) for r in found if r.family != Family.SPATIAL.value)
+    scope = tuple(FamilyScope(r.family, r.unsearched is None, r.unsearched) for r in found
+                  if r.family != Family.SPATIAL.value or r.unsearched is not None)
     scope += tuple(FamilyScope(f, False, "not requested (--skip)")
                    for f in FAMILIES[1:5] if f in skipped and system.n > 1)
-    if system.n > 1:
+    if system.n > 1 and Family.SPATIAL.value not in {s.family for s in scope}:
         scope += (scope_spatial,)
     scope = tuple(sorted(scope, key=lambda s: FAMILIES.index(s.family)))
     diagnostics = [d for r in found for d in r.diagnostics]
+    # a family the listing asks for by name but that was not searched: never a complete answer
+    unlisted = [s for s in scope if not s.searched and s.family in wanted]
+    diagnostics += [f"{s.family}: asked for (--family) but not searched ({_detail(s.reason)})"
+                    for s in unlisted]
     continua = tuple(_continuum(c) for r in found for c in r.continua)
     summary = tuple(_branch_summary(s) for r in found for s in r.summary)
     notes = tuple(dict.fromkeys(m for r in found for m in r.notes))  # each note once
-    complete = all(r.complete for r in found)
+    complete = all(r.complete for r in found) and not unlisted
     rotations = np.concatenate([r.rotations for r in found]) if found else np.zeros((0, system.n, 3, 3))
     branches = [b for r in found for b in r.branches]
     source = np.concatenate([np.full(len(r.rotations), FAMILIES.index(r.family)) for r in found]) \

@@ -102,6 +102,7 @@ __all__ = [
     "spatial_start",
     "spatial_symmetry",
     "spatial_system",
+    "spatial_tuple_bound",
     "spin_axes",
     "unknowns",
 ]
@@ -506,6 +507,33 @@ def attached_at_centre(system: System, i: int) -> bool:
     """Every joint point of body i is at its CM: then B_ik = 0, A_ik = 0 (k != i) and K_i = I_i — the
     body's attitude enters no other body's equation, nor theirs its own: it is decoupled exactly."""
     return bool(np.all(np.linalg.norm(system.B[i], axis=1) <= 1e-12 * system.length_scale))
+
+
+def spatial_tuple_bound(system: System) -> int:
+    """The most attitude tuples :func:`spatial_equilibria` can return for ``system``, known before any
+    path is tracked: the coupled bodies' generic root count (no member of the family has more isolated
+    finite solutions; 2^(6k) for k coupled bodies without start data, 24 for one) times 24 principal
+    attitudes per body attached at its CM; 0 when the family is not searched (n = 1 or n > 3)."""
+    n = system.n
+    if n == 1 or n > MAX_SPATIAL_BODIES:
+        return 0
+    loose = sum(attached_at_centre(system, i) for i in range(n))
+    live = n - loose
+    if live >= 2:
+        coupled = generic_root_count(live) or 2 ** (6 * live)
+    else:
+        coupled = 24 if live else 1
+    return int(coupled * 24 ** loose)
+
+
+@cache
+def generic_root_count(n: int) -> int | None:
+    """N of the shipped start data for n bodies (read without loading the solutions), or None."""
+    path = start_data_path(n)
+    if not path.is_file():
+        return None
+    with path.open("rb") as fh, np.load(fh) as z:
+        return int(z["count"])
 
 
 def spatial_equilibria(system: System, *, seed: int = 0, method: str = "auto",

@@ -24,9 +24,10 @@ from nbody_eq.equilibria.enumerate import (
 from nbody_eq.errors import UsageError
 from nbody_eq.model import System
 
-SOLVE_SCHEMA = "nbody-eq/solve/2"
+SOLVE_SCHEMA = "nbody-eq/solve/3"
+SAVED_SCHEMAS = (SOLVE_SCHEMA, "nbody-eq/solve/2")  # solve/2's `complete` is solve/3's `complete_searched`
 DESCRIBE_SCHEMA = "nbody-eq/describe/1"
-BATCH_SCHEMA = "nbody-eq/batch/2"
+BATCH_SCHEMA = "nbody-eq/batch/3"
 VALIDATE_SCHEMA = "nbody-eq/validate/1"
 DIGITS = 12
 
@@ -135,7 +136,7 @@ def continuum_dict(c: Continuum) -> dict:
 
 
 def solve_dict(result: SolveResult) -> dict:
-    """The ``nbody-eq/solve/2`` document: the one source every output format is rendered from."""
+    """The ``nbody-eq/solve/3`` document: the one source every output format is rendered from."""
     return {
         "schema": SOLVE_SCHEMA,
         "version": __version__,
@@ -147,6 +148,8 @@ def solve_dict(result: SolveResult) -> dict:
         "continua": [continuum_dict(c) for c in result.continua],
         "summary": [summary_dict(s) for s in result.summary],
         "complete": bool(result.complete),
+        "complete_searched": bool(result.complete_searched),
+        "incompleteness": result.incompleteness,
         "diagnostics": list(result.diagnostics),
         "notes": list(result.notes),
     }
@@ -164,7 +167,7 @@ def read_saved(path: str, system: System) -> SolveResult:
         raise UsageError(f"{path}: no such file") from None
     except (OSError, UnicodeDecodeError, json.JSONDecodeError) as exc:
         raise UsageError(f"{path}: not a readable JSON document ({exc.__class__.__name__}: {exc})") from None
-    if not isinstance(doc, dict) or doc.get("schema") != SOLVE_SCHEMA:
+    if not isinstance(doc, dict) or doc.get("schema") not in SAVED_SCHEMAS:
         found = doc.get("schema") if isinstance(doc, dict) else type(doc).__name__
         raise UsageError(f"{path}: expected a '{SOLVE_SCHEMA}' document (from 'nbody-eq solve FILE --format "
                          f"json'); found {found!r}")
@@ -195,7 +198,11 @@ def read_saved(path: str, system: System) -> SolveResult:
     except (KeyError, TypeError, ValueError) as exc:
         raise UsageError(f"{path}: damaged solve document ({exc.__class__.__name__}: {exc})") from None
     total = doc.get("total")
-    return SolveResult(system, equilibria, continua, summary, bool(doc["complete"]),
+    key = "complete_searched" if doc["schema"] == SOLVE_SCHEMA else "complete"
+    searched_ok = doc.get(key)
+    if not isinstance(searched_ok, bool):
+        raise UsageError(f"{path}: damaged solve document ({key!r}: expected true or false)")
+    return SolveResult(system, equilibria, continua, summary, bool(searched_ok),
                        tuple(doc["diagnostics"]), tuple(doc["notes"]), scope, int(doc.get("seed", 0)),
                        None if total == len(equilibria) else total)
 
@@ -212,7 +219,9 @@ def solve_records(doc: dict, file: str | None = None) -> Iterable[dict]:
         yield {"record": "equilibrium", **where, **eq}
     for c in doc["continua"]:
         yield {"record": "continuum", **where, **c}
-    yield {"record": "end", **where, "complete": doc["complete"], "diagnostics": doc["diagnostics"],
+    yield {"record": "end", **where, "complete": doc["complete"],
+           "complete_searched": doc["complete_searched"], "incompleteness": doc["incompleteness"],
+           "diagnostics": doc["diagnostics"],
            "count": len(doc["equilibria"]), "total": doc["total"]}
 
 

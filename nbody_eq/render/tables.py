@@ -80,13 +80,25 @@ def scope_text(doc: dict) -> str:
     return text
 
 
+def completeness_text(doc: dict) -> str:
+    """'complete', or 'INCOMPLETE: the 3-D equilibria were not searched (n = 4 > 3 bodies)' — what a
+    solve document's ``complete`` means, in words."""
+    from nbody_eq.equilibria.enumerate import FamilyScope, incompleteness
+
+    if doc["complete"]:
+        return "complete: every family searched and certified"
+    scope = [FamilyScope(s["family"], s["searched"], s["reason"]) for s in doc["scope"]]
+    why = incompleteness(scope, doc["complete_searched"]) or "incomplete"
+    return "INCOMPLETE" + why.removeprefix("incomplete")
+
+
 def headline(doc: dict) -> str:
     names = doc["system"]["bodies"]
     shown = len(doc["equilibria"])
     total = doc["total"]
     listed = "" if shown == total else f" ({shown} listed)"
     return (f"System '{doc['system']['name']}': {len(names)} bodies; {total} equilibrium classes{listed}"
-            f"{'' if doc['complete'] else ' (INCOMPLETE, see diagnostics)'} — {scope_text(doc)}")
+            f" — {completeness_text(doc)} — {scope_text(doc)}")
 
 
 def solve_table(doc: dict, *, show_all: bool = False) -> str:

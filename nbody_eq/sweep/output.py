@@ -59,7 +59,7 @@ class SweepGate:
         """None when the sample passes, else why not."""
         if not s.ok or s.counts is None:
             return f"sample is {s.status}"
-        if self.gate == "complete":
+        if self.gate in ("complete", "complete:searched"):
             return None
         if self.gate == "stable":
             return None if s.counts.verdict("stable") > 0 else "no stable equilibrium"

@@ -90,9 +90,10 @@ def solve_values(problem: Problem, values: Sequence[float]) -> Solution:
         coord = problem.coordinate_of(system)
         return Solution(
             values,
-            "ok" if result.complete else "incomplete",
+            # a sample's `complete` speaks of the families searched at every sample (docs/sweep.md)
+            "ok" if result.complete_searched else "incomplete",
             None,
-            bool(result.complete),
+            bool(result.complete_searched),
             tuple(result.diagnostics),
             R,
             tuple(e.id for e in result.equilibria),
