@@ -39,11 +39,16 @@ def test_broken_files_do_not_hide_the_others(designs):
     result = run("solve", designs, "--format", "json")
     assert result.exit_code == 2
     doc = json.loads(result.stdout)
-    assert doc["schema"] == "nbody-eq/batch/2"
+    assert doc["schema"] == "nbody-eq/batch/3"
     files = [Path(r["file"]).name for r in doc["results"]]
     assert files == sorted(SMALL) + ["zz-bad-mass.yml", "zz-broken-yaml.yaml"]
-    ok = [r for r in doc["results"] if r["status"] == "ok"]
-    assert len(ok) == 5 and all(r["result"]["equilibria"] for r in ok)
+    solved = [r for r in doc["results"] if r["result"]]
+    assert len(solved) == 5 and all(r["result"]["equilibria"] and r["result"]["complete_searched"]
+                                    for r in solved)
+    # --no-spatial: the two-body files are incomplete (their 3-D equilibria not searched), the single
+    # bodies complete
+    status = {Path(r["file"]).name: r["status"] for r in solved}
+    assert status == {name: "incomplete" if name.startswith("paper") else "ok" for name in SMALL}
     errors = {Path(r["file"]).name: r["error"] for r in doc["results"] if r["status"] == "invalid"}
     assert "bodies[0].mass" in errors["zz-bad-mass.yml"]
     assert "malformed YAML" in errors["zz-broken-yaml.yaml"]
@@ -63,8 +68,9 @@ def test_require_stable_gate_names_the_file(tmp_path):
 
 def test_count_gates():
     cfg = CONFIGS / "paper-3.3.yaml"
-    assert run("solve", cfg, "--require", "count:planar-x1x2>=16").exit_code == 0
-    assert run("solve", cfg, "--require", "count:planar-x1x2==16").exit_code == 0
+    # a gate that passes leaves the exit code of the result: 1, its 3-D equilibria not searched
+    assert run("solve", cfg, "--require", "count:planar-x1x2>=16").exit_code == 1
+    assert run("solve", cfg, "--require", "count:planar-x1x2==16").exit_code == 1
     failed = run("solve", cfg, "--require", "count:planar-x1x2>16")
     assert failed.exit_code == 3 and "count of planar-x1x2 is 16" in failed.stderr
     bad = run("solve", cfg, "--require", "count:planar-x9>=1")
@@ -116,10 +122,15 @@ def test_validate(designs, tmp_path):
 
 @pytest.mark.parametrize("config", sorted(p.name for p in CONFIGS.glob("*.yaml")))
 def test_every_example_config_solves_completely(config):
+    """Every searched family certified; complete (exit 0) only up to two bodies, where the default
+    search covers every family."""
     result = run("solve", CONFIGS / config, "--format", "json", spatial=True)  # the default search
-    assert result.exit_code == 0, result.stderr
     doc = json.loads(result.stdout)
-    assert doc["complete"] and doc["equilibria"]
+    assert doc["complete_searched"] and doc["equilibria"]
+    bodies = len(doc["system"]["bodies"])
+    spatial = next((s for s in doc["scope"] if s["family"] == "spatial"), None)
+    assert doc["complete"] == (bodies <= 2) == (spatial is None or spatial["searched"])
+    assert result.exit_code == (0 if doc["complete"] else 1), result.stderr
     assert all(e["residual"] < 1e-9 for e in doc["equilibria"])
     assert all(e["stability"]["verdict"] in ("stable", "gyroscopic", "unstable", "undetermined")
                for e in doc["equilibria"])

@@ -45,7 +45,7 @@ def test_single_body_has_six_classes_of_four():
     result = run("solve", CONFIGS / "single-box.yaml", "--format", "json")
     assert result.exit_code == 0, result.output
     doc = json.loads(result.stdout)
-    assert doc["schema"] == "nbody-eq/solve/2"
+    assert doc["schema"] == "nbody-eq/solve/3"
     assert doc["complete"] is True
     eqs = doc["equilibria"]
     assert len(eqs) == 6
@@ -94,7 +94,7 @@ def test_stability_accepts_several_files_and_keeps_going(tmp_path):
                  "--format", "json")
     assert result.exit_code == 2
     doc = json.loads(result.stdout)
-    assert doc["schema"] == "nbody-eq/stability-batch/2"
+    assert doc["schema"] == "nbody-eq/stability-batch/3"
     assert [r["error"] is None for r in doc["results"]] == [True, False, True]
     assert "bodies[0].mass" in result.stderr
     assert all(r["result"]["equilibria"] for r in doc["results"] if r["result"])

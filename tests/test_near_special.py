@@ -32,7 +32,7 @@ def off_axis(y: float, z: float = 0.0) -> System:
 def test_off_axis_joint_point_keeps_every_distinct_equilibrium(offset):
     """Was 192 / 96 / 144 classes at 1e-6 / 1e-7 / 1e-9, all 'complete'."""
     result = solve_system(off_axis(offset), stability=False, spatial=False)
-    assert result.complete
+    assert result.complete_searched
     assert len(result.equilibria) == 192
     R = np.array([e.rotations for e in result.equilibria])
     assert np.all(relative_residual(result.system, R) < 1e-12)
@@ -42,13 +42,13 @@ def test_off_axis_joint_point_keeps_every_distinct_equilibrium(offset):
 
 def test_off_axis_in_the_other_direction():
     result = solve_system(off_axis(0.0, 1e-9), stability=False, spatial=False)
-    assert result.complete and len(result.equilibria) == 192
+    assert result.complete_searched and len(result.equilibria) == 192
 
 
 @pytest.mark.parametrize("offset,noted", [(1e-12, True), (1e-14, False), (0.0, False)])
 def test_round_off_close_to_special_is_special(offset, noted):
     result = solve_system(off_axis(offset), stability=False, spatial=False)
-    assert result.complete and len(result.equilibria) == 144
+    assert result.complete_searched and len(result.equilibria) == 144
     assert any("treated as exactly special" in n for n in result.notes) == noted
 
 

@@ -31,9 +31,12 @@ def cli():
 
 
 def _json(result):
-    assert result.exit_code == 0, result.output
+    """The document; every searched family certified, and exit 0 exactly when every family was searched
+    (the paper's system listed in one plane: its 3-D equilibria are not searched, exit 1)."""
+    assert result.exit_code in (0, 1), result.output
     doc = json.loads(result.output)
-    assert doc["schema"] == "nbody-eq/stability/2"
+    assert doc["schema"] == "nbody-eq/stability/3"
+    assert doc["complete_searched"] and result.exit_code == (0 if doc["complete"] else 1)
     return doc
 
 
@@ -116,8 +119,9 @@ def test_table_has_no_leaked_keys_tuples_or_zero_modes():
     """dumbbell (real enumeration): forces in newton columns, no `force_n`, no tuple cells, no mode of
     numerically zero frequency (the free spins are removed, not listed as modes)."""
     result = CliRunner().invoke(stability, [str(ROOT / "configs" / "dumbbell.yaml")])
-    assert result.exit_code == 0, result.output
+    assert result.exit_code == 1, result.output  # three bodies: the 3-D equilibria are not searched
     out = result.output
+    assert "incomplete: the 3-D equilibria were not searched" in out
     assert "force_n" not in out and "(0, 0, 0)" not in out and "[N]:" in out
     assert "free spins removed (cyclic coordinates): boom, tip" in out
     assert out.count("verdict: stable") == 2 and "verdict: undetermined" not in out

@@ -167,6 +167,8 @@ def stability_table(doc: dict) -> str:
     count = len(doc["equilibria"])
     out = [f"system {doc['system']['name']}: {count} equilibri{'um' if count == 1 else 'a'}"
            + ("" if doc["mean_motion"] is None else f", ω0 = {_fmt(doc['mean_motion'])} rad/s")]
+    if doc.get("incompleteness"):
+        out.append(doc["incompleteness"])
     for eq in doc["equilibria"]:
         st = eq["stability"]
         out.append("")
