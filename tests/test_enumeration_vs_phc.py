@@ -146,7 +146,7 @@ def test_special_class_exact_equals_homotopy(seed):
 def test_paper_3_6_branch_has_12_real_of_16_in_each_plane():
     system = System.from_config(load_config(CONFIGS / "paper-3.6.yaml"))
     result = solve_system(system, stability=False, families=PLANAR_AND_COLLINEAR)
-    assert result.complete
+    assert result.complete_searched and not result.complete  # the spatial family is not listed: not searched
     assert counts(result) == {"planar-x1x2": 12, "planar-x1x3": 12, "planar-x2x3": 12}
     for s in result.summary:
         if s.method == "homotopy continuation":
@@ -157,7 +157,7 @@ def test_paper_3_6_branch_has_12_real_of_16_in_each_plane():
 def test_paper_3_6_all_branches_counts():
     system = System.from_config(load_config(CONFIGS / "paper-3.6-all-branches.yaml"))
     result = solve_system(system, stability=False, families=PLANAR_AND_COLLINEAR)
-    assert result.complete
+    assert result.complete_searched and not result.complete  # the spatial family is not listed: not searched
     c = counts(result)
     assert (c["planar-x1x2"], c["planar-x1x3"], c["planar-x2x3"]) == (48, 48, 56)
     assert len(result.equilibria) == 152

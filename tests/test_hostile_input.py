@@ -66,7 +66,7 @@ def test_a_small_but_valid_orbit_gives_finite_json(tmp_path):
     path.write_text(PAIR + "orbit: {radius: 1.0e-3}\n")  # ω0 = 6.3e11 rad/s: inside the range
     assert load_config(path).mean_motion == pytest.approx(np.sqrt(3.986004418e14 / 1e-9))
     result = CliRunner().invoke(main, ["solve", str(path), "--format", "json", "--family", "planar-x1x2"])
-    assert result.exit_code == 0, result.output
+    assert result.exit_code == 1, result.output  # certified, but the 3-D equilibria not searched (--family)
 
     def no_constant(name):
         raise AssertionError(f"invalid JSON token {name}")

@@ -24,8 +24,12 @@ def run(*args):
 
 def ids_and_rotations(*args, config: Path = SYSTEM) -> dict[str, np.ndarray]:
     result = run("solve", config, "--format", "json", *args)
-    assert result.exit_code == 0, result.stderr
-    return {e["id"]: np.array(e["rotations"]) for e in json.loads(result.stdout)["equilibria"]}
+    doc = json.loads(result.stdout)
+    # every searched family certified; exit 0 only when every family was searched (a --family filter
+    # leaves the spatial family out, and the default leaves it out for three bodies: exit 1)
+    assert doc["complete_searched"], result.stderr
+    assert result.exit_code == (0 if doc["complete"] else 1), result.stderr
+    return {e["id"]: np.array(e["rotations"]) for e in doc["equilibria"]}
 
 
 @pytest.fixture(scope="module")

@@ -50,7 +50,7 @@ joints:
   - {bodies: [box, ball], points: [[2, 0, 0], [0, 0, 0]]}
 """))
     result = solve_system(system, stability=False)
-    assert result.complete and not result.continua
+    assert result.complete_searched and not result.complete and not result.continua  # 3 bodies: no spatial
     R = np.array([e.rotations for e in result.equilibria])
     assert np.all(relative_residual(system, R) < 1e-9)
     assert len(classes(system, R)[1]) == len(R)

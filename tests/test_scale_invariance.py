@@ -107,7 +107,7 @@ def test_random_systems_are_unit_free(seed, kind):
     n = 2 if kind == "planar" else 3
     system = random_system(rng, n, planar=kind == "planar", special=kind == "special", chain=seed % 2 == 0)
     base = solve_system(system, stability=False)
-    assert base.complete
+    assert base.complete_searched and base.complete == (n <= 2)  # three bodies: spatial not searched
     for k, j in [(8, -8), (-8, 8)]:
         assert_same(base, solve_system(rescaled(system, 10.0**k, 10.0**j), stability=False))
 

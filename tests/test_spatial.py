@@ -193,7 +193,7 @@ def test_paper_union_is_planar_and_collinear_plus_spatial_without_duplicates(con
     system = load(config)
     full = solved(config)
     exact = solved(config, PLANAR_AND_COLLINEAR)
-    assert full.complete and exact.complete
+    assert full.complete and exact.complete_searched and not exact.complete  # exact: spatial not searched
     assert len(full.equilibria) == total
     kinds = Counter("spatial-only" if e.families == ("spatial",) else "other" for e in full.equilibria)
     assert kinds["spatial-only"] == spatial_only
@@ -380,7 +380,7 @@ def test_three_body_configs_union_without_duplicates(config, certified):
         assert cert["failed"] == 0 and cert["finite_regular"] + cert["diverging"] == cert["bezout"]
     if not full.complete:
         assert any(d.startswith("spatial: not certified complete") for d in full.diagnostics), full.diagnostics
-        assert exact.complete
+        assert exact.complete_searched
     reps = np.array([e.rotations for e in full.equilibria])
     assert len(np.unique(cluster(features(system, reps)))) == len(reps)
     assert relative_residual(system, reps).max() < 1e-9
