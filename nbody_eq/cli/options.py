@@ -4,6 +4,7 @@ to stdout or an atomically written file, and ``-`` for standard input."""
 
 from __future__ import annotations
 
+import math
 import os
 import sys
 import tempfile
@@ -76,6 +77,35 @@ def command(name: str, **kwargs: Any) -> Callable:
 
 
 # ------------------------------------------------------------------------------------------ options
+class FiniteFloat(click.ParamType):
+    """A finite float (NaN and ±inf refused), optionally bounded below: ``minimum`` itself allowed unless
+    ``open_minimum``.  The one type of every float option."""
+
+    name = "float"
+
+    def __init__(self, minimum: float | None = None, *, open_minimum: bool = False) -> None:
+        self.minimum = minimum
+        self.open_minimum = open_minimum
+
+    def convert(self, value: Any, param: click.Parameter | None, ctx: click.Context | None) -> float:
+        if isinstance(value, float):
+            x = value
+        else:
+            try:
+                x = float(value)
+            except (TypeError, ValueError):
+                self.fail(f"{value!r} is not a number", param, ctx)
+        if not math.isfinite(x):
+            self.fail(f"{value!r} is not finite", param, ctx)
+        if self.minimum is not None and (x < self.minimum or (self.open_minimum and x == self.minimum)):
+            self.fail(f"must be {'>' if self.open_minimum else '>='} {self.minimum:g}, got {x:g}", param, ctx)
+        return x
+
+
+FLOAT = FiniteFloat()
+POSITIVE = FiniteFloat(0.0, open_minimum=True)
+
+
 def output_options(formats: tuple[str, ...] = ROW_FORMATS, default: str = "table") -> Callable:
     """``--format`` and ``-o/--output``."""
     def decorate(f: Callable) -> Callable:

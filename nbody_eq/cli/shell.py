@@ -8,44 +8,17 @@ profile table -- leaves as one line ``nbody-eq: error: ...`` on stderr with exit
 
 from __future__ import annotations
 
-import math
 from typing import Any
 
 import click
 
 from nbody_eq import shell as lib
-from nbody_eq.cli.options import command, emit, note
+from nbody_eq.cli.options import FLOAT, POSITIVE, command, emit, note
 from nbody_eq.shell import report
 from nbody_eq.shell.constants import EVERY_RTOL
 from nbody_eq.shell.tables import parse_number
 
 SURFACES = ("sphere", "cone", "ellipsoid", "paraboloid", "hyperboloid", "profile")
-
-
-class _Number(click.ParamType):
-    """A finite float, optionally required to be positive."""
-
-    name = "float"
-
-    def __init__(self, positive: bool = False) -> None:
-        self.positive = positive
-
-    def convert(self, value: Any, param: click.Parameter | None, ctx: click.Context | None) -> float:
-        if isinstance(value, float):
-            x = value
-        else:
-            try:
-                x = float(value)
-            except (TypeError, ValueError):
-                self.fail(f"{value!r} is not a number", param, ctx)
-        if not math.isfinite(x):
-            self.fail(f"{value!r} is not finite", param, ctx)
-        if self.positive and x <= 0:
-            self.fail(f"must be > 0, got {x:g}", param, ctx)
-        return x
-
-
-FLOAT, POSITIVE = _Number(), _Number(positive=True)
 
 
 def build_surface(opts: dict[str, Any]) -> lib.Surface:

@@ -8,6 +8,7 @@ import sys
 import click
 
 from nbody_eq.cli.options import (
+    POSITIVE,
     Progress,
     command,
     error,
@@ -63,7 +64,7 @@ from nbody_eq.cli.options import (
 @click.option("--no-events", "no_events", is_flag=True, help="Do not locate events between samples.")
 @click.option(
     "--event-tol",
-    type=click.FloatRange(min=0, min_open=True),
+    type=POSITIVE,
     default=None,
     metavar="X",
     help="Locate events to X (parameter units); default: 1e-3 of the gap between two samples.",
@@ -150,6 +151,9 @@ def sweep(
         gates = tuple(SweepGate.parse(g) for g in require)
     except ValueError as exc:
         raise click.BadParameter(str(exc), param_hint="--require") from None
+    if dask_scheduler is not None and not dask_scheduler.strip():
+        raise UsageError("--dask-scheduler: expected the address of a Dask scheduler (tcp://host:8786); "
+                         "found an empty string (leave the option out to run locally)")
     if dask_scheduler and jobs > 1:
         raise UsageError("give either --jobs or --dask-scheduler, not both")
     if no_track and anchor_every is not None:

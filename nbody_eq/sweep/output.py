@@ -5,6 +5,7 @@ streamed as samples finish, a table for people; reading a partial JSON-lines out
 from __future__ import annotations
 
 import json
+import math
 import re
 from collections.abc import Sequence
 from dataclasses import dataclass
@@ -46,9 +47,14 @@ class SweepGate:
         m = _RANGE.fullmatch(raw)
         if m:
             try:
-                lo, hi = sorted((float(m["lo"]), float(m["hi"])))
+                lo, hi = float(m["lo"]), float(m["hi"])
             except ValueError:
                 raise ValueError(f"gate {text!r}: the range after '@' must be lo:hi (numbers)") from None
+            if not (math.isfinite(lo) and math.isfinite(hi)):
+                raise ValueError(f"gate {text!r}: the range after '@' must be finite numbers lo:hi")
+            if lo > hi:
+                raise ValueError(f"gate {text!r}: the range {lo:g}:{hi:g} is reversed; expected lo <= hi "
+                                 f"(@{hi:g}:{lo:g})")
             raw = m["gate"]
         return cls(text.strip(), Gate.parse(raw).text, lo, hi)
 
