@@ -20,7 +20,7 @@ import numpy as np
 
 from nbody_eq.errors import ConfigError
 from nbody_eq.model.inertia import eigenspaces, is_principal_axis
-from nbody_eq.tolerances import INERTIA_REL_TOL, NORMAL_AXIS_TOL
+from nbody_eq.tolerances import GIMBAL_LOCK_RTOL, INERTIA_REL_TOL, NORMAL_AXIS_TOL
 
 MAX_FILE_BYTES = 1_000_000  # bytes read from a file at most (one more is read to detect a bigger one)
 MAX_YAML_NODES = 200_000  # YAML nodes after alias expansion (a 342-byte alias bomb expands to 10^9)
@@ -325,6 +325,18 @@ def _parse_joint(ctx: _Ctx, path: str, raw: Any, index: int, body_index: dict[st
         raise ctx.fail(f"{path}.points", "expected two points [[x, y, z], [x, y, z]] (one per body, "
                        f"in its axes from its CM); found {_describe(points)}")
     pts = tuple(_vector(ctx, f"{path}.points[{k}]", p) for k, p in enumerate(points))
+    jtype, axes, stiffness, damping = _parse_build(ctx, path, raw)
+    return JointConfig(name=name, bodies=(ids[0], ids[1]), points=pts, type=jtype, axes=axes,
+                       stiffness=stiffness, damping=damping)
+
+
+JointBuild = tuple[str, tuple[np.ndarray, ...], tuple[float, ...], tuple[float, ...]]
+"""How a joint is built: type, free axes (unit vectors), stiffness and damping per free axis."""
+
+
+def _parse_build(ctx: _Ctx, path: str, raw: dict) -> JointBuild:
+    """A joint's ``type``, ``axis``/``axes``, ``stiffness`` and ``damping``: the one check of how a joint
+    is built, for joints in a file and for ``stability --joint`` alike."""
     jtype = raw.get("type", "ball")
     if not isinstance(jtype, str) or jtype not in JOINT_TYPES:
         raise ctx.fail(f"{path}.type", f"expected one of {', '.join(JOINT_TYPES)}; found {_describe(jtype)}")
@@ -345,8 +357,39 @@ def _parse_joint(ctx: _Ctx, path: str, raw: Any, index: int, body_index: dict[st
     count = JOINT_TYPES[jtype]
     stiffness = _per_axis(ctx, f"{path}.stiffness", raw.get("stiffness", 0.0), count)
     damping = _per_axis(ctx, f"{path}.damping", raw.get("damping", 0.0), count)
-    return JointConfig(name=name, bodies=(ids[0], ids[1]), points=pts, type=jtype, axes=axes,
-                       stiffness=stiffness, damping=damping)
+    return jtype, axes, stiffness, damping
+
+
+JOINT_SPEC = ("NAME=TYPE[,axis=X:Y:Z | ,axes=X:Y:Z/X:Y:Z][,k=K[:K...]][,c=C[:C...]]; TYPE ball, hinge or "
+              "universal; hinge axis in the first body's axes, universal axes: first in the first body, "
+              "second in the second; k (stiffness), c (damping) one value or one per free axis")
+_SPEC_KEYS = {"axis": "axis", "axes": "axes", "k": "stiffness", "c": "damping"}
+
+
+def parse_joint_spec(spec: str, names: list[str] | tuple[str, ...]) -> tuple[int, JointBuild]:
+    """``NAME=hinge,axis=0:0:1,k=2,c=0.1`` (``stability --joint``) -> (index of joint NAME in ``names``,
+    how it is built), checked exactly as a joint in a file is (:func:`_parse_build`)."""
+    from nbody_eq.errors import UsageError
+
+    name, sep, rest = spec.partition("=")
+    if not sep or not rest:
+        raise UsageError(f"--joint {spec!r}: expected {JOINT_SPEC}")
+    if name not in names:
+        raise UsageError(f"--joint: unknown joint '{name}' (joints: {', '.join(names) or 'none'})")
+    jtype, *parts = rest.split(",")
+    raw: dict[str, Any] = {"type": jtype.strip()}
+    for part in parts:
+        key, eq, value = (x.strip() for x in part.partition("="))
+        if not eq or key not in _SPEC_KEYS or _SPEC_KEYS[key] in raw:
+            raise UsageError(f"--joint {spec!r}: bad or repeated field {part!r}; expected {JOINT_SPEC}")
+        if key == "axis":
+            raw["axis"] = value.split(":")
+        elif key == "axes":
+            raw["axes"] = [a.split(":") for a in value.split("/")]
+        else:
+            values = value.split(":")
+            raw[_SPEC_KEYS[key]] = values[0] if len(values) == 1 else values
+    return names.index(name), _parse_build(_Ctx(f"--joint {spec!r}"), name, raw)
 
 
 def _check_tree(ctx: _Ctx, n: int, joints: list[JointConfig], names: list[str]) -> None:
@@ -613,6 +656,12 @@ def plausibility_warnings(cfg: SystemConfig) -> list[str]:
                 if np.linalg.norm(point) > 20 * gyration:
                     warnings.append(f"{cfg.source}: {where}: joint point is {np.linalg.norm(point):.3g} from "
                                     f"the CM of '{body.name}', over 20 radii of gyration (units?)")
+    for a, joint in enumerate(cfg.joints):
+        if joint.type == "universal" and np.linalg.norm(np.cross(*joint.axes)) < GIMBAL_LOCK_RTOL:
+            first, second = (cfg.bodies[k].name for k in joint.bodies)
+            warnings.append(f"{cfg.source}: joints[{a}].axes: the universal joint '{joint.name}' has the "
+                            f"same axis in '{first}' and '{second}' axes: it is in gimbal lock wherever the "
+                            "two bodies are aligned, and those equilibria get the verdict 'undetermined'")
     masses = [b.mass for b in cfg.bodies]
     if max(masses) > 1e9 * min(masses):
         warnings.append(f"{cfg.source}: bodies: masses span more than 9 orders of magnitude (units?)")

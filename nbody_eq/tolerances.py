@@ -153,3 +153,9 @@ belong to exact symmetries (a body spinning about its symmetry axis) and are lef
 SYMMETRY_POINT_TOL = 1e-12
 """A body's symmetry group (multiplicity of a class): a rotation fixes a joint point when it moves it by
 at most this times the system's length scale."""
+
+GIMBAL_LOCK_RTOL = 1e-9
+"""A universal joint is in gimbal lock where |f1 × f2| of its two unit axes (the first fixed in the first
+body, the second in the second, both in orbit axes) is below this: its free rotations are then not
+independent and the joints as built have no verdict there ('undetermined').  ``validate`` warns when
+the two axes have the same components in their bodies' axes (locked wherever the bodies are aligned)."""

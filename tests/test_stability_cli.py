@@ -99,7 +99,8 @@ def test_table_and_modes(cli):
     (["--joint", "nope=hinge,axis=0:0:1"], "nope"),
     (["--joint", "j1=hinge"], "axis"),
     (["--joint", "j1=hinge,axis=0:0:0"], "axis"),
-    (["--joint", "j1=universal,axes=1:0:0/1:0:0"], "parallel"),
+    (["--joint", "j1=universal,axes=1:0:0"], "two directions"),  # parallel axes are a valid build (gimbal
+    (["--joint", "j1=hinge,axis=0:0:nan"], "expected a number"),  # lock where the bodies align: item 8)
     (["--joint", "j1=spring,axis=0:0:1"], "type"),
     (["--joint", "j1=hinge,axis=0:0:1,k=-1"], "k"),
     (["--per-axis"], "--min-stiffness"),

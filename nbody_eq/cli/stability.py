@@ -22,75 +22,21 @@ from nbody_eq.cli.options import (
     quiet_option,
     seed_option,
 )
+from nbody_eq.config import JOINT_SPEC
 from nbody_eq.errors import UsageError
 
 SCHEMA = "nbody-eq/stability/3"
 BATCH_SCHEMA = "nbody-eq/stability-batch/3"
-JOINT_SPEC_HELP = ("NAME=TYPE[,axis=X:Y:Z | ,axes=X:Y:Z/X:Y:Z][,k=K[:K...]][,c=C[:C...]]; TYPE ball, hinge "
-                   "or universal; hinge axis in the first body's axes, universal axes: first in the first "
-                   "body, second in the second; k, c one value or one per free axis")
 
 
 def parse_joint_spec(spec: str, system):
-    """``NAME=hinge,axis=0:0:1,k=2,c=0.1`` -> (joint index, Mechanism)."""
-    name, sep, rest = spec.partition("=")
-    if not sep or not rest:
-        raise UsageError(f"--joint {spec!r}: expected {JOINT_SPEC_HELP}")
-    names = [j.name for j in system.joints]
-    if name not in names:
-        raise UsageError(f"--joint: unknown joint '{name}' (joints: {', '.join(names) or 'none'})")
-    parts = rest.split(",")
-    jtype = parts[0].strip()
-    if jtype not in ("ball", "hinge", "universal"):
-        raise UsageError(f"--joint {spec!r}: joint type must be ball, hinge or universal; found {jtype!r}")
-    free = {"ball": 3, "hinge": 1, "universal": 2}[jtype]
-    fields: dict[str, str] = {}
-    for part in parts[1:]:
-        key, eq, value = part.partition("=")
-        key = key.strip()
-        if not eq or key not in ("axis", "axes", "k", "c") or key in fields:
-            raise UsageError(f"--joint {spec!r}: bad or repeated field {part!r}; expected {JOINT_SPEC_HELP}")
-        fields[key] = value.strip()
-    axes: list[np.ndarray] = []
-    if jtype == "hinge":
-        if "axis" not in fields or "axes" in fields:
-            raise UsageError(f"--joint {spec!r}: a hinge needs axis=X:Y:Z")
-        axes = [np.array(_numbers(fields["axis"], "axis", spec))]
-    elif jtype == "universal":
-        if "axes" not in fields or "axis" in fields:
-            raise UsageError(f"--joint {spec!r}: a universal joint needs axes=X:Y:Z/X:Y:Z")
-        axes = [np.array(_numbers(a, "axes", spec)) for a in fields["axes"].split("/")]
-        if len(axes) != 2:
-            raise UsageError(f"--joint {spec!r}: a universal joint needs two axes")
-    elif "axis" in fields or "axes" in fields:
-        raise UsageError(f"--joint {spec!r}: a ball joint has no axes")
-    for axis in axes:
-        if axis.shape != (3,) or np.linalg.norm(axis) == 0:
-            raise UsageError(f"--joint {spec!r}: an axis needs three numbers, not all zero")
-    per_axis = {}
-    for key in ("k", "c"):
-        values = _numbers(fields[key], key, spec) if key in fields else [0.0]
-        if len(values) not in (1, free) or any(v < 0 for v in values):
-            raise UsageError(f"--joint {spec!r}: {key} needs one value >= 0 or {free} (one per free axis)")
-        per_axis[key] = tuple(values * free if len(values) == 1 else values)
-    axes = [a / np.linalg.norm(a) for a in axes]
-    if jtype == "universal" and np.linalg.norm(np.cross(*axes)) < 1e-9:
-        raise UsageError(f"--joint {spec!r}: the two axes of a universal joint must not be parallel")
+    """``NAME=hinge,axis=0:0:1,k=2,c=0.1`` -> (joint index, Mechanism), checked by the config layer
+    exactly as a joint in a file (:func:`nbody_eq.config.parse_joint_spec`)."""
+    from nbody_eq.config import parse_joint_spec as parse
     from nbody_eq.stability import Mechanism
 
-    return names.index(name), Mechanism(jtype, tuple(axes), per_axis["k"], per_axis["c"])
-
-
-
-
-def _numbers(text: str, what: str, spec: str) -> list[float]:
-    try:
-        values = [float(x) for x in text.split(":")]
-    except ValueError:
-        raise UsageError(f"--joint {spec!r}: {what} must be numbers separated by ':'") from None
-    if not all(np.isfinite(values)):
-        raise UsageError(f"--joint {spec!r}: {what} must be finite")
-    return values
+    index, (jtype, axes, stiffness, damping) = parse(spec, [j.name for j in system.joints])
+    return index, Mechanism(jtype, axes, stiffness, damping)
 
 
 def stability_document(path: str, request, ids: tuple[str, ...], *, modes: bool, joint_specs: tuple[str, ...],
@@ -119,12 +65,8 @@ def stability_document(path: str, request, ids: tuple[str, ...], *, modes: bool,
     mechs = mechanisms_of(system, overrides) if overrides else None  # None: as configured
     equilibria, diagnostics = [], list(result.diagnostics)
     for eq in chosen:
-        try:
-            report = analyse(system, eq, modes=modes, mechanisms=mechs, min_stiffness=min_joint,
-                             per_axis=per_axis)
-        except ValueError as exc:  # e.g. a universal joint whose axes are parallel in this attitude
-            diagnostics.append(f"{eq.id}: {exc}")
-            continue
+        report = analyse(system, eq, modes=modes, mechanisms=mechs, min_stiffness=min_joint,
+                         per_axis=per_axis)
         equilibria.append({"id": eq.id, "families": list(eq.families), "branch": eq.branch,
                            "multiplicity": eq.multiplicity, "rotations": np.asarray(eq.rotations),
                            **report.as_dict()})
@@ -158,7 +100,7 @@ def _rows(doc: dict) -> list[list]:
 @from_option
 @click.option("--modes", is_flag=True, help="Also print the mode shapes.")
 @click.option("--joint", "joint_specs", multiple=True, metavar="SPEC",
-              help="Build a joint as a hinge/universal/ball with springs and dampers: " + JOINT_SPEC_HELP)
+              help="Build a joint as a hinge/universal/ball with springs and dampers: " + JOINT_SPEC)
 @click.option("--min-stiffness", "min_joint", metavar="JOINT",
               help="Smallest spring at JOINT that makes the equilibrium stable with damping.")
 @click.option("--per-axis", is_flag=True, help="With --min-stiffness: one free axis at a time.")

@@ -19,7 +19,7 @@ from nbody_eq.stability.mechanisms import (
     mechanisms_of,
     min_stiffness,
 )
-from nbody_eq.stability.reduction import Mechanism, all_free_balls, ball_joints
+from nbody_eq.stability.reduction import Mechanism, all_free_balls, ball_joints, gimbal_locks
 from nbody_eq.stability.verdict import (
     UNSTABLE_RTOL,
     assess,
@@ -95,22 +95,28 @@ def analyse(system: System, rotations: np.ndarray, *, modes: bool = False,
             per_axis: bool = False) -> dict:
     """Everything ``nbody-eq stability`` reports for one equilibrium (JSON-ready).  ``mechanisms``:
     None = the joints as configured; the verdict, γ eigenvalues, pencil and modes are those of this
-    build (free spins removed), with the all-ball-joint verdict beside it when its class differs."""
+    build (free spins removed), with the all-ball-joint verdict beside it when its class differs.
+
+    Where a universal joint is in gimbal lock the build has no linearisation: the verdict is
+    'undetermined' (reason given), and the γ eigenvalues, pencil and modes are those with frictionless
+    ball joints (``coordinates.joints`` says so); no mechanism analysis or smallest spring there."""
     R = np.asarray(rotations, float)
     mechs = mechanisms_of(system) if mechanisms is None else list(mechanisms)
+    locked = gimbal_locks(system, R[None], mechs)[0]
     verdict = assess(system, R[None], mechanisms=mechs, workers=1)[0]
     if not all_free_balls(mechs):
         ball = assess(system, R[None], mechanisms=ball_joints(system), workers=1)[0]
         if ball.verdict is not verdict.verdict:
             verdict = replace(verdict, ball_joint=ball)
-    judged = judged_coordinates(system, R, mechs)
+    judged = judged_coordinates(system, R, ball_joints(system) if locked else mechs)
     ev = np.linalg.eigvalsh(judged.pencil.potential) if judged.pencil.potential.shape[-1] else np.zeros(0)
     w0 = system.mean_motion
     forces = joint_forces(system, R)
     si = w0**2 if w0 else None
     out = {"stability": verdict.as_dict(), "coordinates": {
                "free": int(judged.alpha.shape[0]), "removed_spins": list(judged.removed_spins),
-               "joints": "as configured" if mechanisms is None else "as given"},
+               "joints": (f"frictionless ball joints (gimbal lock at {', '.join(locked)})" if locked
+                          else "as configured" if mechanisms is None else "as given")},
            "gamma_eigenvalues": ev.tolist(), "pencil": _pencil(judged, w0),
            "inertia": {"moments": list(verdict.principal_moments), "criterion": verdict.inertia_criterion,
                        "statement": "I22 > I11 > I33 (moments about x1, x2, x3)"},
@@ -122,14 +128,14 @@ def analyse(system: System, rotations: np.ndarray, *, modes: bool = False,
                           for i in range(system.n)],
                "joints": [{**j, **({"force_n": (np.asarray(j["force"]) * si).tolist()} if w0 else {})}
                           for j in forces["joints"]]}}
-    if not all_free_balls(mechs) or any(np.any(m.values("damping")) for m in mechs):
+    if not locked and (not all_free_balls(mechs) or any(np.any(m.values("damping")) for m in mechs)):
         out["mechanisms"] = {
             "joints": [{"joint": system.joints[a].name, "type": m.type,
                         "axes": [list(map(float, x)) for x in m.axes],
                         "stiffness": m.values("stiffness").tolist(), "damping": m.values("damping").tolist()}
                        for a, m in enumerate(mechs)],
             **analyse_mechanisms(system, R, mechs)}
-    if min_stiffness_joint is not None:
+    if min_stiffness_joint is not None and not locked:
         out["min_stiffness"] = min_stiffness(system, R, min_stiffness_joint, per_axis=per_axis,
                                              mechanisms=mechs)
     if modes:

@@ -31,13 +31,14 @@ from dataclasses import dataclass
 import numpy as np
 
 from nbody_eq.model import System
+from nbody_eq.tolerances import GIMBAL_LOCK_RTOL
 
 FREE_AXES = {"ball": 3, "hinge": 1, "universal": 2}
 SPIN_SYMMETRY_RTOL = 1e-7  # principal moments this close (× the body's largest) are equal for a free spin:
 # the tolerance (equivalence.MATCH_TOL) at which the enumerator merges a body's roll variants into one class
 SPIN_LINE_RTOL = 1e-9  # a joint point this close (× the system's length scale) to a line lies on it
 CYCLIC_RTOL = 1e-9  # singular value (of unit spin directions) below this: the joints allow the spin
-PARALLEL_RTOL = 1e-9  # |f1 × f2| of a universal joint's unit axes below this: parallel (refused)
+PARALLEL_RTOL = GIMBAL_LOCK_RTOL  # |f1 × f2| of a universal joint's unit axes below this: gimbal lock
 CONTAINED_RTOL = 1e-9  # 1 − |projection|² below this: a unit direction lies in a subspace
 
 
@@ -89,6 +90,30 @@ def ball_joints(system: System) -> list[Mechanism]:
 def all_free_balls(mechanisms: list[Mechanism]) -> bool:
     """Whether every joint is a ball joint without springs (then φ itself is the coordinate)."""
     return all(m.is_free_ball for m in mechanisms)
+
+
+def gimbal_locks(system: System, rotations: np.ndarray, mechanisms: list[Mechanism]) -> list[tuple[str, ...]]:
+    """Per equilibrium of a batch (N, n, 3, 3), the names of the universal joints in gimbal lock there:
+    their two axes (the first fixed in the first body, the second in the second) parallel in that
+    attitude, |R_a f1 × R_b f2| < PARALLEL_RTOL.  The joint's two free coordinates are then not
+    independent, and no verdict of the joints as built exists there (it is 'undetermined')."""
+    R = np.asarray(rotations, float).reshape(-1, system.n, 3, 3)
+    locked = np.zeros((len(R), len(mechanisms)), dtype=bool)
+    for a, mech in enumerate(mechanisms):
+        if mech.type == "universal":
+            first, second = system.joints[a].bodies
+            f1, f2 = (np.asarray(x, float) / np.linalg.norm(x) for x in mech.axes[:2])
+            cross = np.cross(R[:, first] @ f1, R[:, second] @ f2)
+            locked[:, a] = np.linalg.norm(cross, axis=-1) < PARALLEL_RTOL
+    return [tuple(system.joints[a].name for a in np.flatnonzero(row)) for row in locked]
+
+
+def gimbal_lock_reason(joints: tuple[str, ...]) -> str:
+    """The verdict's reason for an equilibrium where these universal joints are in gimbal lock."""
+    names = ", ".join(f"'{j}'" for j in joints)
+    return (f"universal joint {names} in gimbal lock here (its two axes are parallel in this attitude: "
+            "its free rotations are not independent), so the joints as built have no linearisation to "
+            "judge; see ball_joint for the verdict with frictionless ball joints")
 
 
 def joint_axes(system: System, rotations: np.ndarray, a: int, mech: Mechanism) -> np.ndarray:

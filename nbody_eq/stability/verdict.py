@@ -51,6 +51,8 @@ from nbody_eq.stability.reduction import (
     free_columns,
     free_coordinates,
     free_spins,
+    gimbal_lock_reason,
+    gimbal_locks,
     mechanisms_of,
     potential_modulo,
     rigid_rotation_is_cyclic,
@@ -838,13 +840,19 @@ def assess(system: System, rotations: np.ndarray, *, mechanisms: list[Mechanism]
     symmetric bodies are removed first (module docstring).  Equilibria whose linearisations agree up
     to signs are judged once (:func:`_sign_classes`; they share one verdict object); frictionless ball
     joints without free spins take the fast path (:func:`_assess_plain`).  ``workers`` > 1 splits
-    batches of at least PARALLEL_MIN over that many processes (default DEFAULT_WORKERS: serial)."""
+    batches of at least PARALLEL_MIN over that many processes (default DEFAULT_WORKERS: serial).
+    Equilibria where a universal joint is in gimbal lock are 'undetermined', with the reason
+    (:func:`~nbody_eq.stability.reduction.gimbal_locks`)."""
     R = np.asarray(rotations, float)
     if R.ndim == 3:
         R = R[None]
     if len(R) == 0:
         return []
-    plan = _Plan.of(system, mechanisms_of(system) if mechanisms is None else list(mechanisms))
+    mechanisms = mechanisms_of(system) if mechanisms is None else list(mechanisms)
+    locks = gimbal_locks(system, R, mechanisms)
+    if any(locks):
+        return _assess_with_locks(system, R, mechanisms, locks, workers)
+    plan = _Plan.of(system, mechanisms)
     reps, rows = _sign_classes(system, R) if plan.plain and len(R) >= SIGN_CLASSES_MIN else (None, None)
     todo = R if reps is None else R[reps]
     workers = DEFAULT_WORKERS if workers is None else workers
@@ -852,6 +860,21 @@ def assess(system: System, rotations: np.ndarray, *, mechanisms: list[Mechanism]
     if batch is None:
         batch = _assess_rows(system, plan, todo)
     return _verdicts(system, batch if rows is None else replace(batch, rows=rows), plan)
+
+
+def _assess_with_locks(system: System, R: np.ndarray, mechanisms: list[Mechanism],
+                       locks: list[tuple[str, ...]], workers: int | None) -> list[StabilityVerdict]:
+    """:func:`assess` of a batch in which some equilibria have a universal joint in gimbal lock: those
+    are 'undetermined' (the reason names the joints), with the evidence (γ modes, inertia criterion) of
+    frictionless ball joints; the others are judged as usual."""
+    free = [k for k, names in enumerate(locks) if not names]
+    stuck = [k for k, names in enumerate(locks) if names]
+    out = dict(zip(free, assess(system, R[free], mechanisms=mechanisms, workers=workers), strict=True)) \
+        if free else {}
+    balls = assess(system, R[stuck], mechanisms=ball_joints(system), workers=workers)
+    for k, ball in zip(stuck, balls, strict=True):
+        out[k] = replace(ball, verdict=Verdict.UNDETERMINED, reason=gimbal_lock_reason(locks[k]))
+    return [out[k] for k in range(len(R))]
 
 
 def _in_processes(system: System, plan: _Plan, R: np.ndarray, workers: int) -> _Batch | None:
