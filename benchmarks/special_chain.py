@@ -63,7 +63,7 @@ def run_one(n: int, restricted: bool, verdicts: bool = True) -> dict:
     return {"n": n, "restricted": restricted, "verdicts": verdicts, "equilibria": len(result.equilibria),
             "x1x2": counts["planar-x1x2"], "x1x3": counts["planar-x1x3"], "collinear": counts["collinear"],
             "branches": len({s.branch for s in result.summary if s.family != "collinear"}),
-            "complete": result.complete,
+            "complete": result.complete_searched,  # of the searched families (x2x3, spatial skipped)
             "wall_s": round(wall, 2), "cpu_s": round(cpu, 2), "ref_ratio": round(cpu / ref, 1),
             "peak_GB": round(resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1e6, 3)}
 
