@@ -57,7 +57,7 @@ class Gate:
                 f"not complete: {result.incompleteness.removeprefix('incomplete: ')}"
         if self.text == "complete:searched":  # every searched family certified
             return None if result.complete_searched else \
-                "the searched families could not be certified complete (see diagnostics)"
+                "a searched (or requested) family is not certified complete (see diagnostics)"
         m = _COUNT.fullmatch(self.text)
         family, op, n = m["family"], m["op"], int(m["n"])
         count = len(eqs) if family == "any" else sum(family in e.families for e in eqs)

@@ -169,7 +169,7 @@ def incompleteness(scope: Iterable[FamilyScope], complete_searched: bool) -> str
     reasons = [f"the {FAMILY_WORDS.get(s.family, s.family)} were not searched ({_detail(s.reason)})"
                for s in scope if not s.searched]
     if not complete_searched:
-        reasons.append("a searched family could not be certified complete (see diagnostics)")
+        reasons.append("a searched (or requested) family is not certified complete (see diagnostics)")
     return "incomplete: " + "; ".join(reasons) if reasons else None
 
 
