@@ -2,7 +2,8 @@
 
 Every family enumerator counts what it would build — branches (product of per-body placement counts),
 special-class tuples (from the solved linear systems, before they are expanded by cosine signs),
-homotopy paths, collinear fold patterns and tuples (from per-body candidate counts) — and asks a
+homotopy paths, collinear fold patterns and tuples (from per-body candidate counts), the spatial
+family's generic root count (no member of its family has more isolated solutions) — and asks a
 :class:`Budget` before building.  A request over the limit is refused with a diagnostic and the family
 is reported incomplete (exit 1), instead of the process being killed by the memory it would need.
 

@@ -324,7 +324,9 @@ def solve(system: System, *, families: Iterable[str] | None = None, seed: int = 
     over the searched families only — the spatial family comes last, so skipping it changes no other id);
     ``max_equilibria`` caps the attitude tuples (equilibria before classes are merged) the solve may build
     over all families (default ``budget.MAX_EQUILIBRIA``, lowered to what fits the memory): a family that
-    would exceed it is not enumerated (a diagnostic, ``complete`` false);
+    would exceed it is not enumerated (a diagnostic, ``complete`` and ``complete_searched`` false; the
+    spatial family, checked by its generic root count before any path is tracked, is then not searched
+    "because of the limit" in its scope);
     ``seed`` seeds the homotopy solver (the answer does not depend on it); ``progress`` receives short
     messages about long work."""
     wanted = _check_families(families)
