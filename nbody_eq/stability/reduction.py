@@ -113,7 +113,7 @@ def gimbal_lock_reason(joints: tuple[str, ...]) -> str:
     names = ", ".join(f"'{j}'" for j in joints)
     return (f"universal joint {names} in gimbal lock here (its two axes are parallel in this attitude: "
             "its free rotations are not independent), so the joints as built have no linearisation to "
-            "judge; see ball_joint for the verdict with frictionless ball joints")
+            "judge; the verdict with frictionless ball joints is given beside it where it differs")
 
 
 def joint_axes(system: System, rotations: np.ndarray, a: int, mech: Mechanism) -> np.ndarray:
