@@ -62,8 +62,9 @@ def test_item4_max_equilibria_bounds_the_spatial_family_before_the_work(monkeypa
     doc = json.loads(result.stdout)
     scope = {s["family"]: s for s in doc["scope"]}
     assert not scope["spatial"]["searched"] and "because of the limit" in scope["spatial"]["reason"]
-    assert "up to 960 attitude tuples" in scope["spatial"]["reason"]  # the generic root count, n = 2
-    assert not doc["complete"] and not doc["complete_searched"]
+    assert "its generic root count, 960 attitude tuples" in scope["spatial"]["reason"]  # n = 2
+    assert not doc["complete"] and "3-D equilibria were not searched (because of the limit" in \
+        doc["incompleteness"]
     assert any(d.startswith("spatial: not searched because of the limit") for d in doc["diagnostics"])
     tuples = sum(s["tuples"] for s in doc["summary"])
     assert 0 < tuples <= 200 and len(doc["equilibria"]) <= tuples  # the planar families fitted

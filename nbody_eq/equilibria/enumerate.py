@@ -178,8 +178,8 @@ def _detail(reason: str | None) -> str:
     text = (reason or "no reason given").removeprefix("not searched").removeprefix(":").strip()
     if text.startswith("not requested ("):
         return text.removeprefix("not requested (").removesuffix(")")
-    head, sep, tail = text.partition(" (")  # no nested parentheses: 'by default: n = 3 > 2 bodies; …'
-    return f"{head}; {tail.removesuffix(')')}" if sep and tail.endswith(")") else text
+    head, _, tail = text.partition(" (")  # no nested parentheses: 'by default: n = 3 > 2 bodies; …'
+    return f"{head}; {tail.removesuffix(')')}" if text.count("(") == 1 and text.endswith(")") else text
 
 
 def canonical_id(rank: int) -> str:
@@ -293,16 +293,16 @@ def enumerate_families(system: System, *, seed: int = 0, spatial: bool = False, 
 def _spatial_within(system: System, budget: Budget, *, seed: int,
                     progress: Callable[[str], None] | None) -> FamilyResult:
     """The spatial family, searched only when the most attitude tuples it can produce (its generic root
-    count, known before any path is tracked) fit the budget; else not searched, because of the limit."""
+    count, known before any path is tracked) fit the budget; else not searched, because of the limit
+    (``complete`` false through its scope; nothing searched was missed: ``complete_searched`` holds)."""
     from nbody_eq.equilibria.spatial import spatial_equilibria, spatial_tuple_bound
 
     bound = spatial_tuple_bound(system)
     if not budget.admit(bound):
-        why = (f"up to {bound} attitude tuples (its generic root count, known before any path is tracked) "
-               f"exceed the {budget.remaining} left of the limit of {budget.limit} ({budget.reason})")
-        return FamilyResult.empty(Family.SPATIAL.value, system.n, complete=False,
-                                  diagnostics=[f"spatial: not searched because of the limit: {why}"],
-                                  unsearched=f"not searched because of the limit: {why}")
+        why = (f"not searched because of the limit: its generic root count, {bound} attitude tuples, "
+               f"exceeds the {budget.remaining} left of {budget.limit} ({budget.reason})")
+        return FamilyResult.empty(Family.SPATIAL.value, system.n, diagnostics=[f"spatial: {why}"],
+                                  unsearched=why)
     if progress:
         progress("spatial: enumerating")
     result = spatial_equilibria(system, seed=seed, progress=progress)
@@ -326,7 +326,7 @@ def solve(system: System, *, families: Iterable[str] | None = None, seed: int = 
     over all families (default ``budget.MAX_EQUILIBRIA``, lowered to what fits the memory): a family that
     would exceed it is not enumerated (a diagnostic, ``complete`` and ``complete_searched`` false; the
     spatial family, checked by its generic root count before any path is tracked, is then not searched
-    "because of the limit" in its scope);
+    "because of the limit" in its scope: ``complete`` false);
     ``seed`` seeds the homotopy solver (the answer does not depend on it); ``progress`` receives short
     messages about long work."""
     wanted = _check_families(families)
