@@ -149,7 +149,7 @@ def _report(o: FileOutcome) -> None:
         error(o.error)
     for d in (o.result.diagnostics if o.result is not None else ()):
         note(f"{o.file}: {d}")
-    if o.result is not None and not o.result.complete and not any(g.startswith("complete:")
+    if o.result is not None and not o.result.complete and not any(g.startswith("complete: ")
                                                                    for g in o.gate_failures):
         note(f"{o.file}: {o.result.incompleteness}")
     for g in o.gate_failures:
