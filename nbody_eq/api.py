@@ -17,30 +17,43 @@ from nbody_eq.model import System
 from nbody_eq.stability.verdict import StabilityVerdict
 
 STDIN = "-"
+STDIN_NAME = "<stdin>"  # how standard input is named in messages and documents
 
 
-def load_system(source: str | os.PathLike) -> System:
-    """The system described by ``source``: a path to a YAML file, ``"-"`` for standard input, or the
-    YAML text itself (any string containing a line break).  Raises :class:`~nbody_eq.errors.ConfigError`
-    naming the file, the field and what was expected."""
-    from nbody_eq.config import MAX_FILE_BYTES, load_config, parse_yaml
+def load_system(source: str | os.PathLike | None = None, *, text: str | None = None) -> System:
+    """The system described by a configuration file: ``source`` is its path (any string, line breaks
+    included, is a path) or ``"-"`` for standard input.  YAML text itself is given only by keyword,
+    ``load_system(text=yaml_text)``; ``source`` then names it in messages (default ``"<string>"``).
+    Raises :class:`~nbody_eq.errors.ConfigError` naming the file, the field and what was expected."""
+    from nbody_eq.config import load_config, parse_yaml
+
+    if text is not None:
+        if not isinstance(text, str):
+            raise TypeError(f"load_system(text=...) takes the YAML text as str, not {type(text).__name__}")
+        return System.from_config(parse_yaml(text, "<string>" if source is None else str(source)))
+    if source is None:
+        raise TypeError("load_system() needs a path, '-' for standard input, or text=YAML")
+    if str(source) == STDIN:
+        return System.from_config(parse_yaml(read_stdin(), STDIN_NAME))
+    return System.from_config(load_config(Path(source)))
+
+
+def read_stdin() -> str:
+    """Standard input as text, with the limits of a configuration file (at most MAX_FILE_BYTES of
+    UTF-8, a byte-order mark allowed)."""
+    from nbody_eq.config import MAX_FILE_BYTES
     from nbody_eq.errors import ConfigError
 
-    if isinstance(source, str) and "\n" in source:
-        cfg = parse_yaml(source, "<string>")
-    elif str(source) == STDIN:
-        data = sys.stdin.buffer.read(MAX_FILE_BYTES + 1) if hasattr(sys.stdin, "buffer") else \
-            sys.stdin.read(MAX_FILE_BYTES + 1).encode()
-        if len(data) > MAX_FILE_BYTES:
-            raise ConfigError(f"more than the limit of {MAX_FILE_BYTES} bytes", file="<stdin>")
-        try:
-            text = data.decode("utf-8-sig")
-        except UnicodeDecodeError as exc:
-            raise ConfigError(f"cannot read: not UTF-8 text ({exc.reason})", file="<stdin>") from None
-        cfg = parse_yaml(text, "<stdin>")
-    else:
-        cfg = load_config(Path(source))
-    return System.from_config(cfg)
+    if sys.stdin is None:
+        raise ConfigError("standard input is closed", file=STDIN_NAME)
+    data = sys.stdin.buffer.read(MAX_FILE_BYTES + 1) if hasattr(sys.stdin, "buffer") else \
+        sys.stdin.read(MAX_FILE_BYTES + 1).encode()
+    if len(data) > MAX_FILE_BYTES:
+        raise ConfigError(f"more than the limit of {MAX_FILE_BYTES} bytes", file=STDIN_NAME)
+    try:
+        return data.decode("utf-8-sig")
+    except UnicodeDecodeError as exc:
+        raise ConfigError(f"cannot read: not UTF-8 text ({exc.reason})", file=STDIN_NAME) from None
 
 
 @dataclass(frozen=True)

@@ -400,8 +400,8 @@ def parse_config(data: Any, source: str = "<string>") -> SystemConfig:
     """Validate an already-loaded YAML document."""
     ctx = _Ctx(source)
     if not isinstance(data, dict):
-        raise ctx.fail("", f"expected a YAML mapping with keys {', '.join(TOP_KEYS)}; "
-                       f"found {type(data).__name__}")
+        found = "an empty document" if data is None else type(data).__name__
+        raise ctx.fail("", f"expected a YAML mapping with keys {', '.join(TOP_KEYS)}; found {found}")
     _check_keys(ctx, "", data, TOP_KEYS)
     name = _name(ctx, "name", data["name"]) if "name" in data else Path(source).stem
     raw_bodies = data.get("bodies")

@@ -62,7 +62,7 @@ def test_load_system_from_text_path_and_stdin(monkeypatch):
     import io
 
     text = CONFIG.read_text()
-    a, b = nq.load_system(text), nq.load_system(CONFIG)
+    a, b = nq.load_system(text=text), nq.load_system(CONFIG)
     assert np.array_equal(a.A, b.A)
     monkeypatch.setattr(sys, "stdin", io.TextIOWrapper(io.BytesIO(text.encode())))
     assert np.array_equal(nq.load_system("-").A, b.A)
@@ -70,7 +70,7 @@ def test_load_system_from_text_path_and_stdin(monkeypatch):
 
 def test_errors_are_one_family():
     with pytest.raises(nq.ConfigError) as info:
-        nq.load_system("bodies: [{name: a, mass: -1, inertia: [1, 1, 1]}]\n")
+        nq.load_system(text="bodies: [{name: a, mass: -1, inertia: [1, 1, 1]}]\n")
     assert isinstance(info.value, nq.NbodyEqError) and "bodies[0].mass" in str(info.value)
     with pytest.raises(nq.UsageError):
         nq.solve(nq.load_system(str(CONFIG)), families=["planar-x9x9"])

@@ -7,7 +7,6 @@ from __future__ import annotations
 import operator
 import re
 import stat
-import sys
 from collections.abc import Callable, Iterator
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -77,35 +76,63 @@ class FileOutcome:
 
 
 # ------------------------------------------------------------------------------------------ files
-def collect_files(paths: tuple[str, ...]) -> tuple[list[str], list[FileOutcome]]:
-    """The files ``paths`` name, in order (directories: their ``*.yaml``/``*.yml`` entries, sorted), and
-    an invalid outcome for each path or entry that cannot be read as a config: missing paths, empty
-    directories, and directory entries with a config suffix that are not regular files (dangling
-    symlinks, symlink loops, FIFOs, sub-directories) — never silently skipped."""
-    files, invalid = [], []
+Entry = str | FileOutcome  # a file to run, or the outcome of a path that cannot be read as a config
+
+
+def collect_files(paths: tuple[str, ...]) -> list[Entry]:
+    """What ``paths`` name, in batch order: the paths in the order given, each directory replaced by
+    its ``*.yaml``/``*.yml`` entries sorted by name (code-point order, the same under every locale and
+    file system), ``-`` (standard input) kept.  A path or entry that cannot be read as a config is an
+    invalid outcome in its place, never silently skipped: a missing path, an empty directory, a
+    directory entry with a config suffix that is not a regular file (dangling symlink, symlink loop,
+    FIFO, sub-directory)."""
+    entries: list[Entry] = []
     for raw in paths:
         if raw == STDIN:
-            files.append(raw)
+            entries.append(raw)
             continue
         p = Path(raw)
         if p.is_dir():
-            entries = sorted(q for q in p.iterdir() if q.suffix in CONFIG_SUFFIXES)
-            found = 0
-            for q in entries:
+            names = sorted(q.name for q in p.iterdir() if q.suffix in CONFIG_SUFFIXES)
+            for name in names:
+                q = p / name
                 why = _not_a_regular_file(q)
-                if why:
-                    invalid.append(FileOutcome(str(q), EXIT_INVALID, f"{q}: {why}; expected a regular file"))
-                else:
-                    files.append(str(q))
-                    found += 1
-            if not entries:
-                invalid.append(FileOutcome(raw, EXIT_INVALID,
+                entries.append(FileOutcome(str(q), EXIT_INVALID, f"{q}: {why}; expected a regular file")
+                               if why else str(q))
+            if not names:
+                entries.append(FileOutcome(raw, EXIT_INVALID,
                                            f"{raw}: directory holds no *.yaml or *.yml file"))
         elif p.exists() or p.is_symlink():
-            files.append(raw)  # load_config refuses non-regular files with its own message
+            entries.append(raw)  # load_config refuses non-regular files with its own message
         else:
-            invalid.append(FileOutcome(raw, EXIT_INVALID, f"{raw}: no such file or directory"))
-    return files, invalid
+            entries.append(FileOutcome(raw, EXIT_INVALID, f"{raw}: no such file or directory"))
+    return entries
+
+
+def read_stdin_once(entries: list[Entry]) -> tuple[list[Entry], str | None]:
+    """Standard input read here, once, for every ``-`` among ``entries`` (worker processes cannot read
+    it), and the entries; when it cannot be read, each ``-`` becomes an invalid outcome instead."""
+    from nbody_eq.api import read_stdin
+
+    if STDIN not in entries:
+        return entries, None
+    try:
+        return entries, read_stdin()
+    except NbodyEqError as exc:
+        return [FileOutcome(STDIN, exc.exit_code, str(exc)) if e == STDIN else e for e in entries], None
+
+
+def run_entries(entries: list[Entry], work: Callable[[str], FileOutcome], jobs: int = 1,
+                progress: Callable[[str], None] | None = None, label: str = "solve") -> Iterator[FileOutcome]:
+    """The outcome of every entry in batch order, each as soon as it and those before it are known:
+    invalid entries in their place, files through :func:`run_files`."""
+    files = [e for e in entries if isinstance(e, str)]
+    outcomes = run_files(files, work, jobs, progress, label)
+    try:
+        for e in entries:
+            yield e if isinstance(e, FileOutcome) else next(outcomes)
+    finally:
+        outcomes.close()  # an interrupt or an early stop ends the workers now
 
 
 def _not_a_regular_file(path: Path) -> str | None:
@@ -143,11 +170,11 @@ def run_files(files: list[str], work: Callable[[str], FileOutcome], jobs: int = 
 
 
 def _parallel(files, work, jobs, progress, label) -> Iterator[FileOutcome]:
-    import multiprocessing
-    from concurrent.futures import FIRST_COMPLETED, ProcessPoolExecutor, wait
+    from concurrent.futures import FIRST_COMPLETED, wait
     from concurrent.futures.process import BrokenProcessPool
 
-    ctx = multiprocessing.get_context("spawn" if sys.platform == "win32" else "fork")
+    from nbody_eq.workers import close_pool, process_pool
+
     done: dict[int, FileOutcome] = {}
     queue = list(range(len(files)))
     suspects: list[int] = []
@@ -161,20 +188,24 @@ def _parallel(files, work, jobs, progress, label) -> Iterator[FileOutcome]:
             if progress:
                 progress(f"{label}: {emitted}/{len(files)} files")
 
+    def died(k: int) -> FileOutcome:
+        return FileOutcome(files[k], EXIT_INCOMPLETE,
+                           f"{files[k]}: the worker process solving this file died (killed by the "
+                           "operating system, e.g. out of memory); no result")
+
     while queue or suspects:
-        if suspects:  # one at a time in a fresh worker: a second death is this file's own
-            k = suspects.pop(0)
-            with ProcessPoolExecutor(1, mp_context=ctx) as pool:
+        # one suspect at a time in a fresh worker (a second death is this file's own), else all jobs
+        pool = process_pool(1 if suspects else jobs)
+        try:
+            if suspects:
+                k = suspects.pop(0)
                 try:
                     done[k] = pool.submit(work, files[k]).result()
                 except BrokenProcessPool:
-                    done[k] = FileOutcome(files[k], EXIT_INCOMPLETE,
-                                          f"{files[k]}: the worker process solving this file died (killed by "
-                                          "the operating system, e.g. out of memory); no result")
-            yield from drain()
-            continue
-        pool = ProcessPoolExecutor(jobs, mp_context=ctx)
-        try:
+                    done[k] = died(k)
+                close_pool(pool)
+                yield from drain()
+                continue
             running = {}
             while queue or running:
                 while queue and len(running) < jobs:
@@ -194,8 +225,10 @@ def _parallel(files, work, jobs, progress, label) -> Iterator[FileOutcome]:
                     suspects.sort()
                     break
                 yield from drain()
-        finally:
-            pool.shutdown(wait=False, cancel_futures=True)
+            close_pool(pool)
+        except BaseException:  # an interrupt, or the consumer stopped: the workers end now
+            close_pool(pool, terminate=True)
+            raise
     yield from drain()
 
 

@@ -4,11 +4,8 @@ to stdout or an atomically written file, and ``-`` for standard input."""
 
 from __future__ import annotations
 
-import os
 import sys
-import tempfile
 from collections.abc import Callable
-from pathlib import Path
 from typing import Any, NoReturn
 
 import click
@@ -79,13 +76,34 @@ def command(name: str, **kwargs: Any) -> Callable:
 def output_options(formats: tuple[str, ...] = ROW_FORMATS, default: str = "table") -> Callable:
     """``--format`` and ``-o/--output``."""
     def decorate(f: Callable) -> Callable:
-        f = click.option("-o", "--output", type=click.Path(dir_okay=False), metavar="FILE",
-                         help="Write to FILE (atomically: a killed run leaves the old file) instead of "
-                              "stdout.")(f)
+        f = output_path_option("-o", "--output", metavar="FILE", stdout=True,
+                               help="Write to FILE instead of stdout (atomically: a killed run leaves the "
+                                    "old file; a device or FIFO is written in place; checked before any "
+                                    "work).")(f)
         return click.option("--format", "fmt", type=click.Choice(formats), default=default,
                             show_default=True, help="Tables for people; JSON, JSON lines or CSV for "
                                                     "machines (schemas: docs/schema.md).")(f)
     return decorate
+
+
+def output_path_option(*names: str, metavar: str, help: str, required: bool = False,
+                       stdout: bool = False) -> Callable:
+    """An output-path option, checked as soon as the command line is read, before any work
+    (:func:`nbody_eq.outputs.check_output`: no directory, its directory exists and is writable, …).
+    ``stdout``: the option's absence (or ``-``) means standard output, which must then be open."""
+    def check(ctx: click.Context, param: click.Parameter, value: str | None) -> str | None:
+        from nbody_eq.outputs import OutputError, check_output
+
+        if value is None and not stdout:  # an optional extra output (--plot) that was not asked for
+            return value
+        try:
+            check_output(value, option=param.opts[0])
+        except OutputError as exc:
+            raise click.UsageError(str(exc)) from None
+        return value
+
+    return click.option(*names, type=click.Path(), metavar=metavar, required=required, help=help,
+                        callback=check)
 
 
 def seed_option(f: Callable) -> Callable:
@@ -128,26 +146,15 @@ def from_option(f: Callable) -> Callable:
 
 # ------------------------------------------------------------------------------------------ output
 def emit(text: str, output: str | None) -> None:
-    """Write ``text`` to stdout, or to ``output`` atomically (temporary file in the same directory,
-    then a rename): a killed run never leaves a 0-byte or half-written file in place of the old one."""
+    """Write ``text`` to stdout (``output`` None or ``-``) or to the file ``output`` by the rules of
+    :mod:`nbody_eq.outputs` (atomically for a regular file; in place for a device or FIFO; never over
+    a directory); an :class:`~nbody_eq.outputs.OutputError` when that fails."""
+    from nbody_eq.outputs import write_output, write_stdout
+
     if not output or output == "-":
-        click.echo(text, nl=False)
-        return
-    target = Path(output)
-    try:
-        fd, tmp = tempfile.mkstemp(prefix=f".{target.name}.", suffix=".tmp", dir=target.parent or ".")
-    except OSError as exc:
-        fail(f"cannot write output file {output}: {exc.strerror}")
-    try:
-        with os.fdopen(fd, "w", encoding="utf-8") as fh:
-            fh.write(text)
-        os.replace(tmp, target)
-    except OSError as exc:
-        Path(tmp).unlink(missing_ok=True)
-        fail(f"cannot write output file {output}: {exc.strerror}")
-    except BaseException:
-        Path(tmp).unlink(missing_ok=True)
-        raise
+        write_stdout(text)
+    else:
+        write_output(output, text)
 
 
 class Progress:

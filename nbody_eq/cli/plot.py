@@ -15,6 +15,7 @@ from nbody_eq.cli.options import (
     from_option,
     limit_option,
     note,
+    output_path_option,
     quiet_option,
     seed_option,
 )
@@ -27,8 +28,8 @@ from nbody_eq.errors import EXIT_INCOMPLETE, UsageError
               help="The equilibrium to draw, as listed by 'nbody-eq solve' (E0018; also e18 or 18).")
 @click.option("--stable", is_flag=True, help="Draw a gallery of every stable, feasible equilibrium instead "
               "(one row of three projections each, at most 24).")
-@click.option("-o", "--output", required=True, type=click.Path(dir_okay=False),
-              help="Figure file; the format follows the extension: .png, .svg or .pdf.")
+@output_path_option("-o", "--output", metavar="FILE", required=True,
+                    help="Figure file; the format follows the extension: .png, .svg or .pdf.")
 @seed_option
 @family_options
 @limit_option

@@ -14,7 +14,7 @@ from typing import Any
 import click
 
 from nbody_eq import shell as lib
-from nbody_eq.cli.options import command, emit, note
+from nbody_eq.cli.options import command, emit, note, output_path_option
 from nbody_eq.shell import report
 from nbody_eq.shell.constants import EVERY_RTOL
 from nbody_eq.shell.tables import parse_number
@@ -169,11 +169,11 @@ def build_setup(ctx: click.Context, opts: dict[str, Any]) -> tuple[lib.Setup, li
 @click.option("--rtol", type=POSITIVE, default=EVERY_RTOL, show_default=True,
               help="Relative tolerance for 'every radius works' (e.g. the paraboloid's rate).")
 @click.option("--format", "fmt", type=click.Choice(report.FORMATS), default="table", show_default=True)
-@click.option("-o", "--output", type=click.Path(dir_okay=False, writable=True),
-              help="Write here instead of stdout.")
-@click.option("--plot", "plot_file", type=click.Path(dir_okay=False, writable=True), metavar="FILE",
-              help="Also draw v(r) (densely sampled), friction band shaded, limits and target marked, to "
-                   "FILE (.png, .svg or .pdf; needs nbody-eq[plot]).")
+@output_path_option("-o", "--output", metavar="FILE", stdout=True,
+                    help="Write here instead of stdout (atomically; checked before any work).")
+@output_path_option("--plot", "plot_file", metavar="FILE",
+                    help="Also draw v(r) (densely sampled), friction band shaded, limits and target marked, "
+                         "to FILE (.png, .svg or .pdf; needs nbody-eq[plot]).")
 @click.option("--plot-omega", is_flag=True, help="With --plot: draw omega(r) instead of v(r).")
 @click.pass_context
 def shell(ctx: click.Context, **opts: Any) -> None:

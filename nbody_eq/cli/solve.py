@@ -94,29 +94,29 @@ def solve(paths: tuple[str, ...], fmt: str, output: str | None, seed: int, famil
       nbody-eq solve sat.yaml --family planar-x1x3 --stable-only
       nbody-eq solve designs/ --require stable --no-spatial --format json -o results.json --jobs 2
     """
-    from nbody_eq.cli.batch import collect_files, overall_exit_code, run_files
+    from contextlib import closing
+
+    from nbody_eq.cli.batch import collect_files, overall_exit_code, read_stdin_once, run_entries
     from nbody_eq.render import documents
 
     gates = _gates(require)
-    request = SolveRequest(seed=seed, families=families, spatial=spatial, skip=skip,
-                           max_equilibria=max_equilibria)
     single = len(paths) == 1 and (paths[0] == "-" or not os.path.isdir(paths[0]))
-    files, invalid = collect_files(paths)
+    entries, stdin = read_stdin_once(collect_files(paths))
+    request = SolveRequest(seed=seed, families=families, spatial=spatial, skip=skip,
+                           max_equilibria=max_equilibria, stdin=stdin)
     stream = not single and fmt == "jsonl" and not output  # batch records go out as each file finishes
-    work = partial(solve_file, request=request, gates=gates, quiet=quiet or len(files) > 1)
+    work = partial(solve_file, request=request, gates=gates,
+                   quiet=quiet or sum(isinstance(e, str) for e in entries) > 1)
     batch_progress = Progress(quiet or single)
     view = partial(_view, branch=branch, stable_only=stable_only, feasible_only=feasible_only)
-    outcomes: list[FileOutcome] = list(invalid)
-    for o in invalid:
-        _report(o)
-        if stream:
-            click.echo(_batch_lines([o], view), nl=False)
+    outcomes: list[FileOutcome] = []
     try:
-        for o in run_files(files, work, jobs, progress=batch_progress, label="solve"):
-            _report(o)
-            outcomes.append(o)
-            if stream:
-                click.echo(_batch_lines([o], view), nl=False)
+        with closing(run_entries(entries, work, jobs, progress=batch_progress, label="solve")) as run:
+            for o in run:
+                _report(o)
+                outcomes.append(o)
+                if stream:
+                    emit(_batch_lines([o], view), None)
     except KeyboardInterrupt:
         batch_progress.done()
         error("interrupted")

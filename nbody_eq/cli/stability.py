@@ -193,10 +193,13 @@ def stability(paths, ids, fmt, output, seed, families, spatial, skip, max_equili
     single = len(paths) == 1 and (paths[0] == "-" or not os.path.isdir(paths[0]))
     if saved and not single:
         raise UsageError("--from applies to one config file")
-    files, invalid = collect_files(paths)
-    results = [{"file": o.file, "exit_code": o.exit_code, "error": o.error, "result": None} for o in invalid]
+    results = []
     progress = Progress(quiet)
-    for path in files:
+    for path in collect_files(paths):
+        if not isinstance(path, str):  # the outcome of a path that cannot be read as a config, in place
+            results.append({"file": path.file, "exit_code": path.exit_code, "error": path.error,
+                            "result": None})
+            continue
         try:
             doc = stability_document(path, request, ids, modes=modes, joint_specs=joint_specs,
                                      min_joint=min_joint, per_axis=per_axis, progress=progress)

@@ -13,6 +13,7 @@ from nbody_eq.cli.options import (
     error,
     note,
     output_options,
+    output_path_option,
     quiet_option,
     seed_option,
     warn,
@@ -32,10 +33,9 @@ from nbody_eq.cli.options import (
     "'bodies.b1.inertia[0]=1:100:50:log'. Once or twice.",
 )
 @output_options()
-@click.option(
+@output_path_option(
     "--plot",
     "plot",
-    type=click.Path(dir_okay=False),
     metavar="FILE.png",
     help="Draw the bifurcation diagram (one parameter) or the map of stable counts (two); "
     "needs pip install 'nbody-eq[plot]'.",

@@ -32,12 +32,15 @@ def validate(paths: tuple[str, ...], strict: bool, fmt: str, output: str | None)
     from nbody_eq.errors import ConfigError, NbodyEqError
     from nbody_eq.render import documents
 
-    files, invalid = collect_files(paths)
-    records = [{"file": o.file, "status": "invalid", "error": o.error, "warnings": [], "bodies": None,
-                "joints": None, "total_mass": None} for o in invalid]
-    for path in files:
+    records = []
+    for entry in collect_files(paths):
+        path = entry if isinstance(entry, str) else entry.file
         record = {"file": path, "status": "ok", "error": None, "warnings": [], "bodies": None, "joints": None,
                   "total_mass": None}
+        records.append(record)
+        if not isinstance(entry, str):
+            record.update(status="invalid", error=entry.error)
+            continue
         try:
             system = load_system(path)
             if not (np.all(np.isfinite(system.A)) and np.all(np.isfinite(system.B))):
@@ -48,7 +51,6 @@ def validate(paths: tuple[str, ...], strict: bool, fmt: str, output: str | None)
                 record["status"] = "invalid"
         except NbodyEqError as exc:
             record.update(status="invalid", error=str(exc))
-        records.append(record)
     for r in records:
         if r["error"]:
             error(r["error"])

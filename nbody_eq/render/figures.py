@@ -236,12 +236,16 @@ def equilibrium_title(system, eq) -> str:
     return f"{system.name}  {eq.id}  [{', '.join(eq.families) or '—'}]  {_verdict(eq)}"
 
 
-def _save(fig, path: str | Path) -> None:
-    fmt = output_format(path)
-    try:
-        fig.savefig(path, format=fmt, dpi=120)
-    except OSError as exc:
-        raise NbodyEqError(f"cannot write {path}: {exc.strerror or exc}") from None
+def save(fig, path: str | Path) -> None:
+    """``fig`` to ``path`` in the format its extension names, by the rules of every output
+    (:func:`nbody_eq.outputs.write_output`: atomically, a device or FIFO in place)."""
+    import io
+
+    from nbody_eq.outputs import write_output
+
+    buffer = io.BytesIO()
+    fig.savefig(buffer, format=output_format(path), dpi=120)
+    write_output(path, buffer.getvalue())
 
 
 def draw_equilibrium(system, eq, path: str | Path, shapes: Sequence[dict | None] | None = None) -> None:
@@ -260,7 +264,7 @@ def draw_equilibrium(system, eq, path: str | Path, shapes: Sequence[dict | None]
     fig.supxlabel(foot, fontsize=7, color="0.3")
     _legend(fig, axes[0], system)
     try:
-        _save(fig, path)
+        save(fig, path)
     finally:
         plt.close(fig)
 
@@ -276,7 +280,7 @@ def draw_gallery(system, equilibria: Sequence, path: str | Path,
         fig = plt.figure(figsize=(6, 2))
         fig.text(0.5, 0.5, f"{system.name}: no {title}", ha="center", va="center", fontsize=12)
         try:
-            _save(fig, path)
+            save(fig, path)
         finally:
             plt.close(fig)
         return 0
@@ -297,7 +301,7 @@ def draw_gallery(system, equilibria: Sequence, path: str | Path,
     fig.suptitle(heading, fontsize=12)
     _legend(fig, rows[0].axes[0], system)
     try:
-        _save(fig, path)
+        save(fig, path)
     finally:
         plt.close(fig)
     return len(shown)
@@ -383,6 +387,6 @@ def draw_shell(data: dict, path: str | Path, *, quantity: str = "v", title: str 
     if title:
         ax.set_title(title, fontsize=9)
     try:
-        _save(fig, path)
+        save(fig, path)
     finally:
         plt.close(fig)

@@ -13,8 +13,7 @@ from pathlib import Path
 
 import numpy as np
 
-from nbody_eq.errors import NbodyEqError
-from nbody_eq.render.figures import output_format, pyplot
+from nbody_eq.render.figures import output_format, pyplot, save
 
 VERDICT_COLORS = {
     "stable": "tab:green",
@@ -38,9 +37,7 @@ def draw_sweep(result, path: str | Path) -> None:
     else:
         fig = _map(result)
     try:
-        fig.savefig(path, format=output_format(path), dpi=120)
-    except OSError as exc:
-        raise NbodyEqError(f"cannot write {path}: {exc.strerror or exc}") from None
+        save(fig, path)
     finally:
         pyplot().close(fig)
 

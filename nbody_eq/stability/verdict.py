@@ -856,16 +856,23 @@ def assess(system: System, rotations: np.ndarray, *, mechanisms: list[Mechanism]
 
 def _in_processes(system: System, plan: _Plan, R: np.ndarray, workers: int) -> _Batch | None:
     """:func:`_assess_rows` split over ``workers`` forked processes (None where that is not possible)."""
-    import multiprocessing
-    from concurrent.futures import ProcessPoolExecutor
+    from nbody_eq.workers import close_pool, process_pool
 
     try:
-        ctx = multiprocessing.get_context("fork")
-        parts = np.array_split(R, workers)
-        with ProcessPoolExecutor(workers, mp_context=ctx) as pool:
-            return _Batch.concat(list(pool.map(_assess_rows, [system] * workers, [plan] * workers, parts)))
-    except (ValueError, OSError):  # no fork on this platform, or no processes allowed
+        pool = process_pool(workers)
+    except (ValueError, OSError):  # no processes on this platform, or none allowed
         return None
+    try:
+        parts = np.array_split(R, workers)
+        batch = _Batch.concat(list(pool.map(_assess_rows, [system] * workers, [plan] * workers, parts)))
+    except OSError:  # the workers could not be started
+        close_pool(pool, terminate=True)
+        return None
+    except BaseException:  # an interrupt: the workers end now
+        close_pool(pool, terminate=True)
+        raise
+    close_pool(pool)
+    return batch
 
 
 def assess_as_configured(system: System, rotations: np.ndarray, *,

@@ -5,7 +5,6 @@ their inputs and the driver orders everything by sample)."""
 
 from __future__ import annotations
 
-import sys
 from collections.abc import Callable, Iterable
 from concurrent.futures import FIRST_COMPLETED, Future
 from typing import Any
@@ -38,39 +37,39 @@ class Executor:
     def result(self, future: Any) -> Any:
         return future.result()
 
-    def close(self) -> None:
-        pass
+    def close(self, *, terminate: bool = False) -> None:
+        """Release the workers; ``terminate``: end running tasks too (an interrupt, an error)."""
 
     def __enter__(self) -> Executor:
         return self
 
-    def __exit__(self, *exc: Any) -> None:
-        self.close()
+    def __exit__(self, exc_type: Any, *exc: Any) -> None:
+        self.close(terminate=exc_type is not None)
 
 
 class ProcessExecutor(Executor):
-    """``jobs`` local worker processes (fork where available)."""
+    """``jobs`` local worker processes (fork where available) that ignore SIGINT: an interrupt reaches
+    the driver, which ends them (:mod:`nbody_eq.workers`)."""
 
     name = "processes"
 
     def __init__(self, jobs: int):
-        import multiprocessing
-        from concurrent.futures import ProcessPoolExecutor
+        from nbody_eq.workers import process_pool
 
-        self.ctx = multiprocessing.get_context("spawn" if sys.platform == "win32" else "fork")
         self.jobs = jobs
         self.capacity = 2 * jobs
-        self.pool = ProcessPoolExecutor(jobs, mp_context=self.ctx)
+        self.pool = process_pool(jobs)
 
     def submit(self, fn: Callable, *args: Any) -> Any:
-        from concurrent.futures import ProcessPoolExecutor
         from concurrent.futures.process import BrokenProcessPool
+
+        from nbody_eq.workers import close_pool, process_pool
 
         try:
             return self.pool.submit(fn, *args)
         except BrokenProcessPool:  # a worker died (the OS killed it): its tasks fail, the rest go on
-            self.pool.shutdown(wait=False, cancel_futures=True)
-            self.pool = ProcessPoolExecutor(self.jobs, mp_context=self.ctx)
+            close_pool(self.pool)
+            self.pool = process_pool(self.jobs)
             return self.pool.submit(fn, *args)
 
     def wait(self, futures: Iterable[Any]) -> list[Any]:
@@ -79,8 +78,10 @@ class ProcessExecutor(Executor):
         futures = list(futures)
         return list(wait(futures, return_when=FIRST_COMPLETED).done) if futures else []
 
-    def close(self) -> None:
-        self.pool.shutdown(wait=False, cancel_futures=True)
+    def close(self, *, terminate: bool = False) -> None:
+        from nbody_eq.workers import close_pool
+
+        close_pool(self.pool, terminate=terminate)
 
 
 class DaskExecutor(Executor):
@@ -113,7 +114,7 @@ class DaskExecutor(Executor):
         with self.client.as_current():
             return list(wait(futures, return_when="FIRST_COMPLETED").done)
 
-    def close(self) -> None:
+    def close(self, *, terminate: bool = False) -> None:
         self.client.close()
 
 

@@ -290,7 +290,14 @@ class Stream:
                 self._write(_csv_line(csv_header(sweep)))
 
     def _write(self, text: str) -> None:
+        import sys
+
+        from nbody_eq.outputs import write_stdout
+
         assert self.fh is not None
+        if self.fh is sys.stdout:
+            write_stdout(text)  # a closed stdout or pipe is an error, not a silent exit 0
+            return
         self.fh.write(text)
         self.fh.flush()
 
