@@ -5,12 +5,13 @@ to stdout or an atomically written file, and ``-`` for standard input."""
 from __future__ import annotations
 
 import sys
-from collections.abc import Callable
+from collections.abc import Callable, Iterator
+from contextlib import contextmanager
 from typing import Any, NoReturn
 
 import click
 
-from nbody_eq.errors import EXIT_INVALID, NbodyEqError
+from nbody_eq.errors import EXIT_INCOMPLETE, EXIT_INVALID, NbodyEqError
 
 PREFIX = "nbody-eq"
 ROW_FORMATS = ("table", "json", "jsonl", "csv")
@@ -36,6 +37,27 @@ def fail(message: str, code: int = EXIT_INVALID) -> NoReturn:
     sys.exit(code)
 
 
+@contextmanager
+def translated_warnings() -> Iterator[None]:
+    """Every Python warning raised while a command runs (numpy's overflow or invalid-value
+    RuntimeWarning, a library's UserWarning), also in its worker processes, leaves as one diagnostic
+    line ``nbody-eq: warning: numerical problem: …`` (README, "Diagnostics"), once per place in the
+    code — never as Python's two-line warning with a source line."""
+    import warnings
+
+    def show(message, category, filename, lineno, file=None, line=None) -> None:
+        text = " ".join(str(message).split())
+        if issubclass(category, RuntimeWarning):
+            text = f"numerical problem: {text}; values that depend on it may be inaccurate"
+        warn(text)
+
+    with warnings.catch_warnings():
+        if not sys.warnoptions:  # python -W ... (e.g. -W error) decides for itself
+            warnings.simplefilter("default")
+        warnings.showwarning = show
+        yield
+
+
 class OneLineCommand(click.Command):
     """A command whose usage errors and library errors leave as one line on stderr (exit 2, or the
     error's own code), never as a usage block or a traceback."""
@@ -51,7 +73,8 @@ class OneLineCommand(click.Command):
 
     def invoke(self, ctx: click.Context) -> Any:
         try:
-            return super().invoke(ctx)
+            with translated_warnings():
+                return super().invoke(ctx)
         except click.UsageError as exc:
             fail(exc.format_message())
         except NbodyEqError as exc:
@@ -60,6 +83,8 @@ class OneLineCommand(click.Command):
             fail(f"{exc.filename or ''}: {exc.strerror or exc}".lstrip(": "))
         except (ArithmeticError, ValueError) as exc:  # numerics out of range: still one line, exit 2
             fail(f"cannot evaluate: {type(exc).__name__}: {exc}")
+        except Warning as exc:  # a warning made an error by python -W error
+            fail(f"numerical problem: {exc}", EXIT_INCOMPLETE)
         except KeyboardInterrupt:
             click.echo("", err=True)
             error("interrupted")

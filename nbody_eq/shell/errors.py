@@ -11,3 +11,22 @@ class ShellError(NbodyEqError):
     Exit code 2 (``nbody_eq.errors.EXIT_INVALID``) like every invalid-input error of the package."""
 
     exit_code = EXIT_INVALID
+
+
+#: What evaluating the physics at one radius raises where it has no answer there: no orbit
+#: (:class:`ShellError`), a value beyond the floating-point range (``ArithmeticError``: numpy's
+#: FloatingPointError under ``np.errstate(all="raise")``, OverflowError, ZeroDivisionError), a math
+#: domain error (``ValueError``).
+NO_VALUE = (ShellError, ValueError, ArithmeticError)
+
+
+def no_value(exc: Exception, r: float | None = None) -> ShellError:
+    """``exc`` (one of :data:`NO_VALUE`) as the one-line :class:`ShellError` the user sees."""
+    if isinstance(exc, ShellError):
+        return exc
+    where = f" at r = {r:g} m" if r is not None else ""
+    if isinstance(exc, ArithmeticError):
+        detail = exc.args[-1] if exc.args and isinstance(exc.args[-1], str) else str(exc)  # (34, '...')
+        return ShellError(f"cannot evaluate{where}: a value is beyond the floating-point range ({detail}); "
+                          "the inputs are too large or too small")
+    return ShellError(f"cannot evaluate{where}: {exc}")

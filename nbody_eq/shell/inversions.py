@@ -15,8 +15,10 @@ import math
 from dataclasses import dataclass, field
 from typing import Any
 
+import numpy as np
+
 from nbody_eq.shell.constants import EDGE_MATCH_RTOL, EVERY_RTOL, MAX_RANGE_COUNT
-from nbody_eq.shell.errors import ShellError
+from nbody_eq.shell.errors import NO_VALUE, ShellError, no_value
 from nbody_eq.shell.friction import FRICTIONLESS, Friction
 from nbody_eq.shell.physics import Setup, band_limits, locate, omega_of, orbit, quantity
 from nbody_eq.shell.roots import grid, roots, safe, true_sets
@@ -168,7 +170,7 @@ def allowed_intervals(setup: Setup, kind: str, target: float, friction: Friction
     def inside(r: float) -> bool:
         try:
             lo, hi = _band_q(setup, r, kind, friction)
-        except (ShellError, ValueError, ZeroDivisionError, OverflowError):
+        except NO_VALUE:
             return False
         return lo <= target <= hi
 
@@ -269,10 +271,10 @@ def _tabulate(setup: Setup, radii: list[float], regimes: list[Friction | None],
         for fr in regimes:
             try:
                 rows.append(orbit(setup, r, fr))
-            except ShellError as exc:
+            except NO_VALUE as exc:
                 if not keep_going:
-                    raise
-                rows.append({"r": r, "error": str(exc)})
+                    raise no_value(exc, r) from None
+                rows.append({"r": r, "error": str(no_value(exc, r))})
     return rows
 
 
@@ -283,8 +285,17 @@ def solve(setup: Setup, frictions: list[Friction] | None, position: Position,
     A direct position tabulates its radii; one bad radius of an ``r_range`` is reported in its row
     (key ``error``), any other failure raises :class:`ShellError`.  An inversion without friction
     lists every radius with the target rate/speed; with friction the allowed intervals and one row per
-    interval end that is a band edge, showing the target (not the frictionless) rate.
+    interval end that is a band edge, showing the target (not the frictionless) rate.  Values beyond
+    the floating-point range are errors (numpy's error state ``raise``), never numpy warnings.
     """
+    with np.errstate(all="raise"):
+        try:
+            return _solve(setup, frictions, position, rtol)
+        except NO_VALUE as exc:
+            raise no_value(exc) from None
+
+
+def _solve(setup: Setup, frictions: list[Friction] | None, position: Position, rtol: float) -> Solution:
     if position.kind not in POSITIONS:
         raise ShellError(f"unknown position {position.kind!r}")
     carried = setup.motion == "carried"

@@ -126,15 +126,21 @@ def locate(setup: Setup, r: float) -> Point:
     if not surface.contains(r):
         raise ShellError(f"r = {r:g} m is outside the {surface.name} (need {surface.describe_range()})")
     h, s = float(surface.h(r)), float(surface.s(r))
-    if not (math.isfinite(h) and math.isfinite(s)):
-        raise ShellError(f"the {surface.name} profile is not finite at r = {r:g} m")
+    for what, value in (("height h(r)", h), ("slope h'(r)", s)):
+        if not math.isfinite(value):
+            raise ShellError(f"the {surface.name}'s {what} is not finite at r = {r:g} m (beyond the "
+                             "floating-point range)")
     if s <= 0:
         raise ShellError(f"slope h'(r) = {s:g} <= 0 at r = {r:g} m: no orbit, the ball rolls back")
     r_c, z_c = r, h
     if a is not None:
         root = math.hypot(1.0, s)
         r_c, z_c = r - a * s / root, h + a / root  # (1.2)
-        kappa_m = float(surface.s2(r)) / root**3  # curvature of the meridian
+        s2 = float(surface.s2(r))
+        if not math.isfinite(s2):
+            raise ShellError(f"the {surface.name}'s curvature h''(r) is not finite at r = {r:g} m (beyond "
+                             "the floating-point range)")
+        kappa_m = s2 / root / root / root  # curvature of the meridian (root**3 could overflow)
         if a * kappa_m >= 1:
             raise ShellError(f"at r = {r:g} m the meridian curves tighter (radius {1 / kappa_m:.4g} m) than "
                              f"the ball ({a:g} m): it cannot touch at one point")

@@ -24,7 +24,7 @@ from typing import Any
 import numpy as np
 
 from nbody_eq.shell.constants import JSON_DIGITS, PLOT_SAMPLES, SCHEMA, TABLE_DIGITS
-from nbody_eq.shell.errors import ShellError
+from nbody_eq.shell.errors import NO_VALUE, ShellError
 from nbody_eq.shell.friction import Friction
 from nbody_eq.shell.inversions import Position, Solution
 from nbody_eq.shell.physics import Setup, limit_radii, orbit
@@ -258,7 +258,14 @@ def _plot_span(setup: Setup, solution: Solution) -> tuple[float, float]:
 def plot_data(setup: Setup, frictions: list[Friction] | None, position: Position,
               solution: Solution, samples: int = PLOT_SAMPLES) -> dict[str, Any]:
     """Dense curves (rows over ``samples`` radii spanning the answer), the table's rows as markers, the
-    limit radii, the inversion's target and the allowed intervals -- what ``draw_shell`` needs."""
+    limit radii, the inversion's target and the allowed intervals -- what ``draw_shell`` needs.  A
+    radius where a value leaves the floating-point range is left out of the curve."""
+    with np.errstate(all="raise"):
+        return _plot_data(setup, frictions, position, solution, samples)
+
+
+def _plot_data(setup: Setup, frictions: list[Friction] | None, position: Position,
+               solution: Solution, samples: int) -> dict[str, Any]:
     lo, hi = _plot_span(setup, solution)
     regimes = list(frictions) if (frictions and setup.motion == "carried") else [None]
     limits = []
@@ -275,7 +282,7 @@ def plot_data(setup: Setup, frictions: list[Friction] | None, position: Position
         for r in radii:
             try:
                 curve.append(orbit(setup, float(r), fr))
-            except (ShellError, ValueError, ZeroDivisionError, OverflowError):
+            except NO_VALUE:
                 continue
     target = None
     if position.is_inversion:

@@ -38,11 +38,11 @@ def grid(surface: Surface, n: int = GRID_POINTS) -> np.ndarray:
 
 def safe(fun: Callable[[float], float], x: float) -> float:
     """fun(x), NaN where it cannot be evaluated (no orbit there, overflow, ...)."""
-    from nbody_eq.shell.errors import ShellError
+    from nbody_eq.shell.errors import NO_VALUE
 
     try:
         return float(fun(x))
-    except (ShellError, ValueError, ZeroDivisionError, OverflowError):
+    except NO_VALUE:
         return math.nan
 
 
@@ -64,7 +64,7 @@ def roots(fun: Callable[[float], float], surface: Surface, rtol: float) -> Radii
             continue
         if y0 == 0:
             found.append(float(xs[i]))
-        elif y0 * y1 < 0:
+        elif y1 != 0 and (y0 < 0) != (y1 < 0):  # a sign change (the product could overflow)
             found.append(float(brentq(fun, xs[i], xs[i + 1], xtol=BRENTQ_XTOL, rtol=ROOT_RTOL)))
     if finite[-1] and ys[-1] == 0:
         found.append(float(xs[-1]))

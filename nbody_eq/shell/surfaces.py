@@ -336,14 +336,19 @@ class Profile(Surface):
     def params(self) -> dict[str, Any]:
         return dict(self._source)
 
+    # Out of the floating-point range a profile's values are inf or NaN, quietly: the callers check
+    # finiteness and say which quantity at which radius (physics.locate), never a numpy warning.
     def h(self, r):
-        return self._h(r)
+        with np.errstate(all="ignore"):
+            return self._h(r)
 
     def s(self, r):
-        return self._s(r)
+        with np.errstate(all="ignore"):
+            return self._s(r)
 
     def s2(self, r):
-        return self._s2(r)
+        with np.errstate(all="ignore"):
+            return self._s2(r)
 
 
 def polynomial_profile(coeffs: Sequence[float]) -> Profile:
@@ -353,7 +358,12 @@ def polynomial_profile(coeffs: Sequence[float]) -> Profile:
     if not coeffs:
         raise ShellError("--profile-poly needs at least one coefficient")
     p = Polynomial(np.asarray(coeffs, dtype=float))
-    return Profile(p, p.deriv(), p.deriv(2), source={"poly": [float(c) for c in coeffs]})
+    with np.errstate(over="ignore"):
+        d1, d2 = p.deriv(), p.deriv(2)
+    if not (np.all(np.isfinite(d1.coef)) and np.all(np.isfinite(d2.coef))):
+        raise ShellError("--profile-poly: coefficients too large: the derivatives k c_k and k (k-1) c_k "
+                         "exceed the floating-point range (about 1.8e308)")
+    return Profile(p, d1, d2, source={"poly": [float(c) for c in coeffs]})
 
 
 def table_profile(r: Sequence[float], h: Sequence[float], source: str | None = None) -> Profile:
