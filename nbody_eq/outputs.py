@@ -11,7 +11,7 @@ path names when it is written:
   link stays a link);
 - a character device, FIFO or socket: written through in place, never renamed over (``-o /dev/stdout``
   or a named pipe work, and nothing replaces the device);
-- a directory or a block device: refused.
+- a directory or a block device: refused; so is a file its owner made read-only.
 """
 
 from __future__ import annotations
@@ -51,7 +51,8 @@ def _in_place(st: os.stat_result | None) -> bool:
 def check_output(path: str | os.PathLike | None, option: str = "-o") -> None:
     """Refuse, before any work, an output that could not be written at the end: ``None`` or ``-``
     (standard output) when standard output is closed; a directory or block device; a file whose
-    directory does not exist or is not writable; a device, FIFO or socket that is not writable."""
+    directory does not exist or is not writable; a device, FIFO or socket that is not writable.
+    ``option`` names the output in the message (``-o``, ``--plot``)."""
     if path is None or str(path) == "-":
         if sys.stdout is None:
             raise OutputError("standard output is closed; nothing could be written (give -o FILE)")
@@ -59,14 +60,14 @@ def check_output(path: str | os.PathLike | None, option: str = "-o") -> None:
     if str(path) == "":
         raise OutputError(f"{option}: empty file name")
     target, st = _target(path)
-    shown = f"{option} {path}"
+    shown = f"{option} {path}".strip()
     if st is not None and stat.S_ISDIR(st.st_mode):
         raise OutputError(f"{shown}: is a directory; expected a file name")
     if st is not None and stat.S_ISBLK(st.st_mode):
         raise OutputError(f"{shown}: is a block device; expected a file, a character device or a FIFO")
+    if st is not None and not os.access(target, os.W_OK):  # a read-only file is not ours to replace
+        raise OutputError(f"{shown}: is not writable")
     if _in_place(st):
-        if not os.access(target, os.W_OK):
-            raise OutputError(f"{shown}: is not writable")
         return
     directory = target.parent
     if not directory.is_dir():
@@ -79,7 +80,7 @@ def write_output(path: str | os.PathLike, data: str | bytes) -> None:
     """Write ``data`` (text is UTF-8) to ``path`` by the module's rules; :class:`OutputError` when it
     cannot be written (the old file, if any, is then untouched)."""
     raw = data.encode("utf-8") if isinstance(data, str) else data
-    check_output(path)
+    check_output(path, option="")  # again: the file system may have changed during the work
     target, st = _target(path)
     try:
         if _in_place(st):
@@ -117,7 +118,8 @@ def _write_atomically(target: Path, st: os.stat_result | None, raw: bytes) -> No
             if st is not None:
                 os.fchmod(fh.fileno(), stat.S_IMODE(st.st_mode))
                 try:
-                    os.fchown(fh.fileno(), st.st_uid, st.st_gid)
+                    if hasattr(os, "fchown"):
+                        os.fchown(fh.fileno(), st.st_uid, st.st_gid)
                 except PermissionError:  # not ours to give away: the mode is what matters
                     pass
             fh.write(raw)
