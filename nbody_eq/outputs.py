@@ -31,16 +31,19 @@ class OutputError(NbodyEqError):
 
 
 def _target(path: str | os.PathLike) -> tuple[Path, os.stat_result | None]:
-    """The path that is really written (symbolic links followed) and its status (None: not there)."""
+    """The path that is really written and its status (None: nothing there yet).  A device, FIFO or
+    socket is opened by the name given (``/dev/stdout`` is a link to ``/proc/self/fd/1``, whose
+    "target" ``pipe:[…]`` is no path); a link to a file, or a dangling one, by its final target."""
     p = Path(path)
-    if p.is_symlink():
-        p = Path(os.path.realpath(p))
     try:
-        return p, os.stat(p)
+        st: os.stat_result | None = os.stat(p)  # follows every link
     except FileNotFoundError:
-        return p, None
+        st = None
     except OSError as exc:  # ELOOP, EACCES on a parent, ...
         raise OutputError(f"{path}: cannot write ({exc.strerror or exc})") from None
+    if _in_place(st) or not p.is_symlink():
+        return p, st
+    return Path(os.path.realpath(p)), st
 
 
 def _in_place(st: os.stat_result | None) -> bool:

@@ -101,16 +101,31 @@ def _read_fifo_in_thread(fifo: Path) -> tuple[threading.Thread, list[bytes]]:
 @pytest.mark.parametrize("command", [["validate", SMALL, "--format", "json"],
                                      ["shell", "--surface", "paraboloid", "--focal-length", "0.25", "--r", "0.1",
                                       "--format", "json"]])
-def test_item1_a_fifo_is_written_in_place_never_replaced(tmp_path, command):
+@pytest.mark.parametrize("via_link", [False, True], ids=["fifo", "link-to-fifo"])
+def test_item1_a_fifo_is_written_in_place_never_replaced(tmp_path, command, via_link):
     fifo = tmp_path / "pipe"
     os.mkfifo(fifo)
+    if via_link:
+        (tmp_path / "link").symlink_to("pipe")
     reader, got = _read_fifo_in_thread(fifo)
-    result = run(*command, "-o", fifo)
+    result = run(*command, "-o", tmp_path / "link" if via_link else fifo)
     reader.join(10)
     assert result.exit_code == 0, result.stderr
     assert stat.S_ISFIFO(os.lstat(fifo).st_mode), "the FIFO was replaced by a file"
     assert got and json.loads(got[0].decode())  # the reader received the whole document
-    assert [p.name for p in tmp_path.iterdir()] == ["pipe"]
+    assert sorted(p.name for p in tmp_path.iterdir()) == (["link", "pipe"] if via_link else ["pipe"])
+    assert not via_link or (tmp_path / "link").is_symlink()
+
+
+def test_item1_a_read_only_file_is_not_replaced(tmp_path, monkeypatch):
+    out = tmp_path / "frozen.txt"
+    out.write_text("kept")
+    real_access = os.access  # as for the directory below: root may write anything, so ask os.access
+    monkeypatch.setattr(os, "access", lambda p, mode, **kw: False if Path(p) == out and mode & os.W_OK
+                        else real_access(p, mode, **kw))
+    result = run("validate", SMALL, "-o", out)
+    assert result.exit_code == 2 and "is not writable" in one_error_line(result.stderr)
+    assert out.read_text() == "kept"
 
 
 def test_item1_a_directory_is_refused(tmp_path):
