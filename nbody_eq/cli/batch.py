@@ -122,6 +122,16 @@ def read_stdin_once(entries: list[Entry]) -> tuple[list[Entry], str | None]:
         return [FileOutcome(STDIN, exc.exit_code, str(exc)) if e == STDIN else e for e in entries], None
 
 
+def load(path: str, stdin: str | None = None) -> Any:
+    """The :class:`~nbody_eq.model.System` in ``path``; ``-`` is standard input — the text
+    :func:`read_stdin_once` read, when given, so that every ``-`` of a batch (and a worker) sees it."""
+    from nbody_eq.api import STDIN_NAME, load_system
+
+    if path == STDIN and stdin is not None:
+        return load_system(STDIN_NAME, text=stdin)
+    return load_system(path)
+
+
 def run_entries(entries: list[Entry], work: Callable[[str], FileOutcome], jobs: int = 1,
                 progress: Callable[[str], None] | None = None, label: str = "solve") -> Iterator[FileOutcome]:
     """The outcome of every entry in batch order, each as soon as it and those before it are known:

@@ -6,7 +6,7 @@ from __future__ import annotations
 from collections.abc import Callable
 from dataclasses import dataclass
 
-from nbody_eq.api import STDIN, STDIN_NAME, load_system
+from nbody_eq.cli.batch import load
 from nbody_eq.equilibria.enumerate import SolveResult, solve
 from nbody_eq.model import System
 
@@ -25,17 +25,10 @@ class SolveRequest:
     stdin: str | None = None  # standard input's text, read once by the parent: "-" in a worker process
 
 
-def load(path: str, request: SolveRequest) -> System:
-    """The system in ``path``; ``-`` is standard input, or the text the request carries from it."""
-    if path == STDIN and request.stdin is not None:
-        return load_system(STDIN_NAME, text=request.stdin)
-    return load_system(path)
-
-
 def equilibria_of(path: str, request: SolveRequest,
                   progress: Callable[[str], None] | None = None) -> tuple[System, SolveResult]:
     """The system in ``path`` and its equilibria (solved, or read from ``request.saved``)."""
-    system = load(path, request)
+    system = load(path, request.stdin)
     if request.saved:
         from nbody_eq.render.documents import read_saved
 

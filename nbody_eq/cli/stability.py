@@ -181,21 +181,22 @@ def stability(paths, ids, fmt, output, seed, families, spatial, skip, max_equili
     """
     import os
 
-    from nbody_eq.cli.batch import collect_files
+    from nbody_eq.cli.batch import collect_files, read_stdin_once
     from nbody_eq.cli.pipeline import SolveRequest
     from nbody_eq.errors import NbodyEqError
     from nbody_eq.render import documents, tables
 
     if per_axis and min_joint is None:
         raise UsageError("--per-axis needs --min-stiffness JOINT")
-    request = SolveRequest(seed=seed, families=families, spatial=spatial, skip=skip, saved=saved,
-                           stability=False, max_equilibria=max_equilibria)
     single = len(paths) == 1 and (paths[0] == "-" or not os.path.isdir(paths[0]))
     if saved and not single:
         raise UsageError("--from applies to one config file")
+    entries, stdin = read_stdin_once(collect_files(paths))
+    request = SolveRequest(seed=seed, families=families, spatial=spatial, skip=skip, saved=saved,
+                           stability=False, max_equilibria=max_equilibria, stdin=stdin)
     results = []
     progress = Progress(quiet)
-    for path in collect_files(paths):
+    for path in entries:
         if not isinstance(path, str):  # the outcome of a path that cannot be read as a config, in place
             results.append({"file": path.file, "exit_code": path.exit_code, "error": path.error,
                             "result": None})

@@ -26,14 +26,14 @@ def validate(paths: tuple[str, ...], strict: bool, fmt: str, output: str | None)
     """
     import numpy as np
 
-    from nbody_eq.api import load_system
-    from nbody_eq.cli.batch import collect_files
+    from nbody_eq.cli.batch import collect_files, load, read_stdin_once
     from nbody_eq.config import plausibility_warnings
     from nbody_eq.errors import ConfigError, NbodyEqError
     from nbody_eq.render import documents
 
     records = []
-    for entry in collect_files(paths):
+    entries, stdin = read_stdin_once(collect_files(paths))
+    for entry in entries:
         path = entry if isinstance(entry, str) else entry.file
         record = {"file": path, "status": "ok", "error": None, "warnings": [], "bodies": None, "joints": None,
                   "total_mass": None}
@@ -42,7 +42,7 @@ def validate(paths: tuple[str, ...], strict: bool, fmt: str, output: str | None)
             record.update(status="invalid", error=entry.error)
             continue
         try:
-            system = load_system(path)
+            system = load(path, stdin)
             if not (np.all(np.isfinite(system.A)) and np.all(np.isfinite(system.B))):
                 raise ConfigError("derived quantities (B, A) are not finite", file=path)
             record.update(bodies=system.n, joints=len(system.joints), total_mass=system.total_mass,
