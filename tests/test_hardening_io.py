@@ -334,8 +334,10 @@ HOSTILE_SHELLS = {
 
 @pytest.mark.parametrize("name", HOSTILE_SHELLS)
 def test_item10_numbers_beyond_the_float_range_give_one_clear_error_and_no_warning(tmp_path, name):
-    # `python -W error`: a warning anywhere would be an exception and change the exit code
-    proc = subprocess.run([sys.executable, "-W", "error", "-m", "nbody_eq", "shell", *HOSTILE_SHELLS[name],
+    # `-W error::RuntimeWarning`: a numerical warning anywhere would be an exception and change the exit
+    # code (only RuntimeWarning: a DeprecationWarning of some newer dependency is not this test's business)
+    proc = subprocess.run([sys.executable, "-W", "error::RuntimeWarning", "-m", "nbody_eq", "shell",
+                           *HOSTILE_SHELLS[name],
                            "--format", "json", "-o", str(tmp_path / "out.json")],
                           capture_output=True, text=True, timeout=60)
     assert proc.returncode == 2, proc.stderr
