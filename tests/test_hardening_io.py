@@ -117,6 +117,28 @@ def test_item1_a_fifo_is_written_in_place_never_replaced(tmp_path, command, via_
     assert not via_link or (tmp_path / "link").is_symlink()
 
 
+def test_item1_a_socket_is_written_in_place(tmp_path):
+    import socket
+
+    path = tmp_path / "sock"
+    got: list[bytes] = []
+    with socket.socket(socket.AF_UNIX, socket.SOCK_STREAM) as server:
+        server.bind(str(path))
+        server.listen(1)
+
+        def serve() -> None:
+            conn, _ = server.accept()
+            with conn:
+                got.append(b"".join(iter(lambda: conn.recv(1 << 16), b"")))
+
+        listener = threading.Thread(target=serve, daemon=True)
+        listener.start()
+        result = run("validate", SMALL, "--format", "json", "-o", path)
+        listener.join(10)
+    assert result.exit_code == 0, result.stderr
+    assert stat.S_ISSOCK(os.lstat(path).st_mode) and json.loads(got[0])["files"][0]["status"] == "ok"
+
+
 def test_item1_a_read_only_file_is_not_replaced(tmp_path, monkeypatch):
     out = tmp_path / "frozen.txt"
     out.write_text("kept")

@@ -15,9 +15,13 @@ class ShellError(NbodyEqError):
 
 #: What evaluating the physics at one radius raises where it has no answer there: no orbit
 #: (:class:`ShellError`), a value beyond the floating-point range (``ArithmeticError``: numpy's
-#: FloatingPointError under ``np.errstate(all="raise")``, OverflowError, ZeroDivisionError), a math
+#: FloatingPointError under ``np.errstate(**RAISE)``, OverflowError, ZeroDivisionError), a math
 #: domain error (``ValueError``).
 NO_VALUE = (ShellError, ValueError, ArithmeticError)
+
+#: numpy's error state while the shell computes: overflow, invalid values and division by zero raise
+#: (and are then one of NO_VALUE); underflow to zero is harmless and stays silent, as numpy's default.
+RAISE = {"over": "raise", "invalid": "raise", "divide": "raise", "under": "ignore"}
 
 
 def no_value(exc: Exception, r: float | None = None) -> ShellError:

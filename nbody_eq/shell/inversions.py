@@ -18,7 +18,7 @@ from typing import Any
 import numpy as np
 
 from nbody_eq.shell.constants import EDGE_MATCH_RTOL, EVERY_RTOL, MAX_RANGE_COUNT
-from nbody_eq.shell.errors import NO_VALUE, ShellError, no_value
+from nbody_eq.shell.errors import NO_VALUE, RAISE, ShellError, no_value
 from nbody_eq.shell.friction import FRICTIONLESS, Friction
 from nbody_eq.shell.physics import Setup, band_limits, locate, omega_of, orbit, quantity
 from nbody_eq.shell.roots import grid, roots, safe, true_sets
@@ -286,9 +286,10 @@ def solve(setup: Setup, frictions: list[Friction] | None, position: Position,
     (key ``error``), any other failure raises :class:`ShellError`.  An inversion without friction
     lists every radius with the target rate/speed; with friction the allowed intervals and one row per
     interval end that is a band edge, showing the target (not the frictionless) rate.  Values beyond
-    the floating-point range are errors (numpy's error state ``raise``), never numpy warnings.
+    the floating-point range are errors (numpy's error state :data:`~nbody_eq.shell.errors.RAISE`), never
+    numpy warnings.
     """
-    with np.errstate(all="raise"):
+    with np.errstate(**RAISE):
         try:
             return _solve(setup, frictions, position, rtol)
         except NO_VALUE as exc:

@@ -24,7 +24,7 @@ from typing import Any
 import numpy as np
 
 from nbody_eq.shell.constants import JSON_DIGITS, PLOT_SAMPLES, SCHEMA, TABLE_DIGITS
-from nbody_eq.shell.errors import NO_VALUE, ShellError
+from nbody_eq.shell.errors import NO_VALUE, RAISE, ShellError
 from nbody_eq.shell.friction import Friction
 from nbody_eq.shell.inversions import Position, Solution
 from nbody_eq.shell.physics import Setup, limit_radii, orbit
@@ -260,7 +260,7 @@ def plot_data(setup: Setup, frictions: list[Friction] | None, position: Position
     """Dense curves (rows over ``samples`` radii spanning the answer), the table's rows as markers, the
     limit radii, the inversion's target and the allowed intervals -- what ``draw_shell`` needs.  A
     radius where a value leaves the floating-point range is left out of the curve."""
-    with np.errstate(all="raise"):
+    with np.errstate(**RAISE):
         return _plot_data(setup, frictions, position, solution, samples)
 
 
