@@ -5,16 +5,14 @@ to stdout or an atomically written file, and ``-`` for standard input."""
 from __future__ import annotations
 
 import math
-import os
 import sys
-import tempfile
-from collections.abc import Callable
-from pathlib import Path
+from collections.abc import Callable, Iterator
+from contextlib import contextmanager
 from typing import Any, NoReturn
 
 import click
 
-from nbody_eq.errors import EXIT_INVALID, NbodyEqError
+from nbody_eq.errors import EXIT_INCOMPLETE, EXIT_INVALID, NbodyEqError
 
 PREFIX = "nbody-eq"
 ROW_FORMATS = ("table", "json", "jsonl", "csv")
@@ -40,6 +38,27 @@ def fail(message: str, code: int = EXIT_INVALID) -> NoReturn:
     sys.exit(code)
 
 
+@contextmanager
+def translated_warnings() -> Iterator[None]:
+    """Every Python warning raised while a command runs (numpy's overflow or invalid-value
+    RuntimeWarning, a library's UserWarning), also in its worker processes, leaves as one diagnostic
+    line ``nbody-eq: warning: numerical problem: …`` (README, "Diagnostics"), once per place in the
+    code — never as Python's two-line warning with a source line."""
+    import warnings
+
+    def show(message, category, filename, lineno, file=None, line=None) -> None:
+        text = " ".join(str(message).split())
+        if issubclass(category, RuntimeWarning):
+            text = f"numerical problem: {text}; values that depend on it may be inaccurate"
+        warn(text)
+
+    with warnings.catch_warnings():
+        if not sys.warnoptions:  # python -W ... (e.g. -W error) decides for itself
+            warnings.simplefilter("default")
+        warnings.showwarning = show
+        yield
+
+
 class OneLineCommand(click.Command):
     """A command whose usage errors and library errors leave as one line on stderr (exit 2, or the
     error's own code), never as a usage block or a traceback."""
@@ -55,7 +74,8 @@ class OneLineCommand(click.Command):
 
     def invoke(self, ctx: click.Context) -> Any:
         try:
-            return super().invoke(ctx)
+            with translated_warnings():
+                return super().invoke(ctx)
         except click.UsageError as exc:
             fail(exc.format_message())
         except NbodyEqError as exc:
@@ -64,6 +84,8 @@ class OneLineCommand(click.Command):
             fail(f"{exc.filename or ''}: {exc.strerror or exc}".lstrip(": "))
         except (ArithmeticError, ValueError) as exc:  # numerics out of range: still one line, exit 2
             fail(f"cannot evaluate: {type(exc).__name__}: {exc}")
+        except Warning as exc:  # a warning made an error by python -W error
+            fail(f"numerical problem: {exc}", EXIT_INCOMPLETE)
         except KeyboardInterrupt:
             click.echo("", err=True)
             error("interrupted")
@@ -109,13 +131,34 @@ POSITIVE = FiniteFloat(0.0, open_minimum=True)
 def output_options(formats: tuple[str, ...] = ROW_FORMATS, default: str = "table") -> Callable:
     """``--format`` and ``-o/--output``."""
     def decorate(f: Callable) -> Callable:
-        f = click.option("-o", "--output", type=click.Path(dir_okay=False), metavar="FILE",
-                         help="Write to FILE (atomically: a killed run leaves the old file) instead of "
-                              "stdout.")(f)
+        f = output_path_option("-o", "--output", metavar="FILE", stdout=True,
+                               help="Write to FILE instead of stdout (atomically: a killed run leaves the "
+                                    "old file; a device or FIFO is written in place; checked before any "
+                                    "work).")(f)
         return click.option("--format", "fmt", type=click.Choice(formats), default=default,
                             show_default=True, help="Tables for people; JSON, JSON lines or CSV for "
                                                     "machines (schemas: docs/schema.md).")(f)
     return decorate
+
+
+def output_path_option(*names: str, metavar: str, help: str, required: bool = False,
+                       stdout: bool = False) -> Callable:
+    """An output-path option, checked as soon as the command line is read, before any work
+    (:func:`nbody_eq.outputs.check_output`: no directory, its directory exists and is writable, …).
+    ``stdout``: the option's absence (or ``-``) means standard output, which must then be open."""
+    def check(ctx: click.Context, param: click.Parameter, value: str | None) -> str | None:
+        from nbody_eq.outputs import OutputError, check_output
+
+        if value is None and not stdout:  # an optional extra output (--plot) that was not asked for
+            return value
+        try:
+            check_output(value, option=param.opts[0])
+        except OutputError as exc:
+            raise click.UsageError(str(exc)) from None
+        return value
+
+    return click.option(*names, type=click.Path(), metavar=metavar, required=required, help=help,
+                        callback=check)
 
 
 def seed_option(f: Callable) -> Callable:
@@ -158,26 +201,15 @@ def from_option(f: Callable) -> Callable:
 
 # ------------------------------------------------------------------------------------------ output
 def emit(text: str, output: str | None) -> None:
-    """Write ``text`` to stdout, or to ``output`` atomically (temporary file in the same directory,
-    then a rename): a killed run never leaves a 0-byte or half-written file in place of the old one."""
+    """Write ``text`` to stdout (``output`` None or ``-``) or to the file ``output`` by the rules of
+    :mod:`nbody_eq.outputs` (atomically for a regular file; in place for a device or FIFO; never over
+    a directory); an :class:`~nbody_eq.outputs.OutputError` when that fails."""
+    from nbody_eq.outputs import write_output, write_stdout
+
     if not output or output == "-":
-        click.echo(text, nl=False)
-        return
-    target = Path(output)
-    try:
-        fd, tmp = tempfile.mkstemp(prefix=f".{target.name}.", suffix=".tmp", dir=target.parent or ".")
-    except OSError as exc:
-        fail(f"cannot write output file {output}: {exc.strerror}")
-    try:
-        with os.fdopen(fd, "w", encoding="utf-8") as fh:
-            fh.write(text)
-        os.replace(tmp, target)
-    except OSError as exc:
-        Path(tmp).unlink(missing_ok=True)
-        fail(f"cannot write output file {output}: {exc.strerror}")
-    except BaseException:
-        Path(tmp).unlink(missing_ok=True)
-        raise
+        write_stdout(text)
+    else:
+        write_output(output, text)
 
 
 class Progress:
