@@ -433,9 +433,18 @@ def parse_config(data: Any, source: str = "<string>") -> SystemConfig:
 
 
 def read_config_text(path: str | Path) -> str:
-    """The text of a configuration file, read safely: only regular files (a FIFO, a device, a socket
-    is refused without blocking on it), at most MAX_FILE_BYTES (counted in bytes actually read: a file
-    whose size the system reports as 0, like /dev/zero, cannot make it read more), UTF-8."""
+    """The text of a configuration file, read safely (:func:`read_bounded_text`, at most
+    MAX_FILE_BYTES)."""
+    return read_bounded_text(path, limit=MAX_FILE_BYTES, what="YAML file")
+
+
+def read_bounded_text(path: str | Path, *, limit: int, what: str) -> str:
+    """The UTF-8 text of the file at ``path`` (``what`` it should be, for the messages: "YAML file",
+    "JSON document"), read safely: only regular files (a FIFO, a device, a socket is refused without
+    blocking on it), at most ``limit`` bytes (counted in bytes actually read: a file whose size the
+    system reports as 0, like /dev/zero, cannot make it read more; a bigger one, sparse or not, is
+    refused from its reported size before anything is read).  Every refusal is a ConfigError naming
+    the file."""
     source = str(path)
     ctx = _Ctx(source)
     try:
@@ -445,25 +454,25 @@ def read_config_text(path: str | Path) -> str:
     except OSError as exc:
         raise ctx.fail("", f"cannot read file ({exc.__class__.__name__}: {exc.strerror or exc})") from None
     if stat.S_ISDIR(info.st_mode):
-        raise ctx.fail("", "is a directory, expected a YAML file")
+        raise ctx.fail("", f"is a directory, expected a {what}")
     if not stat.S_ISREG(info.st_mode):
         mode = info.st_mode
         kind = ("a FIFO" if stat.S_ISFIFO(mode) else "a character device" if stat.S_ISCHR(mode)
                 else "a block device" if stat.S_ISBLK(mode) else "a socket" if stat.S_ISSOCK(mode)
                 else "not a regular file")
-        raise ctx.fail("", f"is {kind}, expected a regular YAML file")
-    if info.st_size > MAX_FILE_BYTES:
-        raise ctx.fail("", f"file is {info.st_size} bytes, more than the limit of {MAX_FILE_BYTES}")
+        raise ctx.fail("", f"is {kind}, expected a regular {what}")
+    if info.st_size > limit:
+        raise ctx.fail("", f"file is {info.st_size} bytes, more than the limit of {limit}")
     try:  # O_NONBLOCK: should the path have become a FIFO since the stat, opening it does not block
         fd = os.open(source, os.O_RDONLY | getattr(os, "O_NONBLOCK", 0) | getattr(os, "O_NOCTTY", 0))
     except OSError as exc:
         raise ctx.fail("", f"cannot read file ({exc.__class__.__name__}: {exc.strerror or exc})") from None
     try:
         if not stat.S_ISREG(os.fstat(fd).st_mode):
-            raise ctx.fail("", "is not a regular file, expected a YAML file")
+            raise ctx.fail("", f"is not a regular file, expected a {what}")
         chunks, total = [], 0
-        while total <= MAX_FILE_BYTES:
-            chunk = os.read(fd, min(1 << 16, MAX_FILE_BYTES + 1 - total))
+        while total <= limit:
+            chunk = os.read(fd, min(1 << 16, limit + 1 - total))
             if not chunk:
                 break
             chunks.append(chunk)
@@ -472,8 +481,8 @@ def read_config_text(path: str | Path) -> str:
         raise ctx.fail("", f"cannot read file ({exc.__class__.__name__}: {exc.strerror or exc})") from None
     finally:
         os.close(fd)
-    if total > MAX_FILE_BYTES:
-        raise ctx.fail("", f"file is more than the limit of {MAX_FILE_BYTES} bytes")
+    if total > limit:
+        raise ctx.fail("", f"file is more than the limit of {limit} bytes")
     try:
         return b"".join(chunks).decode("utf-8")
     except UnicodeDecodeError as exc:

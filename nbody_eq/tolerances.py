@@ -79,6 +79,11 @@ RESIDUAL_TOL = 1e-9
 the terms it is made of (|Σ A Θ2| + 3 |Σ A Θ3| per body) and the system inertia tensor's off-diagonal
 part is at most this times its diagonal (4.3-5)."""
 
+ROTATION_TOL = 1e-9
+"""A rotation read back from a saved document (``--from``) is one when |RᵀR − E| (max entry) and
+|det R − 1| are at most this; the documents keep 12 significant digits, so a genuine one is off by
+~1e-12.  Its equilibrium is then re-verified at RESIDUAL_TOL."""
+
 # ------------------------------------------------------------------ spatial family
 SPATIAL_RESIDUAL_TOL = 1e-10
 """Stricter than RESIDUAL_TOL: a spatial endpoint (refined by Newton on the 6n quadrics, unknowns unit

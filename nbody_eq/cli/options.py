@@ -94,6 +94,23 @@ def seed_option(f: Callable) -> Callable:
                              "it).")(f)
 
 
+def seed_given() -> bool:
+    """Whether the running command's ``--seed`` was given on the command line (not its default)."""
+    ctx = click.get_current_context(silent=True)
+    return ctx is not None and ctx.get_parameter_source("seed") is click.core.ParameterSource.COMMANDLINE
+
+
+def check_ids(ids: tuple[str, ...]) -> None:
+    """Refuse, before any work, an ``--equilibrium`` that is no equilibrium id at all (whether it is
+    listed is known only after the solve)."""
+    from nbody_eq.equilibria.enumerate import id_of
+    from nbody_eq.errors import UsageError
+
+    for wanted in ids:
+        if id_of(wanted) is None:
+            raise UsageError(f"--equilibrium: '{wanted}' is not an equilibrium id (E0018, e18 or 18)")
+
+
 def family_options(f: Callable) -> Callable:
     """``--family`` (repeatable listing filter) and ``--spatial/--no-spatial``."""
     f = click.option("--skip", "skip", multiple=True, type=click.Choice(FAMILY_NAMES[1:]),

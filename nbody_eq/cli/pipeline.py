@@ -1,5 +1,6 @@
 """The one pipeline every command that needs equilibria goes through: load the file, then solve it or
-read a saved result of it (``--from``)."""
+read a saved result of it (``--from``).  Loading is separate from solving so that a command can check
+its options against the system (joint names, ids) before the work."""
 
 from __future__ import annotations
 
@@ -8,6 +9,7 @@ from dataclasses import dataclass
 
 from nbody_eq.api import load_system
 from nbody_eq.equilibria.enumerate import SolveResult, solve
+from nbody_eq.errors import UsageError
 from nbody_eq.model import System
 
 
@@ -23,18 +25,35 @@ class SolveRequest:
     stability: bool = True
     max_equilibria: int | None = None
 
+    def check(self, *, seed_given: bool = False) -> None:
+        """Refuse, before any work, solver options that a saved result (``--from``) would silently
+        ignore: it is used as it was solved."""
+        if not self.saved:
+            return
+        ignored = [name for name, given in (("--seed", seed_given), ("--spatial/--no-spatial",
+                                            self.spatial is not None), ("--skip", bool(self.skip)),
+                                           ("--max-equilibria", self.max_equilibria is not None)) if given]
+        if ignored:
+            raise UsageError(f"{ignored[0]} has no effect with --from (the saved result is used as it was "
+                             "solved; only --family filters it)")
+
 
 def equilibria_of(path: str, request: SolveRequest,
                   progress: Callable[[str], None] | None = None) -> tuple[System, SolveResult]:
     """The system in ``path`` and its equilibria (solved, or read from ``request.saved``)."""
     system = load_system(path)
+    return system, equilibria_for(system, request, progress)
+
+
+def equilibria_for(system: System, request: SolveRequest,
+                   progress: Callable[[str], None] | None = None) -> SolveResult:
+    """The equilibria of a loaded system: solved, or read from ``request.saved`` and verified against
+    it (:func:`nbody_eq.render.saved.read_saved`)."""
     if request.saved:
-        from nbody_eq.render.documents import read_saved
+        from nbody_eq.render.saved import read_saved
 
         result = read_saved(request.saved, system)
-        if request.families:
-            result = result.filtered(families=request.families)
-        return system, result
-    return system, solve(system, families=request.families or None, seed=request.seed,
-                         stability=request.stability, spatial=request.spatial, skip=request.skip,
-                         max_equilibria=request.max_equilibria, progress=progress)
+        return result.filtered(families=request.families) if request.families else result
+    return solve(system, families=request.families or None, seed=request.seed, stability=request.stability,
+                 spatial=request.spatial, skip=request.skip, max_equilibria=request.max_equilibria,
+                 progress=progress)

@@ -10,12 +10,14 @@ import click
 
 from nbody_eq.cli.options import (
     Progress,
+    check_ids,
     command,
     family_options,
     from_option,
     limit_option,
     note,
     quiet_option,
+    seed_given,
     seed_option,
 )
 from nbody_eq.errors import EXIT_INCOMPLETE, UsageError
@@ -53,19 +55,23 @@ def plot(config: str, equilibrium: str | None, stable: bool, output: str, seed: 
       nbody-eq plot configs/paper-3.6.yaml --equilibrium E0018 -o e18.png
       nbody-eq plot configs/paper-3.6.yaml --stable -o stable.svg
     """
-    from nbody_eq.cli.pipeline import SolveRequest, equilibria_of
+    from nbody_eq.api import load_system
+    from nbody_eq.cli.pipeline import SolveRequest, equilibria_for
     from nbody_eq.render import figures as draw
     from nbody_eq.stability import Verdict
 
     if (equilibrium is None) == (not stable):
         raise UsageError("give exactly one of --equilibrium ID or --stable")
+    check_ids((equilibrium,) if equilibrium is not None else ())
+    request = SolveRequest(seed=seed, families=families, spatial=spatial, skip=skip, saved=saved,
+                           max_equilibria=max_equilibria)
+    request.check(seed_given=seed_given())
     draw.output_format(output)
     draw.pyplot()  # fail before the solve when matplotlib is missing
+    system = load_system(config)
     progress = Progress(quiet)
     try:
-        request = SolveRequest(seed=seed, families=families, spatial=spatial, skip=skip, saved=saved,
-                               max_equilibria=max_equilibria)
-        system, result = equilibria_of(config, request, progress=progress)
+        result = equilibria_for(system, request, progress=progress)
     finally:
         progress.done()
     shapes = [b.shape for b in system.config.bodies]

@@ -11,6 +11,7 @@ import numpy as np
 
 from nbody_eq.cli.options import (
     Progress,
+    check_ids,
     command,
     emit,
     error,
@@ -20,6 +21,7 @@ from nbody_eq.cli.options import (
     note,
     output_options,
     quiet_option,
+    seed_given,
     seed_option,
 )
 from nbody_eq.errors import UsageError
@@ -96,17 +98,20 @@ def _numbers(text: str, what: str, spec: str) -> list[float]:
 def stability_document(path: str, request, ids: tuple[str, ...], *, modes: bool, joint_specs: tuple[str, ...],
                        min_joint: str | None, per_axis: bool, progress=None) -> dict:
     """The ``nbody-eq/stability/2`` document of one file."""
-    from nbody_eq.api import analyse
-    from nbody_eq.cli.pipeline import equilibria_of
+    from nbody_eq.api import analyse, load_system
+    from nbody_eq.cli.pipeline import equilibria_for
     from nbody_eq.render.documents import clean, system_dict
     from nbody_eq.stability import mechanisms_of
 
-    system, result = equilibria_of(path, request, progress=progress)
+    system = load_system(path)
+    # every option that names a part of the system is checked before the (possibly long) solve
     overrides = dict(parse_joint_spec(spec, system) for spec in joint_specs)
     names = [j.name for j in system.joints]
     if min_joint is not None and min_joint not in names:
         raise UsageError(f"--min-stiffness: unknown joint '{min_joint}' "
                          f"(joints: {', '.join(names) or 'none'})")
+    mechs = mechanisms_of(system, overrides) if overrides else None  # None: as configured
+    result = equilibria_for(system, request, progress=progress)
     chosen = []
     for eid in dict.fromkeys(ids):
         e = result.find(eid)
@@ -116,7 +121,6 @@ def stability_document(path: str, request, ids: tuple[str, ...], *, modes: bool,
                              f"{', '.join(have[:5])}{', ...' if len(have) > 5 else ''})")
         chosen.append(e)
     chosen = chosen or list(result.equilibria)
-    mechs = mechanisms_of(system, overrides) if overrides else None  # None: as configured
     equilibria, diagnostics = [], list(result.diagnostics)
     for eq in chosen:
         try:
@@ -188,8 +192,10 @@ def stability(paths, ids, fmt, output, seed, families, spatial, skip, max_equili
 
     if per_axis and min_joint is None:
         raise UsageError("--per-axis needs --min-stiffness JOINT")
+    check_ids(ids)
     request = SolveRequest(seed=seed, families=families, spatial=spatial, skip=skip, saved=saved,
                            stability=False, max_equilibria=max_equilibria)
+    request.check(seed_given=seed_given())
     single = len(paths) == 1 and (paths[0] == "-" or not os.path.isdir(paths[0]))
     if saved and not single:
         raise UsageError("--from applies to one config file")

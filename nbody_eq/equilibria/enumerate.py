@@ -115,11 +115,8 @@ class SolveResult:
 
     def find(self, wanted: str) -> Equilibrium | None:
         """The equilibrium named ``wanted`` ('E0018', 'e18' and '18' all name E0018), or None."""
-        m = _ID.fullmatch(wanted.strip())
-        if m is None:
-            return None
-        key = canonical_id(int(m.group(1)) - 1)
-        return next((e for e in self.equilibria if e.id == key), None)
+        key = id_of(wanted)
+        return next((e for e in self.equilibria if e.id == key), None) if key else None
 
     @property
     def searched(self) -> tuple[str, ...]:
@@ -150,6 +147,13 @@ class SolveResult:
 def canonical_id(rank: int) -> str:
     """The id of the class of this rank (0-based) in the canonical order."""
     return f"E{rank + 1:04d}"
+
+
+def id_of(wanted: str) -> str | None:
+    """The canonical id that ``wanted`` names ('E0018', 'e18' and '18' all name E0018), or None when it
+    names none (checked without solving)."""
+    m = _ID.fullmatch(wanted.strip())
+    return canonical_id(int(m.group(1)) - 1) if m and int(m.group(1)) > 0 else None
 
 
 # ----------------------------------------------------------------------------------------- geometry

@@ -1,5 +1,6 @@
 """The versioned JSON documents (``docs/schema.md``) every output format is rendered from, and the way
-back: a saved solve document read as a :class:`~nbody_eq.equilibria.enumerate.SolveResult`.
+back: a saved solve document read as a :class:`~nbody_eq.equilibria.enumerate.SolveResult`
+(:mod:`nbody_eq.render.saved`).
 
 Within a schema version keys may be added, never change meaning.  Numbers are rounded to
 ``DIGITS`` significant digits (residuals to 3); non-finite numbers are written as ``null``."""
@@ -18,10 +19,8 @@ from nbody_eq.equilibria.enumerate import (
     BranchSummary,
     Continuum,
     Equilibrium,
-    FamilyScope,
     SolveResult,
 )
-from nbody_eq.errors import UsageError
 from nbody_eq.model import System
 
 SOLVE_SCHEMA = "nbody-eq/solve/2"
@@ -150,54 +149,6 @@ def solve_dict(result: SolveResult) -> dict:
         "diagnostics": list(result.diagnostics),
         "notes": list(result.notes),
     }
-
-
-def read_saved(path: str, system: System) -> SolveResult:
-    """The solve result saved in ``path`` (``nbody-eq solve --format json``), refused with a clear
-    message unless it was computed for ``system`` (same fingerprint)."""
-    from nbody_eq.stability import StabilityVerdict
-
-    try:
-        with open(path, encoding="utf-8") as fh:
-            doc = json.load(fh)
-    except FileNotFoundError:
-        raise UsageError(f"{path}: no such file") from None
-    except (OSError, UnicodeDecodeError, json.JSONDecodeError) as exc:
-        raise UsageError(f"{path}: not a readable JSON document ({exc.__class__.__name__}: {exc})") from None
-    if not isinstance(doc, dict) or doc.get("schema") != SOLVE_SCHEMA:
-        found = doc.get("schema") if isinstance(doc, dict) else type(doc).__name__
-        raise UsageError(f"{path}: expected a '{SOLVE_SCHEMA}' document (from 'nbody-eq solve FILE --format "
-                         f"json'); found {found!r}")
-    saved = (doc.get("system") or {}).get("fingerprint")
-    if saved != fingerprint(system):
-        here = system.config.source if system.config else system.name
-        raise UsageError(f"{path}: the saved result belongs to another system "
-                         f"('{doc['system'].get('name')}', fingerprint {saved}) than {here} "
-                         f"(fingerprint {fingerprint(system)}); solve it again")
-    try:
-        equilibria = tuple(Equilibrium(
-            id=e["id"], rotations=np.asarray(e["rotations"], float).reshape(system.n, 3, 3),
-            families=tuple(e["families"]), multiplicity=e["multiplicity"],
-            residual=float(e["residual"] or 0.0), off_diagonality=float(e["inertia_off_diagonality"] or 0.0),
-            branch=e["branch"],
-            stability=None if e.get("stability") is None else StabilityVerdict.from_dict(e["stability"]),
-            interference=None if e.get("interference") is None else
-            tuple(tuple(p) for p in e["interference"]))
-            for e in doc["equilibria"])
-        summary = tuple(BranchSummary(s["family"], s["branch"], int(s["tuples"]), s["method"],
-                                      bool(s["complete"]), s.get("certificate"), int(s.get("continua", 0)))
-                        for s in doc["summary"])
-        continua = tuple(Continuum(c["family"], c["branch"], c["kind"], c["description"],
-                                   {k: v for k, v in c.items() if k not in ("family", "branch", "kind",
-                                                                            "description")})
-                         for c in doc["continua"])
-        scope = tuple(FamilyScope(s["family"], bool(s["searched"]), s.get("reason")) for s in doc["scope"])
-    except (KeyError, TypeError, ValueError) as exc:
-        raise UsageError(f"{path}: damaged solve document ({exc.__class__.__name__}: {exc})") from None
-    total = doc.get("total")
-    return SolveResult(system, equilibria, continua, summary, bool(doc["complete"]),
-                       tuple(doc["diagnostics"]), tuple(doc["notes"]), scope, int(doc.get("seed", 0)),
-                       None if total == len(equilibria) else total)
 
 
 # ------------------------------------------------------------------------------------------ rows
