@@ -439,7 +439,16 @@ def read_config_text(path: str | Path) -> str:
 
 
 def read_bounded_text(path: str | Path, *, limit: int, what: str) -> str:
-    """The UTF-8 text of the file at ``path`` (``what`` it should be, for the messages: "YAML file",
+    """The UTF-8 text of the file at ``path``, read safely (:func:`read_bounded_bytes`)."""
+    data = read_bounded_bytes(path, limit=limit, what=what)
+    try:
+        return data.decode("utf-8")
+    except UnicodeDecodeError as exc:
+        raise ConfigError(f"not UTF-8 text (byte {exc.start}: {exc.reason})", file=str(path)) from None
+
+
+def read_bounded_bytes(path: str | Path, *, limit: int, what: str) -> bytes:
+    """The bytes of the file at ``path`` (``what`` it should be, for the messages: "YAML file",
     "JSON document"), read safely: only regular files (a FIFO, a device, a socket is refused without
     blocking on it), at most ``limit`` bytes (counted in bytes actually read: a file whose size the
     system reports as 0, like /dev/zero, cannot make it read more; a bigger one, sparse or not, is
@@ -483,10 +492,7 @@ def read_bounded_text(path: str | Path, *, limit: int, what: str) -> str:
         os.close(fd)
     if total > limit:
         raise ctx.fail("", f"file is more than the limit of {limit} bytes")
-    try:
-        return b"".join(chunks).decode("utf-8")
-    except UnicodeDecodeError as exc:
-        raise ctx.fail("", f"not UTF-8 text (byte {exc.start}: {exc.reason})") from None
+    return b"".join(chunks)
 
 
 def load_config(path: str | Path) -> SystemConfig:

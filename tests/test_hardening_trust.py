@@ -53,7 +53,7 @@ def _rz(deg: float) -> np.ndarray:
     return np.array([[c, -s, 0.0], [s, c, 0.0], [0.0, 0.0, 1.0]])
 
 
-def test_item2_a_genuine_saved_document_is_reused_as_it_was_solved(saved33):
+def test_a_genuine_saved_document_is_reused_as_it_was_solved(saved33):
     path, doc = saved33
     r = run("stability", P33, "--from", path, "--format", "json", "-q")
     assert r.exit_code == 0, r.output
@@ -150,6 +150,79 @@ def test_item2_a_device_a_fifo_and_a_huge_file_are_refused_at_once(tmp_path):
         assert code == 2, (path, stderr, exc)
         assert stderr.strip().startswith(f"nbody-eq: error: {path}: {why}") and stderr.count("\n") == 1, stderr
         assert seconds < 1.0
+
+
+# ------------------------------------------------------------------------------------------ item 3
+BOX = CONFIGS / "single-box.yaml"
+SWEEP = ("sweep", BOX, "--vary", "bodies.bus.shape.box[0]=2.2:4.6:7", "--anchor-every", "4", "--format",
+         "jsonl", "-q", "--no-spatial")  # anchors 0, 4, 6; a second per run
+
+
+def _digest(header: dict, record: dict) -> str:
+    """docs/sweep.md: SHA-256 of [header, record without its digest] as canonical JSON."""
+    import hashlib
+
+    body = {k: v for k, v in record.items() if k != "digest"}
+    text = json.dumps([header, body], sort_keys=True, separators=(",", ":"), ensure_ascii=False)
+    return hashlib.sha256(text.encode()).hexdigest()
+
+
+@pytest.fixture(scope="module")
+def full_sweep(tmp_path_factory):
+    out = tmp_path_factory.mktemp("sweep") / "full.jsonl"
+    r = run(*SWEEP, "-o", out)
+    assert r.exit_code == 0, r.output
+    return out.read_text().splitlines(keepends=True)
+
+
+def _killed_after(lines, samples: int, edit) -> str:
+    """The header and the first ``samples`` sample records (one of them changed by ``edit``), then half
+    a line: what a killed run leaves, edited."""
+    records = [json.loads(x) for x in lines[:1 + samples]]
+    edit(records)
+    return "".join(json.dumps(r, ensure_ascii=False) + "\n" for r in records) + lines[1 + samples][:20]
+
+
+def _more_stable(record: dict) -> None:
+    record["total"] += 1
+    record["verdicts"]["stable"] += 1
+
+
+def test_item3_resume_recomputes_an_edited_sample_and_what_follows(full_sweep, tmp_path):
+    """Sample 1 edited (one more class, stable) in a file killed after sample 4: the resume would
+    otherwise continue at the anchor 4 and keep samples 0..3 as they are."""
+    part = tmp_path / "part.jsonl"
+    part.write_text(_killed_after(full_sweep, 5, lambda rs: _more_stable(rs[2])))
+    r = run(*SWEEP, "-o", part, "--resume")
+    assert r.exit_code == 0, r.output
+    assert "sample 1 does not match its digest" in r.stderr
+    assert part.read_text().splitlines(keepends=True) == full_sweep  # counts and events as never edited
+
+
+def test_item3_a_resumed_sample_that_recomputation_contradicts_is_replaced(full_sweep, tmp_path):
+    """Sample 4 changed and its digest made to match (what the digest cannot tell): it is the resume's
+    anchor, computed again, and the recomputed record replaces it."""
+    def forge(rs):
+        _more_stable(rs[5])
+        rs[5]["digest"] = _digest(rs[0], rs[5])
+
+    part = tmp_path / "part.jsonl"
+    part.write_text(_killed_after(full_sweep, 5, forge))
+    r = run(*SWEEP, "-o", part, "--resume")
+    assert r.exit_code == 0, r.output
+    got = [json.loads(x) for x in part.read_text().splitlines()]
+    want = [json.loads(x) for x in full_sweep]
+    assert got[:-1] == want[:-1]  # header, samples and events as never changed
+    assert got[-1]["notes"] == ["sample 4: the file being resumed had another result; replaced by the "
+                                "recomputed one"]
+    assert {k: v for k, v in got[-1].items() if k != "notes"} == {k: v for k, v in want[-1].items()
+                                                                    if k != "notes"}
+
+
+def test_item3_every_streamed_sample_carries_the_digest_of_its_record(full_sweep):
+    header = json.loads(full_sweep[0])
+    samples = [json.loads(x) for x in full_sweep if '"record": "sample"' in x]
+    assert len(samples) == 7 and all(s["digest"] == _digest(header, s) for s in samples)
 
 
 # ------------------------------------------------------------------------------------------ item 5

@@ -82,7 +82,8 @@ from nbody_eq.cli.options import (
 @click.option(
     "--resume",
     is_flag=True,
-    help="Continue an interrupted '--format jsonl -o FILE' sweep: keep its finished samples.",
+    help="Continue an interrupted '--format jsonl -o FILE' sweep: keep its finished samples whose "
+    "records are intact (their digests), compute the rest.",
 )
 @click.option(
     "--require",
@@ -143,8 +144,8 @@ def sweep(
     """
     from nbody_eq.errors import UsageError
     from nbody_eq.sweep.executors import make_executor
-    from nbody_eq.sweep.output import STREAMED, Stream, SweepGate, read_partial
-    from nbody_eq.sweep.run import DEFAULT_ANCHOR_EVERY, Settings, make_sweep, run_sweep
+    from nbody_eq.sweep.output import STREAMED, Resumable, Stream, SweepGate, read_partial
+    from nbody_eq.sweep.run import DEFAULT_ANCHOR_EVERY, Settings, first_recomputed, make_sweep, run_sweep
 
     try:
         gates = tuple(SweepGate.parse(g) for g in require)
@@ -171,14 +172,18 @@ def sweep(
         spatial=spatial,
     )
     sw = make_sweep(config, varies, settings)
-    kept, offset = read_partial(output, sw) if resume else ([], -1)
-    if resume and offset < 0:
+    partial = read_partial(output, sw) if resume else Resumable()
+    if resume and not partial.found:
         note(f"{output}: nothing to resume; starting the sweep afresh")
+    if partial.stopped:
+        note(f"{output}: {partial.stopped}; it and the samples after it are computed again")
+    # the samples from the resume anchor on are computed again and replace the file's
+    first = first_recomputed(sw, len(partial.kept))
     progress = Progress(quiet)
-    stream = Stream(sw, fmt, output, resume_from=offset if offset >= 0 else None)
+    stream = Stream(sw, fmt, output, resume_from=partial.offsets[first] if partial.found else None)
     try:
         with make_executor(jobs, dask_scheduler) as ex:
-            result = run_sweep(sw, ex, on_sample=stream.sample, progress=progress, kept=kept)
+            result = run_sweep(sw, ex, on_sample=stream.sample, progress=progress, kept=partial.kept)
     except KeyboardInterrupt:
         progress.done()
         stream.close()

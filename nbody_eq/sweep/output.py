@@ -298,9 +298,9 @@ class Stream:
         if self.fh is None:
             return
         if self.fmt == "jsonl":
-            self._write(
-                json.dumps({"record": "sample", **s.as_dict()}, allow_nan=False, ensure_ascii=False) + "\n"
-            )
+            record = {"record": "sample", **s.as_dict()}
+            record["digest"] = digest(self.sweep, record)
+            self._write(json.dumps(record, allow_nan=False, ensure_ascii=False) + "\n")
         else:
             self._write(_csv_line(csv_row(s)))
 
@@ -330,22 +330,60 @@ class Stream:
         self.fh = None
 
 
-def read_partial(path: str, sweep: Sweep) -> tuple[list[SampleRecord], int]:
-    """The finished samples of an interrupted ``--format jsonl`` output of this same sweep (a prefix in
-    sample order) and the byte offset where they end.  Refused when the file is another sweep's."""
-    p = Path(path)
-    if not p.exists():
-        return [], -1
-    data = p.read_bytes()
+MAX_RESUME_BYTES = 2**30  # a partial JSON-lines output read back for --resume
+
+
+def digest(sweep: Sweep, record: dict) -> str:
+    """The ``digest`` of a streamed sample record: SHA-256 of this sweep's header and the record
+    (without its digest), both as canonical JSON.  It ties the record to its sweep and its index and
+    shows any later change to it (``--resume`` keeps no record whose digest differs); it is a check
+    against edits and damage, not a signature: whoever can run this code can compute it."""
+    import hashlib
+
+    body = {k: v for k, v in record.items() if k != "digest"}
+    text = json.dumps([sweep.header(), body], sort_keys=True, separators=(",", ":"), allow_nan=False,
+                      ensure_ascii=False)
+    return hashlib.sha256(text.encode("utf-8")).hexdigest()
+
+
+@dataclass(frozen=True)
+class Resumable:
+    """What ``--resume`` keeps of an interrupted output: its sample records 0..k−1 (sealed by their
+    digests), where each one's line begins in the file (``offsets[i]``; ``offsets[k]``: where they
+    end), and why it stopped before the records that follow, if there were any."""
+
+    kept: tuple[SampleRecord, ...] = ()
+    offsets: tuple[int, ...] = ()
+    stopped: str | None = None
+
+    @property
+    def found(self) -> bool:
+        """Whether the file is a partial output of this sweep (its header is this sweep's)."""
+        return bool(self.offsets)
+
+
+def read_partial(path: str, sweep: Sweep) -> Resumable:
+    """The finished samples of an interrupted ``--format jsonl`` output of this same sweep: the
+    longest prefix, in sample order, of sample records whose digest is right (:func:`digest`).
+    Read with the limits of a configuration file (a regular file, at most MAX_RESUME_BYTES); refused
+    when the file is another sweep's.  Nothing found (no file, no header) gives ``Resumable()``."""
+    from nbody_eq.config import read_bounded_bytes
+
+    if not Path(path).exists():
+        return Resumable()
+    data = read_bounded_bytes(path, limit=MAX_RESUME_BYTES, what="JSON-lines sweep output")
     kept: list[SampleRecord] = []
+    offsets: list[int] = []
     offset = 0
     header_ok = False
+    stopped = None
     for line in data.splitlines(keepends=True):
         if not line.endswith(b"\n"):
             break  # a half-written last line
         try:
             rec = json.loads(line)
         except ValueError:
+            stopped = f"line {len(offsets) + 1} is not JSON"
             break
         if not header_ok:
             if not isinstance(rec, dict) or rec.get("schema") != SCHEMA or rec.get("record") != "sweep":
@@ -356,11 +394,23 @@ def read_partial(path: str, sweep: Sweep) -> tuple[list[SampleRecord], int]:
                     "parameters, settings or version)"
                 )
             header_ok = True
-        elif rec.get("record") == "sample" and rec.get("index") == len(kept):
-            kept.append(SampleRecord.from_dict(rec))
-        else:
+        elif not isinstance(rec, dict) or rec.get("record") != "sample":
+            break  # the events and the end record are computed again
+        elif rec.get("index") != len(kept):
+            stopped = f"the record after sample {len(kept) - 1} is not sample {len(kept)}"
             break
+        elif rec.get("digest") != digest(sweep, rec):
+            stopped = f"the record of sample {len(kept)} does not match its digest (edited or damaged)"
+            break
+        else:
+            try:
+                kept.append(SampleRecord.from_dict(rec))
+            except (KeyError, TypeError, ValueError) as exc:
+                stopped = f"the record of sample {len(kept)} is damaged ({exc.__class__.__name__}: {exc})"
+                break
         offset += len(line)
+        offsets.append(offset)
     if not header_ok:
-        return [], -1
-    return kept, offset
+        return Resumable()
+    # offsets[i]: where the line of sample i begins (the header's end for sample 0)
+    return Resumable(tuple(kept), tuple(offsets), stopped)

@@ -169,6 +169,26 @@ def make_sweep(config: str, varies: Sequence[str], settings: Settings) -> Sweep:
     return Sweep(problem, settings, system_dict(system))
 
 
+# ------------------------------------------------------------------------------------------ resume
+def coarse_anchors(sweep: Sweep, count: int) -> list[int]:
+    """The positions on a line of ``count`` samples that are solved from scratch first."""
+    k = sweep.settings.anchor_every if sweep.settings.track else 1
+    return sorted(set(range(0, count, k)) | {count - 1})
+
+
+def first_recomputed(sweep: Sweep, done: int) -> int:
+    """The first sample a sweep resumed after its samples 0..done−1 computes (again): the coarse
+    anchor before the first missing sample, on that sample's line (tracking needs the solve there;
+    the samples from it on are recomputed, and replace the file's)."""
+    if done >= sweep.size:
+        return sweep.size
+    n1 = sweep.shape[0]
+    begin, pos = (done // n1) * n1, done % n1
+    if pos == 0:
+        return done
+    return begin + max(c for c in coarse_anchors(sweep, n1) if c <= pos - 1)
+
+
 # ------------------------------------------------------------------------------------------ lines
 @dataclass
 class _Line:
@@ -229,8 +249,7 @@ class Driver:
 
     # -------------------------------------------------------------------------------- set-up
     def _coarse(self, count: int) -> list[int]:
-        k = self.sweep.settings.anchor_every if self.sweep.settings.track else 1
-        return sorted(set(range(0, count, k)) | {count - 1})
+        return coarse_anchors(self.sweep, count)
 
     def _lines(self) -> list[_Line]:
         n1 = self.sweep.shape[0]
@@ -240,11 +259,8 @@ class Driver:
             begin, end = number * n1, (number + 1) * n1
             if end <= first_missing:
                 continue  # finished before the resume
+            start = max(0, first_recomputed(self.sweep, first_missing) - begin)
             coarse = self._coarse(n1)
-            start = 0
-            if begin < first_missing:
-                pos = first_missing - begin
-                start = max(c for c in coarse if c <= pos - 1)
             line = _Line(number, n1, start, next=start)
             for c in coarse:
                 if c >= start:
@@ -477,13 +493,12 @@ class Driver:
         return True
 
     def _deliver(self, record: SampleRecord) -> None:
-        if record.index < len(self.kept):
-            if self.records[record.index].as_dict() != record.as_dict():
-                self.notes.append(
-                    f"sample {record.index}: the recomputed result differs from the one in the "
-                    "file being resumed; the file's is kept"
-                )
-            return
+        """Hand a final record out; one that a resumed file had is computed again and replaces it."""
+        if record.index < len(self.kept) and self.records[record.index].as_dict() != record.as_dict():
+            self.notes.append(
+                f"sample {record.index}: the file being resumed had another result; replaced by the "
+                "recomputed one"
+            )
         self.records[record.index] = record
         if self.on_sample is not None:
             self.on_sample(record)
