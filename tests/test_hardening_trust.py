@@ -123,6 +123,7 @@ _REFUSALS = """
 import json, sys, time
 from click.testing import CliRunner
 from nbody_eq.cli import main
+import nbody_eq.cli.stability, nbody_eq.render.saved  # imported before the clock starts
 out = []
 for path in sys.argv[2:]:
     start = time.monotonic()
@@ -243,6 +244,8 @@ def no_solve(monkeypatch):
     (("stability", CHAIN3, "--spatial", "--min-stiffness", "j9"), "unknown joint 'j9'"),
     (("stability", CHAIN3, "--spatial", "-e", "E00x1"), "'E00x1' is not an equilibrium id"),
     (("plot", CHAIN3, "--spatial", "-e", "0", "-o", "{tmp}/x.png"), "'0' is not an equilibrium id"),
+    (("stability", CHAIN3, "--spatial", "--joint", "j1=ball", "--joint", "j1=hinge,axis=0:0:1"),
+     "joint 'j1' is given twice"),
     (("stability", CHAIN3, "--from", "{tmp}/none.json", "--seed", "3"), "--seed has no effect with --from"),
     (("plot", CHAIN3, "--from", "{tmp}/none.json", "--skip", "collinear", "--stable", "-o", "{tmp}/x.png"),
      "--skip has no effect with --from"),
@@ -254,6 +257,18 @@ def test_item5_usage_errors_come_before_the_solve(no_solve, tmp_path, args, why)
     assert time.monotonic() - start < 2.0
     assert r.exit_code == 2, r.output
     assert why in one_line_error(r)
+
+
+def test_item5_sweep_usage_errors_come_before_the_sweep(monkeypatch):
+    from nbody_eq.sweep import run as sweep_run
+
+    def refuse(*args, **kwargs):
+        raise AssertionError("swept before the usage error was reported")
+
+    monkeypatch.setattr(sweep_run, "run_sweep", refuse)
+    r = run("sweep", CHAIN3, "--vary", "bodies.b3.mass=4:12:5", "--no-events", "--event-tol", "0.01")
+    assert r.exit_code == 2, r.output
+    assert one_line_error(r).endswith("--event-tol has no meaning with --no-events")
 
 
 def test_item5_an_unknown_joint_with_a_slow_solve_is_reported_within_seconds():

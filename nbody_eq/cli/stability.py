@@ -100,12 +100,18 @@ def stability_document(path: str, request, ids: tuple[str, ...], *, modes: bool,
     """The ``nbody-eq/stability/2`` document of one file."""
     from nbody_eq.api import analyse, load_system
     from nbody_eq.cli.pipeline import equilibria_for
+    from nbody_eq.equilibria.enumerate import id_of
     from nbody_eq.render.documents import clean, system_dict
     from nbody_eq.stability import mechanisms_of
 
     system = load_system(path)
     # every option that names a part of the system is checked before the (possibly long) solve
-    overrides = dict(parse_joint_spec(spec, system) for spec in joint_specs)
+    overrides: dict = {}
+    for spec in joint_specs:
+        index, mechanism = parse_joint_spec(spec, system)
+        if index in overrides:
+            raise UsageError(f"--joint: joint '{system.joints[index].name}' is given twice")
+        overrides[index] = mechanism
     names = [j.name for j in system.joints]
     if min_joint is not None and min_joint not in names:
         raise UsageError(f"--min-stiffness: unknown joint '{min_joint}' "
@@ -113,7 +119,7 @@ def stability_document(path: str, request, ids: tuple[str, ...], *, modes: bool,
     mechs = mechanisms_of(system, overrides) if overrides else None  # None: as configured
     result = equilibria_for(system, request, progress=progress)
     chosen = []
-    for eid in dict.fromkeys(ids):
+    for eid in dict.fromkeys(id_of(x) or x for x in ids):  # each once, however it is named (e18, E0018)
         e = result.find(eid)
         if e is None:
             have = [x.id for x in result.equilibria]

@@ -155,6 +155,8 @@ def sweep(
         raise UsageError("give either --jobs or --dask-scheduler, not both")
     if no_track and anchor_every is not None:
         raise UsageError("--anchor-every has no meaning with --no-track")
+    if no_events and event_tol is not None:
+        raise UsageError("--event-tol has no meaning with --no-events")
     if resume and (fmt != "jsonl" or not output or output == "-"):
         raise UsageError("--resume needs --format jsonl and -o FILE (the partial output to continue)")
     if plot:
