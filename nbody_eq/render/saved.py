@@ -126,6 +126,7 @@ def read_saved(path: str, system: System) -> SolveResult:
             raise _Refusal("true, but the summary has a branch that is not complete")
         field = "diagnostics"
         diagnostics = tuple(str(d) for d in _list(doc, "diagnostics"))
+        field = "notes"
         notes = tuple(str(d) for d in _list(doc, "notes"))
         field = "total"
         total = doc.get("total")
@@ -147,7 +148,7 @@ def read_saved(path: str, system: System) -> SolveResult:
 def _list(doc: dict, key: str) -> list:
     value = doc[key]
     if not isinstance(value, list):
-        raise _Refusal(f"{key}: expected a list; found {type(value).__name__}")
+        raise _Refusal(f"expected a list; found {type(value).__name__}")
     return value
 
 
@@ -217,7 +218,7 @@ def _equilibrium(system: System, e: Any) -> tuple[Equilibrium, str | None, froze
     inter = e.get("interference")
     pairs = None if inter is None else frozenset(tuple(str(x) for x in p) for p in inter)
     rotations.setflags(write=False)
-    return (Equilibrium(id=eid, rotations=rotations, families=tuple(sorted(families, key=FAMILIES.index)),
+    return (Equilibrium(id=eid, rotations=rotations, families=tuple(f for f in FAMILIES if f in families),
                         multiplicity=mult, residual=residual, off_diagonality=off, branch=str(e["branch"])),
             verdict, pairs)
 
