@@ -140,7 +140,8 @@ def quiet_option(f: Callable) -> Callable:
 def from_option(f: Callable) -> Callable:
     return click.option("--from", "saved", type=click.Path(dir_okay=False), metavar="RESULTS.json",
                         help="Reuse a saved 'nbody-eq solve --format json' result instead of solving again "
-                             "(refused when it belongs to another system).")(f)
+                             "(refused when it belongs to another system; every equilibrium in it is "
+                             "verified against the config first).")(f)
 
 
 # ------------------------------------------------------------------------------------------ output
