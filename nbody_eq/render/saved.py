@@ -24,10 +24,12 @@ from __future__ import annotations
 import json
 import math
 import re
+from dataclasses import dataclass
 from typing import Any
 
 import numpy as np
 
+from nbody_eq.equilibria import FAMILIES
 from nbody_eq.equilibria.enumerate import (
     BranchSummary,
     Continuum,
@@ -37,6 +39,7 @@ from nbody_eq.equilibria.enumerate import (
     attach_interference,
     attach_stability,
 )
+from nbody_eq.equilibria.equivalence import multiplicity
 from nbody_eq.errors import ConfigError
 from nbody_eq.model import System
 from nbody_eq.render.documents import SOLVE_SCHEMA, fingerprint
@@ -47,7 +50,12 @@ _CANONICAL_ID = re.compile(r"E\d{4,}")
 
 
 class _Refusal(Exception):
-    """Internal: why one part of the document is refused (becomes a ConfigError naming the file)."""
+    """Internal: why one part of the document is refused (becomes a ConfigError naming the file and
+    ``field``, when given, else the part being read)."""
+
+    def __init__(self, message: str, field: str | None = None):
+        super().__init__(message)
+        self.field = field
 
 
 def _finite_float(text: str) -> float:
@@ -97,17 +105,18 @@ def read_saved(path: str, system: System) -> SolveResult:
     field = "equilibria"
     try:
         listed = _list(doc, "equilibria")
-        equilibria, verdicts, pairs = [], [], []
+        mult = multiplicity(system)
+        entries: list[_Entry] = []
         ids: set[str] = set()
         for k, e in enumerate(listed):
             field = f"equilibria[{k}]"
-            eq, verdict, pair = _equilibrium(system, e)
-            if eq.id in ids:
-                raise _Refusal(f"equilibrium {eq.id}: listed twice")
-            ids.add(eq.id)
-            equilibria.append(eq)
-            verdicts.append(verdict)
-            pairs.append(pair)
+            entry = _entry(system, e, mult)
+            if entry.id in ids:
+                raise _Refusal(f"equilibrium {entry.id}: listed twice")
+            ids.add(entry.id)
+            entries.append(entry)
+        field = "equilibria"
+        equilibria = _verified(system, entries, mult)
         field = "summary"
         summary = tuple(BranchSummary(str(s["family"]), str(s["branch"]), int(s["tuples"]), str(s["method"]),
                                       _bool(s["complete"]), s.get("certificate"), int(s.get("continua", 0)))
@@ -138,11 +147,11 @@ def read_saved(path: str, system: System) -> SolveResult:
                              scope, int(seed) if isinstance(seed, int) else 0,
                              None if total == len(equilibria) else total)
     except _Refusal as exc:
-        raise ConfigError(str(exc), file=path, field=field) from None
+        raise ConfigError(str(exc), file=path, field=exc.field or field) from None
     except (KeyError, TypeError, ValueError, AttributeError) as exc:
         what = f"missing key {exc}" if isinstance(exc, KeyError) else f"{exc.__class__.__name__}: {exc}"
         raise ConfigError(f"damaged solve document ({what[:120]})", file=path, field=field) from None
-    return _recomputed(path, result, verdicts, pairs)
+    return _recomputed(path, result, [e.verdict for e in entries], [e.interference for e in entries])
 
 
 def _list(doc: dict, key: str) -> list:
@@ -158,14 +167,21 @@ def _bool(value: Any) -> bool:
     return value
 
 
-def _equilibrium(system: System, e: Any) -> tuple[Equilibrium, str | None, frozenset | None]:
-    """One listed equilibrium, checked against ``system`` (its saved verdict and interference pairs
-    are returned to be compared with the recomputed ones)."""
-    from nbody_eq.equilibria import FAMILIES, GEOMETRIC_FAMILIES
-    from nbody_eq.equilibria.enumerate import geometric_families
-    from nbody_eq.equilibria.equivalence import multiplicity
-    from nbody_eq.equilibria.residual import inertia_off_diagonality, relative_residual
+@dataclass(frozen=True)
+class _Entry:
+    """One listed equilibrium as saved, checked for form (its physics is checked by :func:`_verified`)."""
 
+    id: str
+    rotations: np.ndarray
+    families: tuple[str, ...]
+    branch: str
+    verdict: str | None
+    interference: frozenset | None
+
+
+def _entry(system: System, e: Any, mult: int | str) -> _Entry:
+    """The form of one listed equilibrium: a canonical id, n finite 3x3 matrices, known families, the
+    system's multiplicity."""
     if not isinstance(e, dict):
         raise _Refusal(f"expected an equilibrium (a mapping); found {type(e).__name__}")
     eid = e["id"]
@@ -177,39 +193,9 @@ def _equilibrium(system: System, e: Any) -> tuple[Equilibrium, str | None, froze
         raise _Refusal(f"{where}: expected {system.n} rotations of 3x3; found shape {rotations.shape}")
     if not np.isfinite(rotations).all():
         raise _Refusal(f"{where}: its rotations are not all finite numbers")
-    names = [b.name for b in system.bodies]
-    gram = np.abs(np.einsum("nki,nkj->nij", rotations, rotations) - np.eye(3)).max(axis=(1, 2))
-    det = np.abs(np.linalg.det(rotations) - 1.0)
-    for i in range(system.n):
-        if gram[i] > ROTATION_TOL:
-            raise _Refusal(f"{where}: the rotation of body '{names[i]}' is not orthonormal "
-                           f"(|RᵀR − E| = {gram[i]:.2e} > {ROTATION_TOL:g})")
-        if det[i] > ROTATION_TOL:
-            raise _Refusal(f"{where}: the rotation of body '{names[i]}' has determinant "
-                           f"{np.linalg.det(rotations[i]):.12g}, not +1")
-    residual = float(relative_residual(system, rotations))
-    off = float(inertia_off_diagonality(system, rotations))
-    if not residual < RESIDUAL_TOL:
-        raise _Refusal(f"{where}: not an equilibrium of this system (relative residual of the equilibrium "
-                       f"conditions {residual:.2e} > {RESIDUAL_TOL:g})")
-    if not off < RESIDUAL_TOL:
-        raise _Refusal(f"{where}: not an equilibrium of this system (the system inertia is not diagonal in "
-                       f"orbit axes: {off:.2e} > {RESIDUAL_TOL:g})")
     families = e["families"]
     if not isinstance(families, list) or not families or any(f not in FAMILIES for f in families):
         raise _Refusal(f"{where}: families {str(families)[:80]} are not a list of {', '.join(FAMILIES)}")
-    # the geometry allows the families without the bodies' normals (the same for every tuple of a class)
-    # and the representative meets those with the normals (the class meets at least these)
-    def met(with_normals: bool) -> set[str]:
-        member = geometric_families(system, rotations, with_normals=with_normals)[0]
-        return {f for f, m in zip(GEOMETRIC_FAMILIES, member, strict=True) if m}
-
-    plain, restricted = met(False), met(True)
-    allowed = plain | ({"spatial"} if not plain else set())
-    if not (restricted <= set(families) <= allowed) or not plain and "spatial" not in families:
-        raise _Refusal(f"{where}: families {', '.join(families)} are not those of its attitude "
-                       f"({', '.join(sorted(allowed, key=FAMILIES.index)) or 'none'})")
-    mult = multiplicity(system)
     if e["multiplicity"] != mult:
         raise _Refusal(f"{where}: multiplicity {str(e['multiplicity'])[:40]} is not the system's ({mult})")
     verdict = e.get("verdict")
@@ -217,10 +203,56 @@ def _equilibrium(system: System, e: Any) -> tuple[Equilibrium, str | None, froze
         raise _Refusal(f"{where}: verdict {str(verdict)[:40]!r} is not a verdict")
     inter = e.get("interference")
     pairs = None if inter is None else frozenset(tuple(str(x) for x in p) for p in inter)
-    rotations.setflags(write=False)
-    return (Equilibrium(id=eid, rotations=rotations, families=tuple(f for f in FAMILIES if f in families),
-                        multiplicity=mult, residual=residual, off_diagonality=off, branch=str(e["branch"])),
-            verdict, pairs)
+    return _Entry(eid, rotations, tuple(f for f in FAMILIES if f in families), str(e["branch"]), verdict,
+                  pairs)
+
+
+def _verified(system: System, entries: list[_Entry], mult: int | str) -> tuple[Equilibrium, ...]:
+    """The entries as equilibria, once every one is a rotation tuple that is an equilibrium of
+    ``system`` in the families it claims (checked for all entries at once; the first failure in list
+    order is refused, naming the entry)."""
+    from nbody_eq.equilibria import GEOMETRIC_FAMILIES
+    from nbody_eq.equilibria.enumerate import geometric_families
+    from nbody_eq.equilibria.residual import inertia_off_diagonality, relative_residual
+
+    if not entries:
+        return ()
+    R = np.array([e.rotations for e in entries])  # (m, n, 3, 3)
+    gram = np.abs(np.einsum("mnki,mnkj->mnij", R, R) - np.eye(3)).max(axis=(2, 3))  # (m, n)
+    det = np.linalg.det(R)
+    residual, off = relative_residual(system, R), inertia_off_diagonality(system, R)
+    # the geometry allows the families without the bodies' normals (the same for every tuple of a class),
+    # and the representative meets those with the normals (its class meets at least these)
+    plain, restricted = geometric_families(system, R, with_normals=False), geometric_families(system, R)
+    names = [b.name for b in system.bodies]
+
+    def refuse(k: int, why: str) -> _Refusal:
+        return _Refusal(f"equilibrium {entries[k].id}: {why}", field=f"equilibria[{k}]")
+
+    out = []
+    for k, e in enumerate(entries):
+        for i in range(system.n):
+            if gram[k, i] > ROTATION_TOL:
+                raise refuse(k, f"the rotation of body '{names[i]}' is not orthonormal "
+                             f"(|RᵀR − E| = {gram[k, i]:.2e} > {ROTATION_TOL:g})")
+            if abs(det[k, i] - 1.0) > ROTATION_TOL:
+                raise refuse(k, f"the rotation of body '{names[i]}' has determinant {det[k, i]:.12g}, not +1")
+        if not residual[k] < RESIDUAL_TOL:
+            raise refuse(k, f"not an equilibrium of this system (relative residual of the equilibrium "
+                         f"conditions {residual[k]:.2e} > {RESIDUAL_TOL:g})")
+        if not off[k] < RESIDUAL_TOL:
+            raise refuse(k, f"not an equilibrium of this system (the system inertia is not diagonal in orbit "
+                         f"axes: {off[k]:.2e} > {RESIDUAL_TOL:g})")
+        allowed = {f for f, m in zip(GEOMETRIC_FAMILIES, plain[k], strict=True) if m} or {"spatial"}
+        least = {f for f, m in zip(GEOMETRIC_FAMILIES, restricted[k], strict=True) if m}
+        if not least <= set(e.families) <= allowed or allowed == {"spatial"} != set(e.families):
+            raise refuse(k, f"families {', '.join(e.families)} are not those of its attitude "
+                         f"({', '.join(sorted(allowed, key=FAMILIES.index))})")
+        rotations = e.rotations.copy()
+        rotations.setflags(write=False)
+        out.append(Equilibrium(id=e.id, rotations=rotations, families=e.families, multiplicity=mult,
+                               residual=float(residual[k]), off_diagonality=float(off[k]), branch=e.branch))
+    return tuple(out)
 
 
 def _recomputed(path: str, result: SolveResult, verdicts: list, pairs: list) -> SolveResult:
