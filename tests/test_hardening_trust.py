@@ -200,11 +200,35 @@ def test_item3_resume_recomputes_an_edited_sample_and_what_follows(full_sweep, t
     assert part.read_text().splitlines(keepends=True) == full_sweep  # counts and events as never edited
 
 
-def test_item3_a_resumed_sample_that_recomputation_contradicts_is_replaced(full_sweep, tmp_path):
-    """Sample 4 changed and its digest made to match (what the digest cannot tell): it is the resume's
-    anchor, computed again, and the recomputed record replaces it."""
+def _declared_stable(record: dict) -> None:
+    """One unstable class declared stable, counts and points alike (a consistent forgery)."""
+    point = next(p for p in record["points"] if p[2] == "unstable")
+    point[2] = "stable"
+    record["verdicts"]["unstable"] -= 1
+    record["verdicts"]["stable"] += 1
+
+
+def test_item3_a_record_that_does_not_add_up_is_not_kept_even_with_its_digest(full_sweep, tmp_path):
+    """Sample 1 with one more stable class in its counts only, its digest made to match: its counts no
+    longer match its points, so it and what follows are computed again."""
     def forge(rs):
-        _more_stable(rs[5])
+        _more_stable(rs[2])
+        rs[2]["digest"] = _digest(rs[0], rs[2])
+
+    part = tmp_path / "part.jsonl"
+    part.write_text(_killed_after(full_sweep, 5, forge))
+    r = run(*SWEEP, "-o", part, "--resume")
+    assert r.exit_code == 0, r.output
+    assert "the record of sample 1 is inconsistent: its points are not its classes" in r.stderr
+    assert part.read_text().splitlines(keepends=True) == full_sweep
+
+
+def test_item3_a_resumed_sample_that_recomputation_contradicts_is_replaced(full_sweep, tmp_path):
+    """Sample 4 forged consistently (an unstable class declared stable in its counts and points) and
+    its digest made to match — what no check of the record can tell: it is the resume's anchor,
+    computed again, and the recomputed record replaces it."""
+    def forge(rs):
+        _declared_stable(rs[5])
         rs[5]["digest"] = _digest(rs[0], rs[5])
 
     part = tmp_path / "part.jsonl"

@@ -346,6 +346,34 @@ def digest(sweep: Sweep, record: dict) -> str:
     return hashlib.sha256(text.encode("utf-8")).hexdigest()
 
 
+STATUSES = ("ok", "incomplete", "invalid", "failed")
+METHODS = ("anchor", "re-solved", "tracked", "solved")
+
+
+def inconsistency(sweep: Sweep, s: SampleRecord) -> str | None:
+    """Why a sample record read back cannot be one this sweep wrote (None: it can): its grid and values
+    are this sweep's at its index, its status, method and completeness agree, its counts add up (the
+    verdicts to the total, no family above it) and, in a one-parameter sweep, its points are its
+    classes with these verdicts.  A cheap check of what a record says, beside its digest."""
+    from nbody_eq.render.documents import number
+
+    if s.grid != sweep.grid(s.index) or [number(v) for v in s.values] != [number(v) for v in
+                                                                          sweep.values(s.index)]:
+        return "its grid or parameter values are not this sweep's at that index"
+    if s.status not in STATUSES or s.method not in METHODS or s.complete != (s.status == "ok"):
+        return f"status {s.status!r}, method {s.method!r} and complete {s.complete} do not agree"
+    c = s.counts
+    if c is None:
+        return None if s.status in ("invalid", "failed") and not s.points else "it has no counts"
+    if sum(c.verdicts) != c.total or any(not 0 <= f <= c.total for f in c.families) or c.total < 0:
+        return f"its counts do not add up (total {c.total}, verdicts {list(c.verdicts)})"
+    if sweep.points:
+        tally = [sum(p.verdict == v for p in s.points or ()) for v in VERDICTS]
+        if len(s.points or ()) != c.total or tally != list(c.verdicts):
+            return "its points are not its classes with their verdicts"
+    return None
+
+
 @dataclass(frozen=True)
 class Resumable:
     """What ``--resume`` keeps of an interrupted output: its sample records 0..k−1 (sealed by their
@@ -364,7 +392,8 @@ class Resumable:
 
 def read_partial(path: str, sweep: Sweep) -> Resumable:
     """The finished samples of an interrupted ``--format jsonl`` output of this same sweep: the
-    longest prefix, in sample order, of sample records whose digest is right (:func:`digest`).
+    longest prefix, in sample order, of sample records whose digest is right (:func:`digest`) and
+    whose content is consistent (:func:`inconsistency`).
     Read with the limits of a configuration file (a regular file, at most MAX_RESUME_BYTES); refused
     when the file is another sweep's.  Nothing found (no file, no header) gives ``Resumable()``."""
     from nbody_eq.config import read_bounded_bytes
@@ -404,10 +433,14 @@ def read_partial(path: str, sweep: Sweep) -> Resumable:
             break
         else:
             try:
-                kept.append(SampleRecord.from_dict(rec))
-            except (KeyError, TypeError, ValueError) as exc:
-                stopped = f"the record of sample {len(kept)} is damaged ({exc.__class__.__name__}: {exc})"
+                record = SampleRecord.from_dict(rec)
+                why = inconsistency(sweep, record)
+            except (KeyError, TypeError, ValueError, IndexError) as exc:
+                why = f"it is damaged ({exc.__class__.__name__}: {exc})"
+            if why is not None:
+                stopped = f"the record of sample {len(kept)} is inconsistent: {why}"
                 break
+            kept.append(record)
         offset += len(line)
         offsets.append(offset)
     if not header_ok:
