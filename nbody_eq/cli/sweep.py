@@ -158,7 +158,7 @@ def sweep(
     if no_events and event_tol is not None:
         raise UsageError("--event-tol has no meaning with --no-events")
     if resume and (fmt != "jsonl" or not output or output == "-"):
-        raise UsageError("--resume needs --format jsonl and -o FILE (the partial output to continue)")
+        raise UsageError("--resume needs --format jsonl and -o FILE (the resumed output to continue)")
     if plot:
         from nbody_eq.render.figures import output_format, pyplot
 
@@ -174,18 +174,18 @@ def sweep(
         spatial=spatial,
     )
     sw = make_sweep(config, varies, settings)
-    partial = read_partial(output, sw) if resume else Resumable()
-    if resume and not partial.found:
+    resumed = read_partial(output, sw) if resume else Resumable()
+    if resume and not resumed.found:
         note(f"{output}: nothing to resume; starting the sweep afresh")
-    if partial.stopped:
-        note(f"{output}: {partial.stopped}; it and the samples after it are computed again")
+    if resumed.stopped:
+        note(f"{output}: {resumed.stopped}; it and the samples after it are computed again")
     # the samples from the resume anchor on are computed again and replace the file's
-    first = first_recomputed(sw, len(partial.kept))
+    first = first_recomputed(sw, len(resumed.kept))
     progress = Progress(quiet)
-    stream = Stream(sw, fmt, output, resume_from=partial.offsets[first] if partial.found else None)
+    stream = Stream(sw, fmt, output, resume_from=resumed.offsets[first] if resumed.found else None)
     try:
         with make_executor(jobs, dask_scheduler) as ex:
-            result = run_sweep(sw, ex, on_sample=stream.sample, progress=progress, kept=partial.kept)
+            result = run_sweep(sw, ex, on_sample=stream.sample, progress=progress, kept=resumed.kept)
     except KeyboardInterrupt:
         progress.done()
         stream.close()
