@@ -158,7 +158,7 @@ def sweep(
     if no_events and event_tol is not None:
         raise UsageError("--event-tol has no meaning with --no-events")
     if resume and (fmt != "jsonl" or not output or output == "-"):
-        raise UsageError("--resume needs --format jsonl and -o FILE (the resumed output to continue)")
+        raise UsageError("--resume needs --format jsonl and -o FILE (the partial output to continue)")
     if plot:
         from nbody_eq.render.figures import output_format, pyplot
 
