@@ -11,6 +11,7 @@ import numpy as np
 
 from nbody_eq.cli.options import (
     Progress,
+    check_ids,
     command,
     emit,
     error,
@@ -20,6 +21,7 @@ from nbody_eq.cli.options import (
     note,
     output_options,
     quiet_option,
+    seed_given,
     seed_option,
 )
 from nbody_eq.config import JOINT_SPEC
@@ -43,18 +45,28 @@ def stability_document(path: str, request, ids: tuple[str, ...], *, modes: bool,
                        min_joint: str | None, per_axis: bool, progress=None) -> dict:
     """The ``nbody-eq/stability/3`` document of one file."""
     from nbody_eq.api import analyse
-    from nbody_eq.cli.pipeline import equilibria_of
+    from nbody_eq.cli.batch import load
+    from nbody_eq.cli.pipeline import equilibria_for
+    from nbody_eq.equilibria.enumerate import id_of
     from nbody_eq.render.documents import clean, system_dict
     from nbody_eq.stability import mechanisms_of
 
-    system, result = equilibria_of(path, request, progress=progress)
-    overrides = dict(parse_joint_spec(spec, system) for spec in joint_specs)
+    system = load(path, request.stdin)
+    # every option that names a part of the system is checked before the (possibly long) solve
+    overrides: dict = {}
+    for spec in joint_specs:
+        index, mechanism = parse_joint_spec(spec, system)
+        if index in overrides:
+            raise UsageError(f"--joint: joint '{system.joints[index].name}' is given twice")
+        overrides[index] = mechanism
     names = [j.name for j in system.joints]
     if min_joint is not None and min_joint not in names:
         raise UsageError(f"--min-stiffness: unknown joint '{min_joint}' "
                          f"(joints: {', '.join(names) or 'none'})")
+    mechs = mechanisms_of(system, overrides) if overrides else None  # None: as configured
+    result = equilibria_for(system, request, progress=progress)
     chosen = []
-    for eid in dict.fromkeys(ids):
+    for eid in dict.fromkeys(id_of(x) or x for x in ids):  # each once, however it is named (e18, E0018)
         e = result.find(eid)
         if e is None:
             have = [x.id for x in result.equilibria]
@@ -62,7 +74,6 @@ def stability_document(path: str, request, ids: tuple[str, ...], *, modes: bool,
                              f"{', '.join(have[:5])}{', ...' if len(have) > 5 else ''})")
         chosen.append(e)
     chosen = chosen or list(result.equilibria)
-    mechs = mechanisms_of(system, overrides) if overrides else None  # None: as configured
     equilibria, diagnostics = [], list(result.diagnostics)
     for eq in chosen:
         report = analyse(system, eq, modes=modes, mechanisms=mechs, min_stiffness=min_joint,
@@ -132,12 +143,14 @@ def stability(paths, ids, fmt, output, seed, families, spatial, skip, max_equili
 
     if per_axis and min_joint is None:
         raise UsageError("--per-axis needs --min-stiffness JOINT")
+    check_ids(ids)
     single = len(paths) == 1 and (paths[0] == "-" or not os.path.isdir(paths[0]))
     if saved and not single:
         raise UsageError("--from applies to one config file")
     entries, stdin = read_stdin_once(collect_files(paths))
     request = SolveRequest(seed=seed, families=families, spatial=spatial, skip=skip, saved=saved,
                            stability=False, max_equilibria=max_equilibria, stdin=stdin)
+    request.check(seed_given=seed_given())
     results = []
     progress = Progress(quiet)
     for path in entries:

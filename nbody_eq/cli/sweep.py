@@ -83,7 +83,8 @@ from nbody_eq.cli.options import (
 @click.option(
     "--resume",
     is_flag=True,
-    help="Continue an interrupted '--format jsonl -o FILE' sweep: keep its finished samples.",
+    help="Continue an interrupted '--format jsonl -o FILE' sweep: keep its finished samples whose "
+    "records are intact (their digests), compute the rest.",
 )
 @click.option(
     "--require",
@@ -144,8 +145,8 @@ def sweep(
     """
     from nbody_eq.errors import UsageError
     from nbody_eq.sweep.executors import make_executor
-    from nbody_eq.sweep.output import STREAMED, Stream, SweepGate, read_partial
-    from nbody_eq.sweep.run import DEFAULT_ANCHOR_EVERY, Settings, make_sweep, run_sweep
+    from nbody_eq.sweep.output import STREAMED, Resumable, Stream, SweepGate, read_partial
+    from nbody_eq.sweep.run import DEFAULT_ANCHOR_EVERY, Settings, first_recomputed, make_sweep, run_sweep
 
     try:
         gates = tuple(SweepGate.parse(g) for g in require)
@@ -158,6 +159,8 @@ def sweep(
         raise UsageError("give either --jobs or --dask-scheduler, not both")
     if no_track and anchor_every is not None:
         raise UsageError("--anchor-every has no meaning with --no-track")
+    if no_events and event_tol is not None:
+        raise UsageError("--event-tol has no meaning with --no-events")
     if resume and (fmt != "jsonl" or not output or output == "-"):
         raise UsageError("--resume needs --format jsonl and -o FILE (the partial output to continue)")
     if plot:
@@ -175,14 +178,18 @@ def sweep(
         spatial=spatial,
     )
     sw = make_sweep(config, varies, settings)
-    kept, offset = read_partial(output, sw) if resume else ([], -1)
-    if resume and offset < 0:
+    resumed = read_partial(output, sw) if resume else Resumable()
+    if resume and not resumed.found:
         note(f"{output}: nothing to resume; starting the sweep afresh")
+    if resumed.stopped:
+        note(f"{output}: {resumed.stopped}; it and the samples after it are computed again")
+    # the samples from the resume anchor on are computed again and replace the file's
+    first = first_recomputed(sw, len(resumed.kept))
     progress = Progress(quiet)
-    stream = Stream(sw, fmt, output, resume_from=offset if offset >= 0 else None)
+    stream = Stream(sw, fmt, output, resume_from=resumed.offsets[first] if resumed.found else None)
     try:
         with make_executor(jobs, dask_scheduler) as ex:
-            result = run_sweep(sw, ex, on_sample=stream.sample, progress=progress, kept=kept)
+            result = run_sweep(sw, ex, on_sample=stream.sample, progress=progress, kept=resumed.kept)
     except KeyboardInterrupt:
         progress.done()
         stream.close()

@@ -311,9 +311,9 @@ class Stream:
         if self.fh is None:
             return
         if self.fmt == "jsonl":
-            self._write(
-                json.dumps({"record": "sample", **s.as_dict()}, allow_nan=False, ensure_ascii=False) + "\n"
-            )
+            record = {"record": "sample", **s.as_dict()}
+            record["digest"] = digest(self.sweep, record)
+            self._write(json.dumps(record, allow_nan=False, ensure_ascii=False) + "\n")
         else:
             self._write(_csv_line(csv_row(s)))
 
@@ -343,22 +343,89 @@ class Stream:
         self.fh = None
 
 
-def read_partial(path: str, sweep: Sweep) -> tuple[list[SampleRecord], int]:
-    """The finished samples of an interrupted ``--format jsonl`` output of this same sweep (a prefix in
-    sample order) and the byte offset where they end.  Refused when the file is another sweep's."""
-    p = Path(path)
-    if not p.exists():
-        return [], -1
-    data = p.read_bytes()
+MAX_RESUME_BYTES = 2**30  # a partial JSON-lines output read back for --resume
+
+
+def digest(sweep: Sweep, record: dict) -> str:
+    """The ``digest`` of a streamed sample record: SHA-256 of this sweep's header and the record
+    (without its digest), both as canonical JSON.  It ties the record to its sweep and its index and
+    shows any later change to it (``--resume`` keeps no record whose digest differs); it is a check
+    against edits and damage, not a signature: whoever can run this code can compute it."""
+    import hashlib
+
+    body = {k: v for k, v in record.items() if k != "digest"}
+    text = json.dumps([sweep.header(), body], sort_keys=True, separators=(",", ":"), allow_nan=False,
+                      ensure_ascii=False)
+    return hashlib.sha256(text.encode("utf-8")).hexdigest()
+
+
+STATUSES = ("ok", "incomplete", "invalid", "failed")
+METHODS = ("anchor", "re-solved", "tracked", "solved")
+
+
+def inconsistency(sweep: Sweep, s: SampleRecord) -> str | None:
+    """Why a sample record read back cannot be one this sweep wrote (None: it can): its grid and values
+    are this sweep's at its index, its status, method and completeness agree, its counts add up (the
+    verdicts to the total, no family above it) and, in a one-parameter sweep, its points are its
+    classes with these verdicts.  A cheap check of what a record says, beside its digest."""
+    from nbody_eq.render.documents import number
+
+    if s.grid != sweep.grid(s.index) or [number(v) for v in s.values] != [number(v) for v in
+                                                                          sweep.values(s.index)]:
+        return "its grid or parameter values are not this sweep's at that index"
+    if s.status not in STATUSES or s.method not in METHODS or s.complete != (s.status == "ok"):
+        return f"status {s.status!r}, method {s.method!r} and complete {s.complete} do not agree"
+    c = s.counts
+    if c is None:
+        return None if s.status in ("invalid", "failed") and not s.points else "it has no counts"
+    if sum(c.verdicts) != c.total or any(not 0 <= f <= c.total for f in c.families) or c.total < 0:
+        return f"its counts do not add up (total {c.total}, verdicts {list(c.verdicts)})"
+    if sweep.points:
+        tally = [sum(p.verdict == v for p in s.points or ()) for v in VERDICTS]
+        if len(s.points or ()) != c.total or tally != list(c.verdicts):
+            return "its points are not its classes with their verdicts"
+    return None
+
+
+@dataclass(frozen=True)
+class Resumable:
+    """What ``--resume`` keeps of an interrupted output: its sample records 0..k−1 (sealed by their
+    digests), where each one's line begins in the file (``offsets[i]``; ``offsets[k]``: where they
+    end), and why it stopped before the records that follow, if there were any."""
+
+    kept: tuple[SampleRecord, ...] = ()
+    offsets: tuple[int, ...] = ()
+    stopped: str | None = None
+
+    @property
+    def found(self) -> bool:
+        """Whether the file is a partial output of this sweep (its header is this sweep's)."""
+        return bool(self.offsets)
+
+
+def read_partial(path: str, sweep: Sweep) -> Resumable:
+    """The finished samples of an interrupted ``--format jsonl`` output of this same sweep: the
+    longest prefix, in sample order, of sample records whose digest is right (:func:`digest`) and
+    whose content is consistent (:func:`inconsistency`).
+    Read with the limits of a configuration file (a regular file, at most MAX_RESUME_BYTES); refused
+    when the file is another sweep's.  Nothing found (no file, no header) gives ``Resumable()``."""
+    from nbody_eq.config import read_bounded_bytes
+
+    if not Path(path).exists():
+        return Resumable()
+    data = read_bounded_bytes(path, limit=MAX_RESUME_BYTES, what="JSON-lines sweep output")
     kept: list[SampleRecord] = []
+    offsets: list[int] = []
     offset = 0
     header_ok = False
+    stopped = None
     for line in data.splitlines(keepends=True):
         if not line.endswith(b"\n"):
             break  # a half-written last line
         try:
             rec = json.loads(line)
         except ValueError:
+            stopped = f"line {len(offsets) + 1} is not JSON"
             break
         if not header_ok:
             if not isinstance(rec, dict) or rec.get("schema") != SCHEMA or rec.get("record") != "sweep":
@@ -369,11 +436,27 @@ def read_partial(path: str, sweep: Sweep) -> tuple[list[SampleRecord], int]:
                     "parameters, settings or version)"
                 )
             header_ok = True
-        elif rec.get("record") == "sample" and rec.get("index") == len(kept):
-            kept.append(SampleRecord.from_dict(rec))
-        else:
+        elif not isinstance(rec, dict) or rec.get("record") != "sample":
+            break  # the events and the end record are computed again
+        elif rec.get("index") != len(kept):
+            stopped = f"the record after sample {len(kept) - 1} is not sample {len(kept)}"
             break
+        elif rec.get("digest") != digest(sweep, rec):
+            stopped = f"the record of sample {len(kept)} does not match its digest (edited or damaged)"
+            break
+        else:
+            try:
+                record = SampleRecord.from_dict(rec)
+                why = inconsistency(sweep, record)
+            except (KeyError, TypeError, ValueError, IndexError) as exc:
+                why = f"it is damaged ({exc.__class__.__name__}: {exc})"
+            if why is not None:
+                stopped = f"the record of sample {len(kept)} is inconsistent: {why}"
+                break
+            kept.append(record)
         offset += len(line)
+        offsets.append(offset)
     if not header_ok:
-        return [], -1
-    return kept, offset
+        return Resumable()
+    # offsets[i]: where the line of sample i begins (the header's end for sample 0)
+    return Resumable(tuple(kept), tuple(offsets), stopped)
