@@ -295,10 +295,11 @@ def test_item7_stdin_in_a_parallel_batch_is_read(tmp_path):
     other = CONFIGS / "paper-3.3.yaml"
     proc = cli("solve", "-", other, "--jobs", "2", "--no-spatial", "--format", "json", "-q",
                input=SMALL.read_text())
-    assert proc.returncode == 0, proc.stderr
+    assert proc.returncode == 1, proc.stderr  # --no-spatial: the 3-D family unsearched, so incomplete
     results = json.loads(proc.stdout)["results"]
     assert [r["file"] for r in results] == ["-", str(other)]
-    assert [r["status"] for r in results] == ["ok", "ok"]
+    assert [r["status"] for r in results] == ["ok", "incomplete"]  # one body has no 3-D family to skip
+    assert all(r["result"]["complete_searched"] for r in results)
     alone = json.loads(run("solve", SMALL, "--no-spatial", "--format", "json").stdout)
     assert _counts(results[0]["result"]) == _counts(alone)
 

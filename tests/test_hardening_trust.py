@@ -56,8 +56,9 @@ def _rz(deg: float) -> np.ndarray:
 def test_a_genuine_saved_document_is_reused_as_it_was_solved(saved33):
     path, doc = saved33
     r = run("stability", P33, "--from", path, "--format", "json", "-q")
-    assert r.exit_code == 0, r.output
+    assert r.exit_code == 1, r.output  # saved without the 3-D family: incomplete, as it was solved
     out = json.loads(r.stdout)
+    assert out["complete_searched"] and not out["complete"]
     assert [e["id"] for e in out["equilibria"]] == [e["id"] for e in doc["equilibria"]]
     assert [e["stability"]["verdict"] for e in out["equilibria"]] == [e["verdict"] for e in doc["equilibria"]]
 
@@ -264,7 +265,7 @@ def no_solve(monkeypatch):
 
 @pytest.mark.parametrize("args, why", [
     (("stability", CHAIN3, "--spatial", "--joint", "jX=ball"), "unknown joint 'jX' (joints: j1, j2)"),
-    (("stability", CHAIN3, "--spatial", "--joint", "j1=hinge"), "a hinge needs axis"),
+    (("stability", CHAIN3, "--spatial", "--joint", "j1=hinge"), "a hinge needs 'axis'"),
     (("stability", CHAIN3, "--spatial", "--min-stiffness", "j9"), "unknown joint 'j9'"),
     (("stability", CHAIN3, "--spatial", "-e", "E00x1"), "'E00x1' is not an equilibrium id"),
     (("plot", CHAIN3, "--spatial", "-e", "0", "-o", "{tmp}/x.png"), "'0' is not an equilibrium id"),
