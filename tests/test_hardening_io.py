@@ -272,7 +272,12 @@ def test_item6_ctrl_c_during_parallel_work_exits_130_ends_the_workers_and_keeps_
             os.killpg(proc.pid, signal.SIGINT)
         else:
             proc.send_signal(signal.SIGINT)
-        code = proc.wait(timeout=15)
+        try:
+            code = proc.wait(timeout=30)
+        except subprocess.TimeoutExpired:
+            os.killpg(proc.pid, signal.SIGKILL)
+            proc.wait()
+            pytest.fail(f"still running 30 s after SIGINT; stderr: {proc.stderr.read().decode()[-2000:]}")
         assert time.monotonic() - sent < 5
         assert code == 130
         assert "interrupted" in proc.stderr.read().decode()
