@@ -34,8 +34,14 @@ from nbody_eq.equilibria.spatial import (  # noqa: E402
     spatial_symmetry,
     start_data_path,
 )
-from nbody_eq.homotopy import ParameterStart, QuadricSystem, SolveOptions, solve_quadric_system  # noqa: E402
-from nbody_eq.homotopy.solver import _dedupe, _orbit_pairs  # noqa: E402
+from nbody_eq.homotopy import (  # noqa: E402
+    ParameterStart,
+    QuadricSystem,
+    SolveOptions,
+    dedupe,
+    orbit_pairs,
+    solve_quadric_system,
+)
 
 
 def log(msg: str) -> None:
@@ -59,7 +65,7 @@ def monodromy_loop(fam0: SpatialFamily, x: np.ndarray, rng: np.random.Generator)
         c = res.certificate
         if not c.complete or c.finite_regular != len(cur) * sym.order:
             return cur, f"leg {k} not clean: {c.reason}"
-        cur = _dedupe(res.finite_solutions, sym, 1e-7)
+        cur = dedupe(res.finite_solutions, sym, 1e-7)
     return cur, "ok"
 
 
@@ -108,7 +114,7 @@ def main(argv=None) -> int:
         if not cert["complete"] or cert["failed"]:
             log("not a clean certificate: tracking failed")
             return 1
-        x = _dedupe(finite, sym, 1e-7)
+        x = dedupe(finite, sym, 1e-7)
         assert len(x) * sym.order == cert["finite_regular"]
         checks = []
         for loop in range(args.loops):
@@ -117,10 +123,10 @@ def main(argv=None) -> int:
                 log(f"monodromy loop {loop}: {status}")
                 return 1
             both = np.vstack([x, y])
-            new = len(_dedupe(both, sym, 1e-7)) - len(x)
+            new = len(dedupe(both, sym, 1e-7)) - len(x)
             moved = int(np.sum(np.linalg.norm(x - y, axis=1) > 1e-6))
             log(f"monodromy loop {loop}: {len(y)} endpoints, {new} new solutions, {moved} moved")
-            if new or len(_orbit_pairs(y, sym, 1e-7)):
+            if new or len(orbit_pairs(y, sym, 1e-7)):
                 log("monodromy found solutions outside the set: it is incomplete")
                 return 1
             checks.append(f"loop {loop}: permutation of the set ({moved} of {len(x)} moved)")

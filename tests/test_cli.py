@@ -109,9 +109,9 @@ def test_usage_errors_are_one_line():
 def test_an_uncertified_branch_exits_1_and_still_writes_the_output(monkeypatch):
     """A branch the homotopy solver cannot certify: exit code 1, a diagnostic naming the branch, and the
     rest of the output still written."""
-    import nbody_eq.homotopy as homotopy
+    import nbody_eq.equilibria.planar_system as adapters
 
-    real = homotopy.solve_planar_system
+    real = adapters.solve_planar_system
 
     def failing(P, **kwargs):
         result = real(P, **kwargs)
@@ -119,7 +119,7 @@ def test_an_uncertified_branch_exits_1_and_still_writes_the_output(monkeypatch):
         result.certificate.reason = "2 paths failed after re-tracking (simulated)"
         return result
 
-    monkeypatch.setattr(homotopy, "solve_planar_system", failing)
+    monkeypatch.setattr(adapters, "solve_planar_system", failing)
     result = run("solve", CONFIGS / "paper-3.6.yaml", "--format", "json")
     assert result.exit_code == 1
     doc = json.loads(result.stdout)

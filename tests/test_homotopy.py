@@ -262,12 +262,12 @@ def test_parameter_homotopy_univariate():
 
 
 def test_singular_decision_does_not_depend_on_row_scaling():
-    from nbody_eq.homotopy.solver import _rcond
+    from nbody_eq.homotopy import rcond
 
     rng = np.random.default_rng(0)
     J = rng.standard_normal((5, 4, 4)) + 1j * rng.standard_normal((5, 4, 4))
     D = np.diag([1e8, 1.0, 1e-6, 3.0])
-    assert np.allclose(_rcond(J), _rcond(D @ J), rtol=1e-6)
+    assert np.allclose(rcond(J), rcond(D @ J), rtol=1e-6)
 
 
 def test_planar_solver_runs_on_the_general_core():
@@ -283,8 +283,7 @@ def test_planar_solver_runs_on_the_general_core():
 ])
 def test_cauchy_loops_count_cycle_and_winding_of_x0(form, cycle, winding):
     """The loop endgame's invariants on univariate quadrics whose Puiseux series are known."""
-    from nbody_eq.homotopy import QuadricHomotopy
-    from nbody_eq.homotopy.tracker import cauchy_loops
+    from nbody_eq.homotopy import QuadricHomotopy, SolveOptions, cauchy_loops
 
     A = np.zeros((1, 2, 2))
     for (a, b), v in form.items():
@@ -292,14 +291,14 @@ def test_cauchy_loops_count_cycle_and_winding_of_x0(form, cycle, winding):
     hom = QuadricHomotopy(A, np.exp(0.7j))
     S = hom.start_solutions(half=False)
     a = np.array([1.0, 0.3 + 0.2j])
-    tr = track_paths(hom, S / (S @ a)[:, None], np.tile(a, (len(S), 1)), h_max=1e-3, endgame_start=1.0,
-                     history_ratio=2.0)
+    tr = track_paths(hom, S / (S @ a)[:, None], np.tile(a, (len(S), 1)),
+                     SolveOptions(h_max=1e-3, endgame_start=1.0, history_ratio=2.0, stop_at_infinity=False))
     r = 1.0 - tr.history_t
     r[~(r > 0)] = np.nan
     pick = np.nanargmin(np.abs(np.log(r / 3e-3)), axis=1)  # the recorded point nearest 1 - t = 3e-3
     k = np.arange(len(S))
     assert np.all(r[k, pick] < 1e-2)
-    L = cauchy_loops(hom, tr.history[k, pick], r[k, pick])
+    L = cauchy_loops(hom, tr.history[k, pick], r[k, pick], SolveOptions(newton_tol=1e-8))
     order = np.argsort(L.winding, kind="stable")
     assert list(L.cycle[order]) == cycle and list(L.winding[order]) == winding
     assert np.all(L.x0_mean[L.winding > 0] < 1e-8)

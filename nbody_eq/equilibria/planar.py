@@ -697,7 +697,8 @@ def _general_branches(system: System, general: list[Branch], seed: int, budget: 
             summary.append({"family": br.family, "branch": label, "tuples": 0,
                             "method": "not enumerated (size limit)", "complete": False})
             continue
-        from nbody_eq.homotopy import solve_planar_system  # imported only when there is work for it
+        # imported only when there is work for it
+        from nbody_eq.equilibria.planar_system import solve_planar_system
 
         P = equilibrate(_live_system(system, br, live))
         res = solve_planar_system(P, seed=seed, options={"rcond_tol": SINGULAR_RCOND},

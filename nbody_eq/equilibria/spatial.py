@@ -51,7 +51,7 @@ than the generic one; e.g. for configs/chain-3.yaml 512 of the 38,912 paths go t
 bodies' u_i, w_i growing along the isotropic cone (u·u = w·w = u·w = 0, |u| = √3 |w|) while the middle
 body's stay finite, x_0 ~ (1 − t)^2.  Their Jacobian degenerates as x_0 -> 0, so the step size dies in
 round-off near t = 1; the solver's Cauchy-loop endgame (cycle number and winding of x_0 around t = 1,
-:mod:`nbody_eq.homotopy.solver`) counts them as diverging.
+:mod:`nbody_eq.homotopy.endgame`) counts them as diverging.
 
 Badly scaled targets (a small body among large ones) can defeat the straight parameter path (path
 jumping near t = 1); with ``method="auto"`` a parameter solve that is not clean is redone by the
@@ -329,9 +329,9 @@ def start_data(n: int) -> StartData | None:
         x = z["solutions"].astype(complex)
         count, provenance = int(z["count"]), str(z["provenance"])
     system = QuadricSystem.from_forms(spatial_forms(fam.A_blocks()), spatial_symmetry(n))
-    from nbody_eq.homotopy.solver import _refine
+    from nbody_eq.homotopy import refine
 
-    x, _, _ = _refine(system, x, iters=4)
+    x, _, _ = refine(system, x, iters=4)
     if not np.all(system.residuals(x).max(axis=1) < 1e-12):
         raise RuntimeError(f"the shipped spatial start solutions for n = {n} do not refine")
     return StartData(fam, x, count, provenance)
@@ -677,7 +677,7 @@ def _coupled_result(system: System, qs: QuadricSystem, qs_solved: QuadricSystem,
     """Real equilibria of the coupled bodies from the solve of ``qs_solved`` (``qs`` itself, or its
     spin-broken neighbour: then every real solution is projected onto ``qs`` by Gauss–Newton, its
     spin fixed, and the circle it lies on checked nondegenerate: kernel = the spins)."""
-    from nbody_eq.homotopy.solver import _dedupe, _refine
+    from nbody_eq.homotopy import dedupe, refine
 
     n = len(order)
     cert = res.certificate
@@ -687,15 +687,15 @@ def _coupled_result(system: System, qs: QuadricSystem, qs_solved: QuadricSystem,
     kinds: dict[str, int] = {}
     x = res.real_solutions
     if broken and len(x):
-        y, _, _ = _refine(qs, x, iters=8, lstsq=True)  # onto the exact spin circles
+        y, _, _ = refine(qs, x, iters=8, lstsq=True)  # onto the exact spin circles
         ok = qs.residuals(y).max(axis=1) < RESIDUAL_TOL
         fixed = [_fix_spins(axes, v) for v in y[ok]]
         y = np.array([v for v in fixed if v is not None]).reshape(-1, 6 * n)
         lost = len(x) - len(y)
         if lost:
             kinds["unexplained"] = kinds.get("unexplained", 0) + lost
-        y = _dedupe(y, SignSymmetry.trivial(6 * n), 1e-7)
-        y, _, _ = _refine(qs, y, iters=4, lstsq=True)
+        y = dedupe(y, SignSymmetry.trivial(6 * n), 1e-7)
+        y, _, _ = refine(qs, y, iters=4, lstsq=True)
         ends = explain_singular(system, qs, order, axes, y.astype(complex))
         regular_circle = np.array([e.kind == "spin" for e in ends], dtype=bool)
         degenerate = int(np.sum(~regular_circle))
@@ -710,8 +710,8 @@ def _coupled_result(system: System, qs: QuadricSystem, qs_solved: QuadricSystem,
         kinds[e.kind] = kinds.get(e.kind, 0) + 1
     spun = [y for y in (_fix_spins(axes, e.point) for e in ends if e.kind == "spin") if y is not None]
     if spun:
-        ys = _dedupe(np.array(spun), SignSymmetry.trivial(6 * n), 1e-7)
-        ys, _, _ = _refine(qs, ys, iters=6, lstsq=True)
+        ys = dedupe(np.array(spun), SignSymmetry.trivial(6 * n), 1e-7)
+        ys, _, _ = refine(qs, ys, iters=6, lstsq=True)
         R = np.concatenate([R, attitudes(ys)])
     unexplained = kinds.get("unexplained", 0) + kinds.get("degenerate circle", 0)
     if not cert.complete:
