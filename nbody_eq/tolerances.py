@@ -17,10 +17,14 @@ A structural tolerance as loose as the verifier's would let near-special input p
 (residual ~ the distance from special) that pass verification and are merged with, or counted instead
 of, the true ones.
 
+The homotopy layer keeps its own, each with its meaning, in :mod:`nbody_eq.homotopy.options`: the fields
+of the one options object ``SolveOptions`` (step control, the tracker's, the endgame's and the solver's
+thresholds; the planar enumerator sets its ``rcond_tol`` to SINGULAR_RCOND) and ``STRUCTURE_TOL`` (the
+exact checks when a system is built).
+
 Not here (yet): ``GEOMETRY_TOL`` of ``equilibria/enumerate.py`` (family labels, 1e-7 of the length
-scale) and the homotopy solver's own options (``homotopy/solver.py`` DEFAULTS), of which ``rcond_tol`` is
-set to SINGULAR_RCOND by the planar enumerator.  Limits (counts, memory) are in
-:mod:`nbody_eq.equilibria.budget`; input ranges in :mod:`nbody_eq.config`.
+scale).  Limits (counts, memory) are in :mod:`nbody_eq.equilibria.budget`; input ranges in
+:mod:`nbody_eq.config`.
 
 The documentation quotes this module; change a value here and only here.
 """

@@ -16,6 +16,11 @@ from dataclasses import dataclass
 TINY = 1e-300
 """Not a threshold: the floor of a denominator (a norm, a largest singular value) that may be zero."""
 
+STRUCTURE_TOL = 1e-12
+"""Round-off level, for the exact algebraic checks made when a system is built (not options of a solve):
+a declared sign symmetry maps the scaled forms to ± themselves to this (relative to their largest
+entry), and a start value is real ±1 to this."""
+
 
 @dataclass(frozen=True)
 class SolveOptions:

@@ -17,6 +17,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from nbody_eq.homotopy.options import STRUCTURE_TOL, TINY
+
 __all__ = ["QuadricSystem", "SignSymmetry", "StartSystem", "product_start", "total_degree_start"]
 
 
@@ -59,7 +61,7 @@ class SignSymmetry:
     def acts_on(self, forms: np.ndarray, tol: float = 0.0) -> bool:
         """Whether S Q_k S = c_k Q_k for every generator (S = diag(1, s)): the exact algebraic test
         that the forms transform with these characters."""
-        scale = max(float(np.max(np.abs(forms))), 1e-300)
+        scale = max(float(np.max(np.abs(forms))), TINY)
         for s, c in zip(self.generators, self.characters, strict=True):
             S = np.concatenate([[1.0], s])
             image = S[None, :, None] * forms * S[None, None, :]
@@ -90,7 +92,7 @@ class QuadricSystem:
         size = np.max(np.abs(Q), axis=(1, 2))
         Q = Q / np.where(size > 0, size, 1.0)[:, None, None]
         sym = symmetry if symmetry is not None else SignSymmetry.trivial(Q.shape[0])
-        if not sym.acts_on(Q, tol=1e-12):
+        if not sym.acts_on(Q, tol=STRUCTURE_TOL):
             raise ValueError("the declared sign symmetry does not map the system to itself")
         return cls(Q, sym)
 
@@ -123,7 +125,7 @@ class QuadricSystem:
         F, _ = self.affine(x, extended=True)
         size = np.maximum(1.0, np.max(np.abs(x), axis=1))[:, None] ** 2
         scale = np.abs(self.forms).sum(axis=(1, 2))[None, :] * size
-        return np.abs(F) / np.maximum(scale, 1e-300)
+        return np.abs(F) / np.maximum(scale, TINY)
 
 
 @dataclass(frozen=True, eq=False)
@@ -145,10 +147,11 @@ class StartSystem:
         bijectively (chosen greedily over GF(2))."""
         if symmetry.order == 1 or self.representatives:
             return self
-        if not symmetry.acts_on(self.forms, tol=1e-12):
+        if not symmetry.acts_on(self.forms, tol=STRUCTURE_TOL):
             raise ValueError("the start system does not carry the target's sign symmetry")
         x = self.solutions[:, 1:]
-        unit = np.all(np.abs(np.abs(x.real) - 1.0) < 1e-12, axis=0) & np.all(np.abs(x.imag) < 1e-12, axis=0)
+        unit = (np.all(np.abs(np.abs(x.real) - 1.0) < STRUCTURE_TOL, axis=0)
+                & np.all(np.abs(x.imag) < STRUCTURE_TOL, axis=0))
         gens = (symmetry.generators < 0).astype(np.uint8)  # GF(2) rows
         pivots: list[int] = []
         for v in np.nonzero(unit)[0]:
