@@ -77,6 +77,16 @@ SPINNER_TOL = 1e-12
 """A body with all its points at its CM is symmetric about a plane normal (its angle is cyclic) when its
 two in-plane moments differ by at most this times its largest inertia entry."""
 
+# ------------------------------------------------------------------ rotations (nbody_eq.model.so3)
+SO3_SERIES_CUTOFF = 1e-8
+"""Below this rotation angle (radians) the coefficients of Rodrigues' formula, sin θ/θ and
+2 sin²(θ/2)/θ², are their two-term Taylor series (exact to round-off there: the next terms are θ⁴/120
+and θ⁴/720 < 1e-34)."""
+
+ROTATION_TOL = 1e-9
+"""A matrix is a rotation when the entries of RᵀR − I and det R − 1 are at most this (``so3.is_rotation``):
+loose enough for rotations that went through many products, far tighter than any attitude that matters."""
+
 # ------------------------------------------------------------------ the verifier
 RESIDUAL_TOL = 1e-9
 """An attitude tuple is an equilibrium when the residual of (2.3-1) is at most this times the size of

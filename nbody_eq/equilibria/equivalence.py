@@ -20,7 +20,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from nbody_eq.model import System
+from nbody_eq.model import System, so3
 from nbody_eq.model.inertia import eigenspaces
 from nbody_eq.tolerances import (
     EPS,
@@ -164,31 +164,12 @@ def torque_jacobian(system: System, rotations: np.ndarray) -> np.ndarray:
     w2 = np.einsum("ijab,mjb->mia", system.A_blocks, u2)
     w3 = np.einsum("ijab,mjb->mia", system.A_blocks, u3)
 
-    tilde = _tilde
-    T2, T3 = tilde(u2), tilde(u3)
+    T2, T3 = so3.skew(u2), so3.skew(u3)
     blocks = (np.einsum("mixa,ijab,mjby->mijxy", T2, system.A_blocks, T2, optimize=True)
               - 3.0 * np.einsum("mixa,ijab,mjby->mijxy", T3, system.A_blocks, T3, optimize=True))
     idx = np.arange(n)
-    blocks[:, idx, idx] += 3.0 * tilde(w3) @ T3 - tilde(w2) @ T2
+    blocks[:, idx, idx] += 3.0 * so3.skew(w3) @ T3 - so3.skew(w2) @ T2
     return blocks.transpose(0, 1, 3, 2, 4).reshape(m, 3 * n, 3 * n)
-
-
-def _tilde(v: np.ndarray) -> np.ndarray:
-    T = np.zeros((*v.shape[:-1], 3, 3), dtype=v.dtype)
-    T[..., 0, 1], T[..., 0, 2], T[..., 1, 2] = -v[..., 2], v[..., 1], -v[..., 0]
-    T[..., 1, 0], T[..., 2, 0], T[..., 2, 1] = v[..., 2], -v[..., 1], v[..., 0]
-    return T
-
-
-def _exp_so3(psi: np.ndarray) -> np.ndarray:
-    """exp(ψ̃) by Rodrigues' formula, in the dtype of ψ (..., 3) -> (..., 3, 3)."""
-    theta = np.sqrt(np.einsum("...x,...x->...", psi, psi))
-    small = theta < 1e-8
-    safe = np.where(small, 1.0, theta)
-    a = np.where(small, 1.0 - theta**2 / 6.0, np.sin(safe) / safe)
-    b = np.where(small, 0.5 - theta**2 / 24.0, 2.0 * np.sin(0.5 * safe) ** 2 / safe**2)
-    K = _tilde(psi)
-    return np.eye(3, dtype=psi.dtype) + a[..., None, None] * K + b[..., None, None] * (K @ K)
 
 
 def _torques_ld(A: np.ndarray, R: np.ndarray, n: int) -> tuple[np.ndarray, np.ndarray]:
@@ -232,7 +213,7 @@ def refine_tuples(system: System, rotations: np.ndarray, iters: int = 3) -> tupl
             noise = 4.0 * np.sqrt(n) * eps_ld * scale.astype(float) / smallest
             acc = np.abs(step).max(axis=1) + noise + 4.0 * EPS
             break
-        X = X @ _exp_so3(step.reshape(m, n, 3).astype(np.longdouble))
+        X = X @ so3.exp(step.reshape(m, n, 3).astype(np.longdouble))
     return X.astype(float), acc
 
 

@@ -30,6 +30,7 @@ from __future__ import annotations
 import numpy as np
 
 from nbody_eq.model import System
+from nbody_eq.model.so3 import skew
 
 D = np.diag([0.0, 1.0, -3.0])  # U/ω0² = ½ Σ ρᵀ D ρ dm (docs/physics.md §3)
 EPS = np.zeros((3, 3, 3))
@@ -47,11 +48,6 @@ M_OF_S = np.einsum("pq,aqr,bsp->abrs", D, GEN, GEN).reshape(9, 9).T.copy()
 def _lin9(X: np.ndarray, L: np.ndarray) -> np.ndarray:
     """Apply a linear map on 3x3 matrices given as a 9x9 matrix (right-multiplication form)."""
     return (X.reshape(*X.shape[:-2], 9) @ L).reshape(X.shape)
-
-
-def skew(v: np.ndarray) -> np.ndarray:
-    """ṽ for v of shape (..., 3): ṽ w = v × w."""
-    return np.einsum("xay,...a->...xy", EPS, v)
 
 
 def _blocks_to_matrix(blocks: np.ndarray) -> np.ndarray:

@@ -30,7 +30,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from nbody_eq.equilibria.residual import relative_residual, torques
-from nbody_eq.model import System
+from nbody_eq.model import System, so3
 
 TRACK_TOL = 1e-11  # relative residual of (2.3-1) a tracked equilibrium must reach
 ZERO_RTOL = 1e-8  # |eigenvalue of γ| below this times the largest: a (structural) zero mode
@@ -45,50 +45,6 @@ CHORD_ITERATIONS = 30
 NEWTON_ITERATIONS = 10
 VERDICTS = ("stable", "gyroscopic", "unstable", "undetermined")
 STABLE, GYROSCOPIC, UNSTABLE, UNDETERMINED = range(4)
-
-
-# ------------------------------------------------------------------------------------------ rotations
-def skew(v: np.ndarray) -> np.ndarray:
-    """ṽ (..., 3, 3) for v (..., 3)."""
-    z = np.zeros(v.shape[:-1])
-    return np.stack(
-        [
-            np.stack([z, -v[..., 2], v[..., 1]], -1),
-            np.stack([v[..., 2], z, -v[..., 0]], -1),
-            np.stack([-v[..., 1], v[..., 0], z], -1),
-        ],
-        -2,
-    )
-
-
-def expmap(phi: np.ndarray) -> np.ndarray:
-    """exp(φ̃) by Rodrigues' formula, batched over leading axes."""
-    theta = np.linalg.norm(phi, axis=-1)[..., None, None]
-    K = skew(phi)
-    small = theta < 1e-8
-    a = np.where(small, 1.0 - theta**2 / 6.0, np.sin(theta) / np.where(small, 1.0, theta))
-    b = np.where(small, 0.5 - theta**2 / 24.0, (1.0 - np.cos(theta)) / np.where(small, 1.0, theta**2))
-    return np.eye(3) + a * K + b * (K @ K)
-
-
-def logmap(R: np.ndarray) -> np.ndarray:
-    """The rotation vector of R (..., 3, 3), batched (angle in [0, π])."""
-    from scipy.spatial.transform import Rotation
-
-    shape = R.shape[:-2]
-    return Rotation.from_matrix(R.reshape(-1, 3, 3)).as_rotvec().reshape(*shape, 3)
-
-
-def angle_between(R1: np.ndarray, R2: np.ndarray) -> np.ndarray:
-    """Rotation angle of R2 R1ᵀ, per leading index (..., n) -> max over bodies (...)."""
-    c = (np.einsum("...ab,...ab->...", R2, R1) - 1.0) / 2.0
-    return np.arccos(np.clip(c, -1.0, 1.0)).max(axis=-1)
-
-
-def orthonormalise(R: np.ndarray) -> np.ndarray:
-    """The nearest rotation (polar factor), batched: keeps round-off from accumulating over a sweep."""
-    u, _, vt = np.linalg.svd(R)
-    return u @ vt
 
 
 # ------------------------------------------------------------------------------------------ invariants
@@ -213,7 +169,7 @@ def gradient(system: System, rotations: np.ndarray) -> np.ndarray:
 
 def _rotate(rotations: np.ndarray, phi: np.ndarray) -> np.ndarray:
     n = rotations.shape[1]
-    return expmap(phi.reshape(-1, n, 3)) @ rotations
+    return so3.exp(phi.reshape(-1, n, 3)) @ rotations
 
 
 def _step(w: np.ndarray, V: np.ndarray, g: np.ndarray) -> np.ndarray:
@@ -330,7 +286,7 @@ def correct(
     drift = np.abs(np.einsum("mixy,mixz->miyz", R, R) - np.eye(3)).max(axis=(1, 2, 3))
     fix = done & (drift > 1e-13)
     if fix.any():  # keep round-off from accumulating over a sweep
-        R[fix] = orthonormalise(R[fix])
+        R[fix] = so3.nearest_rotation(R[fix])
     return R, done, first
 
 
@@ -399,7 +355,7 @@ def _check(
     far = conv & (first > MAX_CORRECTION)
     if far.any():
         reasons.append(f"{int(far.sum())} branch(es) needed a Newton correction above {MAX_CORRECTION} rad")
-    moved = conv & (angle_between(old.rotations, R) > MAX_STEP)
+    moved = conv & (so3.angle_between(old.rotations, R).max(axis=-1) > MAX_STEP)
     if moved.any():
         reasons.append(f"{int(moved.sum())} branch(es) turned by more than {MAX_STEP} rad in one step")
     fail |= far | moved
@@ -449,8 +405,8 @@ def advance(
     pred = R0
     if old.previous is not None and old.last_step != 0.0:
         ratio = (p_to - p_from) / old.last_step
-        inc = logmap(R0 @ np.swapaxes(old.previous, -1, -2))  # orbit-frame increment of the last step
-        pred = expmap(ratio * inc) @ R0
+        inc = so3.log(R0 @ np.swapaxes(old.previous, -1, -2))  # orbit-frame increment of the last step
+        pred = so3.exp(ratio * inc) @ R0
     R, conv, first = correct(system, pred, old.spectrum)
     R = np.where(conv[:, None, None, None], R, R0)
     spec = Spectrum.at(system, R)
