@@ -62,3 +62,14 @@ def test_rotation_checks_reject_reflections_and_scalings(rotvecs):
     assert not so3.is_rotation(1.001 * R).any()
     near = so3.nearest_rotation(R + 1e-6 * np.random.default_rng(2).normal(size=R.shape))
     assert so3.is_rotation(near, tol=1e-13).all() and np.allclose(near, R, atol=1e-5)
+
+
+def test_the_docstring_examples_hold():
+    """The numpydoc examples of so3 (and of the homotopy options and certificate) are run, not just read."""
+    import doctest
+
+    from nbody_eq.homotopy import certificate, options
+
+    for module in (so3, options, certificate):
+        failed, tried = doctest.testmod(module, optionflags=doctest.NORMALIZE_WHITESPACE)
+        assert tried > 0 and failed == 0, module.__name__

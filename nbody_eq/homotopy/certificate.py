@@ -1,8 +1,10 @@
-"""The certificate of a homotopy solve: how every path of the start system ended."""
+"""The certificate of a homotopy solve: how every path of the start system ended, and the path
+accounting that decides whether the solve is complete (:meth:`Certificate.of_paths`)."""
 
 from __future__ import annotations
 
 import dataclasses
+from collections.abc import Sequence
 from dataclasses import dataclass
 
 
@@ -30,6 +32,47 @@ class Certificate:
     method: str = ""
     seed: int = 0
     symmetry: int = 1
+
+    @classmethod
+    def of_paths(cls, *, bezout: int, finite_regular: int, singular: int, diverging: int, failed: int,
+                 verified_regular: int, singular_real_points: int, notes: Sequence[str] = (),
+                 **fields) -> Certificate:
+        """The certificate of a solve from its path counts: complete when finite_regular + singular +
+        diverging = bezout, no path failed, nothing is noted against the run (``notes``: path jumping
+        left after re-tracking) and the ``verified_regular`` distinct verified solutions (orbits counted
+        in full) are as many as the regular paths.  ``singular_real_points``: real points found on the
+        singular components (for the reason).  ``fields``: the other counts and the description
+        (``paths_tracked``, ``retracked``, ``duplicates``, ``restarts``, ``method``, ``seed``,
+        ``symmetry``).
+
+        Examples
+        --------
+        >>> c = Certificate.of_paths(bezout=4, finite_regular=2, singular=0, diverging=2, failed=0,
+        ...                          verified_regular=2, singular_real_points=0)
+        >>> c.complete, c.reason
+        (True, 'all paths accounted for')
+        >>> Certificate.of_paths(bezout=4, finite_regular=2, singular=0, diverging=1, failed=1,
+        ...                      verified_regular=2, singular_real_points=0).reason
+        '1 paths failed after re-tracking; finite_regular + singular + diverging = 3 != 4 start solutions'
+        """
+        total = finite_regular + singular + diverging
+        reasons = list(notes)
+        if failed:
+            reasons.append(f"{failed} paths failed after re-tracking")
+        if total != bezout:
+            reasons.append(f"finite_regular + singular + diverging = {total} != {bezout} start solutions")
+        if verified_regular != finite_regular and not reasons:
+            reasons.append(f"{verified_regular} distinct verified regular solutions != "
+                           f"{finite_regular} paths")
+        complete = not reasons
+        if singular:
+            reasons.append(
+                f"{singular} singular endpoints (positive-dimensional components or multiple roots); "
+                f"{singular_real_points} real points on them (up to symmetry), not reported as isolated "
+                "solutions")
+        return cls(bezout=bezout, finite_regular=finite_regular, singular=singular, diverging=diverging,
+                   failed=failed, complete=complete,
+                   reason="; ".join(reasons) if reasons else "all paths accounted for", **fields)
 
     def as_dict(self) -> dict:
         return dataclasses.asdict(self)

@@ -266,7 +266,7 @@ def _solve_system(system: QuadricSystem, start, seed: int, opts: SolveOptions, p
 
     c = best.counts
     symmetry_note = f", sign symmetry of order {order} (1/{order} of the paths)" if order > 1 else ""
-    cert = Certificate(
+    cert = Certificate.of_paths(
         bezout=count,
         paths_tracked=best.paths,
         finite_regular=c[Endpoint.REGULAR],
@@ -282,22 +282,10 @@ def _solve_system(system: QuadricSystem, start, seed: int, opts: SolveOptions, p
         + ", RK4 + Newton, endgame = rcond + x0 convergence-rate test + Cauchy loops (cycle number, "
         "winding of x0), Gauss-Newton on singular ends"
         + (f"; start: {start.provenance}" if isinstance(start, ParameterStart) and start.provenance else ""),
+        verified_regular=order * len(reg),
+        singular_real_points=len(sreal),
+        notes=best.notes,
     )
-    total = cert.finite_regular + cert.singular + cert.diverging
-    reasons = list(best.notes)
-    if cert.failed:
-        reasons.append(f"{cert.failed} paths failed after re-tracking")
-    if total != count:
-        reasons.append(f"finite_regular + singular + diverging = {total} != {count} start solutions")
-    if order * len(reg) != cert.finite_regular and not reasons:
-        reasons.append(f"{order * len(reg)} distinct verified regular solutions != "
-                       f"{cert.finite_regular} paths")
-    cert.complete = not reasons
-    if cert.singular:
-        reasons.append(
-            f"{cert.singular} singular endpoints (positive-dimensional components or multiple roots); "
-            f"{len(sreal)} real points on them (up to symmetry), not reported as isolated solutions")
-    cert.reason = "; ".join(reasons) if reasons else "all paths accounted for"
     tol = opts.dedupe_tol
     xr_full = orbits(xr, sym, tol) if len(xr) else np.zeros((0, nvar))
     return QuadricSolveResult(
