@@ -189,10 +189,32 @@ def solve_quadric_system(
     progress: Progress = None,
     method: str = "",
 ) -> QuadricSolveResult:
-    """All isolated solutions of ``system`` by homotopy continuation from ``start`` (default: the
-    total-degree start X_k² = X_0²).  The system's symmetry is used when the start carries it (one
-    path per orbit).  ``progress`` receives one-line reports (never printed here).  See the module
-    docstring for the method and the certificate semantics."""
+    """All isolated solutions of ``system`` by homotopy continuation.
+
+    The system's symmetry is used when the start carries it (one path per orbit).  See the module
+    docstring for the method and :class:`~nbody_eq.homotopy.certificate.Certificate` for what
+    *complete* certifies.
+
+    Parameters
+    ----------
+    system : QuadricSystem
+        The target.
+    start : StartSystem or ParameterStart, optional
+        Where the paths start (default: the total-degree start X_k² = X_0²).
+    seed : int
+        Seed of γ, the charts and the bent parameter paths (the solution set does not depend on it).
+    options : SolveOptions, optional
+        Step control and thresholds, passed down to the tracker and the endgame.
+    progress : callable, optional
+        Receives one-line reports (never printed here).
+    method : str
+        The certificate's description of the start (default: derived from ``start``).
+
+    Returns
+    -------
+    QuadricSolveResult
+        Real, complex and singular solutions (every orbit in full), residuals and the certificate.
+    """
     opts = options or SolveOptions()
     with single_threaded_blas():
         return _solve_system(system, start, seed, opts, progress, method)
