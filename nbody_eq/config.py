@@ -34,7 +34,7 @@ REL_TOL = INERTIA_REL_TOL
 
 TOP_KEYS = ("name", "bodies", "joints", "orbit")
 BODY_KEYS = ("name", "mass", "inertia", "shape", "normal")
-JOINT_KEYS = ("name", "bodies", "points", "type", "axis", "axes", "stiffness", "damping")
+JOINT_KEYS = ("name", "bodies", "points", "type", "axis", "axes", "stiffness", "damping", "built", "rest")
 ORBIT_KEYS = ("period", "mean_motion", "radius", "mu")
 SHAPE_KINDS = ("box", "cylinder", "sphere")
 JOINT_TYPES = {"ball": 3, "hinge": 1, "universal": 2}  # type -> number of free rotation axes
@@ -62,6 +62,8 @@ class JointConfig:
     axes: tuple[np.ndarray, ...] = ()  # hinge: (axis in body 0); universal: (axis in body 0, axis in body 1)
     stiffness: tuple[float, ...] = ()  # one per free axis
     damping: tuple[float, ...] = ()
+    built: np.ndarray | None = None  # as built (config_as_built.py): second body's axes in the first's at 0
+    rest: tuple[float, ...] = ()  # as built: the angles (radians) at which the springs are unloaded
 
 
 @dataclass(frozen=True)
@@ -345,8 +347,11 @@ def _parse_joint(ctx: _Ctx, path: str, raw: Any, index: int, body_index: dict[st
     count = JOINT_TYPES[jtype]
     stiffness = _per_axis(ctx, f"{path}.stiffness", raw.get("stiffness", 0.0), count)
     damping = _per_axis(ctx, f"{path}.damping", raw.get("damping", 0.0), count)
+    from nbody_eq.config_as_built import parse_as_built  # the as-built keys (issue 20), own module
+
+    built, rest = parse_as_built(ctx, path, raw, jtype, axes, stiffness, "stiffness" in raw)
     return JointConfig(name=name, bodies=(ids[0], ids[1]), points=pts, type=jtype, axes=axes,
-                       stiffness=stiffness, damping=damping)
+                       stiffness=stiffness, damping=damping, built=built, rest=rest)
 
 
 def _check_tree(ctx: _Ctx, n: int, joints: list[JointConfig], names: list[str]) -> None:

@@ -61,7 +61,7 @@ def nondimensionalise(system: System) -> System:
               for b in system.bodies]
     joints = [Joint(j.name, j.bodies, tuple(np.asarray(p, float) / units.length for p in j.points), j.type,
                     j.axes, tuple(k / units.inertia for k in j.stiffness),
-                    tuple(c / units.inertia for c in j.damping))
+                    tuple(c / units.inertia for c in j.damping), j.built, j.rest)
               for j in system.joints]
     out = System(system.name, bodies, joints, system.mean_motion)
     out.units_from_original = units
@@ -173,7 +173,7 @@ def idealise(system: System) -> System:
     bodies = [Body(b.name, b.mass, inertias[i], b.normal) for i, b in enumerate(system.bodies)]
     joints = [Joint(j.name, j.bodies, tuple(new_points.get((a, k), np.asarray(p, float))
                                            for k, p in zip(j.bodies, j.points, strict=True)),
-                    j.type, j.axes, j.stiffness, j.damping)
+                    j.type, j.axes, j.stiffness, j.damping, j.built, j.rest)
               for a, j in enumerate(system.joints)]
     out = System(system.name, bodies, joints, system.mean_motion)
     out.units_from_original = system.units_from_original
@@ -199,6 +199,7 @@ def rescaled(system: System, mass: float = 1.0, length: float = 1.0) -> System:
     bodies = [Body(b.name, b.mass * mass, np.asarray(b.inertia, float) * inertia, b.normal)
               for b in system.bodies]
     joints = [Joint(j.name, j.bodies, tuple(np.asarray(p, float) * length for p in j.points), j.type, j.axes,
-                    tuple(k * inertia for k in j.stiffness), tuple(c * inertia for c in j.damping))
+                    tuple(k * inertia for k in j.stiffness), tuple(c * inertia for c in j.damping), j.built,
+                    j.rest)
               for j in system.joints]
     return System(system.name, bodies, joints, system.mean_motion)

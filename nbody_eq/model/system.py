@@ -42,6 +42,8 @@ class Joint:
     axes: tuple[np.ndarray, ...] = ()
     stiffness: tuple[float, ...] = ()
     damping: tuple[float, ...] = ()
+    built: np.ndarray | None = None  # as built: C, the second body's axes in the first's at angle 0
+    rest: tuple[float, ...] = ()  # as built: angles (radians) at which the springs are unloaded
 
     def point_on(self, body: int) -> np.ndarray:
         """The joint point in the axes of ``body`` (one of the two bodies it couples)."""
@@ -73,11 +75,17 @@ class System:
     def from_config(cls, cfg: SystemConfig) -> System:
         bodies = [Body(b.name, b.mass, np.asarray(b.inertia, float), b.normal, Shape.from_config(b.shape))
                   for b in cfg.bodies]
-        joints = [Joint(j.name, j.bodies, j.points, j.type, j.axes, j.stiffness, j.damping)
+        joints = [Joint(j.name, j.bodies, j.points, j.type, j.axes, j.stiffness, j.damping, j.built, j.rest)
                   for j in cfg.joints]
         system = cls(cfg.name, bodies, joints, cfg.mean_motion)
         system.config = cfg  # what the file said (shapes, source), for outputs that show it
         return system
+
+    @property
+    def as_built(self) -> bool:
+        """Whether some joint is built (fixed in both bodies): then the mechanism as built is the model
+        of the whole solve (:mod:`nbody_eq.model.as_built`)."""
+        return any(j.built is not None for j in self.joints)
 
     # ----------------------------------------------------------------------------------- topology
     @cached_property

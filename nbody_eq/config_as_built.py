@@ -1,0 +1,99 @@
+"""The joint keys of the mechanism as built (issue 20, docs/config.md "As built"): ``built`` and ``rest``.
+
+``built``: a 3×3 rotation C whose columns are the second body's axes e1, e2, e3 in the first body's
+axes at joint angle 0, or ``{axis: [x, y, z], angle: deg}`` for C = Rot(axis, angle).  ``rest``: the
+joint angle(s) in degrees at which the joint's springs are unloaded (default 0).  Every rule is checked
+here, before any work; a joint without ``built`` keeps the meaning it always had.
+"""
+
+from __future__ import annotations
+
+import math
+from typing import TYPE_CHECKING, Any
+
+import numpy as np
+
+from nbody_eq.model.rotations import axis_rotation
+
+if TYPE_CHECKING:
+    from nbody_eq.config import _Ctx
+
+ROTATION_TOL = 1e-9  # |CᵀC − E| and |det C − 1| above this: not a rotation
+PERPENDICULAR_TOL = 1e-9  # |a · C b| of a universal joint's unit axes above this: not perpendicular
+ANGLE_COUNT = {"ball": 3, "hinge": 1, "universal": 2}  # the joint angles of each type as built
+
+
+def parse_as_built(ctx: _Ctx, path: str, raw: dict, jtype: str, axes: tuple[np.ndarray, ...],
+                   stiffness: tuple[float, ...], stiffness_given: bool
+                   ) -> tuple[np.ndarray | None, tuple[float, ...]]:
+    """(C, rest in radians) of one joint, or (None, ()) when it has no ``built``; refuses every bad
+    input with the field path ``joints[k].built`` / ``joints[k].rest``."""
+    if "built" not in raw:
+        if "rest" in raw:
+            raise ctx.fail(f"{path}.rest", "has no effect without 'built': a joint not built is relaxed at "
+                           "every equilibrium (give 'built', the relative attitude at joint angle 0)")
+        return None, ()
+    C = _rotation(ctx, f"{path}.built", raw["built"])
+    if jtype == "universal":
+        a, b = axes
+        dot = float(a @ (C @ b))
+        if abs(dot) > PERPENDICULAR_TOL:
+            raise ctx.fail(f"{path}.built", f"a universal joint's axes must be perpendicular as built: "
+                           f"axes[0] . (built axes[1]) = {dot:.3g}, expected 0")
+    rest = _rest(ctx, f"{path}.rest", raw.get("rest", 0.0), ANGLE_COUNT[jtype])
+    k = np.broadcast_to(np.asarray(stiffness, float), (ANGLE_COUNT[jtype],))
+    if "rest" in raw and not np.any(k > 0):
+        why = "no 'stiffness' is given" if not stiffness_given else "its stiffness is 0"
+        raise ctx.fail(f"{path}.rest", f"has no effect: {why}, so no spring is preloaded (give 'stiffness' "
+                       "> 0, or leave 'rest' out)")
+    for s, (angle, ks) in enumerate(zip(rest, k, strict=True)):
+        if angle != 0.0 and ks == 0.0:
+            raise ctx.fail(f"{path}.rest", f"angle {s + 1} ({math.degrees(angle):g} deg) has no effect: "
+                           f"the stiffness of that axis is 0")
+    return C, rest
+
+
+def _rotation(ctx: _Ctx, path: str, value: Any) -> np.ndarray:
+    """A proper rotation matrix from a 3×3 matrix (checked to ROTATION_TOL, then made exactly
+    orthonormal) or from ``{axis, angle}`` (degrees)."""
+    from nbody_eq.config import _check_keys, _describe, _number, _unit_vector, _vector
+
+    if isinstance(value, dict):
+        spec = _check_keys(ctx, path, value, ("axis", "angle"))
+        missing = [key for key in ("axis", "angle") if key not in spec]
+        if missing:
+            raise ctx.fail(path, "expected {axis: [x, y, z], angle: degrees}; missing " + ", ".join(missing))
+        axis = _unit_vector(ctx, f"{path}.axis", spec["axis"])
+        return axis_rotation(axis, math.radians(_number(ctx, f"{path}.angle", spec["angle"])))
+    if not (isinstance(value, (list, tuple)) and len(value) == 3
+            and all(isinstance(row, (list, tuple)) for row in value)):
+        raise ctx.fail(path, "expected a 3x3 rotation matrix (columns: the second body's e1, e2, e3 in the "
+                       f"first body's axes) or {{axis, angle}}; found {_describe(value)}")
+    C = np.array([_vector(ctx, f"{path}[{k}]", row) for k, row in enumerate(value)])
+    error = float(np.max(np.abs(C.T @ C - np.eye(3))))
+    if error > ROTATION_TOL:
+        raise ctx.fail(path, f"not a rotation: its columns are not orthonormal (|C^T C - E| = {error:.3g}, "
+                       f"expected <= {ROTATION_TOL:g})")
+    det = float(np.linalg.det(C))
+    if abs(det - 1.0) > ROTATION_TOL:
+        raise ctx.fail(path, f"not a rotation: det = {det:.6g}, expected +1 (a reflection turns a "
+                       "right-handed body frame into a left-handed one)")
+    U, _, Vt = np.linalg.svd(C)  # the nearest rotation: exact to round-off
+    return U @ Vt
+
+
+def _rest(ctx: _Ctx, path: str, value: Any, count: int) -> tuple[float, ...]:
+    """``count`` angles in degrees (one number is enough for one angle) -> radians."""
+    from nbody_eq.config import _describe, _number
+
+    if isinstance(value, (list, tuple)):
+        if len(value) != count:
+            raise ctx.fail(path, f"expected {count} angle(s) in degrees (one per joint angle); "
+                           f"found {len(value)} values")
+        degrees = [_number(ctx, f"{path}[{k}]", v) for k, v in enumerate(value)]
+    elif count == 1 or value == 0.0:
+        degrees = [_number(ctx, path, value)] * count
+    else:
+        raise ctx.fail(path, f"expected a list of {count} angles in degrees (one per joint angle); "
+                       f"found {_describe(value)}")
+    return tuple(math.radians(d) for d in degrees)

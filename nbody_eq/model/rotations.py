@@ -1,0 +1,34 @@
+"""Rotations: Rot(axis, angle), the cross-product matrix, exp and log (the rotation vector)."""
+
+from __future__ import annotations
+
+import numpy as np
+
+
+def skew(v: np.ndarray) -> np.ndarray:
+    """ṽ (3, 3) with ṽ w = v × w."""
+    x, y, z = np.asarray(v, float)
+    return np.array([[0.0, -z, y], [z, 0.0, -x], [-y, x, 0.0]])
+
+
+def axis_rotation(axis: np.ndarray, angle: float) -> np.ndarray:
+    """Rot(h, θ) = exp(θ h̃) for a unit axis h (Rodrigues): turns vectors by θ about h, right-handed."""
+    h = np.asarray(axis, float)
+    K = skew(h)
+    return np.eye(3) + np.sin(angle) * K + (1.0 - np.cos(angle)) * (K @ K)
+
+
+def exp_rotation(phi: np.ndarray) -> np.ndarray:
+    """exp(φ̃): the rotation by |φ| about φ/|φ|."""
+    phi = np.asarray(phi, float)
+    angle = float(np.linalg.norm(phi))
+    if angle < 1e-12:
+        return np.eye(3) + skew(phi)
+    return axis_rotation(phi / angle, angle)
+
+
+def log_rotation(Q: np.ndarray) -> np.ndarray:
+    """The rotation vector φ (|φ| ≤ π) with exp(φ̃) = Q."""
+    from scipy.spatial.transform import Rotation
+
+    return Rotation.from_matrix(np.asarray(Q, float)).as_rotvec()
