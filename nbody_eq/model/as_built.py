@@ -1,0 +1,371 @@
+"""The mechanism as built (issue 20, docs/physics.md "The mechanism as built").
+
+A joint with ``built`` is fixed in both bodies: the second body's axes in the first's are
+
+- hinge (axis h, first body's axes):              Rot(h, θ) · C
+- universal (axes a in the first, b in the second): Rot(a, θ1) · C · Rot(b, θ2)
+- ball:                                             a free Q, its spring energy ½ Σ k_s (φ_s − rest_s)²,
+                                                    φ the rotation vector of Cᵀ Q
+
+and a hinge or universal joint stores ½ Σ k_s (θ_s − rest_s)².  A joint *without* ``built`` keeps its
+meaning (relaxed wherever it is): for the equilibria a free ball joint, whatever its type.
+
+The configuration is the reference body's attitude (body 0) × every joint's coordinates; a point of it
+is a :class:`State` (batched over a leading axis).  Tangent vectors q are ordered as the reference
+body's small rotation ψ about the orbit axes (R_0 -> exp(ψ̃) R_0), then every joint in index order:
+its angles (hinge 1, universal 2) or the small rotation δ of a ball-type joint's Q in the second body's
+axes (Q -> Q exp(δ̃)).  Each coordinate turns the bodies beyond the joint (seen from body 0) about an
+orbit-frame axis g, so small motions of the bodies are φ = N q with N's columns g on those bodies, and
+
+    ∂V/∂q = Nᵀ f + spring torques,   f_i = R_i τ_i,
+
+τ_i the residual of (2.3-1) (the gradient of U/ω0² under body-axes rotations of body i,
+:func:`~nbody_eq.equilibria.residual.torques`).  U/ω0² itself is −½ Σ_ij (u_iᵀ A_ij u_j − 3 w_iᵀ A_ij
+w_j) up to a constant (u_i, w_i: x2, x3 in body-i axes).  Energies are in units of ω0² (springs k/ω0²,
+as in the linearisation).
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from functools import cached_property
+
+import numpy as np
+
+from nbody_eq.model.rotations import axis_rotation, log_rotation
+from nbody_eq.model.system import System
+
+HESSIAN_STEP = 1e-5  # central differences of the analytic gradient (radians)
+
+
+def _rot(axis: np.ndarray, angle: np.ndarray) -> np.ndarray:
+    """Rot(axis, angle) for a batch of angles (N,) -> (N, 3, 3)."""
+    K = np.array([[0.0, -axis[2], axis[1]], [axis[2], 0.0, -axis[0]], [-axis[1], axis[0], 0.0]])
+    s, c = np.sin(angle)[:, None, None], np.cos(angle)[:, None, None]
+    return np.eye(3) + s * K + (1.0 - c) * (K @ K)
+
+
+def _exp(v: np.ndarray) -> np.ndarray:
+    """exp(ṽ) for a batch (N, 3) -> (N, 3, 3)."""
+    angle = np.linalg.norm(v, axis=-1)
+    safe = np.where(angle > 1e-300, angle, 1.0)
+    k = v / safe[:, None]
+    K = np.zeros((len(v), 3, 3))
+    K[:, 0, 1], K[:, 0, 2], K[:, 1, 2] = -k[:, 2], k[:, 1], -k[:, 0]
+    K = K - np.swapaxes(K, 1, 2)
+    s, c = np.sin(angle)[:, None, None], np.cos(angle)[:, None, None]
+    return np.eye(3) + s * K + (1.0 - c) * (K @ K)
+
+
+def _log(Q: np.ndarray) -> np.ndarray:
+    """Rotation vectors of a batch (N, 3, 3) -> (N, 3)."""
+    from scipy.spatial.transform import Rotation
+
+    return Rotation.from_matrix(Q).as_rotvec().reshape(-1, 3)
+
+
+def _inverse_right_jacobian(phi: np.ndarray) -> np.ndarray:
+    """J_r⁻¹(φ) (N, 3, 3): d log(Q exp(δ̃)) = J_r⁻¹(φ) δ at φ = log Q."""
+    t = np.linalg.norm(phi, axis=-1)
+    K = np.zeros((len(phi), 3, 3))
+    K[:, 0, 1], K[:, 0, 2], K[:, 1, 2] = -phi[:, 2], phi[:, 1], -phi[:, 0]
+    K = K - np.swapaxes(K, 1, 2)
+    small = t < 1e-4
+    ts = np.where(small, 1.0, t)
+    coef = np.where(small, 1.0 / 12.0 + t**2 / 720.0,
+                    1.0 / ts**2 - (1.0 + np.cos(ts)) / (2.0 * ts * np.sin(np.where(small, 1.0, ts))))
+    return np.eye(3) + 0.5 * K + coef[:, None, None] * (K @ K)
+
+
+@dataclass(frozen=True)
+class State:
+    """Points of the configuration space, batched: the reference body's attitude ``root`` (N, 3, 3),
+    the hinge/universal angles ``angles`` (N, n_angles) and the ball-type joints' relative attitudes
+    ``relative`` (N, n_balls, 3, 3) (the second body's axes in the first's)."""
+
+    root: np.ndarray
+    angles: np.ndarray
+    relative: np.ndarray
+
+    def __len__(self) -> int:
+        return len(self.root)
+
+    def take(self, idx) -> State:
+        """The states at ``idx`` (an index array or mask)."""
+        return State(self.root[idx], self.angles[idx], self.relative[idx])
+
+    @staticmethod
+    def concat(parts: list[State]) -> State:
+        return State(*(np.concatenate([getattr(p, f) for p in parts]) for f in ("root", "angles", "relative")))
+
+
+@dataclass(frozen=True)
+class Slot:
+    """Where one joint's coordinates live: ``kind`` 'angles' (built hinge/universal) or 'attitude'
+    (a ball-type joint: built ball, or any joint not built); ``index`` into State.angles (first angle) or
+    State.relative; ``column`` its first tangent coordinate; ``size`` how many."""
+
+    joint: int
+    kind: str
+    index: int
+    column: int
+    size: int
+
+
+class Mechanism:
+    """The mechanism as built of a system (use its dimensionless form: energies in units of ω0²·mass·
+    length²).  ``V``, its gradient and Hessian on :class:`State`; body attitudes; the map N."""
+
+    def __init__(self, system: System):
+        self.system = system
+        slots, column, n_angles, n_balls = [], 3, 0, 0
+        for a, joint in enumerate(system.joints):
+            if joint.built is not None and joint.type in ("hinge", "universal"):
+                size = 1 if joint.type == "hinge" else 2
+                slots.append(Slot(a, "angles", n_angles, column, size))
+                n_angles += size
+            else:
+                slots.append(Slot(a, "attitude", n_balls, column, 3))
+                n_balls += 1
+            column += slots[-1].size
+        self.slots = tuple(slots)
+        self.dim = column
+        self.n_angles, self.n_balls = n_angles, n_balls
+        self.order = self._walk()
+
+    def _walk(self) -> tuple[tuple[int, int, int], ...]:
+        """(joint, nearer body, farther body) from body 0 outwards."""
+        out, done, stack = [], {0}, [0]
+        while stack:
+            i = stack.pop()
+            for a in self.system.joints_of[i]:
+                k = self.system.joints[a].other(i)
+                if k not in done:
+                    out.append((a, i, k))
+                    done.add(k)
+                    stack.append(k)
+        return tuple(out)
+
+    @cached_property
+    def beyond(self) -> np.ndarray:
+        """beyond[a, i]: body i lies beyond joint a, seen from body 0."""
+        mask = np.zeros((len(self.system.joints), self.system.n), dtype=bool)
+        for a, near, _ in self.order:
+            mask[a] = self.system.via_joint[near] == a
+        return mask
+
+    @cached_property
+    def spring(self) -> tuple[np.ndarray, np.ndarray]:
+        """(k, rest) per tangent coordinate (dimensionless k/ω0²; zero where nothing is built or sprung)."""
+        from nbody_eq.stability.reduction import stiffness_scale
+
+        ks, _ = stiffness_scale(self.system)
+        k, rest = np.zeros(self.dim), np.zeros(self.dim)
+        for slot in self.slots:
+            joint = self.system.joints[slot.joint]
+            if joint.built is None:
+                continue
+            cols = slice(slot.column, slot.column + slot.size)
+            k[cols] = np.broadcast_to(np.asarray(joint.stiffness or (0.0,), float), (slot.size,)) * ks
+            rest[cols] = np.asarray(joint.rest or (0.0,) * slot.size, float)
+        return k, rest
+
+    @property
+    def names(self) -> list[str]:
+        """A name per tangent coordinate (JSON: joint angles per equilibrium)."""
+        out = ["root.x1", "root.x2", "root.x3"]
+        for slot in self.slots:
+            name = self.system.joints[slot.joint].name
+            out += [name] if slot.size == 1 else [f"{name}[{s}]" for s in range(slot.size)]
+        return out
+
+    # ------------------------------------------------------------------------------- configuration
+    def relative_attitude(self, state: State, slot: Slot) -> np.ndarray:
+        """The second body's axes in the first's for one joint, (N, 3, 3)."""
+        joint = self.system.joints[slot.joint]
+        if slot.kind == "attitude":
+            return state.relative[:, slot.index]
+        theta = state.angles[:, slot.index:slot.index + slot.size]
+        P = _rot(joint.axes[0], theta[:, 0]) @ joint.built
+        if joint.type == "universal":
+            P = P @ _rot(joint.axes[1], theta[:, 1])
+        return P
+
+    def attitudes(self, state: State) -> np.ndarray:
+        """R_i of every body (N, n, 3, 3): body-i axes -> orbit axes."""
+        R = np.zeros((len(state), self.system.n, 3, 3))
+        R[:, 0] = state.root
+        for a, near, far in self.order:
+            P = self.relative_attitude(state, self.slots[a])
+            R[:, far] = R[:, near] @ P if self.system.joints[a].bodies[0] == near \
+                else R[:, near] @ np.swapaxes(P, 1, 2)
+        return R
+
+    def joint_angles(self, state: State) -> np.ndarray:
+        """Every joint's coordinates as numbers (N, dim − 3): angles (radians) of built hinges and
+        universal joints, the rotation vector of Cᵀ Q (or of Q when not built) of a ball-type joint."""
+        out = np.zeros((len(state), self.dim - 3))
+        for slot in self.slots:
+            cols = slice(slot.column - 3, slot.column - 3 + slot.size)
+            if slot.kind == "angles":
+                out[:, cols] = state.angles[:, slot.index:slot.index + slot.size]
+            else:
+                out[:, cols] = self._ball_phi(state, slot)
+        return out
+
+    def _ball_phi(self, state: State, slot: Slot) -> np.ndarray:
+        joint = self.system.joints[slot.joint]
+        Q = state.relative[:, slot.index]
+        return _log(Q if joint.built is None else np.swapaxes(joint.built, 0, 1)[None] @ Q)
+
+    def axes_map(self, state: State) -> np.ndarray:
+        """N (N, 3n, dim): φ = N q, the small rotations of the bodies about the orbit axes."""
+        R = self.attitudes(state)
+        n = self.system.n
+        N = np.zeros((len(state), n, 3, self.dim))
+        N[:, :, :, 0:3] = np.eye(3)
+        for slot in self.slots:
+            joint = self.system.joints[slot.joint]
+            first, second = joint.bodies
+            sign = 1.0 if self.beyond[slot.joint, second] else -1.0
+            if slot.kind == "attitude":
+                G = R[:, second]  # columns: the second body's axes
+            else:
+                G = (R[:, first] @ joint.axes[0])[:, :, None]
+                if slot.size == 2:
+                    G = np.concatenate([G, (R[:, second] @ joint.axes[1])[:, :, None]], axis=2)
+            body = self.beyond[slot.joint]
+            N[:, body, :, slot.column:slot.column + slot.size] = sign * G[:, None]
+        return N.reshape(len(state), 3 * n, self.dim)
+
+    def retract(self, state: State, dq: np.ndarray) -> State:
+        """The state moved by the tangent vectors dq (N, dim)."""
+        root = _exp(dq[:, 0:3]) @ state.root
+        angles, relative = state.angles.copy(), state.relative.copy()
+        for slot in self.slots:
+            d = dq[:, slot.column:slot.column + slot.size]
+            if slot.kind == "angles":
+                angles[:, slot.index:slot.index + slot.size] += d
+            else:
+                relative[:, slot.index] = relative[:, slot.index] @ _exp(d)
+        return State(root, angles, relative)
+
+    # ------------------------------------------------------------------------------- energy
+    def gravity(self, state: State) -> np.ndarray:
+        """U/ω0² (N,), up to a constant: −½ Σ_ij (u_iᵀ A_ij u_j − 3 w_iᵀ A_ij w_j)."""
+        R = self.attitudes(state)
+        u = R[:, :, 1, :].reshape(len(state), -1)
+        w = R[:, :, 2, :].reshape(len(state), -1)
+        A = self.system.A
+        return -0.5 * (np.einsum("na,ab,nb->n", u, A, u) - 3.0 * np.einsum("na,ab,nb->n", w, A, w))
+
+    def springs(self, state: State) -> np.ndarray:
+        """Spring energy /ω0² (N,)."""
+        k, rest = self.spring
+        return 0.5 * np.einsum("c,nc->n", k[3:], (self.joint_angles(state) - rest[3:]) ** 2)
+
+    def potential(self, state: State) -> np.ndarray:
+        """V/ω0² = U/ω0² + springs (N,)."""
+        return self.gravity(state) + self.springs(state)
+
+    def spring_torques(self, state: State) -> np.ndarray:
+        """∂(springs)/∂q (N, dim): k (θ − rest) per angle; J_r⁻ᵀ(φ) k (φ − rest) for a built ball."""
+        k, rest = self.spring
+        out = np.zeros((len(state), self.dim))
+        theta = self.joint_angles(state)
+        for slot in self.slots:
+            if self.system.joints[slot.joint].built is None:
+                continue
+            cols = slice(slot.column, slot.column + slot.size)
+            load = k[cols] * (theta[:, slot.column - 3:slot.column - 3 + slot.size] - rest[cols])
+            if slot.kind == "attitude":
+                load = np.einsum("nba,nb->na", _inverse_right_jacobian(theta[:, cols.start - 3:cols.stop - 3]),
+                                 load)
+            out[:, cols] = load
+        return out
+
+    def gradient(self, state: State) -> np.ndarray:
+        """∂V/∂q (N, dim) = Nᵀ f + spring torques, f_i = R_i τ_i."""
+        return self.gradient_parts(state)[0]
+
+    def gradient_parts(self, state: State) -> tuple[np.ndarray, np.ndarray]:
+        """(∂V/∂q, scale): the scale is the size of the terms it is made of (for relative residuals)."""
+        from nbody_eq.equilibria.residual import _torques_and_scale
+
+        R = self.attitudes(state)
+        tau, size = _torques_and_scale(self.system, R)
+        f = np.einsum("nixy,niy->nix", R, tau).reshape(len(state), -1)
+        N = self.axes_map(state)
+        springs = self.spring_torques(state)
+        grad = np.einsum("nac,na->nc", N, f) + springs
+        scale = self.system.n * np.max(size, axis=1)[:, None] + np.abs(springs)
+        return grad, scale
+
+    def residual(self, state: State) -> np.ndarray:
+        """max_c |∂V/∂q_c| / (the size of its terms) (N,): dimensionless, zero at an equilibrium."""
+        grad, scale = self.gradient_parts(state)
+        return np.max(np.abs(grad) / np.maximum(scale, 1e-300), axis=1)
+
+    def hessian(self, state: State, step: float = HESSIAN_STEP) -> np.ndarray:
+        """∂²V/∂q² (N, dim, dim) by central differences of the gradient along the retraction, made
+        symmetric (exact at a critical point up to O(step²))."""
+        N = len(state)
+        H = np.zeros((N, self.dim, self.dim))
+        for c in range(self.dim):
+            dq = np.zeros((N, self.dim))
+            dq[:, c] = step
+            H[:, :, c] = (self.gradient(self.retract(state, dq)) - self.gradient(self.retract(state, -dq))) \
+                / (2.0 * step)
+        return 0.5 * (H + np.swapaxes(H, 1, 2))
+
+    # ------------------------------------------------------------------------------- building states
+    def state_from_attitudes(self, rotations: np.ndarray) -> State:
+        """The state of body attitudes R (N, n, 3, 3) that the built joints allow (angles read off;
+        raises ValueError where a built joint cannot take that relative attitude)."""
+        R = np.asarray(rotations, float).reshape(-1, self.system.n, 3, 3)
+        angles = np.zeros((len(R), self.n_angles))
+        relative = np.zeros((len(R), self.n_balls, 3, 3))
+        for slot in self.slots:
+            joint = self.system.joints[slot.joint]
+            first, second = joint.bodies
+            P = np.swapaxes(R[:, first], 1, 2) @ R[:, second]
+            if slot.kind == "attitude":
+                relative[:, slot.index] = P
+                continue
+            theta = _angles_of(joint, P)
+            angles[:, slot.index:slot.index + slot.size] = theta
+        state = State(R[:, 0].copy(), angles, relative)
+        error = np.max(np.abs(self.attitudes(state) - R))
+        if error > 1e-8:
+            raise ValueError(f"these attitudes are not reachable through the built joints (|ΔR| = {error:.2g})")
+        return state
+
+
+def _angles_of(joint, P: np.ndarray) -> np.ndarray:
+    """The joint angles with Rot(h, θ)·C = P (hinge) or Rot(a, θ1)·C·Rot(b, θ2) = P (universal), (N, size)."""
+    C = joint.built
+    if joint.type == "hinge":
+        Rh = P @ C.T  # Rot(h, θ)
+        h = joint.axes[0]
+        e = _perpendicular(h)
+        x, y = np.einsum("x,nxy,y->n", e, Rh, e), np.einsum("x,nxy,y->n", np.cross(h, e), Rh, e)
+        return np.arctan2(y, x)[:, None]
+    a, b = joint.axes
+    # Rot(a, θ1) C Rot(b, θ2) b = Rot(a, θ1) C b: C b ⟂ a turns about a by θ1
+    cb = C @ b
+    x = np.einsum("x,nx->n", cb, P @ b)
+    y = np.einsum("x,nx->n", np.cross(a, cb), P @ b)
+    t1 = np.arctan2(y, x)
+    rest = np.swapaxes(C, 0, 1)[None] @ np.swapaxes(_rot(a, t1), 1, 2) @ P  # Rot(b, θ2)
+    e = _perpendicular(b)
+    t2 = np.arctan2(np.einsum("x,nxy,y->n", np.cross(b, e), rest, e), np.einsum("x,nxy,y->n", e, rest, e))
+    return np.stack([t1, t2], axis=1)
+
+
+def _perpendicular(h: np.ndarray) -> np.ndarray:
+    e = np.eye(3)[int(np.argmin(np.abs(h)))]
+    e = e - (e @ h) * h
+    return e / np.linalg.norm(e)
+
+
+__all__ = ["Mechanism", "Slot", "State", "axis_rotation", "log_rotation"]
