@@ -20,7 +20,7 @@ if TYPE_CHECKING:
 
 ROTATION_TOL = 1e-9  # |CᵀC − E| and |det C − 1| above this: not a rotation
 PERPENDICULAR_TOL = 1e-9  # |a · C b| of a universal joint's unit axes above this: not perpendicular
-ANGLE_COUNT = {"ball": 3, "hinge": 1, "universal": 2}  # the joint angles of each type as built
+ANGLE_COUNT = {"ball": 3, "hinge": 1, "universal": 2}  # the joint coordinates of each type as built
 
 
 def parse_as_built(ctx: _Ctx, path: str, raw: dict, jtype: str, axes: tuple[np.ndarray, ...],
@@ -40,6 +40,9 @@ def parse_as_built(ctx: _Ctx, path: str, raw: dict, jtype: str, axes: tuple[np.n
         if abs(dot) > PERPENDICULAR_TOL:
             raise ctx.fail(f"{path}.built", f"a universal joint's axes must be perpendicular as built: "
                            f"axes[0] . (built axes[1]) = {dot:.3g}, expected 0")
+    if jtype == "ball" and "rest" in raw:
+        raise ctx.fail(f"{path}.rest", "a ball joint's spring is unloaded at 'built' itself (energy "
+                       "½ k |φ|², φ the rotation vector of C^T Q); give the unloaded attitude as 'built'")
     rest = _rest(ctx, f"{path}.rest", raw.get("rest", 0.0), ANGLE_COUNT[jtype])
     k = np.broadcast_to(np.asarray(stiffness, float), (ANGLE_COUNT[jtype],))
     if "rest" in raw and not np.any(k > 0):

@@ -53,6 +53,7 @@ class Equilibrium:
     branch: str  # the branch label of the representative
     stability: StabilityVerdict | None = None  # for the system as configured, when computed
     interference: tuple[tuple[str, str], ...] | None = None  # pairs of bodies that overlap; None: not judged
+    joints: tuple[dict, ...] | None = None  # as built: per joint its coordinates and loads
 
     @property
     def verdict(self) -> Verdict | None:
@@ -278,6 +279,13 @@ def solve(system: System, *, families: Iterable[str] | None = None, seed: int = 
     messages about long work."""
     wanted = _check_families(families)
     skipped = _check_families(skip)
+    if system.as_built:  # the mechanism as built is the model of the whole solve (issue 20)
+        from nbody_eq.equilibria.as_built import solve_as_built
+
+        result = solve_as_built(system, seed=seed, stability=stability, progress=progress)
+        result = result.filtered(families=wanted)
+        return attach_interference(result) if result.equilibria and any(
+            b.shape is not None for b in system.bodies) else result
     if Family.SPATIAL.value in skipped:
         spatial = False
     declined = "not requested (--no-spatial or --skip)"

@@ -7,7 +7,8 @@ A joint with ``built`` is fixed in both bodies: the second body's axes in the fi
 - ball:                                             a free Q, its spring energy ½ Σ k_s (φ_s − rest_s)²,
                                                     φ the rotation vector of Cᵀ Q
 
-and a hinge or universal joint stores ½ Σ k_s (θ_s − rest_s)².  A joint *without* ``built`` keeps its
+and a hinge or universal joint stores ½ Σ k_s (θ_s − rest_s)², θ_s − rest_s taken in (−π, π] (the spring
+measures the smaller turn).  A joint *without* ``built`` keeps its
 meaning (relaxed wherever it is): for the equilibria a free ball joint, whatever its type.
 
 The configuration is the reference body's attitude (body 0) × every joint's coordinates; a point of it
@@ -57,6 +58,11 @@ def _exp(v: np.ndarray) -> np.ndarray:
     return np.eye(3) + s * K + (1.0 - c) * (K @ K)
 
 
+def wrap(angle: np.ndarray) -> np.ndarray:
+    """Angles into (−π, π]."""
+    return angle - 2.0 * np.pi * np.ceil((angle - np.pi) / (2.0 * np.pi))
+
+
 def _log(Q: np.ndarray) -> np.ndarray:
     """Rotation vectors of a batch (N, 3, 3) -> (N, 3)."""
     from scipy.spatial.transform import Rotation
@@ -96,7 +102,8 @@ class State:
 
     @staticmethod
     def concat(parts: list[State]) -> State:
-        return State(*(np.concatenate([getattr(p, f) for p in parts]) for f in ("root", "angles", "relative")))
+        fields = ("root", "angles", "relative")
+        return State(*(np.concatenate([getattr(p, f) for p in parts]) for f in fields))
 
 
 @dataclass(frozen=True)
@@ -261,26 +268,38 @@ class Mechanism:
 
     def springs(self, state: State) -> np.ndarray:
         """Spring energy /ω0² (N,)."""
-        k, rest = self.spring
-        return 0.5 * np.einsum("c,nc->n", k[3:], (self.joint_angles(state) - rest[3:]) ** 2)
+        k, _ = self.spring
+        return 0.5 * np.einsum("c,nc->n", k[3:], self.spring_strain(state) ** 2)
+
+    def spring_strain(self, state: State) -> np.ndarray:
+        """How far each joint coordinate is from its spring's rest (N, dim − 3): θ − rest taken in
+        (−π, π] for hinges and universal joints (the spring measures the smaller turn, as a ball's
+        rotation vector |φ| ≤ π does), φ for a built ball."""
+        _, rest = self.spring
+        d = self.joint_angles(state) - rest[3:]
+        for slot in self.slots:
+            if slot.kind == "angles":
+                cols = slice(slot.column - 3, slot.column - 3 + slot.size)
+                d[:, cols] = wrap(d[:, cols])
+        return d
 
     def potential(self, state: State) -> np.ndarray:
         """V/ω0² = U/ω0² + springs (N,)."""
         return self.gravity(state) + self.springs(state)
 
     def spring_torques(self, state: State) -> np.ndarray:
-        """∂(springs)/∂q (N, dim): k (θ − rest) per angle; J_r⁻ᵀ(φ) k (φ − rest) for a built ball."""
-        k, rest = self.spring
+        """∂(springs)/∂q (N, dim): k (θ − rest) per angle; J_r⁻ᵀ(φ) k φ for a built ball."""
+        k, _ = self.spring
         out = np.zeros((len(state), self.dim))
-        theta = self.joint_angles(state)
+        strain = self.spring_strain(state)
         for slot in self.slots:
             if self.system.joints[slot.joint].built is None:
                 continue
             cols = slice(slot.column, slot.column + slot.size)
-            load = k[cols] * (theta[:, slot.column - 3:slot.column - 3 + slot.size] - rest[cols])
+            phi = strain[:, slot.column - 3:slot.column - 3 + slot.size]
+            load = k[cols] * phi
             if slot.kind == "attitude":
-                load = np.einsum("nba,nb->na", _inverse_right_jacobian(theta[:, cols.start - 3:cols.stop - 3]),
-                                 load)
+                load = np.einsum("nba,nb->na", _inverse_right_jacobian(phi), load)
             out[:, cols] = load
         return out
 
@@ -337,7 +356,7 @@ class Mechanism:
         state = State(R[:, 0].copy(), angles, relative)
         error = np.max(np.abs(self.attitudes(state) - R))
         if error > 1e-8:
-            raise ValueError(f"these attitudes are not reachable through the built joints (|ΔR| = {error:.2g})")
+            raise ValueError(f"attitudes not reachable through the built joints (|ΔR| = {error:.2g})")
         return state
 
 

@@ -120,6 +120,7 @@ def equilibrium_dict(eq: Equilibrium) -> dict:
         "verdict": None if eq.stability is None else eq.stability.verdict.value,
         "stability": None if eq.stability is None else eq.stability.as_dict(),
         "interference": None if eq.interference is None else [list(p) for p in eq.interference],
+        **({"joints": list(eq.joints)} if eq.joints is not None else {}),
     })
 
 

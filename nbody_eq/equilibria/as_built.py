@@ -1,0 +1,317 @@
+"""Equilibria of the mechanism as built (issue 20): every critical point of V = U + springs over the
+reference body's attitude × the joint coordinates (:mod:`nbody_eq.model.as_built`).
+
+Search.  With the joints frozen the system is one rigid body of inertia J(θ) about its CM, and at an
+equilibrium its principal axes lie along x1, x2, x3 (SPEC §6): for each sampled joint state the six
+assignments of J's eigenvectors to the orbit axes give exact attitudes, and Newton's method on ∇V over
+all coordinates (Hessian by differences of the analytic gradient) refines root attitude and joint
+coordinates together.  Samples: a grid of the joint angles (multiples of 90°, the rest angles) and
+random states — on the torus without springs, in the box |θ − rest| ≤ max|∂U/∂θ|/k with springs (no
+critical point lies outside it).  The 180° turns of the whole system about x1, x2, x3 map critical
+points to critical points and are added.  Every point is verified (relative residual of ∇V).
+
+Completeness.  This search is thorough but it is not a proof: the result says ``complete: false`` with
+the reason in its scope, and the exit code is that of an uncertified enumeration.
+
+Continua.  A body axisymmetric about its hinge's axis, with every joint point on that axis and no
+spring on the hinge, turns freely: that coordinate is held at 0 during the search and each equilibrium
+found stands for a circle of them (multiplicity "continuous", a continuum entry).
+"""
+
+from __future__ import annotations
+
+import itertools
+import math
+from collections.abc import Callable
+from dataclasses import dataclass
+
+import numpy as np
+
+from nbody_eq.model import System
+from nbody_eq.model.as_built import Mechanism, State, wrap
+
+MODEL = "as built"
+RESIDUAL_TOL = 1e-9  # relative residual of ∇V at a reported equilibrium
+NEWTON_ITERS = 40
+NEWTON_STEP = 0.6  # largest Newton step (radians, max norm)
+DEDUPE_TOL = 1e-6  # two equilibria closer than this (attitudes, sprung angles) are one
+RANDOM_STARTS = 96  # random joint states, besides the grid
+GRID_MAX = 4096  # grid points at most (joint angles in steps of 90°)
+SPIN_RTOL = 1e-7  # moments this close (relative) count as equal for a free spin
+
+
+@dataclass(frozen=True)
+class AsBuiltSearch:
+    """What the search found: the equilibria as states, its starts, the free-spin coordinates held."""
+
+    mechanism: Mechanism
+    states: State
+    starts: int
+    spins: tuple[int, ...]  # tangent columns that are free spins (held at 0)
+    singular: int  # converged points with an unexplained singular Hessian (a continuum not recognised)
+
+
+def free_spin_columns(mech: Mechanism) -> tuple[int, ...]:
+    """Tangent columns of built hinges (no spring) whose farther body is axisymmetric about the hinge
+    axis, has every joint point on that axis, and carries nothing beyond it but that body."""
+    system = mech.system
+    out = []
+    k, _ = mech.spring
+    for slot in mech.slots:
+        joint = system.joints[slot.joint]
+        if slot.kind != "angles" or joint.type != "hinge" or k[slot.column] != 0.0:
+            continue
+        body = [i for i in range(system.n) if mech.beyond[slot.joint, i]]
+        if len(body) != 1:
+            continue
+        i = body[0]
+        first, second = joint.bodies
+        h = joint.axes[0] if i == first else joint.built.T @ joint.axes[0]  # the axis in body i's axes
+        I = system.bodies[i].inertia
+        scale = float(np.max(np.linalg.eigvalsh(I)))
+        Ih = I @ h
+        if np.linalg.norm(Ih - (h @ Ih) * h) > SPIN_RTOL * scale:
+            continue  # not a principal axis
+        moments = np.linalg.eigvalsh(I - (h @ Ih) * np.outer(h, h) - 1e3 * scale * np.outer(h, h))
+        if abs(moments[-1] - moments[-2]) > SPIN_RTOL * scale:
+            continue  # not axisymmetric about h
+        pts = system.points_of[i][1:]
+        p0 = joint.point_on(i)
+        off = pts - p0
+        tol = 1e-9 * system.length_scale
+        if np.max(np.linalg.norm(off - np.outer(off @ h, h), axis=1), initial=0.0) > tol:
+            continue
+        if np.linalg.norm(p0 - (p0 @ h) * h) > tol:
+            continue  # the CM must lie on the hinge line too
+        out.append(slot.column)
+    return tuple(out)
+
+
+def angle_box(mech: Mechanism) -> tuple[np.ndarray, np.ndarray]:
+    """(low, high) per tangent column of the joint coordinates: where a critical point can lie.  A
+    sprung coordinate s satisfies k_s |θ_s − rest_s| = |∂U/∂θ_s| ≤ ½ Σ_ij |A_ij| (2 + 6) (and
+    |θ_s − rest_s| ≤ π); an unsprung one lives on the circle (−π, π]."""
+    k, rest = mech.spring
+    bound = 8.0 * float(np.abs(mech.system.A).sum())  # |∂U/∂θ| ≤ ½ Σ|A|·(2 + 6) for unit u, w
+    low, high = np.full(mech.dim, -math.pi), np.full(mech.dim, math.pi)
+    sprung = k > 0
+    reach = np.minimum(math.pi, bound / np.where(sprung, k, 1.0))
+    low[sprung] = rest[sprung] - reach[sprung]
+    high[sprung] = rest[sprung] + reach[sprung]
+    return low, high
+
+
+def _aligned_roots(mech: Mechanism, state: State) -> State:
+    """For each state, the six root attitudes that put J's principal axes along x1, x2, x3."""
+    level = State(np.broadcast_to(np.eye(3), state.root.shape).copy(), state.angles, state.relative)
+    R = mech.attitudes(level)
+    J = mech.system.system_inertia(R)  # reference-body axes
+    _, V = np.linalg.eigh(J)
+    roots = []
+    for perm in itertools.permutations(range(3)):
+        Rr = np.swapaxes(V[:, :, list(perm)], 1, 2)  # rows: eigenvectors
+        det = np.linalg.det(Rr)
+        Rr[:, 2] *= np.sign(det)[:, None]
+        roots.append(Rr)
+    return State(np.concatenate(roots), np.tile(state.angles, (6, 1)), np.tile(state.relative, (6, 1, 1, 1)))
+
+
+def _starts(mech: Mechanism, rng: np.random.Generator, spins: tuple[int, ...]) -> State:
+    """Joint states to start from: the grid of angles in steps of 90° (and the rest angles), random ones."""
+    from scipy.spatial.transform import Rotation
+
+    low, high = angle_box(mech)
+    k, rest = mech.spring
+    grid_axes = []
+    for c in range(3, mech.dim):
+        values = {0.0, math.pi / 2, math.pi, -math.pi / 2, float(rest[c])}
+        values = {v for v in values if low[c] <= v <= high[c]}
+        grid_axes.append(sorted(values))
+    angle_cols = [s for s in mech.slots if s.kind == "angles"]
+    cols = [c for s in angle_cols for c in range(s.column, s.column + s.size)]
+    grids = [grid_axes[c - 3] for c in cols]
+    count = int(np.prod([len(g) for g in grids])) if grids else 1
+    if count <= GRID_MAX:
+        grid = np.array(list(itertools.product(*grids))) if grids else np.zeros((1, 0))
+    else:
+        grid = np.zeros((0, len(cols)))
+    rand = rng.uniform(low[cols], high[cols], (RANDOM_STARTS, len(cols)))
+    angles = np.vstack([grid, rand])
+    for c in spins:
+        angles[:, cols.index(c)] = 0.0
+    m = len(angles)
+    relative = np.zeros((m, mech.n_balls, 3, 3))
+    for slot in mech.slots:
+        if slot.kind == "attitude":
+            joint = mech.system.joints[slot.joint]
+            base = np.eye(3) if joint.built is None else joint.built
+            Q = Rotation.random(m, random_state=rng).as_matrix()
+            Q[:len(grid)] = np.eye(3)
+            relative[:, slot.index] = base[None] @ Q
+    return State(np.broadcast_to(np.eye(3), (m, 3, 3)).copy(), angles, relative)
+
+
+def newton(mech: Mechanism, state: State, *, frozen: tuple[int, ...] = (), iters: int = NEWTON_ITERS
+           ) -> tuple[State, np.ndarray]:
+    """Newton's method on ∇V = 0 from every state (coordinates ``frozen`` held); returns the final
+    states and their relative residuals."""
+    free = np.array([c for c in range(mech.dim) if c not in frozen])
+    residual = mech.residual(state)
+    for _ in range(iters):
+        todo = residual > RESIDUAL_TOL * 1e-2
+        if not todo.any():
+            break
+        sub = state.take(todo)
+        g = mech.gradient(sub)[:, free]
+        H = mech.hessian(sub)[:, free][:, :, free]
+        try:
+            step = -np.linalg.solve(H + 1e-14 * np.eye(len(free)), g[:, :, None])[:, :, 0]
+        except np.linalg.LinAlgError:
+            step = -np.stack([np.linalg.lstsq(h, v, rcond=None)[0] for h, v in zip(H, g, strict=True)])
+        size = np.max(np.abs(step), axis=1)
+        step *= np.minimum(1.0, NEWTON_STEP / np.maximum(size, 1e-300))[:, None]
+        dq = np.zeros((len(sub), mech.dim))
+        dq[:, free] = step
+        moved = mech.retract(sub, dq)
+        idx = np.nonzero(todo)[0]
+        state = State(state.root.copy(), state.angles.copy(), state.relative.copy())
+        state.root[idx], state.angles[idx], state.relative[idx] = moved.root, moved.angles, moved.relative
+        residual = residual.copy()
+        residual[idx] = mech.residual(moved)
+    return state, residual
+
+
+def sign_images(state: State) -> State:
+    """The 180° turns of the whole system about x1, x2, x3 (and the identity)."""
+    turns = [np.diag(d) for d in ((1, 1, 1), (1, -1, -1), (-1, 1, -1), (-1, -1, 1))]
+    return State.concat([State(D @ state.root, state.angles, state.relative) for D in turns])
+
+
+def keys(mech: Mechanism, state: State) -> np.ndarray:
+    """What tells equilibria apart: every body's attitude (the joint angles follow, modulo 2π)."""
+    return mech.attitudes(state).reshape(len(state), -1)
+
+
+def dedupe(mech: Mechanism, state: State, tol: float = DEDUPE_TOL) -> State:
+    """One state per equilibrium (greedy, in order)."""
+    K = keys(mech, state)
+    keep: list[int] = []
+    for r in range(len(K)):
+        if not keep or np.min(np.max(np.abs(K[keep] - K[r]), axis=1)) > tol:
+            keep.append(r)
+    return state.take(np.array(keep, dtype=int))
+
+
+def _wrap(state: State) -> State:
+    """Joint angles into (−π, π]."""
+    return State(state.root, wrap(state.angles), state.relative)
+
+
+def search(system: System, *, seed: int = 0) -> AsBuiltSearch:
+    """Every critical point of V the multi-start search finds (module docstring), verified."""
+    mech = Mechanism(system)
+    rng = np.random.default_rng(seed)
+    spins = free_spin_columns(mech)
+    starts = _aligned_roots(mech, _starts(mech, rng, spins))
+    state, residual = newton(mech, starts, frozen=spins)
+    ok = residual < RESIDUAL_TOL
+    found = _wrap(state.take(ok))
+    found = dedupe(mech, sign_images(dedupe(mech, found)))
+    # polish once more (the images are exact, the wrap too) and verify
+    found, residual = newton(mech, found, frozen=spins, iters=3)
+    found = found.take(residual < RESIDUAL_TOL)
+    singular = 0
+    if len(found):
+        free = [c for c in range(mech.dim) if c not in spins]
+        H = mech.hessian(found)[:, free][:, :, free]
+        ev = np.linalg.eigvalsh(H)
+        scale = np.maximum(np.max(np.abs(ev), axis=1), 1e-300)
+        singular = int(np.sum(np.min(np.abs(ev), axis=1) < 1e-7 * scale))
+    return AsBuiltSearch(mech, found, len(starts), spins, singular)
+
+
+# ----------------------------------------------------------------------------------------- the solve
+def solve_as_built(system: System, *, seed: int = 0, stability: bool = True,
+                   progress: Callable[[str], None] | None = None):
+    """The :class:`~nbody_eq.equilibria.enumerate.SolveResult` of a system with built joints: one
+    equilibrium per class (bodies' inertia tensors and joint points in orbit axes, and the springs'
+    strains, all alike), families by geometry, ids in the canonical order of the other models."""
+    from nbody_eq.equilibria import FAMILIES, GEOMETRIC_FAMILIES
+    from nbody_eq.equilibria.enumerate import (
+        KEY_DECIMALS,
+        BranchSummary,
+        Continuum,
+        Equilibrium,
+        FamilyScope,
+        SolveResult,
+        canonical_id,
+        geometric_families,
+    )
+    from nbody_eq.equilibria.equivalence import cluster, features
+    from nbody_eq.equilibria.residual import inertia_off_diagonality
+
+    if progress:
+        progress(f"{MODEL}: multi-start Newton search")
+    found = search(system.canonical, seed=seed)
+    mech = Mechanism(system)  # the same coordinates in the file's units: loads, verdicts
+    states = found.states
+    R = mech.attitudes(states)
+    residual = found.mechanism.residual(states)
+    k, _ = mech.spring
+    strain = mech.spring_strain(states)[:, k[3:] > 0]
+    feats = np.hstack([features(system.canonical, R), strain]) if len(states) else np.zeros((0, 1))
+    labels = cluster(feats) if len(states) else np.zeros(0, dtype=int)
+    count = int(labels.max()) + 1 if len(labels) else 0
+    member = geometric_families(system, R) if len(states) else np.zeros((0, len(GEOMETRIC_FAMILIES)), bool)
+    union = np.zeros((count, len(FAMILIES)), dtype=bool)
+    for c in range(len(GEOMETRIC_FAMILIES)):
+        union[:, c] = np.bincount(labels, weights=member[:, c], minlength=count) > 0
+    union[:, -1] = ~union[:, :-1].any(axis=1)
+    primary = np.argmax(union, axis=1)
+    sums = np.zeros((count, feats.shape[1]))
+    np.add.at(sums, labels, feats)
+    sizes = np.bincount(labels, minlength=count)
+    key = np.round(sums / np.maximum(sizes, 1)[:, None], KEY_DECIMALS)
+    order = np.lexsort(tuple(key[:, c] for c in reversed(range(key.shape[1]))) + (primary,)) if count else []
+    first = np.array([np.flatnonzero(labels == c)[0] for c in range(count)], dtype=int)
+    reps = states.take(first) if count else states
+    from nbody_eq.stability.as_built import joint_loads, verdicts
+
+    loads = joint_loads(system, mech, reps) if count else []
+    judged = verdicts(system, mech, reps, found.spins) if (stability and count) else [None] * count
+    off = inertia_off_diagonality(system, R) if len(states) else np.zeros(0)
+    equilibria = []
+    for rank, c in enumerate(order):
+        idx = first[c]
+        Rk = R[idx].copy()
+        Rk.setflags(write=False)
+        equilibria.append(Equilibrium(
+            id=canonical_id(rank), rotations=Rk,
+            families=tuple(f for f, m in zip(FAMILIES, union[c], strict=True) if m),
+            multiplicity="continuous" if found.spins else int(sizes[c]),
+            residual=float(residual[idx]), off_diagonality=float(off[idx]), branch=MODEL,
+            stability=judged[c], joints=tuple(loads[c])))
+    reason = (f"not certified complete: multi-start Newton on grad V over root attitude x joint coordinates "
+              f"({mech.dim} coordinates, {found.starts} starts); a thorough search, not a proof")
+    continua = tuple(Continuum(
+        family=MODEL, branch=MODEL, kind="free spin",
+        description=f"{MODEL}: every equilibrium listed stands for a circle of them — body "
+                    f"'{system.bodies[_body(mech, c)].name}' turns freely about its hinge axis",
+        details={"joint_coordinate": mech.names[c]}) for c in found.spins)
+    diagnostics = [f"{MODEL}: {reason}"]
+    if found.singular:
+        diagnostics.append(f"{MODEL}: {found.singular} equilibrium point(s) with a singular Hessian that is "
+                           "not a recognised free spin (a continuum or a bifurcation)")
+    summary = (BranchSummary(family=MODEL, branch="all", solutions=len(states),
+                             method=f"multi-start Newton on grad V ({mech.dim} coordinates)", complete=False,
+                             continua=len(continua)),)
+    scope = (FamilyScope(MODEL, True, reason),)
+    return SolveResult(system, tuple(equilibria), continua, summary, False, tuple(diagnostics),
+                       (f"the mechanism as built is the model of this solve (joints with 'built': "
+                        f"{', '.join(j.name for j in system.joints if j.built is not None)})",),
+                       scope, seed)
+
+
+def _body(mech: Mechanism, column: int) -> int:
+    slot = next(s for s in mech.slots if s.column <= column < s.column + s.size)
+    return int(np.flatnonzero(mech.beyond[slot.joint])[0])
