@@ -5,9 +5,10 @@ Search.  With the joints frozen the system is one rigid body of inertia J(θ) ab
 equilibrium its principal axes lie along x1, x2, x3 (SPEC §6): for each sampled joint state the six
 assignments of J's eigenvectors to the orbit axes give exact attitudes, and Newton's method on ∇V over
 all coordinates (Hessian by differences of the analytic gradient) refines root attitude and joint
-coordinates together.  Samples: a grid of the joint angles (multiples of 90°, the rest angles) and
-random states — on the torus without springs, in the box |θ − rest| ≤ max|∂U/∂θ|/k with springs (no
-critical point lies outside it).  The 180° turns of the whole system about x1, x2, x3 map critical
+coordinates together.  Samples: a grid of the joint angles (multiples of 90°, the rest angles), then
+rounds of random states — on the torus without springs, in the box |θ − rest| ≤ max|∂U/∂θ|/k with
+springs (no critical point lies outside it) — until QUIET_ROUNDS rounds in a row find nothing new.
+The 180° turns of the whole system about x1, x2, x3 map critical
 points to critical points and are added.  Every point is verified (relative residual of ∇V).
 
 Completeness.  This search is thorough but it is not a proof: the result says ``complete: false`` with
@@ -35,7 +36,9 @@ RESIDUAL_TOL = 1e-9  # relative residual of ∇V at a reported equilibrium
 NEWTON_ITERS = 40
 NEWTON_STEP = 0.6  # largest Newton step (radians, max norm)
 DEDUPE_TOL = 1e-6  # two equilibria closer than this (attitudes, sprung angles) are one
-RANDOM_STARTS = 96  # random joint states, besides the grid
+RANDOM_STARTS = 96  # random joint states per round (each with the six aligned root attitudes)
+QUIET_ROUNDS = 2  # rounds in a row that find nothing new end the search
+MAX_ROUNDS = 60  # at most this many rounds
 GRID_MAX = 4096  # grid points at most (joint angles in steps of 90°)
 SPIN_RTOL = 1e-7  # moments this close (relative) count as equal for a free spin
 
@@ -49,6 +52,7 @@ class AsBuiltSearch:
     starts: int
     spins: tuple[int, ...]  # tangent columns that are free spins (held at 0)
     singular: int  # converged points with an unexplained singular Hessian (a continuum not recognised)
+    settled: bool  # the last QUIET_ROUNDS rounds of random starts found nothing new
 
 
 def free_spin_columns(mech: Mechanism) -> tuple[int, ...]:
@@ -116,7 +120,7 @@ def _aligned_roots(mech: Mechanism, state: State) -> State:
     return State(np.concatenate(roots), np.tile(state.angles, (6, 1)), np.tile(state.relative, (6, 1, 1, 1)))
 
 
-def _starts(mech: Mechanism, rng: np.random.Generator, spins: tuple[int, ...]) -> State:
+def _starts(mech: Mechanism, rng: np.random.Generator, spins: tuple[int, ...], grid: bool = True) -> State:
     """Joint states to start from: the grid of angles in steps of 90° (and the rest angles), random ones."""
     from scipy.spatial.transform import Rotation
 
@@ -131,7 +135,7 @@ def _starts(mech: Mechanism, rng: np.random.Generator, spins: tuple[int, ...]) -
     cols = [c for s in angle_cols for c in range(s.column, s.column + s.size)]
     grids = [grid_axes[c - 3] for c in cols]
     count = int(np.prod([len(g) for g in grids])) if grids else 1
-    if count <= GRID_MAX:
+    if grid and count <= GRID_MAX:
         grid = np.array(list(itertools.product(*grids))) if grids else np.zeros((1, 0))
     else:
         grid = np.zeros((0, len(cols)))
@@ -212,11 +216,18 @@ def search(system: System, *, seed: int = 0) -> AsBuiltSearch:
     mech = Mechanism(system)
     rng = np.random.default_rng(seed)
     spins = free_spin_columns(mech)
-    starts = _aligned_roots(mech, _starts(mech, rng, spins))
-    state, residual = newton(mech, starts, frozen=spins)
-    ok = residual < RESIDUAL_TOL
-    found = _wrap(state.take(ok))
-    found = dedupe(mech, sign_images(dedupe(mech, found)))
+    found, starts, quiet = None, 0, 0
+    for round_ in range(MAX_ROUNDS):
+        batch = _aligned_roots(mech, _starts(mech, rng, spins, grid=round_ == 0))
+        starts += len(batch)
+        state, residual = newton(mech, batch, frozen=spins)
+        new = _wrap(state.take(residual < RESIDUAL_TOL))
+        before = 0 if found is None else len(found)
+        merged = new if found is None else State.concat([found, new])
+        found = dedupe(mech, sign_images(dedupe(mech, merged))) if len(merged) else merged
+        quiet = quiet + 1 if len(found) == before else 0
+        if quiet >= QUIET_ROUNDS:
+            break
     # polish once more (the images are exact, the wrap too) and verify
     found, residual = newton(mech, found, frozen=spins, iters=3)
     found = found.take(residual < RESIDUAL_TOL)
@@ -227,7 +238,7 @@ def search(system: System, *, seed: int = 0) -> AsBuiltSearch:
         ev = np.linalg.eigvalsh(H)
         scale = np.maximum(np.max(np.abs(ev), axis=1), 1e-300)
         singular = int(np.sum(np.min(np.abs(ev), axis=1) < 1e-7 * scale))
-    return AsBuiltSearch(mech, found, len(starts), spins, singular)
+    return AsBuiltSearch(mech, found, starts, spins, singular, quiet >= QUIET_ROUNDS)
 
 
 # ----------------------------------------------------------------------------------------- the solve
@@ -291,8 +302,10 @@ def solve_as_built(system: System, *, seed: int = 0, stability: bool = True,
             multiplicity="continuous" if found.spins else int(sizes[c]),
             residual=float(residual[idx]), off_diagonality=float(off[idx]), branch=MODEL,
             stability=judged[c], joints=tuple(loads[c])))
+    settled = "until rounds of new starts found nothing new" if found.settled else \
+        f"stopped after {MAX_ROUNDS} rounds still finding new ones"
     reason = (f"not certified complete: multi-start Newton on grad V over root attitude x joint coordinates "
-              f"({mech.dim} coordinates, {found.starts} starts); a thorough search, not a proof")
+              f"({mech.dim} coordinates, {found.starts} starts, {settled}); a thorough search, not a proof")
     continua = tuple(Continuum(
         family=MODEL, branch=MODEL, kind="free spin",
         description=f"{MODEL}: every equilibrium listed stands for a circle of them — body "
