@@ -32,7 +32,7 @@ from nbody_eq.errors import UsageError
 
 MAX_COUNT = 100_000  # samples per parameter
 MAX_SAMPLES = 1_000_000  # samples per sweep
-OPTIONAL_NUMBERS = {"joints": ("stiffness", "damping")}  # may be set although the file omits them
+OPTIONAL_NUMBERS = {"joints": ("stiffness", "damping", "rest")}  # may be set although the file omits them
 _SEGMENT = re.compile(r"(?P<key>[^.\[\]]+)?(?P<idx>(\[\s*-?\d+\s*\])*)")
 _INDEX = re.compile(r"\[\s*(-?\d+)\s*\]")
 _NUMBER_TEXT = re.compile(r"[+-]?(\d+\.?\d*|\.\d+)([eE][+-]?\d+)?")
