@@ -109,6 +109,7 @@ def solve_table(doc: dict, *, show_all: bool = False) -> str:
         note = (f"{len(eqs)} equilibria: showing {len(shown)} stable ones; --all lists every one, "
                 "--format json holds everything")
     judged = any(e["interference"] is not None for e in eqs)
+    built = any(e.get("joints") for e in eqs)
     rows = []
     for e in shown:
         verdict = e["verdict"] or "-"
@@ -122,17 +123,35 @@ def solve_table(doc: dict, *, show_all: bool = False) -> str:
                         "OVERLAP " + ", ".join("+".join(p) for p in e["interference"])))
         row += [f"{e['residual']:.1e}",
                 "\n".join(f"{names[i]}: {attitude_text(R)}" for i, R in enumerate(e["rotations"]))]
+        if built:
+            row.append(joint_loads_text(e.get("joints") or ()))
         rows.append(row)
     if rows:
         out.append(_tabulate(rows, ["id", "families", "branch", "mult", "stability"]
                              + (["interference"] if judged else [])
-                             + ["residual", "attitude (body axes in orbit axes)"]))
+                             + ["residual", "attitude (body axes in orbit axes)"]
+                             + (["joints as built: angle, spring torque, torque across the axes"]
+                                if built else [])))
     if note:
         out += ["", note]
     out += [f"continuum: {c['description']}" for c in doc["continua"]]
     out += [f"note: {m}" for m in doc["notes"]]
     out += [f"diagnostic: {d}" for d in doc["diagnostics"]]
     return "\n".join(out) + "\n"
+
+
+def joint_loads_text(joints) -> str:
+    """One line per built joint of an as-built equilibrium: its angles, spring torque and the torque its
+    bearings carry across the free axes (docs/physics.md "The mechanism as built")."""
+    lines = []
+    for j in joints:
+        if not j["built"]:
+            continue
+        angles = j["angles_deg"] if j["angles_deg"] is not None else j["rotation_deg"]
+        lines.append(f"{j['joint']}: {', '.join(f'{a:+.2f}°' for a in angles)}; spring "
+                     f"{', '.join(f'{t:+.3g}' for t in j['spring_torque'])}; across "
+                     f"{j['constraint_torque_norm']:.3g}")
+    return "\n".join(lines)
 
 
 def batch_table(outcomes: list[dict], code: int) -> str:
