@@ -1,0 +1,101 @@
+"""Issue 20, the outputs of the mechanism as built: JSON per equilibrium and joint (angles, spring and
+constraint torques, force), the table's joint column, exit code 1 (not certified), sweeps over
+``rest`` and ``stiffness``, and verdicts confirmed by the oracle's constrained nonlinear simulator."""
+
+from __future__ import annotations
+
+import json
+
+import numpy as np
+import pytest
+import yaml
+from click.testing import CliRunner
+
+from nbody_eq.cli import main
+from nbody_eq.config import parse_config
+from nbody_eq.equilibria.enumerate import solve
+from nbody_eq.model import System
+
+PANEL = {
+    "name": "bus-panel",
+    "bodies": [{"name": "bus", "mass": 10, "inertia": [3.0, 4.0, 5.0]},
+               {"name": "panel", "mass": 1, "shape": {"box": [0.05, 2.0, 1.0]}}],
+    "joints": [{"name": "sada", "bodies": ["bus", "panel"], "points": [[0, 1, 0], [0, -1.1, 0]],
+                "type": "hinge", "axis": [0, 1, 0], "built": np.eye(3).tolist(), "stiffness": 0.4,
+                "rest": 20}],
+}
+
+
+def write(tmp_path, cfg: dict, name: str = "panel.yaml"):
+    path = tmp_path / name
+    path.write_text(yaml.safe_dump(cfg))
+    return path
+
+
+def test_json_and_table_carry_the_joints(tmp_path) -> None:
+    from nbody_eq.render.tables import solve_table
+
+    path = write(tmp_path, PANEL)
+    out = tmp_path / "out.json"
+    run = CliRunner().invoke(main, ["solve", str(path), "--format", "json", "-o", str(out)])
+    assert run.exit_code == 1  # not certified complete
+    doc = json.loads(out.read_text())
+    assert doc["complete"] is False and doc["scope"][0]["family"] == "as built"
+    for e in doc["equilibria"]:
+        (j,) = e["joints"]
+        assert set(j) >= {"angles_deg", "spring_torque", "constraint_torque", "force"}
+        strain = (np.radians(j["angles_deg"][0] - 20.0) + np.pi) % (2 * np.pi) - np.pi
+        assert j["spring_torque"][0] == pytest.approx(-0.4 * strain, abs=1e-9)
+    table = solve_table(doc)
+    assert "joints as built" in table and "sada: " in table
+
+
+def stable_angles(cfg: dict) -> list[float]:
+    result = solve(System.from_config(parse_config(cfg)))
+    return sorted(e.joints[0]["angles_deg"][0] for e in result.equilibria if e.verdict == "stable")
+
+
+def test_the_stable_panel_follows_the_preload() -> None:
+    """The gravity gradient pulls the panel towards an orbit axis, the spring towards its rest: the
+    equilibrium angle lies between, and moves with the preload."""
+    low, high = ({**PANEL, "joints": [{**PANEL["joints"][0], "rest": r}]} for r in (10, 40))
+    a, b = stable_angles(low), stable_angles(high)
+    assert a and len(a) == len(b)
+    assert all(y > x for x, y in zip(a, b, strict=True))
+
+
+@pytest.mark.parametrize("vary", ["joints.sada.rest=0:40:2",
+                                  pytest.param("joints.sada.stiffness=0.2:0.8:2", marks=pytest.mark.slow)])
+def test_sweep_over_rest_and_stiffness(tmp_path, vary: str) -> None:
+    path = write(tmp_path, PANEL)
+    out = tmp_path / "sweep.json"
+    run = CliRunner().invoke(main, ["sweep", str(path), "--vary", vary, "--format", "json", "-o", str(out)])
+    assert run.exit_code == 1, run.output  # samples are not certified
+    doc = json.loads(out.read_text())
+    totals = [s["total"] for s in doc["samples"]]
+    assert len(totals) == 2 and min(totals) > 0
+    assert all(s["complete"] is False for s in doc["samples"])
+
+
+@pytest.mark.slow
+def test_verdicts_confirmed_by_the_constrained_simulator() -> None:
+    oracle = pytest.importorskip("tests.oracles.as_built")
+    system = System.from_config(parse_config(PANEL))
+    result = solve(system)
+    theirs = oracle.AsBuilt(PANEL)
+    from nbody_eq.model.as_built import Mechanism
+
+    mech = Mechanism(system)
+    checked = set()
+    for e in result.equilibria:
+        if e.verdict not in ("stable", "unstable") or e.verdict in checked:
+            continue
+        state = mech.state_from_attitudes(e.rotations[None])
+        conf = theirs.at(state.root[0], state.angles[0])
+        run = oracle.simulate(theirs, conf, orbits=3.0, size=1e-6, damping=False)
+        if e.verdict == "stable":
+            assert not run.escaped and run.deviation.max() < 1e-3
+        else:
+            assert run.escaped or run.deviation.max() > 1e-3
+        checked.add(e.verdict)
+    assert checked == {"stable", "unstable"}
