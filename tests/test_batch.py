@@ -117,9 +117,15 @@ def test_validate(designs, tmp_path):
 @pytest.mark.parametrize("config", sorted(p.name for p in CONFIGS.glob("*.yaml")))
 def test_every_example_config_solves_completely(config):
     result = run("solve", CONFIGS / config, "--format", "json", spatial=True)  # the default search
-    assert result.exit_code == 0, result.stderr
+    as_built = "built:" in (CONFIGS / config).read_text()  # issue 20: searched, never certified
+    assert result.exit_code == (1 if as_built else 0), result.stderr
     doc = json.loads(result.stdout)
-    assert doc["complete"] and doc["equilibria"]
+    assert doc["equilibria"]
+    if as_built:
+        assert not doc["complete"] and doc["scope"][0]["family"] == "as built"
+        assert "not certified" in doc["scope"][0]["reason"]
+    else:
+        assert doc["complete"]
     assert all(e["residual"] < 1e-9 for e in doc["equilibria"])
     assert all(e["stability"]["verdict"] in ("stable", "gyroscopic", "unstable", "undetermined")
                for e in doc["equilibria"])

@@ -166,8 +166,9 @@ def newton(mech: Mechanism, state: State, *, frozen: tuple[int, ...] = (), iters
         if not todo.any():
             break
         sub = state.take(todo)
-        g = mech.gradient(sub)[:, free]
-        H = mech.hessian(sub)[:, free][:, :, free]
+        g_all = mech.gradient(sub)
+        g = g_all[:, free]
+        H = mech.hessian(sub, 1e-7, central=False, gradient=g_all)[:, free][:, :, free]
         try:
             step = -np.linalg.solve(H + 1e-14 * np.eye(len(free)), g[:, :, None])[:, :, 0]
         except np.linalg.LinAlgError:

@@ -325,16 +325,22 @@ class Mechanism:
         grad, scale = self.gradient_parts(state)
         return np.max(np.abs(grad) / np.maximum(scale, 1e-300), axis=1)
 
-    def hessian(self, state: State, step: float = HESSIAN_STEP) -> np.ndarray:
+    def hessian(self, state: State, step: float = HESSIAN_STEP, *, central: bool = True,
+                gradient: np.ndarray | None = None) -> np.ndarray:
         """∂²V/∂q² (N, dim, dim) by central differences of the gradient along the retraction, made
-        symmetric (exact at a critical point up to O(step²))."""
+        symmetric (exact at a critical point up to O(step²)); ``central=False``: forward differences
+        from ``gradient`` (the gradient at ``state``), half the work, O(step) — for Newton steps."""
         N = len(state)
         H = np.zeros((N, self.dim, self.dim))
+        here = None if central else (self.gradient(state) if gradient is None else gradient)
         for c in range(self.dim):
             dq = np.zeros((N, self.dim))
             dq[:, c] = step
-            H[:, :, c] = (self.gradient(self.retract(state, dq)) - self.gradient(self.retract(state, -dq))) \
-                / (2.0 * step)
+            ahead = self.gradient(self.retract(state, dq))
+            if central:
+                H[:, :, c] = (ahead - self.gradient(self.retract(state, -dq))) / (2.0 * step)
+            else:
+                H[:, :, c] = (ahead - here) / step
         return 0.5 * (H + np.swapaxes(H, 1, 2))
 
     # ------------------------------------------------------------------------------- building states
