@@ -81,6 +81,10 @@ def analyse(system: System, equilibrium, *, mechanisms=None, min_stiffness: str 
     from nbody_eq.errors import UsageError
     from nbody_eq.stability.analyse import analyse as detailed
 
+    if system.as_built:
+        raise UsageError("the detailed stability report is not available for the mechanism as built (a joint "
+                         "has 'built'); 'nbody-eq solve --format json' gives each equilibrium's verdict and "
+                         "joint loads")
     rotations = getattr(equilibrium, "rotations", equilibrium)
     joint = None
     if min_stiffness is not None:

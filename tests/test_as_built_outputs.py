@@ -99,3 +99,12 @@ def test_verdicts_confirmed_by_the_constrained_simulator() -> None:
             assert run.escaped or run.deviation.max() > 1e-3
         checked.add(e.verdict)
     assert checked == {"stable", "unstable"}
+
+
+def test_the_detailed_report_says_it_does_not_cover_the_mechanism_as_built() -> None:
+    from nbody_eq.api import analyse
+    from nbody_eq.errors import UsageError
+
+    system = System.from_config(parse_config(PANEL))
+    with pytest.raises(UsageError, match="not available for the mechanism as built"):
+        analyse(system, np.array([np.eye(3), np.eye(3)]))
