@@ -85,6 +85,8 @@ def fingerprint(system: System) -> str:
         for a in j.axes:
             h.update(np.asarray(a, float).tobytes())
         h.update(np.asarray(j.stiffness, float).tobytes() + np.asarray(j.damping, float).tobytes())
+        if j.built is not None:  # as built (a file without `built` keeps its old fingerprint)
+            h.update(b"built" + np.asarray(j.built, float).tobytes() + np.asarray(j.rest, float).tobytes())
     h.update(np.asarray([system.mean_motion or 0.0], float).tobytes())
     return h.hexdigest()[:16]
 
