@@ -108,3 +108,13 @@ def test_the_detailed_report_says_it_does_not_cover_the_mechanism_as_built() -> 
     system = System.from_config(parse_config(PANEL))
     with pytest.raises(UsageError, match="not available for the mechanism as built"):
         analyse(system, np.array([np.eye(3), np.eye(3)]))
+
+
+def test_a_saved_result_belongs_to_one_build() -> None:
+    """A different preload or mounting is another system: a saved result is not reused for it."""
+    from nbody_eq.render.documents import fingerprint
+
+    base = fingerprint(System.from_config(parse_config(PANEL)))
+    for change in ({"rest": 25}, {"built": {"axis": [0, 1, 0], "angle": 5}}):
+        cfg = {**PANEL, "joints": [{**PANEL["joints"][0], **change}]}
+        assert fingerprint(System.from_config(parse_config(cfg))) != base
