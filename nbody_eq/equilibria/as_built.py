@@ -198,13 +198,18 @@ def keys(mech: Mechanism, state: State) -> np.ndarray:
 
 
 def dedupe(mech: Mechanism, state: State, tol: float = DEDUPE_TOL) -> State:
-    """One state per equilibrium (greedy, in order)."""
+    """One state per equilibrium: the first of every group of states whose keys lie within ``tol``
+    (max norm) of one another, in order (a k-d tree: fast for thousands)."""
+    from scipy.spatial import cKDTree
+
+    if len(state) == 0:
+        return state
     K = keys(mech, state)
-    keep: list[int] = []
-    for r in range(len(K)):
-        if not keep or np.min(np.max(np.abs(K[keep] - K[r]), axis=1)) > tol:
-            keep.append(r)
-    return state.take(np.array(keep, dtype=int))
+    pairs = cKDTree(K).query_pairs(tol, p=np.inf, output_type="ndarray")
+    first = np.arange(len(K))
+    for a, b in sorted(map(tuple, pairs.tolist()), key=lambda ab: ab[1]):  # b > a: b joins a's group
+        first[b] = min(first[b], first[a])
+    return state.take(np.flatnonzero(first == np.arange(len(K))))
 
 
 def _wrap(state: State) -> State:
