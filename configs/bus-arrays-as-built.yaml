@@ -10,7 +10,7 @@ bodies:
 joints:
   - name: sada-n
     bodies: [bus, north]
-    points: [[0.0, 1.0, 0.0], [0.0, -2.1, 0.0]]
+    points: [[0.0, 1.0, 0.0], [0.0, -2.0, 0.0]]
     type: hinge
     axis: [0, 1, 0]
     built: [[1, 0, 0], [0, 1, 0], [0, 0, 1]]
@@ -18,7 +18,7 @@ joints:
     rest: 20
   - name: sada-s
     bodies: [bus, south]
-    points: [[0.0, -1.0, 0.0], [0.0, 2.1, 0.0]]
+    points: [[0.0, -1.0, 0.0], [0.0, 2.0, 0.0]]
     type: hinge
     axis: [0, 1, 0]
     built: [[1, 0, 0], [0, 1, 0], [0, 0, 1]]
@@ -26,7 +26,7 @@ joints:
     rest: -20
   - name: gimbal
     bodies: [bus, boom]
-    points: [[0.0, 0.0, 0.8], [-1.55, 0.0, 0.0]]
+    points: [[0.0, 0.0, 0.8], [-1.5, 0.0, 0.0]]
     type: universal
     axes: [[1, 0, 0], [0, 1, 0]]
     built: {axis: [0, 1, 0], angle: -90}
