@@ -36,7 +36,9 @@ RESIDUAL_TOL = 1e-9  # relative residual of ∇V at a reported equilibrium
 NEWTON_ITERS = 40
 NEWTON_STEP = 0.6  # largest Newton step (radians, max norm)
 DEDUPE_TOL = 1e-6  # two equilibria closer than this (attitudes, sprung angles) are one
-RANDOM_STARTS = 96  # random joint states per round (each with the six aligned root attitudes)
+RANDOM_STARTS = 32  # random joint states per round per joint coordinate (each with the six aligned root
+# attitudes), between ROUND_MIN and ROUND_MAX
+ROUND_MIN, ROUND_MAX = 48, 256
 QUIET_ROUNDS = 2  # rounds in a row that find nothing new end the search
 MAX_ROUNDS = 60  # at most this many rounds
 GRID_MAX = 4096  # grid points at most (joint angles in steps of 90°)
@@ -139,7 +141,8 @@ def _starts(mech: Mechanism, rng: np.random.Generator, spins: tuple[int, ...], g
         grid = np.array(list(itertools.product(*grids))) if grids else np.zeros((1, 0))
     else:
         grid = np.zeros((0, len(cols)))
-    rand = rng.uniform(low[cols], high[cols], (RANDOM_STARTS, len(cols)))
+    per_round = int(np.clip(RANDOM_STARTS * (mech.dim - 3), ROUND_MIN, ROUND_MAX))
+    rand = rng.uniform(low[cols], high[cols], (per_round, len(cols)))
     angles = np.vstack([grid, rand])
     for c in spins:
         angles[:, cols.index(c)] = 0.0
