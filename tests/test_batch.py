@@ -126,11 +126,17 @@ def test_every_example_config_solves_completely(config):
     search covers every family."""
     result = run("solve", CONFIGS / config, "--format", "json", spatial=True)  # the default search
     doc = json.loads(result.stdout)
-    assert doc["complete_searched"] and doc["equilibria"]
-    bodies = len(doc["system"]["bodies"])
-    spatial = next((s for s in doc["scope"] if s["family"] == "spatial"), None)
-    assert doc["complete"] == (bodies <= 2) == (spatial is None or spatial["searched"])
-    assert result.exit_code == (0 if doc["complete"] else 1), result.stderr
+    assert doc["equilibria"]
+    if "built:" in (CONFIGS / config).read_text():  # issue 20: the mechanism as built is searched, not certified
+        assert result.exit_code == 1, result.stderr
+        assert not doc["complete"] and doc["scope"][0]["family"] == "as built"
+        assert "not certified" in doc["scope"][0]["reason"]
+    else:
+        assert doc["complete_searched"]
+        bodies = len(doc["system"]["bodies"])
+        spatial = next((s for s in doc["scope"] if s["family"] == "spatial"), None)
+        assert doc["complete"] == (bodies <= 2) == (spatial is None or spatial["searched"])
+        assert result.exit_code == (0 if doc["complete"] else 1), result.stderr
     assert all(e["residual"] < 1e-9 for e in doc["equilibria"])
     assert all(e["stability"]["verdict"] in ("stable", "gyroscopic", "unstable", "undetermined")
                for e in doc["equilibria"])
