@@ -24,7 +24,10 @@ units of 1/ω0), read in units of ω0²·mass·length² when it does not.
 
 Search.  :func:`critical_points` runs Newton on ∇V (central differences) from many random starts, in
 local coordinates at the current point — the root turned by exp(ψ̃) about orbit axes, joint angles
-directly, free rotations turned by exp(φ̃) in the first body's axes — and deduplicates what converged.
+directly, free rotations Q turned to Q exp(φ̃) — and deduplicates what converged.  The gradient is
+analytic (each coordinate turns the bodies beyond it about a line through its joint point, and the
+CM's shift drops out at first order), checked against central differences of V; the Hessian is its
+central difference.
 Evidence of completeness, not proof.
 
 Motion.  :func:`simulate` integrates Kane's equations of the constrained mechanism in its reduced
@@ -49,7 +52,7 @@ CS = 1e-30  # complex step
 X2, X3 = np.array([0.0, 1.0, 0.0]), np.array([0.0, 0.0, 1.0])
 OMEGA = X2  # the orbit frame turns at ω0 = 1 about x2
 
-__all__ = ["AsBuilt", "Configuration", "Critical", "critical_points", "jacobi", "simulate"]
+__all__ = ["AsBuilt", "Configuration", "Critical", "Motion", "critical_points", "jacobi", "simulate"]
 
 
 # ------------------------------------------------------------------------------------------ rotations
@@ -247,6 +250,7 @@ class AsBuilt:
         # coordinate layout: root rotation (3), then each joint's freedoms in joint order
         offsets = np.cumsum([3] + [j.dof for j in joints])
         self.coords = [slice(int(o - j.dof), int(o)) for o, j in zip(offsets[1:], joints, strict=True)]
+        self.coords_of = {j.name: s for j, s in zip(joints, self.coords, strict=True)}
 
     # ----------------------------------------------------------------------------------- kinematics
     def kinematics(self, conf: Configuration) -> tuple[np.ndarray, np.ndarray]:
@@ -299,7 +303,7 @@ class AsBuilt:
     # ---------------------------------------------------------------------------------- coordinates
     def moved(self, conf: Configuration, x: np.ndarray) -> Configuration:
         """The configuration at local coordinates x (..., dof) about ``conf``: root exp(ψ̃)·R_root (orbit
-        axes), angles + θ, free rotations Q·exp(φ̃) (first body's axes).  Complex-step safe."""
+        axes), angles + θ, free rotations Q·exp(φ̃) (φ in the second body's axes).  Complex-step safe."""
         root = expm_so3(x[..., :3]) @ conf.root
         angles = conf.angles + np.zeros(x.shape[:-1] + (self.na,), x.dtype)
         balls = conf.balls + np.zeros(x.shape[:-1] + (self.nb, 3, 3), x.dtype)
@@ -328,28 +332,107 @@ class AsBuilt:
                           for j in self.joints], axis=-3) if self.nb else np.zeros(R.shape[:-3] + (0, 3, 3))
         return Configuration(R[..., 0, :, :], np.zeros(R.shape[:-3] + (0,)), balls)
 
-    def gradient(self, conf: Configuration, h: float = 1e-5) -> np.ndarray:
-        """∇V in the local coordinates at ``conf`` (..., dof), central differences."""
+    def numeric_gradient(self, conf: Configuration, h: float = 1e-5) -> np.ndarray:
+        """∇V in the local coordinates at ``conf`` (..., dof) by central differences of V."""
         E = np.eye(self.dof) * h
         lead = conf.root.shape[:-2]
         c = _expand(conf, len(lead), self.dof)
         return (self.potential(self.moved(c, E)) - self.potential(self.moved(c, -E))) / (2 * h)
 
-    def hessian(self, conf: Configuration, h: float = 1e-4) -> np.ndarray:
-        """The Hessian of V in the local coordinates at ``conf`` (..., dof, dof), central differences
-        (symmetric by construction: 4-point formula on each pair)."""
-        d = self.dof
-        E = np.eye(d)
-        a, b = np.triu_indices(d)
-        dirs = h * np.concatenate([E[a] + E[b], E[a] - E[b], -E[a] + E[b], -E[a] - E[b]])
+    def gradient(self, conf: Configuration) -> np.ndarray:
+        """∇V in the local coordinates at ``conf`` (..., dof), analytic.
+
+        Coordinate a turns a set B of bodies by a small angle ε about the orbit-axes line u through p:
+        δρ_k = ε u × (ρ_k − p), δG_k = ε (ũ G_k − G_k ũ) (G_k = R_k (½ tr I − I) R_kᵀ); the CM's shift
+        changes J only at second order (ρ is measured from it).  Then δJ = ε (ũ Y − Yᵀ ũ) with
+        Y = Σ_B m ρ ρᵀ + G − p (Σ_B m ρ)ᵀ, so ∂U/∂a = (u × Y x2)·x2 − 3 (u × Y x3)·x3."""
+        R, r = self.kinematics(conf)
         lead = conf.root.shape[:-2]
-        vals = self.potential(self.moved(_expand(conf, len(lead), len(dirs)), dirs))
-        vals = vals.reshape(*lead, 4, len(a))
-        hab = (vals[..., 0, :] - vals[..., 1, :] - vals[..., 2, :] + vals[..., 3, :]) / (4 * h * h)
-        H = np.zeros((*lead, d, d))
-        H[..., a, b] = hab
-        H[..., b, a] = hab
-        return H
+        G = R @ self.second_moments @ np.swapaxes(R, -1, -2) + np.einsum("i,...ix,...iy->...ixy",
+                                                                         self.masses, r, r)
+        c = self.masses[:, None] * r
+        below = self._beyond()  # joint -> bodies on the far side of the walk
+        grad = np.zeros((*lead, self.dof))
+        # the root coordinates turn everything about the CM (p = 0)
+        Y = G.sum(axis=-3)
+        for a in range(3):
+            u = np.eye(3)[a]
+            grad[..., a] = _dU(np.broadcast_to(u, (*lead, 3)), Y)
+        for j, i, _k in self.walk:
+            s = self.coords_of[j.name]
+            p = r[..., i, :] + R[..., i, :, :] @ (j.points[0] if i == j.first else j.points[1])
+            B = below[j.name]
+            Y = G[..., B, :, :].sum(axis=-3) - p[..., :, None] * c[..., B, :].sum(axis=-2)[..., None, :]
+            sign = 1.0 if i == j.first else -1.0  # the walk turns the first body's side when reversed
+            Rf, Rs = R[..., j.first, :, :], R[..., j.second, :, :]
+            if j.kind == "hinge":
+                axes = [Rf @ j.axes[0]]
+            elif j.kind == "universal":
+                axes = [Rf @ j.axes[0], Rs @ j.axes[1]]
+            else:
+                axes = [Rs[..., :, b] for b in range(3)]
+            for col, u in zip(range(s.start, s.stop), axes, strict=True):
+                grad[..., col] = sign * _dU(u, Y)
+        return grad + self.spring_gradient(conf)
+
+    def spring_gradient(self, conf: Configuration) -> np.ndarray:
+        """∂(springs)/∂ (local coordinates): k (θ − rest) on angles; for a built ball with φ = rotvec(CᵀQ),
+        Jr⁻¹(φ)ᵀ (k φ) (Jr the right Jacobian of SO(3)), zero on the root."""
+        out = np.zeros(conf.root.shape[:-2] + (self.dof,))
+        for j, s in zip(self.joints, self.coords, strict=True):
+            if j.kind in ("hinge", "universal"):
+                out[..., s] = j.k * wrap(conf.angles[..., j.angles] - j.rest)
+            elif j.kind == "ball" and j.k.any():
+                phi = rotvec(j.C.T @ conf.balls[..., j.ball, :, :])
+                out[..., s] = np.einsum("...ba,...b->...a", _right_jacobian_inverse(phi), j.k * phi)
+        return out
+
+    def _beyond(self) -> dict[str, list[int]]:
+        """For every joint, the bodies on the far side of it from the root."""
+        children: dict[int, list[int]] = {}
+        for _j, i, k in self.walk:
+            children.setdefault(i, []).append(k)
+
+        def subtree(k):
+            return [k] + [x for c in children.get(k, []) for x in subtree(c)]
+        return {j.name: subtree(k) for j, _, k in self.walk}
+
+    def hessian(self, conf: Configuration, h: float = 1e-6) -> np.ndarray:
+        """The Hessian of V in the local coordinates at ``conf`` (..., dof, dof): central differences of
+        the analytic gradient, symmetrised (at a critical point the chart's own curvature drops out)."""
+        d = self.dof
+        E = np.eye(d) * h
+        lead = conf.root.shape[:-2]
+        c = _expand(conf, len(lead), d)
+        H = (self.gradient(self.moved(c, E)) - self.gradient(self.moved(c, -E))) / (2 * h)
+        return 0.5 * (H + np.swapaxes(H, -1, -2))
+
+
+def _dU(u: np.ndarray, Y: np.ndarray) -> np.ndarray:
+    """(u × Y x2)·x2 − 3 (u × Y x3)·x3 for u (..., 3), Y (..., 3, 3): ∂U along a turn about u."""
+    y2, y3 = Y[..., :, 1], Y[..., :, 2]
+    return (u[..., 2] * y2[..., 0] - u[..., 0] * y2[..., 2]) - 3 * (u[..., 0] * y3[..., 1] - u[..., 1] * y3[..., 0])
+
+
+def _right_jacobian(phi: np.ndarray) -> np.ndarray:
+    """Jr(φ) = E − (1 − cos θ)/θ² φ̃ + (θ − sin θ)/θ³ φ̃²: exp(φ + δ) ≈ exp(φ) exp((Jr δ)~)."""
+    t = np.linalg.norm(phi, axis=-1)
+    small = t < 1e-4
+    ts = np.where(small, 1.0, t)
+    a = np.where(small, 0.5 - t * t / 24, (1 - np.cos(ts)) / ts**2)
+    b = np.where(small, 1 / 6 - t * t / 120, (ts - np.sin(ts)) / ts**3)
+    P = skew(phi)
+    return np.eye(3) - a[..., None, None] * P + b[..., None, None] * (P @ P)
+
+
+def _right_jacobian_inverse(phi: np.ndarray) -> np.ndarray:
+    """Jr⁻¹(φ) = E + ½ φ̃ + (1/θ² − (1 + cos θ)/(2 θ sin θ)) φ̃², θ = |φ| (< π): d rotvec(P exp(ε̃))/dε."""
+    t = np.linalg.norm(phi, axis=-1)
+    small = t < 1e-4
+    ts = np.where(small, 1.0, t)
+    coef = np.where(small, 1 / 12 + t * t / 720, 1 / ts**2 - (1 + np.cos(ts)) / (2 * ts * np.sin(ts)))
+    P = skew(phi)
+    return np.eye(3) + 0.5 * P + coef[..., None, None] * (P @ P)
 
 
 def _expand(conf: Configuration, nlead: int, k: int) -> Configuration:
@@ -461,45 +544,53 @@ class Motion:
         """(R, r) of every body at coordinates q (..., d)."""
         return self.mech.kinematics(self.mech.moved(self.base, q))
 
-    def velocities(self, q: np.ndarray, qdot: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-        """(ṙ, ω) relative to the orbit frame, orbit axes, by the complex step along q̇ (..., d)."""
-        Rc, rc = self.bodies(q + 1j * CS * qdot)
+    def _evaluate(self, q: np.ndarray, directions: np.ndarray):
+        """(R, r) at q and the velocities (ṙ, ω) (orbit frame, orbit axes) along each row of
+        ``directions`` (m, d) at the base points ``q`` (m, d): one complex-step batch."""
+        Rc, rc = self.bodies(q + 1j * CS * directions)
         R = Rc.real
         W = (Rc.imag / CS) @ np.swapaxes(R, -1, -2)
-        return rc.imag / CS, np.stack([W[..., 2, 1], W[..., 0, 2], W[..., 1, 0]], axis=-1)
+        return R, rc.real, rc.imag / CS, np.stack([W[..., 2, 1], W[..., 0, 2], W[..., 1, 0]], axis=-1)
 
-    def mass_matrix(self, q: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-        """(M, Jv, Jw): the relative kinetic energy's matrix and the partial velocities (n, 3, d)."""
-        v, w = self.velocities(np.broadcast_to(q, (self.d, self.d)), np.eye(self.d))
-        Jv, Jw = np.moveaxis(v, 0, -1), np.moveaxis(w, 0, -1)
-        R, _ = self.bodies(q)
+    def mass_matrix(self, q: np.ndarray) -> np.ndarray:
+        """The relative kinetic energy's matrix M(q): T_rel = ½ q̇ᵀ M q̇."""
+        R, _, v, w = self._evaluate(np.broadcast_to(q, (self.d, self.d)), np.eye(self.d))
+        return self._mass(R[0], np.moveaxis(v, 0, -1), np.moveaxis(w, 0, -1))
+
+    def _mass(self, R, Jv, Jw) -> np.ndarray:
         J = R @ self.mech.inertias @ np.swapaxes(R, -1, -2)
-        M = (np.einsum("i,ixa,ixb->ab", self.mech.masses, Jv, Jv) + np.einsum("ixa,ixy,iyb->ab", Jw, J, Jw))
-        return 0.5 * (M + M.T), Jv, Jw
+        M = np.einsum("i,ixa,ixb->ab", self.mech.masses, Jv, Jv) + np.einsum("ixa,ixy,iyb->ab", Jw, J, Jw)
+        return 0.5 * (M + M.T)
 
-    def spring_force(self, q: np.ndarray, h: float = 1e-6) -> np.ndarray:
-        """−∂(springs)/∂q, central differences."""
-        E = np.eye(self.d) * h
-        s = self.mech.springs
-        return -(s(self.mech.moved(self.base, q + E)) - s(self.mech.moved(self.base, q - E))) / (2 * h)
+    def spring_force(self, q: np.ndarray) -> np.ndarray:
+        """−∂(springs)/∂q: the local-coordinate gradient, pulled back through Q = Q0 exp(q̃) for the free
+        rotations (∂/∂q = Jr(q)ᵀ ∂/∂ε, Jr the right Jacobian of SO(3))."""
+        g = self.mech.spring_gradient(self.mech.moved(self.base, q))
+        for j, s in zip(self.mech.joints, self.mech.coords, strict=True):
+            if j.kind == "ball":
+                g[s] = _right_jacobian(q[s]).T @ g[s]
+        return -g
 
     def accelerations(self, q: np.ndarray, qdot: np.ndarray) -> np.ndarray:
-        """q̈ from Kane's equations."""
-        m = self.mech.masses
-        M, Jv, Jw = self.mass_matrix(q)
-        R, r = self.bodies(q)
-        J = R @ self.mech.inertias @ np.swapaxes(R, -1, -2)
-        v, w = self.velocities(q, qdot)
-        speed = np.linalg.norm(qdot)
-        if speed > 0:  # the velocity-dependent accelerations (J̇ q̇), central differences along q̇
-            h = 1e-5 / speed
-            vp, wp = self.velocities(q + h * qdot, qdot)
-            vm, wm = self.velocities(q - h * qdot, qdot)
-            av, aw = (vp - vm) / (2 * h), (wp - wm) / (2 * h)
+        """q̈ from Kane's equations: Σ_i Jv_iᵀ (F_i − m_i a_i) + Jw_iᵀ (τ_i − J_i ẇ_i − w_i × J_i w_i) +
+        spring and damper forces = 0, a_i and ẇ_i the inertial accelerations (orbit components)."""
+        m, d = self.mech.masses, self.d
+        speed = float(np.linalg.norm(qdot))
+        h = 1e-5 / speed if speed > 0 else 0.0  # J̇ q̇ by central differences along q̇
+        base = np.concatenate([np.broadcast_to(q, (d + 1, d)), [q + h * qdot, q - h * qdot]])
+        dirs = np.concatenate([np.eye(d), np.broadcast_to(qdot, (3, d))])
+        R, r, v, w = self._evaluate(base, dirs)
+        R, r = R[0], r[0]
+        Jv, Jw = np.moveaxis(v[:d], 0, -1), np.moveaxis(w[:d], 0, -1)
+        M = self._mass(R, Jv, Jw)
+        if h:
+            av, aw = (v[d + 1] - v[d + 2]) / (2 * h), (w[d + 1] - w[d + 2]) / (2 * h)
         else:
-            av, aw = np.zeros_like(v), np.zeros_like(w)
+            av, aw = np.zeros_like(r), np.zeros_like(r)
+        v, w = v[d], w[d]
         acc = av + 2 * np.cross(OMEGA, v) + np.cross(OMEGA, np.cross(OMEGA, r))  # inertial, orbit axes
-        force = m[:, None] * (3 * (r @ X3)[:, None] * X3 - r) - m[:, None] * acc
+        force = m[:, None] * (3 * (r @ X3)[:, None] * X3 - r - acc)
+        J = R @ self.mech.inertias @ np.swapaxes(R, -1, -2)
         wi = w + OMEGA  # inertial angular velocity
         torque = (3 * np.cross(X3, J @ X3) - np.einsum("ixy,iy->ix", J, aw + np.cross(OMEGA, w))
                   - np.cross(wi, np.einsum("ixy,iy->ix", J, wi)))
@@ -516,7 +607,7 @@ def jacobi(motion: Motion, y: np.ndarray) -> float:
     """The Jacobi integral T_rel + U + springs (divided by ω0²) at the state y = (q, q̇); conserved
     without dampers."""
     q, qdot = y[:motion.d], y[motion.d:]
-    M = motion.mass_matrix(q)[0]
+    M = motion.mass_matrix(q)
     return float(0.5 * qdot @ M @ qdot + motion.mech.potential(motion.mech.moved(motion.base, q)))
 
 
