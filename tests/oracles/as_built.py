@@ -487,23 +487,77 @@ def distinct(keys: np.ndarray, tol: float = 1e-6) -> np.ndarray:
     return np.array(keep, int)
 
 
+TURNS = np.array([np.eye(3), np.diag([1.0, -1, -1]), np.diag([-1.0, 1, -1]), np.diag([-1.0, -1, 1])])
+ASSIGNMENTS = ((0, 1, 2), (0, 2, 1), (1, 0, 2), (1, 2, 0), (2, 0, 1), (2, 1, 0))
+
+
+def _concat(confs: list[Configuration]) -> Configuration:
+    return Configuration(*(np.concatenate([getattr(c, a) for c in confs]) for a in ("root", "angles", "balls")))
+
+
 def critical_points(mech: AsBuilt, starts: Configuration | int = 1000, *, seed: int = 0, iters: int = 60,
-                    max_step: float = 0.5, tol: float = 1e-8, chunk: int = 256) -> Critical:
-    """Multi-start Newton on ∇V (module docstring) from ``starts`` (a batch, or a count of random ones);
-    the distinct points where |∇V| < ``tol``·scale, with their residuals and Hessian eigenvalues."""
+                    max_step: float = 0.5, tol: float = 1e-8, chunk: int = 256, reduced: int = 0) -> Critical:
+    """Multi-start Newton on ∇V (module docstring) from ``starts`` (a batch, or a count of random ones)
+    and, with ``reduced`` > 0, that many random joint-coordinate starts of the reduced search per
+    assignment (:func:`_reduced_newton`); every point found is completed by its images under the 180°
+    turns of the whole system about x1, x2, x3 (V is invariant under them).  Returns the distinct points
+    where |∇V| < ``tol``·scale, with their residuals and Hessian eigenvalues."""
+    rng = np.random.default_rng(seed)
     if isinstance(starts, int):
-        starts = mech.random(starts, np.random.default_rng(seed))
+        starts = mech.random(starts, rng)
     starts = Configuration(*(np.array(getattr(starts, a), float) for a in ("root", "angles", "balls")))
     found = [_newton(mech, starts[s:s + chunk], iters, max_step) for s in range(0, len(starts), chunk)]
-    conf = Configuration(*(np.concatenate([getattr(f, a) for f in found]) for a in ("root", "angles", "balls")))
-    res = np.linalg.norm(mech.gradient(conf), axis=1) / mech.scale
-    conf = conf[np.flatnonzero(res < tol)]
+    if reduced and mech.dof > 3:
+        for sigma in ASSIGNMENTS:
+            joint_starts = mech.random(reduced, rng)
+            for s in range(0, reduced, chunk):
+                polished = _reduced_newton(mech, joint_starts[s:s + chunk], sigma, iters, max_step)
+                found.append(_newton(mech, polished, 8, max_step))
+    conf = _concat(found)
+    conf = conf[np.flatnonzero(np.linalg.norm(mech.gradient(conf), axis=1) / mech.scale < tol)]
+    conf = _concat([Configuration(T @ conf.root, conf.angles, conf.balls) for T in TURNS])
     conf = replace(conf, angles=wrap(conf.angles))
-    keep = distinct(_key(mech, conf))
-    conf = conf[keep]
+    conf = conf[distinct(_key(mech, conf))]
     res = np.linalg.norm(mech.gradient(conf), axis=1) / mech.scale
     hess = np.linalg.eigvalsh(mech.hessian(conf)) if len(conf) else np.zeros((0, mech.dof))
     return Critical(conf, res, hess)
+
+
+def principal_root(mech: AsBuilt, conf: Configuration, sigma: tuple[int, int, int]) -> Configuration:
+    """``conf`` with the root turned so that the system's principal axes lie along the orbit axes, the
+    eigenvalues of its second moment (ascending, s0 ≤ s1 ≤ s2) on x1, x2, x3 in the order ``sigma``."""
+    S = mech.second_moment(conf)
+    S_root = np.swapaxes(conf.root, -1, -2) @ S @ conf.root
+    _, W = np.linalg.eigh(S_root)
+    R = np.swapaxes(W[..., :, list(sigma)], -1, -2)  # row a: the eigenvector put on x_a
+    R[..., 0, :] *= np.sign(np.linalg.det(R))[..., None]
+    return Configuration(R, conf.angles, conf.balls)
+
+
+def _reduced_newton(mech: AsBuilt, conf: Configuration, sigma: tuple[int, int, int], iters: int,
+                    max_step: float, h: float = 1e-6) -> Configuration:
+    """Newton on the joint coordinates alone (SPEC §6): with the joint coordinates frozen the system is
+    one rigid body, whose equilibria put its principal axes on the orbit axes (assignment ``sigma``);
+    there ∂V/∂θ is the derivative of the reduced potential f_σ(θ) (Hellmann–Feynman), so its zeros with
+    that root attitude are critical points of V.  Hessian by central differences of ∂V/∂θ."""
+    d = mech.dof - 3
+    E = np.zeros((d, mech.dof))
+    E[:, 3:] = np.eye(d) * h
+    conf = principal_root(mech, conf, sigma)
+    for _ in range(iters):
+        g = mech.gradient(conf)[:, 3:]
+        c = _expand(conf, 1, d)
+        plus = principal_root(mech, mech.moved(c, E), sigma)
+        minus = principal_root(mech, mech.moved(c, -E), sigma)
+        H = (mech.gradient(plus)[..., 3:] - mech.gradient(minus)[..., 3:]) / (2 * h)
+        H = 0.5 * (H + np.swapaxes(H, -1, -2))
+        step = np.nan_to_num(-(np.linalg.pinv(H) @ g[..., None])[..., 0])
+        norm = np.linalg.norm(step, axis=1, keepdims=True)
+        step = step * np.minimum(1.0, max_step / np.maximum(norm, 1e-300))
+        x = np.zeros((len(step), mech.dof))
+        x[:, 3:] = step
+        conf = principal_root(mech, mech.moved(conf, x), sigma)
+    return conf
 
 
 def _newton(mech: AsBuilt, conf: Configuration, iters: int, max_step: float) -> Configuration:
