@@ -238,3 +238,101 @@ def test_single_body_lagrange_attitude_stays_pitch_unstable_one_goes(inertia, st
     else:
         assert run.escaped and run.t[-1] < 4 * np.pi
     assert np.ptp(run.jacobi) < 1e-10 * mech.scale
+
+
+# ------------------------------------------------------------------------------- the example config
+BUS = ROOT / "configs" / "bus-two-arrays.yaml"
+
+
+def test_bus_two_arrays_is_well_formed():
+    """The example parses for today's library once the new keys are set aside, and its new keys mean
+    what issue 20 says: proper rotations, a ⟂ C b on the universal joint, one rest angle per axis."""
+    from nbody_eq.config import parse_config
+
+    cfg = yaml.safe_load(BUS.read_text())
+    assert all("shape" in b for b in cfg["bodies"])  # interference can be judged
+    stripped = {**cfg, "joints": [{k: v for k, v in j.items() if k not in ("built", "rest")}
+                                  for j in cfg["joints"]]}
+    parsed = parse_config(stripped)
+    assert len(parsed.bodies) == 4 and parsed.mean_motion == pytest.approx(1.078e-3, rel=1e-3)
+    for joint in cfg["joints"]:
+        C = np.asarray(joint["built"], float)
+        assert np.abs(C.T @ C - np.eye(3)).max() < 1e-12 and np.linalg.det(C) == pytest.approx(1.0)
+        free = 1 if joint["type"] == "hinge" else 2
+        assert len(np.atleast_1d(joint["rest"])) == free and len(np.atleast_1d(joint["stiffness"])) == free
+        if joint["type"] == "universal":
+            a, b = (np.asarray(x, float) for x in joint["axes"])
+            assert abs(a @ C @ b) < 1e-12
+    mech = AsBuilt(cfg)
+    assert mech.dof == 7 and [j.kind for j in mech.joints] == ["hinge", "hinge", "universal"]
+    # at zero angles the wings stick out along ±y (CMs at ±4 m) and the boom up along +z
+    _, r = mech.kinematics(mech.at(np.eye(3), np.zeros(4)))
+    assert np.allclose(r[1] - r[0], [0, 1.0 + 3.0, 0]) and np.allclose(r[2] - r[0], [0, -4.0, 0])
+    assert np.allclose(r[3] - r[0], [0, 0, 1.1 + 2.05])
+
+
+def test_oracle_finds_critical_points_of_bus_two_arrays():
+    mech = AsBuilt(yaml.safe_load(BUS.read_text()))
+    crit = critical_points(mech, 48, seed=4)
+    assert len(crit) >= 8 and len(crit) % 4 == 0  # each with its three 180° images
+    assert crit.residual.max() < 1e-10
+    S = mech.second_moment(crit.conf)
+    assert np.abs(S - np.einsum("...ii->...i", S)[..., None] * np.eye(3)).max() < 1e-8 * mech.scale
+    # the drives' springs are loaded: no equilibrium has a wing at its rest angle (gravity competes)
+    rest = np.concatenate([j.rest for j in mech.joints])
+    assert np.abs(wrap(crit.conf.angles - rest))[:, :2].min() > 1e-3
+
+
+@pytest.mark.slow
+def test_bus_two_arrays_full_and_reduced_searches_agree():
+    """Two routes to the critical points — Newton in all 7 coordinates, and Newton on the 4 joint
+    angles with the bus on the system's principal axes (6 assignments) — find the same set."""
+    mech = AsBuilt(yaml.safe_load(BUS.read_text()))
+    full = critical_points(mech, 2000, seed=5)
+    reduced = critical_points(mech, mech.random(0, np.random.default_rng(0)), seed=6, reduced=300)
+    assert len(full) == len(reduced) >= 40
+    a, b = full.conf, reduced.conf
+    ka = np.concatenate([a.root.reshape(-1, 9), np.cos(a.angles), np.sin(a.angles)], axis=1)
+    kb = np.concatenate([b.root.reshape(-1, 9), np.cos(b.angles), np.sin(b.angles)], axis=1)
+    assert np.abs(ka[:, None] - kb[None]).max(axis=2).min(axis=1).max() < 1e-7
+
+
+# ------------------------------------------------------------------------- verdicts by simulation
+@pytest.mark.slow
+def test_stiff_hinged_panel_minimum_stays_odd_index_point_goes():
+    """A bus with a panel on a stiff, damped hinge: the minimum of V stays near over 3 orbits; a
+    critical point of odd index (det of the stiffness < 0: unstable whatever the gyroscopic terms)
+    leaves."""
+    cfg = {"bodies": [{"name": "bus", "mass": 5.0, "shape": {"box": [1.0, 1.4, 0.7]}},
+                      {"name": "panel", "mass": 1.0, "shape": {"box": [2.0, 1.0, 0.05]}}],
+           "joints": [{"bodies": ["bus", "panel"], "points": [[0, 0.7, 0], [-1.2, 0, 0]], "type": "hinge",
+                       "axis": [0, 1, 0], "built": [[0, -1, 0], [1, 0, 0], [0, 0, 1]], "rest": 10,
+                       "stiffness": 20.0, "damping": 2.0}]}
+    mech = AsBuilt(cfg)
+    crit = critical_points(mech, 200, seed=7)
+    minimum = crit.conf[int(np.flatnonzero(crit.index == 0)[0])]
+    saddle = crit.conf[int(np.flatnonzero(crit.index % 2 == 1)[0])]
+    near = simulate(mech, minimum, orbits=3, size=1e-6, seed=8, limit=1e-2)
+    assert not near.escaped and near.deviation.max() < 1e-4
+    away = simulate(mech, saddle, orbits=3, size=1e-6, seed=8, limit=1e-2)
+    assert away.escaped
+
+
+@pytest.mark.slow
+def test_two_joints_built_at_a_three_body_equilibrium_keep_it():
+    import nbody_eq
+
+    path = ROOT / "configs" / "chain-3.yaml"
+    cfg = yaml.safe_load(path.read_text())
+    equilibria = [e.rotations for e in nbody_eq.solve(nbody_eq.load_system(str(path))).equilibria]
+    rng = np.random.default_rng(26)
+    for idx in rng.choice(len(equilibria), 40, replace=False):
+        R = equilibria[idx]
+        joints = []
+        for a, kind in enumerate(("hinge", "universal")):
+            one = built_at({"joints": [cfg["joints"][a]]}, R[a:a + 2], rng, kind)["joints"][0]
+            joints.append(one)
+        mech = AsBuilt({**cfg, "joints": joints})
+        conf = mech.at(R[0], np.zeros(mech.na))
+        assert relative_gradient(mech, conf) < 1e-9
+        assert np.abs(mech.kinematics(conf)[0] - R).max() < 1e-12

@@ -515,6 +515,7 @@ def critical_points(mech: AsBuilt, starts: Configuration | int = 1000, *, seed: 
                 found.append(_newton(mech, polished, 8, max_step))
     conf = _concat(found)
     conf = conf[np.flatnonzero(np.linalg.norm(mech.gradient(conf), axis=1) / mech.scale < tol)]
+    conf = _newton(mech, conf, 4, max_step)  # polish
     conf = _concat([Configuration(T @ conf.root, conf.angles, conf.balls) for T in TURNS])
     conf = replace(conf, angles=wrap(conf.angles))
     conf = conf[distinct(_key(mech, conf))]
