@@ -1,0 +1,160 @@
+"""Benchmark of the mechanism as built (issue 20): a 1 t bus with 1…4 arrays on sprung drive hinges
+(4…7 coordinates), and configs/bus-two-arrays.yaml (two arrays and a boom on a universal joint: 7).
+
+    python benchmarks/as_built.py [--starts 2000] [--reduced 0] [--cases 1,2,3,4,boom] [--no-oracle]
+                                  [--library DIR]
+
+Per system, the library's solve (``nbody_eq.solve(nbody_eq.load_system(file))``, verdicts included):
+wall and CPU seconds, paths tracked and finite roots (when a homotopy was used, '-' otherwise), the
+attitude tuples it found, its classes, whether it calls the result complete, and the peak RSS of this
+process so far (resource.getrusage); then the independent oracle (tests/oracles/as_built.py,
+multi-start Newton from ``--starts`` random configurations, plus ``--reduced`` joint-angle starts per
+axis assignment): its distinct critical points and seconds, and 'same': the oracle found every
+attitude tuple the library lists and as many in all.  Last, the library's speed against the oracle's
+in the same process.  If the library does not accept the as-built keys (``built``, ``rest``) the
+library columns say so and the oracle runs alone.  ``--library DIR`` imports nbody_eq from another
+checkout.  Progress goes to stderr.  Prints figures; not a timed test.
+"""
+
+from __future__ import annotations
+
+import argparse
+import os
+import sys
+import tempfile
+import time
+
+sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
+import numpy as np  # noqa: E402
+import yaml  # noqa: E402
+from common import HERE, peak_mb  # noqa: E402  (also puts the checkout and tests/ on sys.path)
+from oracles.as_built import AsBuilt, critical_points  # noqa: E402
+
+# the bus's faces: outward normal (bus axes) and the distance of the face from the bus's CM (m)
+BUS_BOX = (1.8, 2.0, 2.2)
+FACES = (((0, 1, 0), 1.0), ((0, -1, 0), 1.0), ((1, 0, 0), 0.9), ((-1, 0, 0), 0.9))
+RESTS = (30.0, 25.0, -20.0, 40.0)  # degrees, one per drive: no two wings alike
+
+
+def _array_joint(k: int) -> dict:
+    """Drive k: a hinge about the face's normal n (the wing's long axis); at angle 0 the panel's e1 is
+    n, its normal e3 the bus's +z (C's columns: e1, e2 = e3 × e1, e3 in bus axes)."""
+    normal, offset = FACES[k]
+    e1, e3 = np.array(normal, float), np.array([0.0, 0.0, 1.0])
+    C = np.column_stack([e1, np.cross(e3, e1), e3])
+    return {"name": f"sada{k + 1}", "bodies": ["bus", f"array{k + 1}"],
+            "points": [(e1 * offset).tolist(), [-3.0, 0.0, 0.0]], "type": "hinge", "axis": list(normal),
+            "built": C.tolist(), "rest": RESTS[k], "stiffness": 2.0e-5, "damping": 1.0e-3}
+
+
+def bus_with_arrays(count: int) -> dict:
+    """The bus of configs/bus-two-arrays.yaml with ``count`` (1…4) wings and no boom."""
+    bodies = [{"name": "bus", "mass": 1000.0, "shape": {"box": list(BUS_BOX)}}]
+    bodies += [{"name": f"array{k + 1}", "mass": 40.0, "shape": {"box": [5.0, 2.0, 0.04]}}
+               for k in range(count)]
+    return {"name": f"bus-{count}-arrays", "bodies": bodies,
+            "joints": [_array_joint(k) for k in range(count)], "orbit": {"radius": 7.0e6}}
+
+
+def cases(names: list[str]) -> list[tuple[str, dict]]:
+    out = []
+    for name in names:
+        if name == "boom":
+            path = os.path.join(HERE, "..", "configs", "bus-two-arrays.yaml")
+            with open(path) as f:
+                out.append(("2 arrays + boom", yaml.safe_load(f)))
+        else:
+            out.append((f"{name} array{'s' if name != '1' else ''}", bus_with_arrays(int(name))))
+    return out
+
+
+def _progress(msg: str) -> None:
+    print(msg, file=sys.stderr, flush=True)
+
+
+def library_solve(cfg: dict, workdir: str):
+    """(result, wall, cpu) of the library's solve, or (message, None, None) when it cannot."""
+    import nbody_eq
+
+    path = os.path.join(workdir, f"{cfg['name']}.yaml")
+    with open(path, "w") as f:
+        yaml.safe_dump(cfg, f, sort_keys=False)
+    try:
+        system = nbody_eq.load_system(path)
+    except nbody_eq.NbodyEqError as err:
+        return f"library does not accept the as-built keys yet ({str(err).splitlines()[0][:80]})", None, None
+    w, c = time.perf_counter(), time.process_time()
+    result = nbody_eq.solve(system, progress=_progress)
+    return result, time.perf_counter() - w, time.process_time() - c
+
+
+def same(mech: AsBuilt, found, result) -> str:
+    """'yes' when every representative the library lists is one of the oracle's critical points and
+    the counts of attitude tuples agree; else what differs."""
+    R_oracle, _ = mech.kinematics(found.conf)
+    reps = np.array([e.rotations for e in result.equilibria])
+    if len(reps) == 0:
+        return "yes" if len(found) == 0 else "NO (none)"
+    gap = np.abs(reps[:, None] - R_oracle[None]).max(axis=(2, 3, 4)).min(axis=1)
+    missing = int((gap > 1e-6).sum())
+    tuples = sum(s.solutions for s in result.summary)
+    if missing:
+        return f"NO ({missing} not in oracle)"
+    return "yes" if tuples == len(found) else f"NO ({tuples} vs {len(found)})"
+
+
+def main(argv=None) -> int:
+    ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+    ap.add_argument("--starts", type=int, default=2000, help="random starts of the oracle's Newton search")
+    ap.add_argument("--reduced", type=int, default=0,
+                    help="also the oracle's reduced search: starts per axis assignment")
+    ap.add_argument("--cases", default="1,2,3,4,boom", help="comma-separated: array counts 1…4 and/or 'boom'")
+    ap.add_argument("--no-oracle", action="store_true", help="skip the oracle")
+    ap.add_argument("--library", help="import nbody_eq from this checkout")
+    ap.add_argument("--seed", type=int, default=0, help="seed of the oracle's starts")
+    args = ap.parse_args(argv)
+    if args.library:
+        sys.path.insert(0, os.path.abspath(args.library))
+    import nbody_eq
+
+    hdr = (f"{'system':<16} {'coords':>6} {'wall [s]':>9} {'cpu [s]':>8} {'paths':>6} {'finite':>6} "
+           f"{'tuples':>6} {'classes':>7} {'complete':>8} {'RSS MB':>7} {'oracle':>6} {'oracle [s]':>10} "
+           f"{'same':>6}")
+    rows = [f"nbody_eq from {os.path.dirname(os.path.abspath(nbody_eq.__file__))}", hdr, "-" * len(hdr)]
+    print("\n".join(rows), flush=True)
+    notes, ratios = [], []
+    with tempfile.TemporaryDirectory(prefix="nbody-eq-as-built-") as workdir:
+        for label, cfg in cases(args.cases.split(",")):
+            mech = AsBuilt(cfg)
+            result, wall, cpu = library_solve(cfg, workdir)
+            if wall is None:
+                cells = ["-"] * 7
+                notes.append(f"{label}: {result}")
+            else:
+                cert = [s.certificate for s in result.summary if s.certificate]
+                paths = sum(c["paths_tracked"] for c in cert) if cert else "-"
+                finite = sum(c["finite_regular"] for c in cert) if cert else "-"
+                tuples = sum(s.solutions for s in result.summary)
+                cells = [f"{wall:.2f}", f"{cpu:.2f}", paths, finite, tuples, len(result.equilibria),
+                         str(result.complete)]
+            rss = f"{peak_mb():.0f}"
+            count, seconds, agree = "-", "-", "-"
+            if not args.no_oracle:
+                w = time.perf_counter()
+                found = critical_points(mech, args.starts, seed=args.seed, reduced=args.reduced)
+                t = time.perf_counter() - w
+                count, seconds = len(found), f"{t:.1f}"
+                if wall is not None:
+                    agree = same(mech, found, result)
+                    ratios.append(f"   {label}: library {wall:.2f} s, oracle {t:.1f} s ({t / wall:.1f}x)")
+            line = (f"{label:<16} {mech.dof:>6} {cells[0]:>9} {cells[1]:>8} {cells[2]:>6} {cells[3]:>6} "
+                    f"{cells[4]:>6} {cells[5]:>7} {cells[6]:>8} {rss:>7} {count:>6} {seconds:>10} {agree:>6}")
+            rows.append(line)
+            print(line, flush=True)
+    rows += ratios + notes
+    print("\n" + "\n".join(rows))
+    return 0
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())
