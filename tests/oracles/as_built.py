@@ -9,7 +9,7 @@ joint angle 0) fixes the relative attitude Q = R_firstᵀ R_second:
 - universal, ``axes`` [a (first), b (second)]:       Q = Rot(a, θ1) C Rot(b, θ2)
 - ball:                                              Q free, spring ½ Σ k_a φ_a², φ = rotation vector of CᵀQ
 
-with springs ½ Σ k_i (θ_i − rest_i)² on hinges and universal joints (θ − rest taken in (−π, π]: the
+with springs ½ Σ k_i (θ_i − rest_i)² on hinges and universal joints (θ − rest taken in [−π, π): the
 spring measures the smaller turn, as the ball's |φ| ≤ π does).  A joint *without* ``built`` keeps
 today's meaning — its springs are relaxed at every equilibrium — so for equilibria it is a free (ball)
 joint with no spring.  Joint points coincide; CM positions follow by walking the tree from the root.
@@ -22,13 +22,14 @@ Potential (divided by ω0², i.e. in units of mass·length²): V = U + springs/�
 no A matrix).  Stiffness in N·m/rad is divided by ω0² when the configuration gives an orbit (time in
 units of 1/ω0), read in units of ω0²·mass·length² when it does not.
 
-Search.  :func:`critical_points` runs Newton on ∇V (central differences) from many random starts, in
-local coordinates at the current point — the root turned by exp(ψ̃) about orbit axes, joint angles
-directly, free rotations Q turned to Q exp(φ̃) — and deduplicates what converged.  The gradient is
+Search.  :func:`critical_points` runs Newton on ∇V from many random starts, in local coordinates at
+the current point — the root turned by exp(ψ̃) about orbit axes, joint angles directly, free rotations
+Q turned to Q exp(φ̃) — and deduplicates what converged.  The gradient is
 analytic (each coordinate turns the bodies beyond it about a line through its joint point, and the
 CM's shift drops out at first order), checked against central differences of V; the Hessian is its
-central difference.
-Evidence of completeness, not proof.
+central difference.  Optionally a second route (SPEC §6): Newton on the joint coordinates alone with
+the root on the system's principal axes, for each of the 6 axis assignments.  Every point found is
+completed by its images under the 180° turns of the whole system.  Evidence of completeness, not proof.
 
 Motion.  :func:`simulate` integrates Kane's equations of the constrained mechanism in its reduced
 coordinates (root rotation vector, joint angles, ball rotation vectors) in inertial terms written in
