@@ -1,19 +1,20 @@
 """Benchmark of the mechanism as built (issue 20): a 1 t bus with 1…4 arrays on sprung drive hinges
 (4…7 coordinates), and configs/bus-two-arrays.yaml (two arrays and a boom on a universal joint: 7).
 
-    python benchmarks/as_built.py [--starts 2000] [--reduced 0] [--cases 1,2,3,4,boom] [--no-oracle]
-                                  [--library DIR]
+    python benchmarks/as_built.py [--batch 1000] [--quiet 2] [--cases 1,2,3,4,boom] [--no-oracle]
+                                  [--library DIR] [--seed 0]
 
 Per system, the library's solve (``nbody_eq.solve(nbody_eq.load_system(file))``, verdicts included):
 wall and CPU seconds, paths tracked and finite roots (when a homotopy was used, '-' otherwise), the
 attitude tuples it found, its classes, whether it calls the result complete, and the peak RSS of this
-process so far (resource.getrusage); then the independent oracle (tests/oracles/as_built.py,
-multi-start Newton from ``--starts`` random configurations, plus ``--reduced`` joint-angle starts per
-axis assignment): its distinct critical points and seconds, and 'same': the oracle found every
-attitude tuple the library lists and as many in all.  Last, the library's speed against the oracle's
-in the same process.  If the library does not accept the as-built keys (``built``, ``rest``) the
-library columns say so and the oracle runs alone.  ``--library DIR`` imports nbody_eq from another
-checkout.  Progress goes to stderr.  Prints figures; not a timed test.
+process so far (resource.getrusage); then the independent oracle (tests/oracles/as_built.py: rounds
+of multi-start Newton, ``--batch`` random starts and as many on the principal axes, until ``--quiet``
+rounds add nothing; '+' after the starts: it stopped still finding): its distinct critical points, its
+classes, seconds and starts; last the comparison — library classes that are verified critical points of
+the oracle's V, classes only the library lists, classes only the oracle found — and the library's speed
+against the oracle's in the same process.  If the library does not accept the as-built keys
+(``built``, ``rest``) the library columns say so and the oracle runs alone.  ``--library DIR`` imports
+nbody_eq from another checkout.  Progress goes to stderr.  Prints figures; not a timed test.
 """
 
 from __future__ import annotations
@@ -28,7 +29,7 @@ sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
 import numpy as np  # noqa: E402
 import yaml  # noqa: E402
 from common import HERE, peak_mb  # noqa: E402  (also puts the checkout and tests/ on sys.path)
-from oracles.as_built import AsBuilt, critical_points  # noqa: E402
+from oracles.as_built import AsBuilt, distinct, physical_key, search  # noqa: E402
 
 # the bus's faces: outward normal (bus axes) and the distance of the face from the bus's CM (m)
 BUS_BOX = (1.8, 2.0, 2.2)
@@ -88,26 +89,35 @@ def library_solve(cfg: dict, workdir: str):
     return result, time.perf_counter() - w, time.process_time() - c
 
 
-def same(mech: AsBuilt, found, result) -> str:
-    """'yes' when every representative the library lists is one of the oracle's critical points and
-    the counts of attitude tuples agree; else what differs."""
-    R_oracle, _ = mech.kinematics(found.conf)
-    reps = np.array([e.rotations for e in result.equilibria])
-    if len(reps) == 0:
-        return "yes" if len(found) == 0 else "NO (none)"
-    gap = np.abs(reps[:, None] - R_oracle[None]).max(axis=(2, 3, 4)).min(axis=1)
-    missing = int((gap > 1e-6).sum())
-    tuples = sum(s.solutions for s in result.summary)
-    if missing:
-        return f"NO ({missing} not in oracle)"
-    return "yes" if tuples == len(found) else f"NO ({tuples} vs {len(found)})"
+def compare(mech: AsBuilt, found, result) -> dict:
+    """The library's classes against the oracle's: how many of the library's representatives respect
+    the joints and are critical points of the oracle's V ('verified'), how many classes only the
+    library lists ('lib only': the oracle's search missed them) and how many only the oracle found
+    ('oracle only': the library missed them), classes by :func:`oracles.as_built.physical_key`."""
+    reps = np.array([e.rotations for e in result.equilibria]).reshape(-1, mech.n, 3, 3)
+    conf, gap = mech.from_attitudes(reps)
+    residual = np.linalg.norm(mech.gradient(conf), axis=1) / mech.scale
+    verified = int(((gap < 1e-9) & (residual < 1e-8)).sum())
+    ours = physical_key(mech, found.conf)
+    ours = ours[distinct(ours)]
+    theirs = physical_key(mech, conf)
+
+    def unmatched(a, b):
+        if not len(a):
+            return 0
+        if not len(b):
+            return len(a)
+        return int((np.abs(a[:, None] - b[None]).max(axis=2).min(axis=1) > 1e-6).sum())
+    return {"verified": verified, "lib_only": unmatched(theirs, ours), "oracle_only": unmatched(ours, theirs),
+            "oracle_classes": len(ours)}
 
 
 def main(argv=None) -> int:
     ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
-    ap.add_argument("--starts", type=int, default=2000, help="random starts of the oracle's Newton search")
-    ap.add_argument("--reduced", type=int, default=0,
-                    help="also the oracle's reduced search: starts per axis assignment")
+    ap.add_argument("--batch", type=int, default=1000,
+                    help="the oracle's starts per round (as many again on the principal axes)")
+    ap.add_argument("--quiet", type=int, default=2,
+                    help="the oracle stops after this many rounds in a row add nothing")
     ap.add_argument("--cases", default="1,2,3,4,boom", help="comma-separated: array counts 1…4 and/or 'boom'")
     ap.add_argument("--no-oracle", action="store_true", help="skip the oracle")
     ap.add_argument("--library", help="import nbody_eq from this checkout")
@@ -118,8 +128,8 @@ def main(argv=None) -> int:
     import nbody_eq
 
     hdr = (f"{'system':<16} {'coords':>6} {'wall [s]':>9} {'cpu [s]':>8} {'paths':>6} {'finite':>6} "
-           f"{'tuples':>6} {'classes':>7} {'complete':>8} {'RSS MB':>7} {'oracle':>6} {'oracle [s]':>10} "
-           f"{'same':>6}")
+           f"{'tuples':>6} {'classes':>7} {'complete':>8} {'RSS MB':>7} | {'oracle':>6} {'classes':>7} "
+           f"{'[s]':>6} {'starts':>6} | {'verified':>8} {'lib only':>8} {'oracle only':>11}")
     rows = [f"nbody_eq from {os.path.dirname(os.path.abspath(nbody_eq.__file__))}", hdr, "-" * len(hdr)]
     print("\n".join(rows), flush=True)
     notes, ratios = [], []
@@ -128,27 +138,31 @@ def main(argv=None) -> int:
             mech = AsBuilt(cfg)
             result, wall, cpu = library_solve(cfg, workdir)
             if wall is None:
-                cells = ["-"] * 7
+                lib = ["-"] * 7
                 notes.append(f"{label}: {result}")
             else:
                 cert = [s.certificate for s in result.summary if s.certificate]
                 paths = sum(c["paths_tracked"] for c in cert) if cert else "-"
                 finite = sum(c["finite_regular"] for c in cert) if cert else "-"
                 tuples = sum(s.solutions for s in result.summary)
-                cells = [f"{wall:.2f}", f"{cpu:.2f}", paths, finite, tuples, len(result.equilibria),
-                         str(result.complete)]
+                lib = [f"{wall:.2f}", f"{cpu:.2f}", paths, finite, tuples, len(result.equilibria),
+                       str(result.complete)]
             rss = f"{peak_mb():.0f}"
-            count, seconds, agree = "-", "-", "-"
+            orc = ["-"] * 4
+            cmp = {"verified": "-", "lib_only": "-", "oracle_only": "-"}
             if not args.no_oracle:
                 w = time.perf_counter()
-                found = critical_points(mech, args.starts, seed=args.seed, reduced=args.reduced)
+                found, starts, settled = search(mech, batch=args.batch, quiet=args.quiet, seed=args.seed,
+                                                progress=_progress)
                 t = time.perf_counter() - w
-                count, seconds = len(found), f"{t:.1f}"
                 if wall is not None:
-                    agree = same(mech, found, result)
+                    cmp = compare(mech, found, result)
                     ratios.append(f"   {label}: library {wall:.2f} s, oracle {t:.1f} s ({t / wall:.1f}x)")
-            line = (f"{label:<16} {mech.dof:>6} {cells[0]:>9} {cells[1]:>8} {cells[2]:>6} {cells[3]:>6} "
-                    f"{cells[4]:>6} {cells[5]:>7} {cells[6]:>8} {rss:>7} {count:>6} {seconds:>10} {agree:>6}")
+                classes = cmp.get("oracle_classes", len(distinct(physical_key(mech, found.conf))))
+                orc = [len(found), classes, f"{t:.0f}", f"{starts}{'' if settled else '+'}"]
+            line = (f"{label:<16} {mech.dof:>6} {lib[0]:>9} {lib[1]:>8} {lib[2]:>6} {lib[3]:>6} "
+                    f"{lib[4]:>6} {lib[5]:>7} {lib[6]:>8} {rss:>7} | {orc[0]:>6} {orc[1]:>7} {orc[2]:>6} "
+                    f"{orc[3]:>6} | {cmp['verified']:>8} {cmp['lib_only']:>8} {cmp['oracle_only']:>11}")
             rows.append(line)
             print(line, flush=True)
     rows += ratios + notes

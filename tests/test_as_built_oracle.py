@@ -75,7 +75,9 @@ def test_gravity_with_free_joints_is_the_library_effective_potential():
         system = System.from_config(parse_config(cfg))
         R = Rotation.random(6 * system.n, random_state=rng).as_matrix().reshape(6, system.n, 3, 3)
         mech = AsBuilt(cfg)
-        ours = mech.gravity(mech.from_attitudes(R))
+        conf, gap = mech.from_attitudes(R)
+        assert gap.max() < 1e-14
+        ours = mech.gravity(conf)
         theirs = effective_potential(system, R)
         assert np.abs(ours - theirs).max() < 1e-12 * np.abs(theirs).max()
         assert np.ptp(theirs) > 1e-3 * np.abs(theirs).max()  # the attitudes matter: not a trivial match
@@ -88,6 +90,19 @@ def test_analytic_gradient_is_the_gradient_of_v():
     analytic, numeric = mech.gradient(conf), mech.numeric_gradient(conf)
     assert np.abs(analytic - numeric).max() < 1e-8 * np.abs(numeric).max()
     assert mech.dof == 3 + 1 + 2 + 3 + 3 + 1
+
+
+def test_attitudes_give_back_the_joint_coordinates_and_flag_a_broken_constraint():
+    rng = np.random.default_rng(27)
+    mech = AsBuilt(random_config(rng, ["hinge", "universal", "ball", "free"]))
+    conf = mech.random(6, rng)
+    R, _ = mech.kinematics(conf)
+    back, gap = mech.from_attitudes(R)
+    assert gap.max() < 1e-12
+    assert np.abs(wrap(back.angles - conf.angles)).max() < 1e-9
+    bent = R.copy()
+    bent[:, 1] = Rotation.from_rotvec([0.0, 0.01, 0.0]).as_matrix() @ R[:, 1]  # off its hinge, in general
+    assert mech.from_attitudes(bent)[1].min() > 1e-4
 
 
 def test_kane_forces_at_rest_are_minus_the_gradient_of_v():

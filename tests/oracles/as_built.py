@@ -53,7 +53,7 @@ CS = 1e-30  # complex step
 X2, X3 = np.array([0.0, 1.0, 0.0]), np.array([0.0, 0.0, 1.0])
 OMEGA = X2  # the orbit frame turns at ω0 = 1 about x2
 
-__all__ = ["AsBuilt", "Configuration", "Critical", "Motion", "critical_points", "jacobi", "simulate"]
+__all__ = ["AsBuilt", "Configuration", "Critical", "Motion", "critical_points", "jacobi", "search", "simulate"]
 
 
 # ------------------------------------------------------------------------------------------ rotations
@@ -86,6 +86,12 @@ def rotvec(Q: np.ndarray) -> np.ndarray:
     """The rotation vector (|φ| ≤ π) of rotation matrices Q (..., 3, 3)."""
     shape = Q.shape[:-2]
     return Rotation.from_matrix(Q.reshape(-1, 3, 3)).as_rotvec().reshape(*shape, 3)
+
+
+def _angle_about(axis: np.ndarray, M: np.ndarray) -> np.ndarray:
+    """θ of M = Rot(axis, θ) (..., 3, 3), from its skew part along the axis and its trace."""
+    vee = np.stack([M[..., 2, 1] - M[..., 1, 2], M[..., 0, 2] - M[..., 2, 0], M[..., 1, 0] - M[..., 0, 1]], -1)
+    return np.arctan2(0.5 * vee @ axis, 0.5 * (np.trace(M, axis1=-2, axis2=-1) - 1))
 
 
 def wrap(a: np.ndarray) -> np.ndarray:
@@ -326,12 +332,28 @@ class AsBuilt:
         balls = np.zeros((0, 3, 3)) if balls is None else np.asarray(balls, float).reshape(self.nb, 3, 3)
         return Configuration(np.asarray(root, float), np.asarray(angles, float).reshape(self.na), balls)
 
-    def from_attitudes(self, R: np.ndarray) -> Configuration:
-        """The configuration with body attitudes R (..., n, 3, 3), when every joint is free (ball)."""
-        assert self.na == 0, "joint angles do not follow from attitudes"
-        balls = np.stack([np.swapaxes(R[..., j.first, :, :], -1, -2) @ R[..., j.second, :, :]
-                          for j in self.joints], axis=-3) if self.nb else np.zeros(R.shape[:-3] + (0, 3, 3))
-        return Configuration(R[..., 0, :, :], np.zeros(R.shape[:-3] + (0,)), balls)
+    def from_attitudes(self, R: np.ndarray) -> tuple[Configuration, np.ndarray]:
+        """The configuration with body attitudes R (..., n, 3, 3), and how far (max abs of the attitude
+        matrices) the attitudes it reproduces are from R: zero when R respects every joint's
+        constraint.  Hinge: θ from Q Cᵀ = Rot(h, θ); universal: θ1 turns C b into Q b about a, then
+        θ2 from Cᵀ Rot(a, θ1)ᵀ Q = Rot(b, θ2); ball and free joints: Q itself."""
+        lead = R.shape[:-3]
+        angles = np.zeros((*lead, self.na))
+        balls = np.zeros((*lead, self.nb, 3, 3))
+        for j in self.joints:
+            Q = np.swapaxes(R[..., j.first, :, :], -1, -2) @ R[..., j.second, :, :]
+            if j.kind == "hinge":
+                angles[..., j.angles.start] = _angle_about(j.axes[0], Q @ j.C.T)
+            elif j.kind == "universal":
+                a, b = j.axes
+                Cb, Qb = j.C @ b, Q @ b
+                t1 = np.arctan2(np.cross(Cb, Qb) @ a, Qb @ Cb)
+                angles[..., j.angles.start] = t1
+                angles[..., j.angles.start + 1] = _angle_about(b, j.C.T @ np.swapaxes(rot(a, t1), -1, -2) @ Q)
+            else:
+                balls[..., j.ball, :, :] = Q
+        conf = Configuration(R[..., 0, :, :], angles, balls)
+        return conf, np.abs(self.kinematics(conf)[0] - R).max(axis=(-3, -2, -1))
 
     def numeric_gradient(self, conf: Configuration, h: float = 1e-5) -> np.ndarray:
         """∇V in the local coordinates at ``conf`` (..., dof) by central differences of V."""
@@ -472,11 +494,18 @@ def _key(mech: AsBuilt, conf: Configuration) -> np.ndarray:
 
 
 def physical_key(mech: AsBuilt, conf: Configuration) -> np.ndarray:
-    """Every body's inertia tensor and CM in orbit axes (scaled): equal for dynamically equivalent
-    configurations (the library's classes)."""
+    """Every body's inertia tensor and CM in orbit axes (scaled), and every spring's strain (hinge and
+    universal θ − rest, a built ball's φ): equal for configurations that are one and the same
+    physically (dynamically equivalent bodies, the same loads) — the classes of an equilibrium list."""
     R, r = mech.kinematics(conf)
     J = R @ mech.inertias @ np.swapaxes(R, -1, -2) / np.linalg.eigvalsh(mech.inertias)[:, -1][:, None, None]
-    return np.concatenate([J.reshape(len(conf), -1), r.reshape(len(conf), -1) / mech.length], axis=1)
+    parts = [J.reshape(len(conf), -1), r.reshape(len(conf), -1) / mech.length]
+    for j in mech.joints:
+        if j.kind in ("hinge", "universal"):
+            parts.append(wrap(conf.angles[:, j.angles] - j.rest) * (j.k > 0))
+        elif j.kind == "ball" and j.k.any():
+            parts.append(rotvec(j.C.T @ conf.balls[:, j.ball]))
+    return np.concatenate(parts, axis=1)
 
 
 def distinct(keys: np.ndarray, tol: float = 1e-6) -> np.ndarray:
@@ -523,6 +552,35 @@ def critical_points(mech: AsBuilt, starts: Configuration | int = 1000, *, seed: 
     res = np.linalg.norm(mech.gradient(conf), axis=1) / mech.scale
     hess = np.linalg.eigvalsh(mech.hessian(conf)) if len(conf) else np.zeros((0, mech.dof))
     return Critical(conf, res, hess)
+
+
+def search(mech: AsBuilt, *, batch: int = 1000, quiet: int = 2, max_rounds: int = 40, seed: int = 0,
+           progress=None) -> tuple[Critical, int, bool]:
+    """:func:`critical_points` in rounds — each ``batch`` random starts plus ``batch`` starts with random
+    joint coordinates and the root on the system's principal axes (``batch // 6`` per assignment) —
+    until ``quiet`` rounds in a row add nothing.  Returns (the points, starts used, settled)."""
+    rng = np.random.default_rng(seed)
+    found, starts, calm = None, 0, 0
+    for round_ in range(max_rounds):
+        joints = mech.random(max(batch // 6, 1), rng)
+        batch_starts = _concat([mech.random(batch, rng)] + [principal_root(mech, joints, s) for s in ASSIGNMENTS])
+        starts += len(batch_starts)
+        new = critical_points(mech, batch_starts)
+        before = 0 if found is None else len(found)
+        found = new if found is None else _merge(mech, found, new)
+        calm = calm + 1 if len(found) == before else 0
+        if progress:
+            progress(f"oracle round {round_ + 1}: {len(found)} critical points ({starts} starts)")
+        if calm >= quiet:
+            return found, starts, True
+    return found, starts, False
+
+
+def _merge(mech: AsBuilt, a: Critical, b: Critical) -> Critical:
+    conf = _concat([a.conf, b.conf])
+    keep = distinct(_key(mech, conf))
+    return Critical(conf[keep], np.concatenate([a.residual, b.residual])[keep],
+                    np.concatenate([a.hessian, b.hessian])[keep])
 
 
 def principal_root(mech: AsBuilt, conf: Configuration, sigma: tuple[int, int, int]) -> Configuration:
