@@ -149,7 +149,9 @@ def test_joints_built_at_an_equilibrium_keep_it_at_zero_angles(paper_33):
     cfg, equilibria = paper_33
     assert len(equilibria) >= 16
     rng = np.random.default_rng(23)
+    free = AsBuilt(cfg)  # as the file is: a free joint
     for R in equilibria:
+        assert relative_gradient(free, free.from_attitudes(R)[0]) < 1e-9  # E is critical for our V too
         for kind in ("hinge", "universal"):
             mech = AsBuilt(built_at(cfg, R, rng, kind))
             conf = mech.at(R[0], np.zeros(mech.na))
