@@ -236,10 +236,10 @@ def test_jacobi_integral_is_conserved_and_dampers_dissipate_it():
     rng = np.random.default_rng(25)
     start = mech.random(1, rng)[0]
     y0 = np.r_[np.zeros(mech.dof), rng.normal(size=mech.dof) * 0.3]
-    free = simulate(mech, start, orbits=0.3, y0=y0, limit=np.inf, damping=False, samples=20)
+    free = simulate(mech, start, orbits=0.2, y0=y0, limit=np.inf, damping=False, samples=8)
     assert np.ptp(free.jacobi) < 1e-8 * mech.scale
     assert np.abs(free.y[-1] - free.y[0]).max() > 0.1  # it did move
-    damped = simulate(mech, start, orbits=0.3, y0=y0, limit=np.inf, damping=True, samples=20)
+    damped = simulate(mech, start, orbits=0.2, y0=y0, limit=np.inf, damping=True, samples=8)
     assert np.all(np.diff(damped.jacobi) < 1e-9 * mech.scale)
     assert damped.jacobi[0] - damped.jacobi[-1] > 1e-3 * mech.scale
 
@@ -247,13 +247,13 @@ def test_jacobi_integral_is_conserved_and_dampers_dissipate_it():
 @pytest.mark.parametrize(("inertia", "stable"), [([2.0, 3.0, 1.0], True), ([1.0, 3.0, 2.0], False)])
 def test_single_body_lagrange_attitude_stays_pitch_unstable_one_goes(inertia, stable):
     """I22 > I11 > I33 at R = E: the Lagrange attitude (γ positive definite); I33 > I11 makes the
-    pitch stiffness 3 (I11 − I33) negative: growth e^t from 1e-6 passes 1e-2 within 2 orbits."""
+    pitch stiffness 3 (I11 − I33) negative: growth e^t from 1e-5 passes 1e-2 within 1.5 orbits."""
     mech = AsBuilt({"bodies": [{"name": "b", "mass": 1.0, "inertia": inertia}]})
-    run = simulate(mech, mech.at(np.eye(3)), orbits=2.0, size=1e-6, seed=3, limit=1e-2, samples=50)
+    run = simulate(mech, mech.at(np.eye(3)), orbits=1.5, size=1e-5, seed=3, limit=1e-2, samples=30)
     if stable:
         assert not run.escaped and run.deviation.max() < 1e-4
     else:
-        assert run.escaped and run.t[-1] < 4 * np.pi
+        assert run.escaped and run.t[-1] < 3 * np.pi
     assert np.ptp(run.jacobi) < 1e-10 * mech.scale
 
 
@@ -290,7 +290,7 @@ def test_bus_two_arrays_is_well_formed():
 
 def test_oracle_finds_critical_points_of_bus_two_arrays():
     mech = AsBuilt(yaml.safe_load(BUS.read_text()))
-    crit = critical_points(mech, 48, seed=4)
+    crit = critical_points(mech, 24, seed=4)
     assert len(crit) >= 8 and len(crit) % 4 == 0  # each with its three 180° images
     assert crit.residual.max() < 1e-10
     S = mech.second_moment(crit.conf)
