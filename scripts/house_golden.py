@@ -48,6 +48,9 @@ def main() -> None:
     for old in OUT.glob("*.json"):
         old.unlink()
     for config in sorted(CONFIGS.glob("*.yaml")):
+        if "built:" in config.read_text():  # the mechanism as built: tests/test_as_built_*.py
+            print(f"skipped {config.name}: as built", file=sys.stderr)
+            continue
         args = solve_args(config)
         start = time.perf_counter()
         code, stdout = run_solve(args)

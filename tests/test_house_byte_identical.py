@@ -17,8 +17,11 @@ GOLDEN = sorted((ROOT / "tests" / "data" / "house_golden").glob("*.json"))
 
 
 def test_every_example_config_has_a_golden_document():
-    """A config added to configs/ (or one that became too slow) is noticed, not silently untested."""
-    assert {p.stem for p in GOLDEN} == {p.stem for p in (ROOT / "configs").glob("*.yaml")}
+    """A config added to configs/ (or one that became too slow) is noticed, not silently untested. Files
+    of a mechanism as built (a joint with `built`) are searched by seeded multi-start Newton and covered
+    by tests/test_as_built_*.py instead (seconds each)."""
+    configs = {p.stem for p in (ROOT / "configs").glob("*.yaml") if "built:" not in p.read_text()}
+    assert {p.stem for p in GOLDEN} == configs
 
 
 @pytest.mark.parametrize("golden", GOLDEN, ids=[p.stem for p in GOLDEN])
