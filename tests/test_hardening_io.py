@@ -236,6 +236,12 @@ def _children(pid: int) -> set[int]:
     return kids
 
 
+def _interactive_sigint() -> None:
+    """The child starts with SIGINT at its default, as a command typed at a terminal does (a test
+    runner's worker may ignore SIGINT, and an ignored signal stays ignored across exec)."""
+    signal.signal(signal.SIGINT, signal.SIG_DFL)
+
+
 def _alive(pid: int) -> bool:
     try:
         state = Path(f"/proc/{pid}/stat").read_text().rsplit(")", 1)[1].split()[0]
@@ -258,7 +264,8 @@ def test_item6_ctrl_c_during_parallel_work_exits_130_ends_the_workers_and_keeps_
             ["sweep", "chain-3.yaml", "--vary", "bodies.b3.mass=1:20:4", "--no-track"])
     proc = subprocess.Popen([sys.executable, "-m", "nbody_eq", *args, "--spatial", "--jobs", "2",
                              "--format", "json", "-o", str(out)], cwd=tmp_path, stderr=subprocess.PIPE,
-                            stdout=subprocess.PIPE, start_new_session=True)
+                            stdout=subprocess.PIPE, start_new_session=True,
+                            preexec_fn=_interactive_sigint)
     try:
         deadline = time.monotonic() + 30
         workers: set[int] = set()
