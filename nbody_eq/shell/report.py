@@ -194,7 +194,9 @@ def render_table(doc: dict[str, Any], intervals=()) -> str:
 
 
 def render_json(doc: dict[str, Any]) -> str:
-    return json.dumps(rounded(doc), indent=2, allow_nan=False, ensure_ascii=False) + "\n"
+    from nbody_eq.render.documents import dumps
+
+    return dumps(rounded(doc))
 
 
 def render_jsonl(doc: dict[str, Any]) -> str:
