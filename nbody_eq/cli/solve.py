@@ -66,6 +66,9 @@ def _gates(values: tuple[str, ...]):
 @click.option("--feasible-only", is_flag=True,
               help="Only equilibria in which no two bodies with shapes pass through each other.")
 @click.option("--all", "show_all", is_flag=True, help="List every equilibrium in the table.")
+@click.option("--wide", is_flag=True,
+              help="Tables in full, one line per body, however wide (default: fitted to the terminal, or "
+                   "to $COLUMNS, or 110 columns into a pipe or file, by wrapping cells).")
 @click.option("--require", "require", multiple=True, metavar="GATE",
               help="Gate per file: 'stable' (a feasible stable equilibrium), 'complete' (every family "
                    "searched and certified), 'complete:searched' (every searched family certified) or "
@@ -76,8 +79,8 @@ def _gates(values: tuple[str, ...]):
 @quiet_option
 def solve(paths: tuple[str, ...], fmt: str, output: str | None, seed: int, families: tuple[str, ...],
           spatial: bool | None, skip: tuple[str, ...], max_equilibria: int | None, branch: str | None,
-          stable_only: bool, feasible_only: bool, show_all: bool, require: tuple[str, ...], jobs: int,
-          quiet: bool) -> None:
+          stable_only: bool, feasible_only: bool, show_all: bool, wide: bool, require: tuple[str, ...],
+          jobs: int, quiet: bool) -> None:
     """Find every equilibrium — single-body, planar, collinear and spatial (2 bodies; 3 with --spatial) —
     with stability verdicts for the system as configured (its joint types, springs and dampers).
 
@@ -100,7 +103,7 @@ def solve(paths: tuple[str, ...], fmt: str, output: str | None, seed: int, famil
     from contextlib import closing
 
     from nbody_eq.cli.batch import collect_files, overall_exit_code, read_stdin_once, run_entries
-    from nbody_eq.render import documents
+    from nbody_eq.render import documents, tables
 
     gates = _gates(require)
     single = len(paths) == 1 and (paths[0] == "-" or not os.path.isdir(paths[0]))
@@ -133,7 +136,7 @@ def solve(paths: tuple[str, ...], fmt: str, output: str | None, seed: int, famil
         if o.result is None:
             sys.exit(code)
         doc = documents.solve_dict(view(o.result))
-        text = _single_text(doc, fmt, show_all)
+        text = _single_text(doc, fmt, show_all, None if wide else tables.output_width(output))
     else:
         text = _batch_text(outcomes, fmt, view, show_all, code)
     emit(text, output)
@@ -156,7 +159,7 @@ def _report(o: FileOutcome) -> None:
         note(f"{o.file}: gate failed: {g}")
 
 
-def _single_text(doc: dict, fmt: str, show_all: bool) -> str:
+def _single_text(doc: dict, fmt: str, show_all: bool, width: int | None = None) -> str:
     from nbody_eq.render import documents, tables
 
     if fmt == "json":
@@ -165,7 +168,7 @@ def _single_text(doc: dict, fmt: str, show_all: bool) -> str:
         return documents.lines(documents.solve_records(doc))
     if fmt == "csv":
         return documents.csv_text(*documents.solve_rows(doc))
-    return tables.solve_table(doc, show_all=show_all)
+    return tables.solve_table(doc, show_all=show_all, width=width)
 
 
 def batch_record(o: FileOutcome, view) -> dict:

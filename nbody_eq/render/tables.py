@@ -49,10 +49,32 @@ def describe_table(system: System) -> str:
     return "\n".join(out) + "\n"
 
 
+# ------------------------------------------------------------------------------------------ width
+PIPE_WIDTH = 110  # columns of a table written to a pipe or a file (no terminal to measure), COLUMNS unset
+
+
+def output_width(output: str | None = None) -> int:
+    """The columns a table may use: ``COLUMNS`` when set, else the terminal's width when the table goes
+    to the terminal, else PIPE_WIDTH."""
+    import os
+    import shutil
+
+    if os.environ.get("COLUMNS", "").strip().isdigit():
+        return max(int(os.environ["COLUMNS"]), 40)
+    if output and output != "-":
+        return PIPE_WIDTH
+    return shutil.get_terminal_size((PIPE_WIDTH, 24)).columns
+
+
+def _widest(text: str) -> int:
+    return max((len(line) for line in text.splitlines()), default=0)
+
+
 # ------------------------------------------------------------------------------------------ solve
-def attitude_text(R) -> str:
+def attitude_text(R, *, digits: int = 4, sep: str = " ", name: str | None = None) -> str:
     """Compact attitude: where each body axis points, when it is along an orbit axis; else the orbit
-    components of e1, e2, e3."""
+    components of e1, e2, e3 (``digits`` decimals).  With ``name``: 'name: …' on one line, or, when
+    ``sep`` is a newline, one 'name e1=(…)' line per axis."""
     R = np.asarray(R)
     parts = []
     for k in range(3):
@@ -61,8 +83,21 @@ def attitude_text(R) -> str:
         if abs(abs(col[j]) - 1.0) < 1e-9:
             parts.append(f"e{k + 1}{'-' if col[j] < 0 else '+'}x{j + 1}")
         else:
-            parts.append(f"e{k + 1}=({col[0]:+.4f},{col[1]:+.4f},{col[2]:+.4f})")
-    return " ".join(parts)
+            parts.append(f"e{k + 1}=(" + ",".join(f"{c:+.{digits}f}" for c in col) + ")")
+    aligned = all("=" not in p for p in parts)
+    if name is None:
+        return (" " if aligned else sep).join(parts)
+    if aligned or sep == " ":
+        return f"{name}: " + " ".join(parts)
+    return sep.join(f"{name} {p}" for p in parts)
+
+
+# How the equilibrium rows are narrowed, in turn, until the table fits: the first is the wide layout.
+_LAYOUTS = ({"wrap": False, "attitude": {}},
+            {"wrap": True, "attitude": {}},
+            {"wrap": True, "attitude": {"sep": "\n"}},
+            {"wrap": True, "attitude": {"sep": "\n", "digits": 3}},
+            {"wrap": True, "attitude": {"sep": "\n", "digits": 2}})
 
 
 def _why_not(scope: dict) -> str:
@@ -101,9 +136,41 @@ def headline(doc: dict) -> str:
             f" — {completeness_text(doc)} — {scope_text(doc)}")
 
 
-def solve_table(doc: dict, *, show_all: bool = False) -> str:
+def _equilibria_table(eqs: list[dict], names: list[str], width: int | None) -> str:
+    """The equilibria, one row each, in the widest of the _LAYOUTS that fits ``width`` columns (the
+    narrowest when none does; the wide one when ``width`` is None)."""
+    judged = any(e["interference"] is not None for e in eqs)
+    for layout in _LAYOUTS:
+        wrap, attitude = layout["wrap"], layout["attitude"]
+        words = "\n" if wrap else " "  # between the words of a cell
+        headers = (["id", "families", "branch", "mult", "stability"] + (["interference"] if judged else [])
+                   + ["residual", f"attitude{words}(body axes in orbit axes)"])
+        rows = []
+        for e in eqs:
+            verdict = e["verdict"] or "-"
+            ball = (e.get("stability") or {}).get("ball_joint")
+            if ball is not None:
+                verdict += f"{words}(ball joints: {ball['verdict']})"
+            row = [e["id"], ("\n" if wrap else ",").join(e["families"]), e["branch"].replace(" ", words),
+                   e["multiplicity"], verdict]
+            if judged:
+                pairs = ("\n" if wrap else ", ").join("+".join(p) for p in e["interference"] or ())
+                row.append("-" if e["interference"] is None else
+                           f"OVERLAP{words}{pairs}" if pairs else "none")
+            row += [f"{e['residual']:.1e}", "\n".join(attitude_text(R, name=name, **attitude)
+                                                      for name, R in zip(names, e["rotations"], strict=True))]
+            rows.append(row)
+        text = _tabulate(rows, headers)
+        if width is None or _widest(text) <= width:
+            break
+    return text
+
+
+def solve_table(doc: dict, *, show_all: bool = False, width: int | None = None) -> str:
     """A summary per family and branch, then the equilibria (at most TABLE_ROW_LIMIT unless ``show_all``;
-    above the limit only the stable ones), continua, notes and diagnostics."""
+    above the limit only the stable ones), continua, notes and diagnostics.  The tables are narrowed to
+    ``width`` columns where they can be (lists one item per line, the attitude one axis per line, fewer
+    decimals); ``width`` None is the wide layout."""
     eqs = doc["equilibria"]
     names = doc["system"]["bodies"]
     out = [headline(doc), ""]
@@ -112,7 +179,12 @@ def solve_table(doc: dict, *, show_all: bool = False) -> str:
         rows = [[s["family"], s["branch"], s["tuples"], s["method"], "yes" if s["complete"] else "NO"]
                 for s in doc["summary"]]
         rows += [[s["family"], "-", "-", _why_not(s), "-"] for s in unsearched]
-        out.append(_tabulate(rows, ["family", "branch", "solutions", "method", "complete"]))
+        headers = ["family", "branch", "solutions", "method", "complete"]
+        text = _tabulate(rows, headers)
+        if width is not None and _widest(text) > width:  # wrap the method column to what is left
+            method = max(len(r[3]) for r in rows) - (_widest(text) - width)
+            text = _tabulate(rows, headers, maxcolwidths=[None, None, None, max(method, 24), None])
+        out.append(text)
         out.append("")
     shown, note = eqs, ""
     if len(eqs) > TABLE_ROW_LIMIT and not show_all:
@@ -120,25 +192,8 @@ def solve_table(doc: dict, *, show_all: bool = False) -> str:
         shown = stable[:TABLE_ROW_LIMIT]
         note = (f"{len(eqs)} equilibria: showing {len(shown)} stable ones; --all lists every one, "
                 "--format json holds everything")
-    judged = any(e["interference"] is not None for e in eqs)
-    rows = []
-    for e in shown:
-        verdict = e["verdict"] or "-"
-        ball = (e.get("stability") or {}).get("ball_joint")
-        if ball is not None:
-            verdict += f" (ball joints: {ball['verdict']})"
-        row = [e["id"], ",".join(e["families"]), e["branch"], e["multiplicity"], verdict]
-        if judged:
-            row.append("-" if e["interference"] is None else
-                       ("none" if not e["interference"] else
-                        "OVERLAP " + ", ".join("+".join(p) for p in e["interference"])))
-        row += [f"{e['residual']:.1e}",
-                "\n".join(f"{names[i]}: {attitude_text(R)}" for i, R in enumerate(e["rotations"]))]
-        rows.append(row)
-    if rows:
-        out.append(_tabulate(rows, ["id", "families", "branch", "mult", "stability"]
-                             + (["interference"] if judged else [])
-                             + ["residual", "attitude (body axes in orbit axes)"]))
+    if shown:
+        out.append(_equilibria_table(shown, names, width))
     if note:
         out += ["", note]
     out += [f"continuum: {c['description']}" for c in doc["continua"]]
