@@ -496,9 +496,12 @@ def attach_stability(result: SolveResult) -> SolveResult:
 
 def attach_interference(result: SolveResult) -> SolveResult:
     """The result with, on each listed equilibrium, the pairs of bodies with shapes that pass through
-    each other (:mod:`~nbody_eq.equilibria.interference`); bodies without a shape are never judged."""
-    from nbody_eq.equilibria.interference import interference
+    each other (:mod:`~nbody_eq.equilibria.interference`); bodies without a shape are never judged, and
+    with fewer than two shaped bodies no equilibrium is (its ``interference`` stays None: n/a)."""
+    from nbody_eq.equilibria.interference import interference, shaped_pairs
 
+    if not shaped_pairs(result.system):
+        return replace(result, equilibria=tuple(replace(e, interference=None) for e in result.equilibria))
     pairs = interference(result.system, np.array([e.rotations for e in result.equilibria]))
     return replace(result, equilibria=tuple(replace(e, interference=p)
                                             for e, p in zip(result.equilibria, pairs, strict=True)))

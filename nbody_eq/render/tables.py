@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+import textwrap
+
 import numpy as np
 
 from nbody_eq.model import System
@@ -92,6 +94,7 @@ def attitude_text(R, *, digits: int = 4, sep: str = " ", name: str | None = None
     return sep.join(f"{name} {p}" for p in parts)
 
 
+BRANCH_WRAP = 12  # columns of a wrapped branch label ('box1:+e3 box2:+e3' on two lines)
 # How the equilibrium rows are narrowed, in turn, until the table fits: the first is the wide layout.
 _LAYOUTS = ({"wrap": False, "attitude": {}},
             {"wrap": True, "attitude": {}},
@@ -151,11 +154,11 @@ def _equilibria_table(eqs: list[dict], names: list[str], width: int | None) -> s
             ball = (e.get("stability") or {}).get("ball_joint")
             if ball is not None:
                 verdict += f"{words}(ball joints: {ball['verdict']})"
-            row = [e["id"], ("\n" if wrap else ",").join(e["families"]), e["branch"].replace(" ", words),
-                   e["multiplicity"], verdict]
+            branch = textwrap.fill(e["branch"], BRANCH_WRAP, break_long_words=False) if wrap else e["branch"]
+            row = [e["id"], ("\n" if wrap else ",").join(e["families"]), branch, e["multiplicity"], verdict]
             if judged:
                 pairs = ("\n" if wrap else ", ").join("+".join(p) for p in e["interference"] or ())
-                row.append("-" if e["interference"] is None else
+                row.append("n/a" if e["interference"] is None else
                            f"OVERLAP{words}{pairs}" if pairs else "none")
             row += [f"{e['residual']:.1e}", "\n".join(attitude_text(R, name=name, **attitude)
                                                       for name, R in zip(names, e["rotations"], strict=True))]

@@ -105,7 +105,7 @@ class _Why(IntEnum):
     SPINS_REMOVED = 1  # γ_QQ positive definite after removing free spins
     SINGULAR = 2  # γ_QQ singular and no root off the axis
     SINGULAR_GROWTH = 3  # γ_QQ singular, but a root off the axis
-    ODD = 4  # odd number of negative eigenvalues of Γ_r: a real positive root
+    ODD = 4  # odd number of negative eigenvalues of Γ_r (γ_QQ when no spin is removed): a real positive root
     REAL_ROOT = 5  # det(λ²α + λβ + γ) changes sign on the positive real axis
     COMPLEX_ROOT = 6  # a root off the axis, found by the eigenvalues
     TOO_CLOSE = 7  # a root too close to the axis to decide
@@ -419,8 +419,12 @@ def _reason(why: int, neg: int, min_ev: float, small: float, scale: float, rate:
     if why in _RATE_REASONS:
         head, tail = _rate_reason(why, neg, spins)
         return f"{head}{rate:.6g}{tail}"
+    if why == _Why.ODD and spins:  # the parity is Γ_r's, not that of the γ_QQ whose count is reported
+        return (f"{neg} negative gamma eigenvalues{removed}, and with the spin momenta conserved the "
+                "reduced (Routh) stiffness — gamma amended by the spins' gyroscopic coupling — has an odd "
+                f"number of negative eigenvalues: a real positive root of {pencil}")
     if why == _Why.ODD:
-        return (f"odd number of negative eigenvalues of the stiffness{removed}: a real positive root of "
+        return (f"{neg} negative gamma eigenvalues, an odd number (det gamma < 0): a real positive root of "
                 f"{pencil}")
     if why == _Why.TOO_CLOSE:
         return (f"{neg} negative gamma eigenvalues{removed}; a root of {pencil} is too close to the "
