@@ -22,6 +22,7 @@ from nbody_eq.errors import NbodyEqError
 INSTALL_HINT = "plotting needs matplotlib: pip install 'nbody-eq[plot]'"
 FORMATS = ("png", "svg", "pdf")
 GALLERY_CAP = 24
+LENGTH_UNIT = "m"  # the configuration's lengths (docs/config.md: SI units)
 # the paper's three projections: (horizontal axis, vertical axis) as orbit-axis indices
 PROJECTIONS = ((0, 1), (0, 2), (1, 2))
 COLORS = ("tab:blue", "tab:orange", "tab:green", "tab:red", "tab:purple", "tab:brown", "tab:pink",
@@ -129,7 +130,8 @@ def _hull_2d(points: np.ndarray) -> np.ndarray:
 
 
 def scene(system, rotations: np.ndarray, shapes: Sequence[dict | None] | None = None) -> dict:
-    """Everything to draw for one attitude tuple, in orbit axes from the system CM."""
+    """Everything to draw for one attitude tuple, in orbit axes from the system CM: per body its hull and
+    wire frame, per joint its point and free axes (unit vectors; none for a ball joint)."""
     rotations = np.asarray(rotations, dtype=float)
     cms = system.cm_positions(rotations)
     shapes = list(shapes) if shapes is not None else [None] * system.n
@@ -144,12 +146,34 @@ def scene(system, rotations: np.ndarray, shapes: Sequence[dict | None] | None = 
     joints = []
     for joint in system.joints:
         i = joint.bodies[0]
-        joints.append({"name": joint.name, "at": cms[i] + rotations[i] @ joint.points[0]})
+        # a hinge's axis is fixed in the first body; a universal joint's second axis in the second
+        owners = joint.bodies[:len(joint.axes)]
+        joints.append({"name": joint.name, "type": joint.type, "at": cms[i] + rotations[i] @ joint.points[0],
+                       "axes": [rotations[k] @ np.asarray(a, float) for k, a in zip(owners, joint.axes,
+                                                                                     strict=True)]})
     extent = max([np.abs(b["hull"]).max() for b in bodies] + [np.abs(j["at"]).max() for j in joints] + [1e-9])
     return {"bodies": bodies, "joints": joints, "extent": float(extent)}
 
 
 # --------------------------------------------------------------------------------------------- drawing
+LABEL_WIDTH, LABEL_HEIGHT = 0.35, 0.09  # the room one CM label takes, as fractions of the half-width
+LABEL_STEP = 9.0  # points a label is lifted above a neighbour it would cover
+
+
+def _label_lifts(placed: list[tuple[np.ndarray, list[str]]], half: float) -> list[tuple]:
+    """(at, names, lift in points) per CM label: a label that would cover one already placed (to its
+    right and about level) is lifted above it, so that no two labels overlap."""
+    out: list[tuple] = []
+    for at, names in sorted(placed, key=lambda p: (p[0][1], p[0][0])):
+        lift = 0.0
+        for other, _, other_lift in out:
+            dx, dy = (at - other) / half
+            if abs(dx) < LABEL_WIDTH and abs(dy) < LABEL_HEIGHT and lift <= other_lift:
+                lift = other_lift + LABEL_STEP
+        out.append((at, names, lift))
+    return out
+
+
 _OUT_OF_PAGE = {(0, 1): (2, +1), (0, 2): (1, -1), (1, 2): (0, +1)}  # (axis, sign) towards the viewer
 
 
@@ -163,11 +187,15 @@ def _draw_projection(ax, sc: dict, proj: tuple[int, int], half: float, *, labels
         b = sc["bodies"][k]
         color = COLORS[k % len(COLORS)]
         hull = _hull_2d(b["hull"][:, [h, v]])
+        equivalent = bool(b["outline"].get("equivalent"))  # known by its inertia only
         if len(hull) >= 3:
-            ax.fill(hull[:, 0], hull[:, 1], facecolor=color, alpha=0.35, edgecolor=color, linewidth=1.2,
-                    zorder=2 + z, label=b["name"] if legend_names else None)
+            ax.fill(hull[:, 0], hull[:, 1], facecolor=color, alpha=0.2 if equivalent else 0.35,
+                    edgecolor=color, linewidth=1.2, linestyle="--" if equivalent else "-", zorder=2 + z,
+                    label=(f"{b['name']} (equivalent box)" if equivalent else b["name"]) if legend_names
+                    else None)
         for w in b["wires"]:
-            ax.plot(w[:, h], w[:, v], color=color, linewidth=0.5, alpha=0.8, zorder=2 + z)
+            ax.plot(w[:, h], w[:, v], color=color, linewidth=0.5, alpha=0.8, zorder=2 + z,
+                    linestyle=":" if equivalent else "-")
         at = b["cm"][[h, v]]
         ax.plot(*at, marker="+", color="black", markersize=7, mew=1.2, zorder=50)
         near = next((p for p in placed if np.linalg.norm(p[0] - at) < 0.08 * half), None)
@@ -176,11 +204,15 @@ def _draw_projection(ax, sc: dict, proj: tuple[int, int], half: float, *, labels
         else:
             near[1].append(b["name"])
     if labels:
-        for at, names_here in placed:
-            ax.annotate(", ".join(names_here), tuple(at), xytext=(4, 3), textcoords="offset points",
+        for at, names_here, lift in _label_lifts(placed, half):
+            ax.annotate(", ".join(names_here), tuple(at), xytext=(4, 3 + lift), textcoords="offset points",
                         fontsize=7, zorder=51)
     for j in sc["joints"]:
         ax.plot(j["at"][h], j["at"][v], "o", color="black", markersize=4, zorder=52)
+        for a in j["axes"]:  # the free axis through the joint point, a fifth of the panel long
+            ends = np.array([j["at"] - 0.1 * half * a, j["at"] + 0.1 * half * a])
+            ax.plot(ends[:, h], ends[:, v], "-.", color="black", linewidth=1.1, zorder=53,
+                    label=f"{j['type']} axis" if legend_names else None)
     ax.plot(0, 0, marker="x", color="0.35", markersize=5, zorder=40)  # the system CM
     # orbit axes, in the upper-left corner (the panel is square: equal aspect, equal limits)
     names = ("x1", "x2", "x3")
@@ -210,19 +242,21 @@ def _draw_projection(ax, sc: dict, proj: tuple[int, int], half: float, *, labels
     ax.set_xlim(-half, half)
     ax.set_ylim(-half, half)
     ax.set_aspect("equal", adjustable="box")
-    ax.set_xlabel(names[h], fontsize=8, labelpad=1)
-    ax.set_ylabel(names[v], fontsize=8, labelpad=1)
+    ax.set_xlabel(f"{names[h]} ({LENGTH_UNIT})", fontsize=8, labelpad=1)
+    ax.set_ylabel(f"{names[v]} ({LENGTH_UNIT})", fontsize=8, labelpad=1)
     ax.tick_params(labelsize=6)
     ax.grid(True, linewidth=0.3, alpha=0.5)
     ax.set_title(f"{names[h]}{names[v]}-plane", fontsize=8)
 
 
 def _legend(fig, ax, system) -> None:
-    """The bodies' colours, in the configuration's order (the panels draw far bodies first)."""
+    """The bodies' colours, in the configuration's order (the panels draw far bodies first), then the
+    joint axes, each kind once."""
     handles, names = ax.get_legend_handles_labels()
     order = {b.name: k for k, b in enumerate(system.bodies)}
-    pairs = sorted(zip(handles, names, strict=True), key=lambda hn: order.get(hn[1], len(order)))
-    fig.legend([h for h, _ in pairs], [n for _, n in pairs], loc="upper right", fontsize=7, frameon=False)
+    pairs = dict(sorted(zip(names, handles, strict=True),
+                        key=lambda nh: order.get(nh[0].removesuffix(" (equivalent box)"), len(order))))
+    fig.legend(list(pairs.values()), list(pairs), loc="outside right upper", fontsize=7, frameon=False)
 
 
 def _verdict(eq) -> str:
@@ -248,9 +282,16 @@ def save(fig, path: str | Path) -> None:
     write_output(path, buffer.getvalue())
 
 
-def draw_equilibrium(system, eq, path: str | Path, shapes: Sequence[dict | None] | None = None) -> None:
-    """One equilibrium in the three projections, side by side, to ``path`` (.png, .svg or .pdf)."""
-    output_format(path)
+def _key(scenes: Sequence[dict]) -> str:
+    """The symbols' key for a figure's foot line."""
+    equivalent = any(b["outline"].get("equivalent") for sc in scenes for b in sc["bodies"])
+    return ("+ CM, • joint, × system CM" + (", -·- joint axis" if any(j["axes"] for j in scenes[0]["joints"])
+                                             else "")
+            + ("; dashed: equivalent box (same mass and principal moments)" if equivalent else ""))
+
+
+def equilibrium_figure(system, eq, shapes: Sequence[dict | None] | None = None):
+    """One equilibrium in the three projections, side by side: the matplotlib Figure (close it)."""
     plt = pyplot()
     sc = scene(system, eq.rotations, shapes)
     half = 1.15 * sc["extent"]
@@ -260,13 +301,20 @@ def draw_equilibrium(system, eq, path: str | Path, shapes: Sequence[dict | None]
     fig.suptitle(equilibrium_title(system, eq), fontsize=11)
     reason = None if eq.stability is None else eq.stability.reason
     foot = "   ".join(t for t in (f"branch {eq.branch}" if eq.branch else "", str(reason or "")) if t)
-    foot = textwrap.fill(foot + "   (+ CM, • joint, × system CM)", 200)
+    foot = textwrap.fill(foot + f"   ({_key([sc])})", 200)
     fig.supxlabel(foot, fontsize=7, color="0.3")
     _legend(fig, axes[0], system)
+    return fig
+
+
+def draw_equilibrium(system, eq, path: str | Path, shapes: Sequence[dict | None] | None = None) -> None:
+    """One equilibrium in the three projections, side by side, to ``path`` (.png, .svg or .pdf)."""
+    output_format(path)
+    fig = equilibrium_figure(system, eq, shapes)
     try:
         save(fig, path)
     finally:
-        plt.close(fig)
+        pyplot().close(fig)
 
 
 def draw_gallery(system, equilibria: Sequence, path: str | Path,
@@ -299,6 +347,7 @@ def draw_gallery(system, equilibria: Sequence, path: str | Path,
     if len(equilibria) > len(shown):
         heading += f" (first {len(shown)} shown)"
     fig.suptitle(heading, fontsize=12)
+    fig.supxlabel(_key(scenes), fontsize=7, color="0.3")
     _legend(fig, rows[0].axes[0], system)
     try:
         save(fig, path)
@@ -309,12 +358,22 @@ def draw_gallery(system, equilibria: Sequence, path: str | Path,
 
 # --------------------------------------------------------------------------------------------- shell
 def draw_shell(data: dict, path: str | Path, *, quantity: str = "v", title: str = "") -> None:
+    """:func:`shell_figure` to ``path`` (.png, .svg or .pdf)."""
+    output_format(path)
+    fig = shell_figure(data, quantity=quantity, title=title)
+    try:
+        save(fig, path)
+    finally:
+        pyplot().close(fig)
+
+
+def shell_figure(data: dict, *, quantity: str = "v", title: str = ""):
     """The shell's v(r) (``quantity="v"``) or ω(r) (``"omega"``) from ``nbody_eq.shell.report.plot_data``:
     the densely sampled curve (labelled frictionless, or rolling), the friction band [v_min, v_max]
     shaded where there is one (an unbounded upper edge to the top of the axes), the contact-point speed
     of a finite ball (dashed), the table's rows as markers, r_min/r_max as vertical lines, an
-    inversion's target as a horizontal line and its allowed radius intervals along the axis."""
-    output_format(path)
+    inversion's target as a horizontal line (a target of the other quantity as the curve it means here,
+    v = ω r_m) and its allowed radius intervals along the axis: the matplotlib Figure."""
     plt = pyplot()
     curve, points = data["curve"], data.get("points", [])
     lo_key, hi_key = f"{quantity}_min", f"{quantity}_max"
@@ -375,6 +434,14 @@ def draw_shell(data: dict, path: str | Path, *, quantity: str = "v", title: str 
     if target_y is not None:
         ax.axhline(target_y, color="tab:red", linewidth=1, linestyle="-.",
                    label=f"target {symbol} = {target_y:.4g} {unit}")
+    elif target is not None and groups:  # a target rate of the other quantity, as this one: v = ω r_m
+        kind, value = target
+        first = sorted(next(iter(groups.values())), key=lambda row: row["r"])
+        rows = [row for row in first if row.get(kind)]
+        other = {"v": ("v", "m/s"), "omega": ("ω", "rad/s")}[kind]
+        ax.plot([row["r"] for row in rows], [value * row[quantity] / row[kind] for row in rows], "-.",
+                color="tab:red", linewidth=1,
+                label=f"target {other[0]} = {value:.4g} {other[1]} (v = ω r_m)")
     for i, (a, b) in enumerate(data.get("intervals", [])):
         right = b if np.isfinite(b) else ax.get_xlim()[1]
         ax.axvspan(a, right, ymin=0, ymax=0.03, color="tab:green", alpha=0.7,
@@ -386,7 +453,4 @@ def draw_shell(data: dict, path: str | Path, *, quantity: str = "v", title: str 
     ax.legend(fontsize=7.5)
     if title:
         ax.set_title(title, fontsize=9)
-    try:
-        save(fig, path)
-    finally:
-        plt.close(fig)
+    return fig

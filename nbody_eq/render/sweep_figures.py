@@ -2,7 +2,9 @@
 
 - one parameter: the bifurcation diagram — every branch's coordinate against the parameter, coloured
   by verdict, the events as vertical lines (folds/pitchforks solid, stability changes dashed), and
-  below it the number of equilibria in all and the number of stable ones per sample;
+  below it the number of equilibria in all and the number of stable ones, stepping at the located
+  events (at the middle of a gap only where a change has no located event); the legend beside the
+  curves; the parameter axis labelled with the field's unit;
 - two parameters: the map of the number of stable equilibria (failed samples hatched), beside the map
   of the number of equilibria in all.
 """
@@ -29,13 +31,47 @@ EVENT_STYLES = {
 }
 
 
+# the unit of a swept field, by the last name in its address (the config's units: docs/config.md)
+FIELD_UNITS = (("inertia", "kg·m²"), ("mass", "kg"), ("points", "m"), ("box", "m"), ("radius", "m"),
+               ("length", "m"), ("stiffness", "N·m/rad"), ("damping", "N·m·s/rad"), ("mean_motion", "rad/s"),
+               ("period", "s"), ("mu", "m³/s²"))
+
+
+def parameter_label(param) -> str:
+    """The axis label of a swept parameter: its address and, where the field has one, its unit."""
+    names = [n for n in param.field.replace("]", "").replace("[", ".").split(".") if not n.isdigit()]
+    unit = next((u for key, u in FIELD_UNITS if names and names[-1] == key), None)
+    return param.address + (f" ({unit})" if unit else "")
+
+
+def count_steps(xs, counts, events, of) -> tuple[list[float], list[float]]:
+    """(x, y) of a step line (``where="post"``) of ``counts`` per sample that changes at the located
+    events between neighbouring samples, ``of(event.above)`` after each; at the middle of a gap only
+    where the count changes with no event located in it."""
+    x, y = [xs[0]], [counts[0]]
+    for k in range(len(xs) - 1):
+        a, b = xs[k], xs[k + 1]
+        inside = sorted((e for e in events if min(e.between) == k), key=lambda e: (e.parameter - a) * (b - a))
+        for e in inside:
+            x.append(e.parameter)
+            y.append(of(e.above))
+        if not inside and counts[k + 1] != counts[k]:
+            x.append(0.5 * (a + b))
+            y.append(counts[k + 1])
+        x.append(b)
+        y.append(counts[k + 1])
+    return x, y
+
+
+def sweep_figure(result):
+    """The sweep's figure (a matplotlib Figure): the diagram for one parameter, the maps for two."""
+    return _diagram(result) if len(result.sweep.params) == 1 else _map(result)
+
+
 def draw_sweep(result, path: str | Path) -> None:
     """The sweep's figure to ``path`` (.png, .svg or .pdf)."""
     output_format(path)
-    if len(result.sweep.params) == 1:
-        fig = _diagram(result)
-    else:
-        fig = _map(result)
+    fig = sweep_figure(result)
     try:
         save(fig, path)
     finally:
@@ -51,7 +87,8 @@ def _diagram(result):
     from matplotlib.lines import Line2D
 
     plt = pyplot()
-    fig, (ax, cx) = plt.subplots(2, 1, figsize=(9, 7.5), sharex=True, height_ratios=(3, 1.2))
+    fig, (ax, cx) = plt.subplots(2, 1, figsize=(10.5, 7.5), sharex=True, height_ratios=(3, 1.2),
+                                 layout="constrained")
     param = result.sweep.params[0]
     branches: dict[str, list] = {}
     for s in result.samples:
@@ -98,22 +135,24 @@ def _diagram(result):
         for k in EVENT_STYLES
         if any(e.kind == k for e in result.events)
     ]
-    ax.legend(handles=handles, loc="best", fontsize=8, framealpha=0.85)
+    ax.legend(handles=handles, loc="upper left", bbox_to_anchor=(1.01, 1.0), borderaxespad=0.0, fontsize=8,
+              frameon=False)  # beside the curves, never over them
     xs = [s.values[0] for s in result.samples]
     total = [s.counts.total if s.counts else np.nan for s in result.samples]
     stable = [s.counts.verdict("stable") if s.counts else np.nan for s in result.samples]
-    cx.step(xs, total, where="mid", color="k", label="equilibria")
+    cx.step(*count_steps(xs, total, result.events, lambda c: c.total), where="post", color="k",
+            label="equilibria")
     cx2 = cx.twinx()
-    cx2.step(xs, stable, where="mid", color="tab:green", label="stable")
+    cx2.step(*count_steps(xs, stable, result.events, lambda c: c.verdict("stable")), where="post",
+             color="tab:green", label="stable")
     cx2.set_ylabel("stable", color="tab:green")
     cx.set_ylabel("equilibria")
     failed = [s.values[0] for s in result.samples if not s.ok]
     if failed:
         cx.plot(failed, [0] * len(failed), "rx", label="failed")
-    cx.set_xlabel(param.address)
+    cx.set_xlabel(parameter_label(param))
     if param.log:
         cx.set_xscale("log")
-    fig.tight_layout()
     return fig
 
 
@@ -166,8 +205,8 @@ def _map(result):
                             fontsize=7,
                             color="k" if bright else "w",
                         )
-        ax.set_xlabel(p1.address)
-        ax.set_ylabel(p2.address)
+        ax.set_xlabel(parameter_label(p1))
+        ax.set_ylabel(parameter_label(p2))
         if p1.log:
             ax.set_xscale("log")
         if p2.log:
