@@ -76,7 +76,7 @@ def _widest(text: str) -> int:
 def attitude_text(R, *, digits: int = 4, sep: str = " ", name: str | None = None) -> str:
     """Compact attitude: where each body axis points, when it is along an orbit axis; else the orbit
     components of e1, e2, e3 (``digits`` decimals).  With ``name``: 'name: …' on one line, or, when
-    ``sep`` is a newline, one 'name e1=(…)' line per axis."""
+    ``sep`` is a newline, 'name:' and the axes on lines of their own."""
     R = np.asarray(R)
     parts = []
     for k in range(3):
@@ -91,7 +91,7 @@ def attitude_text(R, *, digits: int = 4, sep: str = " ", name: str | None = None
         return (" " if aligned else sep).join(parts)
     if aligned or sep == " ":
         return f"{name}: " + " ".join(parts)
-    return sep.join(f"{name} {p}" for p in parts)
+    return sep.join([f"{name}:", *parts])
 
 
 BRANCH_WRAP = 12  # columns of a wrapped branch label ('box1:+e3 box2:+e3' on two lines)
@@ -147,13 +147,14 @@ def _equilibria_table(eqs: list[dict], names: list[str], width: int | None) -> s
         wrap, attitude = layout["wrap"], layout["attitude"]
         words = "\n" if wrap else " "  # between the words of a cell
         headers = (["id", "families", "branch", "mult", "stability"] + (["interference"] if judged else [])
-                   + ["residual", f"attitude{words}(body axes in orbit axes)"])
+                   + ["residual", "attitude (body\naxes in orbit axes)" if wrap
+                      else "attitude (body axes in orbit axes)"])
         rows = []
         for e in eqs:
             verdict = e["verdict"] or "-"
-            ball = (e.get("stability") or {}).get("ball_joint")
-            if ball is not None:
-                verdict += f"{words}(ball joints: {ball['verdict']})"
+            if (ball := (e.get("stability") or {}).get("ball_joint")) is not None:
+                joints = f"ball joints:{words}{ball['verdict']}"
+                verdict += f"\n{joints}" if wrap else f" ({joints})"
             branch = textwrap.fill(e["branch"], BRANCH_WRAP, break_long_words=False) if wrap else e["branch"]
             row = [e["id"], ("\n" if wrap else ",").join(e["families"]), branch, e["multiplicity"], verdict]
             if judged:
@@ -184,9 +185,12 @@ def solve_table(doc: dict, *, show_all: bool = False, width: int | None = None) 
         rows += [[s["family"], "-", "-", _why_not(s), "-"] for s in unsearched]
         headers = ["family", "branch", "solutions", "method", "complete"]
         text = _tabulate(rows, headers)
-        if width is not None and _widest(text) > width:  # wrap the method column to what is left
-            method = max(len(r[3]) for r in rows) - (_widest(text) - width)
-            text = _tabulate(rows, headers, maxcolwidths=[None, None, None, max(method, 24), None])
+        if width is not None and _widest(text) > width:  # wrap the branches, the methods to what is left
+            rows = [[f, textwrap.fill(b, BRANCH_WRAP, break_long_words=False), *rest] for f, b, *rest in rows]
+            excess = _widest(_tabulate(rows, headers)) - width
+            method = max(24, max(len(r[3]) for r in rows) - excess)
+            rows = [[*r[:3], textwrap.fill(r[3], method), *r[4:]] for r in rows]
+            text = _tabulate(rows, headers)
         out.append(text)
         out.append("")
     shown, note = eqs, ""
