@@ -43,8 +43,9 @@ def plot(config: str, equilibrium: str | None, stable: bool, output: str, seed: 
     """Draw an equilibrium of CONFIG in the orbit frame, in the projections x1x2, x1x3 and x2x3.
 
     Each body is drawn as its shape (box, cylinder or sphere from the configuration; for a body given
-    by its inertia, the homogeneous box with the same mass and principal moments) with its CM (+) and
-    the joints (dots); x marks the system CM and a triad in each panel's corner shows the orbit axes.
+    by its inertia, dashed, the "equivalent box": the homogeneous box with the same mass and principal
+    moments) with its CM (+), the joints (dots) and the hinge and universal axes (dash-dotted), in
+    metres; x marks the system CM and a triad in each panel's corner shows the orbit axes.
     x1 is the flight direction, x2 the orbit normal, x3 the local vertical pointing away from the Earth.
     Ids are those of 'nbody-eq solve'; --from reuses its saved JSON instead of solving again.
 
