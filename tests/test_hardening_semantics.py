@@ -153,7 +153,7 @@ def test_item8_solve_gives_gimbal_locked_equilibria_an_undetermined_verdict(gimb
         assert (e["verdict"] == "undetermined" and "gimbal lock" in e["stability"]["reason"]) == is_locked
         if is_locked:  # the ball-joint verdict beside it, as for any build whose class differs
             assert e["stability"]["ball_joint"]["verdict"] in ("stable", "unstable", "gyroscopic")
-    table = run("solve", gimbal, "--skip", "spatial", "--all", "--quiet")
+    table = run("solve", gimbal, "--skip", "spatial", "--all", "--wide", "--quiet")  # one line per row
     assert table.stdout.count("undetermined (ball joints:") == 48
 
 
