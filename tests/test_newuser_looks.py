@@ -236,6 +236,8 @@ def test_item8_sweep_counts_step_at_the_located_events(figures):
     # 4 up to the fold at 0.3 (not the midpoint 0.5), 6 from there; no event in (2, 3): midpoint 2.5
     assert [v for u, v in zip(x, y, strict=True) if u < 0.3] == [4] and y[x.index(0.3)] == 6
     assert 0.5 not in x and 2.5 in x and y[x.index(2.5)] == 8
+    xl, _ = sweep_figures.count_steps([1.0, 4.0], [1, 2], [], lambda c: c.total, log=True)
+    assert xl == [1.0, 2.0, 4.0]  # a log parameter's gap: its geometric middle
     fig = sweep_figures.sweep_figure(result)
     ax, cx = fig.axes[0], fig.axes[1]
     steps = [ln for a in fig.axes[1:] for ln in a.get_lines() if ln.get_drawstyle() == "steps-post"]

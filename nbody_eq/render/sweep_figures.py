@@ -44,10 +44,10 @@ def parameter_label(param) -> str:
     return param.address + (f" ({unit})" if unit else "")
 
 
-def count_steps(xs, counts, events, of) -> tuple[list[float], list[float]]:
+def count_steps(xs, counts, events, of, *, log: bool = False) -> tuple[list[float], list[float]]:
     """(x, y) of a step line (``where="post"``) of ``counts`` per sample that changes at the located
-    events between neighbouring samples, ``of(event.above)`` after each; at the middle of a gap only
-    where the count changes with no event located in it."""
+    events between neighbouring samples, ``of(event.above)`` after each; at the middle of a gap (the
+    geometric one for a ``log`` parameter) only where the count changes with no event located in it."""
     x, y = [xs[0]], [counts[0]]
     for k in range(len(xs) - 1):
         a, b = xs[k], xs[k + 1]
@@ -56,7 +56,7 @@ def count_steps(xs, counts, events, of) -> tuple[list[float], list[float]]:
             x.append(e.parameter)
             y.append(of(e.above))
         if not inside and counts[k + 1] != counts[k]:
-            x.append(0.5 * (a + b))
+            x.append(float(np.sqrt(a * b)) if log else 0.5 * (a + b))
             y.append(counts[k + 1])
         x.append(b)
         y.append(counts[k + 1])
@@ -140,11 +140,11 @@ def _diagram(result):
     xs = [s.values[0] for s in result.samples]
     total = [s.counts.total if s.counts else np.nan for s in result.samples]
     stable = [s.counts.verdict("stable") if s.counts else np.nan for s in result.samples]
-    cx.step(*count_steps(xs, total, result.events, lambda c: c.total), where="post", color="k",
-            label="equilibria")
+    cx.step(*count_steps(xs, total, result.events, lambda c: c.total, log=param.log), where="post",
+            color="k", label="equilibria")
     cx2 = cx.twinx()
-    cx2.step(*count_steps(xs, stable, result.events, lambda c: c.verdict("stable")), where="post",
-             color="tab:green", label="stable")
+    cx2.step(*count_steps(xs, stable, result.events, lambda c: c.verdict("stable"), log=param.log),
+             where="post", color="tab:green", label="stable")
     cx2.set_ylabel("stable", color="tab:green")
     cx.set_ylabel("equilibria")
     failed = [s.values[0] for s in result.samples if not s.ok]
