@@ -17,10 +17,14 @@ A structural tolerance as loose as the verifier's would let near-special input p
 (residual ~ the distance from special) that pass verification and are merged with, or counted instead
 of, the true ones.
 
+The homotopy layer keeps its own, each with its meaning, in :mod:`nbody_eq.homotopy.options`: the fields
+of the one options object ``SolveOptions`` (step control, the tracker's, the endgame's and the solver's
+thresholds; the planar enumerator sets its ``rcond_tol`` to SINGULAR_RCOND) and ``STRUCTURE_TOL`` (the
+exact checks when a system is built).
+
 Not here (yet): ``GEOMETRY_TOL`` of ``equilibria/enumerate.py`` (family labels, 1e-7 of the length
-scale) and the homotopy solver's own options (``homotopy/solver.py`` DEFAULTS), of which ``rcond_tol`` is
-set to SINGULAR_RCOND by the planar enumerator.  Limits (counts, memory) are in
-:mod:`nbody_eq.equilibria.budget`; input ranges in :mod:`nbody_eq.config`.
+scale).  Limits (counts, memory) are in :mod:`nbody_eq.equilibria.budget`; input ranges in
+:mod:`nbody_eq.config`.
 
 The documentation quotes this module; change a value here and only here.
 """
@@ -72,6 +76,16 @@ LABEL_TOL = 1e-9
 SPINNER_TOL = 1e-12
 """A body with all its points at its CM is symmetric about a plane normal (its angle is cyclic) when its
 two in-plane moments differ by at most this times its largest inertia entry."""
+
+# ------------------------------------------------------------------ rotations (nbody_eq.model.so3)
+SO3_SERIES_CUTOFF = 1e-8
+"""Below this rotation angle (radians) the coefficients of Rodrigues' formula, sin θ/θ and
+2 sin²(θ/2)/θ², are their two-term Taylor series (exact to round-off there: the next terms are θ⁴/120
+and θ⁴/720 < 1e-34)."""
+
+ROTATION_TOL = 1e-9
+"""A matrix is a rotation when the entries of RᵀR − I and det R − 1 are at most this (``so3.is_rotation``):
+loose enough for rotations that went through many products, far tighter than any attitude that matters."""
 
 # ------------------------------------------------------------------ the verifier
 RESIDUAL_TOL = 1e-9
