@@ -122,7 +122,7 @@ def test_item6_free_spin_reasons_count_the_printed_negative_eigenvalues():
     assert spun
     counted = 0
     for st in spun:
-        said = re.match(r"(\d+) negative gamma eigenvalues", st.reason or "")
+        said = re.match(r"(\d+) negative gamma eigenvalues?\b", st.reason or "")
         if said:
             assert int(said.group(1)) == st.negative_modes, st.reason
             counted += 1

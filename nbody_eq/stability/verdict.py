@@ -419,12 +419,13 @@ def _reason(why: int, neg: int, min_ev: float, small: float, scale: float, rate:
     if why in _RATE_REASONS:
         head, tail = _rate_reason(why, neg, spins)
         return f"{head}{rate:.6g}{tail}"
+    counted = f"{neg} negative gamma eigenvalue{'' if neg == 1 else 's'}"
     if why == _Why.ODD and spins:  # the parity is Γ_r's, not that of the γ_QQ whose count is reported
-        return (f"{neg} negative gamma eigenvalues{removed}, and with the spin momenta conserved the "
+        return (f"{counted}{removed}, and with the spin momenta conserved the "
                 "reduced (Routh) stiffness — gamma amended by the spins' gyroscopic coupling — has an odd "
                 f"number of negative eigenvalues: a real positive root of {pencil}")
     if why == _Why.ODD:
-        return (f"{neg} negative gamma eigenvalues, an odd number (det gamma < 0): a real positive root of "
+        return (f"{counted}, an odd number (det gamma < 0): a real positive root of "
                 f"{pencil}")
     if why == _Why.TOO_CLOSE:
         return (f"{neg} negative gamma eigenvalues{removed}; a root of {pencil} is too close to the "
