@@ -120,7 +120,9 @@ def test_validate(designs, tmp_path):
     assert run("validate", tmp_path / "missing.yaml").exit_code == 2
 
 
-@pytest.mark.parametrize("config", sorted(p.name for p in CONFIGS.glob("*.yaml")))
+@pytest.mark.parametrize("config", [  # the mechanism-as-built files take seconds each: with -m slow
+    pytest.param(p.name, marks=pytest.mark.slow) if "built:" in p.read_text() else p.name
+    for p in sorted(CONFIGS.glob("*.yaml"))])
 def test_every_example_config_solves_completely(config):
     """Every searched family certified; complete (exit 0) only up to two bodies, where the default
     search covers every family."""

@@ -195,9 +195,11 @@ def agree(a: V.StabilityVerdict, b: V.StabilityVerdict, scale: float) -> bool:
 
 
 CONFIGS = sorted((ROOT / "configs").glob("*.yaml"))
+# the mechanism-as-built files take seconds each (a multi-start search): with -m slow
+AS_BUILT_SLOW = [pytest.param(p, marks=pytest.mark.slow) if "built:" in p.read_text() else p for p in CONFIGS]
 
 
-@pytest.mark.parametrize("path", CONFIGS, ids=[p.stem for p in CONFIGS])
+@pytest.mark.parametrize("path", AS_BUILT_SLOW, ids=[p.stem for p in CONFIGS])
 def test_every_example_config_gets_the_general_paths_verdicts(path, monkeypatch):
     """Production verdicts (fast path where its preconditions hold, sign classes) equal the general
     path's on every example config: its planar and collinear equilibria, and random attitudes (the

@@ -174,42 +174,43 @@ PLANE_BASE = {  # body axes -> orbit axes with e3 along the plane normal (e1 at 
 
 
 def planar_rotations(plane, angles):
-    """R_i = R_base Rot_e3(φ_i): the bodies' e3 along the plane normal, φ_i from e1 about e3."""
-    base = PLANE_BASE[plane]
-    out = []
-    for a in np.atleast_1d(angles):
-        c, s = np.cos(a), np.sin(a)
-        out.append(base @ np.array([[c, -s, 0], [s, c, 0], [0, 0, 1]]))
-    return np.array(out)
+    """R_i = R_base Rot_e3(φ_i): the bodies' e3 along the plane normal, φ_i from e1 about e3; ``angles``
+    (..., n) gives rotations (..., n, 3, 3)."""
+    a = np.asarray(angles, dtype=float)
+    c, s = np.cos(a), np.sin(a)
+    rot = np.zeros(a.shape + (3, 3))
+    rot[..., 0, 0], rot[..., 0, 1], rot[..., 1, 0], rot[..., 1, 1], rot[..., 2, 2] = c, -s, s, c, 1.0
+    return PLANE_BASE[plane] @ rot
 
 
 def planar_equilibria(system, plane, grid=24):
-    """All planar equilibria in ``plane`` (both bodies' e3 along the normal) by Newton from a grid."""
+    """All planar equilibria in ``plane`` (both bodies' e3 along the normal) by Newton from a grid of
+    starts (every start at once: a forward-difference Jacobian, steps clipped to 0.3 rad)."""
     n = system.n
 
-    def f(ang):
-        return torques(system, planar_rotations(plane, ang))[:, 2]
+    def f(ang):  # (N, n) -> (N, n): the torque about the plane normal on each body
+        return torques(system, planar_rotations(plane, ang))[..., 2]
 
-    found = []
     starts = np.linspace(0, 2 * np.pi, grid, endpoint=False)
-    for start in np.array(np.meshgrid(*([starts] * n))).reshape(n, -1).T:
-        x = start.copy()
-        for _ in range(60):
-            r = f(x)
-            h = 1e-7
-            Jac = np.column_stack([(f(x + h * np.eye(n)[c]) - r) / h for c in range(n)])
-            try:
-                step = np.linalg.solve(Jac, -r)
-            except np.linalg.LinAlgError:
-                break
-            step = np.clip(step, -0.3, 0.3)
-            x = x + step
-            if np.abs(step).max() < 1e-13:
-                break
-        R = planar_rotations(plane, x)
-        if not is_equilibrium(system, R, tol=1e-11):
-            continue
-        x = np.mod(x, 2 * np.pi)
-        if not any(np.abs(np.angle(np.exp(1j * (x - y)))).max() < 1e-6 for y in found):
-            found.append(x)
-    return [planar_rotations(plane, x) for x in found]
+    x = np.array(np.meshgrid(*([starts] * n))).reshape(n, -1).T.copy()
+    active = np.ones(len(x), bool)
+    h = 1e-7
+    for _ in range(60):
+        xa = x[active]
+        if not len(xa):
+            break
+        r = f(xa)
+        jac = np.stack([(f(xa + h * np.eye(n)[c]) - r) / h for c in range(n)], axis=-1)
+        ok = np.abs(np.linalg.det(jac)) > 0
+        step = np.zeros_like(xa)
+        step[ok] = np.clip(np.linalg.solve(jac[ok], -r[ok][..., None])[..., 0], -0.3, 0.3)
+        xa = xa + step
+        x[active] = xa
+        idx = np.flatnonzero(active)
+        active[idx[~ok | (np.abs(step).max(axis=1) < 1e-13)]] = False
+    keep = is_equilibrium(system, planar_rotations(plane, x), tol=1e-11)
+    found = []
+    for y in np.mod(x[keep], 2 * np.pi):
+        if not any(np.abs(np.angle(np.exp(1j * (y - z)))).max() < 1e-6 for z in found):
+            found.append(y)
+    return [planar_rotations(plane, y) for y in found]
