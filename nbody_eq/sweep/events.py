@@ -1,12 +1,18 @@
-"""Events of a one-parameter sweep, located between two neighbouring samples by bisection on the
-parameter to a stated tolerance:
+"""Events of a one-parameter sweep, located between two neighbouring samples to a stated tolerance.
+
+The brackets come from the tracked branches, not from full solves (a continuation step costs
+milliseconds, a solve seconds); full solves are spent only on confirming each event at its bracket
+ends (the samples' own solves are reused).
 
 - **count events** (folds, pitchforks, other bifurcations): the number of classes (in all or in some
-  family) differs between the samples.  Bisection with full solves: the middle of the bracket is
-  solved from scratch and replaces the end with the same counts (a third set of counts means several
-  events: both halves are bisected).  The final bracket's ends are both solved from scratch, so each
-  event is confirmed by solves just either side of it.  Its kind comes from continuing the classes
-  below across the bracket: a surviving class whose Morse index changes makes it a pitchfork.
+  family) differs between the samples.  The classes solved at each sample are continued towards the
+  other; those that cannot be continued to a class solved there end inside the gap.  The parameter
+  where they end is bisected by continuation (branches ending at different parameters are bisected
+  separately: several events); brackets seen from both sides that overlap are one event.  Both
+  bracket ends are then solved from scratch, so each event is confirmed by solves just either side of
+  it.  Its kind comes from continuing the classes below across the bracket: a surviving class whose
+  Morse index changes makes it a pitchfork.  When continuation explains nothing (the same classes on
+  both sides, one changes family) or nothing it finds is confirmed, the gap is bisected by full solves.
 - **stability events**: the same counts, but classes change verdict.  The classes solved at the lower
   sample are continued to the upper one; each whose verdict changes is bisected by continuation (Newton
   from the nearer side, verdict as configured).  Classes changing at the same parameter (within the
@@ -15,8 +21,9 @@ parameter to a stated tolerance:
 
 from __future__ import annotations
 
-from collections.abc import Callable, Sequence
-from dataclasses import dataclass
+import math
+from collections.abc import Callable, Mapping, Sequence
+from dataclasses import dataclass, field
 
 import numpy as np
 
@@ -24,8 +31,11 @@ from nbody_eq.sweep import track
 from nbody_eq.sweep.records import Counts, Event, SampleRecord
 from nbody_eq.sweep.tasks import Problem, Solution, solve_values
 
-MAX_SPLITS = 6  # nested bisections when a bracket holds several events
+MAX_SPLITS = 6  # nested bisections when a bracket holds several events (full-solve bisection)
 MAX_BISECTIONS = 60
+MAX_STEPS = 4000  # continuation steps of one gap's bracketing, in all (a safety net, never reached)
+
+Report = Callable[[str], None]
 
 
 @dataclass(frozen=True)
@@ -45,37 +55,204 @@ def _counts(sol: Solution) -> Counts:
     return Counts.of(sol.total, sol.family_counts(), sol.verdict_counts())
 
 
-def count_events(problem: Problem, gap: Gap) -> tuple[Event, ...]:
-    """Bisect a count change with full solves (never raises)."""
-    try:
-        return tuple(
-            _bisect_counts(
-                problem, gap, gap.lo, gap.hi, None, None, gap.below.signature(), gap.above.signature(), 0
-            )
-        )
-    except Exception as exc:  # noqa: BLE001
-        return (_unlocated("bifurcation", gap, exc),)
+# ------------------------------------------------------------------------------------------ solves
+class Solves:
+    """Full solves of parameter values on the sweep's executor, each value solved once (the samples'
+    own solves are known from the start); ``progress`` hears of every batch."""
+
+    def __init__(self, problem: Problem, executor, known: Mapping[float, Solution], progress: Report | None):
+        self.problem, self.ex, self.progress = problem, executor, progress
+        self.known: dict[float, Solution] = dict(known)
+        self.count = 0  # solves run for the events
+
+    def get(self, values: Sequence[float], what: str = "confirming events") -> list[Solution]:
+        """The solutions at ``values`` (solved in parallel where not known yet)."""
+        todo = sorted({float(v) for v in values if float(v) not in self.known})
+        pending = {}
+        for v in todo:
+            pending[self.ex.submit(solve_values, self.problem, (v,))] = v
+        done = 0
+        while pending:
+            if self.progress:
+                self.progress(f"sweep: {what}: full solve {done + 1}/{len(todo)}")
+            for fut in self.ex.wait(list(pending)):
+                v = pending.pop(fut)
+                try:
+                    self.known[v] = self.ex.result(fut)
+                except Exception as exc:  # noqa: BLE001 - a worker that died
+                    self.known[v] = Solution((v,), "failed", f"the worker solving this value failed ({exc})")
+                done += 1
+                self.count += 1
+        return [self.known[float(v)] for v in values]
 
 
-def _bisect_counts(
-    problem: Problem,
-    gap: Gap,
-    lo: float,
-    hi: float,
-    sol_lo: Solution | None,
-    sol_hi: Solution | None,
-    sig_lo: tuple,
-    sig_hi: tuple,
-    depth: int,
-) -> list[Event]:
+class _Steps:
+    """Progress of one gap's bisection: a message per continuation (or solve) step."""
+
+    def __init__(self, progress: Report | None, label: str, width: float, tol: float):
+        self.progress, self.label = progress, label
+        self.expected = max(1, math.ceil(math.log2(max(width / tol, 2.0))))
+        self.done = 0
+
+    def __call__(self) -> None:
+        self.done += 1
+        if self.done > MAX_STEPS:
+            raise RuntimeError(f"more than {MAX_STEPS} bisection steps")
+        if self.progress:
+            self.progress(f"sweep: locating events, {self.label}: bisection step {self.done} "
+                          f"(~{self.expected} per event)")
+
+
+def _systems(problem: Problem):
+    cache: dict[float, object] = {}
+
+    def build(p: float):
+        if p not in cache:
+            if len(cache) > 256:
+                cache.clear()
+            cache[p] = problem.system((p,))
+        return cache[p]
+
+    return build
+
+
+# ------------------------------------------------------------------------------------------ count events
+@dataclass
+class _Candidate:
+    """An event bracketed by continuation, to be confirmed by solves at its ends."""
+
+    gap: Gap
+    lo: float
+    hi: float
+    at_sample: float | None = None  # the branches end exactly at this sample (they coincide there)
+    note: str | None = None
+    kind: str = "count"
+    extra: dict = field(default_factory=dict)  # stability: classes, change, value
+
+
+def _ending(build, sol: Solution, p0: float, other: Solution, p1: float) -> np.ndarray:
+    """Indices of the classes of ``sol`` (at p0) that cannot be continued to a class of ``other`` at p1
+    (strict continuation: a change of Morse index or a nearly singular γ ends a branch)."""
+    if sol.total == 0:
+        return np.zeros(0, dtype=int)
+    start = track.Branches.start(build(p0), sol.rotations)
+    end, keep = track.follow(start, p0, p1, build, strict=True)
+    reached = np.zeros(sol.total, dtype=bool)
+    if len(keep) and other.total:
+        system = build(p1)
+        link = track.match(track.features(system, end.rotations), track.features(system, other.rotations))
+        reached[keep[link >= 0]] = True
+    return np.flatnonzero(~reached)
+
+
+def _where(build, R: np.ndarray, alive: float, dead: float, tol: float, step: _Steps) -> list[tuple]:
+    """Bisect where the branches ``R`` (alive at ``alive``) end on the way to ``dead``: a list of
+    (last parameter reached, first parameter not reached, number of branches)."""
+    out = []
+    stack = [(track.Branches.start(build(alive), R), alive, dead)]
+    while stack:
+        br, a, d = stack.pop()
+        while abs(d - a) > tol:
+            mid = 0.5 * (a + d)
+            step()
+            new, keep = track.follow(br, a, mid, build, strict=True)
+            if len(keep) == 0:
+                d = mid
+                continue
+            if len(keep) < len(br):  # these end before mid: another event
+                stack.append((br.take(np.setdiff1d(np.arange(len(br)), keep)), a, mid))
+            br, a = new, mid
+        out.append((a, d, len(br)))
+    return out
+
+
+def _count_candidates(problem: Problem, gap: Gap, sol_lo: Solution, sol_hi: Solution, progress, label
+                      ) -> list[_Candidate] | None:
+    """Brackets of the count events of ``gap`` by continuation; None when continuation explains no
+    change (then the full-solve bisection is used)."""
+    build = _systems(problem)
+    step = _Steps(progress, label, gap.hi - gap.lo, gap.tolerance)
+    intervals = []  # (lo, hi, sample the branches end at or None)
+    for sol, p0, other, p1 in ((sol_lo, gap.lo, sol_hi, gap.hi), (sol_hi, gap.hi, sol_lo, gap.lo)):
+        ending = _ending(build, sol, p0, other, p1)
+        if len(ending):
+            for a, d, _ in _where(build, sol.rotations[ending], p0, p1, gap.tolerance, step):
+                intervals.append((min(a, d), max(a, d), p1 if d == p1 else None))
+    if not intervals:
+        return None
+    intervals.sort()
+    merged: list[list] = []
+    for lo, hi, at in intervals:  # brackets that overlap bracket one event: their intersection
+        if merged and lo <= merged[-1][1]:
+            m = merged[-1]
+            m[0], m[1] = max(m[0], lo), min(m[1], hi)
+            m[2] = m[2] if m[2] is not None else at
+        else:
+            merged.append([lo, hi, at])
+    return [_Candidate(gap, lo, hi, at) for lo, hi, at in merged]
+
+
+def _count_events(problem: Problem, gap: Gap, cands: list[_Candidate], solves: Solves) -> list[Event] | None:
+    """The events of confirmed candidates; None when none is confirmed (then bisect by solves)."""
+    events, ok = [], False
+    ends = solves.get([x for c in cands for x in (c.lo, c.hi)])
+    sig_lo, sig_hi = gap.below.signature(), gap.above.signature()
+    for k, c in enumerate(cands):
+        s_lo, s_hi = ends[2 * k], ends[2 * k + 1]
+        expect_lo = sig_lo if k == 0 else None
+        expect_hi = sig_hi if k == len(cands) - 1 else None
+        confirmed, note = _confirm(s_lo, s_hi, c.lo, c.hi, expect_lo, expect_hi)
+        ok |= confirmed
+        kind = "bifurcation"
+        if confirmed and c.at_sample is not None:
+            note = (f"the change is at the sample {c.at_sample:.12g} itself: classes distinct beside it "
+                    "coincide there (a special configuration, e.g. a symmetric one)")
+        elif confirmed:
+            kind = _kind(problem, s_lo, s_hi, c.lo, c.hi)
+        parameter = c.at_sample if c.at_sample is not None else 0.5 * (c.lo + c.hi)
+        events.append(Event(kind, parameter, (c.lo, c.hi), gap.tolerance, gap.between, _counts(s_lo),
+                            _counts(s_hi), confirmed, note=note))
+    return events if ok else None
+
+
+def _confirm(s_lo: Solution, s_hi: Solution, lo: float, hi: float, expect_lo, expect_hi
+             ) -> tuple[bool, str | None]:
+    """Whether the solves at a bracket's ends show a count change (the one the samples show, where
+    given); otherwise a note saying what the solves showed and what to do."""
+    for s, x in ((s_lo, lo), (s_hi, hi)):
+        if not s.usable:
+            return False, (f"not confirmed: the solve at {x:.12g} is {s.status}"
+                           f"{': ' + s.error if s.error else ''}; solve there with 'nbody-eq solve' "
+                           "to see why (e.g. a family that could not be certified)")
+    a, b = s_lo.signature(), s_hi.signature()
+    if a != b and (expect_lo is None or a == expect_lo) and (expect_hi is None or b == expect_hi):
+        return True, None
+    return False, (f"not confirmed: the solves at {lo:.12g} and {hi:.12g} give {s_lo.total} and "
+                   f"{s_hi.total} classes, not the change between the samples; the change may be "
+                   "several events closer than the tolerance (try a smaller --event-tol) or lie at a "
+                   "sample itself (solve near it with 'nbody-eq solve')")
+
+
+def _bisect_by_solves(problem: Problem, gap: Gap, solves: Solves, progress, label) -> list[Event]:
+    """The count events of ``gap`` by bisection with full solves (continuation explained nothing)."""
+    step = _Steps(progress, label, gap.hi - gap.lo, gap.tolerance)
+    lo_sol, hi_sol = solves.get([gap.lo, gap.hi])
+    return _bisect_counts(problem, gap, solves, step, gap.lo, gap.hi, lo_sol, hi_sol, 0)
+
+
+def _bisect_counts(problem: Problem, gap: Gap, solves: Solves, step: _Steps, lo: float, hi: float,
+                   sol_lo: Solution, sol_hi: Solution, depth: int) -> list[Event]:
     note = None
+    sig_lo, sig_hi = sol_lo.signature(), sol_hi.signature()
     for _ in range(MAX_BISECTIONS):
         if abs(hi - lo) <= gap.tolerance:
             break
         mid = 0.5 * (lo + hi)
-        s = solve_values(problem, (mid,))
+        step()
+        (s,) = solves.get([mid], "locating events")
         if not s.usable:
-            note = f"bisection stopped: the solve at {mid:.12g} is {s.status}"
+            note = (f"not confirmed: located only to [{lo:.12g}, {hi:.12g}]: the solve at {mid:.12g} is "
+                    f"{s.status}; solve there with 'nbody-eq solve' to see why")
             break
         sig = s.signature()
         if sig == sig_lo:
@@ -83,28 +260,18 @@ def _bisect_counts(
         elif sig == sig_hi:
             hi, sol_hi = mid, s
         elif depth < MAX_SPLITS:
-            return _bisect_counts(problem, gap, lo, mid, sol_lo, s, sig_lo, sig, depth + 1) + _bisect_counts(
-                problem, gap, mid, hi, s, sol_hi, sig, sig_hi, depth + 1
-            )
+            return (_bisect_counts(problem, gap, solves, step, lo, mid, sol_lo, s, depth + 1)
+                    + _bisect_counts(problem, gap, solves, step, mid, hi, s, sol_hi, depth + 1))
         else:
-            note = "several events closer together than the bisection could separate"
+            note = ("not confirmed: several events closer together than the bisection could separate "
+                    "(try a finer --vary grid)")
             break
-    sol_lo = sol_lo if sol_lo is not None else solve_values(problem, (lo,))
-    sol_hi = sol_hi if sol_hi is not None else solve_values(problem, (hi,))
-    below, above = _counts(sol_lo), _counts(sol_hi)
-    confirmed = (
-        sol_lo.usable
-        and sol_hi.usable
-        and sol_lo.signature() == sig_lo
-        and sol_hi.signature() == sig_hi
-        and sig_lo != sig_hi
-    )
-    if not confirmed and note is None:
-        note = "the solves at the bracket ends do not show the change of the neighbouring samples"
+    confirmed = False
+    if note is None:
+        confirmed, note = _confirm(sol_lo, sol_hi, lo, hi, None, None)
     kind = _kind(problem, sol_lo, sol_hi, lo, hi) if confirmed else "bifurcation"
-    return [
-        Event(kind, 0.5 * (lo + hi), (lo, hi), gap.tolerance, gap.between, below, above, confirmed, note=note)
-    ]
+    return [Event(kind, 0.5 * (lo + hi), (lo, hi), gap.tolerance, gap.between, _counts(sol_lo),
+                  _counts(sol_hi), confirmed, note=note)]
 
 
 def _kind(problem: Problem, sol_lo: Solution, sol_hi: Solution, lo: float, hi: float) -> str:
@@ -137,80 +304,43 @@ def _unlocated(kind: str, gap: Gap, why: Exception | str) -> Event:
 
 
 # ------------------------------------------------------------------------------------------ stability
-def stability_events(problem: Problem, gap: Gap) -> tuple[Event, ...]:
-    """Locate the verdict changes between two samples with the same counts (never raises)."""
-    try:
-        return tuple(_stability_events(problem, gap))
-    except Exception as exc:  # noqa: BLE001
-        return (_unlocated("stability", gap, exc),)
-
-
-def _state(
-    problem: Problem, p: float, R: np.ndarray, p_from: float | None = None, R_from: np.ndarray | None = None
-) -> tuple[np.ndarray, int] | None:
-    """The class continued to ``p`` (from ``R_from`` at ``p_from``, or corrected in place) and its
-    verdict code; None when it cannot be continued."""
-    build = problem.system
-    cache: dict = {}
-
-    def system(x: float):
-        if x not in cache:
-            cache[x] = build((x,))
-        return cache[x]
-
-    if p_from is None:
-        br = track.Branches.start(system(p), R[None])
-    else:
-        start = track.Branches.start(system(p_from), R_from[None])
-        br, failure = track.advance(start, p_from, p, system, strict=False)
-        if failure is not None:
-            return None
-    code = track.verdicts(system(p), br.rotations, br.spectrum)
+def _state(build, p: float, R: np.ndarray, p_from: float) -> tuple[np.ndarray, int] | None:
+    """The class ``R`` at ``p_from`` continued to ``p`` and its verdict code; None when it cannot be
+    continued."""
+    start = track.Branches.start(build(p_from), R[None])
+    br, failure = track.advance(start, p_from, p, build, strict=False)
+    if failure is not None:
+        return None
+    code = track.verdicts(build(p), br.rotations, br.spectrum)
     return br.rotations[0], int(code[0])
 
 
-def _stability_events(problem: Problem, gap: Gap) -> list[Event]:
-    sol = solve_values(problem, (gap.lo,))
+def _stability_candidates(problem: Problem, gap: Gap, sol: Solution, sol_hi: Solution, progress, label
+                          ) -> list[_Candidate] | list[Event]:
+    """The verdict changes of ``gap`` bisected by continuation (grouped: one candidate per parameter
+    and change), or the one unlocated event when the classes do not continue across the gap."""
     if not sol.usable:
         return [_unlocated("stability", gap, f"the solve at the lower sample is {sol.status}")]
-    lo_sys = problem.system((gap.lo,))
+    build = _systems(problem)
+    step = _Steps(progress, label, gap.hi - gap.lo, gap.tolerance)
+    lo_sys = build(gap.lo)
     start = track.Branches.start(lo_sys, sol.rotations)
     v_lo = track.verdicts(lo_sys, start.rotations, start.spectrum)
-    cache: dict = {}
-
-    def system(x: float):
-        if x not in cache:
-            cache[x] = problem.system((x,))
-        return cache[x]
-
-    end, keep = track.follow(start, gap.lo, gap.hi, system, strict=False)
-    sol_hi = solve_values(problem, (gap.hi,))
+    end, keep = track.follow(start, gap.lo, gap.hi, build, strict=False)
     link = -np.ones(len(keep), dtype=int)
     if sol_hi.usable and len(keep):
-        link = track.match(
-            track.features(system(gap.hi), end.rotations), track.features(system(gap.hi), sol_hi.rotations)
-        )
+        hi_sys = build(gap.hi)
+        link = track.match(track.features(hi_sys, end.rotations), track.features(hi_sys, sol_hi.rotations))
     if not sol_hi.usable or (link < 0).any() or len(keep) != sol.total or sol_hi.total != sol.total:
         lost = sol.total - int((link >= 0).sum())
-        return [
-            Event(
-                "bifurcation",
-                0.5 * (gap.lo + gap.hi),
-                (gap.lo, gap.hi),
-                abs(gap.hi - gap.lo),
-                gap.between,
-                gap.below,
-                gap.above,
-                False,
-                classes=lost,
-                note=f"{lost} class(es) below do not continue to classes above (they leave the searched "
-                "families, or others join them, in equal numbers); not narrowed down",
-            )
-        ]
-    v_hi = track.verdicts(system(gap.hi), end.rotations, end.spectrum)
+        return [Event("bifurcation", 0.5 * (gap.lo + gap.hi), (gap.lo, gap.hi), abs(gap.hi - gap.lo),
+                      gap.between, gap.below, gap.above, False, classes=lost,
+                      note=f"{lost} class(es) below do not continue to classes above (they leave the "
+                           "searched families, or others join them, in equal numbers); not narrowed down")]
+    v_hi = track.verdicts(build(gap.hi), end.rotations, end.spectrum)
     changed = [(int(j), int(v_lo[j]), int(v)) for j, v in zip(keep, v_hi, strict=True) if v != v_lo[j]]
-    located = []
     coord = problem.coordinate_of(lo_sys)
+    located = []
     for j, a, b in changed:
         lo, hi, R_lo, R_hi = gap.lo, gap.hi, start.rotations[j], end.rotations[list(keep).index(j)]
         ok = True
@@ -218,9 +348,8 @@ def _stability_events(problem: Problem, gap: Gap) -> list[Event]:
             if abs(hi - lo) <= gap.tolerance:
                 break
             mid = 0.5 * (lo + hi)
-            st = _state(problem, mid, R_lo, lo, R_lo)
-            if st is None:
-                st = _state(problem, mid, R_hi, hi, R_hi)
+            step()
+            st = _state(build, mid, R_lo, lo) or _state(build, mid, R_hi, hi)
             if st is None:
                 ok = False
                 break
@@ -231,45 +360,44 @@ def _stability_events(problem: Problem, gap: Gap) -> list[Event]:
                 hi, R_hi = mid, R_mid
         located.append((0.5 * (lo + hi), lo, hi, a, b, float(coord(R_lo[None])[0]), ok))
     located.sort()
-    events: list[Event] = []
     groups: list[list] = []
     for item in located:
         if groups and item[3:5] == groups[-1][0][3:5] and item[0] - groups[-1][-1][0] <= gap.tolerance:
             groups[-1].append(item)
         else:
             groups.append([item])
+    out = []
     for g in groups:
-        lo = min(x[1] for x in g)
-        hi = max(x[2] for x in g)
-        a, b = g[0][3], g[0][4]
-        below, above = _counts(solve_values(problem, (lo,))), _counts(solve_values(problem, (hi,)))
-        names = track.VERDICTS
-        k = len(g)
-        confirmed = (
-            below.signature() == above.signature()
-            and below.verdict(names[a]) - above.verdict(names[a]) >= k
-            and above.verdict(names[b]) - below.verdict(names[b]) >= k
-        )
-        note = None if all(x[6] for x in g) else "a class could not be continued across the whole bracket"
-        if not confirmed:
-            note = (note + "; " if note else "") + "the solves at the bracket ends do not show the change"
-        events.append(
-            Event(
-                "stability",
-                0.5 * (lo + hi),
-                (lo, hi),
-                gap.tolerance,
-                gap.between,
-                below,
-                above,
-                confirmed,
-                k,
-                (names[a], names[b]),
-                g[0][5],
-                note,
-            )
-        )
-    return events
+        note = None if all(x[6] for x in g) else (
+            "a class could not be continued across the whole bracket, which is therefore wider than the "
+            "tolerance")
+        out.append(_Candidate(gap, min(x[1] for x in g), max(x[2] for x in g), note=note, kind="stability",
+                              extra={"classes": len(g), "change": (g[0][3], g[0][4]), "value": g[0][5]}))
+    return out
+
+
+def _stability_event(c: _Candidate, s_lo: Solution, s_hi: Solution) -> Event:
+    """A stability candidate with the solves at its bracket ends."""
+    names = track.VERDICTS
+    a, b = c.extra["change"]
+    k = c.extra["classes"]
+    below, above = _counts(s_lo), _counts(s_hi)
+    shown = (s_lo.usable and s_hi.usable and below.signature() == above.signature()
+             and below.verdict(names[a]) - above.verdict(names[a]) >= k
+             and above.verdict(names[b]) - below.verdict(names[b]) >= k)
+    note = c.note
+    if not (s_lo.usable and s_hi.usable):
+        bad, x = (s_lo, c.lo) if not s_lo.usable else (s_hi, c.hi)
+        note = (f"not confirmed: the solve at {x:.12g} is {bad.status}; solve there with 'nbody-eq "
+                "solve' to see why")
+    elif not shown:
+        note = (f"not confirmed: the solves at {c.lo:.12g} and {c.hi:.12g} give {below.verdict(names[a])} "
+                f"-> {above.verdict(names[a])} {names[a]} and {below.verdict(names[b])} -> "
+                f"{above.verdict(names[b])} {names[b]}, not {k} class(es) changing; the verdict is "
+                "marginal there (check it with 'nbody-eq stability' near the parameter)")
+    confirmed = shown and c.note is None
+    return Event("stability", 0.5 * (c.lo + c.hi), (c.lo, c.hi), c.gap.tolerance, c.gap.between, below,
+                 above, confirmed, k, (names[a], names[b]), c.extra["value"], note)
 
 
 # ------------------------------------------------------------------------------------------ driver
@@ -298,26 +426,54 @@ def _branch_change(s: SampleRecord, t: SampleRecord) -> bool:
 
 
 def locate_events(
-    sweep, samples: Sequence[SampleRecord], executor, progress: Callable[[str], None] | None = None
+    sweep,
+    samples: Sequence[SampleRecord],
+    executor,
+    progress: Report | None = None,
+    solutions: Mapping[int, Solution] | None = None,
 ) -> tuple[Event, ...]:
-    """Every event of a one-parameter sweep, in parameter order (tasks on ``executor``)."""
+    """Every event of a one-parameter sweep, in parameter order.  ``solutions``: the sweep's own solves
+    by sample index (reused; a gap end without one is solved again).  Brackets come from continuation
+    in this process; the confirming solves run on ``executor``, in parallel."""
+    problem = sweep.problem
     todo = gaps(samples, sweep.settings.event_tol, sweep.settings.event_rtol)
-    pending = {}
+    by_index = {s.index: s for s in samples}
+    known = {by_index[i].values[0]: sol for i, sol in (solutions or {}).items() if i in by_index}
+    solves = Solves(problem, executor, known, progress)
+    solves.get([x for g in todo for x in (g.lo, g.hi)], "locating events")  # ends without a solve
+    found: dict[int, list[Event]] = {}
+    candidates: dict[int, list[_Candidate]] = {}
     for k, g in enumerate(todo):
-        fn = count_events if g.kind == "count" else stability_events
-        pending[executor.submit(fn, sweep.problem, g)] = k
-    found: dict[int, tuple[Event, ...]] = {}
-    while pending:
-        if progress:
-            progress(f"sweep: locating events, {len(found)}/{len(todo)} gaps done")
-        for fut in executor.wait(list(pending)):
-            k = pending.pop(fut)
-            g = todo[k]
-            try:
-                found[k] = executor.result(fut)
-            except Exception as exc:  # noqa: BLE001
-                found[k] = (_unlocated("bifurcation" if g.kind == "count" else "stability", g,
-                                       f"not located: the worker failed ({exc})"),)
+        label = f"gap {k + 1}/{len(todo)} (samples {g.between[0]}-{g.between[1]})"
+        s_lo, s_hi = solves.get([g.lo, g.hi])
+        try:
+            if g.kind == "count":
+                cands = _count_candidates(problem, g, s_lo, s_hi, progress, label)
+                if cands is None:
+                    found[k] = _bisect_by_solves(problem, g, solves, progress, label)
+                else:
+                    candidates[k] = cands
+            else:
+                out = _stability_candidates(problem, g, s_lo, s_hi, progress, label)
+                if out and isinstance(out[0], Event):
+                    found[k] = list(out)
+                else:
+                    candidates[k] = list(out)
+        except Exception as exc:  # noqa: BLE001 - one gap's failure must not lose the sweep
+            found[k] = [_unlocated("bifurcation" if g.kind == "count" else "stability", g, exc)]
+    solves.get([x for cs in candidates.values() for c in cs for x in (c.lo, c.hi)])  # in parallel
+    for k, cands in candidates.items():
+        g = todo[k]
+        label = f"gap {k + 1}/{len(todo)} (samples {g.between[0]}-{g.between[1]})"
+        try:
+            if g.kind == "count":
+                events = _count_events(problem, g, cands, solves)
+                found[k] = events if events is not None else _bisect_by_solves(problem, g, solves, progress,
+                                                                              label)
+            else:
+                found[k] = [_stability_event(c, *solves.get([c.lo, c.hi])) for c in cands]
+        except Exception as exc:  # noqa: BLE001
+            found[k] = [_unlocated("bifurcation" if g.kind == "count" else "stability", g, exc)]
     events = [e for k in range(len(todo)) for e in found[k]]
     return tuple(
         sorted(

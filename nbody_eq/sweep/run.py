@@ -246,6 +246,8 @@ class Driver:
         self.queue: list = []
         self.seq = 0
         self.capacity = max(1, int(getattr(executor, "capacity", 1)))
+        self.solutions: dict[int, Solution] = {}  # the solves by sample index, for locating events
+        self.keep_solutions = bool(sweep.points and sweep.settings.events and sweep.lines == 1)
 
     # -------------------------------------------------------------------------------- set-up
     def _coarse(self, count: int) -> list[int]:
@@ -335,6 +337,8 @@ class Driver:
                     f"the worker solving this sample failed ({exc.__class__.__name__}: {exc})",
                 )
             line.solutions[key] = sol
+            if self.keep_solutions:
+                self.solutions[self._index(line, key)] = sol
             self.counts["solved"] += 1
             lo, hi = line.neighbours(key)
             self._maybe_track(line, lo, key)
@@ -529,7 +533,7 @@ class Driver:
         if self.sweep.points and self.sweep.settings.events:
             from nbody_eq.sweep.events import locate_events
 
-            events = locate_events(self.sweep, samples, self.ex, self.progress)
+            events = locate_events(self.sweep, samples, self.ex, self.progress, self.solutions)
         return SweepResult(self.sweep, samples, events, tuple(self.notes))
 
     @staticmethod
