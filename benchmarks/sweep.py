@@ -1,12 +1,15 @@
-"""Benchmark of `nbody-eq sweep`: a 200-sample sweep of the 3-body chain (configs/chain-3.yaml,
-1056 equilibrium classes) over the tip box's mass, tracked (solved from scratch every K-th sample and
-where tracking cannot be certified, continuation in between) against solving every sample from
-scratch.  Prints the wall times, their ratio and checks that both give the same counts per sample.
+"""Benchmark of `nbody-eq sweep`.
 
-    python benchmarks/sweep.py [--samples 200] [--anchor-every 8 16]
+1. Tracking: a 200-sample sweep of the 3-body chain (configs/chain-3.yaml, 1056 equilibrium classes)
+   over the tip box's mass, tracked (solved from scratch every K-th sample and where tracking cannot
+   be certified, continuation in between) against solving every sample from scratch, both without
+   events.  Prints the wall times, their ratio and checks that both give the same counts per sample.
+2. Events: design maps of two-body files over a joint point (the count change of paper-3.3 at its
+   symmetric configuration, the fold of paper-3.6), with events against --no-events, measured in the
+   same run.  Events are bracketed by continuation and confirmed by full solves at the bracket ends;
+   the target is a ratio of at most 2.
 
-Events are left out of both runs (--no-events): they are located the same way, by full solves, in
-both modes, so they add the same time to each.
+    python benchmarks/sweep.py [--part tracking|events|all] [--samples 200] [--anchor-every 8 16]
 """
 
 from __future__ import annotations
@@ -20,33 +23,60 @@ sys.path.insert(0, str(Path(__file__).resolve().parent.parent))
 
 from nbody_eq.sweep.run import Settings, make_sweep, run_sweep  # noqa: E402
 
-CONFIG = str(Path(__file__).resolve().parent.parent / "configs" / "chain-3.yaml")
+CONFIGS = Path(__file__).resolve().parent.parent / "configs"
+CONFIG = str(CONFIGS / "chain-3.yaml")
+EVENT_MAPS = (
+    ("paper-3.3.yaml", "joints.j1.points[0][1]=0:0.6:13"),
+    ("paper-3.6-all-branches.yaml", "joints.j1.points[0][1]=0.6:2:8"),
+)
 
 
-def timed(settings: Settings, vary: str):
-    sw = make_sweep(CONFIG, [vary], settings)
+def timed(settings: Settings, vary: str, config: str = CONFIG):
+    sw = make_sweep(config, [vary], settings)
     t = time.perf_counter()
     result = run_sweep(sw)
     return time.perf_counter() - t, result
 
 
-def main() -> None:
-    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    ap.add_argument("--samples", type=int, default=200)
-    ap.add_argument("--anchor-every", type=int, nargs="+", default=[8, 16])
-    args = ap.parse_args()
-    vary = f"bodies.b3.mass=4:12:{args.samples}"
+def tracking(samples: int, anchor_every: list[int]) -> None:
+    vary = f"bodies.b3.mass=4:12:{samples}"
     print(f"nbody-eq sweep {CONFIG} --vary '{vary}' --no-events  (vs the same with --no-track)")
     t_solved, solved = timed(Settings(track=False, events=False), vary)
     reference = [s.counts for s in solved.samples]
-    print(f"  every sample solved from scratch: {t_solved:7.1f} s  ({t_solved / args.samples:.3f} s/sample)")
-    for k in args.anchor_every:
+    print(f"  every sample solved from scratch: {t_solved:7.1f} s  ({t_solved / samples:.3f} s/sample)")
+    for k in anchor_every:
         t, tracked = timed(Settings(track=True, anchor_every=k, events=False), vary)
         methods = [s.method for s in tracked.samples]
         same = [s.counts for s in tracked.samples] == reference
         print(f"  tracked, --anchor-every {k:3d}:    {t:7.1f} s  ({methods.count('tracked')} tracked, "
               f"{methods.count('anchor')} anchors, {methods.count('re-solved')} re-solved)  "
               f"ratio {t_solved / t:.2f}x  counts identical: {same}")
+
+
+def events() -> None:
+    for name, vary in EVENT_MAPS:
+        config = str(CONFIGS / name)
+        print(f"nbody-eq sweep configs/{name} --vary '{vary}'  (vs the same with --no-events)")
+        t_plain, plain = timed(Settings(events=False), vary, config)
+        t_events, result = timed(Settings(events=True), vary, config)
+        same = [s.counts for s in result.samples] == [s.counts for s in plain.samples]
+        print(f"  --no-events: {t_plain:7.1f} s   with events: {t_events:7.1f} s   "
+              f"ratio {t_events / t_plain:.2f}  (target <= 2)  samples identical: {same}")
+        for e in result.events:
+            print(f"    {e.kind} at {e.parameter:.6g} in [{e.bracket[0]:.6g}, {e.bracket[1]:.6g}], "
+                  f"{e.below.total} -> {e.above.total} classes, confirmed: {'yes' if e.confirmed else 'no'}")
+
+
+def main() -> None:
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--part", choices=("tracking", "events", "all"), default="all")
+    ap.add_argument("--samples", type=int, default=200)
+    ap.add_argument("--anchor-every", type=int, nargs="+", default=[8, 16])
+    args = ap.parse_args()
+    if args.part in ("events", "all"):
+        events()
+    if args.part in ("tracking", "all"):
+        tracking(args.samples, args.anchor_every)
 
 
 if __name__ == "__main__":

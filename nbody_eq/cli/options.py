@@ -230,28 +230,58 @@ def emit(text: str, output: str | None) -> None:
         write_output(output, text)
 
 
-class Progress:
-    """Progress messages on stderr: a rewritten line when stderr is a terminal, sparse plain lines when
-    it is not, nothing with ``quiet``.  Never on stdout."""
+PROGRESS_DELAY_ENV = "NBODY_EQ_PROGRESS_DELAY"
+PROGRESS_DELAY = 5.0  # seconds of work before the first progress line: quick work stays silent
 
-    def __init__(self, quiet: bool = False, *, min_interval: float = 2.0):
+
+def progress_delay() -> float:
+    """The delay before the first progress line: ``$NBODY_EQ_PROGRESS_DELAY`` seconds, default
+    ``PROGRESS_DELAY``; a :class:`~nbody_eq.errors.UsageError` when it is not a number ≥ 0."""
+    import os
+
+    from nbody_eq.errors import UsageError
+
+    text = os.environ.get(PROGRESS_DELAY_ENV)
+    if text is None or not text.strip():
+        return PROGRESS_DELAY
+    try:
+        value = float(text)
+    except ValueError:
+        value = math.nan
+    if not value >= 0.0:
+        raise UsageError(f"{PROGRESS_DELAY_ENV}: expected a number of seconds >= 0, found {text!r}")
+    return value
+
+
+class Progress:
+    """Progress messages on stderr: nothing during the first ``delay`` seconds (default
+    :func:`progress_delay`), then a rewritten line when stderr is a terminal, or sparse plain lines
+    (at most one per ``min_interval``) when it is not; nothing with ``quiet``.  Never on stdout.
+    ``clock`` (seconds, monotonic) is for tests."""
+
+    def __init__(self, quiet: bool = False, *, min_interval: float = 2.0, delay: float | None = None,
+                 clock: Callable[[], float] | None = None):
         import time
 
         self.quiet = quiet
         self.tty = sys.stderr.isatty()
         self.min_interval = min_interval
-        self._clock = time.monotonic
-        self._last = self._clock()  # plain lines only once the work has taken min_interval
+        self.delay = progress_delay() if delay is None else float(delay)
+        self._clock = clock or time.monotonic
+        self._start = self._clock()
+        self._last: float | None = None  # when the last plain line was written
         self._open = False
 
     def __call__(self, message: str) -> None:
         if self.quiet:
             return
         now = self._clock()
+        if now - self._start < self.delay:
+            return
         if self.tty:
             click.echo(f"\r\033[K{PREFIX}: {message}", err=True, nl=False)
             self._open = True
-        elif now - self._last >= self.min_interval:
+        elif self._last is None or now - self._last >= self.min_interval:
             click.echo(f"{PREFIX}: {message}", err=True)
             self._last = now
 
