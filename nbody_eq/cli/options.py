@@ -255,9 +255,10 @@ def progress_delay() -> float:
 
 class Progress:
     """Progress messages on stderr: nothing during the first ``delay`` seconds (default
-    :func:`progress_delay`), then a rewritten line when stderr is a terminal, or sparse plain lines
-    (at most one per ``min_interval``) when it is not; nothing with ``quiet``.  Never on stdout.
-    ``clock`` (seconds, monotonic) is for tests."""
+    :func:`progress_delay`), then a rewritten line when stderr is a terminal, or plain lines when it
+    is not — a message of a new kind (another stage of the work) at once, repeats of one kind (the
+    same words, other numbers) at most one per ``min_interval``; nothing with ``quiet``.  Never on
+    stdout.  ``clock`` (seconds, monotonic) is for tests."""
 
     def __init__(self, quiet: bool = False, *, min_interval: float = 2.0, delay: float | None = None,
                  clock: Callable[[], float] | None = None):
@@ -270,6 +271,7 @@ class Progress:
         self._clock = clock or time.monotonic
         self._start = self._clock()
         self._last: float | None = None  # when the last plain line was written
+        self._kind: str | None = None  # and its kind
         self._open = False
 
     def __call__(self, message: str) -> None:
@@ -281,9 +283,13 @@ class Progress:
         if self.tty:
             click.echo(f"\r\033[K{PREFIX}: {message}", err=True, nl=False)
             self._open = True
-        elif self._last is None or now - self._last >= self.min_interval:
-            click.echo(f"{PREFIX}: {message}", err=True)
-            self._last = now
+        else:
+            import re
+
+            kind = re.sub(r"\d+(\.\d*)?", "#", message)
+            if kind != self._kind or self._last is None or now - self._last >= self.min_interval:
+                click.echo(f"{PREFIX}: {message}", err=True)
+                self._last, self._kind = now, kind
 
     def done(self) -> None:
         if self._open:

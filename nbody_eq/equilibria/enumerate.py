@@ -368,6 +368,8 @@ def solve(system: System, *, families: Iterable[str] | None = None, seed: int = 
         if found else np.zeros(0, dtype=int)
     for r in found:  # the concatenated copy is the one kept (halves the peak for 10⁵–10⁶ tuples)
         r.rotations = None
+    if progress:
+        progress(f"verifying {len(rotations)} attitude tuples and merging them into classes")
     equilibria, more_diagnostics, more_notes, verified = _classes(system, rotations, branches, source)
     diagnostics += more_diagnostics
     notes = tuple(dict.fromkeys(notes + tuple(more_notes)))
@@ -376,8 +378,12 @@ def solve(system: System, *, families: Iterable[str] | None = None, seed: int = 
                          scope, seed)
     result = result.filtered(families=wanted)
     if result.equilibria and any(b.shape is not None for b in system.bodies):
+        if progress:
+            progress(f"interference: which bodies overlap, in {len(result.equilibria)} classes")
         result = attach_interference(result)
     if stability and result.equilibria:
+        if progress:
+            progress(f"stability: verdicts for {len(result.equilibria)} classes")
         result = attach_stability(result)
     return result
 

@@ -653,6 +653,8 @@ def _solve_coupled(system: System, bodies: list[int], *, seed: int, method: str,
             report(f"{label}, {len(data.solutions)} paths tracked")
         res = solve_quadric_system(qs_solved, parameter_start(data, solved), seed=seed, options=options,
                                    progress=report, method="parameter homotopy from a generic member")
+        if report:
+            report(f"checking the {len(res.real_solutions)} real solutions (spin circles, singular ends)")
         out = _coupled_result(system, qs, qs_solved, order, axes, res, label)
         if out.complete or method == "parameter" or n > FALLBACK_MAX_BODIES:
             return out
@@ -666,6 +668,8 @@ def _solve_coupled(system: System, bodies: list[int], *, seed: int, method: str,
         report(f"{label}, {2 ** (6 * n) // 4} paths tracked")
     res = solve_quadric_system(qs_solved, spatial_start(n), seed=seed, options=options, progress=report,
                                method="total-degree homotopy")
+    if report:
+        report(f"checking the {len(res.real_solutions)} real solutions (spin circles, singular ends)")
     out = _coupled_result(system, qs, qs_solved, order, axes, res, label)
     if data is not None:
         out = dataclasses.replace(out, notes=[f"spatial: {why}"] + out.notes)

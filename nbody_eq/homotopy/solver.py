@@ -600,6 +600,9 @@ def _run(system: QuadricSystem, start, starts: np.ndarray, order: int, rng, atte
     trk = dict(h0=opts.h0, h_max=opts.h_max, h_min=opts.h_min, newton_tol=opts.newton_tol,
                max_newton=opts.max_newton, infinity_tol=opts.inf_tol_rate, history_ratio=HISTORY_RATIO)
     tr = _track_chunked(hom, X0, chart, trk, opts, progress, f"attempt {attempt}")
+    if progress:
+        progress(f"attempt {attempt}: classifying the {len(starts)} path ends (regular, singular, at "
+                 "infinity), refining the regular ones and checking for path jumping")
     labels, xs = _classify(hom, system, tr, chart, opts)
     retracked, ndup = 0, 0
     sym = system.symmetry
