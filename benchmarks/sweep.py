@@ -9,7 +9,8 @@
    same run.  Events are bracketed by continuation and confirmed by full solves at the bracket ends;
    the target is a ratio of at most 2.
 
-    python benchmarks/sweep.py [--part tracking|events|all] [--samples 200] [--anchor-every 8 16]
+    python benchmarks/sweep.py [--part tracking|events|all] [--maps FILE ...] [--samples 200]
+                               [--anchor-every 8 16]
 """
 
 from __future__ import annotations
@@ -53,8 +54,10 @@ def tracking(samples: int, anchor_every: list[int]) -> None:
               f"ratio {t_solved / t:.2f}x  counts identical: {same}")
 
 
-def events() -> None:
+def events(maps: list[str]) -> None:
     for name, vary in EVENT_MAPS:
+        if maps and name not in maps:
+            continue
         config = str(CONFIGS / name)
         print(f"nbody-eq sweep configs/{name} --vary '{vary}'  (vs the same with --no-events)")
         t_plain, plain = timed(Settings(events=False), vary, config)
@@ -70,11 +73,13 @@ def events() -> None:
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--part", choices=("tracking", "events", "all"), default="all")
+    ap.add_argument("--maps", nargs="+", default=[], metavar="FILE",
+                    help="the event maps to run, by config file name (default: all)")
     ap.add_argument("--samples", type=int, default=200)
     ap.add_argument("--anchor-every", type=int, nargs="+", default=[8, 16])
     args = ap.parse_args()
     if args.part in ("events", "all"):
-        events()
+        events(args.maps)
     if args.part in ("tracking", "all"):
         tracking(args.samples, args.anchor_every)
 

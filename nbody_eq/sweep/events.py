@@ -21,7 +21,6 @@ ends (the samples' own solves are reused).
 
 from __future__ import annotations
 
-import math
 from collections.abc import Callable, Mapping, Sequence
 from dataclasses import dataclass, field
 
@@ -89,18 +88,17 @@ class Solves:
 class _Steps:
     """Progress of one gap's bisection: a message per continuation (or solve) step."""
 
-    def __init__(self, progress: Report | None, label: str, width: float, tol: float):
-        self.progress, self.label = progress, label
-        self.expected = max(1, math.ceil(math.log2(max(width / tol, 2.0))))
+    def __init__(self, progress: Report | None, label: str, tol: float):
+        self.progress, self.label, self.tol = progress, label, tol
         self.done = 0
 
-    def __call__(self) -> None:
+    def __call__(self, lo: float, hi: float) -> None:
         self.done += 1
         if self.done > MAX_STEPS:
             raise RuntimeError(f"more than {MAX_STEPS} bisection steps")
         if self.progress:
-            self.progress(f"sweep: locating events, {self.label}: bisection step {self.done} "
-                          f"(~{self.expected} per event)")
+            self.progress(f"sweep: locating events, {self.label}: bisection step {self.done}, bracket "
+                          f"[{lo:.6g}, {hi:.6g}] (aiming at a width of {self.tol:.2g})")
 
 
 def _systems(problem: Problem):
@@ -154,7 +152,7 @@ def _where(build, R: np.ndarray, alive: float, dead: float, tol: float, step: _S
         br, a, d = stack.pop()
         while abs(d - a) > tol:
             mid = 0.5 * (a + d)
-            step()
+            step(min(a, d), max(a, d))
             new, keep = track.follow(br, a, mid, build, strict=True)
             if len(keep) == 0:
                 d = mid
@@ -171,73 +169,108 @@ def _count_candidates(problem: Problem, gap: Gap, sol_lo: Solution, sol_hi: Solu
     """Brackets of the count events of ``gap`` by continuation; None when continuation explains no
     change (then the full-solve bisection is used)."""
     build = _systems(problem)
-    step = _Steps(progress, label, gap.hi - gap.lo, gap.tolerance)
+    step = _Steps(progress, label, gap.tolerance)
     intervals = []  # (lo, hi, sample the branches end at or None)
     for sol, p0, other, p1 in ((sol_lo, gap.lo, sol_hi, gap.hi), (sol_hi, gap.hi, sol_lo, gap.lo)):
         ending = _ending(build, sol, p0, other, p1)
         if len(ending):
-            for a, d, _ in _where(build, sol.rotations[ending], p0, p1, gap.tolerance, step):
-                intervals.append((min(a, d), max(a, d), p1 if d == p1 else None))
+            for a, d, _ in _where(build, sol.rotations[ending], p0, p1, gap.tolerance / 4, step):
+                # reaching no value but the sample, or every value but the other one: at that sample
+                at = p1 if d == p1 else p0 if a == p0 else None
+                intervals.append((min(a, d), max(a, d), at))
     if not intervals:
         return None
     intervals.sort()
     merged: list[list] = []
-    for lo, hi, at in intervals:  # brackets that overlap bracket one event: their intersection
-        if merged and lo <= merged[-1][1]:
+    for lo, hi, at in intervals:  # brackets that overlap or nearly touch bracket one event: their union
+        if merged and lo <= merged[-1][1] + gap.tolerance / 4:
             m = merged[-1]
-            m[0], m[1] = max(m[0], lo), min(m[1], hi)
+            m[1] = max(m[1], hi)
             m[2] = m[2] if m[2] is not None else at
         else:
             merged.append([lo, hi, at])
     return [_Candidate(gap, lo, hi, at) for lo, hi, at in merged]
 
 
-def _count_events(problem: Problem, gap: Gap, cands: list[_Candidate], solves: Solves) -> list[Event] | None:
-    """The events of confirmed candidates; None when none is confirmed (then bisect by solves)."""
-    events, ok = [], False
+def _count_events(problem: Problem, gap: Gap, cands: list[_Candidate], solves: Solves, progress, label: str,
+                  lo: float | None = None, hi: float | None = None, depth: int = 0) -> list[Event]:
+    """The count events between ``lo`` and ``hi`` (default: the gap's samples) from the candidates
+    bracketed there, confirmed by solves at their ends.  A candidate whose end solves show no change is
+    no event (dropped); a change the candidates leave unexplained — between two of them, or between one
+    and a sample: classes born and dying inside the gap, invisible from its ends — is looked for again
+    in that stretch, from the solves at its ends."""
+    lo = gap.lo if lo is None else lo
+    hi = gap.hi if hi is None else hi
+    (s_first, s_last) = solves.get([lo, hi])
     ends = solves.get([x for c in cands for x in (c.lo, c.hi)])
-    sig_lo, sig_hi = gap.below.signature(), gap.above.signature()
+    chain = [(lo, s_first)] + [(x, s) for x, s in zip([x for c in cands for x in (c.lo, c.hi)], ends,
+                                                      strict=True)] + [(hi, s_last)]
+    events = []
     for k, c in enumerate(cands):
         s_lo, s_hi = ends[2 * k], ends[2 * k + 1]
-        expect_lo = sig_lo if k == 0 else None
-        expect_hi = sig_hi if k == len(cands) - 1 else None
-        confirmed, note = _confirm(s_lo, s_hi, c.lo, c.hi, expect_lo, expect_hi)
-        ok |= confirmed
+        confirmed, note = _confirm(s_lo, s_hi, c.lo, c.hi)
+        if not confirmed and s_lo.usable and s_hi.usable:
+            continue  # the solves show no change here: not an event
+        if confirmed and c.hi - c.lo > gap.tolerance:  # the sides' brackets spread: narrow by solves
+            c.lo, c.hi, s_lo, s_hi = _narrow(gap, solves, c.lo, c.hi, s_lo, s_hi)
         kind = "bifurcation"
         if confirmed and c.at_sample is not None:
-            note = (f"the change is at the sample {c.at_sample:.12g} itself: classes distinct beside it "
-                    "coincide there (a special configuration, e.g. a symmetric one)")
+            note = (f"the change is at the sample {c.at_sample:.12g} itself (to the tolerance): classes "
+                    "distinct beside it coincide or degenerate there (a special configuration, e.g. a "
+                    "symmetric one)")
         elif confirmed:
             kind = _kind(problem, s_lo, s_hi, c.lo, c.hi)
         parameter = c.at_sample if c.at_sample is not None else 0.5 * (c.lo + c.hi)
         events.append(Event(kind, parameter, (c.lo, c.hi), gap.tolerance, gap.between, _counts(s_lo),
                             _counts(s_hi), confirmed, note=note))
-    return events if ok else None
+    for (a, s_a), (b, s_b) in zip(chain[0::2], chain[1::2], strict=True):  # the stretches between
+        if b > a and s_a.usable and s_b.usable and s_a.signature() != s_b.signature():
+            events += _count_stretch(problem, gap, a, b, s_a, s_b, solves, progress, label, depth + 1)
+    return sorted(events, key=lambda e: e.parameter)
 
 
-def _confirm(s_lo: Solution, s_hi: Solution, lo: float, hi: float, expect_lo, expect_hi
-             ) -> tuple[bool, str | None]:
-    """Whether the solves at a bracket's ends show a count change (the one the samples show, where
-    given); otherwise a note saying what the solves showed and what to do."""
+def _count_stretch(problem: Problem, gap: Gap, lo: float, hi: float, s_lo: Solution, s_hi: Solution,
+                   solves: Solves, progress, label: str, depth: int) -> list[Event]:
+    """The count events between two solved values ``lo`` < ``hi`` with different counts."""
+    step = _Steps(progress, label, gap.tolerance)
+    if hi - lo > gap.tolerance and depth <= MAX_SPLITS:
+        sub = Gap(gap.kind, gap.between, lo, hi, _counts(s_lo), _counts(s_hi), gap.tolerance)
+        cands = _count_candidates(problem, sub, s_lo, s_hi, progress, label)
+        if cands:
+            return _count_events(problem, gap, cands, solves, progress, label, lo, hi, depth)
+    return _bisect_counts(problem, gap, solves, step, lo, hi, s_lo, s_hi, 0)
+
+
+def _narrow(gap: Gap, solves: Solves, lo: float, hi: float, s_lo: Solution, s_hi: Solution
+            ) -> tuple[float, float, Solution, Solution]:
+    """A confirmed bracket wider than the tolerance, narrowed by full solves at its middle while each
+    shows the counts of one end."""
+    while hi - lo > gap.tolerance:
+        mid = 0.5 * (lo + hi)
+        (s,) = solves.get([mid], "narrowing an event")
+        if s.usable and s.signature() == s_lo.signature():
+            lo, s_lo = mid, s
+        elif s.usable and s.signature() == s_hi.signature():
+            hi, s_hi = mid, s
+        else:
+            break
+    return lo, hi, s_lo, s_hi
+
+
+def _confirm(s_lo: Solution, s_hi: Solution, lo: float, hi: float) -> tuple[bool, str | None]:
+    """Whether the solves at a bracket's ends show a count change; otherwise a note saying what the
+    solves showed and what to do."""
     for s, x in ((s_lo, lo), (s_hi, hi)):
         if not s.usable:
             return False, (f"not confirmed: the solve at {x:.12g} is {s.status}"
                            f"{': ' + s.error if s.error else ''}; solve there with 'nbody-eq solve' "
                            "to see why (e.g. a family that could not be certified)")
-    a, b = s_lo.signature(), s_hi.signature()
-    if a != b and (expect_lo is None or a == expect_lo) and (expect_hi is None or b == expect_hi):
+    if s_lo.signature() != s_hi.signature():
         return True, None
     return False, (f"not confirmed: the solves at {lo:.12g} and {hi:.12g} give {s_lo.total} and "
                    f"{s_hi.total} classes, not the change between the samples; the change may be "
                    "several events closer than the tolerance (try a smaller --event-tol) or lie at a "
                    "sample itself (solve near it with 'nbody-eq solve')")
-
-
-def _bisect_by_solves(problem: Problem, gap: Gap, solves: Solves, progress, label) -> list[Event]:
-    """The count events of ``gap`` by bisection with full solves (continuation explained nothing)."""
-    step = _Steps(progress, label, gap.hi - gap.lo, gap.tolerance)
-    lo_sol, hi_sol = solves.get([gap.lo, gap.hi])
-    return _bisect_counts(problem, gap, solves, step, gap.lo, gap.hi, lo_sol, hi_sol, 0)
 
 
 def _bisect_counts(problem: Problem, gap: Gap, solves: Solves, step: _Steps, lo: float, hi: float,
@@ -248,7 +281,7 @@ def _bisect_counts(problem: Problem, gap: Gap, solves: Solves, step: _Steps, lo:
         if abs(hi - lo) <= gap.tolerance:
             break
         mid = 0.5 * (lo + hi)
-        step()
+        step(lo, hi)
         (s,) = solves.get([mid], "locating events")
         if not s.usable:
             note = (f"not confirmed: located only to [{lo:.12g}, {hi:.12g}]: the solve at {mid:.12g} is "
@@ -268,7 +301,7 @@ def _bisect_counts(problem: Problem, gap: Gap, solves: Solves, step: _Steps, lo:
             break
     confirmed = False
     if note is None:
-        confirmed, note = _confirm(sol_lo, sol_hi, lo, hi, None, None)
+        confirmed, note = _confirm(sol_lo, sol_hi, lo, hi)
     kind = _kind(problem, sol_lo, sol_hi, lo, hi) if confirmed else "bifurcation"
     return [Event(kind, 0.5 * (lo + hi), (lo, hi), gap.tolerance, gap.between, _counts(sol_lo),
                   _counts(sol_hi), confirmed, note=note)]
@@ -322,7 +355,7 @@ def _stability_candidates(problem: Problem, gap: Gap, sol: Solution, sol_hi: Sol
     if not sol.usable:
         return [_unlocated("stability", gap, f"the solve at the lower sample is {sol.status}")]
     build = _systems(problem)
-    step = _Steps(progress, label, gap.hi - gap.lo, gap.tolerance)
+    step = _Steps(progress, label, gap.tolerance)
     lo_sys = build(gap.lo)
     start = track.Branches.start(lo_sys, sol.rotations)
     v_lo = track.verdicts(lo_sys, start.rotations, start.spectrum)
@@ -348,7 +381,7 @@ def _stability_candidates(problem: Problem, gap: Gap, sol: Solution, sol_hi: Sol
             if abs(hi - lo) <= gap.tolerance:
                 break
             mid = 0.5 * (lo + hi)
-            step()
+            step(lo, hi)
             st = _state(build, mid, R_lo, lo) or _state(build, mid, R_hi, hi)
             if st is None:
                 ok = False
@@ -449,8 +482,9 @@ def locate_events(
         try:
             if g.kind == "count":
                 cands = _count_candidates(problem, g, s_lo, s_hi, progress, label)
-                if cands is None:
-                    found[k] = _bisect_by_solves(problem, g, solves, progress, label)
+                if cands is None:  # continuation explains nothing: bisect by full solves
+                    found[k] = _count_stretch(problem, g, g.lo, g.hi, s_lo, s_hi, solves, progress, label,
+                                              MAX_SPLITS + 1)
                 else:
                     candidates[k] = cands
             else:
@@ -467,9 +501,7 @@ def locate_events(
         label = f"gap {k + 1}/{len(todo)} (samples {g.between[0]}-{g.between[1]})"
         try:
             if g.kind == "count":
-                events = _count_events(problem, g, cands, solves)
-                found[k] = events if events is not None else _bisect_by_solves(problem, g, solves, progress,
-                                                                              label)
+                found[k] = _count_events(problem, g, cands, solves, progress, label)
             else:
                 found[k] = [_stability_event(c, *solves.get([c.lo, c.hi])) for c in cands]
         except Exception as exc:  # noqa: BLE001
