@@ -60,6 +60,7 @@ def events(maps: list[str]) -> None:
             continue
         config = str(CONFIGS / name)
         print(f"nbody-eq sweep configs/{name} --vary '{vary}'  (vs the same with --no-events)")
+        timed(Settings(events=False), vary.rsplit(":", 1)[0] + ":1", config)  # warm-up: caches, imports
         t_plain, plain = timed(Settings(events=False), vary, config)
         t_events, result = timed(Settings(events=True), vary, config)
         same = [s.counts for s in result.samples] == [s.counts for s in plain.samples]
