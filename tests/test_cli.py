@@ -130,13 +130,13 @@ def test_an_uncertified_branch_exits_1_and_still_writes_the_output(monkeypatch):
 
 
 def test_progress_goes_to_stderr_only_and_quiet_silences_it(monkeypatch):
-    """Every progress message on stderr (here without the 2 s of silence a plain stderr waits for),
-    stdout exactly the document, and nothing at all on stderr with --quiet."""
+    """Every progress message on stderr (here without the 5 s delay before the first line and the
+    thinning of a plain stderr), stdout exactly the document, and nothing at all on stderr with --quiet."""
     from nbody_eq.cli import options
 
     init = options.Progress.__init__
     monkeypatch.setattr(options.Progress, "__init__",
-                        lambda self, quiet=False, **kw: init(self, quiet, min_interval=0.0))
+                        lambda self, quiet=False, **kw: init(self, quiet, min_interval=0.0, delay=0.0))
     config = CONFIGS / "paper-3.6-all-branches.yaml"
     loud = CliRunner().invoke(main, ["solve", str(config), "--format", "json"])
     assert loud.exit_code == 0, loud.stderr
