@@ -102,6 +102,32 @@ def test_item1_an_unconfirmed_event_says_what_to_do():
     assert "--event-tol" in note and "nbody-eq solve" in note
 
 
+def test_item1_changes_closer_than_the_tolerance_are_one_event():
+    """Beside a degenerate configuration the solves may show several count changes within the
+    tolerance (400 -> 416 -> 412 -> 408 for paper-3.6 with the spatial family): one event, its note
+    giving the counts in between; changes further apart stay separate."""
+    from dataclasses import replace
+
+    problem = make_sweep(P33, [PITCHFORK], Settings(spatial=False)).problem
+    below, above = solve_values(problem, (10.5,)), solve_values(problem, (11.0,))
+    assert (below.total, above.total) == (40, 48)
+    c40, c48 = ev._counts(below), ev._counts(above)
+    c44 = replace(c48, total=44)
+    for width, merged in ((1e-4, True), (3e-3, False)):
+        lo, mid, hi = 10.66, 10.66 + width / 2, 10.66 + width
+        gap = ev.Gap("count", (0, 1), 10.5, 11.0, c40, c48, 1e-3)
+        solves = ev.Solves(problem, None, {lo: below, hi: above}, None)
+        events = [ev.Event("fold", 0.5 * (lo + mid), (lo, mid), 1e-3, (0, 1), c40, c44, True),
+                  ev.Event("fold", 0.5 * (mid + hi), (mid, hi), 1e-3, (0, 1), c44, c48, True)]
+        out = ev._merge_close(problem, gap, events, solves)
+        if merged:
+            (e,) = out
+            assert e.confirmed and e.bracket == (lo, hi) and (e.below.total, e.above.total) == (40, 48)
+            assert "40 -> 44 -> 48 classes" in e.note
+        else:
+            assert out == events
+
+
 @pytest.mark.slow
 def test_item1_a_change_at_a_symmetric_sample_is_named_so():
     """paper-3.3's joint point leaving the symmetry plane (y = 0 -> 0.1) splits spatial classes that

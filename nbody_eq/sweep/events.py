@@ -229,6 +229,33 @@ def _count_events(problem: Problem, gap: Gap, cands: list[_Candidate], solves: S
     return sorted(events, key=lambda e: e.parameter)
 
 
+def _merge_close(problem: Problem, gap: Gap, events: list[Event], solves: Solves) -> list[Event]:
+    """Neighbouring confirmed count events whose brackets together span at most the tolerance, as one
+    event (the solves show several changes closer together than asked for, typically beside a
+    degenerate configuration); the note gives the counts in between."""
+    out: list[Event] = []
+    chains: list[list[int]] = []
+    for e in events:
+        prev = out[-1] if out else None
+        if (prev is not None and prev.confirmed and e.confirmed and prev.change is None and e.change is None
+                and e.bracket[1] - prev.bracket[0] <= gap.tolerance * (1 + 1e-9)
+                and prev.below.signature() != e.above.signature()):
+            lo, hi = prev.bracket[0], e.bracket[1]
+            s_lo, s_hi = solves.get([lo, hi])
+            chain = chains[-1] + [e.above.total]
+            note = (f"{len(chain) - 1} changes closer together than the tolerance ("
+                    f"{' -> '.join(map(str, chain))} classes), shown as one")
+            kind = "bifurcation" if prev.note and "at the sample" in prev.note else _kind(problem, s_lo, s_hi,
+                                                                                       lo, hi)
+            out[-1] = Event(kind, 0.5 * (lo + hi), (lo, hi), gap.tolerance, gap.between, prev.below, e.above,
+                            True, note=note)
+            chains[-1] = chain
+        else:
+            out.append(e)
+            chains.append([e.below.total, e.above.total])
+    return out
+
+
 def _count_stretch(problem: Problem, gap: Gap, lo: float, hi: float, s_lo: Solution, s_hi: Solution,
                    solves: Solves, progress, label: str, depth: int) -> list[Event]:
     """The count events between two solved values ``lo`` < ``hi`` with different counts."""
@@ -402,8 +429,8 @@ def _stability_candidates(problem: Problem, gap: Gap, sol: Solution, sol_hi: Sol
     out = []
     for g in groups:
         note = None if all(x[6] for x in g) else (
-            "a class could not be continued across the whole bracket, which is therefore wider than the "
-            "tolerance")
+            "not confirmed: a class could not be continued across the whole bracket, which is therefore "
+            "wider than the tolerance (a finer --vary grid near it may help)")
         out.append(_Candidate(gap, min(x[1] for x in g), max(x[2] for x in g), note=note, kind="stability",
                               extra={"classes": len(g), "change": (g[0][3], g[0][4]), "value": g[0][5]}))
     return out
@@ -483,8 +510,9 @@ def locate_events(
             if g.kind == "count":
                 cands = _count_candidates(problem, g, s_lo, s_hi, progress, label)
                 if cands is None:  # continuation explains nothing: bisect by full solves
-                    found[k] = _count_stretch(problem, g, g.lo, g.hi, s_lo, s_hi, solves, progress, label,
+                    bisected = _count_stretch(problem, g, g.lo, g.hi, s_lo, s_hi, solves, progress, label,
                                               MAX_SPLITS + 1)
+                    found[k] = _merge_close(problem, g, bisected, solves)
                 else:
                     candidates[k] = cands
             else:
@@ -501,7 +529,8 @@ def locate_events(
         label = f"gap {k + 1}/{len(todo)} (samples {g.between[0]}-{g.between[1]})"
         try:
             if g.kind == "count":
-                found[k] = _count_events(problem, g, cands, solves, progress, label)
+                found[k] = _merge_close(problem, g, _count_events(problem, g, cands, solves, progress, label),
+                                        solves)
             else:
                 found[k] = [_stability_event(c, *solves.get([c.lo, c.hi])) for c in cands]
         except Exception as exc:  # noqa: BLE001
