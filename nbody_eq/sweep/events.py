@@ -211,10 +211,31 @@ def _count_events(problem: Problem, gap: Gap, cands: list[_Candidate], solves: S
         confirmed, note = _confirm(s_lo, s_hi, c.lo, c.hi)
         if not confirmed and s_lo.usable and s_hi.usable:
             continue  # the solves show no change here: not an event
-        if confirmed and c.hi - c.lo > gap.tolerance:  # the sides' brackets spread: narrow by solves
+        if confirmed:  # an end with counts its neighbour does not show: widen the bracket to the tolerance
+            inner = []
+            for side, (x_out, s_out) in ((1, chain[2 * k + 3]), (-1, chain[2 * k])):
+                x_in, s_in = (c.hi, s_hi) if side == 1 else (c.lo, s_lo)
+                x = c.lo + gap.tolerance if side == 1 else c.hi - gap.tolerance
+                s_other = s_lo if side == 1 else s_hi
+                if not (s_out.usable and s_in.signature() != s_out.signature() != s_other.signature()
+                        and (x - x_out) * side < 0):
+                    continue
+                (s_x,) = solves.get([x], "widening an event to the tolerance")
+                if s_x.usable and s_x.signature() == s_out.signature():
+                    inner.append(f"{s_in.total} classes at {x_in:.12g}")
+                    if side == 1:
+                        c.hi, s_hi = x, s_x
+                        chain[2 * k + 2] = (x, s_x)
+                    else:
+                        c.lo, s_lo = x, s_x
+                        chain[2 * k + 1] = (x, s_x)
+            if inner:
+                note = (f"several changes within the tolerance ({', '.join(inner)} in between, "
+                        f"{s_lo.total} -> {s_hi.total} across), shown as one")
+        if confirmed and c.hi - c.lo > gap.tolerance * (1 + 1e-9):  # the sides' brackets spread: narrow
             c.lo, c.hi, s_lo, s_hi = _narrow(gap, solves, c.lo, c.hi, s_lo, s_hi)
         kind = "bifurcation"
-        if confirmed and c.at_sample is not None:
+        if confirmed and c.at_sample is not None and note is None:
             note = (f"the change is at the sample {c.at_sample:.12g} itself (to the tolerance): classes "
                     "distinct beside it coincide or degenerate there (a special configuration, e.g. a "
                     "symmetric one)")
