@@ -150,6 +150,9 @@ def _run(system: QuadricSystem, start, starts: np.ndarray, order: int, rng, atte
     X0 = starts / (starts @ a)[:, None]
     chart = np.tile(a, (len(starts), 1))
     tr = _track_chunked(hom, X0, chart, opts, progress, f"attempt {attempt}")
+    if progress:
+        progress(f"attempt {attempt}: classifying the {len(starts)} path ends (regular, singular, at "
+                 "infinity), refining the regular ones and checking for path jumping")
     labels, xs = classify(hom, system, tr, chart, opts)
     retracked, ndup = 0, 0
     sym = system.symmetry
