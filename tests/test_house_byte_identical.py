@@ -24,7 +24,13 @@ def test_every_example_config_has_a_golden_document():
     assert {p.stem for p in GOLDEN} == configs
 
 
-@pytest.mark.parametrize("golden", GOLDEN, ids=[p.stem for p in GOLDEN])
+def _bodies(golden: Path) -> int:
+    return len(json.loads(golden.read_text())["document"]["system"]["bodies"])
+
+
+# files of three or more bodies (a second each, and solved in test_batch.py too) with -m slow
+@pytest.mark.parametrize("golden", [g if _bodies(g) <= 2 else pytest.param(g, marks=pytest.mark.slow) for g in GOLDEN],
+                         ids=[p.stem for p in GOLDEN])
 def test_solve_json_is_unchanged(golden, monkeypatch):
     record = json.loads(golden.read_text())
     monkeypatch.chdir(ROOT)  # the golden args name the config relative to the repository root

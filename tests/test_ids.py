@@ -56,8 +56,10 @@ def test_ids_do_not_depend_on_the_seed(reference, seeds):
         assert all(same_equilibrium(system, reference[k], other[k]) for k in reference)
 
 
-@pytest.mark.parametrize("config, family", [(SYSTEM, "planar-x1x2"), (SYSTEM, "planar-x1x3"),
-                                             (SYSTEM, "planar-x2x3"), (CONFIGS / "chain-3.yaml", "collinear")])
+@pytest.mark.parametrize("config, family", [  # x1x2 and x1x3 (exact, like collinear) with -m slow
+    pytest.param(SYSTEM, "planar-x1x2", marks=pytest.mark.slow),
+    pytest.param(SYSTEM, "planar-x1x3", marks=pytest.mark.slow),
+    (SYSTEM, "planar-x2x3"), (CONFIGS / "chain-3.yaml", "collinear")])
 def test_ids_do_not_depend_on_the_family_filter(config, family):
     system = nq.load_system(str(config))
     full = ids_and_rotations(config=config)
@@ -66,6 +68,7 @@ def test_ids_do_not_depend_on_the_family_filter(config, family):
     assert all(same_equilibrium(system, full[k], R) for k, R in listed.items())
 
 
+@pytest.mark.slow  # seconds: with -m slow (test_batch.py checks --jobs byte for byte)
 def test_ids_do_not_depend_on_the_job_count(reference, tmp_path):
     for name in ("paper-3.6-all-branches.yaml", "paper-3.3.yaml", "single-box.yaml"):
         shutil.copy(CONFIGS / name, tmp_path / name)

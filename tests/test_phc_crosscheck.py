@@ -14,7 +14,9 @@ def require_phc(need_phc):
 
 
 CASES = [(n, pat, seed) for n in (2, 3, 4) for pat in ("full", "tree", "chain") for seed in (1, 2)]
-CASES = [c for c in CASES if not (c[0] == 4 and c[2] == 2)] + [
+# n = 4 (seconds each with phc) runs with -m slow; n <= 3 live in the fast run
+CASES = [c if c[0] < 4 else pytest.param(*c, marks=pytest.mark.slow)
+         for c in CASES if not (c[0] == 4 and c[2] == 2)] + [
     pytest.param(5, "tree", 1, marks=pytest.mark.slow)]  # phc: 15 s; stored answer in test_phc_reference.py
 
 

@@ -99,6 +99,7 @@ def test_plot_svg(tmp_path):
     assert "flight" in text and "Earth" in text
 
 
+@pytest.mark.slow  # seconds: with -m slow (keeps the README test command under two minutes)
 def test_plot_stable_gallery(tmp_path):
     out = tmp_path / "stable.png"
     res = run(plot, PAPER_36, "--stable", "-o", out)
@@ -115,6 +116,7 @@ def test_gallery_without_stable_equilibria(tmp_path):
     assert out.read_bytes()[:4] == b"\x89PNG"
 
 
+@pytest.mark.slow  # seconds: with -m slow (keeps the README test command under two minutes)
 def test_gallery_cap(tmp_path):
     system = System.from_config(load_config(PAPER_36))
     eqs = solve_system(system).equilibria

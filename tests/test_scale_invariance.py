@@ -101,7 +101,8 @@ def test_mass_times_1e7_keeps_every_x2x3_solution():
     assert not result.continua
 
 
-@pytest.mark.parametrize("seed,kind", [(1, "planar"), (2, "special"), (3, "planar"), (4, "general")])
+@pytest.mark.parametrize("seed,kind", [pytest.param(1, "planar", marks=pytest.mark.slow), (2, "special"),
+                                       (3, "planar"), (4, "general")])  # seed 1 (planar again) with -m slow
 def test_random_systems_are_unit_free(seed, kind):
     rng = np.random.default_rng(seed)
     n = 2 if kind == "planar" else 3
@@ -112,6 +113,7 @@ def test_random_systems_are_unit_free(seed, kind):
         assert_same(base, solve_system(rescaled(system, 10.0**k, 10.0**j), stability=False))
 
 
+@pytest.mark.slow  # seconds: with -m slow (keeps the README test command under two minutes)
 def test_si_station_pair_equals_its_rescaled_copy():
     """A 300 t pair in kg and m: the same classes as in units of 100 t and km (it gave 176 classes and
     16 bogus singular continua against 192 before)."""

@@ -314,6 +314,7 @@ def test_unexplained_singular_endpoints_leave_the_family_incomplete(monkeypatch)
     assert any("neither free spins nor planar" in d for d in res.diagnostics)
 
 
+@pytest.mark.slow  # seconds: with -m slow (keeps the README test command under two minutes)
 def test_planar_continuum_makes_explained_singular_endpoints():
     """At the two-body condition after (3.3-5) the special class has a one-parameter planar family:
     for the spatial system its points are singular endpoints, left to the planar enumerator."""

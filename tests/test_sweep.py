@@ -102,6 +102,7 @@ def test_36_a_tracked_sample_equals_an_independent_solve(sweep36):
     assert sample_counts(s) == direct
 
 
+@pytest.mark.slow  # seconds: with -m slow (keeps the README test command under two minutes)
 def test_a_sweep_with_the_spatial_family_counts_what_solve_finds(tmp_path):
     out = tmp_path / "spatial.json"
     r = run(CONFIGS / "paper-3.6.yaml", "--vary", "bodies.box2.mass=17:19:3", "--format", "json", "-o", out,
@@ -161,6 +162,7 @@ def test_local_processes_give_the_same_bytes(mass_sweeps, tmp_path):
     assert (tmp_path / "j2.json").read_bytes() == mass_sweeps["tracked"]
 
 
+@pytest.mark.slow  # seconds: with -m slow (local processes give the same bytes in the fast run)
 def test_dask_local_cluster_gives_the_same_bytes(mass_sweeps, tmp_path):
     distributed = pytest.importorskip("distributed")
     with distributed.LocalCluster(n_workers=2, threads_per_worker=1, processes=False,
