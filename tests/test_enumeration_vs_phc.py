@@ -162,6 +162,7 @@ def test_paper_3_3_all_branches_x2x3_and_total():
     assert len(result.equilibria) == 144
 
 
+@pytest.mark.slow  # seconds: with -m slow (keeps the README test command under two minutes)
 def test_seed_makes_runs_reproducible():
     system = System.from_config(load_config(CONFIGS / "paper-3.6-all-branches.yaml"))
     a = solve_system(system, seed=3, stability=False, families=("planar-x2x3",))

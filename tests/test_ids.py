@@ -59,7 +59,7 @@ def test_ids_do_not_depend_on_the_seed(reference, seeds):
 @pytest.mark.parametrize("config, family", [  # x1x2 and x1x3 (exact, like collinear) with -m slow
     pytest.param(SYSTEM, "planar-x1x2", marks=pytest.mark.slow),
     pytest.param(SYSTEM, "planar-x1x3", marks=pytest.mark.slow),
-    (SYSTEM, "planar-x2x3"), (CONFIGS / "chain-3.yaml", "collinear")])
+    pytest.param(SYSTEM, "planar-x2x3", marks=pytest.mark.slow), (CONFIGS / "chain-3.yaml", "collinear")])
 def test_ids_do_not_depend_on_the_family_filter(config, family):
     system = nq.load_system(str(config))
     full = ids_and_rotations(config=config)
@@ -82,6 +82,7 @@ def test_ids_do_not_depend_on_the_job_count(reference, tmp_path):
     assert {e["id"] for e in mine["result"]["equilibria"]} == set(reference)
 
 
+@pytest.mark.slow  # seconds: with -m slow (keeps the README test command under two minutes)
 def test_stability_and_plot_name_the_same_equilibrium(reference, monkeypatch, tmp_path):
     system = nq.load_system(str(SYSTEM))
     stable = [e["id"] for e in json.loads(run("solve", SYSTEM, "--family", "planar-x2x3", "--seed", 5,

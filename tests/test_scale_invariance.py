@@ -102,7 +102,7 @@ def test_mass_times_1e7_keeps_every_x2x3_solution():
 
 
 @pytest.mark.parametrize("seed,kind", [pytest.param(1, "planar", marks=pytest.mark.slow), (2, "special"),
-                                       (3, "planar"), (4, "general")])  # seed 1 (planar again) with -m slow
+                                       pytest.param(3, "planar", marks=pytest.mark.slow), (4, "general")])
 def test_random_systems_are_unit_free(seed, kind):
     rng = np.random.default_rng(seed)
     n = 2 if kind == "planar" else 3

@@ -36,6 +36,7 @@ def test_equilibria_hold(dumbbell):
         assert d.max() < 1e-9
 
 
+@pytest.mark.slow  # seconds: with -m slow (keeps the README test command under two minutes)
 def test_dumbbell_stable_bounded_unstable_grows(dumbbell):
     """The boom along the vertical (stable once the boom's and the tip's spins are removed) stays
     bounded; the boom along the track (unstable, growth 1.73 ω0) escapes within an orbit."""
@@ -85,6 +86,7 @@ def test_single_bodies(spec):
     assert Verdict.UNSTABLE in seen and len(seen) >= 2
 
 
+@pytest.mark.slow  # seconds: with -m slow (keeps the README test command under two minutes)
 def test_hinge_as_configured_not_ball_joint():
     """A panel on a sprung hinge: `solve` calls the equilibrium stable (as configured) and records that
     with a ball joint it would be unstable.  Both statements hold in the nonlinear motion."""

@@ -229,6 +229,7 @@ def test_invalid_samples_are_reported_not_dropped(tmp_path):
     assert "sample 0" in r.stderr and "Traceback" not in r.stderr
 
 
+@pytest.mark.slow  # seconds: with -m slow (keeps the README test command under two minutes)
 def test_bifurcation_diagram_is_drawn(tmp_path):
     pytest.importorskip("matplotlib")
     r = run(P33, "--vary", "bodies.box2.mass=8:14:7", "-q", "--plot", tmp_path / "d.png", "--coordinate", "tilt:box2")
