@@ -191,6 +191,7 @@ def test_impossible_family_says_why():
     assert any("arm2" in d and "impossible" in d for d in result.notes)
 
 
+@pytest.mark.slow  # seconds: with -m slow (keeps the README test command under two minutes)
 def test_cylinder_box_chain_has_no_duplicates():
     system = System.from_config(parse_config({
         "bodies": [{"name": "rod", "mass": 5, "shape": {"cylinder": {"radius": 0.2, "length": 4}}},

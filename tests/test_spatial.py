@@ -175,6 +175,7 @@ def unit_pair():
 @given(k=st.integers(-8, 8), j=st.integers(-8, 8))
 @example(k=8, j=-8)
 @example(k=-8, j=8)
+@pytest.mark.slow  # seconds: with -m slow (keeps the README test command under two minutes)
 def test_answer_does_not_depend_on_units(unit_pair, k, j):
     scaled = spatial_equilibria(_scaled_config(4, k, j), seed=0)
     assert scaled.complete == unit_pair.complete is True
