@@ -258,13 +258,13 @@ def solve_as_built(system: System, *, seed: int = 0, stability: bool = True,
     strains, all alike), families by geometry, ids in the canonical order of the other models."""
     from nbody_eq.equilibria import FAMILIES, GEOMETRIC_FAMILIES
     from nbody_eq.equilibria.enumerate import (
-        KEY_DECIMALS,
         BranchSummary,
         Continuum,
         Equilibrium,
         FamilyScope,
         SolveResult,
         canonical_id,
+        canonical_order,
         geometric_families,
     )
     from nbody_eq.equilibria.equivalence import cluster, features
@@ -287,12 +287,8 @@ def solve_as_built(system: System, *, seed: int = 0, stability: bool = True,
     for c in range(len(GEOMETRIC_FAMILIES)):
         union[:, c] = np.bincount(labels, weights=member[:, c], minlength=count) > 0
     union[:, -1] = ~union[:, :-1].any(axis=1)
-    primary = np.argmax(union, axis=1)
-    sums = np.zeros((count, feats.shape[1]))
-    np.add.at(sums, labels, feats)
     sizes = np.bincount(labels, minlength=count)
-    key = np.round(sums / np.maximum(sizes, 1)[:, None], KEY_DECIMALS)
-    order = np.lexsort(tuple(key[:, c] for c in reversed(range(key.shape[1]))) + (primary,)) if count else []
+    order = canonical_order(labels, feats, np.argmax(union, axis=1))  # ids as in every other solve
     first = np.array([np.flatnonzero(labels == c)[0] for c in range(count)], dtype=int)
     reps = states.take(first) if count else states
     from nbody_eq.stability.as_built import joint_loads, verdicts

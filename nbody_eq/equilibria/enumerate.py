@@ -448,11 +448,7 @@ def _classes(system: System, rotations: np.ndarray, branches: list[str], source:
         notes.append(f"{dropped} equilibrium class(es) found lie on planar or collinear branches that the "
                      "bodies' `normal`s exclude; not listed (remove `normal` to list them)")
     primary = np.argmax(union, axis=1)
-    # class key: the mean features of its tuples (dimensionless), rounded
-    sums = np.zeros((count, feats.shape[1]))
-    np.add.at(sums, labels, feats)
-    key = np.round(sums / np.bincount(labels, minlength=count)[:, None], KEY_DECIMALS)
-    order = np.lexsort(tuple(key[:, c] for c in reversed(range(key.shape[1]))) + (primary,))
+    order = canonical_order(labels, feats, primary)
     order = order[listed[order]]
     # representative: a tuple found by the primary family's own enumerator if there is one, then the
     # one with the smallest projection of its attitudes (tuples of a class differ by O(1) there)
@@ -539,3 +535,16 @@ def solve_system(system: System, *, seed: int = 0, stability: bool = True,
     """Former name of :func:`solve` (kept for callers of 0.1)."""
     return solve(system, families=families, seed=seed, stability=stability, spatial=spatial,
                  max_equilibria=max_equilibria)
+
+
+def canonical_order(labels: np.ndarray, feats: np.ndarray, primary: np.ndarray) -> np.ndarray:
+    """The classes in the one order ids are given by (rank k is E000k+1): primary family (its index in
+    family order), then the class key — the mean of its tuples' dimensionless features ``feats``,
+    rounded to KEY_DECIMALS.  ``labels`` (N,) the class of each tuple, ``primary`` (count,)."""
+    count = len(primary)
+    if count == 0:
+        return np.zeros(0, dtype=int)
+    sums = np.zeros((count, feats.shape[1]))
+    np.add.at(sums, labels, feats)
+    key = np.round(sums / np.bincount(labels, minlength=count)[:, None], KEY_DECIMALS)
+    return np.lexsort(tuple(key[:, c] for c in reversed(range(key.shape[1]))) + (primary,))
