@@ -178,3 +178,12 @@ GIMBAL_LOCK_RTOL = 1e-9
 body, the second in the second, both in orbit axes) is below this: its free rotations are then not
 independent and the joints as built have no verdict there ('undetermined').  ``validate`` warns when
 the two axes have the same components in their bodies' axes (locked wherever the bodies are aligned)."""
+
+INTERVAL_RADIUS_MARGIN = 4
+"""Interval arithmetic (``nbody_eq.intervals``): every radius computed in a few floating-point
+operations is multiplied by (1 + this·u), u = 2⁻⁵³, so that the rounding of the radius itself is
+covered (an upward rounding without switching the FPU's rounding mode)."""
+
+LIBM_ULPS = 2
+"""Interval arithmetic: numpy's sin, cos, sqrt and arctan are assumed within this many ulp of the exact
+value (glibc's are correctly rounded or within 1 ulp); their enclosures are widened by it."""

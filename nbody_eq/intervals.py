@@ -1,0 +1,368 @@
+"""Midpoint–radius interval arithmetic over numpy arrays (the certificates' number type).
+
+A :class:`Ball` ``Ball(mid, rad)`` is the set of arrays x with |x − mid| ≤ rad elementwise.  Every
+operation returns a Ball that contains the exact result for *every* choice of its arguments inside
+their Balls: the midpoint is computed in floating point and the radius carries, besides the spread of
+the arguments, an upper bound of the rounding error of that computation (Rump's midpoint–radius
+arithmetic, "Fast and parallel interval arithmetic", BIT 39, 1999).  Operations vectorise and
+broadcast over leading axes like numpy's, and ``@`` is a batched matrix product done by BLAS.
+
+What is rigorous, and on what it rests:
+
+- ``+ − × ÷``, sums and matrix products assume IEEE-754 binary64 arithmetic rounded to nearest
+  (numpy's default; BLAS with or without FMA satisfies the bound γ_k = k·u/(1 − k·u) of a k-term dot
+  product).  Every radius is inflated by such a bound and rounded up by a relative margin
+  (:data:`~nbody_eq.tolerances.INTERVAL_RADIUS_MARGIN` ulps) so that the radius' own rounding is
+  covered.
+- ``sin cos sqrt arctan`` additionally assume numpy's libm is within
+  :data:`~nbody_eq.tolerances.LIBM_ULPS` ulp of the exact value (true of glibc's double-precision
+  routines, which are correctly rounded or within 1 ulp).
+- Underflow is covered by an absolute term of the smallest normal number per operation.
+
+Examples
+--------
+>>> x = Ball(1.0, 1e-3)
+>>> y = x * x - 1.0
+>>> bool(y.contains(0.0)), bool(y.rad >= 2e-3)
+(True, True)
+"""
+
+from __future__ import annotations
+
+from collections.abc import Sequence
+
+import numpy as np
+
+from nbody_eq.tolerances import INTERVAL_RADIUS_MARGIN, LIBM_ULPS
+
+_U = np.finfo(float).eps / 2.0  # unit roundoff of binary64, 2⁻⁵³
+_ETA = np.finfo(float).tiny  # smallest normal number: an absolute bound for underflow
+_UP = 1.0 + INTERVAL_RADIUS_MARGIN * _U  # rounds a radius computed in a few operations upward
+
+
+def _gamma(k: int) -> float:
+    """γ_k = k·u/(1 − k·u), the relative error bound of a k-term sum or dot product."""
+    return k * _U / (1.0 - k * _U)
+
+
+def _down(x: np.ndarray, ulps: int = 1) -> np.ndarray:
+    """A number ≤ every real within ``ulps`` ulp below x (outward rounding of a lower bound)."""
+    return x - (ulps + 1) * np.abs(np.spacing(x)) - _ETA
+
+
+def _up(x: np.ndarray, ulps: int = 1) -> np.ndarray:
+    """A number ≥ every real within ``ulps`` ulp above x (outward rounding of an upper bound)."""
+    return x + (ulps + 1) * np.abs(np.spacing(x)) + _ETA
+
+
+def _as_ball(x: Ball | np.ndarray | float) -> Ball:
+    return x if isinstance(x, Ball) else _ball(np.asarray(x, dtype=float), 0.0)
+
+
+def _ball(mid: np.ndarray, rad: np.ndarray | float = 0.0) -> Ball:
+    """A Ball from arrays already known to be valid (no checks, no copies unless shapes differ)."""
+    b = object.__new__(Ball)
+    mid, rad = np.asarray(mid), np.asarray(rad)
+    if mid.shape != rad.shape:
+        mid, rad = np.broadcast_arrays(mid, rad)
+    b.mid, b.rad = mid, rad
+    return b
+
+
+class Ball:
+    """An array of intervals [mid − rad, mid + rad], with outward-rounded arithmetic.
+
+    Parameters
+    ----------
+    mid : array_like
+        Midpoints (converted to float64).
+    rad : array_like, optional
+        Radii, ≥ 0, broadcast against ``mid`` (default 0: the exact floating-point numbers ``mid``).
+    """
+
+    __slots__ = ("mid", "rad")
+    __array_ufunc__ = None  # ndarray ⊕ Ball defers to Ball's reflected operators
+
+    def __init__(self, mid, rad=0.0):
+        mid = np.asarray(mid, dtype=float)
+        rad = np.asarray(rad, dtype=float)
+        if np.any(rad < 0.0):
+            raise ValueError("Ball radius must be non-negative")
+        if np.any(np.isnan(mid)):
+            raise ValueError("Ball midpoint must not be NaN")
+        mid, rad = np.broadcast_arrays(mid, rad)
+        self.mid, self.rad = np.array(mid), np.array(rad)  # own, writable copies
+
+    @classmethod
+    def from_bounds(cls, lo, hi) -> Ball:
+        """The smallest (up to rounding) Ball containing [lo, hi]; an empty pair gives a NaN Ball."""
+        lo, hi = np.asarray(lo, dtype=float), np.asarray(hi, dtype=float)
+        mid = 0.5 * lo + 0.5 * hi
+        rad = np.maximum(hi - mid, mid - lo)
+        bad = np.isnan(rad)
+        return _ball(np.where(bad, 0.0, mid), np.where(bad, np.inf, _up(np.maximum(rad, 0.0))))
+
+    # --- views -------------------------------------------------------------------------------
+    @property
+    def lo(self) -> np.ndarray:
+        """Rigorous lower bounds (rounded down)."""
+        return _down(self.mid - self.rad)
+
+    @property
+    def hi(self) -> np.ndarray:
+        """Rigorous upper bounds (rounded up)."""
+        return _up(self.mid + self.rad)
+
+    @property
+    def mag(self) -> np.ndarray:
+        """Upper bounds of |x|."""
+        return _up(np.abs(self.mid) + self.rad)
+
+    @property
+    def mig(self) -> np.ndarray:
+        """Lower bounds of |x| (0 where the Ball contains 0)."""
+        return np.maximum(_down(np.abs(self.mid) - self.rad), 0.0)
+
+    @property
+    def shape(self) -> tuple[int, ...]:
+        return self.mid.shape
+
+    @property
+    def ndim(self) -> int:
+        return self.mid.ndim
+
+    def __len__(self) -> int:
+        return len(self.mid)
+
+    def __getitem__(self, idx) -> Ball:
+        return _ball(self.mid[idx], self.rad[idx])
+
+    @property
+    def T(self) -> Ball:
+        """The Ball with its last two axes swapped (a batch of transposed matrices)."""
+        return _ball(np.swapaxes(self.mid, -1, -2), np.swapaxes(self.rad, -1, -2))
+
+    def transpose(self, axes: Sequence[int]) -> Ball:
+        return _ball(np.transpose(self.mid, axes), np.transpose(self.rad, axes))
+
+    def reshape(self, *shape) -> Ball:
+        return _ball(self.mid.reshape(*shape), self.rad.reshape(*shape))
+
+    def __repr__(self) -> str:
+        return f"Ball(mid={self.mid!r}, rad={self.rad!r})"
+
+    # --- arithmetic --------------------------------------------------------------------------
+    def __neg__(self) -> Ball:
+        return _ball(-self.mid, self.rad)
+
+    def __add__(self, other) -> Ball:
+        o = _as_ball(other)
+        mid = self.mid + o.mid
+        return _ball(mid, (self.rad + o.rad + _U * np.abs(mid)) * _UP + _ETA)
+
+    __radd__ = __add__
+
+    def __sub__(self, other) -> Ball:
+        return self + (-_as_ball(other))
+
+    def __rsub__(self, other) -> Ball:
+        return _as_ball(other) + (-self)
+
+    def __mul__(self, other) -> Ball:
+        o = _as_ball(other)
+        mid = self.mid * o.mid
+        spread = np.abs(self.mid) * o.rad + self.rad * (np.abs(o.mid) + o.rad)
+        return _ball(mid, (spread + _U * np.abs(mid)) * _UP + _ETA)
+
+    __rmul__ = __mul__
+
+    def sqr(self) -> Ball:
+        """x² (tighter than x·x: one factor, not two independent ones)."""
+        mid = self.mid * self.mid
+        spread = self.rad * (2.0 * np.abs(self.mid) + self.rad)
+        return _ball(mid, (spread + _U * mid) * _UP + _ETA)
+
+    def __pow__(self, n: int) -> Ball:
+        if n != 2:
+            raise NotImplementedError("Ball supports only ** 2")
+        return self.sqr()
+
+    def reciprocal(self) -> Ball:
+        """1/x; where the Ball may contain 0 the result is the whole line (radius inf)."""
+        mig = self.mig
+        ok = mig > 0.0
+        m = np.where(ok, self.mid, 1.0)
+        mid = np.where(ok, 1.0 / m, 0.0)
+        with np.errstate(divide="ignore", invalid="ignore"):
+            spread = self.rad / (np.abs(m) * np.where(ok, mig, 1.0))  # |1/x − 1/m| ≤ r/(|m|·mig)
+        rad = (spread + _U * np.abs(mid)) * _UP + _ETA
+        return _ball(mid, np.where(ok, rad, np.inf))
+
+    def __truediv__(self, other) -> Ball:
+        return self * _as_ball(other).reciprocal()
+
+    def __rtruediv__(self, other) -> Ball:
+        return _as_ball(other) * self.reciprocal()
+
+    def __matmul__(self, other) -> Ball:
+        o = _as_ball(other)
+        k = self.shape[-1]
+        mid = self.mid @ o.mid
+        am, bm = np.abs(self.mid), np.abs(o.mid)
+        spread = am @ o.rad + self.rad @ (bm + o.rad)
+        rounding = _gamma(k + 1) * (am @ bm)
+        return _ball(mid, (spread + rounding) * (1.0 + 2.0 * _gamma(k + 3)) + k * _ETA)
+
+    def __rmatmul__(self, other) -> Ball:
+        return _as_ball(other) @ self
+
+    def sum(self, axis: int | None = None) -> Ball:
+        """Sum over ``axis`` (all elements when None)."""
+        k = self.mid.size if axis is None else self.shape[axis]
+        mid = self.mid.sum(axis=axis)
+        bound = self.rad.sum(axis=axis) + _gamma(k) * np.abs(self.mid).sum(axis=axis)
+        return _ball(mid, bound * (1.0 + 2.0 * _gamma(k + 1)) + k * _ETA)
+
+    # --- set operations ----------------------------------------------------------------------
+    def contains(self, x) -> np.ndarray:
+        """Elementwise: x lies in the Ball (x a float array, or a Ball: wholly inside)."""
+        if isinstance(x, Ball):
+            return (x.lo >= self.lo) & (x.hi <= self.hi)
+        x = np.asarray(x, dtype=float)
+        return (x >= self.lo) & (x <= self.hi)
+
+    def interior_of(self, other: Ball) -> np.ndarray:
+        """Elementwise: this Ball lies strictly inside ``other``."""
+        inner_lo, inner_hi = _up(other.mid - other.rad), _down(other.mid + other.rad)
+        return (self.lo > inner_lo) & (self.hi < inner_hi)
+
+    def intersect(self, other: Ball) -> tuple[Ball, np.ndarray]:
+        """The intersection (rounded outward) and where it is non-empty."""
+        lo = np.maximum(self.lo, other.lo)
+        hi = np.minimum(self.hi, other.hi)
+        nonempty = lo <= hi
+        return Ball.from_bounds(lo, np.where(nonempty, hi, lo)), nonempty
+
+    # --- norms -------------------------------------------------------------------------------
+    def norm_inf(self) -> np.ndarray:
+        """Upper bounds of the ∞-norm of every vector in the Ball (over the last axis)."""
+        return self.mag.max(axis=-1)
+
+    def opnorm_inf(self) -> np.ndarray:
+        """Upper bounds of the ∞-operator norm (max row sum) of every matrix in the Ball."""
+        k = self.shape[-1]
+        return (self.mag.sum(axis=-1) * (1.0 + 2.0 * _gamma(k + 1))).max(axis=-1)
+
+
+# --- elementary functions ------------------------------------------------------------------------
+def _clamp_unit(mid: np.ndarray, rad: np.ndarray) -> Ball:
+    """Intersect a Ball of sines or cosines with [−1, 1]."""
+    b = _ball(mid, rad)
+    return Ball.from_bounds(np.maximum(b.lo, -1.0), np.minimum(b.hi, 1.0))
+
+
+def sin(x: Ball) -> Ball:
+    """sin over a Ball: |sin ξ − sin m| ≤ r·min(1, |cos m| + r) (mean value theorem)."""
+    mid, slope = np.sin(x.mid), np.minimum(1.0, np.abs(np.cos(x.mid)) + x.rad + LIBM_ULPS * _U)
+    rad = (x.rad * slope + 2.0 * LIBM_ULPS * _U * np.abs(mid)) * _UP + _ETA
+    return _clamp_unit(mid, rad)
+
+
+def cos(x: Ball) -> Ball:
+    """cos over a Ball: |cos ξ − cos m| ≤ r·min(1, |sin m| + r)."""
+    mid, slope = np.cos(x.mid), np.minimum(1.0, np.abs(np.sin(x.mid)) + x.rad + LIBM_ULPS * _U)
+    rad = (x.rad * slope + 2.0 * LIBM_ULPS * _U * np.abs(mid)) * _UP + _ETA
+    return _clamp_unit(mid, rad)
+
+
+def _monotone(f, x: Ball, lo_clip: float | None = None) -> Ball:
+    lo, hi = x.lo, x.hi
+    if lo_clip is not None:
+        lo = np.maximum(lo, lo_clip)
+    with np.errstate(invalid="ignore"):
+        return Ball.from_bounds(_down(f(lo), LIBM_ULPS), _up(f(hi), LIBM_ULPS))
+
+
+def sqrt(x: Ball) -> Ball:
+    """√ over the non-negative part of a Ball (a Ball wholly below 0 gives NaN bounds → radius inf)."""
+    return _monotone(np.sqrt, x, lo_clip=0.0)
+
+
+def arctan(x: Ball) -> Ball:
+    """arctan over a Ball (monotone: the image of its bounds)."""
+    return _monotone(np.arctan, x)
+
+
+def hull(a: Ball, b: Ball) -> Ball:
+    """The smallest Ball (up to rounding) containing both."""
+    return Ball.from_bounds(np.minimum(a.lo, b.lo), np.maximum(a.hi, b.hi))
+
+
+def stack(balls: Sequence[Ball], axis: int = 0) -> Ball:
+    """numpy.stack for Balls."""
+    return _ball(np.stack([b.mid for b in balls], axis=axis), np.stack([b.rad for b in balls], axis=axis))
+
+
+def concatenate(balls: Sequence[Ball], axis: int = 0) -> Ball:
+    """numpy.concatenate for Balls."""
+    return _ball(np.concatenate([b.mid for b in balls], axis=axis),
+                np.concatenate([b.rad for b in balls], axis=axis))
+
+
+# --- linear algebra ------------------------------------------------------------------------------
+def _approximate_inverse(M: np.ndarray) -> np.ndarray:
+    """inv(M) for a batch, with zeros where a matrix is singular (its bounds then come out inf)."""
+    try:
+        return np.linalg.inv(M)
+    except np.linalg.LinAlgError:
+        flat = M.reshape(-1, *M.shape[-2:])
+        out = np.zeros_like(flat)
+        for i, m in enumerate(flat):
+            try:
+                out[i] = np.linalg.inv(m)
+            except np.linalg.LinAlgError:
+                pass
+        return out.reshape(M.shape)
+
+
+def _contraction(A: Ball) -> tuple[np.ndarray, Ball]:
+    """Y ≈ mid(A)⁻¹ and the Ball E ∋ I − Y·A for every A in the Ball."""
+    Y = _approximate_inverse(A.mid)
+    n = A.shape[-1]
+    E = _ball(np.broadcast_to(np.eye(n), A.shape)) - _ball(Y) @ A
+    return Y, E
+
+
+def inverse_norm_bound(A: Ball | np.ndarray) -> np.ndarray:
+    """Upper bounds of ‖A⁻¹‖_∞ valid for every matrix in the Ball ``A`` (…, n, n).
+
+    With Y ≈ mid(A)⁻¹ and e ≥ ‖I − YA‖_∞: if e < 1, every A in the Ball is invertible and
+    ‖A⁻¹‖ ≤ ‖Y‖/(1 − e) (a Neumann series).  Where e ≥ 1 the bound is inf (nothing proven).
+    """
+    A = _as_ball(A)
+    Y, E = _contraction(A)
+    e = E.opnorm_inf()
+    y = _ball(Y).opnorm_inf()
+    with np.errstate(divide="ignore"):
+        bound = _up(y / _down(1.0 - e))
+    return np.where(e < 1.0, bound, np.inf)
+
+
+def solve_enclosure(A: Ball | np.ndarray, b: Ball | np.ndarray) -> Ball:
+    """A Ball containing A⁻¹b for every A and b in their Balls (A: (…, n, n), b: (…, n)).
+
+    x̃ = Y·mid(b), r ∋ b − A·x̃; then x − x̃ = Y r + E (x − x̃) with E ∋ I − YA, so with
+    δ = ‖Y r‖/(1 − ‖E‖) ≥ ‖x − x̃‖_∞ the components obey |x − x̃|_i ≤ |Y r|_i + (|E|·1)_i δ.
+    Where ‖E‖_∞ ≥ 1 the radius is inf.
+    """
+    A, b = _as_ball(A), _as_ball(b)
+    Y, E = _contraction(A)
+    x0 = np.einsum("...ij,...j->...i", Y, b.mid)
+    r = b - (A @ _ball(x0)[..., None])[..., 0]
+    Yr = (_ball(Y) @ r[..., None])[..., 0]
+    e_rows = E.mag.sum(axis=-1) * (1.0 + 2.0 * _gamma(A.shape[-1] + 1))
+    e = e_rows.max(axis=-1)
+    with np.errstate(divide="ignore", invalid="ignore"):
+        delta = _up(Yr.norm_inf() / _down(1.0 - e))
+        rad = _up(Yr.mag + e_rows * delta[..., None])
+    return _ball(x0, np.where((e < 1.0)[..., None], rad, np.inf))
