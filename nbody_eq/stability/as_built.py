@@ -19,41 +19,42 @@ constraint torque the hinge is sized for.  The force is (2.2-1) for the group be
 
 from __future__ import annotations
 
+from dataclasses import dataclass
+
 import numpy as np
 
 from nbody_eq.model import System
 from nbody_eq.model.as_built import Mechanism, State
 
 
-def reduced_linearisation(mech: Mechanism, state: State, spins: tuple[int, ...] = ()
-                          ) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
-    """α_r, β_r, γ_r (N, m, m) in the coordinates the verdict is judged in, their damping (N, m, m)
-    and the cyclic directions (N, m, c) of the free spins ``spins`` (tangent columns)."""
-    from nbody_eq.stability.linearise import linearise
+def reduced_map(mech: Mechanism, state: State) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+    """(P, k, c, built): q = P r maps the coordinates r the verdict is judged in to the tangent
+    coordinates q (N, dim, m) — every coordinate of a built (or ball) joint kept, a joint not built
+    restricted to its configured free axes; the springs k/ω0² and dampers c/ω0 per column of r (m,);
+    ``built`` (m,) marks the columns whose springs are already in the Hessian of V (built joints)."""
     from nbody_eq.stability.reduction import Mechanism as JointMechanism
     from nbody_eq.stability.reduction import joint_axes, stiffness_scale
 
     system = mech.system
     R = mech.attitudes(state)
-    alpha, beta, _ = linearise(system, R)
-    N = mech.axes_map(state)
-    H = mech.hessian(state)
-    # restrict the coordinates of joints that are not built to their configured free axes
     ks, cs = stiffness_scale(system)
-    blocks, extra_k, extra_c = [], [], []
+    k_built, _ = mech.spring
+    blocks, extra_k, extra_c, in_v = [], [], [], []
     for c in range(3):
         blocks.append(np.broadcast_to(np.eye(mech.dim)[:, c], (len(state), mech.dim)))
         extra_k.append(0.0)
         extra_c.append(0.0)
+        in_v.append(False)
     for slot in mech.slots:
         joint = system.joints[slot.joint]
         built = joint.built is not None
         if built or joint.type == "ball":
             for s in range(slot.size):
                 blocks.append(np.broadcast_to(np.eye(mech.dim)[:, slot.column + s], (len(state), mech.dim)))
-                extra_k.append(0.0 if built else (joint.stiffness[s] if joint.stiffness else 0.0) * ks)
-                c_val = joint.damping[s] if joint.damping else 0.0
-                extra_c.append(c_val * cs)
+                extra_k.append(k_built[slot.column + s] if built else
+                               (joint.stiffness[s] if joint.stiffness else 0.0) * ks)
+                extra_c.append((joint.damping[s] if joint.damping else 0.0) * cs)
+                in_v.append(built)
             continue
         F = joint_axes(system, R, slot.joint, JointMechanism.of(joint))  # (N, 3, d) orbit axes
         Rs = R[:, joint.bodies[1]]
@@ -65,17 +66,70 @@ def reduced_linearisation(mech: Mechanism, state: State, spins: tuple[int, ...] 
             blocks.append(col)
             extra_k.append((joint.stiffness[s] if joint.stiffness else 0.0) * ks)
             extra_c.append((joint.damping[s] if joint.damping else 0.0) * cs)
-    P = np.stack(blocks, axis=2)  # (N, dim, m): q = P r
+            in_v.append(False)
+    return np.stack(blocks, axis=2), np.asarray(extra_k), np.asarray(extra_c), np.asarray(in_v)
+
+
+@dataclass(frozen=True)
+class Linearisation:
+    """The linearisation of the mechanism as built at a batch of equilibria, in the coordinates r the
+    verdict is judged in (``names``; q = P r): α_r, β_r (skew), γ_r (the Hessian of V, springs
+    included), the damping (N, m, m); the springs k/ω0² and dampers c/ω0 per column (m,); ``to_phi``
+    = N P (N, 3n, m), the bodies' small rotations about the orbit axes; ``cyclic`` (N, m, c) the free
+    spins' directions."""
+
+    alpha: np.ndarray
+    beta: np.ndarray
+    gamma: np.ndarray
+    damping: np.ndarray
+    springs: np.ndarray
+    dampers: np.ndarray
+    to_phi: np.ndarray
+    cyclic: np.ndarray
+    names: tuple[str, ...]
+
+
+def linearisation(mech: Mechanism, state: State, spins: tuple[int, ...] = ()) -> Linearisation:
+    """The :class:`Linearisation` at ``state`` with the free spins ``spins`` (tangent columns)."""
+    from nbody_eq.stability.linearise import linearise
+
+    system = mech.system
+    alpha, beta, _ = linearise(system, mech.attitudes(state))
+    N = mech.axes_map(state)
+    H = mech.hessian(state)
+    P, springs, dampers, in_v = reduced_map(mech, state)
     M = N @ P
     a_r = np.swapaxes(M, 1, 2) @ alpha @ M
     b_r = np.swapaxes(M, 1, 2) @ beta @ M
-    g_r = np.swapaxes(P, 1, 2) @ H @ P + np.diag(extra_k)[None]
-    damping = np.broadcast_to(np.diag(extra_c), g_r.shape).copy()
+    g_r = np.swapaxes(P, 1, 2) @ H @ P + np.diag(np.where(in_v, 0.0, springs))[None]
+    damping = np.broadcast_to(np.diag(dampers), g_r.shape).copy()
     cyc = np.zeros((len(state), P.shape[2], len(spins)))
     columns = _column_of_tangent(mech, system)
     for j, c in enumerate(spins):
         cyc[:, columns[c], j] = 1.0
-    return 0.5 * (a_r + np.swapaxes(a_r, 1, 2)), 0.5 * (b_r - np.swapaxes(b_r, 1, 2)), g_r, damping, cyc
+    return Linearisation(0.5 * (a_r + np.swapaxes(a_r, 1, 2)), 0.5 * (b_r - np.swapaxes(b_r, 1, 2)), g_r,
+                         damping, springs, dampers, M, cyc, reduced_names(mech))
+
+
+def reduced_linearisation(mech: Mechanism, state: State, spins: tuple[int, ...] = ()
+                          ) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+    """α_r, β_r, γ_r (N, m, m) in the coordinates the verdict is judged in, their damping (N, m, m)
+    and the cyclic directions (N, m, c) of the free spins ``spins`` (tangent columns)."""
+    lin = linearisation(mech, state, spins)
+    return lin.alpha, lin.beta, lin.gamma, lin.damping, lin.cyclic
+
+
+def reduced_names(mech: Mechanism) -> tuple[str, ...]:
+    """A name per coordinate the verdict is judged in: the reference body's turns about x1, x2, x3
+    (``bus.x1``), then each joint's (``sada``; ``gimbal[0]``, ``gimbal[1]`` for two or three)."""
+    system = mech.system
+    out = [f"{system.bodies[0].name}.x{a + 1}" for a in range(3)]
+    for slot in mech.slots:
+        joint = system.joints[slot.joint]
+        size = slot.size if joint.built is not None or joint.type == "ball" else \
+            {"hinge": 1, "universal": 2}[joint.type]
+        out += [joint.name] if size == 1 else [f"{joint.name}[{s}]" for s in range(size)]
+    return tuple(out)
 
 
 def _column_of_tangent(mech: Mechanism, system: System) -> dict[int, int]:
