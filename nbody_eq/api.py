@@ -70,12 +70,13 @@ class StabilityReport:
     mechanisms: Mapping | None = None  # with hinges / universal joints / springs / dampers (§4.5)
     min_stiffness: Mapping | None = None
     modes: tuple[Mapping, ...] | None = None
+    as_built: Mapping | None = None  # the mechanism as built: its matrices and joint reactions
 
     def as_dict(self) -> dict:
         out = {"stability": self.verdict.as_dict(), "gamma_eigenvalues": list(self.gamma_eigenvalues),
                "pencil": dict(self.pencil), "inertia": dict(self.inertia),
                "joint_forces": dict(self.joint_forces)}
-        for key in ("coordinates", "mechanisms", "min_stiffness"):
+        for key in ("coordinates", "mechanisms", "min_stiffness", "as_built"):
             if getattr(self, key) is not None:
                 out[key] = dict(getattr(self, key))
         if self.modes is not None:
@@ -83,22 +84,41 @@ class StabilityReport:
         return out
 
 
+def check_as_built_options(joints: bool, min_stiffness: bool) -> None:
+    """The options of the ball-joint report that do not apply to the mechanism as built: a
+    :class:`~nbody_eq.errors.UsageError` naming them."""
+    from nbody_eq.errors import UsageError
+
+    given = [name for name, on in (("--joint", joints), ("--min-stiffness", min_stiffness)) if on]
+    if given:
+        raise UsageError(f"{' and '.join(given)}: not available for the mechanism as built (a joint has "
+                         "'built': the joints, springs and dampers are those of the file; change them there, "
+                         "or sweep them with 'nbody-eq sweep --vary joints.NAME.stiffness=…')")
+
+
 def analyse(system: System, equilibrium, *, mechanisms=None, min_stiffness: str | None = None,
             per_axis: bool = False, modes: bool = False) -> StabilityReport:
     """The stability of one equilibrium (an :class:`~nbody_eq.equilibria.enumerate.Equilibrium` or its
     rotations (n, 3, 3)) explained: verdict, γ eigenvalues, pencil, inertia criterion, joint forces, the
     joint mechanisms (``mechanisms``: one :class:`~nbody_eq.stability.Mechanism` per joint; default: as
-    configured) and, with ``min_stiffness`` (a joint name), the smallest stabilising spring there."""
+    configured) and, with ``min_stiffness`` (a joint name), the smallest stabilising spring there.
+    For the mechanism as built (a joint has ``built``) the report is in its own coordinates, with its
+    matrices and joint reactions (``as_built``); ``mechanisms`` and ``min_stiffness`` do not apply."""
     import numpy as np
 
     from nbody_eq.errors import UsageError
     from nbody_eq.stability.analyse import analyse as detailed
 
-    if system.as_built:
-        raise UsageError("the detailed stability report is not available for the mechanism as built (a joint "
-                         "has 'built'); 'nbody-eq solve --format json' gives each equilibrium's verdict and "
-                         "joint loads")
     rotations = getattr(equilibrium, "rotations", equilibrium)
+    if system.as_built:
+        check_as_built_options(mechanisms is not None, min_stiffness is not None)
+        from nbody_eq.stability.as_built_report import analyse_as_built
+
+        d = analyse_as_built(system, rotations, modes=modes)
+        return StabilityReport(getattr(equilibrium, "id", None), StabilityVerdict.from_dict(d["stability"]),
+                               tuple(d["gamma_eigenvalues"]), d["pencil"], d["inertia"], d["joint_forces"],
+                               d["coordinates"], None, None, None if "modes" not in d else tuple(d["modes"]),
+                               d["as_built"])
     joint = None
     if min_stiffness is not None:
         names = [j.name for j in system.joints]

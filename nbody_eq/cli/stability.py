@@ -53,6 +53,10 @@ def stability_document(path: str, request, ids: tuple[str, ...], *, modes: bool,
 
     system = load(path, request.stdin)
     # every option that names a part of the system is checked before the (possibly long) solve
+    if system.as_built:  # the mechanism as built: its own report (matrices, joint reactions)
+        from nbody_eq.api import check_as_built_options
+
+        check_as_built_options(bool(joint_specs), min_joint is not None)
     overrides: dict = {}
     for spec in joint_specs:
         index, mechanism = parse_joint_spec(spec, system)
@@ -83,7 +87,8 @@ def stability_document(path: str, request, ids: tuple[str, ...], *, modes: bool,
                            **report.as_dict()})
     return clean({"schema": SCHEMA, "system": system_dict(system), "mean_motion": system.mean_motion,
                   "units": {"gamma": "mass·length²", "frequencies": "omega0 (rad per radian of orbit)",
-                            "stiffness": "N·m/rad" if system.mean_motion else "omega0²·mass·length²"},
+                            "stiffness": "N·m/rad" if system.mean_motion else "omega0²·mass·length²",
+                            **({"as_built": "each equilibrium's as_built.units"} if system.as_built else {})},
                   "complete": bool(result.complete), "complete_searched": bool(result.complete_searched),
                   "incompleteness": result.incompleteness, "diagnostics": diagnostics,
                   "equilibria": equilibria})

@@ -90,6 +90,27 @@ def _pencil(judged: JudgedCoordinates, w0: float | None) -> dict:
     return out
 
 
+def inertia_dict(verdict) -> dict:
+    """The ``inertia`` part of a report: the system's moments about x1, x2, x3 and the criterion (4.3)."""
+    return {"moments": list(verdict.principal_moments), "criterion": verdict.inertia_criterion,
+            "statement": "I22 > I11 > I33 (moments about x1, x2, x3)"}
+
+
+def joint_forces_dict(system: System, rotations: np.ndarray) -> dict:
+    """The ``joint_forces`` part of a report: (2.2-1) per body and per joint (on the group beyond it),
+    orbit axes, in units of ω0²·mass·length and, with an orbit, in newtons (``force_n``)."""
+    forces = joint_forces(system, rotations)
+    w0 = system.mean_motion
+    si = w0**2 if w0 else None
+    return {"units": "omega0²·mass·length",
+            **({"force_n_units": "N (for mass in kg and length in m)"} if w0 else {}),
+            "bodies": [{"body": system.bodies[i].name, "force": forces["bodies"][i].tolist(),
+                        **({"force_n": (forces["bodies"][i] * si).tolist()} if w0 else {})}
+                       for i in range(system.n)],
+            "joints": [{**j, **({"force_n": (np.asarray(j["force"]) * si).tolist()} if w0 else {})}
+                       for j in forces["joints"]]}
+
+
 def analyse(system: System, rotations: np.ndarray, *, modes: bool = False,
             mechanisms: list[Mechanism] | None = None, min_stiffness_joint: int | None = None,
             per_axis: bool = False) -> dict:
@@ -111,23 +132,12 @@ def analyse(system: System, rotations: np.ndarray, *, modes: bool = False,
     judged = judged_coordinates(system, R, ball_joints(system) if locked else mechs)
     ev = np.linalg.eigvalsh(judged.pencil.potential) if judged.pencil.potential.shape[-1] else np.zeros(0)
     w0 = system.mean_motion
-    forces = joint_forces(system, R)
-    si = w0**2 if w0 else None
     out = {"stability": verdict.as_dict(), "coordinates": {
                "free": int(judged.alpha.shape[0]), "removed_spins": list(judged.removed_spins),
                "joints": (f"frictionless ball joints (gimbal lock at {', '.join(locked)})" if locked
                           else "as configured" if mechanisms is None else "as given")},
            "gamma_eigenvalues": ev.tolist(), "pencil": _pencil(judged, w0),
-           "inertia": {"moments": list(verdict.principal_moments), "criterion": verdict.inertia_criterion,
-                       "statement": "I22 > I11 > I33 (moments about x1, x2, x3)"},
-           "joint_forces": {
-               "units": "omega0²·mass·length",
-               **({"force_n_units": "N (for mass in kg and length in m)"} if w0 else {}),
-               "bodies": [{"body": system.bodies[i].name, "force": forces["bodies"][i].tolist(),
-                           **({"force_n": (forces["bodies"][i] * si).tolist()} if w0 else {})}
-                          for i in range(system.n)],
-               "joints": [{**j, **({"force_n": (np.asarray(j["force"]) * si).tolist()} if w0 else {})}
-                          for j in forces["joints"]]}}
+           "inertia": inertia_dict(verdict), "joint_forces": joint_forces_dict(system, R)}
     if not locked and (not all_free_balls(mechs) or any(np.any(m.values("damping")) for m in mechs)):
         out["mechanisms"] = {
             "joints": [{"joint": system.joints[a].name, "type": m.type,

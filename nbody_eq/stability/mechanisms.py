@@ -130,21 +130,25 @@ def analyse_mechanisms(system: System, rotations: np.ndarray, mechanisms: list[M
     else:
         complete = "stable" if ev[0] > 0 else "unstable"
     undamped = assess(system, R[None], mechanisms=mechanisms, workers=1)[0]
-    damping = judged.damping
+    return {"free_coordinates": int(judged.alpha.shape[0]), "removed_spins": list(judged.removed_spins),
+            "reduced_gamma_eigenvalues": ev.tolist(),
+            "verdict_complete_damping": complete, "verdict_undamped": undamped.verdict.value,
+            "reason_undamped": undamped.reason, **damped_roots(judged)}
+
+
+def damped_roots(judged: JudgedCoordinates) -> dict:
+    """The roots with only the given dampers (free spins removed), sorted by decreasing real part, the
+    largest real part and whether every root lies left of the axis (JSON-ready)."""
+    p, damping = judged.pencil, judged.damping
     if p.cyclic:  # the dampers in the complement (a damper on a spin would make it non-cyclic: not here)
         m = damping.shape[0] - p.cyclic
         damping = (p.basis.T @ damping @ p.basis)[:m, :m]
-    lams = (np.linalg.eigvals(hamiltonian_matrix(p.alpha, p.beta + damping, p.gamma)) if len(ev)
+    lams = (np.linalg.eigvals(hamiltonian_matrix(p.alpha, p.beta + damping, p.gamma)) if p.alpha.shape[-1]
             else np.zeros(0, complex))
     lams = lams[np.lexsort((lams.imag, -lams.real))]
     lam_scale = max(float(np.abs(lams).max(initial=0.0)), np.finfo(float).tiny)
     max_re = float(lams.real.max(initial=-np.inf)) if len(lams) else 0.0
-    return {"free_coordinates": int(judged.alpha.shape[0]), "removed_spins": list(judged.removed_spins),
-            "reduced_gamma_eigenvalues": ev.tolist(),
-            "verdict_complete_damping": complete, "verdict_undamped": undamped.verdict.value,
-            "reason_undamped": undamped.reason,
-            "damped_eigenvalues": [[float(x.real), float(x.imag)] for x in lams],
-            "max_real_part": max_re,
+    return {"damped_eigenvalues": [[float(x.real), float(x.imag)] for x in lams], "max_real_part": max_re,
             "asymptotically_stable": bool(len(lams) and max_re < -AXIS_RTOL * lam_scale)}
 
 
