@@ -178,3 +178,9 @@ GIMBAL_LOCK_RTOL = 1e-9
 body, the second in the second, both in orbit axes) is below this: its free rotations are then not
 independent and the joints as built have no verdict there ('undetermined').  ``validate`` warns when
 the two axes have the same components in their bodies' axes (locked wherever the bodies are aligned)."""
+
+# ------------------------------------------------------------------ reports for people
+MATRIX_SHOW_RTOL = 1e-9
+"""In the ``stability`` table of the mechanism as built, a matrix entry at most this times the matrix's
+largest is printed as 0: round-off of the linearisation (its Hessian is taken by central differences,
+accurate to ~1e-10 relative), not a coupling.  The JSON keeps every digit."""

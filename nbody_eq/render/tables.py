@@ -246,6 +246,69 @@ def batch_table(outcomes: list[dict], code: int) -> str:
 
 
 # ------------------------------------------------------------------------------------------ stability
+def _matrix(rows, names: list[str], indent: str = "    ") -> list[str]:
+    """A square matrix with its coordinates' names on both sides; entries at MATRIX_SHOW_RTOL of its
+    largest printed as 0."""
+    from nbody_eq.tolerances import MATRIX_SHOW_RTOL
+
+    M = np.asarray(rows, float)
+    floor = MATRIX_SHOW_RTOL * float(np.abs(M).max(initial=0.0))
+    cells = [[name, *(f"{x:.4g}" if abs(x) > floor else "0" for x in row)] for name, row in zip(names, M,
+                                                                                                strict=True)]
+    return [indent + line for line in _tabulate(cells, ["", *names], tablefmt="plain",
+                                                disable_numparse=True, stralign="right").splitlines()]
+
+
+def _signed(v) -> str:
+    return "(" + ", ".join(f"{x:+.4g}" for x in v) + ")"
+
+
+def _roots(lams) -> str:
+    """Complex roots [re, im] as a ± bi, parts at MATRIX_SHOW_RTOL of the largest |λ| printed as 0."""
+    from nbody_eq.tolerances import MATRIX_SHOW_RTOL
+
+    floor = MATRIX_SHOW_RTOL * max((abs(complex(*z)) for z in lams), default=0.0)
+    parts = [(re if abs(re) > floor else 0.0, im if abs(im) > floor else 0.0) for re, im in lams]
+    return ", ".join(f"{re:.4g}{im:+.4g}i" if im else f"{re:.4g}" for re, im in parts) or "none"
+
+
+def as_built_lines(eq: dict) -> list[str]:
+    """The mechanism-as-built part of an equilibrium of the ``stability`` report: its coordinates, γ_r
+    (the Hessian of V), β_r, springs and dampers, the roots without and with the dampers, and every
+    joint's reactions (SI units with an orbit)."""
+    ab = eq["as_built"]
+    names, units = ab["coordinates"], ab["units"]
+    key = "_si" if "hessian_si" in ab else ""
+    sprung = [(n, k, c) for n, k, c in zip(names, ab["springs" + key], ab["dampers" + key], strict=True)
+              if k or c]
+    out = [f"  mechanism as built: {len(names)} coordinates ({', '.join(names)}); residual of grad V "
+           f"{ab['residual']:.1e}",
+           f"  Hessian of V, springs included [{units['hessian' + key]}]:",
+           *_matrix(ab["hessian" + key], names),
+           f"  gyroscopic matrix [{units['gyroscopic' + key]}]:", *_matrix(ab["gyroscopic" + key], names)]
+    if sprung:
+        out.append(f"  springs [{units['springs' + key]}] and dampers [{units['dampers' + key]}]: "
+                   + "; ".join(f"{n} k = {_fmt(k)}, c = {_fmt(c)}" for n, k, c in sprung))
+    asym = "asymptotically stable" if ab["asymptotically_stable"] else "not asymptotically stable"
+    out.append(f"  roots of the linearisation [ω0]: {_roots(eq['pencil']['eigenvalues'])}")
+    out.append(f"  with the dampers: {_roots(ab['damped_eigenvalues'])} ({asym})")
+    rows = []
+    for j in ab["joints"]:
+        angles = j["angles_deg"] if j["angles_deg"] is not None else j["rotation_deg"]
+        rows.append([j["joint"], j["type"] + ("" if j["built"] else " (not built)"),
+                     ", ".join(f"{a:+.3f}" for a in angles),
+                     ", ".join(f"{a:+.3f}" for a in j["rest_deg"]) if j["rest_deg"] is not None else "-",
+                     ", ".join(f"{t:+.4g}" for t in j["spring_torque"]),
+                     _signed(j["constraint_torque"]), f"{j['constraint_torque_norm']:.4g}",
+                     _signed(j["force"]), f"{j['force_norm']:.4g}"])
+    out.append(f"  joint reactions on the bodies beyond each joint, orbit axes (torques [{units['torque']}], "
+               f"forces [{units['force']}]):")
+    out.extend("    " + line for line in _tabulate(
+        rows, ["joint", "type", "angle [°]", "rest [°]", "spring torque", "constraint torque (across axes)",
+               "|across|", "force", "|force|"], tablefmt="simple", disable_numparse=True).splitlines())
+    return out
+
+
 def stability_table(doc: dict) -> str:
     """The ``nbody-eq stability`` report of one file, for people."""
     count = len(doc["equilibria"])
@@ -282,7 +345,9 @@ def stability_table(doc: dict) -> str:
         if pencil.get("zero_roots"):
             out.append(f"  {pencil['zero_roots']} numerically zero root(s), not listed as modes")
         forces = eq["joint_forces"]
-        if forces["joints"]:
+        if "as_built" in eq:  # the mechanism's own matrices and its joints' reactions (forces included)
+            out.extend(as_built_lines(eq))
+        elif forces["joints"]:
             si = "force_n" in forces["joints"][0]
             key, unit = ("force_n", "N") if si else ("force", forces["units"])
             rows = [[j["joint"], j["on"], *map(_fmt, j[key])] for j in forces["joints"]]

@@ -67,7 +67,7 @@ def analyse_as_built(system: System, rotations: np.ndarray, *, modes: bool = Fal
                         "residual": float(mech.residual(state)[0]),
                         "mass_matrix": alpha.tolist(), "gyroscopic": beta.tolist(), "hessian": gamma.tolist(),
                         "springs": lin.springs.tolist(), "dampers": lin.dampers.tolist(),
-                        **({"hessian_si": (gamma * w0**2).tolist(),
+                        **({"hessian_si": (gamma * w0**2).tolist(), "gyroscopic_si": (beta * w0).tolist(),
                             "springs_si": (lin.springs * w0**2).tolist(),
                             "dampers_si": (lin.dampers * w0).tolist()} if w0 else {}),
                         **damped_roots(judged),
@@ -83,7 +83,8 @@ def _units(w0: float | None) -> dict:
     return {"mass_matrix": "mass·length²", "gyroscopic": "omega0·mass·length²",
             "hessian": "omega0²·mass·length² (per rad²)", "springs": "omega0²·mass·length² (per rad)",
             "dampers": "omega0·mass·length² (per rad)",
-            **({"hessian_si": "N·m/rad", "springs_si": "N·m/rad", "dampers_si": "N·m·s/rad"} if si else {}),
+            **({"hessian_si": "N·m/rad", "gyroscopic_si": "N·m·s/rad", "springs_si": "N·m/rad",
+                "dampers_si": "N·m·s/rad"} if si else {}),
             "damped_eigenvalues": "omega0",
             "torque": "N·m" if si else "omega0²·mass·length²", "force": "N" if si else "omega0²·mass·length"}
 
