@@ -199,9 +199,9 @@ def rescaled(cfg: dict, mass: float, length: float, rate: float) -> dict:
                 joint[key] = (np.asarray(joint[key], float) * factor).tolist()
     orbit = out["orbit"]
     if "period" in orbit:
-        orbit["period"] = orbit["period"] / rate
+        orbit["period"] = float(orbit["period"]) / rate
     else:  # ω0² = μ / r³
-        orbit["radius"] = orbit["radius"] * rate ** (-2 / 3)
+        orbit["radius"] = float(orbit["radius"]) * rate ** (-2 / 3)
     return out
 
 
@@ -233,11 +233,11 @@ def check_units(cfg: dict, mass: float = 1e6, length: float = 1e-3, rate: float 
         for ja, jb in zip(ra["as_built"]["joints"], rb["as_built"]["joints"], strict=True):
             assert np.allclose(ja["angles_deg"] or ja["rotation_deg"], jb["angles_deg"] or jb["rotation_deg"],
                                atol=1e-6)
-            big = max(np.abs(ja["moment"]).max(), np.abs(ja["spring_torque"]).max()) * torque
+            big = np.abs(ha).max() * torque  # the gravity-gradient stiffness × 1 rad: the torques' scale
             for key in ("moment", "spring_torque", "constraint_torque"):
                 assert np.allclose(np.asarray(ja[key]) * torque, jb[key], rtol=1e-6, atol=1e-7 * big), key
             assert np.allclose(np.asarray(ja["force"]) * force, jb["force"], rtol=1e-6,
-                               atol=1e-7 * max(ja["force_norm"] * force, 1e-300))
+                               atol=1e-7 * big * force / torque / system_of(cfg).length_scale)
 
 
 def test_a_change_of_units_scales_the_loads_and_nothing_else() -> None:
