@@ -323,3 +323,15 @@ def test_modes_are_the_bodies_motions_of_each_root(panel_file: Path) -> None:
         phi = {b: np.array([complex(*z) for z in v]) for b, v in mode["shape"].items()}
         relative = phi["panel"] - phi["bus"]
         assert np.abs(relative - axis * (axis @ relative)).max() < 1e-9
+
+
+def test_a_saved_as_built_result_is_refused_in_one_line_not_misread(panel_file: Path, tmp_path: Path) -> None:
+    """``--from`` verifies a saved result against (2.3-1), which the mechanism's equilibria do not solve:
+    one clear line, exit 2, rather than a complaint about one of its fields."""
+    saved = tmp_path / "panel.json"
+    assert run("solve", str(panel_file), "--format", "json", "-o", str(saved)).exit_code == 1
+    out = run("stability", str(panel_file), "--from", str(saved))
+    assert out.exit_code == 2 and out.stdout == ""
+    assert out.stderr.strip() == (f"nbody-eq: error: {saved}: a saved result of the mechanism as built (a joint "
+                                  "has 'built') cannot be verified against the config yet; run the command "
+                                  "without --from (it solves again)")

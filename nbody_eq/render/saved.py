@@ -102,6 +102,9 @@ def read_saved(path: str, system: System) -> SolveResult:
         raise ConfigError(f"the saved result belongs to another system ('{name}', fingerprint "
                           f"{str(saved)[:20]}) than {here} (fingerprint {fingerprint(system)}); "
                           "solve it again", file=path, field="system")
+    if system.as_built:  # its equilibria are critical points of V, not solutions of (2.3-1)
+        raise ConfigError("a saved result of the mechanism as built (a joint has 'built') cannot be verified "
+                          "against the config yet; run the command without --from (it solves again)", file=path)
     field = "equilibria"
     try:
         listed = _list(doc, "equilibria")
