@@ -104,7 +104,8 @@ def read_saved(path: str, system: System) -> SolveResult:
                           "solve it again", file=path, field="system")
     if system.as_built:  # its equilibria are critical points of V, not solutions of (2.3-1)
         raise ConfigError("a saved result of the mechanism as built (a joint has 'built') cannot be verified "
-                          "against the config yet; run the command without --from (it solves again)", file=path)
+                          "against the config yet; run the command without --from (it solves again)",
+                          file=path)
     field = "equilibria"
     try:
         listed = _list(doc, "equilibria")
