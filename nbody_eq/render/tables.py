@@ -264,12 +264,16 @@ def _signed(v) -> str:
 
 
 def _roots(lams) -> str:
-    """Complex roots [re, im] as a ± bi, parts at MATRIX_SHOW_RTOL of the largest |λ| printed as 0."""
+    """Roots [re, im] of a real problem, one entry per conjugate pair (``a ± bi``, ``±bi``) or real root;
+    parts at MATRIX_SHOW_RTOL of the largest |λ| printed as 0; by decreasing real part."""
     from nbody_eq.tolerances import MATRIX_SHOW_RTOL
 
     floor = MATRIX_SHOW_RTOL * max((abs(complex(*z)) for z in lams), default=0.0)
-    parts = [(re if abs(re) > floor else 0.0, im if abs(im) > floor else 0.0) for re, im in lams]
-    return ", ".join(f"{re:.4g}{im:+.4g}i" if im else f"{re:.4g}" for re, im in parts) or "none"
+    shown = [(re if abs(re) > floor else 0.0, im if abs(im) > floor else 0.0) for re, im in lams]
+    parts = sorted((z for z in shown if z[1] >= 0.0), key=lambda z: (-z[0], z[1]))  # one of each pair
+    text = [f"{re:.4g} ± {im:.4g}i" if re and im else f"±{im:.4g}i" if im else f"{re:.4g}"
+            for re, im in parts]
+    return ", ".join(text) or "none"
 
 
 def as_built_lines(eq: dict) -> list[str]:
