@@ -335,3 +335,39 @@ def test_a_saved_as_built_result_is_refused_in_one_line_not_misread(panel_file: 
     assert out.stderr.strip() == (f"nbody-eq: error: {saved}: a saved result of the mechanism as built (a joint "
                                   "has 'built') cannot be verified against the config yet; run the command "
                                   "without --from (it solves again)")
+
+
+def test_a_free_spin_is_removed_from_the_report_as_from_the_verdict() -> None:
+    """A boom axisymmetric about its unsprung hinge turns freely: the report keeps the coordinate in its
+    matrices (the Hessian's row and column of it vanish), removes it from γ's eigenvalues and the pencil
+    (one coordinate fewer), names the boom, and its verdict is solve's."""
+    cfg = {"bodies": [{"name": "bus", "mass": 10, "inertia": [3, 4, 5]},
+                      {"name": "boom", "mass": 1, "shape": {"cylinder": {"radius": 0.05, "length": 2.0}}}],
+           "joints": [{"name": "roll", "bodies": ["bus", "boom"], "points": [[1, 0, 0], [-1, 0, 0]],
+                       "type": "hinge", "axis": [1, 0, 0], "built": np.eye(3).tolist()}]}
+    system = system_of(cfg)
+    result = nbody_eq.solve(system)
+    for eq in result.equilibria[:4]:
+        report = nbody_eq.analyse(system, eq, modes=True).as_dict()
+        H = np.asarray(report["as_built"]["hessian"])
+        assert H.shape == (4, 4) and np.abs(H[3]).max() < 1e-6 * np.abs(H).max()
+        assert report["coordinates"] == {"free": 3, "removed_spins": ["boom"], "joints": "as built"}
+        assert len(report["gamma_eigenvalues"]) == 3
+        assert report["stability"]["verdict"] == eq.stability.verdict.value
+        assert len(report["pencil"]["eigenvalues"]) == 6
+
+
+@pytest.mark.slow
+def test_the_readme_example_prints_what_the_readme_says() -> None:
+    """README's worked example as built: every line it shows of ``stability -e E0013`` is printed, but
+    for round-off-level numbers (1e-15 and below), which depend on the machine's arithmetic."""
+    import re
+
+    text = (ROOT / "README.md").read_text()
+    command = "$ nbody-eq stability configs/bus-two-arrays.yaml -e E0013\n"
+    shown = text[text.index(command) + len(command):].split("```")[0].splitlines()
+    out = run("stability", "configs/bus-two-arrays.yaml", "-e", "E0013").stdout.splitlines()
+    assert len(shown) >= 30
+    for line in shown:
+        if not re.search(r"e-(1[5-9]|[2-9]\d)", line):
+            assert line in out, line

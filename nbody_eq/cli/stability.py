@@ -127,6 +127,11 @@ def stability(paths, ids, fmt, output, seed, families, spatial, skip, max_equili
     eigenvalues, natural frequencies, the inertia criterion, joint forces, joint mechanisms and the
     smallest stabilising spring.
 
+    For a file with a joint 'built' (the mechanism as built) the report is in the mechanism's own
+    coordinates: the Hessian of V, the gyroscopic matrix, springs, dampers, the roots without and with
+    the dampers and each joint's reactions (spring torque, constraint torque across its axes, force),
+    in N·m and N with an orbit; --joint, --min-stiffness and --from do not apply there.
+
     Equilibrium ids are those of 'nbody-eq solve' (canonical: the same whatever the seed or filter);
     --from reuses a saved 'solve --format json' result instead of solving again.  Spring constants are
     in N·m/rad (dampers N·m·s/rad) when the config gives an orbit; without one they are read in units
@@ -137,6 +142,7 @@ def stability(paths, ids, fmt, output, seed, families, spatial, skip, max_equili
       nbody-eq stability configs/paper-3.6.yaml --equilibrium E0018
       nbody-eq stability configs/paper-3.6.yaml -e E0014 --min-stiffness j1
       nbody-eq stability configs/hinged-panels.yaml --joint hinge1=hinge,axis=0:0:1,k=0.5,c=0.1
+      nbody-eq stability configs/bus-two-arrays.yaml -e E0013
       nbody-eq solve sat.yaml --format json -o sat.json && nbody-eq stability sat.yaml --from sat.json
     """
     import os
