@@ -101,13 +101,26 @@ def test_verdicts_confirmed_by_the_constrained_simulator() -> None:
     assert checked == {"stable", "unstable"}
 
 
-def test_the_detailed_report_says_it_does_not_cover_the_mechanism_as_built() -> None:
+def test_the_detailed_report_covers_the_mechanism_as_built_but_not_the_ball_joint_options() -> None:
+    """The report of the mechanism as built (tests/test_as_built_report.py checks its numbers); the
+    options that rebuild joints or look for a spring are the ball-joint report's and are refused."""
     from nbody_eq.api import analyse
     from nbody_eq.errors import UsageError
+    from nbody_eq.stability import mechanisms_of
 
     system = System.from_config(parse_config(PANEL))
-    with pytest.raises(UsageError, match="not available for the mechanism as built"):
-        analyse(system, np.array([np.eye(3), np.eye(3)]))
+    level = np.array([np.eye(3), np.eye(3)])  # zero drive angle: the spring, preloaded to 20°, is loaded
+    report = analyse(system, level).as_dict()
+    assert report["as_built"]["coordinates"] == ["bus.x1", "bus.x2", "bus.x3", "sada"]
+    assert report["as_built"]["residual"] > 1e-3  # not an equilibrium, and the report says so
+    with pytest.raises(UsageError, match="--min-stiffness: not available for the mechanism as built"):
+        analyse(system, level, min_stiffness="sada")
+    with pytest.raises(UsageError, match="--joint: not available for the mechanism as built"):
+        analyse(system, level, mechanisms=mechanisms_of(system))
+    bent = level.copy()
+    bent[1] = np.array([[1.0, 0, 0], [0, 0, -1], [0, 1, 0]])  # a turn about e1: the hinge cannot take it
+    with pytest.raises(UsageError, match="not a configuration of the mechanism as built"):
+        analyse(system, bent)
 
 
 def test_a_saved_result_belongs_to_one_build() -> None:

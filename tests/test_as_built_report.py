@@ -366,7 +366,7 @@ def test_the_readme_example_prints_what_the_readme_says() -> None:
     text = (ROOT / "README.md").read_text()
     command = "$ nbody-eq stability configs/bus-two-arrays.yaml -e E0013\n"
     shown = text[text.index(command) + len(command):].split("```")[0].splitlines()
-    out = run("stability", "configs/bus-two-arrays.yaml", "-e", "E0013").stdout.splitlines()
+    out = run("stability", str(ROOT / "configs" / "bus-two-arrays.yaml"), "-e", "E0013").stdout.splitlines()
     assert len(shown) >= 30
     for line in shown:
         if not re.search(r"e-(1[5-9]|[2-9]\d)", line):
