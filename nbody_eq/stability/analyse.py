@@ -31,7 +31,7 @@ ZERO_ROOT_RTOL = 1e-7  # |λ| below this times max |λ|: a numerically zero root
 SHAPE_ZERO = 1e-12  # |Im λ| below this times max(1, |λ|): a real root (one mode per conjugate pair)
 
 
-def _mode_shapes(judged: JudgedCoordinates, system: System) -> list[dict]:
+def mode_shapes(judged: JudgedCoordinates, system: System) -> list[dict]:
     """One mode per conjugate pair (Im λ >= 0) of the reduced problem: λ and φ per body (orbit axes),
     complex [re, im], scaled so the largest component is 1.  The removed spins follow the mode with their
     momenta at the equilibrium values: ψ = −α_UU⁻¹ (λ α_UQ + β_UQ) q / λ (Routh), or ψ = η / λ from the
@@ -71,7 +71,7 @@ def _mode_shapes(judged: JudgedCoordinates, system: System) -> list[dict]:
     return out
 
 
-def _pencil(judged: JudgedCoordinates, w0: float | None) -> dict:
+def pencil_dict(judged: JudgedCoordinates, w0: float | None) -> dict:
     """Roots of the reduced pencil, its natural frequencies (roots on the axis, Im λ > 0, numerically zero
     roots left out) and growth rates (Re λ > 0 off the axis), in ω0 and, with an orbit, in Hz and s."""
     lams = reduced_roots(judged.pencil)
@@ -136,7 +136,7 @@ def analyse(system: System, rotations: np.ndarray, *, modes: bool = False,
                "free": int(judged.alpha.shape[0]), "removed_spins": list(judged.removed_spins),
                "joints": (f"frictionless ball joints (gimbal lock at {', '.join(locked)})" if locked
                           else "as configured" if mechanisms is None else "as given")},
-           "gamma_eigenvalues": ev.tolist(), "pencil": _pencil(judged, w0),
+           "gamma_eigenvalues": ev.tolist(), "pencil": pencil_dict(judged, w0),
            "inertia": inertia_dict(verdict), "joint_forces": joint_forces_dict(system, R)}
     if not locked and (not all_free_balls(mechs) or any(np.any(m.values("damping")) for m in mechs)):
         out["mechanisms"] = {
@@ -149,6 +149,6 @@ def analyse(system: System, rotations: np.ndarray, *, modes: bool = False,
         out["min_stiffness"] = min_stiffness(system, R, min_stiffness_joint, per_axis=per_axis,
                                              mechanisms=mechs)
     if modes:
-        out["modes"] = _mode_shapes(judged, system)
+        out["modes"] = mode_shapes(judged, system)
     return out
 

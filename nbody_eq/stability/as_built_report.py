@@ -19,7 +19,7 @@ import numpy as np
 
 from nbody_eq.model import System
 from nbody_eq.model.as_built import Mechanism, State
-from nbody_eq.stability.analyse import _mode_shapes, _pencil, inertia_dict, joint_forces_dict
+from nbody_eq.stability.analyse import inertia_dict, joint_forces_dict, mode_shapes, pencil_dict
 from nbody_eq.stability.as_built import joint_loads, linearisation, verdicts
 from nbody_eq.stability.mechanisms import JudgedCoordinates, damped_roots
 from nbody_eq.stability.reduction import complement_basis, routh_reduce
@@ -61,8 +61,8 @@ def analyse_as_built(system: System, rotations: np.ndarray, *, modes: bool = Fal
     out = {"stability": verdict.as_dict(),
            "coordinates": {"free": int(alpha.shape[0]) - c, "removed_spins": list(verdict.removed_spins),
                            "joints": "as built"},
-           "gamma_eigenvalues": ev.tolist(), "pencil": _pencil(judged, w0), "inertia": inertia_dict(verdict),
-           "joint_forces": joint_forces_dict(system, R),
+           "gamma_eigenvalues": ev.tolist(), "pencil": pencil_dict(judged, w0),
+           "inertia": inertia_dict(verdict), "joint_forces": joint_forces_dict(system, R),
            "as_built": {"coordinates": list(lin.names), "units": _units(w0),
                         "residual": float(mech.residual(state)[0]),
                         "mass_matrix": alpha.tolist(), "gyroscopic": beta.tolist(), "hessian": gamma.tolist(),
@@ -73,7 +73,7 @@ def analyse_as_built(system: System, rotations: np.ndarray, *, modes: bool = Fal
                         **damped_roots(judged),
                         "joints": joint_reactions(system, mech, state)}}
     if modes:
-        out["modes"] = _mode_shapes(judged, system)
+        out["modes"] = mode_shapes(judged, system)
     return out
 
 
