@@ -182,5 +182,7 @@ the two axes have the same components in their bodies' axes (locked wherever the
 # ------------------------------------------------------------------ reports for people
 MATRIX_SHOW_RTOL = 1e-9
 """In the ``stability`` table of the mechanism as built, a matrix entry at most this times the matrix's
-largest is printed as 0: round-off of the linearisation (its Hessian is taken by central differences,
-accurate to ~1e-10 relative), not a coupling.  The JSON keeps every digit."""
+largest, a root's part at most this times the largest |λ|, and a joint load at most this times the
+system's natural scale (ω0²·M·L² for torques, ω0²·M·L for forces) are printed as 0: round-off of the
+linearisation (its Hessian is taken by central differences, accurate to ~1e-10 relative) and of
+loads that vanish by symmetry, not a coupling or a load.  The JSON keeps every digit."""

@@ -285,6 +285,9 @@ def test_the_command_reports_solves_ids_and_verdicts_with_units(panel_file: Path
         assert ab["coordinates"] == ["bus.x1", "bus.x2", "bus.x3", "drive"]
         assert ab["units"]["torque"] == "N·m" and ab["units"]["force"] == "N"
         assert ab["springs_si"] == [0.0, 0.0, 0.0, pytest.approx(2e-5)]
+        w2, length = doc["mean_motion"] ** 2, nbody_eq.load_system(str(panel_file)).length_scale
+        assert ab["scales"] == {"torque": pytest.approx(w2 * 6.0 * length**2),  # total mass 6
+                                "force": pytest.approx(w2 * 6.0 * length)}
         for key in ("angles_deg", "spring_torque", "constraint_torque"):  # the loads solve lists
             assert np.allclose(ab["joints"][0][key], theirs["joints"][0][key], rtol=1e-6, atol=1e-15)
         ev = np.linalg.eigvalsh(np.asarray(ab["hessian"]))

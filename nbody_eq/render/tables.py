@@ -259,8 +259,9 @@ def _matrix(rows, names: list[str], indent: str = "    ") -> list[str]:
                                                 disable_numparse=True, stralign="right").splitlines()]
 
 
-def _signed(v) -> str:
-    return "(" + ", ".join(f"{x:+.4g}" for x in v) + ")"
+def _signed(v, floor: float = 0.0) -> str:
+    """A vector, components at most ``floor`` in size printed as 0."""
+    return "(" + ", ".join(f"{x:+.4g}" if abs(x) > floor else "0" for x in v) + ")"
 
 
 def _roots(lams) -> str:
@@ -296,15 +297,20 @@ def as_built_lines(eq: dict) -> list[str]:
     asym = "asymptotically stable" if ab["asymptotically_stable"] else "not asymptotically stable"
     out.append(f"  roots of the linearisation [ω0]: {_roots(eq['pencil']['eigenvalues'])}")
     out.append(f"  with the dampers: {_roots(ab['damped_eigenvalues'])} ({asym})")
+    # loads at MATRIX_SHOW_RTOL of the system's natural scales (ω0²·M·L², ω0²·M·L) print as 0
+    from nbody_eq.tolerances import MATRIX_SHOW_RTOL
+
+    torque, force = (MATRIX_SHOW_RTOL * ab["scales"][k] for k in ("torque", "force"))
     rows = []
     for j in ab["joints"]:
         angles = j["angles_deg"] if j["angles_deg"] is not None else j["rotation_deg"]
         rows.append([j["joint"], j["type"] + ("" if j["built"] else " (not built)"),
                      ", ".join(f"{a:+.3f}" for a in angles),
                      ", ".join(f"{a:+.3f}" for a in j["rest_deg"]) if j["rest_deg"] is not None else "-",
-                     ", ".join(f"{t:+.4g}" for t in j["spring_torque"]),
-                     _signed(j["constraint_torque"]), f"{j['constraint_torque_norm']:.4g}",
-                     _signed(j["force"]), f"{j['force_norm']:.4g}"])
+                     _signed(j["spring_torque"], torque)[1:-1], _signed(j["constraint_torque"], torque),
+                     f"{j['constraint_torque_norm']:.4g}" if j["constraint_torque_norm"] > torque else "0",
+                     _signed(j["force"], force),
+                     f"{j['force_norm']:.4g}" if j["force_norm"] > force else "0"])
     out.append(f"  joint reactions on the bodies beyond each joint, orbit axes (torques [{units['torque']}], "
                f"forces [{units['force']}]):")
     out.extend("    " + line for line in _tabulate(

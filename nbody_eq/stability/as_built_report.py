@@ -64,7 +64,7 @@ def analyse_as_built(system: System, rotations: np.ndarray, *, modes: bool = Fal
            "gamma_eigenvalues": ev.tolist(), "pencil": pencil_dict(judged, w0),
            "inertia": inertia_dict(verdict), "joint_forces": joint_forces_dict(system, R),
            "as_built": {"coordinates": list(lin.names), "units": _units(w0),
-                        "residual": float(mech.residual(state)[0]),
+                        "residual": float(mech.residual(state)[0]), "scales": _scales(system),
                         "mass_matrix": alpha.tolist(), "gyroscopic": beta.tolist(), "hessian": gamma.tolist(),
                         "springs": lin.springs.tolist(), "dampers": lin.dampers.tolist(),
                         **({"hessian_si": (gamma * w0**2).tolist(), "gyroscopic_si": (beta * w0).tolist(),
@@ -75,6 +75,15 @@ def analyse_as_built(system: System, rotations: np.ndarray, *, modes: bool = Fal
     if modes:
         out["modes"] = mode_shapes(judged, system)
     return out
+
+
+def _scales(system: System) -> dict:
+    """The system's natural load scales, in the units of the loads: ω0²·M·L² (torque) and ω0²·M·L
+    (force), M the total mass, L :attr:`~nbody_eq.model.System.length_scale` — a load far below them is
+    round-off (the table prints it as 0)."""
+    w2 = system.mean_motion**2 if system.mean_motion else 1.0
+    M, L = system.total_mass, system.length_scale
+    return {"torque": w2 * M * L * L, "force": w2 * M * L}
 
 
 def _units(w0: float | None) -> dict:
