@@ -8,7 +8,9 @@
 - :mod:`~nbody_eq.stability.mechanisms` — hinges, universal joints, springs and dampers (§4.5), the
   smallest stabilising spring;
 - :mod:`~nbody_eq.stability.forces` — joint reaction forces (2.2-1);
-- :mod:`~nbody_eq.stability.analyse` — the detailed report of one equilibrium.
+- :mod:`~nbody_eq.stability.analyse` — the detailed report of one equilibrium;
+- :mod:`~nbody_eq.stability.as_built` and :mod:`~nbody_eq.stability.as_built_report` — verdicts, joint
+  loads and the detailed report of the mechanism as built (issue 20).
 """
 
 from nbody_eq.stability.analyse import analyse
