@@ -39,11 +39,11 @@ def reduced_map(mech: Mechanism, state: State) -> tuple[np.ndarray, np.ndarray, 
     R = mech.attitudes(state)
     ks, cs = stiffness_scale(system)
     k_built, _ = mech.spring
-    blocks, extra_k, extra_c, in_v = [], [], [], []
+    blocks, springs, dampers, in_v = [], [], [], []
     for c in range(3):
         blocks.append(np.broadcast_to(np.eye(mech.dim)[:, c], (len(state), mech.dim)))
-        extra_k.append(0.0)
-        extra_c.append(0.0)
+        springs.append(0.0)
+        dampers.append(0.0)
         in_v.append(False)
     for slot in mech.slots:
         joint = system.joints[slot.joint]
@@ -51,9 +51,9 @@ def reduced_map(mech: Mechanism, state: State) -> tuple[np.ndarray, np.ndarray, 
         if built or joint.type == "ball":
             for s in range(slot.size):
                 blocks.append(np.broadcast_to(np.eye(mech.dim)[:, slot.column + s], (len(state), mech.dim)))
-                extra_k.append(k_built[slot.column + s] if built else
+                springs.append(k_built[slot.column + s] if built else
                                (joint.stiffness[s] if joint.stiffness else 0.0) * ks)
-                extra_c.append((joint.damping[s] if joint.damping else 0.0) * cs)
+                dampers.append((joint.damping[s] if joint.damping else 0.0) * cs)
                 in_v.append(built)
             continue
         F = joint_axes(system, R, slot.joint, JointMechanism.of(joint))  # (N, 3, d) orbit axes
@@ -64,10 +64,10 @@ def reduced_map(mech: Mechanism, state: State) -> tuple[np.ndarray, np.ndarray, 
             col = np.zeros((len(state), mech.dim))
             col[:, slot.column:slot.column + 3] = T[:, :, s]
             blocks.append(col)
-            extra_k.append((joint.stiffness[s] if joint.stiffness else 0.0) * ks)
-            extra_c.append((joint.damping[s] if joint.damping else 0.0) * cs)
+            springs.append((joint.stiffness[s] if joint.stiffness else 0.0) * ks)
+            dampers.append((joint.damping[s] if joint.damping else 0.0) * cs)
             in_v.append(False)
-    return np.stack(blocks, axis=2), np.asarray(extra_k), np.asarray(extra_c), np.asarray(in_v)
+    return np.stack(blocks, axis=2), np.asarray(springs), np.asarray(dampers), np.asarray(in_v)
 
 
 @dataclass(frozen=True)
