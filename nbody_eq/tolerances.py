@@ -187,3 +187,11 @@ covered (an upward rounding without switching the FPU's rounding mode)."""
 LIBM_ULPS = 2
 """Interval arithmetic: numpy's sin, cos, sqrt and arctan are assumed within this many ulp of the exact
 value (glibc's are correctly rounded or within 1 ulp); their enclosures are widened by it."""
+
+# ------------------------------------------------------------------ reports for people
+MATRIX_SHOW_RTOL = 1e-9
+"""In the ``stability`` table of the mechanism as built, a matrix entry at most this times the matrix's
+largest, a root's part at most this times the largest |λ|, and a joint load at most this times the
+system's natural scale (ω0²·M·L² for torques, ω0²·M·L for forces) are printed as 0: round-off of the
+linearisation (its Hessian is taken by central differences, accurate to ~1e-10 relative) and of
+loads that vanish by symmetry, not a coupling or a load.  The JSON keeps every digit."""

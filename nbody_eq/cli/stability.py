@@ -53,6 +53,10 @@ def stability_document(path: str, request, ids: tuple[str, ...], *, modes: bool,
 
     system = load(path, request.stdin)
     # every option that names a part of the system is checked before the (possibly long) solve
+    if system.as_built:  # the mechanism as built: its own report (matrices, joint reactions)
+        from nbody_eq.api import check_as_built_options
+
+        check_as_built_options(bool(joint_specs), min_joint is not None)
     overrides: dict = {}
     for spec in joint_specs:
         index, mechanism = parse_joint_spec(spec, system)
@@ -83,7 +87,8 @@ def stability_document(path: str, request, ids: tuple[str, ...], *, modes: bool,
                            **report.as_dict()})
     return clean({"schema": SCHEMA, "system": system_dict(system), "mean_motion": system.mean_motion,
                   "units": {"gamma": "mass·length²", "frequencies": "omega0 (rad per radian of orbit)",
-                            "stiffness": "N·m/rad" if system.mean_motion else "omega0²·mass·length²"},
+                            "stiffness": "N·m/rad" if system.mean_motion else "omega0²·mass·length²",
+                            **({"as_built": "each equilibrium's as_built.units"} if system.as_built else {})},
                   "complete": bool(result.complete), "complete_searched": bool(result.complete_searched),
                   "incompleteness": result.incompleteness, "diagnostics": diagnostics,
                   "equilibria": equilibria})
@@ -122,6 +127,11 @@ def stability(paths, ids, fmt, output, seed, families, spatial, skip, max_equili
     eigenvalues, natural frequencies, the inertia criterion, joint forces, joint mechanisms and the
     smallest stabilising spring.
 
+    For a file with a joint 'built' (the mechanism as built) the report is in the mechanism's own
+    coordinates: the Hessian of V, the gyroscopic matrix, springs, dampers, the roots without and with
+    the dampers and each joint's reactions (spring torque, constraint torque across its axes, force),
+    in N·m and N with an orbit; --joint, --min-stiffness and --from do not apply there.
+
     Equilibrium ids are those of 'nbody-eq solve' (canonical: the same whatever the seed or filter);
     --from reuses a saved 'solve --format json' result instead of solving again.  Spring constants are
     in N·m/rad (dampers N·m·s/rad) when the config gives an orbit; without one they are read in units
@@ -132,6 +142,7 @@ def stability(paths, ids, fmt, output, seed, families, spatial, skip, max_equili
       nbody-eq stability configs/paper-3.6.yaml --equilibrium E0018
       nbody-eq stability configs/paper-3.6.yaml -e E0014 --min-stiffness j1
       nbody-eq stability configs/hinged-panels.yaml --joint hinge1=hinge,axis=0:0:1,k=0.5,c=0.1
+      nbody-eq stability configs/bus-two-arrays.yaml -e E0013
       nbody-eq solve sat.yaml --format json -o sat.json && nbody-eq stability sat.yaml --from sat.json
     """
     import os
