@@ -1,11 +1,10 @@
 """Batch runs over many configuration files: which files a set of paths names (every directory entry
 accounted for), per-file outcomes that never raise, parallel workers whose death loses only their own
-file, gates (``--require``), and the exit-code contract (the highest code of any file wins)."""
+file, and the exit-code contract (the highest code of any file wins).  The gates (``--require``) are
+:mod:`nbody_eq.gates`."""
 
 from __future__ import annotations
 
-import operator
-import re
 import stat
 from collections.abc import Callable, Iterator
 from dataclasses import dataclass, field
@@ -14,53 +13,8 @@ from typing import Any
 
 from nbody_eq.errors import EXIT_GATE, EXIT_INCOMPLETE, EXIT_INVALID, EXIT_OK, NbodyEqError
 
-GATE_FAMILIES = ("single-body", "planar-x1x2", "planar-x1x3", "planar-x2x3", "collinear", "spatial", "any")
 CONFIG_SUFFIXES = (".yaml", ".yml")
 STDIN = "-"
-_OPS = {">=": operator.ge, "<=": operator.le, "==": operator.eq, ">": operator.gt, "<": operator.lt}
-_COUNT = re.compile(r"count:(?P<family>[a-z0-9-]+)(?P<op>>=|<=|==|>|<)(?P<n>\d+)")
-
-
-@dataclass(frozen=True)
-class Gate:
-    """A regression check on one file's result: ``stable``, ``complete`` (every family searched and
-    certified), ``complete:searched`` (every searched family certified) or ``count:FAMILY>=N`` (also <=,
-    ==, >, <; FAMILY may be ``any``)."""
-
-    text: str
-
-    @classmethod
-    def parse(cls, text: str) -> Gate:
-        text = text.strip()
-        if text in ("stable", "complete", "complete:searched"):
-            return cls(text)
-        m = _COUNT.fullmatch(text.replace(" ", ""))
-        if not m or m["family"] not in GATE_FAMILIES:
-            raise ValueError(f"unknown gate {text!r}; expected 'stable', 'complete', 'complete:searched' or "
-                             f"'count:FAMILY>=N' with FAMILY one of {', '.join(GATE_FAMILIES)}")
-        return cls(text.replace(" ", ""))
-
-    def check(self, result: Any) -> str | None:
-        """None when the gate passes on this SolveResult, else why it failed.  ``stable`` counts only
-        feasible equilibria (no two bodies with shapes passing through each other)."""
-        from nbody_eq.stability import Verdict
-
-        eqs = result.equilibria
-        if self.text == "stable":
-            if not any(e.verdict is Verdict.STABLE and e.feasible for e in eqs):
-                return "no stable equilibrium" + (" without interference" if any(
-                    e.verdict is Verdict.STABLE for e in eqs) else "")
-            return None
-        if self.text == "complete":  # every family searched and certified
-            return None if result.complete else \
-                f"not complete: {result.incompleteness.removeprefix('incomplete: ')}"
-        if self.text == "complete:searched":  # every searched family certified
-            return None if result.complete_searched else \
-                "a searched (or requested) family is not certified complete (see diagnostics)"
-        m = _COUNT.fullmatch(self.text)
-        family, op, n = m["family"], m["op"], int(m["n"])
-        count = len(eqs) if family == "any" else sum(family in e.families for e in eqs)
-        return None if _OPS[op](count, n) else f"count of {family} is {count}, required {op}{n}"
 
 
 @dataclass

@@ -13,6 +13,7 @@ from typing import Any, NoReturn
 import click
 
 from nbody_eq.errors import EXIT_INCOMPLETE, EXIT_INVALID, NbodyEqError
+from nbody_eq.render.emit import emit  # noqa: F401 - the commands' one way to write an output
 
 PREFIX = "nbody-eq"
 ROW_FORMATS = ("table", "json", "jsonl", "csv")
@@ -215,19 +216,6 @@ def from_option(f: Callable) -> Callable:
                         help="Reuse a saved 'nbody-eq solve --format json' result instead of solving again "
                              "(refused when it belongs to another system; every equilibrium in it is "
                              "verified against the config first).")(f)
-
-
-# ------------------------------------------------------------------------------------------ output
-def emit(text: str, output: str | None) -> None:
-    """Write ``text`` to stdout (``output`` None or ``-``) or to the file ``output`` by the rules of
-    :mod:`nbody_eq.outputs` (atomically for a regular file; in place for a device or FIFO; never over
-    a directory); an :class:`~nbody_eq.outputs.OutputError` when that fails."""
-    from nbody_eq.outputs import write_output, write_stdout
-
-    if not output or output == "-":
-        write_stdout(text)
-    else:
-        write_output(output, text)
 
 
 PROGRESS_DELAY_ENV = "NBODY_EQ_PROGRESS_DELAY"

@@ -47,7 +47,7 @@ def solve_file(path: str, request: SolveRequest, gates: tuple = (), quiet: bool 
 
 
 def _gates(values: tuple[str, ...]):
-    from nbody_eq.cli.batch import Gate
+    from nbody_eq.gates import Gate
 
     try:
         return tuple(Gate.parse(v) for v in values)

@@ -144,8 +144,9 @@ def sweep(
       nbody-eq sweep sat.yaml --vary 'bodies.tip.mass=1:20:200' --format jsonl -o map.jsonl --resume
     """
     from nbody_eq.errors import UsageError
+    from nbody_eq.gates import SweepGate
     from nbody_eq.sweep.executors import make_executor
-    from nbody_eq.sweep.output import STREAMED, Resumable, Stream, SweepGate, read_partial
+    from nbody_eq.sweep.output import STREAMED, Resumable, Stream, read_partial
     from nbody_eq.sweep.run import DEFAULT_ANCHOR_EVERY, Settings, first_recomputed, make_sweep, run_sweep
 
     try:

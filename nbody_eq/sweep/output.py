@@ -1,12 +1,10 @@
 """A sweep's outputs (docs/sweep.md): the JSON document ``nbody-eq/sweep/1``, JSON lines and CSV
 streamed as samples finish, a table for people; reading a partial JSON-lines output back for
-``--resume``; the ``--require`` gates on sweeps."""
+``--resume``.  The ``--require`` gates on sweeps are :class:`nbody_eq.gates.SweepGate`."""
 
 from __future__ import annotations
 
 import json
-import math
-import re
 from collections.abc import Sequence
 from dataclasses import dataclass
 from pathlib import Path
@@ -19,73 +17,6 @@ from nbody_eq.sweep.tasks import FAMILY_ORDER
 from nbody_eq.sweep.track import VERDICTS
 
 STREAMED = ("jsonl", "csv")
-
-
-# ------------------------------------------------------------------------------------------ gates
-_RANGE = re.compile(r"(?P<gate>[^@]+)@(?P<lo>[^:]+):(?P<hi>[^:]+)")
-_COUNT = re.compile(r"count:(?P<family>[a-z0-9-]+)(?P<op>>=|<=|==|>|<)(?P<n>\d+)")
-_OPS = {">=": int.__ge__, "<=": int.__le__, "==": int.__eq__, ">": int.__gt__, "<": int.__lt__}
-
-
-@dataclass(frozen=True)
-class SweepGate:
-    """A ``--require`` gate checked on every sample (or on those whose first parameter lies in
-    ``[lo, hi]``): ``stable`` (a stable equilibrium), ``complete`` (solved or tracked and certified) or
-    ``count:FAMILY>=N`` (also <=, ==, >, <; FAMILY may be ``any``), optionally ``@lo:hi``."""
-
-    text: str
-    gate: str
-    lo: float | None = None
-    hi: float | None = None
-
-    @classmethod
-    def parse(cls, text: str) -> SweepGate:
-        from nbody_eq.cli.batch import Gate
-
-        raw = "".join(text.split())
-        lo = hi = None
-        m = _RANGE.fullmatch(raw)
-        if m:
-            try:
-                lo, hi = float(m["lo"]), float(m["hi"])
-            except ValueError:
-                raise ValueError(f"gate {text!r}: the range after '@' must be lo:hi (numbers)") from None
-            if not (math.isfinite(lo) and math.isfinite(hi)):
-                raise ValueError(f"gate {text!r}: the range after '@' must be finite numbers lo:hi")
-            if lo > hi:
-                raise ValueError(f"gate {text!r}: the range {lo:g}:{hi:g} is reversed; expected lo <= hi "
-                                 f"(@{hi:g}:{lo:g})")
-            raw = m["gate"]
-        return cls(text.strip(), Gate.parse(raw).text, lo, hi)
-
-    def applies(self, s: SampleRecord) -> bool:
-        return self.lo is None or self.lo <= s.values[0] <= self.hi
-
-    def why(self, s: SampleRecord) -> str | None:
-        """None when the sample passes, else why not."""
-        if not s.ok or s.counts is None:
-            return f"sample is {s.status}"
-        if self.gate in ("complete", "complete:searched"):
-            return None
-        if self.gate == "stable":
-            return None if s.counts.verdict("stable") > 0 else "no stable equilibrium"
-        m = _COUNT.fullmatch(self.gate)
-        family, op, n = m["family"], m["op"], int(m["n"])
-        count = s.counts.total if family == "any" else s.counts.family(family)
-        return None if _OPS[op](count, n) else f"count of {family} is {count}, required {op}{n}"
-
-    def check(self, samples: Sequence[SampleRecord]) -> str | None:
-        chosen = [s for s in samples if self.applies(s)]
-        if not chosen:
-            return f"{self.text}: no sample in the range"
-        failed = [(s, w) for s in chosen if (w := self.why(s))]
-        if not failed:
-            return None
-        s, w = failed[0]
-        return (
-            f"{self.text}: fails at {len(failed)} of {len(chosen)} samples (first: sample {s.index} at "
-            f"{', '.join(f'{v:.12g}' for v in s.values)}: {w})"
-        )
 
 
 # ------------------------------------------------------------------------------------------ documents
@@ -325,8 +256,8 @@ class Stream:
                 )
             self._write(json.dumps(end_record(result, gate_failures, code), ensure_ascii=False) + "\n")
         elif self.fmt not in STREAMED:
-            from nbody_eq.cli.options import emit
             from nbody_eq.render.documents import dumps
+            from nbody_eq.render.emit import emit
 
             text = (
                 dumps(document(result, gate_failures, code))

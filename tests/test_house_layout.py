@@ -1,0 +1,68 @@
+"""The package's layout (issue 24): no module outside ``cli/`` imports ``cli`` (the command line is the
+top floor: the library never reaches up into it), and every numerical threshold is a named constant in a
+tolerances module, not a bare literal."""
+
+import ast
+from pathlib import Path
+
+PACKAGE = Path(__file__).parent.parent / "nbody_eq"
+ENTRY_POINTS = {"__main__.py"}  # ``python -m nbody_eq`` runs the command line: it is above cli/
+
+
+def _modules() -> list[Path]:
+    return sorted(PACKAGE.rglob("*.py"))
+
+
+def _relative(path: Path) -> str:
+    return str(path.relative_to(PACKAGE))
+
+
+def _imported(tree: ast.AST, rel: str) -> list[tuple[int, str]]:
+    """Every module an import statement anywhere in ``tree`` names (function-level imports too),
+    relative imports resolved against the package of the module at ``rel`` (relative to nbody_eq/)."""
+    package = ["nbody_eq", *Path(rel).parent.parts]
+    names = []
+    for node in ast.walk(tree):
+        if isinstance(node, ast.Import):
+            names += [(node.lineno, a.name) for a in node.names]
+        elif isinstance(node, ast.ImportFrom):
+            base = package[:len(package) - node.level + 1] if node.level else []
+            module = ".".join([*base, *([node.module] if node.module else [])])
+            names += [(node.lineno, module)] + [(node.lineno, f"{module}.{a.name}") for a in node.names]
+    return names
+
+
+def upward_imports(sources: dict[str, str]) -> list[str]:
+    """``file:line: module`` for every import of ``nbody_eq.cli`` from a module outside ``cli/``;
+    ``sources`` maps a module's path relative to nbody_eq/ to its text."""
+    hits = []
+    for rel, text in sources.items():
+        if rel.startswith("cli/") or rel in ENTRY_POINTS:
+            continue
+        for line, name in _imported(ast.parse(text), rel):
+            if name == "nbody_eq.cli" or name.startswith("nbody_eq.cli."):
+                hits.append(f"{rel}:{line}: {name}")
+    return sorted(set(hits))
+
+
+def _package_sources() -> dict[str, str]:
+    return {_relative(p): p.read_text() for p in _modules()}
+
+
+def test_no_module_outside_cli_imports_cli():
+    assert upward_imports(_package_sources()) == []
+
+
+def test_the_import_walk_sees_function_level_and_relative_imports():
+    """The walk is not vacuous: a lazy absolute import inside a function, a relative one and a plain
+    ``import nbody_eq.cli`` are each found in a module outside cli/, and none of them inside cli/."""
+    source = ("import numpy\n"
+              "def f():\n    from nbody_eq.cli.options import emit\n"
+              "from ..cli import batch\n"
+              "import nbody_eq.cli.solve\n"
+              "from ..render import emit\n")
+    assert upward_imports({"sweep/probe.py": source}) == [
+        "sweep/probe.py:3: nbody_eq.cli.options", "sweep/probe.py:3: nbody_eq.cli.options.emit",
+        "sweep/probe.py:4: nbody_eq.cli", "sweep/probe.py:4: nbody_eq.cli.batch",
+        "sweep/probe.py:5: nbody_eq.cli.solve"]
+    assert upward_imports({"cli/probe.py": source, "__main__.py": source}) == []
