@@ -20,6 +20,7 @@ import numpy as np
 
 from nbody_eq.errors import ConfigError
 from nbody_eq.model.inertia import eigenspaces, is_principal_axis
+from nbody_eq.model.joints import JOINT_TYPES
 from nbody_eq.tolerances import GIMBAL_LOCK_RTOL, INERTIA_REL_TOL, NORMAL_AXIS_TOL
 
 MAX_FILE_BYTES = 1_000_000  # bytes read from a file at most (one more is read to detect a bigger one)
@@ -37,7 +38,6 @@ BODY_KEYS = ("name", "mass", "inertia", "shape", "normal")
 JOINT_KEYS = ("name", "bodies", "points", "type", "axis", "axes", "stiffness", "damping", "built", "rest")
 ORBIT_KEYS = ("period", "mean_motion", "radius", "mu")
 SHAPE_KINDS = ("box", "cylinder", "sphere")
-JOINT_TYPES = {"ball": 3, "hinge": 1, "universal": 2}  # type -> number of free rotation axes
 
 
 @dataclass(frozen=True)
@@ -359,7 +359,7 @@ def _parse_build(ctx: _Ctx, path: str, raw: dict) -> JointBuild:
     elif "axis" in raw or "axes" in raw:
         key = "axis" if "axis" in raw else "axes"
         raise ctx.fail(f"{path}.{key}", "a ball joint has no axes; set type: hinge or universal")
-    count = JOINT_TYPES[jtype]
+    count = JOINT_TYPES[jtype].free
     stiffness = _per_axis(ctx, f"{path}.stiffness", raw.get("stiffness", 0.0), count)
     damping = _per_axis(ctx, f"{path}.damping", raw.get("damping", 0.0), count)
     return jtype, axes, stiffness, damping

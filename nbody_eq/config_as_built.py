@@ -13,6 +13,7 @@ from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
+from nbody_eq.model.joints import FREE_AXES
 from nbody_eq.model.rotations import axis_rotation
 
 if TYPE_CHECKING:
@@ -20,7 +21,6 @@ if TYPE_CHECKING:
 
 ROTATION_TOL = 1e-9  # |CᵀC − E| and |det C − 1| above this: not a rotation
 PERPENDICULAR_TOL = 1e-9  # |a · C b| of a universal joint's unit axes above this: not perpendicular
-ANGLE_COUNT = {"ball": 3, "hinge": 1, "universal": 2}  # the joint coordinates of each type as built
 
 
 def parse_as_built(ctx: _Ctx, path: str, raw: dict, jtype: str, axes: tuple[np.ndarray, ...],
@@ -43,8 +43,8 @@ def parse_as_built(ctx: _Ctx, path: str, raw: dict, jtype: str, axes: tuple[np.n
     if jtype == "ball" and "rest" in raw:
         raise ctx.fail(f"{path}.rest", "a ball joint's spring is unloaded at 'built' itself (energy "
                        "½ k |φ|², φ the rotation vector of C^T Q); give the unloaded attitude as 'built'")
-    rest = _rest(ctx, f"{path}.rest", raw.get("rest", 0.0), ANGLE_COUNT[jtype])
-    k = np.broadcast_to(np.asarray(stiffness, float), (ANGLE_COUNT[jtype],))
+    rest = _rest(ctx, f"{path}.rest", raw.get("rest", 0.0), FREE_AXES[jtype])
+    k = np.broadcast_to(np.asarray(stiffness, float), (FREE_AXES[jtype],))
     if "rest" in raw and not np.any(k > 0):
         why = "no 'stiffness' is given" if not stiffness_given else "its stiffness is 0"
         raise ctx.fail(f"{path}.rest", f"has no effect: {why}, so no spring is preloaded (give 'stiffness' "

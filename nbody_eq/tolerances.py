@@ -35,6 +35,10 @@ from __future__ import annotations
 EPS = 2.220446049250313e-16
 """Machine epsilon of float64 (the unit of the round-off floors below)."""
 
+TINY = 1e-300
+"""Floor of a denominator that is a largest magnitude (a moment, a singular value, a length): an all-zero
+set then divides to 0 instead of NaN.  Far below any physical value, so never a decision on data."""
+
 # ------------------------------------------------------------------ inertia and geometry of one body
 DEGENERACY_TOL = 1e-12
 """Two principal moments are one repeated moment when they differ by at most this times the largest
@@ -159,6 +163,12 @@ radian)."""
 NEAR_TOL = 1e-7
 """Tuples whose features differ by more than the merge bound but at most this are distinct equilibria
 close together (near-special geometry); the enumeration reports a note."""
+
+SPIN_SYMMETRY_RTOL = NEAR_TOL
+"""Principal moments within this times the body's largest are equal for a free spin (stability's
+reduction, :func:`nbody_eq.stability.reduction.free_spins`): the tolerance at which the enumeration
+merges a body's roll variants into one class, so that a body the classes treat as symmetric is one whose
+spin the verdict removes (a box boom 1e-10 off axisymmetric is judged as the cylinder is)."""
 
 RESOLUTION_TOL = 1e-8
 """A pair within the merge bound whose accuracy is worse than this cannot be resolved (the verifier

@@ -32,9 +32,9 @@ FAMILIES = tuple(f.value for f in Family)
 GEOMETRIC_FAMILIES = FAMILIES[:5]  # those defined by a geometric condition; spatial = none of them
 
 
-@dataclass
+@dataclass(frozen=True)
 class FamilyResult:
-    """What one family enumerator found (internal to the pipeline)."""
+    """What one family enumerator found (internal to the pipeline); immutable once built."""
 
     family: str
     rotations: np.ndarray  # (m, n, 3, 3)

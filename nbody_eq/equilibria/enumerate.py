@@ -374,8 +374,7 @@ def solve(system: System, *, families: Iterable[str] | None = None, seed: int = 
     branches = [b for r in found for b in r.branches]
     source = np.concatenate([np.full(len(r.rotations), FAMILIES.index(r.family)) for r in found]) \
         if found else np.zeros(0, dtype=int)
-    for r in found:  # the concatenated copy is the one kept (halves the peak for 10⁵–10⁶ tuples)
-        r.rotations = None
+    del found  # the concatenated copy is the one kept (halves the peak for 10⁵–10⁶ tuples)
     if progress:
         progress(f"verifying {len(rotations)} attitude tuples and merging them into classes")
     equilibria, more_diagnostics, more_notes, verified = _classes(system, rotations, branches, source)

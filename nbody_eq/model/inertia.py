@@ -5,7 +5,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from nbody_eq.tolerances import DEGENERACY_TOL, DIRECTION_TOL, EIGENVECTOR_NOISE, PRINCIPAL_AXIS_TOL
+from nbody_eq.tolerances import DEGENERACY_TOL, DIRECTION_TOL, EIGENVECTOR_NOISE, PRINCIPAL_AXIS_TOL, TINY
 
 
 def principal_axes(inertia: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
@@ -16,14 +16,28 @@ def principal_axes(inertia: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     return moments, axes
 
 
-def eigenspaces(inertia: np.ndarray) -> list[np.ndarray]:
-    """Orthonormal bases (3 x d) of the eigenspaces of an inertia matrix, repeated moments grouped
-    (moments within DEGENERACY_TOL of the largest moment are one)."""
+def eigenspaces(inertia: np.ndarray, rtol: float = DEGENERACY_TOL) -> list[np.ndarray]:
+    """The eigenspaces of an inertia matrix, repeated moments grouped: the one grouping of the package.
+
+    Parameters
+    ----------
+    inertia : numpy.ndarray
+        A symmetric 3x3 matrix.
+    rtol : float
+        Moments within this times the largest moment are one repeated moment: DEGENERACY_TOL (the
+        structural decisions, the default) or SPIN_SYMMETRY_RTOL (a free spin, decided as the classes
+        are merged); both in :mod:`nbody_eq.tolerances`.
+
+    Returns
+    -------
+    list of numpy.ndarray
+        Orthonormal bases (3 x d) of the eigenspaces, by ascending moment.
+    """
     moments, axes = principal_axes(inertia)
-    scale = max(abs(moments[-1]), 1e-300)
+    scale = max(abs(moments[-1]), TINY)
     groups: list[list[int]] = [[0]]
     for k in (1, 2):
-        if moments[k] - moments[groups[-1][-1]] <= DEGENERACY_TOL * scale:
+        if moments[k] - moments[groups[-1][-1]] <= rtol * scale:
             groups[-1].append(k)
         else:
             groups.append([k])
@@ -33,7 +47,7 @@ def eigenspaces(inertia: np.ndarray) -> list[np.ndarray]:
 def principal_axis_deviation(inertia: np.ndarray, v: np.ndarray) -> float:
     """|I v − (vᵀ I v) v| / max|I_ab| for a unit vector v: 0 exactly when v is a principal axis."""
     image = inertia @ v
-    return float(np.linalg.norm(image - (v @ image) * v) / max(float(np.max(np.abs(inertia))), 1e-300))
+    return float(np.linalg.norm(image - (v @ image) * v) / max(float(np.max(np.abs(inertia))), TINY))
 
 
 def is_principal_axis(inertia: np.ndarray, v: np.ndarray, tol: float = PRINCIPAL_AXIS_TOL) -> bool:
@@ -45,7 +59,7 @@ def eigenvector_tol(inertia: np.ndarray) -> float:
     """How closely the computed principal axes of ``inertia`` (3x3) determine directions: DIRECTION_TOL
     plus EIGENVECTOR_NOISE over the smallest relative gap between its distinct moments."""
     moments = np.linalg.eigvalsh(inertia)
-    top = max(float(np.abs(moments).max()), 1e-300)
+    top = max(float(np.abs(moments).max()), TINY)
     gaps = np.diff(moments) / top
     gaps = gaps[gaps > DEGENERACY_TOL]
     return DIRECTION_TOL + (EIGENVECTOR_NOISE / float(gaps.min()) if len(gaps) else 0.0)

@@ -16,36 +16,12 @@ equilibrium of the dimensionless system is the same attitude tuple of the origin
 
 from __future__ import annotations
 
-import math
-from dataclasses import dataclass
-from typing import TYPE_CHECKING
+from dataclasses import replace
 
 import numpy as np
 
-if TYPE_CHECKING:
-    from nbody_eq.model.system import System
-
-
-@dataclass(frozen=True)
-class Units:
-    """The units of a dimensionless system, in the units of the configuration it came from."""
-
-    mass: float
-    length: float
-
-    @property
-    def inertia(self) -> float:
-        """Unit of moments of inertia and of A, K: mass · length²."""
-        return self.mass * self.length**2
-
-
-def units_of(system: System) -> Units:
-    """Mass and length units chosen from the data: total mass and length scale (both finite, > 0)."""
-    mass, length = float(system.total_mass), float(system.length_scale)
-    if not (math.isfinite(mass) and mass > 0 and math.isfinite(length) and length > 0):
-        raise ValueError(f"system '{system.name}' has no finite positive mass/length scale "
-                         f"(mass {mass!r}, length {length!r})")
-    return Units(mass=mass, length=length)
+from nbody_eq.model.system import Body, Joint, System
+from nbody_eq.model.units import Units, units_of  # noqa: F401 - Units: this module's API before the move
 
 
 def nondimensionalise(system: System) -> System:
@@ -54,19 +30,15 @@ def nondimensionalise(system: System) -> System:
     Names, topology, joint types and axes are kept; joint springs and dampers are scaled with the
     inertia unit (they are torques per radian).  The result remembers its units
     (``result.units_from_original``) and is its own dimensionless form."""
-    from nbody_eq.model.system import Body, Joint, System
 
     units = units_of(system)
     bodies = [Body(b.name, b.mass / units.mass, np.asarray(b.inertia, float) / units.inertia, b.normal)
               for b in system.bodies]
-    joints = [Joint(j.name, j.bodies, tuple(np.asarray(p, float) / units.length for p in j.points), j.type,
-                    j.axes, tuple(k / units.inertia for k in j.stiffness),
-                    tuple(c / units.inertia for c in j.damping), j.built, j.rest)
+    joints = [Joint(j.name, j.bodies, tuple(np.asarray(p, float) / units.length for p in j.points),
+                    replace(j.mechanism, stiffness=tuple(k / units.inertia for k in j.stiffness),
+                            damping=tuple(c / units.inertia for c in j.damping)), j.built, j.rest)
               for j in system.joints]
-    out = System(system.name, bodies, joints, system.mean_motion)
-    out.units_from_original = units
-    out.__dict__["dimensionless"] = out  # idempotent: already in its own units
-    return out
+    return System(system.name, bodies, joints, system.mean_motion, units_from_original=units)
 
 
 def idealise(system: System) -> System:
@@ -82,7 +54,6 @@ def idealise(system: System) -> System:
 
     Every change larger than round-off (1e3·EPS) is listed in ``result.idealisation_notes``; the
     equilibria of the result then verify on the original to ~1e-12, far below RESIDUAL_TOL."""
-    from nbody_eq.model.system import Body, Joint, System
     from nbody_eq.tolerances import (
         DEGENERACY_TOL,
         DIRECTION_TOL,
@@ -173,14 +144,10 @@ def idealise(system: System) -> System:
     bodies = [Body(b.name, b.mass, inertias[i], b.normal) for i, b in enumerate(system.bodies)]
     joints = [Joint(j.name, j.bodies, tuple(new_points.get((a, k), np.asarray(p, float))
                                            for k, p in zip(j.bodies, j.points, strict=True)),
-                    j.type, j.axes, j.stiffness, j.damping, j.built, j.rest)
+                    j.mechanism, j.built, j.rest)
               for a, j in enumerate(system.joints)]
-    out = System(system.name, bodies, joints, system.mean_motion)
-    out.units_from_original = system.units_from_original
-    out.idealisation_notes = notes
-    out.__dict__["dimensionless"] = out
-    out.__dict__["canonical"] = out
-    return out
+    return System(system.name, bodies, joints, system.mean_motion,
+                  units_from_original=system.units_from_original, idealised=True, idealisation_notes=notes)
 
 
 def canonical_form(system: System) -> System:
@@ -193,13 +160,12 @@ def rescaled(system: System, mass: float = 1.0, length: float = 1.0) -> System:
     """The same system in other units: every mass times ``mass``, every length times ``length``
     (inertias times mass · length², springs and dampers likewise).  Its equilibria are the same attitude
     tuples; used by the scale-invariance tests."""
-    from nbody_eq.model.system import Body, Joint, System
 
     inertia = mass * length**2
     bodies = [Body(b.name, b.mass * mass, np.asarray(b.inertia, float) * inertia, b.normal)
               for b in system.bodies]
-    joints = [Joint(j.name, j.bodies, tuple(np.asarray(p, float) * length for p in j.points), j.type, j.axes,
-                    tuple(k * inertia for k in j.stiffness), tuple(c * inertia for c in j.damping), j.built,
-                    j.rest)
+    joints = [Joint(j.name, j.bodies, tuple(np.asarray(p, float) * length for p in j.points),
+                    replace(j.mechanism, stiffness=tuple(k * inertia for k in j.stiffness),
+                            damping=tuple(c * inertia for c in j.damping)), j.built, j.rest)
               for j in system.joints]
     return System(system.name, bodies, joints, system.mean_motion)

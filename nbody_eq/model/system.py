@@ -7,14 +7,15 @@ joint point of i on the path towards k (k != i).  ``R_i`` maps body-i components
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 from functools import cached_property
 from typing import TYPE_CHECKING
 
 import numpy as np
 
-from nbody_eq.model.scaling import Units, canonical_form, nondimensionalise, units_of
+from nbody_eq.model.joints import Mechanism
 from nbody_eq.model.shapes import Shape
+from nbody_eq.model.units import Units, units_of
 
 if TYPE_CHECKING:
     from nbody_eq.config import SystemConfig
@@ -33,53 +34,94 @@ class Body:
 
 @dataclass(frozen=True)
 class Joint:
-    """Joint a: point ``points[0]`` of body ``bodies[0]`` coincides with ``points[1]`` of ``bodies[1]``."""
+    """Joint a: point ``points[0]`` of body ``bodies[0]`` coincides with ``points[1]`` of ``bodies[1]``;
+    ``mechanism`` is how it is built (type, free axes, springs, dampers), ``built`` and ``rest`` its
+    assembly as built (:mod:`nbody_eq.model.as_built`)."""
 
     name: str
     bodies: tuple[int, int]
     points: tuple[np.ndarray, np.ndarray]
-    type: str = "ball"
-    axes: tuple[np.ndarray, ...] = ()
-    stiffness: tuple[float, ...] = ()
-    damping: tuple[float, ...] = ()
+    mechanism: Mechanism = Mechanism()
     built: np.ndarray | None = None  # as built: C, the second body's axes in the first's at angle 0
     rest: tuple[float, ...] = ()  # as built: angles (radians) at which the springs are unloaded
+
+    @property
+    def type(self) -> str:
+        """The joint type's name: ball, hinge or universal."""
+        return self.mechanism.type
+
+    @property
+    def axes(self) -> tuple[np.ndarray, ...]:
+        """The free axes as the config gives them (none for a ball joint)."""
+        return self.mechanism.axes
+
+    @property
+    def stiffness(self) -> tuple[float, ...]:
+        """Spring constants per free axis (empty: none)."""
+        return self.mechanism.stiffness
+
+    @property
+    def damping(self) -> tuple[float, ...]:
+        """Damper constants per free axis (empty: none)."""
+        return self.mechanism.damping
 
     def point_on(self, body: int) -> np.ndarray:
         """The joint point in the axes of ``body`` (one of the two bodies it couples)."""
         return self.points[self.bodies.index(body)]
 
     def other(self, body: int) -> int:
+        """The body the joint couples ``body`` to."""
         return self.bodies[1 - self.bodies.index(body)]
 
 
+@dataclass(frozen=True, eq=False)
 class System:
-    """A tree of rigid bodies with its derived quantities (reference body: body 0).
+    """A tree of rigid bodies with its derived quantities (reference body: body 0).  Immutable: built
+    once, by :meth:`from_config` or by the factories of :mod:`nbody_eq.model.scaling`
+    (:func:`~nbody_eq.model.scaling.nondimensionalise`, :func:`~nbody_eq.model.scaling.idealise`,
+    :func:`~nbody_eq.model.scaling.rescaled`); the derived quantities are computed on first use.
 
     >>> sys = System.from_config(cfg)          # doctest: +SKIP
     >>> sys.augmented_inertia[0]               # K(1) of the paper, body-1 axes
     """
 
-    def __init__(self, name: str, bodies: list[Body], joints: list[Joint], mean_motion: float | None = None):
-        self.name = name
-        self.bodies = tuple(bodies)
-        self.joints = tuple(joints)
-        self.mean_motion = mean_motion
-        self.n = len(bodies)
-        self.config: SystemConfig | None = None
-        # set on the result of nondimensionalise(): the units of this system in those of the original
-        self.units_from_original: Units | None = None
-        self.idealisation_notes: list[str] = []  # set on the result of canonical_form()
+    name: str
+    bodies: tuple[Body, ...]
+    joints: tuple[Joint, ...]
+    mean_motion: float | None = None
+    config: SystemConfig | None = field(default=None, repr=False)  # what the file said, for outputs
+    units_from_original: Units | None = None  # by nondimensionalise(): this system's units in the original's
+    idealised: bool = False  # by idealise(): geometry within the structural tolerances of special is special
+    idealisation_notes: tuple[str, ...] = ()  # what idealise() changed, one note per change
+
+    def __post_init__(self) -> None:
+        for name in ("bodies", "joints", "idealisation_notes"):  # lists given are frozen into tuples
+            object.__setattr__(self, name, tuple(getattr(self, name)))
 
     @classmethod
     def from_config(cls, cfg: SystemConfig) -> System:
+        """The system a validated configuration describes (:func:`nbody_eq.config.load_config`).
+
+        Parameters
+        ----------
+        cfg : SystemConfig
+            The validated configuration.
+
+        Returns
+        -------
+        System
+            In the configuration's units; it keeps ``cfg`` (shapes, source) for the outputs that show it.
+        """
         bodies = [Body(b.name, b.mass, np.asarray(b.inertia, float), b.normal, Shape.from_config(b.shape))
                   for b in cfg.bodies]
-        joints = [Joint(j.name, j.bodies, j.points, j.type, j.axes, j.stiffness, j.damping, j.built, j.rest)
-                  for j in cfg.joints]
-        system = cls(cfg.name, bodies, joints, cfg.mean_motion)
-        system.config = cfg  # what the file said (shapes, source), for outputs that show it
-        return system
+        joints = [Joint(j.name, j.bodies, j.points, Mechanism(j.type, j.axes, j.stiffness, j.damping),
+                        j.built, j.rest) for j in cfg.joints]
+        return cls(cfg.name, bodies, joints, cfg.mean_motion, config=cfg)
+
+    @property
+    def n(self) -> int:
+        """Number of bodies."""
+        return len(self.bodies)
 
     @property
     def as_built(self) -> bool:
@@ -211,15 +253,20 @@ class System:
     @cached_property
     def dimensionless(self) -> System:
         """This system in the units of :attr:`units` (total mass 1, length scale 1): what every solver
-        works on, so that no answer depends on the units of the configuration."""
-        return nondimensionalise(self)
+        works on, so that no answer depends on the units of the configuration.  A system made by
+        :func:`~nbody_eq.model.scaling.nondimensionalise` (it has ``units_from_original``) is its own."""
+        from nbody_eq.model.scaling import nondimensionalise  # the factories build on this module
+
+        return self if self.units_from_original is not None else nondimensionalise(self)
 
     @cached_property
     def canonical(self) -> System:
         """What the solvers and the equivalence classes work on: :attr:`dimensionless`, with geometry
         within the structural tolerances of special made exactly special (notes in its
-        ``idealisation_notes``)."""
-        return canonical_form(self)
+        ``idealisation_notes``).  An idealised system is its own."""
+        from nbody_eq.model.scaling import canonical_form
+
+        return self if self.idealised else canonical_form(self)
 
     # ----------------------------------------------------------------------------------- positions
     def cm_positions(self, rotations: np.ndarray) -> np.ndarray:

@@ -31,49 +31,14 @@ from dataclasses import dataclass
 import numpy as np
 
 from nbody_eq.model import System
-from nbody_eq.tolerances import GIMBAL_LOCK_RTOL
+from nbody_eq.model.inertia import eigenspaces
+from nbody_eq.model.joints import FREE_AXES, Mechanism  # noqa: F401 - FREE_AXES: the stability API's
+from nbody_eq.tolerances import GIMBAL_LOCK_RTOL, SPIN_SYMMETRY_RTOL
 
-FREE_AXES = {"ball": 3, "hinge": 1, "universal": 2}
-SPIN_SYMMETRY_RTOL = 1e-7  # principal moments this close (× the body's largest) are equal for a free spin:
-# the tolerance (equivalence.MATCH_TOL) at which the enumerator merges a body's roll variants into one class
 SPIN_LINE_RTOL = 1e-9  # a joint point this close (× the system's length scale) to a line lies on it
 CYCLIC_RTOL = 1e-9  # singular value (of unit spin directions) below this: the joints allow the spin
 PARALLEL_RTOL = GIMBAL_LOCK_RTOL  # |f1 × f2| of a universal joint's unit axes below this: gimbal lock
 CONTAINED_RTOL = 1e-9  # 1 − |projection|² below this: a unit direction lies in a subspace
-
-
-@dataclass(frozen=True)
-class Mechanism:
-    """How a joint is built: ``type`` ball | hinge | universal; ``axes`` as in the config (hinge: its
-    axis in the first body's axes; universal: first axis in the first body, second in the second;
-    ball: none — its three free axes are the first body's e1, e2, e3); ``stiffness`` and ``damping``
-    per free axis, in N·m/rad and N·m·s/rad when the orbit is given, else in units of ω0²·mass·length²
-    and ω0·mass·length²."""
-
-    type: str = "ball"
-    axes: tuple[np.ndarray, ...] = ()
-    stiffness: tuple[float, ...] = ()
-    damping: tuple[float, ...] = ()
-
-    @classmethod
-    def of(cls, joint) -> Mechanism:
-        """The mechanism a model joint is configured with."""
-        return cls(joint.type, tuple(joint.axes), tuple(joint.stiffness), tuple(joint.damping))
-
-    @property
-    def free(self) -> int:
-        """Number of free rotation axes."""
-        return FREE_AXES[self.type]
-
-    @property
-    def is_free_ball(self) -> bool:
-        """A ball joint without springs: the joint of the equilibrium model (2.3-1)."""
-        return self.type == "ball" and not np.any(self.values("stiffness"))
-
-    def values(self, which: str) -> np.ndarray:
-        """``stiffness`` or ``damping`` per free axis (zeros when not given)."""
-        raw = getattr(self, which)
-        return np.zeros(self.free) if len(raw) == 0 else np.broadcast_to(np.asarray(raw, float), (self.free,))
 
 
 def mechanisms_of(system: System, overrides: dict[int, Mechanism] | None = None) -> list[Mechanism]:
@@ -203,28 +168,15 @@ class FreeSpin:
     axes: np.ndarray
 
 
-def _eigenspaces(inertia: np.ndarray) -> list[np.ndarray]:
-    """Orthonormal bases (3, d) of the eigenspaces of an inertia matrix, moments within
-    SPIN_SYMMETRY_RTOL of the largest grouped."""
-    moments, axes = np.linalg.eigh(inertia)
-    tol = SPIN_SYMMETRY_RTOL * abs(moments[-1])
-    groups: list[list[int]] = [[0]]
-    for k in (1, 2):
-        if moments[k] - moments[groups[-1][-1]] <= tol:
-            groups[-1].append(k)
-        else:
-            groups.append([k])
-    return [axes[:, g] for g in groups]
-
-
 def free_spins(system: System) -> tuple[FreeSpin, ...]:
-    """The free spins of the system's bodies (docs/physics.md §4), decided in body axes: inertia symmetry by
-    :data:`SPIN_SYMMETRY_RTOL`, points on the line by :data:`SPIN_LINE_RTOL`."""
+    """The free spins of the system's bodies (docs/physics.md §4), decided in body axes: inertia symmetry
+    by :func:`nbody_eq.model.inertia.eigenspaces` (the one grouping of repeated moments) at
+    SPIN_SYMMETRY_RTOL, points on the line by :data:`SPIN_LINE_RTOL`."""
     tol = SPIN_LINE_RTOL * system.length_scale
     out = []
     for i in range(system.n):
         points = system.points_of[i][1:]  # joint points (the CM is the origin)
-        spaces = _eigenspaces(system.inertias[i])
+        spaces = eigenspaces(system.inertias[i], SPIN_SYMMETRY_RTOL)
         if len(spaces) == 1:  # isotropic: any line through the CM is a symmetry line
             far = points[np.argmax(np.linalg.norm(points, axis=1))] if len(points) else np.zeros(3)
             if np.linalg.norm(far) <= tol:
