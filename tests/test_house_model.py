@@ -81,3 +81,26 @@ def test_a_family_result_is_not_changed_after_it_is_built():
     result = FamilyResult.empty("collinear", 2)
     with pytest.raises(dataclasses.FrozenInstanceError):
         result.rotations = None
+
+
+def test_the_stability_requests_are_checked_by_the_library():
+    """The domain rules of ``stability`` (one rebuild per joint, a known joint for the smallest spring,
+    each equilibrium once however it is named) live in the library, not in the command."""
+    from nbody_eq.equilibria.enumerate import solve
+    from nbody_eq.errors import UsageError
+    from nbody_eq.stability.requests import chosen_equilibria, joint_overrides
+
+    system = load_system(str(CONFIGS / "hinged-panels.yaml"))
+    overrides = joint_overrides(system, ["hinge1=ball"], "hinge2")
+    assert list(overrides) == [0] and overrides[0].free == 3
+    with pytest.raises(UsageError, match="given twice"):
+        joint_overrides(system, ["hinge1=ball", "hinge1=hinge,axis=0:0:1"], None)
+    with pytest.raises(UsageError, match="unknown joint 'nope'.*hinge1, hinge2"):
+        joint_overrides(system, [], "nope")
+    single = load_system(str(CONFIGS / "single-box.yaml"))
+    result = solve(single, stability=False)
+    assert [e.id for e in chosen_equilibria(result, ["e2", "E0002", "2", "1"], "single-box.yaml")] == [
+        "E0002", "E0001"]
+    assert len(chosen_equilibria(result, [], "single-box.yaml")) == len(result.equilibria) > 2
+    with pytest.raises(UsageError, match="unknown equilibrium 'E9999'"):
+        chosen_equilibria(result, ["E9999"], "single-box.yaml")

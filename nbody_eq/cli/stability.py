@@ -7,7 +7,6 @@ from __future__ import annotations
 import sys
 
 import click
-import numpy as np
 
 from nbody_eq.cli.options import (
     Progress,
@@ -26,78 +25,25 @@ from nbody_eq.cli.options import (
 )
 from nbody_eq.config import JOINT_SPEC
 from nbody_eq.errors import UsageError
-
-SCHEMA = "nbody-eq/stability/3"
-BATCH_SCHEMA = "nbody-eq/stability-batch/3"
-
-
-def parse_joint_spec(spec: str, system):
-    """``NAME=hinge,axis=0:0:1,k=2,c=0.1`` -> (joint index, Mechanism), checked by the config layer
-    exactly as a joint in a file (:func:`nbody_eq.config.parse_joint_spec`)."""
-    from nbody_eq.config import parse_joint_spec as parse
-    from nbody_eq.stability import Mechanism
-
-    index, (jtype, axes, stiffness, damping) = parse(spec, [j.name for j in system.joints])
-    return index, Mechanism(jtype, axes, stiffness, damping)
+from nbody_eq.render.stability_document import BATCH_SCHEMA, STABILITY_CSV, stability_rows
+from nbody_eq.render.stability_document import stability_document as document
+from nbody_eq.stability.requests import chosen_equilibria, joint_overrides
 
 
 def stability_document(path: str, request, ids: tuple[str, ...], *, modes: bool, joint_specs: tuple[str, ...],
                        min_joint: str | None, per_axis: bool, progress=None) -> dict:
-    """The ``nbody-eq/stability/3`` document of one file."""
-    from nbody_eq.api import analyse
+    """The ``nbody-eq/stability/3`` document of one file (:mod:`nbody_eq.render.stability_document`)."""
     from nbody_eq.cli.batch import load
     from nbody_eq.cli.pipeline import equilibria_for
-    from nbody_eq.equilibria.enumerate import id_of
-    from nbody_eq.render.documents import clean, system_dict
     from nbody_eq.stability import mechanisms_of
 
     system = load(path, request.stdin)
     # every option that names a part of the system is checked before the (possibly long) solve
-    overrides: dict = {}
-    for spec in joint_specs:
-        index, mechanism = parse_joint_spec(spec, system)
-        if index in overrides:
-            raise UsageError(f"--joint: joint '{system.joints[index].name}' is given twice")
-        overrides[index] = mechanism
-    names = [j.name for j in system.joints]
-    if min_joint is not None and min_joint not in names:
-        raise UsageError(f"--min-stiffness: unknown joint '{min_joint}' "
-                         f"(joints: {', '.join(names) or 'none'})")
+    overrides = joint_overrides(system, joint_specs, min_joint)
     mechs = mechanisms_of(system, overrides) if overrides else None  # None: as configured
     result = equilibria_for(system, request, progress=progress)
-    chosen = []
-    for eid in dict.fromkeys(id_of(x) or x for x in ids):  # each once, however it is named (e18, E0018)
-        e = result.find(eid)
-        if e is None:
-            have = [x.id for x in result.equilibria]
-            raise UsageError(f"--equilibrium: unknown equilibrium '{eid}' for {path} ({len(have)} listed: "
-                             f"{', '.join(have[:5])}{', ...' if len(have) > 5 else ''})")
-        chosen.append(e)
-    chosen = chosen or list(result.equilibria)
-    equilibria, diagnostics = [], list(result.diagnostics)
-    for eq in chosen:
-        report = analyse(system, eq, modes=modes, mechanisms=mechs, min_stiffness=min_joint,
-                         per_axis=per_axis)
-        equilibria.append({"id": eq.id, "families": list(eq.families), "branch": eq.branch,
-                           "multiplicity": eq.multiplicity, "rotations": np.asarray(eq.rotations),
-                           **report.as_dict()})
-    return clean({"schema": SCHEMA, "system": system_dict(system), "mean_motion": system.mean_motion,
-                  "units": {"gamma": "mass·length²", "frequencies": "omega0 (rad per radian of orbit)",
-                            "stiffness": "N·m/rad" if system.mean_motion else "omega0²·mass·length²"},
-                  "complete": bool(result.complete), "complete_searched": bool(result.complete_searched),
-                  "incompleteness": result.incompleteness, "diagnostics": diagnostics,
-                  "equilibria": equilibria})
-
-
-STABILITY_CSV = ["id", "families", "branch", "verdict", "negative_modes", "min_gamma_eigenvalue",
-                 "inertia_criterion", "max_growth_rate", "frequencies"]
-
-
-def _rows(doc: dict) -> list[list]:
-    return [[e["id"], ";".join(e["families"]), e["branch"], e["stability"]["verdict"],
-             e["stability"]["negative_modes"], e["stability"]["min_gamma_eigenvalue"],
-             e["inertia"]["criterion"], max(e["pencil"]["growth_rates"], default=0.0),
-             ";".join(f"{f:.6g}" for f in e["pencil"]["frequencies"])] for e in doc["equilibria"]]
+    return document(system, result, chosen_equilibria(result, ids, path), modes=modes, mechanisms=mechs,
+                    min_stiffness=min_joint, per_axis=per_axis)
 
 
 @command("stability")
@@ -184,7 +130,7 @@ def stability(paths, ids, fmt, output, seed, families, spatial, skip, max_equili
                                for r in results if r["result"] for e in r["result"]["equilibria"])
     elif fmt == "csv":
         text = documents.csv_text(["file", *STABILITY_CSV], [[r["file"], *row] for r in results if r["result"]
-                                                             for row in _rows(r["result"])])
+                                                             for row in stability_rows(r["result"])])
     else:
         text = "".join(("" if single else f"== {r['file']}\n") + tables.stability_table(r["result"])
                        for r in results if r["result"])
