@@ -15,12 +15,11 @@ import numpy as np
 
 from nbody_eq.model.joints import FREE_AXES
 from nbody_eq.model.rotations import axis_rotation
+from nbody_eq.tolerances import PERPENDICULAR_TOL, ROTATION_TOL
 
 if TYPE_CHECKING:
     from nbody_eq.config import _Ctx
 
-ROTATION_TOL = 1e-9  # |CᵀC − E| and |det C − 1| above this: not a rotation
-PERPENDICULAR_TOL = 1e-9  # |a · C b| of a universal joint's unit axes above this: not perpendicular
 
 
 def parse_as_built(ctx: _Ctx, path: str, raw: dict, jtype: str, axes: tuple[np.ndarray, ...],

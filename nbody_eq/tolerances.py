@@ -22,9 +22,16 @@ of the one options object ``SolveOptions`` (step control, the tracker's, the end
 thresholds; the planar enumerator sets its ``rcond_tol`` to SINGULAR_RCOND) and ``STRUCTURE_TOL`` (the
 exact checks when a system is built).
 
-Not here (yet): ``GEOMETRY_TOL`` of ``equilibria/enumerate.py`` (family labels, 1e-7 of the length
-scale).  Limits (counts, memory) are in :mod:`nbody_eq.equilibria.budget`; input ranges in
-:mod:`nbody_eq.config`.
+One tolerances module per layer, each with every threshold of its layer and its meaning:
+
+- :mod:`nbody_eq.homotopy.options` — the homotopy core (above);
+- :mod:`nbody_eq.stability.tolerances` — verdicts, free coordinates and free spins, the report;
+- :mod:`nbody_eq.sweep.tolerances` — continuation along a parameter, events, grids;
+- :mod:`nbody_eq.shell.constants` — the shell calculator (physics, numerics, output digits).
+
+Limits (counts, memory) are in :mod:`nbody_eq.equilibria.budget`; input ranges in
+:mod:`nbody_eq.config`.  A test (``tests/test_house_layout.py``) fails on a bare float literal below
+1e-3 anywhere else in the package.
 
 The documentation quotes this module; change a value here and only here.
 """
@@ -89,7 +96,18 @@ and θ⁴/720 < 1e-34)."""
 
 ROTATION_TOL = 1e-9
 """A matrix is a rotation when the entries of RᵀR − I and det R − 1 are at most this (``so3.is_rotation``):
-loose enough for rotations that went through many products, far tighter than any attitude that matters."""
+loose enough for rotations that went through many products, far tighter than any attitude that matters.
+The same test accepts a rotation read back from a saved document (``--from``; the documents keep 12
+significant digits, so a genuine one is off by ~1e-12, and its equilibrium is then re-verified at
+RESIDUAL_TOL) and a joint's ``built`` matrix in a config (then made exactly orthonormal)."""
+
+ROTATION_SERIES_CUTOFF = 1e-12
+"""Below this rotation angle (radians) ``rotations.exp_rotation`` is E + φ̃ (first order; the error,
+θ²/2 < 1e-24, is far below round-off)."""
+
+PERPENDICULAR_TOL = 1e-9
+"""Config check: a universal joint's two unit axes as built are perpendicular when |a · C b| is at most
+this (:mod:`nbody_eq.config_as_built`)."""
 
 # ------------------------------------------------------------------ the verifier
 RESIDUAL_TOL = 1e-9
@@ -97,10 +115,6 @@ RESIDUAL_TOL = 1e-9
 the terms it is made of (|Σ A Θ2| + 3 |Σ A Θ3| per body) and the system inertia tensor's off-diagonal
 part is at most this times its diagonal (4.3-5)."""
 
-ROTATION_TOL = 1e-9
-"""A rotation read back from a saved document (``--from``) is one when |RᵀR − E| (max entry) and
-|det R − 1| are at most this; the documents keep 12 significant digits, so a genuine one is off by
-~1e-12.  Its equilibrium is then re-verified at RESIDUAL_TOL."""
 
 # ------------------------------------------------------------------ spatial family
 SPATIAL_RESIDUAL_TOL = 1e-10
@@ -115,6 +129,33 @@ SPATIAL_GEOMETRY_TOL = 1e-7
 """Relative to the length scale: a joint point on an orbit-frame plane or line, when a singular spatial
 endpoint is explained by planar structure."""
 
+SPATIAL_STRUCTURE_TOL = 1e-12
+"""The spatial parameter family built from a system reproduces its blocks of A (2.1-4) to this (max
+entry, A scaled to max 1): both come from the same numbers, so only round-off may differ."""
+
+SPATIAL_START_TOL = 1e-12
+"""The shipped start solutions of the spatial family refine (4 Newton steps) to residuals below this, or
+the shipped data is refused as damaged."""
+
+SPATIAL_AT_CM_TOL = 1e-9
+"""A joint point within this times the length scale of its body's CM is at the CM (it does not fix a
+free spin's axis)."""
+
+SPATIAL_PARALLEL_TOL = 1e-12
+"""|a × d| of two unit vectors below this: parallel (the rotation taking one to the other is E or a
+half-turn)."""
+
+SPATIAL_SPIN_KERNEL_TOL = 1e-6
+"""A free spin's generator lies in the kernel of the spatial Jacobian when |J g| is at most this times
+|g| (a singular endpoint is then a spin circle, not an unexplained one)."""
+
+SPATIAL_DECOUPLED_TOL = 1e-12
+"""A body whose every B_ik is within this times the length scale of zero (all its joint points at its
+CM) is decoupled exactly: its attitude enters no other body's equation."""
+
+SPATIAL_DEDUPE_TOL = 1e-7
+"""Spatial endpoints closer than this (max coordinate, unit vectors) after the spins are fixed are one."""
+
 SPATIAL_KERNEL_TOL = 1e-7
 """A singular value of the spatial Jacobian at most this times the largest is in its kernel (the free
 spins' directions, checked to be exactly the kernel)."""
@@ -122,6 +163,33 @@ spins' directions, checked to be exactly the kernel)."""
 SPIN_BREAK = 1e-3
 """Relative triaxiality given to a free spinner's augmented inertia for the spatial solve: each circle of
 equilibria breaks into isolated points within O(SPIN_BREAK), projected back onto the exact system."""
+
+# ------------------------------------------------------------------ families and classes (enumerate.py)
+GEOMETRY_TOL = 1e-7
+"""Relative to the system's length scale: a class's CMs "in the plane", "on the line" (family labels)."""
+
+KEY_DECIMALS = 8
+"""Class keys (the canonical order of ids) are rounded to this many decimals before they are compared."""
+
+# ------------------------------------------------------------------ interference (interference.py)
+INTERFERENCE_RTOL = 1e-9
+"""Overlap depth below this times the sum of the two bounding radii: touching, not overlap."""
+
+PARALLEL_EDGES = 1e-9
+"""|e_a × e_b| below this (unit edges): parallel, no separating axis from the pair."""
+
+# ------------------------------------------------------------------ idealisation (model/scaling.py)
+IDEALISE_NOTE_FLOOR = 1e3 * EPS
+"""An idealisation that changes the geometry by less than this (relative) is round-off and gets no note
+in ``idealisation_notes``."""
+
+# ------------------------------------------------------------------ outputs (render/)
+AXIS_LABEL_TOL = 1e-9
+"""Cosmetic only: a column of a rotation within this of ±1 in one entry is labelled by that body axis
+(``render.tables``)."""
+
+FIGURE_EXTENT_FLOOR = 1e-9
+"""The smallest half-width of a drawn system (a system of points only still gets axes)."""
 
 # ------------------------------------------------------------------ planar: special class (3.3-2..4)
 SINE_TOL = 1e-12
@@ -163,12 +231,6 @@ radian)."""
 NEAR_TOL = 1e-7
 """Tuples whose features differ by more than the merge bound but at most this are distinct equilibria
 close together (near-special geometry); the enumeration reports a note."""
-
-SPIN_SYMMETRY_RTOL = NEAR_TOL
-"""Principal moments within this times the body's largest are equal for a free spin (stability's
-reduction, :func:`nbody_eq.stability.reduction.free_spins`): the tolerance at which the enumeration
-merges a body's roll variants into one class, so that a body the classes treat as symmetric is one whose
-spin the verdict removes (a box boom 1e-10 off axisymmetric is judged as the cylinder is)."""
 
 RESOLUTION_TOL = 1e-8
 """A pair within the merge bound whose accuracy is worse than this cannot be resolved (the verifier

@@ -21,7 +21,7 @@ from nbody_eq.equilibria.planar import axis_label, point_span
 from nbody_eq.equilibria.single_body import signed_permutations
 from nbody_eq.model import System
 from nbody_eq.model.inertia import eigenspaces, is_principal_axis
-from nbody_eq.tolerances import DEGENERACY_TOL, DIRECTION_TOL, EIGENVECTOR_NOISE, MERGE_FLOOR
+from nbody_eq.tolerances import DEGENERACY_TOL, DIRECTION_TOL, EIGENVECTOR_NOISE, MERGE_FLOOR, TINY
 
 MATCH_TOL = DIRECTION_TOL  # line directions of two bodies are the same (plus eigenvector round-off)
 
@@ -105,7 +105,7 @@ class _PatternState:
                                         for i in folded) if folded else "fold -"
         moments, V = np.linalg.eigh(Kbar)  # batched over bodies
         V[np.linalg.det(V) < 0, :, 2] *= -1
-        top = np.maximum(np.abs(moments).max(axis=1), 1e-300)
+        top = np.maximum(np.abs(moments).max(axis=1), TINY)
         gaps = np.diff(moments, axis=1) / top[:, None]
         smallest_gap = np.where(gaps > DEGENERACY_TOL, gaps, np.inf).min(axis=1)
         self.tols = DIRECTION_TOL + EIGENVECTOR_NOISE / smallest_gap

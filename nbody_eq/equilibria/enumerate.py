@@ -29,13 +29,11 @@ from nbody_eq.equilibria.budget import Budget
 from nbody_eq.equilibria.equivalence import equivalence_classes, features, multiplicity
 from nbody_eq.equilibria.residual import inertia_off_diagonality, relative_residual
 from nbody_eq.model import System
-from nbody_eq.tolerances import RESIDUAL_TOL
+from nbody_eq.tolerances import GEOMETRY_TOL, KEY_DECIMALS, RESIDUAL_TOL, TINY
 
 if TYPE_CHECKING:
     from nbody_eq.stability import StabilityVerdict, Verdict
 
-GEOMETRY_TOL = 1e-7  # relative to the system's length scale: "in the plane", "on the line"
-KEY_DECIMALS = 8  # class keys are rounded to this many decimals before they are compared
 SPATIAL_MAX_BODIES = 2  # searched by default up to this many bodies (n = 3 on request: minutes, see README)
 _ID = re.compile(r"[Ee]?0*(\d+)")
 
@@ -220,12 +218,12 @@ def geometric_families(system: System, rotations: np.ndarray, tol: float = GEOME
     M = np.einsum("mpx,mpy->mxy", P, P, optimize=True)
     trace = np.einsum("mxx->m", M)
     minors = 0.5 * (trace**2 - np.einsum("mxy,myx->m", M, M))
-    candidate = np.nonzero(minors <= tol * trace**2 + 1e-300)[0]
+    candidate = np.nonzero(minors <= tol * trace**2 + TINY)[0]
     line = np.zeros(len(P), dtype=bool)
     direction = np.zeros((len(P), 3))
     Pc = P[candidate]
     far = Pc[np.arange(len(Pc)), np.argmax(np.einsum("mpx,mpx->mp", Pc, Pc), axis=1)]
-    direction[candidate] = far / np.maximum(np.linalg.norm(far, axis=1), 1e-300)[:, None]
+    direction[candidate] = far / np.maximum(np.linalg.norm(far, axis=1), TINY)[:, None]
     line[candidate] = np.abs(np.cross(Pc, direction[candidate][:, None, :])).max(axis=(1, 2)) <= tol
     # normal_ok[:, p]: every body with a `normal` has it along +x_p
     normal_ok = np.ones((len(rotations), 3), dtype=bool)

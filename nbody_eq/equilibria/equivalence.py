@@ -30,6 +30,7 @@ from nbody_eq.tolerances import (
     RESOLUTION_TOL,
     SYMMETRY_POINT_TOL,
     SYMMETRY_RANK_TOL,
+    TINY,
 )
 
 MATCH_TOL = NEAR_TOL  # default of :func:`cluster` (a plain distance threshold, for tests and tools)
@@ -38,7 +39,7 @@ MATCH_TOL = NEAR_TOL  # default of :func:`cluster` (a plain distance threshold, 
 def symmetry_order(inertia: np.ndarray, points: np.ndarray, length: float) -> int | None:
     """|G| for a body with this inertia and these points (rows, body axes, from the CM); None when G
     is continuous."""
-    tol = SYMMETRY_POINT_TOL * max(length, 1e-300)
+    tol = SYMMETRY_POINT_TOL * max(length, TINY)
     pts = np.asarray(points, float).reshape(-1, 3)
     off_origin = pts[np.linalg.norm(pts, axis=1) > tol]
     spaces = eigenspaces(inertia)

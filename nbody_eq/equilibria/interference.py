@@ -23,10 +23,9 @@ import numpy as np
 
 from nbody_eq.model import System
 from nbody_eq.model.shapes import Shape, ShapeKind
+from nbody_eq.tolerances import INTERFERENCE_RTOL, PARALLEL_EDGES
 
-INTERFERENCE_RTOL = 1e-9  # overlap depth below this × (sum of the two bounding radii): touching, not overlap
 CHUNK = 1024  # equilibria per batched pair test
-PARALLEL_EDGES = 1e-9  # |e_a × e_b| below this (unit edges): parallel, no separating axis from the pair
 
 
 def shaped_pairs(system: System) -> list[tuple[int, int]]:

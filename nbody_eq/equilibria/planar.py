@@ -51,6 +51,7 @@ from nbody_eq.tolerances import (
     SINGULAR_RCOND,
     SPAN_TOL,
     SPINNER_TOL,
+    TINY,
 )
 
 AXIS_NAMES = ("x1", "x2", "x3")
@@ -303,7 +304,7 @@ def affine_jacobian_rcond(P: np.ndarray, x: np.ndarray) -> np.ndarray:
     out = np.empty(len(x))
     for k in range(0, len(x), 4096):
         sv = np.linalg.svd(J[k:k + 4096], compute_uv=False)
-        out[k:k + 4096] = sv[:, -1] / np.maximum(sv[:, 0], 1e-300)
+        out[k:k + 4096] = sv[:, -1] / np.maximum(sv[:, 0], TINY)
     return out
 
 
@@ -429,7 +430,7 @@ def describe_special_continuum(system: System, branch: Branch, raw: dict) -> lis
         rhs = -(H[np.ix_(F, Z)] @ sig)
         s0, *_ = np.linalg.lstsq(HFF, rhs, rcond=None)
         scale = sv[0] * np.linalg.norm(s0) + np.linalg.norm(rhs)
-        if np.linalg.norm(HFF @ s0 - rhs) > CONSISTENCY_TOL * max(scale, 1e-300):
+        if np.linalg.norm(HFF @ s0 - rhs) > CONSISTENCY_TOL * max(scale, TINY):
             continue  # inconsistent: no solution in this subset
         entry = {
             "family": branch.family, "branch": branch.label(system), "kind": "special-class linear family",

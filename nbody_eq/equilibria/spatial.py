@@ -83,11 +83,21 @@ from nbody_eq.homotopy import (
 )
 from nbody_eq.model import System
 from nbody_eq.model.inertia import eigenspaces
+from nbody_eq.tolerances import (
+    SPATIAL_AT_CM_TOL,
+    SPATIAL_DECOUPLED_TOL,
+    SPATIAL_DEDUPE_TOL,
+    SPATIAL_PARALLEL_TOL,
+    SPATIAL_SPIN_KERNEL_TOL,
+    SPATIAL_START_TOL,
+    SPATIAL_STRUCTURE_TOL,
+    SPIN_BREAK,
+    TINY,
+)
 from nbody_eq.tolerances import SPATIAL_GEOMETRY_TOL as GEOMETRY_TOL
 from nbody_eq.tolerances import SPATIAL_KERNEL_TOL as KERNEL_TOL
 from nbody_eq.tolerances import SPATIAL_REAL_TOL as REAL_TOL
 from nbody_eq.tolerances import SPATIAL_RESIDUAL_TOL as RESIDUAL_TOL
-from nbody_eq.tolerances import SPIN_BREAK
 
 __all__ = [
     "MAX_SPATIAL_BODIES",
@@ -283,7 +293,7 @@ def family_of(system: System, bodies: list[int] | None = None) -> tuple[np.ndarr
     scale = float(np.max(np.abs(system.A_blocks[np.ix_(order, order)])))
     fam = SpatialFamily(K / scale, V / np.sqrt(scale))
     A = system.A_blocks[np.ix_(order, order)] / scale
-    if np.max(np.abs(fam.A_blocks() - A)) > 1e-12:  # the family's structure is (2.1-4)'s
+    if np.max(np.abs(fam.A_blocks() - A)) > SPATIAL_STRUCTURE_TOL:  # the family's structure is (2.1-4)'s
         raise AssertionError("the system is not a member of its spatial parameter family")
     return order, fam
 
@@ -332,7 +342,7 @@ def start_data(n: int) -> StartData | None:
     from nbody_eq.homotopy import refine
 
     x, _, _ = refine(system, x, iters=4)
-    if not np.all(system.residuals(x).max(axis=1) < 1e-12):
+    if not np.all(system.residuals(x).max(axis=1) < SPATIAL_START_TOL):
         raise RuntimeError(f"the shipped spatial start solutions for n = {n} do not refine")
     return StartData(fam, x, count, provenance)
 
@@ -361,7 +371,7 @@ def spin_axes(system: System, i: int) -> np.ndarray:
         return np.zeros((0, 3))
     spaces = eigenspaces(body.inertia)
     pts = system.points_of[i][1:]
-    off = pts[np.linalg.norm(pts, axis=1) > 1e-9 * system.length_scale] if len(pts) else pts
+    off = pts[np.linalg.norm(pts, axis=1) > SPATIAL_AT_CM_TOL * system.length_scale] if len(pts) else pts
     if len(spaces) == 1 and len(off) == 0:
         return np.eye(3)
     if len(off):
@@ -403,7 +413,7 @@ def _fix_spins(axes: list[np.ndarray], x: np.ndarray) -> np.ndarray | None:
         else:
             a = ax[0]
             d = np.array([a @ np.cross(u, w), a @ u, a @ w])
-            if np.linalg.norm(d.imag) > REAL_TOL * max(np.linalg.norm(d), 1e-300):
+            if np.linalg.norm(d.imag) > REAL_TOL * max(np.linalg.norm(d), TINY):
                 return None
             d = d.real / np.linalg.norm(d.real)
             R = _rotation_taking(a, d)  # body -> orbit, R a = d
@@ -414,7 +424,7 @@ def _fix_spins(axes: list[np.ndarray], x: np.ndarray) -> np.ndarray | None:
 def _rotation_taking(a: np.ndarray, d: np.ndarray) -> np.ndarray:
     """The rotation about a × d taking the unit vector a to the unit vector d."""
     v, c = np.cross(a, d), float(a @ d)
-    if np.linalg.norm(v) < 1e-12:
+    if np.linalg.norm(v) < SPATIAL_PARALLEL_TOL:
         if c > 0:
             return np.eye(3)
         p = np.eye(3)[int(np.argmin(np.abs(a)))]
@@ -481,7 +491,8 @@ def explain_singular(system: System, qs: QuadricSystem, order: np.ndarray, axes:
     nspin = G.shape[1]
     if nspin:
         JG = np.einsum("kab,kgb->kga", J, G)
-        spins_in_kernel = np.all(np.linalg.norm(JG, axis=2) <= 1e-6 * np.linalg.norm(G, axis=2), axis=1)
+        bound = SPATIAL_SPIN_KERNEL_TOL * np.linalg.norm(G, axis=2)
+        spins_in_kernel = np.all(np.linalg.norm(JG, axis=2) <= bound, axis=1)
     else:
         spins_in_kernel = np.ones(len(x), dtype=bool)
     full = np.tile(np.eye(3, dtype=complex), (len(x), system.n, 1, 1))  # decoupled bodies: any attitude
@@ -506,7 +517,7 @@ METHODS = ("auto", "parameter", "total-degree")
 def attached_at_centre(system: System, i: int) -> bool:
     """Every joint point of body i is at its CM: then B_ik = 0, A_ik = 0 (k != i) and K_i = I_i — the
     body's attitude enters no other body's equation, nor theirs its own: it is decoupled exactly."""
-    return bool(np.all(np.linalg.norm(system.B[i], axis=1) <= 1e-12 * system.length_scale))
+    return bool(np.all(np.linalg.norm(system.B[i], axis=1) <= SPATIAL_DECOUPLED_TOL * system.length_scale))
 
 
 def spatial_tuple_bound(system: System) -> int:
@@ -698,7 +709,7 @@ def _coupled_result(system: System, qs: QuadricSystem, qs_solved: QuadricSystem,
         lost = len(x) - len(y)
         if lost:
             kinds["unexplained"] = kinds.get("unexplained", 0) + lost
-        y = dedupe(y, SignSymmetry.trivial(6 * n), 1e-7)
+        y = dedupe(y, SignSymmetry.trivial(6 * n), SPATIAL_DEDUPE_TOL)
         y, _, _ = refine(qs, y, iters=4, lstsq=True)
         ends = explain_singular(system, qs, order, axes, y.astype(complex))
         regular_circle = np.array([e.kind == "spin" for e in ends], dtype=bool)
@@ -714,7 +725,7 @@ def _coupled_result(system: System, qs: QuadricSystem, qs_solved: QuadricSystem,
         kinds[e.kind] = kinds.get(e.kind, 0) + 1
     spun = [y for y in (_fix_spins(axes, e.point) for e in ends if e.kind == "spin") if y is not None]
     if spun:
-        ys = dedupe(np.array(spun), SignSymmetry.trivial(6 * n), 1e-7)
+        ys = dedupe(np.array(spun), SignSymmetry.trivial(6 * n), SPATIAL_DEDUPE_TOL)
         ys, _, _ = refine(qs, ys, iters=6, lstsq=True)
         R = np.concatenate([R, attitudes(ys)])
     unexplained = kinds.get("unexplained", 0) + kinds.get("degenerate circle", 0)

@@ -4,6 +4,8 @@ from __future__ import annotations
 
 import numpy as np
 
+from nbody_eq.tolerances import ROTATION_SERIES_CUTOFF
+
 
 def skew(v: np.ndarray) -> np.ndarray:
     """ṽ (3, 3) with ṽ w = v × w."""
@@ -22,7 +24,7 @@ def exp_rotation(phi: np.ndarray) -> np.ndarray:
     """exp(φ̃): the rotation by |φ| about φ/|φ|."""
     phi = np.asarray(phi, float)
     angle = float(np.linalg.norm(phi))
-    if angle < 1e-12:
+    if angle < ROTATION_SERIES_CUTOFF:
         return np.eye(3) + skew(phi)
     return axis_rotation(phi / angle, angle)
 

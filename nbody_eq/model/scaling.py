@@ -52,24 +52,25 @@ def idealise(system: System) -> System:
       DIRECTION_TOL of perpendicular to a principal axis is made perpendicular; a plane whose normal is
       within PRINCIPAL_AXIS_TOL of a principal axis is turned onto it.
 
-    Every change larger than round-off (1e3·EPS) is listed in ``result.idealisation_notes``; the
+    Every change larger than round-off (IDEALISE_NOTE_FLOOR) is listed in ``result.idealisation_notes``; the
     equilibria of the result then verify on the original to ~1e-12, far below RESIDUAL_TOL."""
     from nbody_eq.tolerances import (
         DEGENERACY_TOL,
         DIRECTION_TOL,
-        EPS,
+        IDEALISE_NOTE_FLOOR,
         PRINCIPAL_AXIS_TOL,
         SPAN_TOL,
+        TINY,
     )
 
-    floor = 1e3 * EPS
+    floor = IDEALISE_NOTE_FLOOR
     notes: list[str] = []
     length = system.length_scale
     inertias, new_points = [], {}
     for i, body in enumerate(system.bodies):
         inertia = np.asarray(body.inertia, float)
         moments, axes = np.linalg.eigh(inertia)
-        top = max(float(np.abs(moments).max()), 1e-300)
+        top = max(float(np.abs(moments).max()), TINY)
         groups, start = [], 0
         for k in (1, 2, 3):
             if k == 3 or moments[k] - moments[k - 1] > DEGENERACY_TOL * top:

@@ -18,6 +18,7 @@ from typing import Any
 import numpy as np
 
 from nbody_eq.errors import NbodyEqError
+from nbody_eq.tolerances import FIGURE_EXTENT_FLOOR
 
 INSTALL_HINT = "plotting needs matplotlib: pip install 'nbody-eq[plot]'"
 FORMATS = ("png", "svg", "pdf")
@@ -151,7 +152,8 @@ def scene(system, rotations: np.ndarray, shapes: Sequence[dict | None] | None = 
         joints.append({"name": joint.name, "type": joint.type, "at": cms[i] + rotations[i] @ joint.points[0],
                        "axes": [rotations[k] @ np.asarray(a, float) for k, a in zip(owners, joint.axes,
                                                                                      strict=True)]})
-    extent = max([np.abs(b["hull"]).max() for b in bodies] + [np.abs(j["at"]).max() for j in joints] + [1e-9])
+    extent = max([np.abs(b["hull"]).max() for b in bodies] + [np.abs(j["at"]).max() for j in joints]
+                 + [FIGURE_EXTENT_FLOOR])
     return {"bodies": bodies, "joints": joints, "extent": float(extent)}
 
 

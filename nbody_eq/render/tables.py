@@ -7,6 +7,7 @@ import textwrap
 import numpy as np
 
 from nbody_eq.model import System
+from nbody_eq.tolerances import AXIS_LABEL_TOL
 
 TABLE_ROW_LIMIT = 200  # equilibria listed in a table before it shows only the stable ones
 
@@ -82,7 +83,7 @@ def attitude_text(R, *, digits: int = 4, sep: str = " ", name: str | None = None
     for k in range(3):
         col = R[:, k]
         j = int(np.argmax(np.abs(col)))
-        if abs(abs(col[j]) - 1.0) < 1e-9:
+        if abs(abs(col[j]) - 1.0) < AXIS_LABEL_TOL:
             parts.append(f"e{k + 1}{'-' if col[j] < 0 else '+'}x{j + 1}")
         else:
             parts.append(f"e{k + 1}=(" + ",".join(f"{c:+.{digits}f}" for c in col) + ")")

@@ -20,15 +20,13 @@ from nbody_eq.stability.mechanisms import (
     min_stiffness,
 )
 from nbody_eq.stability.reduction import Mechanism, all_free_balls, ball_joints, gimbal_locks
+from nbody_eq.stability.tolerances import SHAPE_ZERO, UNSTABLE_RTOL, ZERO_ROOT_RTOL
 from nbody_eq.stability.verdict import (
-    UNSTABLE_RTOL,
     assess,
     hamiltonian_matrix,
     reduced_roots,
 )
-
-ZERO_ROOT_RTOL = 1e-7  # |λ| below this times max |λ|: a numerically zero root, not a mode or a growth rate
-SHAPE_ZERO = 1e-12  # |Im λ| below this times max(1, |λ|): a real root (one mode per conjugate pair)
+from nbody_eq.tolerances import TINY
 
 
 def _mode_shapes(judged: JudgedCoordinates, system: System) -> list[dict]:
@@ -49,7 +47,7 @@ def _mode_shapes(judged: JudgedCoordinates, system: System) -> list[dict]:
         T = p.basis
         a, b = T.T @ judged.alpha @ T, T.T @ judged.beta @ T
     out = []
-    for k in np.argsort(np.abs(lams.imag) + 1e-300 * np.abs(lams.real)):
+    for k in np.argsort(np.abs(lams.imag) + TINY * np.abs(lams.real)):
         lam = lams[k]
         if lam.imag < -SHAPE_ZERO * max(1.0, abs(lam)) or (abs(lam.imag) <= SHAPE_ZERO and lam.real < 0):
             continue

@@ -33,12 +33,13 @@ import numpy as np
 from nbody_eq.model import System
 from nbody_eq.model.inertia import eigenspaces
 from nbody_eq.model.joints import FREE_AXES, Mechanism  # noqa: F401 - FREE_AXES: the stability API's
-from nbody_eq.tolerances import GIMBAL_LOCK_RTOL, SPIN_SYMMETRY_RTOL
-
-SPIN_LINE_RTOL = 1e-9  # a joint point this close (× the system's length scale) to a line lies on it
-CYCLIC_RTOL = 1e-9  # singular value (of unit spin directions) below this: the joints allow the spin
-PARALLEL_RTOL = GIMBAL_LOCK_RTOL  # |f1 × f2| of a universal joint's unit axes below this: gimbal lock
-CONTAINED_RTOL = 1e-9  # 1 − |projection|² below this: a unit direction lies in a subspace
+from nbody_eq.stability.tolerances import (
+    CONTAINED_RTOL,
+    CYCLIC_RTOL,
+    PARALLEL_RTOL,
+    SPIN_LINE_RTOL,
+    SPIN_SYMMETRY_RTOL,
+)
 
 
 def mechanisms_of(system: System, overrides: dict[int, Mechanism] | None = None) -> list[Mechanism]:

@@ -61,12 +61,17 @@ from nbody_eq.stability.reduction import (
     spin_directions,
     springs_and_dampers,
 )
+from nbody_eq.stability.tolerances import (  # noqa: F401 - the names this module's users import from it
+    AXIS_MARGIN,
+    AXIS_RTOL,
+    CRITERION_RTOL,
+    CYCLIC_WEIGHT,
+    GAMMA_RTOL,
+    MODE_RTOL,
+    SCREEN_MARGIN,
+    UNSTABLE_RTOL,
+)
 
-GAMMA_RTOL = 1e-8  # |eigenvalue of γ| below this times max |eigenvalue|: γ may be singular (screen)
-MODE_RTOL = 1e-8  # |μ| (mode stiffness, ω0²) below this times max |μ|: a zero mode — γ is singular
-AXIS_RTOL = 1e-9  # |Re λ| below this times max |λ|: on the imaginary axis
-UNSTABLE_RTOL = 1e-6  # Re λ above this times max |λ|: off the axis for sure (growth rate > 0)
-CRITERION_RTOL = 1e-9  # strictness of I22 > I11 > I33, relative to the largest moment
 PARALLEL_MIN = 20_000  # batches at least this large are split over worker processes (when asked for)
 # Worker processes by default: none.  Measured (benchmarks/stability.py, 2 shared cores, issue 14):
 # two processes against one, CPU / wall, at 160184 real equilibria of a 9-body special chain 1.07 /
@@ -75,13 +80,9 @@ PARALLEL_MIN = 20_000  # batches at least this large are split over worker proce
 # Again after the fast path (forced to run, 2 processes against 1, CPU / wall): 58840 equilibria of
 # an 8-body chain 1.26 / 1.26, paper-3.6-all-branches 7.6 / 7.0, 10⁵ fabricated 10-body attitudes 0.98 / 0.98.
 DEFAULT_WORKERS = 1
-CYCLIC_WEIGHT = 1e-6  # a spin direction with at least this weight in the cyclic basis counts as removed
 CHUNK = 64  # rows per batched linear-algebra call: keeps the (chunk, m, m) work arrays in cache
 PASS = 2048  # rows per pass of the fast path (_assess_plain): α, β, γ of a pass's undecided rows take
 # a few tens of MB at n = 10, and the per-call overheads of its loops are spread over many rows
-SCREEN_MARGIN = 2.0  # the fast path leaves a row to the general one when an eigenvalue of γ lies within
-# this factor of the GAMMA_RTOL threshold: only there can the two constructions' round-off disagree
-AXIS_MARGIN = 10.0  # ... or when a root's |Re λ| lies within this factor of UNSTABLE_RTOL·max|λ|
 SIGN_CLASSES_MIN = 64  # smaller batches are not grouped into sign classes: a fixed cost of ~1.7 ms (13 µs a
 # row at 256 rows, 2-3 µs at 10⁵) that only pays when there is something to share
 

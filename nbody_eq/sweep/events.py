@@ -29,6 +29,7 @@ import numpy as np
 from nbody_eq.sweep import track
 from nbody_eq.sweep.records import Counts, Event, SampleRecord
 from nbody_eq.sweep.tasks import Problem, Solution, solve_values
+from nbody_eq.sweep.tolerances import BRACKET_SLACK
 
 MAX_SPLITS = 6  # nested bisections when a bracket holds several events (full-solve bisection)
 MAX_BISECTIONS = 60
@@ -232,7 +233,8 @@ def _count_events(problem: Problem, gap: Gap, cands: list[_Candidate], solves: S
             if inner:
                 note = (f"several changes within the tolerance ({', '.join(inner)} in between, "
                         f"{s_lo.total} -> {s_hi.total} across), shown as one")
-        if confirmed and c.hi - c.lo > gap.tolerance * (1 + 1e-9):  # the sides' brackets spread: narrow
+        # the sides' brackets spread: narrow
+        if confirmed and c.hi - c.lo > gap.tolerance * (1 + BRACKET_SLACK):
             c.lo, c.hi, s_lo, s_hi = _narrow(gap, solves, c.lo, c.hi, s_lo, s_hi)
         kind = "bifurcation"
         if confirmed and c.at_sample is not None and note is None:
@@ -259,7 +261,7 @@ def _merge_close(problem: Problem, gap: Gap, events: list[Event], solves: Solves
     for e in events:
         prev = out[-1] if out else None
         if (prev is not None and prev.confirmed and e.confirmed and prev.change is None and e.change is None
-                and e.bracket[1] - prev.bracket[0] <= gap.tolerance * (1 + 1e-9)
+                and e.bracket[1] - prev.bracket[0] <= gap.tolerance * (1 + BRACKET_SLACK)
                 and prev.below.signature() != e.above.signature()):
             lo, hi = prev.bracket[0], e.bracket[1]
             s_lo, s_hi = solves.get([lo, hi])

@@ -29,6 +29,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from nbody_eq.errors import UsageError
+from nbody_eq.sweep.tolerances import FILE_VALUE_RTOL
 
 MAX_COUNT = 100_000  # samples per parameter
 MAX_SAMPLES = 1_000_000  # samples per sweep
@@ -72,7 +73,7 @@ class Parameter:
             return None
         v = self.values
         k = int(np.argmin(np.abs(v - self.file_value)))
-        return k if abs(v[k] - self.file_value) <= 1e-12 * max(1.0, abs(self.file_value)) else None
+        return k if abs(v[k] - self.file_value) <= FILE_VALUE_RTOL * max(1.0, abs(self.file_value)) else None
 
     def as_dict(self) -> dict:
         return {

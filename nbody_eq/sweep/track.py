@@ -10,9 +10,9 @@ structural zero modes (free spins of axisymmetric bodies).
 
 Each step (parameter p -> p') is accepted for a branch only when
 
-- Newton converged: relative residual below ``TRACK_TOL`` (the verifier of ``solve`` uses 1e-10), with
-  every Newton correction at most half the previous one (inside the region of quadratic/linear
-  convergence) and the first correction at most ``MAX_CORRECTION`` rad;
+- Newton converged: relative residual below ``TRACK_TOL`` (the verifier of ``solve`` accepts at
+  RESIDUAL_TOL = 1e-9), with every Newton correction at most half the previous one (inside the region
+  of quadratic/linear convergence) and the first correction at most ``MAX_CORRECTION`` rad;
 - the branch moved at most ``MAX_STEP`` rad (per body) from its attitude at p;
 - γ at the new point is regular: the same number of (structural) zero eigenvalues as at the anchor,
   every other eigenvalue larger than ``SING_RTOL`` times the largest, and the same number of negative
@@ -31,18 +31,21 @@ import numpy as np
 
 from nbody_eq.equilibria.residual import relative_residual, torques
 from nbody_eq.model import System, so3
+from nbody_eq.sweep.tolerances import (
+    CHORD_ITERATIONS,
+    CONTRACTION,
+    MATCH_TOL,
+    MAX_CORRECTION,
+    MAX_HALVINGS,
+    MAX_STEP,
+    NEWTON_ITERATIONS,
+    ORTHONORMAL_DRIFT,
+    SING_RTOL,
+    STEP_TOL,
+    TRACK_TOL,
+    ZERO_RTOL,
+)
 
-TRACK_TOL = 1e-11  # relative residual of (2.3-1) a tracked equilibrium must reach
-ZERO_RTOL = 1e-8  # |eigenvalue of γ| below this times the largest: a (structural) zero mode
-SING_RTOL = 1e-7  # every other eigenvalue must exceed this times the largest (else: near a fold)
-MAX_STEP = 0.35  # rad: largest rotation of any body in one accepted step
-MAX_CORRECTION = 0.15  # rad: largest first Newton correction (predictor in the basin)
-CONTRACTION = 0.5  # every Newton correction at most this times the previous one
-STEP_TOL = 1e-11  # rad: a Newton correction this small ends the iteration (then the residual is checked)
-MATCH_TOL = 1e-6  # class invariants closer than this: the same class
-MAX_HALVINGS = 5  # a failed step is halved at most this many times (32 sub-steps)
-CHORD_ITERATIONS = 30
-NEWTON_ITERATIONS = 10
 VERDICTS = ("stable", "gyroscopic", "unstable", "undetermined")
 STABLE, GYROSCOPIC, UNSTABLE, UNDETERMINED = range(4)
 
@@ -284,7 +287,7 @@ def correct(
         if len(idx):
             done[idx] = relative_residual(system, R[idx]) < TRACK_TOL
     drift = np.abs(np.einsum("mixy,mixz->miyz", R, R) - np.eye(3)).max(axis=(1, 2, 3))
-    fix = done & (drift > 1e-13)
+    fix = done & (drift > ORTHONORMAL_DRIFT)
     if fix.any():  # keep round-off from accumulating over a sweep
         R[fix] = so3.nearest_rotation(R[fix])
     return R, done, first
