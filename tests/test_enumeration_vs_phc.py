@@ -137,6 +137,7 @@ def test_paper_3_6_branch_has_12_real_of_16_in_each_plane():
     system = System.from_config(load_config(CONFIGS / "paper-3.6.yaml"))
     result = solve_system(system, stability=False, families=PLANAR_AND_COLLINEAR)
     assert result.complete_searched and not result.complete  # the spatial family is not listed: not searched
+    # Wittenburg §3.6 reports 12 real of the 16 complex solutions in each plane (SPEC §3, verified)
     assert counts(result) == {"planar-x1x2": 12, "planar-x1x3": 12, "planar-x2x3": 12}
     for s in result.summary:
         if s.method == "homotopy continuation":
@@ -149,6 +150,7 @@ def test_paper_3_6_all_branches_counts():
     result = solve_system(system, stability=False, families=PLANAR_AND_COLLINEAR)
     assert result.complete_searched and not result.complete  # the spatial family is not listed: not searched
     c = counts(result)
+    # SPEC §3, "verified, §3.6 example", every branch: 48, 48, 56 classes, 152 distinct in all
     assert (c["planar-x1x2"], c["planar-x1x3"], c["planar-x2x3"]) == (48, 48, 56)
     assert len(result.equilibria) == 152
 
@@ -158,6 +160,7 @@ def test_paper_3_3_all_branches_x2x3_and_total():
     result = solve_system(system, stability=False)
     assert result.complete
     c = counts(result)
+    # SPEC §3, "verified, §3.3 example": x2x3 64 classes; all families together 144 distinct
     assert c["planar-x2x3"] == 64
     assert len(result.equilibria) == 144
 

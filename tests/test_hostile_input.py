@@ -15,7 +15,7 @@ from click.testing import CliRunner
 
 from nbody_eq import config as config_module
 from nbody_eq.cli import main
-from nbody_eq.config import MAX_YAML_NODES, _describe, load_config, parse_yaml
+from nbody_eq.config import MAX_YAML_NODES, load_config, parse_config, parse_yaml
 from nbody_eq.equilibria.enumerate import solve_system
 from nbody_eq.errors import ConfigError
 from nbody_eq.model import System
@@ -134,14 +134,19 @@ def test_shared_aliases_within_the_limit_still_work():
     assert parse_yaml(text).bodies[1].shape == {"box": [6.0, 3.0, 1.0]}
 
 
-def test_describe_never_builds_the_whole_value():
+def test_an_error_message_never_builds_the_whole_value():
+    """A bad value is described in a few characters however large it is (here 2^40 shared leaves, and an
+    integer of 501 digits), through the public parser."""
     value: list = ["x"]
     for _ in range(40):  # 2^40 leaves if expanded
         value = [value, value]
     t0 = time.perf_counter()
-    text = _describe(value)
-    assert len(text) <= 60 and time.perf_counter() - t0 < 0.1
-    assert "digits" in _describe(10**500)
+    with pytest.raises(ConfigError) as err:
+        parse_config({"name": "a", "bodies": [{"name": "b", "mass": value, "inertia": [1, 1, 1]}]})
+    described = str(err.value).split("found ", 1)[1]
+    assert len(described) <= 60 and time.perf_counter() - t0 < 0.1
+    with pytest.raises(ConfigError, match="integer of about 501 digits"):
+        parse_config({"name": "a", "bodies": [{"name": "b", "mass": 10**500, "inertia": [1, 1, 1]}]})
 
 
 def test_merge_keys_are_accepted_and_explicit_keys_win():

@@ -110,6 +110,7 @@ def test_special_class_work_is_limited_from_the_branch_count():
 def test_max_equilibria_parameter_of_solve_system():
     system = System.from_config(load_config(CONFIGS / "paper-3.3-all-branches.yaml"))
     full = solve_system(system, stability=False, spatial=False)
+    # 144: SPEC §3, "verified, §3.3 example" (all families together)
     assert full.complete_searched and not full.complete and len(full.equilibria) == 144
     small = solve_system(system, stability=False, max_equilibria=100, spatial=False)
     assert not small.complete_searched

@@ -33,6 +33,9 @@ def test_off_axis_joint_point_keeps_every_distinct_equilibrium(offset):
     """Was 192 / 96 / 144 classes at 1e-6 / 1e-7 / 1e-9, all 'complete'."""
     result = solve_system(off_axis(offset), stability=False, spatial=False)
     assert result.complete_searched
+    # 192: no published count for this geometry; the count at offset 1e-6, where the classes lie ~1e-6
+    # apart, far above the verifier's resolution — every smaller offset must keep it (the test is that
+    # the count does not drift); each class verifies to 1e-12 below
     assert len(result.equilibria) == 192
     R = np.array([e.rotations for e in result.equilibria])
     assert np.all(relative_residual(result.system, R) < 1e-12)
@@ -42,12 +45,13 @@ def test_off_axis_joint_point_keeps_every_distinct_equilibrium(offset):
 
 def test_off_axis_in_the_other_direction():
     result = solve_system(off_axis(0.0, 1e-9), stability=False, spatial=False)
-    assert result.complete_searched and len(result.equilibria) == 192
+    assert result.complete_searched and len(result.equilibria) == 192  # the count of the offset 1e-6 above
 
 
 @pytest.mark.parametrize("offset,noted", [(1e-12, True), (1e-14, False), (0.0, False)])
 def test_round_off_close_to_special_is_special(offset, noted):
     result = solve_system(off_axis(offset), stability=False, spatial=False)
+    # 144: the special geometry's count, SPEC §3 "verified, §3.3 example"
     assert result.complete_searched and len(result.equilibria) == 144
     assert any("treated as exactly special" in n for n in result.notes) == noted
 
@@ -86,7 +90,7 @@ def test_distinct_but_close_tuples_are_not_merged():
     """Two verified tuples 1e-10 apart in their features, each accurate to ~1e-15: two classes."""
     result = solve_system(off_axis(1e-9), stability=False, spatial=False)
     merged = equivalence_classes(result.system, np.array([e.rotations for e in result.equilibria]))
-    assert merged.labels.max() + 1 == 192 and not merged.diagnostics
+    assert merged.labels.max() + 1 == 192 and not merged.diagnostics  # the count at offset 1e-6 above
 
 
 def test_unresolvable_pair_is_a_diagnostic_not_a_merge(monkeypatch):

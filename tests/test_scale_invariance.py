@@ -66,7 +66,9 @@ def paper_3_6():
 
 
 def test_unscaled_counts_are_the_published_ones(paper_3_3, paper_3_6):
-    # 144 and 152 planar / collinear classes (§3.3, §3.6); §3.6 has 240 fully spatial ones besides
+    # 144 and 152 planar / collinear classes: SPEC §3 ("verified", §3.3 and §3.6 examples); §3.6 has 240
+    # fully spatial ones besides (no published count: the homotopy's, certified by its path accounting;
+    # the spatial solver agrees with PHCpack on generic pairs, tests/test_spatial_phc.py)
     assert len(paper_3_3[1].equilibria) == 144 and paper_3_3[1].complete
     found = paper_3_6[1]
     assert found.complete and len(found.equilibria) == 392
@@ -92,7 +94,7 @@ def test_mass_times_1e7_keeps_every_x2x3_solution():
     0 solutions and 16 'singular' endpoints."""
     system = load(CONFIGS / "paper-3.3-all-branches.yaml")
     result = solve_system(rescaled(system, 1e7), stability=False)
-    assert len(result.equilibria) == 144 and result.complete
+    assert len(result.equilibria) == 144 and result.complete  # SPEC §3, "verified, §3.3 example"
     x2x3 = [s for s in result.summary if s.family == "planar-x2x3"]
     assert len(x2x3) == 4
     for s in x2x3:

@@ -11,7 +11,7 @@ import numpy as np
 import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
-from test_stability_helpers import (
+from stability_helpers import (
     PLANE_BASE,
     fd_alpha,
     fd_beta,
@@ -127,7 +127,8 @@ def test_debra_delp_body():
     P = single_body_attitudes()
     res = S.assess(system, P[:, None])
     classes = Counter(r.verdict for r in res)
-    assert classes == {"stable": 4, "gyroscopic": 4, "unstable": 16}  # 1 + 1 + 4 classes of 4
+    # SPEC §4: 1 Lagrange class + 1 DeBra–Delp class + 4 others, 4 attitudes each
+    assert classes == {"stable": 4, "gyroscopic": 4, "unstable": 16}
     for R, r in zip(P, res, strict=True):
         I = np.diag(R @ system.inertias[0] @ R.T)
         if r.verdict == "gyroscopic":
@@ -137,6 +138,8 @@ def test_debra_delp_body():
 
 def test_no_gyroscopic_class_for_3_4_2():
     res = S.assess(body([3, 4, 2]), single_body_attitudes()[:, None])
+    # SPEC §4: of the 6 classes of 4 attitudes one has Lagrange's order I22 > I11 > I33 (stable); the
+    # DeBra–Delp order I11 > I33 > I22 = 4 > 3 > 2 fails its inequality (0.42 < 1.63): no gyroscopic class
     assert Counter(r.verdict for r in res) == {"stable": 4, "unstable": 20}
 
 

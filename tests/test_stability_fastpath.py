@@ -12,7 +12,7 @@ from pathlib import Path
 
 import numpy as np
 import pytest
-from test_stability_helpers import random_equilibria, random_rotation, random_system
+from stability_helpers import random_equilibria, random_rotation, random_system
 
 import nbody_eq
 from nbody_eq.config import parse_config

@@ -9,6 +9,7 @@ import yaml
 
 import nbody_eq as nq
 from nbody_eq.errors import ConfigError, UsageError
+from nbody_eq.model import so3
 from nbody_eq.sweep import track
 from nbody_eq.sweep.parameters import parse_vary, resolve, sample_system, with_values
 
@@ -95,8 +96,8 @@ def test_gamma_is_the_jacobian_of_the_orbit_axes_torque(paper33):
     for k in range(m):
         d = np.zeros(m)
         d[k] = h
-        plus = track._rotate(R, d[None])
-        minus = track._rotate(R, -d[None])
+        plus = so3.exp(d.reshape(1, -1, 3)) @ R  # exp(φ̃_i) R_i, body by body
+        minus = so3.exp(-d.reshape(1, -1, 3)) @ R
         J[:, k] = (track.gradient(system, plus) - track.gradient(system, minus))[0] / (2 * h)
     assert np.abs(J - gamma[0]).max() < 1e-6 * np.abs(gamma).max()
 
@@ -105,7 +106,7 @@ def test_newton_returns_perturbed_equilibria_to_their_own_classes(paper33):
     system, result = paper33
     R = np.array([e.rotations for e in result.equilibria])
     rng = np.random.default_rng(1)
-    start = track._rotate(R, 0.02 * rng.standard_normal((len(R), 3 * system.n)))
+    start = so3.exp(0.02 * rng.standard_normal((len(R), system.n, 3))) @ R
     spec = track.Spectrum.at(system, R)
     fixed, conv, first = track.correct(system, start, spec)
     assert conv.all() and (first < track.MAX_CORRECTION).all()

@@ -99,6 +99,9 @@ def test_dumbbell_acceptance(solved):
     stable, and those have the boom along the local vertical (issue 13, acceptance)."""
     system, result = solved["dumbbell"]
     verdicts = [e.stability for e in result.equilibria]
+    # 112: the certified enumeration of dumbbell.yaml (no published count); each verdict is checked
+    # below against the pencil's roots computed independently (pencil_growth), and the 2 stable ones
+    # against the physics: the boom along the local vertical with the inertia criterion met
     assert len(verdicts) == 112
     assert Counter(v.verdict for v in verdicts) == {Verdict.UNSTABLE: 110, Verdict.STABLE: 2}
     for e in result.equilibria:
@@ -114,6 +117,8 @@ def test_dumbbell_acceptance(solved):
 def test_cylinder_chain_acceptance(solved):
     system, result = solved["cylinder-chain"]
     verdicts = Counter(e.stability.verdict for e in result.equilibria)
+    # the certified enumeration of cylinder-chain.yaml (no published count); the verdicts are checked
+    # against the pencil's roots just below and against the oracle in test_ball_joint_verdicts_match_the_oracle
     assert verdicts == {Verdict.UNSTABLE: 540, Verdict.STABLE: 4}
     for e in result.equilibria[::9]:
         assert (e.stability.verdict is Verdict.UNSTABLE) == (pencil_growth(system, e.rotations) > 1e-6)
@@ -250,6 +255,7 @@ def test_sphere_at_the_centre_leaves_the_box_verdict(solved):
     with_ball = assess(pair, np.stack([P, np.broadcast_to(np.eye(3), P.shape)], axis=1))
     without = assess(alone, P[:, None])
     assert [v.verdict for v in with_ball] == [v.verdict for v in without]
+    # the box alone (3 x 2 x 1, moments 5 : 10 : 13): SPEC §4, one Lagrange class of 4 of the 24 attitudes
     assert Counter(v.verdict for v in with_ball) == {Verdict.STABLE: 4, Verdict.UNSTABLE: 20}
     assert all(v.removed_spins == ("ball",) for v in with_ball)
 
@@ -329,6 +335,7 @@ def test_sphere_on_a_universal_joint_at_its_centre():
         assert v.removed_spins == ("ball",)
         loose += not bool(judged_coordinates(system, Rk).pencil.commuting)
     assert loose >= 8
+    # every verdict is the oracle's (row by row above); the count is theirs
     assert Counter(v.verdict for v in verdicts) == {Verdict.STABLE: 4, Verdict.UNSTABLE: 20}
     k = next(k for k in range(len(R)) if not bool(judged_coordinates(system, R[k]).pencil.commuting))
     doc = analyse(system, R[k], modes=True)  # the report works in that case too

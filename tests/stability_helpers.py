@@ -1,5 +1,6 @@
-"""Shared helpers for the stability tests (no tests here): random systems, Newton on the verifier,
-independent finite-difference forms of α, β, γ, planar equilibria by Newton."""
+"""Shared helpers for the stability tests (a helper module, no tests: it is not collected): random
+systems, Newton on the verifier, independent finite-difference forms of α, β, γ, planar equilibria by
+Newton."""
 
 from __future__ import annotations
 
