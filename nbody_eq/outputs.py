@@ -55,7 +55,19 @@ def check_output(path: str | os.PathLike | None, option: str = "-o") -> None:
     """Refuse, before any work, an output that could not be written at the end: ``None`` or ``-``
     (standard output) when standard output is closed; a directory or block device; a file whose
     directory does not exist or is not writable; a device, FIFO or socket that is not writable.
-    ``option`` names the output in the message (``-o``, ``--plot``)."""
+
+    Parameters
+    ----------
+    path : str or os.PathLike or None
+        The output; None or ``-`` for standard output.
+    option : str
+        Names the output in the message (``-o``, ``--plot``).
+
+    Raises
+    ------
+    OutputError
+        When the output could not be written.
+    """
     if path is None or str(path) == "-":
         if sys.stdout is None:
             raise OutputError("standard output is closed; nothing could be written (give -o FILE)")
@@ -80,8 +92,20 @@ def check_output(path: str | os.PathLike | None, option: str = "-o") -> None:
 
 
 def write_output(path: str | os.PathLike, data: str | bytes) -> None:
-    """Write ``data`` (text is UTF-8) to ``path`` by the module's rules; :class:`OutputError` when it
-    cannot be written (the old file, if any, is then untouched)."""
+    """Write ``data`` to ``path`` by the module's rules (atomically for a regular file).
+
+    Parameters
+    ----------
+    path : str or os.PathLike
+        The output file (or device, FIFO).
+    data : str or bytes
+        What to write; text is UTF-8.
+
+    Raises
+    ------
+    OutputError
+        When it cannot be written (the old file, if any, is then untouched).
+    """
     raw = data.encode("utf-8") if isinstance(data, str) else data
     check_output(path, option="")  # again: the file system may have changed during the work
     target, st = _target(path)
@@ -135,8 +159,19 @@ def _write_atomically(target: Path, st: os.stat_result | None, raw: bytes) -> No
 
 
 def write_stdout(text: str) -> None:
-    """Write ``text`` to standard output and flush it; :class:`OutputError` when standard output is
-    closed or the write fails (a full disk, a closed pipe), instead of a silent exit 0."""
+    """Write ``text`` to standard output and flush it.
+
+    Parameters
+    ----------
+    text : str
+        What to write.
+
+    Raises
+    ------
+    OutputError
+        When standard output is closed or the write fails (a full disk, a closed pipe), instead of a
+        silent exit 0.
+    """
     stream = sys.stdout
     if stream is None:
         raise OutputError("standard output is closed; nothing could be written (give -o FILE)")

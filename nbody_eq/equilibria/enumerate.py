@@ -113,7 +113,18 @@ class SolveResult:
     total: int | None = None  # classes before listing filters (None: no filter applied)
 
     def find(self, wanted: str) -> Equilibrium | None:
-        """The equilibrium named ``wanted`` ('E0018', 'e18' and '18' all name E0018), or None."""
+        """The equilibrium named ``wanted``.
+
+        Parameters
+        ----------
+        wanted : str
+            An id: 'E0018', 'e18' and '18' all name E0018.
+
+        Returns
+        -------
+        Equilibrium or None
+            The listed equilibrium with that id, or None (not an id, or not listed).
+        """
         key = id_of(wanted)
         return next((e for e in self.equilibria if e.id == key), None) if key else None
 
@@ -135,7 +146,26 @@ class SolveResult:
     def filtered(self, *, families: Iterable[str] | None = None, branch: str | None = None,
                  stable_only: bool = False, feasible_only: bool = False,
                  ids: Iterable[str] | None = None) -> SolveResult:
-        """The same result listing only the equilibria these filters let through (ids unchanged)."""
+        """The same result listing only the equilibria these filters let through (ids unchanged).
+
+        Parameters
+        ----------
+        families : iterable of str, optional
+            Keep the equilibria in at least one of these families.
+        branch : str, optional
+            Keep those whose branch label contains this text.
+        stable_only : bool
+            Keep the stable ones only.
+        feasible_only : bool
+            Keep those without interference only.
+        ids : iterable of str, optional
+            Keep these ids only (any spelling :meth:`find` accepts).
+
+        Returns
+        -------
+        SolveResult
+            ``self`` when no filter is given; else a copy whose ``total`` remembers the unfiltered count.
+        """
         fams = set(families or ())
         wanted = None if ids is None else {self.find(i).id for i in ids if self.find(i) is not None}
 
@@ -160,8 +190,21 @@ FAMILY_WORDS = {"single-body": "single-body equilibria", "planar-x1x2": "planar-
 
 
 def incompleteness(scope: Iterable[FamilyScope], complete_searched: bool) -> str | None:
-    """Why a result with this ``scope`` is not complete ("incomplete: the 3-D equilibria were not
-    searched (n = 4 > 3 bodies)"), or None when every family was searched and certified."""
+    """Why a result is not complete, in words for people.
+
+    Parameters
+    ----------
+    scope : iterable of FamilyScope
+        Which families were searched, and why not.
+    complete_searched : bool
+        Whether every searched family is certified complete.
+
+    Returns
+    -------
+    str or None
+        "incomplete: the 3-D equilibria were not searched (n = 4 > 3 bodies)" and the like, or None when
+        every family was searched and certified.
+    """
     reasons = [f"the {FAMILY_WORDS.get(s.family, s.family)} were not searched ({_detail(s.reason)})"
                for s in scope if not s.searched]
     if not complete_searched:
@@ -179,13 +222,34 @@ def _detail(reason: str | None) -> str:
 
 
 def canonical_id(rank: int) -> str:
-    """The id of the class of this rank (0-based) in the canonical order."""
+    """The id of the class of this rank in the canonical order.
+
+    Parameters
+    ----------
+    rank : int
+        0-based rank (:func:`canonical_order`).
+
+    Returns
+    -------
+    str
+        ``E0001`` for rank 0.
+    """
     return f"E{rank + 1:04d}"
 
 
 def id_of(wanted: str) -> str | None:
-    """The canonical id that ``wanted`` names ('E0018', 'e18' and '18' all name E0018), or None when it
-    names none (checked without solving)."""
+    """The canonical id that ``wanted`` names, checked without solving.
+
+    Parameters
+    ----------
+    wanted : str
+        'E0018', 'e18' and '18' all name E0018.
+
+    Returns
+    -------
+    str or None
+        The canonical id, or None when ``wanted`` names none.
+    """
     m = _ID.fullmatch(wanted.strip())
     return canonical_id(int(m.group(1)) - 1) if m and int(m.group(1)) > 0 else None
 
@@ -193,13 +257,29 @@ def id_of(wanted: str) -> str | None:
 # ----------------------------------------------------------------------------------------- geometry
 def geometric_families(system: System, rotations: np.ndarray, tol: float = GEOMETRY_TOL,
                        *, with_normals: bool = True) -> np.ndarray:
-    """For each tuple (m, n, 3, 3), which geometric families' condition it meets: (m, 5) boolean in the
-    order of GEOMETRIC_FAMILIES: all CMs and joint points in an orbit-frame plane, or on one line
-    through the system CM.
+    """Which geometric families' condition each attitude tuple meets: all CMs and joint points in an
+    orbit-frame plane, or on one line through the system CM.
 
     With ``with_normals``, a body's ``normal`` restricts the families: planar-x1x2 (x1x3, x2x3) also
     needs that body axis along +x3 (+x2, +x1); collinear needs one plane containing the line whose
-    normal it is, for every such body."""
+    normal it is, for every such body.
+
+    Parameters
+    ----------
+    system : System
+        The system (its length scale sets ``tol``'s unit).
+    rotations : numpy.ndarray
+        Attitude tuples (m, n, 3, 3).
+    tol : float
+        Relative to the length scale (default GEOMETRY_TOL).
+    with_normals : bool
+        Whether the bodies' ``normal`` restrict the families.
+
+    Returns
+    -------
+    numpy.ndarray
+        (m, 5) boolean, columns in the order of GEOMETRIC_FAMILIES.
+    """
     rotations = np.asarray(rotations).reshape(-1, system.n, 3, 3)
     member = np.zeros((len(rotations), len(GEOMETRIC_FAMILIES)), dtype=bool)
     if system.n == 1:
@@ -242,8 +322,22 @@ def geometric_families(system: System, rotations: np.ndarray, tol: float = GEOME
 # ----------------------------------------------------------------------------------------- pipeline
 def spatial_scope(system: System, spatial: bool | None,
                   declined: str = "not requested (--no-spatial or --skip)") -> FamilyScope:
-    """Whether the spatial family will be searched for this system (``spatial`` None: by size;
-    False: not, for the reason ``declined``)."""
+    """Whether the spatial family will be searched for this system, and why not.
+
+    Parameters
+    ----------
+    system : System
+        The system.
+    spatial : bool or None
+        True: search it (up to MAX_SPATIAL_BODIES); False: not; None: by size (SPATIAL_MAX_BODIES).
+    declined : str
+        The reason recorded when ``spatial`` is False.
+
+    Returns
+    -------
+    FamilyScope
+        The spatial family's scope.
+    """
     if system.n == 1:
         return FamilyScope(Family.SPATIAL.value, False, "a single body has only its 24 principal attitudes")
     try:
@@ -265,9 +359,29 @@ def spatial_scope(system: System, spatial: bool | None,
 def enumerate_families(system: System, *, seed: int = 0, spatial: bool = False, budget: Budget | None = None,
                        skip: Iterable[str] = (), progress: Callable[[str], None] | None = None
                        ) -> list[FamilyResult]:
-    """Run every family enumerator that applies to this system but those in ``skip`` (``spatial`` also
-    the spatial one), all drawing on one ``budget`` of attitude tuples (default:
-    :meth:`Budget.for_system`)."""
+    """Run every family enumerator that applies to this system, all drawing on one budget of attitude
+    tuples.
+
+    Parameters
+    ----------
+    system : System
+        The system (canonical form: :attr:`System.canonical`).
+    seed : int
+        Seed of the homotopy solver.
+    spatial : bool
+        Whether the spatial family is searched too.
+    budget : Budget, optional
+        The attitude tuples all families may build (default :meth:`Budget.for_system`).
+    skip : iterable of str
+        Families not searched.
+    progress : callable, optional
+        Receives short messages about long work.
+
+    Returns
+    -------
+    list of FamilyResult
+        One per family searched, in family order.
+    """
     skip = set(skip)
     budget = budget if budget is not None else Budget.for_system(system.n)
     if system.n == 1:
@@ -319,19 +433,36 @@ def solve(system: System, *, families: Iterable[str] | None = None, seed: int = 
     """Every equilibrium of ``system`` the enumerators can certify, one per class of dynamical
     equivalence, numbered canonically.
 
-    ``families`` lists only the classes in these families (the ids stay those of the full set);
-    ``spatial`` searches the spatial family (None: for systems of up to ``SPATIAL_MAX_BODIES`` bodies
-    unless ``families`` leaves it out, and whenever ``families`` names it); ``stability`` attaches a
-    verdict to every listed equilibrium;
-    ``skip`` leaves these families unsearched altogether (their scope says so; the ids are then numbered
-    over the searched families only — the spatial family comes last, so skipping it changes no other id);
-    ``max_equilibria`` caps the attitude tuples (equilibria before classes are merged) the solve may build
-    over all families (default ``budget.MAX_EQUILIBRIA``, lowered to what fits the memory): a family that
-    would exceed it is not enumerated (a diagnostic, ``complete`` and ``complete_searched`` false; the
-    spatial family, checked by its generic root count before any path is tracked, is then not searched
-    "because of the limit" in its scope: ``complete`` false);
-    ``seed`` seeds the homotopy solver (the answer does not depend on it); ``progress`` receives short
-    messages about long work."""
+    Parameters
+    ----------
+    system : System
+        The system (any units: it is solved in its canonical form).
+    families : iterable of str, optional
+        List only the classes in these families (the ids stay those of the full set).
+    seed : int
+        Seeds the homotopy solver (the answer does not depend on it).
+    stability : bool
+        Attach a verdict to every listed equilibrium.
+    spatial : bool or None
+        Search the spatial family (None: for systems of up to ``SPATIAL_MAX_BODIES`` bodies unless
+        ``families`` leaves it out, and whenever ``families`` names it).
+    skip : iterable of str
+        Leave these families unsearched altogether (their scope says so; the ids are then numbered over
+        the searched families only — the spatial family comes last, so skipping it changes no other id).
+    max_equilibria : int, optional
+        Caps the attitude tuples (equilibria before classes are merged) the solve may build over all
+        families (default ``budget.MAX_EQUILIBRIA``, lowered to what fits the memory): a family that would
+        exceed it is not enumerated (a diagnostic, ``complete`` and ``complete_searched`` false; the
+        spatial family, checked by its generic root count before any path is tracked, is then not searched
+        "because of the limit" in its scope: ``complete`` false).
+    progress : callable, optional
+        Receives short messages about long work.
+
+    Returns
+    -------
+    SolveResult
+        The equilibria, continua, branch summaries, completeness and diagnostics.
+    """
     wanted = _check_families(families)
     skipped = _check_families(skip)
     if system.as_built:  # the mechanism as built is the model of the whole solve (issue 20)
@@ -493,7 +624,18 @@ def _per_tuple_checks(system: System, rotations: np.ndarray, chunk: int = 8192):
 
 def attach_stability(result: SolveResult) -> SolveResult:
     """The result with a verdict on each listed equilibrium (docs/physics.md §4), batched over all of
-    them: the verdict of the system as configured (joint mechanisms from the file)."""
+    them: the verdict of the system as configured (joint mechanisms from the file).
+
+    Parameters
+    ----------
+    result : SolveResult
+        A solve's result.
+
+    Returns
+    -------
+    SolveResult
+        A copy whose equilibria carry ``stability``.
+    """
     from nbody_eq.stability import assess_as_configured
 
     verdicts = assess_as_configured(result.system, np.array([e.rotations for e in result.equilibria]))
@@ -504,7 +646,18 @@ def attach_stability(result: SolveResult) -> SolveResult:
 def attach_interference(result: SolveResult) -> SolveResult:
     """The result with, on each listed equilibrium, the pairs of bodies with shapes that pass through
     each other (:mod:`~nbody_eq.equilibria.interference`); bodies without a shape are never judged, and
-    with fewer than two shaped bodies no equilibrium is (its ``interference`` stays None: n/a)."""
+    with fewer than two shaped bodies no equilibrium is (its ``interference`` stays None: n/a).
+
+    Parameters
+    ----------
+    result : SolveResult
+        A solve's result.
+
+    Returns
+    -------
+    SolveResult
+        A copy whose equilibria carry ``interference``.
+    """
     from nbody_eq.equilibria.interference import interference, shaped_pairs
 
     if not shaped_pairs(result.system):
@@ -529,15 +682,41 @@ def _continuum(c: Mapping) -> Continuum:
 def solve_system(system: System, *, seed: int = 0, stability: bool = True,
                  families: tuple[str, ...] | None = None, spatial: bool | None = None,
                  max_equilibria: int | None = None) -> SolveResult:
-    """Former name of :func:`solve` (kept for callers of 0.1)."""
+    """Former name of :func:`solve` (kept for callers of 0.1).
+
+    Parameters
+    ----------
+    system, seed, stability, families, spatial, max_equilibria
+        As for :func:`solve`.
+
+    Returns
+    -------
+    SolveResult
+        What :func:`solve` returns.
+    """
     return solve(system, families=families, seed=seed, stability=stability, spatial=spatial,
                  max_equilibria=max_equilibria)
 
 
 def canonical_order(labels: np.ndarray, feats: np.ndarray, primary: np.ndarray) -> np.ndarray:
     """The classes in the one order ids are given by (rank k is E000k+1): primary family (its index in
-    family order), then the class key — the mean of its tuples' dimensionless features ``feats``,
-    rounded to KEY_DECIMALS.  ``labels`` (N,) the class of each tuple, ``primary`` (count,)."""
+    family order), then the class key — the mean of its tuples' dimensionless features, rounded to
+    KEY_DECIMALS.
+
+    Parameters
+    ----------
+    labels : numpy.ndarray
+        (N,) the class of each tuple.
+    feats : numpy.ndarray
+        (N, f) the tuples' dimensionless features.
+    primary : numpy.ndarray
+        (count,) each class's primary family index.
+
+    Returns
+    -------
+    numpy.ndarray
+        The class indices in canonical order.
+    """
     count = len(primary)
     if count == 0:
         return np.zeros(0, dtype=int)

@@ -13,17 +13,43 @@ from nbody_eq.tolerances import RESIDUAL_TOL
 
 
 def orbit_axes_in_body(rotations: np.ndarray, axis: int) -> np.ndarray:
-    """Θ_k(i): the components of orbit axis x_k (k = 0, 1, 2) in each body's axes, shape (..., n, 3)."""
+    """Θ_k(i): the components of orbit axis x_k in each body's axes.
+
+    Parameters
+    ----------
+    rotations : numpy.ndarray
+        Attitudes (..., n, 3, 3).
+    axis : int
+        k = 0, 1, 2 for x1, x2, x3.
+
+    Returns
+    -------
+    numpy.ndarray
+        (..., n, 3).
+    """
     return rotations[..., axis, :]
 
 
 def torques(system: System, rotations: np.ndarray) -> np.ndarray:
-    """Residual of (2.3-1) per body, in body axes, shape (..., n, 3):
+    """Residual of (2.3-1) per body, in body axes:
 
         Θ̃2(i) Σ_j A_ij Θ2(j) − 3 Θ̃3(i) Σ_j A_ij Θ3(j)
 
     It equals the gradient of U/ω0² with respect to small rotations of each body about its own axes
-    (R_i -> R_i exp(ψ̃_i)), and vanishes exactly at the equilibria."""
+    (R_i -> R_i exp(ψ̃_i)), and vanishes exactly at the equilibria.
+
+    Parameters
+    ----------
+    system : System
+        The system.
+    rotations : numpy.ndarray
+        Attitudes (..., n, 3, 3).
+
+    Returns
+    -------
+    numpy.ndarray
+        (..., n, 3).
+    """
     return _torques_and_scale(system, rotations)[0]
 
 
@@ -39,20 +65,61 @@ def _torques_and_scale(system: System, rotations: np.ndarray) -> tuple[np.ndarra
 
 
 def relative_residual(system: System, rotations: np.ndarray) -> np.ndarray:
-    """max_i |residual_i| divided by the size of the terms it is made of: dimensionless, so one
-    tolerance means the same for big and small systems.  Shape (...)."""
+    """max_i |residual_i| divided by the size of the terms it is made of: dimensionless, so one tolerance
+    means the same for big and small systems.
+
+    Parameters
+    ----------
+    system : System
+        The system.
+    rotations : numpy.ndarray
+        Attitudes (..., n, 3, 3).
+
+    Returns
+    -------
+    numpy.ndarray
+        Shape (...).
+    """
     res, scale = _torques_and_scale(system, rotations)
     return np.max(np.linalg.norm(res, axis=-1), axis=-1) / np.max(scale, axis=-1)
 
 
 def inertia_off_diagonality(system: System, rotations: np.ndarray) -> np.ndarray:
     """Largest off-diagonal entry of the system inertia tensor (orbit axes) over its largest diagonal
-    entry; zero at every equilibrium (4.3-5).  Shape (...)."""
+    entry; zero at every equilibrium (4.3-5).
+
+    Parameters
+    ----------
+    system : System
+        The system.
+    rotations : numpy.ndarray
+        Attitudes (..., n, 3, 3).
+
+    Returns
+    -------
+    numpy.ndarray
+        Shape (...).
+    """
     J = system.system_inertia(rotations)
     off = np.abs(J - np.einsum("...xx->...x", J)[..., None] * np.eye(3))
     return off.max(axis=(-2, -1)) / np.abs(np.einsum("...xx->...x", J)).max(axis=-1)
 
 
 def is_equilibrium(system: System, rotations: np.ndarray, tol: float = RESIDUAL_TOL) -> np.ndarray:
-    """Both checks at once: residual and diagonal system inertia below ``tol`` (RESIDUAL_TOL)."""
+    """Both checks at once: residual and diagonal system inertia below ``tol``.
+
+    Parameters
+    ----------
+    system : System
+        The system.
+    rotations : numpy.ndarray
+        Attitudes (..., n, 3, 3).
+    tol : float
+        Relative tolerance (default RESIDUAL_TOL, the verifier's).
+
+    Returns
+    -------
+    numpy.ndarray
+        Boolean, shape (...).
+    """
     return (relative_residual(system, rotations) < tol) & (inertia_off_diagonality(system, rotations) < tol)

@@ -66,11 +66,33 @@ class Joint:
         return self.mechanism.damping
 
     def point_on(self, body: int) -> np.ndarray:
-        """The joint point in the axes of ``body`` (one of the two bodies it couples)."""
+        """The joint point in the axes of one of the two bodies it couples.
+
+        Parameters
+        ----------
+        body : int
+            One of :attr:`bodies`.
+
+        Returns
+        -------
+        numpy.ndarray
+            (3,) from that body's CM, in its axes.
+        """
         return self.points[self.bodies.index(body)]
 
     def other(self, body: int) -> int:
-        """The body the joint couples ``body`` to."""
+        """The body the joint couples ``body`` to.
+
+        Parameters
+        ----------
+        body : int
+            One of :attr:`bodies`.
+
+        Returns
+        -------
+        int
+            The other one.
+        """
         return self.bodies[1 - self.bodies.index(body)]
 
 
@@ -186,7 +208,20 @@ class System:
         return T
 
     def mass_beyond(self, body: int, joint: int) -> float:
-        """Mass of all bodies reached from ``body`` through ``joint``."""
+        """Mass of all bodies reached from ``body`` through ``joint``.
+
+        Parameters
+        ----------
+        body : int
+            The body looked out from.
+        joint : int
+            One of its joints.
+
+        Returns
+        -------
+        float
+            The mass of the subtree behind the joint.
+        """
         return float(self.masses[self.via_joint[body] == joint].sum())
 
     # ----------------------------------------------------------------------------------- Sätze 1–7
@@ -272,11 +307,31 @@ class System:
     def cm_positions(self, rotations: np.ndarray) -> np.ndarray:
         """CM of each body relative to the system CM in orbit axes, Satz 6: R(i) = sum_k R_k B_ki.
 
-        ``rotations`` has shape (..., n, 3, 3); the result (..., n, 3)."""
+        Parameters
+        ----------
+        rotations : numpy.ndarray
+            Attitudes (..., n, 3, 3), body axes to orbit axes.
+
+        Returns
+        -------
+        numpy.ndarray
+            (..., n, 3).
+        """
         return np.einsum("...kxy,kiy->...ix", rotations, self.B, optimize=True)
 
     def system_inertia(self, rotations: np.ndarray) -> np.ndarray:
-        """Inertia tensor of the whole system about its CM, orbit axes, shape (..., 3, 3)."""
+        """Inertia tensor of the whole system about its CM, orbit axes.
+
+        Parameters
+        ----------
+        rotations : numpy.ndarray
+            Attitudes (..., n, 3, 3).
+
+        Returns
+        -------
+        numpy.ndarray
+            (..., 3, 3); diagonal at every equilibrium (4.3-5).
+        """
         rho = self.cm_positions(rotations)
         own = (rotations @ self.inertias @ np.swapaxes(rotations, -1, -2)).sum(axis=-3)
         sq = np.einsum("i,...ix,...ix->...", self.masses, rho, rho, optimize=True)

@@ -69,10 +69,23 @@ def _x_sums(system: System, R: np.ndarray) -> tuple[np.ndarray, np.ndarray, None
 
 
 def linearise(system: System, rotations: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-    """α, β, γ (each (..., 3n, 3n)) of (4.1-4) at the equilibrium ``rotations`` (..., n, 3, 3).
+    """α, β, γ of (4.1-4) at the equilibrium ``rotations``.
 
     Coordinates: φ(i) = small rotation of body i about the orbit axes x1, x2, x3; rows/columns ordered
-    body by body.  Batched over leading axes."""
+    body by body.  Batched over leading axes.
+
+    Parameters
+    ----------
+    system : System
+        The system.
+    rotations : numpy.ndarray
+        Equilibrium attitudes (..., n, 3, 3).
+
+    Returns
+    -------
+    tuple of numpy.ndarray
+        α (mass matrix), β (gyroscopic, skew), γ (stiffness), each (..., 3n, 3n).
+    """
     X, J, _ = _x_sums(system, np.asarray(rotations, float))
     alpha, beta = _alpha_beta(X, J)
     return alpha, beta, _gamma(X, J)

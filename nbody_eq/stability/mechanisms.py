@@ -58,7 +58,22 @@ class JointCoordinates:
 
 
 def reduced_system(system: System, rotations: np.ndarray, mechanisms: list[Mechanism]) -> JointCoordinates:
-    """α, β, γ, Δ of one equilibrium in the joints' free coordinates (springs relaxed there, §4.5)."""
+    """α, β, γ, Δ of one equilibrium in the joints' free coordinates (springs relaxed there, §4.5).
+
+    Parameters
+    ----------
+    system : System
+        The system.
+    rotations : numpy.ndarray
+        The equilibrium (n, 3, 3).
+    mechanisms : list of Mechanism
+        How every joint is built.
+
+    Returns
+    -------
+    JointCoordinates
+        The matrices in the free coordinates.
+    """
     R = np.asarray(rotations, float)
     alpha, beta, gamma = linearise(system, R)
     N, cols = free_coordinates(system, R, mechanisms)
@@ -85,7 +100,22 @@ class JudgedCoordinates:
 
 def judged_coordinates(system: System, rotations: np.ndarray,
                        mechanisms: list[Mechanism] | None = None) -> JudgedCoordinates:
-    """The verdict's coordinates for one equilibrium (as :func:`~nbody_eq.stability.assess` uses them)."""
+    """The verdict's coordinates for one equilibrium (as :func:`~nbody_eq.stability.assess` uses them).
+
+    Parameters
+    ----------
+    system : System
+        The system.
+    rotations : numpy.ndarray
+        The equilibrium (n, 3, 3).
+    mechanisms : list of Mechanism, optional
+        How every joint is built (default: as configured).
+
+    Returns
+    -------
+    JudgedCoordinates
+        The free coordinates with the free spins removed, and the reduced pencil.
+    """
     R = np.asarray(rotations, float)
     mechanisms = mechanisms_of(system) if mechanisms is None else list(mechanisms)
     spins = free_spins(system)

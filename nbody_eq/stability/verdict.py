@@ -144,7 +144,13 @@ class StabilityVerdict:
     ball_joint: StabilityVerdict | None = None
 
     def as_dict(self) -> dict:
-        """JSON-ready form (keys as the fields; ``verdict`` its string, tuples as lists)."""
+        """JSON-ready form (keys as the fields; ``verdict`` its string, tuples as lists).
+
+        Returns
+        -------
+        dict
+            The verdict's fields (:meth:`from_dict` reads it back).
+        """
         return {"verdict": self.verdict.value, "reason": self.reason,
                 "negative_modes": self.negative_modes, "min_gamma_eigenvalue": self.min_gamma_eigenvalue,
                 "inertia_criterion": self.inertia_criterion,
@@ -153,7 +159,18 @@ class StabilityVerdict:
 
     @classmethod
     def from_dict(cls, d: dict) -> StabilityVerdict:
-        """Inverse of :meth:`as_dict` (reading a saved solve document)."""
+        """Inverse of :meth:`as_dict` (reading a saved solve document).
+
+        Parameters
+        ----------
+        d : dict
+            What :meth:`as_dict` wrote.
+
+        Returns
+        -------
+        StabilityVerdict
+            The verdict.
+        """
         ball = d.get("ball_joint")
         return cls(Verdict(d["verdict"]), d.get("reason"), int(d.get("negative_modes", 0)),
                    float(d.get("min_gamma_eigenvalue") or 0.0), bool(d.get("inertia_criterion")),
@@ -183,7 +200,18 @@ def _map_chunks(func, arrays: tuple[np.ndarray, ...], chunk: int = CHUNK) -> np.
 def hamiltonian_matrix(alpha: np.ndarray, beta: np.ndarray, gamma: np.ndarray) -> np.ndarray:
     """The first-order form of α x'' + β x' + γ x = 0 (time in units of 1/ω0), after the congruence
     with the Cholesky factor of α: [[0, E], [−K̂, −Ĝ]], K̂ = L⁻¹γL⁻ᵀ, Ĝ = L⁻¹βL⁻ᵀ.  With β skew and γ
-    symmetric its spectrum is symmetric about both axes (Hamiltonian structure).  Shape (..., 2m, 2m)."""
+    symmetric its spectrum is symmetric about both axes (Hamiltonian structure).
+
+    Parameters
+    ----------
+    alpha, beta, gamma : numpy.ndarray
+        The linearisation (..., m, m) (:func:`~nbody_eq.stability.linearise`).
+
+    Returns
+    -------
+    numpy.ndarray
+        (..., 2m, 2m).
+    """
     L = np.linalg.cholesky(alpha)
     Linv = np.linalg.inv(L)
     Kh = Linv @ gamma @ np.swapaxes(Linv, -1, -2)
@@ -197,17 +225,43 @@ def hamiltonian_matrix(alpha: np.ndarray, beta: np.ndarray, gamma: np.ndarray) -
 
 
 def pencil_eigenvalues(alpha: np.ndarray, beta: np.ndarray, gamma: np.ndarray) -> np.ndarray:
-    """Roots λ of det(λ²α + λβ + γ) = 0 (4.2-1; in units of ω0), shape (..., 2m), batched."""
+    """Roots λ of det(λ²α + λβ + γ) = 0 (4.2-1; in units of ω0), batched.
+
+    Parameters
+    ----------
+    alpha, beta, gamma : numpy.ndarray
+        The linearisation (..., m, m).
+
+    Returns
+    -------
+    numpy.ndarray
+        Complex, (..., 2m).
+    """
     return _map_chunks(lambda a, b, g: np.linalg.eigvals(hamiltonian_matrix(a, b, g)), (alpha, beta, gamma))
 
 
 def axis_test(lams: np.ndarray, *, axis_rtol: float = AXIS_RTOL,
               unstable_rtol: float = UNSTABLE_RTOL) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     """Decide, per row of roots λ of a Hamiltonian (gyroscopic) pencil, whether all lie on the imaginary
-    axis.  Returns (status, max_re, scale): status 0 = all on the axis (|Re λ| <= axis_rtol·max|λ|),
-    1 = off the axis (a root with Re λ > unstable_rtol·max|λ| *and* its mirror image −λ̄ present, as the
-    structure demands), 2 = too close to the axis to decide (or the computed spectrum lacks the mirror
-    symmetry it must have)."""
+    axis.
+
+    Parameters
+    ----------
+    lams : numpy.ndarray
+        Roots (..., 2m).
+    axis_rtol : float
+        |Re λ| at most this times max|λ|: on the axis (default AXIS_RTOL).
+    unstable_rtol : float
+        Re λ above this times max|λ|: off the axis (default UNSTABLE_RTOL).
+
+    Returns
+    -------
+    tuple of numpy.ndarray
+        (status, max_re, scale): status 0 = all on the axis, 1 = off the axis (a root with
+        Re λ > unstable_rtol·max|λ| *and* its mirror image −λ̄ present, as the structure demands), 2 = too
+        close to the axis to decide (or the computed spectrum lacks the mirror symmetry it must have);
+        max_re the largest real part; scale max|λ|.
+    """
     scale = np.maximum(np.abs(lams).max(axis=-1, initial=0.0), np.finfo(float).tiny)
     re = lams.real
     max_re = np.abs(re).max(axis=-1, initial=0.0)
@@ -221,8 +275,19 @@ def axis_test(lams: np.ndarray, *, axis_rtol: float = AXIS_RTOL,
 
 
 def mode_stiffness(gamma: np.ndarray, alpha: np.ndarray) -> np.ndarray:
-    """μ = eigenvalues of α⁻¹γ (ascending; squared frequencies, negative for divergence, in units of
-    ω0²), from the congruence with the Cholesky factor of α (same signs as γ's eigenvalues)."""
+    """μ = eigenvalues of α⁻¹γ, from the congruence with the Cholesky factor of α (same signs as γ's
+    eigenvalues).
+
+    Parameters
+    ----------
+    gamma, alpha : numpy.ndarray
+        Stiffness and mass matrices (..., m, m).
+
+    Returns
+    -------
+    numpy.ndarray
+        (..., m) ascending: squared frequencies, negative for divergence, in units of ω0².
+    """
     Linv = np.linalg.inv(np.linalg.cholesky(alpha))
     return np.linalg.eigvalsh(Linv @ gamma @ np.swapaxes(Linv, -1, -2))
 
@@ -306,7 +371,18 @@ def _roots(red: ReducedPencil, rows: np.ndarray) -> np.ndarray:
 
 
 def reduced_roots(red: ReducedPencil) -> np.ndarray:
-    """The roots of one (unbatched) reduced problem, free spins removed (:func:`_roots`)."""
+    """The roots of one (unbatched) reduced problem, free spins removed.
+
+    Parameters
+    ----------
+    red : ReducedPencil
+        The reduced pencil.
+
+    Returns
+    -------
+    numpy.ndarray
+        Complex roots, in units of ω0.
+    """
     if red.alpha.shape[-1] == 0 and red.first_order is None:
         return np.zeros(0, complex)
     batch = ReducedPencil(red.alpha[None], red.beta[None], red.gamma[None], red.potential[None],
@@ -452,8 +528,20 @@ def _classification(c: _Codes, r: int, spins: tuple[str, ...]) -> Classification
 
 def classify(alpha: np.ndarray, beta: np.ndarray, gamma: np.ndarray, *,
              cyclic: np.ndarray | None = None) -> list[Classification]:
-    """Verdicts for a batch of linearisations (..., m, m) -> flat list.  ``cyclic`` (..., m, c):
-    orthonormal directions of cyclic coordinates (γ·cyclic = 0) to remove first (Routh)."""
+    """Verdicts for a batch of linearisations.
+
+    Parameters
+    ----------
+    alpha, beta, gamma : numpy.ndarray
+        The linearisations (..., m, m).
+    cyclic : numpy.ndarray, optional
+        (..., m, c): orthonormal directions of cyclic coordinates (γ·cyclic = 0) to remove first (Routh).
+
+    Returns
+    -------
+    list of Classification
+        One per linearisation, flattened over the leading axes.
+    """
     m = gamma.shape[-1]
     a, b, g = (x.reshape(-1, m, m) for x in (alpha, beta, gamma))
     c = 0 if cyclic is None else cyclic.shape[-1]
@@ -466,11 +554,25 @@ def classify(alpha: np.ndarray, beta: np.ndarray, gamma: np.ndarray, *,
 # ------------------------------------------------------------------------------------------- inertia
 def inertia_criterion(system: System, rotations: np.ndarray, exempt: np.ndarray | None = None
                       ) -> tuple[np.ndarray, np.ndarray]:
-    """(passes, moments): moments (..., 3) are the system's central moments about x1, x2, x3 (its
-    principal moments at an equilibrium, where the system inertia is diagonal in orbit axes, 4.3-5);
-    passes is I22 > I11 > I33 (4.3), strict by CRITERION_RTOL of the largest moment.  ``exempt``
-    (..., 3): rigid rotations of the whole system about x1, x2, x3 that are free spins — the moment
-    difference that stiffens them (I22 − I33, I11 − I33, I22 − I11) may then be zero."""
+    """The instability criterion of (4.3): the system's central moments must satisfy I22 > I11 > I33.
+
+    Parameters
+    ----------
+    system : System
+        The system.
+    rotations : numpy.ndarray
+        Equilibria (..., n, 3, 3).
+    exempt : numpy.ndarray, optional
+        (..., 3): rigid rotations of the whole system about x1, x2, x3 that are free spins — the moment
+        difference that stiffens them (I22 − I33, I11 − I33, I22 − I11) may then be zero.
+
+    Returns
+    -------
+    tuple of numpy.ndarray
+        (passes, moments): moments (..., 3) are the system's central moments about x1, x2, x3 (its
+        principal moments at an equilibrium, where the system inertia is diagonal in orbit axes, 4.3-5);
+        passes is I22 > I11 > I33, strict by CRITERION_RTOL of the largest moment.
+    """
     R = np.asarray(rotations, float)
     return _criterion(system, R, system.cm_positions(R), exempt)
 
@@ -839,16 +941,32 @@ _FIXED_REASONS = {_Why.PLAIN, _Why.SPINS_REMOVED, _Why.NOTHING_LEFT, _Why.ODD, _
 
 def assess(system: System, rotations: np.ndarray, *, mechanisms: list[Mechanism] | None = None,
            workers: int | None = None) -> list[StabilityVerdict]:
-    """The verdict of each equilibrium in a batch (N, n, 3, 3) (or one, (n, 3, 3)).
+    """The verdict of each equilibrium in a batch.
 
-    ``mechanisms``: None = the joints as configured (types, springs; §4.5, relaxed at each
-    equilibrium); a list of :class:`Mechanism` (one per joint) to judge another build.  Free spins of
-    symmetric bodies are removed first (module docstring).  Equilibria whose linearisations agree up
-    to signs are judged once (:func:`_sign_classes`; they share one verdict object); frictionless ball
-    joints without free spins take the fast path (:func:`_assess_plain`).  ``workers`` > 1 splits
-    batches of at least PARALLEL_MIN over that many processes (default DEFAULT_WORKERS: serial).
+    Free spins of symmetric bodies are removed first (module docstring).  Equilibria whose
+    linearisations agree up to signs are judged once (:func:`_sign_classes`; they share one verdict
+    object); frictionless ball joints without free spins take the fast path (:func:`_assess_plain`).
     Equilibria where a universal joint is in gimbal lock are 'undetermined', with the reason
-    (:func:`~nbody_eq.stability.reduction.gimbal_locks`)."""
+    (:func:`~nbody_eq.stability.reduction.gimbal_locks`).
+
+    Parameters
+    ----------
+    system : System
+        The system.
+    rotations : numpy.ndarray
+        Equilibria (N, n, 3, 3), or one (n, 3, 3).
+    mechanisms : list of Mechanism, optional
+        None = the joints as configured (types, springs; §4.5, relaxed at each equilibrium); one
+        :class:`Mechanism` per joint to judge another build.
+    workers : int, optional
+        More than 1 splits batches of at least PARALLEL_MIN over that many processes (default
+        DEFAULT_WORKERS: serial).
+
+    Returns
+    -------
+    list of StabilityVerdict
+        One per equilibrium.
+    """
     R = np.asarray(rotations, float)
     if R.ndim == 3:
         R = R[None]
@@ -908,7 +1026,22 @@ def assess_as_configured(system: System, rotations: np.ndarray, *,
                          workers: int | None = None) -> list[StabilityVerdict]:
     """The verdict of the system as configured (:func:`assess` with ``mechanisms=None``), with
     ``ball_joint`` set to the all-ball-joint verdict wherever its class differs (only possible when some
-    joint is not a spring-free ball joint)."""
+    joint is not a spring-free ball joint).
+
+    Parameters
+    ----------
+    system : System
+        The system.
+    rotations : numpy.ndarray
+        Equilibria (N, n, 3, 3).
+    workers : int, optional
+        As for :func:`assess`.
+
+    Returns
+    -------
+    list of StabilityVerdict
+        One per equilibrium.
+    """
     configured = assess(system, rotations, workers=workers)
     if all_free_balls(mechanisms_of(system)):
         return configured

@@ -58,6 +58,13 @@ class Settings:
     spatial: bool | None = None
 
     def as_dict(self) -> dict:
+        """The settings as the output's header records them.
+
+        Returns
+        -------
+        dict
+            JSON-ready; ``anchor_every`` is 1 without tracking, ``event_rtol`` None when ``event_tol`` is set.
+        """
         return {
             "track": self.track,
             "anchor_every": self.anchor_every if self.track else 1,
@@ -100,14 +107,45 @@ class Sweep:
         return len(self.params) == 1
 
     def values(self, index: int) -> tuple[float, ...]:
+        """The parameter values of one sample.
+
+        Parameters
+        ----------
+        index : int
+            The sample's index (first parameter fastest).
+
+        Returns
+        -------
+        tuple of float
+            One value per parameter.
+        """
         grid = self.grid(index)
         return tuple(float(p.values[g]) for p, g in zip(self.params, grid, strict=True))
 
     def grid(self, index: int) -> tuple[int, ...]:
+        """The grid position of one sample.
+
+        Parameters
+        ----------
+        index : int
+            The sample's index.
+
+        Returns
+        -------
+        tuple of int
+            (i,) on a line, (i, j) on a grid (i along the first parameter).
+        """
         n1 = self.shape[0]
         return (index % n1, index // n1) if len(self.shape) > 1 else (index,)
 
     def header(self) -> dict:
+        """The header record of the sweep's outputs (docs/sweep.md).
+
+        Returns
+        -------
+        dict
+            Schema, version, system, parameters, sample count and settings.
+        """
         from nbody_eq import __version__
 
         return {
@@ -133,6 +171,18 @@ class SweepResult:
         return all(s.ok for s in self.samples)
 
     def exit_code(self, gate_failures: Sequence[str] = ()) -> int:
+        """The sweep's exit code: the worst of its samples', raised to EXIT_GATE when a gate failed.
+
+        Parameters
+        ----------
+        gate_failures : sequence of str
+            The failed ``--require`` gates.
+
+        Returns
+        -------
+        int
+            One of the codes of :mod:`nbody_eq.errors`.
+        """
         code = EXIT_OK
         for s in self.samples:
             code = max(code, {"ok": EXIT_OK, "invalid": EXIT_INVALID}.get(s.status, EXIT_INCOMPLETE))
@@ -141,7 +191,22 @@ class SweepResult:
 
 def make_sweep(config: str, varies: Sequence[str], settings: Settings) -> Sweep:
     """Read the file, parse the ``--vary`` texts, check the coordinate: every mistake is one
-    :class:`~nbody_eq.errors.UsageError` or ConfigError for the whole sweep."""
+    :class:`~nbody_eq.errors.UsageError` or ConfigError for the whole sweep.
+
+    Parameters
+    ----------
+    config : str
+        The configuration file.
+    varies : sequence of str
+        The ``--vary`` texts (one or two parameters).
+    settings : Settings
+        How the sweep is computed.
+
+    Returns
+    -------
+    Sweep
+        The sweep, ready for :func:`run_sweep`.
+    """
     from nbody_eq.api import load_system
     from nbody_eq.errors import UsageError
     from nbody_eq.render.documents import system_dict
@@ -171,15 +236,41 @@ def make_sweep(config: str, varies: Sequence[str], settings: Settings) -> Sweep:
 
 # ------------------------------------------------------------------------------------------ resume
 def coarse_anchors(sweep: Sweep, count: int) -> list[int]:
-    """The positions on a line of ``count`` samples that are solved from scratch first."""
+    """The positions on a line of ``count`` samples that are solved from scratch first.
+
+    Parameters
+    ----------
+    sweep : Sweep
+        The sweep (its settings' ``anchor_every``).
+    count : int
+        Samples on the line.
+
+    Returns
+    -------
+    list of int
+        Positions on the line, ascending, the first and the last included.
+    """
     k = sweep.settings.anchor_every if sweep.settings.track else 1
     return sorted(set(range(0, count, k)) | {count - 1})
 
 
 def first_recomputed(sweep: Sweep, done: int) -> int:
-    """The first sample a sweep resumed after its samples 0..done−1 computes (again): the coarse
-    anchor before the first missing sample, on that sample's line (tracking needs the solve there;
-    the samples from it on are recomputed, and replace the file's)."""
+    """The first sample a sweep resumed after its samples 0..done−1 computes (again): the coarse anchor
+    before the first missing sample, on that sample's line (tracking needs the solve there; the samples
+    from it on are recomputed, and replace the file's).
+
+    Parameters
+    ----------
+    sweep : Sweep
+        The sweep.
+    done : int
+        Samples already in the file.
+
+    Returns
+    -------
+    int
+        The index of the first sample computed.
+    """
     if done >= sweep.size:
         return sweep.size
     n1 = sweep.shape[0]
@@ -509,6 +600,13 @@ class Driver:
 
     # -------------------------------------------------------------------------------- main loop
     def run(self) -> SweepResult:
+        """Compute every sample not kept, in sample order.
+
+        Returns
+        -------
+        SweepResult
+            The samples, the events found between them, and the notes.
+        """
         lines = self._lines()
         order = sorted(lines, key=lambda ln: ln.number)
         while True:
@@ -550,9 +648,27 @@ def run_sweep(
     progress: Callable[[str], None] | None = None,
     kept: Sequence[SampleRecord] = (),
 ) -> SweepResult:
-    """Run ``sweep`` (default: in this process); ``on_sample`` receives every new sample record in
-    sample order as soon as it is final; ``kept`` are the records of a previous, interrupted run of the
-    same sweep (a prefix, in order), which are not computed again."""
+    """Run a sweep.
+
+    Parameters
+    ----------
+    sweep : Sweep
+        What to compute (:func:`make_sweep`).
+    executor : Executor, optional
+        Where the solves run (default: in this process).
+    on_sample : callable, optional
+        Receives every new sample record in sample order as soon as it is final.
+    progress : callable, optional
+        Receives short messages about long work.
+    kept : sequence of SampleRecord
+        The records of a previous, interrupted run of the same sweep (a prefix, in order), which are not
+        computed again.
+
+    Returns
+    -------
+    SweepResult
+        Every sample, the events and the notes.
+    """
     from nbody_eq.sweep.executors import Executor as Serial
 
     own = executor is None
@@ -565,4 +681,18 @@ def run_sweep(
 
 
 def with_samples(result: SweepResult, samples: Sequence[SampleRecord]) -> SweepResult:
+    """The same result with other samples (a resumed run's kept records and its new ones).
+
+    Parameters
+    ----------
+    result : SweepResult
+        A sweep's result.
+    samples : sequence of SampleRecord
+        The samples it should hold.
+
+    Returns
+    -------
+    SweepResult
+        A copy.
+    """
     return replace(result, samples=tuple(samples))
