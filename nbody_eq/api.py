@@ -21,10 +21,26 @@ STDIN_NAME = "<stdin>"  # how standard input is named in messages and documents
 
 
 def load_system(source: str | os.PathLike | None = None, *, text: str | None = None) -> System:
-    """The system described by a configuration file: ``source`` is its path (any string, line breaks
-    included, is a path) or ``"-"`` for standard input.  YAML text itself is given only by keyword,
-    ``load_system(text=yaml_text)``; ``source`` then names it in messages (default ``"<string>"``).
-    Raises :class:`~nbody_eq.errors.ConfigError` naming the file, the field and what was expected."""
+    """The system described by a configuration file.
+
+    Parameters
+    ----------
+    source : str or os.PathLike, optional
+        Its path (any string, line breaks included, is a path) or ``"-"`` for standard input; with
+        ``text``, the name of the text in messages (default ``"<string>"``).
+    text : str, optional
+        YAML text itself (given only by keyword: ``load_system(text=yaml_text)``).
+
+    Returns
+    -------
+    System
+        The validated system, in the configuration's units.
+
+    Raises
+    ------
+    ConfigError
+        Naming the file, the field and what was expected.
+    """
     from nbody_eq.config import load_config, parse_yaml
 
     if text is not None:
@@ -39,8 +55,19 @@ def load_system(source: str | os.PathLike | None = None, *, text: str | None = N
 
 
 def read_stdin() -> str:
-    """Standard input as text, with the limits of a configuration file (at most MAX_FILE_BYTES of
-    UTF-8, a byte-order mark allowed)."""
+    """Standard input as text, with the limits of a configuration file (at most MAX_FILE_BYTES of UTF-8, a
+    byte-order mark allowed).
+
+    Returns
+    -------
+    str
+        The text.
+
+    Raises
+    ------
+    ConfigError
+        When standard input is closed, too long or not UTF-8.
+    """
     from nbody_eq.config import MAX_FILE_BYTES
     from nbody_eq.errors import ConfigError
 
@@ -72,6 +99,14 @@ class StabilityReport:
     modes: tuple[Mapping, ...] | None = None
 
     def as_dict(self) -> dict:
+        """The report as the ``nbody-eq/stability/3`` document holds it for one equilibrium (docs/schema.md).
+
+        Returns
+        -------
+        dict
+            ``stability``, ``gamma_eigenvalues``, ``pencil``, ``inertia``, ``joint_forces``, and
+            ``coordinates``, ``mechanisms``, ``min_stiffness``, ``modes`` when present.
+        """
         out = {"stability": self.verdict.as_dict(), "gamma_eigenvalues": list(self.gamma_eigenvalues),
                "pencil": dict(self.pencil), "inertia": dict(self.inertia),
                "joint_forces": dict(self.joint_forces)}

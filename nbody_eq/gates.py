@@ -47,7 +47,18 @@ class Count:
 
     @classmethod
     def of(cls, text: str) -> Count | None:
-        """The count gate ``text`` (normalised, no blanks) spells, or None when it spells none."""
+        """The count gate ``text`` spells.
+
+        Parameters
+        ----------
+        text : str
+            A gate, normalised (no blanks).
+
+        Returns
+        -------
+        Count or None
+            The parsed gate, or None when ``text`` spells no count gate.
+        """
         m = _COUNT.fullmatch(text)
         return cls(m["family"], m["op"], int(m["n"])) if m else None
 
@@ -132,7 +143,23 @@ class Gate:
 
     @classmethod
     def parse(cls, text: str) -> Gate:
-        """The gate ``text`` spells; a ValueError naming the grammar when it spells none."""
+        """The gate ``text`` spells.
+
+        Parameters
+        ----------
+        text : str
+            As typed after ``solve --require``.
+
+        Returns
+        -------
+        Gate
+            The gate, its text normalised.
+
+        Raises
+        ------
+        ValueError
+            When ``text`` is no gate; the message names the grammar.
+        """
         return cls(parse_gate(text))
 
     def check(self, result: Any) -> str | None:
@@ -214,11 +241,33 @@ class SweepGate:
         return cls(text.strip(), parse_gate(raw), lo, hi)
 
     def applies(self, s: SampleRecord) -> bool:
-        """Whether the sample ``s`` lies in this gate's range (every sample when it has none)."""
+        """Whether a sample lies in this gate's range (every sample when it has none).
+
+        Parameters
+        ----------
+        s : SampleRecord
+            A sample of the sweep.
+
+        Returns
+        -------
+        bool
+            Whether its first parameter lies in [lo, hi].
+        """
         return self.lo is None or self.lo <= s.values[0] <= self.hi
 
     def why(self, s: SampleRecord) -> str | None:
-        """None when the sample passes, else why not."""
+        """Whether one sample passes.
+
+        Parameters
+        ----------
+        s : SampleRecord
+            A sample of the sweep.
+
+        Returns
+        -------
+        str or None
+            None when the sample passes, else why not (a failed sample fails every gate).
+        """
         if not s.ok or s.counts is None:
             return f"sample is {s.status}"
         if self.gate in self._CHECKS:

@@ -9,7 +9,18 @@ from nbody_eq.tolerances import DEGENERACY_TOL, DIRECTION_TOL, EIGENVECTOR_NOISE
 
 
 def principal_axes(inertia: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-    """Principal moments (ascending) and axes (columns, right-handed) of a 3x3 inertia matrix."""
+    """Principal moments and axes of a 3x3 inertia matrix.
+
+    Parameters
+    ----------
+    inertia : numpy.ndarray
+        Symmetric (3, 3).
+
+    Returns
+    -------
+    tuple of numpy.ndarray
+        Moments (3,) ascending, and axes (3, 3) as right-handed columns.
+    """
     moments, axes = np.linalg.eigh(inertia)
     if np.linalg.det(axes) < 0:
         axes[:, 2] *= -1
@@ -45,19 +56,58 @@ def eigenspaces(inertia: np.ndarray, rtol: float = DEGENERACY_TOL) -> list[np.nd
 
 
 def principal_axis_deviation(inertia: np.ndarray, v: np.ndarray) -> float:
-    """|I v − (vᵀ I v) v| / max|I_ab| for a unit vector v: 0 exactly when v is a principal axis."""
+    """|I v − (vᵀ I v) v| / max|I_ab| for a unit vector v: 0 exactly when v is a principal axis.
+
+    Parameters
+    ----------
+    inertia : numpy.ndarray
+        Symmetric (3, 3).
+    v : numpy.ndarray
+        A unit vector (3,).
+
+    Returns
+    -------
+    float
+        The relative deviation.
+    """
     image = inertia @ v
     return float(np.linalg.norm(image - (v @ image) * v) / max(float(np.max(np.abs(inertia))), TINY))
 
 
 def is_principal_axis(inertia: np.ndarray, v: np.ndarray, tol: float = PRINCIPAL_AXIS_TOL) -> bool:
-    """Whether the unit vector v is a principal axis: I v parallel to v, within ``tol`` relative."""
+    """Whether the unit vector v is a principal axis: I v parallel to v, within ``tol`` relative.
+
+    Parameters
+    ----------
+    inertia : numpy.ndarray
+        Symmetric (3, 3).
+    v : numpy.ndarray
+        A unit vector (3,).
+    tol : float
+        Bound on :func:`principal_axis_deviation` (default PRINCIPAL_AXIS_TOL).
+
+    Returns
+    -------
+    bool
+        Whether it is.
+    """
     return principal_axis_deviation(inertia, v) <= tol
 
 
 def eigenvector_tol(inertia: np.ndarray) -> float:
-    """How closely the computed principal axes of ``inertia`` (3x3) determine directions: DIRECTION_TOL
-    plus EIGENVECTOR_NOISE over the smallest relative gap between its distinct moments."""
+    """How closely the computed principal axes of ``inertia`` determine directions: DIRECTION_TOL plus
+    EIGENVECTOR_NOISE over the smallest relative gap between its distinct moments.
+
+    Parameters
+    ----------
+    inertia : numpy.ndarray
+        Symmetric (3, 3).
+
+    Returns
+    -------
+    float
+        A tolerance on unit directions.
+    """
     moments = np.linalg.eigvalsh(inertia)
     top = max(float(np.abs(moments).max()), TINY)
     gaps = np.diff(moments) / top

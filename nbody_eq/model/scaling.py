@@ -28,8 +28,19 @@ def nondimensionalise(system: System) -> System:
     """The same system in the units of :func:`units_of`: masses / M, inertias / (M L²), joint points / L.
 
     Names, topology, joint types and axes are kept; joint springs and dampers are scaled with the
-    inertia unit (they are torques per radian).  The result remembers its units
-    (``result.units_from_original``) and is its own dimensionless form."""
+    inertia unit (they are torques per radian).
+
+    Parameters
+    ----------
+    system : System
+        Any system.
+
+    Returns
+    -------
+    System
+        The dimensionless system; it remembers its units (``units_from_original``) and is its own
+        dimensionless form.
+    """
 
     units = units_of(system)
     bodies = [Body(b.name, b.mass / units.mass, np.asarray(b.inertia, float) / units.inertia, b.normal)
@@ -43,8 +54,8 @@ def nondimensionalise(system: System) -> System:
 
 def idealise(system: System) -> System:
     """The system with geometry that is within the structural tolerances of special made exactly special
-    (:mod:`nbody_eq.tolerances`), so that the solvers' structural decisions, the verifier and the classes
-    all speak of one and the same system:
+    (:mod:`nbody_eq.tolerances`), so that the solvers' structural decisions, the verifier and the
+    classes all speak of one and the same system:
 
     - principal moments within DEGENERACY_TOL of each other are made equal (their mean);
     - a body's joint points within SPAN_TOL of a line or a plane through its CM are projected onto it;
@@ -52,8 +63,19 @@ def idealise(system: System) -> System:
       DIRECTION_TOL of perpendicular to a principal axis is made perpendicular; a plane whose normal is
       within PRINCIPAL_AXIS_TOL of a principal axis is turned onto it.
 
-    Every change larger than round-off (IDEALISE_NOTE_FLOOR) is listed in ``result.idealisation_notes``; the
-    equilibria of the result then verify on the original to ~1e-12, far below RESIDUAL_TOL."""
+    The equilibria of the result verify on the original to ~1e-12, far below RESIDUAL_TOL.
+
+    Parameters
+    ----------
+    system : System
+        A dimensionless system (:func:`nondimensionalise`).
+
+    Returns
+    -------
+    System
+        The idealised system (``idealised`` true), every change larger than round-off
+        (IDEALISE_NOTE_FLOOR) listed in its ``idealisation_notes``.
+    """
     from nbody_eq.tolerances import (
         DEGENERACY_TOL,
         DIRECTION_TOL,
@@ -152,15 +174,39 @@ def idealise(system: System) -> System:
 
 
 def canonical_form(system: System) -> System:
-    """What every solver works on: the nondimensionalised system (:func:`nondimensionalise`),
-    idealised (:func:`idealise`).  Its equilibria are the attitude tuples of the original system."""
+    """What every solver works on: the nondimensionalised system (:func:`nondimensionalise`), idealised
+    (:func:`idealise`).
+
+    Parameters
+    ----------
+    system : System
+        Any system.
+
+    Returns
+    -------
+    System
+        Its canonical form; its equilibria are the attitude tuples of the original system.
+    """
     return idealise(system.dimensionless)
 
 
 def rescaled(system: System, mass: float = 1.0, length: float = 1.0) -> System:
-    """The same system in other units: every mass times ``mass``, every length times ``length``
-    (inertias times mass · length², springs and dampers likewise).  Its equilibria are the same attitude
-    tuples; used by the scale-invariance tests."""
+    """The same system in other units (used by the scale-invariance tests).
+
+    Parameters
+    ----------
+    system : System
+        Any system.
+    mass : float
+        Every mass is multiplied by this.
+    length : float
+        Every length is multiplied by this (inertias, springs and dampers by mass · length²).
+
+    Returns
+    -------
+    System
+        The rescaled system; its equilibria are the same attitude tuples.
+    """
 
     inertia = mass * length**2
     bodies = [Body(b.name, b.mass * mass, np.asarray(b.inertia, float) * inertia, b.normal)

@@ -33,7 +33,20 @@ JSON_WIDTH = 100  # a JSON object or list that fits in this many columns is writ
 
 
 def number(x: float, digits: int = DIGITS) -> float | None:
-    """A float for JSON: rounded to ``digits`` significant digits, None for non-finite values."""
+    """A float for JSON.
+
+    Parameters
+    ----------
+    x : float
+        Any float.
+    digits : int
+        Significant digits kept (default DIGITS).
+
+    Returns
+    -------
+    float or None
+        ``x`` rounded, None for a non-finite value.
+    """
     x = float(x)
     if not math.isfinite(x):
         return None
@@ -41,7 +54,18 @@ def number(x: float, digits: int = DIGITS) -> float | None:
 
 
 def clean(obj):
-    """Make numpy scalars/arrays, tuples, enums and non-finite floats JSON-safe, recursively."""
+    """Make numpy scalars and arrays, tuples, enums and non-finite floats JSON-safe, recursively.
+
+    Parameters
+    ----------
+    obj : object
+        A document or any part of one.
+
+    Returns
+    -------
+    object
+        The same structure of dicts, lists, str, int, float (rounded by :func:`number`), bool and None.
+    """
     if isinstance(obj, dict):
         return {str(k): clean(v) for k, v in obj.items()}
     if isinstance(obj, (list, tuple)):
@@ -87,18 +111,52 @@ def _encode(obj, indent: str, key: int = 0) -> str:
 def dumps(doc: dict) -> str:
     """A JSON document for people and programs: two-space indentation, but every vector and matrix on one
     line (``[[1.0, 0.0], [0.0, 1.0]]``), and any object or list that fits in JSON_WIDTH columns — the
-    same JSON as ``json.dumps(doc, indent=2)``, about 40 % smaller."""
+    same JSON as ``json.dumps(doc, indent=2)``, about 40 % smaller.
+
+    Parameters
+    ----------
+    doc : dict
+        A JSON-safe document (:func:`clean`).
+
+    Returns
+    -------
+    str
+        The text, ending in a newline.
+    """
     return _encode(doc, "") + "\n"
 
 
 def lines(records: Iterable[dict]) -> str:
+    """JSON lines: one compact record per line.
+
+    Parameters
+    ----------
+    records : iterable of dict
+        JSON-safe records.
+
+    Returns
+    -------
+    str
+        The text, each record ending in a newline.
+    """
     return "".join(json.dumps(r, allow_nan=False, ensure_ascii=False) + "\n" for r in records)
 
 
 # ------------------------------------------------------------------------------------------ system
 def fingerprint(system: System) -> str:
-    """A digest of everything the equilibria depend on (masses, inertias, joints and their points,
-    normals): a saved result is reused only for the system it was computed for."""
+    """A digest of everything the equilibria depend on (masses, inertias, joints and their points, normals):
+    a saved result is reused only for the system it was computed for.
+
+    Parameters
+    ----------
+    system : System
+        The system.
+
+    Returns
+    -------
+    str
+        A hexadecimal digest.
+    """
     h = hashlib.sha256()
     for b in system.bodies:
         h.update(b.name.encode())
@@ -121,6 +179,18 @@ def fingerprint(system: System) -> str:
 
 
 def system_dict(system: System) -> dict:
+    """The ``system`` entry of every document: name, body names, source file and fingerprint.
+
+    Parameters
+    ----------
+    system : System
+        The system.
+
+    Returns
+    -------
+    dict
+        JSON-safe.
+    """
     return {"name": system.name, "bodies": [b.name for b in system.bodies],
             "source": None if system.config is None else system.config.source,
             "fingerprint": fingerprint(system)}
@@ -128,7 +198,18 @@ def system_dict(system: System) -> dict:
 
 # ------------------------------------------------------------------------------------------ describe
 def describe_dict(system: System) -> dict:
-    """The derived quantities of docs/physics.md §2, as the ``describe --format json`` document."""
+    """The derived quantities of docs/physics.md §2, as the ``describe --format json`` document.
+
+    Parameters
+    ----------
+    system : System
+        The system.
+
+    Returns
+    -------
+    dict
+        The ``nbody-eq/describe/1`` document.
+    """
     return clean({
         "schema": DESCRIBE_SCHEMA,
         "system": {"name": system.name, "total_mass": system.total_mass},
@@ -144,6 +225,18 @@ def describe_dict(system: System) -> dict:
 
 # ------------------------------------------------------------------------------------------ solve
 def equilibrium_dict(eq: Equilibrium) -> dict:
+    """One equilibrium as the solve document lists it (docs/schema.md).
+
+    Parameters
+    ----------
+    eq : Equilibrium
+        A listed equilibrium.
+
+    Returns
+    -------
+    dict
+        JSON-safe: id, families, rotations, multiplicity, residuals, branch, verdict and the rest.
+    """
     return clean({
         "id": eq.id, "families": list(eq.families), "rotations": eq.rotations,
         "multiplicity": eq.multiplicity, "residual": number(eq.residual, 3),
@@ -156,18 +249,53 @@ def equilibrium_dict(eq: Equilibrium) -> dict:
 
 
 def summary_dict(s: BranchSummary) -> dict:
+    """One branch summary as the solve document lists it.
+
+    Parameters
+    ----------
+    s : BranchSummary
+        A family branch's summary.
+
+    Returns
+    -------
+    dict
+        JSON-safe; ``certificate`` only when the branch has one.
+    """
     return clean({"family": s.family, "branch": s.branch, "tuples": s.solutions, "method": s.method,
                   "complete": s.complete, "continua": s.continua,
                   **({"certificate": dict(s.certificate)} if s.certificate is not None else {})})
 
 
 def continuum_dict(c: Continuum) -> dict:
+    """One continuum (a one-parameter family of equilibria) as the solve document lists it.
+
+    Parameters
+    ----------
+    c : Continuum
+        The continuum.
+
+    Returns
+    -------
+    dict
+        JSON-safe: family, branch, kind, description and its details.
+    """
     return clean({"family": c.family, "branch": c.branch, "kind": c.kind, "description": c.description,
                   **dict(c.details)})
 
 
 def solve_dict(result: SolveResult) -> dict:
-    """The ``nbody-eq/solve/3`` document: the one source every output format is rendered from."""
+    """The ``nbody-eq/solve/3`` document: the one source every output format is rendered from.
+
+    Parameters
+    ----------
+    result : SolveResult
+        A solve's result.
+
+    Returns
+    -------
+    dict
+        The document (docs/schema.md).
+    """
     return {
         "schema": SOLVE_SCHEMA,
         "version": __version__,
@@ -191,7 +319,20 @@ CSV_FIELDS = ["id", "families", "branch", "multiplicity", "residual", "verdict",
 
 
 def solve_records(doc: dict, file: str | None = None) -> Iterable[dict]:
-    """JSON-lines records: the system, each equilibrium, each continuum, and an end record."""
+    """JSON-lines records: the system, each equilibrium, each continuum, and an end record.
+
+    Parameters
+    ----------
+    doc : dict
+        A solve document (:func:`solve_dict`).
+    file : str, optional
+        The file, added to every record (batches).
+
+    Yields
+    ------
+    dict
+        The records in that order.
+    """
     where = {"file": file} if file else {}
     yield {"schema": SOLVE_SCHEMA, "record": "system", **where, **doc["system"], "scope": doc["scope"]}
     for eq in doc["equilibria"]:
@@ -205,8 +346,20 @@ def solve_records(doc: dict, file: str | None = None) -> Iterable[dict]:
 
 
 def solve_rows(doc: dict, *, rotations: bool = True) -> tuple[list[str], list[list]]:
-    """CSV header and rows: one row per equilibrium, the rotations flattened row-major
-    (R_<body>_<row><col>)."""
+    """CSV header and rows: one row per equilibrium.
+
+    Parameters
+    ----------
+    doc : dict
+        A solve document (:func:`solve_dict`).
+    rotations : bool
+        Whether the rotations are included, flattened row-major (R_<body>_<row><col>).
+
+    Returns
+    -------
+    tuple
+        (header, rows).
+    """
     names = doc["system"]["bodies"]
     header = list(CSV_FIELDS)
     if rotations:
@@ -221,6 +374,20 @@ def solve_rows(doc: dict, *, rotations: bool = True) -> tuple[list[str], list[li
 
 
 def csv_text(header: list[str], rows: Iterable[list]) -> str:
+    """CSV text (comma-separated, one line per row, quoted where needed).
+
+    Parameters
+    ----------
+    header : list of str
+        The column names.
+    rows : iterable of list
+        The rows.
+
+    Returns
+    -------
+    str
+        The text.
+    """
     import csv
     import io
 

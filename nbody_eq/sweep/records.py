@@ -29,6 +29,22 @@ class Counts:
 
     @classmethod
     def of(cls, total: int, families: Mapping[str, int], verdicts: Mapping[str, int]) -> Counts:
+        """The counts of one sample from mappings.
+
+        Parameters
+        ----------
+        total : int
+            Classes in all.
+        families : mapping
+            Family name -> classes (missing families count 0).
+        verdicts : mapping
+            Verdict -> classes (missing verdicts count 0).
+
+        Returns
+        -------
+        Counts
+            In FAMILY_ORDER and VERDICTS order.
+        """
         return cls(
             int(total),
             tuple(int(families.get(f, 0)) for f in FAMILY_ORDER),
@@ -36,15 +52,53 @@ class Counts:
         )
 
     def family(self, name: str) -> int:
+        """The number of classes in one family.
+
+        Parameters
+        ----------
+        name : str
+            A family name of FAMILY_ORDER.
+
+        Returns
+        -------
+        int
+            Its count.
+        """
         return self.families[FAMILY_ORDER.index(name)]
 
     def verdict(self, name: str) -> int:
+        """The number of classes with one verdict.
+
+        Parameters
+        ----------
+        name : str
+            One of VERDICTS.
+
+        Returns
+        -------
+        int
+            Its count.
+        """
         return self.verdicts[VERDICTS.index(name)]
 
     def signature(self) -> tuple[int, ...]:
+        """What a count event changes: the number of classes in all and per family.
+
+        Returns
+        -------
+        tuple of int
+            (total, per family in FAMILY_ORDER).
+        """
         return (self.total, *self.families)
 
     def as_dict(self) -> dict:
+        """The counts as a sample record holds them.
+
+        Returns
+        -------
+        dict
+            ``total``, ``families`` and ``verdicts`` (name -> count).
+        """
         return {
             "total": self.total,
             "families": dict(zip(FAMILY_ORDER, self.families, strict=True)),
@@ -53,6 +107,18 @@ class Counts:
 
     @classmethod
     def from_dict(cls, d: Mapping) -> Counts:
+        """Inverse of :meth:`as_dict` (reading a partial output back for ``--resume``).
+
+        Parameters
+        ----------
+        d : mapping
+            What :meth:`as_dict` wrote.
+
+        Returns
+        -------
+        Counts
+            The counts.
+        """
         return cls.of(d["total"], d["families"], d["verdicts"])
 
 
@@ -67,10 +133,29 @@ class Point:
     id: str | None = None
 
     def as_list(self) -> list:
+        """The point as a sample record holds it.
+
+        Returns
+        -------
+        list
+            [branch, value (None when not finite), verdict, id].
+        """
         return [self.branch, _num(self.value), self.verdict, self.id]
 
     @classmethod
     def from_list(cls, x: list) -> Point:
+        """Inverse of :meth:`as_list`.
+
+        Parameters
+        ----------
+        x : list
+            What :meth:`as_list` wrote.
+
+        Returns
+        -------
+        Point
+            The point (a None value read as NaN).
+        """
         return cls(
             str(x[0]),
             float("nan") if x[1] is None else float(x[1]),
@@ -105,6 +190,13 @@ class SampleRecord:
         return self.status == "ok"
 
     def as_dict(self) -> dict:
+        """The sample as the outputs hold it (docs/sweep.md).
+
+        Returns
+        -------
+        dict
+            JSON-safe (non-finite numbers as None).
+        """
         d = {
             "index": self.index,
             "grid": list(self.grid),
@@ -132,6 +224,18 @@ class SampleRecord:
 
     @classmethod
     def from_dict(cls, d: Mapping) -> SampleRecord:
+        """Inverse of :meth:`as_dict` (reading a partial output back for ``--resume``).
+
+        Parameters
+        ----------
+        d : mapping
+            What :meth:`as_dict` wrote.
+
+        Returns
+        -------
+        SampleRecord
+            The sample.
+        """
         counts = None if d.get("total") is None else Counts.from_dict(d)
         pts = d.get("points")
         return cls(
@@ -174,6 +278,13 @@ class Event:
     note: str | None = None
 
     def as_dict(self) -> dict:
+        """The event as the outputs hold it (docs/sweep.md).
+
+        Returns
+        -------
+        dict
+            JSON-safe (non-finite numbers as None).
+        """
         return {
             "kind": self.kind,
             "parameter": _num(self.parameter),

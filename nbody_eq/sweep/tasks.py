@@ -27,9 +27,33 @@ class Problem:
     coordinate: str | None = None  # Coordinate text (None: the default)
 
     def system(self, values: Sequence[float]):
+        """The system at one sample.
+
+        Parameters
+        ----------
+        values : sequence of float
+            One value per swept parameter.
+
+        Returns
+        -------
+        System
+            The file's system with those values set.
+        """
         return sample_system(self.raw, self.source, self.params, values)
 
     def coordinate_of(self, system) -> track.Coordinate:
+        """The coordinate the sweep plots, resolved against a system's bodies.
+
+        Parameters
+        ----------
+        system : System
+            A system of the sweep.
+
+        Returns
+        -------
+        Coordinate
+            The parsed coordinate (default: the tilt of the first body).
+        """
         return track.Coordinate.parse(self.coordinate, [b.name for b in system.bodies])
 
 
@@ -59,23 +83,68 @@ class Solution:
         return len(self.ids)
 
     def family_counts(self) -> dict[str, int]:
+        """Classes per family.
+
+        Returns
+        -------
+        dict
+            Family name -> count, in FAMILY_ORDER.
+        """
         return {f: sum(f in fams for fams in self.families) for f in FAMILY_ORDER}
 
     def verdict_counts(self) -> dict[str, int]:
+        """Classes per verdict.
+
+        Returns
+        -------
+        dict
+            Verdict -> count, in VERDICTS order.
+        """
         return verdict_counts(self.verdicts)
 
     def signature(self) -> tuple[int, ...]:
-        """What a count event changes: the number of classes in all and per family."""
+        """What a count event changes: the number of classes in all and per family.
+
+        Returns
+        -------
+        tuple of int
+            (total, per family in FAMILY_ORDER).
+        """
         return (self.total, *self.family_counts().values())
 
 
 def verdict_counts(codes: np.ndarray) -> dict[str, int]:
+    """How many of each verdict a batch of verdict codes holds.
+
+    Parameters
+    ----------
+    codes : numpy.ndarray
+        Verdict codes (indices into VERDICTS).
+
+    Returns
+    -------
+    dict
+        Verdict -> count, every verdict present.
+    """
     counts = np.bincount(np.asarray(codes, dtype=int), minlength=len(track.VERDICTS))
     return {v: int(c) for v, c in zip(track.VERDICTS, counts, strict=True)}
 
 
 def solve_values(problem: Problem, values: Sequence[float]) -> Solution:
-    """Solve the system at ``values`` from scratch with :func:`nbody_eq.solve` (never raises)."""
+    """Solve the system at ``values`` from scratch with :func:`nbody_eq.solve` (never raises).
+
+    Parameters
+    ----------
+    problem : Problem
+        The sweep's problem.
+    values : sequence of float
+        The sample's parameter values.
+
+    Returns
+    -------
+    Solution
+        The classes, or the failure and why.
+    """
     from nbody_eq.equilibria.enumerate import solve
     from nbody_eq.errors import ConfigError, NbodyEqError
 
@@ -171,11 +240,24 @@ def track_interval(problem: Problem, job: Interval) -> IntervalOutcome:
     anchor (never raises; a failure names the samples to re-solve).
 
     Certification (docs/sweep.md): both anchors solved and complete; forward continuation accepted at
-    every interior sample (:func:`track.advance`); at b the tracked classes equal b's classes
-    one-to-one, with the same families and verdicts.  When the forward pass fails at sample s, s−1
-    and s are re-solved; when it reaches b but the sets differ, a backward pass from b looks for the
-    sample where b's classes stop continuing (an equilibrium born inside the interval); failing that,
-    the middle sample is re-solved."""
+    every interior sample (:func:`track.advance`); at b the tracked classes equal b's classes one-to-one,
+    with the same families and verdicts.  When the forward pass fails at sample s, s−1 and s are
+    re-solved; when it reaches b but the sets differ, a backward pass from b looks for the sample where
+    b's classes stop continuing (an equilibrium born inside the interval); failing that, the middle
+    sample is re-solved.
+
+    Parameters
+    ----------
+    problem : Problem
+        The sweep's problem.
+    job : Interval
+        The interval between two solved anchors and its interior samples.
+
+    Returns
+    -------
+    IntervalOutcome
+        The tracked samples, or the samples to re-solve.
+    """
     try:
         return _track_interval(problem, job)
     except Exception as exc:  # noqa: BLE001 - a failure here must only cost re-solves
@@ -311,7 +393,22 @@ def _mismatch(s: Solution, e: Solution, link: np.ndarray, codes: np.ndarray) -> 
 
 def certify_partial(problem: Problem, job: Interval, partial: Partial) -> IntervalOutcome:
     """Certify a failed forward pass's accepted part against the solve at its end (never raises); when
-    that fails, track the interval again (which then runs the backward pass)."""
+    that fails, track the interval again (which then runs the backward pass).
+
+    Parameters
+    ----------
+    problem : Problem
+        The sweep's problem.
+    job : Interval
+        The interval.
+    partial : Partial
+        The forward pass's accepted part.
+
+    Returns
+    -------
+    IntervalOutcome
+        The tracked samples, or the samples to re-solve.
+    """
     try:
         e = job.end
         if job.start.usable and e.usable:

@@ -52,16 +52,42 @@ STABLE, GYROSCOPIC, UNSTABLE, UNDETERMINED = range(4)
 
 # ------------------------------------------------------------------------------------------ invariants
 def features(system: System, rotations: np.ndarray) -> np.ndarray:
-    """Class invariants (m, F) of attitude tuples (m, n, 3, 3): those the enumeration merges classes by
-    (:func:`nbody_eq.equilibria.equivalence.features`); equivalent tuples have equal invariants."""
+    """Class invariants of attitude tuples: those the enumeration merges classes by
+    (:func:`nbody_eq.equilibria.equivalence.features`); equivalent tuples have equal invariants.
+
+    Parameters
+    ----------
+    system : System
+        The system.
+    rotations : numpy.ndarray
+        Attitude tuples (m, n, 3, 3).
+
+    Returns
+    -------
+    numpy.ndarray
+        (m, F).
+    """
     from nbody_eq.equilibria.equivalence import features as class_features
 
     return class_features(system, rotations)
 
 
 def match(fa: np.ndarray, fb: np.ndarray, tol: float = MATCH_TOL) -> np.ndarray:
-    """For each row of ``fa`` the row of ``fb`` with (nearly) the same invariants, or −1; a row of
-    ``fb`` claimed twice counts for neither (ambiguous)."""
+    """For each row of ``fa`` the row of ``fb`` with (nearly) the same invariants.
+
+    Parameters
+    ----------
+    fa, fb : numpy.ndarray
+        Class invariants (:func:`features`).
+    tol : float
+        Largest distance of the same class (default MATCH_TOL).
+
+    Returns
+    -------
+    numpy.ndarray
+        (len(fa),) indices into ``fb``, −1 for none; a row of ``fb`` claimed twice counts for neither
+        (ambiguous).
+    """
     from scipy.spatial import cKDTree
 
     link = -np.ones(len(fa), dtype=int)
@@ -77,7 +103,18 @@ def match(fa: np.ndarray, fb: np.ndarray, tol: float = MATCH_TOL) -> np.ndarray:
 
 
 def nearest_gap(f: np.ndarray) -> float:
-    """The smallest distance between two rows (inf for fewer than two)."""
+    """The smallest distance between two rows.
+
+    Parameters
+    ----------
+    f : numpy.ndarray
+        Class invariants (m, F).
+
+    Returns
+    -------
+    float
+        The distance (inf for fewer than two rows).
+    """
     from scipy.spatial import cKDTree
 
     if len(f) < 2:
@@ -87,7 +124,20 @@ def nearest_gap(f: np.ndarray) -> float:
 
 
 def merged(f: np.ndarray, tol: float = MATCH_TOL) -> np.ndarray:
-    """Rows whose invariants coincide with another row's (two branches became one class)."""
+    """Rows whose invariants coincide with another row's (two branches became one class).
+
+    Parameters
+    ----------
+    f : numpy.ndarray
+        Class invariants (m, F).
+    tol : float
+        Largest distance of the same class (default MATCH_TOL).
+
+    Returns
+    -------
+    numpy.ndarray
+        (m,) boolean.
+    """
     from scipy.spatial import cKDTree
 
     bad = np.zeros(len(f), dtype=bool)
@@ -121,6 +171,26 @@ class Coordinate:
 
     @classmethod
     def parse(cls, text: str | None, body_names: list[str]) -> Coordinate:
+        """The coordinate a sweep plots.
+
+        Parameters
+        ----------
+        text : str or None
+            ``tilt:BODY[:eK]``, ``roll:BODY``, ``pitch:BODY``, ``yaw:BODY`` or ``R:BODY[r][c]`` (None: the
+            tilt of the first body).
+        body_names : list of str
+            The system's bodies.
+
+        Returns
+        -------
+        Coordinate
+            The coordinate.
+
+        Raises
+        ------
+        ValueError
+            For an unknown coordinate or body.
+        """
         text = (text or f"tilt:{body_names[0]}").strip()
         m = _COORD.fullmatch(text)
         if m is None:
@@ -165,7 +235,20 @@ class Coordinate:
 
 # ------------------------------------------------------------------------------------------ Newton
 def gradient(system: System, rotations: np.ndarray) -> np.ndarray:
-    """The torque residual in orbit axes, flattened per tuple: (m, 3n)."""
+    """The torque residual in orbit axes, flattened per tuple.
+
+    Parameters
+    ----------
+    system : System
+        The system.
+    rotations : numpy.ndarray
+        Attitude tuples (m, n, 3, 3).
+
+    Returns
+    -------
+    numpy.ndarray
+        (m, 3n).
+    """
     t = torques(system, rotations)
     return np.einsum("mixy,miy->mix", rotations, t).reshape(len(rotations), -1)
 
@@ -194,6 +277,20 @@ class Spectrum:
 
     @classmethod
     def at(cls, system: System, rotations: np.ndarray) -> Spectrum:
+        """α, β, γ and γ's eigen-decomposition at attitude tuples.
+
+        Parameters
+        ----------
+        system : System
+            The system.
+        rotations : numpy.ndarray
+            Attitude tuples (m, n, 3, 3).
+
+        Returns
+        -------
+        Spectrum
+            Batched over the tuples.
+        """
         from nbody_eq.stability import linearise
 
         if len(rotations) == 0:
@@ -224,16 +321,42 @@ class Spectrum:
         return a.min(axis=-1) if a.shape[-1] else np.zeros(len(a))
 
     def take(self, idx: np.ndarray) -> Spectrum:
+        """The spectra of some tuples.
+
+        Parameters
+        ----------
+        idx : numpy.ndarray
+            Indices or a mask.
+
+        Returns
+        -------
+        Spectrum
+            Those rows.
+        """
         return Spectrum(self.alpha[idx], self.beta[idx], self.gamma[idx], self.w[idx], self.V[idx])
 
 
 def correct(
     system: System, start: np.ndarray, chord: Spectrum | None
 ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-    """Newton's corrector from ``start`` (m, n, 3, 3): chord iterations with ``chord`` (γ at the last
-    accepted points), then full Newton for the tuples the chord did not settle.  An iteration ends when
-    its correction is below ``STEP_TOL``; a tuple has converged when its relative residual of (2.3-1) is
-    then below ``TRACK_TOL``.  Returns (rotations, converged mask, first correction in rad)."""
+    """Newton's corrector: chord iterations with ``chord`` (γ at the last accepted points), then full
+    Newton for the tuples the chord did not settle.  An iteration ends when its correction is below
+    ``STEP_TOL``; a tuple has converged when its relative residual of (2.3-1) is then below ``TRACK_TOL``.
+
+    Parameters
+    ----------
+    system : System
+        The system at the new parameter value.
+    start : numpy.ndarray
+        Predicted tuples (m, n, 3, 3).
+    chord : Spectrum or None
+        The spectra the chord iterations use (None: full Newton only).
+
+    Returns
+    -------
+    tuple of numpy.ndarray
+        (rotations, converged mask, first correction in rad).
+    """
     R = start.copy()
     m = len(R)
     first = np.zeros(m)
@@ -310,12 +433,38 @@ class Branches:
 
     @classmethod
     def start(cls, system: System, rotations: np.ndarray) -> Branches:
+        """Branches starting at solved equilibria.
+
+        Parameters
+        ----------
+        system : System
+            The system at the start.
+        rotations : numpy.ndarray
+            Its equilibria (m, n, 3, 3).
+
+        Returns
+        -------
+        Branches
+            With their spectra, Morse data and invariants.
+        """
         R = np.asarray(rotations, float).reshape(-1, system.n, 3, 3)
         spec = Spectrum.at(system, R)
         f = features(system, R)
         return cls(R, spec, spec.zeros, spec.negative, feats=f, moved=np.zeros(len(R)), gap=nearest_gap(f))
 
     def take(self, idx: np.ndarray) -> Branches:
+        """Some of the branches.
+
+        Parameters
+        ----------
+        idx : numpy.ndarray
+            Indices or a mask.
+
+        Returns
+        -------
+        Branches
+            Those branches.
+        """
         f = None if self.feats is None else self.feats[idx]
         return Branches(
             self.rotations[idx],
@@ -397,10 +546,27 @@ def _check(
 def advance(
     old: Branches, p_from: float, p_to: float, build, depth: int = 0, *, strict: bool = True
 ) -> tuple[Branches, StepFailure | None]:
-    """Follow every branch from parameter ``p_from`` to ``p_to`` (``build(p)`` gives the System),
-    halving the step when it fails.  Returns the branches at ``p_to`` and None, or the last accepted
-    branches and the failure.  ``strict=False`` lets a branch change its Morse index or pass close to
-    a singular γ (locating a stability change on purpose)."""
+    """Follow every branch from ``p_from`` to ``p_to``, halving the step when it fails.
+
+    Parameters
+    ----------
+    old : Branches
+        The branches at ``p_from``.
+    p_from, p_to : float
+        The parameter values.
+    build : callable
+        ``build(p)`` gives the System at p.
+    depth : int
+        Halvings so far (at most MAX_HALVINGS).
+    strict : bool
+        False lets a branch change its Morse index or pass close to a singular γ (locating a stability
+        change on purpose).
+
+    Returns
+    -------
+    tuple
+        The branches at ``p_to`` and None, or the last accepted branches and the StepFailure.
+    """
     system = build(p_to)
     R0 = old.rotations
     if len(old) == 0:
@@ -431,8 +597,25 @@ def advance(
 def follow(
     old: Branches, p_from: float, p_to: float, build, *, strict: bool = True
 ) -> tuple[Branches, np.ndarray]:
-    """Like :func:`advance`, but for linking two solved samples: branches that fail are dropped
-    instead of failing the step.  Returns the surviving branches and their indices into ``old``."""
+    """Like :func:`advance`, but for linking two solved samples: branches that fail are dropped instead of
+    failing the step.
+
+    Parameters
+    ----------
+    old : Branches
+        The branches at ``p_from``.
+    p_from, p_to : float
+        The parameter values.
+    build : callable
+        ``build(p)`` gives the System at p.
+    strict : bool
+        As for :func:`advance`.
+
+    Returns
+    -------
+    tuple
+        The surviving branches and their indices into ``old``.
+    """
     keep = np.arange(len(old))
     current = old
     for _ in range(4):
@@ -449,8 +632,19 @@ def follow(
 
 # ------------------------------------------------------------------------------------------ verdicts
 def plain_joints(system: System) -> bool:
-    """Ball joints without springs or dampers: the configured verdict is the ball-joint verdict of γ, α,
-    β, so the cheap Kelvin–Tait–Chetaev shortcut applies."""
+    """Ball joints without springs or dampers: the configured verdict is the ball-joint verdict of γ, α, β,
+    so the cheap Kelvin–Tait–Chetaev shortcut applies.
+
+    Parameters
+    ----------
+    system : System
+        The system.
+
+    Returns
+    -------
+    bool
+        Whether every joint is such.
+    """
     return all(j.type == "ball" and not any(j.stiffness) and not any(j.damping) for j in system.joints)
 
 
@@ -467,10 +661,28 @@ def verdicts(
     With plain ball joints and a regular γ the cheap criteria decide: γ positive definite -> stable
     (Kelvin–Tait–Chetaev); an odd number of negative eigenvalues -> unstable; an even, non-zero number
     and det(λ²α + λβ + γ) < 0 at some real λ > 0 -> unstable (the determinant is positive at 0 and at
-    infinity, so there is a real positive root; ``witness`` holds each branch's λ from the previous
-    sample, tried first).  Only the rest need the gyroscopic pencil
+    infinity, so there is a real positive root).  Only the rest need the gyroscopic pencil
     (:func:`nbody_eq.stability.classify`).  Otherwise every equilibrium goes to
-    :func:`nbody_eq.stability.assess_as_configured`.  With ``with_witness``: (codes, witness)."""
+    :func:`nbody_eq.stability.assess_as_configured`.
+
+    Parameters
+    ----------
+    system : System
+        The system.
+    rotations : numpy.ndarray
+        Equilibria (m, n, 3, 3).
+    spec : Spectrum
+        Their spectra.
+    witness : numpy.ndarray, optional
+        Each branch's λ from the previous sample, tried first.
+    with_witness : bool
+        Whether the witnesses are returned too.
+
+    Returns
+    -------
+    numpy.ndarray or tuple
+        The codes; with ``with_witness``, (codes, witness).
+    """
     m = len(rotations)
     out = np.full(m, UNDETERMINED, dtype=np.int8)
     wit = np.full(m, np.nan)
