@@ -118,12 +118,36 @@ class Inputs:
         return self.b.shape[-1]
 
     def take(self, rows: np.ndarray) -> Inputs:
-        """The inputs of the selected rows."""
+        """The inputs of the selected rows.
+
+        Parameters
+        ----------
+        rows : numpy.ndarray
+            Indices or a mask.
+
+        Returns
+        -------
+        Inputs
+            Those rows.
+        """
         return Inputs(self.b[rows], self.J[rows], self.T[rows])
 
 
 def inputs(system: System, R: np.ndarray) -> Inputs:
-    """The :class:`Inputs` of a batch of attitudes R (k, n, 3, 3)."""
+    """The :class:`Inputs` of a batch of attitudes.
+
+    Parameters
+    ----------
+    system : System
+        The system.
+    R : numpy.ndarray
+        Attitudes (k, n, 3, 3).
+
+    Returns
+    -------
+    Inputs
+        What the block matrices are built from.
+    """
     n, k = system.n, len(R)
     Bt = np.swapaxes(system.B * np.sqrt(system.masses)[None, :, None], -1, -2)  # (n, 3, n): √m_i B_ki
     b = np.ascontiguousarray(np.swapaxes(R @ Bt, 1, 2))
@@ -136,8 +160,20 @@ def inputs(system: System, R: np.ndarray) -> Inputs:
 
 
 def inertias(system: System, R: np.ndarray) -> np.ndarray:
-    """J_k = R_k I_k R_kᵀ (k, n, 3, 3), as sums of outer products of R's columns over the non-zero
-    entries of the I_k."""
+    """J_k = R_k I_k R_kᵀ, as sums of outer products of R's columns over the non-zero entries of the I_k.
+
+    Parameters
+    ----------
+    system : System
+        The system.
+    R : numpy.ndarray
+        Attitudes (k, n, 3, 3).
+
+    Returns
+    -------
+    numpy.ndarray
+        (k, n, 3, 3).
+    """
     J = np.zeros(R.shape)
     inertias = system.inertias
     for a in range(3):
@@ -151,7 +187,18 @@ def inertias(system: System, R: np.ndarray) -> np.ndarray:
 # ------------------------------------------------------------------------------------------- structure
 def zero_key(inp: Inputs) -> np.ndarray:
     """Per row, the exact zeros the block structure follows from, as bits: 1 << a where the class a of
-    every b_ki is zero, 1 << (3 + 3a + c) where (J_k)_ac is zero for every body."""
+    every b_ki is zero, 1 << (3 + 3a + c) where (J_k)_ac is zero for every body.
+
+    Parameters
+    ----------
+    inp : Inputs
+        The batch.
+
+    Returns
+    -------
+    numpy.ndarray
+        Integer keys (k,).
+    """
     k = len(inp.b)
     zb = ~inp.b.reshape(k, 3, -1).any(axis=-1)
     zj = ~inp.J.any(axis=1).reshape(k, 9)
@@ -187,7 +234,18 @@ def _parts(coupled: np.ndarray) -> tuple[tuple[int, ...], ...]:
 
 @lru_cache(maxsize=4096)
 def structure(key: int) -> Structure:
-    """The parts and colourings that the exact zeros of ``key`` (:func:`zero_key`) imply."""
+    """The parts and colourings that the exact zeros of ``key`` imply.
+
+    Parameters
+    ----------
+    key : int
+        A key of :func:`zero_key`.
+
+    Returns
+    -------
+    Structure
+        The parts (classes of rotations) and their colourings.
+    """
     zb = [(key >> a) & 1 == 1 for a in range(3)]
     zj = np.array([(key >> (3 + r)) & 1 == 1 for r in range(9)]).reshape(3, 3)
     px = np.array([[not (zb[r] or zb[s]) for s in range(3)] for r in range(3)])  # X^rs possibly ≠ 0
@@ -223,9 +281,23 @@ def structure(key: int) -> Structure:
 
 
 def colouring(classes: tuple[int, ...], ag: np.ndarray, be: np.ndarray) -> tuple[int, ...] | None:
-    """A colour (0 or 1) per class of a part such that α and γ (possibly non-zero pattern ``ag``
-    (3, 3)) vanish between the colours and β (``be``) within them, or None.  The first class has
-    colour 0."""
+    """A colour (0 or 1) per class of a part such that α and γ vanish between the colours and β within
+    them.
+
+    Parameters
+    ----------
+    classes : tuple of int
+        The part's classes.
+    ag : numpy.ndarray
+        (3, 3) possibly non-zero pattern of α and γ between classes.
+    be : numpy.ndarray
+        (3, 3) possibly non-zero pattern of β.
+
+    Returns
+    -------
+    tuple of int or None
+        The colours (the first class 0), or None when there is no such colouring.
+    """
     for rest in product((0, 1), repeat=len(classes) - 1):
         colour = dict(zip(classes, (0, *rest), strict=True))
         if all(not (ag[a, c] if colour[a] != colour[c] else be[a, c]) for a in classes for c in classes):
@@ -272,8 +344,21 @@ def _add_body(M: np.ndarray, body: np.ndarray, classes: tuple[int, ...]) -> np.n
 
 
 def gamma_part(inp: Inputs, classes: tuple[int, ...]) -> np.ndarray:
-    """γ restricted to the given classes (k, dn, dn), rows and columns class by class:
-    V_1 V_1ᵀ − 3 V_2 V_2ᵀ plus the body terms."""
+    """γ restricted to the given classes, rows and columns class by class: V_1 V_1ᵀ − 3 V_2 V_2ᵀ plus the
+    body terms.
+
+    Parameters
+    ----------
+    inp : Inputs
+        The batch.
+    classes : tuple of int
+        The classes of the part.
+
+    Returns
+    -------
+    numpy.ndarray
+        (k, dn, dn).
+    """
     n = inp.n
     V = _cross(inp.b, classes, (1, 2))
     W = V * np.repeat([1.0, -3.0], n)
@@ -281,14 +366,42 @@ def gamma_part(inp: Inputs, classes: tuple[int, ...]) -> np.ndarray:
 
 
 def alpha_beta_part(inp: Inputs, classes: tuple[int, ...]) -> tuple[np.ndarray, np.ndarray]:
-    """α and β restricted to the given classes (:func:`pencil_part`)."""
+    """α and β restricted to the given classes (:func:`pencil_part`).
+
+    Parameters
+    ----------
+    inp : Inputs
+        The batch.
+    classes : tuple of int
+        The classes of the part.
+
+    Returns
+    -------
+    tuple of numpy.ndarray
+        α and β (k, dn, dn).
+    """
     return pencil_part(inp, classes)[:2]
 
 
 def pencil_part(inp: Inputs, classes: tuple[int, ...], gamma: np.ndarray | None = None
                 ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     """α, β, γ restricted to the given classes, from one set of V_p: α = Σ_p V_p V_pᵀ plus J; β = C − Cᵀ
-    (C = 2 V_0 V_2ᵀ, exactly skew) plus the body terms; γ as :func:`gamma_part` (unless given)."""
+    (C = 2 V_0 V_2ᵀ, exactly skew) plus the body terms; γ as :func:`gamma_part` (unless given).
+
+    Parameters
+    ----------
+    inp : Inputs
+        The batch.
+    classes : tuple of int
+        The classes of the part.
+    gamma : numpy.ndarray, optional
+        γ of the part, when already computed.
+
+    Returns
+    -------
+    tuple of numpy.ndarray
+        α, β, γ (k, dn, dn).
+    """
     n, k = inp.n, len(inp.b)
     V = _cross(inp.b, classes, (0, 1, 2))
     A = _add_body(V @ np.swapaxes(V, -1, -2), inp.J, classes)
@@ -303,13 +416,39 @@ def pencil_part(inp: Inputs, classes: tuple[int, ...], gamma: np.ndarray | None 
 
 def class_order(n: int, classes: tuple[int, ...] = (0, 1, 2)) -> np.ndarray:
     """Indices into the body-by-body φ (3k + a) of the rotations of the given classes, class by class:
-    M_part = M[p][:, p]."""
+    M_part = M[p][:, p].
+
+    Parameters
+    ----------
+    n : int
+        Number of bodies.
+    classes : tuple of int
+        The classes (rotation axes 0, 1, 2).
+
+    Returns
+    -------
+    numpy.ndarray
+        The indices.
+    """
     return np.concatenate([np.arange(n) * 3 + a for a in classes])
 
 
 def mu_roots(a: np.ndarray, b: np.ndarray, g: np.ndarray, colours: tuple[int, ...]) -> np.ndarray:
-    """The 2m roots ±√μ (k, 2m) of det(λ²α + λβ + γ) for part matrices (k, m, m) with the given
-    colours per class (module docstring): μ = eigenvalues of −A⁻¹G."""
+    """The 2m roots ±√μ of det(λ²α + λβ + γ) for part matrices with the given colours per class (module
+    docstring): μ = eigenvalues of −A⁻¹G.
+
+    Parameters
+    ----------
+    a, b, g : numpy.ndarray
+        α, β, γ of the part (k, m, m).
+    colours : tuple of int
+        The colour of each class (:func:`colouring`).
+
+    Returns
+    -------
+    numpy.ndarray
+        Complex roots (k, 2m).
+    """
     n = a.shape[-1] // len(colours)
     local = np.repeat(np.array(colours), n)
     same = local[:, None] == local[None, :]

@@ -149,7 +149,22 @@ def analyse_mechanisms(system: System, rotations: np.ndarray, mechanisms: list[M
     - ``verdict_undamped``: the four-way verdict of the reduced, undamped pencil (:func:`assess`);
     - ``damped_eigenvalues``: roots with only the given dampers (free spins removed);
       ``asymptotically_stable`` when every real part is negative (possible with joint dampers alone when
-      the damping is pervasive, i.e. no mode leaves the damped joints at rest)."""
+      the damping is pervasive, i.e. no mode leaves the damped joints at rest).
+
+    Parameters
+    ----------
+    system : System
+        The system.
+    rotations : numpy.ndarray
+        The equilibrium (n, 3, 3).
+    mechanisms : list of Mechanism
+        One per joint.
+
+    Returns
+    -------
+    dict
+        The entries above.
+    """
     R = np.asarray(rotations, float)
     judged = judged_coordinates(system, R, mechanisms)
     p = judged.pencil
@@ -182,13 +197,31 @@ def min_stiffness(system: System, rotations: np.ndarray, joint: int, *, per_axis
                   mechanisms: list[Mechanism] | None = None) -> dict:
     """The smallest spring stiffness at ``joint`` that makes the equilibrium stable with damping (the
     stiffness modulo the free spins positive definite), the same on all its free axes — or, with
-    ``per_axis``, on each free axis alone, the others keeping their given springs.  JSON-ready.
+    ``per_axis``, on each free axis alone, the others keeping their given springs.
 
     Exact: with the joint's columns J (spring k on each) and the rest K taken modulo the free spins
-    (basis Z), Γ(k) = [[A + kE, BZ], [ZᵀBᵀ, ZᵀCZ]] is positive definite iff the locked part ZᵀCZ is
-    and k > k* = −λ_min(A − BZ(ZᵀCZ)⁻¹ZᵀBᵀ) (Schur complement); if the locked part is not positive
-    definite no spring helps.  Stiffness is reported dimensionless (units of ω0²·mass·length²) and,
-    with an orbit, in N·m/rad."""
+    (basis Z), Γ(k) = [[A + kE, BZ], [ZᵀBᵀ, ZᵀCZ]] is positive definite iff the locked part ZᵀCZ is and
+    k > k* = −λ_min(A − BZ(ZᵀCZ)⁻¹ZᵀBᵀ) (Schur complement); if the locked part is not positive definite
+    no spring helps.
+
+    Parameters
+    ----------
+    system : System
+        The system.
+    rotations : numpy.ndarray
+        The equilibrium (n, 3, 3).
+    joint : int
+        The joint whose spring is sought.
+    per_axis : bool
+        One free axis at a time.
+    mechanisms : list of Mechanism, optional
+        One per joint (default: as configured).
+
+    Returns
+    -------
+    dict
+        JSON-ready; stiffness dimensionless (units of ω0²·mass·length²) and, with an orbit, in N·m/rad.
+    """
     R = np.asarray(rotations, float)
     mechanisms = mechanisms or mechanisms_of(system)
     mech = mechanisms[joint]

@@ -43,26 +43,76 @@ from nbody_eq.stability.tolerances import (
 
 
 def mechanisms_of(system: System, overrides: dict[int, Mechanism] | None = None) -> list[Mechanism]:
-    """The mechanism of every joint: the config's, replaced by ``overrides`` (joint index -> Mechanism)."""
+    """The mechanism of every joint: the config's, replaced by ``overrides``.
+
+    Parameters
+    ----------
+    system : System
+        The system.
+    overrides : dict, optional
+        Joint index -> Mechanism.
+
+    Returns
+    -------
+    list of Mechanism
+        One per joint.
+    """
     overrides = overrides or {}
     return [overrides.get(a, Mechanism.of(j)) for a, j in enumerate(system.joints)]
 
 
 def ball_joints(system: System) -> list[Mechanism]:
-    """Frictionless ball joints everywhere: the model the equilibria are found with."""
+    """Frictionless ball joints everywhere: the model the equilibria are found with.
+
+    Parameters
+    ----------
+    system : System
+        The system.
+
+    Returns
+    -------
+    list of Mechanism
+        One free ball joint per joint.
+    """
     return [Mechanism() for _ in system.joints]
 
 
 def all_free_balls(mechanisms: list[Mechanism]) -> bool:
-    """Whether every joint is a ball joint without springs (then φ itself is the coordinate)."""
+    """Whether every joint is a ball joint without springs (then φ itself is the coordinate).
+
+    Parameters
+    ----------
+    mechanisms : list of Mechanism
+        One per joint.
+
+    Returns
+    -------
+    bool
+        Whether all are.
+    """
     return all(m.is_free_ball for m in mechanisms)
 
 
 def gimbal_locks(system: System, rotations: np.ndarray, mechanisms: list[Mechanism]) -> list[tuple[str, ...]]:
-    """Per equilibrium of a batch (N, n, 3, 3), the names of the universal joints in gimbal lock there:
-    their two axes (the first fixed in the first body, the second in the second) parallel in that
-    attitude, |R_a f1 × R_b f2| < PARALLEL_RTOL.  The joint's two free coordinates are then not
-    independent, and no verdict of the joints as built exists there (it is 'undetermined')."""
+    """The universal joints in gimbal lock at each equilibrium of a batch: their two axes (the first fixed
+    in the first body, the second in the second) parallel in that attitude, |R_a f1 × R_b f2| <
+    PARALLEL_RTOL.  The joint's two free coordinates are then not independent, and no verdict of the
+    joints as built exists there (it is 'undetermined').
+
+    Parameters
+    ----------
+    system : System
+        The system.
+    rotations : numpy.ndarray
+        Equilibria (N, n, 3, 3).
+    mechanisms : list of Mechanism
+        One per joint.
+
+    Returns
+    -------
+    list of tuple of str
+        Per equilibrium, the names of the locked joints (empty: none).
+    """
     R = np.asarray(rotations, float).reshape(-1, system.n, 3, 3)
     locked = np.zeros((len(R), len(mechanisms)), dtype=bool)
     for a, mech in enumerate(mechanisms):
@@ -75,7 +125,18 @@ def gimbal_locks(system: System, rotations: np.ndarray, mechanisms: list[Mechani
 
 
 def gimbal_lock_reason(joints: tuple[str, ...]) -> str:
-    """The verdict's reason for an equilibrium where these universal joints are in gimbal lock."""
+    """The verdict's reason for an equilibrium where these universal joints are in gimbal lock.
+
+    Parameters
+    ----------
+    joints : tuple of str
+        The locked joints' names (:func:`gimbal_locks`).
+
+    Returns
+    -------
+    str
+        One sentence.
+    """
     names = ", ".join(f"'{j}'" for j in joints)
     return (f"universal joint {names} in gimbal lock here (its two axes are parallel in this attitude: "
             "its free rotations are not independent), so the joints as built have no linearisation to "
@@ -83,7 +144,29 @@ def gimbal_lock_reason(joints: tuple[str, ...]) -> str:
 
 
 def joint_axes(system: System, rotations: np.ndarray, a: int, mech: Mechanism) -> np.ndarray:
-    """The free axes of joint a at the equilibrium, orbit axes, as columns (..., 3, d); batched."""
+    """The free axes of one joint at the equilibrium, in orbit axes; batched.
+
+    Parameters
+    ----------
+    system : System
+        The system.
+    rotations : numpy.ndarray
+        Equilibria (..., n, 3, 3).
+    a : int
+        The joint.
+    mech : Mechanism
+        How it is built.
+
+    Returns
+    -------
+    numpy.ndarray
+        (..., 3, d), one column per free axis.
+
+    Raises
+    ------
+    ValueError
+        For a universal joint whose axes are parallel there, or an unknown type.
+    """
     R = np.asarray(rotations, float)
     first, second = system.joints[a].bodies
     if mech.type == "ball":
@@ -102,15 +185,41 @@ def joint_axes(system: System, rotations: np.ndarray, a: int, mech: Mechanism) -
 
 
 def free_columns(mechanisms: list[Mechanism]) -> list[tuple[int, int]]:
-    """The owner of every free coordinate: (-1, axis) for the reference body, (joint, axis) otherwise."""
+    """The owner of every free coordinate.
+
+    Parameters
+    ----------
+    mechanisms : list of Mechanism
+        One per joint.
+
+    Returns
+    -------
+    list of tuple of (int, int)
+        (-1, axis) for the reference body, (joint, axis) otherwise.
+    """
     return [(-1, 0), (-1, 1), (-1, 2)] + [(a, s) for a, m in enumerate(mechanisms) for s in range(m.free)]
 
 
 def free_coordinates(system: System, rotations: np.ndarray, mechanisms: list[Mechanism]
                      ) -> tuple[np.ndarray, list[tuple[int, int]]]:
-    """N (..., 3n, m) with φ = N q: q = the reference body's rotation (3) and, per joint in index
-    order, the rotation of the farther body relative to the nearer one about each free axis.  Also the
-    owner of every column: (-1, axis) for the reference body, (joint, axis) otherwise.  Batched."""
+    """The joints' free coordinates: φ = N q, q = the reference body's rotation (3) and, per joint in
+    index order, the rotation of the farther body relative to the nearer one about each free axis.
+    Batched.
+
+    Parameters
+    ----------
+    system : System
+        The system.
+    rotations : numpy.ndarray
+        Equilibria (..., n, 3, 3).
+    mechanisms : list of Mechanism
+        One per joint.
+
+    Returns
+    -------
+    tuple
+        N (..., 3n, m), and the owner of every column (:func:`free_columns`).
+    """
     R = np.asarray(rotations, float)
     lead = R.shape[:-3]
     n = system.n
@@ -138,17 +247,42 @@ def free_coordinates(system: System, rotations: np.ndarray, mechanisms: list[Mec
 
 
 def stiffness_scale(system: System) -> tuple[float, float]:
-    """Factors turning spring and damper constants into the dimensionless time of the linearisation:
-    (1/ω0², 1/ω0) with an orbit, (1, 1) without (constants then read in units of ω0²·mass·length² and
-    ω0·mass·length²)."""
+    """Factors turning spring and damper constants into the dimensionless time of the linearisation.
+
+    Parameters
+    ----------
+    system : System
+        The system.
+
+    Returns
+    -------
+    tuple of float
+        (1/ω0², 1/ω0) with an orbit; (1, 1) without (constants then read in units of ω0²·mass·length² and
+        ω0·mass·length²).
+    """
     w = system.mean_motion
     return (1.0 / w**2, 1.0 / w) if w else (1.0, 1.0)
 
 
 def springs_and_dampers(system: System, mechanisms: list[Mechanism], columns: list[tuple[int, int]]
                         ) -> tuple[np.ndarray, np.ndarray]:
-    """Spring and damper constants per free coordinate, dimensionless (units of ω0²·mass·length² and
-    ω0·mass·length²; 0 for the reference body's columns)."""
+    """Spring and damper constants per free coordinate, dimensionless.
+
+    Parameters
+    ----------
+    system : System
+        The system.
+    mechanisms : list of Mechanism
+        One per joint.
+    columns : list of tuple of (int, int)
+        The owners of the free coordinates (:func:`free_columns`).
+
+    Returns
+    -------
+    tuple of numpy.ndarray
+        Stiffness and damping per column (units of ω0²·mass·length² and ω0·mass·length²; 0 for the
+        reference body's columns).
+    """
     ks, cs = stiffness_scale(system)
     k, c = np.zeros(len(columns)), np.zeros(len(columns))
     for col, (a, s) in enumerate(columns):
@@ -172,7 +306,18 @@ class FreeSpin:
 def free_spins(system: System) -> tuple[FreeSpin, ...]:
     """The free spins of the system's bodies (docs/physics.md §4), decided in body axes: inertia symmetry
     by :func:`nbody_eq.model.inertia.eigenspaces` (the one grouping of repeated moments) at
-    SPIN_SYMMETRY_RTOL, points on the line by :data:`SPIN_LINE_RTOL`."""
+    SPIN_SYMMETRY_RTOL, points on the line by :data:`SPIN_LINE_RTOL`.
+
+    Parameters
+    ----------
+    system : System
+        The system.
+
+    Returns
+    -------
+    tuple of FreeSpin
+        One per body that turns freely.
+    """
     tol = SPIN_LINE_RTOL * system.length_scale
     out = []
     for i in range(system.n):
@@ -194,12 +339,38 @@ def free_spins(system: System) -> tuple[FreeSpin, ...]:
 
 
 def spin_columns(spins: tuple[FreeSpin, ...]) -> np.ndarray:
-    """The body of every spin direction (one per axis of every free spin)."""
+    """The body of every spin direction (one per axis of every free spin).
+
+    Parameters
+    ----------
+    spins : tuple of FreeSpin
+        The free spins.
+
+    Returns
+    -------
+    numpy.ndarray
+        Body indices (s,).
+    """
     return np.array([s.body for s in spins for _ in range(s.axes.shape[1])], dtype=int)
 
 
 def spin_directions(system: System, spins: tuple[FreeSpin, ...], rotations: np.ndarray) -> np.ndarray:
-    """Unit spin directions in φ-space (orbit axes, body by body), (..., 3n, s), orthonormal."""
+    """Unit spin directions in φ-space (orbit axes, body by body), orthonormal.
+
+    Parameters
+    ----------
+    system : System
+        The system.
+    spins : tuple of FreeSpin
+        The free spins.
+    rotations : numpy.ndarray
+        Equilibria (..., n, 3, 3).
+
+    Returns
+    -------
+    numpy.ndarray
+        (..., 3n, s).
+    """
     R = np.asarray(rotations, float)
     s = sum(sp.axes.shape[1] for sp in spins)
     U = np.zeros((*R.shape[:-3], 3 * system.n, s))
@@ -227,7 +398,22 @@ def cyclic_groups(U: np.ndarray, N: np.ndarray | None, sprung: np.ndarray | None
 
     A combination U c of spin directions is cyclic when the joints allow it (U c = N w for some w) and
     no spring acts on it (w zero on every sprung column).  With w = N⁺ U c this is the null space of
-    [(N N⁺ − E) U; (N⁺ U)_sprung]; its basis C gives w = N⁺ U C, orthonormalised."""
+    [(N N⁺ − E) U; (N⁺ U)_sprung]; its basis C gives w = N⁺ U C, orthonormalised.
+
+    Parameters
+    ----------
+    U : numpy.ndarray
+        Spin directions (..., 3n, s) (:func:`spin_directions`).
+    N : numpy.ndarray or None
+        The free coordinates' matrix (:func:`free_coordinates`).
+    sprung : numpy.ndarray or None
+        Boolean per column of N: a spring acts there.
+
+    Returns
+    -------
+    list of CyclicGroup
+        The rows grouped by their cyclic basis.
+    """
     k, _, s = U.shape
     if s == 0:
         return [CyclicGroup(np.arange(k), np.zeros((k, U.shape[1] if N is None else N.shape[-1], 0)),
@@ -251,9 +437,24 @@ def cyclic_groups(U: np.ndarray, N: np.ndarray | None, sprung: np.ndarray | None
 
 
 def rigid_rotation_is_cyclic(W: np.ndarray, n: int, *, in_phi: bool) -> np.ndarray:
-    """(..., 3) booleans: whether the rigid rotation of the whole system about x1, x2, x3 lies in the span
-    of the orthonormal cyclic directions W (..., m, c).  In φ (``in_phi``) it is φ(i) = e_k for every
-    body; in the joints' free coordinates q, the reference body's rotation (the first three columns)."""
+    """Whether the rigid rotation of the whole system about x1, x2, x3 lies in the span of the orthonormal
+    cyclic directions W.  In φ (``in_phi``) it is φ(i) = e_k for every body; in the joints' free
+    coordinates q, the reference body's rotation (the first three columns).
+
+    Parameters
+    ----------
+    W : numpy.ndarray
+        Cyclic directions (..., m, c).
+    n : int
+        Number of bodies.
+    in_phi : bool
+        Whether W is in φ (else in q).
+
+    Returns
+    -------
+    numpy.ndarray
+        (..., 3) boolean.
+    """
     m = W.shape[-2]
     rigid = np.tile(np.eye(3), (n, 1)) / np.sqrt(n) if in_phi else np.eye(m, 3)  # unit columns
     proj = np.swapaxes(W, -1, -2) @ rigid  # (..., c, 3)
@@ -287,8 +488,18 @@ class ReducedPencil:
 
 
 def complement_basis(W: np.ndarray) -> np.ndarray:
-    """T (..., m, m) orthogonal: an orthonormal complement of the orthonormal columns W (..., m, c),
-    then W itself."""
+    """An orthonormal complement of orthonormal columns, then the columns themselves.
+
+    Parameters
+    ----------
+    W : numpy.ndarray
+        Orthonormal columns (..., m, c).
+
+    Returns
+    -------
+    numpy.ndarray
+        T (..., m, m) orthogonal, W its last c columns.
+    """
     c = W.shape[-1]
     Q = np.linalg.qr(W, mode="complete")[0]
     return np.concatenate([Q[..., :, c:], W], axis=-1)
@@ -299,7 +510,22 @@ def _congruent(T: np.ndarray, X: np.ndarray) -> np.ndarray:
 
 
 def potential_modulo(gamma: np.ndarray, T: np.ndarray | None, c: int) -> np.ndarray:
-    """γ_QQ: the stiffness in the complement of the c cyclic coordinates (T from :func:`complement_basis`)."""
+    """γ_QQ: the stiffness in the complement of the c cyclic coordinates.
+
+    Parameters
+    ----------
+    gamma : numpy.ndarray
+        γ (..., m, m).
+    T : numpy.ndarray or None
+        The basis of :func:`complement_basis` (None: no cyclic coordinate).
+    c : int
+        Number of cyclic coordinates.
+
+    Returns
+    -------
+    numpy.ndarray
+        (..., m − c, m − c).
+    """
     if T is None or c == 0:
         return gamma
     m = gamma.shape[-1] - c
@@ -307,8 +533,23 @@ def potential_modulo(gamma: np.ndarray, T: np.ndarray | None, c: int) -> np.ndar
 
 
 def velocity_reduced(a: np.ndarray, b: np.ndarray, gQQ: np.ndarray, c: int) -> np.ndarray:
-    """A of d/dt (q, x) = A (q, x), x = (q̇, η): the first-order system without the spin angles, from α,
-    β in the basis T (..., m, m) and γ_QQ: q̇ = [E 0] x, α ẋ = −β x − [γ_QQ; 0] q."""
+    """The first-order system without the spin angles: d/dt (q, x) = A (q, x), x = (q̇, η), from α, β in the
+    basis T and γ_QQ: q̇ = [E 0] x, α ẋ = −β x − [γ_QQ; 0] q.
+
+    Parameters
+    ----------
+    a, b : numpy.ndarray
+        α and β in the basis T (..., m, m).
+    gQQ : numpy.ndarray
+        γ_QQ (:func:`potential_modulo`).
+    c : int
+        Number of cyclic coordinates.
+
+    Returns
+    -------
+    numpy.ndarray
+        A (..., 2m − c, 2m − c).
+    """
     m = a.shape[-1]
     r = m - c
     A = np.zeros((*a.shape[:-2], r + m, r + m))
@@ -320,7 +561,22 @@ def velocity_reduced(a: np.ndarray, b: np.ndarray, gQQ: np.ndarray, c: int) -> n
 
 def routh_reduce(alpha: np.ndarray, beta: np.ndarray, gamma: np.ndarray, T: np.ndarray | None,
                  c: int) -> ReducedPencil:
-    """Routh's reduction of α q̈ + β q̇ + γ q = 0 by the last c columns of T (cyclic: γ T_U = 0)."""
+    """Routh's reduction of α q̈ + β q̇ + γ q = 0 by the last c columns of T (cyclic: γ T_U = 0).
+
+    Parameters
+    ----------
+    alpha, beta, gamma : numpy.ndarray
+        The linearisation (..., m, m).
+    T : numpy.ndarray or None
+        The basis of :func:`complement_basis`.
+    c : int
+        Number of cyclic coordinates.
+
+    Returns
+    -------
+    ReducedPencil
+        α_r, G_r, Γ_r and γ_QQ (module docstring).
+    """
     if T is None or c == 0:
         return ReducedPencil(alpha, beta, gamma, gamma, T, 0, np.ones(alpha.shape[:-2], bool))
     m = alpha.shape[-1] - c
