@@ -38,12 +38,22 @@ Entry = str | FileOutcome  # a file to run, or the outcome of a path that cannot
 
 
 def collect_files(paths: tuple[str, ...]) -> list[Entry]:
-    """What ``paths`` name, in batch order: the paths in the order given, each directory replaced by
-    its ``*.yaml``/``*.yml`` entries sorted by name (code-point order, the same under every locale and
-    file system), ``-`` (standard input) kept.  A path or entry that cannot be read as a config is an
-    invalid outcome in its place, never silently skipped: a missing path, an empty directory, a
-    directory entry with a config suffix that is not a regular file (dangling symlink, symlink loop,
-    FIFO, sub-directory)."""
+    """What ``paths`` name, in batch order: the paths in the order given, each directory replaced by its
+    ``*.yaml``/``*.yml`` entries sorted by name (code-point order, the same under every locale and file
+    system), ``-`` (standard input) kept.  A path or entry that cannot be read as a config is an invalid
+    outcome in its place, never silently skipped: a missing path, an empty directory, a directory entry
+    with a config suffix that is not a regular file (dangling symlink, symlink loop, FIFO, sub-directory).
+
+    Parameters
+    ----------
+    paths : tuple of str
+        As given on the command line.
+
+    Returns
+    -------
+    list
+        Per entry, a file to run (str) or the outcome of a path that cannot be read (FileOutcome).
+    """
     entries: list[Entry] = []
     for raw in paths:
         if raw == STDIN:
@@ -68,8 +78,19 @@ def collect_files(paths: tuple[str, ...]) -> list[Entry]:
 
 
 def read_stdin_once(entries: list[Entry]) -> tuple[list[Entry], str | None]:
-    """Standard input read here, once, for every ``-`` among ``entries`` (worker processes cannot read
-    it), and the entries; when it cannot be read, each ``-`` becomes an invalid outcome instead."""
+    """Standard input read here, once, for every ``-`` among ``entries`` (worker processes cannot read it).
+
+    Parameters
+    ----------
+    entries : list
+        What :func:`collect_files` returned.
+
+    Returns
+    -------
+    tuple
+        The entries (each ``-`` an invalid outcome when standard input cannot be read) and the text read
+        (None when no entry is ``-`` or it cannot be read).
+    """
     from nbody_eq.api import read_stdin
 
     if STDIN not in entries:
@@ -81,8 +102,20 @@ def read_stdin_once(entries: list[Entry]) -> tuple[list[Entry], str | None]:
 
 
 def load(path: str, stdin: str | None = None) -> Any:
-    """The :class:`~nbody_eq.model.System` in ``path``; ``-`` is standard input — the text
-    :func:`read_stdin_once` read, when given, so that every ``-`` of a batch (and a worker) sees it."""
+    """The system in ``path``.
+
+    Parameters
+    ----------
+    path : str
+        A configuration file, or ``-`` for standard input.
+    stdin : str, optional
+        The text :func:`read_stdin_once` read, so that every ``-`` of a batch (and a worker) sees it.
+
+    Returns
+    -------
+    System
+        The validated system.
+    """
     from nbody_eq.api import STDIN_NAME, load_system
 
     if path == STDIN and stdin is not None:
@@ -92,8 +125,27 @@ def load(path: str, stdin: str | None = None) -> Any:
 
 def run_entries(entries: list[Entry], work: Callable[[str], FileOutcome], jobs: int = 1,
                 progress: Callable[[str], None] | None = None, label: str = "solve") -> Iterator[FileOutcome]:
-    """The outcome of every entry in batch order, each as soon as it and those before it are known:
-    invalid entries in their place, files through :func:`run_files`."""
+    """The outcome of every entry in batch order, each as soon as it and those before it are known: invalid
+    entries in their place, files through :func:`run_files`.
+
+    Parameters
+    ----------
+    entries : list
+        What :func:`collect_files` returned.
+    work : callable
+        ``work(path)`` -> FileOutcome.
+    jobs : int
+        Worker processes.
+    progress : callable, optional
+        Receives "solve: k/N files".
+    label : str
+        The word of the progress messages.
+
+    Yields
+    ------
+    FileOutcome
+        In batch order.
+    """
     files = [e for e in entries if isinstance(e, str)]
     outcomes = run_files(files, work, jobs, progress, label)
     try:
@@ -125,9 +177,28 @@ def run_files(files: list[str], work: Callable[[str], FileOutcome], jobs: int = 
     """Outcomes of ``work(path)`` for every file, yielded in input order as soon as each is known.
 
     With ``jobs`` > 1 the files go to worker processes.  A worker that dies (killed by the OS, out of
-    memory, a crash in native code) loses only its own file: the files that were in flight are
-    retried one at a time in a fresh worker, and one that kills its worker again is reported as failed
-    with the reason; the batch goes on."""
+    memory, a crash in native code) loses only its own file: the files that were in flight are retried
+    one at a time in a fresh worker, and one that kills its worker again is reported as failed with the
+    reason; the batch goes on.
+
+    Parameters
+    ----------
+    files : list of str
+        The files.
+    work : callable
+        ``work(path)`` -> FileOutcome.
+    jobs : int
+        Worker processes.
+    progress : callable, optional
+        Receives "solve: k/N files".
+    label : str
+        The word of the progress messages.
+
+    Yields
+    ------
+    FileOutcome
+        In input order.
+    """
     if jobs <= 1 or len(files) <= 1:
         for k, path in enumerate(files):
             yield work(path)
@@ -201,12 +272,36 @@ def _parallel(files, work, jobs, progress, label) -> Iterator[FileOutcome]:
 
 
 def overall_exit_code(outcomes: list[FileOutcome]) -> int:
+    """The exit code of a batch: the highest code of any file.
+
+    Parameters
+    ----------
+    outcomes : list of FileOutcome
+        Every file's outcome.
+
+    Returns
+    -------
+    int
+        EXIT_OK for an empty batch.
+    """
     return max((o.exit_code for o in outcomes), default=EXIT_OK)
 
 
 def guarded(work: Callable[[str], FileOutcome], path: str) -> FileOutcome:
-    """``work(path)`` with every failure turned into an outcome (a bug in one file must not lose the
-    batch)."""
+    """``work(path)`` with every failure turned into an outcome (a bug in one file must not lose the batch).
+
+    Parameters
+    ----------
+    work : callable
+        ``work(path)`` -> FileOutcome.
+    path : str
+        The file.
+
+    Returns
+    -------
+    FileOutcome
+        The outcome, or the failure with its exit code and message.
+    """
     try:
         return work(path)
     except NbodyEqError as exc:

@@ -21,30 +21,64 @@ FAMILY_NAMES = ("single-body", "planar-x1x2", "planar-x1x3", "planar-x2x3", "col
 
 
 def error(message: str) -> None:
-    """One line on stderr with the project's prefix (several lines are joined)."""
+    """One line ``nbody-eq: error: …`` on stderr.
+
+    Parameters
+    ----------
+    message : str
+        The message (its lines and runs of blanks are joined into one line).
+    """
     click.echo(f"{PREFIX}: error: {' '.join(str(message).split())}", err=True)
 
 
 def warn(message: str) -> None:
+    """One line ``nbody-eq: warning: …`` on stderr.
+
+    Parameters
+    ----------
+    message : str
+        The message (its lines and runs of blanks are joined into one line).
+    """
     click.echo(f"{PREFIX}: warning: {' '.join(str(message).split())}", err=True)
 
 
 def note(message: str) -> None:
+    """One line ``nbody-eq: …`` on stderr (information, not a problem).
+
+    Parameters
+    ----------
+    message : str
+        The message (its lines and runs of blanks are joined into one line).
+    """
     click.echo(f"{PREFIX}: {' '.join(str(message).split())}", err=True)
 
 
 def fail(message: str, code: int = EXIT_INVALID) -> NoReturn:
-    """Leave with one line on stderr and ``code``."""
+    """Leave with one line on stderr and ``code``.
+
+    Parameters
+    ----------
+    message : str
+        Why (:func:`error`).
+    code : int
+        The exit code (default EXIT_INVALID).
+    """
     error(message)
     sys.exit(code)
 
 
 @contextmanager
 def translated_warnings() -> Iterator[None]:
-    """Every Python warning raised while a command runs (numpy's overflow or invalid-value
-    RuntimeWarning, a library's UserWarning), also in its worker processes, leaves as one diagnostic
-    line ``nbody-eq: warning: numerical problem: …`` (README, "Diagnostics"), once per place in the
-    code — never as Python's two-line warning with a source line."""
+    """Every Python warning raised while a command runs (numpy's overflow or invalid-value RuntimeWarning, a
+    library's UserWarning), also in its worker processes, leaves as one diagnostic line
+    ``nbody-eq: warning: numerical problem: …`` (README, "Diagnostics"), once per place in the code —
+    never as Python's two-line warning with a source line.
+
+    Yields
+    ------
+    None
+        While the command runs.
+    """
     import warnings
 
     def show(message, category, filename, lineno, file=None, line=None) -> None:
@@ -65,15 +99,54 @@ class OneLineCommand(click.Command):
     error's own code), never as a usage block or a traceback."""
 
     def main(self, *args: Any, **kwargs: Any) -> Any:  # pragma: no cover - used by the console script
+        """Run the command as the console script does (click's ``main``).
+
+        Parameters
+        ----------
+        *args, **kwargs
+            As for :meth:`click.Command.main`.
+
+        Returns
+        -------
+        object
+            What the command returns (it usually exits).
+        """
         return super().main(*args, **kwargs)
 
     def parse_args(self, ctx: click.Context, args: list[str]) -> list[str]:
+        """Parse the command line; a usage error leaves as one line (exit 2), never as a usage block.
+
+        Parameters
+        ----------
+        ctx : click.Context
+            The command's context.
+        args : list of str
+            The arguments.
+
+        Returns
+        -------
+        list of str
+            What click leaves unparsed.
+        """
         try:
             return super().parse_args(ctx, args)
         except click.UsageError as exc:
             fail(exc.format_message())
 
     def invoke(self, ctx: click.Context) -> Any:
+        """Run the command with warnings translated (:func:`translated_warnings`); every usage, library, file
+        and numerical error leaves as one line with its exit code, an interrupt with 130.
+
+        Parameters
+        ----------
+        ctx : click.Context
+            The command's context.
+
+        Returns
+        -------
+        object
+            What the command returns.
+        """
         try:
             with translated_warnings():
                 return super().invoke(ctx)
@@ -94,7 +167,20 @@ class OneLineCommand(click.Command):
 
 
 def command(name: str, **kwargs: Any) -> Callable:
-    """``click.command`` with the project's one-line error policy and ``-h``."""
+    """``click.command`` with the project's one-line error policy and ``-h``.
+
+    Parameters
+    ----------
+    name : str
+        The command's name.
+    **kwargs
+        As for :func:`click.command`.
+
+    Returns
+    -------
+    callable
+        The decorator.
+    """
     kwargs.setdefault("context_settings", {"help_option_names": ["-h", "--help"]})
     return click.command(name, cls=OneLineCommand, **kwargs)
 
@@ -111,6 +197,22 @@ class FiniteFloat(click.ParamType):
         self.open_minimum = open_minimum
 
     def convert(self, value: Any, param: click.Parameter | None, ctx: click.Context | None) -> float:
+        """The option's value as a finite float within the bounds.
+
+        Parameters
+        ----------
+        value : object
+            As typed (or a float already).
+        param : click.Parameter or None
+            The option, for the message.
+        ctx : click.Context or None
+            The context, for the message.
+
+        Returns
+        -------
+        float
+            The value (a usage error otherwise).
+        """
         if isinstance(value, float):
             x = value
         else:
@@ -130,7 +232,20 @@ POSITIVE = FiniteFloat(0.0, open_minimum=True)
 
 
 def output_options(formats: tuple[str, ...] = ROW_FORMATS, default: str = "table") -> Callable:
-    """``--format`` and ``-o/--output``."""
+    """``--format`` and ``-o/--output``.
+
+    Parameters
+    ----------
+    formats : tuple of str
+        The formats offered.
+    default : str
+        The default format.
+
+    Returns
+    -------
+    callable
+        A decorator adding both options.
+    """
     def decorate(f: Callable) -> Callable:
         f = output_path_option("-o", "--output", metavar="FILE", stdout=True,
                                help="Write to FILE instead of stdout (atomically: a killed run leaves the "
@@ -146,7 +261,25 @@ def output_path_option(*names: str, metavar: str, help: str, required: bool = Fa
                        stdout: bool = False) -> Callable:
     """An output-path option, checked as soon as the command line is read, before any work
     (:func:`nbody_eq.outputs.check_output`: no directory, its directory exists and is writable, …).
-    ``stdout``: the option's absence (or ``-``) means standard output, which must then be open."""
+
+    Parameters
+    ----------
+    *names : str
+        The option's names.
+    metavar : str
+        Its metavariable in ``--help``.
+    help : str
+        Its help text.
+    required : bool
+        Whether it must be given.
+    stdout : bool
+        The option's absence (or ``-``) means standard output, which must then be open.
+
+    Returns
+    -------
+    callable
+        A decorator adding the option.
+    """
     def check(ctx: click.Context, param: click.Parameter, value: str | None) -> str | None:
         from nbody_eq.outputs import OutputError, check_output
 
@@ -163,20 +296,49 @@ def output_path_option(*names: str, metavar: str, help: str, required: bool = Fa
 
 
 def seed_option(f: Callable) -> Callable:
+    """``--seed``: the seed of the homotopy solver (the equilibria and their ids do not depend on it).
+
+    Parameters
+    ----------
+    f : callable
+        The command function.
+
+    Returns
+    -------
+    callable
+        ``f`` with the option added.
+    """
     return click.option("--seed", type=click.IntRange(0, 2**32 - 1), default=0, show_default=True,
                         help="Seed of the homotopy solver (the equilibria and their ids do not depend on "
                              "it).")(f)
 
 
 def seed_given() -> bool:
-    """Whether the running command's ``--seed`` was given on the command line (not its default)."""
+    """Whether the running command's ``--seed`` was given on the command line (not its default).
+
+    Returns
+    -------
+    bool
+        Whether it was.
+    """
     ctx = click.get_current_context(silent=True)
     return ctx is not None and ctx.get_parameter_source("seed") is click.core.ParameterSource.COMMANDLINE
 
 
 def check_ids(ids: tuple[str, ...]) -> None:
-    """Refuse, before any work, an ``--equilibrium`` that is no equilibrium id at all (whether it is
-    listed is known only after the solve)."""
+    """Refuse, before any work, an ``--equilibrium`` that is no equilibrium id at all (whether it is listed
+    is known only after the solve).
+
+    Parameters
+    ----------
+    ids : tuple of str
+        The ids given.
+
+    Raises
+    ------
+    UsageError
+        For the first that is no id.
+    """
     from nbody_eq.equilibria.enumerate import id_of
     from nbody_eq.errors import UsageError
 
@@ -186,7 +348,18 @@ def check_ids(ids: tuple[str, ...]) -> None:
 
 
 def family_options(f: Callable) -> Callable:
-    """``--family`` (repeatable listing filter) and ``--spatial/--no-spatial``."""
+    """``--family`` (repeatable listing filter), ``--spatial/--no-spatial`` and ``--skip``.
+
+    Parameters
+    ----------
+    f : callable
+        The command function.
+
+    Returns
+    -------
+    callable
+        ``f`` with the option added.
+    """
     f = click.option("--skip", "skip", multiple=True, type=click.Choice(FAMILY_NAMES[1:]),
                      help="Do not search this family at all (repeatable), to save time; ids are then "
                           "numbered over the searched families (skipping spatial changes no other id).")(f)
@@ -199,6 +372,18 @@ def family_options(f: Callable) -> Callable:
 
 
 def limit_option(f: Callable) -> Callable:
+    """``--max-equilibria``: the most attitude tuples a solve may build.
+
+    Parameters
+    ----------
+    f : callable
+        The command function.
+
+    Returns
+    -------
+    callable
+        ``f`` with the option added.
+    """
     from nbody_eq.equilibria.budget import MAX_EQUILIBRIA
 
     return click.option("--max-equilibria", type=click.IntRange(1), default=None, metavar="N",
@@ -208,10 +393,34 @@ def limit_option(f: Callable) -> Callable:
 
 
 def quiet_option(f: Callable) -> Callable:
+    """``-q/--quiet``: no progress messages on stderr.
+
+    Parameters
+    ----------
+    f : callable
+        The command function.
+
+    Returns
+    -------
+    callable
+        ``f`` with the option added.
+    """
     return click.option("-q", "--quiet", is_flag=True, help="No progress messages on stderr.")(f)
 
 
 def from_option(f: Callable) -> Callable:
+    """``--from``: reuse a saved ``solve --format json`` result instead of solving again.
+
+    Parameters
+    ----------
+    f : callable
+        The command function.
+
+    Returns
+    -------
+    callable
+        ``f`` with the option added.
+    """
     return click.option("--from", "saved", type=click.Path(dir_okay=False), metavar="RESULTS.json",
                         help="Reuse a saved 'nbody-eq solve --format json' result instead of solving again "
                              "(refused when it belongs to another system; every equilibrium in it is "
@@ -224,7 +433,18 @@ PROGRESS_DELAY = 5.0  # seconds of work before the first progress line: quick wo
 
 def progress_delay() -> float:
     """The delay before the first progress line: ``$NBODY_EQ_PROGRESS_DELAY`` seconds, default
-    ``PROGRESS_DELAY``; a :class:`~nbody_eq.errors.UsageError` when it is not a number ≥ 0."""
+    ``PROGRESS_DELAY``.
+
+    Returns
+    -------
+    float
+        Seconds.
+
+    Raises
+    ------
+    UsageError
+        When the variable is not a number ≥ 0.
+    """
     import os
 
     from nbody_eq.errors import UsageError

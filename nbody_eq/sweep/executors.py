@@ -22,6 +22,20 @@ class Executor:
     capacity = 1  # tasks in flight at a time
 
     def submit(self, fn: Callable, *args: Any) -> Any:
+        """Run ``fn(*args)`` now, in this process.
+
+        Parameters
+        ----------
+        fn : callable
+            A picklable function.
+        *args
+            Its arguments.
+
+        Returns
+        -------
+        Future
+            Its result or exception, when done.
+        """
         fut: Future = Future()
         try:
             fut.set_result(fn(*args))
@@ -32,13 +46,43 @@ class Executor:
         return fut
 
     def wait(self, futures: Iterable[Any]) -> list[Any]:
+        """The futures that are done (here: all).
+
+        Parameters
+        ----------
+        futures : iterable of Future
+            Futures of :meth:`submit`.
+
+        Returns
+        -------
+        list of Future
+            Those done (at least one, when any is pending).
+        """
         return [f for f in futures if f.done()]
 
     def result(self, future: Any) -> Any:
+        """A finished task's result.
+
+        Parameters
+        ----------
+        future : Future
+            A future of :meth:`submit`.
+
+        Returns
+        -------
+        object
+            Its result (its exception is raised).
+        """
         return future.result()
 
     def close(self, *, terminate: bool = False) -> None:
-        """Release the workers; ``terminate``: end running tasks too (an interrupt, an error)."""
+        """Release the workers.
+
+        Parameters
+        ----------
+        terminate : bool
+            Also end running tasks (an interrupt, an error).
+        """
 
     def __enter__(self) -> Executor:
         return self
@@ -61,6 +105,20 @@ class ProcessExecutor(Executor):
         self.pool = process_pool(jobs)
 
     def submit(self, fn: Callable, *args: Any) -> Any:
+        """Run ``fn(*args)`` in a worker process (a broken pool is replaced once).
+
+        Parameters
+        ----------
+        fn : callable
+            A picklable function.
+        *args
+            Its arguments.
+
+        Returns
+        -------
+        Future
+            Its result or exception, when done.
+        """
         from concurrent.futures.process import BrokenProcessPool
 
         from nbody_eq.workers import close_pool, process_pool
@@ -73,12 +131,31 @@ class ProcessExecutor(Executor):
             return self.pool.submit(fn, *args)
 
     def wait(self, futures: Iterable[Any]) -> list[Any]:
+        """Wait until at least one of the futures is done.
+
+        Parameters
+        ----------
+        futures : iterable of Future
+            Futures of :meth:`submit`.
+
+        Returns
+        -------
+        list of Future
+            Those done (at least one, when any is pending).
+        """
         from concurrent.futures import wait
 
         futures = list(futures)
         return list(wait(futures, return_when=FIRST_COMPLETED).done) if futures else []
 
     def close(self, *, terminate: bool = False) -> None:
+        """End the worker processes.
+
+        Parameters
+        ----------
+        terminate : bool
+            Also end running tasks (an interrupt, an error).
+        """
         from nbody_eq.workers import close_pool
 
         close_pool(self.pool, terminate=terminate)
@@ -103,9 +180,35 @@ class DaskExecutor(Executor):
             ) from None
 
     def submit(self, fn: Callable, *args: Any) -> Any:
+        """Run ``fn(*args)`` on the Dask cluster (never cached: ``pure=False``).
+
+        Parameters
+        ----------
+        fn : callable
+            A picklable function.
+        *args
+            Its arguments.
+
+        Returns
+        -------
+        Future
+            Its result or exception, when done.
+        """
         return self.client.submit(fn, *args, pure=False)
 
     def wait(self, futures: Iterable[Any]) -> list[Any]:
+        """Wait until at least one of the futures is done.
+
+        Parameters
+        ----------
+        futures : iterable of Future
+            Futures of :meth:`submit`.
+
+        Returns
+        -------
+        list of Future
+            Those done (at least one, when any is pending).
+        """
         from distributed import wait
 
         futures = list(futures)
@@ -115,10 +218,31 @@ class DaskExecutor(Executor):
             return list(wait(futures, return_when="FIRST_COMPLETED").done)
 
     def close(self, *, terminate: bool = False) -> None:
+        """Close the connection to the cluster (its workers stay).
+
+        Parameters
+        ----------
+        terminate : bool
+            Also end running tasks (an interrupt, an error).
+        """
         self.client.close()
 
 
 def make_executor(jobs: int = 1, dask_scheduler: str | None = None) -> Executor:
+    """Where a sweep's solves run.
+
+    Parameters
+    ----------
+    jobs : int
+        Worker processes (1: in this process).
+    dask_scheduler : str, optional
+        The address of a Dask scheduler (then ``jobs`` is not used).
+
+    Returns
+    -------
+    Executor
+        A Dask, process-pool or in-process executor.
+    """
     if dask_scheduler:
         return DaskExecutor(dask_scheduler)
     if jobs > 1:

@@ -21,7 +21,18 @@ STREAMED = ("jsonl", "csv")
 
 # ------------------------------------------------------------------------------------------ documents
 def curves(result: SweepResult) -> list[dict]:
-    """One entry per branch of a one-parameter sweep: its points (parameter, coordinate, verdict)."""
+    """One entry per branch of a one-parameter sweep: its points (parameter, coordinate, verdict).
+
+    Parameters
+    ----------
+    result : SweepResult
+        The sweep's result.
+
+    Returns
+    -------
+    list of dict
+        ``branch`` and ``points``, by branch.
+    """
     from nbody_eq.render.documents import number
 
     by: dict[str, list] = {}
@@ -32,6 +43,18 @@ def curves(result: SweepResult) -> list[dict]:
 
 
 def summary(result: SweepResult) -> dict:
+    """What the samples came to: how many, by which method, which failed, the events, completeness.
+
+    Parameters
+    ----------
+    result : SweepResult
+        The sweep's result.
+
+    Returns
+    -------
+    dict
+        The ``summary`` of the document and of the end record.
+    """
     samples = result.samples
     method = {
         m: [s.index for s in samples if s.method == m] for m in ("anchor", "re-solved", "tracked", "solved")
@@ -48,7 +71,22 @@ def summary(result: SweepResult) -> dict:
 
 
 def document(result: SweepResult, gate_failures: Sequence[str], code: int) -> dict:
-    """The ``nbody-eq/sweep/1`` JSON document."""
+    """The ``nbody-eq/sweep/1`` JSON document.
+
+    Parameters
+    ----------
+    result : SweepResult
+        The sweep's result.
+    gate_failures : sequence of str
+        The failed ``--require`` gates.
+    code : int
+        The exit code.
+
+    Returns
+    -------
+    dict
+        The document (docs/sweep.md).
+    """
     head = result.sweep.header()
     head.pop("record")
     return {
@@ -64,6 +102,22 @@ def document(result: SweepResult, gate_failures: Sequence[str], code: int) -> di
 
 
 def end_record(result: SweepResult, gate_failures: Sequence[str], code: int) -> dict:
+    """The last record of a JSON-lines output.
+
+    Parameters
+    ----------
+    result : SweepResult
+        The sweep's result.
+    gate_failures : sequence of str
+        The failed ``--require`` gates.
+    code : int
+        The exit code.
+
+    Returns
+    -------
+    dict
+        The summary, notes, gate failures and exit code.
+    """
     return {
         "record": "end",
         **summary(result),
@@ -74,6 +128,18 @@ def end_record(result: SweepResult, gate_failures: Sequence[str], code: int) -> 
 
 
 def csv_header(sweep: Sweep) -> list[str]:
+    """The CSV columns of a sweep.
+
+    Parameters
+    ----------
+    sweep : Sweep
+        The sweep.
+
+    Returns
+    -------
+    list of str
+        Index, grid, parameters, status, method, counts per family and verdict, certificate, error.
+    """
     grid = ["i"] if len(sweep.params) == 1 else ["i", "j"]
     return [
         "index",
@@ -92,6 +158,18 @@ def csv_header(sweep: Sweep) -> list[str]:
 
 
 def csv_row(s: SampleRecord) -> list:
+    """One sample as a CSV row (columns :func:`csv_header`).
+
+    Parameters
+    ----------
+    s : SampleRecord
+        The sample.
+
+    Returns
+    -------
+    list
+        The row.
+    """
     from nbody_eq.render.documents import number
 
     c = s.counts
@@ -121,6 +199,20 @@ def _csv_line(row: list) -> str:
 
 
 def table(result: SweepResult, gate_failures: Sequence[str]) -> str:
+    """The sweep for people: ranges, a summary, and one row per sample.
+
+    Parameters
+    ----------
+    result : SweepResult
+        The sweep's result.
+    gate_failures : sequence of str
+        The failed ``--require`` gates.
+
+    Returns
+    -------
+    str
+        The text.
+    """
     from tabulate import tabulate
 
     sw = result.sweep
@@ -239,6 +331,13 @@ class Stream:
         self.fh.flush()
 
     def sample(self, s: SampleRecord) -> None:
+        """Write one finished sample (JSON lines with its digest, or a CSV row); nothing for other formats.
+
+        Parameters
+        ----------
+        s : SampleRecord
+            The sample.
+        """
         if self.fh is None:
             return
         if self.fmt == "jsonl":
@@ -249,6 +348,18 @@ class Stream:
             self._write(_csv_line(csv_row(s)))
 
     def finish(self, result: SweepResult, gate_failures: Sequence[str], code: int) -> None:
+        """Write the end of the output: the events and the end record (JSON lines), or the whole document or
+        table (other formats).
+
+        Parameters
+        ----------
+        result : SweepResult
+            The sweep's result.
+        gate_failures : sequence of str
+            The failed ``--require`` gates.
+        code : int
+            The exit code.
+        """
         if self.fmt == "jsonl":
             for e in result.events:
                 self._write(
@@ -267,6 +378,7 @@ class Stream:
             emit(text, self.output)
 
     def close(self) -> None:
+        """Close the output file (never standard output)."""
         import sys
 
         if self.fh is not None and self.fh is not sys.stdout:
@@ -278,10 +390,23 @@ MAX_RESUME_BYTES = 2**30  # a partial JSON-lines output read back for --resume
 
 
 def digest(sweep: Sweep, record: dict) -> str:
-    """The ``digest`` of a streamed sample record: SHA-256 of this sweep's header and the record
-    (without its digest), both as canonical JSON.  It ties the record to its sweep and its index and
-    shows any later change to it (``--resume`` keeps no record whose digest differs); it is a check
-    against edits and damage, not a signature: whoever can run this code can compute it."""
+    """The ``digest`` of a streamed sample record: SHA-256 of this sweep's header and the record (without
+    its digest), both as canonical JSON.  It ties the record to its sweep and its index and shows any
+    later change to it (``--resume`` keeps no record whose digest differs); it is a check against edits
+    and damage, not a signature: whoever can run this code can compute it.
+
+    Parameters
+    ----------
+    sweep : Sweep
+        The sweep.
+    record : dict
+        The sample record.
+
+    Returns
+    -------
+    str
+        Hexadecimal SHA-256.
+    """
     import hashlib
 
     body = {k: v for k, v in record.items() if k != "digest"}
@@ -295,10 +420,23 @@ METHODS = ("anchor", "re-solved", "tracked", "solved")
 
 
 def inconsistency(sweep: Sweep, s: SampleRecord) -> str | None:
-    """Why a sample record read back cannot be one this sweep wrote (None: it can): its grid and values
-    are this sweep's at its index, its status, method and completeness agree, its counts add up (the
-    verdicts to the total, no family above it) and, in a one-parameter sweep, its points are its
-    classes with these verdicts.  A cheap check of what a record says, beside its digest."""
+    """Why a sample record read back cannot be one this sweep wrote: its grid and values are this sweep's
+    at its index, its status, method and completeness agree, its counts add up (the verdicts to the
+    total, no family above it) and, in a one-parameter sweep, its points are its classes with these
+    verdicts.  A cheap check of what a record says, beside its digest.
+
+    Parameters
+    ----------
+    sweep : Sweep
+        The sweep.
+    s : SampleRecord
+        The record read back.
+
+    Returns
+    -------
+    str or None
+        Why not, or None when it can be.
+    """
     from nbody_eq.render.documents import number
 
     if s.grid != sweep.grid(s.index) or [number(v) for v in s.values] != [number(v) for v in
@@ -335,11 +473,23 @@ class Resumable:
 
 
 def read_partial(path: str, sweep: Sweep) -> Resumable:
-    """The finished samples of an interrupted ``--format jsonl`` output of this same sweep: the
-    longest prefix, in sample order, of sample records whose digest is right (:func:`digest`) and
-    whose content is consistent (:func:`inconsistency`).
-    Read with the limits of a configuration file (a regular file, at most MAX_RESUME_BYTES); refused
-    when the file is another sweep's.  Nothing found (no file, no header) gives ``Resumable()``."""
+    """The finished samples of an interrupted ``--format jsonl`` output of this same sweep: the longest
+    prefix, in sample order, of sample records whose digest is right (:func:`digest`) and whose content
+    is consistent (:func:`inconsistency`).  Read with the limits of a configuration file (a regular
+    file, at most MAX_RESUME_BYTES); refused when the file is another sweep's.
+
+    Parameters
+    ----------
+    path : str
+        The output of the interrupted run.
+    sweep : Sweep
+        The sweep resumed.
+
+    Returns
+    -------
+    Resumable
+        The kept records (``Resumable()`` when nothing is found: no file, no header).
+    """
     from nbody_eq.config import read_bounded_bytes
 
     if not Path(path).exists():
