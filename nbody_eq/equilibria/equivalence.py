@@ -37,8 +37,22 @@ MATCH_TOL = NEAR_TOL  # default of :func:`cluster` (a plain distance threshold, 
 
 
 def symmetry_order(inertia: np.ndarray, points: np.ndarray, length: float) -> int | None:
-    """|G| for a body with this inertia and these points (rows, body axes, from the CM); None when G
-    is continuous."""
+    """|G|, the order of a body's symmetry group: the rotations that keep its inertia and its set of points.
+
+    Parameters
+    ----------
+    inertia : numpy.ndarray
+        (3, 3), body axes.
+    points : numpy.ndarray
+        Its CM and joint points (rows, body axes, from the CM).
+    length : float
+        The system's length scale (the unit of SYMMETRY_POINT_TOL).
+
+    Returns
+    -------
+    int or None
+        |G|, or None when G is continuous.
+    """
     tol = SYMMETRY_POINT_TOL * max(length, TINY)
     pts = np.asarray(points, float).reshape(-1, 3)
     off_origin = pts[np.linalg.norm(pts, axis=1) > tol]
@@ -70,7 +84,18 @@ def symmetry_order(inertia: np.ndarray, points: np.ndarray, length: float) -> in
 
 
 def multiplicity(system: System) -> int | str:
-    """Number of attitude tuples per class of dynamical equivalence (the same for every class)."""
+    """Number of attitude tuples per class of dynamical equivalence (the same for every class).
+
+    Parameters
+    ----------
+    system : System
+        The system.
+
+    Returns
+    -------
+    int or str
+        The product of the bodies' |G|, or a word when some G is continuous.
+    """
     total = 1
     for i, body in enumerate(system.bodies):
         order = symmetry_order(body.inertia, system.points_of[i], system.length_scale)
@@ -81,9 +106,24 @@ def multiplicity(system: System) -> int | str:
 
 
 def body_features(system: System, i: int, R: np.ndarray) -> np.ndarray:
-    """What fixes body i's part of a class, for attitudes R (m, 3, 3): its inertia tensor and its joint
-    points in orbit axes, each made dimensionless by the body's own size (so that a small body among
-    large ones is still told apart).  Shape (m, f_i)."""
+    """What fixes body i's part of a class: its inertia tensor and its joint points in orbit axes, each
+    made dimensionless by the body's own size (so that a small body among large ones is still told
+    apart).
+
+    Parameters
+    ----------
+    system : System
+        The system.
+    i : int
+        The body.
+    R : numpy.ndarray
+        Its attitudes (m, 3, 3).
+
+    Returns
+    -------
+    numpy.ndarray
+        (m, f_i).
+    """
     inertia = system.inertias[i]
     moment = float(np.max(np.linalg.eigvalsh(inertia)))
     iu = np.triu_indices(3)
@@ -96,16 +136,42 @@ def body_features(system: System, i: int, R: np.ndarray) -> np.ndarray:
 
 
 def features(system: System, rotations: np.ndarray) -> np.ndarray:
-    """Per tuple, the quantities that define its class: every body's features.  Shape (m, f)."""
+    """Per tuple, the quantities that define its class: every body's features (:func:`body_features`).
+
+    Parameters
+    ----------
+    system : System
+        The system.
+    rotations : numpy.ndarray
+        Attitude tuples (m, n, 3, 3).
+
+    Returns
+    -------
+    numpy.ndarray
+        (m, f).
+    """
     rotations = np.asarray(rotations).reshape(-1, system.n, 3, 3)
     return np.hstack([body_features(system, i, rotations[:, i]) for i in range(system.n)])
 
 
 def near_pairs(feats: np.ndarray, tol: float) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-    """All pairs (a, b, distance) of rows whose max-norm distance is at most ``tol``.
+    """All pairs of rows whose max-norm distance is at most ``tol``.
 
     Sorts a random projection (weights summing to 1 in absolute value, so close rows are close in it)
-    and compares only neighbours in that order: O(m log m), vectorised."""
+    and compares only neighbours in that order: O(m log m), vectorised.
+
+    Parameters
+    ----------
+    feats : numpy.ndarray
+        Rows (m, f).
+    tol : float
+        The distance bound.
+
+    Returns
+    -------
+    tuple of numpy.ndarray
+        (a, b, distance) of every such pair.
+    """
     m = feats.shape[0]
     empty = np.zeros(0, dtype=int)
     if m < 2:
@@ -143,10 +209,23 @@ def _components(m: int, rows: np.ndarray, cols: np.ndarray) -> np.ndarray:
 
 
 def cluster(feats: np.ndarray, tol: float = MATCH_TOL) -> np.ndarray:
-    """Labels 0..k-1 grouping rows whose max-norm distance is below ``tol`` (transitively).
+    """Labels grouping rows whose max-norm distance is below ``tol`` (transitively).
 
     A plain distance threshold; the enumeration uses :func:`equivalence_classes`, which merges only
-    within the verifier's accuracy."""
+    within the verifier's accuracy.
+
+    Parameters
+    ----------
+    feats : numpy.ndarray
+        Rows (m, f).
+    tol : float
+        The distance bound (default MATCH_TOL).
+
+    Returns
+    -------
+    numpy.ndarray
+        Labels 0..k-1 (m,).
+    """
     m = feats.shape[0]
     if m == 0:
         return np.zeros(0, dtype=int)
@@ -155,10 +234,23 @@ def cluster(feats: np.ndarray, tol: float = MATCH_TOL) -> np.ndarray:
 
 
 def torque_jacobian(system: System, rotations: np.ndarray) -> np.ndarray:
-    """∂τ/∂ψ of the residual of (2.3-1) under small body rotations R_i -> R_i exp(ψ̃_i), body axes,
-    shape (m, 3n, 3n).  With u_k(i) = R_iᵀ x_k, w_k = Σ_j A_ij u_k(j), du = ũ ψ:
+    """∂τ/∂ψ of the residual of (2.3-1) under small body rotations R_i -> R_i exp(ψ̃_i), body axes.  With
+    u_k(i) = R_iᵀ x_k, w_k = Σ_j A_ij u_k(j), du = ũ ψ:
 
-        J_ij = ũ2_i A_ij ũ2_j − 3 ũ3_i A_ij ũ3_j + δ_ij (3 w̃3_i ũ3_i − w̃2_i ũ2_i)."""
+        J_ij = ũ2_i A_ij ũ2_j − 3 ũ3_i A_ij ũ3_j + δ_ij (3 w̃3_i ũ3_i − w̃2_i ũ2_i).
+
+    Parameters
+    ----------
+    system : System
+        The system.
+    rotations : numpy.ndarray
+        Attitude tuples (m, n, 3, 3).
+
+    Returns
+    -------
+    numpy.ndarray
+        (m, 3n, 3n).
+    """
     R = np.asarray(rotations, float).reshape(-1, system.n, 3, 3)
     m, n = len(R), system.n
     u2, u3 = R[:, :, 1, :], R[:, :, 2, :]
@@ -188,12 +280,25 @@ def refine_tuples(system: System, rotations: np.ndarray, iters: int = 3) -> tupl
     double-precision Jacobian, rotations kept on SO(3) (R_i <- R_i exp(ψ̃_i)).  Two tuples of one
     equilibrium, computed by different routes (families, solvers), then agree to round-off, while
     distinct equilibria closer than the double-precision accuracy of the solvers are told apart.
+    Directions of exact symmetry (σ <= SYMMETRY_RANK_TOL·σ_max) are left out; on platforms whose
+    longdouble is double the accuracy is that of double.
 
-    Returns the refined rotations (double) and each tuple's attitude accuracy (radians): the size of
-    the next correction plus the round-off of the residual (4·√n·eps·|terms| / σ_min, eps that of the
-    extended type) plus the rounding of the result to double (4·EPS).  Directions of exact symmetry
-    (σ <= SYMMETRY_RANK_TOL·σ_max) are left out.  On platforms whose longdouble is double the accuracy
-    is that of double."""
+    Parameters
+    ----------
+    system : System
+        The system.
+    rotations : numpy.ndarray
+        Attitude tuples (m, n, 3, 3).
+    iters : int
+        Newton steps.
+
+    Returns
+    -------
+    tuple of numpy.ndarray
+        The refined rotations (double) and each tuple's attitude accuracy (radians): the size of the next
+        correction plus the round-off of the residual (4·√n·eps·|terms| / σ_min, eps that of the extended
+        type) plus the rounding of the result to double (4·EPS).
+    """
     R = np.asarray(rotations, float).reshape(-1, system.n, 3, 3)
     m, n = len(R), system.n
     if m == 0:
@@ -222,7 +327,21 @@ def attitude_accuracy(system: System, rotations: np.ndarray, chunk: int = 2048) 
     """How far, in radians (max over bodies and axes), each tuple may be from the exact equilibrium the
     verifier's residual points to: the Newton correction ‖J⁺ τ‖ plus the round-off of τ itself
     (~ 4·√n·EPS·|terms|) over the smallest singular value of J.  Directions of exact symmetry (singular
-    values below SYMMETRY_RANK_TOL·σ_max, e.g. a body spinning about its axis) are left out.  Shape (m,).
+    values below SYMMETRY_RANK_TOL·σ_max, e.g. a body spinning about its axis) are left out.
+
+    Parameters
+    ----------
+    system : System
+        The system.
+    rotations : numpy.ndarray
+        Attitude tuples (m, n, 3, 3).
+    chunk : int
+        Tuples per batched call.
+
+    Returns
+    -------
+    numpy.ndarray
+        (m,).
     """
     from nbody_eq.equilibria.residual import _torques_and_scale
 
@@ -254,13 +373,28 @@ class Classes:
 def equivalence_classes(system: System, rotations: np.ndarray, feats: np.ndarray | None = None) -> Classes:
     """Classes of dynamical equivalence, merging two tuples only when they are the same equilibrium to
     within the verifier's accuracy (module docstring), on the canonical system the solvers solved
-    (:attr:`System.canonical`).  ``feats``: :func:`features` of the tuples, if already computed on it.
+    (:attr:`System.canonical`).
 
-    Pairs closer than NEAR_TOL but not equal to round-off (MERGE_FLOOR) are decided on tuples refined
-    in extended precision (:func:`refine_tuples`): merged when their refined features agree within
+    Pairs closer than NEAR_TOL but not equal to round-off (MERGE_FLOOR) are decided on tuples refined in
+    extended precision (:func:`refine_tuples`): merged when their refined features agree within
     MERGE_FACTOR times the summed accuracies (or MERGE_FLOOR), kept apart otherwise (a note when closer
     than NEAR_TOL); a pair within the bound whose accuracy is worse than RESOLUTION_TOL is kept apart
-    with a diagnostic."""
+    with a diagnostic.
+
+    Parameters
+    ----------
+    system : System
+        The canonical system.
+    rotations : numpy.ndarray
+        Attitude tuples (m, n, 3, 3).
+    feats : numpy.ndarray, optional
+        :func:`features` of the tuples, if already computed on it.
+
+    Returns
+    -------
+    Classes
+        Labels per tuple, notes and diagnostics.
+    """
     rotations = np.asarray(rotations).reshape(-1, system.n, 3, 3)
     work = system.canonical  # the system the solvers solved (same attitudes)
     feats = features(work, rotations) if feats is None or work is not system else feats
@@ -310,9 +444,20 @@ def _first_seen_labels(labels: np.ndarray) -> np.ndarray:
 
 
 def classes(system: System, rotations: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-    """Group attitude tuples into classes of dynamical equivalence.
+    """Group attitude tuples into classes of dynamical equivalence (:func:`equivalence_classes`).
 
-    Returns (labels per tuple, index of the first tuple of each class)."""
+    Parameters
+    ----------
+    system : System
+        The system.
+    rotations : numpy.ndarray
+        Attitude tuples (m, n, 3, 3).
+
+    Returns
+    -------
+    tuple of numpy.ndarray
+        Labels per tuple, and the index of the first tuple of each class.
+    """
     labels = equivalence_classes(system, rotations).labels
     _, representatives = np.unique(labels, return_index=True)
     return labels, representatives

@@ -39,6 +39,18 @@ class SignSymmetry:
 
     @classmethod
     def trivial(cls, nvar: int) -> SignSymmetry:
+        """The group with the identity only.
+
+        Parameters
+        ----------
+        nvar : int
+            Number of variables.
+
+        Returns
+        -------
+        SignSymmetry
+            No generators.
+        """
         return cls(np.zeros((0, nvar)), np.zeros((0, nvar)))
 
     @property
@@ -46,7 +58,13 @@ class SignSymmetry:
         return 2 ** len(self.generators)
 
     def elements(self) -> tuple[np.ndarray, np.ndarray]:
-        """Every group element as (signs (order, nvar), characters (order, neq)); the identity first."""
+        """Every group element, the identity first.
+
+        Returns
+        -------
+        tuple of numpy.ndarray
+            Signs (order, nvar) and characters (order, neq).
+        """
         nvar = self.generators.shape[1]
         neq = self.characters.shape[1]
         signs, chars = [np.ones(nvar)], [np.ones(neq)]
@@ -59,8 +77,21 @@ class SignSymmetry:
         return np.array(signs), np.array(chars)
 
     def acts_on(self, forms: np.ndarray, tol: float = 0.0) -> bool:
-        """Whether S Q_k S = c_k Q_k for every generator (S = diag(1, s)): the exact algebraic test
-        that the forms transform with these characters."""
+        """Whether S Q_k S = c_k Q_k for every generator (S = diag(1, s)): the exact algebraic test that the
+        forms transform with these characters.
+
+        Parameters
+        ----------
+        forms : numpy.ndarray
+            The quadratic forms (neq, nvar + 1, nvar + 1).
+        tol : float
+            Allowed deviation (relative to each form's size).
+
+        Returns
+        -------
+        bool
+            Whether they do.
+        """
         scale = max(float(np.max(np.abs(forms))), TINY)
         for s, c in zip(self.generators, self.characters, strict=True):
             S = np.concatenate([[1.0], s])
@@ -70,7 +101,18 @@ class SignSymmetry:
         return True
 
     def orbit(self, x: np.ndarray) -> np.ndarray:
-        """All images of the rows of x (k, nvar): shape (order * k, nvar), the identity images first."""
+        """All images of the rows of x, the identity images first.
+
+        Parameters
+        ----------
+        x : numpy.ndarray
+            Points (k, nvar).
+
+        Returns
+        -------
+        numpy.ndarray
+            (order * k, nvar).
+        """
         signs, _ = self.elements()
         return (signs[:, None, :] * x[None, :, :]).reshape(-1, x.shape[-1])
 
@@ -87,6 +129,25 @@ class QuadricSystem:
 
     @classmethod
     def from_forms(cls, forms: np.ndarray, symmetry: SignSymmetry | None = None) -> QuadricSystem:
+        """A system of quadrics from its forms, each scaled to max |coefficient| = 1.
+
+        Parameters
+        ----------
+        forms : numpy.ndarray
+            The quadratic forms (neq, nvar + 1, nvar + 1) (symmetrised).
+        symmetry : SignSymmetry, optional
+            A sign symmetry of the system (checked exactly, to STRUCTURE_TOL).
+
+        Returns
+        -------
+        QuadricSystem
+            The system.
+
+        Raises
+        ------
+        ValueError
+            When the symmetry does not act on the forms.
+        """
         Q = _symmetric(forms)
         Q = Q.astype(complex) if np.iscomplexobj(Q) else Q.astype(float)
         size = np.max(np.abs(Q), axis=(1, 2))
@@ -101,8 +162,20 @@ class QuadricSystem:
         return self.forms.shape[0]
 
     def affine(self, x: np.ndarray, *, extended: bool = False) -> tuple[np.ndarray, np.ndarray | None]:
-        """F (N, neq) and the Jacobian dF/dx (N, neq, nvar) at x (N, nvar).  ``extended``: F only,
-        accumulated in extended precision (np.longdouble) for the last refinement steps."""
+        """F and its Jacobian at affine points.
+
+        Parameters
+        ----------
+        x : numpy.ndarray
+            Points (N, nvar).
+        extended : bool
+            F only, accumulated in extended precision (np.longdouble) for the last refinement steps.
+
+        Returns
+        -------
+        tuple
+            F (N, neq) and dF/dx (N, neq, nvar) (None with ``extended``).
+        """
         N = x.shape[0]
         if extended:
             X = np.empty((N, self.nvar + 1), dtype=np.clongdouble if np.iscomplexobj(x) else np.longdouble)
@@ -119,8 +192,19 @@ class QuadricSystem:
         return F, 2.0 * QX[:, :, 1:]
 
     def residuals(self, x: np.ndarray) -> np.ndarray:
-        """Relative residuals (N, neq): |F_k(x)| / (Σ_ab |Q_k,ab| · max(1, |x|_∞)²), the size the
-        equation's terms could have at this magnitude (dimensionless; the forms are scaled)."""
+        """Relative residuals: |F_k(x)| / (Σ_ab |Q_k,ab| · max(1, |x|_∞)²), the size the equation's terms
+        could have at this magnitude (dimensionless; the forms are scaled).
+
+        Parameters
+        ----------
+        x : numpy.ndarray
+            Points (N, nvar).
+
+        Returns
+        -------
+        numpy.ndarray
+            (N, neq).
+        """
         x = np.atleast_2d(x)
         F, _ = self.affine(x, extended=True)
         size = np.maximum(1.0, np.max(np.abs(x), axis=1))[:, None] ** 2
@@ -141,10 +225,21 @@ class StartSystem:
     representatives: bool = False
 
     def representatives_for(self, symmetry: SignSymmetry) -> StartSystem:
-        """One start solution per orbit of ``symmetry``, which must act freely and transform the
-        start forms with its characters (checked).  Orbits are told apart by the signs of *pivot*
-        coordinates: variables whose start values are all real ±1 and on which the group acts
-        bijectively (chosen greedily over GF(2))."""
+        """One start solution per orbit of ``symmetry``, which must act freely and transform the start forms
+        with its characters (checked).  Orbits are told apart by the signs of *pivot* coordinates: variables
+        whose start values are all real ±1 and on which the group acts bijectively (chosen greedily over
+        GF(2)).
+
+        Parameters
+        ----------
+        symmetry : SignSymmetry
+            The target's symmetry.
+
+        Returns
+        -------
+        StartSystem
+            The representatives.
+        """
         if symmetry.order == 1 or self.representatives:
             return self
         if not symmetry.acts_on(self.forms, tol=STRUCTURE_TOL):
@@ -188,7 +283,18 @@ def _gf2_rank(M: np.ndarray) -> int:
 
 
 def total_degree_start(nvar: int) -> StartSystem:
-    """G_k = X_k² − X_0² (k = 1..nvar): the 2^nvar solutions (1, ±1, ..., ±1)."""
+    """G_k = X_k² − X_0² (k = 1..nvar): the 2^nvar solutions (1, ±1, ..., ±1).
+
+    Parameters
+    ----------
+    nvar : int
+        Number of variables.
+
+    Returns
+    -------
+    StartSystem
+        The start system with its solutions.
+    """
     return product_start(nvar, squares=[(k, k) for k in range(nvar)], pairs=[])
 
 
@@ -196,13 +302,28 @@ def product_start(nvar: int, squares: list[tuple[int, int]], pairs: list[tuple[i
                   kappa: complex = 1.0) -> StartSystem:
     """A start system of decoupled blocks, in the equation order of the target.
 
-    ``squares``: (k, v): G_k = x_v² − x_0².
-    ``pairs``: (k_even, k_odd, a, b, c, d): G_k_even = x_a² − x_b², G_k_odd = x_a x_b − κ x_c x_d, where
-    c and d are square variables.  Given x_c, x_d = ±1 the pair has the four regular solutions
-    x_b = ε x_a, x_a² = ε κ x_c x_d (ε = ±1), so the block carries its Bézout count 4.  G_k_odd
-    changes sign under every symmetry that flips exactly one of x_a, x_b — with x_c, x_d flipped
-    alike — which is how an odd target equation (u·w = 0 under u -> −u) gets an equivariant start.
-    In all 2^nvar regular solutions, none at infinity (x_0 = 0 forces X = 0)."""
+    Given x_c, x_d = ±1 a pair has the four regular solutions x_b = ε x_a, x_a² = ε κ x_c x_d (ε = ±1),
+    so the block carries its Bézout count 4.  G_k_odd changes sign under every symmetry that flips
+    exactly one of x_a, x_b — with x_c, x_d flipped alike — which is how an odd target equation (u·w = 0
+    under u -> −u) gets an equivariant start.
+
+    Parameters
+    ----------
+    nvar : int
+        Number of variables.
+    squares : list of tuple
+        (k, v): G_k = x_v² − x_0².
+    pairs : list of tuple
+        (k_even, k_odd, a, b, c, d): G_k_even = x_a² − x_b², G_k_odd = x_a x_b − κ x_c x_d, where c and d
+        are square variables.
+    kappa : complex
+        κ.
+
+    Returns
+    -------
+    StartSystem
+        In all 2^nvar regular solutions, none at infinity (x_0 = 0 forces X = 0).
+    """
     m = nvar + 1
     G = np.zeros((nvar, m, m), dtype=complex)
     eqs = [k for k, _ in squares] + [k for p in pairs for k in p[:2]]

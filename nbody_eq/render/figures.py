@@ -47,7 +47,18 @@ def pyplot():
 
 
 def output_format(path: str | Path) -> str:
-    """The figure format from the file name's extension (png, svg or pdf)."""
+    """The figure format from the file name's extension.
+
+    Parameters
+    ----------
+    path : str or pathlib.Path
+        The output file.
+
+    Returns
+    -------
+    str
+        png, svg or pdf (an NbodyEqError naming the file otherwise).
+    """
     ext = Path(path).suffix.lower().lstrip(".")
     if ext not in FORMATS:
         raise NbodyEqError(f"{path}: cannot tell the figure format; the file name must end in "
@@ -57,8 +68,21 @@ def output_format(path: str | Path) -> str:
 
 # --------------------------------------------------------------------------------------------- geometry
 def equivalent_box(mass: float, inertia: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-    """Edge lengths (a, b, c) and axes (columns, body axes) of the homogeneous box with the same mass and
-    principal moments: I1 = m(b²+c²)/12 etc., so a² = 6(I2+I3-I1)/m; negative squares clip at 0."""
+    """The homogeneous box with the same mass and principal moments: I1 = m(b²+c²)/12 etc., so
+    a² = 6(I2+I3-I1)/m; negative squares clip at 0.
+
+    Parameters
+    ----------
+    mass : float
+        The body's mass.
+    inertia : numpy.ndarray
+        Its inertia (3, 3), body axes.
+
+    Returns
+    -------
+    tuple of numpy.ndarray
+        Edge lengths (a, b, c) and the box's axes (columns, body axes).
+    """
     moments, axes = np.linalg.eigh(0.5 * (inertia + inertia.T))
     total = moments.sum()
     squares = 6.0 * (total - 2.0 * moments) / mass
@@ -70,8 +94,23 @@ def _number(x: Any) -> float:
 
 
 def body_outline(mass: float, inertia: np.ndarray, shape: dict | None) -> dict:
-    """What to draw for one body, in body axes: ``{"kind": "box", "edges": (a, b, c), "axes": 3x3}``,
-    ``{"kind": "cylinder", "radius", "length"}`` (axis e1) or ``{"kind": "sphere", "radius"}``."""
+    """What to draw for one body, in body axes.
+
+    Parameters
+    ----------
+    mass : float
+        The body's mass.
+    inertia : numpy.ndarray
+        Its inertia (3, 3).
+    shape : dict or None
+        The config's shape (None: the equivalent box).
+
+    Returns
+    -------
+    dict
+        ``{"kind": "box", "edges": (a, b, c), "axes": 3x3}``, ``{"kind": "cylinder", "radius", "length"}``
+        (axis e1) or ``{"kind": "sphere", "radius"}``.
+    """
     if shape:
         kind, params = next(iter(shape.items()))
         if kind == "box":
@@ -90,8 +129,20 @@ _CUBE_EDGES = [(i, j) for i in range(8) for j in range(i + 1, 8) if np.sum(_CUBE
 
 
 def outline_points(outline: dict, n_circle: int = 48) -> tuple[np.ndarray, list[np.ndarray]]:
-    """Points of the body's surface whose convex hull is the body (body axes, from the CM), and the
-    polylines to draw as its wire frame."""
+    """Points of the body's surface whose convex hull is the body, and its wire frame.
+
+    Parameters
+    ----------
+    outline : dict
+        What :func:`body_outline` returned.
+    n_circle : int
+        Points per circle of a cylinder or sphere.
+
+    Returns
+    -------
+    tuple
+        The points (body axes, from the CM) and the polylines to draw.
+    """
     if outline["kind"] == "box":
         corners = (_CUBE * outline["edges"]) @ outline["axes"].T
         return corners, [corners[[i, j]] for i, j in _CUBE_EDGES]
@@ -132,7 +183,22 @@ def _hull_2d(points: np.ndarray) -> np.ndarray:
 
 def scene(system, rotations: np.ndarray, shapes: Sequence[dict | None] | None = None) -> dict:
     """Everything to draw for one attitude tuple, in orbit axes from the system CM: per body its hull and
-    wire frame, per joint its point and free axes (unit vectors; none for a ball joint)."""
+    wire frame, per joint its point and free axes (unit vectors; none for a ball joint).
+
+    Parameters
+    ----------
+    system : System
+        The system.
+    rotations : numpy.ndarray
+        The attitude tuple (n, 3, 3).
+    shapes : sequence of dict or None, optional
+        Per body, the config's shape (drawn as it is); None: the equivalent box of its inertia.
+
+    Returns
+    -------
+    dict
+        ``bodies``, ``joints`` and the half-width ``extent``.
+    """
     rotations = np.asarray(rotations, dtype=float)
     cms = system.cm_positions(rotations)
     shapes = list(shapes) if shapes is not None else [None] * system.n
@@ -269,12 +335,34 @@ def _verdict(eq) -> str:
 
 
 def equilibrium_title(system, eq) -> str:
+    """The title of an equilibrium's figure: system, id, families and verdict.
+
+    Parameters
+    ----------
+    system : System
+        The system.
+    eq : Equilibrium
+        The equilibrium.
+
+    Returns
+    -------
+    str
+        One line.
+    """
     return f"{system.name}  {eq.id}  [{', '.join(eq.families) or '—'}]  {_verdict(eq)}"
 
 
 def save(fig, path: str | Path) -> None:
-    """``fig`` to ``path`` in the format its extension names, by the rules of every output
-    (:func:`nbody_eq.outputs.write_output`: atomically, a device or FIFO in place)."""
+    """A figure to a file in the format its extension names, by the rules of every output
+    (:func:`nbody_eq.outputs.write_output`: atomically, a device or FIFO in place).
+
+    Parameters
+    ----------
+    fig : matplotlib.figure.Figure
+        The figure.
+    path : str or pathlib.Path
+        The output file; its extension names the format (.png, .svg or .pdf).
+    """
     import io
 
     from nbody_eq.outputs import write_output
@@ -293,7 +381,22 @@ def _key(scenes: Sequence[dict]) -> str:
 
 
 def equilibrium_figure(system, eq, shapes: Sequence[dict | None] | None = None):
-    """One equilibrium in the three projections, side by side: the matplotlib Figure (close it)."""
+    """One equilibrium in the three projections, side by side.
+
+    Parameters
+    ----------
+    system : System
+        The system.
+    eq : Equilibrium
+        The equilibrium.
+    shapes : sequence of dict or None, optional
+        Per body, the config's shape (drawn as it is); None: the equivalent box of its inertia.
+
+    Returns
+    -------
+    matplotlib.figure.Figure
+        The figure (close it).
+    """
     plt = pyplot()
     sc = scene(system, eq.rotations, shapes)
     half = 1.15 * sc["extent"]
@@ -310,7 +413,19 @@ def equilibrium_figure(system, eq, shapes: Sequence[dict | None] | None = None):
 
 
 def draw_equilibrium(system, eq, path: str | Path, shapes: Sequence[dict | None] | None = None) -> None:
-    """One equilibrium in the three projections, side by side, to ``path`` (.png, .svg or .pdf)."""
+    """One equilibrium in the three projections, side by side, to a file.
+
+    Parameters
+    ----------
+    system : System
+        The system.
+    eq : Equilibrium
+        The equilibrium.
+    path : str or pathlib.Path
+        The output file; its extension names the format (.png, .svg or .pdf).
+    shapes : sequence of dict or None, optional
+        Per body, the config's shape (drawn as it is); None: the equivalent box of its inertia.
+    """
     output_format(path)
     fig = equilibrium_figure(system, eq, shapes)
     try:
@@ -322,7 +437,28 @@ def draw_equilibrium(system, eq, path: str | Path, shapes: Sequence[dict | None]
 def draw_gallery(system, equilibria: Sequence, path: str | Path,
                  shapes: Sequence[dict | None] | None = None, *, title: str = "stable equilibria",
                  cap: int = GALLERY_CAP) -> int:
-    """One row of three projections per equilibrium (at most ``cap``); returns how many were drawn."""
+    """One row of three projections per equilibrium, to a file.
+
+    Parameters
+    ----------
+    system : System
+        The system.
+    equilibria : sequence of Equilibrium
+        Those to draw.
+    path : str or pathlib.Path
+        The output file; its extension names the format (.png, .svg or .pdf).
+    shapes : sequence of dict or None, optional
+        Per body, the config's shape (drawn as it is); None: the equivalent box of its inertia.
+    title : str
+        The figure's title.
+    cap : int
+        The most drawn (default GALLERY_CAP).
+
+    Returns
+    -------
+    int
+        How many were drawn.
+    """
     output_format(path)
     plt = pyplot()
     shown = list(equilibria)[:cap]
@@ -360,7 +496,19 @@ def draw_gallery(system, equilibria: Sequence, path: str | Path,
 
 # --------------------------------------------------------------------------------------------- shell
 def draw_shell(data: dict, path: str | Path, *, quantity: str = "v", title: str = "") -> None:
-    """:func:`shell_figure` to ``path`` (.png, .svg or .pdf)."""
+    """:func:`shell_figure` to a file.
+
+    Parameters
+    ----------
+    data : dict
+        ``nbody_eq.shell.report.plot_data``.
+    path : str or pathlib.Path
+        The output file; its extension names the format (.png, .svg or .pdf).
+    quantity : str
+        ``"v"`` or ``"omega"``.
+    title : str
+        The figure's title.
+    """
     output_format(path)
     fig = shell_figure(data, quantity=quantity, title=title)
     try:
@@ -370,12 +518,27 @@ def draw_shell(data: dict, path: str | Path, *, quantity: str = "v", title: str 
 
 
 def shell_figure(data: dict, *, quantity: str = "v", title: str = ""):
-    """The shell's v(r) (``quantity="v"``) or ω(r) (``"omega"``) from ``nbody_eq.shell.report.plot_data``:
-    the densely sampled curve (labelled frictionless, or rolling), the friction band [v_min, v_max]
-    shaded where there is one (an unbounded upper edge to the top of the axes), the contact-point speed
-    of a finite ball (dashed), the table's rows as markers, r_min/r_max as vertical lines, an
-    inversion's target as a horizontal line (a target of the other quantity as the curve it means here,
-    v = ω r_m) and its allowed radius intervals along the axis: the matplotlib Figure."""
+    """The shell's v(r) (``quantity="v"``) or ω(r) (``"omega"``): the densely sampled curve (labelled
+    frictionless, or rolling), the friction band [v_min, v_max] shaded where there is one (an unbounded
+    upper edge to the top of the axes), the contact-point speed of a finite ball (dashed), the table's
+    rows as markers, r_min/r_max as vertical lines, an inversion's target as a horizontal line (a target
+    of the other quantity as the curve it means here, v = ω r_m) and its allowed radius intervals along
+    the axis.
+
+    Parameters
+    ----------
+    data : dict
+        ``nbody_eq.shell.report.plot_data``.
+    quantity : str
+        ``"v"`` or ``"omega"``.
+    title : str
+        The figure's title.
+
+    Returns
+    -------
+    matplotlib.figure.Figure
+        The figure (close it).
+    """
     plt = pyplot()
     curve, points = data["curve"], data.get("points", [])
     lo_key, hi_key = f"{quantity}_min", f"{quantity}_max"

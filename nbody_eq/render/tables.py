@@ -32,6 +32,19 @@ def _tabulate(rows, headers, **kw) -> str:
 
 # ------------------------------------------------------------------------------------------ describe
 def describe_table(system: System) -> str:
+    """``nbody-eq describe`` for people: the bodies with their derived quantities (docs/physics.md §2) and
+    the joints.
+
+    Parameters
+    ----------
+    system : System
+        The system.
+
+    Returns
+    -------
+    str
+        The text.
+    """
     names = [b.name for b in system.bodies]
     out = [f"System '{system.name}': {system.n} bodies, {len(system.joints)} joints, "
            f"total mass {system.total_mass:.6g}", ""]
@@ -57,8 +70,19 @@ PIPE_WIDTH = 110  # columns of a table written to a pipe or a file (no terminal 
 
 
 def output_width(output: str | None = None) -> int:
-    """The columns a table may use: ``COLUMNS`` when set, else the terminal's width when the table goes
-    to the terminal, else PIPE_WIDTH."""
+    """The columns a table may use: ``COLUMNS`` when set, else the terminal's width when the table goes to
+    the terminal, else PIPE_WIDTH.
+
+    Parameters
+    ----------
+    output : str, optional
+        The output file (None or ``-``: standard output).
+
+    Returns
+    -------
+    int
+        Columns.
+    """
     import os
     import shutil
 
@@ -76,8 +100,25 @@ def _widest(text: str) -> int:
 # ------------------------------------------------------------------------------------------ solve
 def attitude_text(R, *, digits: int = 4, sep: str = " ", name: str | None = None) -> str:
     """Compact attitude: where each body axis points, when it is along an orbit axis; else the orbit
-    components of e1, e2, e3 (``digits`` decimals).  With ``name``: 'name: …' on one line, or, when
-    ``sep`` is a newline, 'name:' and the axes on lines of their own."""
+    components of e1, e2, e3.
+
+    Parameters
+    ----------
+    R : array_like
+        One body's attitude (3, 3), body axes to orbit axes.
+    digits : int
+        Decimals of the components.
+    sep : str
+        Between the axes (a newline: one axis per line).
+    name : str, optional
+        The body: 'name: …' on one line, or, when ``sep`` is a newline, 'name:' and the axes on lines of
+        their own.
+
+    Returns
+    -------
+    str
+        The text.
+    """
     R = np.asarray(R)
     parts = []
     for k in range(3):
@@ -110,7 +151,18 @@ def _why_not(scope: dict) -> str:
 
 
 def scope_text(doc: dict) -> str:
-    """Which families were searched, and why the others were not."""
+    """Which families were searched, and why the others were not.
+
+    Parameters
+    ----------
+    doc : dict
+        A solve document.
+
+    Returns
+    -------
+    str
+        One line.
+    """
     searched = [s["family"] for s in doc["scope"] if s["searched"]]
     skipped = [f"{s['family']} {_why_not(s)}" for s in doc["scope"] if not s["searched"]]
     text = "searched: " + (", ".join(searched) or "nothing") + ("; " + "; ".join(skipped) if skipped else "")
@@ -120,8 +172,18 @@ def scope_text(doc: dict) -> str:
 
 
 def completeness_text(doc: dict) -> str:
-    """'complete', or 'INCOMPLETE: the 3-D equilibria were not searched (n = 4 > 3 bodies)' — what a
-    solve document's ``complete`` means, in words."""
+    """What a solve document's ``complete`` means, in words.
+
+    Parameters
+    ----------
+    doc : dict
+        A solve document.
+
+    Returns
+    -------
+    str
+        'complete', or 'INCOMPLETE: the 3-D equilibria were not searched (n = 4 > 3 bodies)' and the like.
+    """
     from nbody_eq.equilibria.enumerate import FamilyScope, incompleteness
 
     if doc["complete"]:
@@ -132,6 +194,18 @@ def completeness_text(doc: dict) -> str:
 
 
 def headline(doc: dict) -> str:
+    """The first line of a solve table: the system, how many classes, completeness and scope.
+
+    Parameters
+    ----------
+    doc : dict
+        A solve document.
+
+    Returns
+    -------
+    str
+        One line.
+    """
     names = doc["system"]["bodies"]
     shown = len(doc["equilibria"])
     total = doc["total"]
@@ -181,9 +255,23 @@ def _equilibria_table(eqs: list[dict], names: list[str], width: int | None) -> s
 
 def solve_table(doc: dict, *, show_all: bool = False, width: int | None = None) -> str:
     """A summary per family and branch, then the equilibria (at most TABLE_ROW_LIMIT unless ``show_all``;
-    above the limit only the stable ones), continua, notes and diagnostics.  The tables are narrowed to
-    ``width`` columns where they can be (lists one item per line, the attitude one axis per line, fewer
-    decimals); ``width`` None is the wide layout."""
+    above the limit only the stable ones), continua, notes and diagnostics.
+
+    Parameters
+    ----------
+    doc : dict
+        A solve document.
+    show_all : bool
+        Every equilibrium, however many.
+    width : int, optional
+        Narrow the tables to this many columns where they can be (lists one item per line, the attitude
+        one axis per line, fewer decimals); None is the wide layout.
+
+    Returns
+    -------
+    str
+        The text.
+    """
     eqs = doc["equilibria"]
     names = doc["system"]["bodies"]
     out = [headline(doc), ""]
@@ -220,7 +308,18 @@ def solve_table(doc: dict, *, show_all: bool = False, width: int | None = None) 
 
 def joint_loads_text(joints) -> str:
     """One line per built joint of an as-built equilibrium: its angles, spring torque and the torque its
-    bearings carry across the free axes (docs/physics.md "The mechanism as built")."""
+    bearings carry across the free axes (docs/physics.md "The mechanism as built").
+
+    Parameters
+    ----------
+    joints : list of dict
+        The equilibrium's ``joints`` entries.
+
+    Returns
+    -------
+    str
+        The lines.
+    """
     lines = []
     for j in joints:
         if not j["built"]:
@@ -233,7 +332,20 @@ def joint_loads_text(joints) -> str:
 
 
 def batch_table(outcomes: list[dict], code: int) -> str:
-    """One row per file of a batch (the records of the batch document)."""
+    """One row per file of a batch (the records of the batch document).
+
+    Parameters
+    ----------
+    outcomes : list of dict
+        The batch document's results.
+    code : int
+        The batch's exit code.
+
+    Returns
+    -------
+    str
+        The text.
+    """
     rows = []
     for o in outcomes:
         doc = o["result"]
@@ -248,7 +360,18 @@ def batch_table(outcomes: list[dict], code: int) -> str:
 
 # ------------------------------------------------------------------------------------------ stability
 def stability_table(doc: dict) -> str:
-    """The ``nbody-eq stability`` report of one file, for people."""
+    """The ``nbody-eq stability`` report of one file, for people.
+
+    Parameters
+    ----------
+    doc : dict
+        A stability document.
+
+    Returns
+    -------
+    str
+        The text.
+    """
     count = len(doc["equilibria"])
     out = [f"system {doc['system']['name']}: {count} equilibri{'um' if count == 1 else 'a'}"
            + ("" if doc["mean_motion"] is None else f", ω0 = {_fmt(doc['mean_motion'])} rad/s")]
