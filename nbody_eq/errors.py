@@ -24,6 +24,13 @@ class ConfigError(NbodyEqError):
         super().__init__(self.one_line())
 
     def one_line(self) -> str:
+        """The message without the program's prefix: ``FILE: field: what was expected``.
+
+        Returns
+        -------
+        str
+            One line.
+        """
         parts = [p for p in (self.file, self.field) if p]
         return ": ".join([*parts, self.detail])
 

@@ -19,7 +19,18 @@ def _ignore_interrupts() -> None:
 
 
 def process_pool(workers: int) -> ProcessPoolExecutor:
-    """A pool of ``workers`` processes (forked where the platform allows) that ignore SIGINT."""
+    """A pool of worker processes (forked where the platform allows) that ignore SIGINT.
+
+    Parameters
+    ----------
+    workers : int
+        Processes.
+
+    Returns
+    -------
+    concurrent.futures.ProcessPoolExecutor
+        The pool.
+    """
     import multiprocessing
 
     ctx = multiprocessing.get_context("spawn" if sys.platform == "win32" else "fork")
@@ -27,8 +38,16 @@ def process_pool(workers: int) -> ProcessPoolExecutor:
 
 
 def close_pool(pool: ProcessPoolExecutor, *, terminate: bool = False) -> None:
-    """Shut ``pool`` down without waiting for queued tasks; with ``terminate``, also end the running
-    ones: every worker process is terminated (killed after JOIN_TIMEOUT) and reaped."""
+    """Shut a pool down without waiting for queued tasks.
+
+    Parameters
+    ----------
+    pool : concurrent.futures.ProcessPoolExecutor
+        The pool.
+    terminate : bool
+        Also end the running ones: every worker process is terminated (killed after JOIN_TIMEOUT) and
+        reaped.
+    """
     processes = list((getattr(pool, "_processes", None) or {}).values()) if terminate else []
     pool.shutdown(wait=False, cancel_futures=True)
     for p in processes:

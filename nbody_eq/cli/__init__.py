@@ -32,20 +32,66 @@ class LazyGroup(click.Group):
     """A group whose subcommands are imported only when used (light start-up)."""
 
     def list_commands(self, ctx: click.Context) -> list[str]:
+        """The command names, in the order of ``--help``.
+
+        Parameters
+        ----------
+        ctx : click.Context
+            The group's context.
+
+        Returns
+        -------
+        list of str
+            The names.
+        """
         return list(COMMANDS)
 
     def get_command(self, ctx: click.Context, name: str) -> click.Command | None:
+        """A command, its module imported only now (``nbody-eq --help`` imports none of them).
+
+        Parameters
+        ----------
+        ctx : click.Context
+            The group's context.
+        name : str
+            The command's name.
+
+        Returns
+        -------
+        click.Command or None
+            The command, or None for an unknown name.
+        """
         if name not in COMMANDS:
             return None
         module, attr = COMMANDS[name][0].split(":")
         return getattr(importlib.import_module(module), attr)
 
     def format_commands(self, ctx: click.Context, formatter: click.HelpFormatter) -> None:
+        """The "Commands" section of ``--help`` from the short descriptions, without importing the commands.
+
+        Parameters
+        ----------
+        ctx : click.Context
+            The group's context.
+        formatter : click.HelpFormatter
+            The help being written.
+        """
         with formatter.section("Commands"):
             formatter.write_dl([(name, short) for name, (_, short) in COMMANDS.items()])
 
     def invoke(self, ctx: click.Context):
-        """Usage errors of the group itself (an unknown command, …) leave as one line, exit 2."""
+        """Usage errors of the group itself (an unknown command, …) leave as one line, exit 2.
+
+        Parameters
+        ----------
+        ctx : click.Context
+            The group's context.
+
+        Returns
+        -------
+        object
+            What the command returns.
+        """
         try:
             return super().invoke(ctx)
         except click.UsageError as exc:

@@ -50,7 +50,13 @@ MEMORY_FRACTION = 0.5
 
 def memory_limit() -> int:
     """Bytes a solve may plan for: MEMORY_FRACTION of the smaller of physical memory and the process's
-    RLIMIT_AS / RLIMIT_DATA."""
+    RLIMIT_AS / RLIMIT_DATA.
+
+    Returns
+    -------
+    int
+        Bytes.
+    """
     limits = []
     try:
         limits.append(os.sysconf("SC_PAGE_SIZE") * os.sysconf("SC_PHYS_PAGES"))
@@ -71,7 +77,20 @@ def memory_limit() -> int:
 def bytes_per_tuple(n: int, stability: bool = True) -> int:
     """Planned peak bytes per attitude tuple of an n-body system: the rotations (72 n bytes) with their
     copies and the per-tuple checks (~600 n), and, per class, the verdict and its JSON (~5 kB per body,
-    measured) — counted per tuple, as classes <= tuples."""
+    measured) — counted per tuple, as classes <= tuples.
+
+    Parameters
+    ----------
+    n : int
+        Number of bodies.
+    stability : bool
+        Whether verdicts are attached.
+
+    Returns
+    -------
+    int
+        Bytes.
+    """
     return 600 * n + (5000 * n if stability else 1000 * n)
 
 
@@ -85,7 +104,22 @@ class Budget:
 
     @classmethod
     def for_system(cls, n: int, max_equilibria: int | None = None, stability: bool = True) -> Budget:
-        """The budget of an n-body solve: ``max_equilibria`` or what fits the memory, the smaller."""
+        """The budget of an n-body solve: ``max_equilibria`` or what fits the memory, the smaller.
+
+        Parameters
+        ----------
+        n : int
+            Number of bodies.
+        max_equilibria : int, optional
+            The user's cap (default MAX_EQUILIBRIA).
+        stability : bool
+            Whether verdicts are attached.
+
+        Returns
+        -------
+        Budget
+            The budget.
+        """
         requested = MAX_EQUILIBRIA if max_equilibria is None else int(max_equilibria)
         if requested < 0:
             raise ValueError(f"max_equilibria must be >= 0; got {requested}")
@@ -101,17 +135,47 @@ class Budget:
         return max(self.limit - self.used, 0)
 
     def admit(self, count: int) -> bool:
-        """Reserve ``count`` tuples if they fit; False (nothing reserved) if not."""
+        """Reserve ``count`` tuples if they fit.
+
+        Parameters
+        ----------
+        count : int
+            Tuples asked for.
+
+        Returns
+        -------
+        bool
+            True when reserved; False (nothing reserved) if not.
+        """
         if count > self.remaining:
             return False
         self.used += int(count)
         return True
 
     def release(self, count: int) -> None:
-        """Give back tuples that were reserved but are not kept."""
+        """Give back tuples that were reserved but are not kept.
+
+        Parameters
+        ----------
+        count : int
+            Tuples given back.
+        """
         self.used = max(self.used - int(count), 0)
 
     def refusal(self, what: str, count: int | str) -> str:
-        """The diagnostic for a refused request."""
+        """The diagnostic for a refused request.
+
+        Parameters
+        ----------
+        what : str
+            What asked (a family and branch).
+        count : int or str
+            How many tuples it needed.
+
+        Returns
+        -------
+        str
+            One sentence: the count, what is left of the limit, and the limit's reason.
+        """
         return (f"{what}: not enumerated: {count} attitude tuples (counted before building) exceed the "
                 f"{self.remaining} left of the limit of {self.limit} ({self.reason})")

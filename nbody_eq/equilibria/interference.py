@@ -29,7 +29,18 @@ CHUNK = 1024  # equilibria per batched pair test
 
 
 def shaped_pairs(system: System) -> list[tuple[int, int]]:
-    """Every pair (i < k) of bodies that both have a shape."""
+    """Every pair of bodies that both have a shape.
+
+    Parameters
+    ----------
+    system : System
+        The system.
+
+    Returns
+    -------
+    list of tuple of (int, int)
+        (i, k) with i < k.
+    """
     shaped = [i for i, b in enumerate(system.bodies) if b.shape is not None]
     return [(i, k) for a, i in enumerate(shaped) for k in shaped[a + 1:]]
 
@@ -77,9 +88,23 @@ def _sphere_depth(sphere: Shape, c: np.ndarray, other: Shape, R: np.ndarray,
 
 def overlap_depth(A: Shape, RA: np.ndarray, cA: np.ndarray, B: Shape, RB: np.ndarray, cB: np.ndarray
                   ) -> np.ndarray:
-    """How deep solids A and B overlap, batched over placements: attitudes RA, RB (N, 3, 3) (body axes ->
-    common axes) and centres cA, cB (N, 3).  (N,): > 0 overlap, <= 0 apart or touching (module
-    docstring: exact for boxes and spheres, a lower bound for cylinders)."""
+    """How deep solids A and B overlap, batched over placements (module docstring: exact for boxes and
+    spheres, a lower bound for cylinders).
+
+    Parameters
+    ----------
+    A, B : Shape
+        The solids.
+    RA, RB : numpy.ndarray
+        Their attitudes (N, 3, 3), body axes -> common axes.
+    cA, cB : numpy.ndarray
+        Their centres (N, 3).
+
+    Returns
+    -------
+    numpy.ndarray
+        (N,): > 0 overlap, <= 0 apart or touching.
+    """
     if A.kind is ShapeKind.SPHERE:
         return _sphere_depth(A, cA, B, RB, cB)
     if B.kind is ShapeKind.SPHERE:
@@ -88,9 +113,20 @@ def overlap_depth(A: Shape, RA: np.ndarray, cA: np.ndarray, B: Shape, RB: np.nda
 
 
 def pair_depths(system: System, rotations: np.ndarray) -> tuple[list[tuple[int, int]], np.ndarray]:
-    """(pairs, depths): the shaped pairs and, per equilibrium (N, n, 3, 3) and pair, how deep they
-    overlap (module docstring; > 0 overlap, <= 0 apart or touching), in the configuration's length
-    unit.  Shape (N, pairs)."""
+    """How deep the shaped pairs overlap at each equilibrium, in the configuration's length unit.
+
+    Parameters
+    ----------
+    system : System
+        The system.
+    rotations : numpy.ndarray
+        Equilibria (N, n, 3, 3).
+
+    Returns
+    -------
+    tuple
+        The shaped pairs and the depths (N, pairs): > 0 overlap, <= 0 apart or touching.
+    """
     R = np.asarray(rotations, float).reshape(-1, system.n, 3, 3)
     pairs = shaped_pairs(system)
     depths = np.zeros((len(R), len(pairs)))
@@ -111,7 +147,21 @@ def pair_depths(system: System, rotations: np.ndarray) -> tuple[list[tuple[int, 
 
 
 def interfering(system: System, rotations: np.ndarray) -> tuple[list[tuple[int, int]], np.ndarray]:
-    """(pairs, mask): which shaped pairs interfere at each equilibrium, (N, pairs) booleans."""
+    """Which shaped pairs interfere at each equilibrium: deeper than INTERFERENCE_RTOL times the sum of
+    their bounding radii.
+
+    Parameters
+    ----------
+    system : System
+        The system.
+    rotations : numpy.ndarray
+        Equilibria (N, n, 3, 3).
+
+    Returns
+    -------
+    tuple
+        The shaped pairs and the mask (N, pairs).
+    """
     pairs, depths = pair_depths(system, rotations)
     size = np.array([system.bodies[i].shape.bounding_radius + system.bodies[k].shape.bounding_radius
                      for i, k in pairs])
@@ -119,13 +169,38 @@ def interfering(system: System, rotations: np.ndarray) -> tuple[list[tuple[int, 
 
 
 def interference(system: System, rotations: np.ndarray) -> list[tuple[tuple[str, str], ...]]:
-    """Per equilibrium of the batch (N, n, 3, 3): the pairs of bodies (names, in body order) whose solids
-    interpenetrate; () when none do or no two bodies have a shape."""
+    """The pairs of bodies whose solids interpenetrate, per equilibrium.
+
+    Parameters
+    ----------
+    system : System
+        The system.
+    rotations : numpy.ndarray
+        Equilibria (N, n, 3, 3).
+
+    Returns
+    -------
+    list of tuple
+        Per equilibrium, the pairs (names, in body order); () when none do or no two bodies have a shape.
+    """
     pairs, mask = interfering(system, rotations)
     names = [(system.bodies[i].name, system.bodies[k].name) for i, k in pairs]
     return [tuple(n for n, hit in zip(names, row, strict=True) if hit) for row in mask]
 
 
 def feasible(system: System, rotations: np.ndarray) -> np.ndarray:
-    """(N,) whether no two shaped bodies interpenetrate at each equilibrium."""
+    """Whether no two shaped bodies interpenetrate at each equilibrium.
+
+    Parameters
+    ----------
+    system : System
+        The system.
+    rotations : numpy.ndarray
+        Equilibria (N, n, 3, 3).
+
+    Returns
+    -------
+    numpy.ndarray
+        (N,) boolean.
+    """
     return ~interfering(system, rotations)[1].any(axis=1)

@@ -47,8 +47,19 @@ def _symmetrise(P: np.ndarray) -> np.ndarray:
 
 
 def planar_system(P: np.ndarray) -> QuadricSystem:
-    """The planar system as forms on X = (x_0, c_1, s_1, ..., c_n, s_n), with its symmetry x -> −x
-    (every equation even)."""
+    """The planar system as forms on X = (x_0, c_1, s_1, ..., c_n, s_n), with its symmetry x -> −x (every
+    equation even).
+
+    Parameters
+    ----------
+    P : numpy.ndarray
+        The family's matrices (n, 2n, 2n) (:func:`block_system`).
+
+    Returns
+    -------
+    QuadricSystem
+        The n equations and the n circles c_i² + s_i² = 1.
+    """
     Ps = _symmetrise(P)
     n = Ps.shape[0]
     m = 2 * n + 1
@@ -62,7 +73,18 @@ def planar_system(P: np.ndarray) -> QuadricSystem:
 
 
 def block_system(M: np.ndarray) -> np.ndarray:
-    """P (n, 2n, 2n) from blocks M (n, n, 2, 2): f_i = sum_j u_i^T M[i, j] u_j (symmetrised)."""
+    """P from blocks: f_i = sum_j u_i^T M[i, j] u_j (symmetrised).
+
+    Parameters
+    ----------
+    M : numpy.ndarray
+        Blocks (n, n, 2, 2).
+
+    Returns
+    -------
+    numpy.ndarray
+        P (n, 2n, 2n).
+    """
     M = np.asarray(M, dtype=float)
     n = M.shape[0]
     P = np.zeros((n, 2 * n, 2 * n))
@@ -73,10 +95,22 @@ def block_system(M: np.ndarray) -> np.ndarray:
 
 
 def random_planar_system(n: int, rng: np.random.Generator | int = 0, pattern: str = "full") -> np.ndarray:
-    """Random member of the planar family.
+    """A random member of the planar family.
 
-    pattern: ``"full"`` (every block M_ij random), ``"chain"`` (M_ij nonzero for |i - j| <= 1), or
-    ``"tree"`` (M_ij nonzero for i = j and neighbours in a random tree).
+    Parameters
+    ----------
+    n : int
+        Number of bodies.
+    rng : numpy.random.Generator or int
+        The generator, or its seed.
+    pattern : str
+        ``"full"`` (every block M_ij random), ``"chain"`` (M_ij nonzero for |i - j| <= 1), or ``"tree"``
+        (M_ij nonzero for i = j and neighbours in a random tree).
+
+    Returns
+    -------
+    numpy.ndarray
+        P (n, 2n, 2n).
     """
     rng = np.random.default_rng(rng)
     if pattern == "full":
@@ -93,9 +127,22 @@ def random_planar_system(n: int, rng: np.random.Generator | int = 0, pattern: st
 
 
 def planar_residuals(P: np.ndarray, x: np.ndarray) -> np.ndarray:
-    """Relative residuals (k, 2n) of solutions x (k, 2n): |f(x)| / (Σ|P_i| · max|x|²), the size the
-    equation's terms could have at this magnitude.  (Dividing by the sum of the terms' own sizes instead
-    fails where every term vanishes at once, as at c_i = 0 in the special class.)"""
+    """Relative residuals of solutions: |f(x)| / (Σ|P_i| · max|x|²), the size the equation's terms could
+    have at this magnitude.  (Dividing by the sum of the terms' own sizes instead fails where every term
+    vanishes at once, as at c_i = 0 in the special class.)
+
+    Parameters
+    ----------
+    P : numpy.ndarray
+        The family's matrices (n, 2n, 2n).
+    x : numpy.ndarray
+        Solutions (k, 2n).
+
+    Returns
+    -------
+    numpy.ndarray
+        (k, 2n).
+    """
     P = _symmetrise(P)
     x = np.atleast_2d(x)
     f = np.einsum("ka,iab,kb->ki", x, P, x)

@@ -34,7 +34,22 @@ def _close_pairs(E: np.ndarray, radius: float) -> np.ndarray:
 
 
 def orbit_pairs(x: np.ndarray, symmetry: SignSymmetry, tol: float) -> np.ndarray:
-    """Pairs (p, q), p != q, with x_p = g x_q for some group element g (within tol, relative)."""
+    """Pairs of rows of which one is an image of the other: x_p = g x_q for some group element g.
+
+    Parameters
+    ----------
+    x : numpy.ndarray
+        Points (k, nvar).
+    symmetry : SignSymmetry
+        The system's sign symmetry.
+    tol : float
+        Relative distance of one point.
+
+    Returns
+    -------
+    numpy.ndarray
+        Pairs (p, q), p != q, shape (k', 2).
+    """
     N = len(x)
     if N == 0:
         return np.zeros((0, 2), dtype=np.int64)
@@ -46,13 +61,43 @@ def orbit_pairs(x: np.ndarray, symmetry: SignSymmetry, tol: float) -> np.ndarray
 
 
 def jumped(x: np.ndarray, symmetry: SignSymmetry, tol: float) -> np.ndarray:
-    """Indices of endpoints that coincide with (an image of) another one: some path jumped."""
+    """Endpoints that coincide with (an image of) another one: some path jumped.
+
+    Parameters
+    ----------
+    x : numpy.ndarray
+        Points (k, nvar).
+    symmetry : SignSymmetry
+        The system's sign symmetry.
+    tol : float
+        Relative distance of one point.
+
+    Returns
+    -------
+    numpy.ndarray
+        Their indices.
+    """
     pairs = orbit_pairs(x, symmetry, tol)
     return np.unique(pairs.ravel()) if len(pairs) else np.zeros(0, dtype=np.int64)
 
 
 def dedupe(x: np.ndarray, symmetry: SignSymmetry, tol: float) -> np.ndarray:
-    """One representative per orbit among the rows of x."""
+    """One representative per orbit among the rows of x.
+
+    Parameters
+    ----------
+    x : numpy.ndarray
+        Points (k, nvar).
+    symmetry : SignSymmetry
+        The system's sign symmetry.
+    tol : float
+        Relative distance of one point.
+
+    Returns
+    -------
+    numpy.ndarray
+        The representatives (the first row of each orbit), in row order.
+    """
     N = len(x)
     if N == 0:
         return x
@@ -73,8 +118,23 @@ def dedupe(x: np.ndarray, symmetry: SignSymmetry, tol: float) -> np.ndarray:
 
 
 def orbits(x: np.ndarray, symmetry: SignSymmetry, tol: float) -> np.ndarray:
-    """Every image of every row of x (one point per orbit), each distinct point once: a point fixed
-    by a group element g (every coordinate g flips is ~0) is not repeated for g."""
+    """Every image of every row of x (one point per orbit), each distinct point once: a point fixed by a
+    group element g (every coordinate g flips is ~0) is not repeated for g.
+
+    Parameters
+    ----------
+    x : numpy.ndarray
+        Points (k, nvar).
+    symmetry : SignSymmetry
+        The system's sign symmetry.
+    tol : float
+        Relative distance of one point.
+
+    Returns
+    -------
+    numpy.ndarray
+        The points.
+    """
     if len(x) == 0:
         return x
     signs, _ = symmetry.elements()

@@ -37,8 +37,18 @@ class Shape:
 
     @classmethod
     def from_config(cls, shape: dict[str, Any] | None) -> Shape | None:
-        """From the configuration's ``{box: [a, b, c]}``, ``{cylinder: {radius, length}}`` or
-        ``{sphere: {radius}}`` (None stays None)."""
+        """A shape from the configuration.
+
+        Parameters
+        ----------
+        shape : dict or None
+            ``{box: [a, b, c]}``, ``{cylinder: {radius, length}}`` or ``{sphere: {radius}}``.
+
+        Returns
+        -------
+        Shape or None
+            The solid (None stays None).
+        """
         if not shape:
             return None
         kind, size = next(iter(shape.items()))
@@ -66,7 +76,20 @@ class Shape:
         return float(np.linalg.norm(self.half))
 
     def contains(self, points: np.ndarray, margin: float = 0.0) -> np.ndarray:
-        """Whether points (..., 3) in body axes lie inside the solid shrunk by ``margin`` (exact)."""
+        """Whether points lie inside the solid shrunk by ``margin`` (exact).
+
+        Parameters
+        ----------
+        points : numpy.ndarray
+            (..., 3) in body axes, from the centre.
+        margin : float
+            How much the solid is shrunk.
+
+        Returns
+        -------
+        numpy.ndarray
+            (...,) boolean.
+        """
         p = np.asarray(points, float)
         h = np.asarray(self.half)
         if self.kind is ShapeKind.BOX:
@@ -76,8 +99,19 @@ class Shape:
         return np.linalg.norm(p, axis=-1) <= h[0] - margin
 
     def depth(self, points: np.ndarray) -> np.ndarray:
-        """Distance (…,) from points inside to the surface (negative outside: minus the distance for a
-        sphere or a cylinder's side, a lower bound of it otherwise) — for tests and diagnostics."""
+        """Distance from points inside to the surface — for tests and diagnostics.
+
+        Parameters
+        ----------
+        points : numpy.ndarray
+            (..., 3) in body axes, from the centre.
+
+        Returns
+        -------
+        numpy.ndarray
+            (...,); negative outside: minus the distance for a sphere or a cylinder's side, a lower
+            bound of it otherwise.
+        """
         p = np.asarray(points, float)
         h = np.asarray(self.half)
         if self.kind is ShapeKind.BOX:

@@ -81,8 +81,25 @@ def _parse(text: str) -> Any:
 
 
 def read_saved(path: str, system: System) -> SolveResult:
-    """The solve result saved in ``path`` for ``system``, every equilibrium verified (module
-    docstring); raises :class:`~nbody_eq.errors.ConfigError` naming the file and the problem."""
+    """The solve result saved in ``path`` for ``system``, every equilibrium verified (module docstring).
+
+    Parameters
+    ----------
+    path : str
+        A ``solve --format json`` document (solve/3 or solve/2).
+    system : System
+        The system it must belong to.
+
+    Returns
+    -------
+    SolveResult
+        The saved result.
+
+    Raises
+    ------
+    ConfigError
+        Naming the file and the problem.
+    """
     from nbody_eq.config import read_bounded_text
 
     text = read_bounded_text(path, limit=MAX_SAVED_BYTES, what="JSON document")

@@ -38,16 +38,46 @@ FIELD_UNITS = (("inertia", "kg·m²"), ("mass", "kg"), ("points", "m"), ("box", 
 
 
 def parameter_label(param) -> str:
-    """The axis label of a swept parameter: its address and, where the field has one, its unit."""
+    """The axis label of a swept parameter: its address and, where the field has one, its unit.
+
+    Parameters
+    ----------
+    param : Parameter
+        The parameter.
+
+    Returns
+    -------
+    str
+        The label.
+    """
     names = [n for n in param.field.replace("]", "").replace("[", ".").split(".") if not n.isdigit()]
     unit = next((u for key, u in FIELD_UNITS if names and names[-1] == key), None)
     return param.address + (f" ({unit})" if unit else "")
 
 
 def count_steps(xs, counts, events, of, *, log: bool = False) -> tuple[list[float], list[float]]:
-    """(x, y) of a step line (``where="post"``) of ``counts`` per sample that changes at the located
-    events between neighbouring samples, ``of(event.above)`` after each; at the middle of a gap (the
-    geometric one for a ``log`` parameter) only where the count changes with no event located in it."""
+    """A step line (``where="post"``) of ``counts`` per sample that changes at the located events between
+    neighbouring samples, ``of(event.above)`` after each; at the middle of a gap (the geometric one for a
+    ``log`` parameter) only where the count changes with no event located in it.
+
+    Parameters
+    ----------
+    xs : sequence of float
+        The samples' parameter values.
+    counts : sequence of float
+        The count at each sample.
+    events : sequence of Event
+        The located events.
+    of : callable
+        The count of an event's ``above`` counts.
+    log : bool
+        Whether the parameter is swept logarithmically.
+
+    Returns
+    -------
+    tuple of list of float
+        (x, y) of the step line.
+    """
     x, y = [xs[0]], [counts[0]]
     for k in range(len(xs) - 1):
         a, b = xs[k], xs[k + 1]
@@ -64,12 +94,31 @@ def count_steps(xs, counts, events, of, *, log: bool = False) -> tuple[list[floa
 
 
 def sweep_figure(result):
-    """The sweep's figure (a matplotlib Figure): the diagram for one parameter, the maps for two."""
+    """The sweep's figure: the diagram for one parameter, the maps for two.
+
+    Parameters
+    ----------
+    result : SweepResult
+        The sweep's result.
+
+    Returns
+    -------
+    matplotlib.figure.Figure
+        The figure (close it).
+    """
     return _diagram(result) if len(result.sweep.params) == 1 else _map(result)
 
 
 def draw_sweep(result, path: str | Path) -> None:
-    """The sweep's figure to ``path`` (.png, .svg or .pdf)."""
+    """The sweep's figure (:func:`sweep_figure`) to a file.
+
+    Parameters
+    ----------
+    result : SweepResult
+        The sweep's result.
+    path : str or pathlib.Path
+        The output file (.png, .svg or .pdf).
+    """
     output_format(path)
     fig = sweep_figure(result)
     try:

@@ -66,7 +66,20 @@ class Solves:
         self.count = 0  # solves run for the events
 
     def get(self, values: Sequence[float], what: str = "confirming events") -> list[Solution]:
-        """The solutions at ``values`` (solved in parallel where not known yet)."""
+        """The solutions at parameter values (solved in parallel where not known yet).
+
+        Parameters
+        ----------
+        values : sequence of float
+            Values of the swept parameter.
+        what : str
+            What the solves are for (progress messages).
+
+        Returns
+        -------
+        list of Solution
+            One per value.
+        """
         todo = sorted({float(v) for v in values if float(v) not in self.known})
         pending = {}
         for v in todo:
@@ -485,7 +498,22 @@ def _stability_event(c: _Candidate, s_lo: Solution, s_hi: Solution) -> Event:
 
 # ------------------------------------------------------------------------------------------ driver
 def gaps(samples: Sequence[SampleRecord], tol: float | None, rtol: float) -> list[Gap]:
-    """The neighbouring pairs of usable samples between which something changes."""
+    """The neighbouring pairs of usable samples between which something changes.
+
+    Parameters
+    ----------
+    samples : sequence of SampleRecord
+        The sweep's samples.
+    tol : float or None
+        Absolute tolerance of an event's location (None: ``rtol``).
+    rtol : float
+        Tolerance relative to the sweep's range.
+
+    Returns
+    -------
+    list of Gap
+        In parameter order.
+    """
     out = []
     for s, t in zip(samples, samples[1:], strict=False):
         if not (s.ok and t.ok and s.counts is not None and t.counts is not None):
@@ -515,9 +543,27 @@ def locate_events(
     progress: Report | None = None,
     solutions: Mapping[int, Solution] | None = None,
 ) -> tuple[Event, ...]:
-    """Every event of a one-parameter sweep, in parameter order.  ``solutions``: the sweep's own solves
-    by sample index (reused; a gap end without one is solved again).  Brackets come from continuation
-    in this process; the confirming solves run on ``executor``, in parallel."""
+    """Every event of a one-parameter sweep, in parameter order.  Brackets come from continuation in this
+    process; the confirming solves run on ``executor``, in parallel.
+
+    Parameters
+    ----------
+    sweep : Sweep
+        The sweep.
+    samples : sequence of SampleRecord
+        Its samples.
+    executor : Executor
+        Where the confirming solves run.
+    progress : callable, optional
+        Receives short messages about long work.
+    solutions : mapping, optional
+        The sweep's own solves by sample index (reused; a gap end without one is solved again).
+
+    Returns
+    -------
+    tuple of Event
+        The events.
+    """
     problem = sweep.problem
     todo = gaps(samples, sweep.settings.event_tol, sweep.settings.event_rtol)
     by_index = {s.index: s for s in samples}

@@ -68,7 +68,13 @@ class Parameter:
         return "log" if self.log else "linear"
 
     def file_sample(self) -> int | None:
-        """The index of the sample that equals the file's own value (to 1e-12 relative), if any."""
+        """The sample that equals the file's own value (to FILE_VALUE_RTOL relative), if any.
+
+        Returns
+        -------
+        int or None
+            Its position along the parameter, or None.
+        """
         if self.file_value is None:
             return None
         v = self.values
@@ -76,6 +82,13 @@ class Parameter:
         return k if abs(v[k] - self.file_value) <= FILE_VALUE_RTOL * max(1.0, abs(self.file_value)) else None
 
     def as_dict(self) -> dict:
+        """The parameter as the sweep's header records it.
+
+        Returns
+        -------
+        dict
+            Address, field, range, count, spacing, the file's value and its sample.
+        """
         return {
             "address": self.address,
             "field": self.field,
@@ -89,7 +102,25 @@ class Parameter:
 
 
 def parse_vary(text: str, raw: Mapping) -> Parameter:
-    """``ADDRESS=lo:hi:count[:log]`` checked against the parsed (unvalidated) YAML mapping ``raw``."""
+    """One ``--vary`` text, checked against the configuration.
+
+    Parameters
+    ----------
+    text : str
+        ``ADDRESS=lo:hi:count[:log]``.
+    raw : mapping
+        The parsed (unvalidated) YAML mapping of the configuration.
+
+    Returns
+    -------
+    Parameter
+        The parameter.
+
+    Raises
+    ------
+    UsageError
+        Naming the address and what is wrong.
+    """
     text = "".join(str(text).split())
     if "=" not in text:
         raise UsageError(
@@ -128,8 +159,25 @@ def _float(where: str, name: str, text: str) -> float:
 
 
 def resolve(raw: Mapping, address: str) -> tuple[tuple[PathKey, ...], str, float | None]:
-    """Where ``address`` lives in the YAML mapping: (path, config field name, current value).  Raises
-    :class:`UsageError` naming the address and what is wrong."""
+    """Where an address lives in the YAML mapping.
+
+    Parameters
+    ----------
+    raw : mapping
+        The parsed (unvalidated) YAML mapping of the configuration.
+    address : str
+        ``bodies.NAME.mass``, ``joints.NAME.stiffness[1]`` and the like.
+
+    Returns
+    -------
+    tuple
+        (path of keys, config field name, current value or None).
+
+    Raises
+    ------
+    UsageError
+        Naming the address and what is wrong.
+    """
     where = f"--vary {address!r}"
     if not address:
         raise UsageError("--vary: empty address; expected e.g. 'bodies.tip.mass'")
@@ -238,7 +286,22 @@ def _as_number(node: object) -> float | None:
 
 
 def with_values(raw: Mapping, params: Sequence[Parameter], values: Sequence[float]) -> dict:
-    """A deep copy of ``raw`` with every parameter's field set to its value."""
+    """A deep copy of ``raw`` with every parameter's field set to its value.
+
+    Parameters
+    ----------
+    raw : mapping
+        The parsed (unvalidated) YAML mapping of the configuration.
+    params : sequence of Parameter
+        The swept parameters.
+    values : sequence of float
+        One value per parameter.
+
+    Returns
+    -------
+    dict
+        The sample's YAML mapping.
+    """
     out = copy.deepcopy(dict(raw))
     for p, v in zip(params, values, strict=True):
         node: object = out
@@ -249,22 +312,77 @@ def with_values(raw: Mapping, params: Sequence[Parameter], values: Sequence[floa
 
 
 def sample_config(raw: Mapping, source: str, params: Sequence[Parameter], values: Sequence[float]):
-    """The validated :class:`~nbody_eq.config.SystemConfig` of one sample (raises ConfigError)."""
+    """The validated configuration of one sample.
+
+    Parameters
+    ----------
+    raw : mapping
+        The parsed (unvalidated) YAML mapping of the configuration.
+    source : str
+        The file's name, for messages.
+    params : sequence of Parameter
+        The swept parameters.
+    values : sequence of float
+        One value per parameter.
+
+    Returns
+    -------
+    SystemConfig
+        The sample's configuration.
+
+    Raises
+    ------
+    ConfigError
+        When the values make it invalid.
+    """
     from nbody_eq.config import parse_config
 
     return parse_config(with_values(raw, params, values), source)
 
 
 def sample_system(raw: Mapping, source: str, params: Sequence[Parameter], values: Sequence[float]):
-    """The :class:`~nbody_eq.model.System` of one sample (raises ConfigError)."""
+    """The system of one sample.
+
+    Parameters
+    ----------
+    raw : mapping
+        The parsed (unvalidated) YAML mapping of the configuration.
+    source : str
+        The file's name, for messages.
+    params : sequence of Parameter
+        The swept parameters.
+    values : sequence of float
+        One value per parameter.
+
+    Returns
+    -------
+    System
+        The sample's system.
+
+    Raises
+    ------
+    ConfigError
+        When the values make it invalid.
+    """
     from nbody_eq.model import System
 
     return System.from_config(sample_config(raw, source, params, values))
 
 
 def load_raw(path: str) -> tuple[dict, str]:
-    """The parsed YAML mapping of a configuration file and its source name, after checking that the
-    file itself is a valid configuration (so every later error is the sweep's, not the file's)."""
+    """The parsed YAML mapping of a configuration file, after checking that the file itself is a valid
+    configuration (so every later error is the sweep's, not the file's).
+
+    Parameters
+    ----------
+    path : str
+        The configuration file.
+
+    Returns
+    -------
+    tuple
+        (mapping, source name).
+    """
     from pathlib import Path
 
     import yaml
