@@ -86,18 +86,47 @@ class Branch:
         return self.family != "planar-x2x3" and all(p.special for p in self.placements)
 
     def triads(self) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-        """Per body, body axes: the in-plane reference d, t = n × d, and the normal n; each (n, 3)."""
+        """Per body, in body axes: the in-plane reference d, t = n × d, and the normal n.
+
+        Returns
+        -------
+        tuple of numpy.ndarray
+            d, t, n, each (n, 3).
+        """
         d = np.array([pl.reference for pl in self.placements])
         nn = np.array([pl.normal for pl in self.placements])
         return d, np.cross(nn, d), nn
 
     def label(self, system: System) -> str:
+        """The branch's label: every body's placement.
+
+        Parameters
+        ----------
+        system : System
+            The system.
+
+        Returns
+        -------
+        str
+            ``name:placement`` per body.
+        """
         return " ".join(f"{b.name}:{p.label}" for b, p in zip(system.bodies, self.placements, strict=True))
 
 
 # ----------------------------------------------------------------------------------------- branches
 def axis_label(v: np.ndarray) -> str:
-    """'+e3' for a body axis, else the components."""
+    """'+e3' for a body axis, else the components.
+
+    Parameters
+    ----------
+    v : numpy.ndarray
+        A unit vector (3,), body axes.
+
+    Returns
+    -------
+    str
+        The label.
+    """
     k = int(np.argmax(np.abs(v)))
     if abs(abs(v[k]) - 1.0) < LABEL_TOL:
         return f"{'-' if v[k] < 0 else '+'}e{k + 1}"
@@ -105,15 +134,39 @@ def axis_label(v: np.ndarray) -> str:
 
 
 def point_span(points: np.ndarray, length: float) -> tuple[int, np.ndarray]:
-    """Rank of the body's joint points (from its CM) and the right singular vectors (a basis whose
-    first ``rank`` rows span the points).  Singular values <= SPAN_TOL · ``length`` count as zero."""
+    """Rank of the body's joint points and a basis whose first ``rank`` rows span them.
+
+    Parameters
+    ----------
+    points : numpy.ndarray
+        Joint points (k, 3), from the CM.
+    length : float
+        The length scale: singular values <= SPAN_TOL · ``length`` count as zero.
+
+    Returns
+    -------
+    tuple
+        (rank, right singular vectors (3, 3)).
+    """
     rank, basis, _ = point_span_detail(points, length)
     return rank, basis
 
 
 def point_span_detail(points: np.ndarray, length: float) -> tuple[int, np.ndarray, float]:
-    """As :func:`point_span`, and the largest singular value treated as zero, relative to ``length``
-    (how far the points are from the line/plane they are taken to lie in)."""
+    """As :func:`point_span`, and how far the points are from the line or plane they are taken to lie in.
+
+    Parameters
+    ----------
+    points : numpy.ndarray
+        Joint points (k, 3), from the CM.
+    length : float
+        The length scale.
+
+    Returns
+    -------
+    tuple
+        (rank, right singular vectors, largest singular value treated as zero relative to ``length``).
+    """
     pts = np.asarray(points, float).reshape(-1, 3)
     if len(pts) == 0:
         return 0, np.eye(3), 0.0
@@ -130,7 +183,20 @@ def point_span_detail(points: np.ndarray, length: float) -> tuple[int, np.ndarra
 
 def principal_directions_perpendicular_to(inertia: np.ndarray, d: np.ndarray) -> list[np.ndarray]:
     """Principal directions of ``inertia`` perpendicular to ``d`` — one representative per direction,
-    chosen inside degenerate eigenspaces."""
+    chosen inside degenerate eigenspaces.
+
+    Parameters
+    ----------
+    inertia : numpy.ndarray
+        (3, 3).
+    d : numpy.ndarray
+        A unit vector (3,).
+
+    Returns
+    -------
+    list of numpy.ndarray
+        Unit vectors.
+    """
     out = []
     tol = eigenvector_tol(inertia)
     for space in eigenspaces(inertia):  # v = Q y with dᵀ Q y = 0
@@ -144,7 +210,22 @@ def principal_directions_perpendicular_to(inertia: np.ndarray, d: np.ndarray) ->
 
 
 def body_placements(system: System, i: int, family: str) -> tuple[list[BodyPlacement], str | None]:
-    """Admissible placements of body i for this plane, or a reason why there are none."""
+    """Admissible placements of body i for this plane.
+
+    Parameters
+    ----------
+    system : System
+        The system.
+    i : int
+        The body.
+    family : str
+        planar-x1x2, planar-x1x3 or planar-x2x3.
+
+    Returns
+    -------
+    tuple
+        The placements, and None or the reason there are none.
+    """
     body = system.bodies[i]
     inertia = body.inertia
     points = system.points_of[i][1:]
@@ -203,7 +284,20 @@ def body_placements(system: System, i: int, family: str) -> tuple[list[BodyPlace
 
 
 def placements_per_body(system: System, family: str) -> tuple[list[list[BodyPlacement]], list[str]]:
-    """Every body's admissible placements, or the reasons this family is impossible."""
+    """Every body's admissible placements.
+
+    Parameters
+    ----------
+    system : System
+        The system.
+    family : str
+        The planar family.
+
+    Returns
+    -------
+    tuple
+        Per body its placements, and the reasons this family is impossible (empty when it is possible).
+    """
     per_body, reasons = [], []
     for i in range(system.n):
         placements, reason = body_placements(system, i, family)
@@ -214,15 +308,39 @@ def placements_per_body(system: System, family: str) -> tuple[list[list[BodyPlac
 
 
 def branch_count(per_body: list[list[BodyPlacement]]) -> int:
-    """Number of branches: the product of the per-body placement counts (exact integer)."""
+    """Number of branches: the product of the per-body placement counts (exact integer).
+
+    Parameters
+    ----------
+    per_body : list of list of BodyPlacement
+        Every body's placements.
+
+    Returns
+    -------
+    int
+        The count.
+    """
     return math.prod(len(p) for p in per_body)
 
 
 def branches(system: System, family: str, limit: int = MAX_BRANCHES) -> tuple[list[Branch], list[str]]:
-    """Every combination of the bodies' placements, or the reasons this family is impossible.
+    """Every combination of the bodies' placements.
 
-    The number of branches is counted first; more than ``limit`` raises :class:`LimitExceeded` before
-    any is built."""
+    Parameters
+    ----------
+    system : System
+        The system.
+    family : str
+        The planar family.
+    limit : int
+        The most branches built (default MAX_BRANCHES): counted first, more raises LimitExceeded before
+        any is built.
+
+    Returns
+    -------
+    tuple
+        The branches, and the reasons this family is impossible.
+    """
     per_body, reasons = placements_per_body(system, family)
     if reasons:
         return [], reasons
@@ -235,10 +353,23 @@ def branches(system: System, family: str, limit: int = MAX_BRANCHES) -> tuple[li
 
 # ----------------------------------------------------------------------------------------- attitudes
 def attitudes(branch: Branch, c: np.ndarray, s: np.ndarray) -> np.ndarray:
-    """R_i for (c_i, s_i) of shape (m, n): d_i -> c x_a + s x_b, n_i -> x_p.  Shape (m, n, 3, 3).
+    """Attitudes of a branch for (c_i, s_i): d_i -> c x_a + s x_b, n_i -> x_p.
 
     R = [Rd Rt Rn][d t n]ᵀ with Rd = c x_a + s x_b, Rt = x_p × Rd, Rn = x_p is linear in (c, s):
-    R = c C_i + s S_i + N_i with constant matrices per body."""
+    R = c C_i + s S_i + N_i with constant matrices per body.
+
+    Parameters
+    ----------
+    branch : Branch
+        The branch.
+    c, s : numpy.ndarray
+        Cosines and sines (m, n).
+
+    Returns
+    -------
+    numpy.ndarray
+        (m, n, 3, 3).
+    """
     p, a, b = PLANES[branch.family]
     E = np.eye(3)
     d, t, nn = branch.triads()
@@ -252,7 +383,20 @@ def attitudes(branch: Branch, c: np.ndarray, s: np.ndarray) -> np.ndarray:
 
 
 def polynomial_system(system: System, branch: Branch) -> np.ndarray:
-    """P_i (n, 2n, 2n), symmetric: f_i(x) = xᵀ P_i x with x = (c_1, s_1, …, c_n, s_n)."""
+    """The branch's torque equations f_i(x) = xᵀ P_i x with x = (c_1, s_1, …, c_n, s_n).
+
+    Parameters
+    ----------
+    system : System
+        The (canonical) system.
+    branch : Branch
+        One combination of the bodies' placements.
+
+    Returns
+    -------
+    numpy.ndarray
+        P (n, 2n, 2n), symmetric.
+    """
     p, a, b = PLANES[branch.family]
     n = system.n
     E = np.eye(3)
@@ -275,10 +419,20 @@ def polynomial_system(system: System, branch: Branch) -> np.ndarray:
 
 
 def equilibrate(P: np.ndarray) -> np.ndarray:
-    """The same polynomial system with each torque equation f_i scaled by a power of two so that its
-    largest coefficient is in [0.5, 1) (exact: no rounding).  The circle equations have coefficients 1,
-    so every row of the Jacobian is O(1) and the solvers' rcond tests are relative.  The
-    solution set is unchanged; an identically zero equation is left as it is."""
+    """The same polynomial system with each torque equation f_i scaled by a power of two so that its largest
+    coefficient is in [0.5, 1) (exact: no rounding).  The circle equations have coefficients 1, so every
+    row of the Jacobian is O(1) and the solvers' rcond tests are relative.
+
+    Parameters
+    ----------
+    P : numpy.ndarray
+        (n, 2n, 2n).
+
+    Returns
+    -------
+    numpy.ndarray
+        The scaled P; the solution set is unchanged, an identically zero equation left as it is.
+    """
     P = np.array(P, dtype=float)
     peak = np.abs(P).max(axis=(1, 2), initial=0.0)
     ok = np.isfinite(peak) & (peak > 0)
@@ -288,8 +442,21 @@ def equilibrate(P: np.ndarray) -> np.ndarray:
 
 
 def affine_jacobian_rcond(P: np.ndarray, x: np.ndarray) -> np.ndarray:
-    """σ_min/σ_max of the Jacobian of (xᵀP_i x, c_i² + s_i² − 1) at points x (m, 2n): the quantity the
-    homotopy solver tests against its ``rcond_tol`` (SINGULAR_RCOND), computed the same way."""
+    """σ_min/σ_max of the Jacobian of (xᵀP_i x, c_i² + s_i² − 1): the quantity the homotopy solver tests
+    against its ``rcond_tol`` (SINGULAR_RCOND), computed the same way.
+
+    Parameters
+    ----------
+    P : numpy.ndarray
+        (n, 2n, 2n).
+    x : numpy.ndarray
+        Points (m, 2n).
+
+    Returns
+    -------
+    numpy.ndarray
+        (m,).
+    """
     x = np.atleast_2d(x)
     n = P.shape[0]
     if len(x) == 0:
@@ -310,7 +477,20 @@ def affine_jacobian_rcond(P: np.ndarray, x: np.ndarray) -> np.ndarray:
 
 # ----------------------------------------------------------------------------------------- special
 def special_matrix(system: System, branch: Branch) -> np.ndarray:
-    """H of the factored equations (3.3-3): H_ii = (K_dd − K_tt)(i), H_ij = A_ij,dd = M b_ij b_ji."""
+    """H of the factored equations (3.3-3): H_ii = (K_dd − K_tt)(i), H_ij = A_ij,dd = M b_ij b_ji.
+
+    Parameters
+    ----------
+    system : System
+        The (canonical) system.
+    branch : Branch
+        One combination of the bodies' placements.
+
+    Returns
+    -------
+    numpy.ndarray
+        H (n, n).
+    """
     d, t, _ = branch.triads()
     H = np.einsum("ix,ijxy,jy->ij", d, system.A_blocks, d)
     K = system.augmented_inertia
@@ -319,7 +499,18 @@ def special_matrix(system: System, branch: Branch) -> np.ndarray:
 
 
 def sign_patterns(k: int) -> np.ndarray:
-    """Every pattern of k signs, shape (2^k, k) (+1 first), built by bit arithmetic; k <= 24."""
+    """Every pattern of k signs, built by bit arithmetic.
+
+    Parameters
+    ----------
+    k : int
+        Number of signs, k <= 24.
+
+    Returns
+    -------
+    numpy.ndarray
+        (2^k, k), all +1 first.
+    """
     if k > 24:
         raise LimitExceeded(f"{2 ** k} sign patterns of {k} signs: more than the limit of 2^24")
     bits = (np.arange(2**k, dtype=np.int64)[:, None] >> np.arange(k - 1, -1, -1)) & 1
@@ -338,11 +529,23 @@ class SpecialRoots:
     continua: list[dict] = field(default_factory=list)  # rank-deficient subsets (raw)
 
     def count(self) -> int:
-        """Tuples the rows expand to (exact integer)."""
+        """Tuples the rows expand to.
+
+        Returns
+        -------
+        int
+            Exact integer.
+        """
         return sum(len(s) * 2 ** int(F.sum()) for F, s in zip(self.free, self.sines, strict=True))
 
     def rows(self) -> tuple[np.ndarray, np.ndarray]:
-        """All rows with every cosine positive, (c, s) each (k, n), and the F mask of each, (k, n)."""
+        """All rows with every cosine positive, and which bodies are free in each.
+
+        Returns
+        -------
+        tuple of numpy.ndarray
+            (c, s) each (k, n), and the F mask of each row (k, n).
+        """
         if not self.sines:
             return np.zeros((0, self.n)), np.zeros((0, self.n)), np.zeros((0, self.n), dtype=bool)
         S = np.vstack(self.sines)
@@ -352,7 +555,18 @@ class SpecialRoots:
         return C, S, F
 
     def expand(self, keep: np.ndarray | None = None) -> tuple[np.ndarray, np.ndarray]:
-        """(c, s) of shape (m, n): every kept row with every sign of its cosines."""
+        """Every kept row with every sign of its cosines.
+
+        Parameters
+        ----------
+        keep : numpy.ndarray, optional
+            Mask of the rows kept (default: all).
+
+        Returns
+        -------
+        tuple of numpy.ndarray
+            (c, s) of shape (m, n).
+        """
         C0, S0, F = self.rows()
         if keep is not None:
             C0, S0, F = C0[keep], S0[keep], F[keep]
@@ -375,7 +589,18 @@ def special_class_roots(H: np.ndarray) -> SpecialRoots:
     """Solve the 2ⁿ linear systems of (3.3-2..4) — for every subset Z of bodies with cos φ_i = 0
     (sin φ_i = ±1, every sign pattern) the others' sines from H_FF s_F = −H_FZ σ — keeping the real
     solutions (|s| <= 1) with interior free sines (|s| = 1 belongs to a larger Z).  Nothing is expanded
-    by cosine signs: :meth:`SpecialRoots.count` gives the number of tuples first."""
+    by cosine signs: :meth:`SpecialRoots.count` gives the number of tuples first.
+
+    Parameters
+    ----------
+    H : numpy.ndarray
+        (n, n) (:func:`special_matrix`).
+
+    Returns
+    -------
+    SpecialRoots
+        The roots and the rank-deficient subsets.
+    """
     n = H.shape[0]
     if n > 24:
         raise LimitExceeded(f"special class of {n} bodies: 3^{n} linear solves exceed any limit")
@@ -406,18 +631,42 @@ def special_class_roots(H: np.ndarray) -> SpecialRoots:
 
 
 def special_class_sines(H: np.ndarray) -> tuple[np.ndarray, np.ndarray, list[dict]]:
-    """All real solutions of c_i [H s]_i = 0, c_i² + s_i² = 1 (3.3-2..4) by the 2ⁿ linear systems.
+    """All real solutions of c_i [H s]_i = 0, c_i² + s_i² = 1 (3.3-2..4) by the 2ⁿ linear systems.  (No
+    singular-Jacobian screening: that needs the polynomial system; :func:`planar_equilibria` applies it.)
 
-    Returns (c, s) arrays of shape (m, n) — each isolated solution with every sign of its cosines —
-    and the rank-deficient subsets (continua) as dicts.  (No singular-Jacobian screening: that needs the
-    polynomial system; :func:`planar_equilibria` applies it.)"""
+    Parameters
+    ----------
+    H : numpy.ndarray
+        (n, n) (:func:`special_matrix`).
+
+    Returns
+    -------
+    tuple
+        (c, s) of shape (m, n) — each isolated solution with every sign of its cosines — and the
+        rank-deficient subsets (continua) as dicts.
+    """
     roots = special_class_roots(H)
     c, s = roots.expand()
     return c, s, roots.continua
 
 
 def describe_special_continuum(system: System, branch: Branch, raw: dict) -> list[dict]:
-    """Turn a rank-deficient linear system into continua: free sines, their range, dependent ones."""
+    """Turn a rank-deficient linear system into continua: free sines, their range, dependent ones.
+
+    Parameters
+    ----------
+    system : System
+        The (canonical) system.
+    branch : Branch
+        One combination of the bodies' placements.
+    raw : dict
+        A rank-deficient subset of :func:`special_class_sines`.
+
+    Returns
+    -------
+    list of dict
+        Continuum entries.
+    """
     H, F, Z, sigma = raw["H"], raw["free_mask"], raw["fixed_mask"], raw["sigma"]
     names = [b.name for b in system.bodies]
     free_idx = np.nonzero(F)[0]
@@ -484,7 +733,24 @@ def describe_special_continuum(system: System, branch: Branch, raw: dict) -> lis
 
 
 def singular_point_entry(system: System, branch: Branch, x: np.ndarray, how: str) -> dict:
-    """A continuum entry for a singular real solution x = (c_1, s_1, ...) of a branch's system."""
+    """A continuum entry for a singular real solution of a branch's system.
+
+    Parameters
+    ----------
+    system : System
+        The (canonical) system.
+    branch : Branch
+        One combination of the bodies' placements.
+    x : numpy.ndarray
+        The solution (c_1, s_1, ...).
+    how : str
+        How it was found.
+
+    Returns
+    -------
+    dict
+        The entry.
+    """
     return {"family": branch.family, "branch": branch.label(system), "kind": "singular endpoint",
             "point": {"c": x[0::2].tolist(), "s": x[1::2].tolist()},
             "description": f"{branch.family} {branch.label(system)}: singular real solution ({how}; "
@@ -503,10 +769,28 @@ def planar_equilibria(system: System, family: str, *, seed: int = 0, budget: Bud
     """Every equilibrium of one planar family, over every branch.
 
     Works on the canonical system (nondimensionalised, near-special geometry made exact; the attitudes
-    are the same).  Every count — branches,
-    special-class tuples, homotopy paths — is taken before anything is built and checked against the
-    limits (:mod:`nbody_eq.equilibria.budget`); over a limit, the family is reported incomplete with a
-    diagnostic."""
+    are the same).  Every count — branches, special-class tuples, homotopy paths — is taken before
+    anything is built and checked against the limits (:mod:`nbody_eq.equilibria.budget`); over a limit,
+    the family is reported incomplete with a diagnostic.
+
+    Parameters
+    ----------
+    system : System
+        The system.
+    family : str
+        planar-x1x2, planar-x1x3 or planar-x2x3.
+    seed : int
+        Seed of the homotopy solver.
+    budget : Budget, optional
+        The attitude tuples the family may build.
+    progress : callable, optional
+        Receives short messages about long work.
+
+    Returns
+    -------
+    FamilyResult
+        The family's tuples, branch summaries, continua, diagnostics and notes.
+    """
     system = system.canonical
     budget = budget if budget is not None else Budget.for_system(system.n)
     per_body, reasons = placements_per_body(system, family)
@@ -656,6 +940,13 @@ class BranchProgress:
         self.label = ""
 
     def next(self, label: str) -> None:
+        """The next branch begins (a progress line at most every ``every`` seconds).
+
+        Parameters
+        ----------
+        label : str
+            The branch's label.
+        """
         self.done += 1
         self.label = label
         now = time.monotonic()
@@ -664,7 +955,13 @@ class BranchProgress:
             self.last = now
 
     def paths(self, message: str) -> None:
-        """A message of the homotopy solver about the current branch."""
+        """A message of the homotopy solver about the current branch.
+
+        Parameters
+        ----------
+        message : str
+            The solver's message.
+        """
         if self.sink:
             self.sink(f"{self.family} {self.label}: {message}")
             self.last = time.monotonic()

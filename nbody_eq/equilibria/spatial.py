@@ -137,8 +137,19 @@ def _w(i: int) -> np.ndarray:
 
 
 def torque_forms(A_blocks: np.ndarray) -> np.ndarray:
-    """The forms (6n, 6n + 1, 6n + 1) of T_i (rows 6i..6i+2), linear in A (real or complex):
-    [u_i × A_ij u_j]_a = Σ ε_abc u_i,b (A_ij)_cd u_j,d, and −3 times the same in w."""
+    """The forms of T_i (rows 6i..6i+2), linear in A (real or complex):
+    [u_i × A_ij u_j]_a = Σ ε_abc u_i,b (A_ij)_cd u_j,d, and −3 times the same in w.
+
+    Parameters
+    ----------
+    A_blocks : numpy.ndarray
+        A (n, n, 3, 3).
+
+    Returns
+    -------
+    numpy.ndarray
+        (6n, 6n + 1, 6n + 1), the constraint rows zero.
+    """
     n = A_blocks.shape[0]
     m = 6 * n + 1
     Q = np.zeros((6 * n, m, m), dtype=np.result_type(A_blocks, float))
@@ -152,7 +163,18 @@ def torque_forms(A_blocks: np.ndarray) -> np.ndarray:
 
 
 def constraint_forms(n: int) -> np.ndarray:
-    """|u_i|² − 1, |w_i|² − 1, u_i · w_i in rows 6i+3..6i+5 (the others zero)."""
+    """|u_i|² − 1, |w_i|² − 1, u_i · w_i in rows 6i+3..6i+5 (the others zero).
+
+    Parameters
+    ----------
+    n : int
+        Number of bodies.
+
+    Returns
+    -------
+    numpy.ndarray
+        (6n, 6n + 1, 6n + 1).
+    """
     m = 6 * n + 1
     Q = np.zeros((6 * n, m, m))
     for i in range(n):
@@ -164,13 +186,35 @@ def constraint_forms(n: int) -> np.ndarray:
 
 
 def spatial_forms(A_blocks: np.ndarray) -> np.ndarray:
-    """All 6n forms of the spatial system for A (n, n, 3, 3)."""
+    """All 6n forms of the spatial system.
+
+    Parameters
+    ----------
+    A_blocks : numpy.ndarray
+        A (n, n, 3, 3).
+
+    Returns
+    -------
+    numpy.ndarray
+        (6n, 6n + 1, 6n + 1): :func:`torque_forms` plus :func:`constraint_forms`.
+    """
     return torque_forms(A_blocks) + constraint_forms(A_blocks.shape[0])
 
 
 @cache
 def spatial_symmetry(n: int) -> SignSymmetry:
-    """u -> −u and w -> −w (all bodies at once); u_i · w_i is odd under both, the rest even."""
+    """u -> −u and w -> −w (all bodies at once); u_i · w_i is odd under both, the rest even.
+
+    Parameters
+    ----------
+    n : int
+        Number of bodies.
+
+    Returns
+    -------
+    SignSymmetry
+        The group of order 4.
+    """
     su = np.tile(np.r_[-np.ones(3), np.ones(3)], n)
     chars = np.tile(np.r_[np.ones(5), -1.0], n)
     return SignSymmetry(np.array([su, -su]), np.array([chars, chars]))
@@ -179,7 +223,18 @@ def spatial_symmetry(n: int) -> SignSymmetry:
 @cache
 def spatial_start(n: int) -> StartSystem:
     """The equivariant product start, per body (variables u1 u2 u3 w1 w2 w3 = 6i + 0..5):
-    u1² = u2² = w1² = w2² = x0² (equations 6i..6i+3), u3² = w3² (6i+4), u3 w3 = κ u1 w1 (6i+5)."""
+    u1² = u2² = w1² = w2² = x0² (equations 6i..6i+3), u3² = w3² (6i+4), u3 w3 = κ u1 w1 (6i+5).
+
+    Parameters
+    ----------
+    n : int
+        Number of bodies.
+
+    Returns
+    -------
+    StartSystem
+        2^(6n) regular start solutions.
+    """
     squares, pairs = [], []
     for i in range(n):
         b = 6 * i
@@ -189,20 +244,53 @@ def spatial_start(n: int) -> StartSystem:
 
 
 def spatial_system(A_blocks: np.ndarray) -> QuadricSystem:
-    """The spatial system for A (n, n, 3, 3), made dimensionless (A / max |A|), with its symmetry."""
+    """The spatial system, made dimensionless (A / max |A|), with its symmetry.
+
+    Parameters
+    ----------
+    A_blocks : numpy.ndarray
+        A (n, n, 3, 3).
+
+    Returns
+    -------
+    QuadricSystem
+        The 6n quadrics.
+    """
     A = np.asarray(A_blocks)
     return QuadricSystem.from_forms(spatial_forms(A / np.max(np.abs(A))), spatial_symmetry(A.shape[0]))
 
 
 def attitudes(x: np.ndarray) -> np.ndarray:
-    """R_i (k, n, 3, 3) with rows x1 = u × w, x2 = u, x3 = w (body axes) from solutions x (k, 6n)."""
+    """Attitudes from solutions of the spatial system: rows x1 = u × w, x2 = u, x3 = w (body axes).
+
+    Parameters
+    ----------
+    x : numpy.ndarray
+        Solutions (k, 6n).
+
+    Returns
+    -------
+    numpy.ndarray
+        R (k, n, 3, 3).
+    """
     x = np.asarray(x).reshape(len(x), -1, 6)
     u, w = x[..., :3], x[..., 3:]
     return np.stack([np.cross(u, w), u, w], axis=-2)
 
 
 def unknowns(rotations: np.ndarray) -> np.ndarray:
-    """x (k, 6n) from attitudes R (k, n, 3, 3): the inverse of :func:`attitudes`."""
+    """The unknowns of the spatial system from attitudes: the inverse of :func:`attitudes`.
+
+    Parameters
+    ----------
+    rotations : numpy.ndarray
+        R (k, n, 3, 3).
+
+    Returns
+    -------
+    numpy.ndarray
+        x (k, 6n).
+    """
     R = np.asarray(rotations)
     return np.concatenate([R[..., 1, :], R[..., 2, :]], axis=-1).reshape(len(R), -1)
 
@@ -222,7 +310,18 @@ class SpatialFamily:
 
     @staticmethod
     def pairs(n: int) -> dict[tuple[int, int], tuple[int, int]]:
-        """(i, j) -> (index of p_ij, index of q_ji) in V, i < j."""
+        """Where each pair's joint vectors sit in V.
+
+        Parameters
+        ----------
+        n : int
+            Number of bodies.
+
+        Returns
+        -------
+        dict
+            (i, j) -> (index of p_ij, index of q_ji) in V, i < j.
+        """
         if n == 2:
             return {(0, 1): (0, 1)}
         if n == 3:  # chain 0 - 1 - 2: p = B_01 = B_02, q = B_10, r = B_12, s = B_21 = B_20
@@ -231,18 +330,55 @@ class SpatialFamily:
 
     @staticmethod
     def owners(n: int) -> np.ndarray:
-        """The body each vector of V belongs to (p_ij is body i's: B_ij, from its barycentre)."""
+        """The body each vector of V belongs to (p_ij is body i's: B_ij, from its barycentre).
+
+        Parameters
+        ----------
+        n : int
+            Number of bodies.
+
+        Returns
+        -------
+        numpy.ndarray
+            Body indices (nv,).
+        """
         return np.array([0, 1]) if n == 2 else np.array([0, 1, 1, 2])
 
     def sizes(self) -> tuple[np.ndarray, np.ndarray]:
-        """max |entry| of every K_i (n,) and of every joint vector (nv,)."""
+        """The sizes the homotopy's detours scale.
+
+        Returns
+        -------
+        tuple of numpy.ndarray
+            max |entry| of every K_i (n,) and of every joint vector (nv,).
+        """
         return np.abs(self.K).max(axis=(1, 2)), np.abs(self.V).max(axis=1)
 
     def scaled(self, alpha: np.ndarray, beta: np.ndarray) -> SpatialFamily:
-        """K_i times α_i, vector v times β_v: A_ij = p qᵀ -> β_p β_q p qᵀ."""
+        """K_i times α_i, vector v times β_v: A_ij = p qᵀ -> β_p β_q p qᵀ.
+
+        Parameters
+        ----------
+        alpha : numpy.ndarray
+            (n,) factors of the K_i.
+        beta : numpy.ndarray
+            (nv,) factors of the joint vectors.
+
+        Returns
+        -------
+        SpatialFamily
+            The scaled member.
+        """
         return SpatialFamily(self.K * alpha[:, None, None], self.V * beta[:, None])
 
     def A_blocks(self) -> np.ndarray:
+        """The member's A (2.1-4): A_ii = K_i, A_ij = p_ij q_jiᵀ, A_ji = A_ijᵀ.
+
+        Returns
+        -------
+        numpy.ndarray
+            (n, n, 3, 3), real or complex.
+        """
         n = self.n
         A = np.zeros((n, n, 3, 3), dtype=np.result_type(self.K, self.V))
         A[np.arange(n), np.arange(n)] = self.K
@@ -252,7 +388,22 @@ class SpatialFamily:
         return A
 
     def along(self, other: SpatialFamily, t: float, bend: SpatialFamily | None = None) -> SpatialFamily:
-        """(1 − t) self + t other (+ t (1 − t) bend)."""
+        """The member (1 − t) self + t other (+ t (1 − t) bend).
+
+        Parameters
+        ----------
+        other : SpatialFamily
+            The member at t = 1.
+        t : float
+            The path parameter.
+        bend : SpatialFamily, optional
+            A detour (zero at both ends).
+
+        Returns
+        -------
+        SpatialFamily
+            The member at t.
+        """
         K = (1 - t) * self.K + t * other.K
         V = (1 - t) * self.V + t * other.V
         if bend is not None:
@@ -262,7 +413,20 @@ class SpatialFamily:
 
     @classmethod
     def random(cls, n: int, rng: np.random.Generator) -> SpatialFamily:
-        """A generic complex member."""
+        """A generic complex member.
+
+        Parameters
+        ----------
+        n : int
+            Number of bodies.
+        rng : numpy.random.Generator
+            The generator.
+
+        Returns
+        -------
+        SpatialFamily
+            The member.
+        """
         nv = 2 if n == 2 else 4
         G = rng.standard_normal((n, 3, 3)) + 1j * rng.standard_normal((n, 3, 3))
         V = rng.standard_normal((nv, 3)) + 1j * rng.standard_normal((nv, 3))
@@ -270,9 +434,21 @@ class SpatialFamily:
 
 
 def family_of(system: System, bodies: list[int] | None = None) -> tuple[np.ndarray, SpatialFamily]:
-    """``order`` (the bodies, or the subset ``bodies``, in the family's order: the middle body of
-    three second) and the system's point of that family, dimensionless (A / max |A|).  A_ij =
-    M B_ij B_jiᵀ (2.1-4); the A of any two bodies of a tree has this form too."""
+    """The system's point of its spatial family, dimensionless (A / max |A|).  A_ij = M B_ij B_jiᵀ (2.1-4);
+    the A of any two bodies of a tree has this form too.
+
+    Parameters
+    ----------
+    system : System
+        The system.
+    bodies : list of int, optional
+        A subset of the bodies (default: all).
+
+    Returns
+    -------
+    tuple
+        ``order`` (the bodies in the family's order: the middle body of three second) and the member.
+    """
     bodies = list(range(system.n)) if bodies is None else list(bodies)
     n = len(bodies)
     if n == 2:
@@ -300,9 +476,22 @@ def family_of(system: System, bodies: list[int] | None = None) -> tuple[np.ndarr
 
 def family_forms_along(start: SpatialFamily, target: SpatialFamily,
                        bend: SpatialFamily | None = None) -> np.ndarray:
-    """Forms (J, 6n, m, m) of H(X, t) = Σ_j t^j C_j along start -> target: the forms are linear in
-    A, A is quadratic in the parameters, which are linear (quadratic when bent) in t; the
-    coefficients are found by interpolation at J points (exact for polynomials of degree < J)."""
+    """The forms of H(X, t) = Σ_j t^j C_j along start -> target: the forms are linear in A, A is quadratic in
+    the parameters, which are linear (quadratic when bent) in t; the coefficients are found by
+    interpolation at J points (exact for polynomials of degree < J).
+
+    Parameters
+    ----------
+    start, target : SpatialFamily
+        The members at t = 0 and t = 1.
+    bend : SpatialFamily, optional
+        A detour of the path.
+
+    Returns
+    -------
+    numpy.ndarray
+        (J, 6n, m, m).
+    """
     J = 5 if bend is not None else 3
     ts = 0.5 - 0.5 * np.cos(np.pi * (np.arange(J) + 0.5) / J)  # Chebyshev points in (0, 1)
     samples = np.stack([torque_forms(start.along(target, t, bend).A_blocks()) for t in ts])
@@ -324,13 +513,41 @@ class StartData:
 
 
 def start_data_path(n: int):
+    """Where the shipped start solutions for n bodies are.
+
+    Parameters
+    ----------
+    n : int
+        Number of bodies.
+
+    Returns
+    -------
+    importlib.resources.abc.Traversable
+        ``nbody_eq/homotopy/data/spatial_n{n}.npz``.
+    """
     return resources.files("nbody_eq.homotopy") / "data" / f"spatial_n{n}.npz"
 
 
 @cache
 def start_data(n: int) -> StartData | None:
-    """The shipped start solutions for n bodies, refined by Newton on their own system (stored in
-    single precision), or None if there are none for this n."""
+    """The shipped start solutions for n bodies, refined by Newton on their own system (stored in single
+    precision).
+
+    Parameters
+    ----------
+    n : int
+        Number of bodies.
+
+    Returns
+    -------
+    StartData or None
+        The start member and its solutions, or None if there are none for this n.
+
+    Raises
+    ------
+    RuntimeError
+        When the shipped solutions do not refine (damaged data).
+    """
     path = start_data_path(n)
     if not path.is_file():
         return None
@@ -348,8 +565,21 @@ def start_data(n: int) -> StartData | None:
 
 
 def parameter_start(data: StartData, target: SpatialFamily) -> ParameterStart:
-    """The parameter homotopy from the start member to ``target``; restarts bend the path through
-    a random complex detour of the target's body sizes."""
+    """The parameter homotopy from the start member to ``target``; restarts bend the path through a random
+    complex detour of the target's body sizes.
+
+    Parameters
+    ----------
+    data : StartData
+        The shipped start (:func:`start_data`).
+    target : SpatialFamily
+        The system's member.
+
+    Returns
+    -------
+    ParameterStart
+        What the solver tracks.
+    """
     def path(rng: np.random.Generator | None) -> np.ndarray:
         bend = None
         if rng is not None:
@@ -363,9 +593,22 @@ def parameter_start(data: StartData, target: SpatialFamily) -> ParameterStart:
 
 # ----------------------------------------------------------------------------------------- free spins
 def spin_axes(system: System, i: int) -> np.ndarray:
-    """Body axes (k, 3) about which body i turns freely (docs/physics.md §4): one for an axisymmetric
-    body with its points on the axis (or a sphere with its points on one line), three for a sphere with every
-    point at its centre, none otherwise."""
+    """Body axes about which body i turns freely (docs/physics.md §4): one for an axisymmetric body with its
+    points on the axis (or a sphere with its points on one line), three for a sphere with every point at
+    its centre, none otherwise.
+
+    Parameters
+    ----------
+    system : System
+        The system.
+    i : int
+        The body.
+
+    Returns
+    -------
+    numpy.ndarray
+        (k, 3), k = 0, 1 or 3.
+    """
     body = system.bodies[i]
     if symmetry_order(body.inertia, system.points_of[i], system.length_scale) is not None:
         return np.zeros((0, 3))
@@ -382,8 +625,21 @@ def spin_axes(system: System, i: int) -> np.ndarray:
 
 
 def spin_generators(axes: list[np.ndarray], x: np.ndarray) -> np.ndarray:
-    """Tangent vectors (N, g, 6n) of the free spins at points x (N, 6n): δu_i = a × u_i, δw_i = a × w_i
-    for every free axis a of every body i."""
+    """Tangent vectors of the free spins: δu_i = a × u_i, δw_i = a × w_i for every free axis a of every
+    body i.
+
+    Parameters
+    ----------
+    axes : list of numpy.ndarray
+        Per body, its free axes (:func:`spin_axes`).
+    x : numpy.ndarray
+        Points (N, 6n).
+
+    Returns
+    -------
+    numpy.ndarray
+        (N, g, 6n).
+    """
     N = len(x)
     xs = x.reshape(N, -1, 6)
     gens = []
@@ -437,8 +693,21 @@ def _rotation_taking(a: np.ndarray, d: np.ndarray) -> np.ndarray:
 
 # ----------------------------------------------------------------------------------------- explaining
 def point_positions(system: System, rotations: np.ndarray) -> np.ndarray:
-    """Every CM and joint point relative to the system CM in orbit axes (k, p, 3) — algebraic in the
-    attitudes, so complex attitudes of complex endpoints work too (Satz 6)."""
+    """Every CM and joint point relative to the system CM in orbit axes — algebraic in the attitudes, so
+    complex attitudes of complex endpoints work too (Satz 6).
+
+    Parameters
+    ----------
+    system : System
+        The system.
+    rotations : numpy.ndarray
+        Attitudes (k, n, 3, 3), possibly complex.
+
+    Returns
+    -------
+    numpy.ndarray
+        (k, p, 3).
+    """
     R = np.asarray(rotations)
     cms = np.einsum("mkxy,kiy->mix", R, system.B)
     pts = [cms]
@@ -450,8 +719,21 @@ def point_positions(system: System, rotations: np.ndarray) -> np.ndarray:
 
 
 def geometric_structure(system: System, rotations: np.ndarray) -> list[str | None]:
-    """Per (possibly complex) attitude tuple: "planar-x1x2" / "planar-x1x3" / "planar-x2x3" when every
-    point lies in that orbit plane, "collinear" when all lie on one line through the CM, else None."""
+    """Which planar or collinear structure each (possibly complex) attitude tuple has.
+
+    Parameters
+    ----------
+    system : System
+        The system.
+    rotations : numpy.ndarray
+        Attitudes (k, n, 3, 3).
+
+    Returns
+    -------
+    list of str or None
+        "planar-x1x2" / "planar-x1x3" / "planar-x2x3" when every point lies in that orbit plane,
+        "collinear" when all lie on one line through the CM, else None.
+    """
     P = point_positions(system, rotations)
     out: list[str | None] = []
     names = ("planar-x2x3", "planar-x1x3", "planar-x1x2")  # by normal x1, x2, x3
@@ -479,7 +761,27 @@ class SingularEnd:
 
 def explain_singular(system: System, qs: QuadricSystem, order: np.ndarray, axes: list[np.ndarray],
                      x: np.ndarray) -> list[SingularEnd]:
-    """Classify singular endpoints x (k, 6n) (family order of bodies)."""
+    """Classify singular endpoints: free spins, planar structure (left to the exact enumerators), or
+    unexplained.
+
+    Parameters
+    ----------
+    system : System
+        The system.
+    qs : QuadricSystem
+        The system solved.
+    order : numpy.ndarray
+        The family order of the bodies.
+    axes : list of numpy.ndarray
+        Per body (family order), its free axes.
+    x : numpy.ndarray
+        Singular endpoints (k, 6n).
+
+    Returns
+    -------
+    list of SingularEnd
+        One per endpoint.
+    """
     if len(x) == 0:
         return []
     _, J = qs.affine(x)
@@ -516,15 +818,39 @@ METHODS = ("auto", "parameter", "total-degree")
 
 def attached_at_centre(system: System, i: int) -> bool:
     """Every joint point of body i is at its CM: then B_ik = 0, A_ik = 0 (k != i) and K_i = I_i — the
-    body's attitude enters no other body's equation, nor theirs its own: it is decoupled exactly."""
+    body's attitude enters no other body's equation, nor theirs its own: it is decoupled exactly.
+
+    Parameters
+    ----------
+    system : System
+        The system.
+    i : int
+        The body.
+
+    Returns
+    -------
+    bool
+        Whether it is.
+    """
     return bool(np.all(np.linalg.norm(system.B[i], axis=1) <= SPATIAL_DECOUPLED_TOL * system.length_scale))
 
 
 def spatial_tuple_bound(system: System) -> int:
-    """The most attitude tuples :func:`spatial_equilibria` can return for ``system``, known before any
-    path is tracked: the coupled bodies' generic root count (no member of the family has more isolated
-    finite solutions; 2^(6k) for k coupled bodies without start data, 24 for one) times 24 principal
-    attitudes per body attached at its CM; 0 when the family is not searched (n = 1 or n > 3)."""
+    """The most attitude tuples :func:`spatial_equilibria` can return for ``system``, known before any path
+    is tracked: the coupled bodies' generic root count (no member of the family has more isolated finite
+    solutions; 2^(6k) for k coupled bodies without start data, 24 for one) times 24 principal attitudes
+    per body attached at its CM.
+
+    Parameters
+    ----------
+    system : System
+        The system.
+
+    Returns
+    -------
+    int
+        The bound; 0 when the family is not searched (n = 1 or n > 3).
+    """
     n = system.n
     if n == 1 or n > MAX_SPATIAL_BODIES:
         return 0
@@ -539,7 +865,18 @@ def spatial_tuple_bound(system: System) -> int:
 
 @cache
 def generic_root_count(n: int) -> int | None:
-    """N of the shipped start data for n bodies (read without loading the solutions), or None."""
+    """N of the shipped start data for n bodies (read without loading the solutions).
+
+    Parameters
+    ----------
+    n : int
+        Number of bodies.
+
+    Returns
+    -------
+    int or None
+        The count, or None without start data.
+    """
     path = start_data_path(n)
     if not path.is_file():
         return None
@@ -552,13 +889,28 @@ def spatial_equilibria(system: System, *, seed: int = 0, method: str = "auto",
                        options: SolveOptions | None = None) -> FamilyResult:
     """Every isolated equilibrium of the full problem (planar ones included), for n <= 3.
 
-    ``method``: "parameter" (from the shipped generic member of the tree shape's family), "total-degree"
-    (2^(6n) paths, Bézout accounting), or "auto" (parameter when start data exist).  ``progress``
-    receives one-line reports of long solves (the library never prints).  The result's summary row
-    carries the certificate; its notes say why the family was or was not searched.
-
     Bodies attached at their CM are decoupled (:func:`attached_at_centre`): their equilibria are their
-    principal attitudes (3.1), combined with every equilibrium of the others."""
+    principal attitudes (3.1), combined with every equilibrium of the others.
+
+    Parameters
+    ----------
+    system : System
+        The system.
+    seed : int
+        Seed of the homotopy solver.
+    method : str
+        "parameter" (from the shipped generic member of the tree shape's family), "total-degree" (2^(6n)
+        paths, Bézout accounting), or "auto" (parameter when start data exist).
+    progress : callable, optional
+        Receives one-line reports of long solves (the library never prints).
+    options : SolveOptions, optional
+        The homotopy's options.
+
+    Returns
+    -------
+    FamilyResult
+        Its summary row carries the certificate; its notes say why the family was or was not searched.
+    """
     family = "spatial"
     n = system.n
     if method not in METHODS:
@@ -632,8 +984,23 @@ class _Coupled:
 
 def spin_breaking(fam: SpatialFamily, axes: list[np.ndarray], size: float = SPIN_BREAK) -> SpatialFamily:
     """The family point with every free spinner's K_i made triaxial: K_i + size |K_i| (e_p e_pᵀ − e_q e_qᵀ),
-    e_p, e_q perpendicular to its axis.  Each spin circle of equilibria then breaks into isolated,
-    regular solutions within O(size) of it (the critical points of the perturbation on the circle)."""
+    e_p, e_q perpendicular to its axis.  Each spin circle of equilibria then breaks into isolated, regular
+    solutions within O(size) of it (the critical points of the perturbation on the circle).
+
+    Parameters
+    ----------
+    fam : SpatialFamily
+        The system's member.
+    axes : list of numpy.ndarray
+        Per body, its free axes.
+    size : float
+        The relative triaxiality (default SPIN_BREAK).
+
+    Returns
+    -------
+    SpatialFamily
+        The perturbed member.
+    """
     K = fam.K.copy()
     for i, ax in enumerate(axes):
         if len(ax) == 1:
