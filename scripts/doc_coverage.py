@@ -4,7 +4,9 @@ A public function is a module-level ``def`` or a method of a public class whose 
 ``_`` (dunders, properties and click commands are not counted: a property is documented as an attribute,
 a command by its ``--help``).  It is *documented* when its docstring has a ``Parameters`` section (when
 it takes any besides self/cls) and a ``Returns`` or ``Yields`` section (when it is annotated to return
-something other than None).
+something other than None).  A method without a docstring that overrides a documented method of a base
+class in the same module inherits its documentation (as Sphinx's ``autodoc_inherit_docstrings`` does);
+``--no-inherit`` counts such overrides as undocumented.
 
     python scripts/doc_coverage.py            # the total and the ten least documented modules
     python scripts/doc_coverage.py --list     # also every undocumented function
@@ -56,31 +58,48 @@ def documented(node: ast.FunctionDef) -> bool:
     return not returns or bool(re.search(SECTION.format("(Returns|Yields)"), doc))
 
 
-def public_functions(path: Path) -> list[tuple[str, ast.FunctionDef]]:
-    """(qualified name, node) of every public function and method counted in ``path``."""
+def public_functions(path: Path, inherit: bool = False) -> list[tuple[str, ast.FunctionDef]]:
+    """(qualified name, node) of every public function and method counted in ``path``; with ``inherit``,
+    an undocumented override is replaced by the documented method of a base class in the module."""
     tree = ast.parse(path.read_text())
+    classes = {node.name: node for node in tree.body if isinstance(node, ast.ClassDef)}
     out = []
 
-    def visit(body, prefix: str) -> None:
+    def inherited(cls: ast.ClassDef, name: str) -> ast.FunctionDef | None:
+        for base in cls.bases:
+            parent = classes.get(getattr(base, "id", ""))
+            if parent is None:
+                continue
+            for node in parent.body:
+                if isinstance(node, ast.FunctionDef) and node.name == name and ast.get_docstring(node):
+                    return node
+            found = inherited(parent, name)
+            if found is not None:
+                return found
+        return None
+
+    def visit(body, prefix: str, cls: ast.ClassDef | None = None) -> None:
         for node in body:
             if isinstance(node, (ast.FunctionDef, ast.AsyncFunctionDef)):
                 if not node.name.startswith("_") and not _decorators(node) & NOT_COUNTED_DECORATORS:
-                    out.append((prefix + node.name, node))
+                    base = inherited(cls, node.name) if inherit and cls and not ast.get_docstring(node) \
+                        else None
+                    out.append((prefix + node.name, base or node))
             elif isinstance(node, ast.ClassDef) and not node.name.startswith("_") and not prefix:
-                visit(node.body, f"{node.name}.")
+                visit(node.body, f"{node.name}.", node)
 
     visit(tree.body, "")
     return out
 
 
-def coverage(package: Path = PACKAGE) -> dict[str, tuple[int, list[str]]]:
+def coverage(package: Path = PACKAGE, inherit: bool = True) -> dict[str, tuple[int, list[str]]]:
     """Per module (relative path): (number of public functions, the undocumented ones)."""
     result = {}
     for path in sorted(package.rglob("*.py")):
         rel = str(path.relative_to(package))
         if rel in SKIPPED or rel.startswith("equilibria/as_built"):
             continue
-        funcs = public_functions(path)
+        funcs = public_functions(path, inherit)
         if funcs:
             result[rel] = (len(funcs), [name for name, node in funcs if not documented(node)])
     return result
@@ -100,10 +119,12 @@ def _undocstringed(package: Path) -> dict[str, list[str]]:
 def main(argv: list[str] | None = None) -> int:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--list", action="store_true", help="list every undocumented function")
+    parser.add_argument("--no-inherit", action="store_true", help="count undocumented overrides as "
+                        "undocumented")
     parser.add_argument("--package", type=Path, default=PACKAGE, help="the package directory measured "
                         "(e.g. an older checkout's, for a before/after figure)")
     args = parser.parse_args(argv)
-    cov = coverage(args.package)
+    cov = coverage(args.package, inherit=not args.no_inherit)
     total = sum(n for n, _ in cov.values())
     missing = sum(len(m) for _, m in cov.values())
     with_doc = total - sum(len(u) for u in _undocstringed(args.package).values())

@@ -50,30 +50,86 @@ class Surface:
     scale: float = 1.0  # a characteristic length (m), used to sample unbounded ranges
 
     def h(self, r: Any) -> Any:
-        """Height of the inner surface above its lowest point (m)."""
+        """Height of the inner surface above its lowest point.
+
+        Parameters
+        ----------
+        r : float or numpy.ndarray
+            Radius (m), real, numpy or complex.
+
+        Returns
+        -------
+        float or numpy.ndarray
+            h(r) (m).
+        """
         raise NotImplementedError
 
     def s(self, r: Any) -> Any:
-        """Slope h'(r)."""
+        """Slope h'(r).
+
+        Parameters
+        ----------
+        r : float or numpy.ndarray
+            Radius (m), real, numpy or complex.
+
+        Returns
+        -------
+        float or numpy.ndarray
+            Dimensionless.
+        """
         raise NotImplementedError
 
     def s2(self, r: Any) -> Any:
-        """Curvature term h''(r) (1/m)."""
+        """Curvature term h''(r).
+
+        Parameters
+        ----------
+        r : float or numpy.ndarray
+            Radius (m), real, numpy or complex.
+
+        Returns
+        -------
+        float or numpy.ndarray
+            1/m.
+        """
         raise NotImplementedError
 
     def params(self) -> dict[str, Any]:
-        """The shape parameters, SI units (for the output document)."""
+        """The shape parameters, SI units (for the output document).
+
+        Returns
+        -------
+        dict
+            Parameter name -> value.
+        """
         return {}
 
     def describe_range(self) -> str:
-        """The valid radii, for messages."""
+        """The valid radii, for messages.
+
+        Returns
+        -------
+        str
+            ``lo < r < hi`` (``lo <= r <= hi`` for a tabulated profile).
+        """
         lo, hi = f"{self.r_lo:g} m", ("∞" if math.isinf(self.r_hi) else f"{self.r_hi:g} m")
         if self.closed:
             return f"{lo} <= r <= {hi}, r > 0"
         return f"{lo} < r < {hi}"
 
     def contains(self, r: float) -> bool:
-        """Is r a point of the surface (always r > 0: on the axis there is no orbit)?"""
+        """Whether r is a point of the surface (always r > 0: on the axis there is no orbit).
+
+        Parameters
+        ----------
+        r : float
+            Radius (m).
+
+        Returns
+        -------
+        bool
+            Whether it is.
+        """
         if not (math.isfinite(r) and r > 0):
             return False
         if self.closed:
@@ -81,25 +137,93 @@ class Surface:
         return self.r_lo < r < self.r_hi
 
     def parallel(self, ball_radius: float) -> Parallel | None:
-        """The surface traced by the centre of a ball of this radius, when it has a closed form."""
+        """The surface traced by the centre of a ball of this radius, when it has a closed form.
+
+        Parameters
+        ----------
+        ball_radius : float
+            The ball's radius (m).
+
+        Returns
+        -------
+        tuple or None
+            (the parallel surface, the map from its radius to the contact radius), or None.
+        """
         return None
 
     # optional closed forms (point ball, homogeneous field) ----------------------------------------
     def r_of_slope(self, s: float) -> Radii | None:
-        """Radii where h'(r) = s."""
+        """Radii where h'(r) = s.
+
+        Parameters
+        ----------
+        s : float
+            The slope.
+
+        Returns
+        -------
+        list of float or None
+            The radii (m), possibly none; None when the surface has no closed form for it.
+        """
         return None
 
     def r_of_speed(self, v: float, g: float) -> Radii | None:
-        """Radii where the frictionless speed sqrt(g r s) equals v."""
+        """Radii where the frictionless speed sqrt(g r s) equals v.
+
+        Parameters
+        ----------
+        v : float
+            Speed (m/s).
+        g : float
+            The field's acceleration (m/s²).
+
+        Returns
+        -------
+        list of float or None
+            The radii (m), possibly none; None when the surface has no closed form for it.
+        """
         return None
 
     def r_of_omega(self, w: float, g: float, rtol: float) -> Radii | _Every | None:
-        """Radii where the frictionless rate sqrt(g s / r) equals w; EVERY when it does (within rtol)
-        at every radius."""
+        """Radii where the frictionless rate sqrt(g s / r) equals w.
+
+        Parameters
+        ----------
+        w : float
+            Rate (rad/s).
+        g : float
+            The field's acceleration (m/s²).
+        rtol : float
+            Relative tolerance of "at every radius".
+
+        Returns
+        -------
+        list of float, EVERY or None
+            The radii; EVERY when it holds (within rtol) at every radius; None without a closed form.
+        """
         return None
 
     def r_of_band_edge(self, v: float, g: float, delta: float, mu: float, edge: str) -> Radii | None:
-        """Radii where v equals v_max (edge 'max') or v_min (edge 'min') of the friction band."""
+        """Radii where v equals v_max (edge 'max') or v_min (edge 'min') of the friction band.
+
+        Parameters
+        ----------
+        v : float
+            Speed (m/s).
+        g : float
+            The field's acceleration (m/s²).
+        delta : float
+            The ball's δ (rolling geometry).
+        mu : float
+            The friction coefficient.
+        edge : str
+            'max' or 'min'.
+
+        Returns
+        -------
+        list of float or None
+            The radii (m), possibly none; None when the surface has no closed form for it.
+        """
         return None
 
 
@@ -158,17 +282,58 @@ class Sphere(Ellipsoid):
         return Sphere(inner), lambda rho: rho * self.radius / inner
 
     def elevation(self, r: float) -> float:
-        """Elevation angle γ (degrees) of the contact point, r = R_K sin γ (§1.1)."""
+        """Elevation angle γ of the contact point, r = R_K sin γ (§1.1).
+
+        Parameters
+        ----------
+        r : float
+            Radius (m).
+
+        Returns
+        -------
+        float
+            γ in degrees.
+        """
         return math.degrees(math.asin(min(r / self.radius, 1.0)))
 
     # closed forms in the elevation angle gamma (r = R_K sin gamma) ------------------------
     def speed_at_elevation(self, gamma: float, g: float) -> tuple[float, float]:
-        """(v, omega) at elevation gamma (rad): v = sqrt(g R_K sin γ tan γ), ω = sqrt(g/(R_K cos γ))."""
+        """Speed and rate at an elevation: v = sqrt(g R_K sin γ tan γ), ω = sqrt(g/(R_K cos γ)).
+
+        Parameters
+        ----------
+        gamma : float
+            Elevation (rad).
+        g : float
+            The field's acceleration (m/s²).
+
+        Returns
+        -------
+        tuple of float
+            (v in m/s, ω in rad/s).
+        """
         return (math.sqrt(g * self.radius * math.sin(gamma) * math.tan(gamma)),
                 math.sqrt(g / (self.radius * math.cos(gamma))))
 
     def band_at_elevation(self, gamma: float, g: float, delta: float, mu: float) -> tuple[float, float]:
-        """(v_min, v_max) of §2.1; v_max = inf beyond tan γ = δ/μ, v_min = 0 below tan γ = μ/δ."""
+        """The friction band of §2.1 at an elevation.
+
+        Parameters
+        ----------
+        gamma : float
+            Elevation (rad).
+        g : float
+            The field's acceleration (m/s²).
+        delta : float
+            The ball's δ.
+        mu : float
+            The friction coefficient.
+
+        Returns
+        -------
+        tuple of float
+            (v_min, v_max); v_max = inf beyond tan γ = δ/μ, v_min = 0 below tan γ = μ/δ.
+        """
         t, rs = math.tan(gamma), g * self.radius * math.sin(gamma)
         den = delta - mu * t
         vmax = math.sqrt(rs * (t * delta + mu) / den) if den > 0 else math.inf
@@ -176,12 +341,38 @@ class Sphere(Ellipsoid):
         return vmin, vmax
 
     def elevation_of_omega(self, w: float, g: float) -> float | None:
-        """§3.1: cos γ = g / (R_K ω²); None when ω² <= g/R_K."""
+        """§3.1: cos γ = g / (R_K ω²).
+
+        Parameters
+        ----------
+        w : float
+            Rate (rad/s).
+        g : float
+            The field's acceleration (m/s²).
+
+        Returns
+        -------
+        float or None
+            γ (rad); None when ω² <= g/R_K.
+        """
         c = g / (self.radius * w * w)
         return math.acos(c) if c < 1 else None
 
     def elevation_of_speed(self, v: float, g: float) -> float:
-        """§3.1: cos γ = sqrt(1 + q²) - q with q = v²/(2 g R_K) (rationalised)."""
+        """§3.1: cos γ = sqrt(1 + q²) - q with q = v²/(2 g R_K) (rationalised).
+
+        Parameters
+        ----------
+        v : float
+            Speed (m/s).
+        g : float
+            The field's acceleration (m/s²).
+
+        Returns
+        -------
+        float
+            γ (rad).
+        """
         q = v * v / (2 * g * self.radius)
         return math.acos(1.0 / (math.sqrt(1 + q * q) + q))
 
@@ -230,11 +421,23 @@ class Cone(Surface):
         return [(mu + delta * t) * v * v / (g * den)] if den > 0 else []
 
     def angle_limits(self, delta: float, mu: float) -> tuple[float | None, float | None]:
-        """(alpha_min, alpha_max) in radians, with the meaning of r_min/r_max on the other surfaces:
-        alpha_min is where v_min reaches 0 (s = s_min = μ/δ, tan α = δ/μ; v_min = 0 for α >= alpha_min),
-        alpha_max where v_max becomes unbounded (s = s_max = δ/μ, tan α = μ/δ; for α <= alpha_max).
-        These are the seed's labels (§2.3).  A steeper cone has a *smaller* half-angle, so
-        alpha_max < alpha_min whenever μ < δ."""
+        """The half-angle limits, with the meaning of r_min/r_max on the other surfaces: alpha_min is where
+        v_min reaches 0 (s = s_min = μ/δ, tan α = δ/μ; v_min = 0 for α >= alpha_min), alpha_max where v_max
+        becomes unbounded (s = s_max = δ/μ, tan α = μ/δ; for α <= alpha_max).  These are the seed's labels
+        (§2.3).  A steeper cone has a *smaller* half-angle, so alpha_max < alpha_min whenever μ < δ.
+
+        Parameters
+        ----------
+        delta : float
+            The ball's δ.
+        mu : float
+            The friction coefficient.
+
+        Returns
+        -------
+        tuple of float or None
+            (alpha_min, alpha_max) in radians (None where there is no limit).
+        """
         if mu == 0:
             return None, None
         return math.atan(delta / mu), math.atan(mu / delta)
@@ -262,7 +465,18 @@ class Paraboloid(Surface):
         return r * 0 + 1 / (2 * self.f)
 
     def omega0(self, g: float) -> float:
-        """The rate sqrt(g / 2f) of every frictionless point-ball orbit (§1.6)."""
+        """The rate sqrt(g / 2f) of every frictionless point-ball orbit (§1.6).
+
+        Parameters
+        ----------
+        g : float
+            The field's acceleration (m/s²).
+
+        Returns
+        -------
+        float
+            rad/s.
+        """
         return math.sqrt(g / (2 * self.f))
 
     def r_of_slope(self, s):
@@ -352,7 +566,18 @@ class Profile(Surface):
 
 
 def polynomial_profile(coeffs: Sequence[float]) -> Profile:
-    """h = Σ c_k r^k (c_0 first), exact derivatives; valid for every r > 0."""
+    """h = Σ c_k r^k, exact derivatives; valid for every r > 0.
+
+    Parameters
+    ----------
+    coeffs : sequence of float
+        c_0 first (SI units).
+
+    Returns
+    -------
+    Profile
+        The surface.
+    """
     from numpy.polynomial import Polynomial
 
     if not coeffs:
@@ -367,7 +592,20 @@ def polynomial_profile(coeffs: Sequence[float]) -> Profile:
 
 
 def table_profile(r: Sequence[float], h: Sequence[float], source: str | None = None) -> Profile:
-    """Cubic spline (not-a-knot) through tabulated (r, h); valid on [r_first, r_last]."""
+    """Cubic spline (not-a-knot) through tabulated (r, h); valid on [r_first, r_last].
+
+    Parameters
+    ----------
+    r, h : sequence of float
+        The table (m), r increasing.
+    source : str, optional
+        Where the table came from, for the output document.
+
+    Returns
+    -------
+    Profile
+        The surface.
+    """
     from scipy.interpolate import CubicSpline
 
     r_arr, h_arr = np.asarray(r, dtype=float), np.asarray(h, dtype=float)
@@ -397,7 +635,24 @@ def make_surface(kind: str, shell_radius: float | None = None, half_angle: float
                  focal_length: float | None = None) -> Surface:
     """A closed-form surface from its parameters (SI units; the cone's half-angle in degrees).
 
-    Refuses missing and foreign parameters with a message naming the command-line flags."""
+    Parameters
+    ----------
+    kind : str
+        sphere, cone, ellipsoid, paraboloid or hyperboloid.
+    shell_radius, half_angle, a, b, focal_length : float, optional
+        The parameters the kind needs (and no others).
+
+    Returns
+    -------
+    Surface
+        The surface.
+
+    Raises
+    ------
+    ShellError
+        For an unknown kind, a missing, foreign or out-of-range parameter, naming the command-line
+        flags.
+    """
     given = {"shell_radius": shell_radius, "half_angle": half_angle, "a": a, "b": b,
              "focal_length": focal_length}
     if kind not in SURFACE_PARAMS:
