@@ -51,6 +51,13 @@ class Position:
         return self.value * math.pi / 30 if self.kind == "rpm" else self.value
 
     def shown(self) -> str:
+        """The position as typed, with its unit.
+
+        Returns
+        -------
+        str
+            Value and unit.
+        """
         return f"{self.value:g} {UNITS[self.kind]}"
 
 
@@ -69,10 +76,24 @@ class Interval:
     hi_closed: bool
 
     def text(self) -> str:
+        """The interval in mathematical notation, ``[lo, hi)`` and the like.
+
+        Returns
+        -------
+        str
+            The text.
+        """
         hi = "∞" if math.isinf(self.hi) else f"{self.hi:.6g}"
         return f"{'[' if self.lo_closed else '('}{self.lo:.6g}, {hi}{']' if self.hi_closed else ')'}"
 
     def as_dict(self) -> dict[str, Any]:
+        """The interval as the document holds it.
+
+        Returns
+        -------
+        dict
+            Mode, μ, ends (None for an unbounded upper end), what each end is and whether it is included.
+        """
         return {"mode": self.mode, "mu": self.mu, "r_lo": self.lo,
                 "r_hi": None if math.isinf(self.hi) else self.hi, "lo_edge": self.lo_edge,
                 "hi_edge": self.hi_edge, "lo_closed": self.lo_closed, "hi_closed": self.hi_closed}
@@ -131,8 +152,24 @@ def _feasible(setup: Setup, r: float) -> bool:
 
 
 def invert(setup: Setup, kind: str, target: float, rtol: float = EVERY_RTOL) -> Radii | _Every:
-    """Contact radii where the ball's frictionless (or rolling) rate (kind 'omega') or centre speed
-    ('v') equals target; EVERY when every radius works within rtol."""
+    """Contact radii where the ball's frictionless (or rolling) rate or centre speed equals the target.
+
+    Parameters
+    ----------
+    setup : Setup
+        The shell, the ball, the field and the model.
+    kind : str
+        'omega' (the ball's rate) or 'v' (its centre's speed).
+    target : float
+        The rate (rad/s) or speed (m/s).
+    rtol : float
+        Relative tolerance of "every radius" (default EVERY_RTOL).
+
+    Returns
+    -------
+    list of float or EVERY
+        The radii (m); EVERY when every radius works within rtol.
+    """
     if not (math.isfinite(target) and target > 0):
         raise ShellError(f"the target {kind} must be a positive finite number, got {target:g}")
     closed = _closed_radii(setup, kind, target, rtol)
@@ -145,7 +182,26 @@ def invert(setup: Setup, kind: str, target: float, rtol: float = EVERY_RTOL) -> 
 
 
 def band_edge_radii(setup: Setup, kind: str, target: float, friction: Friction, edge: str) -> Radii:
-    """Contact radii where the band edge 'max' or 'min' equals target (closed form or root finding)."""
+    """Contact radii where a band edge equals the target (closed form or root finding).
+
+    Parameters
+    ----------
+    setup : Setup
+        The shell, the ball, the field and the model.
+    kind : str
+        'omega' (the ball's rate) or 'v' (its centre's speed).
+    target : float
+        The rate (rad/s) or speed (m/s).
+    friction : Friction
+        The friction regime.
+    edge : str
+        'max' or 'min'.
+
+    Returns
+    -------
+    list of float
+        The radii (m).
+    """
     closed = _closed_radii(setup, kind, target, 0.0, friction, edge)
     if closed is not None and closed is not EVERY:
         return sorted(r for r in closed if setup.surface.contains(r) and _feasible(setup, r))
@@ -166,7 +222,24 @@ def _band_q(setup: Setup, r: float, kind: str, friction: Friction) -> tuple[floa
 
 
 def allowed_intervals(setup: Setup, kind: str, target: float, friction: Friction) -> list[Interval]:
-    """The contact radii where friction holds the ball at this rate/speed: q_min <= target <= q_max."""
+    """The contact radii where friction holds the ball at this rate or speed: q_min <= target <= q_max.
+
+    Parameters
+    ----------
+    setup : Setup
+        The shell, the ball, the field and the model.
+    kind : str
+        'omega' (the ball's rate) or 'v' (its centre's speed).
+    target : float
+        The rate (rad/s) or speed (m/s).
+    friction : Friction
+        The friction regime.
+
+    Returns
+    -------
+    list of Interval
+        In increasing radius.
+    """
     def inside(r: float) -> bool:
         try:
             lo, hi = _band_q(setup, r, kind, friction)
@@ -207,7 +280,20 @@ def _every_message(setup: Setup, shown: str) -> str:
 
 
 def range_text(setup: Setup, kind: str) -> str:
-    """Where the frictionless (rolling) rate or speed lives on this surface, for a 'no radius' message."""
+    """Where the frictionless (rolling) rate or speed lives on this surface, for a 'no radius' message.
+
+    Parameters
+    ----------
+    setup : Setup
+        The shell, the ball, the field and the model.
+    kind : str
+        'omega' (the ball's rate) or 'v' (its centre's speed).
+
+    Returns
+    -------
+    str
+        The range in words.
+    """
     surface, unit = setup.surface, ("rad/s" if kind == "omega" else "m/s")
     g = setup.field.g * abs(setup.kappa)
     if kind == "omega" and not setup.field.is_planet:
@@ -234,7 +320,20 @@ def range_text(setup: Setup, kind: str) -> str:
 
 
 def range_radii(start: float, stop: float, count: int) -> list[float]:
-    """COUNT evenly spaced radii from START to STOP, both included."""
+    """COUNT evenly spaced radii from START to STOP, both included.
+
+    Parameters
+    ----------
+    start, stop : float
+        The ends (m).
+    count : int
+        How many.
+
+    Returns
+    -------
+    list of float
+        The radii.
+    """
     if not (math.isfinite(start) and math.isfinite(stop)):
         raise ShellError("--r-range START and STOP must be finite")
     if count < 1:
@@ -248,7 +347,20 @@ def range_radii(start: float, stop: float, count: int) -> list[float]:
 
 
 def position_radii(setup: Setup, position: Position) -> list[float]:
-    """The contact radii of a direct position (r, r_range, elevation)."""
+    """The contact radii of a direct position (r, r_range, elevation).
+
+    Parameters
+    ----------
+    setup : Setup
+        The shell, the ball, the field and the model.
+    position : Position
+        The position.
+
+    Returns
+    -------
+    list of float
+        The radii (m).
+    """
     if position.kind == "r":
         return [position.value]
     if position.kind == "r_range":
@@ -282,12 +394,28 @@ def solve(setup: Setup, frictions: list[Friction] | None, position: Position,
           rtol: float = EVERY_RTOL) -> Solution:
     """Rows (and intervals) answering ``position`` for each friction regime.
 
-    A direct position tabulates its radii; one bad radius of an ``r_range`` is reported in its row
-    (key ``error``), any other failure raises :class:`ShellError`.  An inversion without friction
-    lists every radius with the target rate/speed; with friction the allowed intervals and one row per
-    interval end that is a band edge, showing the target (not the frictionless) rate.  Values beyond
-    the floating-point range are errors (numpy's error state :data:`~nbody_eq.shell.errors.RAISE`), never
+    A direct position tabulates its radii; one bad radius of an ``r_range`` is reported in its row (key
+    ``error``), any other failure raises :class:`ShellError`.  An inversion without friction lists every
+    radius with the target rate/speed; with friction the allowed intervals and one row per interval end
+    that is a band edge, showing the target (not the frictionless) rate.  Values beyond the
+    floating-point range are errors (numpy's error state :data:`~nbody_eq.shell.errors.RAISE`), never
     numpy warnings.
+
+    Parameters
+    ----------
+    setup : Setup
+        The shell, the ball, the field and the model.
+    frictions : list of Friction or None
+        The friction regimes (None: frictionless).
+    position : Position
+        What was asked.
+    rtol : float
+        Relative tolerance of "every radius".
+
+    Returns
+    -------
+    Solution
+        The rows, the intervals and a message.
     """
     with np.errstate(**RAISE):
         try:

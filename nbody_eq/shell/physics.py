@@ -121,7 +121,25 @@ class Point(NamedTuple):
 
 
 def locate(setup: Setup, r: float) -> Point:
-    """The :class:`Point` at contact radius r, or a one-line :class:`ShellError` why there is no orbit."""
+    """The orbit at one contact radius.
+
+    Parameters
+    ----------
+    setup : Setup
+        The shell, the ball, the field and the model.
+    r : float
+        Contact radius (m).
+
+    Returns
+    -------
+    Point
+        The point.
+
+    Raises
+    ------
+    ShellError
+        One line: why there is no orbit there.
+    """
     surface, a = setup.surface, setup.ball_radius
     if not surface.contains(r):
         raise ShellError(f"r = {r:g} m is outside the {surface.name} (need {surface.describe_range()})")
@@ -156,36 +174,126 @@ def locate(setup: Setup, r: float) -> Point:
 
 def centripetal(s: float, g: float, s_r: float) -> float:
     """v²/r of the frictionless point ball: g s_r sqrt((1+s²)/(1+s_r²)) (ch. 4.1); g s when homogeneous
-    (1.2)."""
+    (1.2).
+
+    Parameters
+    ----------
+    s : float
+        The slope at the contact point.
+    g : float
+        The field's acceleration (m/s²).
+    s_r : float
+        The field's slope (equal to ``s`` in a homogeneous field).
+
+    Returns
+    -------
+    float
+        v²/r (m/s²).
+    """
     if s_r == s:
         return g * s
     return g * s_r * math.sqrt((1 + s * s) / (1 + s_r * s_r))
 
 
 def free_accel(setup: Setup, p: Point) -> float:
-    """ω² r_rate of the ball without friction (carried) or rolling without slipping (rolling)."""
+    """ω² r_rate of the ball without friction (carried) or rolling without slipping (rolling).
+
+    Parameters
+    ----------
+    setup : Setup
+        The shell, the ball, the field and the model.
+    p : Point
+        The orbit at one contact radius (:func:`locate`).
+
+    Returns
+    -------
+    float
+        m/s².
+    """
     return abs(setup.kappa) * centripetal(p.s, p.g, p.s_r)
 
 
 def band_limits(setup: Setup, p: Point, friction: Friction) -> tuple[float, float]:
-    """(a_min, a_max) of ω² r_rate held by friction (carried ball); a_max = inf where unbounded."""
+    """The centripetal accelerations friction can hold (carried ball).
+
+    Parameters
+    ----------
+    setup : Setup
+        The shell, the ball, the field and the model.
+    p : Point
+        The orbit at one contact radius (:func:`locate`).
+    friction : Friction
+        The friction regime.
+
+    Returns
+    -------
+    tuple of float
+        (a_min, a_max) of ω² r_rate (m/s²); a_max = inf where unbounded.
+    """
     g_band = p.g * abs(setup.buoyancy / setup.centrifugal)
     return band_accel(g_band, p.s, p.s_r, friction.delta, friction.mu)
 
 
 def rate_radius(setup: Setup, p: Point) -> float:
+    """The radius the rate is measured at: the ball's centre's or the contact point's.
+
+    Parameters
+    ----------
+    setup : Setup
+        The shell, the ball, the field and the model.
+    p : Point
+        The orbit at one contact radius (:func:`locate`).
+
+    Returns
+    -------
+    float
+        m.
+    """
     return p.r_c if setup.rate_at_centre else p.r
 
 
 def omega_of(setup: Setup, p: Point, accel: float) -> float:
-    """The ball's rate about the axis for centripetal acceleration ``accel`` (ω² r_rate)."""
+    """The ball's rate about the axis for a centripetal acceleration.
+
+    Parameters
+    ----------
+    setup : Setup
+        The shell, the ball, the field and the model.
+    p : Point
+        The orbit at one contact radius (:func:`locate`).
+    accel : float
+        ω² r_rate (m/s²).
+
+    Returns
+    -------
+    float
+        ω (rad/s).
+    """
     return math.sqrt(accel / rate_radius(setup, p)) if math.isfinite(accel) else math.inf
 
 
 def quantity(setup: Setup, r: float, kind: str, friction: Friction | None = None,
              edge: str | None = None) -> float:
-    """The ball's ω (kind 'omega') or centre speed v = ω r_c (kind 'v') at contact radius r: frictionless
-    (edge None) or the band edge 'min'/'max'."""
+    """The ball's ω or centre speed v = ω r_c at contact radius r: frictionless or at a band edge.
+
+    Parameters
+    ----------
+    setup : Setup
+        The shell, the ball, the field and the model.
+    r : float
+        Contact radius (m).
+    kind : str
+        'omega' (the ball's rate) or 'v' (its centre's speed).
+    friction : Friction, optional
+        The friction regime (for a band edge).
+    edge : str, optional
+        None (frictionless), 'min' or 'max'.
+
+    Returns
+    -------
+    float
+        rad/s or m/s.
+    """
     p = locate(setup, r)
     if edge is None:
         w = omega_of(setup, p, free_accel(setup, p))
@@ -203,8 +311,23 @@ def orbit(setup: Setup, r: float, friction: Friction | None = None, omega: float
           edge: str | None = None) -> dict[str, Any]:
     """One row for the ball touching the shell at contact radius r.
 
-    ``omega`` replaces the frictionless rate (an inversion's target on a band edge; ``edge`` names the
-    band edge it equals).  Keys in docs/shell.md; angles in degrees, None where unbounded or absent.
+    Parameters
+    ----------
+    setup : Setup
+        The shell, the ball, the field and the model.
+    r : float
+        Contact radius (m).
+    friction : Friction, optional
+        The friction regime.
+    omega : float, optional
+        Replaces the frictionless rate (an inversion's target on a band edge).
+    edge : str, optional
+        The band edge ``omega`` equals.
+
+    Returns
+    -------
+    dict
+        Keys in docs/shell.md; angles in degrees, None where unbounded or absent.
     """
     p = locate(setup, r)
     surface = setup.surface
@@ -270,8 +393,21 @@ def _band_columns(setup: Setup, p: Point, friction: Friction, row: dict[str, Any
 
 @functools.lru_cache(maxsize=64)
 def limit_radii(setup: Setup, friction: Friction) -> tuple[float | None, float | None]:
-    """(r_min, r_max): the smallest contact radius where v_min reaches 0 (s_r = μ/δ) and where v_max
-    becomes unbounded (s = δ/μ); None when the slope never reaches the limit ("no limit")."""
+    """The smallest contact radius where v_min reaches 0 (s_r = μ/δ) and where v_max becomes unbounded
+    (s = δ/μ).
+
+    Parameters
+    ----------
+    setup : Setup
+        The shell, the ball, the field and the model.
+    friction : Friction
+        The friction regime.
+
+    Returns
+    -------
+    tuple of float or None
+        (r_min, r_max); None when the slope never reaches the limit ("no limit").
+    """
     d, mu = friction.delta, friction.mu
     if mu == 0:
         return None, None

@@ -42,7 +42,20 @@ UNITS = {"r": "m", "elevation": "deg", "h": "m", "slope": "1", "s_r": "1", "r_m"
 
 
 def rounded(x: Any, digits: int = JSON_DIGITS) -> Any:
-    """Floats rounded to ``digits`` significant digits (None for non-finite), recursively."""
+    """Floats rounded to ``digits`` significant digits (None for non-finite), recursively.
+
+    Parameters
+    ----------
+    x : object
+        A document or any part of one.
+    digits : int
+        Significant digits (default JSON_DIGITS).
+
+    Returns
+    -------
+    object
+        The same structure, rounded.
+    """
     if isinstance(x, dict):
         return {k: rounded(v, digits) for k, v in x.items()}
     if isinstance(x, (list, tuple)):
@@ -56,7 +69,20 @@ def rounded(x: Any, digits: int = JSON_DIGITS) -> Any:
 
 
 def describe_setup(setup: Setup, frictions: list[Friction] | None) -> dict[str, Any]:
-    """The model part of the document: what was computed, with which assumptions."""
+    """The model part of the document: what was computed, with which assumptions.
+
+    Parameters
+    ----------
+    setup : Setup
+        The shell, the ball, the field and the model.
+    frictions : list of Friction or None
+        The friction regimes (None: frictionless).
+
+    Returns
+    -------
+    dict
+        The surface, ball, field, model and friction entries.
+    """
     model: dict[str, Any] = {"theory": setup.theory, "motion": setup.motion}
     if setup.motion == "rolling" or setup.theory == "schroeer":
         model["inertia_ratio"] = setup.inertia_ratio
@@ -71,7 +97,22 @@ def describe_setup(setup: Setup, frictions: list[Friction] | None) -> dict[str, 
 
 
 def notes_for(setup: Setup, frictions: list[Friction] | None, solution: Solution) -> list[str]:
-    """Plain-language remarks that belong with the numbers."""
+    """Plain-language remarks that belong with the numbers.
+
+    Parameters
+    ----------
+    setup : Setup
+        The shell, the ball, the field and the model.
+    frictions : list of Friction or None
+        The friction regimes (None: frictionless).
+    solution : Solution
+        The rows and intervals.
+
+    Returns
+    -------
+    list of str
+        The notes.
+    """
     notes = list(solution.notes)
     if setup.ball_radius is not None:
         which = ("the seed's: omega = sqrt(g s/r) at the contact radius, v = r_m omega"
@@ -107,7 +148,24 @@ def notes_for(setup: Setup, frictions: list[Friction] | None, solution: Solution
 
 def document(setup: Setup, frictions: list[Friction] | None, position: Position,
              solution: Solution) -> dict[str, Any]:
-    """The ``nbody-eq/shell/2`` document: the one source every format is rendered from (not rounded)."""
+    """The ``nbody-eq/shell/2`` document: the one source every format is rendered from (not rounded).
+
+    Parameters
+    ----------
+    setup : Setup
+        The shell, the ball, the field and the model.
+    frictions : list of Friction or None
+        The friction regimes (None: frictionless).
+    position : Position
+        What was asked (a radius, a range, an elevation, or a rate or speed to invert).
+    solution : Solution
+        The rows and intervals (:func:`nbody_eq.shell.inversions.solve`).
+
+    Returns
+    -------
+    dict
+        The document (docs/shell.md).
+    """
     query: dict[str, Any] = {"position": position.kind, "value": list(position.value)
                              if position.kind == "r_range" else position.value}
     if position.is_inversion:
@@ -167,7 +225,20 @@ def _interval_lines(doc: dict[str, Any], intervals) -> list[str]:
 
 
 def render_table(doc: dict[str, Any], intervals=()) -> str:
-    """Rows as a table (vertical for a single row), intervals, message and notes below."""
+    """Rows as a table (vertical for a single row), intervals, message and notes below.
+
+    Parameters
+    ----------
+    doc : dict
+        The ``nbody-eq/shell/2`` document (:func:`document`).
+    intervals : sequence of Interval
+        The allowed intervals, for their text.
+
+    Returns
+    -------
+    str
+        The text.
+    """
     from tabulate import tabulate
 
     rows = doc["rows"]
@@ -194,12 +265,36 @@ def render_table(doc: dict[str, Any], intervals=()) -> str:
 
 
 def render_json(doc: dict[str, Any]) -> str:
+    """The document as JSON, rounded (:func:`rounded`).
+
+    Parameters
+    ----------
+    doc : dict
+        The ``nbody-eq/shell/2`` document (:func:`document`).
+
+    Returns
+    -------
+    str
+        The text.
+    """
     from nbody_eq.render.documents import dumps
 
     return dumps(rounded(doc))
 
 
 def render_jsonl(doc: dict[str, Any]) -> str:
+    """The document as JSON lines: a query record, one record per row and per interval, an end record.
+
+    Parameters
+    ----------
+    doc : dict
+        The ``nbody-eq/shell/2`` document (:func:`document`).
+
+    Returns
+    -------
+    str
+        The text.
+    """
     doc = rounded(doc)
     head = {k: v for k, v in doc.items() if k not in ("rows", "intervals", "message", "notes")}
     lines = [json.dumps({"record": "query", **head}, ensure_ascii=False)]
@@ -211,6 +306,18 @@ def render_jsonl(doc: dict[str, Any]) -> str:
 
 
 def render_csv(doc: dict[str, Any]) -> str:
+    """The rows as CSV, each interval end marked with its interval.
+
+    Parameters
+    ----------
+    doc : dict
+        The ``nbody-eq/shell/2`` document (:func:`document`).
+
+    Returns
+    -------
+    str
+        The text.
+    """
     rows = [dict(row) for row in doc["rows"]]
     for i, iv in enumerate(doc["intervals"], start=1):
         for row in rows:
@@ -228,7 +335,22 @@ def render_csv(doc: dict[str, Any]) -> str:
 
 
 def render(doc: dict[str, Any], fmt: str, intervals=()) -> str:
-    """The document in format ``fmt`` (one of :data:`FORMATS`)."""
+    """The document in one format.
+
+    Parameters
+    ----------
+    doc : dict
+        The ``nbody-eq/shell/2`` document (:func:`document`).
+    fmt : str
+        One of :data:`FORMATS`.
+    intervals : sequence of Interval
+        For the table.
+
+    Returns
+    -------
+    str
+        The text.
+    """
     if fmt == "json":
         return render_json(doc)
     if fmt == "jsonl":
@@ -260,8 +382,27 @@ def _plot_span(setup: Setup, solution: Solution) -> tuple[float, float]:
 def plot_data(setup: Setup, frictions: list[Friction] | None, position: Position,
               solution: Solution, samples: int = PLOT_SAMPLES) -> dict[str, Any]:
     """Dense curves (rows over ``samples`` radii spanning the answer), the table's rows as markers, the
-    limit radii, the inversion's target and the allowed intervals -- what ``draw_shell`` needs.  A
-    radius where a value leaves the floating-point range is left out of the curve."""
+    limit radii, the inversion's target and the allowed intervals -- what ``draw_shell`` needs.  A radius
+    where a value leaves the floating-point range is left out of the curve.
+
+    Parameters
+    ----------
+    setup : Setup
+        The shell, the ball, the field and the model.
+    frictions : list of Friction or None
+        The friction regimes (None: frictionless).
+    position : Position
+        What was asked.
+    solution : Solution
+        The answer.
+    samples : int
+        Points of a curve (default PLOT_SAMPLES).
+
+    Returns
+    -------
+    dict
+        The figure's data.
+    """
     with np.errstate(**RAISE):
         return _plot_data(setup, frictions, position, solution, samples)
 
@@ -295,7 +436,18 @@ def _plot_data(setup: Setup, frictions: list[Friction] | None, position: Positio
 
 
 def plot_title(setup: Setup) -> str:
-    """The surface, ball, gravity and model, with units, for a figure title."""
+    """The surface, ball, gravity and model, with units, for a figure title.
+
+    Parameters
+    ----------
+    setup : Setup
+        The shell, the ball, the field and the model.
+
+    Returns
+    -------
+    str
+        The title.
+    """
     surface = setup.surface
     units = {"half_angle": "°"}
     shape = ", ".join(f"{k} = {v:g}{units.get(k, ' m')}" for k, v in surface.params().items()
