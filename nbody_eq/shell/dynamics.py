@@ -50,7 +50,20 @@ class RollingBall:
     centrifugal: float = 1.0
 
     def frame(self, r: float, phi: float) -> tuple[Vec, Vec, Vec, float, float]:
-        """(n, t, e_φ, sin α, cos α) at contact radius r, azimuth φ; t points up the meridian."""
+        """The local frame at a contact point; t points up the meridian.
+
+        Parameters
+        ----------
+        r : float
+            Contact radius (m).
+        phi : float
+            Azimuth (rad).
+
+        Returns
+        -------
+        tuple
+            (n, t, e_φ, sin α, cos α).
+        """
         s = float(self.surface.s(r))
         q = math.hypot(1.0, s)
         sa, ca = s / q, 1.0 / q
@@ -60,14 +73,38 @@ class RollingBall:
         return n, t, (-sn, c, 0.0), sa, ca
 
     def centre(self, r: float, phi: float) -> Vec:
-        """The ball's centre (m)."""
+        """The ball's centre.
+
+        Parameters
+        ----------
+        r : float
+            Contact radius (m).
+        phi : float
+            Azimuth (rad).
+
+        Returns
+        -------
+        numpy.ndarray
+            (3,) in m.
+        """
         s = float(self.surface.s(r))
         q = math.hypot(1.0, s)
         rho, z = r - self.a * s / q, float(self.surface.h(r)) + self.a / q
         return (rho * math.cos(phi), rho * math.sin(phi), z)
 
     def velocity(self, y) -> Vec:
-        """v_c = a Ω × n."""
+        """The centre's velocity v_c = a Ω × n.
+
+        Parameters
+        ----------
+        y : sequence of float
+            The state (r, φ, Ω_x, Ω_y, Ω_z).
+
+        Returns
+        -------
+        numpy.ndarray
+            (3,) in m/s.
+        """
         n = self.frame(y[0], y[1])[0]
         return tuple(self.a * x for x in _cross((y[2], y[3], y[4]), n))
 
@@ -95,20 +132,55 @@ class RollingBall:
         return r_dot, phi_dot, force, n
 
     def rhs(self, t: float, y) -> list[float]:
-        """dy/dt for y = (r, φ, Ω_x, Ω_y, Ω_z)."""
+        """The equations of motion.
+
+        Parameters
+        ----------
+        t : float
+            Time (s; the equations are autonomous).
+        y : sequence of float
+            The state (r, φ, Ω_x, Ω_y, Ω_z).
+
+        Returns
+        -------
+        list of float
+            dy/dt.
+        """
         r_dot, phi_dot, force, n = self._solve(y)
         spin = _cross(n, force)
         return [r_dot, phi_dot, *(-x / (self.inertia_ratio * self.a) for x in spin)]
 
     def contact_force(self, y) -> tuple[float, float]:
-        """(normal, tangential magnitude) of the contact force per unit ball mass at state y (m/s²)."""
+        """The contact force per unit ball mass.
+
+        Parameters
+        ----------
+        y : sequence of float
+            The state (r, φ, Ω_x, Ω_y, Ω_z).
+
+        Returns
+        -------
+        tuple of float
+            (normal, tangential magnitude) in m/s².
+        """
         _, _, force, n = self._solve(y)
         normal = _dot(force, n)
         tangential = math.sqrt(max(_dot(force, force) - normal * normal, 0.0))
         return normal, tangential
 
     def energy(self, y) -> float:
-        """½ c v² + ½ k a² |Ω|² + b g z_c per unit mass (J/kg)."""
+        """½ c v² + ½ k a² |Ω|² + b g z_c per unit mass.
+
+        Parameters
+        ----------
+        y : sequence of float
+            The state (r, φ, Ω_x, Ω_y, Ω_z).
+
+        Returns
+        -------
+        float
+            J/kg (conserved: a check of the integration).
+        """
         v = self.velocity(y)
         z = self.centre(y[0], y[1])[2]
         om2 = y[2] ** 2 + y[3] ** 2 + y[4] ** 2
@@ -116,9 +188,24 @@ class RollingBall:
             + self.buoyancy * self.g * z
 
     def state(self, r: float, speed: float, spin: float = 0.0, radial_speed: float = 0.0) -> list[float]:
-        """y at contact radius r, φ = 0: the centre moving at ``speed`` along e_φ (and ``radial_speed``
-        up the meridian), the ball spinning at ``spin`` (rad/s) about the normal; from v_c = a Ω × n,
-        Ω = (n × v_c)/a + spin n."""
+        """The state at contact radius r, φ = 0, from v_c = a Ω × n, Ω = (n × v_c)/a + spin n.
+
+        Parameters
+        ----------
+        r : float
+            Contact radius (m).
+        speed : float
+            The centre's speed along e_φ (m/s).
+        spin : float
+            The ball's spin about the normal (rad/s).
+        radial_speed : float
+            The centre's speed up the meridian (m/s).
+
+        Returns
+        -------
+        list of float
+            y = (r, φ, Ω_x, Ω_y, Ω_z).
+        """
         n, t, ep, _, _ = self.frame(r, 0.0)
         # v_c = a Ω × n: Ω = (n × v_c)/a + p n
         vel = tuple(speed * ep[i] + radial_speed * t[i] for i in range(3))
@@ -127,7 +214,24 @@ class RollingBall:
 
     def integrate(self, y0, t_end: float, samples: int = 2000, rtol: float = INTEGRATION_RTOL,
                   atol: float = INTEGRATION_ATOL) -> tuple[np.ndarray, np.ndarray]:
-        """(t, y) on ``samples`` equally spaced times from 0 to t_end (DOP853, dense output)."""
+        """The motion from y0 (DOP853, dense output).
+
+        Parameters
+        ----------
+        y0 : sequence of float
+            The initial state (:meth:`state`).
+        t_end : float
+            The end time (s).
+        samples : int
+            Equally spaced times from 0 to t_end.
+        rtol, atol : float
+            The integrator's tolerances (INTEGRATION_RTOL, INTEGRATION_ATOL).
+
+        Returns
+        -------
+        tuple of numpy.ndarray
+            (t, y).
+        """
         from scipy.integrate import solve_ivp
 
         scale = np.array([y0[0], 1.0, *([max(abs(x) for x in y0[2:])] * 3)])

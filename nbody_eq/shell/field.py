@@ -29,8 +29,22 @@ class Field:
         return self.planet_radius is not None
 
     def at(self, x: float, z: float, s: float) -> tuple[float, float]:
-        """(g, s_r) at distance x from the axis and height z above the shell's bottom, where the
-        surface has slope s: the magnitude of gravity there and the surface's slope against it."""
+        """Gravity at a point of the shell.
+
+        Parameters
+        ----------
+        x : float
+            Distance from the axis (m).
+        z : float
+            Height above the shell's bottom (m).
+        s : float
+            The surface's slope there.
+
+        Returns
+        -------
+        tuple of float
+            (g, s_r): the magnitude of gravity there and the surface's slope against it.
+        """
         if not self.is_planet:
             return self.g, s
         H = z + self.planet_radius
@@ -38,7 +52,13 @@ class Field:
         return g, (x + s * H) / (H - s * x)  # s_r = tan(atan s + atan(x/H)), ch. 4.1
 
     def describe(self) -> dict:
-        """For the output document."""
+        """The field for the output document.
+
+        Returns
+        -------
+        dict
+            Its kind and parameters.
+        """
         if not self.is_planet:
             return {"g": self.g}
         return {"planet": self.planet, "planet_radius": self.planet_radius, "planet_mass": self.planet_mass}
@@ -46,7 +66,24 @@ class Field:
 
 def make_field(g: float = G_STANDARD, planet: str | None = None, planet_radius: float | None = None,
                planet_mass: float | None = None, g_given: bool = False) -> Field:
-    """The field from the command-line choices; ``g_given`` says whether g was set explicitly."""
+    """The field from the command-line choices.
+
+    Parameters
+    ----------
+    g : float
+        A homogeneous field's acceleration (m/s²).
+    planet : str, optional
+        A planet by name (PLANETS).
+    planet_radius, planet_mass : float, optional
+        A planet by its data (m, kg).
+    g_given : bool
+        Whether g was set explicitly.
+
+    Returns
+    -------
+    Field
+        The homogeneous or the planet's field.
+    """
     custom = planet_radius is not None or planet_mass is not None
     if planet is None and not custom:
         if not (math.isfinite(g) and g > 0):
@@ -68,8 +105,27 @@ def make_field(g: float = G_STANDARD, planet: str | None = None, planet_radius: 
 
 def macro_sphere(gamma: float, shell_radius: float, planet_radius: float, planet_mass: float,
                  delta: float = 1.0, mu: float = 0.0) -> dict[str, float]:
-    """Closed forms of the macro sphere at elevation gamma (rad), point ball: g (4.1), tilt alpha (4.2),
-    v (4.3), omega (4.4), v_max (5.7), v_min (5.8).  The sphere touches the planet at its bottom."""
+    """Closed forms of the macro sphere at an elevation, point ball: g (4.1), tilt alpha (4.2), v (4.3),
+    omega (4.4), v_max (5.7), v_min (5.8).  The sphere touches the planet at its bottom.
+
+    Parameters
+    ----------
+    gamma : float
+        Elevation (rad).
+    shell_radius, planet_radius : float
+        Radii (m).
+    planet_mass : float
+        kg.
+    delta : float
+        The ball's δ.
+    mu : float
+        The friction coefficient.
+
+    Returns
+    -------
+    dict
+        The quantities above, SI units.
+    """
     RK, A = shell_radius, planet_radius + shell_radius
     d2 = A * A + RK * RK - 2 * RK * A * math.cos(gamma)
     g = G_NEWTON * planet_mass / d2  # (4.1)

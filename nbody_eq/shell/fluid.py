@@ -49,7 +49,18 @@ class Fluid:
         return 1.0 - self.ratio
 
     def centrifugal(self, theory: str) -> float:
-        """c: the coefficient of m ω² r_c in the balance (see the module docstring)."""
+        """c: the coefficient of m ω² r_c in the balance (see the module docstring).
+
+        Parameters
+        ----------
+        theory : str
+            "schroeer" (the seed's balance) or "physics".
+
+        Returns
+        -------
+        float
+            c.
+        """
         if theory == "schroeer":
             return 1.0
         if self.kind == "co-rotating":
@@ -57,13 +68,34 @@ class Fluid:
         return 1.0 + ADDED_MASS_SPHERE * self.ratio
 
     def describe(self) -> dict:
-        """For the output document."""
+        """The fluid for the output document.
+
+        Returns
+        -------
+        dict
+            Its kind and densities.
+        """
         return {"kind": self.kind, "density": self.density, "ball_density": self.ball_density}
 
 
 def make_fluid(fluid_density: float | None, ball_density: float | None, kind: str | None,
                default_kind: str = "co-rotating") -> Fluid | None:
-    """The fluid from the command-line choices, or None (no fluid); refuses half-given data."""
+    """The fluid from the command-line choices; refuses half-given data.
+
+    Parameters
+    ----------
+    fluid_density, ball_density : float or None
+        kg/m³.
+    kind : str or None
+        "co-rotating" or "still".
+    default_kind : str
+        The kind when densities are given without one.
+
+    Returns
+    -------
+    Fluid or None
+        The fluid, or None (no fluid).
+    """
     if fluid_density is None and ball_density is None:
         if kind is not None:
             raise ShellError(f"--fluid {kind} needs --fluid-density and --ball-density")
@@ -83,7 +115,20 @@ def make_fluid(fluid_density: float | None, ball_density: float | None, kind: st
 
 
 def check_orbit_possible(fluid: Fluid | None, theory: str) -> None:
-    """Refuse the co-rotating fluid with a ball lighter than it: it rises to the axis."""
+    """Refuse the co-rotating fluid with a ball lighter than it: it rises to the axis.
+
+    Parameters
+    ----------
+    fluid : Fluid or None
+        The fluid.
+    theory : str
+        "schroeer" (the seed's balance) or "physics".
+
+    Raises
+    ------
+    ShellError
+        When no orbit is possible.
+    """
     if fluid is None or theory == "schroeer" or fluid.kind != "co-rotating" or fluid.buoyancy > 0:
         return
     raise ShellError(f"the ball ({fluid.ball_density:g} kg/m³) is lighter than the fluid "

@@ -43,8 +43,26 @@ FRICTIONLESS = Friction("frictionless", 1.0, 0.0)
 def check_friction_options(mu_static: float | None, mu_sliding: float | None,
                            rolling_resistance: float | None, ball_radius: float | None, mu: float | None,
                            rolling: bool | None) -> float | None:
-    """Refuse negative coefficients and mixed styles (``mu`` with ``rolling``, or material data);
-    return μ'/a when a rolling resistance is given."""
+    """Refuse negative coefficients and mixed styles (``mu`` with ``rolling``, or material data).
+
+    Parameters
+    ----------
+    mu_static, mu_sliding : float, optional
+        μ_H and μ_G.
+    rolling_resistance : float, optional
+        μ' (a length, m).
+    ball_radius : float, optional
+        a (m).
+    mu : float, optional
+        The coefficient in use (with ``rolling``).
+    rolling : bool, optional
+        Whether the ball rolls (with ``mu``).
+
+    Returns
+    -------
+    float or None
+        μ'/a when a rolling resistance is given.
+    """
     for name, val in (("mu-static", mu_static), ("mu-sliding", mu_sliding), ("mu", mu),
                       ("rolling-resistance", rolling_resistance)):
         if val is not None and not (math.isfinite(val) and val >= 0):
@@ -70,16 +88,35 @@ def decide_friction(mu_static: float | None = None, mu_sliding: float | None = N
                     inertia_ratio: float = INERTIA_SOLID) -> list[Friction]:
     """The friction regime(s) holding a carried ball: one entry, or two when the seed leaves it open.
 
-    Either ``mu`` with ``rolling`` True/False (the coefficient in use), or material data μ_H
-    (``mu_static``), μ_G (``mu_sliding``), μ' (``rolling_resistance``, a length; μ = μ'/a).
-
     * seed (ch. 2): rolling when μ'/a < μ_H (μ = μ'/a, δ = 1/(1 + J/(m a²)) = 5/7 for a solid ball),
       sliding when μ'/a > μ_H (μ = μ_G, δ = 1), both ("undecided") when equal and non-zero.
     * physics: δ = 1; with μ_H known the holding coefficient is min(μ_H, μ'/a) (mode "rolling" when the
       rolling resistance is the smaller, else "sliding"), and μ_G is not needed.
 
-    Without μ_H: μ' alone means rolling, μ_G alone sliding; a ball without rolling resistance is held
-    by nothing (frictionless).
+    Without μ_H: μ' alone means rolling, μ_G alone sliding; a ball without rolling resistance is held by
+    nothing (frictionless).
+
+    Parameters
+    ----------
+    mu_static, mu_sliding : float, optional
+        μ_H and μ_G.
+    rolling_resistance : float, optional
+        μ' (a length, m).
+    ball_radius : float, optional
+        a (m).
+    mu : float, optional
+        The coefficient in use (with ``rolling``).
+    rolling : bool, optional
+        Whether the ball rolls (with ``mu``).
+    theory : str
+        "schroeer" (the seed's balance) or "physics".
+    inertia_ratio : float
+        J/(m a²) of the ball.
+
+    Returns
+    -------
+    list of Friction
+        The regime(s).
     """
     mu_roll = check_friction_options(mu_static, mu_sliding, rolling_resistance, ball_radius, mu, rolling)
     d_roll = 1.0 / (1.0 + inertia_ratio) if theory == "schroeer" else 1.0  # (2.1)
@@ -114,8 +151,25 @@ def decide_friction(mu_static: float | None = None, mu_sliding: float | None = N
 
 
 def band_accel(g: float, s: float, s_r: float, delta: float, mu: float) -> tuple[float, float]:
-    """(a_min, a_max): the range of the centripetal acceleration ω² r held by friction, for effective
-    gravity g; (5.3)/(5.4) divided by r, ch. 2.2 when s_r = s.  a_max = inf where unbounded."""
+    """The range of the centripetal acceleration ω² r held by friction, for effective gravity g; (5.3)/(5.4)
+    divided by r, ch. 2.2 when s_r = s.
+
+    Parameters
+    ----------
+    g : float
+        m/s².
+    s, s_r : float
+        The surface's slope, and against gravity.
+    delta : float
+        The ball's δ.
+    mu : float
+        The friction coefficient.
+
+    Returns
+    -------
+    tuple of float
+        (a_min, a_max) in m/s²; a_max = inf where unbounded.
+    """
     tilt = 1.0 if s_r == s else math.sqrt((1 + s * s) / (1 + s_r * s_r))
     den = delta - mu * s
     a_max = g * tilt * (mu + s_r * delta) / den if den > 0 else math.inf
@@ -124,10 +178,23 @@ def band_accel(g: float, s: float, s_r: float, delta: float, mu: float) -> tuple
 
 
 def slope_limits(friction: Friction, x: float, z: float, planet_radius: float | None) -> tuple[float, float]:
-    """(s_min, s_max): v_min = 0 for s <= s_min, v_max unbounded for s >= s_max (2.5), (2.6).
+    """v_min = 0 for s <= s_min, v_max unbounded for s >= s_max (2.5), (2.6).  On a planet s_max = δ/μ still,
+    but v_min vanishes at s_r = μ/δ, i.e. s_min = (μ/δ H - x)/(μ/δ x + H) with H = z + R_p (ch. 5.1), at
+    the point (x, z) where gravity acts.
 
-    On a planet s_max = δ/μ still, but v_min vanishes at s_r = μ/δ, i.e. s_min = (μ/δ H - x)/(μ/δ x + H)
-    with H = z + R_p (ch. 5.1), at the point (x, z) where gravity acts.
+    Parameters
+    ----------
+    friction : Friction
+        The friction regime.
+    x, z : float
+        The point (m).
+    planet_radius : float or None
+        R_p (None: a homogeneous field).
+
+    Returns
+    -------
+    tuple of float
+        (s_min, s_max).
     """
     d, mu = friction.delta, friction.mu
     s_max = d / mu if mu > 0 else math.inf

@@ -26,7 +26,20 @@ from nbody_eq.shell.surfaces import EVERY, Radii, Surface, _Every
 
 
 def grid(surface: Surface, n: int = GRID_POINTS) -> np.ndarray:
-    """Sample radii inside the surface's valid range (end points only when the range is closed)."""
+    """Sample radii inside the surface's valid range (end points only when the range is closed).
+
+    Parameters
+    ----------
+    surface : Surface
+        The shell.
+    n : int
+        How many (default GRID_POINTS).
+
+    Returns
+    -------
+    numpy.ndarray
+        The radii (m), increasing.
+    """
     lo, hi = surface.r_lo, surface.r_hi
     if math.isinf(hi):
         base = max(lo, surface.scale * 10.0**-UNBOUNDED_DECADES)
@@ -37,7 +50,20 @@ def grid(surface: Surface, n: int = GRID_POINTS) -> np.ndarray:
 
 
 def safe(fun: Callable[[float], float], x: float) -> float:
-    """fun(x), NaN where it cannot be evaluated (no orbit there, overflow, ...)."""
+    """fun(x), NaN where it cannot be evaluated (no orbit there, overflow, ...).
+
+    Parameters
+    ----------
+    fun : callable
+        A function of the radius.
+    x : float
+        The radius.
+
+    Returns
+    -------
+    float
+        The value or NaN.
+    """
     from nbody_eq.shell.errors import NO_VALUE
 
     try:
@@ -47,8 +73,22 @@ def safe(fun: Callable[[float], float], x: float) -> float:
 
 
 def roots(fun: Callable[[float], float], surface: Surface, rtol: float) -> Radii | _Every:
-    """All sign changes of ``fun`` (a relative residual such as q(r)/target - 1) on the grid, refined;
-    EVERY when |fun| <= rtol at every grid point."""
+    """All sign changes of ``fun`` on the grid, refined.
+
+    Parameters
+    ----------
+    fun : callable
+        A relative residual such as q(r)/target - 1.
+    surface : Surface
+        The shell.
+    rtol : float
+        |fun| at most this at every grid point means every radius.
+
+    Returns
+    -------
+    list of float or EVERY
+        The radii (m), or EVERY.
+    """
     from scipy.optimize import brentq
 
     xs = grid(surface)
@@ -73,7 +113,20 @@ def roots(fun: Callable[[float], float], surface: Surface, rtol: float) -> Radii
 
 def boundary(pred: Callable[[float], bool], inside: float, outside: float) -> float:
     """The point between ``inside`` (pred true) and ``outside`` (pred false) where pred changes, by
-    bisection; returns the last point known to satisfy pred."""
+    bisection.
+
+    Parameters
+    ----------
+    pred : callable
+        A predicate of the contact radius.
+    inside, outside : float
+        Radii where it holds and where it does not.
+
+    Returns
+    -------
+    float
+        The last point known to satisfy pred.
+    """
     a, b = inside, outside
     for _ in range(BISECTION_STEPS):
         m = 0.5 * (a + b)
@@ -87,8 +140,21 @@ def boundary(pred: Callable[[float], bool], inside: float, outside: float) -> fl
 
 
 def true_sets(pred: Callable[[float], bool], surface: Surface) -> list[tuple[float, float, bool, bool]]:
-    """The maximal runs of the grid where ``pred`` holds, as (lo, hi, lo_at_end, hi_at_end): lo and hi
-    refined by bisection to where pred changes, or the surface's end of range (``*_at_end`` True)."""
+    """The maximal runs of the grid where ``pred`` holds, refined by bisection to where pred changes, or the
+    surface's end of range.
+
+    Parameters
+    ----------
+    pred : callable
+        A predicate of the contact radius.
+    surface : Surface
+        The shell.
+
+    Returns
+    -------
+    list of tuple
+        (lo, hi, lo_at_end, hi_at_end); ``*_at_end`` True at the surface's end of range.
+    """
     xs = grid(surface)
     ok = [bool(pred(x)) for x in xs]
     runs: list[tuple[float, float, bool, bool]] = []

@@ -20,7 +20,20 @@ from nbody_eq.shell.surfaces import Profile, table_profile
 
 
 def parse_number(text: str, what: str) -> float:
-    """A finite float, or a fraction p/q (handy for polynomial coefficients such as 1/4)."""
+    """A finite float, or a fraction p/q (handy for polynomial coefficients such as 1/4).
+
+    Parameters
+    ----------
+    text : str
+        As typed.
+    what : str
+        What it is, for the message.
+
+    Returns
+    -------
+    float
+        The number.
+    """
     try:
         if "/" in text:
             p, q = text.split("/")
@@ -35,7 +48,20 @@ def parse_number(text: str, what: str) -> float:
 
 
 def read_text_bounded(path: str, limit: int = MAX_PROFILE_BYTES) -> str:
-    """The UTF-8 text of a regular file of at most ``limit`` bytes (BOM stripped)."""
+    """The UTF-8 text of a regular file of at most ``limit`` bytes (BOM stripped).
+
+    Parameters
+    ----------
+    path : str
+        The file.
+    limit : int
+        Bytes (default MAX_PROFILE_BYTES).
+
+    Returns
+    -------
+    str
+        The text.
+    """
     try:
         info = os.stat(path)
     except OSError as exc:
@@ -58,7 +84,20 @@ def read_text_bounded(path: str, limit: int = MAX_PROFILE_BYTES) -> str:
 
 
 def parse_profile_table(text: str, name: str = "profile table") -> Profile:
-    """A :class:`Profile` from CSV text with columns r and h (any order, extra columns ignored)."""
+    """A profile from CSV text with columns r and h (any order, extra columns ignored).
+
+    Parameters
+    ----------
+    text : str
+        The CSV text.
+    name : str
+        The table's name, for messages.
+
+    Returns
+    -------
+    Profile
+        The tabulated surface.
+    """
     reader = csv.DictReader(io.StringIO(text.lstrip("\ufeff")))
     fields = [f.strip().lower() for f in (reader.fieldnames or [])]
     if "r" not in fields or "h" not in fields:
@@ -76,5 +115,16 @@ def parse_profile_table(text: str, name: str = "profile table") -> Profile:
 
 
 def read_profile_table(path: str) -> Profile:
-    """:func:`parse_profile_table` of a file, read with :func:`read_text_bounded`."""
+    """:func:`parse_profile_table` of a file, read with :func:`read_text_bounded`.
+
+    Parameters
+    ----------
+    path : str
+        The CSV file.
+
+    Returns
+    -------
+    Profile
+        The tabulated surface.
+    """
     return parse_profile_table(read_text_bounded(path), name=path)
