@@ -105,14 +105,14 @@ def coverage(package: Path = PACKAGE, inherit: bool = True) -> dict[str, tuple[i
     return result
 
 
-def _undocstringed(package: Path) -> dict[str, list[str]]:
-    """Per module: the counted public functions without any docstring."""
+def _undocstringed(package: Path, inherit: bool = True) -> dict[str, list[str]]:
+    """Per module: the counted public functions without any docstring (nor an inherited one)."""
     out = {}
     for path in sorted(package.rglob("*.py")):
         rel = str(path.relative_to(package))
         if rel in SKIPPED or rel.startswith("equilibria/as_built"):
             continue
-        out[rel] = [name for name, node in public_functions(path) if not ast.get_docstring(node)]
+        out[rel] = [name for name, node in public_functions(path, inherit) if not ast.get_docstring(node)]
     return out
 
 
@@ -127,7 +127,7 @@ def main(argv: list[str] | None = None) -> int:
     cov = coverage(args.package, inherit=not args.no_inherit)
     total = sum(n for n, _ in cov.values())
     missing = sum(len(m) for _, m in cov.values())
-    with_doc = total - sum(len(u) for u in _undocstringed(args.package).values())
+    with_doc = total - sum(len(u) for u in _undocstringed(args.package, not args.no_inherit).values())
     done = total - missing
     print(f"numpydoc coverage: {done}/{total} public functions = {100 * done / total:.1f} % "
           f"(with any docstring: {with_doc}/{total} = {100 * with_doc / total:.1f} %)")

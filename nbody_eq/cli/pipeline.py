@@ -27,8 +27,19 @@ class SolveRequest:
     stdin: str | None = None  # standard input's text, read once by the parent: "-" in a worker process
 
     def check(self, *, seed_given: bool = False) -> None:
-        """Refuse, before any work, solver options that a saved result (``--from``) would silently
-        ignore: it is used as it was solved."""
+        """Refuse, before any work, solver options that a saved result (``--from``) would silently ignore: it
+        is used as it was solved.
+
+        Parameters
+        ----------
+        seed_given : bool
+            Whether ``--seed`` was given on the command line.
+
+        Raises
+        ------
+        UsageError
+            Naming the first such option.
+        """
         if not self.saved:
             return
         ignored = [name for name, given in (("--seed", seed_given), ("--spatial/--no-spatial",
@@ -41,15 +52,45 @@ class SolveRequest:
 
 def equilibria_of(path: str, request: SolveRequest,
                   progress: Callable[[str], None] | None = None) -> tuple[System, SolveResult]:
-    """The system in ``path`` and its equilibria (solved, or read from ``request.saved``)."""
+    """The system in a file and its equilibria (solved, or read from ``request.saved``).
+
+    Parameters
+    ----------
+    path : str
+        The configuration file (or ``-``).
+    request : SolveRequest
+        How to obtain the equilibria.
+    progress : callable, optional
+        Receives short messages about long work.
+
+    Returns
+    -------
+    tuple
+        (System, SolveResult).
+    """
     system = load(path, request.stdin)
     return system, equilibria_for(system, request, progress)
 
 
 def equilibria_for(system: System, request: SolveRequest,
                    progress: Callable[[str], None] | None = None) -> SolveResult:
-    """The equilibria of a loaded system: solved, or read from ``request.saved`` and verified against
-    it (:func:`nbody_eq.render.saved.read_saved`)."""
+    """The equilibria of a loaded system: solved, or read from ``request.saved`` and verified against it
+    (:func:`nbody_eq.render.saved.read_saved`).
+
+    Parameters
+    ----------
+    system : System
+        The loaded system.
+    request : SolveRequest
+        How to obtain the equilibria.
+    progress : callable, optional
+        Receives short messages about long work.
+
+    Returns
+    -------
+    SolveResult
+        Filtered by ``request.families`` when read from a file.
+    """
     if request.saved:
         from nbody_eq.render.saved import read_saved
 

@@ -27,7 +27,18 @@ MATCH_TOL = DIRECTION_TOL  # line directions of two bodies are the same (plus ei
 
 
 def body_lines(system: System) -> tuple[list[np.ndarray | None], list[str]]:
-    """Each body's line direction d_i (None when all its points are at its CM), or the reasons none."""
+    """Each body's line: the direction its CM and joint points lie on.
+
+    Parameters
+    ----------
+    system : System
+        The (canonical) system.
+
+    Returns
+    -------
+    tuple
+        Per body d_i (None when all its points are at its CM), and the reasons the family is impossible.
+    """
     lines, reasons = [], []
     for i, body in enumerate(system.bodies):
         rank, basis = point_span(system.points_of[i][1:], system.length_scale)
@@ -39,7 +50,22 @@ def body_lines(system: System) -> tuple[list[np.ndarray | None], list[str]]:
 
 
 def fictitious_inertia(system: System, lines: list[np.ndarray | None], sigma: np.ndarray) -> np.ndarray:
-    """K̄(i) for the fold pattern σ, shape (n, 3, 3)."""
+    """K̄(i) = K(i) + M Σ_j b_ij b_ji e1e1ᵀ of the fictitious bodies (3.7) for one fold pattern.
+
+    Parameters
+    ----------
+    system : System
+        The (canonical) system.
+    lines : list of numpy.ndarray or None
+        The bodies' lines (:func:`body_lines`).
+    sigma : numpy.ndarray
+        The fold pattern: ±1 per body (its line along +v or −v).
+
+    Returns
+    -------
+    numpy.ndarray
+        (n, 3, 3).
+    """
     coupling, outer = _line_coupling(system, lines)
     return system.augmented_inertia + outer * (sigma * (coupling @ sigma))[:, None, None]
 
@@ -147,9 +173,22 @@ def collinear_equilibria(system: System, budget: Budget | None = None) -> Family
     """Every collinear equilibrium, over every fold pattern.
 
     Works on the canonical system (nondimensionalised, near-special geometry made exact).  The fold
-    patterns (2^(k-1) for k bodies with a line) are counted first (limit MAX_FOLD_PATTERNS); then a
-    first pass counts the tuples of every pattern from the bodies' candidate counts, and nothing is
-    built unless they fit the budget."""
+    patterns (2^(k-1) for k bodies with a line) are counted first (limit MAX_FOLD_PATTERNS); then a first
+    pass counts the tuples of every pattern from the bodies' candidate counts, and nothing is built
+    unless they fit the budget.
+
+    Parameters
+    ----------
+    system : System
+        The (canonical) system.
+    budget : Budget, optional
+        The attitude tuples the family may build.
+
+    Returns
+    -------
+    FamilyResult
+        The family's tuples, summaries, continua, diagnostics and notes.
+    """
     system = system.canonical
     budget = budget if budget is not None else Budget.for_system(system.n)
     family = "collinear"

@@ -13,7 +13,13 @@ from nbody_eq.model.inertia import principal_axes
 
 
 def signed_permutations() -> np.ndarray:
-    """The 24 proper rotations that map the coordinate axes onto coordinate axes, shape (24, 3, 3)."""
+    """The 24 proper rotations that map the coordinate axes onto coordinate axes.
+
+    Returns
+    -------
+    numpy.ndarray
+        (24, 3, 3).
+    """
     mats = []
     for perm in itertools.permutations(range(3)):
         for signs in itertools.product((1.0, -1.0), repeat=3):
@@ -25,14 +31,38 @@ def signed_permutations() -> np.ndarray:
 
 
 def principal_attitudes(inertia: np.ndarray) -> np.ndarray:
-    """The 24 attitudes R (body -> orbit) that put the principal axes along x1, x2, x3."""
+    """The 24 attitudes that put the principal axes along x1, x2, x3.
+
+    Parameters
+    ----------
+    inertia : numpy.ndarray
+        (3, 3), body axes.
+
+    Returns
+    -------
+    numpy.ndarray
+        R (24, 3, 3), body -> orbit.
+    """
     _, axes = principal_axes(inertia)
     return signed_permutations() @ axes.T
 
 
 def single_body_equilibria(system: System, budget: Budget | None = None) -> FamilyResult:
     """All 24 attitudes of a lone body; the classes (6 for a triaxial body) are formed by the caller.
-    Works on the canonical system (:attr:`System.canonical`; the attitudes are the same)."""
+    Works on the canonical system (:attr:`System.canonical`; the attitudes are the same).
+
+    Parameters
+    ----------
+    system : System
+        The (canonical) system.
+    budget : Budget, optional
+        The attitude tuples the family may build.
+
+    Returns
+    -------
+    FamilyResult
+        The 24 tuples (none, incomplete, when the budget refuses them).
+    """
     system = system.canonical
     if budget is not None and not budget.admit(24):
         return FamilyResult.empty("single-body", 1, complete=False,

@@ -47,7 +47,26 @@ class RollingContact:
 def rolling_contact(mu_static: float | None = None, mu_sliding: float | None = None,
                     rolling_resistance: float | None = None, ball_radius: float | None = None,
                     mu: float | None = None, rolling: bool | None = None) -> RollingContact:
-    """The friction options read for a ball rolling around a resting shell."""
+    """The friction options read for a ball rolling around a resting shell.
+
+    Parameters
+    ----------
+    mu_static, mu_sliding : float, optional
+        μ_H and μ_G.
+    rolling_resistance : float, optional
+        μ' (m).
+    ball_radius : float, optional
+        a (m).
+    mu : float, optional
+        The coefficient in use (with ``rolling``).
+    rolling : bool, optional
+        Whether the ball rolls.
+
+    Returns
+    -------
+    RollingContact
+        What the contact offers.
+    """
     mu_roll = check_friction_options(mu_static, mu_sliding, rolling_resistance, ball_radius, mu, rolling)
     sliding = ("a sliding ball loses speed to friction: no steady orbit in a resting shell "
                "(--motion rolling is for a ball that rolls)")
@@ -65,10 +84,32 @@ def rolling_contact(mu_static: float | None = None, mu_sliding: float | None = N
 
 def friction_needed(a_c: float, g: float, s: float, s_r: float, buoyancy: float, centrifugal: float,
                     inertia_ratio: float, mu_roll: float | None = None) -> tuple[float, float]:
-    """(|f|/N, N/m) of the steady rolling orbit with centripetal acceleration a_c = ω² r_c: the static
-    friction coefficient the contact must offer, and the normal force per unit ball mass.
+    """The steady rolling orbit's needs: the static friction coefficient the contact must offer, and the
+    normal force per unit ball mass.  Signs are taken for the shell the ball presses on (a turned-over
+    shell when b < 0).
 
-    Signs are taken for the shell the ball presses on (a turned-over shell when b < 0)."""
+    Parameters
+    ----------
+    a_c : float
+        Centripetal acceleration ω² r_c (m/s²).
+    g : float
+        Gravity (m/s²).
+    s, s_r : float
+        The surface's slope, and against gravity.
+    buoyancy : float
+        b: the weight net of buoyancy, per unit mass of g.
+    centrifugal : float
+        c: the coefficient of m ω² r_c.
+    inertia_ratio : float
+        J/(m a²).
+    mu_roll : float, optional
+        μ'/a.
+
+    Returns
+    -------
+    tuple of float
+        (|f|/N, N/m).
+    """
     b, c, k = abs(buoyancy), abs(centrifugal), inertia_ratio
     cos_a, sin_a = 1 / math.hypot(1, s), s / math.hypot(1, s)
     cos_r = 1 / math.hypot(1, s_r)
@@ -79,5 +120,22 @@ def friction_needed(a_c: float, g: float, s: float, s_r: float, buoyancy: float,
 
 
 def deceleration(normal: float, centrifugal: float, inertia_ratio: float, mu_roll: float) -> float:
-    """dv/dt (m/s², positive = slowing) of a ball rolling against rolling resistance μ'/a = mu_roll."""
+    """How fast a ball rolling against rolling resistance slows.
+
+    Parameters
+    ----------
+    normal : float
+        N/m (m/s²).
+    centrifugal : float
+        c of the balance.
+    inertia_ratio : float
+        J/(m a²).
+    mu_roll : float
+        μ'/a.
+
+    Returns
+    -------
+    float
+        dv/dt (m/s², positive = slowing).
+    """
     return mu_roll * normal / (abs(centrifugal) + inertia_ratio)
