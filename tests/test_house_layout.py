@@ -3,6 +3,7 @@ top floor: the library never reaches up into it), and every numerical threshold 
 tolerances module, not a bare literal."""
 
 import ast
+from functools import cache, lru_cache
 from pathlib import Path
 
 PACKAGE = Path(__file__).parent.parent / "nbody_eq"
@@ -15,6 +16,12 @@ def _modules() -> list[Path]:
 
 def _relative(path: Path) -> str:
     return str(path.relative_to(PACKAGE))
+
+
+@cache
+def _parse(text: str) -> ast.Module:
+    """The syntax tree of a module's text, parsed once for every walk of this file."""
+    return ast.parse(text)
 
 
 def _imported(tree: ast.AST, rel: str) -> list[tuple[int, str]]:
@@ -39,12 +46,13 @@ def upward_imports(sources: dict[str, str]) -> list[str]:
     for rel, text in sources.items():
         if rel.startswith("cli/") or rel in ENTRY_POINTS:
             continue
-        for line, name in _imported(ast.parse(text), rel):
+        for line, name in _imported(_parse(text), rel):
             if name == "nbody_eq.cli" or name.startswith("nbody_eq.cli."):
                 hits.append(f"{rel}:{line}: {name}")
     return sorted(set(hits))
 
 
+@lru_cache(maxsize=1)
 def _package_sources() -> dict[str, str]:
     return {_relative(p): p.read_text() for p in _modules()}
 
@@ -94,7 +102,7 @@ def bare_thresholds(sources: dict[str, str]) -> list[str]:
     for rel, text in sources.items():
         if rel in TOLERANCE_MODULES or rel in TEMPORARY or rel.startswith("equilibria/as_built"):
             continue
-        for node in ast.walk(ast.parse(text)):
+        for node in ast.walk(_parse(text)):
             if isinstance(node, ast.Constant) and type(node.value) is float \
                     and 0 < abs(node.value) < THRESHOLD_BELOW \
                     and (rel, node.value) not in ALLOWED and (rel, node.value) not in TEMPORARY_LITERALS:
