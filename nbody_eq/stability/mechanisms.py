@@ -58,7 +58,22 @@ class JointCoordinates:
 
 
 def reduced_system(system: System, rotations: np.ndarray, mechanisms: list[Mechanism]) -> JointCoordinates:
-    """α, β, γ, Δ of one equilibrium in the joints' free coordinates (springs relaxed there, §4.5)."""
+    """α, β, γ, Δ of one equilibrium in the joints' free coordinates (springs relaxed there, §4.5).
+
+    Parameters
+    ----------
+    system : System
+        The system.
+    rotations : numpy.ndarray
+        The equilibrium (n, 3, 3).
+    mechanisms : list of Mechanism
+        How every joint is built.
+
+    Returns
+    -------
+    JointCoordinates
+        The matrices in the free coordinates.
+    """
     R = np.asarray(rotations, float)
     alpha, beta, gamma = linearise(system, R)
     N, cols = free_coordinates(system, R, mechanisms)
@@ -85,7 +100,22 @@ class JudgedCoordinates:
 
 def judged_coordinates(system: System, rotations: np.ndarray,
                        mechanisms: list[Mechanism] | None = None) -> JudgedCoordinates:
-    """The verdict's coordinates for one equilibrium (as :func:`~nbody_eq.stability.assess` uses them)."""
+    """The verdict's coordinates for one equilibrium (as :func:`~nbody_eq.stability.assess` uses them).
+
+    Parameters
+    ----------
+    system : System
+        The system.
+    rotations : numpy.ndarray
+        The equilibrium (n, 3, 3).
+    mechanisms : list of Mechanism, optional
+        How every joint is built (default: as configured).
+
+    Returns
+    -------
+    JudgedCoordinates
+        The free coordinates with the free spins removed, and the reduced pencil.
+    """
     R = np.asarray(rotations, float)
     mechanisms = mechanisms_of(system) if mechanisms is None else list(mechanisms)
     spins = free_spins(system)
@@ -119,7 +149,22 @@ def analyse_mechanisms(system: System, rotations: np.ndarray, mechanisms: list[M
     - ``verdict_undamped``: the four-way verdict of the reduced, undamped pencil (:func:`assess`);
     - ``damped_eigenvalues``: roots with only the given dampers (free spins removed);
       ``asymptotically_stable`` when every real part is negative (possible with joint dampers alone when
-      the damping is pervasive, i.e. no mode leaves the damped joints at rest)."""
+      the damping is pervasive, i.e. no mode leaves the damped joints at rest).
+
+    Parameters
+    ----------
+    system : System
+        The system.
+    rotations : numpy.ndarray
+        The equilibrium (n, 3, 3).
+    mechanisms : list of Mechanism
+        One per joint.
+
+    Returns
+    -------
+    dict
+        The entries above.
+    """
     R = np.asarray(rotations, float)
     judged = judged_coordinates(system, R, mechanisms)
     p = judged.pencil
@@ -156,13 +201,31 @@ def min_stiffness(system: System, rotations: np.ndarray, joint: int, *, per_axis
                   mechanisms: list[Mechanism] | None = None) -> dict:
     """The smallest spring stiffness at ``joint`` that makes the equilibrium stable with damping (the
     stiffness modulo the free spins positive definite), the same on all its free axes — or, with
-    ``per_axis``, on each free axis alone, the others keeping their given springs.  JSON-ready.
+    ``per_axis``, on each free axis alone, the others keeping their given springs.
 
     Exact: with the joint's columns J (spring k on each) and the rest K taken modulo the free spins
-    (basis Z), Γ(k) = [[A + kE, BZ], [ZᵀBᵀ, ZᵀCZ]] is positive definite iff the locked part ZᵀCZ is
-    and k > k* = −λ_min(A − BZ(ZᵀCZ)⁻¹ZᵀBᵀ) (Schur complement); if the locked part is not positive
-    definite no spring helps.  Stiffness is reported dimensionless (units of ω0²·mass·length²) and,
-    with an orbit, in N·m/rad."""
+    (basis Z), Γ(k) = [[A + kE, BZ], [ZᵀBᵀ, ZᵀCZ]] is positive definite iff the locked part ZᵀCZ is and
+    k > k* = −λ_min(A − BZ(ZᵀCZ)⁻¹ZᵀBᵀ) (Schur complement); if the locked part is not positive definite
+    no spring helps.
+
+    Parameters
+    ----------
+    system : System
+        The system.
+    rotations : numpy.ndarray
+        The equilibrium (n, 3, 3).
+    joint : int
+        The joint whose spring is sought.
+    per_axis : bool
+        One free axis at a time.
+    mechanisms : list of Mechanism, optional
+        One per joint (default: as configured).
+
+    Returns
+    -------
+    dict
+        JSON-ready; stiffness dimensionless (units of ω0²·mass·length²) and, with an orbit, in N·m/rad.
+    """
     R = np.asarray(rotations, float)
     mechanisms = mechanisms or mechanisms_of(system)
     mech = mechanisms[joint]

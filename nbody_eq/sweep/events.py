@@ -29,6 +29,7 @@ import numpy as np
 from nbody_eq.sweep import track
 from nbody_eq.sweep.records import Counts, Event, SampleRecord
 from nbody_eq.sweep.tasks import Problem, Solution, solve_values
+from nbody_eq.sweep.tolerances import BRACKET_SLACK
 
 MAX_SPLITS = 6  # nested bisections when a bracket holds several events (full-solve bisection)
 MAX_BISECTIONS = 60
@@ -65,7 +66,20 @@ class Solves:
         self.count = 0  # solves run for the events
 
     def get(self, values: Sequence[float], what: str = "confirming events") -> list[Solution]:
-        """The solutions at ``values`` (solved in parallel where not known yet)."""
+        """The solutions at parameter values (solved in parallel where not known yet).
+
+        Parameters
+        ----------
+        values : sequence of float
+            Values of the swept parameter.
+        what : str
+            What the solves are for (progress messages).
+
+        Returns
+        -------
+        list of Solution
+            One per value.
+        """
         todo = sorted({float(v) for v in values if float(v) not in self.known})
         pending = {}
         for v in todo:
@@ -232,7 +246,8 @@ def _count_events(problem: Problem, gap: Gap, cands: list[_Candidate], solves: S
             if inner:
                 note = (f"several changes within the tolerance ({', '.join(inner)} in between, "
                         f"{s_lo.total} -> {s_hi.total} across), shown as one")
-        if confirmed and c.hi - c.lo > gap.tolerance * (1 + 1e-9):  # the sides' brackets spread: narrow
+        # the sides' brackets spread: narrow
+        if confirmed and c.hi - c.lo > gap.tolerance * (1 + BRACKET_SLACK):
             c.lo, c.hi, s_lo, s_hi = _narrow(gap, solves, c.lo, c.hi, s_lo, s_hi)
         kind = "bifurcation"
         if confirmed and c.at_sample is not None and note is None:
@@ -259,7 +274,7 @@ def _merge_close(problem: Problem, gap: Gap, events: list[Event], solves: Solves
     for e in events:
         prev = out[-1] if out else None
         if (prev is not None and prev.confirmed and e.confirmed and prev.change is None and e.change is None
-                and e.bracket[1] - prev.bracket[0] <= gap.tolerance * (1 + 1e-9)
+                and e.bracket[1] - prev.bracket[0] <= gap.tolerance * (1 + BRACKET_SLACK)
                 and prev.below.signature() != e.above.signature()):
             lo, hi = prev.bracket[0], e.bracket[1]
             s_lo, s_hi = solves.get([lo, hi])
@@ -483,7 +498,22 @@ def _stability_event(c: _Candidate, s_lo: Solution, s_hi: Solution) -> Event:
 
 # ------------------------------------------------------------------------------------------ driver
 def gaps(samples: Sequence[SampleRecord], tol: float | None, rtol: float) -> list[Gap]:
-    """The neighbouring pairs of usable samples between which something changes."""
+    """The neighbouring pairs of usable samples between which something changes.
+
+    Parameters
+    ----------
+    samples : sequence of SampleRecord
+        The sweep's samples.
+    tol : float or None
+        Absolute tolerance of an event's location (None: ``rtol``).
+    rtol : float
+        Tolerance relative to the sweep's range.
+
+    Returns
+    -------
+    list of Gap
+        In parameter order.
+    """
     out = []
     for s, t in zip(samples, samples[1:], strict=False):
         if not (s.ok and t.ok and s.counts is not None and t.counts is not None):
@@ -513,9 +543,27 @@ def locate_events(
     progress: Report | None = None,
     solutions: Mapping[int, Solution] | None = None,
 ) -> tuple[Event, ...]:
-    """Every event of a one-parameter sweep, in parameter order.  ``solutions``: the sweep's own solves
-    by sample index (reused; a gap end without one is solved again).  Brackets come from continuation
-    in this process; the confirming solves run on ``executor``, in parallel."""
+    """Every event of a one-parameter sweep, in parameter order.  Brackets come from continuation in this
+    process; the confirming solves run on ``executor``, in parallel.
+
+    Parameters
+    ----------
+    sweep : Sweep
+        The sweep.
+    samples : sequence of SampleRecord
+        Its samples.
+    executor : Executor
+        Where the confirming solves run.
+    progress : callable, optional
+        Receives short messages about long work.
+    solutions : mapping, optional
+        The sweep's own solves by sample index (reused; a gap end without one is solved again).
+
+    Returns
+    -------
+    tuple of Event
+        The events.
+    """
     problem = sweep.problem
     todo = gaps(samples, sweep.settings.event_tol, sweep.settings.event_rtol)
     by_index = {s.index: s for s in samples}
