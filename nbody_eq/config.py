@@ -12,9 +12,10 @@ import math
 import os
 import re
 import stat
+from collections.abc import Callable
 from dataclasses import dataclass
 from pathlib import Path
-from typing import Any
+from typing import Any, TypeVar
 
 import numpy as np
 
@@ -78,14 +79,67 @@ class SystemConfig:
 
 
 # --------------------------------------------------------------------------------------------- helpers
+MAX_CONFIG_ERRORS = 20  # errors listed for one file at most (the count of the others is given)
+
+
 class _Ctx:
-    """Carries the file name so every error can name it."""
+    """What the checks of one file share: its name (every error names it), where each field is in the
+    YAML text (``positions``: field path -> marks of its key and its value), and the errors found so far
+    (every error of a file is reported in one pass, :meth:`attempt`)."""
 
-    def __init__(self, source: str):
+    def __init__(self, source: str, positions: dict[str, tuple[Any, Any]] | None = None):
         self.source = source
+        self.positions = positions or {}
+        self.errors: list[ConfigError] = []
+        self.suggested: set[str] = set()  # fields an unknown key was taken for ("did you mean 'mass'?")
 
-    def fail(self, path: str, message: str) -> ConfigError:
-        return ConfigError(message, file=self.source, field=path or None)
+    def fail(self, path: str, message: str, *, at_key: bool = False) -> ConfigError:
+        """The error at field ``path``, placed at its value (its key with ``at_key``), or at the nearest
+        enclosing field the text has (a missing key: at its mapping)."""
+        line, column = self._position(path, at_key)
+        return ConfigError(message, file=self.source, field=path or None, line=line, column=column)
+
+    def missing(self, path: str, message: str) -> ConfigError:
+        """The error for a missing required field; a silent one when an unknown key of the same mapping
+        was already reported as a misspelling of it."""
+        return _Reported(message) if path in self.suggested else self.fail(path, message)
+
+    def attempt(self, check: Callable[..., T], *args: Any) -> T | None:
+        """``check(*args)``, or None when it fails (its error recorded: the other checks go on)."""
+        try:
+            return check(*args)
+        except _Reported:
+            return None
+        except ConfigError as exc:
+            self.errors.append(exc)
+            return None
+
+    def raise_errors(self) -> None:
+        """Raise the errors found, sorted by position (at most MAX_CONFIG_ERRORS of them), if any."""
+        if not self.errors:
+            return
+        order = sorted(self.errors, key=lambda e: (e.line is None, e.line or 0, e.column or 0))
+        raise ConfigError.several(order[:MAX_CONFIG_ERRORS], more=max(0, len(order) - MAX_CONFIG_ERRORS))
+
+    def _position(self, path: str, at_key: bool) -> tuple[int | None, int | None]:
+        field = path
+        while True:
+            if field in self.positions:
+                key_mark, value_mark = self.positions[field]
+                mark = key_mark if at_key and field == path and key_mark is not None else value_mark
+                return mark.line + 1, mark.column + 1
+            if not field:
+                return None, None
+            shorter = _LAST_STEP.sub("", field)
+            field = shorter if shorter != field else ""
+
+
+class _Reported(ConfigError):
+    """An error already reported in other words (not listed again); only ends the check it stops."""
+
+
+_LAST_STEP = re.compile(r"(\[\d+\]|\.[^.\[\]]*|^[^.\[\]]*)$")  # the last step of a field path
+T = TypeVar("T")
 
 
 def _describe(value: Any, limit: int = 60) -> str:
@@ -130,6 +184,8 @@ def _describe(value: Any, limit: int = 60) -> str:
 
 
 def _check_keys(ctx: _Ctx, path: str, mapping: Any, allowed: tuple[str, ...]) -> dict:
+    """``mapping``, when it is one; each unknown key in it is an error (recorded: the known keys are
+    still checked), with the key it was probably meant to be, or the valid keys."""
     if not isinstance(mapping, dict):
         raise ctx.fail(path, f"expected a mapping with keys {', '.join(allowed)}; found {_describe(mapping)}")
     for key in mapping:
@@ -137,7 +193,9 @@ def _check_keys(ctx: _Ctx, path: str, mapping: Any, allowed: tuple[str, ...]) ->
             close = difflib.get_close_matches(str(key), allowed, n=1)
             hint = f" (did you mean '{close[0]}'?)" if close else f"; valid keys: {', '.join(allowed)}"
             where = f"{path}.{key}" if path else str(key)
-            raise ctx.fail(where, f"unknown key{hint}")
+            if close:
+                ctx.suggested.add(f"{path}.{close[0]}" if path else close[0])
+            ctx.errors.append(ctx.fail(where, f"unknown key{hint}", at_key=True))
     return mapping
 
 
@@ -197,6 +255,8 @@ def parse_shape(kind: str, params: Any, ctx: _Ctx, path: str) -> Any:
     keys = {"cylinder": ("radius", "length"), "sphere": ("radius",)}[kind]
     p = _check_keys(ctx, f"{path}.{kind}", params, keys)
     missing = [k for k in keys if k not in p]
+    if missing and all(f"{path}.{kind}.{k}" in ctx.suggested for k in missing):
+        raise _Reported(f"{path}.{kind}")
     if missing:
         raise ctx.fail(f"{path}.{kind}", f"expected {' and '.join(repr(k) for k in keys)}; "
                        f"missing {', '.join(missing)}")
@@ -238,21 +298,45 @@ def _fmt(values: np.ndarray) -> str:
 
 # --------------------------------------------------------------------------------------------- sections
 def _parse_body(ctx: _Ctx, path: str, raw: Any) -> BodyConfig:
+    """One body; its name, mass, inertia (or shape) and normal are checked independently (every error
+    recorded); a body with any error raises an already reported error."""
     raw = _check_keys(ctx, path, raw, BODY_KEYS)
+    found = len(ctx.errors)
+    name = ctx.attempt(_body_name, ctx, path, raw)
+    mass = ctx.attempt(_body_mass, ctx, path, raw)
+    inertia_shape = ctx.attempt(_body_inertia, ctx, path, raw, 1.0 if mass is None else mass)
+    normal = None
+    if "normal" in raw and inertia_shape is not None:
+        normal = ctx.attempt(_body_normal, ctx, f"{path}.normal", raw["normal"], inertia_shape[0])
+    if len(ctx.errors) > found or name is None or mass is None or inertia_shape is None:
+        raise _Reported(path)
+    inertia, shape = inertia_shape
+    return BodyConfig(name=name, mass=mass, inertia=inertia, normal=normal, shape=shape)
+
+
+def _body_name(ctx: _Ctx, path: str, raw: dict) -> str:
     if "name" not in raw:
-        raise ctx.fail(f"{path}.name", "missing; every body needs a unique name")
-    name = _name(ctx, f"{path}.name", raw["name"])
+        raise ctx.missing(f"{path}.name", "missing; every body needs a unique name")
+    return _name(ctx, f"{path}.name", raw["name"])
+
+
+def _body_mass(ctx: _Ctx, path: str, raw: dict) -> float:
     if "mass" not in raw:
-        raise ctx.fail(f"{path}.mass", "missing; expected a number > 0")
+        raise ctx.missing(f"{path}.mass", "missing; expected a number > 0")
     mass = _number(ctx, f"{path}.mass", raw["mass"], positive=True)
     if mass < MIN_POSITIVE:
         raise ctx.fail(f"{path}.mass", f"mass {mass:g} is below the limit of {MIN_POSITIVE:g}")
+    return mass
+
+
+def _body_inertia(ctx: _Ctx, path: str, raw: dict, mass: float) -> tuple[np.ndarray, dict | None]:
+    """(central inertia, the shape it came from or None); ``mass`` only scales a shape's inertia (1
+    when the body's own mass is invalid: the shape's sizes are checked all the same)."""
     has_inertia, has_shape = "inertia" in raw, "shape" in raw
     if has_inertia and has_shape:
         raise ctx.fail(path, "give either 'inertia' or 'shape', not both")
     if not (has_inertia or has_shape):
-        raise ctx.fail(f"{path}.inertia", "missing; give 'inertia' (3 moments or a 3x3 matrix) or 'shape'")
-    shape = None
+        raise ctx.missing(f"{path}.inertia", "missing; give 'inertia' (3 moments or a 3x3 matrix) or 'shape'")
     if has_inertia:
         value = raw["inertia"]
         ipath = f"{path}.inertia"
@@ -264,28 +348,28 @@ def _parse_body(ctx: _Ctx, path: str, raw: Any) -> BodyConfig:
         else:
             raise ctx.fail(ipath, f"expected 3 principal moments or a 3x3 matrix; found {_describe(value)}")
         check_physical_inertia(ctx, ipath, inertia)
-        inertia = 0.5 * (inertia + inertia.T)
-    else:
-        spath = f"{path}.shape"
-        value = raw["shape"]
-        if not isinstance(value, dict) or len(value) != 1:
-            raise ctx.fail(spath, f"expected one of {{box: [a, b, c]}}, {{cylinder: {{radius, length}}}}, "
-                           f"{{sphere: {{radius}}}}; found {_describe(value)}")
-        _check_keys(ctx, spath, value, SHAPE_KINDS)
-        kind, params = next(iter(value.items()))
-        size = parse_shape(kind, params, ctx, spath)
-        inertia = shape_inertia(kind, size, mass)
-        check_physical_inertia(ctx, spath, inertia)
-        shape = {kind: size}
-    normal = None
-    if "normal" in raw:
-        npath = f"{path}.normal"
-        normal = _unit_vector(ctx, npath, raw["normal"])
-        if not is_principal_axis(inertia, normal, tol=NORMAL_AXIS_TOL):
-            raise ctx.fail(npath, f"{_fmt(normal)} is not a principal axis of this body's inertia; "
-                           "a plane normal must be one")
-        normal = _nearest_principal_axis(inertia, normal)
-    return BodyConfig(name=name, mass=mass, inertia=inertia, normal=normal, shape=shape)
+        return 0.5 * (inertia + inertia.T), None
+    spath = f"{path}.shape"
+    value = raw["shape"]
+    if not isinstance(value, dict) or len(value) != 1:
+        raise ctx.fail(spath, f"expected one of {{box: [a, b, c]}}, {{cylinder: {{radius, length}}}}, "
+                       f"{{sphere: {{radius}}}}; found {_describe(value)}")
+    _check_keys(ctx, spath, value, SHAPE_KINDS)
+    kind, params = next(iter(value.items()))
+    if kind not in SHAPE_KINDS:
+        raise _Reported(spath)
+    size = parse_shape(kind, params, ctx, spath)
+    inertia = shape_inertia(kind, size, mass)
+    check_physical_inertia(ctx, spath, inertia)
+    return inertia, {kind: size}
+
+
+def _body_normal(ctx: _Ctx, path: str, value: Any, inertia: np.ndarray) -> np.ndarray:
+    normal = _unit_vector(ctx, path, value)
+    if not is_principal_axis(inertia, normal, tol=NORMAL_AXIS_TOL):
+        raise ctx.fail(path, f"{_fmt(normal)} is not a principal axis of this body's inertia; "
+                       "a plane normal must be one")
+    return _nearest_principal_axis(inertia, normal)
 
 
 def _nearest_principal_axis(inertia: np.ndarray, v: np.ndarray) -> np.ndarray:
@@ -306,33 +390,58 @@ def _per_axis(ctx: _Ctx, path: str, raw: Any, count: int) -> tuple[float, ...]:
     return (_number(ctx, path, raw, nonneg=True),) * count
 
 
-def _parse_joint(ctx: _Ctx, path: str, raw: Any, index: int, body_index: dict[str, int]) -> JointConfig:
+def _parse_joint(ctx: _Ctx, path: str, raw: Any, index: int, body_index: dict[str, int] | None
+                 ) -> JointConfig:
+    """One joint; its name, bodies (each), points, build and as-built keys are checked independently
+    (every error recorded); ``body_index`` None: the bodies are invalid, the joint's body names are not
+    checked.  A joint with any error raises an already reported error."""
     raw = _check_keys(ctx, path, raw, JOINT_KEYS)
-    name = _name(ctx, f"{path}.name", raw["name"]) if "name" in raw else f"j{index + 1}"
-    pair = raw.get("bodies")
-    if not isinstance(pair, (list, tuple)) or len(pair) != 2:
-        raise ctx.fail(f"{path}.bodies", f"expected a list of two body names; found {_describe(pair)}")
-    ids = []
-    for k, body in enumerate(pair):
-        bname = _name(ctx, f"{path}.bodies[{k}]", body)
-        if bname not in body_index:
-            close = difflib.get_close_matches(bname, list(body_index), n=1)
-            hint = f" (did you mean '{close[0]}'?)" if close else ""
-            raise ctx.fail(f"{path}.bodies[{k}]", f"unknown body '{bname}'{hint}")
-        ids.append(body_index[bname])
-    if ids[0] == ids[1]:
-        raise ctx.fail(f"{path}.bodies", f"a joint must couple two different bodies; found '{pair[0]}' twice")
+    found = len(ctx.errors)
+    name = ctx.attempt(_name, ctx, f"{path}.name", raw["name"]) if "name" in raw else f"j{index + 1}"
+    ids = ctx.attempt(_joint_bodies, ctx, path, raw.get("bodies"), body_index)
     points = raw.get("points")
     if not isinstance(points, (list, tuple)) or len(points) != 2:
-        raise ctx.fail(f"{path}.points", "expected two points [[x, y, z], [x, y, z]] (one per body, "
-                       f"in its axes from its CM); found {_describe(points)}")
-    pts = tuple(_vector(ctx, f"{path}.points[{k}]", p) for k, p in enumerate(points))
-    jtype, axes, stiffness, damping = _parse_build(ctx, path, raw)
-    from nbody_eq.config_as_built import parse_as_built  # the as-built keys (issue 20), own module
+        ctx.errors.append(ctx.fail(f"{path}.points", "expected two points [[x, y, z], [x, y, z]] (one per "
+                                   f"body, in its axes from its CM); found {_describe(points)}"))
+        points = ()
+    pts = tuple(ctx.attempt(_vector, ctx, f"{path}.points[{k}]", p) for k, p in enumerate(points))
+    build = ctx.attempt(_parse_build, ctx, path, raw)
+    as_built = None
+    if build is not None:
+        from nbody_eq.config_as_built import parse_as_built  # the as-built keys (issue 20), own module
 
-    built, rest = parse_as_built(ctx, path, raw, jtype, axes, stiffness, "stiffness" in raw)
-    return JointConfig(name=name, bodies=(ids[0], ids[1]), points=pts, type=jtype, axes=axes,
-                       stiffness=stiffness, damping=damping, built=built, rest=rest)
+        jtype, axes, stiffness, _ = build
+        as_built = ctx.attempt(parse_as_built, ctx, path, raw, jtype, axes, stiffness, "stiffness" in raw)
+    if len(ctx.errors) > found or len(pts) != 2 or any(x is None for x in (name, ids, build, as_built, *pts)):
+        raise _Reported(path)
+    jtype, axes, stiffness, damping = build
+    built, rest = as_built
+    return JointConfig(name=name, bodies=ids, points=pts, type=jtype, axes=axes, stiffness=stiffness,
+                       damping=damping, built=built, rest=rest)
+
+
+def _joint_bodies(ctx: _Ctx, path: str, pair: Any, body_index: dict[str, int] | None) -> tuple[int, int]:
+    """The indices of the two bodies a joint couples (each name checked)."""
+    if not isinstance(pair, (list, tuple)) or len(pair) != 2:
+        raise ctx.fail(f"{path}.bodies", f"expected a list of two body names; found {_describe(pair)}")
+    ids = [ctx.attempt(_body_id, ctx, f"{path}.bodies[{k}]", body, body_index) for k, body in enumerate(pair)]
+    if any(i is None for i in ids):
+        raise _Reported(f"{path}.bodies")
+    if ids[0] == ids[1]:
+        raise ctx.fail(f"{path}.bodies", f"a joint must couple two different bodies; found '{pair[0]}' twice")
+    return ids[0], ids[1]
+
+
+def _body_id(ctx: _Ctx, path: str, body: Any, body_index: dict[str, int] | None) -> int:
+    bname = _name(ctx, path, body)
+    if body_index is None:
+        raise _Reported(path)  # the bodies themselves are invalid (reported): nothing to look it up in
+    if bname not in body_index:
+        close = difflib.get_close_matches(bname, list(body_index), n=1)
+        hint = f"did you mean '{close[0]}'? " if close else ""
+        known = ", ".join(f"'{b}'" for b in body_index)
+        raise ctx.fail(path, f"unknown body '{bname}' ({hint}the bodies are {known})")
+    return body_index[bname]
 
 
 JointBuild = tuple[str, tuple[np.ndarray, ...], tuple[float, ...], tuple[float, ...]]
@@ -397,9 +506,13 @@ def parse_joint_spec(spec: str, names: list[str] | tuple[str, ...]) -> tuple[int
     return names.index(name), _parse_build(_Ctx(f"--joint {spec!r}"), name, raw)
 
 
+def _check_joint_count(ctx: _Ctx, n: int, count: int) -> None:
+    if count != n - 1:
+        raise ctx.fail("joints", f"a tree of {n} bodies needs exactly {n - 1} joints; found {count}")
+
+
 def _check_tree(ctx: _Ctx, n: int, joints: list[JointConfig], names: list[str]) -> None:
-    if len(joints) != n - 1:
-        raise ctx.fail("joints", f"a tree of {n} bodies needs exactly {n - 1} joints; found {len(joints)}")
+    _check_joint_count(ctx, n, len(joints))
     parent = list(range(n))
 
     def root(i: int) -> int:
@@ -421,6 +534,8 @@ def _check_tree(ctx: _Ctx, n: int, joints: list[JointConfig], names: list[str]) 
 def _parse_orbit(ctx: _Ctx, raw: Any) -> float:
     raw = _check_keys(ctx, "orbit", raw, ORBIT_KEYS)
     given = [k for k in ("period", "mean_motion", "radius") if k in raw]
+    if not given and any(f"orbit.{k}" in ctx.suggested for k in ("period", "mean_motion", "radius")):
+        raise _Reported("orbit")  # a misspelt 'period' (or other) was reported as such
     if len(given) != 1:
         raise ctx.fail("orbit", "give exactly one of 'period' (s), 'mean_motion' (rad/s) or 'radius' (m)")
     if "mu" in raw and given[0] != "radius":
@@ -444,40 +559,81 @@ def _parse_orbit(ctx: _Ctx, raw: Any) -> float:
     return omega
 
 
-def parse_config(data: Any, source: str = "<string>") -> SystemConfig:
-    """Validate an already-loaded YAML document."""
-    ctx = _Ctx(source)
+def parse_config(data: Any, source: str = "<string>", positions: dict[str, tuple[Any, Any]] | None = None
+                 ) -> SystemConfig:
+    """Validate an already-loaded YAML document; every error in it is reported at once (up to
+    MAX_CONFIG_ERRORS, sorted by position), placed by ``positions`` (field path -> the marks of its key
+    and value, from :func:`parse_yaml`) when given."""
+    ctx = _Ctx(source, positions)
     if not isinstance(data, dict):
         found = "an empty document" if data is None else type(data).__name__
         raise ctx.fail("", f"expected a YAML mapping with keys {', '.join(TOP_KEYS)}; found {found}")
     _check_keys(ctx, "", data, TOP_KEYS)
-    name = _name(ctx, "name", data["name"]) if "name" in data else Path(source).stem
-    raw_bodies = data.get("bodies")
+    name = ctx.attempt(_name, ctx, "name", data["name"]) if "name" in data else Path(source).stem
+    bodies = ctx.attempt(_parse_bodies, ctx, data.get("bodies"))
+    raw_joints = data.get("joints", [])
+    if raw_joints is None:
+        raw_joints = []
+    joints = None
+    if not isinstance(raw_joints, list):
+        ctx.errors.append(ctx.fail("joints", f"expected a list of joints; found {_describe(raw_joints)}"))
+    else:
+        joints = ctx.attempt(_parse_joints, ctx, raw_joints, _body_names(data.get("bodies")))
+    if bodies is not None and joints is not None:
+        ctx.attempt(_check_tree, ctx, len(bodies), joints, [b.name for b in bodies])
+    elif _body_names(data.get("bodies")) is not None and isinstance(raw_joints, list):
+        ctx.attempt(_check_joint_count, ctx, len(data["bodies"]), len(raw_joints))
+    mean_motion = ctx.attempt(_parse_orbit, ctx, data["orbit"]) if data.get("orbit") is not None else None
+    ctx.raise_errors()
+    return SystemConfig(name=name, bodies=tuple(bodies), joints=tuple(joints), mean_motion=mean_motion,
+                        source=source)
+
+
+def _parse_bodies(ctx: _Ctx, raw_bodies: Any) -> list[BodyConfig]:
+    """Every body (each checked, every error recorded) and their names unique."""
     if not isinstance(raw_bodies, list) or not raw_bodies:
         raise ctx.fail("bodies", f"expected a non-empty list of bodies; found {_describe(raw_bodies)}")
     if len(raw_bodies) > MAX_BODIES:
         raise ctx.fail("bodies", f"{len(raw_bodies)} bodies is more than the limit of {MAX_BODIES}")
-    bodies = [_parse_body(ctx, f"bodies[{i}]", b) for i, b in enumerate(raw_bodies)]
+    bodies = [ctx.attempt(_parse_body, ctx, f"bodies[{i}]", b) for i, b in enumerate(raw_bodies)]
     index: dict[str, int] = {}
     for i, body in enumerate(bodies):
-        if body.name in index:
-            raise ctx.fail(f"bodies[{i}].name", f"duplicate body name '{body.name}'")
-        index[body.name] = i
-    raw_joints = data.get("joints", [])
-    if raw_joints is None:
-        raw_joints = []
-    if not isinstance(raw_joints, list):
-        raise ctx.fail("joints", f"expected a list of joints; found {_describe(raw_joints)}")
-    joints = [_parse_joint(ctx, f"joints[{a}]", j, a, index) for a, j in enumerate(raw_joints)]
+        if body is not None and body.name in index:
+            ctx.errors.append(ctx.fail(f"bodies[{i}].name", f"duplicate body name '{body.name}'"))
+        elif body is not None:
+            index[body.name] = i
+    if any(b is None for b in bodies) or len(index) < len(bodies):
+        raise _Reported("bodies")
+    return bodies
+
+
+def _body_names(raw_bodies: Any) -> dict[str, int] | None:
+    """The index of each body by name, for the joints, from the bodies as written (a body with another
+    error still has its name), or None when the bodies are not a list of named bodies."""
+    if not isinstance(raw_bodies, list) or not raw_bodies or len(raw_bodies) > MAX_BODIES:
+        return None
+    index: dict[str, int] = {}
+    for i, raw in enumerate(raw_bodies):
+        name = raw.get("name") if isinstance(raw, dict) else None
+        if isinstance(name, bool) or not isinstance(name, (str, int)) or str(name).strip() == "":
+            return None
+        index.setdefault(str(name), i)
+    return index
+
+
+def _parse_joints(ctx: _Ctx, raw_joints: list, body_index: dict[str, int] | None) -> list[JointConfig]:
+    """Every joint (each checked, every error recorded) and their names unique."""
+    joints = [ctx.attempt(_parse_joint, ctx, f"joints[{a}]", j, a, body_index)
+              for a, j in enumerate(raw_joints)]
     seen: dict[str, int] = {}
     for a, joint in enumerate(joints):
-        if joint.name in seen:
-            raise ctx.fail(f"joints[{a}].name", f"duplicate joint name '{joint.name}'")
-        seen[joint.name] = a
-    _check_tree(ctx, len(bodies), joints, [b.name for b in bodies])
-    mean_motion = _parse_orbit(ctx, data["orbit"]) if data.get("orbit") is not None else None
-    return SystemConfig(name=name, bodies=tuple(bodies), joints=tuple(joints), mean_motion=mean_motion,
-                        source=source)
+        if joint is not None and joint.name in seen:
+            ctx.errors.append(ctx.fail(f"joints[{a}].name", f"duplicate joint name '{joint.name}'"))
+        elif joint is not None:
+            seen[joint.name] = a
+    if any(j is None for j in joints) or len(seen) < len(joints):
+        raise _Reported("joints")
+    return joints
 
 
 def read_config_text(path: str | Path) -> str:
@@ -612,35 +768,130 @@ def _check_expanded_size(root: Any, yaml: Any) -> None:
                                  "(aliases expanded); refusing it")
 
 
-def _yaml_error_text(exc: Exception, text: str) -> str:
-    """'line L, column C: problem' for any YAML error, ReaderError included (which has a position)."""
+_PLAIN_YAML = (  # PyYAML's problem (a fragment of it) -> the same in plain words
+    ("found character '\\t' that cannot start", "a tab character: YAML indents with spaces only"),
+    ("that cannot start any token", "{char}: this character cannot begin a value here (YAML indents with "
+                                    "spaces only, and a value beginning with '@', '`' or '%' needs quotes)"),
+    ("mapping values are not allowed here", "a ':' where no 'key: value' can begin (a value that "
+                                            "contains ': ' needs quotes, or the line is indented too far)"),
+    ("could not find expected ':'", "a line without ':' inside a mapping (expected 'key: value')"),
+    ("did not find expected key", "the indentation does not match the lines above (or a '- ' item "
+                                  "is mixed into a mapping)"),
+    ("expected <block end>", "the indentation does not match the lines above"),
+    ("',' or ']'", "a '[' list is not closed by ']' (or an item lacks its ',')"),
+    ("',' or '}'", "a '{' mapping is not closed by '}' (or an item lacks its ',')"),
+    ("found unexpected end of stream", "the file ends inside a quoted text or a bracket (not closed)"),
+    ("found unknown escape character", "an unknown escape sequence (\\…) inside double quotes"),
+    ("found undefined alias", "an alias '*name' with no anchor '&name' before it"),
+    ("found duplicate anchor", "the same anchor '&name' is defined twice"),
+    ("expected alphabetic or numeric character", "an anchor or alias ('&' or '*') without a name"),
+    ("found a tab character", "a tab character: YAML indents with spaces only"),
+)
+
+
+def _plain_yaml_problem(problem: str) -> str:
+    """PyYAML's description of a syntax error in plain words (its own words when they are plain)."""
+    for fragment, words in _PLAIN_YAML:
+        if fragment in problem:
+            char = re.search(r"found character (.+?) that", problem)
+            return words.format(char=f"a {char.group(1)} character" if char else "a character")
+    return problem
+
+
+def _yaml_error_parts(exc: Exception, text: str) -> tuple[int | None, int | None, str]:
+    """(line, column, problem in plain words) of any YAML error, ReaderError included (which has a
+    position and no mark)."""
     import yaml
 
-    mark = getattr(exc, "problem_mark", None) or getattr(exc, "context_mark", None)
     if isinstance(exc, yaml.reader.ReaderError):
         pos = int(getattr(exc, "position", 0))
         line = text.count("\n", 0, pos) + 1
         column = pos - (text.rfind("\n", 0, pos) + 1) + 1
         char = exc.character
         what = f"#x{char:04x}" if isinstance(char, int) else repr(char)
-        return f"line {line}, column {column}: unacceptable character {what} ({exc.reason})"
-    where = f"line {mark.line + 1}, column {mark.column + 1}: " if mark is not None else ""
+        return line, column, f"unacceptable character {what} ({exc.reason})"
+    mark = getattr(exc, "problem_mark", None) or getattr(exc, "context_mark", None)
     problem = getattr(exc, "problem", None) or (str(exc) if type(exc) is yaml.YAMLError else None) \
         or exc.__class__.__name__
-    return f"{where}{problem}"
+    if mark is None:
+        return None, None, problem
+    line, column = mark.line + 1, mark.column + 1
+    lines = text.splitlines()
+    if lines and line > len(lines):  # at the end of the text: just after its last character
+        line, column = len(lines), len(lines[-1]) + 1
+    return line, column, _plain_yaml_problem(problem)
+
+
+EXCERPT_WIDTH = 100  # characters of a source line shown under a YAML syntax error at most
+
+
+def source_excerpt(text: str, line: int, column: int) -> tuple[str, ...]:
+    """The ``line`` of ``text`` (from 1) and a caret under ``column`` (from 1), ruff-style; tabs and
+    other control characters shown as spaces so that the caret stays under its character."""
+    lines = text.splitlines()
+    if not 1 <= line <= len(lines):
+        return ()
+    source = "".join(ch if ch.isprintable() else " " for ch in lines[line - 1])
+    start = max(0, column - EXCERPT_WIDTH // 2) if len(source) > EXCERPT_WIDTH else 0
+    shown = source[start:start + EXCERPT_WIDTH]
+    gutter = " " * len(str(line))
+    return (f" {line} | {shown}", f" {gutter} | {' ' * (column - 1 - start)}^")
+
+
+def _node_positions(root: Any) -> dict[str, tuple[Any, Any]]:
+    """Field path (``bodies[0].mass``) -> (mark of its key or None, mark of its value) for every node
+    under ``root`` (merge keys resolved as YAML does: a key given explicitly wins over a merged one)."""
+    from collections import deque
+
+    import yaml
+
+    def pairs(node: Any, depth: int = 0) -> list[tuple[Any, Any]]:
+        """A mapping's (key, value) nodes: its own first, then those it merges (``<<: *anchor``)."""
+        own, merged = [], []
+        for key, value in node.value:
+            if key.tag != "tag:yaml.org,2002:merge":
+                own.append((key, value))
+            elif depth < MAX_MERGE_DEPTH:
+                sources = value.value if isinstance(value, yaml.SequenceNode) else [value]
+                merged += [p for m in sources if isinstance(m, yaml.MappingNode) for p in pairs(m, depth + 1)]
+        return own + merged
+
+    positions: dict[str, tuple[Any, Any]] = {}
+    queue = deque([("", None, root)] if root is not None else [])
+    while queue and len(positions) <= MAX_YAML_NODES:  # (a recursive alias makes the graph cyclic)
+        path, key_node, node = queue.popleft()
+        if path in positions:  # a merged key that the mapping gives itself
+            continue
+        positions[path] = (None if key_node is None else key_node.start_mark, node.start_mark)
+        if isinstance(node, yaml.SequenceNode):
+            queue.extend((f"{path}[{k}]", None, child) for k, child in enumerate(node.value))
+        elif isinstance(node, yaml.MappingNode):
+            queue.extend((f"{path}.{key.value}" if path else str(key.value), key, value)
+                         for key, value in pairs(node) if isinstance(key, yaml.ScalarNode))
+    return positions
+
+
+MAX_MERGE_DEPTH = 32  # merge keys followed this deep at most when placing fields (YAML allows chains)
 
 
 def parse_yaml(text: str, source: str = "<string>") -> SystemConfig:
-    """Parse YAML text (a safe loader only) and validate it."""
+    """Parse YAML text (a safe loader only) and validate it; every error is placed at its line and
+    column."""
     import yaml
 
     ctx = _Ctx(source)
     if len(text) > MAX_FILE_BYTES:
         raise ctx.fail("", f"text is more than the limit of {MAX_FILE_BYTES} characters")
+    loader = None
     try:
-        data = yaml.load(text, Loader=_unique_key_loader())  # a SafeLoader that refuses duplicate keys
+        loader = _unique_key_loader()(text)  # a SafeLoader that refuses duplicate keys
+        root = loader.get_single_node()
+        data = loader.construct_document(root) if root is not None else None
     except yaml.YAMLError as exc:
-        raise ctx.fail("", f"malformed YAML: {_yaml_error_text(exc, text)}") from None
+        line, column, problem = _yaml_error_parts(exc, text)
+        excerpt = source_excerpt(text, line, column) if line is not None else ()
+        raise ConfigError(f"malformed YAML: {problem}", file=source, line=line, column=column,
+                          excerpt=excerpt) from None
     except (RecursionError, MemoryError) as exc:
         raise ctx.fail("", f"malformed YAML: nested too deeply ({exc.__class__.__name__})") from None
     except (ValueError, OverflowError) as exc:  # e.g. an integer of more than 4300 digits
@@ -648,7 +899,10 @@ def parse_yaml(text: str, source: str = "<string>") -> SystemConfig:
         if "integer string conversion" in str(exc):
             detail = "an integer literal with more digits than Python converts (4300)"
         raise ctx.fail("", f"malformed YAML ({detail})") from None
-    return parse_config(data, source)
+    finally:
+        if loader is not None:
+            loader.dispose()
+    return parse_config(data, source, _node_positions(root) if data is not None else None)
 
 
 def plausibility_warnings(cfg: SystemConfig) -> list[str]:

@@ -27,43 +27,63 @@ def parse_as_built(ctx: _Ctx, path: str, raw: dict, jtype: str, axes: tuple[np.n
                    stiffness: tuple[float, ...], stiffness_given: bool
                    ) -> tuple[np.ndarray | None, tuple[float, ...]]:
     """(C, rest in radians) of one joint, or (None, ()) when it has no ``built``; refuses every bad
-    input with the field path ``joints[k].built`` / ``joints[k].rest``."""
+    input with the field path ``joints[k].built`` / ``joints[k].rest`` (``built`` and ``rest`` checked
+    independently: the errors of both are recorded)."""
+    from nbody_eq.config import _Reported
+
     if "built" not in raw:
         if "rest" in raw:
             raise ctx.fail(f"{path}.rest", "has no effect without 'built': a joint not built is relaxed at "
                            "every equilibrium (give 'built', the relative attitude at joint angle 0)")
         return None, ()
-    C = _rotation(ctx, f"{path}.built", raw["built"])
+    C = ctx.attempt(_built, ctx, f"{path}.built", raw["built"], jtype, axes)
+    rest = ctx.attempt(_checked_rest, ctx, f"{path}.rest", raw, jtype, stiffness, stiffness_given)
+    if C is None or rest is None:
+        raise _Reported(path)
+    return C, rest
+
+
+def _built(ctx: _Ctx, path: str, value: Any, jtype: str, axes: tuple[np.ndarray, ...]) -> np.ndarray:
+    """The rotation ``built``, a universal joint's axes perpendicular in it."""
+    C = _rotation(ctx, path, value)
     if jtype == "universal":
         a, b = axes
         dot = float(a @ (C @ b))
         if abs(dot) > PERPENDICULAR_TOL:
-            raise ctx.fail(f"{path}.built", f"a universal joint's axes must be perpendicular as built: "
+            raise ctx.fail(path, f"a universal joint's axes must be perpendicular as built: "
                            f"axes[0] . (built axes[1]) = {dot:.3g}, expected 0")
+    return C
+
+
+def _checked_rest(ctx: _Ctx, path: str, raw: dict, jtype: str, stiffness: tuple[float, ...],
+                  stiffness_given: bool) -> tuple[float, ...]:
+    """The angles ``rest`` (radians), each with a spring that it preloads."""
     if jtype == "ball" and "rest" in raw:
-        raise ctx.fail(f"{path}.rest", "a ball joint's spring is unloaded at 'built' itself (energy "
+        raise ctx.fail(path, "a ball joint's spring is unloaded at 'built' itself (energy "
                        "½ k |φ|², φ the rotation vector of C^T Q); give the unloaded attitude as 'built'")
-    rest = _rest(ctx, f"{path}.rest", raw.get("rest", 0.0), ANGLE_COUNT[jtype])
+    rest = _rest(ctx, path, raw.get("rest", 0.0), ANGLE_COUNT[jtype])
     k = np.broadcast_to(np.asarray(stiffness, float), (ANGLE_COUNT[jtype],))
     if "rest" in raw and not np.any(k > 0):
         why = "no 'stiffness' is given" if not stiffness_given else "its stiffness is 0"
-        raise ctx.fail(f"{path}.rest", f"has no effect: {why}, so no spring is preloaded (give 'stiffness' "
+        raise ctx.fail(path, f"has no effect: {why}, so no spring is preloaded (give 'stiffness' "
                        "> 0, or leave 'rest' out)")
     for s, (angle, ks) in enumerate(zip(rest, k, strict=True)):
         if angle != 0.0 and ks == 0.0:
-            raise ctx.fail(f"{path}.rest", f"angle {s + 1} ({math.degrees(angle):g} deg) has no effect: "
+            raise ctx.fail(path, f"angle {s + 1} ({math.degrees(angle):g} deg) has no effect: "
                            f"the stiffness of that axis is 0")
-    return C, rest
+    return rest
 
 
 def _rotation(ctx: _Ctx, path: str, value: Any) -> np.ndarray:
     """A proper rotation matrix from a 3×3 matrix (checked to ROTATION_TOL, then made exactly
     orthonormal) or from ``{axis, angle}`` (degrees)."""
-    from nbody_eq.config import _check_keys, _describe, _number, _unit_vector, _vector
+    from nbody_eq.config import _check_keys, _describe, _number, _Reported, _unit_vector, _vector
 
     if isinstance(value, dict):
         spec = _check_keys(ctx, path, value, ("axis", "angle"))
         missing = [key for key in ("axis", "angle") if key not in spec]
+        if missing and all(f"{path}.{key}" in ctx.suggested for key in missing):
+            raise _Reported(path)  # misspelt, and reported as such
         if missing:
             raise ctx.fail(path, "expected {axis: [x, y, z], angle: degrees}; missing " + ", ".join(missing))
         axis = _unit_vector(ctx, f"{path}.axis", spec["axis"])

@@ -82,4 +82,4 @@ def test_cli_gives_one_line_and_exit_2(tmp_path) -> None:
                          text=True, timeout=60)
     assert run.returncode == 2
     assert run.stderr.strip().count("\n") == 0
-    assert run.stderr.startswith(f"nbody-eq: error: {path}: joints[0].built: not a rotation")
+    assert run.stderr.startswith(f"nbody-eq: error: {path}:6:96: joints[0].built: not a rotation")

@@ -107,9 +107,9 @@ def test_invalid_config_is_refused_with_one_clear_line(kind, tmp_path):
     path.write_text(text)
     result = CliRunner().invoke(main, ["solve", str(path)])
     assert result.exit_code == 2, result.output
-    lines = result.stderr.strip().splitlines()
-    assert len(lines) == 1, result.stderr
-    assert str(path) in lines[0]
+    lines = [line for line in result.stderr.strip().splitlines() if not line.startswith(" ")]  # excerpts
+    assert all(line.startswith(f"nbody-eq: error: {path}:") for line in lines), result.stderr
+    assert len(lines) == 1 or kind == "duplicate body name", result.stderr  # (and the joint's 'box2' unknown)
     assert f": {field}:" in lines[0] or (field == "" and "sat.yaml:" in lines[0]), lines[0]
     assert word.lower() in lines[0].lower(), lines[0]
     assert "Traceback" not in result.output
@@ -148,8 +148,8 @@ def test_mutated_configs_never_raise_anything_but_config_error(case):
     target[path[-1]] = value
     try:
         parse_yaml(yaml.safe_dump(doc), "fuzz.yaml")
-    except ConfigError as exc:
-        assert "\n" not in str(exc)
+    except ConfigError as exc:  # one line per error, each naming the file and its position
+        assert all(line.startswith("fuzz.yaml") for line in str(exc).splitlines())
 
 
 @settings(max_examples=150, deadline=None)
@@ -157,5 +157,5 @@ def test_mutated_configs_never_raise_anything_but_config_error(case):
 def test_random_text_never_raises_anything_but_config_error(text):
     try:
         parse_yaml(text, "fuzz.yaml")
-    except ConfigError as exc:
-        assert "\n" not in str(exc)
+    except ConfigError as exc:  # one line per error, each naming the file
+        assert all(line.startswith("fuzz.yaml") for line in str(exc).splitlines())

@@ -159,12 +159,12 @@ def test_merge_keys_are_accepted_and_explicit_keys_win():
 
 def test_duplicate_keys_are_still_refused():
     err = refused(PAIR.replace("mass: 32,", "mass: 32, mass: 33,"))
-    assert "duplicate key 'mass'" in err.detail and "line 2" in err.detail
+    assert "duplicate key 'mass'" in err.detail and err.line == 2 and str(err).startswith("hostile.yaml:2:")
 
 
 def test_reader_error_has_a_position():
     err = refused(PAIR.replace("name: b", "name: b\x07"))
-    assert "line 3, column" in err.detail and "#x0007" in err.detail
+    assert err.line == 3 and err.column == 13 and "#x0007" in err.detail
 
 
 # ------------------------------------------------------------------ physics edge cases

@@ -12,7 +12,7 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
-from nbody_eq.errors import EXIT_GATE, EXIT_INCOMPLETE, EXIT_INVALID, EXIT_OK, NbodyEqError
+from nbody_eq.errors import EXIT_GATE, EXIT_INCOMPLETE, EXIT_INVALID, EXIT_OK, NbodyEqError, error_text
 
 GATE_FAMILIES = ("single-body", "planar-x1x2", "planar-x1x3", "planar-x2x3", "collinear", "spatial", "any")
 CONFIG_SUFFIXES = (".yaml", ".yml")
@@ -256,7 +256,7 @@ def guarded(work: Callable[[str], FileOutcome], path: str) -> FileOutcome:
     try:
         return work(path)
     except NbodyEqError as exc:
-        return FileOutcome(path, exc.exit_code, str(exc))
+        return FileOutcome(path, exc.exit_code, error_text(exc))
     except MemoryError:
         return FileOutcome(path, EXIT_INCOMPLETE, f"{path}: out of memory while solving")
     except Exception as exc:  # noqa: BLE001 - a failure in one file must not lose the batch

@@ -5,6 +5,7 @@ to stdout or an atomically written file, and ``-`` for standard input."""
 from __future__ import annotations
 
 import math
+import re
 import sys
 from collections.abc import Callable, Iterator
 from contextlib import contextmanager
@@ -12,16 +13,24 @@ from typing import Any, NoReturn
 
 import click
 
-from nbody_eq.errors import EXIT_INCOMPLETE, EXIT_INVALID, NbodyEqError
+from nbody_eq.errors import EXIT_INCOMPLETE, EXIT_INVALID, NbodyEqError, error_text
 
 PREFIX = "nbody-eq"
 ROW_FORMATS = ("table", "json", "jsonl", "csv")
 FAMILY_NAMES = ("single-body", "planar-x1x2", "planar-x1x3", "planar-x2x3", "collinear", "spatial")
 
 
+_EXCERPT_LINE = re.compile(r" +\d* \| ")  # a source line or its caret under an error (config.source_excerpt)
+
+
 def error(message: str) -> None:
-    """One line on stderr with the project's prefix (several lines are joined)."""
-    click.echo(f"{PREFIX}: error: {' '.join(str(message).split())}", err=True)
+    """One line on stderr with the project's prefix per error (the white space of each collapsed); the
+    source excerpt under an error (`` 3 | text`` and its caret) kept as it is."""
+    for line in str(message).splitlines() or [""]:
+        if _EXCERPT_LINE.match(line):
+            click.echo(line.rstrip(), err=True)
+        elif line.strip():
+            click.echo(f"{PREFIX}: error: {' '.join(line.split())}", err=True)
 
 
 def warn(message: str) -> None:
@@ -79,7 +88,7 @@ class OneLineCommand(click.Command):
         except click.UsageError as exc:
             fail(exc.format_message())
         except NbodyEqError as exc:
-            fail(str(exc), exc.exit_code)
+            fail(error_text(exc), exc.exit_code)
         except OSError as exc:  # a file that cannot be read or written
             fail(f"{exc.filename or ''}: {exc.strerror or exc}".lstrip(": "))
         except (ArithmeticError, ValueError) as exc:  # numerics out of range: still one line, exit 2

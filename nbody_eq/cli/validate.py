@@ -28,7 +28,7 @@ def validate(paths: tuple[str, ...], strict: bool, fmt: str, output: str | None)
 
     from nbody_eq.cli.batch import collect_files, load, read_stdin_once
     from nbody_eq.config import plausibility_warnings
-    from nbody_eq.errors import ConfigError, NbodyEqError
+    from nbody_eq.errors import ConfigError, NbodyEqError, error_text
     from nbody_eq.render import documents
 
     records = []
@@ -50,7 +50,7 @@ def validate(paths: tuple[str, ...], strict: bool, fmt: str, output: str | None)
             if strict and record["warnings"]:
                 record["status"] = "invalid"
         except NbodyEqError as exc:
-            record.update(status="invalid", error=str(exc))
+            record.update(status="invalid", error=error_text(exc))
     for r in records:
         if r["error"]:
             error(r["error"])
