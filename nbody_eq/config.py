@@ -923,8 +923,10 @@ def plausibility_warnings(cfg: SystemConfig) -> list[str]:
                 else:
                     outside = np.linalg.norm(point) > 1.01 * params["radius"]
                 if outside:
-                    warnings.append(f"{cfg.source}: {where}: joint point lies outside body "
-                                    f"'{body.name}''s {kind}")
+                    size = _fmt(params) if kind == "box" else \
+                        ", ".join(f"{k} {v:.6g}" for k, v in params.items())
+                    warnings.append(f"{cfg.source}: {where}: joint point {_fmt(point)} lies outside body "
+                                    f"'{body.name}''s {kind} ({size}, centred on its CM)")
             else:
                 gyration = math.sqrt(float(np.max(np.linalg.eigvalsh(body.inertia))) / body.mass)
                 if np.linalg.norm(point) > 20 * gyration:

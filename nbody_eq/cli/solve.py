@@ -21,6 +21,7 @@ from nbody_eq.cli.options import (
     output_options,
     quiet_option,
     seed_option,
+    warn,
 )
 from nbody_eq.cli.pipeline import SolveRequest
 
@@ -148,8 +149,12 @@ def _view(result, *, branch, stable_only, feasible_only):
 
 
 def _report(o: FileOutcome) -> None:
+    from nbody_eq.render.documents import config_warnings
+
     if o.error:
         error(o.error)
+    for w in (config_warnings(o.result.system) if o.result is not None else ()):
+        warn(w)
     for d in (o.result.diagnostics if o.result is not None else ()):
         note(f"{o.file}: {d}")
     if o.result is not None and not o.result.complete and not any(g.startswith("complete: ")

@@ -18,7 +18,10 @@ def validate(paths: tuple[str, ...], strict: bool, fmt: str, output: str | None)
     physics (inertias, tree), plausibility (joint points inside their bodies' shapes, units). Fast, for
     pre-commit hooks: nothing is solved.
 
-    Exit code 0 when every file is valid, 2 when any is not (or, with --strict, has a warning).
+    Each file is 'ok' or 'invalid' (an error; with --strict, also a warning), the same word in the table,
+    in JSON and in the exit code.
+
+    Exit codes: 0 every file is ok; 2 any is invalid (or a usage error).
 
     \b
     Example:
@@ -48,19 +51,20 @@ def validate(paths: tuple[str, ...], strict: bool, fmt: str, output: str | None)
             record.update(bodies=system.n, joints=len(system.joints), total_mass=system.total_mass,
                           warnings=plausibility_warnings(system.config))
             if strict and record["warnings"]:
-                record["status"] = "invalid"
+                record.update(status="invalid", error=f"{path}: {len(record['warnings'])} warning(s), "
+                                                      "refused with --strict")
         except NbodyEqError as exc:
             record.update(status="invalid", error=error_text(exc))
     for r in records:
-        if r["error"]:
-            error(r["error"])
         for w in r["warnings"]:
             warn(w)
-    if fmt == "table":  # the valid files; the errors went to stderr
-        text = "".join(f"ok  {r['file']}: {r['bodies']} bodies, {r['joints']} joints, "
+        if r["error"]:
+            error(r["error"])
+    if fmt == "table":  # the files that were read (the others' errors went to stderr), with their status
+        text = "".join(f"{r['status']:<8}{r['file']}: {r['bodies']} bodies, {r['joints']} joints, "
                        f"mass {r['total_mass']:.6g}"
                        + (f", {len(r['warnings'])} warning(s)" if r["warnings"] else "") + "\n"
-                       for r in records if r["error"] is None)
+                       for r in records if r["bodies"] is not None)
     elif fmt == "json":
         text = documents.dumps(documents.clean({"schema": documents.VALIDATE_SCHEMA, "files": records}))
     elif fmt == "jsonl":

@@ -183,7 +183,17 @@ def solve_dict(result: SolveResult) -> dict:
         "incompleteness": result.incompleteness,
         "diagnostics": list(result.diagnostics),
         "notes": list(result.notes),
+        **({"warnings": warnings} if (warnings := config_warnings(result.system)) else {}),
     }
+
+
+def config_warnings(system) -> list[str]:
+    """The plausibility warnings of the system's configuration (a joint point outside its body, units
+    that look wrong, a universal joint in gimbal lock: :func:`nbody_eq.config.plausibility_warnings`)."""
+    from nbody_eq.config import plausibility_warnings
+
+    config = getattr(system, "config", None)
+    return plausibility_warnings(config) if config is not None else []
 
 
 # ------------------------------------------------------------------------------------------ rows
