@@ -70,4 +70,4 @@ def test_solve_document_carries_the_warnings_and_from_reads_it_back(files, tmp_p
     clean = json.loads(run("solve", inside, "--no-spatial", "--format", "json").stdout)
     assert "warnings" not in clean  # optional: only when there is one
     back = run("stability", outside, "--from", saved, "-e", "E0001")
-    assert back.exit_code == 0, back.output
+    assert back.exit_code == 1 and "E0001" in back.stdout, back.output  # incomplete, as the saved solve
