@@ -40,6 +40,17 @@ class LazyGroup(click.Group):
         module, attr = COMMANDS[name][0].split(":")
         return getattr(importlib.import_module(module), attr)
 
+    def resolve_command(self, ctx: click.Context, args: list[str]):
+        """The command named by ``args[0]``; an unknown name is a usage error naming the nearest command."""
+        import difflib
+
+        name = args[0] if args else ""
+        if name not in COMMANDS and not name.startswith("-"):
+            close = difflib.get_close_matches(name, list(COMMANDS), n=1, cutoff=0.6)
+            hint = f"did you mean '{close[0]}'?" if close else f"the commands are {', '.join(COMMANDS)}"
+            raise click.UsageError(f"no such command '{name}' ({hint})", ctx)
+        return super().resolve_command(ctx, args)
+
     def format_commands(self, ctx: click.Context, formatter: click.HelpFormatter) -> None:
         with formatter.section("Commands"):
             formatter.write_dl([(name, short) for name, (_, short) in COMMANDS.items()])
@@ -58,6 +69,10 @@ class LazyGroup(click.Group):
 def main() -> None:
     """Equilibrium attitudes of multibody satellites in circular orbit (gravity gradient), their
     stability, and speeds of a ball in a rotating shell.
+
+    Exit codes (every command): 0 success; 1 a numerical failure or an enumeration that could not be
+    certified complete; 2 invalid input or usage; 3 a --require gate failed (solve, sweep); 130
+    interrupted.  Each command's --help says which apply.
 
     \b
     Examples:

@@ -4,17 +4,21 @@ from __future__ import annotations
 
 import click
 
-from nbody_eq.cli.options import command, emit, output_options
+from nbody_eq.cli.options import command, emit, output_options, quiet_option
 
 
 @command("describe")
 @click.argument("config", type=click.Path(dir_okay=False, allow_dash=True))
 @output_options()
-def describe(config: str, fmt: str, output: str | None) -> None:
+@quiet_option
+def describe(config: str, fmt: str, output: str | None, quiet: bool) -> None:
     """Show the derived quantities of CONFIG (a file, or - for stdin): barycentres b_i, B_ik, augmented
     inertias K(i), matrix A (2.1-4).
 
     JSON holds everything (schema nbody-eq/describe/1); JSON lines and CSV give one record per body.
+    Nothing is solved (--quiet is accepted for symmetry with the other commands: there is no progress).
+
+    Exit codes: 0 written; 2 invalid input or usage.
 
     \b
     Example:

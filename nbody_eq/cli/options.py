@@ -137,17 +137,46 @@ FLOAT = FiniteFloat()
 POSITIVE = FiniteFloat(0.0, open_minimum=True)
 
 
-def output_options(formats: tuple[str, ...] = ROW_FORMATS, default: str = "table") -> Callable:
-    """``--format`` and ``-o/--output``."""
+FORMAT_WORDS = {"table": "a table for people", "json": "one JSON document", "jsonl": "JSON lines",
+                "csv": "CSV"}
+OUTPUT_HELP = ("Write to FILE instead of stdout (atomically: a killed run leaves the old file; a device or "
+               "FIFO is written in place; checked before any work).")
+FIGURE_HELP = ("Write the figure to FILE, in the format of its extension: .png, .svg or .pdf (atomically: a "
+               "killed run leaves the old file; checked before any work).")
+QUIET_HELP = "No progress messages on stderr (errors, warnings and notes are still printed)."
+
+
+def output_options(formats: tuple[str, ...] = ROW_FORMATS, default: str = "table",
+                   schemas: str = "docs/schema.md") -> Callable:
+    """``--format`` and ``-o/--output``, worded the same in every command."""
     def decorate(f: Callable) -> Callable:
-        f = output_path_option("-o", "--output", metavar="FILE", stdout=True,
-                               help="Write to FILE instead of stdout (atomically: a killed run leaves the "
-                                    "old file; a device or FIFO is written in place; checked before any "
-                                    "work).")(f)
+        f = output_path_option("-o", "--output", metavar="FILE", stdout=True, help=OUTPUT_HELP)(f)
+        words = "; ".join(FORMAT_WORDS.get(name, name) for name in formats)
         return click.option("--format", "fmt", type=click.Choice(formats), default=default,
-                            show_default=True, help="Tables for people; JSON, JSON lines or CSV for "
-                                                    "machines (schemas: docs/schema.md).")(f)
+                            show_default=True, help=f"Output format: {words} (schemas: {schemas}).")(f)
     return decorate
+
+
+class AliasedOption(click.Option):
+    """An option with old names that are still accepted but not shown in ``--help`` (``hidden``)."""
+
+    def __init__(self, *args: Any, hidden_names: tuple[str, ...] = (), **kwargs: Any) -> None:
+        super().__init__(*args, **kwargs)
+        self.hidden_names = hidden_names
+
+    def get_help_record(self, ctx: click.Context) -> tuple[str, str] | None:
+        shown = self.opts
+        self.opts = [o for o in self.opts if o not in self.hidden_names]
+        try:
+            return super().get_help_record(ctx)
+        finally:
+            self.opts = shown
+
+
+def stable_only_option(help: str) -> Callable:
+    """``--stable-only``, the one name of "only the stable equilibria" (``plot --stable`` still accepted)."""
+    return click.option("--stable-only", "--stable", "stable_only", is_flag=True, cls=AliasedOption,
+                        hidden_names=("--stable",), help=help)
 
 
 def output_path_option(*names: str, metavar: str, help: str, required: bool = False,
@@ -216,7 +245,7 @@ def limit_option(f: Callable) -> Callable:
 
 
 def quiet_option(f: Callable) -> Callable:
-    return click.option("-q", "--quiet", is_flag=True, help="No progress messages on stderr.")(f)
+    return click.option("-q", "--quiet", is_flag=True, help=QUIET_HELP)(f)
 
 
 def from_option(f: Callable) -> Callable:

@@ -9,6 +9,7 @@ import sys
 import click
 
 from nbody_eq.cli.options import (
+    FIGURE_HELP,
     Progress,
     check_ids,
     command,
@@ -20,6 +21,7 @@ from nbody_eq.cli.options import (
     quiet_option,
     seed_given,
     seed_option,
+    stable_only_option,
 )
 from nbody_eq.errors import EXIT_INCOMPLETE, UsageError
 
@@ -28,16 +30,15 @@ from nbody_eq.errors import EXIT_INCOMPLETE, UsageError
 @click.argument("config", type=click.Path(dir_okay=False, allow_dash=True))
 @click.option("-e", "--equilibrium", "equilibrium", metavar="ID",
               help="The equilibrium to draw, as listed by 'nbody-eq solve' (E0018; also e18 or 18).")
-@click.option("--stable", is_flag=True, help="Draw a gallery of every stable, feasible equilibrium instead "
-              "(one row of three projections each, at most 24).")
-@output_path_option("-o", "--output", metavar="FILE", required=True,
-                    help="Figure file; the format follows the extension: .png, .svg or .pdf.")
+@stable_only_option("Draw a gallery of every stable, feasible equilibrium instead (one row of three "
+                    "projections each, at most 24).")
+@output_path_option("-o", "--output", metavar="FILE", required=True, help=FIGURE_HELP)
 @seed_option
 @family_options
 @limit_option
 @from_option
 @quiet_option
-def plot(config: str, equilibrium: str | None, stable: bool, output: str, seed: int,
+def plot(config: str, equilibrium: str | None, stable_only: bool, output: str, seed: int,
          families: tuple[str, ...], spatial: bool | None, skip: tuple[str, ...],
          max_equilibria: int | None, saved: str | None, quiet: bool) -> None:
     """Draw an equilibrium of CONFIG in the orbit frame, in the projections x1x2, x1x3 and x2x3.
@@ -50,20 +51,20 @@ def plot(config: str, equilibrium: str | None, stable: bool, output: str, seed: 
     Ids are those of 'nbody-eq solve'; --from reuses its saved JSON instead of solving again.
 
     Exit codes: 0 written; 1 written, but the enumeration could not be certified complete (ids and the
-    gallery may miss equilibria); 2 invalid input, unknown id, or matplotlib missing.
+    gallery may miss equilibria); 2 invalid input, unknown id, or matplotlib missing; 130 interrupted.
 
     \b
     Examples:
       nbody-eq plot configs/paper-3.6.yaml --equilibrium E0018 -o e18.png
-      nbody-eq plot configs/paper-3.6.yaml --stable -o stable.svg
+      nbody-eq plot configs/paper-3.6.yaml --stable-only -o stable.svg
     """
     from nbody_eq.api import load_system
     from nbody_eq.cli.pipeline import SolveRequest, equilibria_for
     from nbody_eq.render import figures as draw
     from nbody_eq.stability import Verdict
 
-    if (equilibrium is None) == (not stable):
-        raise UsageError("give exactly one of --equilibrium ID or --stable")
+    if (equilibrium is None) == (not stable_only):
+        raise UsageError("give exactly one of --equilibrium ID or --stable-only")
     check_ids((equilibrium,) if equilibrium is not None else ())
     request = SolveRequest(seed=seed, families=families, spatial=spatial, skip=skip, saved=saved,
                            max_equilibria=max_equilibria)
@@ -77,7 +78,7 @@ def plot(config: str, equilibrium: str | None, stable: bool, output: str, seed: 
     finally:
         progress.done()
     shapes = [b.shape for b in system.config.bodies]
-    if stable:
+    if stable_only:
         chosen = [e for e in result.equilibria if e.verdict is Verdict.STABLE and e.feasible]
         drawn = draw.draw_gallery(system, chosen, output, shapes)
         if len(chosen) > drawn:

@@ -13,11 +13,21 @@ from typing import Any
 import click
 
 from nbody_eq import shell as lib
-from nbody_eq.cli.options import FLOAT, POSITIVE, command, emit, note, output_path_option
+from nbody_eq.cli.options import (
+    FLOAT,
+    POSITIVE,
+    command,
+    emit,
+    note,
+    output_options,
+    output_path_option,
+    quiet_option,
+)
 from nbody_eq.shell import report
 from nbody_eq.shell.constants import EVERY_RTOL
 from nbody_eq.shell.tables import parse_number
 
+SHAPE_OPTIONS = {"a": "semi-axis-a", "b": "semi-axis-b"}  # parameter -> its option's (long) name
 SURFACES = ("sphere", "cone", "ellipsoid", "paraboloid", "hyperboloid", "profile")
 
 
@@ -29,12 +39,16 @@ def build_surface(opts: dict[str, Any]) -> lib.Surface:
             raise lib.ShellError(f"--profile-poly/--profile-table do not apply to --surface {kind}")
         return lib.make_surface(kind, opts["shell_radius"], opts["half_angle"], opts["a"], opts["b"],
                                 opts["focal_length"])
-    foreign = [f"--{k.replace('_', '-')}" for k in ("shell_radius", "half_angle", "a", "b", "focal_length")
-               if opts[k] is not None]
+    foreign = [f"--{SHAPE_OPTIONS.get(k, k).replace('_', '-')}"
+               for k in ("shell_radius", "half_angle", "a", "b", "focal_length") if opts[k] is not None]
     if foreign:
         raise lib.ShellError(f"{', '.join(foreign)} does not apply to --surface profile")
     if (opts["profile_poly"] is None) == (opts["profile_table"] is None):
         raise lib.ShellError("--surface profile needs exactly one of --profile-poly or --profile-table")
+    if opts["profile_table"] == "-":
+        from nbody_eq.api import STDIN_NAME, read_stdin
+
+        return lib.parse_profile_table(read_stdin(), name=STDIN_NAME)
     if opts["profile_table"] is not None:
         return lib.read_profile_table(opts["profile_table"])
     return lib.polynomial_profile([parse_number(c.strip(), "--profile-poly")
@@ -95,16 +109,19 @@ def build_setup(ctx: click.Context, opts: dict[str, Any]) -> tuple[lib.Setup, li
               help="Shape of the shell of revolution.")
 @click.option("--shell-radius", type=POSITIVE, help="Sphere: inner radius R_K (m).")
 @click.option("--half-angle", type=FLOAT, help="Cone: half-angle from the axis (degrees).")
-@click.option("--a", "a", type=POSITIVE,
-              help="Ellipsoid: radial semi-axis; hyperboloid: h = (a/b) sqrt(b²+r²) (m).")
-@click.option("--b", "b", type=POSITIVE, help="Ellipsoid: axial semi-axis; hyperboloid: see --a (m).")
+@click.option("--semi-axis-a", "--a", "a", type=POSITIVE,
+              help="Ellipsoid: radial semi-axis a; hyperboloid: h = (a/b) sqrt(b²+r²) (m).")
+@click.option("--semi-axis-b", "--b", "b", type=POSITIVE,
+              help="Ellipsoid: axial semi-axis b; hyperboloid: see --semi-axis-a (m).")
 @click.option("--focal-length", type=POSITIVE, help="Paraboloid: focal length f, h = r²/(4f) (m).")
 @click.option("--profile-poly", metavar="C0,C1,...",
               help="Profile: h = Σ c_k r^k (SI units; fractions p/q allowed).")
-@click.option("--profile-table", type=click.Path(exists=True, dir_okay=False), metavar="FILE.csv",
-              help="Profile: CSV with columns r,h (a regular file of at most 1 MB, UTF-8, BOM allowed); "
-                   "interpolated by a cubic spline.")
-@click.option("--r", "r", type=POSITIVE, help="Distance of the contact point from the axis (m).")
+@click.option("--profile-table", type=click.Path(exists=True, dir_okay=False, allow_dash=True),
+              metavar="FILE.csv",
+              help="Profile: CSV with columns r,h (a regular file of at most 1 MB, UTF-8, BOM allowed; - "
+                   "reads stdin); interpolated by a cubic spline.")
+@click.option("--contact-radius", "--r", "r", type=POSITIVE,
+              help="Distance r of the contact point from the axis (m).")
 @click.option("--r-range", metavar="START:STOP:COUNT",
               help="Evenly spaced contact radii, both ends included; a radius without an orbit is "
                    "reported in its row.")
@@ -119,7 +136,8 @@ def build_setup(ctx: click.Context, opts: dict[str, Any]) -> tuple[lib.Setup, li
 @click.option("--motion", type=click.Choice(lib.MOTIONS), default="carried", show_default=True,
               help="carried: the ball is at rest in the rotating shell (friction gives a band); "
                    "rolling: it rolls without slipping around a resting shell (physics only).")
-@click.option("--g", "g", type=POSITIVE, default=lib.G_STANDARD, show_default=True, help="Gravity (m/s²).")
+@click.option("--gravity", "--g", "g", type=POSITIVE, default=lib.G_STANDARD, show_default=True,
+              help="Gravity g (m/s²).")
 @click.option("--ball-radius", type=POSITIVE,
               help="Radius a of the ball (m): its centre circles at r_m = r - a s/sqrt(1+s²).")
 @click.option("--inertia-ratio", type=POSITIVE,
@@ -141,13 +159,12 @@ def build_setup(ctx: click.Context, opts: dict[str, Any]) -> tuple[lib.Setup, li
 @click.option("--planet-mass", type=POSITIVE, help="Macro shell: planet mass m_p (kg).")
 @click.option("--rtol", type=POSITIVE, default=EVERY_RTOL, show_default=True,
               help="Relative tolerance for 'every radius works' (e.g. the paraboloid's rate).")
-@click.option("--format", "fmt", type=click.Choice(report.FORMATS), default="table", show_default=True)
-@output_path_option("-o", "--output", metavar="FILE", stdout=True,
-                    help="Write here instead of stdout (atomically; checked before any work).")
+@output_options(report.FORMATS, schemas="docs/shell.md")
 @output_path_option("--plot", "plot_file", metavar="FILE",
                     help="Also draw v(r) (densely sampled), friction band shaded, limits and target marked, "
                          "to FILE (.png, .svg or .pdf; needs nbody-eq[plot]).")
 @click.option("--plot-omega", is_flag=True, help="With --plot: draw omega(r) instead of v(r).")
+@quiet_option
 @click.pass_context
 def shell(ctx: click.Context, **opts: Any) -> None:
     """Speeds of a ball circling inside a rotating shell of revolution.
@@ -161,8 +178,10 @@ def shell(ctx: click.Context, **opts: Any) -> None:
     the allowed radius intervals and their ends (column 'edge').
 
     Output: table, or json/jsonl/csv with schema nbody-eq/shell/2 (docs/shell.md), floats rounded
-    to 12 significant digits.  Exit status 0 on success (also when every radius works), 2 for bad
-    input or a question without an answer, with one line 'nbody-eq: error: ...' on stderr.
+    to 12 significant digits.  Nothing is slow: --quiet is accepted for symmetry (there is no progress).
+
+    Exit codes: 0 success (also when every radius works); 2 bad input or a question without an answer,
+    with one line 'nbody-eq: error: ...' on stderr.
 
     \b
     Example:

@@ -21,6 +21,7 @@ from nbody_eq.cli.options import (
     output_options,
     quiet_option,
     seed_option,
+    stable_only_option,
     warn,
 )
 from nbody_eq.cli.pipeline import SolveRequest
@@ -63,7 +64,7 @@ def _gates(values: tuple[str, ...]):
 @family_options
 @limit_option
 @click.option("--branch", "branch", default=None, help="Only equilibria whose branch label contains TEXT.")
-@click.option("--stable-only", is_flag=True, help="Only equilibria with verdict 'stable'.")
+@stable_only_option("Only equilibria with verdict 'stable'.")
 @click.option("--feasible-only", is_flag=True,
               help="Only equilibria in which no two bodies with shapes pass through each other.")
 @click.option("--all", "show_all", is_flag=True, help="List every equilibrium in the table.")

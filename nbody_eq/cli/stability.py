@@ -125,7 +125,8 @@ def stability(paths, ids, fmt, output, seed, families, spatial, skip, max_equili
     Equilibrium ids are those of 'nbody-eq solve' (canonical: the same whatever the seed or filter);
     --from reuses a saved 'solve --format json' result instead of solving again.  Spring constants are
     in N·m/rad (dampers N·m·s/rad) when the config gives an orbit; without one they are read in units
-    of ω0²·mass·length² (ω0·mass·length²).  Exit codes as for solve.
+    of ω0²·mass·length² (ω0·mass·length²).  Exit codes: 0 complete; 1 incomplete (a family not
+    searched or not certified); 2 invalid input; 130 interrupted.
 
     \b
     Examples:

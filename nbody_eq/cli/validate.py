@@ -6,14 +6,15 @@ import sys
 
 import click
 
-from nbody_eq.cli.options import command, emit, error, output_options, warn
+from nbody_eq.cli.options import command, emit, error, output_options, quiet_option, warn
 
 
 @command("validate")
 @click.argument("paths", nargs=-1, required=True, type=click.Path(allow_dash=True))
 @click.option("--strict", is_flag=True, help="Treat plausibility warnings as errors.")
 @output_options()
-def validate(paths: tuple[str, ...], strict: bool, fmt: str, output: str | None) -> None:
+@quiet_option
+def validate(paths: tuple[str, ...], strict: bool, fmt: str, output: str | None, quiet: bool) -> None:
     """Check configuration files (and the *.yaml / *.yml files in directories; - reads stdin): schema,
     physics (inertias, tree), plausibility (joint points inside their bodies' shapes, units). Fast, for
     pre-commit hooks: nothing is solved.
