@@ -33,10 +33,19 @@ EVENT_MAPS = (
 
 
 def timed(settings: Settings, vary: str, config: str = CONFIG):
+    """(wall seconds, result) of one sweep, run in this process."""
+    (wall, _), result = clocked(settings, vary, config)
+    return wall, result
+
+
+def clocked(settings: Settings, vary: str, config: str = CONFIG):
+    """((wall seconds, CPU seconds of this process), result) of one sweep run in this process: on a
+    shared machine the CPU time is the steadier measure of the work (the wall time depends on the
+    load)."""
     sw = make_sweep(config, [vary], settings)
-    t = time.perf_counter()
+    t, c = time.perf_counter(), time.process_time()
     result = run_sweep(sw)
-    return time.perf_counter() - t, result
+    return (time.perf_counter() - t, time.process_time() - c), result
 
 
 def tracking(samples: int, anchor_every: list[int]) -> None:
@@ -61,11 +70,13 @@ def events(maps: list[str]) -> None:
         config = str(CONFIGS / name)
         print(f"nbody-eq sweep configs/{name} --vary '{vary}'  (vs the same with --no-events)")
         timed(Settings(events=False), vary.rsplit(":", 1)[0] + ":1", config)  # warm-up: caches, imports
-        t_plain, plain = timed(Settings(events=False), vary, config)
-        t_events, result = timed(Settings(events=True), vary, config)
+        (t_plain, c_plain), plain = clocked(Settings(events=False), vary, config)
+        (t_events, c_events), result = clocked(Settings(events=True), vary, config)
         same = [s.counts for s in result.samples] == [s.counts for s in plain.samples]
         print(f"  --no-events: {t_plain:7.1f} s   with events: {t_events:7.1f} s   "
               f"ratio {t_events / t_plain:.2f}  (target <= 2)  samples identical: {same}")
+        print(f"  CPU time: --no-events {c_plain:7.1f} s   with events {c_events:7.1f} s   "
+              f"ratio {c_events / c_plain:.2f}")
         for e in result.events:
             print(f"    {e.kind} at {e.parameter:.6g} in [{e.bracket[0]:.6g}, {e.bracket[1]:.6g}], "
                   f"{e.below.total} -> {e.above.total} classes, confirmed: {'yes' if e.confirmed else 'no'}")

@@ -178,3 +178,7 @@ GIMBAL_LOCK_RTOL = 1e-9
 body, the second in the second, both in orbit axes) is below this: its free rotations are then not
 independent and the joints as built have no verdict there ('undetermined').  ``validate`` warns when
 the two axes have the same components in their bodies' axes (locked wherever the bodies are aligned)."""
+
+EVENT_WIDTH_SLACK = 1e-9
+"""An event's bracket is of the tolerance's width when wider by at most this fraction of the tolerance
+(round-off of its ends): not narrowed further, nor widened again."""

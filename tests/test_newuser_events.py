@@ -69,6 +69,20 @@ def test_item1_events_spend_full_solves_only_on_confirming_them(pitchfork):
     assert (len(solve_mass(lo).equilibria), len(solve_mass(hi).equilibria)) == (40, 48)
 
 
+def test_item1_confirming_solves_are_as_far_from_the_event_as_the_tolerance_allows(pitchfork):
+    """Continuation locates the event to a sixteenth of the tolerance; the confirming solves are at the
+    ends of a bracket of the tolerance's full width about it (next to a pitchfork a full solve is many
+    times slower than at 1e-4 of it), and still show the change either side."""
+    result, messages, _ = pitchfork
+    (e,) = result.events
+    lo, hi = e.bracket
+    assert hi - lo == pytest.approx(e.tolerance, rel=1e-9)  # not the continuation's tolerance / 16
+    widths = [float(b) - float(a) for a, b in (re.search(r"bracket \[([^,]+), ([^\]]+)\]", m).groups()
+                                               for m in messages if "bisection step" in m)]
+    assert min(widths) <= e.tolerance / 8  # the continuation went finer than the bracket
+    assert (len(solve_mass(lo).equilibria), len(solve_mass(hi).equilibria)) == (40, 48)
+
+
 def test_item1_progress_reports_every_bisection_step(pitchfork):
     _, messages, _ = pitchfork
     steps = [m for m in messages if "bisection step" in m]

@@ -29,10 +29,14 @@ import numpy as np
 from nbody_eq.sweep import track
 from nbody_eq.sweep.records import Counts, Event, SampleRecord
 from nbody_eq.sweep.tasks import Problem, Solution, solve_values
+from nbody_eq.tolerances import EVENT_WIDTH_SLACK
 
 MAX_SPLITS = 6  # nested bisections when a bracket holds several events (full-solve bisection)
 MAX_BISECTIONS = 60
 MAX_STEPS = 4000  # continuation steps of one gap's bracketing, in all (a safety net, never reached)
+LOCATE_SHARE = 16  # continuation locates an event to tolerance / LOCATE_SHARE; its bracket is then
+#                    widened about that point to the tolerance (the confirming solves as far from it as
+#                    allowed: next to a pitchfork a full solve is ten times slower at 1e-4 of it)
 
 Report = Callable[[str], None]
 
@@ -164,19 +168,20 @@ def _where(build, R: np.ndarray, alive: float, dead: float, tol: float, step: _S
     return out
 
 
-def _count_candidates(problem: Problem, gap: Gap, sol_lo: Solution, sol_hi: Solution, progress, label
-                      ) -> list[_Candidate] | None:
+def _count_candidates(problem: Problem, gap: Gap, sol_lo: Solution, sol_hi: Solution, progress, label,
+                      at_samples: bool = True) -> list[_Candidate] | None:
     """Brackets of the count events of ``gap`` by continuation; None when continuation explains no
-    change (then the full-solve bisection is used)."""
+    change (then the full-solve bisection is used).  ``at_samples``: the gap's ends are samples (not
+    solves inside a gap), so that branches ending there end at a sample."""
     build = _systems(problem)
     step = _Steps(progress, label, gap.tolerance)
     intervals = []  # (lo, hi, sample the branches end at or None)
     for sol, p0, other, p1 in ((sol_lo, gap.lo, sol_hi, gap.hi), (sol_hi, gap.hi, sol_lo, gap.lo)):
         ending = _ending(build, sol, p0, other, p1)
         if len(ending):
-            for a, d, _ in _where(build, sol.rotations[ending], p0, p1, gap.tolerance / 4, step):
+            for a, d, _ in _where(build, sol.rotations[ending], p0, p1, gap.tolerance / LOCATE_SHARE, step):
                 # reaching no value but the sample, or every value but the other one: at that sample
-                at = p1 if d == p1 else p0 if a == p0 else None
+                at = None if not at_samples else p1 if d == p1 else p0 if a == p0 else None
                 intervals.append((min(a, d), max(a, d), at))
     if not intervals:
         return None
@@ -189,7 +194,23 @@ def _count_candidates(problem: Problem, gap: Gap, sol_lo: Solution, sol_hi: Solu
             m[2] = m[2] if m[2] is not None else at
         else:
             merged.append([lo, hi, at])
-    return [_Candidate(gap, lo, hi, at) for lo, hi, at in merged]
+    return [_Candidate(gap, lo, hi, at) for lo, hi, at in _centred(gap, merged)]
+
+
+def _centred(gap: Gap, brackets: list[list]) -> list[list]:
+    """Each bracket [lo, hi, at] (sorted, disjoint) narrower than the tolerance widened about its middle
+    to the tolerance, within the gap and at most halfway to its neighbours; one at a sample stays
+    there."""
+    first, last = sorted((gap.lo, gap.hi))
+    out = []
+    for k, (lo, hi, at) in enumerate(brackets):
+        if at is None and hi - lo < gap.tolerance:
+            mid = 0.5 * (lo + hi)
+            left = 0.5 * (brackets[k - 1][1] + lo) if k else first
+            right = 0.5 * (hi + brackets[k + 1][0]) if k + 1 < len(brackets) else last
+            lo, hi = max(left, mid - 0.5 * gap.tolerance), min(right, mid + 0.5 * gap.tolerance)
+        out.append([lo, hi, at])
+    return out
 
 
 def _count_events(problem: Problem, gap: Gap, cands: list[_Candidate], solves: Solves, progress, label: str,
@@ -217,8 +238,9 @@ def _count_events(problem: Problem, gap: Gap, cands: list[_Candidate], solves: S
                 x_in, s_in = (c.hi, s_hi) if side == 1 else (c.lo, s_lo)
                 x = c.lo + gap.tolerance if side == 1 else c.hi - gap.tolerance
                 s_other = s_lo if side == 1 else s_hi
+                beyond = (x - x_in) * side > gap.tolerance * EVENT_WIDTH_SLACK  # not already at the width
                 if not (s_out.usable and s_in.signature() != s_out.signature() != s_other.signature()
-                        and (x - x_out) * side < 0):
+                        and (x - x_out) * side < 0 and beyond):
                     continue
                 (s_x,) = solves.get([x], "widening an event to the tolerance")
                 if s_x.usable and s_x.signature() == s_out.signature():
@@ -232,7 +254,7 @@ def _count_events(problem: Problem, gap: Gap, cands: list[_Candidate], solves: S
             if inner:
                 note = (f"several changes within the tolerance ({', '.join(inner)} in between, "
                         f"{s_lo.total} -> {s_hi.total} across), shown as one")
-        if confirmed and c.hi - c.lo > gap.tolerance * (1 + 1e-9):  # the sides' brackets spread: narrow
+        if confirmed and c.hi - c.lo > gap.tolerance * (1 + EVENT_WIDTH_SLACK):  # brackets spread: narrow
             c.lo, c.hi, s_lo, s_hi = _narrow(gap, solves, c.lo, c.hi, s_lo, s_hi)
         kind = "bifurcation"
         if confirmed and c.at_sample is not None and note is None:
@@ -259,7 +281,7 @@ def _merge_close(problem: Problem, gap: Gap, events: list[Event], solves: Solves
     for e in events:
         prev = out[-1] if out else None
         if (prev is not None and prev.confirmed and e.confirmed and prev.change is None and e.change is None
-                and e.bracket[1] - prev.bracket[0] <= gap.tolerance * (1 + 1e-9)
+                and e.bracket[1] - prev.bracket[0] <= gap.tolerance * (1 + EVENT_WIDTH_SLACK)
                 and prev.below.signature() != e.above.signature()):
             lo, hi = prev.bracket[0], e.bracket[1]
             s_lo, s_hi = solves.get([lo, hi])
@@ -283,7 +305,7 @@ def _count_stretch(problem: Problem, gap: Gap, lo: float, hi: float, s_lo: Solut
     step = _Steps(progress, label, gap.tolerance)
     if hi - lo > gap.tolerance and depth <= MAX_SPLITS:
         sub = Gap(gap.kind, gap.between, lo, hi, _counts(s_lo), _counts(s_hi), gap.tolerance)
-        cands = _count_candidates(problem, sub, s_lo, s_hi, progress, label)
+        cands = _count_candidates(problem, sub, s_lo, s_hi, progress, label, at_samples=False)
         if cands:
             return _count_events(problem, gap, cands, solves, progress, label, lo, hi, depth)
     return _bisect_counts(problem, gap, solves, step, lo, hi, s_lo, s_hi, 0)
