@@ -143,11 +143,12 @@ def test_item1_changes_closer_than_the_tolerance_are_one_event():
 
 
 @pytest.mark.slow
-def test_item1_a_change_at_a_symmetric_sample_is_named_so():
+@pytest.mark.parametrize("stop", [0.1, 0.05])  # 0.05: continuation fails a third of the tolerance from 0
+def test_item1_a_change_at_a_symmetric_sample_is_named_so(stop):
     """paper-3.3's joint point leaving the symmetry plane (y = 0 -> 0.1) splits spatial classes that
     coincide at y = 0 (48 -> 144): the event sits at the sample itself, confirmed, and is not called a
     fold (on main: a 'fold' at 5e-05)."""
-    s = make_sweep(P33, ["joints.j1.points[0][1]=0:0.1:2"], Settings(spatial=True))
+    s = make_sweep(P33, [f"joints.j1.points[0][1]=0:{stop}:2"], Settings(spatial=True))
     result = run_sweep(s)
     (e,) = result.events
     assert e.parameter == 0.0 and e.bracket[0] == 0.0 and e.confirmed

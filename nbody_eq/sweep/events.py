@@ -34,6 +34,7 @@ from nbody_eq.tolerances import EVENT_WIDTH_SLACK
 MAX_SPLITS = 6  # nested bisections when a bracket holds several events (full-solve bisection)
 MAX_BISECTIONS = 60
 MAX_STEPS = 4000  # continuation steps of one gap's bracketing, in all (a safety net, never reached)
+AT_SAMPLE_SHARE = 2  # branches ending within tolerance / AT_SAMPLE_SHARE of a sample end at the sample
 LOCATE_SHARE = 16  # continuation locates an event to tolerance / LOCATE_SHARE; its bracket is then
 #                    widened about that point to the tolerance (the confirming solves as far from it as
 #                    allowed: next to a pitchfork a full solve is ten times slower at 1e-4 of it)
@@ -180,9 +181,12 @@ def _count_candidates(problem: Problem, gap: Gap, sol_lo: Solution, sol_hi: Solu
         ending = _ending(build, sol, p0, other, p1)
         if len(ending):
             for a, d, _ in _where(build, sol.rotations[ending], p0, p1, gap.tolerance / LOCATE_SHARE, step):
-                # reaching no value but the sample, or every value but the other one: at that sample
-                at = None if not at_samples else p1 if d == p1 else p0 if a == p0 else None
-                intervals.append((min(a, d), max(a, d), at))
+                # ending within tolerance / AT_SAMPLE_SHARE of a sample: at that sample (there classes
+                # coincide or degenerate, and continuation fails just before it); the bracket reaches it
+                near = gap.tolerance / AT_SAMPLE_SHARE
+                at = next((x for x in (p0, p1) if at_samples and max(abs(a - x), abs(d - x)) <= near), None)
+                ends = (a, d) if at is None else (a, d, at)
+                intervals.append((min(ends), max(ends), at))
     if not intervals:
         return None
     intervals.sort()
@@ -198,17 +202,22 @@ def _count_candidates(problem: Problem, gap: Gap, sol_lo: Solution, sol_hi: Solu
 
 
 def _centred(gap: Gap, brackets: list[list]) -> list[list]:
-    """Each bracket [lo, hi, at] (sorted, disjoint) narrower than the tolerance widened about its middle
-    to the tolerance, within the gap and at most halfway to its neighbours; one at a sample stays
-    there."""
+    """Each bracket [lo, hi, at] (sorted, disjoint) narrower than the tolerance widened to it, within the
+    gap and at most halfway to its neighbours: about its middle, or, at a sample, away from the sample
+    (all that happens within the tolerance of a special sample is that sample's event)."""
     first, last = sorted((gap.lo, gap.hi))
     out = []
     for k, (lo, hi, at) in enumerate(brackets):
-        if at is None and hi - lo < gap.tolerance:
-            mid = 0.5 * (lo + hi)
+        if hi - lo < gap.tolerance:
             left = 0.5 * (brackets[k - 1][1] + lo) if k else first
             right = 0.5 * (hi + brackets[k + 1][0]) if k + 1 < len(brackets) else last
-            lo, hi = max(left, mid - 0.5 * gap.tolerance), min(right, mid + 0.5 * gap.tolerance)
+            if at is None:
+                mid = 0.5 * (lo + hi)
+                lo, hi = max(left, mid - 0.5 * gap.tolerance), min(right, mid + 0.5 * gap.tolerance)
+            elif at <= lo:
+                hi = max(hi, min(right, at + gap.tolerance))
+            else:
+                lo = min(lo, max(left, at - gap.tolerance))
         out.append([lo, hi, at])
     return out
 
@@ -232,7 +241,7 @@ def _count_events(problem: Problem, gap: Gap, cands: list[_Candidate], solves: S
         confirmed, note = _confirm(s_lo, s_hi, c.lo, c.hi)
         if not confirmed and s_lo.usable and s_hi.usable:
             continue  # the solves show no change here: not an event
-        if confirmed:  # an end with counts its neighbour does not show: widen the bracket to the tolerance
+        if confirmed and c.at_sample is None:  # an end with counts its neighbour lacks: widen to tolerance
             inner = []
             for side, (x_out, s_out) in ((1, chain[2 * k + 3]), (-1, chain[2 * k])):
                 x_in, s_in = (c.hi, s_hi) if side == 1 else (c.lo, s_lo)
