@@ -81,7 +81,7 @@ def test_duplicate_keys_are_refused(tmp_path):
     f = tmp_path / "dup.yaml"
     f.write_text("bodies: [{name: a, mass: 1, mass: 2, inertia: [1, 1, 1]}]\n")
     result = run("solve", f)
-    assert result.exit_code == 2 and "duplicate key 'mass'" in result.stderr and "line 1" in result.stderr
+    assert result.exit_code == 2 and "duplicate key 'mass'" in result.stderr and f"{f}:1:" in result.stderr
 
 
 def test_shell_range_count_is_bounded():
