@@ -179,6 +179,23 @@ body, the second in the second, both in orbit axes) is below this: its free rota
 independent and the joints as built have no verdict there ('undetermined').  ``validate`` warns when
 the two axes have the same components in their bodies' axes (locked wherever the bodies are aligned)."""
 
+INTERVAL_RADIUS_MARGIN = 4
+"""Interval arithmetic (``nbody_eq.intervals``): every radius computed in a few floating-point
+operations is multiplied by (1 + this·u), u = 2⁻⁵³, so that the rounding of the radius itself is
+covered (an upward rounding without switching the FPU's rounding mode)."""
+
+LIBM_ULPS = 2
+"""Interval arithmetic: numpy's sin, cos, sqrt and arctan are assumed within this many ulp of the exact
+value (glibc's are correctly rounded or within 1 ulp); their enclosures are widened by it."""
+
+# ------------------------------------------------------------------ reports for people
+MATRIX_SHOW_RTOL = 1e-9
+"""In the ``stability`` table of the mechanism as built, a matrix entry at most this times the matrix's
+largest, a root's part at most this times the largest |λ|, and a joint load at most this times the
+system's natural scale (ω0²·M·L² for torques, ω0²·M·L for forces) are printed as 0: round-off of the
+linearisation (its Hessian is taken by central differences, accurate to ~1e-10 relative) and of
+loads that vanish by symmetry, not a coupling or a load.  The JSON keeps every digit."""
+
 EVENT_WIDTH_SLACK = 1e-9
 """An event's bracket is of the tolerance's width when wider by at most this fraction of the tolerance
 (round-off of its ends): not narrowed further, nor widened again."""
