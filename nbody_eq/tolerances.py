@@ -267,3 +267,4 @@ largest, a root's part at most this times the largest |λ|, and a joint load at 
 system's natural scale (ω0²·M·L² for torques, ω0²·M·L for forces) are printed as 0: round-off of the
 linearisation (its Hessian is taken by central differences, accurate to ~1e-10 relative) and of
 loads that vanish by symmetry, not a coupling or a load.  The JSON keeps every digit."""
+

@@ -5,6 +5,7 @@ to stdout or an atomically written file, and ``-`` for standard input."""
 from __future__ import annotations
 
 import math
+import re
 import sys
 from collections.abc import Callable, Iterator
 from contextlib import contextmanager
@@ -12,7 +13,7 @@ from typing import Any, NoReturn
 
 import click
 
-from nbody_eq.errors import EXIT_INCOMPLETE, EXIT_INVALID, NbodyEqError
+from nbody_eq.errors import EXIT_INCOMPLETE, EXIT_INVALID, NbodyEqError, error_text
 from nbody_eq.render.emit import emit  # noqa: F401 - the commands' one way to write an output
 
 PREFIX = "nbody-eq"
@@ -20,15 +21,23 @@ ROW_FORMATS = ("table", "json", "jsonl", "csv")
 FAMILY_NAMES = ("single-body", "planar-x1x2", "planar-x1x3", "planar-x2x3", "collinear", "spatial")
 
 
+_EXCERPT_LINE = re.compile(r" +\d* \| ")  # a source line or its caret under an error (config.source_excerpt)
+
+
 def error(message: str) -> None:
-    """One line ``nbody-eq: error: …`` on stderr.
+    """Print ``nbody-eq: error: …`` on stderr, one line per error.
 
     Parameters
     ----------
     message : str
-        The message (its lines and runs of blanks are joined into one line).
+        The message: each of its lines is one error (its runs of blanks joined); a source excerpt under
+        an error (`` 3 | text`` and its caret) is kept as it is.
     """
-    click.echo(f"{PREFIX}: error: {' '.join(str(message).split())}", err=True)
+    for line in str(message).splitlines() or [""]:
+        if _EXCERPT_LINE.match(line):
+            click.echo(line.rstrip(), err=True)
+        elif line.strip():
+            click.echo(f"{PREFIX}: error: {' '.join(line.split())}", err=True)
 
 
 def warn(message: str) -> None:
@@ -153,7 +162,7 @@ class OneLineCommand(click.Command):
         except click.UsageError as exc:
             fail(exc.format_message())
         except NbodyEqError as exc:
-            fail(str(exc), exc.exit_code)
+            fail(error_text(exc), exc.exit_code)
         except OSError as exc:  # a file that cannot be read or written
             fail(f"{exc.filename or ''}: {exc.strerror or exc}".lstrip(": "))
         except (ArithmeticError, ValueError) as exc:  # numerics out of range: still one line, exit 2
@@ -231,8 +240,18 @@ FLOAT = FiniteFloat()
 POSITIVE = FiniteFloat(0.0, open_minimum=True)
 
 
-def output_options(formats: tuple[str, ...] = ROW_FORMATS, default: str = "table") -> Callable:
-    """``--format`` and ``-o/--output``.
+FORMAT_WORDS = {"table": "a table for people", "json": "one JSON document", "jsonl": "JSON lines",
+                "csv": "CSV"}
+OUTPUT_HELP = ("Write to FILE instead of stdout (atomically: a killed run leaves the old file; a device or "
+               "FIFO is written in place; checked before any work).")
+FIGURE_HELP = ("Write the figure to FILE, in the format of its extension: .png, .svg or .pdf (atomically: a "
+               "killed run leaves the old file; checked before any work).")
+QUIET_HELP = "No progress messages on stderr (errors, warnings and notes are still printed)."
+
+
+def output_options(formats: tuple[str, ...] = ROW_FORMATS, default: str = "table",
+                   schemas: str = "docs/schema.md") -> Callable:
+    """``--format`` and ``-o/--output``, worded the same in every command.
 
     Parameters
     ----------
@@ -240,6 +259,8 @@ def output_options(formats: tuple[str, ...] = ROW_FORMATS, default: str = "table
         The formats offered.
     default : str
         The default format.
+    schemas : str
+        Where the formats' schemas are documented.
 
     Returns
     -------
@@ -247,14 +268,33 @@ def output_options(formats: tuple[str, ...] = ROW_FORMATS, default: str = "table
         A decorator adding both options.
     """
     def decorate(f: Callable) -> Callable:
-        f = output_path_option("-o", "--output", metavar="FILE", stdout=True,
-                               help="Write to FILE instead of stdout (atomically: a killed run leaves the "
-                                    "old file; a device or FIFO is written in place; checked before any "
-                                    "work).")(f)
+        f = output_path_option("-o", "--output", metavar="FILE", stdout=True, help=OUTPUT_HELP)(f)
+        words = "; ".join(FORMAT_WORDS.get(name, name) for name in formats)
         return click.option("--format", "fmt", type=click.Choice(formats), default=default,
-                            show_default=True, help="Tables for people; JSON, JSON lines or CSV for "
-                                                    "machines (schemas: docs/schema.md).")(f)
+                            show_default=True, help=f"Output format: {words} (schemas: {schemas}).")(f)
     return decorate
+
+
+class AliasedOption(click.Option):
+    """An option with old names that are still accepted but not shown in ``--help`` (``hidden``)."""
+
+    def __init__(self, *args: Any, hidden_names: tuple[str, ...] = (), **kwargs: Any) -> None:
+        super().__init__(*args, **kwargs)
+        self.hidden_names = hidden_names
+
+    def get_help_record(self, ctx: click.Context) -> tuple[str, str] | None:
+        shown = self.opts
+        self.opts = [o for o in self.opts if o not in self.hidden_names]
+        try:
+            return super().get_help_record(ctx)
+        finally:
+            self.opts = shown
+
+
+def stable_only_option(help: str) -> Callable:
+    """``--stable-only``, the one name of "only the stable equilibria" (``plot --stable`` still accepted)."""
+    return click.option("--stable-only", "--stable", "stable_only", is_flag=True, cls=AliasedOption,
+                        hidden_names=("--stable",), help=help)
 
 
 def output_path_option(*names: str, metavar: str, help: str, required: bool = False,
@@ -405,7 +445,7 @@ def quiet_option(f: Callable) -> Callable:
     callable
         ``f`` with the option added.
     """
-    return click.option("-q", "--quiet", is_flag=True, help="No progress messages on stderr.")(f)
+    return click.option("-q", "--quiet", is_flag=True, help=QUIET_HELP)(f)
 
 
 def from_option(f: Callable) -> Callable:
