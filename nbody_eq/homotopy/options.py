@@ -53,6 +53,9 @@ class SolveOptions:
     """Accepted plus refused steps of one tracking run before its still active paths count as FAILED."""
     chart_drift: float = 10.0
     """The affine chart of a path is re-chosen when |X| leaves [1/chart_drift, chart_drift]."""
+    kernel: str = "auto"
+    """The tracker: ``"numba"`` (the compiled kernel, :mod:`nbody_eq.homotopy.kernel`), ``"numpy"``, or
+    ``"auto"`` (numba when it imports); the environment variable ``NBODY_EQ_KERNEL`` overrides it."""
 
     # ------------------------------------------------------------------ tracker: the endgame zone
     endgame_start: float = 0.1

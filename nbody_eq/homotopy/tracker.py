@@ -12,6 +12,7 @@ from enum import IntEnum
 
 import numpy as np
 
+from nbody_eq.homotopy import kernel
 from nbody_eq.homotopy.options import TINY, SolveOptions
 
 
@@ -85,6 +86,13 @@ class QuadricHomotopy:
             self._terms.append((W.real.copy() if real else W, real, slice(None) if full else rows, len(rows)))
         # the dense W[a, (j, k, b)] = C_j,k[b, a], for callers that want every C_j,k X at once
         self.W = np.ascontiguousarray(self.forms.transpose(3, 0, 1, 2).reshape(self.m, -1))
+        self._sparse = None
+
+    def sparse(self) -> kernel.SparseHomotopy:
+        """The forms as the compiled kernel's coefficient arrays (built once)."""
+        if self._sparse is None:
+            self._sparse = kernel.sparse_homotopy(self.forms, self.kind, self.gamma)
+        return self._sparse
 
     def coefficients(self, t: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         """φ_j(t) and φ_j'(t), each (N, J); t real, or complex (the endgame's loops around t = 1)."""
@@ -219,6 +227,8 @@ def track_paths(
         Endpoint (or last point), last t, PathStatus, steps and endgame history of every path.
     """
     opts = options or SolveOptions()
+    if isinstance(hom, QuadricHomotopy) and kernel.choose(opts.kernel) == "numba":
+        return _track_compiled(hom, X0, chart, opts)
     h0, h_max, h_min, newton_tol = opts.h0, opts.h_max, opts.h_min, opts.newton_tol
     max_newton, max_steps, history = opts.max_newton, opts.max_steps, opts.history
     endgame_start, history_ratio = opts.endgame_start, opts.history_ratio
@@ -345,8 +355,36 @@ def track_paths(
         status[settled] = STALLED
         active = active[status[active] < 0]
     status[active] = FAILED  # ran out of steps
-    # order the ring buffers chronologically
-    order = (nhist[:, None] + np.arange(history)[None, :]) % history
+    return _result(X, t, status, steps, hist_X, hist_t, nhist)
+
+
+def _result(X, t, status, steps, hist_X, hist_t, nhist) -> TrackResult:
+    """The TrackResult, with the endgame ring buffers ordered chronologically."""
+    order = (nhist[:, None] + np.arange(hist_X.shape[1])[None, :]) % hist_X.shape[1]
     hist_X = np.take_along_axis(hist_X, order[:, :, None], axis=1)
     hist_t = np.take_along_axis(hist_t, order, axis=1)
     return TrackResult(X=X, t=t, status=status, steps=steps, history=hist_X, history_t=hist_t)
+
+
+WORK = {"paths": 0, "evaluations": 0, "factorisations": 0}
+"""What the compiled kernel did in this process (for the benchmarks' flop counts)."""
+
+
+def _track_compiled(hom: QuadricHomotopy, X0: np.ndarray, chart: np.ndarray, opts: SolveOptions) -> TrackResult:
+    """track_paths by the compiled kernel (same algorithm, per path; see :mod:`nbody_eq.homotopy.kernel`)."""
+    fn, _ = kernel.load()
+    X = np.array(X0, dtype=np.complex128, order="C")
+    ch = np.ascontiguousarray(chart, dtype=np.complex128)
+    N = len(X)
+    t = np.zeros(N)
+    status, steps, hist_X, hist_t, nhist, work = kernel.run(
+        fn, hom.sparse(), X, ch, t, np.full(N, opts.h0), opts.h_max, opts.h_min, opts.newton_tol,
+        opts.max_newton, opts.contraction, opts.max_steps, opts.history, opts.endgame_start,
+        opts.history_ratio, opts.inf_tol_rate, opts.stop_at_infinity, opts.power_min, opts.power_spread,
+        opts.power_points, opts.power_span, opts.chart_drift, opts.stall_zone, opts.endgame_stop,
+        opts.settled_tol, opts.finite_x0)
+    chart[...] = ch
+    WORK["paths"] += N
+    WORK["evaluations"] += int(work[:, 0].sum())
+    WORK["factorisations"] += int(work[:, 1].sum())
+    return _result(X, t, status, steps, hist_X, hist_t, nhist)
