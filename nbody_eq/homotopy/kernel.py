@@ -25,7 +25,7 @@ from pathlib import Path
 
 import numpy as np
 
-from nbody_eq.homotopy.options import TINY
+from nbody_eq.homotopy.options import SolveOptions
 
 __all__ = ["KERNEL_ENV", "KernelInfo", "SparseHomotopy", "available", "choose", "load", "sparse_homotopy"]
 
@@ -34,8 +34,7 @@ KERNEL_ENV = "NBODY_EQ_KERNEL"
 
 LINEAR, POLYNOMIAL = 0, 1  # the homotopy's kind: φ = ((1 − t) γ, t) or φ_j = t^j
 
-# per-path status codes, as tracker.PathStatus
-_ACTIVE, _REACHED, _STALLED, _FAILED, _AT_INFINITY = -1, 0, 1, 2, 3
+_ACTIVE = -1  # still being tracked; the final codes are tracker.PathStatus's
 
 
 @dataclass(frozen=True)
@@ -117,11 +116,14 @@ def sparse_homotopy(forms: np.ndarray, kind: str, gamma: complex) -> SparseHomot
 
 
 def load() -> tuple[object, KernelInfo]:
-    """The compiled batch tracker (compiled or loaded from the disk cache on first call in a process)."""
+    """The compiled batch tracker and how it was obtained (compiled, or loaded from the disk cache, on the
+    first call in a process)."""
     if "kernel" not in _STATE:
         t0 = time.perf_counter()
         cache_dir = _cache_dir()
-        fn = _compile()
+        from nbody_eq.homotopy import _kernel_numba
+
+        fn = _kernel_numba.track
         _warm(fn)
         cached = bool(fn.stats.cache_hits) and not fn.stats.cache_misses
         _STATE["kernel"] = (fn, KernelInfo(time.perf_counter() - t0, cached, cache_dir))
@@ -131,304 +133,31 @@ def load() -> tuple[object, KernelInfo]:
 def _warm(fn) -> None:
     """Run the kernel on a one-path problem: compiles (or loads) the one specialisation every call uses."""
     forms = np.array([[[[-1.0, 0.0], [0.0, 1.0]]], [[[-1.0, 0.0], [0.0, 2.0]]]])  # x² = 1 to 2x² = 1
-    sp = sparse_homotopy(forms, "linear", 1.0)
-    X = np.ones((1, 2), dtype=np.complex128) / 2
-    run(fn, sp, X, X.conj() * 2, np.zeros(1), np.full(1, 0.05), 0.2, 1e-13, 1e-6, 3, 0.5, 10, 4, 0.1,
-        2.0, 1e-3, False, 0.05, 0.02, 4, 8.0, 10.0, 1e-6, 1e-6, 1e-2, 0.1)
+    X = np.full((1, 2), 0.5 + 0j)
+    opts = SolveOptions()
+    run(fn, sparse_homotopy(forms, "linear", 1.0), X, 2 * X, np.zeros(1), np.full(1, opts.h0), opts)
 
 
-def run(fn, sp: SparseHomotopy, X, chart, t, h, h_max, h_min, newton_tol, max_newton, contraction,
-        max_steps, history, endgame_start, history_ratio, inf_tol_rate, stop_at_infinity, power_min,
-        power_spread, power_points, power_span, chart_drift, stall_zone, endgame_stop, settled_tol,
-        finite_x0):
-    """Call the compiled tracker on every path of X (N, m) from t; X and chart are updated in place.
-    Returns status, steps, the history ring buffers (hist_X, hist_t, nhist) and the work counters
-    (evaluations, factorisations) per path."""
+_SCALARS = ("h_max", "h_min", "newton_tol", "max_newton", "contraction", "max_steps", "endgame_start",
+            "history_ratio", "inf_tol_rate", "stop_at_infinity", "power_min", "power_spread", "power_points",
+            "power_span", "chart_drift", "stall_zone", "endgame_stop", "settled_tol", "finite_x0")
+_TYPES = {"max_newton": int, "max_steps": int, "power_points": int, "stop_at_infinity": bool}
+
+
+def run(fn, sp: SparseHomotopy, X: np.ndarray, chart: np.ndarray, t: np.ndarray, h: np.ndarray,
+        opts: SolveOptions) -> tuple[np.ndarray, ...]:
+    """Track every path of X (N, m) from t with steps h (all updated in place, as is ``chart``) by the
+    compiled ``fn`` with the step control and thresholds of ``opts``.  Returns status, steps, the
+    endgame ring buffers (hist_X, hist_t, nhist) and the work per path (evaluations, factorisations)."""
     N, m = X.shape
     status = np.full(N, _ACTIVE, dtype=np.int64)
     steps = np.zeros(N, dtype=np.int64)
-    hist_X = np.full((N, history, m), np.nan + 0j)
-    hist_t = np.full((N, history), np.nan)
+    hist_X = np.full((N, opts.history, m), np.nan + 0j)
+    hist_t = np.full((N, opts.history), np.nan)
     nhist = np.zeros(N, dtype=np.int64)
     work = np.zeros((N, 2), dtype=np.int64)
+    # one specialisation for every call: each field converted to its type in the compiled signature
+    scalars = [_TYPES.get(f, float)(getattr(opts, f)) for f in _SCALARS]
     fn(sp.kind, sp.gamma, sp.row, sp.col_a, sp.col_b, sp.vals, X, chart, t, h, status, steps, hist_X,
-       hist_t, nhist, work, float(h_max), float(h_min), float(newton_tol), int(max_newton),
-       float(contraction), int(max_steps), float(endgame_start), float(history_ratio), float(inf_tol_rate),
-       bool(stop_at_infinity), float(power_min), float(power_spread), int(power_points), float(power_span),
-       float(chart_drift), float(stall_zone), float(endgame_stop), float(settled_tol), float(finite_x0))
+       hist_t, nhist, work, *scalars)
     return status, steps, hist_X, hist_t, nhist, work
-
-
-def _compile():
-    """Define the numba functions (numba is imported here, on first use)."""
-    import numba
-
-    jit = numba.njit(cache=True, fastmath=False, boundscheck=False, error_model="numpy")
-    tiny = TINY
-
-    @jit
-    def evaluate(kind, gamma, row, col_a, col_b, vals, X, t, chart, H, Jac, Ht, w, dw):
-        """H, H_X, H_t at (X, t) into H (m,), Jac (m, m), Ht (m,); w, dw work arrays (nnz,)."""
-        m = X.shape[0]
-        nterms, nnz = vals.shape
-        if kind == 0:
-            p0, p1, d0 = (1.0 - t) * gamma, t + 0j, -gamma
-            for e in range(nnz):
-                w[e] = p0 * vals[0, e] + p1 * vals[1, e]
-                dw[e] = d0 * vals[0, e] + vals[1, e]
-        else:
-            for e in range(nnz):
-                acc = 0j
-                dacc = 0j
-                for j in range(nterms - 1, -1, -1):  # Horner in t
-                    dacc = dacc * t + acc
-                    acc = acc * t + vals[j, e]
-                w[e] = acc
-                dw[e] = dacc
-        for i in range(m):
-            H[i] = 0j
-            Ht[i] = 0j
-            for j in range(m):
-                Jac[i, j] = 0j
-        for e in range(nnz):
-            k, a, b = row[e], col_a[e], col_b[e]
-            xa, xb = X[a], X[b]
-            p = xa * xb
-            H[k] += w[e] * p
-            Ht[k] += dw[e] * p
-            Jac[k, a] += w[e] * xb
-            Jac[k, b] += w[e] * xa
-        s = 0j
-        for j in range(m):
-            s += chart[j] * X[j]
-            Jac[m - 1, j] = chart[j]
-        H[m - 1] = s - 1.0
-
-    @jit
-    def lu(A, piv):
-        """In-place LU with partial pivoting; False if a pivot is exactly zero or not finite."""
-        m = A.shape[0]
-        for c in range(m):
-            p = c
-            best = abs(A[c, c].real) + abs(A[c, c].imag)
-            for r in range(c + 1, m):
-                v = abs(A[r, c].real) + abs(A[r, c].imag)
-                if v > best:
-                    best, p = v, r
-            if not (best > 0.0) or not np.isfinite(best):
-                return False
-            piv[c] = p
-            if p != c:
-                for j in range(m):
-                    A[c, j], A[p, j] = A[p, j], A[c, j]
-            inv = 1.0 / A[c, c]
-            for r in range(c + 1, m):
-                f = A[r, c] * inv
-                if f != 0:
-                    A[r, c] = f
-                    for j in range(c + 1, m):
-                        A[r, j] -= f * A[c, j]
-                else:
-                    A[r, c] = 0j
-        return True
-
-    @jit
-    def lu_solve(A, piv, b):
-        """b <- A⁻¹ b in place from lu(A); False if the result is not finite."""
-        m = A.shape[0]
-        for c in range(m):
-            p = piv[c]
-            if p != c:
-                b[c], b[p] = b[p], b[c]
-        for i in range(m):
-            s = b[i]
-            for j in range(i):
-                s -= A[i, j] * b[j]
-            b[i] = s
-        ok = True
-        for i in range(m - 1, -1, -1):
-            s = b[i]
-            for j in range(i + 1, m):
-                s -= A[i, j] * b[j]
-            b[i] = s / A[i, i]
-            if not (np.isfinite(b[i].real) and np.isfinite(b[i].imag)):
-                ok = False
-        return ok
-
-    @jit
-    def norm(x):
-        s = 0.0
-        for v in x:
-            s += v.real * v.real + v.imag * v.imag
-        return np.sqrt(s)
-
-    @jit
-    def tangent(kind, gamma, row, col_a, col_b, vals, X, t, chart, out, H, Jac, Ht, w, dw, piv):
-        """out = −H_X⁻¹ H_t at (X, t); False if H_X is singular."""
-        evaluate(kind, gamma, row, col_a, col_b, vals, X, t, chart, H, Jac, Ht, w, dw)
-        if not lu(Jac, piv):
-            return False
-        for i in range(X.shape[0]):
-            out[i] = -Ht[i]
-        return lu_solve(Jac, piv, out)
-
-    @jit
-    def track(kind, gamma, row, col_a, col_b, vals, Xall, chart_all, t_all, h_all, status, steps, hist_X,
-              hist_t, nhist, work, h_max, h_min, newton_tol, max_newton, contraction, max_steps,
-              endgame_start, history_ratio, inf_tol_rate, stop_at_infinity, power_min, power_spread,
-              power_points, power_span, chart_drift, stall_zone, endgame_stop, settled_tol, finite_x0):
-        N, m = Xall.shape
-        nnz = row.shape[0]
-        history = hist_X.shape[1]
-        H = np.empty(m, np.complex128)
-        Ht = np.empty(m, np.complex128)
-        Jac = np.empty((m, m), np.complex128)
-        w = np.empty(nnz, np.complex128)
-        dw = np.empty(nnz, np.complex128)
-        piv = np.empty(m, np.int64)
-        k1 = np.empty(m, np.complex128)
-        k2 = np.empty(m, np.complex128)
-        k3 = np.empty(m, np.complex128)
-        k4 = np.empty(m, np.complex128)
-        Z = np.empty(m, np.complex128)
-        Y = np.empty(m, np.complex128)
-        d = np.empty(m, np.complex128)
-        tnew = np.empty(m, np.complex128)
-        for p in range(N):
-            X = Xall[p]
-            chart = chart_all[p]
-            t = t_all[p]
-            h = h_all[p]
-            nev = 1
-            nlu = 1
-            if not tangent(kind, gamma, row, col_a, col_b, vals, X, t, chart, k1, H, Jac, Ht, w, dw, piv):
-                status[p] = 2
-                work[p, 0], work[p, 1] = nev, nlu
-                continue
-            succ = 0
-            last_r = np.inf
-            p_lx = np.nan
-            p_ls = np.nan
-            p_slope = np.nan
-            p_run = 0
-            p_s0 = 0.0
-            moved = np.inf
-            st = -1
-            attempts = 0
-            while st < 0 and attempts < max_steps:
-                attempts += 1
-                ha = min(h, 1.0 - t)
-                t1 = 1.0 if ha >= 1.0 - t else t + ha
-                # RK4 predictor on dX/dt = −H_X⁻¹ H_t (k1: the tangent of the last corrector solve)
-                for i in range(m):
-                    Z[i] = X[i] + 0.5 * ha * k1[i]
-                ok = tangent(kind, gamma, row, col_a, col_b, vals, Z, t + 0.5 * ha, chart, k2, H, Jac, Ht,
-                             w, dw, piv)
-                if ok:
-                    for i in range(m):
-                        Z[i] = X[i] + 0.5 * ha * k2[i]
-                    ok = tangent(kind, gamma, row, col_a, col_b, vals, Z, t + 0.5 * ha, chart, k3, H, Jac,
-                                 Ht, w, dw, piv)
-                if ok:
-                    for i in range(m):
-                        Z[i] = X[i] + ha * k3[i]
-                    ok = tangent(kind, gamma, row, col_a, col_b, vals, Z, t1, chart, k4, H, Jac, Ht, w, dw,
-                                 piv)
-                nev += 3
-                nlu += 3
-                conv = False
-                if ok:
-                    for i in range(m):
-                        Y[i] = X[i] + ha / 6.0 * (k1[i] + 2.0 * k2[i] + 2.0 * k3[i] + k4[i])
-                    # Newton corrector at t1 (contraction required until converged); every solve also
-                    # gives the tangent at its point
-                    prev = np.inf
-                    for _ in range(max_newton):
-                        evaluate(kind, gamma, row, col_a, col_b, vals, Y, t1, chart, H, Jac, Ht, w, dw)
-                        nev += 1
-                        nlu += 1
-                        if not lu(Jac, piv):
-                            ok = False
-                            break
-                        for i in range(m):
-                            d[i] = -H[i]
-                            tnew[i] = -Ht[i]
-                        if not (lu_solve(Jac, piv, d) and lu_solve(Jac, piv, tnew)):
-                            ok = False
-                            break
-                        for i in range(m):
-                            Y[i] += d[i]
-                        nd = norm(d) / max(norm(Y), tiny)
-                        if not (nd <= contraction * prev or nd < newton_tol):
-                            ok = False
-                            break
-                        prev = nd
-                        if nd < newton_tol:
-                            conv = True
-                            break
-                    if ok:
-                        for i in range(m):
-                            if not (np.isfinite(Y[i].real) and np.isfinite(Y[i].imag)):
-                                ok = False
-                acc = ok and conv
-                if acc:
-                    for i in range(m):
-                        Z[i] = Y[i] - X[i]
-                    moved = norm(Z) / norm(Y)
-                    for i in range(m):
-                        X[i] = Y[i]
-                        k1[i] = tnew[i]
-                    t = t1
-                    steps[p] += 1
-                    succ += 1
-                    if succ >= 3:
-                        h = min(2.0 * h, h_max)
-                        succ = 0
-                    r = 1.0 - t
-                    if r < endgame_start:
-                        if r * history_ratio <= last_r:  # endgame history (ring buffer)
-                            slot = nhist[p] % history
-                            for i in range(m):
-                                hist_X[p, slot, i] = X[i]
-                            hist_t[p, slot] = t
-                            nhist[p] += 1
-                            last_r = r
-                        if stop_at_infinity and t < 1.0:
-                            x0rel = abs(X[0]) / norm(X)
-                            lx, ls = np.log(max(x0rel, tiny)), np.log(r)
-                            slope = (lx - p_lx) / (ls - p_ls)
-                            steady = slope >= power_min and abs(slope - p_slope) <= power_spread * slope
-                            p_run = p_run + 1 if steady else 0
-                            if steady and p_run == 1:
-                                p_s0 = np.exp(p_ls)
-                            p_lx, p_ls, p_slope = lx, ls, slope
-                            if p_run >= power_points - 2 and x0rel < inf_tol_rate and p_s0 >= power_span * r:
-                                st = 3
-                    # re-choose the chart when |X| drifts (the tangent is recomputed on the new chart)
-                    nrm = norm(X)
-                    if nrm > chart_drift or nrm < 1.0 / chart_drift:
-                        for i in range(m):
-                            X[i] = X[i] / nrm
-                            chart[i] = np.conj(X[i])
-                        if not tangent(kind, gamma, row, col_a, col_b, vals, X, t, chart, k1, H, Jac, Ht, w,
-                                       dw, piv):
-                            for i in range(m):
-                                k1[i] = 0j
-                        nev += 1
-                        nlu += 1
-                    if t >= 1.0:
-                        st = 0
-                else:
-                    h *= 0.5
-                    succ = 0
-                    if h < h_min:
-                        st = 1 if 1.0 - t < stall_zone else 2
-                    if 1.0 - t < endgame_stop and moved < settled_tol:
-                        if abs(X[0]) >= finite_x0 * norm(X):
-                            st = 1
-            status[p] = st if st >= 0 else 2  # still active: out of steps
-            t_all[p] = t
-            h_all[p] = h
-            work[p, 0], work[p, 1] = nev, nlu
-
-    return track

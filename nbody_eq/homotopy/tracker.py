@@ -370,19 +370,16 @@ WORK = {"paths": 0, "evaluations": 0, "factorisations": 0}
 """What the compiled kernel did in this process (for the benchmarks' flop counts)."""
 
 
-def _track_compiled(hom: QuadricHomotopy, X0: np.ndarray, chart: np.ndarray, opts: SolveOptions) -> TrackResult:
+def _track_compiled(hom: QuadricHomotopy, X0: np.ndarray, chart: np.ndarray,
+                    opts: SolveOptions) -> TrackResult:
     """track_paths by the compiled kernel (same algorithm, per path; see :mod:`nbody_eq.homotopy.kernel`)."""
     fn, _ = kernel.load()
     X = np.array(X0, dtype=np.complex128, order="C")
     ch = np.ascontiguousarray(chart, dtype=np.complex128)
     N = len(X)
     t = np.zeros(N)
-    status, steps, hist_X, hist_t, nhist, work = kernel.run(
-        fn, hom.sparse(), X, ch, t, np.full(N, opts.h0), opts.h_max, opts.h_min, opts.newton_tol,
-        opts.max_newton, opts.contraction, opts.max_steps, opts.history, opts.endgame_start,
-        opts.history_ratio, opts.inf_tol_rate, opts.stop_at_infinity, opts.power_min, opts.power_spread,
-        opts.power_points, opts.power_span, opts.chart_drift, opts.stall_zone, opts.endgame_stop,
-        opts.settled_tol, opts.finite_x0)
+    status, steps, hist_X, hist_t, nhist, work = kernel.run(fn, hom.sparse(), X, ch, t, np.full(N, opts.h0),
+                                                            opts)
     chart[...] = ch
     WORK["paths"] += N
     WORK["evaluations"] += int(work[:, 0].sum())
