@@ -10,6 +10,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
+from nbody_eq.homotopy import kernel
 from nbody_eq.homotopy.certificate import Certificate
 from nbody_eq.homotopy.options import TINY, SolveOptions
 from nbody_eq.homotopy.solver import Progress, solve_quadric_system
@@ -147,6 +148,7 @@ def solve_planar_system(
     opts = SolveOptions(refine_tol=tol, real_tol=real_tol, max_restarts=max_restarts)
     if options:
         opts = opts.replace(**options)
+    kernel.prepare(progress, opts.kernel)
     res = solve_quadric_system(planar_system(P), seed=seed, options=opts, progress=progress)
     return PlanarSolveResult(n, res.real_solutions, res.complex_solutions, res.singular_real,
                              res.singular_solutions, res.certificate, res.residuals)

@@ -78,6 +78,7 @@ from nbody_eq.homotopy import (
     SignSymmetry,
     SolveOptions,
     StartSystem,
+    kernel,
     product_start,
     solve_quadric_system,
 )
@@ -647,6 +648,7 @@ def _solve_coupled(system: System, bodies: list[int], *, seed: int, method: str,
     if method == "parameter" and data is None:
         raise FileNotFoundError(f"no spatial start data for n = {n} ({start_data_path(n)})")
     report = (lambda msg: progress(f"spatial n = {n}: {msg}")) if progress else None
+    kernel.prepare(progress, (options or SolveOptions()).kernel)
     if data is not None:
         label = f"parameter homotopy from a generic member ({data.count} start solutions)"
         if report:

@@ -20,6 +20,7 @@ from __future__ import annotations
 
 import os
 import time
+from collections.abc import Callable
 from dataclasses import dataclass
 from pathlib import Path
 
@@ -27,7 +28,9 @@ import numpy as np
 
 from nbody_eq.homotopy.options import SolveOptions
 
-__all__ = ["KERNEL_ENV", "KernelInfo", "SparseHomotopy", "available", "choose", "load", "sparse_homotopy"]
+__all__ = [
+    "KERNEL_ENV", "KernelInfo", "SparseHomotopy", "available", "choose", "load", "prepare", "sparse_homotopy",
+]
 
 KERNEL_ENV = "NBODY_EQ_KERNEL"
 """Environment variable: ``numpy`` forces the numpy tracker, ``numba`` requires the compiled one."""
@@ -121,13 +124,26 @@ def load() -> tuple[object, KernelInfo]:
     if "kernel" not in _STATE:
         t0 = time.perf_counter()
         cache_dir = _cache_dir()
-        from nbody_eq.homotopy import _kernel_numba
+        from nbody_eq.homotopy import compiled
 
-        fn = _kernel_numba.track
+        fn = compiled.track
         _warm(fn)
         cached = bool(fn.stats.cache_hits) and not fn.stats.cache_misses
         _STATE["kernel"] = (fn, KernelInfo(time.perf_counter() - t0, cached, cache_dir))
     return _STATE["kernel"]
+
+
+def prepare(progress: Callable[[str], None] | None = None, requested: str = "auto") -> str:
+    """Choose the tracker (:func:`choose`) and, for numba, compile or load the kernel now, telling
+    ``progress`` once per process what that cost (the compile, once per install, takes seconds).
+    Returns the choice."""
+    kind = choose(requested)
+    if kind == "numba":
+        fresh = "kernel" not in _STATE
+        _, info = load()
+        if progress and fresh:
+            progress(info.describe())
+    return kind
 
 
 def _warm(fn) -> None:
