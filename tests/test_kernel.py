@@ -1,0 +1,207 @@
+"""The compiled homotopy kernel (issue 22) against the numpy tracker: the same evaluation, the same
+linear algebra, the same endpoints and classifications on planar and spatial systems; the choice of
+kernel; numba stays out of the light commands; the compiled code is reused from the disk cache."""
+
+import os
+import subprocess
+import sys
+from pathlib import Path
+
+import numpy as np
+import pytest
+from systems import random_system
+
+from nbody_eq.equilibria.spatial import family_of, parameter_start, spatial_start, spatial_system, start_data
+from nbody_eq.homotopy import (
+    QuadricHomotopy,
+    SolveOptions,
+    kernel,
+    random_planar_system,
+    solve_planar_system,
+    solve_quadric_system,
+    track_paths,
+)
+
+numba_only = pytest.mark.skipif(not kernel.available(), reason="numba is not installed")
+ROOT = Path(__file__).parent.parent
+
+
+@pytest.fixture(autouse=True)
+def _no_kernel_env(monkeypatch):
+    monkeypatch.delenv(kernel.KERNEL_ENV, raising=False)
+
+
+def _same_rows(a: np.ndarray, b: np.ndarray, tol: float) -> bool:
+    """Every row of a has a row of b within tol and vice versa (the same set, any order)."""
+    if a.shape != b.shape:
+        return False
+    if not len(a):
+        return True
+    dist = np.abs(a[:, None, :] - b[None, :, :]).max(axis=2)
+    return bool(dist.min(axis=1).max() < tol and dist.min(axis=0).max() < tol)
+
+
+def _both(solve):
+    return {name: solve(SolveOptions(kernel=name)) for name in ("numba", "numpy")}
+
+
+def _assert_same_answer(fast, slow, tol: float = 1e-9) -> None:
+    assert _same_rows(fast.real_solutions, slow.real_solutions, tol)
+    assert _same_rows(fast.complex_solutions, slow.complex_solutions, tol)
+    cf, cs = fast.certificate, slow.certificate
+    for field in ("complete", "bezout", "paths_tracked", "finite_regular", "singular", "diverging", "failed"):
+        assert getattr(cf, field) == getattr(cs, field), field
+
+
+# ------------------------------------------------------------------------------- the pieces, one by one
+@numba_only
+@pytest.mark.parametrize("kind", ["linear", "polynomial"])
+def test_compiled_evaluation_is_the_numpy_evaluation(kind):
+    """H, H_X and H_t from the sparse coefficient arrays equal QuadricHomotopy.evaluate (dense forms)."""
+    from nbody_eq.homotopy import compiled
+
+    rng = np.random.default_rng(4)
+    P = random_planar_system(3, rng, "chain")
+    A = np.zeros((6, 7, 7))
+    A[:3, 1:, 1:] = P
+    if kind == "linear":
+        hom = QuadricHomotopy(A, gamma=np.exp(1j))
+    else:
+        hom = QuadricHomotopy.polynomial(np.stack([A, rng.standard_normal(A.shape), 1j * A]))
+    sp = hom.sparse()
+    assert len(sp.row) < hom.forms[0].size  # sparse: only the nonzero upper-triangle entries
+    X = rng.standard_normal((5, 7)) + 1j * rng.standard_normal((5, 7))
+    chart = rng.standard_normal((5, 7)) + 1j * rng.standard_normal((5, 7))
+    t = rng.random(5)
+    H, J, Ht = hom.evaluate(X, t, chart)
+    for p in range(5):
+        h, jac, ht = np.empty(7, complex), np.empty((7, 7), complex), np.empty(7, complex)
+        w, dw = np.empty(len(sp.row), complex), np.empty(len(sp.row), complex)
+        compiled.evaluate(sp.kind, sp.gamma, sp.row, sp.col_a, sp.col_b, sp.vals, X[p], t[p], chart[p],
+                          h, jac, ht, w, dw)
+        assert np.allclose(h, H[p], rtol=1e-13, atol=1e-13)
+        assert np.allclose(jac, J[p], rtol=1e-13, atol=1e-13)
+        assert np.allclose(ht, Ht[p], rtol=1e-13, atol=1e-13)
+
+
+@numba_only
+def test_hand_written_lu_solves_and_refuses_singular_matrices():
+    from nbody_eq.homotopy import compiled
+
+    rng = np.random.default_rng(5)
+    A = rng.standard_normal((13, 13)) + 1j * rng.standard_normal((13, 13))
+    b = rng.standard_normal(13) + 1j * rng.standard_normal(13)
+    LU, piv, x = A.copy(), np.zeros(13, np.int64), b.copy()
+    assert compiled.lu(LU, piv) and compiled.lu_solve(LU, piv, x)
+    assert np.allclose(x, np.linalg.solve(A, b), rtol=1e-10)
+    A[:, 4] = 0.0  # exactly singular: refused, as LAPACK's zero pivot is
+    assert not compiled.lu(A.copy(), piv)
+
+
+# ------------------------------------------------------------------------------- whole tracks and solves
+@numba_only
+def test_both_trackers_take_every_path_to_the_same_end():
+    P = random_planar_system(4, np.random.default_rng(2), "full")
+    A = np.zeros((8, 9, 9))
+    A[:4, 1:, 1:] = P
+    for i in range(4):
+        A[4 + i, 1 + 2 * i, 1 + 2 * i] = A[4 + i, 2 + 2 * i, 2 + 2 * i] = 1.0
+        A[4 + i, 0, 0] = -1.0
+    hom = QuadricHomotopy(A, gamma=np.exp(2.0j))
+    X0 = hom.start_solutions()
+    a = np.random.default_rng(0).standard_normal(9) + 0.5j
+    X0 = X0 / (X0 @ a)[:, None]
+    fast, slow = (track_paths(hom, X0, np.tile(a, (len(X0), 1)), SolveOptions(kernel=name))
+                  for name in ("numba", "numpy"))
+    assert np.array_equal(fast.status, slow.status)
+    reached = fast.status == 0
+    assert reached.sum() > len(X0) // 2
+    xf = fast.X[reached] / fast.X[reached, :1]
+    xs = slow.X[reached] / slow.X[reached, :1]
+    assert np.abs(xf - xs).max() < 1e-6 * np.abs(xs).max()  # the same point to the corrector's tolerance
+    assert np.abs(fast.steps - slow.steps).max() <= 2  # the same step control (round-off apart)
+
+
+@numba_only
+@pytest.mark.parametrize("n, pattern", [(3, "full"), (4, "chain")])
+def test_planar_branch_same_solutions_with_either_kernel(n, pattern):
+    P = random_planar_system(n, np.random.default_rng([7, n]), pattern)
+    res = _both(lambda o: solve_planar_system(P, options={"kernel": o.kernel}))
+    assert res["numba"].certificate.complete and len(res["numba"].real_solutions) > 0
+    _assert_same_answer(res["numba"], res["numpy"])
+
+
+@numba_only
+def test_spatial_pair_same_solutions_with_either_kernel():
+    """A generic pair: the parameter homotopy from the stored member (forms polynomial in t) and one
+    body's total-degree product start (linear in t), with each kernel."""
+    system = random_system(np.random.default_rng(1), 2)
+    _, fam = family_of(system)
+    qs = spatial_system(fam.A_blocks())
+    res = _both(lambda o: solve_quadric_system(qs, parameter_start(start_data(2), fam), options=o))
+    assert res["numba"].certificate.complete and res["numba"].certificate.finite_regular == 960
+    _assert_same_answer(res["numba"], res["numpy"])
+    A = np.random.default_rng(3).standard_normal((1, 1, 3, 3))
+    one = spatial_system(A + A.transpose(0, 1, 3, 2))  # one free body: the product start, 64 paths
+    res = _both(lambda o: solve_quadric_system(one, spatial_start(1), options=o))
+    assert res["numba"].certificate.complete and res["numba"].certificate.bezout == 64
+    _assert_same_answer(res["numba"], res["numpy"])
+
+
+# ------------------------------------------------------------------------------- choosing the kernel
+def test_the_environment_variable_chooses_and_numpy_never_loads_numba(monkeypatch):
+    assert kernel.choose("numpy") == "numpy"
+    assert kernel.choose() == ("numba" if kernel.available() else "numpy")
+    monkeypatch.setenv(kernel.KERNEL_ENV, "numpy")
+    assert kernel.choose("auto") == kernel.choose("numba") == "numpy"  # the variable wins
+
+    def refuse():
+        raise AssertionError("the numpy path loaded the compiled kernel")
+
+    monkeypatch.setattr(kernel, "load", refuse)
+    res = solve_planar_system(random_planar_system(2, np.random.default_rng(0)))
+    assert res.certificate.complete
+    monkeypatch.setenv(kernel.KERNEL_ENV, "fortran")
+    with pytest.raises(ValueError, match="NBODY_EQ_KERNEL"):
+        kernel.choose()
+
+
+def test_cache_dir_falls_back_to_the_user_cache_when_the_package_is_read_only(monkeypatch, tmp_path):
+    monkeypatch.setenv("NUMBA_CACHE_DIR", "")  # unset for the test, restored afterwards
+    monkeypatch.setenv("XDG_CACHE_HOME", str(tmp_path))
+    assert kernel._cache_dir().endswith("__pycache__")  # this checkout is writable
+    monkeypatch.setattr(kernel.os, "access", lambda *a: False)
+    path = kernel._cache_dir()
+    assert path == str(tmp_path / "nbody-eq" / "numba") and Path(path).is_dir()
+    assert os.environ["NUMBA_CACHE_DIR"] == path  # where numba will look when it is imported
+
+
+def _run(code: str) -> str:
+    env = {k: v for k, v in os.environ.items() if k != kernel.KERNEL_ENV}
+    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, cwd=ROOT, env=env,
+                         timeout=300)
+    assert out.returncode == 0, out.stderr
+    return out.stdout.strip()
+
+
+def test_help_and_validate_do_not_import_numba():
+    code = (
+        "import sys\n"
+        "from click.testing import CliRunner\n"
+        "from nbody_eq.cli import main\n"
+        "r = CliRunner().invoke(main, ['--help']); assert r.exit_code == 0, r.output\n"
+        "r = CliRunner().invoke(main, ['validate', 'configs/generic-pair.yaml']); assert r.exit_code == 0, r.output\n"
+        "print('numba' in sys.modules, 'nbody_eq.homotopy.compiled' in sys.modules)\n"
+    )
+    assert _run(code) == "False False"
+
+
+@numba_only
+def test_a_second_process_reuses_the_compiled_code_from_the_disk_cache():
+    code = ("from nbody_eq.homotopy import kernel\n"
+            "fn, info = kernel.load()\n"
+            "print(info.cached, round(info.seconds, 2))\n")
+    _run(code)  # compiles if this checkout's cache is cold (once per install), else loads
+    cached, seconds = _run(code).split()
+    assert cached == "True"
+    assert float(seconds) < 5.0  # loading, not compiling (compiling takes 7-13 s on this machine)
