@@ -1,6 +1,7 @@
 """The compiled homotopy kernel (issue 22) against the numpy tracker: the same evaluation, the same
 linear algebra, the same endpoints and classifications on planar and spatial systems; the choice of
-kernel; numba stays out of the light commands; the compiled code is reused from the disk cache."""
+kernel; numba stays out of the light commands; the compiled code is reused from the disk cache; and
+the fixed costs around it (connected components without scipy.sparse)."""
 
 import os
 import subprocess
@@ -166,6 +167,19 @@ def test_the_environment_variable_chooses_and_numpy_never_loads_numba(monkeypatc
         kernel.choose()
 
 
+def test_auto_uses_numba_for_big_solves_or_once_it_is_loaded(monkeypatch):
+    monkeypatch.setattr(kernel, "_STATE", {"available": True})
+    assert kernel.choose("auto", paths=100, min_paths=256) == "numpy"  # loading would cost more than it saves
+    assert kernel.choose("auto", paths=1000, min_paths=256) == "numba"
+    assert kernel.choose("numba", paths=1, min_paths=256) == "numba"
+    kernel._STATE["kernel"] = object()  # loaded already: free to use
+    assert kernel.choose("auto", paths=100, min_paths=256) == "numba"
+    monkeypatch.setattr(kernel, "_STATE", {"available": False})
+    assert kernel.choose("auto", paths=1000) == "numpy"
+    with pytest.raises(ValueError, match="not installed"):
+        kernel.choose("numba")
+
+
 def test_cache_dir_falls_back_to_the_user_cache_when_the_package_is_read_only(monkeypatch, tmp_path):
     monkeypatch.setenv("NUMBA_CACHE_DIR", "")  # unset for the test, restored afterwards
     monkeypatch.setenv("XDG_CACHE_HOME", str(tmp_path))
@@ -184,16 +198,22 @@ def _run(code: str) -> str:
     return out.stdout.strip()
 
 
-def test_help_and_validate_do_not_import_numba():
+def test_help_validate_and_a_small_solve_import_neither_numba_nor_scipy_sparse():
+    """The light commands never load numba; a small solve (a few hundred paths at most) neither: loading
+    the kernel would cost more than it saves; nor does it import scipy.sparse, matplotlib or dask."""
     code = (
         "import sys\n"
         "from click.testing import CliRunner\n"
         "from nbody_eq.cli import main\n"
+        "heavy = ('numba', 'nbody_eq.homotopy.compiled', 'scipy.sparse', 'matplotlib', 'dask')\n"
         "r = CliRunner().invoke(main, ['--help']); assert r.exit_code == 0, r.output\n"
-        "r = CliRunner().invoke(main, ['validate', 'configs/generic-pair.yaml']); assert r.exit_code == 0, r.output\n"
-        "print('numba' in sys.modules, 'nbody_eq.homotopy.compiled' in sys.modules)\n"
+        "r = CliRunner().invoke(main, ['validate', 'configs/generic-pair.yaml']); assert r.exit_code == 0\n"
+        "print(sorted(m for m in heavy if m in sys.modules))\n"
+        "r = CliRunner().invoke(main, ['solve', 'configs/paper-3.3.yaml', '--quiet'])\n"
+        "assert r.exit_code == 0, r.output\n"
+        "print(sorted(m for m in heavy if m in sys.modules))\n"
     )
-    assert _run(code) == "False False"
+    assert _run(code).split("\n") == ["[]", "[]"]
 
 
 @numba_only
@@ -201,7 +221,26 @@ def test_a_second_process_reuses_the_compiled_code_from_the_disk_cache():
     code = ("from nbody_eq.homotopy import kernel\n"
             "fn, info = kernel.load()\n"
             "print(info.cached, round(info.seconds, 2))\n")
-    _run(code)  # compiles if this checkout's cache is cold (once per install), else loads
-    cached, seconds = _run(code).split()
-    assert cached == "True"
-    assert float(seconds) < 5.0  # loading, not compiling (compiling takes 7-13 s on this machine)
+    kernel.load()  # in this process: compiles if this checkout's cache is cold (once per install)
+    cached, _seconds = _run(code).split()
+    assert cached == "True"  # numba's own statistics: a cache hit, no compilation
+
+
+# ------------------------------------------------------------------------------- fixed costs
+def test_components_are_scipy_connected_components():
+    """The numpy union-find labels every graph as scipy's connected_components does (renumbered in order
+    of first appearance), including a long path (many hooking rounds) and isolated nodes."""
+    from scipy.sparse import coo_matrix
+    from scipy.sparse.csgraph import connected_components
+
+    from nbody_eq.equilibria.equivalence import _components, _first_seen_labels
+
+    rng = np.random.default_rng(0)
+    graphs = [(1, rng.integers(0, 1, (2, 0)))] + [(m, rng.integers(0, m, (2, e)))
+                                                   for m, e in [(7, 3), (300, 250), (2000, 1900), (50, 500)]]
+    perm = rng.permutation(5000)
+    graphs.append((5000, np.stack([perm[:-1], perm[1:]])))
+    for m, (rows, cols) in graphs:
+        _, ref = connected_components(coo_matrix((np.ones(len(rows)), (rows, cols)), shape=(m, m)),
+                                      directed=False)
+        assert np.array_equal(_components(m, rows, cols), _first_seen_labels(ref))

@@ -131,14 +131,24 @@ def near_pairs(feats: np.ndarray, tol: float) -> tuple[np.ndarray, np.ndarray, n
 
 
 def _components(m: int, rows: np.ndarray, cols: np.ndarray) -> np.ndarray:
-    from scipy.sparse import coo_matrix
-    from scipy.sparse.csgraph import connected_components
-
-    if len(rows) == 0:
-        return _first_seen_labels(np.arange(m))
-    graph = coo_matrix((np.ones(len(rows)), (rows, cols)), shape=(m, m))
-    _, labels = connected_components(graph, directed=False)
-    return _first_seen_labels(labels)
+    """Connected components of the graph on m nodes with edges (rows, cols), labelled in order of first
+    appearance.  Hooking of roots onto the smaller root plus pointer jumping, vectorised: O(log m)
+    rounds of O(m + edges) work (no scipy.sparse: its import alone cost more than the classes)."""
+    parent = np.arange(m)
+    rows, cols = np.asarray(rows, dtype=np.int64), np.asarray(cols, dtype=np.int64)
+    while len(rows):
+        ra, rb = parent[rows], parent[cols]  # roots (every tree is a star after the jumping below)
+        differ = ra != rb
+        if not differ.any():
+            break
+        rows, cols, ra, rb = rows[differ], cols[differ], ra[differ], rb[differ]
+        np.minimum.at(parent, np.maximum(ra, rb), np.minimum(ra, rb))  # hook: no cycles, roots only
+        while True:  # pointer jumping until every node points at its root
+            grand = parent[parent]
+            if np.array_equal(grand, parent):
+                break
+            parent = grand
+    return _first_seen_labels(parent)
 
 
 def cluster(feats: np.ndarray, tol: float = MATCH_TOL) -> np.ndarray:

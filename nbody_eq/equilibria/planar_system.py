@@ -148,7 +148,7 @@ def solve_planar_system(
     opts = SolveOptions(refine_tol=tol, real_tol=real_tol, max_restarts=max_restarts)
     if options:
         opts = opts.replace(**options)
-    kernel.prepare(progress, opts.kernel)
+    kernel.prepare(4**n // 2, opts, progress)  # the paths: total degree 4^n, halved by x -> −x
     res = solve_quadric_system(planar_system(P), seed=seed, options=opts, progress=progress)
     return PlanarSolveResult(n, res.real_solutions, res.complex_solutions, res.singular_real,
                              res.singular_solutions, res.certificate, res.residuals)

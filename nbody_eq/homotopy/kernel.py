@@ -80,14 +80,16 @@ def available() -> bool:
     return _STATE["available"]
 
 
-def choose(requested: str = "auto") -> str:
-    """The tracker to use, ``"numba"`` or ``"numpy"``: the environment variable :data:`KERNEL_ENV`
-    overrides ``requested`` (``"auto"``: numba when it imports)."""
+def choose(requested: str = "auto", paths: int | None = None, min_paths: int = 0) -> str:
+    """The tracker to use, ``"numba"`` or ``"numpy"``.  The environment variable :data:`KERNEL_ENV`
+    overrides ``requested``; ``"auto"`` is numba when it imports and either the kernel is already
+    loaded in this process or there are at least ``min_paths`` ``paths`` to track (None: any number)."""
     want = os.environ.get(KERNEL_ENV, "").strip().lower() or requested
     if want not in ("auto", "numba", "numpy"):
         raise ValueError(f"{KERNEL_ENV}: expected auto, numba or numpy, got {want!r}")
     if want == "auto":
-        return "numba" if available() else "numpy"
+        worth = "kernel" in _STATE or paths is None or paths >= min_paths
+        return "numba" if worth and available() else "numpy"
     if want == "numba" and not available():
         raise ValueError(f"{KERNEL_ENV}=numba but numba is not installed")
     return want
@@ -133,11 +135,11 @@ def load() -> tuple[object, KernelInfo]:
     return _STATE["kernel"]
 
 
-def prepare(progress: Callable[[str], None] | None = None, requested: str = "auto") -> str:
-    """Choose the tracker (:func:`choose`) and, for numba, compile or load the kernel now, telling
-    ``progress`` once per process what that cost (the compile, once per install, takes seconds).
-    Returns the choice."""
-    kind = choose(requested)
+def prepare(paths: int, options: SolveOptions, progress: Callable[[str], None] | None = None) -> str:
+    """Choose the tracker for a solve of ``paths`` paths (:func:`choose`) and, for numba, compile or load
+    the kernel now, telling ``progress`` once per process what that cost (the compile, once per
+    install, takes seconds).  Returns the choice."""
+    kind = choose(options.kernel, paths, options.kernel_min_paths)
     if kind == "numba":
         fresh = "kernel" not in _STATE
         _, info = load()

@@ -55,7 +55,12 @@ class SolveOptions:
     """The affine chart of a path is re-chosen when |X| leaves [1/chart_drift, chart_drift]."""
     kernel: str = "auto"
     """The tracker: ``"numba"`` (the compiled kernel, :mod:`nbody_eq.homotopy.kernel`), ``"numpy"``, or
-    ``"auto"`` (numba when it imports); the environment variable ``NBODY_EQ_KERNEL`` overrides it."""
+    ``"auto"``: numba when it imports and there are at least ``kernel_min_paths`` paths to track (or the
+    kernel is already loaded in this process); the environment variable ``NBODY_EQ_KERNEL`` overrides it."""
+    kernel_min_paths: int = 256
+    """``kernel="auto"``: fewer paths than this are tracked by numpy unless the compiled kernel is already
+    loaded (loading it, import numba plus the disk cache, costs 0.2–0.4 s: more than numpy takes for
+    a few hundred planar paths)."""
 
     # ------------------------------------------------------------------ tracker: the endgame zone
     endgame_start: float = 0.1
