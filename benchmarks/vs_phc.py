@@ -1,64 +1,163 @@
-"""Benchmark: our homotopy solver vs ``phc -b`` on identical random chain systems.
+"""Benchmark: our homotopy solver vs ``phc -b`` on identical random planar chain branches, measured in
+one run, with both trackers (the compiled kernel and numpy), and the kernel's GFLOP/s against a numpy
+matmul peak measured in the same run.
 
-    python benchmarks/vs_phc.py [--min-n 3] [--max-n 6] [--n7] [--seed 0]
+    python benchmarks/vs_phc.py [--n 3 4 5 6] [--n 7] [--repeat 3] [--seed 0] [--no-phc] [--no-numpy]
 
-Prints n, paths (Bezout number), our time, phc time, ratio phc/ours, both real counts.
-``--n7`` additionally runs n = 7 with our solver only and reports peak memory
-(``resource.getrusage``, max RSS of this process).  Prints figures; not a timed test.
+Per n (4^n total-degree paths, halved by the symmetry), best of ``--repeat`` runs of ours:
+
+- *tracker*: seconds inside the path tracker (the predictor–corrector; endgame and refinement excluded);
+- *solve*: the whole ``solve_planar_system`` call;
+- *process*: a fresh Python process that imports the package and solves the same system (imports,
+  kernel load from its disk cache, the solve), the figure to hold against ``phc -b``, a whole process
+  too (one run: phc at n = 6 takes ~1.5 min, at n = 7 ~10 min, so n = 7 is opt-in).
+
+The ratios are phc's process time over each of ours.  The real solutions are compared with phc's.
+Prints figures; not a timed test.
 """
 
 from __future__ import annotations
 
 import argparse
 import os
+import subprocess
 import sys
+import tempfile
 import time
 
 sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
 import numpy as np  # noqa: E402
-from common import peak_mb, same_solutions  # noqa: E402  (also puts the checkout and tests/ on sys.path)
+from common import HERE, peak_mb, same_solutions  # noqa: E402  (also puts the checkout and tests/ on sys.path)
 from oracles.phc import phc_available, solve_planar_phc  # noqa: E402
 
-from nbody_eq.homotopy import random_planar_system, solve_planar_system  # noqa: E402
+from nbody_eq.homotopy import kernel, random_planar_system, solve_planar_system, solver, tracker  # noqa: E402
+from nbody_eq.homotopy.blas import single_threaded_blas  # noqa: E402
+
+_PROCESS = """
+import sys, time
+t0 = time.perf_counter()
+import numpy as np
+from nbody_eq.homotopy import solve_planar_system
+res = solve_planar_system(np.load(sys.argv[1]), seed=int(sys.argv[2]))
+print(len(res.real_solutions), time.perf_counter() - t0)
+"""
+
+
+def matmul_peak(size: int = 1000, repeat: int = 3) -> float:
+    """GFLOP/s of a single-threaded float64 matmul (the tracker runs single-threaded BLAS), best of
+    ``repeat``."""
+    rng = np.random.default_rng(0)
+    a, b = rng.standard_normal((size, size)), rng.standard_normal((size, size))
+    best = np.inf
+    with single_threaded_blas():
+        a @ b
+        for _ in range(repeat):
+            t0 = time.perf_counter()
+            a @ b
+            best = min(best, time.perf_counter() - t0)
+    return 2.0 * size**3 / best / 1e9
+
+
+class TrackerClock:
+    """Seconds spent in the solver's calls of track_paths (patched in for the benchmark)."""
+
+    def __init__(self):
+        self.seconds = 0.0
+        self._inner = solver.track_paths
+
+    def __call__(self, *args, **kwargs):
+        t0 = time.perf_counter()
+        try:
+            return self._inner(*args, **kwargs)
+        finally:
+            self.seconds += time.perf_counter() - t0
+
+
+def best_of(P: np.ndarray, name: str, repeat: int, seed: int) -> dict:
+    """Best tracker and solve times of ``repeat`` solves with the tracker ``name``; the last result, and
+    the kernel's flops and seconds of its best run."""
+    best = {"tracker": np.inf, "solve": np.inf}
+    for _ in range(repeat):
+        clock = TrackerClock()
+        solver.track_paths = clock
+        before = dict(tracker.WORK)
+        try:
+            t0 = time.perf_counter()
+            res = solve_planar_system(P, seed=seed, options={"kernel": name})
+            wall = time.perf_counter() - t0
+        finally:
+            solver.track_paths = clock._inner
+        if clock.seconds < best["tracker"]:
+            best["flops"] = tracker.WORK["flops"] - before["flops"]
+            best["kernel_seconds"] = tracker.WORK["seconds"] - before["seconds"]
+        best["tracker"] = min(best["tracker"], clock.seconds)
+        best["solve"] = min(best["solve"], wall)
+    best["result"] = res
+    return best
+
+
+def process_time(P: np.ndarray, seed: int, repeat: int) -> float:
+    """Best wall time of a fresh process importing the package and solving P."""
+    with tempfile.TemporaryDirectory() as tmp:
+        path = os.path.join(tmp, "P.npy")
+        np.save(path, P)
+        env = dict(os.environ, PYTHONPATH=os.path.join(HERE, ".."))
+        best = np.inf
+        for _ in range(repeat):
+            t0 = time.perf_counter()
+            subprocess.run([sys.executable, "-c", _PROCESS, path, str(seed)], check=True, env=env,
+                           capture_output=True)
+            best = min(best, time.perf_counter() - t0)
+    return best
 
 
 def main(argv=None) -> int:
     ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
-    ap.add_argument("--min-n", type=int, default=3)
-    ap.add_argument("--max-n", type=int, default=6)
-    ap.add_argument("--n7", action="store_true", help="also run n = 7 (ours only) with peak memory")
+    ap.add_argument("--n", type=int, nargs="+", default=[3, 4, 5, 6], help="branch sizes (7: ~10 min of phc)")
+    ap.add_argument("--repeat", type=int, default=3, help="runs of ours per figure (the best is reported)")
     ap.add_argument("--seed", type=int, default=0, help="seed of the random systems and of our solver")
     ap.add_argument("--no-phc", action="store_true", help="skip phc (our timings only)")
+    ap.add_argument("--no-numpy", action="store_true", help="skip the numpy tracker")
     args = ap.parse_args(argv)
 
     have_phc = phc_available() is not None and not args.no_phc
     if not have_phc:
         print("phc not available: timing our solver only", file=sys.stderr)
-    hdr = (
-        f"{'n':>2} {'paths':>6} {'ours [s]':>9} {'phc [s]':>9} {'ratio':>7} {'real ours':>9} {'real phc':>8} "
-        f"{'same':>5} {'complete':>8}"
-    )
+    _, info = kernel.load()
+    print(info.describe(), file=sys.stderr)
+    peak = matmul_peak()
+    names = ["numba"] + ([] if args.no_numpy else ["numpy"])
+    hdr = (f"{'n':>2} {'paths':>6} {'kernel':>6} {'tracker':>8} {'solve':>8} {'process':>8} {'phc':>8} "
+           f"{'x track':>8} {'x solve':>8} {'x proc':>7} {'GFLOP/s':>8} {'real':>5} {'phc':>5} {'same':>4} "
+           f"{'complete':>8}")
     print(hdr)
-    print("-" * len(hdr))
-    ns = list(range(args.min_n, args.max_n + 1)) + ([7] if args.n7 else [])
-    for n in ns:
+    print("-" * len(hdr), flush=True)
+    for n in args.n:
         P = random_planar_system(n, np.random.default_rng([args.seed, n]), "chain")
-        t0 = time.perf_counter()
-        res = solve_planar_system(P, seed=args.seed)
-        ours = time.perf_counter() - t0
-        nr = len(res.real_solutions)
-        if have_phc and n < 7:
-            ph = solve_planar_phc(P)
-            tp, npr = ph.seconds, len(ph.real)
-            same = "yes" if same_solutions(res.real_solutions, ph.real) and nr == npr else "NO"
-            line = f"{n:>2} {4**n:>6} {ours:>9.2f} {tp:>9.2f} {tp / ours:>6.1f}x {nr:>9} {npr:>8} {same:>5}"
-        else:
-            line = f"{n:>2} {4**n:>6} {ours:>9.2f} {'-':>9} {'-':>7} {nr:>9} {'-':>8} {'-':>5}"
-        line += f" {str(res.certificate.complete):>8}"
-        if n == 7:
-            line += f"   peak RSS {peak_mb():.0f} MB"
-        print(line, flush=True)
-    print(f"\npeak RSS of this process: {peak_mb():.0f} MB")
+        runs = {name: best_of(P, name, args.repeat, args.seed) for name in names}
+        proc = process_time(P, args.seed, args.repeat)
+        ph = solve_planar_phc(P) if have_phc else None
+        for name in names:
+            r = runs[name]
+            res = r["result"]
+            nr = len(res.real_solutions)
+            gflops = f"{r['flops'] / r['kernel_seconds'] / 1e9:8.2f}" if name == "numba" else f"{'-':>8}"
+            cells = [f"{n:>2} {4**n // 2:>6} {name:>6} {r['tracker']:>8.2f} {r['solve']:>8.2f}",
+                     f"{proc:>8.2f}" if name == "numba" else f"{'-':>8}"]
+            if ph is not None:
+                same = "yes" if same_solutions(res.real_solutions, ph.real) and nr == len(ph.real) else "NO"
+                ratios = [ph.seconds / r["tracker"], ph.seconds / r["solve"]]
+                ratios.append(ph.seconds / proc if name == "numba" else np.nan)
+                cells += [f"{ph.seconds:>8.2f}"] + [f"{x:>7.0f}x" if np.isfinite(x) else f"{'-':>8}"
+                                                    for x in ratios]
+                cells += [gflops, f"{nr:>5}", f"{len(ph.real):>5}", f"{same:>4}"]
+            else:
+                cells += [f"{'-':>8}"] * 4 + [gflops, f"{nr:>5}", f"{'-':>5}", f"{'-':>4}"]
+            cells.append(f"{str(res.certificate.complete):>8}")
+            print(" ".join(cells), flush=True)
+    print(f"\nnumpy matmul peak (float64, one thread, same run): {peak:.1f} GFLOP/s; "
+          f"kernel GFLOP/s counts a complex multiply-add as 8 flops (nbody_eq.homotopy.kernel.flops)")
+    print(f"peak RSS of this process: {peak_mb():.0f} MB")
     return 0
 
 

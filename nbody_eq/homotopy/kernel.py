@@ -29,7 +29,8 @@ import numpy as np
 from nbody_eq.homotopy.options import SolveOptions
 
 __all__ = [
-    "KERNEL_ENV", "KernelInfo", "SparseHomotopy", "available", "choose", "load", "prepare", "sparse_homotopy",
+    "KERNEL_ENV", "KernelInfo", "SparseHomotopy", "available", "choose", "flops", "load", "prepare",
+    "sparse_homotopy",
 ]
 
 KERNEL_ENV = "NBODY_EQ_KERNEL"
@@ -118,6 +119,16 @@ def sparse_homotopy(forms: np.ndarray, kind: str, gamma: complex) -> SparseHomot
     return SparseHomotopy(LINEAR if kind == "linear" else POLYNOMIAL, complex(gamma),
                           k.astype(np.int64), iu[e].astype(np.int64), ju[e].astype(np.int64),
                           np.ascontiguousarray(upper[:, k, e], dtype=np.complex128))
+
+
+def flops(sp: SparseHomotopy, m: int, evaluations: int, factorisations: int) -> float:
+    """Floating-point operations the kernel spent (a complex multiply-add counted as 8): per evaluation
+    the coefficients (2 per term and entry) and the four products per entry; per factorisation the
+    LU (m³/3) and its two triangular solves for two right-hand sides (2 m²)."""
+    nterms, nnz = sp.vals.shape
+    per_eval = 8.0 * nnz * (2 * nterms + 4)
+    per_lu = 8.0 * (m**3 / 3.0 + 2.0 * m**2)
+    return evaluations * per_eval + factorisations * per_lu
 
 
 def load() -> tuple[object, KernelInfo]:

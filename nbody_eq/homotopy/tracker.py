@@ -7,6 +7,7 @@ one :class:`~nbody_eq.homotopy.options.SolveOptions`."""
 from __future__ import annotations
 
 import itertools
+import time
 from dataclasses import dataclass
 from enum import IntEnum
 
@@ -367,8 +368,8 @@ def _result(X, t, status, steps, hist_X, hist_t, nhist) -> TrackResult:
     return TrackResult(X=X, t=t, status=status, steps=steps, history=hist_X, history_t=hist_t)
 
 
-WORK = {"paths": 0, "evaluations": 0, "factorisations": 0}
-"""What the compiled kernel did in this process (for the benchmarks' flop counts)."""
+WORK = {"paths": 0, "evaluations": 0, "factorisations": 0, "flops": 0.0, "seconds": 0.0}
+"""What the compiled kernel did in this process (the benchmarks' GFLOP/s; see :func:`kernel.flops`)."""
 
 
 def _track_compiled(hom: QuadricHomotopy, X0: np.ndarray, chart: np.ndarray,
@@ -379,10 +380,13 @@ def _track_compiled(hom: QuadricHomotopy, X0: np.ndarray, chart: np.ndarray,
     ch = np.ascontiguousarray(chart, dtype=np.complex128)
     N = len(X)
     t = np.zeros(N)
+    t0 = time.perf_counter()
     status, steps, hist_X, hist_t, nhist, work = kernel.run(fn, hom.sparse(), X, ch, t, np.full(N, opts.h0),
                                                             opts)
     chart[...] = ch
     WORK["paths"] += N
     WORK["evaluations"] += int(work[:, 0].sum())
     WORK["factorisations"] += int(work[:, 1].sum())
+    WORK["flops"] += kernel.flops(hom.sparse(), X.shape[1], int(work[:, 0].sum()), int(work[:, 1].sum()))
+    WORK["seconds"] += time.perf_counter() - t0
     return _result(X, t, status, steps, hist_X, hist_t, nhist)
