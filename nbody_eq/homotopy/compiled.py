@@ -6,7 +6,8 @@ import numpy as np
 
 from nbody_eq.homotopy.options import TINY
 
-jit = numba.njit(cache=True, fastmath=False, boundscheck=False, error_model="numpy")
+jit = numba.njit(cache=True, fastmath={"nsz", "arcp", "contract", "reassoc"}, boundscheck=False,
+                 error_model="numpy")
 
 
 @jit
