@@ -4,7 +4,9 @@ matmul peak measured in the same run.
 
     python benchmarks/vs_phc.py [--n 3 4 5 6] [--n 7] [--repeat 3] [--seed 0] [--no-phc] [--no-numpy]
 
-Per n (4^n total-degree paths, halved by the symmetry), best of ``--repeat`` runs of ours:
+Every figure is CPU seconds (user + system; of the child process for the fresh process and phc): on
+a machine shared with other work, wall time measures the neighbours.  Per n (4^n total-degree paths,
+halved by the symmetry), best of ``--repeat`` runs of ours:
 
 - *tracker*: seconds inside the path tracker (the predictor–corrector; endgame and refinement excluded);
 - *solve*: the whole ``solve_planar_system`` call;
@@ -12,14 +14,15 @@ Per n (4^n total-degree paths, halved by the symmetry), best of ``--repeat`` run
   kernel load from its disk cache, the solve), the figure to hold against ``phc -b``, a whole process
   too (one run: phc at n = 6 takes ~1.5 min, at n = 7 ~10 min, so n = 7 is opt-in).
 
-The ratios are phc's process time over each of ours.  The real solutions are compared with phc's.
-Prints figures; not a timed test.
+The ratios are phc's CPU time over each of ours; phc's wall time is printed too.  The real solutions
+are compared with phc's.  Prints figures; not a timed test.
 """
 
 from __future__ import annotations
 
 import argparse
 import os
+import resource
 import subprocess
 import sys
 import tempfile
@@ -59,18 +62,18 @@ def matmul_peak(size: int = 1000, repeat: int = 3) -> float:
 
 
 class TrackerClock:
-    """Seconds spent in the solver's calls of track_paths (patched in for the benchmark)."""
+    """CPU seconds spent in the solver's calls of track_paths (patched in for the benchmark)."""
 
     def __init__(self):
         self.seconds = 0.0
         self._inner = solver.track_paths
 
     def __call__(self, *args, **kwargs):
-        t0 = time.perf_counter()
+        t0 = time.process_time()
         try:
             return self._inner(*args, **kwargs)
         finally:
-            self.seconds += time.perf_counter() - t0
+            self.seconds += time.process_time() - t0
 
 
 def best_of(P: np.ndarray, name: str, repeat: int, seed: int) -> dict:
@@ -82,32 +85,38 @@ def best_of(P: np.ndarray, name: str, repeat: int, seed: int) -> dict:
         solver.track_paths = clock
         before = dict(tracker.WORK)
         try:
-            t0 = time.perf_counter()
+            t0 = time.process_time()
             res = solve_planar_system(P, seed=seed, options={"kernel": name})
-            wall = time.perf_counter() - t0
+            cpu = time.process_time() - t0
         finally:
             solver.track_paths = clock._inner
         if clock.seconds < best["tracker"]:
             best["flops"] = tracker.WORK["flops"] - before["flops"]
             best["kernel_seconds"] = tracker.WORK["seconds"] - before["seconds"]
         best["tracker"] = min(best["tracker"], clock.seconds)
-        best["solve"] = min(best["solve"], wall)
+        best["solve"] = min(best["solve"], cpu)
     best["result"] = res
     return best
 
 
+def children_cpu() -> float:
+    """CPU seconds (user + system) of the waited-for child processes so far."""
+    ru = resource.getrusage(resource.RUSAGE_CHILDREN)
+    return ru.ru_utime + ru.ru_stime
+
+
 def process_time(P: np.ndarray, seed: int, repeat: int) -> float:
-    """Best wall time of a fresh process importing the package and solving P."""
+    """Best CPU time of a fresh process importing the package and solving P."""
     with tempfile.TemporaryDirectory() as tmp:
         path = os.path.join(tmp, "P.npy")
         np.save(path, P)
         env = dict(os.environ, PYTHONPATH=os.path.join(HERE, ".."))
         best = np.inf
         for _ in range(repeat):
-            t0 = time.perf_counter()
+            t0 = children_cpu()
             subprocess.run([sys.executable, "-c", _PROCESS, path, str(seed)], check=True, env=env,
                            capture_output=True)
-            best = min(best, time.perf_counter() - t0)
+            best = min(best, children_cpu() - t0)
     return best
 
 
@@ -127,6 +136,7 @@ def main(argv=None) -> int:
     print(info.describe(), file=sys.stderr)
     peak = matmul_peak()
     names = ["numba"] + ([] if args.no_numpy else ["numpy"])
+    print("CPU seconds; x = phc's CPU seconds over ours")
     hdr = (f"{'n':>2} {'paths':>6} {'kernel':>6} {'tracker':>8} {'solve':>8} {'process':>8} {'phc':>8} "
            f"{'x track':>8} {'x solve':>8} {'x proc':>7} {'GFLOP/s':>8} {'real':>5} {'phc':>5} {'same':>4} "
            f"{'complete':>8}")
@@ -136,7 +146,9 @@ def main(argv=None) -> int:
         P = random_planar_system(n, np.random.default_rng([args.seed, n]), "chain")
         runs = {name: best_of(P, name, args.repeat, args.seed) for name in names}
         proc = process_time(P, args.seed, args.repeat)
+        c0 = children_cpu()
         ph = solve_planar_phc(P) if have_phc else None
+        phc_cpu = children_cpu() - c0
         for name in names:
             r = runs[name]
             res = r["result"]
@@ -146,15 +158,17 @@ def main(argv=None) -> int:
                      f"{proc:>8.2f}" if name == "numba" else f"{'-':>8}"]
             if ph is not None:
                 same = "yes" if same_solutions(res.real_solutions, ph.real) and nr == len(ph.real) else "NO"
-                ratios = [ph.seconds / r["tracker"], ph.seconds / r["solve"]]
-                ratios.append(ph.seconds / proc if name == "numba" else np.nan)
-                cells += [f"{ph.seconds:>8.2f}"] + [f"{x:>7.0f}x" if np.isfinite(x) else f"{'-':>8}"
+                ratios = [phc_cpu / r["tracker"], phc_cpu / r["solve"]]
+                ratios.append(phc_cpu / proc if name == "numba" else np.nan)
+                cells += [f"{phc_cpu:>8.2f}"] + [f"{x:>7.0f}x" if np.isfinite(x) else f"{'-':>8}"
                                                     for x in ratios]
                 cells += [gflops, f"{nr:>5}", f"{len(ph.real):>5}", f"{same:>4}"]
             else:
                 cells += [f"{'-':>8}"] * 4 + [gflops, f"{nr:>5}", f"{'-':>5}", f"{'-':>4}"]
             cells.append(f"{str(res.certificate.complete):>8}")
             print(" ".join(cells), flush=True)
+        if ph is not None:
+            print(f"   n = {n}: phc -b wall {ph.seconds:.1f} s", flush=True)
     print(f"\nnumpy matmul peak (float64, one thread, same run): {peak:.1f} GFLOP/s; "
           f"kernel GFLOP/s counts a complex multiply-add as 8 flops (nbody_eq.homotopy.kernel.flops)")
     print(f"peak RSS of this process: {peak_mb():.0f} MB")
