@@ -244,3 +244,53 @@ def test_components_are_scipy_connected_components():
         _, ref = connected_components(coo_matrix((np.ones(len(rows)), (rows, cols)), shape=(m, m)),
                                       directed=False)
         assert np.array_equal(_components(m, rows, cols), _first_seen_labels(ref))
+
+
+# ------------------------------------------------------------------------------- planar parameter homotopy
+def test_stored_planar_members_are_complete_by_bezout():
+    """The shipped generic members: 4^n solutions (Bézout's bound), one per ± pair stored, each refining
+    to round-off on its own system, all distinct."""
+    from nbody_eq.equilibria.planar_system import planar_system, start_data
+    from nbody_eq.homotopy import dedupe
+
+    for n in (5, 6):
+        data = start_data(n)
+        assert data.count == 4**n and len(data.solutions) * 2 == 4**n
+        system = planar_system(data.P)
+        assert system.residuals(data.solutions).max() < 1e-12
+        assert len(dedupe(data.solutions, system.symmetry, 1e-7)) == len(data.solutions)
+        assert np.abs(data.P.imag).max() > 0.1  # a complex member: off the real discriminant
+
+
+def test_planar_parameter_path_runs_from_the_member_to_the_target():
+    from nbody_eq.equilibria.planar_system import parameter_start, planar_system, start_data
+
+    data = start_data(5)
+    target = planar_system(random_planar_system(5, np.random.default_rng(3)))
+    G = planar_system(data.P).forms
+    for rng in (None, np.random.default_rng(1)):
+        C = parameter_start(data, target).path(rng)
+        assert np.allclose(C[0], G) and np.allclose(C.sum(axis=0), target.forms)  # t = 0 and t = 1
+        assert np.allclose(C[:, 5:].sum(axis=0), target.forms[5:])  # the circles never move
+    assert len(C) == 3 and np.abs(C[2]).max() > 0.1  # a restart bends the path
+
+
+@numba_only
+def test_planar_parameter_homotopy_equals_total_degree_with_fewer_steps():
+    """n = 5: the same real and complex solutions and the same path accounting in meaning (4^n start
+    solutions, half of them tracked), with fewer corrector steps than total degree."""
+    from nbody_eq.homotopy import tracker
+
+    P = random_planar_system(5, np.random.default_rng([11, 5]), "full")
+    out = {}
+    for method in ("total-degree", "parameter"):
+        before = tracker.WORK["evaluations"]
+        out[method] = solve_planar_system(P, method=method, options={"kernel": "numba"})
+        out[method, "work"] = tracker.WORK["evaluations"] - before
+    td, pa = out["total-degree"], out["parameter"]
+    _assert_same_answer(pa, td)
+    assert pa.certificate.bezout == 1024 and pa.certificate.paths_tracked == 512
+    assert "parameter homotopy" in pa.certificate.method and "total-degree" in td.certificate.method
+    assert out["parameter", "work"] < 0.95 * out["total-degree", "work"]
+    auto = solve_planar_system(P, options={"kernel": "numba"})
+    assert auto.certificate.method == pa.certificate.method  # the default for n >= PARAMETER_MIN_BODIES

@@ -7,19 +7,29 @@ and the exact special class, is :mod:`nbody_eq.equilibria.planar`.)"""
 from __future__ import annotations
 
 from dataclasses import dataclass, field
+from functools import cache
+from importlib import resources
 
 import numpy as np
 
 from nbody_eq.homotopy import kernel
 from nbody_eq.homotopy.certificate import Certificate
-from nbody_eq.homotopy.options import TINY, SolveOptions
-from nbody_eq.homotopy.solver import Progress, solve_quadric_system
+from nbody_eq.homotopy.endgame import refine
+from nbody_eq.homotopy.options import STRUCTURE_TOL, TINY, SolveOptions
+from nbody_eq.homotopy.solver import ParameterStart, Progress, solve_quadric_system
 from nbody_eq.homotopy.system import QuadricSystem, SignSymmetry
 
+# (the parameter-homotopy pieces below, start_data and parameter_start, are used through this module)
 __all__ = [
     "PlanarSolveResult", "block_system", "planar_residuals", "planar_system", "random_planar_system",
     "solve_planar_system",
 ]
+
+PARAMETER_MIN_BODIES = 5
+"""``method="auto"``: branches of this many bodies or more are solved by the parameter homotopy from the
+stored generic member (when its data ship): 15-25 % fewer corrector steps than total degree on
+random and physical branches (benchmarks/vs_phc.py); smaller branches take a fraction of a second
+either way and keep the total-degree homotopy."""
 
 
 @dataclass
@@ -41,7 +51,8 @@ class PlanarSolveResult:
 
 
 def _symmetrise(P: np.ndarray) -> np.ndarray:
-    P = np.asarray(P, dtype=float)
+    P = np.asarray(P)
+    P = P.astype(complex if np.iscomplexobj(P) else float)
     if P.ndim != 3 or P.shape[1] != P.shape[2] or P.shape[1] != 2 * P.shape[0]:
         raise ValueError(f"P must have shape (n, 2n, 2n), got {P.shape}")
     return 0.5 * (P + P.transpose(0, 2, 1))
@@ -49,11 +60,11 @@ def _symmetrise(P: np.ndarray) -> np.ndarray:
 
 def planar_system(P: np.ndarray) -> QuadricSystem:
     """The planar system as forms on X = (x_0, c_1, s_1, ..., c_n, s_n), with its symmetry x -> −x
-    (every equation even)."""
+    (every equation even); P real, or complex (the generic members of the parameter homotopy)."""
     Ps = _symmetrise(P)
     n = Ps.shape[0]
     m = 2 * n + 1
-    A = np.zeros((2 * n, m, m))
+    A = np.zeros((2 * n, m, m), dtype=Ps.dtype)
     A[:n, 1:, 1:] = Ps
     for i in range(n):
         A[n + i, 1 + 2 * i, 1 + 2 * i] = A[n + i, 2 + 2 * i, 2 + 2 * i] = 1.0
@@ -107,6 +118,57 @@ def planar_residuals(P: np.ndarray, x: np.ndarray) -> np.ndarray:
     return np.hstack([np.abs(f) / np.maximum(scale, TINY), np.abs(g) / gs])
 
 
+# ----------------------------------------------------------------------------------------- start data
+@dataclass(frozen=True, eq=False)
+class PlanarStartData:
+    """All 4^n solutions of a generic complex member of the planar family of n bodies (package data)."""
+
+    P: np.ndarray  # (n, 2n, 2n) complex: the member, block form (every body coupled with every other)
+    solutions: np.ndarray  # (4^n / 2, 2n) complex: one per ± pair
+    count: int  # 4^n: Bézout's bound, attained (so the set is complete)
+    provenance: str
+
+
+def start_data_path(n: int):
+    return resources.files("nbody_eq.homotopy") / "data" / f"planar_n{n}.npz"
+
+
+@cache
+def start_data(n: int) -> PlanarStartData | None:
+    """The shipped solutions of the generic member for n bodies, refined by Newton on its own system
+    (they are stored in single precision), or None if there are none for this n."""
+    path = start_data_path(n)
+    if not path.is_file():
+        return None
+    with path.open("rb") as fh, np.load(fh) as z:
+        P = z["P_re"] + 1j * z["P_im"]
+        x = z["solutions"].astype(complex)
+        count, provenance = int(z["count"]), str(z["provenance"])
+    system = planar_system(P)
+    x, _, _ = refine(system, x, iters=4)
+    if len(x) * 2 != count or not np.all(system.residuals(x).max(axis=1) < STRUCTURE_TOL):
+        raise RuntimeError(f"the shipped planar start solutions for n = {n} do not refine")
+    return PlanarStartData(P, x, count, provenance)
+
+
+def parameter_start(data: PlanarStartData, target: QuadricSystem) -> ParameterStart:
+    """The parameter homotopy from the stored member G to ``target`` F (both as scaled forms):
+    H(t) = (1 − t) G + t F, or on restarts bent through a random complex member D of the family,
+    H(t) = (1 − t) G + t F + t (1 − t) D (the circle equations are the same in every member)."""
+    start = planar_system(data.P).forms
+    n = data.P.shape[0]
+
+    def path(rng: np.random.Generator | None) -> np.ndarray:
+        if rng is None:
+            return np.stack([start, target.forms - start]).astype(complex)
+        D = planar_system(random_planar_system(n, rng) + 1j * random_planar_system(n, rng)).forms
+        D[n:] = 0.0  # the constraints c_i² + s_i² = 1 stay put
+        return np.stack([start, target.forms - start + D, -D]).astype(complex)
+
+    X = np.hstack([np.ones((len(data.solutions), 1)), data.solutions])
+    return ParameterStart(X, data.count, path, representatives=True, provenance=data.provenance)
+
+
 def solve_planar_system(
     P: np.ndarray,
     *,
@@ -116,10 +178,13 @@ def solve_planar_system(
     max_restarts: int = SolveOptions.max_restarts,
     options: dict | None = None,
     progress: Progress = None,
+    method: str = "auto",
 ) -> PlanarSolveResult:
     """All isolated solutions of x^T P_i x = 0, c_i^2 + s_i^2 = 1 (i = 1..n) by homotopy continuation.
 
-    Total-degree start X_k² = X_0², the ± symmetry halves the paths; the method and the certificate:
+    Total-degree start X_k² = X_0², or a parameter homotopy from the stored generic member of the
+    family (:func:`start_data`; as many paths, fewer steps), falling back to total degree when its
+    certificate is not clean; the ± symmetry halves the paths; the method and the certificate:
     :mod:`nbody_eq.homotopy.solver`.
 
     Parameters
@@ -138,6 +203,9 @@ def solve_planar_system(
         Further :class:`~nbody_eq.homotopy.options.SolveOptions` fields to change.
     progress : callable, optional
         Receives one-line progress reports.
+    method : str
+        ``"total-degree"``, ``"parameter"`` (the stored member; FileNotFoundError without its data) or
+        ``"auto"``: parameter for branches of ``PARAMETER_MIN_BODIES`` or more when the data ship.
 
     Returns
     -------
@@ -148,8 +216,24 @@ def solve_planar_system(
     opts = SolveOptions(refine_tol=tol, real_tol=real_tol, max_restarts=max_restarts)
     if options:
         opts = opts.replace(**options)
-    kernel.prepare(4**n // 2, opts, progress)  # the paths: total degree 4^n, halved by x -> −x
-    res = solve_quadric_system(planar_system(P), seed=seed, options=opts, progress=progress)
+    if method not in ("auto", "parameter", "total-degree"):
+        raise ValueError(f"method: expected auto, parameter or total-degree, got {method!r}")
+    kernel.prepare(4**n // 2, opts, progress)  # the paths: 4^n either way, halved by x -> −x
+    system = planar_system(P)
+    wanted = method == "parameter" or (method == "auto" and n >= PARAMETER_MIN_BODIES)
+    data = start_data(n) if wanted else None
+    if method == "parameter" and data is None:
+        raise FileNotFoundError(f"no planar start data for n = {n} ({start_data_path(n)})")
+    res = None
+    if data is not None:
+        res = solve_quadric_system(system, parameter_start(data, system), seed=seed, options=opts,
+                                   progress=progress, method="parameter homotopy from a generic member")
+        if not res.certificate.complete and method == "auto":
+            if progress:
+                progress(f"the parameter homotopy was not clean ({res.certificate.reason}); total degree")
+            res = None
+    if res is None:
+        res = solve_quadric_system(system, seed=seed, options=opts, progress=progress)
     return PlanarSolveResult(n, res.real_solutions, res.complex_solutions, res.singular_real,
                              res.singular_solutions, res.certificate, res.residuals)
 
