@@ -76,9 +76,9 @@ class TrackerClock:
             self.seconds += time.process_time() - t0
 
 
-def best_of(P: np.ndarray, name: str, repeat: int, seed: int) -> dict:
-    """Best tracker and solve times of ``repeat`` solves with the tracker ``name``; the last result, and
-    the kernel's flops and seconds of its best run."""
+def best_of(P: np.ndarray, name: str, method: str, repeat: int, seed: int) -> dict:
+    """Best tracker and solve times of ``repeat`` solves with the tracker ``name`` and the homotopy
+    ``method``; the last result, and the kernel's flops and seconds of its best run."""
     best = {"tracker": np.inf, "solve": np.inf}
     for _ in range(repeat):
         clock = TrackerClock()
@@ -86,7 +86,7 @@ def best_of(P: np.ndarray, name: str, repeat: int, seed: int) -> dict:
         before = dict(tracker.WORK)
         try:
             t0 = time.process_time()
-            res = solve_planar_system(P, seed=seed, options={"kernel": name})
+            res = solve_planar_system(P, seed=seed, options={"kernel": name}, method=method)
             cpu = time.process_time() - t0
         finally:
             solver.track_paths = clock._inner
@@ -135,31 +135,34 @@ def main(argv=None) -> int:
     _, info = kernel.load()
     print(info.describe(), file=sys.stderr)
     peak = matmul_peak()
-    names = ["numba"] + ([] if args.no_numpy else ["numpy"])
+    # the default (auto: parameter homotopy from n = 5) with either tracker, and total degree with numba
+    names = [("numba", "auto"), ("numba", "total-degree")] + ([] if args.no_numpy else [("numpy", "auto")])
     print("CPU seconds; x = phc's CPU seconds over ours")
-    hdr = (f"{'n':>2} {'paths':>6} {'kernel':>6} {'tracker':>8} {'solve':>8} {'process':>8} {'phc':>8} "
+    hdr = (f"{'n':>2} {'paths':>6} {'kernel':>12} {'tracker':>8} {'solve':>8} {'process':>8} {'phc':>8} "
            f"{'x track':>8} {'x solve':>8} {'x proc':>7} {'GFLOP/s':>8} {'real':>5} {'phc':>5} {'same':>4} "
            f"{'complete':>8}")
     print(hdr)
     print("-" * len(hdr), flush=True)
     for n in args.n:
         P = random_planar_system(n, np.random.default_rng([args.seed, n]), "chain")
-        runs = {name: best_of(P, name, args.repeat, args.seed) for name in names}
+        runs = {key: best_of(P, *key, args.repeat, args.seed) for key in names}
         proc = process_time(P, args.seed, args.repeat)
         c0 = children_cpu()
         ph = solve_planar_phc(P) if have_phc else None
         phc_cpu = children_cpu() - c0
-        for name in names:
-            r = runs[name]
+        for key in names:
+            r, name = runs[key], key[0]
             res = r["result"]
+            default = key == names[0]
+            label = f"{name}/{'param' if 'parameter' in res.certificate.method else 'td'}"
             nr = len(res.real_solutions)
             gflops = f"{r['flops'] / r['kernel_seconds'] / 1e9:8.2f}" if name == "numba" else f"{'-':>8}"
-            cells = [f"{n:>2} {4**n // 2:>6} {name:>6} {r['tracker']:>8.2f} {r['solve']:>8.2f}",
-                     f"{proc:>8.2f}" if name == "numba" else f"{'-':>8}"]
+            cells = [f"{n:>2} {4**n // 2:>6} {label:>12} {r['tracker']:>8.2f} {r['solve']:>8.2f}",
+                     f"{proc:>8.2f}" if default else f"{'-':>8}"]
             if ph is not None:
                 same = "yes" if same_solutions(res.real_solutions, ph.real) and nr == len(ph.real) else "NO"
                 ratios = [phc_cpu / r["tracker"], phc_cpu / r["solve"]]
-                ratios.append(phc_cpu / proc if name == "numba" else np.nan)
+                ratios.append(phc_cpu / proc if default else np.nan)
                 cells += [f"{phc_cpu:>8.2f}"] + [f"{x:>7.0f}x" if np.isfinite(x) else f"{'-':>8}"
                                                     for x in ratios]
                 cells += [gflops, f"{nr:>5}", f"{len(ph.real):>5}", f"{same:>4}"]
