@@ -369,7 +369,8 @@ def _result(X, t, status, steps, hist_X, hist_t, nhist) -> TrackResult:
 
 
 WORK = {"paths": 0, "evaluations": 0, "factorisations": 0, "flops": 0.0, "seconds": 0.0}
-"""What the compiled kernel did in this process (the benchmarks' GFLOP/s; see :func:`kernel.flops`)."""
+"""What the compiled kernel did in this process, seconds in CPU time (the benchmarks' GFLOP/s; see
+:func:`kernel.flops`)."""
 
 
 def _track_compiled(hom: QuadricHomotopy, X0: np.ndarray, chart: np.ndarray,
@@ -380,7 +381,7 @@ def _track_compiled(hom: QuadricHomotopy, X0: np.ndarray, chart: np.ndarray,
     ch = np.ascontiguousarray(chart, dtype=np.complex128)
     N = len(X)
     t = np.zeros(N)
-    t0 = time.perf_counter()
+    t0 = time.process_time()
     status, steps, hist_X, hist_t, nhist, work = kernel.run(fn, hom.sparse(), X, ch, t, np.full(N, opts.h0),
                                                             opts)
     chart[...] = ch
@@ -388,5 +389,5 @@ def _track_compiled(hom: QuadricHomotopy, X0: np.ndarray, chart: np.ndarray,
     WORK["evaluations"] += int(work[:, 0].sum())
     WORK["factorisations"] += int(work[:, 1].sum())
     WORK["flops"] += kernel.flops(hom.sparse(), X.shape[1], int(work[:, 0].sum()), int(work[:, 1].sum()))
-    WORK["seconds"] += time.perf_counter() - t0
+    WORK["seconds"] += time.process_time() - t0
     return _result(X, t, status, steps, hist_X, hist_t, nhist)
