@@ -169,13 +169,15 @@ def test_the_environment_variable_chooses_and_numpy_never_loads_numba(monkeypatc
 
 def test_auto_uses_numba_for_big_solves_or_once_it_is_loaded(monkeypatch):
     monkeypatch.setattr(kernel, "_STATE", {"available": True})
-    assert kernel.choose("auto", paths=100, min_paths=256) == "numpy"  # loading would cost more than it saves
-    assert kernel.choose("auto", paths=1000, min_paths=256) == "numba"
-    assert kernel.choose("numba", paths=1, min_paths=256) == "numba"
+    min_work = SolveOptions().kernel_min_work
+    planar4, spatial2 = 128 * 9**2, 240 * 13**2  # paths × m²
+    assert kernel.choose("auto", planar4, min_work) == "numpy"  # loading would cost more than it saves
+    assert kernel.choose("auto", spatial2, min_work) == "numba"
+    assert kernel.choose("numba", 1, min_work) == "numba"
     kernel._STATE["kernel"] = object()  # loaded already: free to use
-    assert kernel.choose("auto", paths=100, min_paths=256) == "numba"
+    assert kernel.choose("auto", planar4, min_work) == "numba"
     monkeypatch.setattr(kernel, "_STATE", {"available": False})
-    assert kernel.choose("auto", paths=1000) == "numpy"
+    assert kernel.choose("auto", spatial2) == "numpy"
     with pytest.raises(ValueError, match="not installed"):
         kernel.choose("numba")
 
@@ -199,8 +201,9 @@ def _run(code: str) -> str:
 
 
 def test_help_validate_and_a_small_solve_import_neither_numba_nor_scipy_sparse():
-    """The light commands never load numba; a small solve (a few hundred paths at most) neither: loading
-    the kernel would cost more than it saves; nor does it import scipy.sparse, matplotlib or dask."""
+    """The light commands never load numba; a small solve (one body: no homotopy worth the kernel)
+    neither: loading it would cost more than it saves; nor does it import scipy.sparse, matplotlib or
+    dask."""
     code = (
         "import sys\n"
         "from click.testing import CliRunner\n"
@@ -209,7 +212,7 @@ def test_help_validate_and_a_small_solve_import_neither_numba_nor_scipy_sparse()
         "r = CliRunner().invoke(main, ['--help']); assert r.exit_code == 0, r.output\n"
         "r = CliRunner().invoke(main, ['validate', 'configs/generic-pair.yaml']); assert r.exit_code == 0\n"
         "print(sorted(m for m in heavy if m in sys.modules))\n"
-        "r = CliRunner().invoke(main, ['solve', 'configs/paper-3.3.yaml', '--quiet'])\n"
+        "r = CliRunner().invoke(main, ['solve', 'configs/single-box.yaml', '--quiet'])\n"
         "assert r.exit_code == 0, r.output\n"
         "print(sorted(m for m in heavy if m in sys.modules))\n"
     )

@@ -218,7 +218,7 @@ def solve_planar_system(
         opts = opts.replace(**options)
     if method not in ("auto", "parameter", "total-degree"):
         raise ValueError(f"method: expected auto, parameter or total-degree, got {method!r}")
-    kernel.prepare(4**n // 2, opts, progress)  # the paths: 4^n either way, halved by x -> −x
+    kernel.prepare(4**n // 2, 2 * n + 1, opts, progress)  # 4^n paths either way, halved by x -> −x
     system = planar_system(P)
     wanted = method == "parameter" or (method == "auto" and n >= PARAMETER_MIN_BODIES)
     data = start_data(n) if wanted else None

@@ -648,8 +648,8 @@ def _solve_coupled(system: System, bodies: list[int], *, seed: int, method: str,
     if method == "parameter" and data is None:
         raise FileNotFoundError(f"no spatial start data for n = {n} ({start_data_path(n)})")
     report = (lambda msg: progress(f"spatial n = {n}: {msg}")) if progress else None
-    kernel.prepare(len(data.solutions) if data is not None else 2 ** (6 * n) // 4, options or SolveOptions(),
-                   progress)
+    kernel.prepare(len(data.solutions) if data is not None else 2 ** (6 * n) // 4, 6 * n + 1,
+                   options or SolveOptions(), progress)
     if data is not None:
         label = f"parameter homotopy from a generic member ({data.count} start solutions)"
         if report:

@@ -81,15 +81,15 @@ def available() -> bool:
     return _STATE["available"]
 
 
-def choose(requested: str = "auto", paths: int | None = None, min_paths: int = 0) -> str:
+def choose(requested: str = "auto", work: int | None = None, min_work: int = 0) -> str:
     """The tracker to use, ``"numba"`` or ``"numpy"``.  The environment variable :data:`KERNEL_ENV`
     overrides ``requested``; ``"auto"`` is numba when it imports and either the kernel is already
-    loaded in this process or there are at least ``min_paths`` ``paths`` to track (None: any number)."""
+    loaded in this process or the ``work`` (paths × m²; None: any) is at least ``min_work``."""
     want = os.environ.get(KERNEL_ENV, "").strip().lower() or requested
     if want not in ("auto", "numba", "numpy"):
         raise ValueError(f"{KERNEL_ENV}: expected auto, numba or numpy, got {want!r}")
     if want == "auto":
-        worth = "kernel" in _STATE or paths is None or paths >= min_paths
+        worth = "kernel" in _STATE or work is None or work >= min_work
         return "numba" if worth and available() else "numpy"
     if want == "numba" and not available():
         raise ValueError(f"{KERNEL_ENV}=numba but numba is not installed")
@@ -146,11 +146,11 @@ def load() -> tuple[object, KernelInfo]:
     return _STATE["kernel"]
 
 
-def prepare(paths: int, options: SolveOptions, progress: Callable[[str], None] | None = None) -> str:
-    """Choose the tracker for a solve of ``paths`` paths (:func:`choose`) and, for numba, compile or load
-    the kernel now, telling ``progress`` once per process what that cost (the compile, once per
-    install, takes seconds).  Returns the choice."""
-    kind = choose(options.kernel, paths, options.kernel_min_paths)
+def prepare(paths: int, m: int, options: SolveOptions, progress: Callable[[str], None] | None = None) -> str:
+    """Choose the tracker for a solve of ``paths`` paths of size ``m`` (:func:`choose`) and, for numba,
+    compile or load the kernel now, telling ``progress`` once per process what that cost (the compile,
+    once per install, takes seconds).  Returns the choice."""
+    kind = choose(options.kernel, paths * m * m, options.kernel_min_work)
     if kind == "numba":
         fresh = "kernel" not in _STATE
         _, info = load()

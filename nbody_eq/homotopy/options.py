@@ -55,12 +55,14 @@ class SolveOptions:
     """The affine chart of a path is re-chosen when |X| leaves [1/chart_drift, chart_drift]."""
     kernel: str = "auto"
     """The tracker: ``"numba"`` (the compiled kernel, :mod:`nbody_eq.homotopy.kernel`), ``"numpy"``, or
-    ``"auto"``: numba when it imports and there are at least ``kernel_min_paths`` paths to track (or the
-    kernel is already loaded in this process); the environment variable ``NBODY_EQ_KERNEL`` overrides it."""
-    kernel_min_paths: int = 256
-    """``kernel="auto"``: fewer paths than this are tracked by numpy unless the compiled kernel is already
-    loaded (loading it, import numba plus the disk cache, costs 0.2–0.4 s: more than numpy takes for
-    a few hundred planar paths)."""
+    ``"auto"``: numba when it imports and the work is at least ``kernel_min_work`` (or the kernel is
+    already loaded in this process); the environment variable ``NBODY_EQ_KERNEL`` overrides it."""
+    kernel_min_work: int = 30000
+    """``kernel="auto"``: paths × m² (m = unknowns + 1, the size of a Newton system) below this are
+    tracked by numpy unless the compiled kernel is already loaded: loading it (import numba, the disk
+    cache) costs 0.4–0.8 CPU s, more than numpy takes for a planar branch of up to 4 bodies (128 paths,
+    m = 9: 10 368); a spatial pair (240 paths, m = 13: 40 560) and a planar branch of 5 bodies (512
+    paths, m = 11: 61 952) gain more than that."""
 
     # ------------------------------------------------------------------ tracker: the endgame zone
     endgame_start: float = 0.1

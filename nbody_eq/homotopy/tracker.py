@@ -229,7 +229,7 @@ def track_paths(
     """
     opts = options or SolveOptions()
     if (isinstance(hom, QuadricHomotopy)
-            and kernel.choose(opts.kernel, len(X0), opts.kernel_min_paths) == "numba"):
+            and kernel.choose(opts.kernel, X0.size * X0.shape[1], opts.kernel_min_work) == "numba"):
         return _track_compiled(hom, X0, chart, opts)
     h0, h_max, h_min, newton_tol = opts.h0, opts.h_max, opts.h_min, opts.newton_tol
     max_newton, max_steps, history = opts.max_newton, opts.max_steps, opts.history
