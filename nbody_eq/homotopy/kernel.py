@@ -8,7 +8,13 @@ tracker's, step for step (RK4 predictor, Newton corrector with contraction requi
 control, endgame history, power-law test for paths to infinity, chart re-choice), with one difference
 that does not change which steps are accepted: the corrector stops at the first iteration whose update
 is below ``newton_tol`` (the numpy path always does ``max_newton`` iterations; further updates are
-round-off) and every corrector solve also gives the tangent at its point.
+round-off) and every corrector solve also gives the tangent at its point.  It is compiled with
+fastmath's reassociation and contraction (not its no-nan/no-inf assumptions: the finiteness checks
+stay), so endpoints agree with the numpy tracker's to the corrector's tolerance, not bit for bit.
+
+Compiling takes 7–13 s (2 shared cores), once per install; loading it from the disk cache 0.4–0.8 CPU
+s (import numba, which imports scipy.linalg, and the cached code), which is why ``kernel="auto"``
+tracks small solves with numpy (``SolveOptions.kernel_min_work``).
 
 Numba is imported on first use only (:func:`load`), never by ``import nbody_eq``; the compiled code is
 cached on disk (``cache=True``): in the package's ``__pycache__`` when the package directory is
