@@ -296,4 +296,6 @@ def test_planar_parameter_homotopy_equals_total_degree_with_fewer_steps():
     assert "parameter homotopy" in pa.certificate.method and "total-degree" in td.certificate.method
     assert out["parameter", "work"] < 0.95 * out["total-degree", "work"]
     auto = solve_planar_system(P, options={"kernel": "numba"})
-    assert auto.certificate.method == pa.certificate.method  # the default for n >= PARAMETER_MIN_BODIES
+    assert auto.certificate.method == pa.certificate.method  # the default for dense branches of 5+ bodies
+    chain = solve_planar_system(random_planar_system(5, np.random.default_rng(2), "chain"))
+    assert "total-degree" in chain.certificate.method  # sparser than the member: total degree is cheaper

@@ -26,10 +26,12 @@ __all__ = [
 ]
 
 PARAMETER_MIN_BODIES = 5
-"""``method="auto"``: branches of this many bodies or more are solved by the parameter homotopy from the
-stored generic member (when its data ship): 15-25 % fewer corrector steps than total degree on
-random and physical branches (benchmarks/vs_phc.py); smaller branches take a fraction of a second
-either way and keep the total-degree homotopy."""
+"""``method="auto"``: branches of this many bodies or more whose every body is coupled with every
+other (as physical branches are: the stored member's sparsity) are solved by the parameter homotopy
+from the stored generic member (when its data ship): 15-25 % fewer corrector steps than total degree
+at the same cost per step.  A sparser target (a chain) keeps total degree: its evaluations are
+cheaper than the dense member's by more than the steps saved (benchmarks/vs_phc.py); smaller branches
+take a fraction of a second either way."""
 
 
 @dataclass
@@ -151,6 +153,12 @@ def start_data(n: int) -> PlanarStartData | None:
     return PlanarStartData(P, x, count, provenance)
 
 
+def _covers(target: QuadricSystem, data: PlanarStartData) -> bool:
+    """Whether the target has a nonzero wherever the stored member has one (the same sparsity: the
+    parameter homotopy then costs no more per step than total degree)."""
+    return bool(np.all((planar_system(data.P).forms != 0) <= (target.forms != 0)))
+
+
 def parameter_start(data: PlanarStartData, target: QuadricSystem) -> ParameterStart:
     """The parameter homotopy from the stored member G to ``target`` F (both as scaled forms):
     H(t) = (1 − t) G + t F, or on restarts bent through a random complex member D of the family,
@@ -222,6 +230,8 @@ def solve_planar_system(
     system = planar_system(P)
     wanted = method == "parameter" or (method == "auto" and n >= PARAMETER_MIN_BODIES)
     data = start_data(n) if wanted else None
+    if data is not None and method == "auto" and not _covers(system, data):
+        data = None
     if method == "parameter" and data is None:
         raise FileNotFoundError(f"no planar start data for n = {n} ({start_data_path(n)})")
     res = None
