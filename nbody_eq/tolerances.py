@@ -178,3 +178,13 @@ GIMBAL_LOCK_RTOL = 1e-9
 body, the second in the second, both in orbit axes) is below this: its free rotations are then not
 independent and the joints as built have no verdict there ('undetermined').  ``validate`` warns when
 the two axes have the same components in their bodies' axes (locked wherever the bodies are aligned)."""
+
+# ------------------------------------------------------------------ the certificate of the mechanism as built
+CHART_MARGIN = 0.0625
+"""The as-built certificate searches the root attitude's Cayley chart p ∈ [−1 − this, 1 + this]³ (the
+fundamental domain p ∈ [−1, 1]³ widened, so that equilibria on its faces — turns by 90° or 120°, common —
+lie strictly inside the box; their copies are identified rigorously)."""
+
+ANGLE_MARGIN = 0.0625
+"""An unsprung joint angle is searched over [−π − this, π + this] (radians): a solution at the seam ±π
+lies strictly inside; copies 2π apart are identified rigorously."""
