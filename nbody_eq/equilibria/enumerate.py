@@ -54,6 +54,12 @@ class Equilibrium:
     stability: StabilityVerdict | None = None  # for the system as configured, when computed
     interference: tuple[tuple[str, str], ...] | None = None  # pairs of bodies that overlap; None: not judged
     joints: tuple[dict, ...] | None = None  # as built: per joint its coordinates and loads
+    certificate: Mapping | None = None  # the representative's proof (docs/schema.md); None: not computed
+
+    @property
+    def certified(self) -> bool:
+        """A certificate proves a unique solution near the representative (method other than "none")."""
+        return self.certificate is not None and self.certificate.get("method", "none") != "none"
 
     @property
     def verdict(self) -> Verdict | None:
@@ -77,6 +83,8 @@ class BranchSummary:
     complete: bool
     certificate: Mapping | None = None  # homotopy path accounting, when a homotopy was used
     continua: int = 0
+    certified_distinct: int | None = None  # distinct solutions the certificates prove (None: unknown)
+    proof: str = "none"  # proven | accounted | none (homotopy/alpha.proof_of)
 
 
 @dataclass(frozen=True)
@@ -97,6 +105,8 @@ class FamilyScope:
     family: str
     searched: bool
     reason: str | None = None
+    proof: str = "none"  # proven: every branch proven; accounted: complete; none: not (searched or complete)
+    certified_distinct: int | None = None  # over the family's branches
 
 
 @dataclass(frozen=True)
@@ -128,6 +138,12 @@ class SolveResult:
         """Every equilibrium of the system was found: every family searched and certified complete
         (``complete_searched`` is the narrower claim about the searched families only)."""
         return self.complete_searched and all(s.searched for s in self.scope)
+
+    @property
+    def proven(self) -> bool:
+        """Every family proven: searched, complete, every listed solution certified and pairwise distinct
+        (the ``--require certified`` gate)."""
+        return self.complete and all(s.proof == "proven" for s in self.scope)
 
     @property
     def incompleteness(self) -> str | None:
