@@ -197,3 +197,8 @@ lie strictly inside the box; their copies are identified rigorously)."""
 ANGLE_MARGIN = 0.0625
 """An unsprung joint angle is searched over [−π − this, π + this] (radians): a solution at the seam ±π
 lies strictly inside; copies 2π apart are identified rigorously."""
+
+KRAWCZYK_MIN_WIDTH = 1e-9
+"""Branch and prune (:mod:`nbody_eq.krawczyk`) stops splitting a box whose sides are all below this
+fraction of the domain's: such a box, neither excluded nor certified, is left over (a singular zero, a
+continuum, or a zero on the domain's boundary) and the enumeration is not complete."""

@@ -71,11 +71,9 @@ class BallNumbers(Numbers):
         return stack(items, axis=axis)
 
     def concatenate(self, items: list, axis: int):
-        """Exact: the midpoints and radii side by side."""
-        from nbody_eq.intervals import Ball
+        from nbody_eq.intervals import concatenate
 
-        return Ball(np.concatenate([b.mid for b in items], axis=axis),
-                    np.concatenate([np.broadcast_to(b.rad, b.mid.shape) for b in items], axis=axis))
+        return concatenate(items, axis=axis)
 
 
 FLOATS = Numbers()

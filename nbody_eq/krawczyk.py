@@ -1,0 +1,144 @@
+"""Interval branch-and-prune with the Krawczyk operator: every zero of F: ℝⁿ → ℝⁿ in a box, proven.
+
+Given enclosures F(X) and J(X) ⊇ {∇F(x) : x ∈ X} over a batch of boxes (``enclose``), each box X is
+either
+
+- excluded: 0 ∉ F(X), or 0 ∉ F(y) + J(X)(X − y) (the mean-value form, y = mid X), or K(X) ∩ X = ∅;
+- certified: K(X) = y − Y F(y) + (I − Y J(X))(X − y) ⊂ int X, Y ≈ mid J(X)⁻¹ — then F has exactly one
+  zero in X, and it lies in K(X) (Krawczyk 1969, Moore 1977, Rump 1983);
+- contracted to X ∩ K(X) when that is much smaller (every zero in X lies in K(X)), or else bisected at
+  SPLIT_FRACTION of its side of largest smear (width × the column's largest |J| entry) — not at the
+  middle, so that faces avoid the symmetric points where solutions of symmetric problems sit;
+- left over: its sides (relative to the domain's) all below ``min_width``, or the box budget spent.
+
+The union of the certified, excluded and left-over boxes is the domain, so every zero in the domain is
+in a certified box (exactly one each) or in a left-over one.  Rigour is that of
+:mod:`nbody_eq.intervals`.  No physics here: :mod:`nbody_eq.equilibria.as_built_certificate` uses it.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Callable
+from dataclasses import dataclass
+
+import numpy as np
+
+from nbody_eq.intervals import Ball
+from nbody_eq.tolerances import KRAWCZYK_MIN_WIDTH
+
+SPLIT_FRACTION = 0.4609375  # where a side is cut (from its low end): 59/128, not ½
+CONTRACTION = 0.75  # X ∩ K(X) replaces X (no bisection) when its largest relative side shrank below this
+BATCH = 2048  # boxes evaluated together
+MAX_BOXES = 400_000  # boxes processed at most (the budget)
+TINY = np.finfo(float).tiny
+
+Enclosure = Callable[[Ball], tuple[Ball, Ball]]
+
+
+@dataclass(frozen=True)
+class Certified:
+    """The boxes X with exactly one zero each (``low``, ``high`` (k, n)) and the enclosures K(X) ⊂ int X
+    of their zeros (``zero_low``, ``zero_high``)."""
+
+    low: np.ndarray
+    high: np.ndarray
+    zero_low: np.ndarray
+    zero_high: np.ndarray
+
+    def __len__(self) -> int:
+        return len(self.low)
+
+
+@dataclass(frozen=True)
+class Outcome:
+    """What branch and prune proved over a domain."""
+
+    certified: Certified
+    left_low: np.ndarray  # boxes neither excluded nor certified (k, n): small ones and, when the budget
+    left_high: np.ndarray  # ran out, the unprocessed rest
+    processed: int  # boxes evaluated
+    excluded: int
+    budget_spent: bool
+
+    @property
+    def complete(self) -> bool:
+        """Every zero in the domain is one of the certified ones."""
+        return len(self.left_low) == 0
+
+
+def krawczyk(X: Ball, Fy: Ball, JX: Ball) -> tuple[Ball, np.ndarray]:
+    """K(X) for boxes X (B, n), enclosures F(y) at y = mid X and J(X); and whether Y was finite."""
+    y = X.mid
+    finite = np.all(np.isfinite(JX.mid), axis=(1, 2)) & np.all(np.isfinite(JX.rad), axis=(1, 2))
+    Y = np.linalg.pinv(np.where(finite[:, None, None], JX.mid, 0.0))
+    ok = finite & np.all(np.isfinite(Y), axis=(1, 2))
+    Y = np.where(ok[:, None, None], Y, 0.0)
+    Yb = Ball(Y)
+    E = Ball(np.broadcast_to(np.eye(X.shape[-1]), Y.shape)) - Yb @ JX
+    d = X - y
+    K = (Ball(y) - (Yb @ Fy[..., None])[..., 0]) + (E @ d[..., None])[..., 0]
+    return K, ok
+
+
+def branch_and_prune(enclose: Enclosure, low: np.ndarray, high: np.ndarray, *,
+                     min_width: float = KRAWCZYK_MIN_WIDTH, max_boxes: int = MAX_BOXES,
+                     batch: int = BATCH) -> Outcome:
+    """Every zero of F in the box [low, high] (module docstring); ``enclose(X)`` -> (F(X), J(X))."""
+    low, high = np.asarray(low, float), np.asarray(high, float)
+    scale = high - low
+    stack_lo, stack_hi = [low[None]], [high[None]]
+    cert = ([], [], [], [])
+    left_lo, left_hi = [], []
+    processed = excluded = 0
+    while sum(len(s) for s in stack_lo):
+        lo, hi = np.concatenate(stack_lo), np.concatenate(stack_hi)
+        stack_lo, stack_hi = [lo[:-batch]], [hi[:-batch]]
+        lo, hi = lo[-batch:], hi[-batch:]
+        if processed >= max_boxes:
+            stack_lo, stack_hi = [np.concatenate([stack_lo[0], lo])], [np.concatenate([stack_hi[0], hi])]
+            break
+        processed += len(lo)
+        X = Ball.from_bounds(lo, hi)
+        FX, JX = enclose(X)
+        alive = np.all(FX.contains(0.0), axis=1)
+        Fy, _ = enclose(Ball(X.mid))
+        mean_value = Fy + (JX @ (X - X.mid)[..., None])[..., 0]
+        alive &= np.all(mean_value.contains(0.0), axis=1)
+        K, ok = krawczyk(X, Fy, JX)
+        inside = ok & np.all(K.interior_of(X), axis=1) & alive
+        XK, nonempty = X.intersect(K)
+        alive &= np.all(nonempty, axis=1)
+        excluded += int(np.sum(~alive))
+        if inside.any():
+            for store, arr in zip(cert, (lo[inside], hi[inside], K.lo[inside], K.hi[inside]), strict=True):
+                store.append(arr)
+        todo = alive & ~inside
+        nlo, nhi = np.maximum(XK.lo[todo], lo[todo]), np.minimum(XK.hi[todo], hi[todo])
+        shrink = np.max((nhi - nlo) / np.maximum(hi[todo] - lo[todo], TINY), axis=1)
+        rel = (nhi - nlo) / scale
+        small = np.max(rel, axis=1) < min_width
+        left_lo.append(nlo[small])
+        left_hi.append(nhi[small])
+        again = (shrink < CONTRACTION) & ~small
+        stack_lo.append(nlo[again])
+        stack_hi.append(nhi[again])
+        split = ~small & ~again
+        if split.any():
+            slo, shi = nlo[split], nhi[split]
+            smear = (shi - slo) * np.max(JX.mag[todo][split], axis=1)
+            smear = np.where(rel[split] < min_width, 0.0, smear)
+            k = np.argmax(smear, axis=1)
+            rows = np.arange(len(k))
+            cut = slo[rows, k] + SPLIT_FRACTION * (shi[rows, k] - slo[rows, k])
+            a_hi, b_lo = shi.copy(), slo.copy()
+            a_hi[rows, k], b_lo[rows, k] = cut, cut
+            stack_lo += [slo, b_lo]
+            stack_hi += [a_hi, shi]
+    rest_lo, rest_hi = np.concatenate(stack_lo), np.concatenate(stack_hi)
+    n = len(low)
+
+    def cat(parts):
+        return np.concatenate(parts) if parts else np.zeros((0, n))
+
+    return Outcome(Certified(*(cat(c) for c in cert)), np.concatenate([cat(left_lo), rest_lo]),
+                   np.concatenate([cat(left_hi), rest_hi]), processed, excluded, len(rest_lo) > 0)
