@@ -293,6 +293,13 @@ def arctan(x: Ball) -> Ball:
     return _monotone(np.arctan, x)
 
 
+def square(x: Ball) -> Ball:
+    """x² as the interval [mig², mag²] (rounded outward): never below 0, unlike ``x.sqr()``, whose
+    midpoint–radius form gives [−1, 1] for x ∈ [−1, 1]."""
+    low = np.maximum(_down(x.mig * x.mig), 0.0)
+    return Ball.from_bounds(low, _up(x.mag * x.mag))
+
+
 def hull(a: Ball, b: Ball) -> Ball:
     """The smallest Ball (up to rounding) containing both."""
     return Ball.from_bounds(np.minimum(a.lo, b.lo), np.maximum(a.hi, b.hi))

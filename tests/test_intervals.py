@@ -23,6 +23,7 @@ from nbody_eq.intervals import (
     sin,
     solve_enclosure,
     sqrt,
+    square,
     stack,
 )
 
@@ -219,3 +220,15 @@ def test_rejects_negative_radius_and_nan():
         Ball(1.0, -1.0)
     with pytest.raises(ValueError):
         Ball(float("nan"))
+
+
+def test_square_is_tight_and_never_negative():
+    b = random_ball((300,), rel=float(RNG.uniform(0.5, 2)))
+    sq = square(b)
+    points = point_in(b)
+    assert inside(sq, [Q(float(x)) ** 2 for x in points])
+    assert np.any(b.lo < 0.0) and np.all(sq.lo >= 0.0)
+    assert inside(sq, [Q(float(m)) ** 2 for m in b.mid])  # the midpoints too
+    around_zero = square(Ball(np.zeros(4), np.array([1.0, 2.0, 0.5, 3.0])))
+    assert np.all(around_zero.lo >= 0.0) and np.all(around_zero.hi >= [1.0, 4.0, 0.25, 9.0])
+    assert np.all(around_zero.hi <= [1.0 + 1e-12, 4.0 + 1e-12, 0.25 + 1e-12, 9.0 + 1e-12])
