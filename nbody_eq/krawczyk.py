@@ -30,6 +30,7 @@ SPLIT_FRACTION = 0.4609375  # where a side is cut (from its low end): 59/128, no
 CONTRACTION = 0.75  # X ∩ K(X) replaces X (no bisection) when its largest relative side shrank below this
 BATCH = 2048  # boxes evaluated together
 MAX_BOXES = 400_000  # boxes processed at most (the budget)
+REFINE_STEPS = 4  # Krawczyk steps that tighten a certified zero's enclosure
 TINY = np.finfo(float).tiny
 
 Enclosure = Callable[[Ball], tuple[Ball, Ball]]
@@ -142,3 +143,22 @@ def branch_and_prune(enclose: Enclosure, low: np.ndarray, high: np.ndarray, *,
 
     return Outcome(Certified(*(cat(c) for c in cert)), np.concatenate([cat(left_lo), rest_lo]),
                    np.concatenate([cat(left_hi), rest_hi]), processed, excluded, len(rest_lo) > 0)
+
+
+def refine(enclose: Enclosure, low: np.ndarray, high: np.ndarray, steps: int = REFINE_STEPS
+           ) -> tuple[np.ndarray, np.ndarray]:
+    """Tighter enclosures of certified zeros: Z ← Z ∩ K(Z), ``steps`` times (every zero in Z stays in
+    K(Z), so each step keeps the zero; the contraction is quadratic near a regular zero)."""
+    lo, hi = np.array(low, float), np.array(high, float)
+    if len(lo) == 0:
+        return lo, hi
+    for _ in range(steps):
+        Z = Ball.from_bounds(lo, hi)
+        _, JZ = enclose(Z)
+        Fy, _ = enclose(Ball(Z.mid))
+        K, ok = krawczyk(Z, Fy, JZ)
+        ZK, nonempty = Z.intersect(K)
+        better = ok & np.all(nonempty, axis=1)
+        lo = np.where(better[:, None], np.maximum(ZK.lo, lo), lo)
+        hi = np.where(better[:, None], np.minimum(ZK.hi, hi), hi)
+    return lo, hi

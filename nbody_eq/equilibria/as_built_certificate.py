@@ -33,6 +33,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from nbody_eq.equilibria.as_built_jets import BALLS, FLOATS, Jet, Numbers, stack
+from nbody_eq.krawczyk import Outcome
 from nbody_eq.model.as_built import Mechanism, State, wrap
 from nbody_eq.model.rotations import skew
 from nbody_eq.tolerances import ANGLE_MARGIN, CHART_MARGIN
@@ -258,3 +259,144 @@ class Formulation:
 def _recip(t, nums: Numbers):
     """1/t in the number type of t."""
     return nums.const(1.0) / t if nums is BALLS else 1.0 / t
+
+
+# ----------------------------------------------------------------------------------------- the proof
+@dataclass(frozen=True)
+class AsBuiltCertificate:
+    """What the Krawczyk certificate proved about a mechanism (in its nondimensional coordinates).
+
+    ``states``: every certified critical point — the representatives found in the fundamental chart,
+    then their images under the three 180° turns; ``radius`` per state: the half-width (∞-norm, in x)
+    of a box holding exactly that one critical point.  ``undecided``: pairs of certified points neither
+    proven the same nor proven distinct (0: all pairwise distinct).  ``outcome``: the branch and prune
+    over the fundamental domain (boxes processed, excluded, left over)."""
+
+    formulation: Formulation
+    states: State
+    points: np.ndarray  # x of the representatives (k, n)
+    radius: np.ndarray
+    outcome: Outcome
+    copies: int  # certified boxes that were copies of another (chart faces, the angle seam)
+    undecided: int
+    seconds: float
+
+    @property
+    def complete(self) -> bool:
+        """Every critical point is among ``states``, each certified and all pairwise distinct."""
+        return self.outcome.complete and self.undecided == 0
+
+    def reason(self) -> str | None:
+        """Why the certificate is not complete, in words (None when it is)."""
+        parts = []
+        out = self.outcome
+        if len(out.left_low):
+            lo, hi = out.left_low.min(axis=0), out.left_high.max(axis=0)
+            names = self.formulation.names
+            where = ", ".join(f"{nm} in [{a:.4g}, {b:.4g}]" for nm, a, b in zip(names, lo, hi, strict=True))
+            why = "the box budget ran out" if out.budget_spent else \
+                "boxes at the minimum width: singular critical points, a continuum, or a zero on the domain's edge"
+            parts.append(f"{len(out.left_low)} box(es) neither excluded nor certified ({why}; {where})")
+        if self.undecided:
+            parts.append(f"{self.undecided} pair(s) of certified points not proven distinct or equal")
+        return "; ".join(parts) or None
+
+
+def certify(system, *, frozen: tuple[int, ...] = (), max_boxes: int | None = None) -> AsBuiltCertificate:
+    """Every critical point of V for the (nondimensional) system's mechanism as built, by interval branch
+    and prune with the Krawczyk operator over the fundamental domain (module docstring); raises
+    :class:`NotCertifiable` when the formulation does not cover the mechanism."""
+    import time
+
+    from nbody_eq.equilibria.as_built import sign_images
+    from nbody_eq.krawczyk import MAX_BOXES, branch_and_prune, refine
+
+    start = time.perf_counter()
+    form = Formulation.of(Mechanism(system), frozen)
+    low, high = form.domain()
+    out = branch_and_prune(form.enclose, low, high, max_boxes=max_boxes or MAX_BOXES)
+    cert = out.certified
+    zlo, zhi = refine(form.enclose, cert.zero_low, cert.zero_high)
+    x = polish(form, 0.5 * (zlo + zhi), cert.low, cert.high)
+    same, undecided = _copies(form, zlo, zhi, cert.low, cert.high)
+    keep = np.flatnonzero(same == np.arange(len(same)))
+    radius = 0.5 * np.max(zhi - zlo, axis=1)[keep] if len(keep) else np.zeros(0)
+    states = sign_images(form.state(x[keep])) if len(keep) else form.state(np.zeros((0, form.n)))
+    return AsBuiltCertificate(form, states, x[keep], np.tile(radius, 4), out, int(len(same) - len(keep)),
+                              undecided, time.perf_counter() - start)
+
+
+def polish(form: Formulation, x: np.ndarray, low: np.ndarray, high: np.ndarray,
+           iters: int = 3) -> np.ndarray:
+    """Newton steps on F from x (float); a point that leaves its box [low, high] falls back to x."""
+    y = np.array(x, float)
+    for _ in range(iters):
+        F, J = form.f_and_jacobian(y)
+        try:
+            y = y - np.linalg.solve(J, F[..., None])[..., 0]
+        except np.linalg.LinAlgError:
+            break
+    inside = np.all((y >= low) & (y <= high), axis=1) & np.all(np.isfinite(y), axis=1)
+    return np.where(inside[:, None], y, x)
+
+
+def _turned(form: Formulation, lo: np.ndarray, hi: np.ndarray, c: int):
+    """The boxes [lo, hi] mapped by the 180° turn about x_c into the fundamental chart's coordinates, and
+    where the image can meet the search box at all (elsewhere it lies in another chart)."""
+    from nbody_eq.intervals import Ball, concatenate
+
+    p = Ball.from_bounds(lo[:, :3], hi[:, :3])
+    e = TURN_AXES[c - 1]
+    q0 = -p[:, c - 1]  # (w′, v′) = (−e·p, e + e × p) for q = (1, p)
+    reach = q0.mag * (1.0 + CHART_MARGIN) >= 1.0  # |p′_c| = 1/|p_c| ≤ 1 + margin is needed
+    qv = (Ball(skew(e)) @ p[..., None])[..., 0] + e
+    turned = qv * q0.reciprocal()[:, None]
+    rest = Ball.from_bounds(lo[:, 3:], hi[:, 3:])
+    return concatenate([turned, rest], axis=1), reach
+
+
+def _copies(form: Formulation, zlo: np.ndarray, zhi: np.ndarray, low: np.ndarray, high: np.ndarray
+            ) -> tuple[np.ndarray, int]:
+    """Which certified zeros are copies of one another (the same critical point seen through a 180° turn
+    that keeps it in the widened chart, or 2π apart in an unsprung angle): ``same[j]`` the first zero j
+    is a copy of (itself when none), and how many pairs could be neither identified nor separated.
+
+    Rigour: zero j's enclosure, mapped, lies in the box where zero i is unique ⇒ they are one critical
+    point; it misses zero i's enclosure ⇒ not that one.  (Two zeros in the same coordinates are distinct:
+    their certified boxes have disjoint interiors and each zero lies inside its own.)"""
+    from nbody_eq.intervals import Ball
+
+    k = len(zlo)
+    same = np.arange(k)
+    if k == 0:
+        return same, 0
+    dlow, dhigh = form.domain()
+    images = []  # (source index, Ball of the image)
+    for c in range(4):
+        if c == 0:
+            img, reach = Ball.from_bounds(zlo, zhi), np.ones(k, bool)
+        else:
+            img, reach = _turned(form, zlo, zhi, c)
+        idx = np.flatnonzero(reach)
+        lo, hi, src = img.lo[idx], img.hi[idx], idx
+        shifts = [np.zeros(form.n)]
+        for v in np.flatnonzero(form.periodic):
+            shifts = [s + d * np.eye(form.n)[v] for s in shifts for d in (-2.0 * math.pi, 0.0, 2.0 * math.pi)]
+        for s in shifts:
+            if c == 0 and not np.any(s):
+                continue
+            a, b = lo + s, hi + s
+            meets = np.all((b >= dlow) & (a <= dhigh), axis=1)
+            images.append((src[meets], a[meets], b[meets]))
+    undecided = 0
+    for src, a, b in images:
+        for j, lo_j, hi_j in zip(src, a, b, strict=True):
+            hit = np.all((hi_j >= zlo) & (lo_j <= zhi), axis=1)
+            hit[j] = False
+            for i in np.flatnonzero(hit):
+                if np.all((lo_j > low[i]) & (hi_j < high[i])):
+                    si, sj = same[i], same[j]
+                    same[(same == si) | (same == sj)] = min(si, sj)
+                else:
+                    undecided += 1
+    return same, undecided
