@@ -67,6 +67,20 @@ class Outcome:
         return len(self.left_low) == 0
 
 
+def sane(b: Ball) -> Ball:
+    """The same enclosure with every non-finite entry (an overflow, inf·0) replaced by the whole line:
+    a NaN must never exclude a box."""
+    bad = ~(np.isfinite(b.mid) & np.isfinite(b.rad))
+    if not bad.any():
+        return b
+    return Ball(np.where(bad, 0.0, b.mid), np.where(bad, np.inf, b.rad))
+
+
+def _enclosures(enclose: Enclosure, X: Ball) -> tuple[Ball, Ball]:
+    F, J = enclose(X)
+    return sane(F), sane(J)
+
+
 def krawczyk(X: Ball, Fy: Ball, JX: Ball) -> tuple[Ball, np.ndarray]:
     """K(X) for boxes X (B, n), enclosures F(y) at y = mid X and J(X); and whether Y was finite."""
     y = X.mid
@@ -78,7 +92,7 @@ def krawczyk(X: Ball, Fy: Ball, JX: Ball) -> tuple[Ball, np.ndarray]:
     E = Ball(np.broadcast_to(np.eye(X.shape[-1]), Y.shape)) - Yb @ JX
     d = X - y
     K = (Ball(y) - (Yb @ Fy[..., None])[..., 0]) + (E @ d[..., None])[..., 0]
-    return K, ok
+    return sane(K), ok
 
 
 def branch_and_prune(enclose: Enclosure, low: np.ndarray, high: np.ndarray, *,
@@ -100,10 +114,10 @@ def branch_and_prune(enclose: Enclosure, low: np.ndarray, high: np.ndarray, *,
             break
         processed += len(lo)
         X = Ball.from_bounds(lo, hi)
-        FX, JX = enclose(X)
+        FX, JX = _enclosures(enclose, X)
         alive = np.all(FX.contains(0.0), axis=1)
-        Fy, _ = enclose(Ball(X.mid))
-        mean_value = Fy + (JX @ (X - X.mid)[..., None])[..., 0]
+        Fy, _ = _enclosures(enclose, Ball(X.mid))
+        mean_value = sane(Fy + (JX @ (X - X.mid)[..., None])[..., 0])
         alive &= np.all(mean_value.contains(0.0), axis=1)
         K, ok = krawczyk(X, Fy, JX)
         inside = ok & np.all(K.interior_of(X), axis=1) & alive
@@ -154,8 +168,8 @@ def refine(enclose: Enclosure, low: np.ndarray, high: np.ndarray, steps: int = R
         return lo, hi
     for _ in range(steps):
         Z = Ball.from_bounds(lo, hi)
-        _, JZ = enclose(Z)
-        Fy, _ = enclose(Ball(Z.mid))
+        _, JZ = _enclosures(enclose, Z)
+        Fy, _ = _enclosures(enclose, Ball(Z.mid))
         K, ok = krawczyk(Z, Fy, JZ)
         ZK, nonempty = Z.intersect(K)
         better = ok & np.all(nonempty, axis=1)

@@ -202,3 +202,8 @@ KRAWCZYK_MIN_WIDTH = 1e-9
 """Branch and prune (:mod:`nbody_eq.krawczyk`) stops splitting a box whose sides are all below this
 fraction of the domain's: such a box, neither excluded nor certified, is left over (a singular zero, a
 continuum, or a zero on the domain's boundary) and the enumeration is not complete."""
+
+KRAWCZYK_POINT_RADII = (1e-3, 1e-5, 1e-7, 1e-9)
+"""The as-built certificate of one computed equilibrium: the Krawczyk test is tried on the boxes of these
+half-widths (chart coordinates: the Cayley p, radians) around it, widest first; the widest that passes
+holds exactly one critical point (its radius is reported)."""

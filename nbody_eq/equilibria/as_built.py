@@ -275,6 +275,9 @@ def solve_as_built(system: System, *, seed: int = 0, stability: bool = True,
     found = search(system.canonical, seed=seed)
     mech = Mechanism(system)  # the same coordinates in the file's units: loads, verdicts
     states = found.states
+    if progress:
+        progress(f"{MODEL}: Krawczyk proofs of {len(states)} critical points")
+    records, distinct, why_not = prove(found)
     R = mech.attitudes(states)
     residual = found.mechanism.residual(states)
     k, _ = mech.spring
@@ -306,11 +309,15 @@ def solve_as_built(system: System, *, seed: int = 0, stability: bool = True,
             families=tuple(f for f, m in zip(FAMILIES, union[c], strict=True) if m),
             multiplicity="continuous" if found.spins else int(sizes[c]),
             residual=float(residual[idx]), off_diagonality=float(off[idx]), branch=MODEL,
-            stability=judged[c], joints=tuple(loads[c])))
+            stability=judged[c], joints=tuple(loads[c]), certificate=records[idx]))
     settled = "until rounds of new starts found nothing new" if found.settled else \
         f"stopped after {MAX_ROUNDS} rounds still finding new ones"
+    proven = sum(r["method"] == "krawczyk" for r in records)
     reason = (f"not certified complete: multi-start Newton on grad V over root attitude x joint coordinates "
-              f"({mech.dim} coordinates, {found.starts} starts, {settled}); a thorough search, not a proof")
+              f"({mech.dim} coordinates, {found.starts} starts, {settled}); a thorough search, not a proof "
+              f"that nothing else exists (each listed equilibrium is proven by the Krawczyk test: "
+              f"{proven} of {len(records)} attitude tuples, {distinct} proven distinct"
+              + (f"; {why_not}" if why_not else "") + ")")
     continua = tuple(Continuum(
         family=MODEL, branch=MODEL, kind="free spin",
         description=f"{MODEL}: every equilibrium listed stands for a circle of them — body "
@@ -321,13 +328,37 @@ def solve_as_built(system: System, *, seed: int = 0, stability: bool = True,
         diagnostics.append(f"{MODEL}: {found.singular} equilibrium point(s) with a singular Hessian that is "
                            "not a recognised free spin (a continuum or a bifurcation)")
     summary = (BranchSummary(family=MODEL, branch="all", solutions=len(states),
-                             method=f"multi-start Newton on grad V ({mech.dim} coordinates)", complete=False,
-                             continua=len(continua)),)
-    scope = (FamilyScope(MODEL, True, reason),)
+                             method=f"multi-start Newton on grad V ({mech.dim} coordinates), Krawczyk "
+                                    "proof of each point", complete=False,
+                             continua=len(continua), certified_distinct=distinct, proof="none"),)
+    scope = (FamilyScope(MODEL, True, reason, "none", distinct),)
     return SolveResult(system, tuple(equilibria), continua, summary, False, tuple(diagnostics),
                        (f"the mechanism as built is the model of this solve (joints with 'built': "
                         f"{', '.join(j.name for j in system.joints if j.built is not None)})",),
                        scope, seed)
+
+
+def prove(found: AsBuiltSearch) -> tuple[list[dict], int, str | None]:
+    """The certificate record of every state the search found (docs/schema.md: method "krawczyk", the
+    half-width of a box of chart coordinates holding exactly that critical point), how many are proven
+    pairwise distinct, and why none could be proven (the formulation does not cover the mechanism)."""
+    from nbody_eq.equilibria.as_built_certificate import (
+        Formulation,
+        NotCertifiable,
+        certificate_records,
+        prove_points,
+        proven_distinct,
+    )
+
+    none = {"method": "none", "alpha": None, "beta": None, "gamma": None, "radius": None, "real": "numerical"}
+    try:
+        form = Formulation.of(found.mechanism, found.spins)
+    except NotCertifiable as exc:
+        return [dict(none) for _ in range(len(found.states))], 0, str(exc)
+    if len(found.states) == 0:
+        return [], 0, None
+    proofs = prove_points(form, form.coordinates(found.states))
+    return certificate_records(proofs), proven_distinct(form, proofs), None
 
 
 def _body(mech: Mechanism, column: int) -> int:

@@ -169,7 +169,7 @@ class Formulation:
     def _G(self, var: list[Jet]) -> Jet:
         """G(p) = R_0ᵀ diag(0, 1, −3) R_0 = R̂ᵀ D R̂ / (1 + pᵀp)², R̂ = (1 − pᵀp) I + 2 p pᵀ + 2 p̃."""
         p = var[:3]
-        squares = [pi.mul(pi) for pi in p]
+        squares = [pi.square() for pi in p]
         s = squares[0] + squares[1] + squares[2]
         one_minus = -(s - 1.0)
         entries = []
@@ -294,8 +294,9 @@ class AsBuiltCertificate:
             lo, hi = out.left_low.min(axis=0), out.left_high.max(axis=0)
             names = self.formulation.names
             where = ", ".join(f"{nm} in [{a:.4g}, {b:.4g}]" for nm, a, b in zip(names, lo, hi, strict=True))
-            why = "the box budget ran out" if out.budget_spent else \
-                "boxes at the minimum width: singular critical points, a continuum, or a zero on the domain's edge"
+            at_minimum = ("boxes at the minimum width: singular critical points, a continuum, or a zero "
+                          "on the domain's edge")
+            why = "the box budget ran out" if out.budget_spent else at_minimum
             parts.append(f"{len(out.left_low)} box(es) neither excluded nor certified ({why}; {where})")
         if self.undecided:
             parts.append(f"{self.undecided} pair(s) of certified points not proven distinct or equal")
@@ -400,3 +401,78 @@ def _copies(form: Formulation, zlo: np.ndarray, zhi: np.ndarray, low: np.ndarray
                 else:
                     undecided += 1
     return same, undecided
+
+
+# ----------------------------------------------------------------------------------------- one point
+@dataclass(frozen=True)
+class PointProofs:
+    """Krawczyk proofs around computed critical points (chart coordinates x (k, n)): ``proven`` where a
+    box of half-width ``radius`` about the polished ``points`` holds exactly one critical point, which
+    lies in [``zero_low``, ``zero_high``]."""
+
+    points: np.ndarray
+    proven: np.ndarray
+    radius: np.ndarray
+    zero_low: np.ndarray
+    zero_high: np.ndarray
+
+
+def prove_points(form: Formulation, x: np.ndarray) -> PointProofs:
+    """Existence and uniqueness of a critical point near each x (k, n), by the Krawczyk test on the boxes
+    of half-widths KRAWCZYK_POINT_RADII about its Newton-polished point, widest first."""
+    from nbody_eq.intervals import Ball
+    from nbody_eq.krawczyk import krawczyk, refine
+    from nbody_eq.tolerances import KRAWCZYK_POINT_RADII
+
+    x = np.atleast_2d(np.asarray(x, float))
+    k = len(x)
+    y = polish(form, x, np.full_like(x, -np.inf), np.full_like(x, np.inf))
+    proven, radius = np.zeros(k, bool), np.full(k, np.nan)
+    zlo, zhi = np.full_like(y, np.nan), np.full_like(y, np.nan)
+    for r in KRAWCZYK_POINT_RADII:
+        todo = np.flatnonzero(~proven)
+        if not len(todo):
+            break
+        X = Ball.from_bounds(y[todo] - r, y[todo] + r)
+        _, JX = form.enclose(X)
+        Fy, _ = form.enclose(Ball(X.mid))
+        K, ok = krawczyk(X, Fy, JX)
+        good = ok & np.all(K.interior_of(X), axis=1)
+        idx = todo[good]
+        proven[idx], radius[idx] = True, r
+        zlo[idx], zhi[idx] = K.lo[good], K.hi[good]
+    if proven.any():
+        zlo[proven], zhi[proven] = refine(form.enclose, zlo[proven], zhi[proven])
+    return PointProofs(y, proven, radius, zlo, zhi)
+
+
+def certificate_records(proofs: PointProofs) -> list[dict]:
+    """The per-equilibrium certificate fields (docs/schema.md) of each point."""
+    out = []
+    for ok, r in zip(proofs.proven, proofs.radius, strict=True):
+        out.append({"method": "krawczyk" if ok else "none", "alpha": None, "beta": None, "gamma": None,
+                    "radius": float(r) if ok else None, "real": "proven" if ok else "numerical"})
+    return out
+
+
+def proven_distinct(form: Formulation, proofs: PointProofs) -> int:
+    """How many of the proven points are proven pairwise distinct critical points: two are when the
+    attitudes of every body at their polished points differ (max norm) by more than 2n times the sum of
+    their enclosures' half-widths (every entry of a body's attitude moves by at most 2 per unit of each
+    chart coordinate: ‖∂Cayley/∂p_k‖ ≤ 2, ‖∂Rot/∂θ‖ = 1), plus round-off."""
+    from scipy.spatial import cKDTree
+
+    from nbody_eq.tolerances import EPS
+
+    idx = np.flatnonzero(proofs.proven)
+    if len(idx) < 2:
+        return len(idx)
+    keys = form.mech.attitudes(form.state(proofs.points[idx])).reshape(len(idx), -1)
+    half = 0.5 * np.max(proofs.zero_high[idx] - proofs.zero_low[idx], axis=1)
+    reach = 2.0 * form.n * half + 1e3 * EPS
+    pairs = cKDTree(keys).query_pairs(2.0 * float(reach.max()), p=np.inf, output_type="ndarray")
+    doubtful = set()
+    for a, b in pairs:
+        if np.max(np.abs(keys[a] - keys[b])) <= reach[a] + reach[b]:
+            doubtful.update((int(a), int(b)))
+    return len(idx) - len(doubtful)

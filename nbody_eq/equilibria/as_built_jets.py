@@ -38,6 +38,9 @@ class Numbers:
     def stack(self, items: list, axis: int):
         return np.stack(items, axis=axis)
 
+    def square(self, x):
+        return x * x
+
     def transpose(self, x, axes: tuple[int, ...]):
         return x.transpose(axes)
 
@@ -64,6 +67,11 @@ class BallNumbers(Numbers):
         from nbody_eq.intervals import cos
 
         return cos(x)
+
+    def square(self, x):
+        from nbody_eq.intervals import square
+
+        return square(x)
 
     def stack(self, items: list, axis: int):
         from nbody_eq.intervals import stack
@@ -148,6 +156,13 @@ class Jet:
         H = (a.H * b.v[:, None, None] + a.v[:, None, None] * b.H
              + a.g[:, :, None] * b.g[:, None, :] + a.g[:, None, :] * b.g[:, :, None])
         return Jet(v, g, H, self.nums)
+
+    def square(self) -> Jet:
+        """The square of a scalar jet (its value enclosed tightly: never below 0)."""
+        v2 = self.v * 2.0
+        g = self.g * v2[:, None]
+        H = self.H * v2[:, None, None] + (self.g[:, :, None] * self.g[:, None, :]) * 2.0
+        return Jet(self.nums.square(self.v), g, H, self.nums)
 
     def times_constant(self, M) -> Jet:
         """This scalar jet times a constant tensor M: a tensor jet of M's shape."""
