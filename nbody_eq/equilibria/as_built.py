@@ -357,7 +357,7 @@ def prove(found: AsBuiltSearch) -> tuple[list[dict], int, str | None]:
         return [dict(none) for _ in range(len(found.states))], 0, str(exc)
     if len(found.states) == 0:
         return [], 0, None
-    proofs = prove_points(form, form.coordinates(found.states))
+    proofs = prove_points(form, *form.chart(found.states))
     return certificate_records(proofs), proven_distinct(form, proofs), None
 
 

@@ -40,6 +40,7 @@ from nbody_eq.tolerances import ANGLE_MARGIN, CHART_MARGIN
 
 GRAVITY_WEIGHTS = np.diag([0.0, 1.0, -3.0])  # G = R_0ᵀ diag(0, 1, −3) R_0
 TURN_AXES = np.eye(3)  # the 180° turns of the whole system: about x1, x2, x3
+_TURNS = np.array([np.diag(d) for d in ((1, 1, 1), (1, -1, -1), (-1, 1, -1), (-1, -1, 1))], float)
 
 
 class NotCertifiable(Exception):
@@ -244,12 +245,16 @@ class Formulation:
     def coordinates(self, state: State) -> np.ndarray:
         """x in the fundamental chart of each state (its root turned by the 180° turn that brings it
         there: the same critical point up to the symmetry), angles into the search box."""
-        p, _ = chart_coordinates(state.root)
+        return self.chart(state)[0]
+
+    def chart(self, state: State) -> tuple[np.ndarray, np.ndarray]:
+        """(x, turn): :meth:`coordinates` and the turn c with state = D_c · (the state at x)."""
+        p, turn = chart_coordinates(state.root)
         low, high = self.domain()
         theta = np.stack([state.angles[:, self._angle_index(c)] for c in self.columns], axis=1) \
             if self.columns else np.zeros((len(state), 0))
         theta = theta - 2.0 * math.pi * np.floor((theta - low[3:]) / (2.0 * math.pi))
-        return np.concatenate([p, theta], axis=1)
+        return np.concatenate([p, theta], axis=1), turn
 
     def _angle_index(self, column: int) -> int:
         slot = next(s for s in self.mech.slots if s.column <= column < s.column + s.size)
@@ -415,11 +420,19 @@ class PointProofs:
     radius: np.ndarray
     zero_low: np.ndarray
     zero_high: np.ndarray
+    turn: np.ndarray  # per point: the 180° turn (0: none, c: about x_c) that maps it to its state
+
+    def states(self, form: Formulation) -> State:
+        """The critical points as states (the turns applied)."""
+        st = form.state(self.points)
+        root = np.stack([_TURNS[c] for c in self.turn]) @ st.root if len(st) else st.root
+        return State(root, st.angles, st.relative)
 
 
-def prove_points(form: Formulation, x: np.ndarray) -> PointProofs:
+def prove_points(form: Formulation, x: np.ndarray, turn: np.ndarray | None = None) -> PointProofs:
     """Existence and uniqueness of a critical point near each x (k, n), by the Krawczyk test on the boxes
-    of half-widths KRAWCZYK_POINT_RADII about its Newton-polished point, widest first."""
+    of half-widths KRAWCZYK_POINT_RADII about its Newton-polished point, widest first; ``turn`` (k,): the
+    180° turn that maps each chart point to the state meant (see :meth:`Formulation.chart`)."""
     from nbody_eq.intervals import Ball
     from nbody_eq.krawczyk import krawczyk, refine
     from nbody_eq.tolerances import KRAWCZYK_POINT_RADII
@@ -443,7 +456,8 @@ def prove_points(form: Formulation, x: np.ndarray) -> PointProofs:
         zlo[idx], zhi[idx] = K.lo[good], K.hi[good]
     if proven.any():
         zlo[proven], zhi[proven] = refine(form.enclose, zlo[proven], zhi[proven])
-    return PointProofs(y, proven, radius, zlo, zhi)
+    turn = np.zeros(k, int) if turn is None else np.asarray(turn, int)
+    return PointProofs(y, proven, radius, zlo, zhi, turn)
 
 
 def certificate_records(proofs: PointProofs) -> list[dict]:
@@ -467,7 +481,7 @@ def proven_distinct(form: Formulation, proofs: PointProofs) -> int:
     idx = np.flatnonzero(proofs.proven)
     if len(idx) < 2:
         return len(idx)
-    keys = form.mech.attitudes(form.state(proofs.points[idx])).reshape(len(idx), -1)
+    keys = form.mech.attitudes(proofs.states(form).take(idx)).reshape(len(idx), -1)
     half = 0.5 * np.max(proofs.zero_high[idx] - proofs.zero_low[idx], axis=1)
     reach = 2.0 * form.n * half + 1e3 * EPS
     pairs = cKDTree(keys).query_pairs(2.0 * float(reach.max()), p=np.inf, output_type="ndarray")

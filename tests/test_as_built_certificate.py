@@ -1,0 +1,214 @@
+"""Issue 20, the Krawczyk certificate of the mechanism as built: the jets against the model's float
+potential (finite differences), their interval enclosures against sampled points, the generic branch and
+prune on textbook systems (known roots, a double root left over, a root-free box excluded), the chart's
+turns, and the proofs of the solve: every point of the search and of the independent oracle proven,
+continua held, unit rescaling without effect."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from nbody_eq.config import parse_config
+from nbody_eq.equilibria.as_built import search, sign_images
+from nbody_eq.equilibria.as_built_certificate import (
+    Formulation,
+    _turned,
+    cayley,
+    chart_coordinates,
+    prove_points,
+    proven_distinct,
+)
+from nbody_eq.equilibria.enumerate import solve
+from nbody_eq.intervals import Ball, stack
+from nbody_eq.krawczyk import branch_and_prune
+from nbody_eq.model import System
+from nbody_eq.model.as_built import Mechanism
+from nbody_eq.tolerances import KRAWCZYK_POINT_RADII
+from tests.test_as_built_equilibria import random_as_built
+
+
+def _system(seed: int, hinges: int, universal: bool, springs: bool) -> tuple[dict, System]:
+    cfg = random_as_built(np.random.default_rng(seed), hinges, universal, springs)
+    return cfg, System.from_config(parse_config(cfg))
+
+
+@pytest.mark.parametrize(("seed", "hinges", "universal"), [(0, 1, False), (1, 2, True)])
+def test_jets_are_the_model_potential_and_its_derivatives(seed: int, hinges: int, universal: bool) -> None:
+    _, system = _system(seed, hinges, universal, True)
+    mech = Mechanism(system.canonical)
+    form = Formulation.of(mech)
+    rng = np.random.default_rng(seed)
+    x = rng.uniform(-1.0, 1.0, (6, form.n)) * np.r_[np.ones(3), np.full(form.n - 3, 2.5)]
+    V, F, J = form.potential(x)
+    assert np.allclose(V, mech.potential(form.state(x)), rtol=0, atol=1e-13)  # the model's own V
+    h = 1e-6
+    eye = np.eye(form.n) * h
+    dV = np.stack([(mech.potential(form.state(x + e)) - mech.potential(form.state(x - e))) / (2 * h)
+                   for e in eye], axis=1)
+    dF = np.stack([(form.f_and_jacobian(x + e)[0] - form.f_and_jacobian(x - e)[0]) / (2 * h) for e in eye],
+                  axis=2)
+    assert np.max(np.abs(F - dV)) < 1e-7 * max(1.0, np.abs(F).max())
+    assert np.max(np.abs(J - dF)) < 1e-7 * max(1.0, np.abs(J).max())
+    assert np.max(np.abs(J - np.swapaxes(J, 1, 2))) < 1e-12 * np.abs(J).max()
+
+
+def test_interval_jets_enclose_every_point_of_their_boxes() -> None:
+    _, system = _system(2, 2, True, True)
+    form = Formulation.of(Mechanism(system.canonical))
+    rng = np.random.default_rng(7)
+    lo = rng.uniform(-1.0, 1.0, (40, form.n))
+    hi = lo + rng.uniform(0.0, 0.2, lo.shape)
+    F, J = form.enclose(Ball.from_bounds(lo, hi))
+    for _ in range(5):
+        pts = lo + rng.uniform(0.0, 1.0, lo.shape) * (hi - lo)
+        f, j = form.f_and_jacobian(pts)
+        assert F.contains(f).all() and J.contains(j).all()
+    # point boxes: tight
+    Fp, _ = form.enclose(Ball(lo))
+    assert np.max(Fp.rad) < 1e-11
+
+
+def _circle_line(X: Ball) -> tuple[Ball, Ball]:
+    """F = (x² + y² − 4, x − y): roots ±(√2, √2)."""
+    x, y = X[:, 0], X[:, 1]
+    one = Ball(np.ones(len(X)))
+    return (stack([x.sqr() + y.sqr() - 4.0, x - y], axis=1),
+            stack([stack([x * 2.0, y * 2.0], axis=1), stack([one, -one], axis=1)], axis=1))
+
+
+def test_branch_and_prune_proves_the_two_roots_of_a_circle_and_a_line() -> None:
+    out = branch_and_prune(_circle_line, np.array([-3.0, -3.0]), np.array([3.0, 3.0]))
+    assert out.complete and len(out.certified) == 2
+    r = np.sqrt(2.0)
+    roots = np.array([[r, r], [-r, -r]])
+    lo, hi = out.certified.zero_low, out.certified.zero_high
+    for root in roots:  # each root in exactly one certified enclosure
+        assert np.sum(np.all((lo <= root) & (root <= hi), axis=1)) == 1
+
+
+def test_a_double_root_stays_unresolved_and_a_root_free_box_is_excluded() -> None:
+    def double(X: Ball) -> tuple[Ball, Ball]:  # (x − 1)², y: a double root at (1, 0)
+        x, y = X[:, 0], X[:, 1]
+        zero, one = Ball(np.zeros(len(X))), Ball(np.ones(len(X)))
+        return (stack([(x - 1.0).sqr(), y], axis=1),
+                stack([stack([(x - 1.0) * 2.0, zero], axis=1), stack([zero, one], axis=1)], axis=1))
+
+    out = branch_and_prune(double, np.array([-3.0, -3.0]), np.array([3.0, 3.0]))
+    assert not out.complete and len(out.certified) == 0 and not out.budget_spent
+    assert np.any(np.all((out.left_low <= [1.0, 0.0]) & ([1.0, 0.0] <= out.left_high), axis=1))
+    assert np.all(np.abs(out.left_low[:, 0] - 1.0) < 1e-6)  # left over only around the double root
+
+    def no_root(X: Ball) -> tuple[Ball, Ball]:  # x² + y² + 1 > 0
+        F, J = _circle_line(X)
+        return stack([F[:, 0] + 5.0, F[:, 1]], axis=1), J
+
+    out = branch_and_prune(no_root, np.array([-3.0, -3.0]), np.array([3.0, 3.0]))
+    assert out.complete and len(out.certified) == 0 and out.excluded >= 1
+
+
+def test_the_turns_map_the_chart_onto_itself_and_cover_so3() -> None:
+    rng = np.random.default_rng(3)
+    from scipy.spatial.transform import Rotation
+
+    R = Rotation.random(200, random_state=rng).as_matrix()
+    p, c = chart_coordinates(R)
+    assert np.all(np.abs(p) <= 1.0 + 1e-12)  # the fundamental chart: the largest component first
+    turns = [np.eye(3)] + [np.diag(d) for d in ((1, -1, -1), (-1, 1, -1), (-1, -1, 1))]
+    for k in range(4):
+        sel = c == k
+        assert np.allclose(cayley(p[sel]), turns[k] @ R[sel], atol=1e-12)
+    q = rng.uniform(-1.0, 1.0, (50, 3))
+    q[:, 0] = np.sign(q[:, 0]) * rng.uniform(0.95, 1.0, 50)  # near the face p1 = ±1: the x1 turn keeps it
+    lo, hi = np.c_[q - 1e-9, np.zeros((50, 1))], np.c_[q + 1e-9, np.zeros((50, 1))]
+    form = Formulation.of(Mechanism(_system(0, 1, False, False)[1].canonical))
+    image, reach = _turned(form, lo, hi, 1)
+    assert reach.all()
+    assert np.allclose(cayley(image.mid[:, :3]), turns[1] @ cayley(q), atol=1e-8)
+    assert np.max(image.rad) < 1e-8 and np.all(np.abs(image.mid[:, 0]) <= 1.0 / 0.95)
+
+
+@pytest.mark.parametrize(("seed", "hinges", "universal", "springs"), [
+    (0, 1, False, False), (1, 1, False, True), (2, 2, False, True),
+    pytest.param(3, 1, True, False, marks=pytest.mark.slow),
+    pytest.param(5, 2, True, True, marks=pytest.mark.slow),
+    pytest.param(4, 3, False, True, marks=pytest.mark.slow),
+])
+def test_every_point_of_the_search_and_of_the_oracle_is_proven(seed: int, hinges: int, universal: bool,
+                                                                 springs: bool) -> None:
+    oracle = pytest.importorskip("tests.oracles.as_built")
+    cfg, system = _system(seed, hinges, universal, springs)
+    found = search(system.canonical, seed=seed)
+    form = Formulation.of(found.mechanism, found.spins)
+    proofs = prove_points(form, *form.chart(found.states))
+    assert proofs.proven.all() and set(proofs.radius) <= set(KRAWCZYK_POINT_RADII)
+    assert np.all((proofs.zero_low <= proofs.points) & (proofs.points <= proofs.zero_high))
+    assert np.max(proofs.zero_high - proofs.zero_low) < 1e-8
+    assert proven_distinct(form, proofs) == len(found.states)
+    # the independent oracle's critical points: each proven too (in the file's units: same chart)
+    theirs = oracle.AsBuilt(cfg)
+    crit = oracle.critical_points(theirs, 60, seed=seed)
+    R, _ = theirs.kinematics(crit.conf)
+    mech = Mechanism(system)
+    theirs_x = Formulation.of(mech).coordinates(mech.state_from_attitudes(R))
+    assert prove_points(Formulation.of(Mechanism(system.canonical)), theirs_x).proven.all()
+
+
+def test_the_solve_carries_a_krawczyk_certificate_per_equilibrium() -> None:
+    _, system = _system(1, 1, False, True)
+    result = solve(system, stability=False)
+    assert result.equilibria and not result.complete
+    for e in result.equilibria:
+        assert e.certificate["method"] == "krawczyk" and e.certificate["real"] == "proven"
+        assert e.certificate["radius"] in KRAWCZYK_POINT_RADII
+    scope = result.scope[0]
+    assert scope.proof == "none" and scope.certified_distinct == sum(e.multiplicity for e in result.equilibria)
+    assert "Krawczyk" in scope.reason
+
+
+def test_a_free_spin_is_held_and_its_equilibria_still_proven() -> None:
+    cfg = {"bodies": [{"name": "bus", "mass": 10, "inertia": [3, 4, 5]},
+                      {"name": "boom", "mass": 1, "shape": {"cylinder": {"radius": 0.05, "length": 2.0}}}],
+           "joints": [{"name": "roll", "bodies": ["bus", "boom"], "points": [[1, 0, 0], [-1, 0, 0]],
+                       "type": "hinge", "axis": [1, 0, 0], "built": np.eye(3).tolist()}]}
+    result = solve(System.from_config(parse_config(cfg)), stability=False)
+    assert result.continua and result.continua[0].kind == "free spin"
+    assert all(e.certificate["method"] == "krawczyk" for e in result.equilibria)
+
+
+def test_a_ball_joint_is_reported_as_not_proven_with_its_reason() -> None:
+    cfg, _ = _system(0, 1, False, True)
+    cfg["bodies"].append({"name": "tip", "mass": 0.5, "shape": {"box": [0.3, 0.4, 0.5]}})
+    cfg["joints"].append({"name": "free", "bodies": ["b1", "tip"], "points": [[0.2, 0, 0], [0, 0.1, 0]],
+                          "built": np.eye(3).tolist(), "stiffness": [1.0, 1.0, 1.0]})
+    system = System.from_config(parse_config(cfg))
+    found = search(system.canonical)
+    from nbody_eq.equilibria.as_built import prove
+
+    records, distinct, why = prove(found)
+    assert distinct == 0 and all(r["method"] == "none" for r in records) and "free" in why
+
+
+def test_unit_rescaling_gives_the_same_proofs() -> None:
+    cfg, system = _system(2, 2, False, True)
+    scaled = {**cfg, "bodies": [{**b, "mass": b["mass"] * 1e6,
+                                 "shape": {"box": [s * 1e-3 for s in b["shape"]["box"]]}} for b in cfg["bodies"]],
+              "joints": [{**j, "points": (np.array(j["points"]) * 1e-3).tolist(),
+                          "stiffness": (np.array(j["stiffness"]) * 1e6 * 1e-6).tolist()} for j in cfg["joints"]]}
+    a = solve(system, stability=False)
+    b = solve(System.from_config(parse_config(scaled)), stability=False)
+    assert len(a.equilibria) == len(b.equilibria)
+    assert [e.certificate for e in a.equilibria] == [e.certificate for e in b.equilibria]
+    assert a.scope[0].certified_distinct == b.scope[0].certified_distinct
+    for x, y in zip(a.equilibria, b.equilibria, strict=True):
+        assert np.allclose(x.rotations, y.rotations, atol=1e-8)
+
+
+def test_sign_images_are_distinct_proven_points() -> None:
+    _, system = _system(0, 1, False, False)
+    found = search(system.canonical)
+    form = Formulation.of(found.mechanism, found.spins)
+    one = found.states.take(np.arange(1))
+    proofs = prove_points(form, *form.chart(sign_images(one)))
+    # the four turns of one equilibrium share its chart point, yet are four critical points
+    assert proofs.proven.all() and proven_distinct(form, proofs) == 4
