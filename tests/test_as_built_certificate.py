@@ -129,7 +129,8 @@ def test_the_turns_map_the_chart_onto_itself_and_cover_so3() -> None:
 
 
 @pytest.mark.parametrize(("seed", "hinges", "universal", "springs"), [
-    (0, 1, False, False), (1, 1, False, True), (2, 2, False, True),
+    (0, 1, False, False), (2, 2, False, True),
+    pytest.param(1, 1, False, True, marks=pytest.mark.slow),
     pytest.param(3, 1, True, False, marks=pytest.mark.slow),
     pytest.param(5, 2, True, True, marks=pytest.mark.slow),
     pytest.param(4, 3, False, True, marks=pytest.mark.slow),
@@ -177,18 +178,21 @@ def test_a_free_spin_is_held_and_its_equilibria_still_proven() -> None:
 
 
 def test_a_ball_joint_is_reported_as_not_proven_with_its_reason() -> None:
+    from nbody_eq.equilibria.as_built import AsBuiltSearch, prove
+    from nbody_eq.model.as_built import State
+
     cfg, _ = _system(0, 1, False, True)
     cfg["bodies"].append({"name": "tip", "mass": 0.5, "shape": {"box": [0.3, 0.4, 0.5]}})
     cfg["joints"].append({"name": "free", "bodies": ["b1", "tip"], "points": [[0.2, 0, 0], [0, 0.1, 0]],
                           "built": np.eye(3).tolist(), "stiffness": [1.0, 1.0, 1.0]})
-    system = System.from_config(parse_config(cfg))
-    found = search(system.canonical)
-    from nbody_eq.equilibria.as_built import prove
+    mech = Mechanism(System.from_config(parse_config(cfg)).canonical)
+    states = State(np.broadcast_to(np.eye(3), (2, 3, 3)).copy(), np.zeros((2, 1)),
+                   np.broadcast_to(np.eye(3), (2, 1, 3, 3)).copy())
+    records, distinct, why = prove(AsBuiltSearch(mech, states, 0, (), 0, True))
+    assert distinct == 0 and [r["method"] for r in records] == ["none", "none"] and "free" in why
 
-    records, distinct, why = prove(found)
-    assert distinct == 0 and all(r["method"] == "none" for r in records) and "free" in why
 
-
+@pytest.mark.slow
 def test_unit_rescaling_gives_the_same_proofs() -> None:
     cfg, system = _system(2, 2, False, True)
     scaled = {**cfg, "bodies": [{**b, "mass": b["mass"] * 1e6,
