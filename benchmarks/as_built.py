@@ -2,12 +2,16 @@
 (4…7 coordinates), and configs/bus-two-arrays.yaml (two arrays and a boom on a universal joint: 7).
 
     python benchmarks/as_built.py [--batch 1000] [--quiet 2] [--cases 1,2,3,4,boom] [--no-oracle]
-                                  [--library DIR] [--seed 0]
+                                  [--library DIR] [--seed 0] [--boxes 0]
 
 Per system, the library's solve (``nbody_eq.solve(nbody_eq.load_system(file))``, verdicts included):
 wall and CPU seconds, paths tracked and finite roots (when a homotopy was used, '-' otherwise), the
 attitude tuples it found, its classes, whether it calls the result complete, and the peak RSS of this
-process so far (resource.getrusage); then the independent oracle (tests/oracles/as_built.py: rounds
+process so far (resource.getrusage); the Krawczyk proofs (the search and the proofs of its points timed
+apart, on the nondimensional system): seconds of the search, seconds of the proofs, tuples proven, proven
+pairwise distinct; with ``--boxes N`` the branch and prune over the whole domain
+(``as_built_certificate.certify``, budget N boxes): seconds, boxes processed, excluded, left over, zeros
+certified; then the independent oracle (tests/oracles/as_built.py: rounds
 of multi-start Newton, ``--batch`` random starts and as many on the principal axes, until ``--quiet``
 rounds add nothing; '+' after the starts: it stopped still finding): its distinct critical points, its
 classes, seconds and starts; last the comparison — library classes that are verified critical points of
@@ -89,6 +93,34 @@ def library_solve(cfg: dict, workdir: str):
     return result, time.perf_counter() - w, time.process_time() - c
 
 
+def proofs(cfg: dict, workdir: str, boxes: int) -> list[str]:
+    """[search s, proof s, proven, distinct, (B&P s, processed, excluded, left, certified)] of the library."""
+    import nbody_eq
+    from nbody_eq.equilibria.as_built import prove
+    from nbody_eq.equilibria.as_built import search as lib_search
+    from nbody_eq.equilibria.as_built_certificate import NotCertifiable, certify
+
+    system = nbody_eq.load_system(os.path.join(workdir, f"{cfg['name']}.yaml")).canonical
+    w = time.perf_counter()
+    found = lib_search(system)
+    t_search = time.perf_counter() - w
+    w = time.perf_counter()
+    records, distinct_, _ = prove(found)
+    t_proof = time.perf_counter() - w
+    out = [f"{t_search:.1f}", f"{t_proof:.1f}", str(sum(r["method"] == "krawczyk" for r in records)),
+           str(distinct_)]
+    if boxes:
+        w = time.perf_counter()
+        try:
+            c = certify(system, frozen=found.spins, max_boxes=boxes)
+            o = c.outcome
+            out += [f"{time.perf_counter() - w:.0f}", str(o.processed), str(o.excluded), str(len(o.left_low)),
+                    str(len(c.states))]
+        except NotCertifiable:
+            out += ["-"] * 5
+    return out
+
+
 def compare(mech: AsBuilt, found, result) -> dict:
     """The library's classes against the oracle's: how many of the library's representatives respect
     the joints and are critical points of the oracle's V ('verified'), how many classes only the
@@ -122,13 +154,17 @@ def main(argv=None) -> int:
     ap.add_argument("--no-oracle", action="store_true", help="skip the oracle")
     ap.add_argument("--library", help="import nbody_eq from this checkout")
     ap.add_argument("--seed", type=int, default=0, help="seed of the oracle's starts")
+    ap.add_argument("--boxes", type=int, default=0,
+                    help="also run the branch and prune over the whole domain with this box budget")
     args = ap.parse_args(argv)
     if args.library:
         sys.path.insert(0, os.path.abspath(args.library))
     import nbody_eq
 
     hdr = (f"{'system':<16} {'coords':>6} {'wall [s]':>9} {'cpu [s]':>8} {'paths':>6} {'finite':>6} "
-           f"{'tuples':>6} {'classes':>7} {'complete':>8} {'RSS MB':>7} | {'oracle':>6} {'classes':>7} "
+           f"{'tuples':>6} {'classes':>7} {'complete':>8} {'RSS MB':>7} | {'search':>6} {'proofs':>6} "
+           f"{'proven':>6} {'distinct':>8}{' | B&P s  boxes  excl  left  cert' if args.boxes else ''} | "
+           f"{'oracle':>6} {'classes':>7} "
            f"{'[s]':>6} {'starts':>6} | {'verified':>8} {'lib only':>8} {'oracle only':>11}")
     rows = [f"nbody_eq from {os.path.dirname(os.path.abspath(nbody_eq.__file__))}", hdr, "-" * len(hdr)]
     print("\n".join(rows), flush=True)
@@ -148,6 +184,9 @@ def main(argv=None) -> int:
                 lib = [f"{wall:.2f}", f"{cpu:.2f}", paths, finite, tuples, len(result.equilibria),
                        str(result.complete)]
             rss = f"{peak_mb():.0f}"
+            none = ["-"] * (4 + 5 * bool(args.boxes))
+            proof = proofs(cfg, workdir, args.boxes) if wall is not None else none
+            bnp = (" | " + " ".join(f"{v:>5}" for v in proof[4:])) if args.boxes else ""
             orc = ["-"] * 4
             cmp = {"verified": "-", "lib_only": "-", "oracle_only": "-"}
             if not args.no_oracle:
@@ -161,7 +200,8 @@ def main(argv=None) -> int:
                 classes = cmp.get("oracle_classes", len(distinct(physical_key(mech, found.conf))))
                 orc = [len(found), classes, f"{t:.0f}", f"{starts}{'' if settled else '+'}"]
             line = (f"{label:<16} {mech.dof:>6} {lib[0]:>9} {lib[1]:>8} {lib[2]:>6} {lib[3]:>6} "
-                    f"{lib[4]:>6} {lib[5]:>7} {lib[6]:>8} {rss:>7} | {orc[0]:>6} {orc[1]:>7} {orc[2]:>6} "
+                    f"{lib[4]:>6} {lib[5]:>7} {lib[6]:>8} {rss:>7} | {proof[0]:>6} {proof[1]:>6} "
+                    f"{proof[2]:>6} {proof[3]:>8}{bnp} | {orc[0]:>6} {orc[1]:>7} {orc[2]:>6} "
                     f"{orc[3]:>6} | {cmp['verified']:>8} {cmp['lib_only']:>8} {cmp['oracle_only']:>11}")
             rows.append(line)
             print(line, flush=True)

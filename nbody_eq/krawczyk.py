@@ -77,7 +77,8 @@ def sane(b: Ball) -> Ball:
 
 
 def _enclosures(enclose: Enclosure, X: Ball) -> tuple[Ball, Ball]:
-    F, J = enclose(X)
+    with np.errstate(invalid="ignore", over="ignore"):  # inf·0 and overflows: made the whole line below
+        F, J = enclose(X)
     return sane(F), sane(J)
 
 

@@ -145,13 +145,13 @@ class Formulation:
         if m:
             M = self._M(Jet.variables(x[:, 3:], nums))
         else:
-            M = Jet.variables(x[:, :1], nums)[0].constant_like(self.mech.system.A[:3, :3])
+            M = Jet.variables(x[:, :1], nums)[0].constant_like(self.deviatoric()[0][:3, :3])
         Mv, Gv = M.v, G.v
 
         def dot(a, b):  # −½ ⟨a, b⟩ over the last two axes
             return (a * b).sum(axis=-1).sum(axis=-1) * -0.5
 
-        value = dot(Mv, Gv)
+        value = dot(Mv, Gv) + self.deviatoric()[1]
         grad_p = dot(G.g, Mv[:, None])
         H_pp = dot(G.H, Mv[:, None, None])
         k, rest = self.springs
@@ -210,7 +210,20 @@ class Formulation:
                 rel = rel @ self._rot(var, where, slot.column + 1, joint.axes[1], one)
             P[far] = P[near] @ (rel if joint.bodies[0] == near else rel.T)
         Pstack = stack(P, axis=-3).tail_transpose((1, 0, 2)).tail_reshape((3, 3 * system.n))
-        return (Pstack @ system.A) @ Pstack.T
+        return (Pstack @ self.deviatoric()[0]) @ Pstack.T
+
+    def deviatoric(self) -> tuple[np.ndarray, float]:
+        """(A with every diagonal block's isotropic part c_i I removed, Σ c_i).  Exact: P_i c_i I P_iᵀ =
+        c_i I and ⟨I, G⟩ = tr diag(0, 1, −3) = −2, so V changes by the constant −Σ c_i — but the large
+        isotropic parts (the augmented bodies' polar moments) no longer widen every interval enclosure."""
+        A = np.array(self.mech.system.A, float)
+        shift = 0.0
+        for i in range(self.mech.system.n):
+            block = A[3 * i:3 * i + 3, 3 * i:3 * i + 3]
+            c = float(np.trace(block)) / 3.0
+            block -= c * np.eye(3)
+            shift += c
+        return A, shift
 
     @staticmethod
     def _rot(var: list[Jet], where: dict, column: int, axis: np.ndarray, one: Jet) -> Jet:
