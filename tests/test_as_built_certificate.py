@@ -167,14 +167,40 @@ def test_the_solve_carries_a_krawczyk_certificate_per_equilibrium() -> None:
     assert "Krawczyk" in scope.reason
 
 
-def test_a_free_spin_is_held_and_its_equilibria_still_proven() -> None:
+@pytest.mark.slow
+def test_a_free_spin_is_a_continuum_and_the_rest_is_proven_complete() -> None:
     cfg = {"bodies": [{"name": "bus", "mass": 10, "inertia": [3, 4, 5]},
                       {"name": "boom", "mass": 1, "shape": {"cylinder": {"radius": 0.05, "length": 2.0}}}],
            "joints": [{"name": "roll", "bodies": ["bus", "boom"], "points": [[1, 0, 0], [-1, 0, 0]],
                        "type": "hinge", "axis": [1, 0, 0], "built": np.eye(3).tolist()}]}
     result = solve(System.from_config(parse_config(cfg)), stability=False)
     assert result.continua and result.continua[0].kind == "free spin"
+    assert result.complete and result.scope[0].proof == "proven" and result.proven
+    # the rigid pair has the 24 attitudes of one rigid body, each proven (a circle of boom angles each)
+    assert result.scope[0].certified_distinct == 24 == result.summary[0].solutions
     assert all(e.certificate["method"] == "krawczyk" for e in result.equilibria)
+
+
+def test_beyond_the_size_limit_the_proof_of_completeness_is_not_attempted_and_says_so() -> None:
+    from nbody_eq.equilibria.as_built import CERTIFY_MAX_COORDINATES, prove_all
+
+    _, system = _system(0, 1, False, False)
+    found = search(system.canonical)
+    assert found.mechanism.dim > CERTIFY_MAX_COORDINATES
+    proof = prove_all(found)
+    assert not proof.complete and "not run beyond" in proof.account
+    assert proof.distinct == len(found.states)
+
+
+def test_a_small_box_budget_leaves_boxes_and_names_them() -> None:
+    from nbody_eq.equilibria.as_built_certificate import certify
+
+    _, system = _system(0, 1, False, False)
+    cert = certify(system.canonical, max_boxes=300)
+    assert not cert.complete and cert.outcome.budget_spent and "budget" in cert.reason()
+    # whatever it certified on the way is a true critical point of the model
+    if len(cert.states):
+        assert np.max(Mechanism(system.canonical).residual(cert.states)) < 1e-9
 
 
 def test_a_ball_joint_is_reported_as_not_proven_with_its_reason() -> None:

@@ -43,6 +43,9 @@ QUIET_ROUNDS = 2  # rounds in a row that find nothing new end the search
 MAX_ROUNDS = 60  # at most this many rounds
 GRID_MAX = 4096  # grid points at most (joint angles in steps of 90°)
 SPIN_RTOL = 1e-7  # moments this close (relative) count as equal for a free spin
+CERTIFY_MAX_COORDINATES = 3  # the branch and prune over the whole domain is run up to this many chart
+# coordinates (root attitude + joint angles less free spins): beyond, its enclosures are too wide yet
+CERTIFY_BOXES = 60_000  # its box budget
 
 
 @dataclass(frozen=True)
@@ -274,10 +277,10 @@ def solve_as_built(system: System, *, seed: int = 0, stability: bool = True,
         progress(f"{MODEL}: multi-start Newton search")
     found = search(system.canonical, seed=seed)
     mech = Mechanism(system)  # the same coordinates in the file's units: loads, verdicts
-    states = found.states
     if progress:
-        progress(f"{MODEL}: Krawczyk proofs of {len(states)} critical points")
-    records, distinct, why_not = prove(found)
+        progress(f"{MODEL}: Krawczyk proofs of {len(found.states)} critical points")
+    proof = prove_all(found, progress)
+    states, records, distinct = proof.states, proof.records, proof.distinct
     R = mech.attitudes(states)
     residual = found.mechanism.residual(states)
     k, _ = mech.spring
@@ -312,30 +315,95 @@ def solve_as_built(system: System, *, seed: int = 0, stability: bool = True,
             stability=judged[c], joints=tuple(loads[c]), certificate=records[idx]))
     settled = "until rounds of new starts found nothing new" if found.settled else \
         f"stopped after {MAX_ROUNDS} rounds still finding new ones"
-    proven = sum(r["method"] == "krawczyk" for r in records)
-    reason = (f"not certified complete: multi-start Newton on grad V over root attitude x joint coordinates "
-              f"({mech.dim} coordinates, {found.starts} starts, {settled}); a thorough search, not a proof "
-              f"that nothing else exists (each listed equilibrium is proven by the Krawczyk test: "
-              f"{proven} of {len(records)} attitude tuples, {distinct} proven distinct"
-              + (f"; {why_not}" if why_not else "") + ")")
+    searched = (f"multi-start Newton on grad V over root attitude x joint coordinates ({mech.dim} "
+                f"coordinates, {found.starts} starts, {settled})")
+    reason = None if proof.complete else (f"not certified complete: {searched}; a thorough search, not a "
+                                          f"proof that nothing else exists ({proof.account})")
     continua = tuple(Continuum(
         family=MODEL, branch=MODEL, kind="free spin",
         description=f"{MODEL}: every equilibrium listed stands for a circle of them — body "
                     f"'{system.bodies[_body(mech, c)].name}' turns freely about its hinge axis",
         details={"joint_coordinate": mech.names[c]}) for c in found.spins)
-    diagnostics = [f"{MODEL}: {reason}"]
+    diagnostics = [f"{MODEL}: {reason}"] if reason else []
     if found.singular:
         diagnostics.append(f"{MODEL}: {found.singular} equilibrium point(s) with a singular Hessian that is "
                            "not a recognised free spin (a continuum or a bifurcation)")
-    summary = (BranchSummary(family=MODEL, branch="all", solutions=len(states),
-                             method=f"multi-start Newton on grad V ({mech.dim} coordinates), Krawczyk "
-                                    "proof of each point", complete=False,
-                             continua=len(continua), certified_distinct=distinct, proof="none"),)
-    scope = (FamilyScope(MODEL, True, reason, "none", distinct),)
-    return SolveResult(system, tuple(equilibria), continua, summary, False, tuple(diagnostics),
+    method = (f"Krawczyk branch and prune ({proof.formulation_size} chart coordinates, {proof.boxes} boxes)"
+              if proof.complete else f"multi-start Newton on grad V ({mech.dim} coordinates), Krawczyk "
+                                     "proof of each point")
+    verdict = "proven" if proof.complete else "none"
+    summary = (BranchSummary(family=MODEL, branch="all", solutions=len(states), method=method,
+                             complete=proof.complete, continua=len(continua), certified_distinct=distinct,
+                             proof=verdict),)
+    scope = (FamilyScope(MODEL, True, reason, verdict, distinct),)
+    return SolveResult(system, tuple(equilibria), continua, summary, proof.complete, tuple(diagnostics),
                        (f"the mechanism as built is the model of this solve (joints with 'built': "
                         f"{', '.join(j.name for j in system.joints if j.built is not None)})",),
                        scope, seed)
+
+
+@dataclass(frozen=True)
+class Proof:
+    """The equilibria a solve lists and what is proven about them: ``states`` with their certificate
+    ``records``, how many are proven pairwise distinct, whether the list is proven complete (branch and
+    prune over the whole domain), and an account in words."""
+
+    states: State
+    records: list[dict]
+    distinct: int
+    complete: bool
+    account: str
+    boxes: int = 0
+    formulation_size: int = 0
+
+
+def prove_all(found: AsBuiltSearch, progress: Callable[[str], None] | None = None) -> Proof:
+    """Krawczyk proofs of the search's points (:func:`prove`) and, for mechanisms of at most
+    CERTIFY_MAX_COORDINATES chart coordinates, the branch and prune over the whole fundamental domain
+    (``as_built_certificate.certify``, CERTIFY_BOXES boxes at most): when it is complete and holds every
+    point of the search, its set is the answer, proven complete."""
+    from nbody_eq.equilibria.as_built_certificate import NotCertifiable, certify
+
+    records, distinct, why_not = prove(found)
+    proven = sum(r["method"] == "krawczyk" for r in records)
+    account = (f"each listed equilibrium is proven by the Krawczyk test: {proven} of {len(records)} attitude "
+               f"tuples, {distinct} proven distinct" + (f"; {why_not}" if why_not else ""))
+    size = found.mechanism.dim - len(found.spins)
+    if why_not is not None:
+        return Proof(found.states, records, distinct, False, account)
+    if size > CERTIFY_MAX_COORDINATES:
+        return Proof(found.states, records, distinct, False, account + (
+            f"; the branch and prune that would prove completeness is not run beyond "
+            f"{CERTIFY_MAX_COORDINATES} chart coordinates ({size} here)"))
+    if progress:
+        progress(f"{MODEL}: Krawczyk branch and prune over {size} chart coordinates")
+    try:
+        cert = certify(found.mechanism.system, frozen=found.spins, max_boxes=CERTIFY_BOXES)
+    except NotCertifiable as exc:  # pragma: no cover - prove() said it is covered
+        return Proof(found.states, records, distinct, False, f"{account}; {exc}")
+    boxes = cert.outcome.processed
+    if not cert.complete:
+        return Proof(found.states, records, distinct, False,
+                     f"{account}; branch and prune over {size} chart coordinates, {boxes} boxes: "
+                     f"{cert.reason()}", boxes, size)
+    mech = found.mechanism
+    if len(found.states) and len(cert.states):
+        mine, theirs = keys(mech, cert.states), keys(mech, found.states)
+        gap = np.max(np.abs(theirs[:, None] - mine[None]), axis=2).min(axis=1)
+        missing = np.flatnonzero(gap > DEDUPE_TOL)
+    else:
+        missing = np.arange(len(found.states))
+    certificate = [{"method": "krawczyk", "alpha": None, "beta": None, "gamma": None, "radius": float(r),
+                    "real": "proven"} for r in cert.radius]
+    if len(missing):  # the search found a point the proof says cannot exist: never drop it
+        return Proof(State.concat([cert.states, found.states.take(missing)]),
+                     certificate + [records[i] for i in missing], len(cert.states), False,
+                     f"{account}; branch and prune ({boxes} boxes) complete, yet {len(missing)} point(s) of "
+                     f"the search are not among its {len(cert.states)}: a contradiction, so nothing is "
+                     f"claimed", boxes, size)
+    return Proof(cert.states, certificate, len(cert.states), True,
+                 f"proven complete: Krawczyk branch and prune over {size} chart coordinates, {boxes} boxes, "
+                 f"{len(cert.states)} critical points each proven and pairwise distinct", boxes, size)
 
 
 def prove(found: AsBuiltSearch) -> tuple[list[dict], int, str | None]:

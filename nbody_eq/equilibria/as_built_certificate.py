@@ -208,7 +208,8 @@ class Formulation:
             rel = self._rot(var, where, slot.column, joint.axes[0], one) @ joint.built
             if joint.type == "universal":
                 rel = rel @ self._rot(var, where, slot.column + 1, joint.axes[1], one)
-            P[far] = P[near] @ (rel if joint.bodies[0] == near else rel.T)
+            rel = rel if joint.bodies[0] == near else rel.T
+            P[far] = rel if near == 0 else P[near] @ rel  # P_0 = I
         Pstack = stack(P, axis=-3).tail_transpose((1, 0, 2)).tail_reshape((3, 3 * system.n))
         return (Pstack @ self.deviatoric()[0]) @ Pstack.T
 
