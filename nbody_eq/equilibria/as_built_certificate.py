@@ -370,7 +370,8 @@ def _turned(form: Formulation, lo: np.ndarray, hi: np.ndarray, c: int):
     q0 = -p[:, c - 1]  # (w′, v′) = (−e·p, e + e × p) for q = (1, p)
     reach = q0.mag * (1.0 + CHART_MARGIN) >= 1.0  # |p′_c| = 1/|p_c| ≤ 1 + margin is needed
     qv = (Ball(skew(e)) @ p[..., None])[..., 0] + e
-    turned = qv * q0.reciprocal()[:, None]
+    with np.errstate(invalid="ignore"):  # q0 ∋ 0: the whole line (inf·0), handled by the caller
+        turned = qv * q0.reciprocal()[:, None]
     rest = Ball.from_bounds(lo[:, 3:], hi[:, 3:])
     return concatenate([turned, rest], axis=1), reach
 
@@ -406,11 +407,15 @@ def _copies(form: Formulation, zlo: np.ndarray, zhi: np.ndarray, low: np.ndarray
             if c == 0 and not np.any(s):
                 continue
             a, b = lo + s, hi + s
-            meets = np.all((b >= dlow) & (a <= dhigh), axis=1)
+            finite = np.all(np.isfinite(a) & np.isfinite(b), axis=1)
+            meets = np.all((b >= dlow) & (a <= dhigh), axis=1) | ~finite  # not enclosed: kept, undecided
             images.append((src[meets], a[meets], b[meets]))
     undecided = 0
     for src, a, b in images:
         for j, lo_j, hi_j in zip(src, a, b, strict=True):
+            if not (np.all(np.isfinite(lo_j)) and np.all(np.isfinite(hi_j))):
+                undecided += 1  # an image not enclosed: it might be any other zero
+                continue
             hit = np.all((hi_j >= zlo) & (lo_j <= zhi), axis=1)
             hit[j] = False
             for i in np.flatnonzero(hit):
