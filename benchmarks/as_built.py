@@ -19,6 +19,11 @@ the oracle's V, classes only the library lists, classes only the oracle found �
 against the oracle's in the same process.  If the library does not accept the as-built keys
 (``built``, ``rest``) the library columns say so and the oracle runs alone.  ``--library DIR`` imports
 nbody_eq from another checkout.  Progress goes to stderr.  Prints figures; not a timed test.
+
+Targets (issue 20): 5 coordinates ≤ 10 s, 7 coordinates ≤ 2 min, peak memory ≤ 2 GB — met by the solve
+with its per-point Krawczyk proofs (2 arrays: 3.7 s; 4 arrays: 20 s CPU, 76 s wall on a shared machine;
+107 MB).  Not met: the proof of completeness — the branch and prune over the 4-coordinate mechanism (1
+array) leaves 13 458 of 51 199 boxes after 49 s (``--cases 1 --boxes 50000``); docs/physics.md says why.
 """
 
 from __future__ import annotations

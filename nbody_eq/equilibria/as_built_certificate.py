@@ -441,9 +441,10 @@ class PointProofs:
     zero_high: np.ndarray
     turn: np.ndarray  # per point: the 180° turn (0: none, c: about x_c) that maps it to its state
 
-    def states(self, form: Formulation) -> State:
-        """The critical points as states (the turns applied)."""
-        st = form.state(self.points)
+    def states(self, form: Formulation, *, centres: bool = False) -> State:
+        """The critical points as states (the turns applied): at the polished points, or (``centres``) at
+        the midpoints of the zeros' enclosures (where |zero − midpoint| ≤ the half-width is proven)."""
+        st = form.state(0.5 * (self.zero_low + self.zero_high) if centres else self.points)
         root = np.stack([_TURNS[c] for c in self.turn]) @ st.root if len(st) else st.root
         return State(root, st.angles, st.relative)
 
@@ -490,9 +491,10 @@ def certificate_records(proofs: PointProofs) -> list[dict]:
 
 def proven_distinct(form: Formulation, proofs: PointProofs) -> int:
     """How many of the proven points are proven pairwise distinct critical points: two are when the
-    attitudes of every body at their polished points differ (max norm) by more than 2n times the sum of
-    their enclosures' half-widths (every entry of a body's attitude moves by at most 2 per unit of each
-    chart coordinate: ‖∂Cayley/∂p_k‖ ≤ 2, ‖∂Rot/∂θ‖ = 1), plus round-off."""
+    attitudes of every body at the midpoints of their zeros' enclosures differ (max norm) by more than 2n
+    times the sum of the enclosures' half-widths (every entry of a body's attitude moves by at most 2 per
+    unit of each chart coordinate: the angular velocity of Cayley(p) is 2(I + p̃)ṗ/(1 + pᵀp), of norm
+    ≤ 2|ṗ|, and ‖∂Rot/∂θ‖ = 1), plus round-off."""
     from scipy.spatial import cKDTree
 
     from nbody_eq.tolerances import EPS
@@ -500,7 +502,7 @@ def proven_distinct(form: Formulation, proofs: PointProofs) -> int:
     idx = np.flatnonzero(proofs.proven)
     if len(idx) < 2:
         return len(idx)
-    keys = form.mech.attitudes(proofs.states(form).take(idx)).reshape(len(idx), -1)
+    keys = form.mech.attitudes(proofs.states(form, centres=True).take(idx)).reshape(len(idx), -1)
     half = 0.5 * np.max(proofs.zero_high[idx] - proofs.zero_low[idx], axis=1)
     reach = 2.0 * form.n * half + 1e3 * EPS
     pairs = cKDTree(keys).query_pairs(2.0 * float(reach.max()), p=np.inf, output_type="ndarray")
