@@ -46,13 +46,16 @@ def _gamma(k: int) -> float:
 
 
 def _down(x: np.ndarray, ulps: int = 1) -> np.ndarray:
-    """A number ≤ every real within ``ulps`` ulp below x (outward rounding of a lower bound)."""
-    return x - (ulps + 1) * np.abs(np.spacing(x)) - _ETA
+    """A number ≤ every real within ``ulps`` ulp below x (outward rounding of a lower bound); ±inf stay
+    (np.spacing(inf) is NaN: an infinite bound must not turn into NaN)."""
+    with np.errstate(invalid="ignore"):
+        return np.where(np.isinf(x), x, x - (ulps + 1) * np.abs(np.spacing(x)) - _ETA)
 
 
 def _up(x: np.ndarray, ulps: int = 1) -> np.ndarray:
-    """A number ≥ every real within ``ulps`` ulp above x (outward rounding of an upper bound)."""
-    return x + (ulps + 1) * np.abs(np.spacing(x)) + _ETA
+    """A number ≥ every real within ``ulps`` ulp above x (outward rounding of an upper bound); ±inf stay."""
+    with np.errstate(invalid="ignore"):
+        return np.where(np.isinf(x), x, x + (ulps + 1) * np.abs(np.spacing(x)) + _ETA)
 
 
 def _as_ball(x: Ball | np.ndarray | float) -> Ball:

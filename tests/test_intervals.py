@@ -232,3 +232,12 @@ def test_square_is_tight_and_never_negative():
     around_zero = square(Ball(np.zeros(4), np.array([1.0, 2.0, 0.5, 3.0])))
     assert np.all(around_zero.lo >= -1e-12) and np.all(around_zero.hi >= [1.0, 4.0, 0.25, 9.0])
     assert np.all(around_zero.hi <= [1.0 + 1e-12, 4.0 + 1e-12, 0.25 + 1e-12, 9.0 + 1e-12])
+
+
+def test_an_infinite_radius_has_infinite_bounds_not_nan():
+    b = Ball(np.array([0.0, 3.0, -2.0]), np.array([np.inf, np.inf, 1.0]))
+    assert np.all(b.lo[:2] == -np.inf) and np.all(b.hi[:2] == np.inf) and not np.isnan(b.lo).any()
+    assert b.contains(0.0)[:2].all() and b.contains(1e300)[:2].all()
+    inter, nonempty = b.intersect(Ball(np.array([5.0, 5.0, 5.0]), 1.0))
+    assert list(nonempty) == [True, True, False]
+    assert not Ball(np.zeros(3), 1.0).interior_of(b)[2] and Ball(np.zeros(2), 1.0).interior_of(b[:2]).all()
