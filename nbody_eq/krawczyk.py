@@ -7,7 +7,8 @@ either
 - certified: K(X) = y − Y F(y) + (I − Y J(X))(X − y) ⊂ int X, Y ≈ mid J(X)⁻¹ — then F has exactly one
   zero in X, and it lies in K(X) (Krawczyk 1969, Moore 1977, Rump 1983);
 - contracted to X ∩ K(X) when that is much smaller (every zero in X lies in K(X)), or else bisected at
-  SPLIT_FRACTION of its side of largest smear (width × the column's largest |J| entry) — not at the
+  SPLIT_FRACTION of its side of largest smear (width × the column's largest |J| entry; where J is not
+  enclosed, the widest side relative to the domain's) — not at the
   middle, so that faces avoid the symmetric points where solutions of symmetric problems sit;
 - left over: its sides (relative to the domain's) all below ``min_width``, or the box budget spent.
 
@@ -98,8 +99,11 @@ def krawczyk(X: Ball, Fy: Ball, JX: Ball) -> tuple[Ball, np.ndarray]:
 
 def branch_and_prune(enclose: Enclosure, low: np.ndarray, high: np.ndarray, *,
                      min_width: float = KRAWCZYK_MIN_WIDTH, max_boxes: int = MAX_BOXES,
-                     batch: int = BATCH) -> Outcome:
-    """Every zero of F in the box [low, high] (module docstring); ``enclose(X)`` -> (F(X), J(X))."""
+                     batch: int = BATCH, keep: Callable[[np.ndarray, np.ndarray], np.ndarray] | None = None
+                     ) -> Outcome:
+    """Every zero of F in the box [low, high] (module docstring); ``enclose(X)`` -> (F(X), J(X)).
+    ``keep(lo, hi)``: which boxes may meet the region wanted (the others are dropped unevaluated, counted
+    as excluded) — for a region that is not a box."""
     low, high = np.asarray(low, float), np.asarray(high, float)
     scale = high - low
     stack_lo, stack_hi = [low[None]], [high[None]]
@@ -113,6 +117,12 @@ def branch_and_prune(enclose: Enclosure, low: np.ndarray, high: np.ndarray, *,
         if processed >= max_boxes:
             stack_lo, stack_hi = [np.concatenate([stack_lo[0], lo])], [np.concatenate([stack_hi[0], hi])]
             break
+        if keep is not None:
+            inside = keep(lo, hi)
+            excluded += int(np.sum(~inside))
+            lo, hi = lo[inside], hi[inside]
+            if not len(lo):
+                continue
         processed += len(lo)
         X = Ball.from_bounds(lo, hi)
         FX, JX = _enclosures(enclose, X)
@@ -141,7 +151,10 @@ def branch_and_prune(enclose: Enclosure, low: np.ndarray, high: np.ndarray, *,
         split = ~small & ~again
         if split.any():
             slo, shi = nlo[split], nhi[split]
-            smear = (shi - slo) * np.max(JX.mag[todo][split], axis=1)
+            with np.errstate(invalid="ignore"):
+                smear = (shi - slo) * np.max(JX.mag[todo][split], axis=1)
+            unbounded = ~np.all(np.isfinite(smear), axis=1)  # J not enclosed: the widest relative side
+            smear[unbounded] = rel[split][unbounded]
             smear = np.where(rel[split] < min_width, 0.0, smear)
             k = np.argmax(smear, axis=1)
             rows = np.arange(len(k))

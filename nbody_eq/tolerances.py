@@ -190,9 +190,9 @@ value (glibc's are correctly rounded or within 1 ulp); their enclosures are wide
 
 # ------------------------------------------------------------------ the certificate of the mechanism as built
 CHART_MARGIN = 0.0625
-"""The as-built certificate searches the root attitude's Cayley chart p ∈ [−1 − this, 1 + this]³ (the
-fundamental domain p ∈ [−1, 1]³ widened, so that equilibria on its faces — turns by 90° or 120°, common —
-lie strictly inside the box; their copies are identified rigorously)."""
+"""The as-built certificate searches the root quaternions' vector parts v in |v_k| ≤ 1/√2 + this (the
+fundamental domain "q_0 the largest component" has |v_k| ≤ 1/√2; widened, so that equilibria on its faces
+— turns by 90° or 120°, common — lie strictly inside the box; their copies are identified rigorously)."""
 
 ANGLE_MARGIN = 0.0625
 """An unsprung joint angle is searched over [−π − this, π + this] (radians): a solution at the seam ±π
@@ -207,3 +207,8 @@ KRAWCZYK_POINT_RADII = (1e-3, 1e-5, 1e-7, 1e-9)
 """The as-built certificate of one computed equilibrium: the Krawczyk test is tried on the boxes of these
 half-widths (chart coordinates: the Cayley p, radians) around it, widest first; the widest that passes
 holds exactly one critical point (its radius is reported)."""
+
+CHART_REGION_MARGIN = 0.1
+"""The as-built certificate searches the root quaternions' vector parts v with vᵀv ≤ 3/4 + this (the
+fundamental domain "q_0 the largest component" has vᵀv ≤ 3/4; the margin keeps its edges inside, and q_0
+≥ √(1/4 − this) there)."""

@@ -14,7 +14,7 @@ from nbody_eq.equilibria.as_built import search, sign_images
 from nbody_eq.equilibria.as_built_certificate import (
     Formulation,
     _turned,
-    cayley,
+    attitude_of,
     chart_coordinates,
     prove_points,
     proven_distinct,
@@ -39,7 +39,7 @@ def test_jets_are_the_model_potential_and_its_derivatives(seed: int, hinges: int
     mech = Mechanism(system.canonical)
     form = Formulation.of(mech)
     rng = np.random.default_rng(seed)
-    x = rng.uniform(-1.0, 1.0, (6, form.n)) * np.r_[np.ones(3), np.full(form.n - 3, 2.5)]
+    x = rng.uniform(-1.0, 1.0, (6, form.n)) * np.r_[np.full(3, 0.5), np.full(form.n - 3, 2.5)]  # |v| < 1
     V, F, J = form.potential(x)
     assert np.allclose(V, mech.potential(form.state(x)), rtol=0, atol=1e-13)  # the model's own V
     h = 1e-6
@@ -57,7 +57,7 @@ def test_interval_jets_enclose_every_point_of_their_boxes() -> None:
     _, system = _system(2, 2, True, True)
     form = Formulation.of(Mechanism(system.canonical))
     rng = np.random.default_rng(7)
-    lo = rng.uniform(-1.0, 1.0, (40, form.n))
+    lo = rng.uniform(-1.0, 1.0, (40, form.n)) * np.r_[np.full(3, 0.45), np.ones(form.n - 3)]
     hi = lo + rng.uniform(0.0, 0.2, lo.shape)
     F, J = form.enclose(Ball.from_bounds(lo, hi))
     for _ in range(5):
@@ -112,20 +112,23 @@ def test_the_turns_map_the_chart_onto_itself_and_cover_so3() -> None:
     from scipy.spatial.transform import Rotation
 
     R = Rotation.random(200, random_state=rng).as_matrix()
-    p, c = chart_coordinates(R)
-    assert np.all(np.abs(p) <= 1.0 + 1e-12)  # the fundamental chart: the largest component first
+    v, c = chart_coordinates(R)
+    # the fundamental domain: q_0 the largest component, so |v_k| ≤ 1/√2 and vᵀv ≤ 3/4
+    assert np.all(np.abs(v) <= np.sqrt(0.5) + 1e-12) and np.all(np.sum(v * v, axis=1) <= 0.75 + 1e-12)
     turns = [np.eye(3)] + [np.diag(d) for d in ((1, -1, -1), (-1, 1, -1), (-1, -1, 1))]
     for k in range(4):
         sel = c == k
-        assert np.allclose(cayley(p[sel]), turns[k] @ R[sel], atol=1e-12)
-    q = rng.uniform(-1.0, 1.0, (50, 3))
-    q[:, 0] = np.sign(q[:, 0]) * rng.uniform(0.95, 1.0, 50)  # near the face p1 = ±1: the x1 turn keeps it
-    lo, hi = np.c_[q - 1e-9, np.zeros((50, 1))], np.c_[q + 1e-9, np.zeros((50, 1))]
+        assert np.allclose(attitude_of(v[sel]), turns[k] @ R[sel], atol=1e-12)
+    # near the face where q_0 = |q_1| the x1 turn keeps a point in the domain: its image is enclosed
+    w = rng.uniform(-0.3, 0.3, (50, 3))
+    w[:, 0] = np.sign(w[:, 0]) * rng.uniform(0.6, 0.7, 50)
+    lo, hi = np.c_[w - 1e-9, np.zeros((50, 1))], np.c_[w + 1e-9, np.zeros((50, 1))]
     form = Formulation.of(Mechanism(_system(0, 1, False, False)[1].canonical))
     image, reach = _turned(form, lo, hi, 1)
-    assert reach.all()
-    assert np.allclose(cayley(image.mid[:, :3]), turns[1] @ cayley(q), atol=1e-8)
-    assert np.max(image.rad) < 1e-8 and np.all(np.abs(image.mid[:, 0]) <= 1.0 / 0.95)
+    assert reach.all() and np.max(image.rad) < 1e-8
+    assert np.allclose(attitude_of(image.mid[:, :3]), turns[1] @ attitude_of(w), atol=1e-8)
+    assert np.all(image[:, :3].contains(chart_coordinates(turns[1] @ attitude_of(w))[0])
+                  | (np.abs(w[:, :1]) < np.sqrt(0.5)))  # the same point where the turn lands in the domain
 
 
 @pytest.mark.parametrize(("seed", "hinges", "universal", "springs"), [

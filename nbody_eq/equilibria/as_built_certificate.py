@@ -2,18 +2,21 @@
 operator over a compact fundamental domain of the configuration space (docs/physics.md, "The
 certificate of the mechanism as built").
 
-Coordinates.  x = (p, θ): the reference body's attitude in the Cayley chart
+Coordinates.  x = (v, θ): the reference body's attitude by the vector part v of its unit quaternion
+q = (q_0, v), q_0 = √(1 − vᵀv) ≥ 0,
 
-    R_0 = Cayley(p) = ((1 − pᵀp) I + 2 p pᵀ + 2 p̃) / (1 + pᵀp),   q = (1, p)/|(1, p)|,
+    R_0 = (1 − 2 vᵀv) I + 2 v vᵀ + 2 q_0 ṽ
 
-(the unit quaternion whose scalar part is its largest component when |p_i| ≤ 1), and the angles θ of
-every built hinge and universal joint, except the free-spin coordinates (held at 0: a continuum).  The
-180° turns of the whole system about x1, x2, x3 leave V invariant and map the chart "q_0 largest"
-onto the charts "q_k largest", so p ∈ [−1, 1]³ is a fundamental domain of the root attitude; the search
-box is widened by CHART_MARGIN so that solutions on its faces (turns by 90° or 120°, common among
-equilibria) lie inside it, and the copies found there are identified rigorously.  Angles: θ_s ∈
-[rest_s − π, rest_s + π] with a spring (V is smooth inside, the spring measuring the smaller turn),
-[−π − ANGLE_MARGIN, π + ANGLE_MARGIN] without (periodic; copies 2π apart are identified).
+(no division: every entry and derivative stays small, so interval enclosures stay tight — the Cayley
+chart's were four times wider), and the angles θ of every built hinge and universal joint, except the
+free-spin coordinates (held at 0: a continuum).  The 180° turns of the whole system about x1, x2, x3
+leave V invariant and map the quaternions with q_0 the largest component onto those with q_k the
+largest, so {q_0 ≥ |q_k|} — inside |v_k| ≤ 1/√2, vᵀv ≤ 3/4 — is a fundamental domain of the root
+attitude.  The search box |v_k| ≤ 1/√2 + CHART_MARGIN, cut to vᵀv ≤ 3/4 + CHART_REGION_MARGIN, holds it
+with room, so that solutions on its faces (turns by 90° or 120°, common among equilibria) lie inside; the
+copies found there are identified rigorously.  Angles: θ_s ∈ [rest_s − π, rest_s + π] with a spring (V
+is smooth inside, the spring measuring the smaller turn), [−π − ANGLE_MARGIN, π + ANGLE_MARGIN] without
+(periodic; copies 2π apart are identified).
 
 V in these coordinates.  With P_i the attitude of body i in body 0's axes (products of Rot(h, θ)·C along
 the tree), M(θ) = Σ_ij P_i A_ij P_jᵀ and G(p) = R_0ᵀ diag(0, 1, −3) R_0,
@@ -36,7 +39,7 @@ from nbody_eq.equilibria.as_built_jets import BALLS, FLOATS, Jet, Numbers, stack
 from nbody_eq.krawczyk import Outcome
 from nbody_eq.model.as_built import Mechanism, State, wrap
 from nbody_eq.model.rotations import skew
-from nbody_eq.tolerances import ANGLE_MARGIN, CHART_MARGIN
+from nbody_eq.tolerances import ANGLE_MARGIN, CHART_MARGIN, CHART_REGION_MARGIN, EPS
 
 GRAVITY_WEIGHTS = np.diag([0.0, 1.0, -3.0])  # G = R_0ᵀ diag(0, 1, −3) R_0
 TURN_AXES = np.eye(3)  # the 180° turns of the whole system: about x1, x2, x3
@@ -47,14 +50,15 @@ class NotCertifiable(Exception):
     """The formulation does not cover this mechanism (the reason is the message)."""
 
 
-def cayley(p: np.ndarray) -> np.ndarray:
-    """R_0 = Cayley(p) for p (N, 3) -> (N, 3, 3)."""
-    p = np.asarray(p, float)
-    s = np.sum(p * p, axis=-1)[:, None, None]
-    K = np.zeros((len(p), 3, 3))
-    K[:, 0, 1], K[:, 0, 2], K[:, 1, 2] = -p[:, 2], p[:, 1], -p[:, 0]
+def attitude_of(v: np.ndarray) -> np.ndarray:
+    """R_0 (N, 3, 3) of the unit quaternions (√(1 − vᵀv), v) for v (N, 3)."""
+    v = np.asarray(v, float)
+    s = np.sum(v * v, axis=-1)
+    q0 = np.sqrt(np.maximum(1.0 - s, 0.0))[:, None, None]
+    K = np.zeros((len(v), 3, 3))
+    K[:, 0, 1], K[:, 0, 2], K[:, 1, 2] = -v[:, 2], v[:, 1], -v[:, 0]
     K = K - np.swapaxes(K, 1, 2)
-    return ((1.0 - s) * np.eye(3) + 2.0 * p[:, :, None] * p[:, None, :] + 2.0 * K) / (1.0 + s)
+    return (1.0 - 2.0 * s)[:, None, None] * np.eye(3) + 2.0 * v[:, :, None] * v[:, None, :] + 2.0 * q0 * K
 
 
 def turn_quaternion_map(c: int) -> np.ndarray:
@@ -71,7 +75,8 @@ def turn_quaternion_map(c: int) -> np.ndarray:
 
 
 def chart_coordinates(R0: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-    """(p, c) per attitude (N, 3, 3): the turn c with D_c R_0 in the chart "q_0 largest" and its p."""
+    """(v, c) per attitude (N, 3, 3): the turn c with D_c R_0 in the fundamental domain "q_0 largest",
+    and the vector part v of its quaternion (q_0 > 0)."""
     from scipy.spatial.transform import Rotation
 
     xyzw = Rotation.from_matrix(np.asarray(R0, float)).as_quat().reshape(-1, 4)
@@ -81,7 +86,7 @@ def chart_coordinates(R0: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     for k in range(4):
         sel = c == k
         qk = q[sel] @ turn_quaternion_map(k).T
-        out[sel] = qk[:, 1:] / qk[:, :1]
+        out[sel] = qk[:, 1:] * np.sign(qk[:, :1])
     return out, c
 
 
@@ -127,11 +132,17 @@ class Formulation:
     def domain(self) -> tuple[np.ndarray, np.ndarray]:
         """(low, high) of the search box (module docstring)."""
         k, rest = self.springs
-        low = np.concatenate([np.full(3, -1.0 - CHART_MARGIN), np.where(k > 0, rest - math.pi,
-                                                                        -math.pi - ANGLE_MARGIN)])
-        high = np.concatenate([np.full(3, 1.0 + CHART_MARGIN), np.where(k > 0, rest + math.pi,
-                                                                        math.pi + ANGLE_MARGIN)])
+        side = math.sqrt(0.5) + CHART_MARGIN
+        low = np.concatenate([np.full(3, -side), np.where(k > 0, rest - math.pi, -math.pi - ANGLE_MARGIN)])
+        high = np.concatenate([np.full(3, side), np.where(k > 0, rest + math.pi, math.pi + ANGLE_MARGIN)])
         return low, high
+
+    @staticmethod
+    def in_region(low: np.ndarray, high: np.ndarray) -> np.ndarray:
+        """Which boxes (k, n) may meet the searched region vᵀv ≤ 3/4 + CHART_REGION_MARGIN (the others lie
+        wholly outside the fundamental domain, widened: no solution there needs finding)."""
+        nearest = np.where(low[:, :3] > 0, low[:, :3], np.where(high[:, :3] < 0, high[:, :3], 0.0))
+        return np.sum(nearest * nearest, axis=1) * (1.0 - 4.0 * EPS) <= 0.75 + CHART_REGION_MARGIN
 
     # ------------------------------------------------------------------ V as a jet
     def potential(self, x, nums: Numbers = FLOATS) -> tuple:
@@ -168,33 +179,29 @@ class Formulation:
         return value, grad, H
 
     def _G(self, var: list[Jet]) -> Jet:
-        """G(p) = R_0ᵀ diag(0, 1, −3) R_0 = R̂ᵀ D R̂ / (1 + pᵀp)², R̂ = (1 − pᵀp) I + 2 p pᵀ + 2 p̃."""
-        p = var[:3]
-        squares = [pi.square() for pi in p]
+        """G = R_0ᵀ diag(0, 1, −3) R_0, R_0 = (1 − 2 vᵀv) I + 2 v vᵀ + 2 q_0 ṽ, q_0 = √(1 − vᵀv)."""
+        v = var[:3]
+        squares = [vi.square() for vi in v]
         s = squares[0] + squares[1] + squares[2]
-        one_minus = -(s - 1.0)
+        nums = s.nums
+        q0 = (-(s - 1.0)).apply(nums.sqrt, lambda t: _recip(nums.sqrt(t), nums) * 0.5,
+                                 lambda t: _recip(nums.sqrt(t) * t, nums) * -0.25)
+        diagonal = -(s.scale(2.0) - 1.0)
         entries = []
         for a in range(3):
             row = []
             for b in range(3):
-                e = p[a].mul(p[b]).scale(2.0)
+                e = v[a].mul(v[b]).scale(2.0)
                 if a == b:
-                    e = e + one_minus
+                    e = e + diagonal
                 else:
                     c = 3 - a - b
-                    sign = 1.0 if (a, b) in ((2, 1), (0, 2), (1, 0)) else -1.0  # p̃[a, b] = ∓ p_c
-                    e = e + p[c].scale(2.0 * sign)
+                    sign = 1.0 if (a, b) in ((2, 1), (0, 2), (1, 0)) else -1.0  # ṽ[a, b] = ± v_c
+                    e = e + q0.mul(v[c]).scale(2.0 * sign)
                 row.append(e)
             entries.append(stack(row, axis=-1))
-        Rhat = stack(entries, axis=-2)
-        G = Rhat.T @ GRAVITY_WEIGHTS
-        G = G @ Rhat
-        d = s + 1.0
-        nums = d.nums
-        inv2 = d.apply(lambda t: _recip(t, nums) * _recip(t, nums),
-                       lambda t: _recip(t, nums) * _recip(t, nums) * _recip(t, nums) * (-2.0),
-                       lambda t: _recip(t, nums) * _recip(t, nums) * _recip(t, nums) * _recip(t, nums) * 6.0)
-        return G.times_scalar(inv2)
+        R = stack(entries, axis=-2)
+        return (R.T @ GRAVITY_WEIGHTS) @ R
 
     def _M(self, var: list[Jet]) -> Jet:
         """M(θ) = Σ_ij P_i A_ij P_jᵀ, P_i body i's attitude in body 0's axes."""
@@ -254,7 +261,7 @@ class Formulation:
         angles = np.zeros((len(x), self.mech.n_angles))
         for j, c in enumerate(self.columns):
             angles[:, self._angle_index(c)] = x[:, 3 + j]
-        return State(cayley(x[:, :3]), wrap(angles), np.zeros((len(x), 0, 3, 3)))
+        return State(attitude_of(x[:, :3]), wrap(angles), np.zeros((len(x), 0, 3, 3)))
 
     def coordinates(self, state: State) -> np.ndarray:
         """x in the fundamental chart of each state (its root turned by the 180° turn that brings it
@@ -334,7 +341,7 @@ def certify(system, *, frozen: tuple[int, ...] = (), max_boxes: int | None = Non
     start = time.perf_counter()
     form = Formulation.of(Mechanism(system), frozen)
     low, high = form.domain()
-    out = branch_and_prune(form.enclose, low, high, max_boxes=max_boxes or MAX_BOXES)
+    out = branch_and_prune(form.enclose, low, high, max_boxes=max_boxes or MAX_BOXES, keep=form.in_region)
     cert = out.certified
     zlo, zhi = refine(form.enclose, cert.zero_low, cert.zero_high)
     x = polish(form, 0.5 * (zlo + zhi), cert.low, cert.high)
@@ -362,18 +369,25 @@ def polish(form: Formulation, x: np.ndarray, low: np.ndarray, high: np.ndarray,
 
 def _turned(form: Formulation, lo: np.ndarray, hi: np.ndarray, c: int):
     """The boxes [lo, hi] mapped by the 180° turn about x_c into the fundamental chart's coordinates, and
-    where the image can meet the search box at all (elsewhere it lies in another chart)."""
-    from nbody_eq.intervals import Ball, concatenate
+    where the image can meet the searched region at all (elsewhere it lies in another chart's domain).
 
-    p = Ball.from_bounds(lo[:, :3], hi[:, :3])
+    The turn maps q = (q_0, v) to ±(−v_c, q_0 e_c + e_c × v): the image's vector part has squared norm
+    1 − v_c², so it can meet vᵀv ≤ 3/4 + margin only where v_c² ≥ 1/4 − margin; there the sign that
+    makes its scalar part positive is that of −v_c (an image whose v_c may vanish is not enclosed)."""
+    from nbody_eq.intervals import Ball, concatenate, sqrt, square
+
+    v = Ball.from_bounds(lo[:, :3], hi[:, :3])
     e = TURN_AXES[c - 1]
-    q0 = -p[:, c - 1]  # (w′, v′) = (−e·p, e + e × p) for q = (1, p)
-    reach = q0.mag * (1.0 + CHART_MARGIN) >= 1.0  # |p′_c| = 1/|p_c| ≤ 1 + margin is needed
-    qv = (Ball(skew(e)) @ p[..., None])[..., 0] + e
-    with np.errstate(invalid="ignore"):  # q0 ∋ 0: the whole line (inf·0), handled by the caller
-        turned = qv * q0.reciprocal()[:, None]
+    vc = v[:, c - 1]
+    reach = vc.mag * vc.mag >= 0.25 - CHART_REGION_MARGIN
+    s = square(v[:, 0]) + square(v[:, 1]) + square(v[:, 2])
+    q0 = sqrt(-(s - 1.0))
+    qv = (Ball(skew(e)) @ v[..., None])[..., 0] + Ball(np.broadcast_to(e, v.shape)) * q0[:, None]
+    sign = np.where(vc.lo > 0, -1.0, np.where(vc.hi < 0, 1.0, np.nan))  # the sign of −v_c
+    turned = qv * sign[:, None]
     rest = Ball.from_bounds(lo[:, 3:], hi[:, 3:])
-    return concatenate([turned, rest], axis=1), reach
+    out = concatenate([turned, rest], axis=1)
+    return out, reach
 
 
 def _copies(form: Formulation, zlo: np.ndarray, zhi: np.ndarray, low: np.ndarray, high: np.ndarray
@@ -491,10 +505,10 @@ def certificate_records(proofs: PointProofs) -> list[dict]:
 
 def proven_distinct(form: Formulation, proofs: PointProofs) -> int:
     """How many of the proven points are proven pairwise distinct critical points: two are when the
-    attitudes of every body at the midpoints of their zeros' enclosures differ (max norm) by more than 2n
-    times the sum of the enclosures' half-widths (every entry of a body's attitude moves by at most 2 per
-    unit of each chart coordinate: the angular velocity of Cayley(p) is 2(I + p̃)ṗ/(1 + pᵀp), of norm
-    ≤ 2|ṗ|, and ‖∂Rot/∂θ‖ = 1), plus round-off."""
+    attitudes of every body at the midpoints of their zeros' enclosures differ (max norm) by more than
+    (6/q_0 + angles) times the sum of the enclosures' half-widths, plus round-off: an entry of a body's
+    attitude moves by at most |ω| ≤ 2|q̇| ≤ 2/q_0 per unit of one v_k (q̇ = (−v_k/q_0, e_k)) and by 1 per
+    unit of an angle (‖∂Rot/∂θ‖ = 1), with q_0 bounded below over the enclosure."""
     from scipy.spatial import cKDTree
 
     from nbody_eq.tolerances import EPS
@@ -504,7 +518,9 @@ def proven_distinct(form: Formulation, proofs: PointProofs) -> int:
         return len(idx)
     keys = form.mech.attitudes(proofs.states(form, centres=True).take(idx)).reshape(len(idx), -1)
     half = 0.5 * np.max(proofs.zero_high[idx] - proofs.zero_low[idx], axis=1)
-    reach = 2.0 * form.n * half + 1e3 * EPS
+    largest = np.maximum(proofs.zero_high[idx, :3] ** 2, proofs.zero_low[idx, :3] ** 2)
+    q0 = np.sqrt(np.maximum(1.0 - np.sum(largest, axis=1), EPS))  # a lower bound of q_0 over the enclosure
+    reach = (6.0 / q0 + (form.n - 3)) * half + 1e3 * EPS
     pairs = cKDTree(keys).query_pairs(2.0 * float(reach.max()), p=np.inf, output_type="ndarray")
     doubtful = set()
     for a, b in pairs:

@@ -41,6 +41,9 @@ class Numbers:
     def square(self, x):
         return x * x
 
+    def sqrt(self, x):
+        return np.sqrt(x)
+
     def transpose(self, x, axes: tuple[int, ...]):
         return x.transpose(axes)
 
@@ -72,6 +75,11 @@ class BallNumbers(Numbers):
         from nbody_eq.intervals import square
 
         return square(x)
+
+    def sqrt(self, x):
+        from nbody_eq.intervals import sqrt
+
+        return sqrt(x)
 
     def stack(self, items: list, axis: int):
         from nbody_eq.intervals import stack
