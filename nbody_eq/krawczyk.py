@@ -77,7 +77,8 @@ def sane(b: Ball) -> Ball:
     return Ball(np.where(bad, 0.0, b.mid), np.where(bad, np.inf, b.rad))
 
 
-def _enclosures(enclose: Enclosure, X: Ball) -> tuple[Ball, Ball]:
+def enclosures(enclose: Enclosure, X: Ball) -> tuple[Ball, Ball]:
+    """(F(X), J(X)) from ``enclose``, every non-finite entry made the whole line (:func:`sane`)."""
     with np.errstate(invalid="ignore", over="ignore"):  # inf·0 and overflows: made the whole line below
         F, J = enclose(X)
     return sane(F), sane(J)
@@ -91,9 +92,10 @@ def krawczyk(X: Ball, Fy: Ball, JX: Ball) -> tuple[Ball, np.ndarray]:
     ok = finite & np.all(np.isfinite(Y), axis=(1, 2))
     Y = np.where(ok[:, None, None], Y, 0.0)
     Yb = Ball(Y)
-    E = Ball(np.broadcast_to(np.eye(X.shape[-1]), Y.shape)) - Yb @ JX
-    d = X - y
-    K = (Ball(y) - (Yb @ Fy[..., None])[..., 0]) + (E @ d[..., None])[..., 0]
+    with np.errstate(invalid="ignore", over="ignore"):  # inf·0 where J is not enclosed: made whole below
+        E = Ball(np.broadcast_to(np.eye(X.shape[-1]), Y.shape)) - Yb @ JX
+        d = X - y
+        K = (Ball(y) - (Yb @ Fy[..., None])[..., 0]) + (E @ d[..., None])[..., 0]
     return sane(K), ok
 
 
@@ -125,10 +127,11 @@ def branch_and_prune(enclose: Enclosure, low: np.ndarray, high: np.ndarray, *,
                 continue
         processed += len(lo)
         X = Ball.from_bounds(lo, hi)
-        FX, JX = _enclosures(enclose, X)
+        FX, JX = enclosures(enclose, X)
         alive = np.all(FX.contains(0.0), axis=1)
-        Fy, _ = _enclosures(enclose, Ball(X.mid))
-        mean_value = sane(Fy + (JX @ (X - X.mid)[..., None])[..., 0])
+        Fy, _ = enclosures(enclose, Ball(X.mid))
+        with np.errstate(invalid="ignore", over="ignore"):
+            mean_value = sane(Fy + (JX @ (X - X.mid)[..., None])[..., 0])
         alive &= np.all(mean_value.contains(0.0), axis=1)
         K, ok = krawczyk(X, Fy, JX)
         inside = ok & np.all(K.interior_of(X), axis=1) & alive
@@ -182,8 +185,8 @@ def refine(enclose: Enclosure, low: np.ndarray, high: np.ndarray, steps: int = R
         return lo, hi
     for _ in range(steps):
         Z = Ball.from_bounds(lo, hi)
-        _, JZ = _enclosures(enclose, Z)
-        Fy, _ = _enclosures(enclose, Ball(Z.mid))
+        _, JZ = enclosures(enclose, Z)
+        Fy, _ = enclosures(enclose, Ball(Z.mid))
         K, ok = krawczyk(Z, Fy, JZ)
         ZK, nonempty = Z.intersect(K)
         better = ok & np.all(nonempty, axis=1)

@@ -468,7 +468,7 @@ def prove_points(form: Formulation, x: np.ndarray, turn: np.ndarray | None = Non
     of half-widths KRAWCZYK_POINT_RADII about its Newton-polished point, widest first; ``turn`` (k,): the
     180° turn that maps each chart point to the state meant (see :meth:`Formulation.chart`)."""
     from nbody_eq.intervals import Ball
-    from nbody_eq.krawczyk import krawczyk, refine
+    from nbody_eq.krawczyk import enclosures, krawczyk, refine
     from nbody_eq.tolerances import KRAWCZYK_POINT_RADII
 
     x = np.atleast_2d(np.asarray(x, float))
@@ -481,8 +481,8 @@ def prove_points(form: Formulation, x: np.ndarray, turn: np.ndarray | None = Non
         if not len(todo):
             break
         X = Ball.from_bounds(y[todo] - r, y[todo] + r)
-        _, JX = form.enclose(X)
-        Fy, _ = form.enclose(Ball(X.mid))
+        _, JX = enclosures(form.enclose, X)
+        Fy, _ = enclosures(form.enclose, Ball(X.mid))
         K, ok = krawczyk(X, Fy, JX)
         good = ok & np.all(K.interior_of(X), axis=1)
         idx = todo[good]
