@@ -205,8 +205,8 @@ continuum, or a zero on the domain's boundary) and the enumeration is not comple
 
 KRAWCZYK_POINT_RADII = (1e-3, 1e-5, 1e-7, 1e-9)
 """The as-built certificate of one computed equilibrium: the Krawczyk test is tried on the boxes of these
-half-widths (chart coordinates: the Cayley p, radians) around it, widest first; the widest that passes
-holds exactly one critical point (its radius is reported)."""
+half-widths (chart coordinates: the root quaternion's vector part v, radians) around it, widest first;
+the widest that passes holds exactly one critical point (its radius is reported)."""
 
 CHART_REGION_MARGIN = 0.1
 """The as-built certificate searches the root quaternions' vector parts v with vᵀv ≤ 3/4 + this (the

@@ -7,16 +7,16 @@ q = (q_0, v), q_0 = √(1 − vᵀv) ≥ 0,
 
     R_0 = (1 − 2 vᵀv) I + 2 v vᵀ + 2 q_0 ṽ
 
-(no division: every entry and derivative stays small, so interval enclosures stay tight — the Cayley
-chart's were four times wider), and the angles θ of every built hinge and universal joint, except the
-free-spin coordinates (held at 0: a continuum).  The 180° turns of the whole system about x1, x2, x3
-leave V invariant and map the quaternions with q_0 the largest component onto those with q_k the
-largest, so {q_0 ≥ |q_k|} — inside |v_k| ≤ 1/√2, vᵀv ≤ 3/4 — is a fundamental domain of the root
-attitude.  The search box |v_k| ≤ 1/√2 + CHART_MARGIN, cut to vᵀv ≤ 3/4 + CHART_REGION_MARGIN, holds it
-with room, so that solutions on its faces (turns by 90° or 120°, common among equilibria) lie inside; the
-copies found there are identified rigorously.  Angles: θ_s ∈ [rest_s − π, rest_s + π] with a spring (V
-is smooth inside, the spring measuring the smaller turn), [−π − ANGLE_MARGIN, π + ANGLE_MARGIN] without
-(periodic; copies 2π apart are identified).
+(no division: every entry and derivative stays small, so interval enclosures stay tight — those of the
+Cayley chart's rational form were 2–4 times wider), and the angles θ of every built hinge and universal
+joint, except the free-spin coordinates (held at 0: a continuum). The 180° turns of the whole system
+about x1, x2, x3 leave V invariant and map the quaternions with q_0 the largest component onto those
+with q_k the largest, so {q_0 ≥ |q_k|} — inside |v_k| ≤ 1/√2, vᵀv ≤ 3/4 — is a fundamental domain of the
+root attitude. The search box |v_k| ≤ 1/√2 + CHART_MARGIN, cut to vᵀv ≤ 3/4 + CHART_REGION_MARGIN, holds
+it with room, so that solutions on its faces (turns by 90° or 120°, common among equilibria) lie inside;
+the copies found there are identified rigorously. Angles: θ_s ∈ [rest_s − π, rest_s + π] with a spring
+(V is smooth inside, the spring measuring the smaller turn), [−π − ANGLE_MARGIN, π + ANGLE_MARGIN]
+without (periodic; copies 2π apart are identified).
 
 V in these coordinates.  With P_i the attitude of body i in body 0's axes (products of Rot(h, θ)·C along
 the tree), M(θ) = Σ_ij P_i A_ij P_jᵀ and G(p) = R_0ᵀ diag(0, 1, −3) R_0,
@@ -114,7 +114,7 @@ class Formulation:
 
     @property
     def names(self) -> list[str]:
-        return ["p1", "p2", "p3"] + [self.mech.names[c] for c in self.columns]
+        return ["v1", "v2", "v3"] + [self.mech.names[c] for c in self.columns]
 
     @property
     def springs(self) -> tuple[np.ndarray, np.ndarray]:
