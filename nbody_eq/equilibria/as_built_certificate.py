@@ -19,7 +19,7 @@ the copies found there are identified rigorously. Angles: θ_s ∈ [rest_s − �
 without (periodic; copies 2π apart are identified).
 
 V in these coordinates.  With P_i the attitude of body i in body 0's axes (products of Rot(h, θ)·C along
-the tree), M(θ) = Σ_ij P_i A_ij P_jᵀ and G(p) = R_0ᵀ diag(0, 1, −3) R_0,
+the tree), M(θ) = Σ_ij P_i A_ij P_jᵀ and G(v) = R_0ᵀ diag(0, 1, −3) R_0,
 
     V = −½ Σ_ab M_ab G_ab + ½ Σ_s k_s (θ_s − rest_s)²
 
