@@ -1,66 +1,20 @@
 """Batch runs over many configuration files: which files a set of paths names (every directory entry
 accounted for), per-file outcomes that never raise, parallel workers whose death loses only their own
-file, gates (``--require``), and the exit-code contract (the highest code of any file wins)."""
+file, and the exit-code contract (the highest code of any file wins).  The gates (``--require``) are
+:mod:`nbody_eq.gates`."""
 
 from __future__ import annotations
 
-import operator
-import re
 import stat
 from collections.abc import Callable, Iterator
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
-from nbody_eq.errors import EXIT_GATE, EXIT_INCOMPLETE, EXIT_INVALID, EXIT_OK, NbodyEqError
+from nbody_eq.errors import EXIT_GATE, EXIT_INCOMPLETE, EXIT_INVALID, EXIT_OK, NbodyEqError, error_text
 
-GATE_FAMILIES = ("single-body", "planar-x1x2", "planar-x1x3", "planar-x2x3", "collinear", "spatial", "any")
 CONFIG_SUFFIXES = (".yaml", ".yml")
 STDIN = "-"
-_OPS = {">=": operator.ge, "<=": operator.le, "==": operator.eq, ">": operator.gt, "<": operator.lt}
-_COUNT = re.compile(r"count:(?P<family>[a-z0-9-]+)(?P<op>>=|<=|==|>|<)(?P<n>\d+)")
-
-
-@dataclass(frozen=True)
-class Gate:
-    """A regression check on one file's result: ``stable``, ``complete`` (every family searched and
-    certified), ``complete:searched`` (every searched family certified) or ``count:FAMILY>=N`` (also <=,
-    ==, >, <; FAMILY may be ``any``)."""
-
-    text: str
-
-    @classmethod
-    def parse(cls, text: str) -> Gate:
-        text = text.strip()
-        if text in ("stable", "complete", "complete:searched"):
-            return cls(text)
-        m = _COUNT.fullmatch(text.replace(" ", ""))
-        if not m or m["family"] not in GATE_FAMILIES:
-            raise ValueError(f"unknown gate {text!r}; expected 'stable', 'complete', 'complete:searched' or "
-                             f"'count:FAMILY>=N' with FAMILY one of {', '.join(GATE_FAMILIES)}")
-        return cls(text.replace(" ", ""))
-
-    def check(self, result: Any) -> str | None:
-        """None when the gate passes on this SolveResult, else why it failed.  ``stable`` counts only
-        feasible equilibria (no two bodies with shapes passing through each other)."""
-        from nbody_eq.stability import Verdict
-
-        eqs = result.equilibria
-        if self.text == "stable":
-            if not any(e.verdict is Verdict.STABLE and e.feasible for e in eqs):
-                return "no stable equilibrium" + (" without interference" if any(
-                    e.verdict is Verdict.STABLE for e in eqs) else "")
-            return None
-        if self.text == "complete":  # every family searched and certified
-            return None if result.complete else \
-                f"not complete: {result.incompleteness.removeprefix('incomplete: ')}"
-        if self.text == "complete:searched":  # every searched family certified
-            return None if result.complete_searched else \
-                "a searched (or requested) family is not certified complete (see diagnostics)"
-        m = _COUNT.fullmatch(self.text)
-        family, op, n = m["family"], m["op"], int(m["n"])
-        count = len(eqs) if family == "any" else sum(family in e.families for e in eqs)
-        return None if _OPS[op](count, n) else f"count of {family} is {count}, required {op}{n}"
 
 
 @dataclass
@@ -84,12 +38,22 @@ Entry = str | FileOutcome  # a file to run, or the outcome of a path that cannot
 
 
 def collect_files(paths: tuple[str, ...]) -> list[Entry]:
-    """What ``paths`` name, in batch order: the paths in the order given, each directory replaced by
-    its ``*.yaml``/``*.yml`` entries sorted by name (code-point order, the same under every locale and
-    file system), ``-`` (standard input) kept.  A path or entry that cannot be read as a config is an
-    invalid outcome in its place, never silently skipped: a missing path, an empty directory, a
-    directory entry with a config suffix that is not a regular file (dangling symlink, symlink loop,
-    FIFO, sub-directory)."""
+    """What ``paths`` name, in batch order: the paths in the order given, each directory replaced by its
+    ``*.yaml``/``*.yml`` entries sorted by name (code-point order, the same under every locale and file
+    system), ``-`` (standard input) kept.  A path or entry that cannot be read as a config is an invalid
+    outcome in its place, never silently skipped: a missing path, an empty directory, a directory entry
+    with a config suffix that is not a regular file (dangling symlink, symlink loop, FIFO, sub-directory).
+
+    Parameters
+    ----------
+    paths : tuple of str
+        As given on the command line.
+
+    Returns
+    -------
+    list
+        Per entry, a file to run (str) or the outcome of a path that cannot be read (FileOutcome).
+    """
     entries: list[Entry] = []
     for raw in paths:
         if raw == STDIN:
@@ -114,8 +78,19 @@ def collect_files(paths: tuple[str, ...]) -> list[Entry]:
 
 
 def read_stdin_once(entries: list[Entry]) -> tuple[list[Entry], str | None]:
-    """Standard input read here, once, for every ``-`` among ``entries`` (worker processes cannot read
-    it), and the entries; when it cannot be read, each ``-`` becomes an invalid outcome instead."""
+    """Standard input read here, once, for every ``-`` among ``entries`` (worker processes cannot read it).
+
+    Parameters
+    ----------
+    entries : list
+        What :func:`collect_files` returned.
+
+    Returns
+    -------
+    tuple
+        The entries (each ``-`` an invalid outcome when standard input cannot be read) and the text read
+        (None when no entry is ``-`` or it cannot be read).
+    """
     from nbody_eq.api import read_stdin
 
     if STDIN not in entries:
@@ -127,8 +102,20 @@ def read_stdin_once(entries: list[Entry]) -> tuple[list[Entry], str | None]:
 
 
 def load(path: str, stdin: str | None = None) -> Any:
-    """The :class:`~nbody_eq.model.System` in ``path``; ``-`` is standard input — the text
-    :func:`read_stdin_once` read, when given, so that every ``-`` of a batch (and a worker) sees it."""
+    """The system in ``path``.
+
+    Parameters
+    ----------
+    path : str
+        A configuration file, or ``-`` for standard input.
+    stdin : str, optional
+        The text :func:`read_stdin_once` read, so that every ``-`` of a batch (and a worker) sees it.
+
+    Returns
+    -------
+    System
+        The validated system.
+    """
     from nbody_eq.api import STDIN_NAME, load_system
 
     if path == STDIN and stdin is not None:
@@ -138,8 +125,27 @@ def load(path: str, stdin: str | None = None) -> Any:
 
 def run_entries(entries: list[Entry], work: Callable[[str], FileOutcome], jobs: int = 1,
                 progress: Callable[[str], None] | None = None, label: str = "solve") -> Iterator[FileOutcome]:
-    """The outcome of every entry in batch order, each as soon as it and those before it are known:
-    invalid entries in their place, files through :func:`run_files`."""
+    """The outcome of every entry in batch order, each as soon as it and those before it are known: invalid
+    entries in their place, files through :func:`run_files`.
+
+    Parameters
+    ----------
+    entries : list
+        What :func:`collect_files` returned.
+    work : callable
+        ``work(path)`` -> FileOutcome.
+    jobs : int
+        Worker processes.
+    progress : callable, optional
+        Receives "solve: k/N files".
+    label : str
+        The word of the progress messages.
+
+    Yields
+    ------
+    FileOutcome
+        In batch order.
+    """
     files = [e for e in entries if isinstance(e, str)]
     outcomes = run_files(files, work, jobs, progress, label)
     try:
@@ -171,9 +177,28 @@ def run_files(files: list[str], work: Callable[[str], FileOutcome], jobs: int = 
     """Outcomes of ``work(path)`` for every file, yielded in input order as soon as each is known.
 
     With ``jobs`` > 1 the files go to worker processes.  A worker that dies (killed by the OS, out of
-    memory, a crash in native code) loses only its own file: the files that were in flight are
-    retried one at a time in a fresh worker, and one that kills its worker again is reported as failed
-    with the reason; the batch goes on."""
+    memory, a crash in native code) loses only its own file: the files that were in flight are retried
+    one at a time in a fresh worker, and one that kills its worker again is reported as failed with the
+    reason; the batch goes on.
+
+    Parameters
+    ----------
+    files : list of str
+        The files.
+    work : callable
+        ``work(path)`` -> FileOutcome.
+    jobs : int
+        Worker processes.
+    progress : callable, optional
+        Receives "solve: k/N files".
+    label : str
+        The word of the progress messages.
+
+    Yields
+    ------
+    FileOutcome
+        In input order.
+    """
     if jobs <= 1 or len(files) <= 1:
         for k, path in enumerate(files):
             yield work(path)
@@ -247,16 +272,40 @@ def _parallel(files, work, jobs, progress, label) -> Iterator[FileOutcome]:
 
 
 def overall_exit_code(outcomes: list[FileOutcome]) -> int:
+    """The exit code of a batch: the highest code of any file.
+
+    Parameters
+    ----------
+    outcomes : list of FileOutcome
+        Every file's outcome.
+
+    Returns
+    -------
+    int
+        EXIT_OK for an empty batch.
+    """
     return max((o.exit_code for o in outcomes), default=EXIT_OK)
 
 
 def guarded(work: Callable[[str], FileOutcome], path: str) -> FileOutcome:
-    """``work(path)`` with every failure turned into an outcome (a bug in one file must not lose the
-    batch)."""
+    """``work(path)`` with every failure turned into an outcome (a bug in one file must not lose the batch).
+
+    Parameters
+    ----------
+    work : callable
+        ``work(path)`` -> FileOutcome.
+    path : str
+        The file.
+
+    Returns
+    -------
+    FileOutcome
+        The outcome, or the failure with its exit code and message.
+    """
     try:
         return work(path)
     except NbodyEqError as exc:
-        return FileOutcome(path, exc.exit_code, str(exc))
+        return FileOutcome(path, exc.exit_code, error_text(exc))
     except MemoryError:
         return FileOutcome(path, EXIT_INCOMPLETE, f"{path}: out of memory while solving")
     except Exception as exc:  # noqa: BLE001 - a failure in one file must not lose the batch

@@ -16,63 +16,46 @@ equilibrium of the dimensionless system is the same attitude tuple of the origin
 
 from __future__ import annotations
 
-import math
-from dataclasses import dataclass
-from typing import TYPE_CHECKING
+from dataclasses import replace
 
 import numpy as np
 
-if TYPE_CHECKING:
-    from nbody_eq.model.system import System
-
-
-@dataclass(frozen=True)
-class Units:
-    """The units of a dimensionless system, in the units of the configuration it came from."""
-
-    mass: float
-    length: float
-
-    @property
-    def inertia(self) -> float:
-        """Unit of moments of inertia and of A, K: mass · length²."""
-        return self.mass * self.length**2
-
-
-def units_of(system: System) -> Units:
-    """Mass and length units chosen from the data: total mass and length scale (both finite, > 0)."""
-    mass, length = float(system.total_mass), float(system.length_scale)
-    if not (math.isfinite(mass) and mass > 0 and math.isfinite(length) and length > 0):
-        raise ValueError(f"system '{system.name}' has no finite positive mass/length scale "
-                         f"(mass {mass!r}, length {length!r})")
-    return Units(mass=mass, length=length)
+from nbody_eq.model.system import Body, Joint, System
+from nbody_eq.model.units import Units, units_of  # noqa: F401 - Units: this module's API before the move
 
 
 def nondimensionalise(system: System) -> System:
     """The same system in the units of :func:`units_of`: masses / M, inertias / (M L²), joint points / L.
 
     Names, topology, joint types and axes are kept; joint springs and dampers are scaled with the
-    inertia unit (they are torques per radian).  The result remembers its units
-    (``result.units_from_original``) and is its own dimensionless form."""
-    from nbody_eq.model.system import Body, Joint, System
+    inertia unit (they are torques per radian).
+
+    Parameters
+    ----------
+    system : System
+        Any system.
+
+    Returns
+    -------
+    System
+        The dimensionless system; it remembers its units (``units_from_original``) and is its own
+        dimensionless form.
+    """
 
     units = units_of(system)
     bodies = [Body(b.name, b.mass / units.mass, np.asarray(b.inertia, float) / units.inertia, b.normal)
               for b in system.bodies]
-    joints = [Joint(j.name, j.bodies, tuple(np.asarray(p, float) / units.length for p in j.points), j.type,
-                    j.axes, tuple(k / units.inertia for k in j.stiffness),
-                    tuple(c / units.inertia for c in j.damping), j.built, j.rest)
+    joints = [Joint(j.name, j.bodies, tuple(np.asarray(p, float) / units.length for p in j.points),
+                    replace(j.mechanism, stiffness=tuple(k / units.inertia for k in j.stiffness),
+                            damping=tuple(c / units.inertia for c in j.damping)), j.built, j.rest)
               for j in system.joints]
-    out = System(system.name, bodies, joints, system.mean_motion)
-    out.units_from_original = units
-    out.__dict__["dimensionless"] = out  # idempotent: already in its own units
-    return out
+    return System(system.name, bodies, joints, system.mean_motion, units_from_original=units)
 
 
 def idealise(system: System) -> System:
     """The system with geometry that is within the structural tolerances of special made exactly special
-    (:mod:`nbody_eq.tolerances`), so that the solvers' structural decisions, the verifier and the classes
-    all speak of one and the same system:
+    (:mod:`nbody_eq.tolerances`), so that the solvers' structural decisions, the verifier and the
+    classes all speak of one and the same system:
 
     - principal moments within DEGENERACY_TOL of each other are made equal (their mean);
     - a body's joint points within SPAN_TOL of a line or a plane through its CM are projected onto it;
@@ -80,25 +63,36 @@ def idealise(system: System) -> System:
       DIRECTION_TOL of perpendicular to a principal axis is made perpendicular; a plane whose normal is
       within PRINCIPAL_AXIS_TOL of a principal axis is turned onto it.
 
-    Every change larger than round-off (1e3·EPS) is listed in ``result.idealisation_notes``; the
-    equilibria of the result then verify on the original to ~1e-12, far below RESIDUAL_TOL."""
-    from nbody_eq.model.system import Body, Joint, System
+    The equilibria of the result verify on the original to ~1e-12, far below RESIDUAL_TOL.
+
+    Parameters
+    ----------
+    system : System
+        A dimensionless system (:func:`nondimensionalise`).
+
+    Returns
+    -------
+    System
+        The idealised system (``idealised`` true), every change larger than round-off
+        (IDEALISE_NOTE_FLOOR) listed in its ``idealisation_notes``.
+    """
     from nbody_eq.tolerances import (
         DEGENERACY_TOL,
         DIRECTION_TOL,
-        EPS,
+        IDEALISE_NOTE_FLOOR,
         PRINCIPAL_AXIS_TOL,
         SPAN_TOL,
+        TINY,
     )
 
-    floor = 1e3 * EPS
+    floor = IDEALISE_NOTE_FLOOR
     notes: list[str] = []
     length = system.length_scale
     inertias, new_points = [], {}
     for i, body in enumerate(system.bodies):
         inertia = np.asarray(body.inertia, float)
         moments, axes = np.linalg.eigh(inertia)
-        top = max(float(np.abs(moments).max()), 1e-300)
+        top = max(float(np.abs(moments).max()), TINY)
         groups, start = [], 0
         for k in (1, 2, 3):
             if k == 3 or moments[k] - moments[k - 1] > DEGENERACY_TOL * top:
@@ -173,33 +167,52 @@ def idealise(system: System) -> System:
     bodies = [Body(b.name, b.mass, inertias[i], b.normal) for i, b in enumerate(system.bodies)]
     joints = [Joint(j.name, j.bodies, tuple(new_points.get((a, k), np.asarray(p, float))
                                            for k, p in zip(j.bodies, j.points, strict=True)),
-                    j.type, j.axes, j.stiffness, j.damping, j.built, j.rest)
+                    j.mechanism, j.built, j.rest)
               for a, j in enumerate(system.joints)]
-    out = System(system.name, bodies, joints, system.mean_motion)
-    out.units_from_original = system.units_from_original
-    out.idealisation_notes = notes
-    out.__dict__["dimensionless"] = out
-    out.__dict__["canonical"] = out
-    return out
+    return System(system.name, bodies, joints, system.mean_motion,
+                  units_from_original=system.units_from_original, idealised=True, idealisation_notes=notes)
 
 
 def canonical_form(system: System) -> System:
-    """What every solver works on: the nondimensionalised system (:func:`nondimensionalise`),
-    idealised (:func:`idealise`).  Its equilibria are the attitude tuples of the original system."""
+    """What every solver works on: the nondimensionalised system (:func:`nondimensionalise`), idealised
+    (:func:`idealise`).
+
+    Parameters
+    ----------
+    system : System
+        Any system.
+
+    Returns
+    -------
+    System
+        Its canonical form; its equilibria are the attitude tuples of the original system.
+    """
     return idealise(system.dimensionless)
 
 
 def rescaled(system: System, mass: float = 1.0, length: float = 1.0) -> System:
-    """The same system in other units: every mass times ``mass``, every length times ``length``
-    (inertias times mass · length², springs and dampers likewise).  Its equilibria are the same attitude
-    tuples; used by the scale-invariance tests."""
-    from nbody_eq.model.system import Body, Joint, System
+    """The same system in other units (used by the scale-invariance tests).
+
+    Parameters
+    ----------
+    system : System
+        Any system.
+    mass : float
+        Every mass is multiplied by this.
+    length : float
+        Every length is multiplied by this (inertias, springs and dampers by mass · length²).
+
+    Returns
+    -------
+    System
+        The rescaled system; its equilibria are the same attitude tuples.
+    """
 
     inertia = mass * length**2
     bodies = [Body(b.name, b.mass * mass, np.asarray(b.inertia, float) * inertia, b.normal)
               for b in system.bodies]
-    joints = [Joint(j.name, j.bodies, tuple(np.asarray(p, float) * length for p in j.points), j.type, j.axes,
-                    tuple(k * inertia for k in j.stiffness), tuple(c * inertia for c in j.damping), j.built,
-                    j.rest)
+    joints = [Joint(j.name, j.bodies, tuple(np.asarray(p, float) * length for p in j.points),
+                    replace(j.mechanism, stiffness=tuple(k * inertia for k in j.stiffness),
+                            damping=tuple(c * inertia for c in j.damping)), j.built, j.rest)
               for j in system.joints]
     return System(system.name, bodies, joints, system.mean_motion)

@@ -7,6 +7,7 @@ import textwrap
 import numpy as np
 
 from nbody_eq.model import System
+from nbody_eq.tolerances import AXIS_LABEL_TOL
 
 TABLE_ROW_LIMIT = 200  # equilibria listed in a table before it shows only the stable ones
 
@@ -31,6 +32,19 @@ def _tabulate(rows, headers, **kw) -> str:
 
 # ------------------------------------------------------------------------------------------ describe
 def describe_table(system: System) -> str:
+    """``nbody-eq describe`` for people: the bodies with their derived quantities (docs/physics.md §2) and
+    the joints.
+
+    Parameters
+    ----------
+    system : System
+        The system.
+
+    Returns
+    -------
+    str
+        The text.
+    """
     names = [b.name for b in system.bodies]
     out = [f"System '{system.name}': {system.n} bodies, {len(system.joints)} joints, "
            f"total mass {system.total_mass:.6g}", ""]
@@ -56,8 +70,19 @@ PIPE_WIDTH = 110  # columns of a table written to a pipe or a file (no terminal 
 
 
 def output_width(output: str | None = None) -> int:
-    """The columns a table may use: ``COLUMNS`` when set, else the terminal's width when the table goes
-    to the terminal, else PIPE_WIDTH."""
+    """The columns a table may use: ``COLUMNS`` when set, else the terminal's width when the table goes to
+    the terminal, else PIPE_WIDTH.
+
+    Parameters
+    ----------
+    output : str, optional
+        The output file (None or ``-``: standard output).
+
+    Returns
+    -------
+    int
+        Columns.
+    """
     import os
     import shutil
 
@@ -75,14 +100,31 @@ def _widest(text: str) -> int:
 # ------------------------------------------------------------------------------------------ solve
 def attitude_text(R, *, digits: int = 4, sep: str = " ", name: str | None = None) -> str:
     """Compact attitude: where each body axis points, when it is along an orbit axis; else the orbit
-    components of e1, e2, e3 (``digits`` decimals).  With ``name``: 'name: …' on one line, or, when
-    ``sep`` is a newline, 'name:' and the axes on lines of their own."""
+    components of e1, e2, e3.
+
+    Parameters
+    ----------
+    R : array_like
+        One body's attitude (3, 3), body axes to orbit axes.
+    digits : int
+        Decimals of the components.
+    sep : str
+        Between the axes (a newline: one axis per line).
+    name : str, optional
+        The body: 'name: …' on one line, or, when ``sep`` is a newline, 'name:' and the axes on lines of
+        their own.
+
+    Returns
+    -------
+    str
+        The text.
+    """
     R = np.asarray(R)
     parts = []
     for k in range(3):
         col = R[:, k]
         j = int(np.argmax(np.abs(col)))
-        if abs(abs(col[j]) - 1.0) < 1e-9:
+        if abs(abs(col[j]) - 1.0) < AXIS_LABEL_TOL:
             parts.append(f"e{k + 1}{'-' if col[j] < 0 else '+'}x{j + 1}")
         else:
             parts.append(f"e{k + 1}=(" + ",".join(f"{c:+.{digits}f}" for c in col) + ")")
@@ -109,7 +151,18 @@ def _why_not(scope: dict) -> str:
 
 
 def scope_text(doc: dict) -> str:
-    """Which families were searched, and why the others were not."""
+    """Which families were searched, and why the others were not.
+
+    Parameters
+    ----------
+    doc : dict
+        A solve document.
+
+    Returns
+    -------
+    str
+        One line.
+    """
     searched = [s["family"] for s in doc["scope"] if s["searched"]]
     skipped = [f"{s['family']} {_why_not(s)}" for s in doc["scope"] if not s["searched"]]
     text = "searched: " + (", ".join(searched) or "nothing") + ("; " + "; ".join(skipped) if skipped else "")
@@ -119,8 +172,18 @@ def scope_text(doc: dict) -> str:
 
 
 def completeness_text(doc: dict) -> str:
-    """'complete', or 'INCOMPLETE: the 3-D equilibria were not searched (n = 4 > 3 bodies)' — what a
-    solve document's ``complete`` means, in words."""
+    """What a solve document's ``complete`` means, in words.
+
+    Parameters
+    ----------
+    doc : dict
+        A solve document.
+
+    Returns
+    -------
+    str
+        'complete', or 'INCOMPLETE: the 3-D equilibria were not searched (n = 4 > 3 bodies)' and the like.
+    """
     from nbody_eq.equilibria.enumerate import FamilyScope, incompleteness
 
     if doc["complete"]:
@@ -131,6 +194,18 @@ def completeness_text(doc: dict) -> str:
 
 
 def headline(doc: dict) -> str:
+    """The first line of a solve table: the system, how many classes, completeness and scope.
+
+    Parameters
+    ----------
+    doc : dict
+        A solve document.
+
+    Returns
+    -------
+    str
+        One line.
+    """
     names = doc["system"]["bodies"]
     shown = len(doc["equilibria"])
     total = doc["total"]
@@ -180,9 +255,23 @@ def _equilibria_table(eqs: list[dict], names: list[str], width: int | None) -> s
 
 def solve_table(doc: dict, *, show_all: bool = False, width: int | None = None) -> str:
     """A summary per family and branch, then the equilibria (at most TABLE_ROW_LIMIT unless ``show_all``;
-    above the limit only the stable ones), continua, notes and diagnostics.  The tables are narrowed to
-    ``width`` columns where they can be (lists one item per line, the attitude one axis per line, fewer
-    decimals); ``width`` None is the wide layout."""
+    above the limit only the stable ones), continua, notes and diagnostics.
+
+    Parameters
+    ----------
+    doc : dict
+        A solve document.
+    show_all : bool
+        Every equilibrium, however many.
+    width : int, optional
+        Narrow the tables to this many columns where they can be (lists one item per line, the attitude
+        one axis per line, fewer decimals); None is the wide layout.
+
+    Returns
+    -------
+    str
+        The text.
+    """
     eqs = doc["equilibria"]
     names = doc["system"]["bodies"]
     out = [headline(doc), ""]
@@ -219,7 +308,18 @@ def solve_table(doc: dict, *, show_all: bool = False, width: int | None = None) 
 
 def joint_loads_text(joints) -> str:
     """One line per built joint of an as-built equilibrium: its angles, spring torque and the torque its
-    bearings carry across the free axes (docs/physics.md "The mechanism as built")."""
+    bearings carry across the free axes (docs/physics.md "The mechanism as built").
+
+    Parameters
+    ----------
+    joints : list of dict
+        The equilibrium's ``joints`` entries.
+
+    Returns
+    -------
+    str
+        The lines.
+    """
     lines = []
     for j in joints:
         if not j["built"]:
@@ -232,7 +332,20 @@ def joint_loads_text(joints) -> str:
 
 
 def batch_table(outcomes: list[dict], code: int) -> str:
-    """One row per file of a batch (the records of the batch document)."""
+    """One row per file of a batch (the records of the batch document).
+
+    Parameters
+    ----------
+    outcomes : list of dict
+        The batch document's results.
+    code : int
+        The batch's exit code.
+
+    Returns
+    -------
+    str
+        The text.
+    """
     rows = []
     for o in outcomes:
         doc = o["result"]
@@ -246,8 +359,92 @@ def batch_table(outcomes: list[dict], code: int) -> str:
 
 
 # ------------------------------------------------------------------------------------------ stability
+def _matrix(rows, names: list[str], indent: str = "    ") -> list[str]:
+    """A square matrix with its coordinates' names on both sides; entries at MATRIX_SHOW_RTOL of its
+    largest printed as 0."""
+    from nbody_eq.tolerances import MATRIX_SHOW_RTOL
+
+    M = np.asarray(rows, float)
+    floor = MATRIX_SHOW_RTOL * float(np.abs(M).max(initial=0.0))
+    cells = [[name, *(f"{x:.4g}" if abs(x) > floor else "0" for x in row)] for name, row in zip(names, M,
+                                                                                                strict=True)]
+    return [indent + line for line in _tabulate(cells, ["", *names], tablefmt="plain",
+                                                disable_numparse=True, stralign="right").splitlines()]
+
+
+def _signed(v, floor: float = 0.0) -> str:
+    """A vector, components at most ``floor`` in size printed as 0."""
+    return "(" + ", ".join(f"{x:+.4g}" if abs(x) > floor else "0" for x in v) + ")"
+
+
+def _roots(lams) -> str:
+    """Roots [re, im] of a real problem, one entry per conjugate pair (``a ± bi``, ``±bi``) or real root;
+    parts at MATRIX_SHOW_RTOL of the largest |λ| printed as 0; by decreasing real part."""
+    from nbody_eq.tolerances import MATRIX_SHOW_RTOL
+
+    floor = MATRIX_SHOW_RTOL * max((abs(complex(*z)) for z in lams), default=0.0)
+    shown = [(re if abs(re) > floor else 0.0, im if abs(im) > floor else 0.0) for re, im in lams]
+    parts = sorted((z for z in shown if z[1] >= 0.0), key=lambda z: (-z[0], z[1]))  # one of each pair
+    text = [f"{re:.4g} ± {im:.4g}i" if re and im else f"±{im:.4g}i" if im else f"{re:.4g}"
+            for re, im in parts]
+    return ", ".join(text) or "none"
+
+
+def as_built_lines(eq: dict) -> list[str]:
+    """The mechanism-as-built part of an equilibrium of the ``stability`` report: its coordinates, γ_r
+    (the Hessian of V), β_r, springs and dampers, the roots without and with the dampers, and every
+    joint's reactions (SI units with an orbit)."""
+    ab = eq["as_built"]
+    names, units = ab["coordinates"], ab["units"]
+    key = "_si" if "hessian_si" in ab else ""
+    sprung = [(n, k, c) for n, k, c in zip(names, ab["springs" + key], ab["dampers" + key], strict=True)
+              if k or c]
+    out = [f"  mechanism as built: {len(names)} coordinates ({', '.join(names)}); residual of grad V "
+           f"{ab['residual']:.1e}",
+           f"  Hessian of V, springs included [{units['hessian' + key]}]:",
+           *_matrix(ab["hessian" + key], names),
+           f"  gyroscopic matrix [{units['gyroscopic' + key]}]:", *_matrix(ab["gyroscopic" + key], names)]
+    if sprung:
+        out.append(f"  springs [{units['springs' + key]}] and dampers [{units['dampers' + key]}]: "
+                   + "; ".join(f"{n} k = {_fmt(k)}, c = {_fmt(c)}" for n, k, c in sprung))
+    asym = "asymptotically stable" if ab["asymptotically_stable"] else "not asymptotically stable"
+    out.append(f"  roots of the linearisation [ω0]: {_roots(eq['pencil']['eigenvalues'])}")
+    out.append(f"  with the dampers: {_roots(ab['damped_eigenvalues'])} ({asym})")
+    # loads at MATRIX_SHOW_RTOL of the system's natural scales (ω0²·M·L², ω0²·M·L) print as 0
+    from nbody_eq.tolerances import MATRIX_SHOW_RTOL
+
+    torque, force = (MATRIX_SHOW_RTOL * ab["scales"][k] for k in ("torque", "force"))
+    rows = []
+    for j in ab["joints"]:
+        angles = j["angles_deg"] if j["angles_deg"] is not None else j["rotation_deg"]
+        rows.append([j["joint"], j["type"] + ("" if j["built"] else " (not built)"),
+                     ", ".join(f"{a:+.3f}" for a in angles),
+                     ", ".join(f"{a:+.3f}" for a in j["rest_deg"]) if j["rest_deg"] is not None else "-",
+                     _signed(j["spring_torque"], torque)[1:-1], _signed(j["constraint_torque"], torque),
+                     f"{j['constraint_torque_norm']:.4g}" if j["constraint_torque_norm"] > torque else "0",
+                     _signed(j["force"], force),
+                     f"{j['force_norm']:.4g}" if j["force_norm"] > force else "0"])
+    out.append(f"  joint reactions on the bodies beyond each joint, orbit axes (torques [{units['torque']}], "
+               f"forces [{units['force']}]):")
+    out.extend("    " + line for line in _tabulate(
+        rows, ["joint", "type", "angle [°]", "rest [°]", "spring torque", "constraint torque (across axes)",
+               "|across|", "force", "|force|"], tablefmt="simple", disable_numparse=True).splitlines())
+    return out
+
+
 def stability_table(doc: dict) -> str:
-    """The ``nbody-eq stability`` report of one file, for people."""
+    """The ``nbody-eq stability`` report of one file, for people.
+
+    Parameters
+    ----------
+    doc : dict
+        A stability document.
+
+    Returns
+    -------
+    str
+        The text.
+    """
     count = len(doc["equilibria"])
     out = [f"system {doc['system']['name']}: {count} equilibri{'um' if count == 1 else 'a'}"
            + ("" if doc["mean_motion"] is None else f", ω0 = {_fmt(doc['mean_motion'])} rad/s")]
@@ -282,7 +479,9 @@ def stability_table(doc: dict) -> str:
         if pencil.get("zero_roots"):
             out.append(f"  {pencil['zero_roots']} numerically zero root(s), not listed as modes")
         forces = eq["joint_forces"]
-        if forces["joints"]:
+        if "as_built" in eq:  # the mechanism's own matrices and its joints' reactions (forces included)
+            out.extend(as_built_lines(eq))
+        elif forces["joints"]:
             si = "force_n" in forces["joints"][0]
             key, unit = ("force_n", "N") if si else ("force", forces["units"])
             rows = [[j["joint"], j["on"], *map(_fmt, j[key])] for j in forces["joints"]]

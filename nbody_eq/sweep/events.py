@@ -29,10 +29,15 @@ import numpy as np
 from nbody_eq.sweep import track
 from nbody_eq.sweep.records import Counts, Event, SampleRecord
 from nbody_eq.sweep.tasks import Problem, Solution, solve_values
+from nbody_eq.sweep.tolerances import BRACKET_SLACK
 
 MAX_SPLITS = 6  # nested bisections when a bracket holds several events (full-solve bisection)
 MAX_BISECTIONS = 60
 MAX_STEPS = 4000  # continuation steps of one gap's bracketing, in all (a safety net, never reached)
+AT_SAMPLE_SHARE = 2  # branches ending within tolerance / AT_SAMPLE_SHARE of a sample end at the sample
+LOCATE_SHARE = 16  # continuation locates an event to tolerance / LOCATE_SHARE; its bracket is then
+#                    widened about that point to the tolerance (the confirming solves as far from it as
+#                    allowed: next to a pitchfork a full solve is ten times slower at 1e-4 of it)
 
 Report = Callable[[str], None]
 
@@ -65,7 +70,20 @@ class Solves:
         self.count = 0  # solves run for the events
 
     def get(self, values: Sequence[float], what: str = "confirming events") -> list[Solution]:
-        """The solutions at ``values`` (solved in parallel where not known yet)."""
+        """The solutions at parameter values (solved in parallel where not known yet).
+
+        Parameters
+        ----------
+        values : sequence of float
+            Values of the swept parameter.
+        what : str
+            What the solves are for (progress messages).
+
+        Returns
+        -------
+        list of Solution
+            One per value.
+        """
         todo = sorted({float(v) for v in values if float(v) not in self.known})
         pending = {}
         for v in todo:
@@ -164,20 +182,24 @@ def _where(build, R: np.ndarray, alive: float, dead: float, tol: float, step: _S
     return out
 
 
-def _count_candidates(problem: Problem, gap: Gap, sol_lo: Solution, sol_hi: Solution, progress, label
-                      ) -> list[_Candidate] | None:
+def _count_candidates(problem: Problem, gap: Gap, sol_lo: Solution, sol_hi: Solution, progress, label,
+                      at_samples: bool = True) -> list[_Candidate] | None:
     """Brackets of the count events of ``gap`` by continuation; None when continuation explains no
-    change (then the full-solve bisection is used)."""
+    change (then the full-solve bisection is used).  ``at_samples``: the gap's ends are samples (not
+    solves inside a gap), so that branches ending there end at a sample."""
     build = _systems(problem)
     step = _Steps(progress, label, gap.tolerance)
     intervals = []  # (lo, hi, sample the branches end at or None)
     for sol, p0, other, p1 in ((sol_lo, gap.lo, sol_hi, gap.hi), (sol_hi, gap.hi, sol_lo, gap.lo)):
         ending = _ending(build, sol, p0, other, p1)
         if len(ending):
-            for a, d, _ in _where(build, sol.rotations[ending], p0, p1, gap.tolerance / 4, step):
-                # reaching no value but the sample, or every value but the other one: at that sample
-                at = p1 if d == p1 else p0 if a == p0 else None
-                intervals.append((min(a, d), max(a, d), at))
+            for a, d, _ in _where(build, sol.rotations[ending], p0, p1, gap.tolerance / LOCATE_SHARE, step):
+                # ending within tolerance / AT_SAMPLE_SHARE of a sample: at that sample (there classes
+                # coincide or degenerate, and continuation fails just before it); the bracket reaches it
+                near = gap.tolerance / AT_SAMPLE_SHARE
+                at = next((x for x in (p0, p1) if at_samples and max(abs(a - x), abs(d - x)) <= near), None)
+                ends = (a, d) if at is None else (a, d, at)
+                intervals.append((min(ends), max(ends), at))
     if not intervals:
         return None
     intervals.sort()
@@ -189,7 +211,28 @@ def _count_candidates(problem: Problem, gap: Gap, sol_lo: Solution, sol_hi: Solu
             m[2] = m[2] if m[2] is not None else at
         else:
             merged.append([lo, hi, at])
-    return [_Candidate(gap, lo, hi, at) for lo, hi, at in merged]
+    return [_Candidate(gap, lo, hi, at) for lo, hi, at in _centred(gap, merged)]
+
+
+def _centred(gap: Gap, brackets: list[list]) -> list[list]:
+    """Each bracket [lo, hi, at] (sorted, disjoint) narrower than the tolerance widened to it, within the
+    gap and at most halfway to its neighbours: about its middle, or, at a sample, away from the sample
+    (all that happens within the tolerance of a special sample is that sample's event)."""
+    first, last = sorted((gap.lo, gap.hi))
+    out = []
+    for k, (lo, hi, at) in enumerate(brackets):
+        if hi - lo < gap.tolerance:
+            left = 0.5 * (brackets[k - 1][1] + lo) if k else first
+            right = 0.5 * (hi + brackets[k + 1][0]) if k + 1 < len(brackets) else last
+            if at is None:
+                mid = 0.5 * (lo + hi)
+                lo, hi = max(left, mid - 0.5 * gap.tolerance), min(right, mid + 0.5 * gap.tolerance)
+            elif at <= lo:
+                hi = max(hi, min(right, at + gap.tolerance))
+            else:
+                lo = min(lo, max(left, at - gap.tolerance))
+        out.append([lo, hi, at])
+    return out
 
 
 def _count_events(problem: Problem, gap: Gap, cands: list[_Candidate], solves: Solves, progress, label: str,
@@ -211,14 +254,15 @@ def _count_events(problem: Problem, gap: Gap, cands: list[_Candidate], solves: S
         confirmed, note = _confirm(s_lo, s_hi, c.lo, c.hi)
         if not confirmed and s_lo.usable and s_hi.usable:
             continue  # the solves show no change here: not an event
-        if confirmed:  # an end with counts its neighbour does not show: widen the bracket to the tolerance
+        if confirmed and c.at_sample is None:  # an end with counts its neighbour lacks: widen to tolerance
             inner = []
             for side, (x_out, s_out) in ((1, chain[2 * k + 3]), (-1, chain[2 * k])):
                 x_in, s_in = (c.hi, s_hi) if side == 1 else (c.lo, s_lo)
                 x = c.lo + gap.tolerance if side == 1 else c.hi - gap.tolerance
                 s_other = s_lo if side == 1 else s_hi
+                beyond = (x - x_in) * side > gap.tolerance * BRACKET_SLACK  # not already at the width
                 if not (s_out.usable and s_in.signature() != s_out.signature() != s_other.signature()
-                        and (x - x_out) * side < 0):
+                        and (x - x_out) * side < 0 and beyond):
                     continue
                 (s_x,) = solves.get([x], "widening an event to the tolerance")
                 if s_x.usable and s_x.signature() == s_out.signature():
@@ -232,7 +276,7 @@ def _count_events(problem: Problem, gap: Gap, cands: list[_Candidate], solves: S
             if inner:
                 note = (f"several changes within the tolerance ({', '.join(inner)} in between, "
                         f"{s_lo.total} -> {s_hi.total} across), shown as one")
-        if confirmed and c.hi - c.lo > gap.tolerance * (1 + 1e-9):  # the sides' brackets spread: narrow
+        if confirmed and c.hi - c.lo > gap.tolerance * (1 + BRACKET_SLACK):  # brackets spread: narrow
             c.lo, c.hi, s_lo, s_hi = _narrow(gap, solves, c.lo, c.hi, s_lo, s_hi)
         kind = "bifurcation"
         if confirmed and c.at_sample is not None and note is None:
@@ -259,7 +303,7 @@ def _merge_close(problem: Problem, gap: Gap, events: list[Event], solves: Solves
     for e in events:
         prev = out[-1] if out else None
         if (prev is not None and prev.confirmed and e.confirmed and prev.change is None and e.change is None
-                and e.bracket[1] - prev.bracket[0] <= gap.tolerance * (1 + 1e-9)
+                and e.bracket[1] - prev.bracket[0] <= gap.tolerance * (1 + BRACKET_SLACK)
                 and prev.below.signature() != e.above.signature()):
             lo, hi = prev.bracket[0], e.bracket[1]
             s_lo, s_hi = solves.get([lo, hi])
@@ -283,7 +327,7 @@ def _count_stretch(problem: Problem, gap: Gap, lo: float, hi: float, s_lo: Solut
     step = _Steps(progress, label, gap.tolerance)
     if hi - lo > gap.tolerance and depth <= MAX_SPLITS:
         sub = Gap(gap.kind, gap.between, lo, hi, _counts(s_lo), _counts(s_hi), gap.tolerance)
-        cands = _count_candidates(problem, sub, s_lo, s_hi, progress, label)
+        cands = _count_candidates(problem, sub, s_lo, s_hi, progress, label, at_samples=False)
         if cands:
             return _count_events(problem, gap, cands, solves, progress, label, lo, hi, depth)
     return _bisect_counts(problem, gap, solves, step, lo, hi, s_lo, s_hi, 0)
@@ -483,7 +527,22 @@ def _stability_event(c: _Candidate, s_lo: Solution, s_hi: Solution) -> Event:
 
 # ------------------------------------------------------------------------------------------ driver
 def gaps(samples: Sequence[SampleRecord], tol: float | None, rtol: float) -> list[Gap]:
-    """The neighbouring pairs of usable samples between which something changes."""
+    """The neighbouring pairs of usable samples between which something changes.
+
+    Parameters
+    ----------
+    samples : sequence of SampleRecord
+        The sweep's samples.
+    tol : float or None
+        Absolute tolerance of an event's location (None: ``rtol``).
+    rtol : float
+        Tolerance relative to the sweep's range.
+
+    Returns
+    -------
+    list of Gap
+        In parameter order.
+    """
     out = []
     for s, t in zip(samples, samples[1:], strict=False):
         if not (s.ok and t.ok and s.counts is not None and t.counts is not None):
@@ -513,9 +572,27 @@ def locate_events(
     progress: Report | None = None,
     solutions: Mapping[int, Solution] | None = None,
 ) -> tuple[Event, ...]:
-    """Every event of a one-parameter sweep, in parameter order.  ``solutions``: the sweep's own solves
-    by sample index (reused; a gap end without one is solved again).  Brackets come from continuation
-    in this process; the confirming solves run on ``executor``, in parallel."""
+    """Every event of a one-parameter sweep, in parameter order.  Brackets come from continuation in this
+    process; the confirming solves run on ``executor``, in parallel.
+
+    Parameters
+    ----------
+    sweep : Sweep
+        The sweep.
+    samples : sequence of SampleRecord
+        Its samples.
+    executor : Executor
+        Where the confirming solves run.
+    progress : callable, optional
+        Receives short messages about long work.
+    solutions : mapping, optional
+        The sweep's own solves by sample index (reused; a gap end without one is solved again).
+
+    Returns
+    -------
+    tuple of Event
+        The events.
+    """
     problem = sweep.problem
     todo = gaps(samples, sweep.settings.event_tol, sweep.settings.event_rtol)
     by_index = {s.index: s for s in samples}

@@ -1,12 +1,10 @@
 """A sweep's outputs (docs/sweep.md): the JSON document ``nbody-eq/sweep/1``, JSON lines and CSV
 streamed as samples finish, a table for people; reading a partial JSON-lines output back for
-``--resume``; the ``--require`` gates on sweeps."""
+``--resume``.  The ``--require`` gates on sweeps are :class:`nbody_eq.gates.SweepGate`."""
 
 from __future__ import annotations
 
 import json
-import math
-import re
 from collections.abc import Sequence
 from dataclasses import dataclass
 from pathlib import Path
@@ -21,76 +19,20 @@ from nbody_eq.sweep.track import VERDICTS
 STREAMED = ("jsonl", "csv")
 
 
-# ------------------------------------------------------------------------------------------ gates
-_RANGE = re.compile(r"(?P<gate>[^@]+)@(?P<lo>[^:]+):(?P<hi>[^:]+)")
-_COUNT = re.compile(r"count:(?P<family>[a-z0-9-]+)(?P<op>>=|<=|==|>|<)(?P<n>\d+)")
-_OPS = {">=": int.__ge__, "<=": int.__le__, "==": int.__eq__, ">": int.__gt__, "<": int.__lt__}
-
-
-@dataclass(frozen=True)
-class SweepGate:
-    """A ``--require`` gate checked on every sample (or on those whose first parameter lies in
-    ``[lo, hi]``): ``stable`` (a stable equilibrium), ``complete`` (solved or tracked and certified) or
-    ``count:FAMILY>=N`` (also <=, ==, >, <; FAMILY may be ``any``), optionally ``@lo:hi``."""
-
-    text: str
-    gate: str
-    lo: float | None = None
-    hi: float | None = None
-
-    @classmethod
-    def parse(cls, text: str) -> SweepGate:
-        from nbody_eq.cli.batch import Gate
-
-        raw = "".join(text.split())
-        lo = hi = None
-        m = _RANGE.fullmatch(raw)
-        if m:
-            try:
-                lo, hi = float(m["lo"]), float(m["hi"])
-            except ValueError:
-                raise ValueError(f"gate {text!r}: the range after '@' must be lo:hi (numbers)") from None
-            if not (math.isfinite(lo) and math.isfinite(hi)):
-                raise ValueError(f"gate {text!r}: the range after '@' must be finite numbers lo:hi")
-            if lo > hi:
-                raise ValueError(f"gate {text!r}: the range {lo:g}:{hi:g} is reversed; expected lo <= hi "
-                                 f"(@{hi:g}:{lo:g})")
-            raw = m["gate"]
-        return cls(text.strip(), Gate.parse(raw).text, lo, hi)
-
-    def applies(self, s: SampleRecord) -> bool:
-        return self.lo is None or self.lo <= s.values[0] <= self.hi
-
-    def why(self, s: SampleRecord) -> str | None:
-        """None when the sample passes, else why not."""
-        if not s.ok or s.counts is None:
-            return f"sample is {s.status}"
-        if self.gate in ("complete", "complete:searched"):
-            return None
-        if self.gate == "stable":
-            return None if s.counts.verdict("stable") > 0 else "no stable equilibrium"
-        m = _COUNT.fullmatch(self.gate)
-        family, op, n = m["family"], m["op"], int(m["n"])
-        count = s.counts.total if family == "any" else s.counts.family(family)
-        return None if _OPS[op](count, n) else f"count of {family} is {count}, required {op}{n}"
-
-    def check(self, samples: Sequence[SampleRecord]) -> str | None:
-        chosen = [s for s in samples if self.applies(s)]
-        if not chosen:
-            return f"{self.text}: no sample in the range"
-        failed = [(s, w) for s in chosen if (w := self.why(s))]
-        if not failed:
-            return None
-        s, w = failed[0]
-        return (
-            f"{self.text}: fails at {len(failed)} of {len(chosen)} samples (first: sample {s.index} at "
-            f"{', '.join(f'{v:.12g}' for v in s.values)}: {w})"
-        )
-
-
 # ------------------------------------------------------------------------------------------ documents
 def curves(result: SweepResult) -> list[dict]:
-    """One entry per branch of a one-parameter sweep: its points (parameter, coordinate, verdict)."""
+    """One entry per branch of a one-parameter sweep: its points (parameter, coordinate, verdict).
+
+    Parameters
+    ----------
+    result : SweepResult
+        The sweep's result.
+
+    Returns
+    -------
+    list of dict
+        ``branch`` and ``points``, by branch.
+    """
     from nbody_eq.render.documents import number
 
     by: dict[str, list] = {}
@@ -101,6 +43,18 @@ def curves(result: SweepResult) -> list[dict]:
 
 
 def summary(result: SweepResult) -> dict:
+    """What the samples came to: how many, by which method, which failed, the events, completeness.
+
+    Parameters
+    ----------
+    result : SweepResult
+        The sweep's result.
+
+    Returns
+    -------
+    dict
+        The ``summary`` of the document and of the end record.
+    """
     samples = result.samples
     method = {
         m: [s.index for s in samples if s.method == m] for m in ("anchor", "re-solved", "tracked", "solved")
@@ -117,7 +71,22 @@ def summary(result: SweepResult) -> dict:
 
 
 def document(result: SweepResult, gate_failures: Sequence[str], code: int) -> dict:
-    """The ``nbody-eq/sweep/1`` JSON document."""
+    """The ``nbody-eq/sweep/1`` JSON document.
+
+    Parameters
+    ----------
+    result : SweepResult
+        The sweep's result.
+    gate_failures : sequence of str
+        The failed ``--require`` gates.
+    code : int
+        The exit code.
+
+    Returns
+    -------
+    dict
+        The document (docs/sweep.md).
+    """
     head = result.sweep.header()
     head.pop("record")
     return {
@@ -133,6 +102,22 @@ def document(result: SweepResult, gate_failures: Sequence[str], code: int) -> di
 
 
 def end_record(result: SweepResult, gate_failures: Sequence[str], code: int) -> dict:
+    """The last record of a JSON-lines output.
+
+    Parameters
+    ----------
+    result : SweepResult
+        The sweep's result.
+    gate_failures : sequence of str
+        The failed ``--require`` gates.
+    code : int
+        The exit code.
+
+    Returns
+    -------
+    dict
+        The summary, notes, gate failures and exit code.
+    """
     return {
         "record": "end",
         **summary(result),
@@ -143,6 +128,18 @@ def end_record(result: SweepResult, gate_failures: Sequence[str], code: int) -> 
 
 
 def csv_header(sweep: Sweep) -> list[str]:
+    """The CSV columns of a sweep.
+
+    Parameters
+    ----------
+    sweep : Sweep
+        The sweep.
+
+    Returns
+    -------
+    list of str
+        Index, grid, parameters, status, method, counts per family and verdict, certificate, error.
+    """
     grid = ["i"] if len(sweep.params) == 1 else ["i", "j"]
     return [
         "index",
@@ -161,6 +158,18 @@ def csv_header(sweep: Sweep) -> list[str]:
 
 
 def csv_row(s: SampleRecord) -> list:
+    """One sample as a CSV row (columns :func:`csv_header`).
+
+    Parameters
+    ----------
+    s : SampleRecord
+        The sample.
+
+    Returns
+    -------
+    list
+        The row.
+    """
     from nbody_eq.render.documents import number
 
     c = s.counts
@@ -190,6 +199,20 @@ def _csv_line(row: list) -> str:
 
 
 def table(result: SweepResult, gate_failures: Sequence[str]) -> str:
+    """The sweep for people: ranges, a summary, and one row per sample.
+
+    Parameters
+    ----------
+    result : SweepResult
+        The sweep's result.
+    gate_failures : sequence of str
+        The failed ``--require`` gates.
+
+    Returns
+    -------
+    str
+        The text.
+    """
     from tabulate import tabulate
 
     sw = result.sweep
@@ -308,6 +331,13 @@ class Stream:
         self.fh.flush()
 
     def sample(self, s: SampleRecord) -> None:
+        """Write one finished sample (JSON lines with its digest, or a CSV row); nothing for other formats.
+
+        Parameters
+        ----------
+        s : SampleRecord
+            The sample.
+        """
         if self.fh is None:
             return
         if self.fmt == "jsonl":
@@ -318,6 +348,18 @@ class Stream:
             self._write(_csv_line(csv_row(s)))
 
     def finish(self, result: SweepResult, gate_failures: Sequence[str], code: int) -> None:
+        """Write the end of the output: the events and the end record (JSON lines), or the whole document or
+        table (other formats).
+
+        Parameters
+        ----------
+        result : SweepResult
+            The sweep's result.
+        gate_failures : sequence of str
+            The failed ``--require`` gates.
+        code : int
+            The exit code.
+        """
         if self.fmt == "jsonl":
             for e in result.events:
                 self._write(
@@ -325,8 +367,8 @@ class Stream:
                 )
             self._write(json.dumps(end_record(result, gate_failures, code), ensure_ascii=False) + "\n")
         elif self.fmt not in STREAMED:
-            from nbody_eq.cli.options import emit
             from nbody_eq.render.documents import dumps
+            from nbody_eq.render.emit import emit
 
             text = (
                 dumps(document(result, gate_failures, code))
@@ -336,6 +378,7 @@ class Stream:
             emit(text, self.output)
 
     def close(self) -> None:
+        """Close the output file (never standard output)."""
         import sys
 
         if self.fh is not None and self.fh is not sys.stdout:
@@ -347,10 +390,23 @@ MAX_RESUME_BYTES = 2**30  # a partial JSON-lines output read back for --resume
 
 
 def digest(sweep: Sweep, record: dict) -> str:
-    """The ``digest`` of a streamed sample record: SHA-256 of this sweep's header and the record
-    (without its digest), both as canonical JSON.  It ties the record to its sweep and its index and
-    shows any later change to it (``--resume`` keeps no record whose digest differs); it is a check
-    against edits and damage, not a signature: whoever can run this code can compute it."""
+    """The ``digest`` of a streamed sample record: SHA-256 of this sweep's header and the record (without
+    its digest), both as canonical JSON.  It ties the record to its sweep and its index and shows any
+    later change to it (``--resume`` keeps no record whose digest differs); it is a check against edits
+    and damage, not a signature: whoever can run this code can compute it.
+
+    Parameters
+    ----------
+    sweep : Sweep
+        The sweep.
+    record : dict
+        The sample record.
+
+    Returns
+    -------
+    str
+        Hexadecimal SHA-256.
+    """
     import hashlib
 
     body = {k: v for k, v in record.items() if k != "digest"}
@@ -364,10 +420,23 @@ METHODS = ("anchor", "re-solved", "tracked", "solved")
 
 
 def inconsistency(sweep: Sweep, s: SampleRecord) -> str | None:
-    """Why a sample record read back cannot be one this sweep wrote (None: it can): its grid and values
-    are this sweep's at its index, its status, method and completeness agree, its counts add up (the
-    verdicts to the total, no family above it) and, in a one-parameter sweep, its points are its
-    classes with these verdicts.  A cheap check of what a record says, beside its digest."""
+    """Why a sample record read back cannot be one this sweep wrote: its grid and values are this sweep's
+    at its index, its status, method and completeness agree, its counts add up (the verdicts to the
+    total, no family above it) and, in a one-parameter sweep, its points are its classes with these
+    verdicts.  A cheap check of what a record says, beside its digest.
+
+    Parameters
+    ----------
+    sweep : Sweep
+        The sweep.
+    s : SampleRecord
+        The record read back.
+
+    Returns
+    -------
+    str or None
+        Why not, or None when it can be.
+    """
     from nbody_eq.render.documents import number
 
     if s.grid != sweep.grid(s.index) or [number(v) for v in s.values] != [number(v) for v in
@@ -404,11 +473,23 @@ class Resumable:
 
 
 def read_partial(path: str, sweep: Sweep) -> Resumable:
-    """The finished samples of an interrupted ``--format jsonl`` output of this same sweep: the
-    longest prefix, in sample order, of sample records whose digest is right (:func:`digest`) and
-    whose content is consistent (:func:`inconsistency`).
-    Read with the limits of a configuration file (a regular file, at most MAX_RESUME_BYTES); refused
-    when the file is another sweep's.  Nothing found (no file, no header) gives ``Resumable()``."""
+    """The finished samples of an interrupted ``--format jsonl`` output of this same sweep: the longest
+    prefix, in sample order, of sample records whose digest is right (:func:`digest`) and whose content
+    is consistent (:func:`inconsistency`).  Read with the limits of a configuration file (a regular
+    file, at most MAX_RESUME_BYTES); refused when the file is another sweep's.
+
+    Parameters
+    ----------
+    path : str
+        The output of the interrupted run.
+    sweep : Sweep
+        The sweep resumed.
+
+    Returns
+    -------
+    Resumable
+        The kept records (``Resumable()`` when nothing is found: no file, no header).
+    """
     from nbody_eq.config import read_bounded_bytes
 
     if not Path(path).exists():
