@@ -46,13 +46,16 @@ def _gamma(k: int) -> float:
 
 
 def _down(x: np.ndarray, ulps: int = 1) -> np.ndarray:
-    """A number ≤ every real within ``ulps`` ulp below x (outward rounding of a lower bound)."""
-    return x - (ulps + 1) * np.abs(np.spacing(x)) - _ETA
+    """A number ≤ every real within ``ulps`` ulp below x (outward rounding of a lower bound); ±inf stay
+    (np.spacing(inf) is NaN: an infinite bound must not turn into NaN)."""
+    with np.errstate(invalid="ignore"):
+        return np.where(np.isinf(x), x, x - (ulps + 1) * np.abs(np.spacing(x)) - _ETA)
 
 
 def _up(x: np.ndarray, ulps: int = 1) -> np.ndarray:
-    """A number ≥ every real within ``ulps`` ulp above x (outward rounding of an upper bound)."""
-    return x + (ulps + 1) * np.abs(np.spacing(x)) + _ETA
+    """A number ≥ every real within ``ulps`` ulp above x (outward rounding of an upper bound); ±inf stay."""
+    with np.errstate(invalid="ignore"):
+        return np.where(np.isinf(x), x, x + (ulps + 1) * np.abs(np.spacing(x)) + _ETA)
 
 
 def _as_ball(x: Ball | np.ndarray | float) -> Ball:
@@ -291,6 +294,13 @@ def sqrt(x: Ball) -> Ball:
 def arctan(x: Ball) -> Ball:
     """arctan over a Ball (monotone: the image of its bounds)."""
     return _monotone(np.arctan, x)
+
+
+def square(x: Ball) -> Ball:
+    """x² as the interval [mig², mag²] (rounded outward): never below 0, unlike ``x.sqr()``, whose
+    midpoint–radius form gives [−1, 1] for x ∈ [−1, 1]."""
+    low = np.maximum(_down(x.mig * x.mig), 0.0)
+    return Ball.from_bounds(low, _up(x.mag * x.mag))
 
 
 def hull(a: Ball, b: Ball) -> Ball:

@@ -268,3 +268,27 @@ system's natural scale (ω0²·M·L² for torques, ω0²·M·L for forces) are p
 linearisation (its Hessian is taken by central differences, accurate to ~1e-10 relative) and of
 loads that vanish by symmetry, not a coupling or a load.  The JSON keeps every digit."""
 
+# ------------------------------------------------------------------ the certificate of the mechanism as built
+CHART_MARGIN = 0.0625
+"""The as-built certificate searches the root quaternions' vector parts v in |v_k| ≤ 1/√2 + this (the
+fundamental domain "q_0 the largest component" has |v_k| ≤ 1/√2; widened, so that equilibria on its faces
+— turns by 90° or 120°, common — lie strictly inside the box; their copies are identified rigorously)."""
+
+ANGLE_MARGIN = 0.0625
+"""An unsprung joint angle is searched over [−π − this, π + this] (radians): a solution at the seam ±π
+lies strictly inside; copies 2π apart are identified rigorously."""
+
+KRAWCZYK_MIN_WIDTH = 1e-9
+"""Branch and prune (:mod:`nbody_eq.krawczyk`) stops splitting a box whose sides are all below this
+fraction of the domain's: such a box, neither excluded nor certified, is left over (a singular zero, a
+continuum, or a zero on the domain's boundary) and the enumeration is not complete."""
+
+KRAWCZYK_POINT_RADII = (1e-3, 1e-5, 1e-7, 1e-9)
+"""The as-built certificate of one computed equilibrium: the Krawczyk test is tried on the boxes of these
+half-widths (chart coordinates: the root quaternion's vector part v, radians) around it, widest first;
+the widest that passes holds exactly one critical point (its radius is reported)."""
+
+CHART_REGION_MARGIN = 0.1
+"""The as-built certificate searches the root quaternions' vector parts v with vᵀv ≤ 3/4 + this (the
+fundamental domain "q_0 the largest component" has vᵀv ≤ 3/4; the margin keeps its edges inside, and q_0
+≥ √(1/4 − this) there)."""
