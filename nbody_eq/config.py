@@ -22,7 +22,7 @@ import numpy as np
 from nbody_eq.errors import ConfigError
 from nbody_eq.model.inertia import eigenspaces, is_principal_axis
 from nbody_eq.model.joints import JOINT_TYPES
-from nbody_eq.tolerances import GIMBAL_LOCK_RTOL, INERTIA_REL_TOL, NORMAL_AXIS_TOL
+from nbody_eq.tolerances import GIMBAL_LOCK_RTOL, INERTIA_REL_TOL, NORMAL_AXIS_TOL, NORMAL_SNAP_TOL
 
 MAX_FILE_BYTES = 1_000_000  # bytes read from a file at most (one more is read to detect a bigger one)
 MAX_YAML_NODES = 200_000  # YAML nodes after alias expansion (a 342-byte alias bomb expands to 10^9)
@@ -378,7 +378,7 @@ def _nearest_principal_axis(inertia: np.ndarray, v: np.ndarray) -> np.ndarray:
     best = max(eigenspaces(inertia), key=lambda space: float(np.linalg.norm(space.T @ v)))
     w = best @ (best.T @ v)
     w = w / np.linalg.norm(w)
-    return v if np.max(np.abs(w - v)) <= 1e-15 else w
+    return v if np.max(np.abs(w - v)) <= NORMAL_SNAP_TOL else w
 
 
 def _per_axis(ctx: _Ctx, path: str, raw: Any, count: int) -> tuple[float, ...]:

@@ -47,15 +47,19 @@ def _gamma(k: int) -> float:
 
 def _down(x: np.ndarray, ulps: int = 1) -> np.ndarray:
     """A number ≤ every real within ``ulps`` ulp below x (outward rounding of a lower bound); ±inf stay
-    (np.spacing(inf) is NaN: an infinite bound must not turn into NaN)."""
+    (np.spacing(inf) is NaN: an infinite bound must not turn into NaN), and NaN — a bound lost to
+    0·inf or inf − inf — becomes −inf: "could be anything", never "empty"."""
     with np.errstate(invalid="ignore"):
-        return np.where(np.isinf(x), x, x - (ulps + 1) * np.abs(np.spacing(x)) - _ETA)
+        out = np.where(np.isinf(x), x, x - (ulps + 1) * np.abs(np.spacing(x)) - _ETA)
+    return np.where(np.isnan(out), -np.inf, out)
 
 
 def _up(x: np.ndarray, ulps: int = 1) -> np.ndarray:
-    """A number ≥ every real within ``ulps`` ulp above x (outward rounding of an upper bound); ±inf stay."""
+    """A number ≥ every real within ``ulps`` ulp above x (outward rounding of an upper bound); ±inf stay,
+    NaN becomes +inf."""
     with np.errstate(invalid="ignore"):
-        return np.where(np.isinf(x), x, x + (ulps + 1) * np.abs(np.spacing(x)) + _ETA)
+        out = np.where(np.isinf(x), x, x + (ulps + 1) * np.abs(np.spacing(x)) + _ETA)
+    return np.where(np.isnan(out), np.inf, out)
 
 
 def _as_ball(x: Ball | np.ndarray | float) -> Ball:
@@ -174,7 +178,8 @@ class Ball:
     def __mul__(self, other) -> Ball:
         o = _as_ball(other)
         mid = self.mid * o.mid
-        spread = np.abs(self.mid) * o.rad + self.rad * (np.abs(o.mid) + o.rad)
+        with np.errstate(invalid="ignore"):  # 0·inf: a NaN radius, read as "anything" by lo/hi
+            spread = np.abs(self.mid) * o.rad + self.rad * (np.abs(o.mid) + o.rad)
         return _ball(mid, (spread + _U * np.abs(mid)) * _UP + _ETA)
 
     __rmul__ = __mul__
@@ -212,7 +217,8 @@ class Ball:
         k = self.shape[-1]
         mid = self.mid @ o.mid
         am, bm = np.abs(self.mid), np.abs(o.mid)
-        spread = am @ o.rad + self.rad @ (bm + o.rad)
+        with np.errstate(invalid="ignore"):
+            spread = am @ o.rad + self.rad @ (bm + o.rad)
         rounding = _gamma(k + 1) * (am @ bm)
         return _ball(mid, (spread + rounding) * (1.0 + 2.0 * _gamma(k + 3)) + k * _ETA)
 

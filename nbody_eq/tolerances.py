@@ -292,3 +292,42 @@ CHART_REGION_MARGIN = 0.1
 """The as-built certificate searches the root quaternions' vector parts v with vᵀv ≤ 3/4 + this (the
 fundamental domain "q_0 the largest component" has vᵀv ≤ 3/4; the margin keeps its edges inside, and q_0
 ≥ √(1/4 − this) there)."""
+
+# ------------------------------------------------------------------ the mechanism as built (search)
+AS_BUILT_RESIDUAL_TOL = 1e-9
+"""A state of the mechanism as built is an equilibrium when ‖∇V‖ is at most this relative to the
+gradient's natural scale (``Mechanism.residual``)."""
+
+AS_BUILT_DEDUPE_TOL = 1e-6
+"""Two equilibria of the search closer than this (attitudes and sprung angles, radians) are one."""
+
+AS_BUILT_SPIN_RTOL = 1e-7
+"""Principal moments this close (relative) make a body axisymmetric about its hinge: a free spin."""
+
+AS_BUILT_SPIN_AXIS_TOL = 1e-9
+"""A free spin also needs every joint point of the body on the hinge line, to this times the system's
+length scale."""
+
+AS_BUILT_NEWTON_FD_STEP = 1e-7
+"""The search's Newton steps take the Hessian by forward differences of the analytic gradient with this
+step (radians); the reported verdicts use central differences (:data:`AS_BUILT_HESSIAN_STEP`)."""
+
+AS_BUILT_HESSIAN_STEP = 1e-5
+"""Central-difference step (radians) of the mechanism's Hessian from its analytic gradient."""
+
+AS_BUILT_NEWTON_RIDGE = 1e-14
+"""Tikhonov shift of the Newton matrix (in ω0² energy units) so that an exactly singular Hessian (a
+symmetric start) still gives a step."""
+
+AS_BUILT_SINGULAR_RTOL = 1e-7
+"""An equilibrium of the search is counted singular when its Hessian's smallest |eigenvalue| is at most
+this times the largest (a reason the certificate may leave boxes)."""
+
+AS_BUILT_REACH_TOL = 1e-8
+"""Attitudes given to the mechanism as built must be reachable through its joints to this (|ΔR|)."""
+
+LOG_SERIES_BELOW = 1e-4
+"""Below this rotation angle (radians) the inverse right Jacobian of SO(3) is taken from its series."""
+
+NORMAL_SNAP_TOL = 1e-15
+"""A config's ``normal`` already principal to this (componentwise) is kept as typed, not snapped."""

@@ -85,13 +85,6 @@ ALLOWED = {  # (module, value): why this literal cannot be a threshold of the nu
     ("config.py", 1e-30): "MIN_POSITIVE and MIN_MEAN_MOTION: input ranges of a config file (docs/config.md), "
                           "refused with an error, not a numerical decision",
 }
-# TEMPORARY — the lead empties this at merge: modules other engineers are editing in parallel (their
-# literals move to the tolerances modules then), and config.py's validation being restructured.
-TEMPORARY = {
-    "homotopy/tracker.py", "homotopy/kernel.py", "homotopy/alpha.py", "homotopy/certificate.py",
-    "krawczyk.py", "intervals.py", "equilibria/as_built.py", "model/as_built.py",
-}
-TEMPORARY_LITERALS = {("config.py", 1e-15)}  # the principal-axis snap of a config `normal`
 THRESHOLD_BELOW = 1e-3
 
 
@@ -100,12 +93,12 @@ def bare_thresholds(sources: dict[str, str]) -> list[str]:
     and the allow-lists (docstrings and other strings are not literals of this kind)."""
     hits = []
     for rel, text in sources.items():
-        if rel in TOLERANCE_MODULES or rel in TEMPORARY or rel.startswith("equilibria/as_built"):
+        if rel in TOLERANCE_MODULES:
             continue
         for node in ast.walk(_parse(text)):
             if isinstance(node, ast.Constant) and type(node.value) is float \
                     and 0 < abs(node.value) < THRESHOLD_BELOW \
-                    and (rel, node.value) not in ALLOWED and (rel, node.value) not in TEMPORARY_LITERALS:
+                    and (rel, node.value) not in ALLOWED:
                 hits.append(f"{rel}:{node.lineno}: {node.value!r}")
     return sorted(hits)
 
@@ -120,7 +113,7 @@ def test_the_threshold_walk_finds_literals_and_only_literals():
               "def f(x):\n    return x < -1e-12 or x > 0.5 or x == 1e-3 or x > 2e-4\n")
     assert bare_thresholds({"sweep/probe.py": source}) == [
         "sweep/probe.py:2: 1e-09", "sweep/probe.py:4: 0.0002", "sweep/probe.py:4: 1e-12"]
-    assert bare_thresholds({"stability/tolerances.py": source, "krawczyk.py": source}) == []
+    assert bare_thresholds({"stability/tolerances.py": source}) == []
     assert bare_thresholds({"config.py": "MIN_POSITIVE = 1e-30\nX = 1e-31\n"}) == ["config.py:2: 1e-31"]
 
 

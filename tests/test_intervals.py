@@ -241,3 +241,16 @@ def test_an_infinite_radius_has_infinite_bounds_not_nan():
     inter, nonempty = b.intersect(Ball(np.array([5.0, 5.0, 5.0]), 1.0))
     assert list(nonempty) == [True, True, False]
     assert not Ball(np.zeros(3), 1.0).interior_of(b)[2] and Ball(np.zeros(2), 1.0).interior_of(b[:2]).all()
+
+
+def test_a_lost_bound_means_everything_never_nothing():
+    """0·inf and inf − inf give NaN in floating point: such a Ball must contain everything."""
+    everything = Ball(0.0, np.inf)
+    for b in (everything * Ball(0.0), everything - everything, Ball(np.zeros((1, 1))) @ Ball(np.array([[1.0]]), np.inf)):
+        b = b if b.ndim == 0 else b.reshape(-1)[0]
+        assert bool(b.contains(0.0)) and bool(b.contains(1e300))
+        assert np.isinf(b.mag) and float(b.mig) == 0.0
+        _, nonempty = b.intersect(Ball(5.0, 1.0))
+        assert bool(nonempty)
+        assert not bool(b.interior_of(Ball(0.0, 1e308)))
+    assert np.isinf(inverse_norm_bound(Ball(np.eye(2), np.array([[0.0, np.inf], [0.0, 0.0]]))))

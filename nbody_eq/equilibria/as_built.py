@@ -30,19 +30,29 @@ import numpy as np
 
 from nbody_eq.model import System
 from nbody_eq.model.as_built import Mechanism, State, wrap
+from nbody_eq.tolerances import (
+    AS_BUILT_DEDUPE_TOL,
+    AS_BUILT_NEWTON_FD_STEP,
+    AS_BUILT_NEWTON_RIDGE,
+    AS_BUILT_RESIDUAL_TOL,
+    AS_BUILT_SINGULAR_RTOL,
+    AS_BUILT_SPIN_AXIS_TOL,
+    AS_BUILT_SPIN_RTOL,
+    TINY,
+)
 
 MODEL = "as built"
-RESIDUAL_TOL = 1e-9  # relative residual of ∇V at a reported equilibrium
+RESIDUAL_TOL = AS_BUILT_RESIDUAL_TOL  # relative residual of ∇V at a reported equilibrium
 NEWTON_ITERS = 40
 NEWTON_STEP = 0.6  # largest Newton step (radians, max norm)
-DEDUPE_TOL = 1e-6  # two equilibria closer than this (attitudes, sprung angles) are one
+DEDUPE_TOL = AS_BUILT_DEDUPE_TOL  # two equilibria closer than this (attitudes, sprung angles) are one
 RANDOM_STARTS = 32  # random joint states per round per joint coordinate (each with the six aligned root
 # attitudes), between ROUND_MIN and ROUND_MAX
 ROUND_MIN, ROUND_MAX = 48, 256
 QUIET_ROUNDS = 2  # rounds in a row that find nothing new end the search
 MAX_ROUNDS = 60  # at most this many rounds
 GRID_MAX = 4096  # grid points at most (joint angles in steps of 90°)
-SPIN_RTOL = 1e-7  # moments this close (relative) count as equal for a free spin
+SPIN_RTOL = AS_BUILT_SPIN_RTOL  # moments this close (relative) count as equal for a free spin
 CERTIFY_MAX_COORDINATES = 3  # the branch and prune over the whole domain is run up to this many chart
 # coordinates (root attitude + joint angles less free spins): beyond, its enclosures are too wide yet
 CERTIFY_BOXES = 60_000  # its box budget
@@ -87,7 +97,7 @@ def free_spin_columns(mech: Mechanism) -> tuple[int, ...]:
         pts = system.points_of[i][1:]
         p0 = joint.point_on(i)
         off = pts - p0
-        tol = 1e-9 * system.length_scale
+        tol = AS_BUILT_SPIN_AXIS_TOL * system.length_scale
         if np.max(np.linalg.norm(off - np.outer(off @ h, h), axis=1), initial=0.0) > tol:
             continue
         if np.linalg.norm(p0 - (p0 @ h) * h) > tol:
@@ -174,13 +184,13 @@ def newton(mech: Mechanism, state: State, *, frozen: tuple[int, ...] = (), iters
         sub = state.take(todo)
         g_all = mech.gradient(sub)
         g = g_all[:, free]
-        H = mech.hessian(sub, 1e-7, central=False, gradient=g_all)[:, free][:, :, free]
+        H = mech.hessian(sub, AS_BUILT_NEWTON_FD_STEP, central=False, gradient=g_all)[:, free][:, :, free]
         try:
-            step = -np.linalg.solve(H + 1e-14 * np.eye(len(free)), g[:, :, None])[:, :, 0]
+            step = -np.linalg.solve(H + AS_BUILT_NEWTON_RIDGE * np.eye(len(free)), g[:, :, None])[:, :, 0]
         except np.linalg.LinAlgError:
             step = -np.stack([np.linalg.lstsq(h, v, rcond=None)[0] for h, v in zip(H, g, strict=True)])
         size = np.max(np.abs(step), axis=1)
-        step *= np.minimum(1.0, NEWTON_STEP / np.maximum(size, 1e-300))[:, None]
+        step *= np.minimum(1.0, NEWTON_STEP / np.maximum(size, TINY))[:, None]
         dq = np.zeros((len(sub), mech.dim))
         dq[:, free] = step
         moved = mech.retract(sub, dq)
@@ -248,8 +258,8 @@ def search(system: System, *, seed: int = 0) -> AsBuiltSearch:
         free = [c for c in range(mech.dim) if c not in spins]
         H = mech.hessian(found)[:, free][:, :, free]
         ev = np.linalg.eigvalsh(H)
-        scale = np.maximum(np.max(np.abs(ev), axis=1), 1e-300)
-        singular = int(np.sum(np.min(np.abs(ev), axis=1) < 1e-7 * scale))
+        scale = np.maximum(np.max(np.abs(ev), axis=1), TINY)
+        singular = int(np.sum(np.min(np.abs(ev), axis=1) < AS_BUILT_SINGULAR_RTOL * scale))
     return AsBuiltSearch(mech, found, starts, spins, singular, quiet >= QUIET_ROUNDS)
 
 

@@ -35,8 +35,9 @@ import numpy as np
 
 from nbody_eq.model.rotations import axis_rotation, log_rotation
 from nbody_eq.model.system import System
+from nbody_eq.tolerances import AS_BUILT_HESSIAN_STEP, AS_BUILT_REACH_TOL, LOG_SERIES_BELOW, TINY
 
-HESSIAN_STEP = 1e-5  # central differences of the analytic gradient (radians)
+HESSIAN_STEP = AS_BUILT_HESSIAN_STEP  # central differences of the analytic gradient (radians)
 
 
 def _rot(axis: np.ndarray, angle: np.ndarray) -> np.ndarray:
@@ -49,7 +50,7 @@ def _rot(axis: np.ndarray, angle: np.ndarray) -> np.ndarray:
 def _exp(v: np.ndarray) -> np.ndarray:
     """exp(ṽ) for a batch (N, 3) -> (N, 3, 3)."""
     angle = np.linalg.norm(v, axis=-1)
-    safe = np.where(angle > 1e-300, angle, 1.0)
+    safe = np.where(angle > TINY, angle, 1.0)
     k = v / safe[:, None]
     K = np.zeros((len(v), 3, 3))
     K[:, 0, 1], K[:, 0, 2], K[:, 1, 2] = -k[:, 2], k[:, 1], -k[:, 0]
@@ -76,7 +77,7 @@ def _inverse_right_jacobian(phi: np.ndarray) -> np.ndarray:
     K = np.zeros((len(phi), 3, 3))
     K[:, 0, 1], K[:, 0, 2], K[:, 1, 2] = -phi[:, 2], phi[:, 1], -phi[:, 0]
     K = K - np.swapaxes(K, 1, 2)
-    small = t < 1e-4
+    small = t < LOG_SERIES_BELOW
     ts = np.where(small, 1.0, t)
     coef = np.where(small, 1.0 / 12.0 + t**2 / 720.0,
                     1.0 / ts**2 - (1.0 + np.cos(ts)) / (2.0 * ts * np.sin(np.where(small, 1.0, ts))))
@@ -323,7 +324,7 @@ class Mechanism:
     def residual(self, state: State) -> np.ndarray:
         """max_c |∂V/∂q_c| / (the size of its terms) (N,): dimensionless, zero at an equilibrium."""
         grad, scale = self.gradient_parts(state)
-        return np.max(np.abs(grad) / np.maximum(scale, 1e-300), axis=1)
+        return np.max(np.abs(grad) / np.maximum(scale, TINY), axis=1)
 
     def hessian(self, state: State, step: float = HESSIAN_STEP, *, central: bool = True,
                 gradient: np.ndarray | None = None) -> np.ndarray:
@@ -361,7 +362,7 @@ class Mechanism:
             angles[:, slot.index:slot.index + slot.size] = theta
         state = State(R[:, 0].copy(), angles, relative)
         error = np.max(np.abs(self.attitudes(state) - R))
-        if error > 1e-8:
+        if error > AS_BUILT_REACH_TOL:
             raise ValueError(f"attitudes not reachable through the built joints (|ΔR| = {error:.2g})")
         return state
 
