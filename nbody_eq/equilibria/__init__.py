@@ -13,6 +13,8 @@ from enum import StrEnum
 
 import numpy as np
 
+from nbody_eq.homotopy.alpha import PointCertificates
+
 
 class Family(StrEnum):
     """The families of equilibria, in their canonical order (the order of equilibrium ids)."""
@@ -45,7 +47,13 @@ class FamilyResult:
     summary: list[dict] = field(default_factory=list)  # per branch: label, count, method, certificate
     notes: list[str] = field(default_factory=list)  # information, not problems: why a family is impossible
     unsearched: str | None = None  # why the family was not searched at all (a limit), for its scope
+    certificates: PointCertificates | None = None  # per tuple (homotopy/alpha.py); None: none certified
 
     @classmethod
     def empty(cls, family: str, n: int, **kwargs) -> FamilyResult:
         return cls(family, np.zeros((0, n, 3, 3)), [], **kwargs)
+
+    def tuple_certificates(self) -> PointCertificates:
+        """The certificate of every tuple (method "none" where the enumerator gave none)."""
+        m = len(self.branches)
+        return self.certificates if self.certificates is not None else PointCertificates.none(m)

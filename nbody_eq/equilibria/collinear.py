@@ -19,6 +19,7 @@ from nbody_eq.equilibria.budget import MAX_FOLD_PATTERNS, Budget
 from nbody_eq.equilibria.equivalence import body_features
 from nbody_eq.equilibria.planar import axis_label, point_span
 from nbody_eq.equilibria.single_body import signed_permutations
+from nbody_eq.homotopy.alpha import PointCertificates, distinct_count, principal_axes_certificates, proof_of
 from nbody_eq.model import System
 from nbody_eq.model.inertia import eigenspaces, is_principal_axis
 from nbody_eq.tolerances import DEGENERACY_TOL, DIRECTION_TOL, EIGENVECTOR_NOISE, MERGE_FLOOR
@@ -103,6 +104,7 @@ class _PatternState:
         Kbar = system.augmented_inertia + self.outer * (sigma * (self.coupling @ sigma))[:, None, None]
         self.label = "fold " + " ".join(f"{self.names[i]}:{'+' if sigma[i] > 0 else '-'}"
                                         for i in folded) if folded else "fold -"
+        self.Kbar = Kbar
         moments, V = np.linalg.eigh(Kbar)  # batched over bodies
         V[np.linalg.det(V) < 0, :, 2] *= -1
         top = np.maximum(np.abs(moments).max(axis=1), 1e-300)
@@ -172,6 +174,7 @@ def collinear_equilibria(system: System, budget: Budget | None = None) -> Family
     restricted = any(b.normal is not None for b in system.bodies)
     state = _PatternState(system, lines, folded)
     built: list[np.ndarray] = []  # tuples, built pattern by pattern while the count fits the budget
+    certs: list[PointCertificates] = []  # their closed-form certificates (fictitious bodies' axes)
     labels: list[str] = []
     per_pattern_count: list[tuple[str, int, bool]] = []
     total = 0
@@ -221,12 +224,14 @@ def collinear_equilibria(system: System, budget: Budget | None = None) -> Family
             cls = np.argmax(present[ks, ps], axis=2)  # (c, n)
             picks = np.take_along_axis(first[ks, ps], cls[..., None], axis=2)[..., 0]  # (c, n)
             built.append(st.R_all[np.arange(system.n)[None, :], picks])
+            certs.append(principal_axes_certificates(st.Kbar, built[-1]))
             labels += [f"{st.label} line:{_direction(st.directions[k])}" for k in ks]
         for k, p in zip(*np.nonzero(~single & (sizes > 0)), strict=True):
             picks = [first[k, p, i][present[k, p, i]] for i in range(system.n)]
             size = int(sizes[k, p])
             grid = np.unravel_index(np.arange(size), [len(q) for q in picks])
             built.append(np.stack([st.R_all[i][picks[i][grid[i]]] for i in range(system.n)], axis=1))
+            certs.append(principal_axes_certificates(st.Kbar, built[-1]))
             labels += [f"{st.label} line:{_direction(st.directions[k])}"] * size
     if not budget.admit(total):
         more = " at least" if len(per_pattern_count) < n_patterns else ""
@@ -237,9 +242,16 @@ def collinear_equilibria(system: System, budget: Budget | None = None) -> Family
                                             "method": "not enumerated (size limit)", "complete": False}])
     R_all = np.concatenate(built) if built else np.zeros((0, system.n, 3, 3))
     rotations = [R_all]
-    summary = [{"family": family, "branch": label, "tuples": count,
-                "method": "exact: fictitious bodies (3.7-3)", "complete": ok}
-               for label, count, ok in per_pattern_count]
+    cert_all = PointCertificates.concat(certs)
+    branch_of = np.array(labels, dtype=object)
+    summary = []
+    for label, count, ok in per_pattern_count:
+        mine = np.array([b.startswith(label + " ") for b in branch_of], dtype=bool)
+        distinct, _ = distinct_count(R_all[mine].reshape(int(mine.sum()), -1),
+                                     cert_all.take(mine).radius_or_inf())
+        summary.append({"family": family, "branch": label, "tuples": count,
+                        "method": "exact: fictitious bodies (3.7-3)", "complete": ok,
+                        "certified_distinct": distinct, "proof": proof_of(ok, distinct, count)})
     if not any(len(r) for r in rotations) and not continua:
         non_principal = [names[i] for i, d in enumerate(lines) if d is not None and not is_principal_axis(
             system.inertias[i], d)]
@@ -247,7 +259,8 @@ def collinear_equilibria(system: System, budget: Budget | None = None) -> Family
             notes.append("collinear: none: the line directions that put the fictitious bodies of "
                          f"{', '.join(non_principal)} (line not a principal axis) on their principal "
                          "axes match no common direction for all bodies")
-    return FamilyResult(family, R_all, labels, continua, diagnostics, complete, summary, notes)
+    return FamilyResult(family, R_all, labels, continua, diagnostics, complete, summary, notes,
+                        certificates=cert_all)
 
 
 def _direction(L: np.ndarray) -> str:

@@ -28,6 +28,7 @@ from nbody_eq.equilibria import FAMILIES, GEOMETRIC_FAMILIES, Family, FamilyResu
 from nbody_eq.equilibria.budget import Budget
 from nbody_eq.equilibria.equivalence import equivalence_classes, features, multiplicity
 from nbody_eq.equilibria.residual import inertia_off_diagonality, relative_residual
+from nbody_eq.homotopy.alpha import PointCertificates, proof_of
 from nbody_eq.model import System
 from nbody_eq.tolerances import RESIDUAL_TOL
 
@@ -54,6 +55,12 @@ class Equilibrium:
     stability: StabilityVerdict | None = None  # for the system as configured, when computed
     interference: tuple[tuple[str, str], ...] | None = None  # pairs of bodies that overlap; None: not judged
     joints: tuple[dict, ...] | None = None  # as built: per joint its coordinates and loads
+    certificate: Mapping | None = None  # the representative's proof (docs/schema.md); None: not computed
+
+    @property
+    def certified(self) -> bool:
+        """A certificate proves a unique solution near the representative (method other than "none")."""
+        return self.certificate is not None and self.certificate.get("method", "none") != "none"
 
     @property
     def verdict(self) -> Verdict | None:
@@ -77,6 +84,8 @@ class BranchSummary:
     complete: bool
     certificate: Mapping | None = None  # homotopy path accounting, when a homotopy was used
     continua: int = 0
+    certified_distinct: int | None = None  # distinct solutions the certificates prove (None: unknown)
+    proof: str = "none"  # proven | accounted | none (homotopy/alpha.proof_of)
 
 
 @dataclass(frozen=True)
@@ -97,6 +106,8 @@ class FamilyScope:
     family: str
     searched: bool
     reason: str | None = None
+    proof: str = "none"  # proven: every branch proven; accounted: complete; none: not (searched or complete)
+    certified_distinct: int | None = None  # over the family's branches
 
 
 @dataclass(frozen=True)
@@ -128,6 +139,12 @@ class SolveResult:
         """Every equilibrium of the system was found: every family searched and certified complete
         (``complete_searched`` is the narrower claim about the searched families only)."""
         return self.complete_searched and all(s.searched for s in self.scope)
+
+    @property
+    def proven(self) -> bool:
+        """Every family proven: searched, complete, every listed solution certified and pairwise distinct
+        (the ``--require certified`` gate)."""
+        return self.complete and all(s.proof == "proven" for s in self.scope)
 
     @property
     def incompleteness(self) -> str | None:
@@ -354,12 +371,15 @@ def solve(system: System, *, families: Iterable[str] | None = None, seed: int = 
     budget = Budget.for_system(system.n, max_equilibria, stability)
     found = enumerate_families(system, seed=seed, spatial=scope_spatial.searched, budget=budget,
                                skip=skipped if system.n > 1 else (), progress=progress)
-    scope = tuple(FamilyScope(r.family, r.unsearched is None, r.unsearched) for r in found
+    proofs = {r.family: _family_proof(r) for r in found}
+    scope = tuple(FamilyScope(r.family, r.unsearched is None, r.unsearched, *proofs[r.family]) for r in found
                   if r.family != Family.SPATIAL.value or r.unsearched is not None)
     scope += tuple(FamilyScope(f, False, "not requested (--skip)")
                    for f in FAMILIES[1:5] if f in skipped and system.n > 1)
     if system.n > 1 and Family.SPATIAL.value not in {s.family for s in scope}:
-        scope += (scope_spatial,)
+        scope += (replace(scope_spatial, **dict(zip(("proof", "certified_distinct"),
+                                                    proofs.get(Family.SPATIAL.value, ("none", None)),
+                                                    strict=True))),)
     scope = tuple(sorted(scope, key=lambda s: FAMILIES.index(s.family)))
     diagnostics = [d for r in found for d in r.diagnostics]
     # a family the listing asks for by name but that was not searched: never a complete answer
@@ -374,11 +394,13 @@ def solve(system: System, *, families: Iterable[str] | None = None, seed: int = 
     branches = [b for r in found for b in r.branches]
     source = np.concatenate([np.full(len(r.rotations), FAMILIES.index(r.family)) for r in found]) \
         if found else np.zeros(0, dtype=int)
+    certificates = PointCertificates.concat([r.tuple_certificates() for r in found])
     for r in found:  # the concatenated copy is the one kept (halves the peak for 10⁵–10⁶ tuples)
         r.rotations = None
     if progress:
         progress(f"verifying {len(rotations)} attitude tuples and merging them into classes")
-    equilibria, more_diagnostics, more_notes, verified = _classes(system, rotations, branches, source)
+    equilibria, more_diagnostics, more_notes, verified = _classes(system, rotations, branches, source,
+                                                                  certificates)
     diagnostics += more_diagnostics
     notes = tuple(dict.fromkeys(notes + tuple(more_notes)))
     complete &= verified
@@ -406,10 +428,13 @@ def _check_families(families: Iterable[str] | None) -> tuple[str, ...]:
     return wanted
 
 
-def _classes(system: System, rotations: np.ndarray, branches: list[str], source: np.ndarray
+def _classes(system: System, rotations: np.ndarray, branches: list[str], source: np.ndarray,
+             certificates: PointCertificates | None = None
              ) -> tuple[list[Equilibrium], list[str], list[str], bool]:
-    """Verify the candidate tuples, form the classes, and number them canonically.  Returns the
+    """Verify the candidate tuples, form the classes, and number them canonically; each class carries the
+    certificate of its representative tuple (``certificates``, one per tuple; None: none).  Returns the
     equilibria, diagnostics, notes, and whether every candidate verified and every class is resolved."""
+    certificates = certificates if certificates is not None else PointCertificates.none(len(rotations))
     diagnostics: list[str] = []
     if len(rotations) == 0:
         return [], diagnostics, [], True
@@ -423,6 +448,7 @@ def _classes(system: System, rotations: np.ndarray, branches: list[str], source:
         keep = ~bad
         rotations, residual, off = rotations[keep], residual[keep], off[keep]
         feats, member, plain, source = feats[keep], member[keep], plain[keep], source[keep]
+        certificates = certificates.take(keep)
         branches = [b for b, k in zip(branches, keep, strict=True) if k]
     if len(rotations) == 0:
         return [], diagnostics, [], verified
@@ -466,7 +492,8 @@ def _classes(system: System, rotations: np.ndarray, branches: list[str], source:
         equilibria.append(Equilibrium(
             id=canonical_id(rank), rotations=R,
             families=tuple(f for f, m in zip(FAMILIES, union[c], strict=True) if m), multiplicity=mult,
-            residual=float(residual[idx]), off_diagonality=float(off[idx]), branch=branches[idx]))
+            residual=float(residual[idx]), off_diagonality=float(off[idx]), branch=branches[idx],
+            certificate=certificates.record(idx)))
     return equilibria, diagnostics, list(merged.notes) + notes, verified
 
 
@@ -520,7 +547,28 @@ def attach_interference(result: SolveResult) -> SolveResult:
 def _branch_summary(s: Mapping) -> BranchSummary:
     return BranchSummary(family=s["family"], branch=s["branch"], solutions=int(s.get("tuples", 0)),
                          method=s["method"], complete=bool(s["complete"]), certificate=s.get("certificate"),
-                         continua=int(s.get("continua", 0)))
+                         continua=int(s.get("continua", 0)), certified_distinct=s.get("certified_distinct"),
+                         proof=_row_proof(s))
+
+
+def _row_proof(s: Mapping) -> str:
+    """A summary row's ``proof``: the enumerator's, else "proven" for a family its geometry rules out
+    (nothing to certify), else from ``complete`` alone (accounted / none)."""
+    if "proof" in s:
+        return str(s["proof"])
+    complete = bool(s["complete"])
+    return "proven" if complete and str(s["method"]).startswith("impossible") else proof_of(complete, 0, 1)
+
+
+def _family_proof(r: FamilyResult) -> tuple[str, int | None]:
+    """A family's ``proof`` (proven when complete and every branch is; accounted when complete; none)
+    and its certified-distinct count over the branches (None when a branch gave none)."""
+    if r.unsearched is not None or not r.complete:
+        proof = "none"
+    else:
+        proof = "proven" if all(_row_proof(s) == "proven" for s in r.summary) else "accounted"
+    counts = [s.get("certified_distinct") for s in r.summary]
+    return proof, (None if any(c is None for c in counts) else int(sum(counts)))
 
 
 def _continuum(c: Mapping) -> Continuum:

@@ -35,6 +35,10 @@ from nbody_eq.equilibria.budget import (
     Budget,
 )
 from nbody_eq.equilibria.residual import relative_residual
+from nbody_eq.homotopy.alpha import PointCertificates, distinct_count, proof_of
+from nbody_eq.intervals import Ball, solve_enclosure
+from nbody_eq.intervals import concatenate as ball_concatenate
+from nbody_eq.intervals import sqrt as ball_sqrt
 from nbody_eq.model import System
 from nbody_eq.model.inertia import (
     eigenspaces,
@@ -335,6 +339,7 @@ class SpecialRoots:
     free: list[np.ndarray] = field(default_factory=list)  # F masks
     sines: list[np.ndarray] = field(default_factory=list)  # (k, n) rows per F
     continua: list[dict] = field(default_factory=list)  # rank-deficient subsets (raw)
+    enclosures: list[Ball] = field(default_factory=list)  # (k, n) per F: Balls holding the exact sines
 
     def count(self) -> int:
         """Tuples the rows expand to (exact integer)."""
@@ -350,24 +355,52 @@ class SpecialRoots:
         C = np.where(F, np.sqrt(np.clip(1.0 - S**2, 0.0, None)), 0.0)
         return C, S, F
 
-    def expand(self, keep: np.ndarray | None = None) -> tuple[np.ndarray, np.ndarray]:
-        """(c, s) of shape (m, n): every kept row with every sign of its cosines."""
-        C0, S0, F = self.rows()
-        if keep is not None:
-            C0, S0, F = C0[keep], S0[keep], F[keep]
-        if self.n == 0:  # no live body: each row is the one configuration
-            return np.zeros((len(C0), 0)), np.zeros((len(C0), 0))
-        cs_out, ss_out = [], []
-        for mask in np.unique(F, axis=0) if len(F) else []:
-            rows = np.all(F == mask, axis=1)
+    def expansion(self, keep: np.ndarray | None = None) -> tuple[np.ndarray, np.ndarray]:
+        """The row (index into :meth:`rows`) and the cosine signs (m, n) of every tuple the kept rows
+        expand to, in the order of :meth:`expand`."""
+        _, _, F = self.rows()
+        idx = np.arange(len(F)) if keep is None else np.nonzero(keep)[0]
+        rows_out, signs_out = [], []
+        for mask in np.unique(F[idx], axis=0) if len(idx) else []:
+            rows = idx[np.all(F[idx] == mask, axis=1)]
             nf = int(mask.sum())
             signs = np.ones((2**nf, self.n))
             signs[:, mask] = sign_patterns(nf)
-            cs_out.append((C0[rows][:, None, :] * signs[None]).reshape(-1, self.n))
-            ss_out.append(np.repeat(S0[rows], 2**nf, axis=0))
-        if not cs_out:
-            return np.zeros((0, self.n)), np.zeros((0, self.n))
-        return np.vstack(cs_out), np.vstack(ss_out)
+            rows_out.append(np.repeat(rows, 2**nf))
+            signs_out.append(np.tile(signs, (len(rows), 1)))
+        if not rows_out:
+            return np.zeros(0, dtype=np.int64), np.zeros((0, self.n))
+        return np.concatenate(rows_out), np.vstack(signs_out)
+
+    def expand(self, keep: np.ndarray | None = None) -> tuple[np.ndarray, np.ndarray]:
+        """(c, s) of shape (m, n): every kept row with every sign of its cosines."""
+        C0, S0, _ = self.rows()
+        if self.n == 0:  # no live body: each row is the one configuration
+            k = len(C0) if keep is None else int(np.sum(keep))
+            return np.zeros((k, 0)), np.zeros((k, 0))
+        rows, signs = self.expansion(keep)
+        return C0[rows] * signs, S0[rows]
+
+    def certificates(self, keep: np.ndarray | None = None) -> PointCertificates:
+        """The closed-form certificate of every tuple of :meth:`expand` (docs/physics.md): the exact
+        solution of its linear system H_FF s_F = −H_FZ σ (H_FF proven nonsingular, so that solution is
+        unique) lies in a Ball of the computed sines, its cosines ±√(1 − s²) in the image Ball; the
+        radius is the largest distance from the reported (c, s) to those Balls (∞-norm), and the
+        solution is proven real where 1 − s² > 0 holds on the whole Ball (c = 0 exactly on Z)."""
+        C0, S0, free = self.rows()
+        if self.n == 0 or not len(C0):  # no live body (every one a spinner): nothing isolated to prove
+            return PointCertificates.none(len(C0) if keep is None else int(np.sum(keep)))
+        enc = ball_concatenate(self.enclosures)
+        cos_enc = ball_sqrt(1.0 - enc.sqr())
+        inside = np.all(~free | ((1.0 - enc.sqr()).lo > 0.0), axis=1)
+        dist = np.maximum((enc - S0).mag.max(axis=1),
+                          np.where(free, (cos_enc - C0).mag, 0.0).max(axis=1))
+        beta = (enc - S0).mag.max(axis=1)
+        rows, _ = self.expansion(keep)
+        ok = np.isfinite(dist[rows])
+        nan = np.full(len(rows), np.nan)
+        return PointCertificates(np.where(ok, "closed-form", "none").astype(object), nan, np.where(
+            ok, beta[rows], np.nan), nan.copy(), np.where(ok, dist[rows], np.nan), ok & inside[rows])
 
 
 def special_class_roots(H: np.ndarray) -> SpecialRoots:
@@ -380,6 +413,7 @@ def special_class_roots(H: np.ndarray) -> SpecialRoots:
         raise LimitExceeded(f"special class of {n} bodies: 3^{n} linear solves exceed any limit")
     scale = np.max(np.abs(H)) if H.size else 0.0
     out = SpecialRoots(n)
+    Hb = Ball(H)
     for zmask in itertools.product((False, True), repeat=n):
         Z = np.array(zmask, dtype=bool)
         F = ~Z
@@ -395,12 +429,21 @@ def special_class_roots(H: np.ndarray) -> SpecialRoots:
                 out.continua.append({"free_mask": F.copy(), "fixed_mask": Z.copy(), "H": H, "sigma": sigma})
                 continue
             s[:, F] = np.linalg.solve(HFF, rhs).T
+        enc = Ball(s)  # the exact solutions of the linear systems (σ on Z exactly)
+        if nf:
+            rhs_ball = -(Hb[np.ix_(F, Z)] @ Ball(sigma.T)).T  # (2^nz, nf), rounded outward
+            sol = solve_enclosure(Hb[np.ix_(F, F)], rhs_ball)
+            mid, rad = enc.mid.copy(), enc.rad.copy()
+            mid[:, F], rad[:, F] = sol.mid, sol.rad
+            enc = Ball(mid, rad)
         real = np.all(np.abs(s[:, F]) <= 1.0 + SINE_TOL, axis=1)
-        s = np.clip(s[real], -1.0, 1.0)
-        s = s[np.all(np.abs(s[:, F]) < 1.0 - SINE_TOL, axis=1)]
+        s, enc = np.clip(s[real], -1.0, 1.0), enc[real]
+        interior = np.all(np.abs(s[:, F]) < 1.0 - SINE_TOL, axis=1)
+        s, enc = s[interior], enc[interior]
         if len(s):
             out.free.append(F.copy())
             out.sines.append(s)
+            out.enclosures.append(enc)
     return out
 
 
@@ -544,6 +587,7 @@ def planar_equilibria(system: System, family: str, *, seed: int = 0, budget: Bud
                                         f"{paths} homotopy paths, more than the limit of {MAX_HOMOTOPY_PATHS}"
                                         "; give some bodies a `normal` to restrict the branches")
     rotations, labels, continua, diagnostics, summary = [], [], [], [], []
+    certificates: list[PointCertificates] = []
     notes = list(system.idealisation_notes)
     complete = True
     oversize = [br for br in general if int(live_of(br).sum()) > MAX_HOMOTOPY_BODIES]
@@ -598,27 +642,33 @@ def planar_equilibria(system: System, family: str, *, seed: int = 0, budget: Bud
                 continua.append(singular_point_entry(system, br, x, "special class, singular Jacobian"))
         budget.admit(_expand_count(roots, ~singular))
         c, s = _expand_rows(roots, ~singular)
+        cert = roots.certificates(~singular)
+        distinct, _ = distinct_count(np.hstack([c, s]), cert.radius_or_inf())
         c, s = _with_spinners_fixed(live, c, s)
         R = attitudes(br, c, s)
         rotations.append(R)
+        certificates.append(cert)
         labels += [label] * len(R)
         summary.append({"family": family, "branch": label, "tuples": len(R),
                         "method": "exact: 2^n linear systems (3.3-3)", "complete": True,
-                        "continua": len(raw_continua) + int(singular.sum())})
+                        "continua": len(raw_continua) + int(singular.sum()),
+                        "certified_distinct": distinct, "proof": proof_of(True, distinct, len(R))})
     if skipped:
         diagnostics.append(f"{family}: {skipped} more special-class branch(es) not enumerated: the limit "
                            f"of {budget.limit} attitude tuples ({budget.reason}) is used up")
     if general:
-        R_gen, lab_gen, cont_gen, diag_gen, summ_gen, ok = _general_branches(system, general, seed, budget,
-                                                                              report)
+        R_gen, lab_gen, cont_gen, diag_gen, summ_gen, ok, cert_gen = _general_branches(system, general, seed,
+                                                                                        budget, report)
         rotations += R_gen
+        certificates += cert_gen
         labels += lab_gen
         continua += cont_gen
         diagnostics += diag_gen
         summary += summ_gen
         complete &= ok
     R_all = np.concatenate(rotations) if rotations else np.zeros((0, system.n, 3, 3))
-    return FamilyResult(family, R_all, labels, continua, diagnostics, complete, summary, notes)
+    return FamilyResult(family, R_all, labels, continua, diagnostics, complete, summary, notes,
+                        certificates=PointCertificates.concat(certificates))
 
 
 def _live_system(system: System, br: Branch, live: np.ndarray) -> np.ndarray:
@@ -673,6 +723,7 @@ def _general_branches(system: System, general: list[Branch], seed: int, budget: 
                       report: BranchProgress):
     """Branches outside the special class: the homotopy solver, on the equilibrated system."""
     rotations, labels, continua, diagnostics, summary = [], [], [], [], []
+    certificates: list[PointCertificates] = []
     complete = True
     skipped = 0
     for br in general:
@@ -686,9 +737,11 @@ def _general_branches(system: System, general: list[Branch], seed: int, budget: 
                 continue
             R = attitudes(br, np.ones((1, system.n)), np.zeros((1, system.n)))
             rotations.append(R)
+            certificates.append(PointCertificates.none(1))  # a continuum of equivalent attitudes
             labels.append(label)
             summary.append({"family": br.family, "branch": label, "tuples": 1,
-                            "method": "exact (every body symmetric about the normal)", "complete": True})
+                            "method": "exact (every body symmetric about the normal)", "complete": True,
+                            "certified_distinct": 0, "proof": "accounted"})
             continue
         k = int(live.sum())
         if budget.remaining == 0:  # nothing could be kept: do not solve
@@ -715,6 +768,7 @@ def _general_branches(system: System, general: list[Branch], seed: int, budget: 
             len(sols), 2 * system.n)
         R = attitudes(br, sols[:, 0::2], sols[:, 1::2])
         rotations.append(R)
+        certificates.append(PointCertificates.of_alpha(res.alpha))
         labels += [label] * len(R)
         cert_dict = cert if isinstance(cert, dict) else dict(vars(cert))
         ok = bool(cert_dict.get("complete"))
@@ -729,8 +783,9 @@ def _general_branches(system: System, general: list[Branch], seed: int, budget: 
             continua.append(singular_point_entry(system, br, x, "homotopy endpoint"))
         summary.append({"family": br.family, "branch": label, "tuples": len(R),
                         "method": "homotopy continuation", "complete": ok,
+                        "certified_distinct": cert.certified_distinct, "proof": cert.proof,
                         "certificate": {k_: v for k_, v in cert_dict.items() if k_ != "reason"}})
     if skipped:
         diagnostics.append(f"{general[0].family}: {skipped} general branch(es) not solved: the limit of "
                            f"{budget.limit} attitude tuples ({budget.reason}) is used up")
-    return rotations, labels, continua, diagnostics, summary, complete
+    return rotations, labels, continua, diagnostics, summary, complete, certificates

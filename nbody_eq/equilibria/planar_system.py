@@ -10,6 +10,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
+from nbody_eq.homotopy.alpha import AlphaResult
 from nbody_eq.homotopy.certificate import Certificate
 from nbody_eq.homotopy.options import TINY, SolveOptions
 from nbody_eq.homotopy.solver import Progress, solve_quadric_system
@@ -32,6 +33,7 @@ class PlanarSolveResult:
     singular_solutions: np.ndarray  # (q, 2n) complex: all singular finite endpoints (both signs)
     certificate: Certificate
     residuals: np.ndarray = field(default_factory=lambda: np.zeros(0))  # max rel. residual per real sol
+    alpha: AlphaResult | None = None  # α-certificates of the real solutions, row by row
 
     @property
     def finite_solutions(self) -> np.ndarray:
@@ -149,5 +151,5 @@ def solve_planar_system(
         opts = opts.replace(**options)
     res = solve_quadric_system(planar_system(P), seed=seed, options=opts, progress=progress)
     return PlanarSolveResult(n, res.real_solutions, res.complex_solutions, res.singular_real,
-                             res.singular_solutions, res.certificate, res.residuals)
+                             res.singular_solutions, res.certificate, res.residuals, res.alpha)
 

@@ -8,6 +8,7 @@ import numpy as np
 
 from nbody_eq.equilibria import FamilyResult
 from nbody_eq.equilibria.budget import Budget
+from nbody_eq.homotopy.alpha import distinct_count, principal_axes_certificates, proof_of
 from nbody_eq.model import System
 from nbody_eq.model.inertia import principal_axes
 
@@ -38,6 +39,10 @@ def single_body_equilibria(system: System, budget: Budget | None = None) -> Fami
         return FamilyResult.empty("single-body", 1, complete=False,
                                   diagnostics=[budget.refusal("single-body", 24)])
     rotations = principal_attitudes(system.inertias[0])[:, None]
+    certs = principal_axes_certificates(system.inertias[:1], rotations)
+    distinct, _ = distinct_count(rotations.reshape(len(rotations), -1), certs.radius_or_inf())
     return FamilyResult("single-body", rotations, ["principal axes along orbit axes"] * len(rotations),
                         summary=[{"family": "single-body", "branch": "-", "tuples": len(rotations),
-                                  "method": "exact (3.1)", "complete": True}])
+                                  "method": "exact (3.1)", "complete": True, "certified_distinct": distinct,
+                                  "proof": proof_of(True, distinct, len(rotations))}],
+                        certificates=certs)

@@ -81,6 +81,7 @@ from nbody_eq.homotopy import (
     product_start,
     solve_quadric_system,
 )
+from nbody_eq.homotopy.alpha import PointCertificates, proof_of
 from nbody_eq.model import System
 from nbody_eq.model.inertia import eigenspaces
 from nbody_eq.tolerances import SPATIAL_GEOMETRY_TOL as GEOMETRY_TOL
@@ -566,10 +567,14 @@ def spatial_equilibria(system: System, *, seed: int = 0, method: str = "auto",
     from nbody_eq.equilibria.single_body import principal_attitudes
 
     parts = [(np.array(live, dtype=int), None)]
+    certs = None
     if len(live) >= 2:
         part = _solve_coupled(system, live, seed=seed, method=method, progress=progress, options=options)
         parts = [(part.order, part)]
         R_live = part.rotations
+        # with a decoupled body the tuples combine the coupled solution with principal attitudes: the
+        # α-certificate is the coupled system's only, not the tuple's
+        certs = PointCertificates.none(len(R_live)) if loose else part.certificates
     elif len(live) == 1:
         R_live = principal_attitudes(system.augmented_inertia[live[0]])[:, None]
     else:
@@ -589,6 +594,7 @@ def spatial_equilibria(system: System, *, seed: int = 0, method: str = "auto",
             diagnostics.append(f"spatial: {int(bad.sum())} real solution(s) failed the verifier (worst "
                                f"relative residual {float(np.nanmax(residual)):.2e}); not reported")
             R = R[~bad]
+            certs = None if certs is None else certs.take(~bad)
     part = parts[0][1]
     if part is None:
         label = "exact: every body but one decoupled (3.1)"
@@ -598,10 +604,12 @@ def spatial_equilibria(system: System, *, seed: int = 0, method: str = "auto",
         return FamilyResult(family, R, ["spatial"] * len(R), [], diagnostics, not diagnostics, summary, notes)
     complete = part.complete and not diagnostics
     notes += part.notes + [f"spatial: searched (n = {n} <= {MAX_SPATIAL_BODIES}), {part.label}"]
+    proof = part.proof if complete and not loose else proof_of(complete, 0, 1)
     summary = [{"family": family, "branch": "-", "tuples": len(R), "method": part.label,
-                "complete": complete, "certificate": part.certificate, "reason": part.reason}]
+                "complete": complete, "certified_distinct": part.certified_distinct, "proof": proof,
+                "certificate": part.certificate, "reason": part.reason}]
     return FamilyResult(family, R, ["spatial"] * len(R), [], part.diagnostics + diagnostics, complete,
-                        summary, notes)
+                        summary, notes, certificates=certs)
 
 
 @dataclass(frozen=True, eq=False)
@@ -617,6 +625,9 @@ class _Coupled:
     label: str
     diagnostics: list[str]
     notes: list[str]
+    certificates: PointCertificates  # per tuple of ``rotations``
+    certified_distinct: int  # distinct solutions the α-certificates prove (real and complex)
+    proof: str  # proven | accounted | none (homotopy/alpha.proof_of)
 
 
 def spin_breaking(fam: SpatialFamily, axes: list[np.ndarray], size: float = SPIN_BREAK) -> SpatialFamily:
@@ -707,6 +718,8 @@ def _coupled_result(system: System, qs: QuadricSystem, qs_solved: QuadricSystem,
             kinds["degenerate circle"] = degenerate
         x = y
     R = attitudes(x) if len(x) else np.zeros((0, n, 3, 3))
+    # α-certificates hold for the system tracked to: of the exact one only when no spin was broken
+    certs = PointCertificates.none(len(R)) if broken else PointCertificates.of_alpha(res.alpha)
     # singular endpoints: free spins (reported once per class, spin fixed), planar structure (left to
     # the exact enumerators), or unexplained
     ends = explain_singular(system, qs_solved, order, axes, res.singular_solutions)
@@ -717,6 +730,7 @@ def _coupled_result(system: System, qs: QuadricSystem, qs_solved: QuadricSystem,
         ys = dedupe(np.array(spun), SignSymmetry.trivial(6 * n), 1e-7)
         ys, _, _ = refine(qs, ys, iters=6, lstsq=True)
         R = np.concatenate([R, attitudes(ys)])
+        certs = PointCertificates.concat([certs, PointCertificates.none(len(ys))])  # on spin circles
     unexplained = kinds.get("unexplained", 0) + kinds.get("degenerate circle", 0)
     if not cert.complete:
         diagnostics.append(f"spatial: not certified complete: {cert.reason}")
@@ -743,5 +757,7 @@ def _coupled_result(system: System, qs: QuadricSystem, qs_solved: QuadricSystem,
     certificate["singular_unexplained"] = unexplained
     if broken:
         certificate["spin_broken"] = SPIN_BREAK
-    return _Coupled(order, R, bool(cert.complete) and unexplained == 0, certificate, cert.reason, label,
-                    diagnostics, notes)
+    complete = bool(cert.complete) and unexplained == 0
+    proof = cert.proof if complete and not broken and not spun else proof_of(complete, 0, 1)
+    return _Coupled(order, R, complete, certificate, cert.reason, label, diagnostics, notes, certs,
+                    cert.certified_distinct, proof)

@@ -49,7 +49,8 @@ from scipy.sparse.csgraph import connected_components
 from nbody_eq.intervals import Ball, inverse_norm_bound, solve_enclosure
 from nbody_eq.intervals import sqrt as ball_sqrt
 
-__all__ = ["ALPHA_0", "AlphaResult", "PointCertificates", "certify_points", "distinct_count",
+__all__ = ["ALPHA_0", "AlphaResult", "PointCertificates", "certify_points", "distinct_count", "eigen_forms",
+           "principal_axes_certificates", "proof_of",
            "realified_forms"]
 
 ALPHA_0 = float(((13.0 - 3.0 * ball_sqrt(Ball(17.0))) / 4.0).lo)
@@ -191,6 +192,61 @@ def distinct_count(centres: np.ndarray, radius: np.ndarray) -> tuple[int, np.nda
     return int(count), alone
 
 
+def eigen_forms(K: np.ndarray) -> np.ndarray:
+    """Forms (4, 5, 5) of the eigen-system of a symmetric 3×3 K on (v, λ): K̂v − λv = 0 (three
+    equations) and (vᵀv − 1)/2 = 0, with K̂ = K / max |K| (λ in that unit)."""
+    Kh = np.asarray(K, dtype=float) / max(float(np.max(np.abs(K))), np.finfo(float).tiny)
+    Q = np.zeros((4, 5, 5))
+    for a in range(3):
+        Q[a, 0, 1:4] = Q[a, 1:4, 0] = 0.5 * Kh[a]
+        Q[a, 1 + a, 4] = Q[a, 4, 1 + a] = -0.5
+        Q[3, 1 + a, 1 + a] = 0.5
+    Q[3, 0, 0] = -0.5
+    return Q
+
+
+def principal_axes_certificates(K: np.ndarray, rotations: np.ndarray) -> PointCertificates:
+    """The closed-form certificate of attitude tuples R (m, n, 3, 3) that put the principal axes of
+    the symmetric K_i (n, 3, 3) along the orbit axes (single-body and fictitious bodies): every row of
+    every R_i (an orbit axis in body axes) with λ = vᵀK̂v is α-tested as a zero of the eigen-system of
+    K_i (:func:`eigen_forms`), an isolated zero when the eigenvalue is simple.  The tuple is certified
+    when all its 3n axes are; its α, β, γ and radius are the largest over them, in the coordinates
+    (v, λ) — the radius bounds the distance of every entry of R from the exact eigenvectors."""
+    R = np.asarray(rotations, dtype=float)
+    m, n = R.shape[:2]
+    if m == 0:
+        return PointCertificates.none(0)
+    fields = np.zeros((4, m, n))  # alpha, beta, gamma, radius
+    ok = np.ones((m, n), dtype=bool)
+    for i in range(n):
+        forms = eigen_forms(K[i])
+        v = R[:, i].reshape(-1, 3)  # (3m, 3): the rows
+        lam = np.einsum("ka,ab,kb->k", v, 2.0 * forms[:3, 0, 1:4], v)
+        res = certify_points(forms, np.hstack([v, lam[:, None]]))
+        for f, name in enumerate(("alpha", "beta", "gamma", "radius")):
+            fields[f, :, i] = getattr(res, name).reshape(m, 3).max(axis=1)
+        ok[:, i] = res.certified.reshape(m, 3).all(axis=1)
+    good = ok.all(axis=1)
+    top = fields.max(axis=2)
+    return PointCertificates(np.where(good, "closed-form", "none").astype(object),
+                             *(np.where(np.isfinite(t), t, np.nan) for t in top[:3]),
+                             np.where(good, top[3], np.nan), good.copy())
+
+
+def proof_of(complete: bool, certified_distinct: int, solutions: int) -> str:
+    """What a solve (a homotopy's or an exact one) proves: "proven" when it is complete and its
+    ``solutions`` (the finite regular endpoints, the tuples of an exact branch) are that many certified,
+    pairwise distinct solutions; "accounted" when complete (by path accounting) only; "none" when not
+    complete.
+
+    >>> [proof_of(*args) for args in ((True, 16, 16), (True, 15, 16), (False, 16, 16))]
+    ['proven', 'accounted', 'none']
+    """
+    if not complete:
+        return "none"
+    return "proven" if certified_distinct == solutions else "accounted"
+
+
 @dataclass(frozen=True, eq=False)
 class PointCertificates:
     """The ``certificate`` fields (docs/schema.md) of m attitude tuples, as arrays: ``method`` one of
@@ -235,6 +291,10 @@ class PointCertificates:
     @property
     def certified(self) -> np.ndarray:
         return self.method != "none"
+
+    def radius_or_inf(self) -> np.ndarray:
+        """The radii, inf where not certified (what :func:`distinct_count` takes)."""
+        return np.where(self.certified & np.isfinite(self.radius), self.radius, np.inf)
 
     def record(self, k: int) -> dict:
         """The JSON object of tuple k (non-finite numbers as None)."""

@@ -1,5 +1,6 @@
-"""The certificate of a homotopy solve: how every path of the start system ended, and the path
-accounting that decides whether the solve is complete (:meth:`Certificate.of_paths`)."""
+"""The certificate of a homotopy solve: how every path of the start system ended, the path
+accounting that decides whether the solve is complete (:meth:`Certificate.of_paths`), and what the
+α-certificates of its solutions prove on top of it (``certified_distinct``, ``proof``)."""
 
 from __future__ import annotations
 
@@ -16,7 +17,10 @@ class Certificate:
     ``symmetry`` paths), except ``paths_tracked``.  ``complete``: finite_regular + singular +
     diverging = bezout, nothing failed, every regular endpoint distinct and verified.  *Diverging*
     means at infinity or numerically there (|x| > 1e3, see SolveOptions.inf_tol_rate): no real
-    solution of the callers' systems (unit vectors, points on circles) can be among them."""
+    solution of the callers' systems (unit vectors, points on circles) can be among them.
+    ``certified_distinct``: how many different solutions the α-certificates of the finite regular
+    endpoints prove (:func:`~nbody_eq.homotopy.alpha.distinct_count`); ``proof``: what the solve
+    proves (:func:`~nbody_eq.homotopy.alpha.proof_of`)."""
 
     bezout: int
     paths_tracked: int = 0
@@ -32,6 +36,8 @@ class Certificate:
     method: str = ""
     seed: int = 0
     symmetry: int = 1
+    certified_distinct: int = 0
+    proof: str = "none"
 
     @classmethod
     def of_paths(cls, *, bezout: int, finite_regular: int, singular: int, diverging: int, failed: int,

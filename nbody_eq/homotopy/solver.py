@@ -51,6 +51,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from nbody_eq.homotopy.alpha import AlphaResult, certify_points, distinct_count, proof_of
 from nbody_eq.homotopy.blas import single_threaded_blas
 from nbody_eq.homotopy.certificate import Certificate
 from nbody_eq.homotopy.endgame import Endpoint, classify, refine
@@ -90,6 +91,8 @@ class QuadricSolveResult:
     singular_solutions: np.ndarray  # (q, nvar) complex: every singular finite endpoint
     certificate: Certificate
     residuals: np.ndarray  # (k,) max relative residual per real solution
+    alpha: AlphaResult | None = None  # α-certificates of the real solutions, row by row (homotopy/alpha.py)
+    certify_seconds: float = 0.0  # time spent on the α-certificates (real and complex solutions)
 
     @property
     def finite_solutions(self) -> np.ndarray:
@@ -313,11 +316,21 @@ def _solve_system(system: QuadricSystem, start, seed: int, opts: SolveOptions, p
     )
     tol = opts.dedupe_tol
     xr_full = orbits(xr, sym, tol) if len(xr) else np.zeros((0, nvar))
+    xc_full = orbits(xc, sym, tol) if len(xc) else np.zeros((0, nvar), complex)
+    # the α-certificates of every finite regular solution, and how many distinct solutions they prove
+    t0 = time.perf_counter()
+    alpha_real = certify_points(system.forms, xr_full)
+    both = alpha_real.join(certify_points(system.forms, xc_full))
+    distinct, _ = distinct_count(both.centres, both.radius)
+    cert = dataclasses.replace(cert, certified_distinct=distinct,
+                               proof=proof_of(cert.complete, distinct, cert.finite_regular))
     return QuadricSolveResult(
         real_solutions=xr_full,
-        complex_solutions=orbits(xc, sym, tol) if len(xc) else np.zeros((0, nvar), complex),
+        complex_solutions=xc_full,
         singular_real=orbits(sreal, sym, tol) if len(sreal) else np.zeros((0, nvar)),
         singular_solutions=orbits(sing, sym, tol) if len(sing) else np.zeros((0, nvar), complex),
         certificate=cert,
         residuals=system.residuals(xr_full).max(axis=1) if len(xr_full) else np.zeros(0),
+        alpha=alpha_real,
+        certify_seconds=time.perf_counter() - t0,
     )
