@@ -24,19 +24,21 @@ _COUNT = re.compile(r"count:(?P<family>[a-z0-9-]+)(?P<op>>=|<=|==|>|<)(?P<n>\d+)
 @dataclass(frozen=True)
 class Gate:
     """A regression check on one file's result: ``stable``, ``complete`` (every family searched and
-    certified), ``complete:searched`` (every searched family certified) or ``count:FAMILY>=N`` (also <=,
-    ==, >, <; FAMILY may be ``any``)."""
+    certified), ``complete:searched`` (every searched family certified), ``certified`` (every family
+    proven: complete, every solution α- or closed-form certified and pairwise distinct) or
+    ``count:FAMILY>=N`` (also <=, ==, >, <; FAMILY may be ``any``)."""
 
     text: str
 
     @classmethod
     def parse(cls, text: str) -> Gate:
         text = text.strip()
-        if text in ("stable", "complete", "complete:searched"):
+        if text in ("stable", "complete", "complete:searched", "certified"):
             return cls(text)
         m = _COUNT.fullmatch(text.replace(" ", ""))
         if not m or m["family"] not in GATE_FAMILIES:
-            raise ValueError(f"unknown gate {text!r}; expected 'stable', 'complete', 'complete:searched' or "
+            raise ValueError(f"unknown gate {text!r}; expected 'stable', 'complete', 'complete:searched', "
+                             "'certified' or "
                              f"'count:FAMILY>=N' with FAMILY one of {', '.join(GATE_FAMILIES)}")
         return cls(text.replace(" ", ""))
 
@@ -57,6 +59,11 @@ class Gate:
         if self.text == "complete:searched":  # every searched family certified
             return None if result.complete_searched else \
                 "a searched (or requested) family is not certified complete (see diagnostics)"
+        if self.text == "certified":  # every family proven
+            if result.proven:
+                return None
+            weak = [f"{s.family} ({s.proof})" for s in result.scope if s.proof != "proven"]
+            return "not proven: " + (", ".join(weak) if weak else "not complete")
         m = _COUNT.fullmatch(self.text)
         family, op, n = m["family"], m["op"], int(m["n"])
         count = len(eqs) if family == "any" else sum(family in e.families for e in eqs)

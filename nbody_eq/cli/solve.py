@@ -71,9 +71,10 @@ def _gates(values: tuple[str, ...]):
                    "to $COLUMNS, or 110 columns into a pipe or file, by wrapping cells).")
 @click.option("--require", "require", multiple=True, metavar="GATE",
               help="Gate per file: 'stable' (a feasible stable equilibrium), 'complete' (every family "
-                   "searched and certified), 'complete:searched' (every searched family certified) or "
-                   "'count:FAMILY>=N' (also <=, ==, >, <; FAMILY may be 'any'). A failed gate makes the exit "
-                   "code 3.")
+                   "searched and certified), 'complete:searched' (every searched family certified), "
+                   "'certified' (every family proven: each solution α- or closed-form certified, pairwise "
+                   "distinct; docs/physics.md) or 'count:FAMILY>=N' (also <=, ==, >, <; FAMILY may be "
+                   "'any'). A failed gate makes the exit code 3.")
 @click.option("--jobs", "-j", type=click.IntRange(1, 64), default=1, show_default=True,
               help="Files solved in parallel.")
 @quiet_option

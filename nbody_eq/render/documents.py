@@ -23,10 +23,11 @@ from nbody_eq.equilibria.enumerate import (
 )
 from nbody_eq.model import System
 
-SOLVE_SCHEMA = "nbody-eq/solve/3"
-SAVED_SCHEMAS = (SOLVE_SCHEMA, "nbody-eq/solve/2")  # solve/2's `complete` is solve/3's `complete_searched`
+SOLVE_SCHEMA = "nbody-eq/solve/4"
+# solve/3 is solve/4 without the certificates; solve/2's `complete` is solve/3's `complete_searched`
+SAVED_SCHEMAS = (SOLVE_SCHEMA, "nbody-eq/solve/3", "nbody-eq/solve/2")
 DESCRIBE_SCHEMA = "nbody-eq/describe/1"
-BATCH_SCHEMA = "nbody-eq/batch/3"
+BATCH_SCHEMA = "nbody-eq/batch/4"
 VALIDATE_SCHEMA = "nbody-eq/validate/1"
 DIGITS = 12
 JSON_WIDTH = 100  # a JSON object or list that fits in this many columns is written on one line
@@ -152,12 +153,14 @@ def equilibrium_dict(eq: Equilibrium) -> dict:
         "stability": None if eq.stability is None else eq.stability.as_dict(),
         "interference": None if eq.interference is None else [list(p) for p in eq.interference],
         **({"joints": list(eq.joints)} if eq.joints is not None else {}),
+        "certificate": None if eq.certificate is None else dict(eq.certificate),
     })
 
 
 def summary_dict(s: BranchSummary) -> dict:
     return clean({"family": s.family, "branch": s.branch, "tuples": s.solutions, "method": s.method,
-                  "complete": s.complete, "continua": s.continua,
+                  "complete": s.complete, "continua": s.continua, "certified_distinct": s.certified_distinct,
+                  "proof": s.proof,
                   **({"certificate": dict(s.certificate)} if s.certificate is not None else {})})
 
 
@@ -167,12 +170,13 @@ def continuum_dict(c: Continuum) -> dict:
 
 
 def solve_dict(result: SolveResult) -> dict:
-    """The ``nbody-eq/solve/3`` document: the one source every output format is rendered from."""
+    """The ``nbody-eq/solve/4`` document: the one source every output format is rendered from."""
     return {
         "schema": SOLVE_SCHEMA,
         "version": __version__,
         "system": system_dict(result.system),
-        "scope": [{"family": s.family, "searched": s.searched, "reason": s.reason} for s in result.scope],
+        "scope": [{"family": s.family, "searched": s.searched, "reason": s.reason, "proof": s.proof,
+                   "certified_distinct": s.certified_distinct} for s in result.scope],
         "seed": result.seed,
         "total": len(result.equilibria) if result.total is None else result.total,
         "equilibria": [equilibrium_dict(e) for e in result.equilibria],
@@ -180,6 +184,7 @@ def solve_dict(result: SolveResult) -> dict:
         "summary": [summary_dict(s) for s in result.summary],
         "complete": bool(result.complete),
         "complete_searched": bool(result.complete_searched),
+        "proven": bool(result.proven),
         "incompleteness": result.incompleteness,
         "diagnostics": list(result.diagnostics),
         "notes": list(result.notes),
@@ -187,7 +192,9 @@ def solve_dict(result: SolveResult) -> dict:
 
 
 # ------------------------------------------------------------------------------------------ rows
-CSV_FIELDS = ["id", "families", "branch", "multiplicity", "residual", "verdict", "interference"]
+CERTIFICATE_FIELDS = ["method", "alpha", "beta", "gamma", "radius", "real"]  # as certificate_<field> in CSV
+CSV_FIELDS = ["id", "families", "branch", "multiplicity", "residual", "verdict", "interference",
+              *(f"certificate_{f}" for f in CERTIFICATE_FIELDS)]
 
 
 def solve_records(doc: dict, file: str | None = None) -> Iterable[dict]:
@@ -199,7 +206,8 @@ def solve_records(doc: dict, file: str | None = None) -> Iterable[dict]:
     for c in doc["continua"]:
         yield {"record": "continuum", **where, **c}
     yield {"record": "end", **where, "complete": doc["complete"],
-           "complete_searched": doc["complete_searched"], "incompleteness": doc["incompleteness"],
+           "complete_searched": doc["complete_searched"], "proven": doc["proven"],
+           "incompleteness": doc["incompleteness"],
            "diagnostics": doc["diagnostics"],
            "count": len(doc["equilibria"]), "total": doc["total"]}
 
@@ -214,8 +222,10 @@ def solve_rows(doc: dict, *, rotations: bool = True) -> tuple[list[str], list[li
     rows = []
     for e in doc["equilibria"]:
         inter = "" if e["interference"] is None else ";".join("+".join(p) for p in e["interference"])
+        cert = e.get("certificate") or {}
         row = [e["id"], ";".join(e["families"]), e["branch"], e["multiplicity"], e["residual"],
                e["verdict"] or "", inter]
+        row += ["" if cert.get(f) is None else cert[f] for f in CERTIFICATE_FIELDS]
         rows.append(row + (list(np.ravel(e["rotations"])) if rotations else []))
     return header, rows
 

@@ -124,7 +124,8 @@ def completeness_text(doc: dict) -> str:
     from nbody_eq.equilibria.enumerate import FamilyScope, incompleteness
 
     if doc["complete"]:
-        return "complete: every family searched and certified"
+        return "complete: every family searched and certified" + (
+            ", every solution proven" if doc.get("proven") else "")
     scope = [FamilyScope(s["family"], s["searched"], s["reason"]) for s in doc["scope"]]
     why = incompleteness(scope, doc["complete_searched"]) or "incomplete"
     return "INCOMPLETE" + why.removeprefix("incomplete")
@@ -151,7 +152,7 @@ def _equilibria_table(eqs: list[dict], names: list[str], width: int | None) -> s
         wrap, attitude = layout["wrap"], layout["attitude"]
         words = "\n" if wrap else " "  # between the words of a cell
         headers = (["id", "families", "branch", "mult", "stability"] + (["interference"] if judged else [])
-                   + ["residual", "attitude (body\naxes in orbit axes)" if wrap
+                   + ["residual", "certified", "attitude (body\naxes in orbit axes)" if wrap
                       else "attitude (body axes in orbit axes)"]
                    + ([JOINTS_HEADER.replace(", ", ",\n") if wrap else JOINTS_HEADER] if built else []))
         rows = []
@@ -166,8 +167,9 @@ def _equilibria_table(eqs: list[dict], names: list[str], width: int | None) -> s
                 pairs = ("\n" if wrap else ", ").join("+".join(p) for p in e["interference"] or ())
                 row.append("n/a" if e["interference"] is None else
                            f"OVERLAP{words}{pairs}" if pairs else "none")
-            row += [f"{e['residual']:.1e}", "\n".join(attitude_text(R, name=name, **attitude)
-                                                      for name, R in zip(names, e["rotations"], strict=True))]
+            row += [f"{e['residual']:.1e}", _certified_cell(e),
+                    "\n".join(attitude_text(R, name=name, **attitude)
+                              for name, R in zip(names, e["rotations"], strict=True))]
             if built:  # wrapped: each joint's angle, spring and bearing torques on lines of their own
                 loads = joint_loads_text(e.get("joints") or ())
                 row.append(loads.replace("; ", "\n  ") if wrap else loads)
@@ -176,6 +178,19 @@ def _equilibria_table(eqs: list[dict], names: list[str], width: int | None) -> s
         if width is None or _widest(text) <= width:
             break
     return text
+
+
+def _proof_cell(s: dict) -> str:
+    """A summary row's proof, with the distinct solutions the certificates prove (real and complex
+    ones for a homotopy branch) where known: ``proven (960)``."""
+    proof = s.get("proof") or "-"
+    return proof if s.get("certified_distinct") is None else f"{proof} ({s['certified_distinct']})"
+
+
+def _certified_cell(e: dict) -> str:
+    """yes (a certificate proves a unique solution at the listed attitude), no, or - (none computed)."""
+    cert = e.get("certificate")
+    return "-" if cert is None else ("no" if cert.get("method", "none") == "none" else "yes")
 
 
 def solve_table(doc: dict, *, show_all: bool = False, width: int | None = None) -> str:
@@ -188,10 +203,10 @@ def solve_table(doc: dict, *, show_all: bool = False, width: int | None = None) 
     out = [headline(doc), ""]
     unsearched = [s for s in doc.get("scope", ()) if not s["searched"]]
     if doc["summary"] or unsearched:
-        rows = [[s["family"], s["branch"], s["tuples"], s["method"], "yes" if s["complete"] else "NO"]
-                for s in doc["summary"]]
-        rows += [[s["family"], "-", "-", _why_not(s), "-"] for s in unsearched]
-        headers = ["family", "branch", "solutions", "method", "complete"]
+        rows = [[s["family"], s["branch"], s["tuples"], s["method"], "yes" if s["complete"] else "NO",
+                 _proof_cell(s)] for s in doc["summary"]]
+        rows += [[s["family"], "-", "-", _why_not(s), "-", "-"] for s in unsearched]
+        headers = ["family", "branch", "solutions", "method", "complete", "proof"]
         text = _tabulate(rows, headers)
         if width is not None and _widest(text) > width:  # wrap the branches, the methods to what is left
             rows = [[f, textwrap.fill(b, BRANCH_WRAP, break_long_words=False), *rest] for f, b, *rest in rows]

@@ -56,7 +56,11 @@ class SweepGate:
                 raise ValueError(f"gate {text!r}: the range {lo:g}:{hi:g} is reversed; expected lo <= hi "
                                  f"(@{hi:g}:{lo:g})")
             raw = m["gate"]
-        return cls(text.strip(), Gate.parse(raw).text, lo, hi)
+        gate = Gate.parse(raw).text
+        if gate == "certified":
+            raise ValueError(f"gate {text!r}: not available for sweeps (a sample records no certificates); "
+                             "expected 'stable', 'complete' or 'count:FAMILY>=N'")
+        return cls(text.strip(), gate, lo, hi)
 
     def applies(self, s: SampleRecord) -> bool:
         return self.lo is None or self.lo <= s.values[0] <= self.hi
