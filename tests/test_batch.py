@@ -39,7 +39,7 @@ def test_broken_files_do_not_hide_the_others(designs):
     result = run("solve", designs, "--format", "json")
     assert result.exit_code == 2
     doc = json.loads(result.stdout)
-    assert doc["schema"] == "nbody-eq/batch/3"
+    assert doc["schema"] == "nbody-eq/batch/4"
     files = [Path(r["file"]).name for r in doc["results"]]
     assert files == sorted(SMALL) + ["zz-bad-mass.yml", "zz-broken-yaml.yaml"]
     solved = [r for r in doc["results"] if r["result"]]

@@ -45,7 +45,7 @@ def test_single_body_has_six_classes_of_four():
     result = run("solve", CONFIGS / "single-box.yaml", "--format", "json")
     assert result.exit_code == 0, result.output
     doc = json.loads(result.stdout)
-    assert doc["schema"] == "nbody-eq/solve/3"
+    assert doc["schema"] == "nbody-eq/solve/4"
     assert doc["complete"] is True
     eqs = doc["equilibria"]
     assert len(eqs) == 6

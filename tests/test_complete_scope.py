@@ -61,7 +61,8 @@ def test_skip_spatial_on_a_two_body_file_is_not_complete():
     code, doc, _ = solved(TWO, "--skip", "spatial")
     assert code == 1 and not doc["complete"] and doc["complete_searched"]
     assert spatial_scope(doc) == {"family": "spatial", "searched": False,
-                                  "reason": "not requested (--no-spatial or --skip)"}
+                                  "reason": "not requested (--no-spatial or --skip)", "proof": "none",
+                                  "certified_distinct": None}
     gate = run("solve", TWO, "--skip", "spatial", "--require", "complete", "--quiet")
     assert gate.exit_code == 3 and "3-D equilibria were not searched (--no-spatial or --skip)" in gate.stderr
     skipped_plane = run("solve", TWO, "--skip", "planar-x2x3", "--no-spatial", "--require", "complete", "-q")
@@ -71,7 +72,8 @@ def test_skip_spatial_on_a_two_body_file_is_not_complete():
 def test_four_bodies_are_never_complete(chain4):
     code, doc, _ = solved(chain4, "--spatial")
     assert spatial_scope(doc) == {"family": "spatial", "searched": False,
-                                  "reason": "not searched: n = 4 > 3 bodies"}
+                                  "reason": "not searched: n = 4 > 3 bodies", "proof": "none",
+                                  "certified_distinct": None}
     assert code == 1 and not doc["complete"] and doc["complete_searched"] and doc["equilibria"]
     lines = run("solve", chain4, "--format", "jsonl", "-q").stdout.splitlines()
     end = json.loads(lines[-1])
@@ -85,7 +87,7 @@ def test_a_batch_says_complete_per_file(chain4, tmp_path):
     gated = run("solve", tmp_path, "--require", "complete", "--format", "json", "--quiet")
     assert gated.exit_code == 3
     doc = json.loads(gated.stdout)
-    assert doc["schema"] == "nbody-eq/batch/3" and doc["exit_code"] == 3
+    assert doc["schema"] == "nbody-eq/batch/4" and doc["exit_code"] == 3
     by = {Path(r["file"]).name: r for r in doc["results"]}
     assert {k: (r["result"]["complete"], r["result"]["complete_searched"], bool(r["gate_failures"]))
             for k, r in by.items()} == {"single-box.yaml": (True, True, False),

@@ -247,7 +247,7 @@ def collinear_equilibria(system: System, budget: Budget | None = None) -> Family
     summary = []
     for label, count, ok in per_pattern_count:
         mine = np.array([b.startswith(label + " ") for b in branch_of], dtype=bool)
-        distinct, _ = distinct_count(R_all[mine].reshape(int(mine.sum()), -1),
+        distinct, _ = distinct_count(R_all[mine].reshape(int(mine.sum()), 9 * system.n),
                                      cert_all.take(mine).radius_or_inf())
         summary.append({"family": family, "branch": label, "tuples": count,
                         "method": "exact: fictitious bodies (3.7-3)", "complete": ok,

@@ -11,7 +11,11 @@ equilibrium is checked against that system before anything is done with it:
 - it is an equilibrium: the residual of (2.3-1) and the off-diagonality of the system inertia
   (recomputed, never read) are below RESIDUAL_TOL;
 - its families are those its geometry allows, its multiplicity the system's;
-- its verdict and its interference pairs are recomputed, and must be the saved ones.
+- its verdict and its interference pairs are recomputed, and must be the saved ones;
+- its ``certificate`` (solve/4) has the documented form (a known method, bounds null or finite and
+  non-negative, a certified one with a radius, an α-certificate with α below ALPHA_0); an α-certificate of
+  a fully spatial equilibrium is recomputed from the saved attitude (:func:`_reverified`) and must still
+  certify it — the recomputed one is kept.  solve/3 and solve/2 documents carry none (``None``).
 
 What the document says about the search itself (the branch summary, continua, completeness) cannot be
 checked without solving again; it is checked for consistency only (a document that claims to be
@@ -116,10 +120,12 @@ def read_saved(path: str, system: System) -> SolveResult:
             ids.add(entry.id)
             entries.append(entry)
         field = "equilibria"
-        equilibria = _verified(system, entries, mult)
+        equilibria = _reverified(system, _verified(system, entries, mult))
         field = "summary"
         summary = tuple(BranchSummary(str(s["family"]), str(s["branch"]), int(s["tuples"]), str(s["method"]),
-                                      _bool(s["complete"]), s.get("certificate"), int(s.get("continua", 0)))
+                                      _bool(s["complete"]), s.get("certificate"), int(s.get("continua", 0)),
+                                      _count(s.get("certified_distinct")),
+                                      _proof(s.get("proof"), _bool(s["complete"])))
                         for s in _list(doc, "summary"))
         field = "continua"
         continua = tuple(Continuum(str(c["family"]), str(c["branch"]), str(c["kind"]), str(c["description"]),
@@ -127,9 +133,12 @@ def read_saved(path: str, system: System) -> SolveResult:
                                                                             "description")})
                          for c in _list(doc, "continua"))
         field = "scope"
-        scope = tuple(FamilyScope(str(s["family"]), _bool(s["searched"]), s.get("reason"))
+        scope = tuple(FamilyScope(str(s["family"]), _bool(s["searched"]), s.get("reason"),
+                                  _proof(s.get("proof"), _bool(s["searched"])),
+                                  _count(s.get("certified_distinct")))
                       for s in _list(doc, "scope"))
-        field = "complete_searched" if doc["schema"] == SOLVE_SCHEMA else "complete"  # solve/2 said complete
+        # solve/2 said complete
+        field = "complete" if doc["schema"] == "nbody-eq/solve/2" else "complete_searched"
         complete = _bool(doc[field])
         if complete and not all(s.complete for s in summary):
             raise _Refusal("true, but the summary has a branch that is not complete")
@@ -177,6 +186,7 @@ class _Entry:
     branch: str
     verdict: str | None
     interference: frozenset | None
+    certificate: dict | None = None
 
 
 def _entry(system: System, e: Any, mult: int | str) -> _Entry:
@@ -204,7 +214,85 @@ def _entry(system: System, e: Any, mult: int | str) -> _Entry:
     inter = e.get("interference")
     pairs = None if inter is None else frozenset(tuple(str(x) for x in p) for p in inter)
     return _Entry(eid, rotations, tuple(f for f in FAMILIES if f in families), str(e["branch"]), verdict,
-                  pairs)
+                  pairs, _certificate(where, e.get("certificate")))
+
+
+_PROOFS = ("proven", "accounted", "none")
+
+
+def _certificate(where: str, c: Any) -> dict | None:
+    """The form of a saved certificate (docs/schema.md), or None when there is none."""
+    from nbody_eq.homotopy.alpha import ALPHA_0, METHODS
+
+    if c is None:
+        return None
+    if not isinstance(c, dict):
+        raise _Refusal(f"{where}: certificate is not a mapping; found {type(c).__name__}")
+    method, real = c.get("method"), c.get("real")
+    if method not in METHODS or real not in ("proven", "numerical"):
+        raise _Refusal(f"{where}: certificate method {str(method)[:40]!r} / real {str(real)[:40]!r}: "
+                       f"expected one of {', '.join(METHODS)} / proven or numerical")
+    out = {"method": method}
+    for key in ("alpha", "beta", "gamma", "radius"):
+        v = c.get(key)
+        if v is not None and (isinstance(v, bool) or not isinstance(v, (int, float)) or v < 0):
+            raise _Refusal(f"{where}: certificate {key} {str(v)[:40]!r} is not null or a number >= 0")
+        out[key] = None if v is None else float(v)
+    out["real"] = real
+    if (method == "none") != (out["radius"] is None) or (method == "none" and real == "proven"):
+        raise _Refusal(f"{where}: certificate {method!r} with radius {out['radius']} and real {real!r}: a "
+                       "certified solution has a radius, an uncertified one neither a radius nor a proof")
+    if method == "alpha-theory" and not (out["alpha"] is not None and out["alpha"] < ALPHA_0):
+        raise _Refusal(f"{where}: α-certificate with alpha {out['alpha']}: not below {ALPHA_0:.6f}")
+    return out
+
+
+def _proof(value: Any, complete: bool) -> str:
+    """A saved ``proof``: one of _PROOFS, "proven" only where complete (absent in solve/3: "none")."""
+    if value is None:
+        return "none"
+    if value not in _PROOFS or (value == "proven" and not complete):
+        raise _Refusal(f"proof {str(value)[:40]!r}: expected one of {', '.join(_PROOFS)} (proven only when "
+                       "complete)")
+    return value
+
+
+def _count(value: Any) -> int | None:
+    if value is None:
+        return None
+    if isinstance(value, bool) or not isinstance(value, int) or value < 0:
+        raise _Refusal(f"certified_distinct {str(value)[:40]!r}: expected null or a count >= 0")
+    return value
+
+
+def _reverified(system: System, equilibria: tuple[Equilibrium, ...]) -> tuple[Equilibrium, ...]:
+    """The equilibria with the α-certificate of every fully spatial one recomputed from its saved
+    attitude, in the spatial solver's coordinates (docs/physics.md); one that no longer certifies is
+    refused.  The other certificates cannot be recomputed without the branch's own system."""
+    from dataclasses import replace
+
+    from nbody_eq.equilibria.spatial import family_of, spatial_system, unknowns
+    from nbody_eq.homotopy.alpha import PointCertificates, certify_points
+
+    picked = [k for k, e in enumerate(equilibria) if e.families == ("spatial",) and e.certificate
+              and e.certificate["method"] == "alpha-theory"]
+    if not picked:
+        return equilibria
+    try:
+        order, fam = family_of(system)
+    except (ValueError, AssertionError):
+        raise _Refusal(f"equilibrium {equilibria[picked[0]].id}: an α-certificate of a spatial equilibrium "
+                       "of a system without a spatial parameter family", field=f"equilibria[{picked[0]}]"
+                       ) from None
+    R = np.array([equilibria[k].rotations for k in picked])[:, order]
+    fresh = PointCertificates.of_alpha(certify_points(spatial_system(fam.A_blocks()).forms, unknowns(R)))
+    out = list(equilibria)
+    for j, k in enumerate(picked):
+        if not fresh.certified[j]:
+            raise _Refusal(f"equilibrium {equilibria[k].id}: its α-certificate does not hold for its saved "
+                           "attitude, recomputed", field=f"equilibria[{k}]")
+        out[k] = replace(equilibria[k], certificate=fresh.record(j))
+    return tuple(out)
 
 
 def _verified(system: System, entries: list[_Entry], mult: int | str) -> tuple[Equilibrium, ...]:
@@ -251,7 +339,8 @@ def _verified(system: System, entries: list[_Entry], mult: int | str) -> tuple[E
         rotations = e.rotations.copy()
         rotations.setflags(write=False)
         out.append(Equilibrium(id=e.id, rotations=rotations, families=e.families, multiplicity=mult,
-                               residual=float(residual[k]), off_diagonality=float(off[k]), branch=e.branch))
+                               residual=float(residual[k]), off_diagonality=float(off[k]), branch=e.branch,
+                               certificate=e.certificate))
     return tuple(out)
 
 
