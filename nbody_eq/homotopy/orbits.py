@@ -77,17 +77,25 @@ def orbits(x: np.ndarray, symmetry: SignSymmetry, tol: float) -> np.ndarray:
     by a group element g (every coordinate g flips is ~0) is not repeated for g."""
     if len(x) == 0:
         return x
-    signs, _ = symmetry.elements()
+    rows, signs = orbit_members(x, symmetry, tol)
+    return signs * x[rows]
+
+
+def orbit_members(x: np.ndarray, symmetry: SignSymmetry, tol: float) -> tuple[np.ndarray, np.ndarray]:
+    """The rows of :func:`orbits` as (the row of x each comes from (K,), its signs (K, nvar)): image k
+    is ``signs[k] * x[rows[k]]``."""
+    elements, _ = symmetry.elements()
     scale = np.maximum(np.linalg.norm(x, axis=1), TINY)
-    images, seen = [], []
-    for s in signs:  # identity first
-        img = s * x
+    rows, signs, seen = [], [], []
+    for s in elements:  # identity first
         # skip images equal to one already listed: s x = s' x for an earlier s' <=> s s' fixes x
         dup = np.zeros(len(x), dtype=bool)
         for s_prev in seen:
             moved = (s * s_prev) < 0
             dup |= np.linalg.norm(x[:, moved], axis=1) <= tol * scale
-        images.append(img[~dup] if seen else img)
+        keep = np.nonzero(~dup)[0]
+        rows.append(keep)
+        signs.append(np.broadcast_to(s, (len(keep), len(s))))
         seen.append(s)
-    return np.vstack(images)
+    return np.concatenate(rows), np.vstack(signs)
 

@@ -56,7 +56,7 @@ from nbody_eq.homotopy.blas import single_threaded_blas
 from nbody_eq.homotopy.certificate import Certificate
 from nbody_eq.homotopy.endgame import Endpoint, classify, refine
 from nbody_eq.homotopy.options import SolveOptions
-from nbody_eq.homotopy.orbits import dedupe, jumped, orbits
+from nbody_eq.homotopy.orbits import dedupe, jumped, orbit_members, orbits
 from nbody_eq.homotopy.system import QuadricSystem, StartSystem, total_degree_start
 from nbody_eq.homotopy.tracker import QuadricHomotopy, TrackResult, track_paths
 
@@ -184,6 +184,24 @@ def _run(system: QuadricSystem, start, starts: np.ndarray, order: int, rng, atte
     counts = {e: order * int(np.sum(labels == e)) for e in Endpoint}
     return _RunOutcome(xs[reg], xs[labels == Endpoint.SINGULAR], counts, ndup, retracked, len(starts),
                        tuple(notes))
+
+
+def _orbit_certificates(system: QuadricSystem, x: np.ndarray, tol: float) -> AlphaResult:
+    """The α-certificates of every point of :func:`orbits` (x: one per orbit), in its order.  When the
+    sign symmetry maps the forms to ± themselves *exactly* (a sign change is exact in floating point),
+    F(s x) = c F(x) and DF(s x) = diag(c) DF(x) diag(s) hold exactly, so β, γ and α of s x are those of
+    x and its certified ball is the s-image of x's: one α-test per orbit.  Otherwise every image is
+    tested."""
+    sym = system.symmetry
+    if len(x) == 0:
+        return AlphaResult.empty(system.nvar)
+    if not sym.acts_on(system.forms, tol=0.0):
+        return certify_points(system.forms, orbits(x, sym, tol))
+    rows, signs = orbit_members(x, sym, tol)
+    rep = certify_points(system.forms, x)
+    flip = np.hstack([signs, signs])  # on (Re x, Im x)
+    return AlphaResult(rep.alpha[rows], rep.beta[rows], rep.gamma[rows], rep.radius[rows],
+                       rep.certified[rows], rep.real[rows], flip * rep.centres[rows])
 
 
 def solve_quadric_system(
@@ -319,8 +337,8 @@ def _solve_system(system: QuadricSystem, start, seed: int, opts: SolveOptions, p
     xc_full = orbits(xc, sym, tol) if len(xc) else np.zeros((0, nvar), complex)
     # the α-certificates of every finite regular solution, and how many distinct solutions they prove
     t0 = time.perf_counter()
-    alpha_real = certify_points(system.forms, xr_full)
-    both = alpha_real.join(certify_points(system.forms, xc_full))
+    alpha_real = _orbit_certificates(system, xr, tol)
+    both = alpha_real.join(_orbit_certificates(system, xc, tol))
     distinct, _ = distinct_count(both.centres, both.radius)
     cert = dataclasses.replace(cert, certified_distinct=distinct,
                                proof=proof_of(cert.complete, distinct, cert.finite_regular))
