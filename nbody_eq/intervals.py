@@ -340,7 +340,10 @@ def inverse_norm_bound(A: Ball | np.ndarray) -> np.ndarray:
     ‖A⁻¹‖ ≤ ‖Y‖/(1 − e) (a Neumann series).  Where e ≥ 1 the bound is inf (nothing proven).
     """
     A = _as_ball(A)
-    Y, E = _contraction(A)
+    return _inverse_norm_from(*_contraction(A))
+
+
+def _inverse_norm_from(Y: np.ndarray, E: Ball) -> np.ndarray:
     e = E.opnorm_inf()
     y = _ball(Y).opnorm_inf()
     with np.errstate(divide="ignore"):
@@ -356,7 +359,18 @@ def solve_enclosure(A: Ball | np.ndarray, b: Ball | np.ndarray) -> Ball:
     Where ‖E‖_∞ ≥ 1 the radius is inf.
     """
     A, b = _as_ball(A), _as_ball(b)
+    return _solve_from(A, b, *_contraction(A))
+
+
+def solve_and_inverse_norm(A: Ball | np.ndarray, b: Ball | np.ndarray) -> tuple[Ball, np.ndarray]:
+    """``solve_enclosure(A, b)`` and ``inverse_norm_bound(A)`` at once, from one approximate inverse and
+    one contraction bound (half the work of the two calls; the same results)."""
+    A, b = _as_ball(A), _as_ball(b)
     Y, E = _contraction(A)
+    return _solve_from(A, b, Y, E), _inverse_norm_from(Y, E)
+
+
+def _solve_from(A: Ball, b: Ball, Y: np.ndarray, E: Ball) -> Ball:
     x0 = np.einsum("...ij,...j->...i", Y, b.mid)
     r = b - (A @ _ball(x0)[..., None])[..., 0]
     Yr = (_ball(Y) @ r[..., None])[..., 0]

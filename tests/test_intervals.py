@@ -21,6 +21,7 @@ from nbody_eq.intervals import (
     hull,
     inverse_norm_bound,
     sin,
+    solve_and_inverse_norm,
     solve_enclosure,
     sqrt,
     stack,
@@ -191,6 +192,16 @@ def test_batched_linear_algebra_matches_one_by_one():
     whole = inverse_norm_bound(A)
     single = np.array([inverse_norm_bound(A[i]) for i in range(6)])
     np.testing.assert_allclose(whole, single, rtol=1e-12)
+
+
+def test_solve_and_inverse_norm_is_both_calls_at_once():
+    M = RNG.standard_normal((5, 4, 4)) + 3.0 * np.eye(4)
+    A, b = Ball(M, 1e-7), Ball(RNG.standard_normal((5, 4)), 1e-8)
+    box, bound = solve_and_inverse_norm(A, b)
+    alone = solve_enclosure(A, b)
+    np.testing.assert_array_equal(box.mid, alone.mid)
+    np.testing.assert_array_equal(box.rad, alone.rad)
+    np.testing.assert_array_equal(bound, inverse_norm_bound(A))
 
 
 def test_set_operations():
