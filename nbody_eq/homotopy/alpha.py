@@ -46,7 +46,7 @@ import numpy as np
 from scipy.sparse import coo_matrix
 from scipy.sparse.csgraph import connected_components
 
-from nbody_eq.intervals import Ball, inverse_norm_bound, solve_enclosure
+from nbody_eq.intervals import Ball, solve_and_inverse_norm
 from nbody_eq.intervals import sqrt as ball_sqrt
 
 __all__ = ["ALPHA_0", "AlphaResult", "PointCertificates", "certify_points", "distinct_count", "eigen_forms",
@@ -57,6 +57,7 @@ ALPHA_0 = float(((13.0 - 3.0 * ball_sqrt(Ball(17.0))) / 4.0).lo)
 """(13 − 3√17)/4 ≈ 0.157671, rounded down: α below it certifies an approximate zero (the α-theorem)."""
 
 METHODS = ("alpha-theory", "krawczyk", "closed-form", "none")
+CHUNK = 1024  # points per batch of the α-test (not a threshold: memory and cache)
 
 
 @dataclass(frozen=True, eq=False)
@@ -103,19 +104,26 @@ def realified_forms(forms: np.ndarray) -> np.ndarray:
 
 
 def _certify_real(forms: np.ndarray, x: np.ndarray) -> tuple[np.ndarray, ...]:
-    """α-test of real points x (N, nvar) of the real system ``forms``: (alpha, beta, gamma, radius)."""
+    """α-test of real points x (N, nvar) of the real system ``forms``: (alpha, beta, gamma, radius),
+    CHUNK points at a time (the work arrays stay small)."""
+    parts = [_certify_chunk(forms, x[k:k + CHUNK]) for k in range(0, len(x), CHUNK)]
+    return tuple(np.concatenate([p[f] for p in parts]) for f in range(4))
+
+
+def _certify_chunk(forms: np.ndarray, x: np.ndarray) -> tuple[np.ndarray, ...]:
     N, nvar = x.shape
+    neq, m = forms.shape[0], nvar + 1
     X = Ball(np.hstack([np.ones((N, 1)), x]))
-    Q = Ball(forms)
-    QX = Q[None] @ X.reshape(N, 1, nvar + 1, 1)  # (N, neq, m, 1)
-    F = (X.reshape(N, 1, 1, nvar + 1) @ QX).reshape(N, -1)  # Xᵀ Q_k X
-    DF = QX.reshape(N, -1, nvar + 1)[:, :, 1:] * 2.0  # ∂F_k/∂x = 2 (Q_k X)_affine
+    QX = (X @ Ball(forms.reshape(neq * m, m).T)).reshape(N, neq, m)  # (Q_k X)_a: one matrix product
+    F = (QX * X.reshape(N, 1, m)).sum(axis=2)  # Xᵀ Q_k X
+    DF = QX[:, :, 1:] * 2.0  # ∂F_k/∂x = 2 (Q_k X)_affine
     with np.errstate(over="ignore", invalid="ignore"):
-        beta = solve_enclosure(DF, F).norm_inf()
+        step, inverse_norm = solve_and_inverse_norm(DF, F)
+        beta = step.norm_inf()
         # ‖D²F/2‖ as a bilinear map, ∞-norm: max_k Σ_ab |Q_k,ab| over the affine block (rounded up)
         second = float(np.max(Ball(np.abs(forms[:, 1:, 1:]).reshape(len(forms), -1)).sum(axis=1).hi))
         beta = np.where(np.isfinite(beta), beta, np.inf)
-        gamma = Ball(inverse_norm_bound(DF)) * second
+        gamma = Ball(inverse_norm) * second
         alpha = Ball(beta) * gamma
         root = ball_sqrt(1.0 - alpha * 6.0 + alpha.sqr())
         radius = (Ball(beta) * 2.0 / (alpha + 1.0 + root)).hi

@@ -30,6 +30,7 @@ DESCRIBE_SCHEMA = "nbody-eq/describe/1"
 BATCH_SCHEMA = "nbody-eq/batch/4"
 VALIDATE_SCHEMA = "nbody-eq/validate/1"
 DIGITS = 12
+CERTIFICATE_DIGITS = 3  # the certificate's bounds: rounded up (they stay bounds), round-off-level values
 JSON_WIDTH = 100  # a JSON object or list that fits in this many columns is written on one line
 
 
@@ -39,6 +40,29 @@ def number(x: float, digits: int = DIGITS) -> float | None:
     if not math.isfinite(x):
         return None
     return float(f"{x:.{digits}g}")
+
+
+def upper(x: float | None, digits: int = CERTIFICATE_DIGITS) -> float | None:
+    """An upper bound for JSON: ``x`` (≥ 0) rounded *up* to ``digits`` significant digits, so that the
+    number written stays a bound (None for None and non-finite values).
+
+    >>> upper(1.2301e-14), upper(0.0), upper(None)
+    (1.24e-14, 0.0, None)
+    """
+    if x is None or not math.isfinite(x):
+        return None
+    y = float(f"{x:.{digits - 1}e}")
+    if y < x:
+        mantissa, exponent = f"{x:.{digits - 1}e}".split("e")
+        y = float(f"{float(mantissa) + 10.0 ** (1 - digits):.{digits - 1}f}e{exponent}")
+    return y
+
+
+def certificate_dict(cert: dict | None) -> dict | None:
+    """The ``certificate`` of an equilibrium for JSON: its bounds rounded up to CERTIFICATE_DIGITS."""
+    if cert is None:
+        return None
+    return {k: (upper(v) if k in ("alpha", "beta", "gamma", "radius") else v) for k, v in cert.items()}
 
 
 def clean(obj):
@@ -153,7 +177,7 @@ def equilibrium_dict(eq: Equilibrium) -> dict:
         "stability": None if eq.stability is None else eq.stability.as_dict(),
         "interference": None if eq.interference is None else [list(p) for p in eq.interference],
         **({"joints": list(eq.joints)} if eq.joints is not None else {}),
-        "certificate": None if eq.certificate is None else dict(eq.certificate),
+        "certificate": certificate_dict(eq.certificate),
     })
 
 
