@@ -19,7 +19,13 @@ from nbody_eq.equilibria.budget import MAX_FOLD_PATTERNS, Budget
 from nbody_eq.equilibria.equivalence import body_features
 from nbody_eq.equilibria.planar import axis_label, point_span
 from nbody_eq.equilibria.single_body import signed_permutations
-from nbody_eq.homotopy.alpha import PointCertificates, distinct_count, principal_axes_certificates, proof_of
+from nbody_eq.homotopy.alpha import (
+    PointCertificates,
+    distinct_count,
+    principal_axes_fields,
+    proof_of,
+    tuple_certificates,
+)
 from nbody_eq.model import System
 from nbody_eq.model.inertia import eigenspaces, is_principal_axis
 from nbody_eq.tolerances import DEGENERACY_TOL, DIRECTION_TOL, EIGENVECTOR_NOISE, MERGE_FLOOR
@@ -104,7 +110,6 @@ class _PatternState:
         Kbar = system.augmented_inertia + self.outer * (sigma * (self.coupling @ sigma))[:, None, None]
         self.label = "fold " + " ".join(f"{self.names[i]}:{'+' if sigma[i] > 0 else '-'}"
                                         for i in folded) if folded else "fold -"
-        self.Kbar = Kbar
         moments, V = np.linalg.eigh(Kbar)  # batched over bodies
         V[np.linalg.det(V) < 0, :, 2] *= -1
         top = np.maximum(np.abs(moments).max(axis=1), 1e-300)
@@ -113,6 +118,8 @@ class _PatternState:
         self.tols = DIRECTION_TOL + EIGENVECTOR_NOISE / smallest_gap
         # the 24 attitudes per body with K̄(i)'s principal axes along the orbit axes: R = S Vᵀ
         self.R_all = np.einsum("sab,ncb->nsac", self.S24, V)  # (n, 24, 3, 3)
+        # the closed-form certificate of every candidate (its axes as eigenpairs of K̄(i)): (5, 24, n)
+        self.certs = principal_axes_fields(Kbar, self.R_all.transpose(1, 0, 2, 3))
         self.L_all = sigma[:, None, None] * np.einsum("nsab,nb->nsa", self.R_all, self.D)
         self.images = np.einsum("nsab,nb->nsa", self.R_all, self.normals)
         self.degenerate = []
@@ -224,14 +231,16 @@ def collinear_equilibria(system: System, budget: Budget | None = None) -> Family
             cls = np.argmax(present[ks, ps], axis=2)  # (c, n)
             picks = np.take_along_axis(first[ks, ps], cls[..., None], axis=2)[..., 0]  # (c, n)
             built.append(st.R_all[np.arange(system.n)[None, :], picks])
-            certs.append(principal_axes_certificates(st.Kbar, built[-1]))
+            certs.append(tuple_certificates(st.certs[:, picks, np.arange(system.n)[None, :]]))
             labels += [f"{st.label} line:{_direction(st.directions[k])}" for k in ks]
         for k, p in zip(*np.nonzero(~single & (sizes > 0)), strict=True):
             picks = [first[k, p, i][present[k, p, i]] for i in range(system.n)]
             size = int(sizes[k, p])
             grid = np.unravel_index(np.arange(size), [len(q) for q in picks])
-            built.append(np.stack([st.R_all[i][picks[i][grid[i]]] for i in range(system.n)], axis=1))
-            certs.append(principal_axes_certificates(st.Kbar, built[-1]))
+            chosen = [picks[i][grid[i]] for i in range(system.n)]
+            built.append(np.stack([st.R_all[i][chosen[i]] for i in range(system.n)], axis=1))
+            certs.append(tuple_certificates(np.stack([st.certs[:, chosen[i], i] for i in range(system.n)],
+                                                     axis=2)))
             labels += [f"{st.label} line:{_direction(st.directions[k])}"] * size
     if not budget.admit(total):
         more = " at least" if len(per_pattern_count) < n_patterns else ""

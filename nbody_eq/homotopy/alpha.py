@@ -50,7 +50,7 @@ from nbody_eq.intervals import Ball, solve_and_inverse_norm
 from nbody_eq.intervals import sqrt as ball_sqrt
 
 __all__ = ["ALPHA_0", "AlphaResult", "PointCertificates", "certify_points", "distinct_count", "eigen_forms",
-           "principal_axes_certificates", "proof_of",
+           "principal_axes_certificates", "principal_axes_fields", "proof_of", "tuple_certificates",
            "realified_forms"]
 
 ALPHA_0 = float(((13.0 - 3.0 * ball_sqrt(Ball(17.0))) / 4.0).lo)
@@ -213,6 +213,34 @@ def eigen_forms(K: np.ndarray) -> np.ndarray:
     return Q
 
 
+def principal_axes_fields(K: np.ndarray, rotations: np.ndarray) -> np.ndarray:
+    """Per tuple and body, the α-test of the body's three orbit axes as eigenpairs of K_i
+    (:func:`principal_axes_certificates`): (5, m, n) — alpha, beta, gamma, radius (the largest over the
+    three axes) and certified (1.0 when all three are)."""
+    R = np.asarray(rotations, dtype=float)
+    m, n = R.shape[:2]
+    out = np.zeros((5, m, n))
+    for i in range(n):
+        forms = eigen_forms(K[i])
+        v = R[:, i].reshape(-1, 3)  # (3m, 3): the rows
+        lam = np.einsum("ka,ab,kb->k", v, 2.0 * forms[:3, 0, 1:4], v)
+        res = certify_points(forms, np.hstack([v, lam[:, None]]))
+        for f, name in enumerate(("alpha", "beta", "gamma", "radius")):
+            out[f, :, i] = getattr(res, name).reshape(m, 3).max(axis=1)
+        out[4, :, i] = res.certified.reshape(m, 3).all(axis=1)
+    return out
+
+
+def tuple_certificates(fields: np.ndarray) -> PointCertificates:
+    """The closed-form certificates of tuples from their bodies' :func:`principal_axes_fields` (5, m, n):
+    certified when every body is, the largest α, β, γ and radius over the bodies."""
+    good = fields[4].all(axis=1) if fields.shape[2] else np.zeros(fields.shape[1], dtype=bool)
+    top = fields[:4].max(axis=2, initial=-np.inf)
+    finite = [np.where(np.isfinite(t), t, np.nan) for t in top[:3]]
+    return PointCertificates(np.where(good, "closed-form", "none").astype(object), *finite,
+                             np.where(good, top[3], np.nan), good.copy())
+
+
 def principal_axes_certificates(K: np.ndarray, rotations: np.ndarray) -> PointCertificates:
     """The closed-form certificate of attitude tuples R (m, n, 3, 3) that put the principal axes of
     the symmetric K_i (n, 3, 3) along the orbit axes (single-body and fictitious bodies): every row of
@@ -221,24 +249,9 @@ def principal_axes_certificates(K: np.ndarray, rotations: np.ndarray) -> PointCe
     when all its 3n axes are; its α, β, γ and radius are the largest over them, in the coordinates
     (v, λ) — the radius bounds the distance of every entry of R from the exact eigenvectors."""
     R = np.asarray(rotations, dtype=float)
-    m, n = R.shape[:2]
-    if m == 0:
+    if len(R) == 0:
         return PointCertificates.none(0)
-    fields = np.zeros((4, m, n))  # alpha, beta, gamma, radius
-    ok = np.ones((m, n), dtype=bool)
-    for i in range(n):
-        forms = eigen_forms(K[i])
-        v = R[:, i].reshape(-1, 3)  # (3m, 3): the rows
-        lam = np.einsum("ka,ab,kb->k", v, 2.0 * forms[:3, 0, 1:4], v)
-        res = certify_points(forms, np.hstack([v, lam[:, None]]))
-        for f, name in enumerate(("alpha", "beta", "gamma", "radius")):
-            fields[f, :, i] = getattr(res, name).reshape(m, 3).max(axis=1)
-        ok[:, i] = res.certified.reshape(m, 3).all(axis=1)
-    good = ok.all(axis=1)
-    top = fields.max(axis=2)
-    return PointCertificates(np.where(good, "closed-form", "none").astype(object),
-                             *(np.where(np.isfinite(t), t, np.nan) for t in top[:3]),
-                             np.where(good, top[3], np.nan), good.copy())
+    return tuple_certificates(principal_axes_fields(K, R))
 
 
 def proof_of(complete: bool, certified_distinct: int, solutions: int) -> str:
