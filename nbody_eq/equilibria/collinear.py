@@ -118,8 +118,7 @@ class _PatternState:
         self.tols = DIRECTION_TOL + EIGENVECTOR_NOISE / smallest_gap
         # the 24 attitudes per body with K̄(i)'s principal axes along the orbit axes: R = S Vᵀ
         self.R_all = np.einsum("sab,ncb->nsac", self.S24, V)  # (n, 24, 3, 3)
-        # the closed-form certificate of every candidate (its axes as eigenpairs of K̄(i)): (5, 24, n)
-        self.certs = principal_axes_fields(Kbar, self.R_all.transpose(1, 0, 2, 3))
+        self.Kbar = Kbar
         self.L_all = sigma[:, None, None] * np.einsum("nsab,nb->nsa", self.R_all, self.D)
         self.images = np.einsum("nsab,nb->nsa", self.R_all, self.normals)
         self.degenerate = []
@@ -181,7 +180,9 @@ def collinear_equilibria(system: System, budget: Budget | None = None) -> Family
     restricted = any(b.normal is not None for b in system.bodies)
     state = _PatternState(system, lines, folded)
     built: list[np.ndarray] = []  # tuples, built pattern by pattern while the count fits the budget
-    certs: list[PointCertificates] = []  # their closed-form certificates (fictitious bodies' axes)
+    # per built block: its pattern (index into per_pattern_count), K̄ and candidates, and the candidate of
+    # every body in every tuple (certified once the family fits the budget)
+    pending: list[tuple[int, np.ndarray, np.ndarray, np.ndarray]] = []
     labels: list[str] = []
     per_pattern_count: list[tuple[str, int, bool]] = []
     total = 0
@@ -231,16 +232,15 @@ def collinear_equilibria(system: System, budget: Budget | None = None) -> Family
             cls = np.argmax(present[ks, ps], axis=2)  # (c, n)
             picks = np.take_along_axis(first[ks, ps], cls[..., None], axis=2)[..., 0]  # (c, n)
             built.append(st.R_all[np.arange(system.n)[None, :], picks])
-            certs.append(tuple_certificates(st.certs[:, picks, np.arange(system.n)[None, :]]))
+            pending.append((len(per_pattern_count) - 1, st.Kbar, st.R_all, picks))
             labels += [f"{st.label} line:{_direction(st.directions[k])}" for k in ks]
         for k, p in zip(*np.nonzero(~single & (sizes > 0)), strict=True):
             picks = [first[k, p, i][present[k, p, i]] for i in range(system.n)]
             size = int(sizes[k, p])
             grid = np.unravel_index(np.arange(size), [len(q) for q in picks])
-            chosen = [picks[i][grid[i]] for i in range(system.n)]
-            built.append(np.stack([st.R_all[i][chosen[i]] for i in range(system.n)], axis=1))
-            certs.append(tuple_certificates(np.stack([st.certs[:, chosen[i], i] for i in range(system.n)],
-                                                     axis=2)))
+            chosen = np.stack([picks[i][grid[i]] for i in range(system.n)], axis=1)  # (size, n)
+            built.append(st.R_all[np.arange(system.n)[None, :], chosen])
+            pending.append((len(per_pattern_count) - 1, st.Kbar, st.R_all, chosen))
             labels += [f"{st.label} line:{_direction(st.directions[k])}"] * size
     if not budget.admit(total):
         more = " at least" if len(per_pattern_count) < n_patterns else ""
@@ -251,11 +251,10 @@ def collinear_equilibria(system: System, budget: Budget | None = None) -> Family
                                             "method": "not enumerated (size limit)", "complete": False}])
     R_all = np.concatenate(built) if built else np.zeros((0, system.n, 3, 3))
     rotations = [R_all]
-    cert_all = PointCertificates.concat(certs)
-    branch_of = np.array(labels, dtype=object)
+    cert_all, pattern_of = _certificates(pending, system.n)
     summary = []
-    for label, count, ok in per_pattern_count:
-        mine = np.array([b.startswith(label + " ") for b in branch_of], dtype=bool)
+    for k, (label, count, ok) in enumerate(per_pattern_count):
+        mine = pattern_of == k
         distinct, _ = distinct_count(R_all[mine].reshape(int(mine.sum()), 9 * system.n),
                                      cert_all.take(mine).radius_or_inf())
         summary.append({"family": family, "branch": label, "tuples": count,
@@ -270,6 +269,19 @@ def collinear_equilibria(system: System, budget: Budget | None = None) -> Family
                          "axes match no common direction for all bodies")
     return FamilyResult(family, R_all, labels, continua, diagnostics, complete, summary, notes,
                         certificates=cert_all)
+
+
+def _certificates(pending: list, n: int) -> tuple[PointCertificates, np.ndarray]:
+    """The closed-form certificates of the built tuples (the fictitious bodies' axes as eigenpairs of
+    K̄(i), each pattern's 24 candidates per body tested once) and the pattern of each tuple."""
+    fields: dict[int, np.ndarray] = {}
+    certs, owner = [], []
+    for index, Kbar, R_all, chosen in pending:
+        if index not in fields:  # (5, 24, n)
+            fields[index] = principal_axes_fields(Kbar, R_all.transpose(1, 0, 2, 3))
+        certs.append(tuple_certificates(fields[index][:, chosen, np.arange(n)[None, :]]))
+        owner.append(np.full(len(chosen), index))
+    return PointCertificates.concat(certs), (np.concatenate(owner) if owner else np.zeros(0, dtype=int))
 
 
 def _direction(L: np.ndarray) -> str:

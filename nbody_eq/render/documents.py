@@ -32,6 +32,7 @@ VALIDATE_SCHEMA = "nbody-eq/validate/1"
 DIGITS = 12
 CERTIFICATE_DIGITS = 3  # the certificate's bounds: rounded up (they stay bounds), round-off-level values
 JSON_WIDTH = 100  # a JSON object or list that fits in this many columns is written on one line
+RECORD_WIDTH = 140  # an object of scalars only (a certificate) that fits in this many is written on one line
 
 
 def number(x: float, digits: int = DIGITS) -> float | None:
@@ -96,10 +97,12 @@ def _flat(obj) -> bool:
 
 def _encode(obj, indent: str, key: int = 0) -> str:
     """``obj`` at ``indent``, after a key of ``key`` characters: on one line when it is a vector or matrix
-    or fits in JSON_WIDTH columns, else one member per line."""
+    or fits in JSON_WIDTH columns (an object of scalars only: RECORD_WIDTH), else one member per line."""
     line = json.dumps(obj, allow_nan=False, ensure_ascii=False)
     if (not isinstance(obj, (dict, list, tuple)) or _flat(obj)
-            or len(indent) + key + len(line) <= JSON_WIDTH):
+            or len(indent) + key + len(line) <= JSON_WIDTH
+            or (isinstance(obj, dict) and all(map(_scalar, obj.values()))
+                and len(indent) + key + len(line) <= RECORD_WIDTH)):
         return line
     inner = indent + "  "
     if isinstance(obj, dict):

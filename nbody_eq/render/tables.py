@@ -152,7 +152,8 @@ def _equilibria_table(eqs: list[dict], names: list[str], width: int | None) -> s
         wrap, attitude = layout["wrap"], layout["attitude"]
         words = "\n" if wrap else " "  # between the words of a cell
         headers = (["id", "families", "branch", "mult", "stability"] + (["interference"] if judged else [])
-                   + ["residual", "certified", "attitude (body\naxes in orbit axes)" if wrap
+                   + (["residual\ncertified"] if wrap else ["residual", "certified"])
+                   + ["attitude (body\naxes in orbit axes)" if wrap
                       else "attitude (body axes in orbit axes)"]
                    + ([JOINTS_HEADER.replace(", ", ",\n") if wrap else JOINTS_HEADER] if built else []))
         rows = []
@@ -167,8 +168,10 @@ def _equilibria_table(eqs: list[dict], names: list[str], width: int | None) -> s
                 pairs = ("\n" if wrap else ", ").join("+".join(p) for p in e["interference"] or ())
                 row.append("n/a" if e["interference"] is None else
                            f"OVERLAP{words}{pairs}" if pairs else "none")
-            row += [f"{e['residual']:.1e}", _certified_cell(e),
-                    "\n".join(attitude_text(R, name=name, **attitude)
+            # wrapped: whether it is certified below the residual (one column less)
+            row += ([f"{e['residual']:.1e}\n{_certified_cell(e)}"] if wrap
+                    else [f"{e['residual']:.1e}", _certified_cell(e)])
+            row += ["\n".join(attitude_text(R, name=name, **attitude)
                               for name, R in zip(names, e["rotations"], strict=True))]
             if built:  # wrapped: each joint's angle, spring and bearing torques on lines of their own
                 loads = joint_loads_text(e.get("joints") or ())
