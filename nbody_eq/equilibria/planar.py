@@ -768,7 +768,7 @@ def _general_branches(system: System, general: list[Branch], seed: int, budget: 
             len(sols), 2 * system.n)
         R = attitudes(br, sols[:, 0::2], sols[:, 1::2])
         rotations.append(R)
-        certificates.append(PointCertificates.of_alpha(res.alpha))
+        certificates.append(PointCertificates.of_alpha(res.alpha, count=len(R)))
         labels += [label] * len(R)
         cert_dict = cert if isinstance(cert, dict) else dict(vars(cert))
         ok = bool(cert_dict.get("complete"))

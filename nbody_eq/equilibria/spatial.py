@@ -719,7 +719,7 @@ def _coupled_result(system: System, qs: QuadricSystem, qs_solved: QuadricSystem,
         x = y
     R = attitudes(x) if len(x) else np.zeros((0, n, 3, 3))
     # α-certificates hold for the system tracked to: of the exact one only when no spin was broken
-    certs = PointCertificates.none(len(R)) if broken else PointCertificates.of_alpha(res.alpha)
+    certs = PointCertificates.none(len(R)) if broken else PointCertificates.of_alpha(res.alpha, count=len(R))
     # singular endpoints: free spins (reported once per class, spin fixed), planar structure (left to
     # the exact enumerators), or unexplained
     ends = explain_singular(system, qs_solved, order, axes, res.singular_solutions)

@@ -288,9 +288,13 @@ class PointCertificates:
                    np.zeros(m, dtype=bool))
 
     @classmethod
-    def of_alpha(cls, res: AlphaResult, method: str = "alpha-theory") -> PointCertificates:
+    def of_alpha(cls, res: AlphaResult | None, method: str = "alpha-theory", count: int = 0
+                 ) -> PointCertificates:
         """From an α-test: certified points get ``method``, the others "none" (their α, β, γ kept
-        where finite, the radius null)."""
+        where finite, the radius null); ``count`` points without a certificate when ``res`` is None (a
+        solve that computed none)."""
+        if res is None:
+            return cls.none(count)
         fin = lambda v: np.where(np.isfinite(v), v, np.nan)  # noqa: E731
         return cls(np.where(res.certified, method, "none").astype(object), fin(res.alpha), fin(res.beta),
                    fin(res.gamma), np.where(res.certified, res.radius, np.nan), res.real.copy())
