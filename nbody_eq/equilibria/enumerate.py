@@ -547,7 +547,7 @@ def attach_interference(result: SolveResult) -> SolveResult:
 def _branch_summary(s: Mapping) -> BranchSummary:
     return BranchSummary(family=s["family"], branch=s["branch"], solutions=int(s.get("tuples", 0)),
                          method=s["method"], complete=bool(s["complete"]), certificate=s.get("certificate"),
-                         continua=int(s.get("continua", 0)), certified_distinct=s.get("certified_distinct"),
+                         continua=int(s.get("continua", 0)), certified_distinct=_row_count(s),
                          proof=_row_proof(s))
 
 
@@ -560,6 +560,14 @@ def _row_proof(s: Mapping) -> str:
     return "proven" if complete and str(s["method"]).startswith("impossible") else proof_of(complete, 0, 1)
 
 
+def _row_count(s: Mapping) -> int | None:
+    """A summary row's ``certified_distinct``: the enumerator's, 0 for a family its geometry rules out,
+    else None (unknown)."""
+    if s.get("certified_distinct") is not None:
+        return int(s["certified_distinct"])
+    return 0 if str(s["method"]).startswith("impossible") else None
+
+
 def _family_proof(r: FamilyResult) -> tuple[str, int | None]:
     """A family's ``proof`` (proven when complete and every branch is; accounted when complete; none)
     and its certified-distinct count over the branches (None when a branch gave none)."""
@@ -567,7 +575,7 @@ def _family_proof(r: FamilyResult) -> tuple[str, int | None]:
         proof = "none"
     else:
         proof = "proven" if all(_row_proof(s) == "proven" for s in r.summary) else "accounted"
-    counts = [s.get("certified_distinct") for s in r.summary]
+    counts = [_row_count(s) for s in r.summary]
     return proof, (None if any(c is None for c in counts) else int(sum(counts)))
 
 
