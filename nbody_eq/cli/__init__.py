@@ -32,20 +32,77 @@ class LazyGroup(click.Group):
     """A group whose subcommands are imported only when used (light start-up)."""
 
     def list_commands(self, ctx: click.Context) -> list[str]:
+        """The command names, in the order of ``--help``.
+
+        Parameters
+        ----------
+        ctx : click.Context
+            The group's context.
+
+        Returns
+        -------
+        list of str
+            The names.
+        """
         return list(COMMANDS)
 
     def get_command(self, ctx: click.Context, name: str) -> click.Command | None:
+        """A command, its module imported only now (``nbody-eq --help`` imports none of them).
+
+        Parameters
+        ----------
+        ctx : click.Context
+            The group's context.
+        name : str
+            The command's name.
+
+        Returns
+        -------
+        click.Command or None
+            The command, or None for an unknown name.
+        """
         if name not in COMMANDS:
             return None
         module, attr = COMMANDS[name][0].split(":")
         return getattr(importlib.import_module(module), attr)
 
+    def resolve_command(self, ctx: click.Context, args: list[str]):
+        """The command named by ``args[0]``; an unknown name is a usage error naming the nearest command."""
+        import difflib
+
+        name = args[0] if args else ""
+        if name not in COMMANDS and not name.startswith("-"):
+            close = difflib.get_close_matches(name, list(COMMANDS), n=1, cutoff=0.6)
+            hint = f"did you mean '{close[0]}'?" if close else f"the commands are {', '.join(COMMANDS)}"
+            raise click.UsageError(f"no such command '{name}' ({hint})", ctx)
+        return super().resolve_command(ctx, args)
+
     def format_commands(self, ctx: click.Context, formatter: click.HelpFormatter) -> None:
+        """The "Commands" section of ``--help`` from the short descriptions, without importing the commands.
+
+        Parameters
+        ----------
+        ctx : click.Context
+            The group's context.
+        formatter : click.HelpFormatter
+            The help being written.
+        """
         with formatter.section("Commands"):
             formatter.write_dl([(name, short) for name, (_, short) in COMMANDS.items()])
 
     def invoke(self, ctx: click.Context):
-        """Usage errors of the group itself (an unknown command, …) leave as one line, exit 2."""
+        """Usage errors of the group itself (an unknown command, …) leave as one line, exit 2.
+
+        Parameters
+        ----------
+        ctx : click.Context
+            The group's context.
+
+        Returns
+        -------
+        object
+            What the command returns.
+        """
         try:
             return super().invoke(ctx)
         except click.UsageError as exc:
@@ -58,6 +115,10 @@ class LazyGroup(click.Group):
 def main() -> None:
     """Equilibrium attitudes of multibody satellites in circular orbit (gravity gradient), their
     stability, and speeds of a ball in a rotating shell.
+
+    Exit codes (every command): 0 success; 1 a numerical failure or an enumeration that could not be
+    certified complete; 2 invalid input or usage; 3 a --require gate failed (solve, sweep); 130
+    interrupted.  Each command's --help says which apply.
 
     \b
     Examples:

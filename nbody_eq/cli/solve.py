@@ -21,6 +21,8 @@ from nbody_eq.cli.options import (
     output_options,
     quiet_option,
     seed_option,
+    stable_only_option,
+    warn,
 )
 from nbody_eq.cli.pipeline import SolveRequest
 
@@ -47,7 +49,7 @@ def solve_file(path: str, request: SolveRequest, gates: tuple = (), quiet: bool 
 
 
 def _gates(values: tuple[str, ...]):
-    from nbody_eq.cli.batch import Gate
+    from nbody_eq.gates import Gate
 
     try:
         return tuple(Gate.parse(v) for v in values)
@@ -62,7 +64,7 @@ def _gates(values: tuple[str, ...]):
 @family_options
 @limit_option
 @click.option("--branch", "branch", default=None, help="Only equilibria whose branch label contains TEXT.")
-@click.option("--stable-only", is_flag=True, help="Only equilibria with verdict 'stable'.")
+@stable_only_option("Only equilibria with verdict 'stable'.")
 @click.option("--feasible-only", is_flag=True,
               help="Only equilibria in which no two bodies with shapes pass through each other.")
 @click.option("--all", "show_all", is_flag=True, help="List every equilibrium in the table.")
@@ -149,8 +151,12 @@ def _view(result, *, branch, stable_only, feasible_only):
 
 
 def _report(o: FileOutcome) -> None:
+    from nbody_eq.render.documents import config_warnings
+
     if o.error:
         error(o.error)
+    for w in (config_warnings(o.result.system) if o.result is not None else ()):
+        warn(w)
     for d in (o.result.diagnostics if o.result is not None else ()):
         note(f"{o.file}: {d}")
     if o.result is not None and not o.result.complete and not any(g.startswith("complete: ")

@@ -85,8 +85,25 @@ def _parse(text: str) -> Any:
 
 
 def read_saved(path: str, system: System) -> SolveResult:
-    """The solve result saved in ``path`` for ``system``, every equilibrium verified (module
-    docstring); raises :class:`~nbody_eq.errors.ConfigError` naming the file and the problem."""
+    """The solve result saved in ``path`` for ``system``, every equilibrium verified (module docstring).
+
+    Parameters
+    ----------
+    path : str
+        A ``solve --format json`` document (solve/3 or solve/2).
+    system : System
+        The system it must belong to.
+
+    Returns
+    -------
+    SolveResult
+        The saved result.
+
+    Raises
+    ------
+    ConfigError
+        Naming the file and the problem.
+    """
     from nbody_eq.config import read_bounded_text
 
     text = read_bounded_text(path, limit=MAX_SAVED_BYTES, what="JSON document")
@@ -106,6 +123,10 @@ def read_saved(path: str, system: System) -> SolveResult:
         raise ConfigError(f"the saved result belongs to another system ('{name}', fingerprint "
                           f"{str(saved)[:20]}) than {here} (fingerprint {fingerprint(system)}); "
                           "solve it again", file=path, field="system")
+    if system.as_built:  # its equilibria are critical points of V, not solutions of (2.3-1)
+        raise ConfigError("a saved result of the mechanism as built (a joint has 'built') cannot be verified "
+                          "against the config yet; run the command without --from (it solves again)",
+                          file=path)
     field = "equilibria"
     try:
         listed = _list(doc, "equilibria")

@@ -20,18 +20,16 @@ from nbody_eq.stability.mechanisms import (
     min_stiffness,
 )
 from nbody_eq.stability.reduction import Mechanism, all_free_balls, ball_joints, gimbal_locks
+from nbody_eq.stability.tolerances import SHAPE_ZERO, UNSTABLE_RTOL, ZERO_ROOT_RTOL
 from nbody_eq.stability.verdict import (
-    UNSTABLE_RTOL,
     assess,
     hamiltonian_matrix,
     reduced_roots,
 )
-
-ZERO_ROOT_RTOL = 1e-7  # |λ| below this times max |λ|: a numerically zero root, not a mode or a growth rate
-SHAPE_ZERO = 1e-12  # |Im λ| below this times max(1, |λ|): a real root (one mode per conjugate pair)
+from nbody_eq.tolerances import TINY
 
 
-def _mode_shapes(judged: JudgedCoordinates, system: System) -> list[dict]:
+def mode_shapes(judged: JudgedCoordinates, system: System) -> list[dict]:
     """One mode per conjugate pair (Im λ >= 0) of the reduced problem: λ and φ per body (orbit axes),
     complex [re, im], scaled so the largest component is 1.  The removed spins follow the mode with their
     momenta at the equilibrium values: ψ = −α_UU⁻¹ (λ α_UQ + β_UQ) q / λ (Routh), or ψ = η / λ from the
@@ -49,7 +47,7 @@ def _mode_shapes(judged: JudgedCoordinates, system: System) -> list[dict]:
         T = p.basis
         a, b = T.T @ judged.alpha @ T, T.T @ judged.beta @ T
     out = []
-    for k in np.argsort(np.abs(lams.imag) + 1e-300 * np.abs(lams.real)):
+    for k in np.argsort(np.abs(lams.imag) + TINY * np.abs(lams.real)):
         lam = lams[k]
         if lam.imag < -SHAPE_ZERO * max(1.0, abs(lam)) or (abs(lam.imag) <= SHAPE_ZERO and lam.real < 0):
             continue
@@ -71,7 +69,7 @@ def _mode_shapes(judged: JudgedCoordinates, system: System) -> list[dict]:
     return out
 
 
-def _pencil(judged: JudgedCoordinates, w0: float | None) -> dict:
+def pencil_dict(judged: JudgedCoordinates, w0: float | None) -> dict:
     """Roots of the reduced pencil, its natural frequencies (roots on the axis, Im λ > 0, numerically zero
     roots left out) and growth rates (Re λ > 0 off the axis), in ω0 and, with an orbit, in Hz and s."""
     lams = reduced_roots(judged.pencil)
@@ -88,6 +86,27 @@ def _pencil(judged: JudgedCoordinates, w0: float | None) -> dict:
         out["periods_s"] = (2 * math.pi / (freqs * w0)).tolist() if len(freqs) else []
         out["orbit_period_s"] = 2 * math.pi / w0
     return out
+
+
+def inertia_dict(verdict) -> dict:
+    """The ``inertia`` part of a report: the system's moments about x1, x2, x3 and the criterion (4.3)."""
+    return {"moments": list(verdict.principal_moments), "criterion": verdict.inertia_criterion,
+            "statement": "I22 > I11 > I33 (moments about x1, x2, x3)"}
+
+
+def joint_forces_dict(system: System, rotations: np.ndarray) -> dict:
+    """The ``joint_forces`` part of a report: (2.2-1) per body and per joint (on the group beyond it),
+    orbit axes, in units of ω0²·mass·length and, with an orbit, in newtons (``force_n``)."""
+    forces = joint_forces(system, rotations)
+    w0 = system.mean_motion
+    si = w0**2 if w0 else None
+    return {"units": "omega0²·mass·length",
+            **({"force_n_units": "N (for mass in kg and length in m)"} if w0 else {}),
+            "bodies": [{"body": system.bodies[i].name, "force": forces["bodies"][i].tolist(),
+                        **({"force_n": (forces["bodies"][i] * si).tolist()} if w0 else {})}
+                       for i in range(system.n)],
+            "joints": [{**j, **({"force_n": (np.asarray(j["force"]) * si).tolist()} if w0 else {})}
+                       for j in forces["joints"]]}
 
 
 def analyse(system: System, rotations: np.ndarray, *, modes: bool = False,
@@ -111,23 +130,12 @@ def analyse(system: System, rotations: np.ndarray, *, modes: bool = False,
     judged = judged_coordinates(system, R, ball_joints(system) if locked else mechs)
     ev = np.linalg.eigvalsh(judged.pencil.potential) if judged.pencil.potential.shape[-1] else np.zeros(0)
     w0 = system.mean_motion
-    forces = joint_forces(system, R)
-    si = w0**2 if w0 else None
     out = {"stability": verdict.as_dict(), "coordinates": {
                "free": int(judged.alpha.shape[0]), "removed_spins": list(judged.removed_spins),
                "joints": (f"frictionless ball joints (gimbal lock at {', '.join(locked)})" if locked
                           else "as configured" if mechanisms is None else "as given")},
-           "gamma_eigenvalues": ev.tolist(), "pencil": _pencil(judged, w0),
-           "inertia": {"moments": list(verdict.principal_moments), "criterion": verdict.inertia_criterion,
-                       "statement": "I22 > I11 > I33 (moments about x1, x2, x3)"},
-           "joint_forces": {
-               "units": "omega0²·mass·length",
-               **({"force_n_units": "N (for mass in kg and length in m)"} if w0 else {}),
-               "bodies": [{"body": system.bodies[i].name, "force": forces["bodies"][i].tolist(),
-                           **({"force_n": (forces["bodies"][i] * si).tolist()} if w0 else {})}
-                          for i in range(system.n)],
-               "joints": [{**j, **({"force_n": (np.asarray(j["force"]) * si).tolist()} if w0 else {})}
-                          for j in forces["joints"]]}}
+           "gamma_eigenvalues": ev.tolist(), "pencil": pencil_dict(judged, w0),
+           "inertia": inertia_dict(verdict), "joint_forces": joint_forces_dict(system, R)}
     if not locked and (not all_free_balls(mechs) or any(np.any(m.values("damping")) for m in mechs)):
         out["mechanisms"] = {
             "joints": [{"joint": system.joints[a].name, "type": m.type,
@@ -139,6 +147,6 @@ def analyse(system: System, rotations: np.ndarray, *, modes: bool = False,
         out["min_stiffness"] = min_stiffness(system, R, min_stiffness_joint, per_axis=per_axis,
                                              mechanisms=mechs)
     if modes:
-        out["modes"] = _mode_shapes(judged, system)
+        out["modes"] = mode_shapes(judged, system)
     return out
 
