@@ -1,6 +1,7 @@
 """Gates (``--require``): regression checks on a result, one grammar for ``solve`` and ``sweep``.
 
-A gate is a *token* (``stable``, ``complete``, ``complete:searched``) or a *count* ``count:FAMILY<op>N``
+A gate is a *token* (``stable``, ``complete``, ``complete:searched``, ``certified``) or a *count*
+``count:FAMILY<op>N``
 (``op`` one of ``>= <= == > <``; FAMILY a family name or ``any``).  A sweep gate may add a range of its
 first parameter, ``GATE@lo:hi``.  :class:`Gate` checks one file's
 :class:`~nbody_eq.equilibria.enumerate.SolveResult`, :class:`SweepGate` every sample of a sweep.
@@ -28,6 +29,7 @@ TOKENS: dict[str, str] = {
     "stable": "a feasible stable equilibrium",
     "complete": "every family searched and certified",
     "complete:searched": "every searched family certified",
+    "certified": "every family proven: each solution α- or closed-form certified, pairwise distinct",
 }
 """The gate tokens and what each requires of a file's result."""
 
@@ -130,16 +132,23 @@ def _file_complete_searched(result: Any) -> str | None:
         "a searched (or requested) family is not certified complete (see diagnostics)"
 
 
+def _file_certified(result: Any) -> str | None:
+    if result.proven:
+        return None
+    weak = [f"{s.family} ({s.proof})" for s in result.scope if s.proof != "proven"]
+    return "not proven: " + (", ".join(weak) if weak else "not complete")
+
+
 @dataclass(frozen=True)
 class Gate:
     """A regression check on one file's result: ``stable``, ``complete`` (every family searched and
-    certified), ``complete:searched`` (every searched family certified) or ``count:FAMILY>=N`` (also <=,
-    ==, >, <; FAMILY may be ``any``)."""
+    certified), ``complete:searched`` (every searched family certified), ``certified`` (every family
+    proven, docs/physics.md) or ``count:FAMILY>=N`` (also <=, ==, >, <; FAMILY may be ``any``)."""
 
     text: str
 
     _CHECKS = {"stable": _file_stable, "complete": _file_complete,
-               "complete:searched": _file_complete_searched}
+               "complete:searched": _file_complete_searched, "certified": _file_certified}
 
     @classmethod
     def parse(cls, text: str) -> Gate:
@@ -192,6 +201,10 @@ def _sample_complete(s: SampleRecord) -> str | None:
     return None  # a sample that is ok was solved or tracked and certified
 
 
+def _sample_certified(s: SampleRecord) -> str | None:
+    return "not proven: a sweep sample keeps no certificates (solve the file with --require certified)"
+
+
 @dataclass(frozen=True)
 class SweepGate:
     """A ``--require`` gate checked on every sample (or on those whose first parameter lies in
@@ -203,7 +216,8 @@ class SweepGate:
     lo: float | None = None
     hi: float | None = None
 
-    _CHECKS = {"stable": _sample_stable, "complete": _sample_complete, "complete:searched": _sample_complete}
+    _CHECKS = {"stable": _sample_stable, "complete": _sample_complete, "complete:searched": _sample_complete,
+               "certified": _sample_certified}
 
     @classmethod
     def parse(cls, text: str) -> SweepGate:

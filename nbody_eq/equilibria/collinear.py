@@ -19,6 +19,13 @@ from nbody_eq.equilibria.budget import MAX_FOLD_PATTERNS, Budget
 from nbody_eq.equilibria.equivalence import body_features
 from nbody_eq.equilibria.planar import axis_label, point_span
 from nbody_eq.equilibria.single_body import signed_permutations
+from nbody_eq.homotopy.alpha import (
+    PointCertificates,
+    distinct_count,
+    principal_axes_fields,
+    proof_of,
+    tuple_certificates,
+)
 from nbody_eq.model import System
 from nbody_eq.model.inertia import eigenspaces, is_principal_axis
 from nbody_eq.tolerances import DEGENERACY_TOL, DIRECTION_TOL, EIGENVECTOR_NOISE, MERGE_FLOOR, TINY
@@ -137,6 +144,7 @@ class _PatternState:
         self.tols = DIRECTION_TOL + EIGENVECTOR_NOISE / smallest_gap
         # the 24 attitudes per body with K̄(i)'s principal axes along the orbit axes: R = S Vᵀ
         self.R_all = np.einsum("sab,ncb->nsac", self.S24, V)  # (n, 24, 3, 3)
+        self.Kbar = Kbar
         self.L_all = sigma[:, None, None] * np.einsum("nsab,nb->nsa", self.R_all, self.D)
         self.images = np.einsum("nsab,nb->nsa", self.R_all, self.normals)
         self.degenerate = []
@@ -211,6 +219,9 @@ def collinear_equilibria(system: System, budget: Budget | None = None) -> Family
     restricted = any(b.normal is not None for b in system.bodies)
     state = _PatternState(system, lines, folded)
     built: list[np.ndarray] = []  # tuples, built pattern by pattern while the count fits the budget
+    # per built block: its pattern (index into per_pattern_count), K̄ and candidates, and the candidate of
+    # every body in every tuple (certified once the family fits the budget)
+    pending: list[tuple[int, np.ndarray, np.ndarray, np.ndarray]] = []
     labels: list[str] = []
     per_pattern_count: list[tuple[str, int, bool]] = []
     total = 0
@@ -260,12 +271,15 @@ def collinear_equilibria(system: System, budget: Budget | None = None) -> Family
             cls = np.argmax(present[ks, ps], axis=2)  # (c, n)
             picks = np.take_along_axis(first[ks, ps], cls[..., None], axis=2)[..., 0]  # (c, n)
             built.append(st.R_all[np.arange(system.n)[None, :], picks])
+            pending.append((len(per_pattern_count) - 1, st.Kbar, st.R_all, picks))
             labels += [f"{st.label} line:{_direction(st.directions[k])}" for k in ks]
         for k, p in zip(*np.nonzero(~single & (sizes > 0)), strict=True):
             picks = [first[k, p, i][present[k, p, i]] for i in range(system.n)]
             size = int(sizes[k, p])
             grid = np.unravel_index(np.arange(size), [len(q) for q in picks])
-            built.append(np.stack([st.R_all[i][picks[i][grid[i]]] for i in range(system.n)], axis=1))
+            chosen = np.stack([picks[i][grid[i]] for i in range(system.n)], axis=1)  # (size, n)
+            built.append(st.R_all[np.arange(system.n)[None, :], chosen])
+            pending.append((len(per_pattern_count) - 1, st.Kbar, st.R_all, chosen))
             labels += [f"{st.label} line:{_direction(st.directions[k])}"] * size
     if not budget.admit(total):
         more = " at least" if len(per_pattern_count) < n_patterns else ""
@@ -276,9 +290,15 @@ def collinear_equilibria(system: System, budget: Budget | None = None) -> Family
                                             "method": "not enumerated (size limit)", "complete": False}])
     R_all = np.concatenate(built) if built else np.zeros((0, system.n, 3, 3))
     rotations = [R_all]
-    summary = [{"family": family, "branch": label, "tuples": count,
-                "method": "exact: fictitious bodies (3.7-3)", "complete": ok}
-               for label, count, ok in per_pattern_count]
+    cert_all, pattern_of = _certificates(pending, system.n)
+    summary = []
+    for k, (label, count, ok) in enumerate(per_pattern_count):
+        mine = pattern_of == k
+        distinct, _ = distinct_count(R_all[mine].reshape(int(mine.sum()), 9 * system.n),
+                                     cert_all.take(mine).radius_or_inf())
+        summary.append({"family": family, "branch": label, "tuples": count,
+                        "method": "exact: fictitious bodies (3.7-3)", "complete": ok,
+                        "certified_distinct": distinct, "proof": proof_of(ok, distinct, count)})
     if not any(len(r) for r in rotations) and not continua:
         non_principal = [names[i] for i, d in enumerate(lines) if d is not None and not is_principal_axis(
             system.inertias[i], d)]
@@ -286,7 +306,21 @@ def collinear_equilibria(system: System, budget: Budget | None = None) -> Family
             notes.append("collinear: none: the line directions that put the fictitious bodies of "
                          f"{', '.join(non_principal)} (line not a principal axis) on their principal "
                          "axes match no common direction for all bodies")
-    return FamilyResult(family, R_all, labels, continua, diagnostics, complete, summary, notes)
+    return FamilyResult(family, R_all, labels, continua, diagnostics, complete, summary, notes,
+                        certificates=cert_all)
+
+
+def _certificates(pending: list, n: int) -> tuple[PointCertificates, np.ndarray]:
+    """The closed-form certificates of the built tuples (the fictitious bodies' axes as eigenpairs of
+    K̄(i), each pattern's 24 candidates per body tested once) and the pattern of each tuple."""
+    fields: dict[int, np.ndarray] = {}
+    certs, owner = [], []
+    for index, Kbar, R_all, chosen in pending:
+        if index not in fields:  # (5, 24, n)
+            fields[index] = principal_axes_fields(Kbar, R_all.transpose(1, 0, 2, 3))
+        certs.append(tuple_certificates(fields[index][:, chosen, np.arange(n)[None, :]]))
+        owner.append(np.full(len(chosen), index))
+    return PointCertificates.concat(certs), (np.concatenate(owner) if owner else np.zeros(0, dtype=int))
 
 
 def _direction(L: np.ndarray) -> str:

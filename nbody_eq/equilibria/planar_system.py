@@ -13,6 +13,7 @@ from importlib import resources
 import numpy as np
 
 from nbody_eq.homotopy import kernel
+from nbody_eq.homotopy.alpha import AlphaResult
 from nbody_eq.homotopy.certificate import Certificate
 from nbody_eq.homotopy.endgame import refine
 from nbody_eq.homotopy.options import STRUCTURE_TOL, TINY, SolveOptions
@@ -45,6 +46,7 @@ class PlanarSolveResult:
     singular_solutions: np.ndarray  # (q, 2n) complex: all singular finite endpoints (both signs)
     certificate: Certificate
     residuals: np.ndarray = field(default_factory=lambda: np.zeros(0))  # max rel. residual per real sol
+    alpha: AlphaResult | None = None  # α-certificates of the real solutions, row by row
 
     @property
     def finite_solutions(self) -> np.ndarray:
@@ -292,5 +294,5 @@ def solve_planar_system(
     if res is None:
         res = solve_quadric_system(system, seed=seed, options=opts, progress=progress)
     return PlanarSolveResult(n, res.real_solutions, res.complex_solutions, res.singular_real,
-                             res.singular_solutions, res.certificate, res.residuals)
+                             res.singular_solutions, res.certificate, res.residuals, res.alpha)
 

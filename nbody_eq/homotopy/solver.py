@@ -51,11 +51,12 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from nbody_eq.homotopy.alpha import AlphaResult, certify_points, distinct_count, proof_of
 from nbody_eq.homotopy.blas import single_threaded_blas
 from nbody_eq.homotopy.certificate import Certificate
 from nbody_eq.homotopy.endgame import Endpoint, classify, refine
 from nbody_eq.homotopy.options import SolveOptions
-from nbody_eq.homotopy.orbits import dedupe, jumped, orbits
+from nbody_eq.homotopy.orbits import dedupe, jumped, orbit_members, orbits
 from nbody_eq.homotopy.system import QuadricSystem, StartSystem, total_degree_start
 from nbody_eq.homotopy.tracker import QuadricHomotopy, TrackResult, track_paths
 
@@ -90,6 +91,8 @@ class QuadricSolveResult:
     singular_solutions: np.ndarray  # (q, nvar) complex: every singular finite endpoint
     certificate: Certificate
     residuals: np.ndarray  # (k,) max relative residual per real solution
+    alpha: AlphaResult | None = None  # α-certificates of the real solutions, row by row (homotopy/alpha.py)
+    certify_seconds: float = 0.0  # time spent on the α-certificates (real and complex solutions)
 
     @property
     def finite_solutions(self) -> np.ndarray:
@@ -181,6 +184,24 @@ def _run(system: QuadricSystem, start, starts: np.ndarray, order: int, rng, atte
     counts = {e: order * int(np.sum(labels == e)) for e in Endpoint}
     return _RunOutcome(xs[reg], xs[labels == Endpoint.SINGULAR], counts, ndup, retracked, len(starts),
                        tuple(notes))
+
+
+def _orbit_certificates(system: QuadricSystem, x: np.ndarray, tol: float) -> AlphaResult:
+    """The α-certificates of every point of :func:`orbits` (x: one per orbit), in its order.  When the
+    sign symmetry maps the forms to ± themselves *exactly* (a sign change is exact in floating point),
+    F(s x) = c F(x) and DF(s x) = diag(c) DF(x) diag(s) hold exactly, so β, γ and α of s x are those of
+    x and its certified ball is the s-image of x's: one α-test per orbit.  Otherwise every image is
+    tested."""
+    sym = system.symmetry
+    if len(x) == 0:
+        return AlphaResult.empty(system.nvar)
+    if not sym.acts_on(system.forms, tol=0.0):
+        return certify_points(system.forms, orbits(x, sym, tol))
+    rows, signs = orbit_members(x, sym, tol)
+    rep = certify_points(system.forms, x)
+    flip = np.hstack([signs, signs])  # on (Re x, Im x)
+    return AlphaResult(rep.alpha[rows], rep.beta[rows], rep.gamma[rows], rep.radius[rows],
+                       rep.certified[rows], rep.real[rows], flip * rep.centres[rows])
 
 
 def solve_quadric_system(
@@ -313,11 +334,21 @@ def _solve_system(system: QuadricSystem, start, seed: int, opts: SolveOptions, p
     )
     tol = opts.dedupe_tol
     xr_full = orbits(xr, sym, tol) if len(xr) else np.zeros((0, nvar))
+    xc_full = orbits(xc, sym, tol) if len(xc) else np.zeros((0, nvar), complex)
+    # the α-certificates of every finite regular solution, and how many distinct solutions they prove
+    t0 = time.perf_counter()
+    alpha_real = _orbit_certificates(system, xr, tol)
+    both = alpha_real.join(_orbit_certificates(system, xc, tol))
+    distinct, _ = distinct_count(both.centres, both.radius)
+    cert = dataclasses.replace(cert, certified_distinct=distinct,
+                               proof=proof_of(cert.complete, distinct, cert.finite_regular))
     return QuadricSolveResult(
         real_solutions=xr_full,
-        complex_solutions=orbits(xc, sym, tol) if len(xc) else np.zeros((0, nvar), complex),
+        complex_solutions=xc_full,
         singular_real=orbits(sreal, sym, tol) if len(sreal) else np.zeros((0, nvar)),
         singular_solutions=orbits(sing, sym, tol) if len(sing) else np.zeros((0, nvar), complex),
         certificate=cert,
         residuals=system.residuals(xr_full).max(axis=1) if len(xr_full) else np.zeros(0),
+        alpha=alpha_real,
+        certify_seconds=time.perf_counter() - t0,
     )

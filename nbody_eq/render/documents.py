@@ -23,13 +23,16 @@ from nbody_eq.equilibria.enumerate import (
 )
 from nbody_eq.model import System
 
-SOLVE_SCHEMA = "nbody-eq/solve/3"
-SAVED_SCHEMAS = (SOLVE_SCHEMA, "nbody-eq/solve/2")  # solve/2's `complete` is solve/3's `complete_searched`
+SOLVE_SCHEMA = "nbody-eq/solve/4"
+# solve/3 is solve/4 without the certificates; solve/2's `complete` is solve/3's `complete_searched`
+SAVED_SCHEMAS = (SOLVE_SCHEMA, "nbody-eq/solve/3", "nbody-eq/solve/2")
 DESCRIBE_SCHEMA = "nbody-eq/describe/1"
-BATCH_SCHEMA = "nbody-eq/batch/3"
+BATCH_SCHEMA = "nbody-eq/batch/4"
 VALIDATE_SCHEMA = "nbody-eq/validate/1"
 DIGITS = 12
+CERTIFICATE_DIGITS = 3  # the certificate's bounds: rounded up (they stay bounds), round-off-level values
 JSON_WIDTH = 100  # a JSON object or list that fits in this many columns is written on one line
+RECORD_WIDTH = 140  # an object of scalars only (a certificate) that fits in this many is written on one line
 
 
 def number(x: float, digits: int = DIGITS) -> float | None:
@@ -51,6 +54,29 @@ def number(x: float, digits: int = DIGITS) -> float | None:
     if not math.isfinite(x):
         return None
     return float(f"{x:.{digits}g}")
+
+
+def upper(x: float | None, digits: int = CERTIFICATE_DIGITS) -> float | None:
+    """An upper bound for JSON: ``x`` (≥ 0) rounded *up* to ``digits`` significant digits, so that the
+    number written stays a bound (None for None and non-finite values).
+
+    >>> upper(1.2301e-14), upper(0.0), upper(None)
+    (1.24e-14, 0.0, None)
+    """
+    if x is None or not math.isfinite(x):
+        return None
+    y = float(f"{x:.{digits - 1}e}")
+    if y < x:
+        mantissa, exponent = f"{x:.{digits - 1}e}".split("e")
+        y = float(f"{float(mantissa) + 10.0 ** (1 - digits):.{digits - 1}f}e{exponent}")
+    return y
+
+
+def certificate_dict(cert: dict | None) -> dict | None:
+    """The ``certificate`` of an equilibrium for JSON: its bounds rounded up to CERTIFICATE_DIGITS."""
+    if cert is None:
+        return None
+    return {k: (upper(v) if k in ("alpha", "beta", "gamma", "radius") else v) for k, v in cert.items()}
 
 
 def clean(obj):
@@ -95,10 +121,12 @@ def _flat(obj) -> bool:
 
 def _encode(obj, indent: str, key: int = 0) -> str:
     """``obj`` at ``indent``, after a key of ``key`` characters: on one line when it is a vector or matrix
-    or fits in JSON_WIDTH columns, else one member per line."""
+    or fits in JSON_WIDTH columns (an object of scalars only: RECORD_WIDTH), else one member per line."""
     line = json.dumps(obj, allow_nan=False, ensure_ascii=False)
     if (not isinstance(obj, (dict, list, tuple)) or _flat(obj)
-            or len(indent) + key + len(line) <= JSON_WIDTH):
+            or len(indent) + key + len(line) <= JSON_WIDTH
+            or (isinstance(obj, dict) and all(map(_scalar, obj.values()))
+                and len(indent) + key + len(line) <= RECORD_WIDTH)):
         return line
     inner = indent + "  "
     if isinstance(obj, dict):
@@ -245,6 +273,7 @@ def equilibrium_dict(eq: Equilibrium) -> dict:
         "stability": None if eq.stability is None else eq.stability.as_dict(),
         "interference": None if eq.interference is None else [list(p) for p in eq.interference],
         **({"joints": list(eq.joints)} if eq.joints is not None else {}),
+        "certificate": certificate_dict(eq.certificate),
     })
 
 
@@ -262,7 +291,8 @@ def summary_dict(s: BranchSummary) -> dict:
         JSON-safe; ``certificate`` only when the branch has one.
     """
     return clean({"family": s.family, "branch": s.branch, "tuples": s.solutions, "method": s.method,
-                  "complete": s.complete, "continua": s.continua,
+                  "complete": s.complete, "continua": s.continua, "certified_distinct": s.certified_distinct,
+                  "proof": s.proof,
                   **({"certificate": dict(s.certificate)} if s.certificate is not None else {})})
 
 
@@ -284,7 +314,7 @@ def continuum_dict(c: Continuum) -> dict:
 
 
 def solve_dict(result: SolveResult) -> dict:
-    """The ``nbody-eq/solve/3`` document: the one source every output format is rendered from.
+    """The ``nbody-eq/solve/4`` document: the one source every output format is rendered from.
 
     Parameters
     ----------
@@ -300,7 +330,8 @@ def solve_dict(result: SolveResult) -> dict:
         "schema": SOLVE_SCHEMA,
         "version": __version__,
         "system": system_dict(result.system),
-        "scope": [{"family": s.family, "searched": s.searched, "reason": s.reason} for s in result.scope],
+        "scope": [{"family": s.family, "searched": s.searched, "reason": s.reason, "proof": s.proof,
+                   "certified_distinct": s.certified_distinct} for s in result.scope],
         "seed": result.seed,
         "total": len(result.equilibria) if result.total is None else result.total,
         "equilibria": [equilibrium_dict(e) for e in result.equilibria],
@@ -308,6 +339,7 @@ def solve_dict(result: SolveResult) -> dict:
         "summary": [summary_dict(s) for s in result.summary],
         "complete": bool(result.complete),
         "complete_searched": bool(result.complete_searched),
+        "proven": bool(result.proven),
         "incompleteness": result.incompleteness,
         "diagnostics": list(result.diagnostics),
         "notes": list(result.notes),
@@ -325,7 +357,9 @@ def config_warnings(system) -> list[str]:
 
 
 # ------------------------------------------------------------------------------------------ rows
-CSV_FIELDS = ["id", "families", "branch", "multiplicity", "residual", "verdict", "interference"]
+CERTIFICATE_FIELDS = ["method", "alpha", "beta", "gamma", "radius", "real"]  # as certificate_<field> in CSV
+CSV_FIELDS = ["id", "families", "branch", "multiplicity", "residual", "verdict", "interference",
+              *(f"certificate_{f}" for f in CERTIFICATE_FIELDS)]
 
 
 def solve_records(doc: dict, file: str | None = None) -> Iterable[dict]:
@@ -350,7 +384,8 @@ def solve_records(doc: dict, file: str | None = None) -> Iterable[dict]:
     for c in doc["continua"]:
         yield {"record": "continuum", **where, **c}
     yield {"record": "end", **where, "complete": doc["complete"],
-           "complete_searched": doc["complete_searched"], "incompleteness": doc["incompleteness"],
+           "complete_searched": doc["complete_searched"], "proven": doc["proven"],
+           "incompleteness": doc["incompleteness"],
            "diagnostics": doc["diagnostics"],
            "count": len(doc["equilibria"]), "total": doc["total"]}
 
@@ -377,8 +412,10 @@ def solve_rows(doc: dict, *, rotations: bool = True) -> tuple[list[str], list[li
     rows = []
     for e in doc["equilibria"]:
         inter = "" if e["interference"] is None else ";".join("+".join(p) for p in e["interference"])
+        cert = e.get("certificate") or {}
         row = [e["id"], ";".join(e["families"]), e["branch"], e["multiplicity"], e["residual"],
                e["verdict"] or "", inter]
+        row += ["" if cert.get(f) is None else cert[f] for f in CERTIFICATE_FIELDS]
         rows.append(row + (list(np.ravel(e["rotations"])) if rotations else []))
     return header, rows
 
