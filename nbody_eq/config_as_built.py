@@ -14,7 +14,7 @@ from typing import TYPE_CHECKING, Any
 import numpy as np
 
 from nbody_eq.model.joints import FREE_AXES
-from nbody_eq.model.rotations import axis_rotation
+from nbody_eq.model.so3 import rodrigues
 from nbody_eq.tolerances import PERPENDICULAR_TOL, ROTATION_TOL
 
 if TYPE_CHECKING:
@@ -86,7 +86,7 @@ def _rotation(ctx: _Ctx, path: str, value: Any) -> np.ndarray:
         if missing:
             raise ctx.fail(path, "expected {axis: [x, y, z], angle: degrees}; missing " + ", ".join(missing))
         axis = _unit_vector(ctx, f"{path}.axis", spec["axis"])
-        return axis_rotation(axis, math.radians(_number(ctx, f"{path}.angle", spec["angle"])))
+        return rodrigues(axis, math.radians(_number(ctx, f"{path}.angle", spec["angle"])))
     if not (isinstance(value, (list, tuple)) and len(value) == 3
             and all(isinstance(row, (list, tuple)) for row in value)):
         raise ctx.fail(path, "expected a 3x3 rotation matrix (columns: the second body's e1, e2, e3 in the "

@@ -10,7 +10,7 @@ from scipy.spatial.transform import Rotation
 from nbody_eq.config import parse_config
 from nbody_eq.model import System
 from nbody_eq.model.as_built import Mechanism, State
-from nbody_eq.model.rotations import axis_rotation
+from nbody_eq.model.so3 import rodrigues as axis_rotation
 from tests.oracles.potential import effective_potential, positions_by_tree_walk
 
 

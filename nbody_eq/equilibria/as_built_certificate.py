@@ -38,7 +38,7 @@ import numpy as np
 from nbody_eq.equilibria.as_built_jets import BALLS, FLOATS, Jet, Numbers, stack
 from nbody_eq.krawczyk import Outcome
 from nbody_eq.model.as_built import Mechanism, State, wrap
-from nbody_eq.model.rotations import skew
+from nbody_eq.model.so3 import skew
 from nbody_eq.tolerances import ANGLE_MARGIN, CHART_MARGIN, CHART_REGION_MARGIN, EPS
 
 GRAVITY_WEIGHTS = np.diag([0.0, 1.0, -3.0])  # G = R_0ᵀ diag(0, 1, −3) R_0

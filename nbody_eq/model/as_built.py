@@ -33,42 +33,16 @@ from functools import cached_property
 
 import numpy as np
 
-from nbody_eq.model.rotations import axis_rotation, log_rotation
+from nbody_eq.model import so3
 from nbody_eq.model.system import System
 from nbody_eq.tolerances import AS_BUILT_HESSIAN_STEP, AS_BUILT_REACH_TOL, LOG_SERIES_BELOW, TINY
 
 HESSIAN_STEP = AS_BUILT_HESSIAN_STEP  # central differences of the analytic gradient (radians)
 
 
-def _rot(axis: np.ndarray, angle: np.ndarray) -> np.ndarray:
-    """Rot(axis, angle) for a batch of angles (N,) -> (N, 3, 3)."""
-    K = np.array([[0.0, -axis[2], axis[1]], [axis[2], 0.0, -axis[0]], [-axis[1], axis[0], 0.0]])
-    s, c = np.sin(angle)[:, None, None], np.cos(angle)[:, None, None]
-    return np.eye(3) + s * K + (1.0 - c) * (K @ K)
-
-
-def _exp(v: np.ndarray) -> np.ndarray:
-    """exp(ṽ) for a batch (N, 3) -> (N, 3, 3)."""
-    angle = np.linalg.norm(v, axis=-1)
-    safe = np.where(angle > TINY, angle, 1.0)
-    k = v / safe[:, None]
-    K = np.zeros((len(v), 3, 3))
-    K[:, 0, 1], K[:, 0, 2], K[:, 1, 2] = -k[:, 2], k[:, 1], -k[:, 0]
-    K = K - np.swapaxes(K, 1, 2)
-    s, c = np.sin(angle)[:, None, None], np.cos(angle)[:, None, None]
-    return np.eye(3) + s * K + (1.0 - c) * (K @ K)
-
-
 def wrap(angle: np.ndarray) -> np.ndarray:
     """Angles into (−π, π]."""
     return angle - 2.0 * np.pi * np.ceil((angle - np.pi) / (2.0 * np.pi))
-
-
-def _log(Q: np.ndarray) -> np.ndarray:
-    """Rotation vectors of a batch (N, 3, 3) -> (N, 3)."""
-    from scipy.spatial.transform import Rotation
-
-    return Rotation.from_matrix(Q).as_rotvec().reshape(-1, 3)
 
 
 def _inverse_right_jacobian(phi: np.ndarray) -> np.ndarray:
@@ -194,9 +168,9 @@ class Mechanism:
         if slot.kind == "attitude":
             return state.relative[:, slot.index]
         theta = state.angles[:, slot.index:slot.index + slot.size]
-        P = _rot(joint.axes[0], theta[:, 0]) @ joint.built
+        P = so3.rodrigues(joint.axes[0], theta[:, 0]) @ joint.built
         if joint.type == "universal":
-            P = P @ _rot(joint.axes[1], theta[:, 1])
+            P = P @ so3.rodrigues(joint.axes[1], theta[:, 1])
         return P
 
     def attitudes(self, state: State) -> np.ndarray:
@@ -224,7 +198,7 @@ class Mechanism:
     def _ball_phi(self, state: State, slot: Slot) -> np.ndarray:
         joint = self.system.joints[slot.joint]
         Q = state.relative[:, slot.index]
-        return _log(Q if joint.built is None else np.swapaxes(joint.built, 0, 1)[None] @ Q)
+        return so3.log(Q if joint.built is None else np.swapaxes(joint.built, 0, 1)[None] @ Q)
 
     def axes_map(self, state: State) -> np.ndarray:
         """N (N, 3n, dim): φ = N q, the small rotations of the bodies about the orbit axes."""
@@ -248,14 +222,14 @@ class Mechanism:
 
     def retract(self, state: State, dq: np.ndarray) -> State:
         """The state moved by the tangent vectors dq (N, dim)."""
-        root = _exp(dq[:, 0:3]) @ state.root
+        root = so3.exp(dq[:, 0:3]) @ state.root
         angles, relative = state.angles.copy(), state.relative.copy()
         for slot in self.slots:
             d = dq[:, slot.column:slot.column + slot.size]
             if slot.kind == "angles":
                 angles[:, slot.index:slot.index + slot.size] += d
             else:
-                relative[:, slot.index] = relative[:, slot.index] @ _exp(d)
+                relative[:, slot.index] = relative[:, slot.index] @ so3.exp(d)
         return State(root, angles, relative)
 
     # ------------------------------------------------------------------------------- energy
@@ -382,7 +356,7 @@ def _angles_of(joint, P: np.ndarray) -> np.ndarray:
     x = np.einsum("x,nx->n", cb, P @ b)
     y = np.einsum("x,nx->n", np.cross(a, cb), P @ b)
     t1 = np.arctan2(y, x)
-    rest = np.swapaxes(C, 0, 1)[None] @ np.swapaxes(_rot(a, t1), 1, 2) @ P  # Rot(b, θ2)
+    rest = np.swapaxes(C, 0, 1)[None] @ np.swapaxes(so3.rodrigues(a, t1), 1, 2) @ P  # Rot(b, θ2)
     e = _perpendicular(b)
     t2 = np.arctan2(np.einsum("x,nxy,y->n", np.cross(b, e), rest, e), np.einsum("x,nxy,y->n", e, rest, e))
     return np.stack([t1, t2], axis=1)
@@ -394,4 +368,4 @@ def _perpendicular(h: np.ndarray) -> np.ndarray:
     return e / np.linalg.norm(e)
 
 
-__all__ = ["Mechanism", "Slot", "State", "axis_rotation", "log_rotation"]
+__all__ = ["Mechanism", "Slot", "State"]
