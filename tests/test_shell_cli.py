@@ -203,7 +203,7 @@ BAD = [
     (["--surface", "torus", "--r", "1"], "torus"),
     ([*PAR, "--r-range", "0.1:0.2"], "START:STOP:COUNT"),
     ([*PAR, "--r-range", "0:1:100000000"], "limit"),
-    ([*PAR, "--r", "0.1", "--g", "3", "--planet", "mars"], "--g does not apply"),
+    ([*PAR, "--r", "0.1", "--g", "3", "--planet", "mars"], "--gravity does not apply"),
     ([*PAR, "--r", "0.1", "--rolling-resistance", "0.001"], "needs --ball-radius"),
     (["--surface", "profile", "--profile-poly", "1,-1", "--r", "0.5"], "no orbit"),
     ([*SPHERE, "--elevation", "30", "--ball-radius", "2"], "smaller"),

@@ -25,9 +25,9 @@ from nbody_eq.cli.options import (
 )
 from nbody_eq.shell import report
 from nbody_eq.shell.constants import EVERY_RTOL
+from nbody_eq.shell.surfaces import option_flag
 from nbody_eq.shell.tables import parse_number
 
-SHAPE_OPTIONS = {"a": "semi-axis-a", "b": "semi-axis-b"}  # parameter -> its option's (long) name
 SURFACES = ("sphere", "cone", "ellipsoid", "paraboloid", "hyperboloid", "profile")
 
 
@@ -39,8 +39,8 @@ def build_surface(opts: dict[str, Any]) -> lib.Surface:
             raise lib.ShellError(f"--profile-poly/--profile-table do not apply to --surface {kind}")
         return lib.make_surface(kind, opts["shell_radius"], opts["half_angle"], opts["a"], opts["b"],
                                 opts["focal_length"])
-    foreign = [f"--{SHAPE_OPTIONS.get(k, k).replace('_', '-')}"
-               for k in ("shell_radius", "half_angle", "a", "b", "focal_length") if opts[k] is not None]
+    foreign = [option_flag(k) for k in ("shell_radius", "half_angle", "a", "b", "focal_length")
+               if opts[k] is not None]
     if foreign:
         raise lib.ShellError(f"{', '.join(foreign)} does not apply to --surface profile")
     if (opts["profile_poly"] is None) == (opts["profile_table"] is None):

@@ -34,6 +34,7 @@ from functools import cached_property
 import numpy as np
 
 from nbody_eq.model import so3
+from nbody_eq.model.joints import FREE_AXES
 from nbody_eq.model.system import System
 from nbody_eq.tolerances import AS_BUILT_HESSIAN_STEP, AS_BUILT_REACH_TOL, LOG_SERIES_BELOW, TINY
 
@@ -103,7 +104,7 @@ class Mechanism:
         slots, column, n_angles, n_balls = [], 3, 0, 0
         for a, joint in enumerate(system.joints):
             if joint.built is not None and joint.type in ("hinge", "universal"):
-                size = 1 if joint.type == "hinge" else 2
+                size = FREE_AXES[joint.type]
                 slots.append(Slot(a, "angles", n_angles, column, size))
                 n_angles += size
             else:

@@ -90,7 +90,7 @@ def make_field(g: float = G_STANDARD, planet: str | None = None, planet_radius: 
             raise ShellError(f"--g must be positive, got {g:g}")
         return Field(g=g)
     if g_given:
-        raise ShellError("--g does not apply on a planet: gravity follows from its radius and mass")
+        raise ShellError("--gravity does not apply on a planet: gravity follows from its radius and mass")
     if planet is not None and custom:
         raise ShellError("give --planet or --planet-radius with --planet-mass, not both")
     if custom:

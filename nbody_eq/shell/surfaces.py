@@ -630,6 +630,25 @@ SURFACE_PARAMS: dict[str, tuple[str, ...]] = {
 }
 
 
+OPTION_NAMES = {"a": "semi-axis-a", "b": "semi-axis-b"}  # shape parameter -> its command-line name
+
+
+def option_flag(name: str) -> str:
+    """The command-line option of a shape parameter (``a`` -> ``--semi-axis-a``; ``--a`` is its alias).
+
+    Parameters
+    ----------
+    name : str
+        The parameter (``shell_radius``, ``half_angle``, ``a``, ``b``, ``focal_length``).
+
+    Returns
+    -------
+    str
+        The option, e.g. ``--shell-radius``.
+    """
+    return "--" + OPTION_NAMES.get(name, name).replace("_", "-")
+
+
 def make_surface(kind: str, shell_radius: float | None = None, half_angle: float | None = None,
                  a: float | None = None, b: float | None = None,
                  focal_length: float | None = None) -> Surface:
@@ -658,18 +677,15 @@ def make_surface(kind: str, shell_radius: float | None = None, half_angle: float
     if kind not in SURFACE_PARAMS:
         raise ShellError(f"unknown surface {kind!r}; choose one of {', '.join(SURFACE_PARAMS)}")
 
-    def flag(name: str) -> str:
-        return "--" + name.replace("_", "-")
-
     foreign = sorted(k for k, v in given.items() if v is not None and k not in SURFACE_PARAMS[kind])
     if foreign:
-        raise ShellError(f"{', '.join(flag(k) for k in foreign)} does not apply to --surface {kind}")
+        raise ShellError(f"{', '.join(option_flag(k) for k in foreign)} does not apply to --surface {kind}")
     missing = [k for k in SURFACE_PARAMS[kind] if given[k] is None]
     if missing:
-        raise ShellError(f"--surface {kind} needs {' and '.join(flag(k) for k in missing)}")
+        raise ShellError(f"--surface {kind} needs {' and '.join(option_flag(k) for k in missing)}")
     for k in SURFACE_PARAMS[kind]:
         if k != "half_angle" and not (math.isfinite(given[k]) and given[k] > 0):
-            raise ShellError(f"{flag(k)} must be a positive length, got {given[k]:g}")
+            raise ShellError(f"{option_flag(k)} must be a positive length, got {given[k]:g}")
     if kind == "sphere":
         return Sphere(shell_radius)
     if kind == "cone":
