@@ -93,6 +93,7 @@ def test_the_solve_reports_its_model_and_that_it_is_not_certified() -> None:
     assert any(e.joints[0]["constraint_torque_norm"] > 1e-3 for e in result.equilibria)
 
 
+@pytest.mark.slow  # about 4–5 s: the continuum is also covered by test_as_built_certificate (slow)
 def test_an_axisymmetric_body_on_its_hinge_axis_is_a_continuum() -> None:
     cfg = {"bodies": [{"name": "bus", "mass": 10, "inertia": [3, 4, 5]},
                       {"name": "boom", "mass": 1, "shape": {"cylinder": {"radius": 0.05, "length": 2.0}}}],

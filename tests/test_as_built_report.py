@@ -340,6 +340,7 @@ def test_a_saved_as_built_result_is_refused_in_one_line_not_misread(panel_file: 
                                   "without --from (it solves again)")
 
 
+@pytest.mark.slow  # about 4–5 s: the continuum is also covered by test_as_built_certificate (slow)
 def test_a_free_spin_is_removed_from_the_report_as_from_the_verdict() -> None:
     """A boom axisymmetric about its unsprung hinge turns freely: the report keeps the coordinate in its
     matrices (the Hessian's row and column of it vanish), removes it from γ's eigenvalues and the pencil
