@@ -236,7 +236,8 @@ def test_components_are_scipy_connected_components():
     from scipy.sparse import coo_matrix
     from scipy.sparse.csgraph import connected_components
 
-    from nbody_eq.equilibria.equivalence import _components, _first_seen_labels
+    from nbody_eq.graphs import connected_components as components
+    from nbody_eq.graphs import first_seen_labels
 
     rng = np.random.default_rng(0)
     graphs = [(1, rng.integers(0, 1, (2, 0)))] + [(m, rng.integers(0, m, (2, e)))
@@ -246,7 +247,7 @@ def test_components_are_scipy_connected_components():
     for m, (rows, cols) in graphs:
         _, ref = connected_components(coo_matrix((np.ones(len(rows)), (rows, cols)), shape=(m, m)),
                                       directed=False)
-        assert np.array_equal(_components(m, rows, cols), _first_seen_labels(ref))
+        assert np.array_equal(components(m, rows, cols), first_seen_labels(ref))
 
 
 # ------------------------------------------------------------------------------- planar parameter homotopy

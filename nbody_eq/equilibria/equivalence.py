@@ -20,6 +20,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
+from nbody_eq.graphs import connected_components
 from nbody_eq.model import System, so3
 from nbody_eq.model.inertia import eigenspaces
 from nbody_eq.tolerances import (
@@ -197,27 +198,6 @@ def near_pairs(feats: np.ndarray, tol: float) -> tuple[np.ndarray, np.ndarray, n
     return np.concatenate(rows), np.concatenate(cols), np.concatenate(dists)
 
 
-def _components(m: int, rows: np.ndarray, cols: np.ndarray) -> np.ndarray:
-    """Connected components of the graph on m nodes with edges (rows, cols), labelled in order of first
-    appearance.  Hooking of roots onto the smaller root plus pointer jumping, vectorised: O(log m)
-    rounds of O(m + edges) work (no scipy.sparse: its import alone cost more than the classes)."""
-    parent = np.arange(m)
-    rows, cols = np.asarray(rows, dtype=np.int64), np.asarray(cols, dtype=np.int64)
-    while len(rows):
-        ra, rb = parent[rows], parent[cols]  # roots (every tree is a star after the jumping below)
-        differ = ra != rb
-        if not differ.any():
-            break
-        rows, cols, ra, rb = rows[differ], cols[differ], ra[differ], rb[differ]
-        np.minimum.at(parent, np.maximum(ra, rb), np.minimum(ra, rb))  # hook: no cycles, roots only
-        while True:  # pointer jumping until every node points at its root
-            grand = parent[parent]
-            if np.array_equal(grand, parent):
-                break
-            parent = grand
-    return _first_seen_labels(parent)
-
-
 def cluster(feats: np.ndarray, tol: float = MATCH_TOL) -> np.ndarray:
     """Labels grouping rows whose max-norm distance is below ``tol`` (transitively).
 
@@ -240,7 +220,7 @@ def cluster(feats: np.ndarray, tol: float = MATCH_TOL) -> np.ndarray:
     if m == 0:
         return np.zeros(0, dtype=int)
     rows, cols, _ = near_pairs(feats, tol)
-    return _components(m, rows, cols)
+    return connected_components(m, rows, cols)
 
 
 def torque_jacobian(system: System, rotations: np.ndarray) -> np.ndarray:
@@ -442,15 +422,7 @@ def equivalence_classes(system: System, rotations: np.ndarray, feats: np.ndarray
                 f"{int(close.sum())} pair(s) of distinct equilibria are closer than {NEAR_TOL:g} in their "
                 f"class features (smallest distance {float(d2[close].min()):.2g}, verifier accuracy "
                 f"{float(pair_acc[close].max()):.2g} rad): near-special geometry; listed separately")
-    return Classes(_components(m, a[merge], b[merge]), diagnostics, notes)
-
-
-def _first_seen_labels(labels: np.ndarray) -> np.ndarray:
-    """Renumber labels in order of first appearance (deterministic output order)."""
-    _, first, inverse = np.unique(labels, return_index=True, return_inverse=True)
-    rank = np.empty(len(first), dtype=int)
-    rank[np.argsort(first, kind="stable")] = np.arange(len(first))
-    return rank[inverse]
+    return Classes(connected_components(m, a[merge], b[merge]), diagnostics, notes)
 
 
 def classes(system: System, rotations: np.ndarray) -> tuple[np.ndarray, np.ndarray]:

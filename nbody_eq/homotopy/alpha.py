@@ -44,6 +44,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from nbody_eq.graphs import connected_components
 from nbody_eq.intervals import Ball, solve_and_inverse_norm
 from nbody_eq.intervals import sqrt as ball_sqrt
 
@@ -190,14 +191,7 @@ def distinct_count(centres: np.ndarray, radius: np.ndarray) -> tuple[int, np.nda
     if not len(idx):
         return 0, alone
     pairs = overlapping_pairs(centres[idx], radius[idx])
-    if len(pairs):  # rare (coincident solutions): scipy.sparse only then, its import costs more than a solve
-        from scipy.sparse import coo_matrix
-        from scipy.sparse.csgraph import connected_components
-
-        graph = coo_matrix((np.ones(len(pairs)), (pairs[:, 0], pairs[:, 1])), shape=(len(idx), len(idx)))
-        count, _ = connected_components(graph, directed=False)
-    else:
-        count = len(idx)
+    count = int(connected_components(len(idx), pairs[:, 0], pairs[:, 1]).max(initial=-1)) + 1
     touched = np.zeros(len(idx), dtype=bool)
     touched[pairs.ravel()] = True
     alone[idx] = ~touched
