@@ -29,7 +29,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from nbody_eq.model import System
-from nbody_eq.model.as_built import Mechanism, State, wrap
+from nbody_eq.model.as_built import HALF_TURNS, Mechanism, State, wrap
 from nbody_eq.tolerances import (
     AS_BUILT_DEDUPE_TOL,
     AS_BUILT_NEWTON_FD_STEP,
@@ -204,8 +204,7 @@ def newton(mech: Mechanism, state: State, *, frozen: tuple[int, ...] = (), iters
 
 def sign_images(state: State) -> State:
     """The 180° turns of the whole system about x1, x2, x3 (and the identity)."""
-    turns = [np.diag(d) for d in ((1, 1, 1), (1, -1, -1), (-1, 1, -1), (-1, -1, 1))]
-    return State.concat([State(D @ state.root, state.angles, state.relative) for D in turns])
+    return State.concat([State(D @ state.root, state.angles, state.relative) for D in HALF_TURNS])
 
 
 def keys(mech: Mechanism, state: State) -> np.ndarray:

@@ -37,13 +37,12 @@ import numpy as np
 
 from nbody_eq.equilibria.as_built_jets import BALLS, FLOATS, Jet, Numbers, stack
 from nbody_eq.krawczyk import Outcome
-from nbody_eq.model.as_built import Mechanism, State, wrap
+from nbody_eq.model.as_built import HALF_TURNS, Mechanism, State, wrap
 from nbody_eq.model.so3 import skew
 from nbody_eq.tolerances import ANGLE_MARGIN, CHART_MARGIN, CHART_REGION_MARGIN, EPS
 
 GRAVITY_WEIGHTS = np.diag([0.0, 1.0, -3.0])  # G = R_0ᵀ diag(0, 1, −3) R_0
 TURN_AXES = np.eye(3)  # the 180° turns of the whole system: about x1, x2, x3
-_TURNS = np.array([np.diag(d) for d in ((1, 1, 1), (1, -1, -1), (-1, 1, -1), (-1, -1, 1))], float)
 
 
 class NotCertifiable(Exception):
@@ -55,9 +54,7 @@ def attitude_of(v: np.ndarray) -> np.ndarray:
     v = np.asarray(v, float)
     s = np.sum(v * v, axis=-1)
     q0 = np.sqrt(np.maximum(1.0 - s, 0.0))[:, None, None]
-    K = np.zeros((len(v), 3, 3))
-    K[:, 0, 1], K[:, 0, 2], K[:, 1, 2] = -v[:, 2], v[:, 1], -v[:, 0]
-    K = K - np.swapaxes(K, 1, 2)
+    K = skew(v)
     return (1.0 - 2.0 * s)[:, None, None] * np.eye(3) + 2.0 * v[:, :, None] * v[:, None, :] + 2.0 * q0 * K
 
 
@@ -459,7 +456,7 @@ class PointProofs:
         """The critical points as states (the turns applied): at the polished points, or (``centres``) at
         the midpoints of the zeros' enclosures (where |zero − midpoint| ≤ the half-width is proven)."""
         st = form.state(0.5 * (self.zero_low + self.zero_high) if centres else self.points)
-        root = np.stack([_TURNS[c] for c in self.turn]) @ st.root if len(st) else st.root
+        root = HALF_TURNS[np.asarray(self.turn, dtype=int)] @ st.root if len(st) else st.root
         return State(root, st.angles, st.relative)
 
 

@@ -41,6 +41,11 @@ from nbody_eq.tolerances import AS_BUILT_HESSIAN_STEP, AS_BUILT_REACH_TOL, LOG_S
 HESSIAN_STEP = AS_BUILT_HESSIAN_STEP  # central differences of the analytic gradient (radians)
 
 
+HALF_TURNS = np.array([np.diag(d) for d in ((1, 1, 1), (1, -1, -1), (-1, 1, -1), (-1, -1, 1))], float)
+"""The identity and the 180° turns of the whole system about x1, x2, x3 (orbit axes): V is invariant
+under them (U is quadratic in x2 and x3, springs see relative attitudes only)."""
+
+
 def wrap(angle: np.ndarray) -> np.ndarray:
     """Angles into (−π, π]."""
     return angle - 2.0 * np.pi * np.ceil((angle - np.pi) / (2.0 * np.pi))
@@ -49,9 +54,7 @@ def wrap(angle: np.ndarray) -> np.ndarray:
 def _inverse_right_jacobian(phi: np.ndarray) -> np.ndarray:
     """J_r⁻¹(φ) (N, 3, 3): d log(Q exp(δ̃)) = J_r⁻¹(φ) δ at φ = log Q."""
     t = np.linalg.norm(phi, axis=-1)
-    K = np.zeros((len(phi), 3, 3))
-    K[:, 0, 1], K[:, 0, 2], K[:, 1, 2] = -phi[:, 2], phi[:, 1], -phi[:, 0]
-    K = K - np.swapaxes(K, 1, 2)
+    K = so3.skew(phi)
     small = t < LOG_SERIES_BELOW
     ts = np.where(small, 1.0, t)
     coef = np.where(small, 1.0 / 12.0 + t**2 / 720.0,
@@ -369,4 +372,4 @@ def _perpendicular(h: np.ndarray) -> np.ndarray:
     return e / np.linalg.norm(e)
 
 
-__all__ = ["Mechanism", "Slot", "State"]
+__all__ = ["HALF_TURNS", "Mechanism", "Slot", "State"]
