@@ -506,8 +506,7 @@ def proven_distinct(form: Formulation, proofs: PointProofs) -> int:
     (6/q_0 + angles) times the sum of the enclosures' half-widths, plus round-off: an entry of a body's
     attitude moves by at most |ω| ≤ 2|q̇| ≤ 2/q_0 per unit of one v_k (q̇ = (−v_k/q_0, e_k)) and by 1 per
     unit of an angle (‖∂Rot/∂θ‖ = 1), with q_0 bounded below over the enclosure."""
-    from scipy.spatial import cKDTree
-
+    from nbody_eq.homotopy.alpha import distinct_count
     from nbody_eq.tolerances import EPS
 
     idx = np.flatnonzero(proofs.proven)
@@ -518,9 +517,5 @@ def proven_distinct(form: Formulation, proofs: PointProofs) -> int:
     largest = np.maximum(proofs.zero_high[idx, :3] ** 2, proofs.zero_low[idx, :3] ** 2)
     q0 = np.sqrt(np.maximum(1.0 - np.sum(largest, axis=1), EPS))  # a lower bound of q_0 over the enclosure
     reach = (6.0 / q0 + (form.n - 3)) * half + 1e3 * EPS
-    pairs = cKDTree(keys).query_pairs(2.0 * float(reach.max()), p=np.inf, output_type="ndarray")
-    doubtful = set()
-    for a, b in pairs:
-        if np.max(np.abs(keys[a] - keys[b])) <= reach[a] + reach[b]:
-            doubtful.update((int(a), int(b)))
-    return len(idx) - len(doubtful)
+    _, alone = distinct_count(keys, reach)  # boxes B(key, reach) that meet no other box
+    return int(alone.sum())
