@@ -151,7 +151,7 @@ class Formulation:
         G = self._G(Jet.variables(x[:, :3], nums))
         m = len(self.columns)
         if m:
-            M = self._M(Jet.variables(x[:, 3:], nums))
+            M, S = self.joint_terms(x[:, 3:], nums)
         else:
             M = Jet.variables(x[:, :1], nums)[0].constant_like(self.deviatoric()[0][:3, :3])
         Mv, Gv = M.v, G.v
@@ -162,18 +162,34 @@ class Formulation:
         value = dot(Mv, Gv) + self.deviatoric()[1]
         grad_p = dot(G.g, Mv[:, None])
         H_pp = dot(G.H, Mv[:, None, None])
-        k, rest = self.springs
         if not m:
             return value, grad_p, H_pp
-        grad_t = dot(M.g, Gv[:, None]) + (x[:, 3:] - rest) * k
-        H_tt = dot(M.H, Gv[:, None, None]) + np.diag(k)
+        grad_t = dot(M.g, Gv[:, None]) + S.g
+        H_tt = dot(M.H, Gv[:, None, None]) + S.H
         H_pt = dot(G.g[:, :, None], M.g[:, None, :])
-        d = x[:, 3:] - rest
-        value = value + (d * d * k).sum(axis=-1) * 0.5
+        value = value + S.v
         grad = nums.concatenate([grad_p, grad_t], axis=1)
         H = nums.concatenate([nums.concatenate([H_pp, H_pt], axis=2),
                               nums.concatenate([nums.transpose(H_pt, (0, 2, 1)), H_tt], axis=2)], axis=1)
         return value, grad, H
+
+    def joint_terms(self, theta, nums: Numbers = FLOATS) -> tuple[Jet, Jet]:
+        """(M, S): jets over the joint variables θ (B, m) — points or boxes of number type ``nums`` — of
+        the frozen system's matrix M(θ) (V = −½⟨M, G⟩ + S, module docstring) and of the springs' energy
+        S(θ) = ½ Σ_s k_s (θ_s − rest_s)²; both over ω0², in the nondimensional units."""
+        var = Jet.variables(theta, nums)
+        k, rest = self.springs
+        S = var[0].constant_like(0.0)
+        for j, (kj, rj) in enumerate(zip(k, rest, strict=True)):
+            if kj:
+                S = S + (var[j] - float(rj)).square().scale(0.5 * float(kj))
+        return self._M(var), S
+
+    def joint_boxes(self) -> tuple[np.ndarray, np.ndarray]:
+        """(low, high) (k, m): boxes of the joint variables whose union holds every critical point's
+        joint coordinates (one box today: :meth:`domain`'s angle part)."""
+        low, high = self.domain()
+        return low[None, 3:], high[None, 3:]
 
     def _G(self, var: list[Jet]) -> Jet:
         """G = R_0ᵀ diag(0, 1, −3) R_0, R_0 = (1 − 2 vᵀv) I + 2 v vᵀ + 2 q_0 ṽ, q_0 = √(1 − vᵀv)."""
