@@ -309,6 +309,20 @@ def square(x: Ball) -> Ball:
     return Ball.from_bounds(low, _up(x.mag * x.mag))
 
 
+def prod(x: Ball, axis: int = -1) -> Ball:
+    """The product of the Balls along ``axis``: {Π x_j} ⊆ Π m_j ± (Π(|m_j| + r_j) − Π|m_j|), the
+    floating-point products' errors (γ_k relative) added."""
+    k = x.shape[axis]
+    g = _gamma(k + 1)
+    mid = np.prod(x.mid, axis=axis)
+    am = np.abs(x.mid)
+    with np.errstate(invalid="ignore"):
+        p1 = np.prod(am + x.rad, axis=axis)
+        p0 = np.prod(am, axis=axis)
+        rad = (p1 * (1.0 + g) - p0 * (1.0 - g) + g * (1.0 + g) * p0) * _UP + k * _ETA
+    return _ball(mid, _up(rad))
+
+
 def hull(a: Ball, b: Ball) -> Ball:
     """The smallest Ball (up to rounding) containing both."""
     return Ball.from_bounds(np.minimum(a.lo, b.lo), np.maximum(a.hi, b.hi))

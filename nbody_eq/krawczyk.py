@@ -8,8 +8,8 @@ either
   zero in X, and it lies in K(X) (Krawczyk 1969, Moore 1977, Rump 1983);
 - contracted to X ∩ K(X) when that is much smaller (every zero in X lies in K(X)), or else bisected at
   SPLIT_FRACTION of its side of largest smear (width × the column's largest |J| entry; where J is not
-  enclosed, the widest side relative to the domain's) — not at the
-  middle, so that faces avoid the symmetric points where solutions of symmetric problems sit;
+  enclosed, width × ``weights``, or the widest side relative to the domain's) — not at the middle, so
+  that faces avoid the symmetric points where solutions of symmetric problems sit;
 - left over: its sides (relative to the domain's) all below ``min_width``, or the box budget spent.
 
 The union of the certified, excluded and left-over boxes is the domain, so every zero in the domain is
@@ -101,14 +101,16 @@ def krawczyk(X: Ball, Fy: Ball, JX: Ball) -> tuple[Ball, np.ndarray]:
 
 def branch_and_prune(enclose: Enclosure, low: np.ndarray, high: np.ndarray, *,
                      min_width: float = KRAWCZYK_MIN_WIDTH, max_boxes: int = MAX_BOXES,
-                     batch: int = BATCH, keep: Callable[[np.ndarray, np.ndarray], np.ndarray] | None = None
-                     ) -> Outcome:
-    """Every zero of F in the box [low, high] (module docstring); ``enclose(X)`` -> (F(X), J(X)).
-    ``keep(lo, hi)``: which boxes may meet the region wanted (the others are dropped unevaluated, counted
-    as excluded) — for a region that is not a box."""
-    low, high = np.asarray(low, float), np.asarray(high, float)
-    scale = high - low
-    stack_lo, stack_hi = [low[None]], [high[None]]
+                     batch: int = BATCH, keep: Callable[[np.ndarray, np.ndarray], np.ndarray] | None = None,
+                     weights: np.ndarray | None = None) -> Outcome:
+    """Every zero of F in the box [low, high] (module docstring) — or in the union of the boxes, when
+    ``low`` and ``high`` are (k, n) — ``enclose(X)`` -> (F(X), J(X)).  ``keep(lo, hi)``: which boxes may
+    meet the region wanted (the others are dropped unevaluated, counted as excluded) — for a region that
+    is not a box.  ``weights`` (n,): how much F can change per unit of each variable, to choose the side
+    to cut where J is not enclosed (default: the side widest relative to the domain's)."""
+    low, high = np.atleast_2d(np.asarray(low, float)), np.atleast_2d(np.asarray(high, float))
+    scale = np.maximum(high.max(axis=0) - low.min(axis=0), TINY)  # widths are relative to the domain's
+    stack_lo, stack_hi = [low], [high]
     cert = ([], [], [], [])
     left_lo, left_hi = [], []
     processed = excluded = 0
@@ -157,7 +159,8 @@ def branch_and_prune(enclose: Enclosure, low: np.ndarray, high: np.ndarray, *,
             with np.errstate(invalid="ignore"):
                 smear = (shi - slo) * np.max(JX.mag[todo][split], axis=1)
             unbounded = ~np.all(np.isfinite(smear), axis=1)  # J not enclosed: the widest relative side
-            smear[unbounded] = rel[split][unbounded]
+            fallback = rel[split] if weights is None else (shi - slo) * weights
+            smear[unbounded] = fallback[unbounded]
             smear = np.where(rel[split] < min_width, 0.0, smear)
             k = np.argmax(smear, axis=1)
             rows = np.arange(len(k))
@@ -167,7 +170,7 @@ def branch_and_prune(enclose: Enclosure, low: np.ndarray, high: np.ndarray, *,
             stack_lo += [slo, b_lo]
             stack_hi += [a_hi, shi]
     rest_lo, rest_hi = np.concatenate(stack_lo), np.concatenate(stack_hi)
-    n = len(low)
+    n = low.shape[1]
 
     def cat(parts):
         return np.concatenate(parts) if parts else np.zeros((0, n))
@@ -193,3 +196,31 @@ def refine(enclose: Enclosure, low: np.ndarray, high: np.ndarray, steps: int = R
         lo = np.where(better[:, None], np.maximum(ZK.lo, lo), lo)
         hi = np.where(better[:, None], np.minimum(ZK.hi, hi), hi)
     return lo, hi
+
+
+def identify_copies(images: list[tuple[np.ndarray, np.ndarray, np.ndarray]], zero_low: np.ndarray,
+                    zero_high: np.ndarray, low: np.ndarray, high: np.ndarray) -> tuple[np.ndarray, int]:
+    """Which certified zeros are copies of one another under a symmetry of the problem: ``images`` lists
+    (source indices, low, high) of enclosures of the zeros mapped by the symmetry (a shift by a period, a
+    turn); ``same[j]`` the first zero that zero j is a copy of (itself when none), and how many pairs
+    could be neither identified nor separated.
+
+    Rigour: zero j's image lies inside the box [low_i, high_i] where zero i is unique ⇒ one zero; the
+    image misses zero i's enclosure ⇒ not that one; an image not enclosed (non-finite) is undecided."""
+    k = len(zero_low)
+    same = np.arange(k)
+    undecided = 0
+    for src, a, b in images:
+        for j, lo_j, hi_j in zip(src, a, b, strict=True):
+            if not (np.all(np.isfinite(lo_j)) and np.all(np.isfinite(hi_j))):
+                undecided += 1  # an image not enclosed: it might be any other zero
+                continue
+            hit = np.all((hi_j >= zero_low) & (lo_j <= zero_high), axis=1)
+            hit[j] = False
+            for i in np.flatnonzero(hit):
+                if np.all((lo_j > low[i]) & (hi_j < high[i])):
+                    si, sj = same[i], same[j]
+                    same[(same == si) | (same == sj)] = min(si, sj)
+                else:
+                    undecided += 1
+    return same, undecided

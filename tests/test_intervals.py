@@ -20,6 +20,7 @@ from nbody_eq.intervals import (
     cos,
     hull,
     inverse_norm_bound,
+    prod,
     sin,
     solve_and_inverse_norm,
     solve_enclosure,
@@ -71,6 +72,21 @@ def test_elementwise_enclosures_contain_the_exact_results(op):
                 "sqr": (a.sqr(), X * X),
             }[op]
             assert inside(got, exact)
+
+
+def test_product_along_an_axis_contains_the_exact_products():
+    """prod: every product of points of the factors (exact rationals), also with radius-0 factors whose
+    product is not a float, and with a wide factor (not a Ball of products of midpoints only)."""
+    for rel in (0.0, 1e-9, 0.3):
+        a = random_ball((6, 5), rel=rel)
+        got = prod(a, axis=1)
+        for _ in range(3):
+            x = fractions(point_in(a))
+            exact = [np.prod(row) for row in x]
+            assert inside(got, exact)
+    wide = Ball(np.array([[2.0, -1.0]]), np.array([[1.0, 0.5]]))  # [1, 3] × [−1.5, −0.5] ∋ −4.5 and −0.5
+    assert inside(prod(wide), [Q(-9, 2)]) and inside(prod(wide), [Q(-1, 2)])
+    assert prod(wide).rad[0] >= 2.0
 
 
 def test_point_operations_cover_their_own_rounding():
