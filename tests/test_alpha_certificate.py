@@ -26,6 +26,7 @@ from nbody_eq.homotopy.alpha import (
     realified_forms,
 )
 from nbody_eq.model import System
+from nbody_eq.render import documents
 
 CONFIGS = Path(__file__).parent.parent / "configs"
 FAST_CONFIGS = ["single-box.yaml", "single-lagrange.yaml", "paper-3.3.yaml"]
@@ -229,8 +230,8 @@ def test_outputs_carry_the_certificate_and_the_gate_reads_the_proof(tmp_path):
     out = tmp_path / "box.json"
     ok = run("solve", CONFIGS / "single-box.yaml", "--format", "json", "-o", out, "--require", "certified", "-q")
     assert ok.exit_code == 0, ok.output
-    doc = json.loads(out.read_text())
-    assert doc["schema"] == "nbody-eq/solve/4" and doc["proven"]
+    doc = documents.loads(out.read_text())
+    assert doc["schema"] == "nbody-eq/solve/5" and doc["proven"]
     cert = doc["equilibria"][0]["certificate"]
     assert cert["method"] == "closed-form" and cert["real"] == "proven" and 0 < cert["radius"] < 1e-12
     assert doc["scope"][0]["proof"] == "proven" and doc["summary"][0]["certified_distinct"] == 24
@@ -249,7 +250,7 @@ def test_outputs_carry_the_certificate_and_the_gate_reads_the_proof(tmp_path):
 def test_from_reads_solve3_and_checks_the_saved_certificates(tmp_path):
     saved = tmp_path / "box.json"
     assert run("solve", CONFIGS / "single-box.yaml", "--format", "json", "-o", saved, "-q").exit_code == 0
-    doc = json.loads(saved.read_text())
+    doc = documents.loads(saved.read_text())
     old = dict(doc, schema="nbody-eq/solve/3", equilibria=[
         {k: v for k, v in e.items() if k != "certificate"} for e in doc["equilibria"]])
     for e in ("summary", "scope"):

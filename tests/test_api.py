@@ -3,7 +3,6 @@
 from __future__ import annotations
 
 import dataclasses
-import json
 import subprocess
 import sys
 from pathlib import Path
@@ -12,6 +11,7 @@ import numpy as np
 import pytest
 
 import nbody_eq as nq
+from nbody_eq.render import documents
 
 ROOT = Path(__file__).parent.parent
 CONFIG = ROOT / "configs" / "paper-3.3.yaml"
@@ -37,7 +37,7 @@ def test_solve_counts_what_the_command_lists():
     from nbody_eq.cli import main
 
     result = nq.solve(nq.load_system(str(CONFIG)))
-    doc = json.loads(CliRunner().invoke(main, ["solve", str(CONFIG), "--format", "json"]).stdout)
+    doc = documents.loads(CliRunner().invoke(main, ["solve", str(CONFIG), "--format", "json"]).stdout)
     assert len(result.equilibria) == len(doc["equilibria"]) > 0
     assert [e.id for e in result.equilibria] == [e["id"] for e in doc["equilibria"]]
 

@@ -4,8 +4,6 @@ constraint torques, force), the table's joint column, exit code 1 (not certified
 
 from __future__ import annotations
 
-import json
-
 import numpy as np
 import pytest
 import yaml
@@ -15,6 +13,7 @@ from nbody_eq.cli import main
 from nbody_eq.config import parse_config
 from nbody_eq.equilibria.enumerate import solve
 from nbody_eq.model import System
+from nbody_eq.render import documents
 
 PANEL = {
     "name": "bus-panel",
@@ -39,7 +38,7 @@ def test_json_and_table_carry_the_joints(tmp_path) -> None:
     out = tmp_path / "out.json"
     run = CliRunner().invoke(main, ["solve", str(path), "--format", "json", "-o", str(out)])
     assert run.exit_code == 1  # not certified complete
-    doc = json.loads(out.read_text())
+    doc = documents.loads(out.read_text())
     assert doc["complete"] is False and doc["scope"][0]["family"] == "as built"
     for e in doc["equilibria"]:
         (j,) = e["joints"]
@@ -71,7 +70,7 @@ def test_sweep_over_rest_and_stiffness(tmp_path, vary: str) -> None:
     out = tmp_path / "sweep.json"
     run = CliRunner().invoke(main, ["sweep", str(path), "--vary", vary, "--format", "json", "-o", str(out)])
     assert run.exit_code == 1, run.output  # samples are not certified
-    doc = json.loads(out.read_text())
+    doc = documents.loads(out.read_text())
     totals = [s["total"] for s in doc["samples"]]
     assert len(totals) == 2 and min(totals) > 0
     assert all(s["complete"] is False for s in doc["samples"])

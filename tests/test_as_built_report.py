@@ -27,6 +27,7 @@ from test_as_built_oracle import random_config
 import nbody_eq
 from nbody_eq.config import parse_config
 from nbody_eq.model import System
+from nbody_eq.render import documents
 from nbody_eq.stability.as_built_report import analyse_as_built
 
 ROOT = Path(__file__).resolve().parent.parent
@@ -275,7 +276,7 @@ def panel_file(tmp_path_factory) -> Path:
 
 
 def test_the_command_reports_solves_ids_and_verdicts_with_units(panel_file: Path) -> None:
-    solved = json.loads(run("solve", str(panel_file), "--format", "json").stdout)
+    solved = documents.loads(run("solve", str(panel_file), "--format", "json").stdout)
     doc = json.loads(run("stability", str(panel_file), "--format", "json").stdout)
     assert doc["schema"] == "nbody-eq/stability/3"
     assert [e["id"] for e in doc["equilibria"]] == [e["id"] for e in solved["equilibria"]]

@@ -10,6 +10,7 @@ import pytest
 from click.testing import CliRunner
 
 from nbody_eq.cli import main
+from nbody_eq.render import documents
 
 CONFIGS = Path(__file__).parent.parent / "configs"
 SMALL = ["single-box.yaml", "single-lagrange.yaml", "single-debra-delp.yaml", "paper-3.3.yaml", "paper-3.6.yaml"]
@@ -38,8 +39,8 @@ def designs(tmp_path):
 def test_broken_files_do_not_hide_the_others(designs):
     result = run("solve", designs, "--format", "json")
     assert result.exit_code == 2
-    doc = json.loads(result.stdout)
-    assert doc["schema"] == "nbody-eq/batch/4"
+    doc = documents.loads(result.stdout)
+    assert doc["schema"] == "nbody-eq/batch/5"
     files = [Path(r["file"]).name for r in doc["results"]]
     assert files == sorted(SMALL) + ["zz-bad-mass.yml", "zz-broken-yaml.yaml"]
     solved = [r for r in doc["results"] if r["result"]]
@@ -91,7 +92,7 @@ def test_jobs_give_byte_identical_json(designs):
 
 
 def test_batch_formats_agree(designs):
-    doc = json.loads(run("solve", designs, "--format", "json").stdout)
+    doc = documents.loads(run("solve", designs, "--format", "json").stdout)
     rows = list(csv.DictReader(io.StringIO(run("solve", designs, "--format", "csv").stdout)))
     lines = [json.loads(s) for s in run("solve", designs, "--format", "jsonl").stdout.splitlines()]
     table = run("solve", designs).stdout
@@ -127,7 +128,7 @@ def test_every_example_config_solves_completely(config):
     """Every searched family certified; complete (exit 0) only up to two bodies, where the default
     search covers every family."""
     result = run("solve", CONFIGS / config, "--format", "json", spatial=True)  # the default search
-    doc = json.loads(result.stdout)
+    doc = documents.loads(result.stdout)
     assert doc["equilibria"]
     if "built:" in (CONFIGS / config).read_text():  # issue 20: the mechanism as built is searched, not certified
         assert result.exit_code == 1, result.stderr

@@ -14,6 +14,7 @@ from click.testing import CliRunner
 
 import nbody_eq.cli.pipeline as pipeline
 from nbody_eq.cli import main
+from nbody_eq.render import documents
 
 CONFIGS = Path(__file__).parent.parent / "configs"
 SMALL = ["single-box.yaml", "single-lagrange.yaml", "paper-3.3.yaml", "single-debra-delp.yaml"]
@@ -43,7 +44,7 @@ def test_a_killed_worker_loses_only_its_own_file(designs, monkeypatch):
 
     monkeypatch.setattr(pipeline, "solve", deadly)
     result = run("solve", designs, "--format", "json", "--jobs", "2")
-    doc = json.loads(result.stdout)
+    doc = documents.loads(result.stdout)
     by_name = {Path(r["file"]).name: r for r in doc["results"]}
     assert set(by_name) == set(SMALL)
     victim = by_name.pop("single-lagrange.yaml")
@@ -60,7 +61,7 @@ def test_directory_entries_that_are_not_configs_are_reported(designs):
     (designs / "sub.yml").mkdir()
     result = run("solve", designs, "--format", "json", "--require", "complete")
     assert result.exit_code == 2
-    doc = json.loads(result.stdout)
+    doc = documents.loads(result.stdout)
     errors = {Path(r["file"]).name: r["error"] for r in doc["results"] if r["status"] == "invalid"}
     assert set(errors) == {"dangling.yaml", "loop.yaml", "pipe.yaml", "sub.yml"}
     assert "dangling" in errors["dangling.yaml"] and "FIFO" in errors["pipe.yaml"]
@@ -78,7 +79,7 @@ def test_output_file_is_replaced_atomically(tmp_path):
     assert run("solve", bad, "--format", "json", "-o", out).exit_code == 2
     assert out.read_text() == "old result\n"
     assert run("solve", CONFIGS / "single-box.yaml", "--format", "json", "-o", out).exit_code == 0
-    assert json.loads(out.read_text())["equilibria"]
+    assert documents.loads(out.read_text())["equilibria"]
     assert [p.name for p in tmp_path.iterdir() if p.name.startswith(".")] == []
 
 

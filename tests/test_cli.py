@@ -10,6 +10,7 @@ import pytest
 from click.testing import CliRunner
 
 from nbody_eq.cli import main
+from nbody_eq.render import documents
 
 CONFIGS = Path(__file__).parent.parent / "configs"
 
@@ -28,7 +29,7 @@ def test_help_shows_an_example(command):
 def test_describe_json_has_the_contract_keys_and_paper_numbers():
     result = run("describe", CONFIGS / "paper-3.3.yaml", "--format", "json")
     assert result.exit_code == 0, result.output
-    doc = json.loads(result.stdout)
+    doc = documents.loads(result.stdout)
     assert set(doc["bodies"][0]) >= {"name", "mass", "inertia", "barycentre", "augmented_inertia"}
     assert doc["bodies"][0]["augmented_inertia"][1][1] == pytest.approx(357.653, abs=5e-4)
     assert np.array(doc["A"]).shape == (6, 6)
@@ -44,8 +45,8 @@ def test_describe_table_shows_the_paper_numbers():
 def test_single_body_has_six_classes_of_four():
     result = run("solve", CONFIGS / "single-box.yaml", "--format", "json")
     assert result.exit_code == 0, result.output
-    doc = json.loads(result.stdout)
-    assert doc["schema"] == "nbody-eq/solve/4"
+    doc = documents.loads(result.stdout)
+    assert doc["schema"] == "nbody-eq/solve/5"
     assert doc["complete"] is True
     eqs = doc["equilibria"]
     assert len(eqs) == 6
@@ -73,7 +74,7 @@ def test_axisymmetric_single_body_has_three_classes():
 
 def test_formats_agree(tmp_path):
     cfg = CONFIGS / "single-box.yaml"
-    doc = json.loads(run("solve", cfg, "--format", "json").stdout)
+    doc = documents.loads(run("solve", cfg, "--format", "json").stdout)
     rows = list(csv.DictReader(io.StringIO(run("solve", cfg, "--format", "csv").stdout)))
     lines = [json.loads(s) for s in run("solve", cfg, "--format", "jsonl").stdout.splitlines()]
     table = run("solve", cfg).stdout
@@ -84,7 +85,7 @@ def test_formats_agree(tmp_path):
     assert all(e["id"] in table for e in doc["equilibria"])
     out = tmp_path / "eq.json"
     assert run("solve", cfg, "--format", "json", "-o", out).exit_code == 0
-    assert json.loads(out.read_text()) == doc
+    assert documents.loads(out.read_text()) == doc
 
 
 def test_stability_accepts_several_files_and_keeps_going(tmp_path):
@@ -93,7 +94,7 @@ def test_stability_accepts_several_files_and_keeps_going(tmp_path):
     result = run("stability", CONFIGS / "single-box.yaml", bad, CONFIGS / "single-lagrange.yaml",
                  "--format", "json")
     assert result.exit_code == 2
-    doc = json.loads(result.stdout)
+    doc = documents.loads(result.stdout)
     assert doc["schema"] == "nbody-eq/stability-batch/3"
     assert [r["error"] is None for r in doc["results"]] == [True, False, True]
     assert "bodies[0].mass" in result.stderr
@@ -122,7 +123,7 @@ def test_an_uncertified_branch_exits_1_and_still_writes_the_output(monkeypatch):
     monkeypatch.setattr(adapters, "solve_planar_system", failing)
     result = run("solve", CONFIGS / "paper-3.6.yaml", "--format", "json")
     assert result.exit_code == 1
-    doc = json.loads(result.stdout)
+    doc = documents.loads(result.stdout)
     assert doc["complete"] is False
     assert sum(e["families"] != ["spatial"] for e in doc["equilibria"]) == 36  # + the fully 3-D ones
     assert any("planar-x2x3 box1:+e3 box2:+e3" in d and "simulated" in d for d in doc["diagnostics"])
@@ -140,7 +141,7 @@ def test_progress_goes_to_stderr_only_and_quiet_silences_it(monkeypatch):
     config = CONFIGS / "paper-3.6-all-branches.yaml"
     loud = CliRunner().invoke(main, ["solve", str(config), "--format", "json"])
     assert loud.exit_code == 0, loud.stderr
-    assert json.loads(loud.stdout)["complete"]  # stdout parses: no message leaked into it
+    assert documents.loads(loud.stdout)["complete"]  # stdout parses: no message leaked into it
     lines = loud.stderr.splitlines()
     assert any(x.startswith("nbody-eq: planar-x2x3") for x in lines)
     assert any("spatial n = 2" in x and "regular=" in x for x in lines)  # the homotopy's own path counts

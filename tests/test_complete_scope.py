@@ -16,6 +16,7 @@ from nbody_eq.cli import main
 from nbody_eq.config import parse_yaml
 from nbody_eq.equilibria.enumerate import solve
 from nbody_eq.model import System
+from nbody_eq.render import documents
 
 CONFIGS = Path(__file__).parent.parent / "configs"
 THREE = CONFIGS / "hinged-panels.yaml"  # three bodies: the spatial family is not searched by default
@@ -29,7 +30,7 @@ def run(*args):
 
 def solved(*args) -> tuple[int, dict, str]:
     result = run("solve", *args, "--format", "json", "--quiet")
-    return result.exit_code, json.loads(result.stdout), result.stderr
+    return result.exit_code, documents.loads(result.stdout), result.stderr
 
 
 def spatial_scope(doc: dict) -> dict:
@@ -86,8 +87,8 @@ def test_a_batch_says_complete_per_file(chain4, tmp_path):
         shutil.copy(path, tmp_path / path.name)
     gated = run("solve", tmp_path, "--require", "complete", "--format", "json", "--quiet")
     assert gated.exit_code == 3
-    doc = json.loads(gated.stdout)
-    assert doc["schema"] == "nbody-eq/batch/4" and doc["exit_code"] == 3
+    doc = documents.loads(gated.stdout)
+    assert doc["schema"] == "nbody-eq/batch/5" and doc["exit_code"] == 3
     by = {Path(r["file"]).name: r for r in doc["results"]}
     assert {k: (r["result"]["complete"], r["result"]["complete_searched"], bool(r["gate_failures"]))
             for k, r in by.items()} == {"single-box.yaml": (True, True, False),
@@ -122,6 +123,6 @@ def test_a_saved_result_keeps_both_claims(tmp_path):
     saved = tmp_path / "three.json"
     assert run("solve", THREE, "--format", "json", "-o", saved, "-q").exit_code == 1
     again = run("stability", THREE, "--from", saved, "--format", "json", "-q", "-e", "1")
-    doc = json.loads(again.stdout)
+    doc = documents.loads(again.stdout)
     assert again.exit_code == 1 and doc["complete"] is False and doc["complete_searched"] is True
     assert doc["schema"] == "nbody-eq/stability/3"

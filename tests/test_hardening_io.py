@@ -20,6 +20,7 @@ import pytest
 from click.testing import CliRunner
 
 from nbody_eq.cli import main
+from nbody_eq.render import documents
 
 CONFIGS = Path(__file__).parent.parent / "configs"
 SMALL = CONFIGS / "single-box.yaml"  # solves in a fraction of a second
@@ -308,11 +309,11 @@ def test_item7_stdin_in_a_parallel_batch_is_read(tmp_path):
     proc = cli("solve", "-", other, "--jobs", "2", "--no-spatial", "--format", "json", "-q",
                input=SMALL.read_text())
     assert proc.returncode == 1, proc.stderr  # --no-spatial: the 3-D family unsearched, so incomplete
-    results = json.loads(proc.stdout)["results"]
+    results = documents.loads(proc.stdout)["results"]
     assert [r["file"] for r in results] == ["-", str(other)]
     assert [r["status"] for r in results] == ["ok", "incomplete"]  # one body has no 3-D family to skip
     assert all(r["result"]["complete_searched"] for r in results)
-    alone = json.loads(run("solve", SMALL, "--no-spatial", "--format", "json").stdout)
+    alone = documents.loads(run("solve", SMALL, "--no-spatial", "--format", "json").stdout)
     assert _counts(results[0]["result"]) == _counts(alone)
 
 
@@ -320,7 +321,7 @@ def test_item7_a_path_with_a_line_break_is_a_path_never_yaml_text(tmp_path):
     impostor = "{name: impostor, bodies: [{name: bus, mass: 1, shape: {box: [1, 2, 3]}}]}\n"
     crafted = tmp_path / impostor  # a file name that is valid YAML of another system
     crafted.write_text(SMALL.read_text())
-    doc = json.loads(run("solve", crafted, "--format", "json", "-q").stdout)
+    doc = documents.loads(run("solve", crafted, "--format", "json", "-q").stdout)
     assert doc["system"]["name"] == "single-box"  # the file's system, not the one spelled by its name
     missing = run("validate", tmp_path / "x\nname: impostor\nbodies: [{name: b, mass: 1, inertia: [1, 2, 3]}]")
     assert missing.exit_code == 2 and "no such file" in missing.stderr
@@ -346,7 +347,7 @@ def test_item7_a_batch_lists_every_entry_in_order_invalid_ones_in_their_place(tm
     args = [d, tmp_path / "missing.yaml", SMALL]
     expected = [str(d / n) for n in ("B.yaml", "_c.yaml", "a.yaml", "ab.yml", "b.yaml")] + \
         [str(tmp_path / "missing.yaml"), str(SMALL)]  # code-point order: upper case, '_', lower case
-    solved = json.loads(run("solve", *args, "--no-spatial", "--format", "json", "-q").stdout)["results"]
+    solved = documents.loads(run("solve", *args, "--no-spatial", "--format", "json", "-q").stdout)["results"]
     assert [r["file"] for r in solved] == expected
     assert [r["status"] for r in solved] == ["invalid", "ok", "ok", "invalid", "ok", "invalid", "ok"]
     checked = json.loads(run("validate", *args, "--format", "json").stdout)["files"]

@@ -16,6 +16,7 @@ from nbody_eq.config import parse_yaml
 from nbody_eq.equilibria import enumerate as enumeration
 from nbody_eq.equilibria import spatial as spatial_module
 from nbody_eq.model import System
+from nbody_eq.render import documents
 
 CONFIGS = Path(__file__).parent.parent / "configs"
 PAPER = CONFIGS / "paper-3.3.yaml"
@@ -59,7 +60,7 @@ def test_item4_max_equilibria_bounds_the_spatial_family_before_the_work(monkeypa
     monkeypatch.setattr(spatial_module, "spatial_equilibria", never)
     result = run("solve", PAPER, "--max-equilibria", "200", "--format", "json", "--quiet")
     assert result.exit_code == 1, result.output
-    doc = json.loads(result.stdout)
+    doc = documents.loads(result.stdout)
     scope = {s["family"]: s for s in doc["scope"]}
     assert not scope["spatial"]["searched"] and "because of the limit" in scope["spatial"]["reason"]
     assert "its generic root count, 960 attitude tuples" in scope["spatial"]["reason"]  # n = 2
@@ -68,7 +69,7 @@ def test_item4_max_equilibria_bounds_the_spatial_family_before_the_work(monkeypa
     assert any(d.startswith("spatial: not searched because of the limit") for d in doc["diagnostics"])
     tuples = sum(s["tuples"] for s in doc["summary"])
     assert 0 < tuples <= 200 and len(doc["equilibria"]) <= tuples  # the planar families fitted
-    one = json.loads(run("solve", PAPER, "--max-equilibria", "1", "--format", "json", "--quiet").stdout)
+    one = documents.loads(run("solve", PAPER, "--max-equilibria", "1", "--format", "json", "--quiet").stdout)
     assert len(one["equilibria"]) <= 1
 
 
@@ -145,7 +146,7 @@ def test_item8_solve_gives_gimbal_locked_equilibria_an_undetermined_verdict(gimb
     out = tmp_path / "eq.json"
     result = run("solve", gimbal, "--skip", "spatial", "--format", "json", "-o", out, "--quiet")
     assert result.exit_code == 1, result.output  # incomplete only because the 3-D family was skipped
-    doc = json.loads(out.read_text())
+    doc = documents.loads(out.read_text())
     assert doc["complete_searched"] and len(doc["equilibria"]) == 144
     lock = [locked(e) for e in doc["equilibria"]]
     assert sum(lock) == 48
@@ -160,7 +161,7 @@ def test_item8_solve_gives_gimbal_locked_equilibria_an_undetermined_verdict(gimb
 def test_item8_stability_lists_the_locked_equilibria_too(gimbal):
     result = run("stability", gimbal, "--skip", "spatial", "--format", "json", "--quiet")
     assert result.exit_code == 1, result.output
-    doc = json.loads(result.stdout)
+    doc = documents.loads(result.stdout)
     assert len(doc["equilibria"]) == 144 and not doc["diagnostics"]
     stuck = [e for e in doc["equilibria"] if locked(e)]
     assert len(stuck) == 48
@@ -196,7 +197,7 @@ def test_item9_a_family_asked_for_but_not_searched_is_never_complete(tmp_path):
     path.write_text(CHAIN4)
     result = run("solve", path, "--family", "spatial", "--require", "complete", "--format", "json", "-q")
     assert result.exit_code == 3
-    doc = json.loads(result.stdout)
+    doc = documents.loads(result.stdout)
     assert doc["equilibria"] == [] and not doc["complete"] and not doc["complete_searched"]
     assert any("spatial: asked for (--family) but not searched (n = 4 > 3 bodies)" == d
                for d in doc["diagnostics"])

@@ -14,6 +14,7 @@ from compare import assert_same_document
 
 import nbody_eq as nq
 from nbody_eq.cli import main
+from nbody_eq.render import documents
 
 CONFIGS = Path(__file__).parent.parent / "configs"
 SYSTEM = CONFIGS / "paper-3.6-all-branches.yaml"  # its x2x3 branches go through the seeded homotopy
@@ -25,7 +26,7 @@ def run(*args):
 
 def ids_and_rotations(*args, config: Path = SYSTEM) -> dict[str, np.ndarray]:
     result = run("solve", config, "--format", "json", *args)
-    doc = json.loads(result.stdout)
+    doc = documents.loads(result.stdout)
     # every searched family certified; exit 0 only when every family was searched (a --family filter
     # leaves the spatial family out, and the default leaves it out for three bodies: exit 1)
     assert doc["complete_searched"], result.stderr
@@ -76,7 +77,7 @@ def test_ids_do_not_depend_on_the_job_count(reference, tmp_path):
     for jobs in ("1", "2"):
         result = run("solve", tmp_path, "--format", "json", "--jobs", jobs)
         assert result.exit_code == 0, result.stderr
-        docs.append(json.loads(result.stdout))
+        docs.append(documents.loads(result.stdout))
     assert_same_document(docs[0], docs[1])  # ids, families, verdicts exact; floats to 1e-12
     mine = next(r for r in docs[1]["results"] if r["file"].endswith("paper-3.6-all-branches.yaml"))
     assert {e["id"] for e in mine["result"]["equilibria"]} == set(reference)
@@ -85,7 +86,7 @@ def test_ids_do_not_depend_on_the_job_count(reference, tmp_path):
 @pytest.mark.slow  # seconds: with -m slow (keeps the README test command under two minutes)
 def test_stability_and_plot_name_the_same_equilibrium(reference, monkeypatch, tmp_path):
     system = nq.load_system(str(SYSTEM))
-    stable = [e["id"] for e in json.loads(run("solve", SYSTEM, "--family", "planar-x2x3", "--seed", 5,
+    stable = [e["id"] for e in documents.loads(run("solve", SYSTEM, "--family", "planar-x2x3", "--seed", 5,
                                               "--format", "json").stdout)["equilibria"]][:3]
     for eid in stable:
         doc = json.loads(run("stability", SYSTEM, "-e", eid, "--seed", 8, "--format", "json").stdout)

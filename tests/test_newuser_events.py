@@ -2,7 +2,6 @@
 event rows and progress per bisection step; progress lines that stay away from quick work and say
 what a long solve is doing."""
 
-import json
 import re
 import subprocess
 import sys
@@ -16,6 +15,7 @@ import nbody_eq as nq
 from nbody_eq.cli import main
 from nbody_eq.cli.options import PROGRESS_DELAY_ENV, Progress
 from nbody_eq.config import parse_config
+from nbody_eq.render import documents
 from nbody_eq.sweep import events as ev
 from nbody_eq.sweep.run import Settings, make_sweep, run_sweep
 from nbody_eq.sweep.tasks import Solution, solve_values
@@ -216,7 +216,7 @@ def test_item5_the_delay_comes_from_the_environment(monkeypatch, tmp_path):
         runs[value] = CliRunner().invoke(main, ["solve", str(config), "--format", "json", "-o", str(out)])
     assert runs["0"].exit_code == 0 and "nbody-eq: stability: verdicts for" in runs["0"].stderr
     assert runs["1e9"].exit_code == 0 and runs["1e9"].stderr == ""
-    assert json.loads(out.read_text())["equilibria"]
+    assert documents.loads(out.read_text())["equilibria"]
     bad = runs["soon"]
     assert bad.exit_code == 2 and bad.stderr.strip().splitlines() == [
         f"nbody-eq: error: {PROGRESS_DELAY_ENV}: expected a number of seconds >= 0, found 'soon'"]

@@ -65,7 +65,8 @@ def test_item4_solve_json_file_is_the_compact_document(tmp_path):
     text = out.read_text()
     doc = json.loads(text)
     assert doc["schema"] == documents.SOLVE_SCHEMA and text == documents.dumps(doc)
-    assert all(json.dumps(e["rotations"][0]) in text for e in doc["equilibria"])  # a matrix, one line
+    assert all(json.dumps(e["rotations"][0]) in text  # a matrix, one line (in its row: solve/5's table)
+               for e in documents.unpack(doc)["equilibria"])
 
 
 def test_item4_table_fits_the_width_and_wide_prints_everything():

@@ -1,6 +1,5 @@
 """Regression tests for problems found in review: each once misbehaved."""
 
-import json
 from pathlib import Path
 
 import numpy as np
@@ -12,6 +11,7 @@ from nbody_eq.equilibria.enumerate import solve_system
 from nbody_eq.equilibria.equivalence import classes
 from nbody_eq.equilibria.residual import relative_residual
 from nbody_eq.model import System
+from nbody_eq.render import documents
 
 CONFIGS = Path(__file__).parent.parent / "configs"
 
@@ -105,7 +105,7 @@ def test_a_numerical_failure_in_one_file_keeps_the_batch(tmp_path, monkeypatch):
     monkeypatch.setattr(solve_module, "solve", flaky)
     result = run("solve", CONFIGS / "single-box.yaml", CONFIGS / "single-lagrange.yaml", "--format", "json")
     assert result.exit_code == 1
-    doc = json.loads(result.stdout)
+    doc = documents.loads(result.stdout)
     assert doc["results"][0]["status"] == "ok" and doc["results"][0]["result"]["equilibria"]
     assert doc["results"][1]["status"] == "incomplete" and "simulated" in doc["results"][1]["error"]
 

@@ -2,7 +2,6 @@
 
 from __future__ import annotations
 
-import json
 from pathlib import Path
 
 import numpy as np
@@ -10,6 +9,7 @@ import pytest
 from click.testing import CliRunner
 
 from nbody_eq.cli.stability import stability
+from nbody_eq.render import documents
 
 ROOT = Path(__file__).resolve().parents[1]
 PAPER = str(ROOT / "configs" / "paper-3.6.yaml")
@@ -34,7 +34,7 @@ def _json(result):
     """The document; every searched family certified, and exit 0 exactly when every family was searched
     (the paper's system listed in one plane: its 3-D equilibria are not searched, exit 1)."""
     assert result.exit_code in (0, 1), result.output
-    doc = json.loads(result.output)
+    doc = documents.loads(result.output)
     assert doc["schema"] == "nbody-eq/stability/3"
     assert doc["complete_searched"] and result.exit_code == (0 if doc["complete"] else 1)
     return doc

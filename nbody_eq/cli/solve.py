@@ -170,7 +170,7 @@ def _single_text(doc: dict, fmt: str, show_all: bool, width: int | None = None) 
     from nbody_eq.render import documents, tables
 
     if fmt == "json":
-        return documents.dumps(doc)
+        return documents.dumps(documents.pack(doc))
     if fmt == "jsonl":
         return documents.lines(documents.solve_records(doc))
     if fmt == "csv":
@@ -206,7 +206,8 @@ def _batch_text(outcomes: list[FileOutcome], fmt: str, view, show_all: bool, cod
 
     records = [batch_record(o, view) for o in outcomes]
     if fmt == "json":
-        return documents.dumps({"schema": documents.BATCH_SCHEMA, "exit_code": code, "results": records})
+        return documents.dumps(documents.pack({"schema": documents.BATCH_SCHEMA, "exit_code": code,
+                                                "results": records}))
     if fmt == "jsonl":
         return _batch_lines(outcomes, view)
     if fmt == "csv":

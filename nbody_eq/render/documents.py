@@ -23,16 +23,19 @@ from nbody_eq.equilibria.enumerate import (
 )
 from nbody_eq.model import System
 
-SOLVE_SCHEMA = "nbody-eq/solve/4"
+SOLVE_SCHEMA = "nbody-eq/solve/5"
+# solve/4 is solve/5 with the equilibria as a list of objects (the form solve/5 unpacks to: `unpack`);
 # solve/3 is solve/4 without the certificates; solve/2's `complete` is solve/3's `complete_searched`
-SAVED_SCHEMAS = (SOLVE_SCHEMA, "nbody-eq/solve/3", "nbody-eq/solve/2")
+SAVED_SCHEMAS = (SOLVE_SCHEMA, "nbody-eq/solve/4", "nbody-eq/solve/3", "nbody-eq/solve/2")
 DESCRIBE_SCHEMA = "nbody-eq/describe/1"
-BATCH_SCHEMA = "nbody-eq/batch/4"
+BATCH_SCHEMA = "nbody-eq/batch/5"  # batch/4: its results were solve/4 documents
+BATCH_SCHEMAS = (BATCH_SCHEMA, "nbody-eq/batch/4")
 VALIDATE_SCHEMA = "nbody-eq/validate/1"
 DIGITS = 12
 CERTIFICATE_DIGITS = 3  # the certificate's bounds: rounded up (they stay bounds), round-off-level values
 JSON_WIDTH = 100  # a JSON object or list that fits in this many columns is written on one line
 RECORD_WIDTH = 140  # an object of scalars only (a certificate) that fits in this many is written on one line
+ONE_PER_LINE = ("rows", "reasons")  # a table's members (:func:`pack`): each on one line, however long
 
 
 def number(x: float, digits: int = DIGITS) -> float | None:
@@ -119,27 +122,33 @@ def _flat(obj) -> bool:
         _scalar(v) or (isinstance(v, (list, tuple)) and all(map(_scalar, v))) for v in obj)
 
 
-def _encode(obj, indent: str, key: int = 0) -> str:
+def _encode(obj, indent: str, key: int = 0, rows: bool = False) -> str:
     """``obj`` at ``indent``, after a key of ``key`` characters: on one line when it is a vector or matrix
-    or fits in JSON_WIDTH columns (an object of scalars only: RECORD_WIDTH), else one member per line."""
+    or fits in JSON_WIDTH columns (an object of scalars only: RECORD_WIDTH), else one member per line; the
+    members of a table's ``rows`` or ``reasons`` (``rows`` true) each on one line, however long."""
     line = json.dumps(obj, allow_nan=False, ensure_ascii=False)
-    if (not isinstance(obj, (dict, list, tuple)) or _flat(obj)
+    if (not isinstance(obj, (dict, list, tuple)) or (_flat(obj) and not rows)
             or len(indent) + key + len(line) <= JSON_WIDTH
             or (isinstance(obj, dict) and all(map(_scalar, obj.values()))
                 and len(indent) + key + len(line) <= RECORD_WIDTH)):
         return line
     inner = indent + "  "
     if isinstance(obj, dict):
-        items = [(name := json.dumps(str(k), ensure_ascii=False) + ": ") + _encode(v, inner, len(name))
+        items = [(name := json.dumps(str(k), ensure_ascii=False) + ": ")
+                 + _encode(v, inner, len(name), rows=k in ONE_PER_LINE and isinstance(v, list))
                  for k, v in obj.items()]
         return "{\n" + ",\n".join(inner + i for i in items) + "\n" + indent + "}"
-    return "[\n" + ",\n".join(inner + _encode(v, inner) for v in obj) + "\n" + indent + "]"
+    if rows:
+        members = [json.dumps(v, allow_nan=False, ensure_ascii=False) for v in obj]
+    else:
+        members = [_encode(v, inner) for v in obj]
+    return "[\n" + ",\n".join(inner + m for m in members) + "\n" + indent + "]"
 
 
 def dumps(doc: dict) -> str:
     """A JSON document for people and programs: two-space indentation, but every vector and matrix on one
-    line (``[[1.0, 0.0], [0.0, 1.0]]``), and any object or list that fits in JSON_WIDTH columns — the
-    same JSON as ``json.dumps(doc, indent=2)``, about 40 % smaller.
+    line (``[[1.0, 0.0], [0.0, 1.0]]``), any object or list that fits in JSON_WIDTH columns, and each row
+    of a table (:func:`pack`) — the same JSON as ``json.dumps(doc, indent=2)``, about 40 % smaller.
 
     Parameters
     ----------
@@ -152,6 +161,180 @@ def dumps(doc: dict) -> str:
         The text, ending in a newline.
     """
     return _encode(doc, "") + "\n"
+
+
+# ------------------------------------------------------------------------------------------ tables
+class TableError(ValueError):
+    """A packed ``equilibria`` table that does not have the documented form (:func:`unpack`)."""
+
+
+_POOLED = "reason"  # the key whose strings a packed table writes once, in its `reasons`, and cites by index
+
+
+def pack(doc: dict) -> dict:
+    """The file form of a solve document (``nbody-eq/solve/5``) or of a batch of them: each
+    ``equilibria`` list written as a table (:func:`equilibria_table`), integral numbers without a
+    fraction (``0``, not ``0.0``). :func:`unpack` restores ``doc``; nothing is rounded or dropped.
+
+    Parameters
+    ----------
+    doc : dict
+        A solve document (:func:`solve_dict`) or a batch document (``results[].result`` solve documents).
+
+    Returns
+    -------
+    dict
+        The document to write.
+    """
+    if "results" in doc:
+        return {**doc, "results": [{**r, "result": None if r.get("result") is None else pack(r["result"])}
+                                   for r in doc["results"]]}
+    return _integral({**doc, "equilibria": equilibria_table(doc["equilibria"])})
+
+
+def _integral(obj):
+    """``obj`` with every integral float (within a double's exact integers) written as an int."""
+    if isinstance(obj, dict):
+        return {k: _integral(v) for k, v in obj.items()}
+    if isinstance(obj, list):
+        return [_integral(v) for v in obj]
+    if isinstance(obj, float) and obj.is_integer() and abs(obj) < 2.0 ** 53:
+        return int(obj)
+    return obj
+
+
+def _spec(values: list) -> str | list | None:
+    """The sub-columns of a column whose values are all None or objects with the same keys in the same
+    order (at least one object): its keys, each with its own sub-columns where they have them; else None."""
+    objects = [v for v in values if v is not None]
+    if not objects or not all(isinstance(v, dict) and list(v) == list(objects[0]) for v in objects):
+        return None
+    return [_column(k, [v[k] for v in objects]) for k in objects[0]]
+
+
+def _column(key: str, values: list) -> str | dict:
+    """A column's entry in ``columns``: its key, or ``{key: sub-columns}`` for a group of objects."""
+    sub = _spec(values)
+    return key if sub is None else {key: sub}
+
+
+def _cells(columns: list, record: dict, reasons: dict[str, int]) -> list:
+    """One record as a row of cells in the order of ``columns``; a group's cell a list (or None)."""
+    row = []
+    for c in columns:
+        key, sub = (c, None) if isinstance(c, str) else next(iter(c.items()))
+        v = record[key]
+        if sub is not None and v is not None:
+            v = _cells(sub, v, reasons)
+        elif key == _POOLED and isinstance(v, str):
+            v = reasons.setdefault(v, len(reasons))
+        row.append(v)
+    return row
+
+
+def equilibria_table(records: list[dict]) -> dict | list[dict]:
+    """The equilibria as a table: ``columns`` (each a key, or for an object of the same keys in every
+    equilibrium — ``stability``, ``certificate`` — ``{key: [its keys]}``, recursively), ``reasons`` (every
+    distinct ``reason`` string once) and ``rows`` (one list of cells per equilibrium, in column order; a
+    group's cell the list of its values, or null; a ``reason`` cell the index of its string in ``reasons``).
+
+    Parameters
+    ----------
+    records : list of dict
+        The equilibria (:func:`equilibrium_dict`).
+
+    Returns
+    -------
+    dict or list
+        The table; ``records`` itself when they do not all have the same keys (then no table is shorter).
+    """
+    if records and any(list(r) != list(records[0]) for r in records):
+        return records
+    columns = [_column(k, [r[k] for r in records]) for k in (records[0] if records else ())]
+    reasons: dict[str, int] = {}
+    rows = [_cells(columns, r, reasons) for r in records]
+    return {"columns": columns, "reasons": list(reasons), "rows": rows}
+
+
+def unpack(doc: dict) -> dict:
+    """The in-memory form of a saved solve or batch document: a packed ``equilibria`` table
+    (:func:`pack`) back as the list of objects :func:`solve_dict` made; any other document unchanged.
+
+    Parameters
+    ----------
+    doc : dict
+        A parsed document.
+
+    Returns
+    -------
+    dict
+        The same document with its equilibria as objects.
+
+    Raises
+    ------
+    TableError
+        When a table is not of the documented form (naming the part).
+    """
+    if not isinstance(doc, dict):
+        return doc
+    if isinstance(doc.get("results"), list):
+        return {**doc, "results": [{**r, "result": unpack(r["result"])}
+                                   if isinstance(r, dict) and isinstance(r.get("result"), dict) else r
+                                   for r in doc["results"]]}
+    table = doc.get("equilibria")
+    if not isinstance(table, dict):
+        return doc
+    return {**doc, "equilibria": equilibria_records(table)}
+
+
+def equilibria_records(table: dict) -> list[dict]:
+    """The equilibria of a table (:func:`equilibria_table`) as objects.
+
+    Raises
+    ------
+    TableError
+        When ``columns``, ``reasons`` or a row is not of the documented form.
+    """
+    columns, reasons, rows = table.get("columns"), table.get("reasons", []), table.get("rows")
+    _check_columns(columns, "equilibria.columns")
+    if not isinstance(reasons, list) or not all(isinstance(r, str) for r in reasons):
+        raise TableError("equilibria.reasons: expected a list of strings")
+    if not isinstance(rows, list):
+        raise TableError("equilibria.rows: expected a list of rows")
+    return [_record(columns, row, reasons, f"equilibria.rows[{k}]") for k, row in enumerate(rows)]
+
+
+def _check_columns(columns, where: str) -> None:
+    if not isinstance(columns, list):
+        raise TableError(f"{where}: expected a list of column names")
+    for c in columns:
+        if isinstance(c, dict) and len(c) == 1:
+            (key, sub), = c.items()
+            _check_columns(sub, f"{where}.{key}")
+        elif not isinstance(c, str):
+            raise TableError(f"{where}: expected a column name or {{name: [columns]}}; found {str(c)[:40]}")
+
+
+def _record(columns: list, row, reasons: list[str], where: str) -> dict:
+    if not isinstance(row, list) or len(row) != len(columns):
+        raise TableError(f"{where}: expected a list of {len(columns)} cells; found {str(row)[:60]}")
+    out = {}
+    for c, v in zip(columns, row, strict=True):
+        key, sub = (c, None) if isinstance(c, str) else next(iter(c.items()))
+        if sub is not None and v is not None:
+            v = _record(sub, v, reasons, f"{where}.{key}")
+        elif key == _POOLED and v is not None:
+            if isinstance(v, bool) or not isinstance(v, int) or not 0 <= v < len(reasons):
+                raise TableError(f"{where}.{key}: expected an index into equilibria.reasons "
+                                 f"(0 to {len(reasons) - 1}); found {str(v)[:40]}")
+            v = reasons[v]
+        out[key] = v
+    return out
+
+
+def loads(text: str) -> dict:
+    """A solve or batch document's text (``--format json``) parsed and unpacked (:func:`unpack`)."""
+    return unpack(json.loads(text))
 
 
 def lines(records: Iterable[dict]) -> str:

@@ -46,7 +46,7 @@ from nbody_eq.equilibria.enumerate import (
 from nbody_eq.equilibria.equivalence import multiplicity
 from nbody_eq.errors import ConfigError
 from nbody_eq.model import System
-from nbody_eq.render.documents import SAVED_SCHEMAS, SOLVE_SCHEMA, fingerprint
+from nbody_eq.render.documents import SAVED_SCHEMAS, SOLVE_SCHEMA, TableError, fingerprint, unpack
 from nbody_eq.tolerances import RESIDUAL_TOL, ROTATION_TOL
 
 MAX_SAVED_BYTES = 256 * 2**20  # a solve document of MAX_EQUILIBRIA classes of a few bodies fits
@@ -115,6 +115,10 @@ def read_saved(path: str, system: System) -> SolveResult:
         found = doc.get("schema") if isinstance(doc, dict) else type(doc).__name__
         raise ConfigError(f"expected a '{SOLVE_SCHEMA}' document (from 'nbody-eq solve FILE --format json'); "
                           f"found {str(found)[:60]!r}", file=path)
+    try:
+        doc = unpack(doc)  # solve/5 writes its equilibria as a table
+    except TableError as exc:
+        raise ConfigError(str(exc), file=path, field="equilibria") from None
     saved_system = doc.get("system") if isinstance(doc.get("system"), dict) else {}
     saved = saved_system.get("fingerprint")
     if saved != fingerprint(system):
