@@ -35,7 +35,7 @@ DIGITS = 12
 CERTIFICATE_DIGITS = 3  # the certificate's bounds: rounded up (they stay bounds), round-off-level values
 JSON_WIDTH = 100  # a JSON object or list that fits in this many columns is written on one line
 RECORD_WIDTH = 140  # an object of scalars only (a certificate) that fits in this many is written on one line
-ONE_PER_LINE = ("rows", "reasons")  # a table's members (:func:`pack`): each on one line, however long
+ONE_PER_LINE = ("rows", "reasons")  # a table's (:func:`pack`) members: each on one line, however long
 
 
 def number(x: float, digits: int = DIGITS) -> float | None:
@@ -134,8 +134,9 @@ def _encode(obj, indent: str, key: int = 0, rows: bool = False) -> str:
         return line
     inner = indent + "  "
     if isinstance(obj, dict):
+        table = "columns" in obj and "rows" in obj
         items = [(name := json.dumps(str(k), ensure_ascii=False) + ": ")
-                 + _encode(v, inner, len(name), rows=k in ONE_PER_LINE and isinstance(v, list))
+                 + _encode(v, inner, len(name), rows=table and k in ONE_PER_LINE and isinstance(v, list))
                  for k, v in obj.items()]
         return "{\n" + ",\n".join(inner + i for i in items) + "\n" + indent + "}"
     if rows:
