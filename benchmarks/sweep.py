@@ -7,7 +7,8 @@
 2. Events: design maps of two-body files over a joint point (the count change of paper-3.3 at its
    symmetric configuration, the fold of paper-3.6), with events against --no-events, measured in the
    same run.  Events are bracketed by continuation and confirmed by full solves at the bracket ends;
-   the target is a ratio of at most 2.
+   the target is a ratio of at most 2.  Lists the events' full solves, slowest first (next to a
+   pitchfork a solve is several times slower than at a sample), and the ratio without them.
 
     python benchmarks/sweep.py [--part tracking|events|all] [--maps FILE ...] [--samples 200]
                                [--anchor-every 8 16]
@@ -80,6 +81,13 @@ def events(maps: list[str]) -> None:
         for e in result.events:
             print(f"    {e.kind} at {e.parameter:.6g} in [{e.bracket[0]:.6g}, {e.bracket[1]:.6g}], "
                   f"{e.below.total} -> {e.above.total} classes, confirmed: {'yes' if e.confirmed else 'no'}")
+        spent = result.event_solves
+        solving = sum(s.seconds for s in spent)
+        print(f"  the events' full solves: {len(spent)}, {solving:.1f} s of the {t_events - t_plain:.1f} s "
+              f"the events added (each value solved once: {len({s.value for s in spent}) == len(spent)}); "
+              f"without them the ratio would be {(t_events - solving) / t_plain:.2f}")
+        for s in sorted(spent, key=lambda s: -s.seconds):
+            print(f"    {s.seconds:6.2f} s  at {s.value:.9g}  ({s.what}, {s.status})")
 
 
 def main() -> None:

@@ -35,18 +35,19 @@ def solve_mass(mass: float):
 def sweep(monkeypatch, inside=None):
     """The pitchfork sweep through the API; ``inside(values) -> Solution | None`` replaces the events'
     full solves at parameter values other than the samples.  Returns (result, progress messages, the
-    values the events solved from scratch)."""
-    solved = []
+    values the events solved from scratch, the last progress message before each of those solves)."""
+    solved, announced = [], []
 
     def counting(problem, values):
         solved.append(float(values[0]))
+        announced.append(messages[-1] if messages else None)
         fake = inside(values) if inside is not None and float(values[0]) not in (10.5, 11.0) else None
         return fake if fake is not None else solve_values(problem, values)
 
     monkeypatch.setattr(ev, "solve_values", counting)
     messages = []
     result = run_sweep(make_sweep(P33, [PITCHFORK], Settings(spatial=False)), progress=messages.append)
-    return result, messages, solved
+    return result, messages, solved, announced
 
 
 @pytest.fixture(scope="module")
@@ -59,7 +60,7 @@ def pitchfork():
 def test_item1_events_spend_full_solves_only_on_confirming_them(pitchfork):
     """The bracket comes from continuation: the events solve only at the bracket ends (not ~10 full
     solves of a bisection), and the solves either side, made independently here, show the change."""
-    result, _, solved = pitchfork
+    result, _, solved, _ = pitchfork
     (e,) = result.events
     assert e.kind == "pitchfork" and e.confirmed and e.note is None
     lo, hi = e.bracket
@@ -73,7 +74,7 @@ def test_item1_confirming_solves_are_as_far_from_the_event_as_the_tolerance_allo
     """Continuation locates the event to a sixteenth of the tolerance; the confirming solves are at the
     ends of a bracket of the tolerance's full width about it (next to a pitchfork a full solve is many
     times slower than at 1e-4 of it), and still show the change either side."""
-    result, messages, _ = pitchfork
+    result, messages, _, _ = pitchfork
     (e,) = result.events
     lo, hi = e.bracket
     assert hi - lo == pytest.approx(e.tolerance, rel=1e-9)  # not the continuation's tolerance / 16
@@ -84,7 +85,7 @@ def test_item1_confirming_solves_are_as_far_from_the_event_as_the_tolerance_allo
 
 
 def test_item1_progress_reports_every_bisection_step(pitchfork):
-    _, messages, _ = pitchfork
+    _, messages, _, _ = pitchfork
     steps = [m for m in messages if "bisection step" in m]
     assert len(steps) >= 8  # 0.5 down to 5e-4 is ten halvings per side
     numbers = [int(m.split("bisection step ")[1].split(",")[0]) for m in steps]
@@ -98,7 +99,7 @@ def test_item1_progress_reports_every_bisection_step(pitchfork):
 def test_item1_no_event_is_confirmed_by_an_incomplete_solve(monkeypatch):
     """Every solve inside the gap is incomplete: the event is found but cannot be confirmed, and its
     note says why and what to do (on main: 'confirmed yes' next to 'bisection stopped … incomplete')."""
-    result, _, _ = sweep(monkeypatch, lambda v: Solution(tuple(v), "incomplete", "test: a family not certified"))
+    result, _, _, _ = sweep(monkeypatch, lambda v: Solution(tuple(v), "incomplete", "test: a family not certified"))
     assert result.events
     for e in result.events:
         assert not e.confirmed
@@ -140,6 +141,69 @@ def test_item1_changes_closer_than_the_tolerance_are_one_event():
             assert "40 -> 44 -> 48 classes" in e.note
         else:
             assert out == events
+
+
+def test_item1_each_full_solve_is_announced_before_it_runs_and_accounted(pitchfork):
+    """With one worker a solve runs inside ``submit``: the line naming it must come first (on main the
+    line for 'full solve 1/2' came after both had run); every solve the events ran is in
+    ``event_solves``, each value once, the bracket ends among them."""
+    result, _, solved, announced = pitchfork
+    (e,) = result.events
+    assert solved and set(solved) >= set(e.bracket)
+    for v, line in zip(solved, announced, strict=True):
+        assert "full solve" in line and f"at {v:.9g}" in line, line
+    spent = result.event_solves
+    assert [s.value for s in spent] == solved and len(set(solved)) == len(solved)  # each value once
+    assert all(s.status == "ok" and s.seconds > 0 for s in spent)
+
+
+class OneAtATime:
+    """An executor with two workers whose tasks finish one per ``wait``, in submission order."""
+
+    name, capacity = "fake", 2
+
+    def __init__(self):
+        self.queue = []
+
+    def submit(self, fn, *args):
+        from concurrent.futures import Future
+
+        fut = Future()
+        self.queue.append((fut, fn, args))
+        return fut
+
+    def wait(self, futures):
+        fut, fn, args = self.queue.pop(0)
+        fut.set_result(fn(*args))
+        return [fut]
+
+    def result(self, fut):
+        return fut.result()
+
+
+def test_item1_parallel_solves_are_submitted_to_capacity_and_reported_as_they_finish():
+    problem = make_sweep(P33, [PITCHFORK], Settings(spatial=False)).problem
+    messages = []
+    pool = OneAtATime()
+    solves = ev.Solves(problem, pool, {}, messages.append)
+    values = [10.5, 10.6, 10.7]
+    out = solves.get(values + [10.6])
+    assert [s.values[0] for s in out] == values + [10.6] and all(s.usable for s in out)
+    assert out[1] is out[3] and len({s.total for s in out}) > 1  # different values, different counts
+    assert [s.value for s in solves.spent] == values  # 10.6 asked twice, solved once
+    starts = [m for m in messages if "full solve " in m]
+    assert [m.split("full solve ")[1].split(" at")[0] for m in starts] == ["1/3", "2/3", "3/3"]
+    assert messages.index(starts[2]) > messages.index(next(m for m in messages if "1 of 3" in m))  # to capacity
+    assert solves.get([10.7]) == [out[2]] and len(solves.spent) == 3  # known: not solved again
+
+
+def test_item1_an_event_cannot_be_confirmed_beside_a_note_saying_it_is_not():
+    from nbody_eq.sweep.records import Event
+
+    c = ev._counts(Solution((0.0,), "ok"))
+    with pytest.raises(ValueError, match="confirmed event"):
+        Event("fold", 0.5, (0.0, 1.0), 1e-3, (0, 1), c, c, True, note="not confirmed: the solve at 1 is incomplete")
+    assert not Event("fold", 0.5, (0.0, 1.0), 1e-3, (0, 1), c, c, False, note="not confirmed: …").confirmed
 
 
 @pytest.mark.slow

@@ -21,6 +21,7 @@ ends (the samples' own solves are reused).
 
 from __future__ import annotations
 
+import time
 from collections.abc import Callable, Mapping, Sequence
 from dataclasses import dataclass, field
 
@@ -60,14 +61,31 @@ def _counts(sol: Solution) -> Counts:
 
 
 # ------------------------------------------------------------------------------------------ solves
+@dataclass(frozen=True)
+class SolveSpent:
+    """One full solve the events ran: the parameter value, what it was for, its status and the wall
+    seconds from its submission to its result (with one worker: the solve's own time)."""
+
+    value: float
+    what: str
+    status: str
+    seconds: float
+
+
 class Solves:
     """Full solves of parameter values on the sweep's executor, each value solved once (the samples'
-    own solves are known from the start); ``progress`` hears of every batch."""
+    own solves are known from the start); ``progress`` hears of each solve before it starts and, with
+    several workers, of each that finishes; ``spent`` lists every solve run, in order of completion."""
 
     def __init__(self, problem: Problem, executor, known: Mapping[float, Solution], progress: Report | None):
         self.problem, self.ex, self.progress = problem, executor, progress
         self.known: dict[float, Solution] = dict(known)
-        self.count = 0  # solves run for the events
+        self.spent: list[SolveSpent] = []
+
+    @property
+    def count(self) -> int:
+        """Solves run for the events."""
+        return len(self.spent)
 
     def get(self, values: Sequence[float], what: str = "confirming events") -> list[Solution]:
         """The solutions at parameter values (solved in parallel where not known yet).
@@ -85,22 +103,31 @@ class Solves:
             One per value.
         """
         todo = sorted({float(v) for v in values if float(v) not in self.known})
-        pending = {}
-        for v in todo:
-            pending[self.ex.submit(solve_values, self.problem, (v,))] = v
-        done = 0
-        while pending:
-            if self.progress:
-                self.progress(f"sweep: {what}: full solve {done + 1}/{len(todo)}")
+        capacity = max(1, int(getattr(self.ex, "capacity", 1)))
+        pending: dict = {}
+        started, done = 0, 0
+        while todo or pending:
+            while todo and len(pending) < capacity:  # the serial executor solves in submit: say so first
+                v = todo.pop(0)
+                started += 1
+                self._say(f"sweep: {what}: full solve {started}/{started + len(todo)} at {v:.9g}"
+                          + (f" ({done} done)" if pending else ""))
+                pending[self.ex.submit(solve_values, self.problem, (v,))] = (v, time.perf_counter())
             for fut in self.ex.wait(list(pending)):
-                v = pending.pop(fut)
+                v, t0 = pending.pop(fut)
                 try:
                     self.known[v] = self.ex.result(fut)
                 except Exception as exc:  # noqa: BLE001 - a worker that died
                     self.known[v] = Solution((v,), "failed", f"the worker solving this value failed ({exc})")
+                self.spent.append(SolveSpent(v, what, self.known[v].status, time.perf_counter() - t0))
                 done += 1
-                self.count += 1
+                if pending or todo:
+                    self._say(f"sweep: {what}: {done} of {started + len(todo)} full solves done")
         return [self.known[float(v)] for v in values]
+
+    def _say(self, message: str) -> None:
+        if self.progress:
+            self.progress(message)
 
 
 class _Steps:
@@ -571,6 +598,7 @@ def locate_events(
     executor,
     progress: Report | None = None,
     solutions: Mapping[int, Solution] | None = None,
+    spent: list[SolveSpent] | None = None,
 ) -> tuple[Event, ...]:
     """Every event of a one-parameter sweep, in parameter order.  Brackets come from continuation in this
     process; the confirming solves run on ``executor``, in parallel.
@@ -587,6 +615,8 @@ def locate_events(
         Receives short messages about long work.
     solutions : mapping, optional
         The sweep's own solves by sample index (reused; a gap end without one is solved again).
+    spent : list, optional
+        Receives a :class:`SolveSpent` for every full solve the events ran.
 
     Returns
     -------
@@ -634,6 +664,8 @@ def locate_events(
         except Exception as exc:  # noqa: BLE001
             found[k] = [_unlocated("bifurcation" if g.kind == "count" else "stability", g, exc)]
     events = [e for k in range(len(todo)) for e in found[k]]
+    if spent is not None:
+        spent.extend(solves.spent)
     return tuple(
         sorted(
             events, key=lambda e: (e.between, e.parameter if e.bracket[0] <= e.bracket[1] else -e.parameter)

@@ -254,6 +254,9 @@ class SampleRecord:
         )
 
 
+UNCONFIRMED = ("not confirmed", "not located")  # how the note of an event not confirmed begins
+
+
 @dataclass(frozen=True)
 class Event:
     """A parameter value where the equilibria change, located by bisection to ``tolerance``.
@@ -276,6 +279,11 @@ class Event:
     change: tuple[str, str] | None = None  # stability: (verdict below, verdict above)
     value: float | None = None  # stability: the coordinate of the class(es) at the event
     note: str | None = None
+
+    def __post_init__(self) -> None:
+        """A row never says ``confirmed yes`` beside a note that says it is not (issue 23, item 1)."""
+        if self.confirmed and self.note is not None and self.note.startswith(UNCONFIRMED):
+            raise ValueError(f"a confirmed event with the note {self.note!r}")
 
     def as_dict(self) -> dict:
         """The event as the outputs hold it (docs/sweep.md).

@@ -165,6 +165,7 @@ class SweepResult:
     samples: tuple[SampleRecord, ...]
     events: tuple[Event, ...] = ()
     notes: tuple[str, ...] = ()
+    event_solves: tuple = ()  # events.SolveSpent: the full solves the events ran (not in the outputs)
 
     @property
     def complete(self) -> bool:
@@ -628,11 +629,12 @@ class Driver:
             raise RuntimeError("sweep stopped with unfinished samples")
         samples = tuple(r for r in self.records if r is not None)
         events: tuple[Event, ...] = ()
+        spent: list = []
         if self.sweep.points and self.sweep.settings.events:
             from nbody_eq.sweep.events import locate_events
 
-            events = locate_events(self.sweep, samples, self.ex, self.progress, self.solutions)
-        return SweepResult(self.sweep, samples, events, tuple(self.notes))
+            events = locate_events(self.sweep, samples, self.ex, self.progress, self.solutions, spent)
+        return SweepResult(self.sweep, samples, events, tuple(self.notes), tuple(spent))
 
     @staticmethod
     def _order_key(item) -> tuple:
