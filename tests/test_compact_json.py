@@ -106,6 +106,7 @@ def test_from_reads_solve_5_and_solve_4_and_reproduces_ids_and_verdicts(p33, tmp
     (lambda t: t["rows"][2][8].__setitem__(1, 99), "equilibria.rows[2].stability.reason: expected an index"),
     (lambda t: t.__setitem__("columns", "id"), "equilibria.columns: expected a list"),
     (lambda t: t.__setitem__("reasons", [1]), "equilibria.reasons: expected a list of strings"),
+    (lambda t: t["columns"].__setitem__(1, "id"), "equilibria.columns: column 'id' listed twice"),
 ])
 def test_from_refuses_a_malformed_table_in_one_line(p33, tmp_path, tamper, why):
     packed = documents.pack(p33)

@@ -308,12 +308,18 @@ def equilibria_records(table: dict) -> list[dict]:
 def _check_columns(columns, where: str) -> None:
     if not isinstance(columns, list):
         raise TableError(f"{where}: expected a list of column names")
+    seen: set[str] = set()
     for c in columns:
         if isinstance(c, dict) and len(c) == 1:
             (key, sub), = c.items()
             _check_columns(sub, f"{where}.{key}")
-        elif not isinstance(c, str):
+        elif isinstance(c, str):
+            key = c
+        else:
             raise TableError(f"{where}: expected a column name or {{name: [columns]}}; found {str(c)[:40]}")
+        if key in seen:
+            raise TableError(f"{where}: column {key[:40]!r} listed twice")
+        seen.add(key)
 
 
 def _record(columns: list, row, reasons: list[str], where: str) -> dict:

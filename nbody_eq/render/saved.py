@@ -118,7 +118,10 @@ def read_saved(path: str, system: System) -> SolveResult:
     try:
         doc = unpack(doc)  # solve/5 writes its equilibria as a table
     except TableError as exc:
-        raise ConfigError(str(exc), file=path, field="equilibria") from None
+        raise ConfigError(str(exc), file=path) from None
+    except RecursionError:
+        raise ConfigError("equilibria: not a solve document (its table is nested too deeply)", file=path) \
+            from None
     saved_system = doc.get("system") if isinstance(doc.get("system"), dict) else {}
     saved = saved_system.get("fingerprint")
     if saved != fingerprint(system):
