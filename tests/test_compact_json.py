@@ -87,6 +87,7 @@ def test_pack_of_irregular_records_groups_only_what_is_uniform():
     assert documents.equilibria_records(table) == records
     assert documents.equilibria_table(records + [{"id": "E0004"}]) == records + [{"id": "E0004"}]
     assert documents.unpack({"equilibria": records}) == {"equilibria": records}  # solve/4 form: as it is
+    assert documents.equilibria_records(documents.equilibria_table([])) == []  # nothing listed
 
 
 def test_from_reads_solve_5_and_solve_4_and_reproduces_ids_and_verdicts(p33, tmp_path):

@@ -29,7 +29,6 @@ SOLVE_SCHEMA = "nbody-eq/solve/5"
 SAVED_SCHEMAS = (SOLVE_SCHEMA, "nbody-eq/solve/4", "nbody-eq/solve/3", "nbody-eq/solve/2")
 DESCRIBE_SCHEMA = "nbody-eq/describe/1"
 BATCH_SCHEMA = "nbody-eq/batch/5"  # batch/4: its results were solve/4 documents
-BATCH_SCHEMAS = (BATCH_SCHEMA, "nbody-eq/batch/4")
 VALIDATE_SCHEMA = "nbody-eq/validate/1"
 DIGITS = 12
 CERTIFICATE_DIGITS = 3  # the certificate's bounds: rounded up (they stay bounds), round-off-level values
