@@ -5,6 +5,7 @@ what a long solve is doing."""
 import re
 import subprocess
 import sys
+from functools import partial
 from pathlib import Path
 
 import pytest
@@ -155,6 +156,24 @@ def test_item1_each_full_solve_is_announced_before_it_runs_and_accounted(pitchfo
     spent = result.event_solves
     assert [s.value for s in spent] == solved and len(set(solved)) == len(solved)  # each value once
     assert all(s.status == "ok" and s.seconds > 0 for s in spent)
+
+
+def test_item1_a_tracked_sample_at_a_stability_gap_is_continued_to_not_solved_again(monkeypatch):
+    """A stability gap whose ends were tracked (no solve of their own): their classes come from
+    continuing the solved sample their tracking started at (what tracking certified), not from a full
+    solve; the event is the one the full solves give."""
+    debra = str(ROOT / "configs" / "single-debra-delp.yaml")
+    make = partial(make_sweep, debra, ["bodies.body.inertia[1]=0.5:0.8:13"], Settings())
+    result = run_sweep(make())
+    samples = {s.values[0]: s for s in result.samples}
+    (e,) = result.events
+    assert e.kind == "stability" and e.confirmed
+    assert samples[result.samples[e.between[0]].values[0]].method == "tracked"  # the gap's lower end
+    assert not {s.value for s in result.event_solves} & set(samples)  # no sample solved again
+    monkeypatch.setattr(ev, "_tracked_ends", lambda *args: {})
+    solved = run_sweep(make())
+    assert {s.value for s in solved.event_solves} & set(samples)  # the old way: the end solved again
+    assert solved.events == result.events
 
 
 class OneAtATime:

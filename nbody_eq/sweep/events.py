@@ -552,6 +552,57 @@ def _stability_event(c: _Candidate, s_lo: Solution, s_hi: Solution) -> Event:
                  above, confirmed, k, (names[a], names[b]), c.extra["value"], note)
 
 
+# ------------------------------------------------------------------------------------------ tracked ends
+def _tracked_ends(problem: Problem, samples: Sequence[SampleRecord], known: Mapping[int, Solution],
+                  wanted: Sequence[int]) -> dict[float, Solution]:
+    """The classes at tracked samples (``wanted``, by index: ends of stability gaps that have no solve of
+    their own), continued again from the solved sample their tracking started at through the same
+    samples — milliseconds where a solve takes seconds.  Each is kept only when it reproduces the
+    sample's certified counts (in all, per family, per verdict); the others are left to a full solve.
+
+    Parameters
+    ----------
+    problem : Problem
+        The sweep's problem.
+    samples : sequence of SampleRecord
+        Its samples (one line).
+    known : mapping
+        The samples' own solves by index.
+    wanted : sequence of int
+        Indices of the samples to continue to.
+
+    Returns
+    -------
+    dict
+        Parameter value -> Solution (status ``ok``: tracked and certified, docs/sweep.md).
+    """
+    by_index = {r.index: r for r in samples}
+    build = _systems(problem)
+    out: dict[float, Solution] = {}
+    for i in sorted(set(wanted)):
+        rec = by_index.get(i)
+        a = rec.certified_by[0] if rec is not None and rec.certified_by else None
+        if rec is None or rec.method != "tracked" or a not in known or not known[a].usable:
+            continue
+        path = [by_index[j].values[0] for j in range(a, i + 1) if j in by_index]
+        if len(path) != i - a + 1:
+            continue
+        start = known[a]
+        branches = track.Branches.start(build(path[0]), start.rotations)
+        for p0, p1 in zip(path, path[1:], strict=False):
+            branches, failure = track.advance(branches, p0, p1, build)
+            if failure is not None:
+                break
+        else:
+            system = build(path[-1])
+            sol = Solution((path[-1],), "ok", None, True, (), branches.rotations, start.ids, start.families,
+                           np.asarray(track.verdicts(system, branches.rotations, branches.spectrum), np.int8),
+                           branches.spectrum.negative, problem.coordinate_of(system)(branches.rotations))
+            if _counts(sol) == rec.counts:
+                out[path[-1]] = sol
+    return out
+
+
 # ------------------------------------------------------------------------------------------ driver
 def gaps(samples: Sequence[SampleRecord], tol: float | None, rtol: float) -> list[Gap]:
     """The neighbouring pairs of usable samples between which something changes.
@@ -628,7 +679,13 @@ def locate_events(
     by_index = {s.index: s for s in samples}
     known = {by_index[i].values[0]: sol for i, sol in (solutions or {}).items() if i in by_index}
     solves = Solves(problem, executor, known, progress)
-    solves.get([x for g in todo for x in (g.lo, g.hi)], "locating events")  # ends without a solve
+    index_of = {s.values[0]: s.index for s in samples}
+    count_ends = {x for g in todo if g.kind == "count" for x in (g.lo, g.hi)}
+    tracked = [index_of[x] for g in todo if g.kind == "stability" for x in (g.lo, g.hi)
+               if x not in solves.known and x not in count_ends]
+    solves.known.update(_tracked_ends(problem, samples, {i: sol for i, sol in (solutions or {}).items()},
+                                      tracked))
+    solves.get([x for g in todo for x in (g.lo, g.hi)], "locating events")  # ends still without one
     found: dict[int, list[Event]] = {}
     candidates: dict[int, list[_Candidate]] = {}
     for k, g in enumerate(todo):
