@@ -1,5 +1,6 @@
 """A saved solve document (``nbody-eq solve --format json``) read back as a
-:class:`~nbody_eq.equilibria.enumerate.SolveResult` for ``--from``, trusting nothing in it.
+:class:`~nbody_eq.equilibria.enumerate.SolveResult` for ``--from``, trusting nothing in it (a solve/5
+document's table of equilibria is first unpacked into the solve/4 objects: :func:`documents.unpack`).
 
 The file is read with the limits of a configuration file (:func:`nbody_eq.config.read_bounded_text`:
 a regular file, at most MAX_SAVED_BYTES) and must be strict JSON (no NaN or Infinity, every number
@@ -90,7 +91,7 @@ def read_saved(path: str, system: System) -> SolveResult:
     Parameters
     ----------
     path : str
-        A ``solve --format json`` document (solve/3 or solve/2).
+        A ``solve --format json`` document (solve/5 down to solve/2).
     system : System
         The system it must belong to.
 

@@ -2,7 +2,9 @@
 
 The brackets come from the tracked branches, not from full solves (a continuation step costs
 milliseconds, a solve seconds); full solves are spent only on confirming each event at its bracket
-ends (the samples' own solves are reused).
+ends, each parameter value solved once (the samples' own solves are reused; a tracked sample at the end
+of a stability gap is continued to again from the sample its tracking started at, not solved).  Each
+full solve is announced before it starts (``Solves``), and every step of a bisection is reported.
 
 - **count events** (folds, pitchforks, other bifurcations): the number of classes (in all or in some
   family) differs between the samples.  The classes solved at each sample are continued towards the
