@@ -10,8 +10,8 @@
    the target is a ratio of at most 2.  Lists the events' full solves, slowest first (next to a
    pitchfork a solve is several times slower than at a sample), and the ratio without them.
 
-    python benchmarks/sweep.py [--part tracking|events|all] [--maps FILE ...] [--samples 200]
-                               [--anchor-every 8 16]
+    python benchmarks/sweep.py [--part tracking|events|all] [--maps FILE ...] [--repeat 3]
+                               [--samples 200] [--anchor-every 8 16]
 """
 
 from __future__ import annotations
@@ -64,15 +64,25 @@ def tracking(samples: int, anchor_every: list[int]) -> None:
               f"ratio {t_solved / t:.2f}x  counts identical: {same}")
 
 
-def events(maps: list[str]) -> None:
+def best_of(repeat: int, settings: Settings, vary: str, config: str):
+    """((least wall seconds, least CPU seconds), the result of the fastest run) of ``repeat`` runs: on a
+    shared machine the least time is the one least disturbed by other work."""
+    runs = [clocked(settings, vary, config) for _ in range(repeat)]
+    wall = min(w for (w, _), _ in runs)
+    cpu = min(c for (_, c), _ in runs)
+    return (wall, cpu), min(runs, key=lambda r: r[0][0])[1]
+
+
+def events(maps: list[str], repeat: int) -> None:
     for name, vary in EVENT_MAPS:
         if maps and name not in maps:
             continue
         config = str(CONFIGS / name)
-        print(f"nbody-eq sweep configs/{name} --vary '{vary}'  (vs the same with --no-events)")
+        print(f"nbody-eq sweep configs/{name} --vary '{vary}'  (vs the same with --no-events; "
+              f"the least of {repeat} runs each)")
         timed(Settings(events=False), vary.rsplit(":", 1)[0] + ":1", config)  # warm-up: caches, imports
-        (t_plain, c_plain), plain = clocked(Settings(events=False), vary, config)
-        (t_events, c_events), result = clocked(Settings(events=True), vary, config)
+        (t_plain, c_plain), plain = best_of(repeat, Settings(events=False), vary, config)
+        (t_events, c_events), result = best_of(repeat, Settings(events=True), vary, config)
         same = [s.counts for s in result.samples] == [s.counts for s in plain.samples]
         print(f"  --no-events: {t_plain:7.1f} s   with events: {t_events:7.1f} s   "
               f"ratio {t_events / t_plain:.2f}  (target <= 2)  samples identical: {same}")
@@ -97,9 +107,10 @@ def main() -> None:
                     help="the event maps to run, by config file name (default: all)")
     ap.add_argument("--samples", type=int, default=200)
     ap.add_argument("--anchor-every", type=int, nargs="+", default=[8, 16])
+    ap.add_argument("--repeat", type=int, default=3, help="runs of each event map; the least time counts")
     args = ap.parse_args()
     if args.part in ("events", "all"):
-        events(args.maps)
+        events(args.maps, args.repeat)
     if args.part in ("tracking", "all"):
         tracking(args.samples, args.anchor_every)
 
