@@ -1,5 +1,6 @@
 """A saved solve document (``nbody-eq solve --format json``) read back as a
-:class:`~nbody_eq.equilibria.enumerate.SolveResult` for ``--from``, trusting nothing in it.
+:class:`~nbody_eq.equilibria.enumerate.SolveResult` for ``--from``, trusting nothing in it (a solve/5
+document's table of equilibria is first unpacked into the solve/4 objects: :func:`documents.unpack`).
 
 The file is read with the limits of a configuration file (:func:`nbody_eq.config.read_bounded_text`:
 a regular file, at most MAX_SAVED_BYTES) and must be strict JSON (no NaN or Infinity, every number
@@ -46,7 +47,7 @@ from nbody_eq.equilibria.enumerate import (
 from nbody_eq.equilibria.equivalence import multiplicity
 from nbody_eq.errors import ConfigError
 from nbody_eq.model import System
-from nbody_eq.render.documents import SAVED_SCHEMAS, SOLVE_SCHEMA, fingerprint
+from nbody_eq.render.documents import SAVED_SCHEMAS, SOLVE_SCHEMA, TableError, fingerprint, unpack
 from nbody_eq.tolerances import RESIDUAL_TOL, ROTATION_TOL
 
 MAX_SAVED_BYTES = 256 * 2**20  # a solve document of MAX_EQUILIBRIA classes of a few bodies fits
@@ -90,7 +91,7 @@ def read_saved(path: str, system: System) -> SolveResult:
     Parameters
     ----------
     path : str
-        A ``solve --format json`` document (solve/3 or solve/2).
+        A ``solve --format json`` document (solve/5 down to solve/2).
     system : System
         The system it must belong to.
 
@@ -115,6 +116,13 @@ def read_saved(path: str, system: System) -> SolveResult:
         found = doc.get("schema") if isinstance(doc, dict) else type(doc).__name__
         raise ConfigError(f"expected a '{SOLVE_SCHEMA}' document (from 'nbody-eq solve FILE --format json'); "
                           f"found {str(found)[:60]!r}", file=path)
+    try:
+        doc = unpack(doc)  # solve/5 writes its equilibria as a table
+    except TableError as exc:
+        raise ConfigError(str(exc), file=path) from None
+    except RecursionError:
+        raise ConfigError("equilibria: not a solve document (its table is nested too deeply)", file=path) \
+            from None
     saved_system = doc.get("system") if isinstance(doc.get("system"), dict) else {}
     saved = saved_system.get("fingerprint")
     if saved != fingerprint(system):

@@ -2,7 +2,9 @@
 
 The brackets come from the tracked branches, not from full solves (a continuation step costs
 milliseconds, a solve seconds); full solves are spent only on confirming each event at its bracket
-ends (the samples' own solves are reused).
+ends, each parameter value solved once (the samples' own solves are reused; a tracked sample at the end
+of a stability gap is continued to again from the sample its tracking started at, not solved).  Each
+full solve is announced before it starts (``Solves``), and every step of a bisection is reported.
 
 - **count events** (folds, pitchforks, other bifurcations): the number of classes (in all or in some
   family) differs between the samples.  The classes solved at each sample are continued towards the
@@ -21,6 +23,7 @@ ends (the samples' own solves are reused).
 
 from __future__ import annotations
 
+import time
 from collections.abc import Callable, Mapping, Sequence
 from dataclasses import dataclass, field
 
@@ -60,14 +63,31 @@ def _counts(sol: Solution) -> Counts:
 
 
 # ------------------------------------------------------------------------------------------ solves
+@dataclass(frozen=True)
+class SolveSpent:
+    """One full solve the events ran: the parameter value, what it was for, its status and the wall
+    seconds from its submission to its result (with one worker: the solve's own time)."""
+
+    value: float
+    what: str
+    status: str
+    seconds: float
+
+
 class Solves:
     """Full solves of parameter values on the sweep's executor, each value solved once (the samples'
-    own solves are known from the start); ``progress`` hears of every batch."""
+    own solves are known from the start); ``progress`` hears of each solve before it starts and, with
+    several workers, of each that finishes; ``spent`` lists every solve run, in order of completion."""
 
     def __init__(self, problem: Problem, executor, known: Mapping[float, Solution], progress: Report | None):
         self.problem, self.ex, self.progress = problem, executor, progress
         self.known: dict[float, Solution] = dict(known)
-        self.count = 0  # solves run for the events
+        self.spent: list[SolveSpent] = []
+
+    @property
+    def count(self) -> int:
+        """Solves run for the events."""
+        return len(self.spent)
 
     def get(self, values: Sequence[float], what: str = "confirming events") -> list[Solution]:
         """The solutions at parameter values (solved in parallel where not known yet).
@@ -85,22 +105,31 @@ class Solves:
             One per value.
         """
         todo = sorted({float(v) for v in values if float(v) not in self.known})
-        pending = {}
-        for v in todo:
-            pending[self.ex.submit(solve_values, self.problem, (v,))] = v
-        done = 0
-        while pending:
-            if self.progress:
-                self.progress(f"sweep: {what}: full solve {done + 1}/{len(todo)}")
+        capacity = max(1, int(getattr(self.ex, "capacity", 1)))
+        pending: dict = {}
+        started, done = 0, 0
+        while todo or pending:
+            while todo and len(pending) < capacity:  # the serial executor solves in submit: say so first
+                v = todo.pop(0)
+                started += 1
+                self._say(f"sweep: {what}: full solve {started}/{started + len(todo)} at {v:.9g}"
+                          + (f" ({done} done)" if pending else ""))
+                pending[self.ex.submit(solve_values, self.problem, (v,))] = (v, time.perf_counter())
             for fut in self.ex.wait(list(pending)):
-                v = pending.pop(fut)
+                v, t0 = pending.pop(fut)
                 try:
                     self.known[v] = self.ex.result(fut)
                 except Exception as exc:  # noqa: BLE001 - a worker that died
                     self.known[v] = Solution((v,), "failed", f"the worker solving this value failed ({exc})")
+                self.spent.append(SolveSpent(v, what, self.known[v].status, time.perf_counter() - t0))
                 done += 1
-                self.count += 1
+                if pending or todo:
+                    self._say(f"sweep: {what}: {done} of {started + len(todo)} full solves done")
         return [self.known[float(v)] for v in values]
+
+    def _say(self, message: str) -> None:
+        if self.progress:
+            self.progress(message)
 
 
 class _Steps:
@@ -525,6 +554,57 @@ def _stability_event(c: _Candidate, s_lo: Solution, s_hi: Solution) -> Event:
                  above, confirmed, k, (names[a], names[b]), c.extra["value"], note)
 
 
+# ------------------------------------------------------------------------------------------ tracked ends
+def _tracked_ends(problem: Problem, samples: Sequence[SampleRecord], known: Mapping[int, Solution],
+                  wanted: Sequence[int]) -> dict[float, Solution]:
+    """The classes at tracked samples (``wanted``, by index: ends of stability gaps that have no solve of
+    their own), continued again from the solved sample their tracking started at through the same
+    samples — milliseconds where a solve takes seconds.  Each is kept only when it reproduces the
+    sample's certified counts (in all, per family, per verdict); the others are left to a full solve.
+
+    Parameters
+    ----------
+    problem : Problem
+        The sweep's problem.
+    samples : sequence of SampleRecord
+        Its samples (one line).
+    known : mapping
+        The samples' own solves by index.
+    wanted : sequence of int
+        Indices of the samples to continue to.
+
+    Returns
+    -------
+    dict
+        Parameter value -> Solution (status ``ok``: tracked and certified, docs/sweep.md).
+    """
+    by_index = {r.index: r for r in samples}
+    build = _systems(problem)
+    out: dict[float, Solution] = {}
+    for i in sorted(set(wanted)):
+        rec = by_index.get(i)
+        a = rec.certified_by[0] if rec is not None and rec.certified_by else None
+        if rec is None or rec.method != "tracked" or a not in known or not known[a].usable:
+            continue
+        path = [by_index[j].values[0] for j in range(a, i + 1) if j in by_index]
+        if len(path) != i - a + 1:
+            continue
+        start = known[a]
+        branches = track.Branches.start(build(path[0]), start.rotations)
+        for p0, p1 in zip(path, path[1:], strict=False):
+            branches, failure = track.advance(branches, p0, p1, build)
+            if failure is not None:
+                break
+        else:
+            system = build(path[-1])
+            sol = Solution((path[-1],), "ok", None, True, (), branches.rotations, start.ids, start.families,
+                           np.asarray(track.verdicts(system, branches.rotations, branches.spectrum), np.int8),
+                           branches.spectrum.negative, problem.coordinate_of(system)(branches.rotations))
+            if _counts(sol) == rec.counts:
+                out[path[-1]] = sol
+    return out
+
+
 # ------------------------------------------------------------------------------------------ driver
 def gaps(samples: Sequence[SampleRecord], tol: float | None, rtol: float) -> list[Gap]:
     """The neighbouring pairs of usable samples between which something changes.
@@ -571,6 +651,7 @@ def locate_events(
     executor,
     progress: Report | None = None,
     solutions: Mapping[int, Solution] | None = None,
+    spent: list[SolveSpent] | None = None,
 ) -> tuple[Event, ...]:
     """Every event of a one-parameter sweep, in parameter order.  Brackets come from continuation in this
     process; the confirming solves run on ``executor``, in parallel.
@@ -587,6 +668,8 @@ def locate_events(
         Receives short messages about long work.
     solutions : mapping, optional
         The sweep's own solves by sample index (reused; a gap end without one is solved again).
+    spent : list, optional
+        Receives a :class:`SolveSpent` for every full solve the events ran.
 
     Returns
     -------
@@ -598,7 +681,13 @@ def locate_events(
     by_index = {s.index: s for s in samples}
     known = {by_index[i].values[0]: sol for i, sol in (solutions or {}).items() if i in by_index}
     solves = Solves(problem, executor, known, progress)
-    solves.get([x for g in todo for x in (g.lo, g.hi)], "locating events")  # ends without a solve
+    index_of = {s.values[0]: s.index for s in samples}
+    count_ends = {x for g in todo if g.kind == "count" for x in (g.lo, g.hi)}
+    tracked = [index_of[x] for g in todo if g.kind == "stability" for x in (g.lo, g.hi)
+               if x not in solves.known and x not in count_ends]
+    solves.known.update(_tracked_ends(problem, samples, {i: sol for i, sol in (solutions or {}).items()},
+                                      tracked))
+    solves.get([x for g in todo for x in (g.lo, g.hi)], "locating events")  # ends still without one
     found: dict[int, list[Event]] = {}
     candidates: dict[int, list[_Candidate]] = {}
     for k, g in enumerate(todo):
@@ -634,6 +723,8 @@ def locate_events(
         except Exception as exc:  # noqa: BLE001
             found[k] = [_unlocated("bifurcation" if g.kind == "count" else "stability", g, exc)]
     events = [e for k in range(len(todo)) for e in found[k]]
+    if spent is not None:
+        spent.extend(solves.spent)
     return tuple(
         sorted(
             events, key=lambda e: (e.between, e.parameter if e.bracket[0] <= e.bracket[1] else -e.parameter)
