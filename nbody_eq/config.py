@@ -794,7 +794,7 @@ def _plain_yaml_problem(problem: str) -> str:
     for fragment, words in _PLAIN_YAML:
         if fragment in problem:
             char = re.search(r"found character (.+?) that", problem)
-            return words.format(char=f"a {char.group(1)} character" if char else "a character")
+            return words.replace("{char}", f"a {char.group(1)} character" if char else "a character")
     return problem
 
 
