@@ -54,6 +54,7 @@ from nbody_eq.model.as_built import State
 
 PERMUTATIONS = tuple(itertools.permutations(range(3)))  # σ: orbit axis a carries eigenvector σ(a)
 EIGENVECTOR_SWEEPS = 3  # refinements of the eigenvector bounds |w_l| ≤ Σ |N_lj| |w_j| / dist
+ISOLATION_TRIES = 4  # guesses of the eigenvalue radii ρ the bootstrap of _isolate tries
 
 
 def weights(sigma: tuple[int, ...]) -> np.ndarray:
@@ -97,32 +98,76 @@ def _rotate(X: Ball, Vh: np.ndarray, t: np.ndarray) -> Ball:
     return N + widen
 
 
-def eigen_enclosure(M: Ball, dM: Ball, d2M: Ball, Vh: np.ndarray) -> EigenEnclosure:
+def _eigenvector_bounds(off: np.ndarray, diag: Ball, lo: np.ndarray, hi: np.ndarray, u: np.ndarray
+                        ) -> np.ndarray:
+    """Tighter bounds u[b, k, l] ≥ |w_l| of the unit eigenvectors (w_k > 0) of every symmetric matrix with
+    off-diagonal |N_lj| ≤ ``off`` and diagonal in ``diag``, eigenvalue k in [lo_k, hi_k]: from
+    (λ_k − N_ll) w_l = Σ_{j≠l} N_lj w_j, |w_l| ≤ Σ_{j≠l} |N_lj| u_kj / dist(λ_k, N_ll)."""
+    above = lo[:, :, None] - diag.hi[:, None, :]  # [b, k, l]: λ_k above N_ll by this
+    below = diag.lo[:, None, :] - hi[:, :, None]
+    dist = np.nextafter(np.maximum(np.maximum(above, below), 0.0), 0.0)
+    with np.errstate(divide="ignore", invalid="ignore"):
+        for _ in range(EIGENVECTOR_SWEEPS):
+            num = np.einsum("blj,bkj->bkl", off, u) * (1.0 + 1e-12)  # Σ_{j≠l} |N_lj| u_kj
+            new = np.where(dist > 0.0, num / dist * (1.0 + 1e-12), np.inf)
+            new[:, np.arange(3), np.arange(3)] = 1.0
+            u = np.minimum(u, new)
+    return u
+
+
+def _isolate(diag: Ball, off: np.ndarray, start: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """(ρ, u, ok): |λ_k − N_kk| ≤ ρ_k for every matrix of the box, the eigenvector bounds u, and where
+    that is proven (the eigenvalues then lie in the disjoint intervals N_kk ± ρ_k: the gaps are proven).
+
+    A bootstrap: *if* every λ_k lay within ρ_k of N_kk with those intervals disjoint, the eigenvectors
+    would obey the bounds u (:func:`_eigenvector_bounds`) and λ_k = N_kk + Σ_{l≠k} N_kl w_l / w_k would lie
+    within ρ′_k of N_kk.  When ρ′ < ρ, |λ_k − N_kk| (continuous) cannot reach ρ_k along any segment from
+    the box's centre, where it is at most ``start`` < ρ (the centre's Gershgorin radii): so it never does.
+    Second order in N's off-diagonal, where Gershgorin's disjoint discs need it below half the gaps."""
+    B = diag.shape[0]
+    sep = np.maximum(np.maximum(diag.lo[:, :, None] - diag.hi[:, None, :],
+                                diag.lo[:, None, :] - diag.hi[:, :, None]), 0.0)
+    with np.errstate(divide="ignore", invalid="ignore"):
+        guess = np.where(np.eye(3, dtype=bool), 0.0, off * off / sep).sum(axis=-1)
+    rho = np.maximum(np.where(np.isfinite(guess), 2.0 * guess, np.inf), 2.0 * start)
+    done = np.zeros(B, bool)
+    out_rho, out_u = np.full((B, 3), np.inf), np.ones((B, 3, 3))
+    for _ in range(ISOLATION_TRIES):
+        lo, hi = np.nextafter(diag.lo - rho, -np.inf), np.nextafter(diag.hi + rho, np.inf)
+        disjoint = (hi[:, 0] < lo[:, 1]) & (hi[:, 1] < lo[:, 2])
+        u = _eigenvector_bounds(off, diag, lo, hi, np.ones((B, 3, 3)))
+        small = u * (1.0 - np.eye(3))
+        rest = (small * small).sum(axis=-1) * (1.0 + 1e-12)  # Σ_{l≠k} |w_l|² ≤ rest_k
+        good = np.all(np.isfinite(rest) & (rest < 1.0), axis=1)
+        with np.errstate(invalid="ignore"):
+            wkk_min = np.sqrt(np.where(good[:, None], 1.0 - rest, 1.0)) * (1.0 - 1e-12)
+            new = np.where(good[:, None], (off * small).sum(axis=-1) / wkk_min * (1.0 + 1e-12), np.inf)
+        proven = disjoint & good & np.all(new < rho, axis=1) & np.all(start < rho, axis=1) & ~done
+        out_rho[proven], out_u[proven] = new[proven], u[proven]
+        done |= proven
+        if done.all():
+            break
+        rho = np.where(np.isfinite(new), np.maximum(1.5 * new, 1.25 * rho), 4.0 * rho)
+    return out_rho, out_u, done
+
+
+def eigen_enclosure(M: Ball, dM: Ball, d2M: Ball, Vh: np.ndarray, centre: Ball | None = None
+                    ) -> EigenEnclosure:
     """λ_k, ∇λ_k, ∇²λ_k over each box (module docstring): M (B, 3, 3), dM (B, m, 3, 3), d2M (B, m, m, 3, 3)
-    enclosures over the boxes, V̂ (B, 3, 3) floating eigenvectors (columns) of M at their midpoints."""
-    B = M.shape[0]
+    enclosures over the boxes, V̂ (B, 3, 3) floating eigenvectors (columns) of M at their midpoints,
+    ``centre`` an enclosure of M at the midpoints (default: the boxes are points, M itself)."""
     t = _orthogonal_widening(Vh)
     N = _rotate(M, Vh, t)
     diag = Ball(np.diagonal(N.mid, axis1=-2, axis2=-1), np.diagonal(N.rad, axis1=-2, axis2=-1))
     off = N.mag * (1.0 - np.eye(3))
-    r = off.sum(axis=-1) * (1.0 + 1e-12)  # Gershgorin radii
-    lo, hi = diag.lo - r, diag.hi + r
-    lo, hi = np.nextafter(lo, -np.inf), np.nextafter(hi, np.inf)
-    ok = (hi[:, 0] < lo[:, 1]) & (hi[:, 1] < lo[:, 2])
+    Nc = N if centre is None else _rotate(centre, Vh, t)
+    start = (Nc.mag * (1.0 - np.eye(3))).sum(axis=-1) * (1.0 + 1e-12)  # the centre's Gershgorin radii
+    rho, u, ok = _isolate(diag, off, start)
+    lo, hi = np.nextafter(diag.lo - rho, -np.inf), np.nextafter(diag.hi + rho, np.inf)
+    lo, hi = np.where(ok[:, None], lo, 0.0), np.where(ok[:, None], hi, 0.0)
+    u = _eigenvector_bounds(off, diag, lo, hi, u)  # under the proven isolation, with the final ρ
     values = Ball.from_bounds(lo, hi)
-    # eigenvector bounds: u[b, k, l] ≥ |w_l| of the unit eigenvector w of λ_k (w_k > 0)
-    above = lo[:, :, None] - diag.hi[:, None, :]  # [b, k, l]: λ_k − N_ll from below
-    below = diag.lo[:, None, :] - hi[:, :, None]
-    dist = np.maximum(np.maximum(above, below), 0.0)
-    dist = np.nextafter(dist, 0.0)
-    u = np.ones((B, 3, 3))
-    with np.errstate(divide="ignore", invalid="ignore"):
-        for _ in range(EIGENVECTOR_SWEEPS):
-            # Σ_{j≠l} |N_lj| u_kj, for each (k, l)
-            num = np.einsum("blj,bkj->bkl", off, u) * (1.0 + 1e-12)
-            new = np.where(dist > 0.0, num / dist * (1.0 + 1e-12), np.inf)
-            new[:, np.arange(3), np.arange(3)] = 1.0
-            u = np.minimum(u, new)
+    B = M.shape[0]
     small = u.copy()
     small[:, np.arange(3), np.arange(3)] = 0.0
     rest = (small * small).sum(axis=-1) * (1.0 + 1e-12)  # Σ_{l≠k} |w_l|² ≤ rest_k
@@ -181,9 +226,10 @@ class Reduced:
     def enclose(self, X: Ball, sigma: tuple[int, ...]) -> tuple[Ball, Ball]:
         """(F_σ(X), ∇F_σ(X)) over the boxes X (B, m); whole lines where the gaps are not proven."""
         M, (Sg, SH) = self.terms(X, BALLS)
-        Mf, _ = self.terms(X.mid, FLOATS)
-        _, Vh = np.linalg.eigh(Mf.v)
-        eig = eigen_enclosure(M.v, M.g, M.H, Vh)
+        point = not np.any(X.rad)
+        Mc = M if point else self.terms(Ball(X.mid), BALLS)[0]
+        _, Vh = np.linalg.eigh(Mc.v.mid)
+        eig = eigen_enclosure(M.v, M.g, M.H, Vh, None if point else Mc.v)
         kappa = weights(sigma)
         F = (eig.gradient * kappa[None, :, None]).sum(axis=1) + Sg
         J = (eig.hessian * kappa[None, :, None, None]).sum(axis=1) + SH
