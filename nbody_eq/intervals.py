@@ -14,7 +14,7 @@ What is rigorous, and on what it rests:
   product).  Every radius is inflated by such a bound and rounded up by a relative margin
   (:data:`~nbody_eq.tolerances.INTERVAL_RADIUS_MARGIN` ulps) so that the radius' own rounding is
   covered.
-- ``sin cos sqrt arctan`` additionally assume numpy's libm is within
+- ``sin cos sqrt arctan atanc`` additionally assume numpy's libm is within
   :data:`~nbody_eq.tolerances.LIBM_ULPS` ulp of the exact value (true of glibc's double-precision
   routines, which are correctly rounded or within 1 ulp).
 - Underflow is covered by an absolute term of the smallest normal number per operation.
@@ -300,6 +300,58 @@ def sqrt(x: Ball) -> Ball:
 def arctan(x: Ball) -> Ball:
     """arctan over a Ball (monotone: the image of its bounds)."""
     return _monotone(np.arctan, x)
+
+
+ATANC_SERIES_BELOW = 0.25  # atanc by its power series below this t (the closed forms cancel there)
+ATANC_TERMS = 40  # terms of that series: the first omitted one is below 4⁻⁴⁰·(a few) < 10⁻²²
+
+
+def _atanc_points(t: np.ndarray, derivative: int) -> Ball:
+    """Enclosures of u^(d)(t), u(t) = arctan(√t)/√t, at exact float points t ≥ 0 (inf allowed: 0).
+
+    Below ATANC_SERIES_BELOW the alternating series u^(d)(t) = Σ_{n≥d} (−1)^n n!/(n−d)! t^(n−d)/(2n+1)
+    (terms decreasing: the first omitted one bounds the rest); above, the closed forms
+    u = arctan(s)/s (s = √t), u′ = (1/(1 + t) − u)/(2t), u″ = (−1/(1 + t)² − 3u′)/(2t), in Ball arithmetic."""
+    t = np.asarray(t, float)
+    small = t < ATANC_SERIES_BELOW
+    ts = Ball(np.where(small, t, 0.0))
+    top = derivative + ATANC_TERMS
+
+    def coefficient(n: int) -> float:
+        falling = float(np.prod(np.arange(n - derivative + 1, n + 1, dtype=float)))
+        return (-1.0) ** n * falling / (2 * n + 1)
+
+    series = Ball(np.full(t.shape, coefficient(top - 1)))
+    for n in range(top - 2, derivative - 1, -1):  # Horner in t
+        series = series * ts + coefficient(n)
+    tail = abs(coefficient(top)) * np.where(small, t, 0.0) ** ATANC_TERMS
+    series = _ball(series.mid, _up(series.rad + tail))
+    finite = np.isfinite(t)
+    tb = Ball(np.where(small | ~finite, 1.0, t))
+    s = sqrt(tb)
+    u = arctan(s) / s
+    a = (tb + 1.0).reciprocal()
+    closed = u
+    if derivative >= 1:
+        du = (a - u) / (tb * 2.0)
+        closed = du if derivative == 1 else (-(a.sqr()) - du * 3.0) / (tb * 2.0)
+    mid = np.where(small, series.mid, np.where(finite, closed.mid, 0.0))
+    rad = np.where(small, series.rad, np.where(finite, closed.rad, 0.0))
+    return _ball(mid, rad)
+
+
+def atanc(t: Ball, derivative: int = 0) -> Ball:
+    """u(t) = arctan(√t)/√t (u(0) = 1), or its ``derivative``-th derivative (0, 1, 2), over the
+    non-negative part of a Ball t.  u(t) = ∫₀¹ ds/(1 + t s²) is completely monotone ((−1)^d u^(d) ≥ 0
+    and decreasing), so each is monotone and its image is spanned by the values at the Ball's ends.
+    (The rotation angle of the Cayley vector g is 2 arctan|g| = 2|g| u(|g|²), a smooth function of g.)"""
+    if derivative not in (0, 1, 2):
+        raise ValueError("atanc: derivative must be 0, 1 or 2")
+    lo, hi = np.maximum(t.lo, 0.0), np.maximum(t.hi, 0.0)
+    at_lo, at_hi = _atanc_points(lo, derivative), _atanc_points(hi, derivative)
+    if derivative == 1:  # increasing (u′ < 0 rising to 0)
+        return Ball.from_bounds(at_lo.lo, at_hi.hi)
+    return Ball.from_bounds(at_hi.lo, at_lo.hi)  # u, u″ decreasing
 
 
 def square(x: Ball) -> Ball:

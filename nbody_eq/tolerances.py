@@ -331,3 +331,9 @@ LOG_SERIES_BELOW = 1e-4
 
 NORMAL_SNAP_TOL = 1e-15
 """A config's ``normal`` already principal to this (componentwise) is kept as typed, not snapped."""
+
+BALL_CHART_MARGIN = 0.0625
+"""The as-built certificate searches a ball joint's Cayley vector g (chart k: Cᵀ Q = D_k · Cay(g), D_k the
+180° turn about e_k, D_0 = I) in |g_i| ≤ 1 + this: the chart "q_k the largest component" of Cᵀ Q's
+quaternion is exactly |g_i| ≤ 1, widened so that equilibria on its faces lie strictly inside; their
+copies in the neighbouring charts are identified rigorously."""

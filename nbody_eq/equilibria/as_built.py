@@ -29,7 +29,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from nbody_eq.model import System
-from nbody_eq.model.as_built import HALF_TURNS, Mechanism, State, wrap
+from nbody_eq.model.as_built import HALF_TURNS, BallSpin, Mechanism, State, wrap
 from nbody_eq.tolerances import (
     AS_BUILT_DEDUPE_TOL,
     AS_BUILT_NEWTON_FD_STEP,
@@ -68,42 +68,128 @@ class AsBuiltSearch:
     spins: tuple[int, ...]  # tangent columns that are free spins (held at 0)
     singular: int  # converged points with an unexplained singular Hessian (a continuum not recognised)
     settled: bool  # the last QUIET_ROUNDS rounds of random starts found nothing new
+    ball_spins: tuple[BallSpin, ...] = ()  # ball-type joints whose leaf turns freely about a line
+
+
+def _leaf_beyond(mech: Mechanism, slot) -> int | None:
+    """The one body beyond a joint (seen from body 0), or None when more lie beyond it."""
+    body = np.flatnonzero(mech.beyond[slot.joint])
+    return int(body[0]) if len(body) == 1 else None
+
+
+def _axisymmetric_about(inertia: np.ndarray, h: np.ndarray) -> bool:
+    """h is a principal axis of ``inertia`` and the two moments across it are equal (relative to the
+    largest moment, within SPIN_RTOL)."""
+    scale = float(np.max(np.linalg.eigvalsh(inertia)))
+    Ih = inertia @ h
+    if np.linalg.norm(Ih - (h @ Ih) * h) > SPIN_RTOL * scale:
+        return False  # not a principal axis
+    moments = np.linalg.eigvalsh(inertia - (h @ Ih) * np.outer(h, h) - 1e3 * scale * np.outer(h, h))
+    return abs(moments[-1] - moments[-2]) <= SPIN_RTOL * scale
+
+
+def _unsprung(mech: Mechanism, slot) -> bool:
+    return not np.any(mech.spring[0][slot.column:slot.column + slot.size] > 0.0)
 
 
 def free_spin_columns(mech: Mechanism) -> tuple[int, ...]:
-    """Tangent columns of built hinges (no spring) whose farther body is axisymmetric about the hinge
-    axis, has every joint point on that axis, and carries nothing beyond it but that body."""
+    """Tangent columns that turn a body freely (held at 0 by the search and the certificate): a built
+    hinge (no spring) whose farther body is axisymmetric about the hinge axis, has every joint point on
+    that axis, and carries nothing beyond it but that body; and all three of an unsprung ball-type
+    joint whose farther body is a leaf with isotropic inertia and its CM at the joint point."""
     system = mech.system
     out = []
-    k, _ = mech.spring
+    tol = AS_BUILT_SPIN_AXIS_TOL * system.length_scale
     for slot in mech.slots:
         joint = system.joints[slot.joint]
-        if slot.kind != "angles" or joint.type != "hinge" or k[slot.column] != 0.0:
+        i = _leaf_beyond(mech, slot)
+        if i is None or not _unsprung(mech, slot):
             continue
-        body = [i for i in range(system.n) if mech.beyond[slot.joint, i]]
-        if len(body) != 1:
-            continue
-        i = body[0]
-        first, second = joint.bodies
-        h = joint.axes[0] if i == first else joint.built.T @ joint.axes[0]  # the axis in body i's axes
-        I = system.bodies[i].inertia
-        scale = float(np.max(np.linalg.eigvalsh(I)))
-        Ih = I @ h
-        if np.linalg.norm(Ih - (h @ Ih) * h) > SPIN_RTOL * scale:
-            continue  # not a principal axis
-        moments = np.linalg.eigvalsh(I - (h @ Ih) * np.outer(h, h) - 1e3 * scale * np.outer(h, h))
-        if abs(moments[-1] - moments[-2]) > SPIN_RTOL * scale:
-            continue  # not axisymmetric about h
-        pts = system.points_of[i][1:]
+        inertia = system.bodies[i].inertia
         p0 = joint.point_on(i)
-        off = pts - p0
-        tol = AS_BUILT_SPIN_AXIS_TOL * system.length_scale
+        if slot.kind == "attitude":
+            moments = np.linalg.eigvalsh(inertia)
+            if np.linalg.norm(p0) <= tol and moments[-1] - moments[0] <= SPIN_RTOL * moments[-1]:
+                out += list(range(slot.column, slot.column + 3))
+            continue
+        if joint.type != "hinge":
+            continue
+        first, _ = joint.bodies
+        h = joint.axes[0] if i == first else joint.built.T @ joint.axes[0]  # the axis in body i's axes
+        if not _axisymmetric_about(inertia, h):
+            continue
+        off = system.points_of[i][1:] - p0
         if np.max(np.linalg.norm(off - np.outer(off @ h, h), axis=1), initial=0.0) > tol:
             continue
         if np.linalg.norm(p0 - (p0 @ h) * h) > tol:
             continue  # the CM must lie on the hinge line too
         out.append(slot.column)
     return tuple(out)
+
+
+def free_spin_balls(mech: Mechanism, held: tuple[int, ...] = ()) -> tuple[BallSpin, ...]:
+    """The unsprung ball-type joints (not ``held`` whole) whose farther body is a leaf axisymmetric about
+    the line through the joint point and its CM (any line through the CM for a sphere; the symmetry axis
+    when the joint point is the CM): the leaf turns freely about that line (:class:`BallSpin`)."""
+    system = mech.system
+    tol = AS_BUILT_SPIN_AXIS_TOL * system.length_scale
+    out = []
+    for index, slot in enumerate(mech.slots):
+        i = _leaf_beyond(mech, slot)
+        if slot.kind != "attitude" or slot.column in held or i is None or not _unsprung(mech, slot):
+            continue
+        joint = system.joints[slot.joint]
+        inertia = system.bodies[i].inertia
+        p0 = joint.point_on(i)
+        if np.linalg.norm(p0) > tol:
+            line = -p0 / np.linalg.norm(p0)
+        else:
+            moments, vectors = np.linalg.eigh(inertia)
+            odd = 0 if moments[2] - moments[1] <= SPIN_RTOL * moments[2] else 2
+            line = vectors[:, odd]
+        if not _axisymmetric_about(inertia, line):
+            continue
+        leaf_first = joint.bodies[0] == i
+        built = np.eye(3) if joint.built is None else joint.built
+        axis = built.T @ line if leaf_first else line
+        out.append(BallSpin(index, axis / np.linalg.norm(axis), leaf_first, i))
+    return tuple(out)
+
+
+def canonical(mech: Mechanism, state: State, ball_spins: tuple[BallSpin, ...]) -> State:
+    """Each state with every freely spinning ball turned to the swing of its circle (one representative
+    per continuum, so that the search's points on it are one)."""
+    if not ball_spins or not len(state):
+        return state
+    relative = state.relative.copy()
+    for spin in ball_spins:
+        slot = mech.slots[spin.slot]
+        joint = mech.system.joints[slot.joint]
+        C = np.eye(3) if joint.built is None else joint.built
+        relative[:, slot.index] = C @ spin.canonical(C.T @ relative[:, slot.index])
+    return State(state.root, state.angles, relative)
+
+
+def _spin_directions(mech: Mechanism, state: State, ball_spins: tuple[BallSpin, ...]) -> np.ndarray:
+    """(N, dim, s): each freely spinning ball's direction in the tangent coordinates (unit)."""
+    out = np.zeros((len(state), mech.dim, len(ball_spins)))
+    for c, spin in enumerate(ball_spins):
+        slot = mech.slots[spin.slot]
+        out[:, slot.column:slot.column + 3, c] = spin.tangent(state.relative[:, slot.index],
+                                                              mech.system.joints[slot.joint].built)
+    return out
+
+
+def _without_spins(H: np.ndarray, g: np.ndarray | None, D: np.ndarray
+                   ) -> tuple[np.ndarray, np.ndarray | None]:
+    """H and g with the spin directions D (N, f, s) (orthonormal) projected out, H made regular there:
+    Π H Π + D Dᵀ·max|H| and Π g, Π = I − D Dᵀ."""
+    if D.shape[2] == 0:
+        return H, g
+    DD = D @ np.swapaxes(D, 1, 2)
+    Pi = np.eye(H.shape[1]) - DD
+    scale = np.max(np.abs(H), axis=(1, 2))[:, None, None]
+    return Pi @ H @ Pi + DD * scale, None if g is None else (Pi @ g[:, :, None])[:, :, 0]
 
 
 def angle_box(mech: Mechanism) -> tuple[np.ndarray, np.ndarray]:
@@ -171,10 +257,10 @@ def _starts(mech: Mechanism, rng: np.random.Generator, spins: tuple[int, ...], g
     return State(np.broadcast_to(np.eye(3), (m, 3, 3)).copy(), angles, relative)
 
 
-def newton(mech: Mechanism, state: State, *, frozen: tuple[int, ...] = (), iters: int = NEWTON_ITERS
-           ) -> tuple[State, np.ndarray]:
-    """Newton's method on ∇V = 0 from every state (coordinates ``frozen`` held); returns the final
-    states and their relative residuals."""
+def newton(mech: Mechanism, state: State, *, frozen: tuple[int, ...] = (), iters: int = NEWTON_ITERS,
+           ball_spins: tuple[BallSpin, ...] = ()) -> tuple[State, np.ndarray]:
+    """Newton's method on ∇V = 0 from every state (coordinates ``frozen`` held, no step along the
+    ``ball_spins``); returns the final states and their relative residuals."""
     free = np.array([c for c in range(mech.dim) if c not in frozen])
     residual = mech.residual(state)
     for _ in range(iters):
@@ -185,6 +271,7 @@ def newton(mech: Mechanism, state: State, *, frozen: tuple[int, ...] = (), iters
         g_all = mech.gradient(sub)
         g = g_all[:, free]
         H = mech.hessian(sub, AS_BUILT_NEWTON_FD_STEP, central=False, gradient=g_all)[:, free][:, :, free]
+        H, g = _without_spins(H, g, _spin_directions(mech, sub, ball_spins)[:, free])
         try:
             step = -np.linalg.solve(H + AS_BUILT_NEWTON_RIDGE * np.eye(len(free)), g[:, :, None])[:, :, 0]
         except np.linalg.LinAlgError:
@@ -237,12 +324,13 @@ def search(system: System, *, seed: int = 0) -> AsBuiltSearch:
     mech = Mechanism(system)
     rng = np.random.default_rng(seed)
     spins = free_spin_columns(mech)
+    balls = free_spin_balls(mech, spins)
     found, starts, quiet = None, 0, 0
     for round_ in range(MAX_ROUNDS):
         batch = _aligned_roots(mech, _starts(mech, rng, spins, grid=round_ == 0))
         starts += len(batch)
-        state, residual = newton(mech, batch, frozen=spins)
-        new = _wrap(state.take(residual < RESIDUAL_TOL))
+        state, residual = newton(mech, batch, frozen=spins, ball_spins=balls)
+        new = canonical(mech, _wrap(state.take(residual < RESIDUAL_TOL)), balls)
         before = 0 if found is None else len(found)
         merged = new if found is None else State.concat([found, new])
         found = dedupe(mech, sign_images(dedupe(mech, merged))) if len(merged) else merged
@@ -250,16 +338,18 @@ def search(system: System, *, seed: int = 0) -> AsBuiltSearch:
         if quiet >= QUIET_ROUNDS:
             break
     # polish once more (the images are exact, the wrap too) and verify
-    found, residual = newton(mech, found, frozen=spins, iters=3)
-    found = found.take(residual < RESIDUAL_TOL)
+    found, residual = newton(mech, found, frozen=spins, iters=3, ball_spins=balls)
+    found = canonical(mech, found.take(residual < RESIDUAL_TOL), balls)
+    found = found.take(mech.residual(found) < RESIDUAL_TOL)
     singular = 0
     if len(found):
         free = [c for c in range(mech.dim) if c not in spins]
-        H = mech.hessian(found)[:, free][:, :, free]
+        H, _ = _without_spins(mech.hessian(found)[:, free][:, :, free], None,
+                              _spin_directions(mech, found, balls)[:, free])
         ev = np.linalg.eigvalsh(H)
         scale = np.maximum(np.max(np.abs(ev), axis=1), TINY)
         singular = int(np.sum(np.min(np.abs(ev), axis=1) < AS_BUILT_SINGULAR_RTOL * scale))
-    return AsBuiltSearch(mech, found, starts, spins, singular, quiet >= QUIET_ROUNDS)
+    return AsBuiltSearch(mech, found, starts, spins, singular, quiet >= QUIET_ROUNDS, balls)
 
 
 # ----------------------------------------------------------------------------------------- the solve
@@ -309,7 +399,8 @@ def solve_as_built(system: System, *, seed: int = 0, stability: bool = True,
     from nbody_eq.stability.as_built import joint_loads, verdicts
 
     loads = joint_loads(system, mech, reps) if count else []
-    judged = verdicts(system, mech, reps, found.spins) if (stability and count) else [None] * count
+    judged = verdicts(system, mech, reps, found.spins, found.ball_spins) if (stability and count) \
+        else [None] * count
     off = inertia_off_diagonality(system, R) if len(states) else np.zeros(0)
     equilibria = []
     for rank, c in enumerate(order):
@@ -319,7 +410,7 @@ def solve_as_built(system: System, *, seed: int = 0, stability: bool = True,
         equilibria.append(Equilibrium(
             id=canonical_id(rank), rotations=Rk,
             families=tuple(f for f, m in zip(FAMILIES, union[c], strict=True) if m),
-            multiplicity="continuous" if found.spins else int(sizes[c]),
+            multiplicity="continuous" if found.spins or found.ball_spins else int(sizes[c]),
             residual=float(residual[idx]), off_diagonality=float(off[idx]), branch=MODEL,
             stability=judged[c], joints=tuple(loads[c]), certificate=records[idx]))
     settled = "until rounds of new starts found nothing new" if found.settled else \
@@ -332,7 +423,12 @@ def solve_as_built(system: System, *, seed: int = 0, stability: bool = True,
         family=MODEL, branch=MODEL, kind="free spin",
         description=f"{MODEL}: every equilibrium listed stands for a circle of them — body "
                     f"'{system.bodies[_body(mech, c)].name}' turns freely about its hinge axis",
-        details={"joint_coordinate": mech.names[c]}) for c in found.spins)
+        details={"joint_coordinate": mech.names[c]}) for c in found.spins) + tuple(Continuum(
+        family=MODEL, branch=MODEL, kind="free spin",
+        description=f"{MODEL}: every equilibrium listed stands for a circle of them — body "
+                    f"'{system.bodies[b.body].name}' turns freely about the line through its joint "
+                    f"'{system.joints[mech.slots[b.slot].joint].name}' and its centre of mass",
+        details={"joint": system.joints[mech.slots[b.slot].joint].name}) for b in found.ball_spins)
     diagnostics = [f"{MODEL}: {reason}"] if reason else []
     if found.singular:
         diagnostics.append(f"{MODEL}: {found.singular} equilibrium point(s) with a singular Hessian that is "
@@ -377,7 +473,7 @@ def prove_all(found: AsBuiltSearch, progress: Callable[[str], None] | None = Non
     proven = sum(r["method"] == "krawczyk" for r in records)
     account = (f"each listed equilibrium is proven by the Krawczyk test: {proven} of {len(records)} attitude "
                f"tuples, {distinct} proven distinct" + (f"; {why_not}" if why_not else ""))
-    size = found.mechanism.dim - len(found.spins)
+    size = found.mechanism.dim - len(found.spins) - len(found.ball_spins)
     if why_not is not None:
         return Proof(found.states, records, distinct, False, account)
     if size > CERTIFY_MAX_COORDINATES:
@@ -387,7 +483,8 @@ def prove_all(found: AsBuiltSearch, progress: Callable[[str], None] | None = Non
     if progress:
         progress(f"{MODEL}: Krawczyk branch and prune over {size} chart coordinates")
     try:
-        cert = certify(found.mechanism.system, frozen=found.spins, max_boxes=CERTIFY_BOXES)
+        cert = certify(found.mechanism.system, frozen=found.spins, max_boxes=CERTIFY_BOXES,
+                       ball_spins=found.ball_spins)
     except NotCertifiable as exc:  # pragma: no cover - prove() said it is covered
         return Proof(found.states, records, distinct, False, f"{account}; {exc}")
     boxes = cert.outcome.processed
@@ -429,7 +526,7 @@ def prove(found: AsBuiltSearch) -> tuple[list[dict], int, str | None]:
 
     none = {"method": "none", "alpha": None, "beta": None, "gamma": None, "radius": None, "real": "numerical"}
     try:
-        form = Formulation.of(found.mechanism, found.spins)
+        form = Formulation.of(found.mechanism, found.spins, found.ball_spins)
     except NotCertifiable as exc:
         return [dict(none) for _ in range(len(found.states))], 0, str(exc)
     if len(found.states) == 0:

@@ -37,12 +37,13 @@ import numpy as np
 
 from nbody_eq.equilibria.as_built_jets import BALLS, FLOATS, Jet, Numbers, stack
 from nbody_eq.krawczyk import Outcome
-from nbody_eq.model.as_built import HALF_TURNS, Mechanism, State, wrap
+from nbody_eq.model.as_built import HALF_TURNS, BallSpin, Mechanism, Slot, State, wrap
 from nbody_eq.model.so3 import skew
-from nbody_eq.tolerances import ANGLE_MARGIN, CHART_MARGIN, CHART_REGION_MARGIN, EPS
+from nbody_eq.tolerances import ANGLE_MARGIN, BALL_CHART_MARGIN, CHART_MARGIN, CHART_REGION_MARGIN, EPS
 
 GRAVITY_WEIGHTS = np.diag([0.0, 1.0, -3.0])  # G = R_0ᵀ diag(0, 1, −3) R_0
 TURN_AXES = np.eye(3)  # the 180° turns of the whole system: about x1, x2, x3
+BALL_CHART_STRIDE = 4.0  # a ball's chart k lives at g_1 + k·this (the charts' boxes side by side, apart)
 
 
 class NotCertifiable(Exception):
@@ -94,16 +95,22 @@ class Formulation:
 
     mech: Mechanism
     columns: tuple[int, ...]
+    ball_spins: tuple[BallSpin, ...] = ()
 
     @staticmethod
-    def of(mech: Mechanism, frozen: tuple[int, ...] = ()) -> Formulation:
-        """The formulation of ``mech`` (free-spin columns ``frozen`` held at 0); raises
-        :class:`NotCertifiable` for ball-type joints (a free or a built ball joint)."""
-        balls = [mech.system.joints[s.joint].name for s in mech.slots if s.kind == "attitude"]
-        if balls:
-            raise NotCertifiable(f"joint(s) {', '.join(balls)} turn freely in 3-D (a ball joint, or a joint "
-                                 "without 'built'): the certificate covers built hinges and universal joints")
-        return Formulation(mech, tuple(c for c in range(3, mech.dim) if c not in frozen))
+    def of(mech: Mechanism, frozen: tuple[int, ...] = (), ball_spins: tuple[BallSpin, ...] = ()
+           ) -> Formulation:
+        """The formulation of ``mech``: free-spin columns ``frozen`` held at 0 (a ball-type joint held at
+        Q = C as a whole), each of the ``ball_spins`` by the two coordinates of its swing (its spin
+        held); raises :class:`NotCertifiable` for a ball with only some of its coordinates held."""
+        for slot in mech.slots:
+            held = [c for c in range(slot.column, slot.column + slot.size) if c in frozen]
+            if slot.kind == "attitude" and 0 < len(held) < slot.size:
+                raise NotCertifiable(f"joint {mech.system.joints[slot.joint].name}: the certificate holds a "
+                                     "ball joint only as a whole")
+        swing_only = {mech.slots[b.slot].column + 2 for b in ball_spins}  # the spin's third coordinate
+        kept = tuple(c for c in range(3, mech.dim) if c not in frozen and c not in swing_only)
+        return Formulation(mech, kept, tuple(ball_spins))
 
     @property
     def n(self) -> int:
@@ -111,28 +118,104 @@ class Formulation:
 
     @property
     def names(self) -> list[str]:
-        return ["v1", "v2", "v3"] + [self.mech.names[c] for c in self.columns]
+        """A name per variable: v1…v3, the joint angles, a ball's Cayley vector g (its chart k shifts g1 by
+        k·BALL_CHART_STRIDE)."""
+        out = ["v1", "v2", "v3"]
+        for c in self.columns:
+            slot = self._slot(c)
+            name = self.mech.system.joints[slot.joint].name
+            if slot.kind == "angles":
+                out.append(self.mech.names[c])
+            else:
+                out.append(f"{name}.{'swing' if self._spin_of(slot) else 'g'}{c - slot.column + 1}")
+        return out
 
     @property
     def springs(self) -> tuple[np.ndarray, np.ndarray]:
-        """(k, rest) per angle variable."""
+        """(k, rest) per joint variable (a ball's k per axis of its rotation vector, rest 0)."""
         k, rest = self.mech.spring
         cols = list(self.columns)
         return k[cols], rest[cols]
 
     @property
+    def is_angle(self) -> np.ndarray:
+        """Which joint variables are hinge or universal angles (the others: balls' Cayley vectors)."""
+        return np.array([self._slot(c).kind == "angles" for c in self.columns], bool)
+
+    @property
     def periodic(self) -> np.ndarray:
         """Which variables are angles without a spring (V 2π-periodic in them)."""
         k, _ = self.springs
-        return np.concatenate([np.zeros(3, bool), k == 0.0])
+        return np.concatenate([np.zeros(3, bool), (k == 0.0) & self.is_angle])
+
+    def _ball_slots(self) -> list[tuple[Slot, int]]:
+        """The ball-type joints with three variables: (slot, index of its first one among the joint
+        variables)."""
+        where = {c: j for j, c in enumerate(self.columns)}
+        return [(s, where[s.column]) for s in self.mech.slots
+                if s.kind == "attitude" and s.column in where and self._spin_of(s) is None]
+
+    def _spin_slots(self) -> list[tuple[BallSpin, Slot, int]]:
+        """The freely spinning balls: (spin, slot, index of its first swing variable)."""
+        where = {c: j for j, c in enumerate(self.columns)}
+        return [(b, self.mech.slots[b.slot], where[self.mech.slots[b.slot].column]) for b in self.ball_spins]
+
+    def _spin_of(self, slot: Slot) -> BallSpin | None:
+        return next((b for b in self.ball_spins if self.mech.slots[b.slot] is slot), None)
+
+    def _ball_sprung(self, slot: Slot) -> bool:
+        return bool(np.any(self.mech.spring[0][slot.column:slot.column + 3] > 0))
+
+    def _pieces(self) -> list[tuple[list[int], np.ndarray, np.ndarray]]:
+        """Per joint: (its variables' indices among the joint ones, low (p, size), high): the boxes whose
+        union holds its coordinates at every critical point.  An angle: one box (module docstring).  A
+        ball: its charts k = 0…3 side by side (g_1 shifted by k·BALL_CHART_STRIDE), each |g_i| ≤ 1 +
+        BALL_CHART_MARGIN; with a spring, charts 1–3 cut at g_k = 0, the cut locus |φ| = π where the
+        spring's energy is not smooth (each half has its own smooth formula)."""
+        k, rest = self.springs
+        side = 1.0 + BALL_CHART_MARGIN
+        balls = {slot.column: (slot, j) for slot, j in self._ball_slots()}
+        spins = {slot.column for _, slot, _ in self._spin_slots()}
+        out = []
+        for j, c in enumerate(self.columns):
+            if c in spins:  # a swing: charts 0 and 1 side by side
+                lows = np.array([[-side + chart * BALL_CHART_STRIDE, -side] for chart in (0, 1)])
+                out.append(([j, j + 1], lows, lows + 2.0 * side))
+            elif c in balls:
+                slot, _ = balls[c]
+                lows, highs = [], []
+                for chart in range(4):
+                    lo, hi = np.full(3, -side), np.full(3, side)
+                    lo[0] += chart * BALL_CHART_STRIDE
+                    hi[0] += chart * BALL_CHART_STRIDE
+                    if chart and self._ball_sprung(slot):
+                        a, b = lo.copy(), hi.copy()
+                        cut = chart * BALL_CHART_STRIDE if chart == 1 else 0.0
+                        a[chart - 1], b[chart - 1] = cut, cut
+                        lows += [lo, b]
+                        highs += [a, hi]
+                    else:
+                        lows.append(lo)
+                        highs.append(hi)
+                out.append(([j, j + 1, j + 2], np.array(lows), np.array(highs)))
+            elif self._slot(c).kind == "angles":
+                lo = rest[j] - math.pi if k[j] > 0 else -math.pi - ANGLE_MARGIN
+                hi = rest[j] + math.pi if k[j] > 0 else math.pi + ANGLE_MARGIN
+                out.append(([j], np.array([[lo]]), np.array([[hi]])))
+        return out
 
     def domain(self) -> tuple[np.ndarray, np.ndarray]:
-        """(low, high) of the search box (module docstring)."""
-        k, rest = self.springs
+        """(low, high): the bounding box of the search domain (module docstring; with ball joints the
+        domain is the union of :meth:`boxes`)."""
+        low, high = self.boxes()
+        return low.min(axis=0), high.max(axis=0)
+
+    def boxes(self) -> tuple[np.ndarray, np.ndarray]:
+        """(low, high) (k, n): the search boxes, root attitude × :meth:`joint_boxes`."""
+        jlo, jhi = self.joint_boxes()
         side = math.sqrt(0.5) + CHART_MARGIN
-        low = np.concatenate([np.full(3, -side), np.where(k > 0, rest - math.pi, -math.pi - ANGLE_MARGIN)])
-        high = np.concatenate([np.full(3, side), np.where(k > 0, rest + math.pi, math.pi + ANGLE_MARGIN)])
-        return low, high
+        root = np.full((len(jlo), 3), side)
+        return np.concatenate([-root, jlo], axis=1), np.concatenate([root, jhi], axis=1)
 
     @staticmethod
     def in_region(low: np.ndarray, high: np.ndarray) -> np.ndarray:
@@ -176,20 +259,95 @@ class Formulation:
     def joint_terms(self, theta, nums: Numbers = FLOATS) -> tuple[Jet, Jet]:
         """(M, S): jets over the joint variables θ (B, m) — points or boxes of number type ``nums`` — of
         the frozen system's matrix M(θ) (V = −½⟨M, G⟩ + S, module docstring) and of the springs' energy
-        S(θ) = ½ Σ_s k_s (θ_s − rest_s)²; both over ω0², in the nondimensional units."""
+        S(θ) = ½ Σ_s k_s (θ_s − rest_s)² + Σ_balls ½ Σ_i k_i φ_i²; both over ω0², in the nondimensional
+        units.  A box of a sprung ball that straddles its cut locus is not enclosed (S: the whole line)."""
         var = Jet.variables(theta, nums)
         k, rest = self.springs
         S = var[0].constant_like(0.0)
         for j, (kj, rj) in enumerate(zip(k, rest, strict=True)):
-            if kj:
+            if kj and self.is_angle[j]:
                 S = S + (var[j] - float(rj)).square().scale(0.5 * float(kj))
-        return self._M(var), S
+        one = var[0].constant_like(np.eye(3))
+        balls = {}  # Cᵀ Q of each ball with variables, by its first column
+        for slot, j in self._ball_slots():
+            chart, g = _ball_chart(var[j:j + 3])
+            balls[slot.column] = self._cayley(g, one).rows_matmul(HALF_TURNS[chart])
+            if self._ball_sprung(slot):
+                S = S + self._ball_spring(chart, g, self.mech.spring[0][slot.column:slot.column + 3])
+        for spin, slot, j in self._spin_slots():
+            chart, (a, b) = _ball_chart(var[j:j + 2])
+            e, f = spin.frame
+            S_ = self._cayley([a.scale(e[i]) + b.scale(f[i]) for i in range(3)], one)
+            E = np.where(chart[:, None, None] == 1, spin.flip, np.eye(3))
+            balls[slot.column] = S_.rows_matmul(E) if spin.leaf_first else S_.T.rows_matmul(E).T
+        return self._M(var, balls), S
 
     def joint_boxes(self) -> tuple[np.ndarray, np.ndarray]:
         """(low, high) (k, m): boxes of the joint variables whose union holds every critical point's
-        joint coordinates (one box today: :meth:`domain`'s angle part)."""
-        low, high = self.domain()
-        return low[None, 3:], high[None, 3:]
+        joint coordinates: the product of every joint's pieces (:meth:`_pieces`)."""
+        import itertools
+
+        pieces = self._pieces()
+        m = len(self.columns)
+        lows, highs = [], []
+        for choice in itertools.product(*(range(len(p[1])) for p in pieces)):
+            lo, hi = np.zeros(m), np.zeros(m)
+            for (idx, plo, phi), c in zip(pieces, choice, strict=True):
+                lo[idx], hi[idx] = plo[c], phi[c]
+            lows.append(lo)
+            highs.append(hi)
+        return np.array(lows).reshape(-1, m), np.array(highs).reshape(-1, m)
+
+    @staticmethod
+    def _ball_spring(chart: np.ndarray, g: list[Jet], k: np.ndarray) -> Jet:
+        """½ Σ_i k_i φ_i², φ the rotation vector (|φ| ≤ π) of Cᵀ Q = D_k · Cay(g) (docs/physics.md).
+
+        Chart 0: φ = 2 u(|g|²) g, u(t) = arctan(√t)/√t.  Chart k: the quaternion of Cᵀ Q is
+        ∓(−g_k, e_k + e_k × g)/√(1 + |g|²), the sign σ = sign(−g_k) making its scalar part ≥ 0; with
+        w = (1 + |g|² − g_k²)^(−½), |φ| = π + 2σ arctan(g_k w) and φ = σ |φ| w (e_k + e_k × g) — smooth on
+        each side of the cut locus g_k = 0, where a box that straddles it is not enclosed."""
+        nums = g[0].nums
+        t = g[0].square() + g[1].square() + g[2].square()
+        u = t.atanc().scale(2.0)
+        S0 = None
+        for i in range(3):
+            term = g[i].mul(u).square().scale(0.5 * float(k[i]))
+            S0 = term if S0 is None else S0 + term
+        which = np.where(chart == 0, 1, chart)  # chart 0's rows: any k (the result is not used there)
+        onehot = np.eye(3)[which - 1]
+        gk = g[0].rows(onehot[:, 0]) + g[1].rows(onehot[:, 1]) + g[2].rows(onehot[:, 2])
+        across = g[0].square().rows(1.0 - onehot[:, 0]) + g[1].square().rows(1.0 - onehot[:, 1]) \
+            + g[2].square().rows(1.0 - onehot[:, 2])
+        w = (across + 1.0).rsqrt()
+        middle = gk.v.mid if nums is BALLS else gk.v
+        sigma = np.where(middle <= 0.0, 1.0, -1.0)
+        length = gk.mul(w).arctan().rows(2.0 * sigma) + math.pi  # |φ|
+        lw = length.mul(w)
+        if np.all(k == k[0]):  # isotropic: Σ_i c_i² = 1/w², so S = ½ k |φ|²
+            Sk = length.square().scale(0.5 * float(k[0]))
+        else:
+            E = np.stack([skew(np.eye(3)[c - 1]) for c in which])  # e_k ×
+            Sk = None
+            for i in range(3):
+                c_i = g[0].rows(E[:, i, 0]) + g[1].rows(E[:, i, 1]) + g[2].rows(E[:, i, 2]) \
+                    + onehot[:, i]
+                term = lw.mul(c_i).square().scale(0.5 * float(k[i]))
+                Sk = term if Sk is None else Sk + term
+        S = S0.where(chart == 0, Sk)
+        if nums is BALLS:
+            straddles = (chart > 0) & (gk.v.lo < 0.0) & (gk.v.hi > 0.0)
+            if straddles.any():
+                S = S.unknown(straddles)
+        return S
+
+    @staticmethod
+    def _cayley(g: list[Jet], one: Jet) -> Jet:
+        """Cay(g) = I + 2 (g̃ + g̃²)/(1 + |g|²): the rotation of the quaternion (1, g)/√(1 + |g|²)."""
+        zero = g[0].scale(0.0)
+        K = stack([stack([zero, -g[2], g[1]], axis=-1), stack([g[2], zero, -g[0]], axis=-1),
+                   stack([-g[1], g[0], zero], axis=-1)], axis=-2)
+        r = (g[0].square() + g[1].square() + g[2].square() + 1.0).reciprocal().scale(2.0)
+        return one + (K + K @ K).times_scalar(r)
 
     def _G(self, var: list[Jet]) -> Jet:
         """G = R_0ᵀ diag(0, 1, −3) R_0, R_0 = (1 − 2 vᵀv) I + 2 v vᵀ + 2 q_0 ṽ, q_0 = √(1 − vᵀv)."""
@@ -216,18 +374,27 @@ class Formulation:
         R = stack(entries, axis=-2)
         return (R.T @ GRAVITY_WEIGHTS) @ R
 
-    def _M(self, var: list[Jet]) -> Jet:
-        """M(θ) = Σ_ij P_i A_ij P_jᵀ, P_i body i's attitude in body 0's axes."""
+    def _M(self, var: list[Jet], balls: dict | None = None) -> Jet:
+        """M(θ) = Σ_ij P_i A_ij P_jᵀ, P_i body i's attitude in body 0's axes; ``balls``: the jet of Cᵀ Q
+        of every ball-type joint with variables (by its first column)."""
         mech, system = self.mech, self.mech.system
+        balls = balls or {}
         where = {c: j for j, c in enumerate(self.columns)}
         one = var[0].constant_like(np.eye(3))
         P = [None] * system.n
         P[0] = one
         for a, near, far in mech.order:
             slot, joint = mech.slots[a], system.joints[a]
-            rel = self._rot(var, where, slot.column, joint.axes[0], one) @ joint.built
-            if joint.type == "universal":
-                rel = rel @ self._rot(var, where, slot.column + 1, joint.axes[1], one)
+            built = np.eye(3) if joint.built is None else joint.built
+            if slot.kind == "attitude":
+                if slot.column in balls:
+                    rel = balls[slot.column].rmatmul(built)
+                else:  # held at Q = C
+                    rel = one @ built
+            else:
+                rel = self._rot(var, where, slot.column, joint.axes[0], one) @ joint.built
+                if joint.type == "universal":
+                    rel = rel @ self._rot(var, where, slot.column + 1, joint.axes[1], one)
             rel = rel if joint.bodies[0] == near else rel.T
             P[far] = rel if near == 0 else P[near] @ rel  # P_0 = I
         Pstack = stack(P, axis=-3).tail_transpose((1, 0, 2)).tail_reshape((3, 3 * system.n))
@@ -269,30 +436,102 @@ class Formulation:
 
     # ------------------------------------------------------------------ states
     def state(self, x: np.ndarray) -> State:
-        """The mechanism's states at the points x (B, n) (held coordinates 0, angles wrapped)."""
+        """The mechanism's states at the points x (B, n) (held coordinates 0 or Q = C, angles wrapped)."""
         x = np.atleast_2d(np.asarray(x, float))
-        angles = np.zeros((len(x), self.mech.n_angles))
+        mech = self.mech
+        angles = np.zeros((len(x), mech.n_angles))
+        relative = np.zeros((len(x), mech.n_balls, 3, 3))
+        for slot in mech.slots:
+            if slot.kind == "attitude":
+                relative[:, slot.index] = np.eye(3) if mech.system.joints[slot.joint].built is None \
+                    else mech.system.joints[slot.joint].built
+        balls = {slot.column: j for slot, j in self._ball_slots()}
+        spins = {slot.column: spin for spin, slot, _ in self._spin_slots()}
         for j, c in enumerate(self.columns):
-            angles[:, self._angle_index(c)] = x[:, 3 + j]
-        return State(attitude_of(x[:, :3]), wrap(angles), np.zeros((len(x), 0, 3, 3)))
+            slot = self._slot(c)
+            if slot.kind == "angles":
+                angles[:, self._angle_index(c)] = x[:, 3 + j]
+            elif c in balls:
+                chart, g = _ball_chart([x[:, 3 + j + i] for i in range(3)])
+                cay = attitude_of_cayley(np.stack(g, axis=1))
+                relative[:, slot.index] = relative[:, slot.index] @ HALF_TURNS[chart] @ cay
+            elif c in spins:
+                chart, ab = _ball_chart([x[:, 3 + j], x[:, 4 + j]])
+                relative[:, slot.index] = relative[:, slot.index] @ spins[c].section(chart, np.stack(ab, 1))
+        return State(attitude_of(x[:, :3]), wrap(angles), relative)
 
     def coordinates(self, state: State) -> np.ndarray:
         """x in the fundamental chart of each state (its root turned by the 180° turn that brings it
-        there: the same critical point up to the symmetry), angles into the search box."""
+        there: the same critical point up to the symmetry), angles into the search box, each ball in the
+        chart of its largest quaternion component."""
         return self.chart(state)[0]
 
     def chart(self, state: State) -> tuple[np.ndarray, np.ndarray]:
         """(x, turn): :meth:`coordinates` and the turn c with state = D_c · (the state at x)."""
         p, turn = chart_coordinates(state.root)
-        low, high = self.domain()
-        theta = np.stack([state.angles[:, self._angle_index(c)] for c in self.columns], axis=1) \
-            if self.columns else np.zeros((len(state), 0))
-        theta = theta - 2.0 * math.pi * np.floor((theta - low[3:]) / (2.0 * math.pi))
-        return np.concatenate([p, theta], axis=1), turn
+        low, _ = self.domain()
+        x = np.zeros((len(state), self.n))
+        x[:, :3] = p
+        balls = {slot.column for slot, _ in self._ball_slots()}
+        spins = {slot.column: spin for spin, slot, _ in self._spin_slots()}
+        for j, c in enumerate(self.columns):
+            slot = self._slot(c)
+            if slot.kind == "angles":
+                theta = state.angles[:, self._angle_index(c)]
+                x[:, 3 + j] = theta - 2.0 * math.pi * np.floor((theta - low[3 + j]) / (2.0 * math.pi))
+                continue
+            if c not in balls and c not in spins:
+                continue
+            built = self.mech.system.joints[slot.joint].built
+            Qb = state.relative[:, slot.index]
+            Qb = Qb if built is None else built.T @ Qb
+            if c in balls:
+                x[:, 3 + j:3 + j + 3] = cayley_chart(Qb)
+            else:
+                chart, ab = spins[c].section_coordinates(Qb)
+                x[:, 3 + j:3 + j + 2] = ab + np.outer(chart * BALL_CHART_STRIDE, [1.0, 0.0])
+        return x, turn
+
+    def _slot(self, column: int) -> Slot:
+        return next(s for s in self.mech.slots if s.column <= column < s.column + s.size)
 
     def _angle_index(self, column: int) -> int:
-        slot = next(s for s in self.mech.slots if s.column <= column < s.column + s.size)
+        slot = self._slot(column)
         return slot.index + column - slot.column
+
+
+def _ball_chart(g1: list) -> tuple[np.ndarray, list]:
+    """(chart per row, the Cayley vector g) of a ball's three variables (jets, floats or Balls): the chart
+    k is read off g_1 + k·BALL_CHART_STRIDE (every box lies within one chart's slab)."""
+    first = g1[0]
+    value = first.v if isinstance(first, Jet) else first
+    middle = value.mid if hasattr(value, "mid") else np.asarray(value)
+    chart = np.clip(np.round(middle / BALL_CHART_STRIDE), 0, 3).astype(int)
+    return chart, [first - chart * BALL_CHART_STRIDE] + list(g1[1:])
+
+
+def attitude_of_cayley(g: np.ndarray) -> np.ndarray:
+    """Cay(g) (N, 3, 3) = I + 2 (g̃ + g̃²)/(1 + |g|²) for g (N, 3)."""
+    g = np.asarray(g, float)
+    K = skew(g)
+    return np.eye(3) + 2.0 * (K + K @ K) / (1.0 + np.sum(g * g, axis=-1))[:, None, None]
+
+
+def cayley_chart(Q: np.ndarray) -> np.ndarray:
+    """y (N, 3) of rotations Q (N, 3, 3) in the ball charts: k the largest component of Q's quaternion,
+    Q = D_k · Cay(g), y = g + k·BALL_CHART_STRIDE·e_1 (|g_i| ≤ 1)."""
+    from scipy.spatial.transform import Rotation
+
+    xyzw = Rotation.from_matrix(np.asarray(Q, float)).as_quat().reshape(-1, 4)
+    q = np.concatenate([xyzw[:, 3:], xyzw[:, :3]], axis=1)
+    k = np.argmax(np.abs(q), axis=1)
+    out = np.zeros((len(q), 3))
+    for c in range(4):
+        sel = k == c
+        p = q[sel] @ turn_quaternion_map(c)  # (0, −e_c) ⊗ q up to sign: Lᵀ = L⁻¹ (orthogonal)
+        out[sel] = p[:, 1:] / p[:, :1]
+        out[sel, 0] += c * BALL_CHART_STRIDE
+    return out
 
 
 def _recip(t, nums: Numbers):
@@ -342,7 +581,8 @@ class AsBuiltCertificate:
         return "; ".join(parts) or None
 
 
-def certify(system, *, frozen: tuple[int, ...] = (), max_boxes: int | None = None) -> AsBuiltCertificate:
+def certify(system, *, frozen: tuple[int, ...] = (), max_boxes: int | None = None,
+            ball_spins: tuple[BallSpin, ...] = ()) -> AsBuiltCertificate:
     """Every critical point of V for the (nondimensional) system's mechanism as built, by interval branch
     and prune with the Krawczyk operator over the fundamental domain (module docstring); raises
     :class:`NotCertifiable` when the formulation does not cover the mechanism."""
@@ -352,9 +592,9 @@ def certify(system, *, frozen: tuple[int, ...] = (), max_boxes: int | None = Non
     from nbody_eq.krawczyk import MAX_BOXES, branch_and_prune, refine
 
     start = time.perf_counter()
-    form = Formulation.of(Mechanism(system), frozen)
-    low, high = form.domain()
-    out = branch_and_prune(form.enclose, low, high, max_boxes=max_boxes or MAX_BOXES, keep=form.in_region)
+    form = Formulation.of(Mechanism(system), frozen, ball_spins)
+    out = prune_boxes(form.enclose, *form.boxes(), max_boxes=max_boxes or MAX_BOXES, keep=form.in_region,
+                      prune=branch_and_prune)
     cert = out.certified
     zlo, zhi = refine(form.enclose, cert.zero_low, cert.zero_high)
     x = polish(form, 0.5 * (zlo + zhi), cert.low, cert.high)
@@ -364,6 +604,26 @@ def certify(system, *, frozen: tuple[int, ...] = (), max_boxes: int | None = Non
     states = sign_images(form.state(x[keep])) if len(keep) else form.state(np.zeros((0, form.n)))
     return AsBuiltCertificate(form, states, x[keep], np.tile(radius, 4), out, int(len(same) - len(keep)),
                               undecided, time.perf_counter() - start)
+
+
+def prune_boxes(enclose, low: np.ndarray, high: np.ndarray, *, max_boxes: int, keep, prune) -> Outcome:
+    """``prune`` (:func:`nbody_eq.krawczyk.branch_and_prune`) over the union of the boxes [low, high]
+    (k, n), one after the other within one budget of ``max_boxes``: the outcomes merged."""
+    from nbody_eq.krawczyk import Certified
+
+    parts, spent = [], 0
+    for lo, hi in zip(low, high, strict=True):
+        if spent >= max_boxes:
+            n = len(lo)
+            parts.append(Outcome(Certified(*(np.zeros((0, n)),) * 4), lo[None], hi[None], 0, 0, True))
+            continue
+        parts.append(prune(enclose, lo, hi, max_boxes=max_boxes - spent, keep=keep))
+        spent += parts[-1].processed
+    cert = Certified(*(np.concatenate([getattr(p.certified, f) for p in parts])
+                       for f in ("low", "high", "zero_low", "zero_high")))
+    left = [np.concatenate([getattr(p, f) for p in parts]) for f in ("left_low", "left_high")]
+    return Outcome(cert, *left, sum(p.processed for p in parts), sum(p.excluded for p in parts),
+                   any(p.budget_spent for p in parts))
 
 
 def polish(form: Formulation, x: np.ndarray, low: np.ndarray, high: np.ndarray,
@@ -403,42 +663,126 @@ def _turned(form: Formulation, lo: np.ndarray, hi: np.ndarray, c: int):
     return out, reach
 
 
+def _ball_turned(B, j: int, target: int):
+    """The boxes B (a Ball (k, n)) with one ball's variables (columns j…j+2) mapped into its chart
+    ``target``, and where the image can meet that chart's box at all.
+
+    In chart c the ball's quaternion is q = L_c (1, g) (unnormalised; L_c the left multiplication by
+    (0, e_c), L_0 = I), whose c-th component is 1; in chart t it is g′ = p_v/p_0 with p = L_tᵀ q, p_0 = q_t,
+    so the image meets |g′_i| ≤ 1 + margin only where |q_t| ≥ 1/(1 + margin)."""
+    from nbody_eq.intervals import Ball, concatenate
+
+    chart, g = _ball_chart([B[:, j + i] for i in range(3)])
+    ones = Ball(np.ones(len(B)))
+    q = (Ball(np.stack([turn_quaternion_map(c) for c in chart])) @ concatenate(
+        [ones[:, None]] + [gi[:, None] for gi in g], axis=1)[..., None])[..., 0]
+    p = (Ball(turn_quaternion_map(target).T) @ q[..., None])[..., 0]
+    reach = (chart != target) & (q[:, target].mag * (1.0 + BALL_CHART_MARGIN) >= 1.0)
+    image = p[:, 1:] * p[:, 0].reciprocal()[:, None]
+    image = concatenate([image[:, :1] + target * BALL_CHART_STRIDE, image[:, 1:]], axis=1)
+    out = concatenate([B[:, :j], image, B[:, j + 3:]], axis=1)
+    return out, reach
+
+
+def _ball_cayley(g):
+    """Cay(g) over Balls g (k, 3)."""
+    from nbody_eq.intervals import Ball, square
+    from nbody_eq.intervals import stack as bstack
+
+    zero = Ball(np.zeros(len(g)))
+    K = bstack([bstack([zero, -g[:, 2], g[:, 1]], axis=-1), bstack([g[:, 2], zero, -g[:, 0]], axis=-1),
+                bstack([-g[:, 1], g[:, 0], zero], axis=-1)], axis=-2)
+    r = (square(g[:, 0]) + square(g[:, 1]) + square(g[:, 2]) + 1.0).reciprocal() * 2.0
+    return Ball(np.eye(3)) + (K + K @ K) * r[:, None, None]
+
+
+def _spin_turned(B, j: int, spin: BallSpin, target: int):
+    """The boxes B with a freely spinning ball's swing (columns j, j+1) mapped into its chart ``target``
+    (the swing of the same orbit d, :class:`~nbody_eq.model.as_built.BallSpin`), and where the image
+    can meet that chart's box: |g′| ≤ √2 (1 + margin) needs a·u ≥ (1 − s²)/(1 + s²), s = √2 (1 + margin)."""
+    from nbody_eq.intervals import Ball, concatenate
+
+    chart, (a, b) = _ball_chart([B[:, j], B[:, j + 1]])
+    e, f = spin.frame
+    g = a[:, None] * e + b[:, None] * f
+    g = -g if spin.leaf_first else g  # Q_bᵀ a = Cay(−g)·(±a) (leaf first), Q_b a = Cay(g)·(±a)
+    d = (_ball_cayley(g) @ Ball(spin.axis)[:, None])[..., 0] * np.where(chart == 0, 1.0, -1.0)[:, None]
+    u = d * (1.0 if target == 0 else -1.0)
+    au = (u * spin.axis).sum(axis=1)
+    s2 = 2.0 * (1.0 + BALL_CHART_MARGIN) ** 2
+    reach = (chart != target) & (au.hi >= (1.0 - s2) / (1.0 + s2))
+    h = (Ball(np.broadcast_to(skew(spin.axis), (len(B), 3, 3))) @ u[..., None])[..., 0] \
+        * (au + 1.0).reciprocal()[:, None]
+    h = -h if spin.leaf_first else h
+    alpha = (h * e).sum(axis=1) + target * BALL_CHART_STRIDE
+    beta = (h * f).sum(axis=1)
+    out = concatenate([B[:, :j], alpha[:, None], beta[:, None], B[:, j + 2:]], axis=1)
+    return out, reach
+
+
+def copy_images(form: Formulation, zlo: np.ndarray, zhi: np.ndarray, *, root: bool = True
+                ) -> list[tuple[np.ndarray, np.ndarray, np.ndarray]]:
+    """The enclosures [zlo, zhi] (k, n) of certified zeros — or (k, m) of joint variables only, with
+    ``root=False`` — mapped by every combination of the symmetries that may leave a critical point in the
+    search domain in other coordinates: the three 180° turns of the root (``root``), ±2π in each unsprung
+    angle, each ball into its other charts; as (source indices, low, high), the identity left out.  An
+    image that cannot be enclosed is kept (non-finite): it counts as undecided, never as distinct."""
+    from nbody_eq.intervals import Ball
+
+    k = len(zlo)
+    offset = 3 if root else 0
+    periodic = form.periodic if root else form.periodic[3:]
+    current = [(np.arange(k), Ball.from_bounds(zlo, zhi), True)]
+
+    def expand(options):
+        nonlocal current
+        out = []
+        for src, B, ident in current:
+            out.append((src, B, ident))
+            for image, reach in options(B):
+                out.append((src[reach], image[reach], False))
+        current = out
+
+    if root:
+        expand(lambda B: [_turned(form, B.lo, B.hi, c) for c in (1, 2, 3)])
+    for v in np.flatnonzero(periodic):
+        def shifts(B, v=v):
+            e = np.eye(B.shape[1])[v] * 2.0 * math.pi
+            return [(B + d * e, np.ones(len(B), bool)) for d in (-1.0, 1.0)]
+        expand(shifts)
+    for _, j in form._ball_slots():
+        expand(lambda B, j=j: [_ball_turned(B, offset + j, t) for t in range(4)])
+    for spin, _, j in form._spin_slots():
+        expand(lambda B, j=j, spin=spin: [_spin_turned(B, offset + j, spin, t) for t in range(2)])
+    dlow, dhigh = form.domain()
+    dlow, dhigh = dlow[3 - offset:], dhigh[3 - offset:]
+    images = []
+    for src, B, ident in current:
+        if ident or not len(src):
+            continue
+        a, b = B.lo, B.hi
+        finite = np.all(np.isfinite(a) & np.isfinite(b), axis=1)
+        meets = np.all((b >= dlow) & (a <= dhigh), axis=1) | ~finite  # not enclosed: kept, undecided
+        images.append((src[meets], a[meets], b[meets]))
+    return images
+
+
 def _copies(form: Formulation, zlo: np.ndarray, zhi: np.ndarray, low: np.ndarray, high: np.ndarray
             ) -> tuple[np.ndarray, int]:
     """Which certified zeros are copies of one another (the same critical point seen through a 180° turn
-    that keeps it in the widened chart, or 2π apart in an unsprung angle): ``same[j]`` the first zero j
-    is a copy of (itself when none), and how many pairs could be neither identified nor separated.
+    that keeps it in the widened chart, 2π apart in an unsprung angle, or through another chart of a
+    ball): ``same[j]`` the first zero j is a copy of (itself when none), and how many pairs could be
+    neither identified nor separated (:func:`copy_images`).
 
     Rigour: zero j's enclosure, mapped, lies in the box where zero i is unique ⇒ they are one critical
     point; it misses zero i's enclosure ⇒ not that one.  (Two zeros in the same coordinates are distinct:
     their certified boxes have disjoint interiors and each zero lies inside its own.)"""
-    from nbody_eq.intervals import Ball
-
     k = len(zlo)
     same = np.arange(k)
     if k == 0:
         return same, 0
-    dlow, dhigh = form.domain()
-    images = []  # (source index, Ball of the image)
-    for c in range(4):
-        if c == 0:
-            img, reach = Ball.from_bounds(zlo, zhi), np.ones(k, bool)
-        else:
-            img, reach = _turned(form, zlo, zhi, c)
-        idx = np.flatnonzero(reach)
-        lo, hi, src = img.lo[idx], img.hi[idx], idx
-        shifts = [np.zeros(form.n)]
-        for v in np.flatnonzero(form.periodic):
-            shifts = [s + d * np.eye(form.n)[v] for s in shifts for d in (-2.0 * math.pi, 0.0, 2.0 * math.pi)]
-        for s in shifts:
-            if c == 0 and not np.any(s):
-                continue
-            a, b = lo + s, hi + s
-            finite = np.all(np.isfinite(a) & np.isfinite(b), axis=1)
-            meets = np.all((b >= dlow) & (a <= dhigh), axis=1) | ~finite  # not enclosed: kept, undecided
-            images.append((src[meets], a[meets], b[meets]))
     undecided = 0
-    for src, a, b in images:
+    for src, a, b in copy_images(form, zlo, zhi):
         for j, lo_j, hi_j in zip(src, a, b, strict=True):
             if not (np.all(np.isfinite(lo_j)) and np.all(np.isfinite(hi_j))):
                 undecided += 1  # an image not enclosed: it might be any other zero
@@ -519,9 +863,10 @@ def certificate_records(proofs: PointProofs) -> list[dict]:
 def proven_distinct(form: Formulation, proofs: PointProofs) -> int:
     """How many of the proven points are proven pairwise distinct critical points: two are when the
     attitudes of every body at the midpoints of their zeros' enclosures differ (max norm) by more than
-    (6/q_0 + angles) times the sum of the enclosures' half-widths, plus round-off: an entry of a body's
-    attitude moves by at most |ω| ≤ 2|q̇| ≤ 2/q_0 per unit of one v_k (q̇ = (−v_k/q_0, e_k)) and by 1 per
-    unit of an angle (‖∂Rot/∂θ‖ = 1), with q_0 bounded below over the enclosure."""
+    (6/q_0 + angles + 2 · balls' variables) times the sum of the enclosures' half-widths, plus round-off:
+    an entry of a body's attitude moves by at most |ω| ≤ 2|q̇| ≤ 2/q_0 per unit of one v_k (q̇ = (−v_k/q_0,
+    e_k)), by 1 per unit of an angle (‖∂Rot/∂θ‖ = 1) and by 2 per unit of a ball's Cayley g_i (|ω| =
+    2|ġ + g × ġ|/(1 + |g|²) ≤ 2|ġ|), with q_0 bounded below over the enclosure."""
     from nbody_eq.homotopy.alpha import distinct_count
     from nbody_eq.tolerances import EPS
 
@@ -532,6 +877,7 @@ def proven_distinct(form: Formulation, proofs: PointProofs) -> int:
     half = 0.5 * np.max(proofs.zero_high[idx] - proofs.zero_low[idx], axis=1)
     largest = np.maximum(proofs.zero_high[idx, :3] ** 2, proofs.zero_low[idx, :3] ** 2)
     q0 = np.sqrt(np.maximum(1.0 - np.sum(largest, axis=1), EPS))  # a lower bound of q_0 over the enclosure
-    reach = (6.0 / q0 + (form.n - 3)) * half + 1e3 * EPS
+    balls = 3 * len(form._ball_slots()) + 2 * len(form._spin_slots())
+    reach = (6.0 / q0 + (form.n - 3 - balls) + 2.0 * balls) * half + 1e3 * EPS
     _, alone = distinct_count(keys, reach)  # boxes B(key, reach) that meet no other box
     return int(alone.sum())

@@ -50,6 +50,32 @@ class Numbers:
     def concatenate(self, items: list, axis: int):
         return np.concatenate(items, axis=axis)
 
+    def reciprocal(self, x):
+        return 1.0 / x
+
+    def arctan(self, x):
+        return np.arctan(x)
+
+    def atanc(self, t, derivative: int):
+        """u^(d)(t), u(t) = arctan(√t)/√t (:func:`nbody_eq.intervals.atanc`), at float points."""
+        from nbody_eq.intervals import _atanc_points
+
+        return _atanc_points(np.maximum(t, 0.0), derivative).mid
+
+    def where(self, mask, a, b):
+        """Per element: a where ``mask``, else b (``mask`` broadcasting against the leading axes)."""
+        return np.where(_lead(mask, a), a, b)
+
+    def anything(self, shape):
+        """An unknown value of this shape (floats: NaN)."""
+        return np.full(shape, np.nan)
+
+
+def _lead(mask, x):
+    """``mask`` (B,) given the trailing unit axes to broadcast against x (B, …)."""
+    mask = np.asarray(mask)
+    return mask.reshape(mask.shape + (1,) * (np.ndim(getattr(x, "mid", x)) - mask.ndim))
+
 
 class BallNumbers(Numbers):
     """Midpoint–radius enclosures (:mod:`nbody_eq.intervals`): every result encloses the exact one."""
@@ -90,6 +116,31 @@ class BallNumbers(Numbers):
         from nbody_eq.intervals import concatenate
 
         return concatenate(items, axis=axis)
+
+    def reciprocal(self, x):
+        return x.reciprocal()
+
+    def arctan(self, x):
+        from nbody_eq.intervals import arctan
+
+        return arctan(x)
+
+    def atanc(self, t, derivative: int):
+        from nbody_eq.intervals import atanc
+
+        return atanc(t, derivative)
+
+    def where(self, mask, a, b):
+        from nbody_eq.intervals import Ball
+
+        m = _lead(mask, a.mid)
+        return Ball(np.where(m, a.mid, b.mid), np.where(m, a.rad, b.rad))
+
+    def anything(self, shape):
+        """The whole line (an enclosure that proves nothing)."""
+        from nbody_eq.intervals import Ball
+
+        return Ball(np.zeros(shape), np.inf)
 
 
 FLOATS = Numbers()
@@ -172,6 +223,28 @@ class Jet:
         H = self.H * v2[:, None, None] + (self.g[:, :, None] * self.g[:, None, :]) * 2.0
         return Jet(self.nums.square(self.v), g, H, self.nums)
 
+    def rows(self, c) -> Jet:
+        """This jet times a constant per batch row: c (B,) or (B, *S)."""
+        c = np.asarray(c, float)
+        c = c.reshape(c.shape + (1,) * (len(self.shape) + 1 - c.ndim))
+        return Jet(self.v * c, self.g * c[:, None], self.H * c[:, None, None], self.nums)
+
+    def rows_matmul(self, M) -> Jet:
+        """A constant matrix per batch row (B, k, l) times this matrix jet on the left: M @ self."""
+        M = np.asarray(M, float)
+        return Jet(M @ self.v, M[:, None] @ self.g, M[:, None, None] @ self.H, self.nums)
+
+    def where(self, mask, other: Jet) -> Jet:
+        """Per batch row: this jet where ``mask`` (B,), else ``other``."""
+        n = self.nums
+        return Jet(n.where(mask, self.v, other.v), n.where(mask, self.g, other.g),
+                   n.where(mask, self.H, other.H), n)
+
+    def unknown(self, mask) -> Jet:
+        """This jet with the rows ``mask`` (B,) replaced by "anything" (not enclosed: proves nothing)."""
+        n = self.nums
+        return Jet(*(n.where(mask, n.anything(c.shape), c) for c in (self.v, self.g, self.H)), n)
+
     def times_constant(self, M) -> Jet:
         """This scalar jet times a constant tensor M: a tensor jet of M's shape."""
         M = np.asarray(M, float)
@@ -249,6 +322,38 @@ class Jet:
     def cos(self) -> Jet:
         n = self.nums
         return self.apply(n.cos, lambda x: -n.sin(x), lambda x: -n.cos(x))
+
+    def reciprocal(self) -> Jet:
+        """1/x of a scalar jet (x bounded away from 0 by the caller)."""
+        n = self.nums
+
+        def f(x):
+            return n.reciprocal(x)
+
+        return self.apply(f, lambda x: -n.square(f(x)), lambda x: f(x) * n.square(f(x)) * 2.0)
+
+    def rsqrt(self) -> Jet:
+        """1/√x of a scalar jet (x bounded away from 0 by the caller)."""
+        n = self.nums
+
+        def f(x):
+            return n.reciprocal(n.sqrt(x))
+
+        return self.apply(f, lambda x: f(x) * n.square(f(x)) * -0.5,
+                          lambda x: f(x) * n.square(n.square(f(x))) * 0.75)
+
+    def arctan(self) -> Jet:
+        n = self.nums
+
+        def d1(x):
+            return n.reciprocal(n.square(x) + 1.0)
+
+        return self.apply(n.arctan, d1, lambda x: x * n.square(d1(x)) * -2.0)
+
+    def atanc(self) -> Jet:
+        """u(t) = arctan(√t)/√t of a scalar jet t ≥ 0."""
+        n = self.nums
+        return self.apply(lambda t: n.atanc(t, 0), lambda t: n.atanc(t, 1), lambda t: n.atanc(t, 2))
 
 
 def stack(jets: list[Jet], axis: int) -> Jet:

@@ -345,6 +345,76 @@ class Mechanism:
         return state
 
 
+def cayley(g: np.ndarray) -> np.ndarray:
+    """Cay(g) (N, 3, 3) = I + 2 (g̃ + g̃²)/(1 + |g|²): the rotation of the quaternion (1, g)/√(1 + |g|²)."""
+    g = np.asarray(g, float)
+    K = so3.skew(g)
+    return np.eye(3) + 2.0 * (K + K @ K) / (1.0 + np.sum(g * g, axis=-1))[:, None, None]
+
+
+@dataclass(frozen=True)
+class BallSpin:
+    """A ball-type joint (unsprung) whose farther body is a leaf axisymmetric about the line through
+    the joint point and its CM: it turns freely about that line, a circle of equilibria.
+
+    With Q_b = Cᵀ Q (C = ``built`` or I) the orbits are Q_b ~ Q_b Rot(a, ψ) when the leaf is the
+    joint's second body (a = the line in its axes) and Q_b ~ Rot(a, −ψ) Q_b when it is the first (a =
+    Cᵀ · the line in its axes), so an orbit is the direction d = Q_b a (resp. Q_bᵀ a) and the swings
+    are a section of them: Q_b = Cay(g) E_j (resp. E_j Cay(g)) with g ⟂ a, chart j = 0 for a·d ≥ 0 and
+    j = 1 (E_1 the half-turn about e ⟂ a) for the other hemisphere.  g = α e + β f ((e, f, a) a right
+    frame), |g| = tan(swing/2)."""
+
+    slot: int  # index into Mechanism.slots
+    axis: np.ndarray  # a (3,)
+    leaf_first: bool
+    body: int
+
+    @property
+    def frame(self) -> tuple[np.ndarray, np.ndarray]:
+        """(e, f): a right orthonormal frame (e, f, a) of the plane across the axis."""
+        e = _perpendicular(self.axis)
+        return e, np.cross(self.axis, e)
+
+    @property
+    def flip(self) -> np.ndarray:
+        """E_1: the half-turn about e (maps a to −a)."""
+        e, _ = self.frame
+        return 2.0 * np.outer(e, e) - np.eye(3)
+
+    def direction(self, Qb: np.ndarray) -> np.ndarray:
+        """d (N, 3): the orbit of each Q_b (N, 3, 3)."""
+        M = np.swapaxes(Qb, 1, 2) if self.leaf_first else Qb
+        return M @ self.axis
+
+    def section_coordinates(self, Qb: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """(chart j (N,), (α, β) (N, 2)) of the swing in each Q_b's orbit."""
+        d = self.direction(Qb)
+        j = (d @ self.axis < 0.0).astype(int)
+        u = np.where(j[:, None] == 1, -d, d)
+        h = np.cross(self.axis, u) / (1.0 + u @ self.axis)[:, None]
+        g = -h if self.leaf_first else h
+        e, f = self.frame
+        return j, np.stack([g @ e, g @ f], axis=1)
+
+    def section(self, j: np.ndarray, ab: np.ndarray) -> np.ndarray:
+        """Q_b (N, 3, 3) of the swings at chart j, coordinates (α, β)."""
+        e, f = self.frame
+        S = cayley(ab[:, :1] * e + ab[:, 1:2] * f)
+        E = np.where(np.asarray(j)[:, None, None] == 1, self.flip, np.eye(3))
+        return E @ S if self.leaf_first else S @ E
+
+    def canonical(self, Qb: np.ndarray) -> np.ndarray:
+        """The swing in the orbit of each Q_b: one representative per circle of equilibria."""
+        return self.section(*self.section_coordinates(Qb))
+
+    def tangent(self, Q: np.ndarray, built: np.ndarray | None) -> np.ndarray:
+        """The spin's direction (N, 3) in the joint's tangent coordinates δ (Q -> Q exp(δ̃))."""
+        if not self.leaf_first:
+            return np.broadcast_to(self.axis, (len(Q), 3))
+        Qb = Q if built is None else built.T @ Q
+        return np.swapaxes(Qb, 1, 2) @ self.axis
+
+
 def _angles_of(joint, P: np.ndarray) -> np.ndarray:
     """The joint angles with Rot(h, θ)·C = P (hinge) or Rot(a, θ1)·C·Rot(b, θ2) = P (universal), (N, size)."""
     C = joint.built
@@ -372,4 +442,4 @@ def _perpendicular(h: np.ndarray) -> np.ndarray:
     return e / np.linalg.norm(e)
 
 
-__all__ = ["HALF_TURNS", "Mechanism", "Slot", "State"]
+__all__ = ["HALF_TURNS", "BallSpin", "Mechanism", "Slot", "State", "cayley"]

@@ -89,8 +89,11 @@ class Linearisation:
     names: tuple[str, ...]
 
 
-def linearisation(mech: Mechanism, state: State, spins: tuple[int, ...] = ()) -> Linearisation:
-    """The :class:`Linearisation` at ``state`` with the free spins ``spins`` (tangent columns)."""
+def linearisation(mech: Mechanism, state: State, spins: tuple[int, ...] = (), ball_spins: tuple = ()
+                  ) -> Linearisation:
+    """The :class:`Linearisation` at ``state`` with the free spins ``spins`` (tangent columns) and
+    ``ball_spins`` (:class:`~nbody_eq.model.as_built.BallSpin`: a direction per state, kept where the
+    verdict's coordinates hold it)."""
     from nbody_eq.stability.linearise import linearise
 
     system = mech.system
@@ -107,15 +110,27 @@ def linearisation(mech: Mechanism, state: State, spins: tuple[int, ...] = ()) ->
     columns = _column_of_tangent(mech, system)
     for j, c in enumerate(spins):
         cyc[:, columns[c], j] = 1.0
+    extra = []
+    for spin in ball_spins:
+        slot = mech.slots[spin.slot]
+        if slot.column not in columns:  # a joint not built restricted to fewer axes: the spin is not in r
+            continue
+        d = np.zeros((len(state), P.shape[2]))
+        d[:, [columns[slot.column + s] for s in range(3)]] = spin.tangent(
+            state.relative[:, slot.index], system.joints[slot.joint].built)
+        extra.append(d)
+    if extra:
+        cyc = np.concatenate([cyc, np.stack(extra, axis=2)], axis=2)
     return Linearisation(0.5 * (a_r + np.swapaxes(a_r, 1, 2)), 0.5 * (b_r - np.swapaxes(b_r, 1, 2)), g_r,
                          damping, springs, dampers, M, cyc, reduced_names(mech))
 
 
-def reduced_linearisation(mech: Mechanism, state: State, spins: tuple[int, ...] = ()
+def reduced_linearisation(mech: Mechanism, state: State, spins: tuple[int, ...] = (), ball_spins: tuple = ()
                           ) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
     """α_r, β_r, γ_r (N, m, m) in the coordinates the verdict is judged in, their damping (N, m, m)
-    and the cyclic directions (N, m, c) of the free spins ``spins`` (tangent columns)."""
-    lin = linearisation(mech, state, spins)
+    and the cyclic directions (N, m, c) of the free spins ``spins`` (tangent columns) and
+    ``ball_spins``."""
+    lin = linearisation(mech, state, spins, ball_spins)
     return lin.alpha, lin.beta, lin.gamma, lin.damping, lin.cyclic
 
 
@@ -146,16 +161,18 @@ def _column_of_tangent(mech: Mechanism, system: System) -> dict[int, int]:
     return out
 
 
-def verdicts(system: System, mech: Mechanism, state: State, spins: tuple[int, ...] = ()) -> list:
+def verdicts(system: System, mech: Mechanism, state: State, spins: tuple[int, ...] = (),
+             ball_spins: tuple = ()) -> list:
     """The :class:`~nbody_eq.stability.StabilityVerdict` of each equilibrium of the mechanism as built."""
     from nbody_eq.stability.verdict import StabilityVerdict, classify, inertia_criterion
 
     if len(state) == 0:
         return []
-    a_r, b_r, g_r, _, cyc = reduced_linearisation(mech, state, spins)
-    found = classify(a_r, b_r, g_r, cyclic=cyc if spins else None)
+    a_r, b_r, g_r, _, cyc = reduced_linearisation(mech, state, spins, ball_spins)
+    found = classify(a_r, b_r, g_r, cyclic=cyc if cyc.shape[2] else None)
     passes, moments = inertia_criterion(system, mech.attitudes(state))
-    names = tuple(dict.fromkeys(system.bodies[_spin_body(mech, c)].name for c in spins))
+    names = tuple(dict.fromkeys([system.bodies[_spin_body(mech, c)].name for c in spins]
+                                + [system.bodies[b.body].name for b in ball_spins]))
     return [StabilityVerdict(c.verdict, c.reason, c.negative_modes, c.min_gamma_eigenvalue, bool(p),
                              tuple(float(x) for x in mo), names)
             for c, p, mo in zip(found, passes, moments, strict=True)]
