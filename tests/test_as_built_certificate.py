@@ -23,7 +23,7 @@ from nbody_eq.equilibria.enumerate import solve
 from nbody_eq.intervals import Ball, stack
 from nbody_eq.krawczyk import branch_and_prune
 from nbody_eq.model import System
-from nbody_eq.model.as_built import Mechanism
+from nbody_eq.model.as_built import Mechanism, State
 from nbody_eq.tolerances import KRAWCZYK_POINT_RADII
 from tests.test_as_built_equilibria import random_as_built
 
@@ -206,18 +206,178 @@ def test_a_small_box_budget_leaves_boxes_and_names_them() -> None:
         assert np.max(Mechanism(system.canonical).residual(cert.states)) < 1e-9
 
 
-def test_a_ball_joint_is_reported_as_not_proven_with_its_reason() -> None:
-    from nbody_eq.equilibria.as_built import AsBuiltSearch, prove
-    from nbody_eq.model.as_built import State
-
-    cfg, _ = _system(0, 1, False, True)
+def _with_ball(stiffness: list[float] | None, built: np.ndarray | None = None, seed: int = 0) -> dict:
+    """A random sprung hinge system with a box on a ball joint at its hinged body (``built`` C, or no
+    ``built`` at all: today's free joint)."""
+    cfg, _ = _system(seed, 1, False, True)
     cfg["bodies"].append({"name": "tip", "mass": 0.5, "shape": {"box": [0.3, 0.4, 0.5]}})
-    cfg["joints"].append({"name": "free", "bodies": ["b1", "tip"], "points": [[0.2, 0, 0], [0, 0.1, 0]],
-                          "built": np.eye(3).tolist(), "stiffness": [1.0, 1.0, 1.0]})
+    joint = {"name": "free", "bodies": ["b1", "tip"], "points": [[0.2, 0, 0], [0, 0.1, 0]]}
+    if built is not None:
+        joint["built"] = np.asarray(built).tolist()
+    if stiffness is not None:
+        joint["stiffness"] = stiffness
+    cfg["joints"].append(joint)
+    return cfg
+
+
+QUARTER = np.array([[0.0, -1.0, 0.0], [1.0, 0.0, 0.0], [0.0, 0.0, 1.0]])  # Rot(e3, 90°)
+
+
+@pytest.mark.parametrize("stiffness", [None, [1.5, 1.5, 1.5], [1.0, 2.0, 0.5]])
+def test_ball_jets_are_the_model_potential_in_every_chart_and_enclose_their_boxes(stiffness) -> None:
+    from nbody_eq.equilibria.as_built_certificate import BALL_CHART_STRIDE
+
+    cfg = _with_ball(stiffness, QUARTER)
     mech = Mechanism(System.from_config(parse_config(cfg)).canonical)
+    form = Formulation.of(mech)
+    lo, hi = form.boxes()
+    assert len(lo) == (4 if stiffness is None else 7)  # four charts; sprung: three of them cut at |φ| = π
+    rng = np.random.default_rng(5)
+    pick = rng.integers(0, len(lo), 60)
+    x = lo[pick] + rng.uniform(0.02, 0.98, (60, form.n)) * (hi[pick] - lo[pick])
+    x[:, :3] *= 0.6
+    V, F, J = form.potential(x)
+    states = form.state(x)
+    assert np.allclose(V, mech.potential(states), rtol=0, atol=1e-12)  # the model's V, springs and all
+    h = 1e-6
+    eye = np.eye(form.n) * h
+    dV = np.stack([(mech.potential(form.state(x + e)) - mech.potential(form.state(x - e))) / (2 * h)
+                   for e in eye], axis=1)
+    dF = np.stack([(form.f_and_jacobian(x + e)[0] - form.f_and_jacobian(x - e)[0]) / (2 * h) for e in eye],
+                  axis=2)
+    assert np.max(np.abs(F - dV)) < 1e-7 * max(1.0, np.abs(F).max())
+    assert np.max(np.abs(J - dF)) < 1e-7 * max(1.0, np.abs(J).max())
+    # boxes of every chart: the enclosures hold the values at points inside
+    w = rng.uniform(0.0, 0.04, x.shape)
+    FB, JB = form.enclose(Ball.from_bounds(x - w, x + w))
+    for _ in range(4):
+        p = x - w + 2 * w * rng.uniform(size=x.shape)
+        f, j = form.f_and_jacobian(p)
+        assert FB.contains(f).all() and JB.contains(j).all()
+    # the chart of a state: the same relative attitude back, |g_i| ≤ 1 in the chart of the largest component
+    y = form.coordinates(states)
+    g = y[:, 4:] - np.outer(np.round(y[:, 4] / BALL_CHART_STRIDE) * BALL_CHART_STRIDE, [1, 0, 0])
+    assert np.all(np.abs(g) <= 1.0 + 1e-12)
+    assert np.allclose(form.state(y).relative, states.relative, atol=1e-12)
+    if stiffness is not None:  # a box across the cut locus (chart 1, g_1 = 0) is not enclosed
+        X = np.r_[np.zeros(4), BALL_CHART_STRIDE, 0.2, 0.3]
+        FX, _ = form.enclose(Ball(X, np.r_[np.full(4, 1e-3), 0.1, 1e-3, 1e-3][None]))
+        assert not np.all(np.isfinite(FX.rad))
+
+
+@pytest.mark.parametrize(("stiffness", "built"), [
+    ([1.0, 1.0, 1.0], np.eye(3)), pytest.param(None, None, marks=pytest.mark.slow)])
+def test_every_ball_jointed_point_of_the_search_and_of_the_oracle_is_proven(stiffness, built) -> None:
+    oracle = pytest.importorskip("tests.oracles.as_built")
+    cfg = _with_ball(stiffness, built)
+    system = System.from_config(parse_config(cfg))
+    found = search(system.canonical)
+    form = Formulation.of(found.mechanism, found.spins, found.ball_spins)
+    assert form.n == 7 and not found.ball_spins and found.singular == 0
+    proofs = prove_points(form, *form.chart(found.states))
+    assert proofs.proven.all() and proven_distinct(form, proofs) == len(found.states) > 0
+    assert np.max(Mechanism(system.canonical).residual(proofs.states(form))) < 1e-9
+    theirs = oracle.AsBuilt(cfg)
+    crit = oracle.critical_points(theirs, 20, seed=1)
+    assert len(crit)
+    R, _ = theirs.kinematics(crit.conf)
+    mech = Mechanism(system)
+    mine = Formulation.of(Mechanism(system.canonical))
+    assert prove_points(mine, *mine.chart(mech.state_from_attitudes(R))).proven.all()
+
+
+def test_one_critical_point_in_two_ball_charts_is_identified_as_one() -> None:
+    from nbody_eq.equilibria.as_built_certificate import _copies
+
+    from nbody_eq.equilibria.as_built import _aligned_roots, newton
+
+    base = Mechanism(System.from_config(parse_config(_with_ball(None, np.eye(3)))).canonical)
+    start = _aligned_roots(base, State(np.eye(3)[None], np.zeros((1, 1)), np.eye(3)[None, None]))
+    found, residual = newton(base, start)
+    found = found.take(residual < 1e-9)
+    Q = found.relative[0, 0]
+    # building the (unsprung) ball at C = Q · Rot(e1, 90°)ᵀ changes nothing but its chart: Cᵀ Q is the quarter
+    # turn about e1, on the face between charts 0 and 1 (quaternion components q_0 = q_1)
+    turn = np.array([[1.0, 0, 0], [0, 0, -1.0], [0, 1.0, 0]])
+    cfg = _with_ball(None, Q @ turn.T)
+    mech = Mechanism(System.from_config(parse_config(cfg)).canonical)
+    form = Formulation.of(mech)
+    state = found.take(np.arange(2))
+    x, turns = form.chart(state)
+    twin = x[:1].copy()
+    twin[0, 4:] = [4.0 - 1.0, 0.0, 0.0] if abs(x[0, 4]) < 2 else [1.0, 0.0, 0.0]  # the same in the other chart
+    assert np.allclose(mech.attitudes(form.state(twin)), mech.attitudes(form.state(x[:1])), atol=1e-12)
+    pts = np.vstack([x, twin])
+    proofs = prove_points(form, pts, np.r_[turns, turns[:1]])
+    assert proofs.proven.all()
+    low, high = proofs.points - proofs.radius[:, None], proofs.points + proofs.radius[:, None]
+    same, undecided = _copies(form, proofs.zero_low, proofs.zero_high, low, high)
+    assert list(same) == [0, 1, 0] and undecided == 0
+
+
+SPHERE = {"bodies": [{"name": "bus", "mass": 10, "inertia": [3, 4, 5]},
+                     {"name": "panel", "mass": 1, "shape": {"box": [0.05, 1.0, 2.0]}},
+                     {"name": "ball", "mass": 0.5, "shape": {"sphere": {"radius": 0.2}}}],
+          "joints": [{"name": "drive", "bodies": ["bus", "panel"], "points": [[0, 1, 0], [0, -1, 0]],
+                      "type": "hinge", "axis": [0, 1, 0], "built": np.eye(3).tolist()},
+                     {"name": "tip", "bodies": ["bus", "ball"], "points": [[1, 0, 0], [-0.5, 0.1, 0]]}]}
+
+
+@pytest.mark.parametrize("leaf_first", [False, pytest.param(True, marks=pytest.mark.slow)])
+def test_a_sphere_on_a_free_joint_spins_about_its_joint_line_a_continuum_held_and_proven(leaf_first) -> None:
+    import copy
+
+    cfg = copy.deepcopy(SPHERE)
+    if leaf_first:
+        joint = cfg["joints"][1]
+        joint["bodies"], joint["points"] = joint["bodies"][::-1], joint["points"][::-1]
+    system = System.from_config(parse_config(cfg))
+    found = search(system.canonical)
+    # recognised: settles (it used to run its 60 rounds, every point of the circles "new"), no singular point
+    assert found.settled and found.singular == 0 and len(found.ball_spins) == 1
+    spin = found.ball_spins[0]
+    line = np.array([0.5, -0.1, 0.0]) / np.linalg.norm([0.5, -0.1, 0.0])  # joint point → CM, ball axes
+    assert spin.leaf_first == leaf_first and np.allclose(np.abs(spin.axis @ line), 1.0)
+    mech = found.mechanism
+    # a turn of the sphere about that line is a symmetry of V: the continuum is real
+    slot = mech.slots[spin.slot]
+    dq = np.zeros((len(found.states), mech.dim))
+    dq[:, slot.column:slot.column + 3] = 0.7 * spin.tangent(found.states.relative[:, slot.index], None)
+    turned = mech.retract(found.states, dq)
+    assert np.allclose(mech.potential(turned), mech.potential(found.states), atol=1e-12)
+    assert np.max(mech.residual(turned)) < 1e-8
+    form = Formulation.of(mech, found.spins, found.ball_spins)
+    assert form.n == 3 + 1 + 2  # the root, the drive, the sphere's swing
+    proofs = prove_points(form, *form.chart(found.states))
+    assert proofs.proven.all() and proven_distinct(form, proofs) == len(found.states)
+
+
+def test_the_sphere_continuum_in_the_solve() -> None:
+    result = solve(System.from_config(parse_config(SPHERE)), stability=True)
+    assert [c.kind for c in result.continua] == ["free spin"] and "ball" in result.continua[0].description
+    assert {e.multiplicity for e in result.equilibria} == {"continuous"}
+    assert {e.stability.removed_spins for e in result.equilibria} == {("ball",)}
+    assert all(e.certificate["method"] == "krawczyk" for e in result.equilibria)
+
+
+@pytest.mark.slow
+def test_a_sphere_held_at_its_centre_is_a_3d_continuum_and_the_rest_is_proven_complete() -> None:
+    cfg = {"bodies": [{"name": "bus", "mass": 10, "inertia": [3, 4, 5]},
+                      {"name": "ball", "mass": 0.5, "shape": {"sphere": {"radius": 0.2}}}],
+           "joints": [{"name": "tip", "bodies": ["bus", "ball"], "points": [[1, 0, 0], [0, 0, 0]],
+                       "built": np.eye(3).tolist()}]}
+    result = solve(System.from_config(parse_config(cfg)), stability=False)
+    assert len(result.continua) == 1 and "every axis" in result.continua[0].description
+    assert result.complete and result.scope[0].proof == "proven" and result.scope[0].certified_distinct == 24
+
+
+def test_a_ball_joint_held_in_part_is_reported_as_not_proven_with_its_reason() -> None:
+    from nbody_eq.equilibria.as_built import AsBuiltSearch, prove
+
+    mech = Mechanism(System.from_config(parse_config(_with_ball([1.0, 1.0, 1.0], np.eye(3)))).canonical)
     states = State(np.broadcast_to(np.eye(3), (2, 3, 3)).copy(), np.zeros((2, 1)),
                    np.broadcast_to(np.eye(3), (2, 1, 3, 3)).copy())
-    records, distinct, why = prove(AsBuiltSearch(mech, states, 0, (), 0, True))
+    records, distinct, why = prove(AsBuiltSearch(mech, states, 0, (4,), 0, True))
     assert distinct == 0 and [r["method"] for r in records] == ["none", "none"] and "free" in why
 
 

@@ -16,6 +16,7 @@ import pytest
 from nbody_eq.intervals import (
     Ball,
     arctan,
+    atanc,
     concatenate,
     cos,
     hull,
@@ -265,3 +266,45 @@ def test_a_lost_bound_means_everything_never_nothing():
         assert bool(nonempty)
         assert not bool(b.interior_of(Ball(0.0, 1e308)))
     assert np.isinf(inverse_norm_bound(Ball(np.eye(2), np.array([[0.0, np.inf], [0.0, 0.0]]))))
+
+
+def _atanc_exact(t: float, d: int):
+    """u^(d)(t), u(t) = arctan(√t)/√t, by mpmath at 80 digits: the closed forms u = arctan(√t)/√t,
+    u′ = (1/(1 + t) − u)/(2t), u″ = (−1/(1 + t)² − 3u′)/(2t) (their cancellation is far below 80 digits),
+    and below 10⁻⁶ the alternating series Σ_{n≥d} (−1)^n n!/(n−d)! t^(n−d)/(2n+1) to 30 terms."""
+    mpmath = pytest.importorskip("mpmath")
+    with mpmath.workdps(80):
+        t = mpmath.mpf(t)
+        if t < mpmath.mpf("1e-6"):
+            return sum((-1) ** n * mpmath.factorial(n) / mpmath.factorial(n - d) * t ** (n - d) / (2 * n + 1)
+                       for n in range(d, d + 30))
+        u = mpmath.atan(mpmath.sqrt(t)) / mpmath.sqrt(t)
+        du = (1 / (1 + t) - u) / (2 * t)
+        return [u, du, (-1 / (1 + t) ** 2 - 3 * du) / (2 * t)][d]
+
+
+@pytest.mark.parametrize("d", [0, 1, 2])
+def test_atanc_and_its_derivatives_enclose_the_exact_values(d: int) -> None:
+    mpmath = pytest.importorskip("mpmath")
+    points = np.r_[0.0, 1e-300, 1e-9, 0.1, 0.2499999, 0.25, 0.9, 1.0, 3.0, 17.5, RNG.uniform(0.0, 4.0, 12)]
+    b = atanc(Ball(points), d)
+    for x, m, r in zip(points, b.mid, b.rad, strict=True):
+        exact = _atanc_exact(float(x), d)
+        with mpmath.workdps(40):
+            assert mpmath.mpf(m) - mpmath.mpf(r) <= exact <= mpmath.mpf(m) + mpmath.mpf(r), (x, d)
+        assert r <= 1e-13 * max(1.0, abs(float(exact)))  # and tight
+    # over intervals (also straddling the series/closed-form switch at 1/4): every sampled value inside
+    lo = RNG.uniform(0.0, 3.0, 30)
+    lo[:5] = RNG.uniform(0.2, 0.25, 5)
+    hi = lo + RNG.uniform(0.0, 0.5, 30)
+    box = atanc(Ball.from_bounds(lo, hi), d)
+    for a, c, blo, bhi in zip(lo, hi, box.lo, box.hi, strict=True):
+        for x in np.linspace(a, c, 7):
+            assert blo <= float(_atanc_exact(float(x), d)) <= bhi
+    # a Ball reaching below 0: enclosed over its non-negative part, never NaN
+    assert np.all(np.isfinite(atanc(Ball(0.0, 0.5), d).rad))
+
+
+def test_atanc_refuses_a_third_derivative() -> None:
+    with pytest.raises(ValueError):
+        atanc(Ball(1.0), 3)

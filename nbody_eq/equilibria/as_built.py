@@ -244,7 +244,8 @@ def _starts(mech: Mechanism, rng: np.random.Generator, spins: tuple[int, ...], g
     rand = rng.uniform(low[cols], high[cols], (per_round, len(cols)))
     angles = np.vstack([grid, rand])
     for c in spins:
-        angles[:, cols.index(c)] = 0.0
+        if c in cols:
+            angles[:, cols.index(c)] = 0.0
     m = len(angles)
     relative = np.zeros((m, mech.n_balls, 3, 3))
     for slot in mech.slots:
@@ -253,6 +254,8 @@ def _starts(mech: Mechanism, rng: np.random.Generator, spins: tuple[int, ...], g
             base = np.eye(3) if joint.built is None else joint.built
             Q = Rotation.random(m, random_state=rng).as_matrix()
             Q[:len(grid)] = np.eye(3)
+            if slot.column in spins:  # a ball held whole (a free spin about every axis)
+                Q[:] = np.eye(3)
             relative[:, slot.index] = base[None] @ Q
     return State(np.broadcast_to(np.eye(3), (m, 3, 3)).copy(), angles, relative)
 
@@ -361,7 +364,6 @@ def solve_as_built(system: System, *, seed: int = 0, stability: bool = True,
     from nbody_eq.equilibria import FAMILIES, GEOMETRIC_FAMILIES
     from nbody_eq.equilibria.enumerate import (
         BranchSummary,
-        Continuum,
         Equilibrium,
         FamilyScope,
         SolveResult,
@@ -419,16 +421,7 @@ def solve_as_built(system: System, *, seed: int = 0, stability: bool = True,
                 f"coordinates, {found.starts} starts, {settled})")
     reason = None if proof.complete else (f"not certified complete: {searched}; a thorough search, not a "
                                           f"proof that nothing else exists ({proof.account})")
-    continua = tuple(Continuum(
-        family=MODEL, branch=MODEL, kind="free spin",
-        description=f"{MODEL}: every equilibrium listed stands for a circle of them — body "
-                    f"'{system.bodies[_body(mech, c)].name}' turns freely about its hinge axis",
-        details={"joint_coordinate": mech.names[c]}) for c in found.spins) + tuple(Continuum(
-        family=MODEL, branch=MODEL, kind="free spin",
-        description=f"{MODEL}: every equilibrium listed stands for a circle of them — body "
-                    f"'{system.bodies[b.body].name}' turns freely about the line through its joint "
-                    f"'{system.joints[mech.slots[b.slot].joint].name}' and its centre of mass",
-        details={"joint": system.joints[mech.slots[b.slot].joint].name}) for b in found.ball_spins)
+    continua = _continua(system, mech, found)
     diagnostics = [f"{MODEL}: {reason}"] if reason else []
     if found.singular:
         diagnostics.append(f"{MODEL}: {found.singular} equilibrium point(s) with a singular Hessian that is "
@@ -533,6 +526,37 @@ def prove(found: AsBuiltSearch) -> tuple[list[dict], int, str | None]:
         return [], 0, None
     proofs = prove_points(form, *form.chart(found.states))
     return certificate_records(proofs), proven_distinct(form, proofs), None
+
+
+def _continua(system: System, mech: Mechanism, found: AsBuiltSearch) -> tuple:
+    """The continuum entries of the free spins: one per hinge spin, per ball held whole, per ball
+    spinning about its joint line."""
+    from nbody_eq.equilibria.enumerate import Continuum
+
+    def entry(what: str, body: int, details: dict) -> Continuum:
+        return Continuum(family=MODEL, branch=MODEL, kind="free spin",
+                         description=f"{MODEL}: every equilibrium listed stands for {what} — body "
+                                     f"'{system.bodies[body].name}' turns freely about "
+                                     f"{details.pop('_about')}", details=details)
+
+    out, held = [], set()
+    for c in found.spins:
+        slot = next(s for s in mech.slots if s.column <= c < s.column + s.size)
+        name = system.joints[slot.joint].name
+        if slot.kind == "angles":
+            out.append(entry("a circle of them", _body(mech, c),
+                             {"_about": "its hinge axis", "joint_coordinate": mech.names[c]}))
+        elif slot.joint not in held:
+            held.add(slot.joint)
+            out.append(entry("a 3-dimensional set of them", _body(mech, c),
+                             {"_about": f"every axis through its centre of mass, the point of joint "
+                                        f"'{name}'", "joint": name}))
+    for b in found.ball_spins:
+        name = system.joints[mech.slots[b.slot].joint].name
+        out.append(entry("a circle of them", b.body,
+                         {"_about": f"the line through its joint '{name}' and its centre of mass",
+                          "joint": name}))
+    return tuple(out)
 
 
 def _body(mech: Mechanism, column: int) -> int:

@@ -296,7 +296,7 @@ class Formulation:
                 lo[idx], hi[idx] = plo[c], phi[c]
             lows.append(lo)
             highs.append(hi)
-        return np.array(lows).reshape(-1, m), np.array(highs).reshape(-1, m)
+        return np.array(lows, float).reshape(len(lows), m), np.array(highs, float).reshape(len(highs), m)
 
     @staticmethod
     def _ball_spring(chart: np.ndarray, g: list[Jet], k: np.ndarray) -> Jet:
@@ -739,6 +739,8 @@ def copy_images(form: Formulation, zlo: np.ndarray, zhi: np.ndarray, *, root: bo
         out = []
         for src, B, ident in current:
             out.append((src, B, ident))
+            if not len(src):
+                continue
             for image, reach in options(B):
                 out.append((src[reach], image[reach], False))
         current = out
