@@ -287,9 +287,8 @@ def test_every_ball_jointed_point_of_the_search_and_of_the_oracle_is_proven(stif
 
 
 def test_one_critical_point_in_two_ball_charts_is_identified_as_one() -> None:
-    from nbody_eq.equilibria.as_built_certificate import _copies
-
     from nbody_eq.equilibria.as_built import _aligned_roots, newton
+    from nbody_eq.equilibria.as_built_certificate import _copies, copy_images
 
     base = Mechanism(System.from_config(parse_config(_with_ball(None, np.eye(3)))).canonical)
     start = _aligned_roots(base, State(np.eye(3)[None], np.zeros((1, 1)), np.eye(3)[None, None]))
@@ -313,6 +312,12 @@ def test_one_critical_point_in_two_ball_charts_is_identified_as_one() -> None:
     low, high = proofs.points - proofs.radius[:, None], proofs.points + proofs.radius[:, None]
     same, undecided = _copies(form, proofs.zero_low, proofs.zero_high, low, high)
     assert list(same) == [0, 1, 0] and undecided == 0
+    # the joint variables alone (what a reduced proof over them identifies): the twin's image lands in
+    # zero 0's box, none in zero 1's
+    images = copy_images(form, proofs.zero_low[:, 3:], proofs.zero_high[:, 3:], root=False)
+    hits = {(int(j), i) for src, a, b in images for j, lo_j, hi_j in zip(src, a, b, strict=True)
+            for i in range(3) if i != j and np.all((lo_j > low[i, 3:]) & (hi_j < high[i, 3:]))}
+    assert (2, 0) in hits and not any(i == 1 or j == 1 for j, i in hits)
 
 
 SPHERE = {"bodies": [{"name": "bus", "mass": 10, "inertia": [3, 4, 5]},
