@@ -328,16 +328,66 @@ def test_modes_are_the_bodies_motions_of_each_root(panel_file: Path) -> None:
         assert np.abs(relative - axis * (axis @ relative)).max() < 1e-9
 
 
-def test_a_saved_as_built_result_is_refused_in_one_line_not_misread(panel_file: Path, tmp_path: Path) -> None:
-    """``--from`` verifies a saved result against (2.3-1), which the mechanism's equilibria do not solve:
-    one clear line, exit 2, rather than a complaint about one of its fields."""
-    saved = tmp_path / "panel.json"
+@pytest.fixture(scope="module")
+def panel_saved(panel_file: Path, tmp_path_factory) -> tuple[Path, dict]:
+    saved = tmp_path_factory.mktemp("asreport-saved") / "panel.json"
     assert run("solve", str(panel_file), "--format", "json", "-o", str(saved)).exit_code == 1
-    out = run("stability", str(panel_file), "--from", str(saved))
+    return saved, json.loads(saved.read_text())
+
+
+def test_a_saved_as_built_result_is_read_back_with_its_ids_verdicts_loads_and_proofs(
+        panel_file: Path, panel_saved) -> None:
+    """``--from`` on a document of the mechanism as built: every equilibrium is verified against the
+    config (a state of the built joints, a critical point of V), proven again and judged again; the
+    re-rendered document lists the same ids, verdicts, certificates and joint loads."""
+    saved, before = panel_saved
+    out = run("solve", str(panel_file), "--from", str(saved), "--format", "json")
+    assert out.exit_code == 1  # as incomplete as it was
+    after = json.loads(out.stdout)
+    assert [e["id"] for e in after["equilibria"]] == [e["id"] for e in before["equilibria"]]
+    for a, b in zip(before["equilibria"], after["equilibria"], strict=True):
+        assert (a["verdict"], a["families"], a["multiplicity"], a["interference"]) == \
+            (b["verdict"], b["families"], b["multiplicity"], b["interference"])
+        assert a["certificate"] == b["certificate"]  # each point proven again, in the same box
+        assert np.allclose(a["joints"][0]["angles_deg"], b["joints"][0]["angles_deg"], atol=1e-8)
+        assert np.allclose(a["joints"][0]["constraint_torque"], b["joints"][0]["constraint_torque"],
+                           rtol=1e-6, atol=1e-15)
+    assert after["scope"] == before["scope"] and after["summary"] == before["summary"]
+    # stability --from: the same equilibria and verdicts as without
+    fresh = json.loads(run("stability", str(panel_file), "--format", "json").stdout)
+    reused = run("stability", str(panel_file), "--from", str(saved), "--format", "json")
+    assert reused.exit_code == 1
+    reused = json.loads(reused.stdout)
+    assert [(e["id"], e["stability"]["verdict"]) for e in reused["equilibria"]] == \
+        [(e["id"], e["stability"]["verdict"]) for e in fresh["equilibria"]]
+    for a, b in zip(fresh["equilibria"], reused["equilibria"], strict=True):
+        assert np.allclose(a["stability"]["min_gamma_eigenvalue"], b["stability"]["min_gamma_eigenvalue"])
+
+
+@pytest.mark.parametrize("tamper", ["across", "along", "verdict", "multiplicity"])
+def test_a_tampered_as_built_result_is_refused_in_one_line(panel_file: Path, panel_saved, tmp_path: Path,
+                                                           tamper: str) -> None:
+    saved, doc = panel_saved
+    doc = json.loads(json.dumps(doc))
+    e = doc["equilibria"][1]
+    c, s_ = np.cos(0.01), np.sin(0.01)
+    turn = {"across": [[c, -s_, 0], [s_, c, 0], [0, 0, 1]],  # about the panel's x3: across the hinge
+            "along": [[1, 0, 0], [0, c, -s_], [0, s_, c]]}  # about its x1, the hinge axis (C ᵀ h = e1)
+    if tamper in turn:
+        e["rotations"][1] = (np.array(e["rotations"][1]) @ np.array(turn[tamper])).tolist()
+    why = {"across": "its attitudes are not reachable through the joints as built",
+           "along": "not an equilibrium of the mechanism as built (relative residual of grad V",
+           "verdict": "is not the verdict of its attitude", "multiplicity": "has no free spin"}[tamper]
+    if tamper == "verdict":
+        e["verdict"] = "stable" if e["verdict"] != "stable" else "unstable"
+    elif tamper == "multiplicity":
+        e["multiplicity"] = "continuous"
+    bad = tmp_path / "bad.json"
+    bad.write_text(json.dumps(doc))
+    out = run("stability", str(panel_file), "--from", str(bad))
     assert out.exit_code == 2 and out.stdout == ""
-    assert out.stderr.strip() == (f"nbody-eq: error: {saved}: a saved result of the mechanism as built (a joint "
-                                  "has 'built') cannot be verified against the config yet; run the command "
-                                  "without --from (it solves again)")
+    line = out.stderr.strip()
+    assert "\n" not in line and line.startswith(f"nbody-eq: error: {bad}: equilibria[1]: ") and why in line
 
 
 @pytest.mark.slow  # about 4–5 s: the continuum is also covered by test_as_built_certificate (slow)

@@ -16,10 +16,12 @@ from nbody_eq.cli.options import (
     emit,
     error,
     family_options,
+    from_option,
     limit_option,
     note,
     output_options,
     quiet_option,
+    seed_given,
     seed_option,
     stable_only_option,
     warn,
@@ -79,11 +81,12 @@ def _gates(values: tuple[str, ...]):
                    "'any'). A failed gate makes the exit code 3.")
 @click.option("--jobs", "-j", type=click.IntRange(1, 64), default=1, show_default=True,
               help="Files solved in parallel.")
+@from_option
 @quiet_option
 def solve(paths: tuple[str, ...], fmt: str, output: str | None, seed: int, families: tuple[str, ...],
           spatial: bool | None, skip: tuple[str, ...], max_equilibria: int | None, branch: str | None,
           stable_only: bool, feasible_only: bool, show_all: bool, wide: bool, require: tuple[str, ...],
-          jobs: int, quiet: bool) -> None:
+          jobs: int, saved: str | None, quiet: bool) -> None:
     """Find every equilibrium — single-body, planar, collinear and spatial (2 bodies; 3 with --spatial) —
     with stability verdicts for the system as configured (its joint types, springs and dampers).
 
@@ -102,17 +105,25 @@ def solve(paths: tuple[str, ...], fmt: str, output: str | None, seed: int, famil
       nbody-eq solve configs/paper-3.6-all-branches.yaml --format json -o eq.json
       nbody-eq solve sat.yaml --family planar-x1x3 --stable-only
       nbody-eq solve designs/ --require stable --no-spatial --format json -o results.json --jobs 2
+      nbody-eq solve sat.yaml --from eq.json --format csv --stable-only
+
+    --from re-reads a saved 'solve --format json' result of one file (every equilibrium verified against
+    the config, verdicts recomputed) instead of solving again: to filter it or render it another way.
     """
     from contextlib import closing
 
     from nbody_eq.cli.batch import collect_files, overall_exit_code, read_stdin_once, run_entries
+    from nbody_eq.errors import UsageError
     from nbody_eq.render import documents, tables
 
     gates = _gates(require)
     single = len(paths) == 1 and (paths[0] == "-" or not os.path.isdir(paths[0]))
+    if saved and not single:
+        raise UsageError("--from applies to one config file")
     entries, stdin = read_stdin_once(collect_files(paths))
-    request = SolveRequest(seed=seed, families=families, spatial=spatial, skip=skip,
+    request = SolveRequest(seed=seed, families=families, spatial=spatial, skip=skip, saved=saved,
                            max_equilibria=max_equilibria, stdin=stdin)
+    request.check(seed_given=seed_given())
     stream = not single and fmt == "jsonl" and not output  # batch records go out as each file finishes
     work = partial(solve_file, request=request, gates=gates,
                    quiet=quiet or sum(isinstance(e, str) for e in entries) > 1)

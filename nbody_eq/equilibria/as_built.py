@@ -441,6 +441,52 @@ def solve_as_built(system: System, *, seed: int = 0, stability: bool = True,
 
 
 @dataclass(frozen=True)
+class Recheck:
+    """Saved attitude tuples of a mechanism as built, checked again (:func:`recheck`): per tuple an
+    :class:`~nbody_eq.equilibria.enumerate.Equilibrium` (no id, no families) with its residual, its
+    certificate, verdict and joint loads recomputed; ``unreachable`` the first tuple the built joints
+    cannot take, and by how much (max |ΔR|)."""
+
+    equilibria: tuple
+    tolerance: float
+    unreachable: tuple[int, float] | None
+
+
+def recheck(system: System, rotations: np.ndarray, *, stability: bool = True) -> Recheck:
+    """The attitude tuples ``rotations`` (m, n, 3, 3) — a saved solve's representatives — as states of the
+    mechanism as built, each proven again by the Krawczyk test (:func:`prove`), with its verdict and
+    joint loads (what ``--from`` verifies a saved document with)."""
+    from nbody_eq.equilibria.enumerate import Equilibrium
+    from nbody_eq.equilibria.residual import inertia_off_diagonality
+    from nbody_eq.stability.as_built import joint_loads, verdicts
+    from nbody_eq.tolerances import AS_BUILT_REACH_TOL
+
+    R = np.asarray(rotations, float)
+    mech, canon = Mechanism(system), Mechanism(system.canonical)
+    states, error = mech.state_and_reach(R)
+    far = np.flatnonzero(~(error <= AS_BUILT_REACH_TOL))
+    if len(far):
+        return Recheck((), RESIDUAL_TOL, (int(far[0]), float(error[far[0]])))
+    spins = free_spin_columns(canon)
+    balls = free_spin_balls(canon, spins)
+    states = canonical(canon, states, balls)
+    residual = canon.residual(states)
+    records, _, _ = prove(AsBuiltSearch(canon, states, 0, spins, 0, True, balls))
+    judged = verdicts(system, mech, states, spins, balls) if stability else [None] * len(states)
+    loads = joint_loads(system, mech, states)
+    off = inertia_off_diagonality(system, R)
+    multiplicity = "continuous" if spins or balls else 1
+    out = []
+    for k in range(len(states)):
+        Rk = R[k].copy()
+        Rk.setflags(write=False)
+        out.append(Equilibrium(id="", rotations=Rk, families=(), multiplicity=multiplicity,
+                               residual=float(residual[k]), off_diagonality=float(off[k]), branch=MODEL,
+                               stability=judged[k], joints=tuple(loads[k]), certificate=records[k]))
+    return Recheck(tuple(out), RESIDUAL_TOL, None)
+
+
+@dataclass(frozen=True)
 class Proof:
     """The equilibria a solve lists and what is proven about them: ``states`` with their certificate
     ``records``, how many are proven pairwise distinct, whether the list is proven complete (branch and

@@ -326,6 +326,14 @@ class Mechanism:
     def state_from_attitudes(self, rotations: np.ndarray) -> State:
         """The state of body attitudes R (N, n, 3, 3) that the built joints allow (angles read off;
         raises ValueError where a built joint cannot take that relative attitude)."""
+        state, error = self.state_and_reach(rotations)
+        if np.max(error, initial=0.0) > AS_BUILT_REACH_TOL:
+            raise ValueError(f"attitudes not reachable through the built joints (|ΔR| = {np.max(error):.2g})")
+        return state
+
+    def state_and_reach(self, rotations: np.ndarray) -> tuple[State, np.ndarray]:
+        """The state the built joints allow nearest each attitude tuple R (N, n, 3, 3), and how far (N,)
+        its attitudes are from R (max |ΔR|: 0 up to round-off where R is reachable)."""
         R = np.asarray(rotations, float).reshape(-1, self.system.n, 3, 3)
         angles = np.zeros((len(R), self.n_angles))
         relative = np.zeros((len(R), self.n_balls, 3, 3))
@@ -339,10 +347,7 @@ class Mechanism:
             theta = _angles_of(joint, P)
             angles[:, slot.index:slot.index + slot.size] = theta
         state = State(R[:, 0].copy(), angles, relative)
-        error = np.max(np.abs(self.attitudes(state) - R))
-        if error > AS_BUILT_REACH_TOL:
-            raise ValueError(f"attitudes not reachable through the built joints (|ΔR| = {error:.2g})")
-        return state
+        return state, np.max(np.abs(self.attitudes(state) - R), axis=(1, 2, 3))
 
 
 def cayley(g: np.ndarray) -> np.ndarray:

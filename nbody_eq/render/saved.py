@@ -123,14 +123,11 @@ def read_saved(path: str, system: System) -> SolveResult:
         raise ConfigError(f"the saved result belongs to another system ('{name}', fingerprint "
                           f"{str(saved)[:20]}) than {here} (fingerprint {fingerprint(system)}); "
                           "solve it again", file=path, field="system")
-    if system.as_built:  # its equilibria are critical points of V, not solutions of (2.3-1)
-        raise ConfigError("a saved result of the mechanism as built (a joint has 'built') cannot be verified "
-                          "against the config yet; run the command without --from (it solves again)",
-                          file=path)
+    as_built = system.as_built  # its equilibria are critical points of V, not solutions of (2.3-1)
     field = "equilibria"
     try:
         listed = _list(doc, "equilibria")
-        mult = multiplicity(system)
+        mult = None if as_built else multiplicity(system)  # as built: per class (checked with the physics)
         entries: list[_Entry] = []
         ids: set[str] = set()
         for k, e in enumerate(listed):
@@ -141,7 +138,8 @@ def read_saved(path: str, system: System) -> SolveResult:
             ids.add(entry.id)
             entries.append(entry)
         field = "equilibria"
-        equilibria = _reverified(system, _verified(system, entries, mult))
+        equilibria = _as_built_verified(system, entries) if as_built else \
+            _reverified(system, _verified(system, entries, mult))
         field = "summary"
         summary = tuple(BranchSummary(str(s["family"]), str(s["branch"]), int(s["tuples"]), str(s["method"]),
                                       _bool(s["complete"]), s.get("certificate"), int(s.get("continua", 0)),
@@ -181,7 +179,8 @@ def read_saved(path: str, system: System) -> SolveResult:
     except (KeyError, TypeError, ValueError, AttributeError) as exc:
         what = f"missing key {exc}" if isinstance(exc, KeyError) else f"{exc.__class__.__name__}: {exc}"
         raise ConfigError(f"damaged solve document ({what[:120]})", file=path, field=field) from None
-    return _recomputed(path, result, [e.verdict for e in entries], [e.interference for e in entries])
+    return _recomputed(path, result, [e.verdict for e in entries], [e.interference for e in entries],
+                       stability=not as_built)  # as built: verdicts recomputed and compared already
 
 
 def _list(doc: dict, key: str) -> list:
@@ -208,6 +207,7 @@ class _Entry:
     verdict: str | None
     interference: frozenset | None
     certificate: dict | None = None
+    multiplicity: int | str | None = None
 
 
 def _entry(system: System, e: Any, mult: int | str) -> _Entry:
@@ -227,7 +227,11 @@ def _entry(system: System, e: Any, mult: int | str) -> _Entry:
     families = e["families"]
     if not isinstance(families, list) or not families or any(f not in FAMILIES for f in families):
         raise _Refusal(f"{where}: families {str(families)[:80]} are not a list of {', '.join(FAMILIES)}")
-    if e["multiplicity"] != mult:
+    if mult is None:  # as built: a class size, or "continuous" (checked against the free spins later)
+        m = e["multiplicity"]
+        if m != "continuous" and (isinstance(m, bool) or not isinstance(m, int) or m < 1):
+            raise _Refusal(f"{where}: multiplicity {str(m)[:40]} is not a count >= 1 or 'continuous'")
+    elif e["multiplicity"] != mult:
         raise _Refusal(f"{where}: multiplicity {str(e['multiplicity'])[:40]} is not the system's ({mult})")
     verdict = e.get("verdict")
     if verdict is not None and not isinstance(verdict, str):
@@ -235,7 +239,7 @@ def _entry(system: System, e: Any, mult: int | str) -> _Entry:
     inter = e.get("interference")
     pairs = None if inter is None else frozenset(tuple(str(x) for x in p) for p in inter)
     return _Entry(eid, rotations, tuple(f for f in FAMILIES if f in families), str(e["branch"]), verdict,
-                  pairs, _certificate(where, e.get("certificate")))
+                  pairs, _certificate(where, e.get("certificate")), e["multiplicity"])
 
 
 _PROOFS = ("proven", "accounted", "none")
@@ -320,43 +324,26 @@ def _verified(system: System, entries: list[_Entry], mult: int | str) -> tuple[E
     """The entries as equilibria, once every one is a rotation tuple that is an equilibrium of
     ``system`` in the families it claims (checked for all entries at once; the first failure in list
     order is refused, naming the entry)."""
-    from nbody_eq.equilibria import GEOMETRIC_FAMILIES
     from nbody_eq.equilibria.enumerate import geometric_families
     from nbody_eq.equilibria.residual import inertia_off_diagonality, relative_residual
 
     if not entries:
         return ()
-    R = np.array([e.rotations for e in entries])  # (m, n, 3, 3)
-    gram = np.abs(np.einsum("mnki,mnkj->mnij", R, R) - np.eye(3)).max(axis=(2, 3))  # (m, n)
-    det = np.linalg.det(R)
+    R = _rotations(system, entries)
     residual, off = relative_residual(system, R), inertia_off_diagonality(system, R)
     # the geometry allows the families without the bodies' normals (the same for every tuple of a class),
     # and the representative meets those with the normals (its class meets at least these)
     plain, restricted = geometric_families(system, R, with_normals=False), geometric_families(system, R)
-    names = [b.name for b in system.bodies]
-
-    def refuse(k: int, why: str) -> _Refusal:
-        return _Refusal(f"equilibrium {entries[k].id}: {why}", field=f"equilibria[{k}]")
 
     out = []
     for k, e in enumerate(entries):
-        for i in range(system.n):
-            if gram[k, i] > ROTATION_TOL:
-                raise refuse(k, f"the rotation of body '{names[i]}' is not orthonormal "
-                             f"(|RᵀR − E| = {gram[k, i]:.2e} > {ROTATION_TOL:g})")
-            if abs(det[k, i] - 1.0) > ROTATION_TOL:
-                raise refuse(k, f"the rotation of body '{names[i]}' has determinant {det[k, i]:.12g}, not +1")
         if not residual[k] < RESIDUAL_TOL:
-            raise refuse(k, f"not an equilibrium of this system (relative residual of the equilibrium "
-                         f"conditions {residual[k]:.2e} > {RESIDUAL_TOL:g})")
+            raise _refuse(entries, k, f"not an equilibrium of this system (relative residual of the "
+                          f"equilibrium conditions {residual[k]:.2e} > {RESIDUAL_TOL:g})")
         if not off[k] < RESIDUAL_TOL:
-            raise refuse(k, f"not an equilibrium of this system (the system inertia is not diagonal in orbit "
-                         f"axes: {off[k]:.2e} > {RESIDUAL_TOL:g})")
-        allowed = {f for f, m in zip(GEOMETRIC_FAMILIES, plain[k], strict=True) if m} or {"spatial"}
-        least = {f for f, m in zip(GEOMETRIC_FAMILIES, restricted[k], strict=True) if m}
-        if not least <= set(e.families) <= allowed or allowed == {"spatial"} != set(e.families):
-            raise refuse(k, f"families {', '.join(e.families)} are not those of its attitude "
-                         f"({', '.join(sorted(allowed, key=FAMILIES.index))})")
+            raise _refuse(entries, k, f"not an equilibrium of this system (the system inertia is not "
+                          f"diagonal in orbit axes: {off[k]:.2e} > {RESIDUAL_TOL:g})")
+        _check_families(e, k, plain[k], restricted[k])
         rotations = e.rotations.copy()
         rotations.setflags(write=False)
         out.append(Equilibrium(id=e.id, rotations=rotations, families=e.families, multiplicity=mult,
@@ -365,17 +352,95 @@ def _verified(system: System, entries: list[_Entry], mult: int | str) -> tuple[E
     return tuple(out)
 
 
-def _recomputed(path: str, result: SolveResult, verdicts: list, pairs: list) -> SolveResult:
-    """``result`` with its verdicts and interference pairs recomputed; a saved one that differs is
-    refused, naming the equilibrium."""
+def _refuse(entries: list[_Entry], k: int, why: str) -> _Refusal:
+    return _Refusal(f"equilibrium {entries[k].id}: {why}", field=f"equilibria[{k}]")
+
+
+def _rotations(system: System, entries: list[_Entry]) -> np.ndarray:
+    """The entries' rotations (m, n, 3, 3), once each is orthonormal with det +1 (to ROTATION_TOL)."""
+    R = np.array([e.rotations for e in entries])  # (m, n, 3, 3)
+    gram = np.abs(np.einsum("mnki,mnkj->mnij", R, R) - np.eye(3)).max(axis=(2, 3))  # (m, n)
+    det = np.linalg.det(R)
+    names = [b.name for b in system.bodies]
+    for k in range(len(entries)):
+        for i in range(system.n):
+            if gram[k, i] > ROTATION_TOL:
+                raise _refuse(entries, k, f"the rotation of body '{names[i]}' is not orthonormal "
+                              f"(|RᵀR − E| = {gram[k, i]:.2e} > {ROTATION_TOL:g})")
+            if abs(det[k, i] - 1.0) > ROTATION_TOL:
+                raise _refuse(entries, k, f"the rotation of body '{names[i]}' has determinant "
+                              f"{det[k, i]:.12g}, not +1")
+    return R
+
+
+def _check_families(e: _Entry, k: int, plain: np.ndarray, restricted: np.ndarray) -> None:
+    """The saved families are those the attitude allows (``plain``: without the bodies' normals) and at
+    least those it meets (``restricted``)."""
+    from nbody_eq.equilibria import GEOMETRIC_FAMILIES
+
+    allowed = {f for f, m in zip(GEOMETRIC_FAMILIES, plain, strict=True) if m} or {"spatial"}
+    least = {f for f, m in zip(GEOMETRIC_FAMILIES, restricted, strict=True) if m}
+    if not least <= set(e.families) <= allowed or allowed == {"spatial"} != set(e.families):
+        raise _Refusal(f"equilibrium {e.id}: families {', '.join(e.families)} are not those of its "
+                       f"attitude ({', '.join(sorted(allowed, key=FAMILIES.index))})",
+                       field=f"equilibria[{k}]")
+
+
+def _as_built_verified(system: System, entries: list[_Entry]) -> tuple[Equilibrium, ...]:
+    """The entries of a mechanism as built (docs/physics.md) as equilibria, once each is a state of the
+    built joints (its attitudes reachable through them), a critical point of V (the relative residual of
+    ∇V below AS_BUILT_RESIDUAL_TOL), in the families its geometry allows, with the multiplicity its free
+    spins give; its Krawczyk certificate, verdict and joint loads recomputed — a saved proof that no
+    longer proves, or a saved verdict that differs, is refused.  The recomputed certificate is kept."""
+    from dataclasses import replace
+
+    from nbody_eq.equilibria.as_built import recheck
+    from nbody_eq.equilibria.enumerate import geometric_families
+
+    if not entries:
+        return ()
+    R = _rotations(system, entries)
+    plain, restricted = geometric_families(system, R, with_normals=False), geometric_families(system, R)
+    checked = recheck(system, R)
+    if checked.unreachable is not None:
+        k, error = checked.unreachable
+        raise _refuse(entries, k, f"its attitudes are not reachable through the joints as built "
+                      f"(|ΔR| = {error:.2e})")
+    out = []
+    for k, e in enumerate(entries):
+        eq = checked.equilibria[k]
+        if not eq.residual < checked.tolerance:
+            raise _refuse(entries, k, f"not an equilibrium of the mechanism as built (relative residual of "
+                          f"grad V {eq.residual:.2e} > {checked.tolerance:g})")
+        _check_families(e, k, plain[k], restricted[k])
+        if (e.multiplicity == "continuous") != (eq.multiplicity == "continuous"):
+            raise _refuse(entries, k, f"multiplicity {e.multiplicity}: the mechanism "
+                          f"{'has' if eq.multiplicity == 'continuous' else 'has no'} free spin")
+        if e.certificate is not None and e.certificate["method"] != "none" \
+                and eq.certificate["method"] == "none":
+            raise _refuse(entries, k, f"its {e.certificate['method']} certificate does not hold for its "
+                          "saved attitude, recomputed")
+        if e.verdict is not None and eq.stability is not None and e.verdict != eq.stability.verdict.value:
+            raise _refuse(entries, k, f"the saved verdict '{e.verdict[:40]}' is not the verdict of its "
+                          f"attitude, recomputed: '{eq.stability.verdict.value}'")
+        out.append(replace(eq, id=e.id, families=e.families, branch=e.branch,
+                           multiplicity=e.multiplicity))
+    return tuple(out)
+
+
+def _recomputed(path: str, result: SolveResult, verdicts: list, pairs: list, *, stability: bool = True
+                ) -> SolveResult:
+    """``result`` with its verdicts (``stability``) and interference pairs recomputed; a saved one that
+    differs is refused, naming the equilibrium."""
     if not result.equilibria:
         return result
-    result = attach_stability(result)
+    if stability:
+        result = attach_stability(result)
     if any(b.shape is not None for b in result.system.bodies):
         result = attach_interference(result)
     for k, (e, verdict, pair) in enumerate(zip(result.equilibria, verdicts, pairs, strict=True)):
         field = f"equilibria[{k}]"
-        if verdict is not None and verdict != e.verdict.value:
+        if stability and verdict is not None and verdict != e.verdict.value:
             raise ConfigError(f"equilibrium {e.id}: the saved verdict '{verdict[:40]}' is not the verdict of "
                               f"its attitude, recomputed: '{e.verdict.value}'", file=path, field=field)
         have = frozenset(e.interference or ())
