@@ -75,7 +75,8 @@ def stability(paths, ids, fmt, output, seed, families, spatial, skip, max_equili
     For a file with a joint 'built' (the mechanism as built) the report is in the mechanism's own
     coordinates: the Hessian of V, the gyroscopic matrix, springs, dampers, the roots without and with
     the dampers and each joint's reactions (spring torque, constraint torque across its axes, force),
-    in N·m and N with an orbit; --joint, --min-stiffness and --from do not apply there.
+    in N·m and N with an orbit; --joint and --min-stiffness do not apply there (--from does: each saved
+    equilibrium is verified, proven and judged again).
 
     Equilibrium ids are those of 'nbody-eq solve' (canonical: the same whatever the seed or filter);
     --from reuses a saved 'solve --format json' result instead of solving again.  Spring constants are
