@@ -80,13 +80,18 @@ def _gates(values: tuple[str, ...]):
                    "distinct; docs/physics.md) or 'count:FAMILY>=N' (also <=, ==, >, <; FAMILY may be "
                    "'any'). A failed gate makes the exit code 3.")
 @click.option("--jobs", "-j", type=click.IntRange(1, 64), default=1, show_default=True,
-              help="Files solved in parallel.")
+              help="Files solved in parallel; for one file with a joint 'built', worker processes for its "
+                   "search and proofs.")
+@click.option("--dask-scheduler", "dask_scheduler", default=None, metavar="ADDRESS",
+              help="Run the search and proofs of a file with a joint 'built' (the mechanism as built) on an "
+                   "existing Dask cluster (tcp://host:8786), with the same answer; needs pip install "
+                   "'nbody-eq[cluster]'.")
 @from_option
 @quiet_option
 def solve(paths: tuple[str, ...], fmt: str, output: str | None, seed: int, families: tuple[str, ...],
           spatial: bool | None, skip: tuple[str, ...], max_equilibria: int | None, branch: str | None,
           stable_only: bool, feasible_only: bool, show_all: bool, wide: bool, require: tuple[str, ...],
-          jobs: int, saved: str | None, quiet: bool) -> None:
+          jobs: int, dask_scheduler: str | None, saved: str | None, quiet: bool) -> None:
     """Find every equilibrium — single-body, planar, collinear and spatial (2 bodies; 3 with --spatial) —
     with stability verdicts for the system as configured (its joint types, springs and dampers).
 
@@ -120,9 +125,15 @@ def solve(paths: tuple[str, ...], fmt: str, output: str | None, seed: int, famil
     single = len(paths) == 1 and (paths[0] == "-" or not os.path.isdir(paths[0]))
     if saved and not single:
         raise UsageError("--from applies to one config file")
+    if dask_scheduler is not None and not dask_scheduler.strip():
+        raise UsageError("--dask-scheduler: expected the address of a Dask scheduler (tcp://host:8786); "
+                         "found an empty string (leave the option out to run locally)")
+    if dask_scheduler and jobs > 1:
+        raise UsageError("give either --jobs or --dask-scheduler, not both")
     entries, stdin = read_stdin_once(collect_files(paths))
     request = SolveRequest(seed=seed, families=families, spatial=spatial, skip=skip, saved=saved,
-                           max_equilibria=max_equilibria, stdin=stdin)
+                           max_equilibria=max_equilibria, stdin=stdin, workers=jobs if single else 1,
+                           dask_scheduler=dask_scheduler)
     request.check(seed_given=seed_given())
     stream = not single and fmt == "jsonl" and not output  # batch records go out as each file finishes
     work = partial(solve_file, request=request, gates=gates,

@@ -275,10 +275,7 @@ def newton(mech: Mechanism, state: State, *, frozen: tuple[int, ...] = (), iters
         g = g_all[:, free]
         H = mech.hessian(sub, AS_BUILT_NEWTON_FD_STEP, central=False, gradient=g_all)[:, free][:, :, free]
         H, g = _without_spins(H, g, _spin_directions(mech, sub, ball_spins)[:, free])
-        try:
-            step = -np.linalg.solve(H + AS_BUILT_NEWTON_RIDGE * np.eye(len(free)), g[:, :, None])[:, :, 0]
-        except np.linalg.LinAlgError:
-            step = -np.stack([np.linalg.lstsq(h, v, rcond=None)[0] for h, v in zip(H, g, strict=True)])
+        step = -_newton_steps(H, g)
         size = np.max(np.abs(step), axis=1)
         step *= np.minimum(1.0, NEWTON_STEP / np.maximum(size, TINY))[:, None]
         dq = np.zeros((len(sub), mech.dim))
@@ -290,6 +287,65 @@ def newton(mech: Mechanism, state: State, *, frozen: tuple[int, ...] = (), iters
         residual = residual.copy()
         residual[idx] = mech.residual(moved)
     return state, residual
+
+
+def _newton_steps(H: np.ndarray, g: np.ndarray) -> np.ndarray:
+    """(H + ridge)⁻¹ g per row; a row whose matrix is singular takes the least-squares step of H (each
+    row's step depends on that row alone: the answer does not depend on how starts are batched)."""
+    ridged = H + AS_BUILT_NEWTON_RIDGE * np.eye(H.shape[1])
+    try:
+        return np.linalg.solve(ridged, g[:, :, None])[:, :, 0]
+    except np.linalg.LinAlgError:
+        out = np.zeros_like(g)
+        for k, (a, h, v) in enumerate(zip(ridged, H, g, strict=True)):
+            try:
+                out[k] = np.linalg.solve(a, v)
+            except np.linalg.LinAlgError:
+                out[k] = np.linalg.lstsq(h, v, rcond=None)[0]
+        return out
+
+
+# ------------------------------------------------------------------ spreading the work (an executor)
+WORK_CHUNK = 256  # states per task when the search's Newton rounds and the proofs go to an executor
+
+
+def _gather(executor, fn: Callable, system: System, chunks: list[tuple]) -> list:
+    """``fn(system, *chunk)`` for every chunk — in this process without an ``executor``, else through it
+    (:mod:`nbody_eq.sweep.executors`: processes or a Dask cluster) — the results in the chunks' order."""
+    if executor is None:
+        return [fn(system, *c) for c in chunks]
+    futures = [executor.submit(fn, system, *c) for c in chunks]
+    pending = set(range(len(futures)))
+    while pending:
+        done = executor.wait([futures[k] for k in pending])
+        pending -= {k for k in pending if futures[k] in done}
+    return [executor.result(f) for f in futures]
+
+
+def _chunks(count: int) -> list[slice]:
+    """Slices of ``count`` rows, WORK_CHUNK each — with or without an executor, so that every chunk is
+    computed alike wherever it runs (numpy's batched arithmetic is not bitwise independent of the batch
+    size, and forward differences magnify that): the answer is the same to the last bit."""
+    return [slice(a, a + WORK_CHUNK) for a in range(0, count, WORK_CHUNK)] or [slice(0, 0)]
+
+
+def _newton_task(system: System, root, angles, relative, frozen, iters, ball_spins):
+    """One chunk of :func:`newton` (a task: plain arrays in and out)."""
+    state, residual = newton(Mechanism(system), State(root, angles, relative), frozen=frozen, iters=iters,
+                             ball_spins=ball_spins)
+    return state.root, state.angles, state.relative, residual
+
+
+def spread_newton(mech: Mechanism, state: State, executor=None, *, frozen: tuple[int, ...] = (),
+                  iters: int = NEWTON_ITERS, ball_spins: tuple[BallSpin, ...] = ()
+                  ) -> tuple[State, np.ndarray]:
+    """:func:`newton` on every state, in chunks of WORK_CHUNK, through ``executor`` when given (the same
+    answer: the same chunks, each computed alike)."""
+    parts = _gather(executor, _newton_task, mech.system,
+                    [(state.root[c], state.angles[c], state.relative[c], frozen, iters, ball_spins)
+                     for c in _chunks(len(state))])
+    return (State(*(np.concatenate([p[i] for p in parts]) for i in range(3))),
+            np.concatenate([p[3] for p in parts]))
 
 
 def sign_images(state: State) -> State:
@@ -322,8 +378,9 @@ def _wrap(state: State) -> State:
     return State(state.root, wrap(state.angles), state.relative)
 
 
-def search(system: System, *, seed: int = 0) -> AsBuiltSearch:
-    """Every critical point of V the multi-start search finds (module docstring), verified."""
+def search(system: System, *, seed: int = 0, executor=None) -> AsBuiltSearch:
+    """Every critical point of V the multi-start search finds (module docstring), verified; each
+    round's Newton starts in chunks through ``executor`` when given (the same answer)."""
     mech = Mechanism(system)
     rng = np.random.default_rng(seed)
     spins = free_spin_columns(mech)
@@ -332,7 +389,7 @@ def search(system: System, *, seed: int = 0) -> AsBuiltSearch:
     for round_ in range(MAX_ROUNDS):
         batch = _aligned_roots(mech, _starts(mech, rng, spins, grid=round_ == 0))
         starts += len(batch)
-        state, residual = newton(mech, batch, frozen=spins, ball_spins=balls)
+        state, residual = spread_newton(mech, batch, executor, frozen=spins, ball_spins=balls)
         new = canonical(mech, _wrap(state.take(residual < RESIDUAL_TOL)), balls)
         before = 0 if found is None else len(found)
         merged = new if found is None else State.concat([found, new])
@@ -341,7 +398,7 @@ def search(system: System, *, seed: int = 0) -> AsBuiltSearch:
         if quiet >= QUIET_ROUNDS:
             break
     # polish once more (the images are exact, the wrap too) and verify
-    found, residual = newton(mech, found, frozen=spins, iters=3, ball_spins=balls)
+    found, residual = spread_newton(mech, found, executor, frozen=spins, iters=3, ball_spins=balls)
     found = canonical(mech, found.take(residual < RESIDUAL_TOL), balls)
     found = found.take(mech.residual(found) < RESIDUAL_TOL)
     singular = 0
@@ -357,10 +414,12 @@ def search(system: System, *, seed: int = 0) -> AsBuiltSearch:
 
 # ----------------------------------------------------------------------------------------- the solve
 def solve_as_built(system: System, *, seed: int = 0, stability: bool = True,
-                   progress: Callable[[str], None] | None = None):
+                   progress: Callable[[str], None] | None = None, executor=None):
     """The :class:`~nbody_eq.equilibria.enumerate.SolveResult` of a system with built joints: one
     equilibrium per class (bodies' inertia tensors and joint points in orbit axes, and the springs'
-    strains, all alike), families by geometry, ids in the canonical order of the other models."""
+    strains, all alike), families by geometry, ids in the canonical order of the other models.
+    ``executor`` (:mod:`nbody_eq.sweep.executors`): where the search's Newton rounds and the proofs of
+    its points run, in chunks (the answer does not depend on it)."""
     from nbody_eq.equilibria import FAMILIES, GEOMETRIC_FAMILIES
     from nbody_eq.equilibria.enumerate import (
         BranchSummary,
@@ -376,11 +435,11 @@ def solve_as_built(system: System, *, seed: int = 0, stability: bool = True,
 
     if progress:
         progress(f"{MODEL}: multi-start Newton search")
-    found = search(system.canonical, seed=seed)
+    found = search(system.canonical, seed=seed, executor=executor)
     mech = Mechanism(system)  # the same coordinates in the file's units: loads, verdicts
     if progress:
         progress(f"{MODEL}: Krawczyk proofs of {len(found.states)} critical points")
-    proof = prove_all(found, progress)
+    proof = prove_all(found, progress, executor)
     states, records, distinct = proof.states, proof.records, proof.distinct
     R = mech.attitudes(states)
     residual = found.mechanism.residual(states)
@@ -501,14 +560,14 @@ class Proof:
     formulation_size: int = 0
 
 
-def prove_all(found: AsBuiltSearch, progress: Callable[[str], None] | None = None) -> Proof:
+def prove_all(found: AsBuiltSearch, progress: Callable[[str], None] | None = None, executor=None) -> Proof:
     """Krawczyk proofs of the search's points (:func:`prove`) and, for mechanisms of at most
     CERTIFY_MAX_COORDINATES chart coordinates, the branch and prune over the whole fundamental domain
     (``as_built_certificate.certify``, CERTIFY_BOXES boxes at most): when it is complete and holds every
     point of the search, its set is the answer, proven complete."""
     from nbody_eq.equilibria.as_built_certificate import NotCertifiable, certify
 
-    records, distinct, why_not = prove(found)
+    records, distinct, why_not = prove(found, executor)
     proven = sum(r["method"] == "krawczyk" for r in records)
     account = (f"each listed equilibrium is proven by the Krawczyk test: {proven} of {len(records)} attitude "
                f"tuples, {distinct} proven distinct" + (f"; {why_not}" if why_not else ""))
@@ -551,15 +610,22 @@ def prove_all(found: AsBuiltSearch, progress: Callable[[str], None] | None = Non
                  f"{len(cert.states)} critical points each proven and pairwise distinct", boxes, size)
 
 
-def prove(found: AsBuiltSearch) -> tuple[list[dict], int, str | None]:
+def _prove_task(system: System, frozen, ball_spins, x, turn):
+    """One chunk of the per-point proofs (a task)."""
+    from nbody_eq.equilibria.as_built_certificate import Formulation, prove_points
+
+    return prove_points(Formulation.of(Mechanism(system), frozen, ball_spins), x, turn)
+
+
+def prove(found: AsBuiltSearch, executor=None) -> tuple[list[dict], int, str | None]:
     """The certificate record of every state the search found (docs/schema.md: method "krawczyk", the
     half-width of a box of chart coordinates holding exactly that critical point), how many are proven
     pairwise distinct, and why none could be proven (the formulation does not cover the mechanism)."""
     from nbody_eq.equilibria.as_built_certificate import (
         Formulation,
         NotCertifiable,
+        PointProofs,
         certificate_records,
-        prove_points,
         proven_distinct,
     )
 
@@ -570,7 +636,11 @@ def prove(found: AsBuiltSearch) -> tuple[list[dict], int, str | None]:
         return [dict(none) for _ in range(len(found.states))], 0, str(exc)
     if len(found.states) == 0:
         return [], 0, None
-    proofs = prove_points(form, *form.chart(found.states))
+    x, turn = form.chart(found.states)
+    parts = _gather(executor, _prove_task, found.mechanism.system,
+                    [(found.spins, found.ball_spins, x[c], turn[c]) for c in _chunks(len(x))])
+    proofs = PointProofs(*(np.concatenate([getattr(p, f) for p in parts])
+                           for f in PointProofs.__dataclass_fields__))
     return certificate_records(proofs), proven_distinct(form, proofs), None
 
 
