@@ -357,6 +357,7 @@ def test_a_sphere_on_a_free_joint_spins_about_its_joint_line_a_continuum_held_an
     assert proofs.proven.all() and proven_distinct(form, proofs) == len(found.states)
 
 
+@pytest.mark.slow  # ~3 s: the search and proofs of the continuum are in the fast test above
 def test_the_sphere_continuum_in_the_solve() -> None:
     result = solve(System.from_config(parse_config(SPHERE)), stability=True)
     assert [c.kind for c in result.continua] == ["free spin"] and "ball" in result.continua[0].description
