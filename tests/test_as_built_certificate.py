@@ -355,6 +355,11 @@ def test_a_sphere_on_a_free_joint_spins_about_its_joint_line_a_continuum_held_an
     assert form.n == 3 + 1 + 2  # the root, the drive, the sphere's swing
     proofs = prove_points(form, *form.chart(found.states))
     assert proofs.proven.all() and proven_distinct(form, proofs) == len(found.states)
+    # the stability report removes the spin (Routh) as the verdict does: one coordinate fewer
+    from nbody_eq.stability.as_built_report import analyse_as_built
+
+    report = analyse_as_built(system, Mechanism(system).attitudes(found.states.take(np.arange(1)))[0])
+    assert report["coordinates"]["removed_spins"] == ["ball"] and report["coordinates"]["free"] == 3 + 1 + 3 - 1
 
 
 @pytest.mark.slow  # ~3 s: the search and proofs of the continuum are in the fast test above

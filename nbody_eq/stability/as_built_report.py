@@ -42,16 +42,17 @@ def analyse_as_built(system: System, rotations: np.ndarray, *, modes: bool = Fal
     ``gamma_eigenvalues``, ``pencil``, ``inertia``, ``joint_forces``, on request ``modes``) in the
     mechanism's coordinates, and ``as_built``: the coordinates' names, α_r, β_r, γ_r, the springs and
     dampers, the roots with the dampers, ∇V's residual and the joint reactions (docs/schema.md)."""
-    from nbody_eq.equilibria.as_built import free_spin_columns
+    from nbody_eq.equilibria.as_built import free_spin_balls, free_spin_columns
 
     R = np.asarray(rotations, float)
     state = state_of(system, R)
     mech = Mechanism(system)
     spins = free_spin_columns(mech)
-    lin = linearisation(mech, state, spins)
-    verdict = verdicts(system, mech, state, spins)[0]
+    balls = free_spin_balls(mech, spins)
+    lin = linearisation(mech, state, spins, balls)
+    verdict = verdicts(system, mech, state, spins, balls)[0]
     alpha, beta, gamma, damping = lin.alpha[0], lin.beta[0], lin.gamma[0], lin.damping[0]
-    c = len(spins)
+    c = lin.cyclic.shape[2]
     basis = complement_basis(lin.cyclic)[0] if c else None
     judged = JudgedCoordinates(lin.to_phi[0], alpha, beta, gamma, damping,
                                routh_reduce(alpha, beta, gamma, basis, c), verdict.removed_spins)
