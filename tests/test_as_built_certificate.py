@@ -320,6 +320,20 @@ def test_one_critical_point_in_two_ball_charts_is_identified_as_one() -> None:
     assert (2, 0) in hits and not any(i == 1 or j == 1 for j, i in hits)
 
 
+def test_branch_and_prune_runs_over_every_ball_chart_and_names_what_is_left() -> None:
+    from nbody_eq.equilibria.as_built_certificate import BALL_CHART_STRIDE, certify
+
+    system = System.from_config(parse_config(_with_ball([1.0, 1.0, 1.0], np.eye(3)))).canonical
+    cert = certify(system, max_boxes=200)
+    assert not cert.complete and cert.outcome.budget_spent and "budget" in cert.reason()
+    # the product boxes of all seven ball pieces are accounted for: left over (unprocessed) or split
+    left = cert.outcome.left_low[:, 4], cert.outcome.left_high[:, 4]
+    assert left[0].min() < -1.0 and left[1].max() > 3 * BALL_CHART_STRIDE + 1.0
+    assert "free.g1" in cert.reason()
+    if len(cert.states):
+        assert np.max(Mechanism(system).residual(cert.states)) < 1e-9
+
+
 SPHERE = {"bodies": [{"name": "bus", "mass": 10, "inertia": [3, 4, 5]},
                      {"name": "panel", "mass": 1, "shape": {"box": [0.05, 1.0, 2.0]}},
                      {"name": "ball", "mass": 0.5, "shape": {"sphere": {"radius": 0.2}}}],
