@@ -16,12 +16,15 @@ root attitude. The search box |v_k| ≤ 1/√2 + CHART_MARGIN, cut to vᵀv ≤ 
 it with room, so that solutions on its faces (turns by 90° or 120°, common among equilibria) lie inside;
 the copies found there are identified rigorously. Angles: θ_s ∈ [rest_s − π, rest_s + π] with a spring
 (V is smooth inside, the spring measuring the smaller turn), [−π − ANGLE_MARGIN, π + ANGLE_MARGIN]
-without (periodic; copies 2π apart are identified).
+without (periodic; copies 2π apart are identified).  A ball-type joint (a built ball, or a joint
+without ``built``): C ᵀ Q = D_k · Cay(g) in four charts k side by side (g_1 shifted by k·BALL_CHART_STRIDE),
+each the cube |g_i| ≤ 1 + BALL_CHART_MARGIN, its spring by :meth:`Formulation._ball_spring`; a freely
+spinning one by the two coordinates of its swing (:class:`~nbody_eq.model.as_built.BallSpin`).
 
 V in these coordinates.  With P_i the attitude of body i in body 0's axes (products of Rot(h, θ)·C along
 the tree), M(θ) = Σ_ij P_i A_ij P_jᵀ and G(v) = R_0ᵀ diag(0, 1, −3) R_0,
 
-    V = −½ Σ_ab M_ab G_ab + ½ Σ_s k_s (θ_s − rest_s)²
+    V = −½ Σ_ab M_ab G_ab + ½ Σ_s k_s (θ_s − rest_s)² + Σ_balls ½ Σ_i k_i φ_i²
 
 (−½ Σ_ij (u_iᵀ A_ij u_j − 3 w_iᵀ A_ij w_j) with u_i = P_iᵀ R_0ᵀ e2, w_i = P_iᵀ R_0ᵀ e3).  F = ∇V vanishes
 exactly at the critical points; F and its Jacobian (the Hessian) come from one second-order jet
