@@ -17,7 +17,7 @@ it with room, so that solutions on its faces (turns by 90° or 120°, common amo
 the copies found there are identified rigorously. Angles: θ_s ∈ [rest_s − π, rest_s + π] with a spring
 (V is smooth inside, the spring measuring the smaller turn), [−π − ANGLE_MARGIN, π + ANGLE_MARGIN]
 without (periodic; copies 2π apart are identified).  A ball-type joint (a built ball, or a joint
-without ``built``): C ᵀ Q = D_k · Cay(g) in four charts k side by side (g_1 shifted by k·BALL_CHART_STRIDE),
+without ``built``): Cᵀ Q = D_k · Cay(g) in four charts k side by side (g_1 shifted by k·BALL_CHART_STRIDE),
 each the cube |g_i| ≤ 1 + BALL_CHART_MARGIN, its spring by :meth:`Formulation._ball_spring`; a freely
 spinning one by the two coordinates of its swing (:class:`~nbody_eq.model.as_built.BallSpin`).
 
