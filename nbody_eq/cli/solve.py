@@ -16,10 +16,12 @@ from nbody_eq.cli.options import (
     emit,
     error,
     family_options,
+    from_option,
     limit_option,
     note,
     output_options,
     quiet_option,
+    seed_given,
     seed_option,
     stable_only_option,
     warn,
@@ -78,12 +80,18 @@ def _gates(values: tuple[str, ...]):
                    "distinct; docs/physics.md) or 'count:FAMILY>=N' (also <=, ==, >, <; FAMILY may be "
                    "'any'). A failed gate makes the exit code 3.")
 @click.option("--jobs", "-j", type=click.IntRange(1, 64), default=1, show_default=True,
-              help="Files solved in parallel.")
+              help="Files solved in parallel; for one file with a joint 'built', worker processes for its "
+                   "search and proofs.")
+@click.option("--dask-scheduler", "dask_scheduler", default=None, metavar="ADDRESS",
+              help="Run the search and proofs of a file with a joint 'built' (the mechanism as built) on an "
+                   "existing Dask cluster (tcp://host:8786), with the same answer; needs pip install "
+                   "'nbody-eq[cluster]'.")
+@from_option
 @quiet_option
 def solve(paths: tuple[str, ...], fmt: str, output: str | None, seed: int, families: tuple[str, ...],
           spatial: bool | None, skip: tuple[str, ...], max_equilibria: int | None, branch: str | None,
           stable_only: bool, feasible_only: bool, show_all: bool, wide: bool, require: tuple[str, ...],
-          jobs: int, quiet: bool) -> None:
+          jobs: int, dask_scheduler: str | None, saved: str | None, quiet: bool) -> None:
     """Find every equilibrium — single-body, planar, collinear and spatial (2 bodies; 3 with --spatial) —
     with stability verdicts for the system as configured (its joint types, springs and dampers).
 
@@ -102,17 +110,31 @@ def solve(paths: tuple[str, ...], fmt: str, output: str | None, seed: int, famil
       nbody-eq solve configs/paper-3.6-all-branches.yaml --format json -o eq.json
       nbody-eq solve sat.yaml --family planar-x1x3 --stable-only
       nbody-eq solve designs/ --require stable --no-spatial --format json -o results.json --jobs 2
+      nbody-eq solve sat.yaml --from eq.json --format csv --stable-only
+
+    --from re-reads a saved 'solve --format json' result of one file (every equilibrium verified against
+    the config, verdicts recomputed) instead of solving again: to filter it or render it another way.
     """
     from contextlib import closing
 
     from nbody_eq.cli.batch import collect_files, overall_exit_code, read_stdin_once, run_entries
+    from nbody_eq.errors import UsageError
     from nbody_eq.render import documents, tables
 
     gates = _gates(require)
     single = len(paths) == 1 and (paths[0] == "-" or not os.path.isdir(paths[0]))
+    if saved and not single:
+        raise UsageError("--from applies to one config file")
+    if dask_scheduler is not None and not dask_scheduler.strip():
+        raise UsageError("--dask-scheduler: expected the address of a Dask scheduler (tcp://host:8786); "
+                         "found an empty string (leave the option out to run locally)")
+    if dask_scheduler and jobs > 1:
+        raise UsageError("give either --jobs or --dask-scheduler, not both")
     entries, stdin = read_stdin_once(collect_files(paths))
-    request = SolveRequest(seed=seed, families=families, spatial=spatial, skip=skip,
-                           max_equilibria=max_equilibria, stdin=stdin)
+    request = SolveRequest(seed=seed, families=families, spatial=spatial, skip=skip, saved=saved,
+                           max_equilibria=max_equilibria, stdin=stdin, workers=jobs if single else 1,
+                           dask_scheduler=dask_scheduler)
+    request.check(seed_given=seed_given())
     stream = not single and fmt == "jsonl" and not output  # batch records go out as each file finishes
     work = partial(solve_file, request=request, gates=gates,
                    quiet=quiet or sum(isinstance(e, str) for e in entries) > 1)

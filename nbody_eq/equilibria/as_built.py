@@ -29,7 +29,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from nbody_eq.model import System
-from nbody_eq.model.as_built import HALF_TURNS, Mechanism, State, wrap
+from nbody_eq.model.as_built import HALF_TURNS, BallSpin, Mechanism, State, wrap
 from nbody_eq.tolerances import (
     AS_BUILT_DEDUPE_TOL,
     AS_BUILT_NEWTON_FD_STEP,
@@ -68,42 +68,128 @@ class AsBuiltSearch:
     spins: tuple[int, ...]  # tangent columns that are free spins (held at 0)
     singular: int  # converged points with an unexplained singular Hessian (a continuum not recognised)
     settled: bool  # the last QUIET_ROUNDS rounds of random starts found nothing new
+    ball_spins: tuple[BallSpin, ...] = ()  # ball-type joints whose leaf turns freely about a line
+
+
+def _leaf_beyond(mech: Mechanism, slot) -> int | None:
+    """The one body beyond a joint (seen from body 0), or None when more lie beyond it."""
+    body = np.flatnonzero(mech.beyond[slot.joint])
+    return int(body[0]) if len(body) == 1 else None
+
+
+def _axisymmetric_about(inertia: np.ndarray, h: np.ndarray) -> bool:
+    """h is a principal axis of ``inertia`` and the two moments across it are equal (relative to the
+    largest moment, within SPIN_RTOL)."""
+    scale = float(np.max(np.linalg.eigvalsh(inertia)))
+    Ih = inertia @ h
+    if np.linalg.norm(Ih - (h @ Ih) * h) > SPIN_RTOL * scale:
+        return False  # not a principal axis
+    moments = np.linalg.eigvalsh(inertia - (h @ Ih) * np.outer(h, h) - 1e3 * scale * np.outer(h, h))
+    return abs(moments[-1] - moments[-2]) <= SPIN_RTOL * scale
+
+
+def _unsprung(mech: Mechanism, slot) -> bool:
+    return not np.any(mech.spring[0][slot.column:slot.column + slot.size] > 0.0)
 
 
 def free_spin_columns(mech: Mechanism) -> tuple[int, ...]:
-    """Tangent columns of built hinges (no spring) whose farther body is axisymmetric about the hinge
-    axis, has every joint point on that axis, and carries nothing beyond it but that body."""
+    """Tangent columns that turn a body freely (held at 0 by the search and the certificate): a built
+    hinge (no spring) whose farther body is axisymmetric about the hinge axis, has every joint point on
+    that axis, and carries nothing beyond it but that body; and all three of an unsprung ball-type
+    joint whose farther body is a leaf with isotropic inertia and its CM at the joint point."""
     system = mech.system
     out = []
-    k, _ = mech.spring
+    tol = AS_BUILT_SPIN_AXIS_TOL * system.length_scale
     for slot in mech.slots:
         joint = system.joints[slot.joint]
-        if slot.kind != "angles" or joint.type != "hinge" or k[slot.column] != 0.0:
+        i = _leaf_beyond(mech, slot)
+        if i is None or not _unsprung(mech, slot):
             continue
-        body = [i for i in range(system.n) if mech.beyond[slot.joint, i]]
-        if len(body) != 1:
-            continue
-        i = body[0]
-        first, second = joint.bodies
-        h = joint.axes[0] if i == first else joint.built.T @ joint.axes[0]  # the axis in body i's axes
-        I = system.bodies[i].inertia
-        scale = float(np.max(np.linalg.eigvalsh(I)))
-        Ih = I @ h
-        if np.linalg.norm(Ih - (h @ Ih) * h) > SPIN_RTOL * scale:
-            continue  # not a principal axis
-        moments = np.linalg.eigvalsh(I - (h @ Ih) * np.outer(h, h) - 1e3 * scale * np.outer(h, h))
-        if abs(moments[-1] - moments[-2]) > SPIN_RTOL * scale:
-            continue  # not axisymmetric about h
-        pts = system.points_of[i][1:]
+        inertia = system.bodies[i].inertia
         p0 = joint.point_on(i)
-        off = pts - p0
-        tol = AS_BUILT_SPIN_AXIS_TOL * system.length_scale
+        if slot.kind == "attitude":
+            moments = np.linalg.eigvalsh(inertia)
+            if np.linalg.norm(p0) <= tol and moments[-1] - moments[0] <= SPIN_RTOL * moments[-1]:
+                out += list(range(slot.column, slot.column + 3))
+            continue
+        if joint.type != "hinge":
+            continue
+        first, _ = joint.bodies
+        h = joint.axes[0] if i == first else joint.built.T @ joint.axes[0]  # the axis in body i's axes
+        if not _axisymmetric_about(inertia, h):
+            continue
+        off = system.points_of[i][1:] - p0
         if np.max(np.linalg.norm(off - np.outer(off @ h, h), axis=1), initial=0.0) > tol:
             continue
         if np.linalg.norm(p0 - (p0 @ h) * h) > tol:
             continue  # the CM must lie on the hinge line too
         out.append(slot.column)
     return tuple(out)
+
+
+def free_spin_balls(mech: Mechanism, held: tuple[int, ...] = ()) -> tuple[BallSpin, ...]:
+    """The unsprung ball-type joints (not ``held`` whole) whose farther body is a leaf axisymmetric about
+    the line through the joint point and its CM (any line through the CM for a sphere; the symmetry axis
+    when the joint point is the CM): the leaf turns freely about that line (:class:`BallSpin`)."""
+    system = mech.system
+    tol = AS_BUILT_SPIN_AXIS_TOL * system.length_scale
+    out = []
+    for index, slot in enumerate(mech.slots):
+        i = _leaf_beyond(mech, slot)
+        if slot.kind != "attitude" or slot.column in held or i is None or not _unsprung(mech, slot):
+            continue
+        joint = system.joints[slot.joint]
+        inertia = system.bodies[i].inertia
+        p0 = joint.point_on(i)
+        if np.linalg.norm(p0) > tol:
+            line = -p0 / np.linalg.norm(p0)
+        else:
+            moments, vectors = np.linalg.eigh(inertia)
+            odd = 0 if moments[2] - moments[1] <= SPIN_RTOL * moments[2] else 2
+            line = vectors[:, odd]
+        if not _axisymmetric_about(inertia, line):
+            continue
+        leaf_first = joint.bodies[0] == i
+        built = np.eye(3) if joint.built is None else joint.built
+        axis = built.T @ line if leaf_first else line
+        out.append(BallSpin(index, axis / np.linalg.norm(axis), leaf_first, i))
+    return tuple(out)
+
+
+def canonical(mech: Mechanism, state: State, ball_spins: tuple[BallSpin, ...]) -> State:
+    """Each state with every freely spinning ball turned to the swing of its circle (one representative
+    per continuum, so that the search's points on it are one)."""
+    if not ball_spins or not len(state):
+        return state
+    relative = state.relative.copy()
+    for spin in ball_spins:
+        slot = mech.slots[spin.slot]
+        joint = mech.system.joints[slot.joint]
+        C = np.eye(3) if joint.built is None else joint.built
+        relative[:, slot.index] = C @ spin.canonical(C.T @ relative[:, slot.index])
+    return State(state.root, state.angles, relative)
+
+
+def _spin_directions(mech: Mechanism, state: State, ball_spins: tuple[BallSpin, ...]) -> np.ndarray:
+    """(N, dim, s): each freely spinning ball's direction in the tangent coordinates (unit)."""
+    out = np.zeros((len(state), mech.dim, len(ball_spins)))
+    for c, spin in enumerate(ball_spins):
+        slot = mech.slots[spin.slot]
+        out[:, slot.column:slot.column + 3, c] = spin.tangent(state.relative[:, slot.index],
+                                                              mech.system.joints[slot.joint].built)
+    return out
+
+
+def _without_spins(H: np.ndarray, g: np.ndarray | None, D: np.ndarray
+                   ) -> tuple[np.ndarray, np.ndarray | None]:
+    """H and g with the spin directions D (N, f, s) (orthonormal) projected out, H made regular there:
+    Π H Π + D Dᵀ·max|H| and Π g, Π = I − D Dᵀ."""
+    if D.shape[2] == 0:
+        return H, g
+    DD = D @ np.swapaxes(D, 1, 2)
+    Pi = np.eye(H.shape[1]) - DD
+    scale = np.max(np.abs(H), axis=(1, 2))[:, None, None]
+    return Pi @ H @ Pi + DD * scale, None if g is None else (Pi @ g[:, :, None])[:, :, 0]
 
 
 def angle_box(mech: Mechanism) -> tuple[np.ndarray, np.ndarray]:
@@ -158,7 +244,8 @@ def _starts(mech: Mechanism, rng: np.random.Generator, spins: tuple[int, ...], g
     rand = rng.uniform(low[cols], high[cols], (per_round, len(cols)))
     angles = np.vstack([grid, rand])
     for c in spins:
-        angles[:, cols.index(c)] = 0.0
+        if c in cols:
+            angles[:, cols.index(c)] = 0.0
     m = len(angles)
     relative = np.zeros((m, mech.n_balls, 3, 3))
     for slot in mech.slots:
@@ -167,14 +254,16 @@ def _starts(mech: Mechanism, rng: np.random.Generator, spins: tuple[int, ...], g
             base = np.eye(3) if joint.built is None else joint.built
             Q = Rotation.random(m, random_state=rng).as_matrix()
             Q[:len(grid)] = np.eye(3)
+            if slot.column in spins:  # a ball held whole (a free spin about every axis)
+                Q[:] = np.eye(3)
             relative[:, slot.index] = base[None] @ Q
     return State(np.broadcast_to(np.eye(3), (m, 3, 3)).copy(), angles, relative)
 
 
-def newton(mech: Mechanism, state: State, *, frozen: tuple[int, ...] = (), iters: int = NEWTON_ITERS
-           ) -> tuple[State, np.ndarray]:
-    """Newton's method on ∇V = 0 from every state (coordinates ``frozen`` held); returns the final
-    states and their relative residuals."""
+def newton(mech: Mechanism, state: State, *, frozen: tuple[int, ...] = (), iters: int = NEWTON_ITERS,
+           ball_spins: tuple[BallSpin, ...] = ()) -> tuple[State, np.ndarray]:
+    """Newton's method on ∇V = 0 from every state (coordinates ``frozen`` held, no step along the
+    ``ball_spins``); returns the final states and their relative residuals."""
     free = np.array([c for c in range(mech.dim) if c not in frozen])
     residual = mech.residual(state)
     for _ in range(iters):
@@ -185,10 +274,8 @@ def newton(mech: Mechanism, state: State, *, frozen: tuple[int, ...] = (), iters
         g_all = mech.gradient(sub)
         g = g_all[:, free]
         H = mech.hessian(sub, AS_BUILT_NEWTON_FD_STEP, central=False, gradient=g_all)[:, free][:, :, free]
-        try:
-            step = -np.linalg.solve(H + AS_BUILT_NEWTON_RIDGE * np.eye(len(free)), g[:, :, None])[:, :, 0]
-        except np.linalg.LinAlgError:
-            step = -np.stack([np.linalg.lstsq(h, v, rcond=None)[0] for h, v in zip(H, g, strict=True)])
+        H, g = _without_spins(H, g, _spin_directions(mech, sub, ball_spins)[:, free])
+        step = -_newton_steps(H, g)
         size = np.max(np.abs(step), axis=1)
         step *= np.minimum(1.0, NEWTON_STEP / np.maximum(size, TINY))[:, None]
         dq = np.zeros((len(sub), mech.dim))
@@ -200,6 +287,65 @@ def newton(mech: Mechanism, state: State, *, frozen: tuple[int, ...] = (), iters
         residual = residual.copy()
         residual[idx] = mech.residual(moved)
     return state, residual
+
+
+def _newton_steps(H: np.ndarray, g: np.ndarray) -> np.ndarray:
+    """(H + ridge)⁻¹ g per row; a row whose matrix is singular takes the least-squares step of H (each
+    row's step depends on that row alone: the answer does not depend on how starts are batched)."""
+    ridged = H + AS_BUILT_NEWTON_RIDGE * np.eye(H.shape[1])
+    try:
+        return np.linalg.solve(ridged, g[:, :, None])[:, :, 0]
+    except np.linalg.LinAlgError:
+        out = np.zeros_like(g)
+        for k, (a, h, v) in enumerate(zip(ridged, H, g, strict=True)):
+            try:
+                out[k] = np.linalg.solve(a, v)
+            except np.linalg.LinAlgError:
+                out[k] = np.linalg.lstsq(h, v, rcond=None)[0]
+        return out
+
+
+# ------------------------------------------------------------------ spreading the work (an executor)
+WORK_CHUNK = 256  # states per task when the search's Newton rounds and the proofs go to an executor
+
+
+def _gather(executor, fn: Callable, system: System, chunks: list[tuple]) -> list:
+    """``fn(system, *chunk)`` for every chunk — in this process without an ``executor``, else through it
+    (:mod:`nbody_eq.sweep.executors`: processes or a Dask cluster) — the results in the chunks' order."""
+    if executor is None:
+        return [fn(system, *c) for c in chunks]
+    futures = [executor.submit(fn, system, *c) for c in chunks]
+    pending = set(range(len(futures)))
+    while pending:
+        done = executor.wait([futures[k] for k in pending])
+        pending -= {k for k in pending if futures[k] in done}
+    return [executor.result(f) for f in futures]
+
+
+def _chunks(count: int) -> list[slice]:
+    """Slices of ``count`` rows, WORK_CHUNK each — with or without an executor, so that every chunk is
+    computed alike wherever it runs (numpy's batched arithmetic is not bitwise independent of the batch
+    size, and forward differences magnify that): the answer is the same to the last bit."""
+    return [slice(a, a + WORK_CHUNK) for a in range(0, count, WORK_CHUNK)] or [slice(0, 0)]
+
+
+def _newton_task(system: System, root, angles, relative, frozen, iters, ball_spins):
+    """One chunk of :func:`newton` (a task: plain arrays in and out)."""
+    state, residual = newton(Mechanism(system), State(root, angles, relative), frozen=frozen, iters=iters,
+                             ball_spins=ball_spins)
+    return state.root, state.angles, state.relative, residual
+
+
+def spread_newton(mech: Mechanism, state: State, executor=None, *, frozen: tuple[int, ...] = (),
+                  iters: int = NEWTON_ITERS, ball_spins: tuple[BallSpin, ...] = ()
+                  ) -> tuple[State, np.ndarray]:
+    """:func:`newton` on every state, in chunks of WORK_CHUNK, through ``executor`` when given (the same
+    answer: the same chunks, each computed alike)."""
+    parts = _gather(executor, _newton_task, mech.system,
+                    [(state.root[c], state.angles[c], state.relative[c], frozen, iters, ball_spins)
+                     for c in _chunks(len(state))])
+    return (State(*(np.concatenate([p[i] for p in parts]) for i in range(3))),
+            np.concatenate([p[3] for p in parts]))
 
 
 def sign_images(state: State) -> State:
@@ -232,17 +378,19 @@ def _wrap(state: State) -> State:
     return State(state.root, wrap(state.angles), state.relative)
 
 
-def search(system: System, *, seed: int = 0) -> AsBuiltSearch:
-    """Every critical point of V the multi-start search finds (module docstring), verified."""
+def search(system: System, *, seed: int = 0, executor=None) -> AsBuiltSearch:
+    """Every critical point of V the multi-start search finds (module docstring), verified; each
+    round's Newton starts in chunks through ``executor`` when given (the same answer)."""
     mech = Mechanism(system)
     rng = np.random.default_rng(seed)
     spins = free_spin_columns(mech)
+    balls = free_spin_balls(mech, spins)
     found, starts, quiet = None, 0, 0
     for round_ in range(MAX_ROUNDS):
         batch = _aligned_roots(mech, _starts(mech, rng, spins, grid=round_ == 0))
         starts += len(batch)
-        state, residual = newton(mech, batch, frozen=spins)
-        new = _wrap(state.take(residual < RESIDUAL_TOL))
+        state, residual = spread_newton(mech, batch, executor, frozen=spins, ball_spins=balls)
+        new = canonical(mech, _wrap(state.take(residual < RESIDUAL_TOL)), balls)
         before = 0 if found is None else len(found)
         merged = new if found is None else State.concat([found, new])
         found = dedupe(mech, sign_images(dedupe(mech, merged))) if len(merged) else merged
@@ -250,28 +398,31 @@ def search(system: System, *, seed: int = 0) -> AsBuiltSearch:
         if quiet >= QUIET_ROUNDS:
             break
     # polish once more (the images are exact, the wrap too) and verify
-    found, residual = newton(mech, found, frozen=spins, iters=3)
-    found = found.take(residual < RESIDUAL_TOL)
+    found, residual = spread_newton(mech, found, executor, frozen=spins, iters=3, ball_spins=balls)
+    found = canonical(mech, found.take(residual < RESIDUAL_TOL), balls)
+    found = found.take(mech.residual(found) < RESIDUAL_TOL)
     singular = 0
     if len(found):
         free = [c for c in range(mech.dim) if c not in spins]
-        H = mech.hessian(found)[:, free][:, :, free]
+        H, _ = _without_spins(mech.hessian(found)[:, free][:, :, free], None,
+                              _spin_directions(mech, found, balls)[:, free])
         ev = np.linalg.eigvalsh(H)
         scale = np.maximum(np.max(np.abs(ev), axis=1), TINY)
         singular = int(np.sum(np.min(np.abs(ev), axis=1) < AS_BUILT_SINGULAR_RTOL * scale))
-    return AsBuiltSearch(mech, found, starts, spins, singular, quiet >= QUIET_ROUNDS)
+    return AsBuiltSearch(mech, found, starts, spins, singular, quiet >= QUIET_ROUNDS, balls)
 
 
 # ----------------------------------------------------------------------------------------- the solve
 def solve_as_built(system: System, *, seed: int = 0, stability: bool = True,
-                   progress: Callable[[str], None] | None = None):
+                   progress: Callable[[str], None] | None = None, executor=None):
     """The :class:`~nbody_eq.equilibria.enumerate.SolveResult` of a system with built joints: one
     equilibrium per class (bodies' inertia tensors and joint points in orbit axes, and the springs'
-    strains, all alike), families by geometry, ids in the canonical order of the other models."""
+    strains, all alike), families by geometry, ids in the canonical order of the other models.
+    ``executor`` (:mod:`nbody_eq.sweep.executors`): where the search's Newton rounds and the proofs of
+    its points run, in chunks (the answer does not depend on it)."""
     from nbody_eq.equilibria import FAMILIES, GEOMETRIC_FAMILIES
     from nbody_eq.equilibria.enumerate import (
         BranchSummary,
-        Continuum,
         Equilibrium,
         FamilyScope,
         SolveResult,
@@ -284,11 +435,11 @@ def solve_as_built(system: System, *, seed: int = 0, stability: bool = True,
 
     if progress:
         progress(f"{MODEL}: multi-start Newton search")
-    found = search(system.canonical, seed=seed)
+    found = search(system.canonical, seed=seed, executor=executor)
     mech = Mechanism(system)  # the same coordinates in the file's units: loads, verdicts
     if progress:
         progress(f"{MODEL}: Krawczyk proofs of {len(found.states)} critical points")
-    proof = prove_all(found, progress)
+    proof = prove_all(found, progress, executor)
     states, records, distinct = proof.states, proof.records, proof.distinct
     R = mech.attitudes(states)
     residual = found.mechanism.residual(states)
@@ -309,7 +460,8 @@ def solve_as_built(system: System, *, seed: int = 0, stability: bool = True,
     from nbody_eq.stability.as_built import joint_loads, verdicts
 
     loads = joint_loads(system, mech, reps) if count else []
-    judged = verdicts(system, mech, reps, found.spins) if (stability and count) else [None] * count
+    judged = verdicts(system, mech, reps, found.spins, found.ball_spins) if (stability and count) \
+        else [None] * count
     off = inertia_off_diagonality(system, R) if len(states) else np.zeros(0)
     equilibria = []
     for rank, c in enumerate(order):
@@ -319,7 +471,7 @@ def solve_as_built(system: System, *, seed: int = 0, stability: bool = True,
         equilibria.append(Equilibrium(
             id=canonical_id(rank), rotations=Rk,
             families=tuple(f for f, m in zip(FAMILIES, union[c], strict=True) if m),
-            multiplicity="continuous" if found.spins else int(sizes[c]),
+            multiplicity="continuous" if found.spins or found.ball_spins else int(sizes[c]),
             residual=float(residual[idx]), off_diagonality=float(off[idx]), branch=MODEL,
             stability=judged[c], joints=tuple(loads[c]), certificate=records[idx]))
     settled = "until rounds of new starts found nothing new" if found.settled else \
@@ -328,11 +480,7 @@ def solve_as_built(system: System, *, seed: int = 0, stability: bool = True,
                 f"coordinates, {found.starts} starts, {settled})")
     reason = None if proof.complete else (f"not certified complete: {searched}; a thorough search, not a "
                                           f"proof that nothing else exists ({proof.account})")
-    continua = tuple(Continuum(
-        family=MODEL, branch=MODEL, kind="free spin",
-        description=f"{MODEL}: every equilibrium listed stands for a circle of them — body "
-                    f"'{system.bodies[_body(mech, c)].name}' turns freely about its hinge axis",
-        details={"joint_coordinate": mech.names[c]}) for c in found.spins)
+    continua = _continua(system, mech, found)
     diagnostics = [f"{MODEL}: {reason}"] if reason else []
     if found.singular:
         diagnostics.append(f"{MODEL}: {found.singular} equilibrium point(s) with a singular Hessian that is "
@@ -352,6 +500,52 @@ def solve_as_built(system: System, *, seed: int = 0, stability: bool = True,
 
 
 @dataclass(frozen=True)
+class Recheck:
+    """Saved attitude tuples of a mechanism as built, checked again (:func:`recheck`): per tuple an
+    :class:`~nbody_eq.equilibria.enumerate.Equilibrium` (no id, no families) with its residual, its
+    certificate, verdict and joint loads recomputed; ``unreachable`` the first tuple the built joints
+    cannot take, and by how much (max |ΔR|)."""
+
+    equilibria: tuple
+    tolerance: float
+    unreachable: tuple[int, float] | None
+
+
+def recheck(system: System, rotations: np.ndarray, *, stability: bool = True) -> Recheck:
+    """The attitude tuples ``rotations`` (m, n, 3, 3) — a saved solve's representatives — as states of the
+    mechanism as built, each proven again by the Krawczyk test (:func:`prove`), with its verdict and
+    joint loads (what ``--from`` verifies a saved document with)."""
+    from nbody_eq.equilibria.enumerate import Equilibrium
+    from nbody_eq.equilibria.residual import inertia_off_diagonality
+    from nbody_eq.stability.as_built import joint_loads, verdicts
+    from nbody_eq.tolerances import AS_BUILT_REACH_TOL
+
+    R = np.asarray(rotations, float)
+    mech, canon = Mechanism(system), Mechanism(system.canonical)
+    states, error = mech.state_and_reach(R)
+    far = np.flatnonzero(~(error <= AS_BUILT_REACH_TOL))
+    if len(far):
+        return Recheck((), RESIDUAL_TOL, (int(far[0]), float(error[far[0]])))
+    spins = free_spin_columns(canon)
+    balls = free_spin_balls(canon, spins)
+    states = canonical(canon, states, balls)
+    residual = canon.residual(states)
+    records, _, _ = prove(AsBuiltSearch(canon, states, 0, spins, 0, True, balls))
+    judged = verdicts(system, mech, states, spins, balls) if stability else [None] * len(states)
+    loads = joint_loads(system, mech, states)
+    off = inertia_off_diagonality(system, R)
+    multiplicity = "continuous" if spins or balls else 1
+    out = []
+    for k in range(len(states)):
+        Rk = R[k].copy()
+        Rk.setflags(write=False)
+        out.append(Equilibrium(id="", rotations=Rk, families=(), multiplicity=multiplicity,
+                               residual=float(residual[k]), off_diagonality=float(off[k]), branch=MODEL,
+                               stability=judged[k], joints=tuple(loads[k]), certificate=records[k]))
+    return Recheck(tuple(out), RESIDUAL_TOL, None)
+
+
+@dataclass(frozen=True)
 class Proof:
     """The equilibria a solve lists and what is proven about them: ``states`` with their certificate
     ``records``, how many are proven pairwise distinct, whether the list is proven complete (branch and
@@ -366,18 +560,18 @@ class Proof:
     formulation_size: int = 0
 
 
-def prove_all(found: AsBuiltSearch, progress: Callable[[str], None] | None = None) -> Proof:
+def prove_all(found: AsBuiltSearch, progress: Callable[[str], None] | None = None, executor=None) -> Proof:
     """Krawczyk proofs of the search's points (:func:`prove`) and, for mechanisms of at most
     CERTIFY_MAX_COORDINATES chart coordinates, the branch and prune over the whole fundamental domain
     (``as_built_certificate.certify``, CERTIFY_BOXES boxes at most): when it is complete and holds every
     point of the search, its set is the answer, proven complete."""
     from nbody_eq.equilibria.as_built_certificate import NotCertifiable, certify
 
-    records, distinct, why_not = prove(found)
+    records, distinct, why_not = prove(found, executor)
     proven = sum(r["method"] == "krawczyk" for r in records)
     account = (f"each listed equilibrium is proven by the Krawczyk test: {proven} of {len(records)} attitude "
                f"tuples, {distinct} proven distinct" + (f"; {why_not}" if why_not else ""))
-    size = found.mechanism.dim - len(found.spins)
+    size = found.mechanism.dim - len(found.spins) - len(found.ball_spins)
     if why_not is not None:
         return Proof(found.states, records, distinct, False, account)
     if size > CERTIFY_MAX_COORDINATES:
@@ -387,7 +581,8 @@ def prove_all(found: AsBuiltSearch, progress: Callable[[str], None] | None = Non
     if progress:
         progress(f"{MODEL}: Krawczyk branch and prune over {size} chart coordinates")
     try:
-        cert = certify(found.mechanism.system, frozen=found.spins, max_boxes=CERTIFY_BOXES)
+        cert = certify(found.mechanism.system, frozen=found.spins, max_boxes=CERTIFY_BOXES,
+                       ball_spins=found.ball_spins)
     except NotCertifiable as exc:  # pragma: no cover - prove() said it is covered
         return Proof(found.states, records, distinct, False, f"{account}; {exc}")
     boxes = cert.outcome.processed
@@ -415,27 +610,69 @@ def prove_all(found: AsBuiltSearch, progress: Callable[[str], None] | None = Non
                  f"{len(cert.states)} critical points each proven and pairwise distinct", boxes, size)
 
 
-def prove(found: AsBuiltSearch) -> tuple[list[dict], int, str | None]:
+def _prove_task(system: System, frozen, ball_spins, x, turn):
+    """One chunk of the per-point proofs (a task)."""
+    from nbody_eq.equilibria.as_built_certificate import Formulation, prove_points
+
+    return prove_points(Formulation.of(Mechanism(system), frozen, ball_spins), x, turn)
+
+
+def prove(found: AsBuiltSearch, executor=None) -> tuple[list[dict], int, str | None]:
     """The certificate record of every state the search found (docs/schema.md: method "krawczyk", the
     half-width of a box of chart coordinates holding exactly that critical point), how many are proven
     pairwise distinct, and why none could be proven (the formulation does not cover the mechanism)."""
     from nbody_eq.equilibria.as_built_certificate import (
         Formulation,
         NotCertifiable,
+        PointProofs,
         certificate_records,
-        prove_points,
         proven_distinct,
     )
 
     none = {"method": "none", "alpha": None, "beta": None, "gamma": None, "radius": None, "real": "numerical"}
     try:
-        form = Formulation.of(found.mechanism, found.spins)
+        form = Formulation.of(found.mechanism, found.spins, found.ball_spins)
     except NotCertifiable as exc:
         return [dict(none) for _ in range(len(found.states))], 0, str(exc)
     if len(found.states) == 0:
         return [], 0, None
-    proofs = prove_points(form, *form.chart(found.states))
+    x, turn = form.chart(found.states)
+    parts = _gather(executor, _prove_task, found.mechanism.system,
+                    [(found.spins, found.ball_spins, x[c], turn[c]) for c in _chunks(len(x))])
+    proofs = PointProofs(*(np.concatenate([getattr(p, f) for p in parts])
+                           for f in PointProofs.__dataclass_fields__))
     return certificate_records(proofs), proven_distinct(form, proofs), None
+
+
+def _continua(system: System, mech: Mechanism, found: AsBuiltSearch) -> tuple:
+    """The continuum entries of the free spins: one per hinge spin, per ball held whole, per ball
+    spinning about its joint line."""
+    from nbody_eq.equilibria.enumerate import Continuum
+
+    def entry(what: str, body: int, details: dict) -> Continuum:
+        return Continuum(family=MODEL, branch=MODEL, kind="free spin",
+                         description=f"{MODEL}: every equilibrium listed stands for {what} — body "
+                                     f"'{system.bodies[body].name}' turns freely about "
+                                     f"{details.pop('_about')}", details=details)
+
+    out, held = [], set()
+    for c in found.spins:
+        slot = next(s for s in mech.slots if s.column <= c < s.column + s.size)
+        name = system.joints[slot.joint].name
+        if slot.kind == "angles":
+            out.append(entry("a circle of them", _body(mech, c),
+                             {"_about": "its hinge axis", "joint_coordinate": mech.names[c]}))
+        elif slot.joint not in held:
+            held.add(slot.joint)
+            out.append(entry("a 3-dimensional set of them", _body(mech, c),
+                             {"_about": f"every axis through its centre of mass, the point of joint "
+                                        f"'{name}'", "joint": name}))
+    for b in found.ball_spins:
+        name = system.joints[mech.slots[b.slot].joint].name
+        out.append(entry("a circle of them", b.body,
+                         {"_about": f"the line through its joint '{name}' and its centre of mass",
+                          "joint": name}))
+    return tuple(out)
 
 
 def _body(mech: Mechanism, column: int) -> int:
