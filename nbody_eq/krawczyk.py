@@ -32,6 +32,8 @@ CONTRACTION = 0.75  # X ∩ K(X) replaces X (no bisection) when its largest rela
 BATCH = 2048  # boxes evaluated together
 MAX_BOXES = 400_000  # boxes processed at most (the budget)
 REFINE_STEPS = 4  # Krawczyk steps that tighten a certified zero's enclosure
+INFLATE_BELOW = 1e-6  # left-over boxes with every side below this (× the domain's) are retried inflated
+INFLATE_BY = 1e-7  # by this much (× the domain's side) on each side
 TINY = np.finfo(float).tiny
 
 Enclosure = Callable[[Ball], tuple[Ball, Ball]]
@@ -224,3 +226,29 @@ def identify_copies(images: list[tuple[np.ndarray, np.ndarray, np.ndarray]], zer
                 else:
                     undecided += 1
     return same, undecided
+
+
+def inflate_leftovers(enclose: Enclosure, out: Outcome, scale: np.ndarray, *,
+                      below: float = INFLATE_BELOW, by: float = INFLATE_BY) -> Outcome:
+    """The outcome with its tiny left-over boxes (every side below ``below`` × the domain's) retried by
+    ε-inflation (Rump 1983): a box X′ ⊃ X widened by ``by`` × the domain's, certified when K(X′) ⊂ int X′.
+    A zero that lies on the faces of the boxes about it fails the test in each of them, however small;
+    X′ holds it in its interior.  X′ may overlap certified neighbours: the zeros found twice are the
+    caller's to identify (a zero's enclosure inside another's certified box is that zero)."""
+    lo, hi = out.left_low, out.left_high
+    tiny = np.all((hi - lo) < below * scale, axis=1) if len(lo) else np.zeros(0, bool)
+    if not tiny.any():
+        return out
+    X = Ball.from_bounds(lo[tiny] - by * scale, hi[tiny] + by * scale)
+    _, JX = enclosures(enclose, X)
+    Fy, _ = enclosures(enclose, Ball(X.mid))
+    K, ok = krawczyk(X, Fy, JX)
+    good = ok & np.all(K.interior_of(X), axis=1)
+    idx = np.flatnonzero(tiny)[good]
+    c = out.certified
+    certified = Certified(np.concatenate([c.low, X.lo[good]]), np.concatenate([c.high, X.hi[good]]),
+                          np.concatenate([c.zero_low, K.lo[good]]), np.concatenate([c.zero_high, K.hi[good]]))
+    left = np.ones(len(lo), bool)
+    left[idx] = False
+    return Outcome(certified, lo[left], hi[left], out.processed + int(tiny.sum()), out.excluded,
+                   out.budget_spent)

@@ -27,6 +27,7 @@ class SolveRequest:
     stdin: str | None = None  # standard input's text, read once by the parent: "-" in a worker process
     workers: int = 1  # worker processes for one file's as-built search and proofs (solve --jobs, one file)
     dask_scheduler: str | None = None  # or a Dask cluster for them (solve --dask-scheduler)
+    proof_budget: int | None = None  # boxes per assignment for the as-built proof of completeness
 
     def check(self, *, seed_given: bool = False) -> None:
         """Refuse, before any work, solver options that a saved result (``--from``) would silently ignore: it
@@ -47,7 +48,8 @@ class SolveRequest:
         ignored = [name for name, given in (("--seed", seed_given), ("--spatial/--no-spatial",
                                             self.spatial is not None), ("--skip", bool(self.skip)),
                                            ("--max-equilibria", self.max_equilibria is not None),
-                                           ("--dask-scheduler", bool(self.dask_scheduler))) if given]
+                                           ("--dask-scheduler", bool(self.dask_scheduler)),
+                                           ("--proof-budget", self.proof_budget is not None)) if given]
         if ignored:
             raise UsageError(f"{ignored[0]} has no effect with --from (the saved result is used as it was "
                              "solved; only --family filters it)")
@@ -103,7 +105,8 @@ def equilibria_for(system: System, request: SolveRequest,
     def run(executor=None) -> SolveResult:
         return solve(system, families=request.families or None, seed=request.seed,
                      stability=request.stability, spatial=request.spatial, skip=request.skip,
-                     max_equilibria=request.max_equilibria, progress=progress, executor=executor)
+                     max_equilibria=request.max_equilibria, progress=progress, executor=executor,
+                     proof_budget=request.proof_budget)
 
     if system.as_built and (request.dask_scheduler or request.workers > 1):  # the same answer, spread
         from nbody_eq.sweep.executors import make_executor

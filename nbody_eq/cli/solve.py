@@ -86,12 +86,16 @@ def _gates(values: tuple[str, ...]):
               help="Run the search and proofs of a file with a joint 'built' (the mechanism as built) on an "
                    "existing Dask cluster (tcp://host:8786), with the same answer; needs pip install "
                    "'nbody-eq[cluster]'.")
+@click.option("--proof-budget", "proof_budget", type=click.IntRange(1, 10**9), default=None, metavar="N",
+              help="A file with a joint 'built': boxes the proof of completeness may spend per assignment "
+                   "of the principal axes (default 20000; the proof says when it ran out).")
 @from_option
 @quiet_option
 def solve(paths: tuple[str, ...], fmt: str, output: str | None, seed: int, families: tuple[str, ...],
           spatial: bool | None, skip: tuple[str, ...], max_equilibria: int | None, branch: str | None,
           stable_only: bool, feasible_only: bool, show_all: bool, wide: bool, require: tuple[str, ...],
-          jobs: int, dask_scheduler: str | None, saved: str | None, quiet: bool) -> None:
+          jobs: int, dask_scheduler: str | None, proof_budget: int | None, saved: str | None,
+          quiet: bool) -> None:
     """Find every equilibrium — single-body, planar, collinear and spatial (2 bodies; 3 with --spatial) —
     with stability verdicts for the system as configured (its joint types, springs and dampers).
 
@@ -133,7 +137,7 @@ def solve(paths: tuple[str, ...], fmt: str, output: str | None, seed: int, famil
     entries, stdin = read_stdin_once(collect_files(paths))
     request = SolveRequest(seed=seed, families=families, spatial=spatial, skip=skip, saved=saved,
                            max_equilibria=max_equilibria, stdin=stdin, workers=jobs if single else 1,
-                           dask_scheduler=dask_scheduler)
+                           dask_scheduler=dask_scheduler, proof_budget=proof_budget)
     request.check(seed_given=seed_given())
     stream = not single and fmt == "jsonl" and not output  # batch records go out as each file finishes
     work = partial(solve_file, request=request, gates=gates,

@@ -56,6 +56,9 @@ SPIN_RTOL = AS_BUILT_SPIN_RTOL  # moments this close (relative) count as equal f
 CERTIFY_MAX_COORDINATES = 3  # the branch and prune over the whole domain is run up to this many chart
 # coordinates (root attitude + joint angles less free spins): beyond, its enclosures are too wide yet
 CERTIFY_BOXES = 60_000  # its box budget
+OVER_JOINTS = "joint variables x 6 assignments of the principal axes"
+REDUCED_BOXES = 20_000  # the box budget of the reduced proof over the joint variables, per assignment of
+# the principal axes (as_built_reduced)
 
 
 @dataclass(frozen=True)
@@ -414,7 +417,8 @@ def search(system: System, *, seed: int = 0, executor=None) -> AsBuiltSearch:
 
 # ----------------------------------------------------------------------------------------- the solve
 def solve_as_built(system: System, *, seed: int = 0, stability: bool = True,
-                   progress: Callable[[str], None] | None = None, executor=None):
+                   progress: Callable[[str], None] | None = None, executor=None,
+                   proof_budget: int | None = None):
     """The :class:`~nbody_eq.equilibria.enumerate.SolveResult` of a system with built joints: one
     equilibrium per class (bodies' inertia tensors and joint points in orbit axes, and the springs'
     strains, all alike), families by geometry, ids in the canonical order of the other models.
@@ -439,7 +443,7 @@ def solve_as_built(system: System, *, seed: int = 0, stability: bool = True,
     mech = Mechanism(system)  # the same coordinates in the file's units: loads, verdicts
     if progress:
         progress(f"{MODEL}: Krawczyk proofs of {len(found.states)} critical points")
-    proof = prove_all(found, progress, executor)
+    proof = prove_all(found, progress, executor, proof_budget)
     states, records, distinct = proof.states, proof.records, proof.distinct
     R = mech.attitudes(states)
     residual = found.mechanism.residual(states)
@@ -485,7 +489,7 @@ def solve_as_built(system: System, *, seed: int = 0, stability: bool = True,
     if found.singular:
         diagnostics.append(f"{MODEL}: {found.singular} equilibrium point(s) with a singular Hessian that is "
                            "not a recognised free spin (a continuum or a bifurcation)")
-    method = (f"Krawczyk branch and prune ({proof.formulation_size} chart coordinates, {proof.boxes} boxes)"
+    method = (f"Krawczyk branch and prune ({proof.formulation_size} {proof.over}, {proof.boxes} boxes)"
               if proof.complete else f"multi-start Newton on grad V ({mech.dim} coordinates), Krawczyk "
                                      "proof of each point")
     verdict = "proven" if proof.complete else "none"
@@ -558,9 +562,11 @@ class Proof:
     account: str
     boxes: int = 0
     formulation_size: int = 0
+    over: str = "chart coordinates"  # what the branch and prune ran over
 
 
-def prove_all(found: AsBuiltSearch, progress: Callable[[str], None] | None = None, executor=None) -> Proof:
+def prove_all(found: AsBuiltSearch, progress: Callable[[str], None] | None = None, executor=None,
+              proof_budget: int | None = None) -> Proof:
     """Krawczyk proofs of the search's points (:func:`prove`) and, for mechanisms of at most
     CERTIFY_MAX_COORDINATES chart coordinates, the branch and prune over the whole fundamental domain
     (``as_built_certificate.certify``, CERTIFY_BOXES boxes at most): when it is complete and holds every
@@ -574,6 +580,9 @@ def prove_all(found: AsBuiltSearch, progress: Callable[[str], None] | None = Non
     size = found.mechanism.dim - len(found.spins) - len(found.ball_spins)
     if why_not is not None:
         return Proof(found.states, records, distinct, False, account)
+    reduced = prove_reduced(found, records, distinct, account, progress, proof_budget)
+    if reduced is not None and (reduced.complete or size > CERTIFY_MAX_COORDINATES):
+        return reduced
     if size > CERTIFY_MAX_COORDINATES:
         return Proof(found.states, records, distinct, False, account + (
             f"; the branch and prune that would prove completeness is not run beyond "
@@ -608,6 +617,61 @@ def prove_all(found: AsBuiltSearch, progress: Callable[[str], None] | None = Non
     return Proof(cert.states, certificate, len(cert.states), True,
                  f"proven complete: Krawczyk branch and prune over {size} chart coordinates, {boxes} boxes, "
                  f"{len(cert.states)} critical points each proven and pairwise distinct", boxes, size)
+
+
+def prove_reduced(found: AsBuiltSearch, records: list[dict], distinct: int, account: str,
+                  progress: Callable[[str], None] | None = None, budget: int | None = None) -> Proof | None:
+    """The reduced proof of completeness (``as_built_reduced.certify_reduced``: branch and prune over the
+    joint variables, REDUCED_BOXES boxes at most per assignment of the principal axes), for mechanisms
+    whose joint variables are all hinge and universal angles (None otherwise): when it is complete and
+    holds every point of the search, its set is the answer, proven complete; otherwise the search's
+    points with their own proofs (``records``, ``account``) and why completeness is not proven."""
+    from nbody_eq.equilibria.as_built_certificate import Formulation
+    from nbody_eq.equilibria.as_built_fourier import NotTrigonometric, TrigonometricM
+    from nbody_eq.equilibria.as_built_reduced import certify_reduced
+
+    mech = found.mechanism
+    form = Formulation.of(mech, found.spins, found.ball_spins)
+    try:
+        TrigonometricM.of(form)
+    except NotTrigonometric:
+        return None
+    m = form.n - 3
+    if progress:
+        progress(f"{MODEL}: proof of completeness, branch and prune over {m} joint variable(s) x 6 "
+                 "assignments of the principal axes")
+    budget = REDUCED_BOXES if budget is None else budget
+    cert = certify_reduced(form, max_boxes=budget)
+    boxes = cert.processed
+    if not cert.complete:
+        return Proof(found.states, records, distinct, False,
+                     f"{account}; branch and prune over the {m} joint variable(s), {boxes} boxes: "
+                     f"{cert.reason()}" + (f" (--proof-budget {budget} boxes per assignment; more may "
+                                           "finish the proof)" if cert.budget_spent else ""),
+                     boxes, m, OVER_JOINTS)
+    if len(found.states) and len(cert.states):
+        mine, theirs = keys(mech, cert.states), keys(mech, found.states)
+        gap = np.max(np.abs(theirs[:, None] - mine[None]), axis=2).min(axis=1)
+        missing = np.flatnonzero(gap > DEDUPE_TOL)
+    else:
+        missing = np.arange(len(found.states))
+    from nbody_eq.equilibria.as_built_certificate import certificate_records
+
+    certificate = certificate_records(cert.points)
+    count = len(cert.states)
+    if len(missing):  # the search found a point the proof says cannot exist: never drop it
+        return Proof(State.concat([cert.states, found.states.take(missing)]),
+                     certificate + [records[i] for i in missing], count, False,
+                     f"{account}; branch and prune over the joint variables ({boxes} boxes) complete, yet "
+                     f"{len(missing)} point(s) of the search are not among its {count}: a contradiction, "
+                     "so nothing is claimed", boxes, m, OVER_JOINTS)
+    added = count - len(found.states)
+    more = f" ({added} more than the search found)" if added > 0 else ""
+    return Proof(cert.states, certificate, count, True,
+                 f"proven complete: branch and prune over the {m} joint variable(s) for each of the 6 "
+                 f"assignments of the frozen system's principal axes to the orbit axes, {boxes} boxes: "
+                 f"{count} critical points{more}, each proven by the Krawczyk test in the full "
+                 f"coordinates and pairwise distinct", boxes, m, OVER_JOINTS)
 
 
 def _prove_task(system: System, frozen, ball_spins, x, turn):

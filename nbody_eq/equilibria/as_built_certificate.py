@@ -35,6 +35,7 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass
+from functools import cached_property
 
 import numpy as np
 
@@ -270,6 +271,8 @@ class Formulation:
         for j, (kj, rj) in enumerate(zip(k, rest, strict=True)):
             if kj and self.is_angle[j]:
                 S = S + (var[j] - float(rj)).square().scale(0.5 * float(kj))
+        if self.trigonometric is not None:  # hinges and universal joints only: the tight expansion
+            return self.trigonometric.jet(theta, nums), S
         one = var[0].constant_like(np.eye(3))
         balls = {}  # Cᵀ Q of each ball with variables, by its first column
         for slot, j in self._ball_slots():
@@ -284,6 +287,18 @@ class Formulation:
             E = np.where(chart[:, None, None] == 1, spin.flip, np.eye(3))
             balls[slot.column] = S_.rows_matmul(E) if spin.leaf_first else S_.T.rows_matmul(E).T
         return self._M(var, balls), S
+
+    @cached_property
+    def trigonometric(self):
+        """M(θ) as a trigonometric polynomial (:mod:`~nbody_eq.equilibria.as_built_fourier`) when every
+        joint variable is a hinge or universal angle (None otherwise): enclosures over boxes about twenty
+        times tighter than the products of the attitudes evaluated in interval arithmetic."""
+        from nbody_eq.equilibria.as_built_fourier import NotTrigonometric, TrigonometricM
+
+        try:
+            return TrigonometricM.of(self)
+        except NotTrigonometric:
+            return None
 
     def joint_boxes(self) -> tuple[np.ndarray, np.ndarray]:
         """(low, high) (k, m): boxes of the joint variables whose union holds every critical point's

@@ -32,7 +32,6 @@ not isolated.
 from __future__ import annotations
 
 import itertools
-import math
 import time
 from dataclasses import dataclass
 from functools import cached_property
@@ -44,12 +43,20 @@ from nbody_eq.equilibria.as_built_certificate import (
     Formulation,
     PointProofs,
     chart_coordinates,
+    copy_images,
     prove_points,
 )
 from nbody_eq.equilibria.as_built_fourier import NotTrigonometric, TrigonometricM
 from nbody_eq.equilibria.as_built_jets import BALLS, FLOATS, Jet
 from nbody_eq.intervals import Ball, sqrt
-from nbody_eq.krawczyk import MAX_BOXES, Outcome, branch_and_prune, identify_copies, refine
+from nbody_eq.krawczyk import (
+    MAX_BOXES,
+    Outcome,
+    branch_and_prune,
+    identify_copies,
+    inflate_leftovers,
+    refine,
+)
 from nbody_eq.model.as_built import State
 
 PERMUTATIONS = tuple(itertools.permutations(range(3)))  # σ: orbit axis a carries eigenvector σ(a)
@@ -276,6 +283,10 @@ class ReducedCertificate:
     seconds: float
 
     @property
+    def budget_spent(self) -> bool:
+        return any(o.budget_spent for o in self.outcomes)
+
+    @property
     def processed(self) -> int:
         return sum(o.processed for o in self.outcomes)
 
@@ -316,7 +327,6 @@ def certify_reduced(form: Formulation, *, max_boxes: int = MAX_BOXES) -> Reduced
     red = Reduced(form)
     low, high = form.joint_boxes()
     outcomes, thetas, sigmas, copies, undecided = [], [], [], 0, 0
-    periodic = form.periodic[3:]
     sensitivity = red.sensitivity(low, high) if red.m else None
     for sigma in PERMUTATIONS:
         if red.m == 0:
@@ -326,10 +336,11 @@ def certify_reduced(form: Formulation, *, max_boxes: int = MAX_BOXES) -> Reduced
                 return red.enclose(X, sigma)
 
             out = branch_and_prune(enclose, low, high, max_boxes=max_boxes, weights=sensitivity)
+            out = inflate_leftovers(enclose, out, high.max(axis=0) - low.min(axis=0))
             cert = out.certified
             zlo, zhi = refine(enclose, cert.zero_low, cert.zero_high)
-            same, undecided_here = identify_copies(_shifted(zlo, zhi, periodic, low, high), zlo, zhi,
-                                                   cert.low, cert.high)
+            images = [(np.arange(len(zlo)), zlo, zhi)] + copy_images(form, zlo, zhi, root=False)
+            same, undecided_here = identify_copies(images, zlo, zhi, cert.low, cert.high)
             keep = np.flatnonzero(same == np.arange(len(same)))
             copies += len(same) - len(keep)
             undecided += undecided_here
@@ -364,23 +375,6 @@ def _zero_dimensional(red: Reduced, sigma) -> tuple[Outcome, np.ndarray]:
         return Outcome(Certified(one, one, one, one), empty, empty, 1, 0, False), one
     return Outcome(Certified(empty, empty, empty, empty), np.zeros((1, 0)), np.zeros((1, 0)), 1, 0,
                    False), np.zeros((0, 0))
-
-
-def _shifted(zlo: np.ndarray, zhi: np.ndarray, periodic: np.ndarray, low: np.ndarray, high: np.ndarray):
-    """The zeros' enclosures shifted by ±2π in the periodic joint variables (every combination but none),
-    as the images :func:`identify_copies` wants — those that can meet the domain."""
-    images = []
-    idx = np.flatnonzero(periodic)
-    dlow, dhigh = low.min(axis=0), high.max(axis=0)
-    for steps in itertools.product((-1, 0, 1), repeat=len(idx)):
-        if not any(steps):
-            continue
-        s = np.zeros(zlo.shape[1])
-        s[idx] = 2.0 * math.pi * np.array(steps, float)
-        a, b = zlo + s, zhi + s
-        meets = np.all((b >= dlow) & (a <= dhigh), axis=1)
-        images.append((np.flatnonzero(meets), a[meets], b[meets]))
-    return images
 
 
 def _polish(red: Reduced, sigma, theta: np.ndarray, low: np.ndarray, high: np.ndarray,

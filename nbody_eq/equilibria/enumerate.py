@@ -446,7 +446,8 @@ def _spatial_within(system: System, budget: Budget, *, seed: int,
 
 def solve(system: System, *, families: Iterable[str] | None = None, seed: int = 0, stability: bool = True,
           spatial: bool | None = None, skip: Iterable[str] = (), max_equilibria: int | None = None,
-          progress: Callable[[str], None] | None = None, executor=None) -> SolveResult:
+          progress: Callable[[str], None] | None = None, executor=None, proof_budget: int | None = None
+          ) -> SolveResult:
     """Every equilibrium of ``system`` the enumerators can certify, one per class of dynamical
     equivalence, numbered canonically.
 
@@ -477,6 +478,9 @@ def solve(system: System, *, families: Iterable[str] | None = None, seed: int = 
     executor : nbody_eq.sweep.executors.Executor, optional
         Where the mechanism as built spreads its search's Newton rounds and its proofs (worker
         processes, a Dask cluster); the answer does not depend on it.  Other models ignore it.
+    proof_budget : int, optional
+        The mechanism as built: boxes per assignment of the principal axes that its proof of
+        completeness may spend (default ``as_built.REDUCED_BOXES``).  Other models ignore it.
 
     Returns
     -------
@@ -488,7 +492,8 @@ def solve(system: System, *, families: Iterable[str] | None = None, seed: int = 
     if system.as_built:  # the mechanism as built is the model of the whole solve (issue 20)
         from nbody_eq.equilibria.as_built import solve_as_built
 
-        result = solve_as_built(system, seed=seed, stability=stability, progress=progress, executor=executor)
+        result = solve_as_built(system, seed=seed, stability=stability, progress=progress, executor=executor,
+                                proof_budget=proof_budget)
         result = result.filtered(families=wanted)
         return attach_interference(result) if result.equilibria and any(
             b.shape is not None for b in system.bodies) else result
