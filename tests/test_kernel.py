@@ -300,3 +300,105 @@ def test_planar_parameter_homotopy_equals_total_degree_with_fewer_steps():
     assert auto.certificate.method == pa.certificate.method  # the default for dense branches of 5+ bodies
     chain = solve_planar_system(random_planar_system(5, np.random.default_rng(2), "chain"))
     assert "total-degree" in chain.certificate.method  # sparser than the member: total degree is cheaper
+
+
+# ------------------------------------------------------------------------------- the endpoint work
+def _exact_residual(forms: np.ndarray, x: np.ndarray) -> np.ndarray:
+    """|F_k(x)| of X = (1, x) in exact rational arithmetic on the double inputs, rounded once."""
+    from fractions import Fraction
+
+    X = [complex(1.0)] + [complex(v) for v in x]
+    out = []
+    for Q in forms:
+        re = im = Fraction(0)
+        for a in range(len(X)):
+            for b in range(len(X)):
+                q = complex(Q[a, b])
+                ar, ai, br, bi = (Fraction(v) for v in (X[a].real, X[a].imag, X[b].real, X[b].imag))
+                qr, qi = Fraction(q.real), Fraction(q.imag)
+                pr, pi = ar * br - ai * bi, ar * bi + ai * br
+                re += qr * pr - qi * pi
+                im += qr * pi + qi * pr
+        out.append(abs(complex(float(re), float(im))))
+    return np.array(out)
+
+
+@numba_only
+def test_error_free_product_and_sum_are_exact():
+    """Dekker's product and the compensated sum are exact in double arithmetic (they break silently when
+    compiled with fastmath's reassociation or contraction: the error term comes out 0)."""
+    from fractions import Fraction
+
+    c = kernel._compiled()
+    rng = np.random.default_rng(11)
+    acc, exact = np.zeros(3), Fraction(0)
+    for a, b, v in rng.standard_normal((200, 3)) * 10.0 ** rng.integers(-8, 8, (200, 3)):
+        p, e = c.two_prod(a, b)
+        assert Fraction(p) + Fraction(e) == Fraction(a) * Fraction(b)
+        c.add_triple(v, a, b, acc)
+        exact += Fraction(v) * Fraction(a) * Fraction(b)
+    total = Fraction(acc[0]) + Fraction(acc[1]) + Fraction(acc[2])
+    assert abs(float(total - exact)) <= 1e-28 * float(sum(abs(x) for x in acc[:1])) + 1e-300
+
+
+@numba_only
+@pytest.mark.parametrize("dtype", [float, complex])
+def test_compiled_refine_is_numpys_and_its_residuals_are_as_accurate_as_longdouble(dtype):
+    """Newton on the affine system: the compiled refine (compensated residuals) reaches numpy's points
+    (longdouble residuals) to round-off, and its residuals are at least as close to the exact ones."""
+    from nbody_eq.homotopy import QuadricSystem, refine
+
+    rng = np.random.default_rng(12)
+    nvar = 5
+    forms = rng.standard_normal((nvar, nvar + 1, nvar + 1))
+    if dtype is complex:
+        forms = forms + 1j * rng.standard_normal(forms.shape)
+    system = QuadricSystem.from_forms(forms)
+    # points near solutions: the ends of a solve (the kernel solves it; numpy refines the same ends)
+    res = solve_quadric_system(system, options=SolveOptions(kernel="numpy"))
+    x0 = res.real_solutions if dtype is float else res.finite_solutions  # real points: real arithmetic
+    assert len(x0) and x0.dtype == np.dtype(dtype)
+    x0 = x0 * (1 + 1e-7 * rng.standard_normal(x0.shape))
+    fast, _, _ = refine(system, x0, options=SolveOptions(kernel="numba"), conditioning=False)
+    slow, _, rc = refine(system, x0, options=SolveOptions(kernel="numpy"))
+    assert fast.dtype == slow.dtype and np.all(rc > 0)
+    assert np.abs(fast - slow).max() <= 1e-13 * np.abs(slow).max()
+    exact = np.array([_exact_residual(system.forms, x) for x in slow])
+    longdouble = np.abs(system.affine(slow, extended=True)[0])
+    compensated = kernel.residuals(system.sparse, slow)
+    scale = np.abs(system.forms).sum(axis=(1, 2)) * np.maximum(1, np.abs(slow).max(axis=1))[:, None] ** 2
+    assert np.all(np.abs(compensated - exact) <= 1e-30 * scale + 1e-15 * exact)
+    assert np.abs(compensated - exact).max() <= np.abs(longdouble - exact).max() + 1e-30
+
+
+@numba_only
+def test_rcond_bounds_bracket_the_svd_and_the_decision_is_the_svds():
+    """e <= rcond <= m e from the compiled ‖R⁻¹‖_F on matrices of every conditioning around rcond_tol, and
+    well_conditioned decides exactly as rcond() > tol (taking the SVD only between the bounds)."""
+    from nbody_eq.homotopy import rcond
+    from nbody_eq.homotopy.endgame import well_conditioned
+
+    c = kernel._compiled()
+    rng = np.random.default_rng(13)
+    m, tol = 12, SolveOptions().rcond_tol
+    mats = []
+    for s_min in np.geomspace(1e-14, 1e-2, 60):
+        U, _ = np.linalg.qr(rng.standard_normal((m, m)) + 1j * rng.standard_normal((m, m)))
+        V, _ = np.linalg.qr(rng.standard_normal((m, m)) + 1j * rng.standard_normal((m, m)))
+        mats.append((U * np.geomspace(1.0, s_min, m)) @ V * rng.uniform(0.1, 10, (m, 1)))
+    singular = mats[0].copy()
+    singular[3] = 0.0
+    J = np.array(mats + [singular])
+    inv = np.array([c.inverse_frobenius(A.copy(), np.zeros(m, np.int64), np.zeros(m, complex)) for A in J])
+    lo, hi = kernel.rcond_bounds(inv, m)
+    exact = rcond(J)
+    assert inv[-1] == -1 and hi[-1] == 0 and exact[-1] < 1e-15
+    assert np.all(lo[:-1] <= exact[:-1] * (1 + 1e-6)) and np.all(exact[:-1] <= hi[:-1] * (1 + 1e-6))
+    asked = []
+
+    def jacobians(rows):
+        asked.extend(rows)
+        return J[rows]
+
+    assert np.array_equal(well_conditioned(inv, m, tol, jacobians), exact > tol)
+    assert 0 < len(asked) < len(J) // 2  # the SVD only where the bounds straddle the threshold

@@ -196,7 +196,7 @@ def start_data(n: int) -> PlanarStartData | None:
         x = z["solutions"].astype(complex)
         count, provenance = int(z["count"]), str(z["provenance"])
     system = planar_system(P)
-    x, _, _ = refine(system, x, iters=4)
+    x, _, _ = refine(system, x, iters=4, conditioning=False)
     if len(x) * 2 != count or not np.all(system.residuals(x).max(axis=1) < STRUCTURE_TOL):
         raise RuntimeError(f"the shipped planar start solutions for n = {n} do not refine")
     return PlanarStartData(P, x, count, provenance)

@@ -560,7 +560,7 @@ def start_data(n: int) -> StartData | None:
     system = QuadricSystem.from_forms(spatial_forms(fam.A_blocks()), spatial_symmetry(n))
     from nbody_eq.homotopy import refine
 
-    x, _, _ = refine(system, x, iters=4)
+    x, _, _ = refine(system, x, iters=4, conditioning=False)
     if not np.all(system.residuals(x).max(axis=1) < SPATIAL_START_TOL):
         raise RuntimeError(f"the shipped spatial start solutions for n = {n} do not refine")
     return StartData(fam, x, count, provenance)

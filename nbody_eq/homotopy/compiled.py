@@ -280,3 +280,200 @@ def track(kind, gamma, row, col_a, col_b, vals, Xall, chart_all, t_all, h_all, s
         h_all[p] = h
         work[p, 0], work[p, 1] = nev, nlu
 
+
+
+# ------------------------------------------------------------------------------------ endpoint work
+@jit
+def inverse_frobenius(Jac, piv, col):
+    """‖R⁻¹‖_F of R = Jac with its rows scaled to unit norm (Jac is overwritten by R's LU); −1 when R is
+    singular (a zero row, a zero pivot, or a non-finite inverse)."""
+    m = Jac.shape[0]
+    for i in range(m):
+        s = 0.0
+        for j in range(m):
+            s += Jac[i, j].real * Jac[i, j].real + Jac[i, j].imag * Jac[i, j].imag
+        if not (s > 0.0) or not np.isfinite(s):
+            return -1.0
+        s = 1.0 / np.sqrt(s)
+        for j in range(m):
+            Jac[i, j] *= s
+    if not lu(Jac, piv):
+        return -1.0
+    total = 0.0
+    for k in range(m):
+        for i in range(m):
+            col[i] = 0j
+        col[k] = 1.0
+        if not lu_solve(Jac, piv, col):
+            return -1.0
+        total += norm(col) ** 2
+    return np.sqrt(total)
+
+
+@jit
+def newton_at(kind, gamma, row, col_a, col_b, vals, Xall, t_all, chart_all, iters, nd_out, ok_out, inv_out):
+    """``iters`` Newton steps on H(·, t) = 0 for every row of Xall (updated in place; a step whose
+    system is singular is not taken and leaves ``ok_out`` False), the last update relative to |X| into
+    ``nd_out`` and ‖R⁻¹‖_F of the row-scaled Jacobian at the final point into ``inv_out``
+    (:func:`inverse_frobenius`)."""
+    N, m = Xall.shape
+    nnz = row.shape[0]
+    H = np.empty(m, np.complex128)
+    Ht = np.empty(m, np.complex128)
+    Jac = np.empty((m, m), np.complex128)
+    w = np.empty(nnz, np.complex128)
+    dw = np.empty(nnz, np.complex128)
+    piv = np.empty(m, np.int64)
+    d = np.empty(m, np.complex128)
+    for p in range(N):
+        X = Xall[p]
+        ok = True
+        nd = 0.0
+        for _ in range(iters):
+            evaluate(kind, gamma, row, col_a, col_b, vals, X, t_all[p], chart_all[p], H, Jac, Ht, w, dw)
+            for i in range(m):
+                d[i] = -H[i]
+            ok = lu(Jac, piv) and lu_solve(Jac, piv, d)
+            if ok:
+                for i in range(m):
+                    X[i] += d[i]
+                nd = norm(d) / max(norm(X), TINY)
+            else:
+                nd = 0.0
+        ok_out[p] = ok
+        nd_out[p] = nd
+        evaluate(kind, gamma, row, col_a, col_b, vals, X, t_all[p], chart_all[p], H, Jac, Ht, w, dw)
+        inv_out[p] = inverse_frobenius(Jac, piv, d)
+
+
+# Error-free transformations (Dekker's product, Knuth's sum): exact in IEEE double arithmetic, so compiled
+# without fastmath (reassociation or contraction would cancel the error terms), and so is every function
+# that calls them (numba may compile a callee with its caller's flags).
+exact = numba.njit(cache=True, boundscheck=False, error_model="numpy")
+SPLIT = 134217729.0  # 2**27 + 1, Dekker's splitting constant for 53-bit significands
+
+
+@exact
+def two_prod(a, b):
+    """p, e with p = fl(a b) and p + e = a b exactly."""
+    p = a * b
+    c = SPLIT * a
+    ah = c - (c - a)
+    al = a - ah
+    c = SPLIT * b
+    bh = c - (c - b)
+    bl = b - bh
+    return p, ((ah * bh - p) + ah * bl + al * bh) + al * bl
+
+
+@exact
+def add_triple(v, a, b, acc):
+    """acc (3,) += v a b: acc[0] + acc[1] the compensated sum of the leading parts (Sum2 of Ogita, Rump and
+    Oishi), acc[2] the sum of the products' small parts; the result is accurate to about eps² of the terms."""
+    h, l1 = two_prod(a, b)
+    p, l2 = two_prod(v, h)
+    s = acc[0] + p
+    z = s - acc[0]
+    acc[1] += (acc[0] - (s - z)) + (p - z)
+    acc[0] = s
+    acc[2] += l2 + v * l1
+
+
+@exact
+def residual_dd(row, col_a, col_b, vr, vi, xr, xi, cplx, out_r, out_i, acc):
+    """F_k = Σ_e v_e X_a X_b (X = (1, x)) in compensated double-double accumulation, rounded to double
+    into out_r, out_i; with ``cplx`` False (real forms and real x) the imaginary parts are not computed."""
+    neq = out_r.shape[0]
+    for k in range(neq):
+        for c in range(6):
+            acc[k, c] = 0.0
+    for e in range(row.shape[0]):
+        k, a, b = row[e], col_a[e], col_b[e]
+        ar = 1.0 if a == 0 else xr[a - 1]
+        br = 1.0 if b == 0 else xr[b - 1]
+        re = acc[k, 0:3]
+        add_triple(vr[e], ar, br, re)
+        if cplx:
+            ai = 0.0 if a == 0 else xi[a - 1]
+            bi = 0.0 if b == 0 else xi[b - 1]
+            im = acc[k, 3:6]
+            add_triple(-vr[e], ai, bi, re)
+            add_triple(-vi[e], ar, bi, re)
+            add_triple(-vi[e], ai, br, re)
+            add_triple(vr[e], ar, bi, im)
+            add_triple(vr[e], ai, br, im)
+            add_triple(vi[e], ar, br, im)
+            add_triple(-vi[e], ai, bi, im)
+    for k in range(neq):
+        out_r[k] = acc[k, 0] + (acc[k, 1] + acc[k, 2])
+        out_i[k] = acc[k, 3] + (acc[k, 4] + acc[k, 5]) if cplx else 0.0
+
+
+@jit
+def affine_eval(row, col_a, col_b, v, x, F, Jac):
+    """F (neq,) and dF/dx (neq, nvar) of F_k = Σ_e v_e X_a X_b at the affine point x (X = (1, x))."""
+    neq = F.shape[0]
+    for k in range(neq):
+        F[k] = 0j
+        for j in range(neq):
+            Jac[k, j] = 0j
+    for e in range(row.shape[0]):
+        k, a, b = row[e], col_a[e], col_b[e]
+        xa = 1.0 + 0j if a == 0 else x[a - 1]
+        xb = 1.0 + 0j if b == 0 else x[b - 1]
+        F[k] += v[e] * xa * xb
+        if a > 0:
+            Jac[k, a - 1] += v[e] * xb
+        if b > 0:
+            Jac[k, b - 1] += v[e] * xa
+
+
+@exact  # not fastmath: it calls the error-free transformations, which must not inherit fastmath flags
+def refine_affine(row, col_a, col_b, v, xall, iters, extended_from, cplx, last):
+    """Newton on F(x) = 0 for every row of xall (in place): ``iters`` steps, the residual of steps
+    k >= ``extended_from`` in compensated arithmetic (:func:`residual_dd`); a singular step is not
+    taken.  The last update relative to |x| into ``last`` (inf when no step was taken)."""
+    N, nvar = xall.shape
+    F = np.empty(nvar, np.complex128)
+    Jac = np.empty((nvar, nvar), np.complex128)
+    piv = np.empty(nvar, np.int64)
+    fr = np.empty(nvar)
+    fi = np.empty(nvar)
+    xr = np.empty(nvar)
+    xi = np.empty(nvar)
+    acc = np.empty((nvar, 6))
+    vr = v.real.copy()
+    vi = v.imag.copy()
+    for p in range(N):
+        x = xall[p]
+        last[p] = np.inf
+        for k in range(iters):
+            affine_eval(row, col_a, col_b, v, x, F, Jac)
+            if k >= extended_from:
+                for i in range(nvar):
+                    xr[i] = x[i].real
+                    xi[i] = x[i].imag
+                residual_dd(row, col_a, col_b, vr, vi, xr, xi, cplx, fr, fi, acc)
+                for i in range(nvar):
+                    F[i] = fr[i] + 1j * fi[i]
+            for i in range(nvar):
+                F[i] = -F[i]
+            if lu(Jac, piv) and lu_solve(Jac, piv, F):
+                for i in range(nvar):
+                    x[i] += F[i]
+                last[p] = norm(F) / max(norm(x), TINY)
+            else:
+                last[p] = 0.0
+
+
+@exact
+def residuals_dd(row, col_a, col_b, vr, vi, xr_all, xi_all, cplx, out):
+    """|F_k(x)| of every row in compensated arithmetic (:func:`residual_dd`) into out (N, neq)."""
+    N, nvar = xr_all.shape
+    fr = np.empty(nvar)
+    fi = np.empty(nvar)
+    acc = np.empty((nvar, 6))
+    for p in range(N):
+        residual_dd(row, col_a, col_b, vr, vi, xr_all[p], xi_all[p], cplx, fr, fi, acc)
+        for k in range(nvar):
+            out[p, k] = np.sqrt(fr[k] * fr[k] + fi[k] * fi[k])

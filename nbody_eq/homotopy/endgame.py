@@ -27,14 +27,24 @@ Every threshold is a field of :class:`~nbody_eq.homotopy.options.SolveOptions`.
 
 from __future__ import annotations
 
+from collections.abc import Callable
 from dataclasses import dataclass
 from enum import IntEnum
 
 import numpy as np
 
-from nbody_eq.homotopy.options import TINY, SolveOptions
+from nbody_eq.homotopy import kernel
+from nbody_eq.homotopy.options import RCOND_BOUND_MARGIN, TINY, SolveOptions
 from nbody_eq.homotopy.system import QuadricSystem
-from nbody_eq.homotopy.tracker import AT_INFINITY, REACHED, STALLED, TrackResult, solve_batched, track_paths
+from nbody_eq.homotopy.tracker import (
+    AT_INFINITY,
+    REACHED,
+    STALLED,
+    QuadricHomotopy,
+    TrackResult,
+    solve_batched,
+    track_paths,
+)
 
 
 class Endpoint(IntEnum):
@@ -58,7 +68,8 @@ def rcond(J: np.ndarray) -> np.ndarray:
 
 
 def refine(system: QuadricSystem, x: np.ndarray, iters: int = 6, lstsq: bool = False,
-           options: SolveOptions | None = None) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+           options: SolveOptions | None = None,
+           conditioning: bool = True) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     """Newton (or Gauss–Newton with ``lstsq``) on the affine system, the last two residuals in
     extended precision.
 
@@ -74,7 +85,11 @@ def refine(system: QuadricSystem, x: np.ndarray, iters: int = 6, lstsq: bool = F
         Min-norm Gauss–Newton steps (pseudo-inverse, singular values below ``options.pinv_cut`` times
         the largest dropped): converges onto a solution component of constant rank.
     options : SolveOptions, optional
-        Supplies ``pinv_cut`` (default ``SolveOptions()``).
+        Supplies ``pinv_cut`` and the kernel choice (default ``SolveOptions()``).  Newton steps go to
+        the compiled kernel when :meth:`QuadricSystem.compiled` says so (the extended residuals then in
+        compensated double-double arithmetic instead of np.longdouble).
+    conditioning : bool
+        Whether to compute the Jacobian's rcond at the result (a batched SVD); False: nan.
 
     Returns
     -------
@@ -83,13 +98,26 @@ def refine(system: QuadricSystem, x: np.ndarray, iters: int = 6, lstsq: bool = F
     last : (k,) array
         The last correction relative to |x|.
     rcond : (k,) array
-        The Jacobian's reciprocal condition number at x (:func:`rcond`).
+        The Jacobian's reciprocal condition number at x (:func:`rcond`; nan without ``conditioning``).
     """
-    cut_tol = (options or SolveOptions()).pinv_cut
+    opts = options or SolveOptions()
+    if len(x) == 0:
+        return x.copy(), np.full(0, np.inf), np.zeros(0)
+    if not lstsq and system.compiled(len(x), opts):
+        x, last = kernel.refine(system.sparse, x, iters)
+    else:
+        x, last = _refine_numpy(system, x, iters, lstsq, opts.pinv_cut)
+    if not conditioning:
+        return x, last, np.full(len(x), np.nan)
+    _, J = system.affine(x)
+    return x, last, rcond(J)
+
+
+def _refine_numpy(system: QuadricSystem, x: np.ndarray, iters: int, lstsq: bool,
+                  cut_tol: float) -> tuple[np.ndarray, np.ndarray]:
+    """:func:`refine`'s steps in numpy (residuals of the last two in np.longdouble)."""
     x = x.copy()
     last = np.full(len(x), np.inf)
-    if len(x) == 0:
-        return x, last, np.zeros(0)
     for k in range(iters):
         F, J = system.affine(x)
         if k >= iters - 2:
@@ -105,8 +133,7 @@ def refine(system: QuadricSystem, x: np.ndarray, iters: int = 6, lstsq: bool = F
             d = np.where(ok[:, None], d, 0)
         x = x + d
         last = np.linalg.norm(d, axis=1) / np.maximum(np.linalg.norm(x, axis=1), TINY)
-    _, J = system.affine(x)
-    return x, last, rcond(J)
+    return x, last
 
 
 
@@ -144,16 +171,8 @@ def classify(hom, system: QuadricSystem, tr: TrackResult, chart: np.ndarray,
     reached = np.nonzero(tr.status == REACHED)[0]
     cand = np.zeros(0, dtype=np.int64)
     if reached.size:
-        Y = X[reached].copy()
-        ones = np.ones(len(reached))
-        ok = np.ones(len(reached), dtype=bool)
-        for _ in range(3):
-            H, J, _ = hom.evaluate(Y, ones, chart[reached])
-            d, ok = solve_batched(J, -H)
-            Y = Y + np.where(ok[:, None], d, 0)
-        nd = np.linalg.norm(d, axis=1) / np.linalg.norm(Y, axis=1)
-        _, J, _ = hom.evaluate(Y, ones, chart[reached])
-        good = ok & (nd < opts.endpoint_newton_tol) & (rcond(J) > opts.rcond_tol)
+        Y, nd, ok, well = _newton_at_one(hom, X[reached], chart[reached], opts)
+        good = ok & (nd < opts.endpoint_newton_tol) & well
         X[reached[good]] = Y[good]
         x0r = np.abs(Y[:, 0]) / np.linalg.norm(Y, axis=1)
         labels[reached[good & (x0r < opts.inf_tol)]] = Endpoint.DIVERGING
@@ -199,6 +218,49 @@ def classify(hom, system: QuadricSystem, tr: TrackResult, chart: np.ndarray,
         lab, xl = _loop_endgame(hom, system, tr, todo, opts)
         labels[todo], xs[todo] = lab, xl
     return labels, xs
+
+
+def well_conditioned(inverse_frobenius: np.ndarray, m: int, tol: float,
+                     jacobians: Callable[[np.ndarray], np.ndarray]) -> np.ndarray:
+    """Whether :func:`rcond` > ``tol`` for m × m matrices given ‖R⁻¹‖_F of their row-scaled forms R (−1:
+    singular; :func:`~nbody_eq.homotopy.kernel.rcond_bounds`): decided by the bounds where they clear
+    ``tol`` by RCOND_BOUND_MARGIN, else by the SVD of ``jacobians(rows)`` (the matrices of those rows)."""
+    lo, hi = kernel.rcond_bounds(inverse_frobenius, m)
+    well = lo > RCOND_BOUND_MARGIN * tol
+    unsure = np.nonzero(~well & (hi * RCOND_BOUND_MARGIN > tol))[0]
+    if unsure.size:
+        well[unsure] = rcond(jacobians(unsure)) > tol
+    return well
+
+
+def _newton_at_one(hom, X: np.ndarray, chart: np.ndarray,
+                   opts: SolveOptions) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+    """Three Newton steps at t = 1 from the ends X of paths that reached it, on their charts: the points,
+    the last update relative to |X|, whether the last step's system was regular, and whether the Jacobian
+    at the point is well conditioned (:func:`rcond` > ``rcond_tol``).  Compiled when the kernel is chosen;
+    there the conditioning is decided by the bounds e <= rcond <= m e of
+    :func:`~nbody_eq.homotopy.kernel.rcond_bounds` wherever they lie clear of ``rcond_tol`` (by the
+    factor RCOND_BOUND_MARGIN, far above their round-off) and by the SVD of :func:`rcond` elsewhere, so
+    the decision is the SVD's."""
+    N, m = X.shape
+    ones = np.ones(N)
+    compiled = kernel.choose(opts.kernel, N * m * m, opts.kernel_min_work) == "numba"
+    if isinstance(hom, QuadricHomotopy) and compiled:
+        Y, nd, ok, inv = kernel.newton_at(hom.sparse(), X, ones, chart, 3)
+
+        def jacobians(rows: np.ndarray) -> np.ndarray:
+            return hom.evaluate(Y[rows], ones[rows], chart[rows])[1]
+
+        return Y, nd, ok, well_conditioned(inv, m, opts.rcond_tol, jacobians)
+    Y = X.copy()
+    ok = np.ones(N, dtype=bool)
+    for _ in range(3):
+        H, J, _ = hom.evaluate(Y, ones, chart)
+        d, ok = solve_batched(J, -H)
+        Y = Y + np.where(ok[:, None], d, 0)
+    nd = np.linalg.norm(d, axis=1) / np.linalg.norm(Y, axis=1)
+    _, J, _ = hom.evaluate(Y, ones, chart)
+    return Y, nd, ok, rcond(J) > opts.rcond_tol
 
 
 def _loop_endgame(hom, system: QuadricSystem, tr: TrackResult, idx: np.ndarray, opts: SolveOptions):

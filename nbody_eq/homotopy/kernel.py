@@ -35,8 +35,8 @@ import numpy as np
 from nbody_eq.homotopy.options import SolveOptions
 
 __all__ = [
-    "KERNEL_ENV", "KernelInfo", "SparseHomotopy", "available", "choose", "flops", "load", "prepare",
-    "sparse_homotopy",
+    "KERNEL_ENV", "KernelInfo", "SparseHomotopy", "available", "choose", "flops", "load", "newton_at",
+    "prepare", "rcond_bounds", "refine", "residuals", "sparse_homotopy",
 ]
 
 KERNEL_ENV = "NBODY_EQ_KERNEL"
@@ -147,9 +147,19 @@ def load() -> tuple[object, KernelInfo]:
 
         fn = compiled.track
         _warm(fn)
-        cached = bool(fn.stats.cache_hits) and not fn.stats.cache_misses
+        _STATE["compiled"] = compiled
+        _warm_endpoints()
+        used = [fn, compiled.newton_at, compiled.refine_affine, compiled.residuals_dd]
+        cached = all(bool(f.stats.cache_hits) and not f.stats.cache_misses for f in used)
         _STATE["kernel"] = (fn, KernelInfo(time.perf_counter() - t0, cached, cache_dir))
     return _STATE["kernel"]
+
+
+def _compiled():
+    """The module of compiled functions (loading the kernel first)."""
+    if "compiled" not in _STATE:
+        load()
+    return _STATE["compiled"]
 
 
 def prepare(paths: int, m: int, options: SolveOptions, progress: Callable[[str], None] | None = None) -> str:
@@ -171,6 +181,17 @@ def _warm(fn) -> None:
     X = np.full((1, 2), 0.5 + 0j)
     opts = SolveOptions()
     run(fn, sparse_homotopy(forms, "linear", 1.0), X, 2 * X, np.zeros(1), np.full(1, opts.h0), opts)
+
+
+def _warm_endpoints() -> None:
+    """Run the endpoint functions once on a one-point problem in both specialisations every call uses."""
+    forms = np.array([[[-1.0, 0.0], [0.0, 1.0]]])  # x² = 1
+    sp = sparse_homotopy(forms[None], "polynomial", 1.0)
+    for x in (np.full((1, 1), 1.1), np.full((1, 1), 1.1 + 0.1j)):
+        refine(sp, x, 2)
+        residuals(sp, x)
+    X = np.array([[1.0, 1.1 + 0j]])
+    newton_at(sp, X, np.ones(1), np.array([[1.0, 0j]]), 1)
 
 
 _SCALARS = ("h_max", "h_min", "newton_tol", "max_newton", "contraction", "max_steps", "endgame_start",
@@ -196,3 +217,59 @@ def run(fn, sp: SparseHomotopy, X: np.ndarray, chart: np.ndarray, t: np.ndarray,
     fn(sp.kind, sp.gamma, sp.row, sp.col_a, sp.col_b, sp.vals, X, chart, t, h, status, steps, hist_X,
        hist_t, nhist, work, *scalars)
     return status, steps, hist_X, hist_t, nhist, work
+
+
+def newton_at(sp: SparseHomotopy, X: np.ndarray, t: np.ndarray, chart: np.ndarray,
+              iters: int) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+    """``iters`` Newton steps on H(·, t) = 0 from every row of X (N, m) on its chart, compiled.  Returns the
+    points, the last update relative to |X|, whether every step's system was regular, and ‖R⁻¹‖_F of the
+    row-scaled Jacobian R at the final point (−1 where R is singular): the bounds of :func:`rcond_bounds`."""
+    c = _compiled()
+    X = np.array(X, dtype=np.complex128, order="C")
+    N = len(X)
+    nd, ok, inv = np.zeros(N), np.zeros(N, dtype=np.bool_), np.zeros(N)
+    c.newton_at(sp.kind, sp.gamma, sp.row, sp.col_a, sp.col_b, sp.vals,
+                X, np.ascontiguousarray(t, dtype=float), np.ascontiguousarray(chart, dtype=np.complex128),
+                int(iters), nd, ok, inv)
+    return X, nd, ok, inv
+
+
+def rcond_bounds(inverse_frobenius: np.ndarray, m: int) -> tuple[np.ndarray, np.ndarray]:
+    """Bounds lo <= rcond <= hi of the reciprocal 2-norm condition number σ_min / σ_max of an m × m
+    matrix R with unit rows, from e = 1 / (‖R‖_F ‖R⁻¹‖_F) (‖R‖_F = √m): σ_max <= ‖R‖_F <= √m σ_max and
+    ‖R⁻¹‖_2 <= ‖R⁻¹‖_F <= √m ‖R⁻¹‖_2 give e <= rcond <= m e.  A singular R (−1) has both bounds 0."""
+    inv = np.asarray(inverse_frobenius, dtype=float)
+    e = np.where(inv > 0, 1.0 / (np.sqrt(m) * np.where(inv > 0, inv, 1.0)), 0.0)
+    return e, m * e
+
+
+def _affine_arrays(sp: SparseHomotopy, x: np.ndarray) -> tuple[np.ndarray, bool, type]:
+    """The point array the compiled refine works on (complex, C order), whether the arithmetic is complex,
+    and the result dtype."""
+    out = np.result_type(x, sp.vals.real if not np.any(sp.vals.imag) else sp.vals)
+    cplx = bool(np.iscomplexobj(x) and np.any(x.imag)) or bool(np.any(sp.vals.imag))
+    return np.array(x, dtype=np.complex128, order="C"), cplx, out
+
+
+def refine(sp: SparseHomotopy, x: np.ndarray, iters: int) -> tuple[np.ndarray, np.ndarray]:
+    """Newton on the affine system with forms ``sp`` (one term) from every row of x (N, nvar), compiled:
+    :func:`nbody_eq.homotopy.endgame.refine`'s steps, with the residuals of the last two in compensated
+    double-double arithmetic instead of np.longdouble (as accurate or better: about eps² of the terms).
+    Returns the points (dtype of x, complex when the forms are) and the last update relative to |x|."""
+    c = _compiled()
+    X, cplx, out = _affine_arrays(sp, x)
+    last = np.zeros(len(X))
+    c.refine_affine(sp.row, sp.col_a, sp.col_b, np.ascontiguousarray(sp.vals[0]), X, int(iters),
+                    int(iters) - 2, cplx, last)
+    return (X if np.issubdtype(out, np.complexfloating) else X.real.copy()), last
+
+
+def residuals(sp: SparseHomotopy, x: np.ndarray) -> np.ndarray:
+    """|F_k(x)| (N, neq) of the affine system with forms ``sp`` (one term), in compensated arithmetic."""
+    c = _compiled()
+    X, cplx, _ = _affine_arrays(sp, x)
+    out = np.zeros(X.shape)
+    v = sp.vals[0]
+    c.residuals_dd(sp.row, sp.col_a, sp.col_b, np.ascontiguousarray(v.real), np.ascontiguousarray(v.imag),
+                   np.ascontiguousarray(X.real), np.ascontiguousarray(X.imag), cplx, out)
+    return out

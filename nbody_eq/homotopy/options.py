@@ -21,6 +21,12 @@ STRUCTURE_TOL = 1e-12
 a declared sign symmetry maps the scaled forms to ± themselves to this (relative to their largest
 entry), and a start value is real ±1 to this."""
 
+RCOND_BOUND_MARGIN = 2.0
+"""Not a tolerance of the answer: the compiled endgame decides rcond > rcond_tol from cheap bounds
+e <= rcond <= m e (kernel.rcond_bounds) only where they clear the threshold by this factor (their round-off
+is cond · eps · m, below 1e-5 relative at rcond_tol); in between it takes the SVD, so the decision is the
+SVD's."""
+
 
 @dataclass(frozen=True)
 class SolveOptions:

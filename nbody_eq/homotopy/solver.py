@@ -161,7 +161,7 @@ def _run(system: QuadricSystem, start, starts: np.ndarray, order: int, rng, atte
     sym = system.symmetry
     for rnd in range(opts.retrack_rounds + 1):
         reg = np.nonzero(labels == Endpoint.REGULAR)[0]
-        xs[reg], _, _ = refine(system, xs[reg], options=opts)
+        xs[reg], _, _ = refine(system, xs[reg], options=opts, conditioning=False)
         dup = reg[jumped(xs[reg], sym, opts.dedupe_tol)]
         if rnd == 0:
             ndup = len(dup)
@@ -291,12 +291,12 @@ def _solve_system(system: QuadricSystem, start, seed: int, opts: SolveOptions, p
     reg = np.vstack(all_regular) if all_regular else np.zeros((0, nvar), complex)
     reg = dedupe(reg, sym, opts.dedupe_tol)
     if len(reg):
-        reg, _, _ = refine(system, reg, iters=3, options=opts)
+        reg, _, _ = refine(system, reg, iters=3, options=opts, conditioning=False)
         reg = reg[system.residuals(reg).max(axis=1) < opts.refine_tol]
     is_real = np.linalg.norm(reg.imag, axis=1) <= opts.real_tol * np.linalg.norm(reg, axis=1)
     xr = reg[is_real].real.copy()
     if len(xr):
-        xr, _, _ = refine(system, xr, iters=3, options=opts)
+        xr, _, _ = refine(system, xr, iters=3, options=opts, conditioning=False)
         xr = xr[system.residuals(xr).max(axis=1) < opts.refine_tol]
     xc = reg[~is_real]
     # singular endpoints: real points on the components

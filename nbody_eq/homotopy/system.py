@@ -14,10 +14,12 @@ from __future__ import annotations
 
 import itertools
 from dataclasses import dataclass
+from functools import cached_property
 
 import numpy as np
 
-from nbody_eq.homotopy.options import STRUCTURE_TOL, TINY
+from nbody_eq.homotopy import kernel
+from nbody_eq.homotopy.options import STRUCTURE_TOL, TINY, SolveOptions
 
 __all__ = ["QuadricSystem", "SignSymmetry", "StartSystem", "product_start", "total_degree_start"]
 
@@ -161,6 +163,17 @@ class QuadricSystem:
     def nvar(self) -> int:
         return self.forms.shape[0]
 
+    @cached_property
+    def sparse(self) -> kernel.SparseHomotopy:
+        """The forms as the compiled kernel's coefficient arrays (one term; built once)."""
+        return kernel.sparse_homotopy(self.forms[None], "polynomial", 1.0)
+
+    def compiled(self, points: int, options: SolveOptions | None = None) -> bool:
+        """Whether work on ``points`` points goes to the compiled kernel (:func:`kernel.choose` with the work
+        points × m², as for tracking)."""
+        opts = options or SolveOptions()
+        return kernel.choose(opts.kernel, points * (self.nvar + 1) ** 2, opts.kernel_min_work) == "numba"
+
     def affine(self, x: np.ndarray, *, extended: bool = False) -> tuple[np.ndarray, np.ndarray | None]:
         """F and its Jacobian at affine points.
 
@@ -193,7 +206,8 @@ class QuadricSystem:
 
     def residuals(self, x: np.ndarray) -> np.ndarray:
         """Relative residuals: |F_k(x)| / (Σ_ab |Q_k,ab| · max(1, |x|_∞)²), the size the equation's terms
-        could have at this magnitude (dimensionless; the forms are scaled).
+        could have at this magnitude (dimensionless; the forms are scaled).  F is accumulated in extended
+        precision: np.longdouble, or compensated double-double in the compiled kernel (:meth:`compiled`).
 
         Parameters
         ----------
@@ -206,10 +220,13 @@ class QuadricSystem:
             (N, neq).
         """
         x = np.atleast_2d(x)
-        F, _ = self.affine(x, extended=True)
+        if self.compiled(len(x)):
+            absF = kernel.residuals(self.sparse, x)
+        else:
+            absF = np.abs(self.affine(x, extended=True)[0])
         size = np.maximum(1.0, np.max(np.abs(x), axis=1))[:, None] ** 2
         scale = np.abs(self.forms).sum(axis=(1, 2))[None, :] * size
-        return np.abs(F) / np.maximum(scale, TINY)
+        return absF / np.maximum(scale, TINY)
 
 
 @dataclass(frozen=True, eq=False)
