@@ -11,9 +11,8 @@ jit = numba.njit(cache=True, fastmath={"nsz", "arcp", "contract", "reassoc"}, bo
 
 
 @jit
-def evaluate(kind, gamma, row, col_a, col_b, vals, X, t, chart, H, Jac, Ht, w, dw):
-    """H, H_X, H_t at (X, t) into H (m,), Jac (m, m), Ht (m,); w, dw work arrays (nnz,)."""
-    m = X.shape[0]
+def coefficients(kind, gamma, vals, t, w, dw):
+    """The coefficients w_e = Σ_j φ_j(t) vals[j, e] of the monomials and their t-derivatives dw (nnz,)."""
     nterms, nnz = vals.shape
     if kind == 0:
         p0, p1, d0 = (1.0 - t) * gamma, t + 0j, -gamma
@@ -29,12 +28,18 @@ def evaluate(kind, gamma, row, col_a, col_b, vals, X, t, chart, H, Jac, Ht, w, d
                 acc = acc * t + vals[j, e]
             w[e] = acc
             dw[e] = dacc
+
+
+@jit
+def evaluate_with(row, col_a, col_b, X, chart, H, Jac, Ht, w, dw):
+    """H, H_X, H_t at X into H (m,), Jac (m, m), Ht (m,) from the coefficients w, dw at the point's t."""
+    m = X.shape[0]
     for i in range(m):
         H[i] = 0j
         Ht[i] = 0j
         for j in range(m):
             Jac[i, j] = 0j
-    for e in range(nnz):
+    for e in range(row.shape[0]):
         k, a, b = row[e], col_a[e], col_b[e]
         xa, xb = X[a], X[b]
         p = xa * xb
@@ -47,6 +52,13 @@ def evaluate(kind, gamma, row, col_a, col_b, vals, X, t, chart, H, Jac, Ht, w, d
         s += chart[j] * X[j]
         Jac[m - 1, j] = chart[j]
     H[m - 1] = s - 1.0
+
+
+@jit
+def evaluate(kind, gamma, row, col_a, col_b, vals, X, t, chart, H, Jac, Ht, w, dw):
+    """H, H_X, H_t at (X, t) into H (m,), Jac (m, m), Ht (m,); w, dw work arrays (nnz,)."""
+    coefficients(kind, gamma, vals, t, w, dw)
+    evaluate_with(row, col_a, col_b, X, chart, H, Jac, Ht, w, dw)
 
 
 @jit
@@ -111,9 +123,9 @@ def norm(x):
 
 
 @jit
-def tangent(kind, gamma, row, col_a, col_b, vals, X, t, chart, out, H, Jac, Ht, w, dw, piv):
-    """out = −H_X⁻¹ H_t at (X, t); False if H_X is singular."""
-    evaluate(kind, gamma, row, col_a, col_b, vals, X, t, chart, H, Jac, Ht, w, dw)
+def tangent(row, col_a, col_b, X, chart, out, H, Jac, Ht, w, dw, piv):
+    """out = −H_X⁻¹ H_t at X (coefficients w, dw at its t); False if H_X is singular."""
+    evaluate_with(row, col_a, col_b, X, chart, H, Jac, Ht, w, dw)
     if not lu(Jac, piv):
         return False
     for i in range(X.shape[0]):
@@ -150,9 +162,14 @@ def track(kind, gamma, row, col_a, col_b, vals, Xall, chart_all, t_all, h_all, s
         h = h_all[p]
         nev = 1
         nlu = 1
-        if not tangent(kind, gamma, row, col_a, col_b, vals, X, t, chart, k1, H, Jac, Ht, w, dw, piv):
+        ncoef = 1
+        # w, dw hold the coefficients at t = tw (the RK4 stages k2, k3 share one t, k4 and the corrector
+        # another: computed once each)
+        coefficients(kind, gamma, vals, t, w, dw)
+        tw = t
+        if not tangent(row, col_a, col_b, X, chart, k1, H, Jac, Ht, w, dw, piv):
             status[p] = 2
-            work[p, 0], work[p, 1] = nev, nlu
+            work[p, 0], work[p, 1], work[p, 2] = nev, nlu, ncoef
             continue
         succ = 0
         last_r = np.inf
@@ -171,29 +188,30 @@ def track(kind, gamma, row, col_a, col_b, vals, Xall, chart_all, t_all, h_all, s
             # RK4 predictor on dX/dt = −H_X⁻¹ H_t (k1: the tangent of the last corrector solve)
             for i in range(m):
                 Z[i] = X[i] + 0.5 * ha * k1[i]
-            ok = tangent(kind, gamma, row, col_a, col_b, vals, Z, t + 0.5 * ha, chart, k2, H, Jac, Ht,
-                         w, dw, piv)
+            coefficients(kind, gamma, vals, t + 0.5 * ha, w, dw)
+            ncoef += 2  # here and at t1 below
+            ok = tangent(row, col_a, col_b, Z, chart, k2, H, Jac, Ht, w, dw, piv)
             if ok:
                 for i in range(m):
                     Z[i] = X[i] + 0.5 * ha * k2[i]
-                ok = tangent(kind, gamma, row, col_a, col_b, vals, Z, t + 0.5 * ha, chart, k3, H, Jac,
-                             Ht, w, dw, piv)
+                ok = tangent(row, col_a, col_b, Z, chart, k3, H, Jac, Ht, w, dw, piv)
+            coefficients(kind, gamma, vals, t1, w, dw)
+            tw = t1
             if ok:
                 for i in range(m):
                     Z[i] = X[i] + ha * k3[i]
-                ok = tangent(kind, gamma, row, col_a, col_b, vals, Z, t1, chart, k4, H, Jac, Ht, w, dw,
-                             piv)
+                ok = tangent(row, col_a, col_b, Z, chart, k4, H, Jac, Ht, w, dw, piv)
             nev += 3
             nlu += 3
             conv = False
             if ok:
                 for i in range(m):
                     Y[i] = X[i] + ha / 6.0 * (k1[i] + 2.0 * k2[i] + 2.0 * k3[i] + k4[i])
-                # Newton corrector at t1 (contraction required until converged); every solve also
-                # gives the tangent at its point
+                # Newton corrector at t1 (contraction required until converged); the converging
+                # iteration's factorisation also gives the tangent at its point
                 prev = np.inf
                 for _ in range(max_newton):
-                    evaluate(kind, gamma, row, col_a, col_b, vals, Y, t1, chart, H, Jac, Ht, w, dw)
+                    evaluate_with(row, col_a, col_b, Y, chart, H, Jac, Ht, w, dw)
                     nev += 1
                     nlu += 1
                     if not lu(Jac, piv):
@@ -201,8 +219,7 @@ def track(kind, gamma, row, col_a, col_b, vals, Xall, chart_all, t_all, h_all, s
                         break
                     for i in range(m):
                         d[i] = -H[i]
-                        tnew[i] = -Ht[i]
-                    if not (lu_solve(Jac, piv, d) and lu_solve(Jac, piv, tnew)):
+                    if not lu_solve(Jac, piv, d):
                         ok = False
                         break
                     for i in range(m):
@@ -213,7 +230,10 @@ def track(kind, gamma, row, col_a, col_b, vals, Xall, chart_all, t_all, h_all, s
                         break
                     prev = nd
                     if nd < newton_tol:
-                        conv = True
+                        for i in range(m):
+                            tnew[i] = -Ht[i]
+                        ok = lu_solve(Jac, piv, tnew)
+                        conv = ok
                         break
                 if ok:
                     for i in range(m):
@@ -259,8 +279,11 @@ def track(kind, gamma, row, col_a, col_b, vals, Xall, chart_all, t_all, h_all, s
                     for i in range(m):
                         X[i] = X[i] / nrm
                         chart[i] = np.conj(X[i])
-                    if not tangent(kind, gamma, row, col_a, col_b, vals, X, t, chart, k1, H, Jac, Ht, w,
-                                   dw, piv):
+                    if tw != t:
+                        coefficients(kind, gamma, vals, t, w, dw)
+                        ncoef += 1
+                        tw = t
+                    if not tangent(row, col_a, col_b, X, chart, k1, H, Jac, Ht, w, dw, piv):
                         for i in range(m):
                             k1[i] = 0j
                     nev += 1
@@ -278,7 +301,7 @@ def track(kind, gamma, row, col_a, col_b, vals, Xall, chart_all, t_all, h_all, s
         status[p] = st if st >= 0 else 2  # still active: out of steps
         t_all[p] = t
         h_all[p] = h
-        work[p, 0], work[p, 1] = nev, nlu
+        work[p, 0], work[p, 1], work[p, 2] = nev, nlu, ncoef
 
 
 

@@ -127,14 +127,13 @@ def sparse_homotopy(forms: np.ndarray, kind: str, gamma: complex) -> SparseHomot
                           np.ascontiguousarray(upper[:, k, e], dtype=np.complex128))
 
 
-def flops(sp: SparseHomotopy, m: int, evaluations: int, factorisations: int) -> float:
+def flops(sp: SparseHomotopy, m: int, evaluations: int, factorisations: int, coefficients: int) -> float:
     """Floating-point operations the kernel spent (a complex multiply-add counted as 8): per evaluation
-    the coefficients (2 per term and entry) and the four products per entry; per factorisation the
-    LU (m³/3) and its two triangular solves for two right-hand sides (2 m²)."""
+    of the coefficients at a new t 2 per term and entry; per evaluation of H the four products per
+    entry; per factorisation the LU (m³/3) and its two triangular solves (2 m²)."""
     nterms, nnz = sp.vals.shape
-    per_eval = 8.0 * nnz * (2 * nterms + 4)
     per_lu = 8.0 * (m**3 / 3.0 + 2.0 * m**2)
-    return evaluations * per_eval + factorisations * per_lu
+    return 8.0 * nnz * (2 * nterms * coefficients + 4 * evaluations) + factorisations * per_lu
 
 
 def load() -> tuple[object, KernelInfo]:
@@ -204,14 +203,15 @@ def run(fn, sp: SparseHomotopy, X: np.ndarray, chart: np.ndarray, t: np.ndarray,
         opts: SolveOptions) -> tuple[np.ndarray, ...]:
     """Track every path of X (N, m) from t with steps h (all updated in place, as is ``chart``) by the
     compiled ``fn`` with the step control and thresholds of ``opts``.  Returns status, steps, the
-    endgame ring buffers (hist_X, hist_t, nhist) and the work per path (evaluations, factorisations)."""
+    endgame ring buffers (hist_X, hist_t, nhist) and the work per path (evaluations, factorisations,
+    coefficient evaluations)."""
     N, m = X.shape
     status = np.full(N, _ACTIVE, dtype=np.int64)
     steps = np.zeros(N, dtype=np.int64)
     hist_X = np.full((N, opts.history, m), np.nan + 0j)
     hist_t = np.full((N, opts.history), np.nan)
     nhist = np.zeros(N, dtype=np.int64)
-    work = np.zeros((N, 2), dtype=np.int64)
+    work = np.zeros((N, 3), dtype=np.int64)
     # one specialisation for every call: each field converted to its type in the compiled signature
     scalars = [_TYPES.get(f, float)(getattr(opts, f)) for f in _SCALARS]
     fn(sp.kind, sp.gamma, sp.row, sp.col_a, sp.col_b, sp.vals, X, chart, t, h, status, steps, hist_X,

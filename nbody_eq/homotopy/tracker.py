@@ -388,6 +388,6 @@ def _track_compiled(hom: QuadricHomotopy, X0: np.ndarray, chart: np.ndarray,
     WORK["paths"] += N
     WORK["evaluations"] += int(work[:, 0].sum())
     WORK["factorisations"] += int(work[:, 1].sum())
-    WORK["flops"] += kernel.flops(hom.sparse(), X.shape[1], int(work[:, 0].sum()), int(work[:, 1].sum()))
+    WORK["flops"] += kernel.flops(hom.sparse(), X.shape[1], *(int(v) for v in work.sum(axis=0)))
     WORK["seconds"] += time.process_time() - t0
     return _result(X, t, status, steps, hist_X, hist_t, nhist)
