@@ -276,14 +276,20 @@ def test_planar_solver_runs_on_the_general_core():
     assert "gamma trick" in res.certificate.method
 
 
+@pytest.mark.parametrize("tracker", ["numpy", "numba"])
 @pytest.mark.parametrize("form, cycle, winding", [
     ({(0, 1): 0.5, (0, 0): -2.0}, [1, 1], [0, 1]),  # x0 (x1 - 2 x0): x1 = 2 and a regular root at infinity
     ({(1, 1): 1.0, (0, 1): -2.0, (0, 0): 4.0}, [2, 2], [0, 0]),  # (x1 - 2 x0)^2: a double root, cycle 2
     ({(0, 0): 1.0}, [2, 2], [1, 1]),  # x0^2: both paths to infinity as (1 - t)^(1/2)
 ])
-def test_cauchy_loops_count_cycle_and_winding_of_x0(form, cycle, winding):
-    """The loop endgame's invariants on univariate quadrics whose Puiseux series are known."""
-    from nbody_eq.homotopy import QuadricHomotopy, SolveOptions, cauchy_loops
+def test_cauchy_loops_count_cycle_and_winding_of_x0(form, cycle, winding, tracker, monkeypatch):
+    """The loop endgame's invariants on univariate quadrics whose Puiseux series are known, with the loops
+    tracked by numpy and by the compiled kernel."""
+    from nbody_eq.homotopy import QuadricHomotopy, SolveOptions, cauchy_loops, kernel
+
+    if tracker == "numba" and not kernel.available():
+        pytest.skip("numba is not installed")
+    monkeypatch.setenv(kernel.KERNEL_ENV, tracker)
 
     A = np.zeros((1, 2, 2))
     for (a, b), v in form.items():

@@ -31,6 +31,20 @@ def coefficients(kind, gamma, vals, t, w, dw):
 
 
 @jit
+def coefficients_on(kind, gamma, vals, s, r, w, dw):
+    """The coefficients at t = s (r = 0), or on a loop about t = 1 of radius r > 0 at t = 1 − r e^{2πis},
+    with dw then the derivative in s (the endgame's Cauchy loops)."""
+    if r > 0.0:
+        e = np.exp(2j * np.pi * s)
+        coefficients(kind, gamma, vals, 1.0 - r * e, w, dw)
+        f = -2j * np.pi * r * e
+        for i in range(dw.shape[0]):
+            dw[i] *= f
+    else:
+        coefficients(kind, gamma, vals, s, w, dw)
+
+
+@jit
 def evaluate_with(row, col_a, col_b, X, chart, H, Jac, Ht, w, dw):
     """H, H_X, H_t at X into H (m,), Jac (m, m), Ht (m,) from the coefficients w, dw at the point's t."""
     m = X.shape[0]
@@ -134,10 +148,12 @@ def tangent(row, col_a, col_b, X, chart, out, H, Jac, Ht, w, dw, piv):
 
 
 @jit
-def track(kind, gamma, row, col_a, col_b, vals, Xall, chart_all, t_all, h_all, status, steps, hist_X,
+def track(kind, gamma, row, col_a, col_b, vals, radius, Xall, chart_all, t_all, h_all, status, steps, hist_X,
           hist_t, nhist, work, h_max, h_min, newton_tol, max_newton, contraction, max_steps,
           endgame_start, history_ratio, inf_tol_rate, stop_at_infinity, power_min, power_spread,
           power_points, power_span, chart_drift, stall_zone, endgame_stop, settled_tol, finite_x0):
+    """Track every path of Xall from t_all with steps h_all (see kernel.run); a path with radius[p] > 0 runs
+    once around the loop t = 1 − r e^{2πis}, s from t_all[p] to 1 (the endgame's Cauchy loops)."""
     N, m = Xall.shape
     nnz = row.shape[0]
     history = hist_X.shape[1]
@@ -165,7 +181,7 @@ def track(kind, gamma, row, col_a, col_b, vals, Xall, chart_all, t_all, h_all, s
         ncoef = 1
         # w, dw hold the coefficients at t = tw (the RK4 stages k2, k3 share one t, k4 and the corrector
         # another: computed once each)
-        coefficients(kind, gamma, vals, t, w, dw)
+        coefficients_on(kind, gamma, vals, t, radius[p], w, dw)
         tw = t
         if not tangent(row, col_a, col_b, X, chart, k1, H, Jac, Ht, w, dw, piv):
             status[p] = 2
@@ -188,14 +204,14 @@ def track(kind, gamma, row, col_a, col_b, vals, Xall, chart_all, t_all, h_all, s
             # RK4 predictor on dX/dt = −H_X⁻¹ H_t (k1: the tangent of the last corrector solve)
             for i in range(m):
                 Z[i] = X[i] + 0.5 * ha * k1[i]
-            coefficients(kind, gamma, vals, t + 0.5 * ha, w, dw)
+            coefficients_on(kind, gamma, vals, t + 0.5 * ha, radius[p], w, dw)
             ncoef += 2  # here and at t1 below
             ok = tangent(row, col_a, col_b, Z, chart, k2, H, Jac, Ht, w, dw, piv)
             if ok:
                 for i in range(m):
                     Z[i] = X[i] + 0.5 * ha * k2[i]
                 ok = tangent(row, col_a, col_b, Z, chart, k3, H, Jac, Ht, w, dw, piv)
-            coefficients(kind, gamma, vals, t1, w, dw)
+            coefficients_on(kind, gamma, vals, t1, radius[p], w, dw)
             tw = t1
             if ok:
                 for i in range(m):
@@ -280,7 +296,7 @@ def track(kind, gamma, row, col_a, col_b, vals, Xall, chart_all, t_all, h_all, s
                         X[i] = X[i] / nrm
                         chart[i] = np.conj(X[i])
                     if tw != t:
-                        coefficients(kind, gamma, vals, t, w, dw)
+                        coefficients_on(kind, gamma, vals, t, radius[p], w, dw)
                         ncoef += 1
                         tw = t
                     if not tangent(row, col_a, col_b, X, chart, k1, H, Jac, Ht, w, dw, piv):

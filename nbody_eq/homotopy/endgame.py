@@ -338,15 +338,16 @@ def _settle(system: QuadricSystem, idx: np.ndarray, x: np.ndarray, labels: np.nd
 
 
 class _Circle:
-    """The homotopy along t(σ) = 1 − r e^{2πiσ}, σ in [0, 1]: one turn about t = 1 at radius r."""
+    """The homotopy along t(σ) = 1 − r e^{2πiσ}, σ in [0, 1]: one turn about t = 1 at radius r (one per
+    path).  ``loop_of`` and ``r`` tell the tracker what it is, so that the compiled kernel can track it."""
 
     def __init__(self, hom, r: np.ndarray):
-        self.hom, self.r = hom, np.asarray(r, dtype=float)
+        self.loop_of, self.r = hom, np.asarray(r, dtype=float)
 
     def evaluate_rows(self, X, sigma, chart, idx):
         e = np.exp(2j * np.pi * np.asarray(sigma))
         r = self.r[idx]
-        H, J, Ht = self.hom.evaluate(X, 1.0 - r * e, chart)
+        H, J, Ht = self.loop_of.evaluate(X, 1.0 - r * e, chart)
         return H, J, Ht * (-2j * np.pi * r * e)[:, None]
 
 

@@ -200,9 +200,10 @@ _TYPES = {"max_newton": int, "max_steps": int, "power_points": int, "stop_at_inf
 
 
 def run(fn, sp: SparseHomotopy, X: np.ndarray, chart: np.ndarray, t: np.ndarray, h: np.ndarray,
-        opts: SolveOptions) -> tuple[np.ndarray, ...]:
+        opts: SolveOptions, radius: np.ndarray | None = None) -> tuple[np.ndarray, ...]:
     """Track every path of X (N, m) from t with steps h (all updated in place, as is ``chart``) by the
-    compiled ``fn`` with the step control and thresholds of ``opts``.  Returns status, steps, the
+    compiled ``fn`` with the step control and thresholds of ``opts``; paths with ``radius`` > 0 (default
+    none) run around the loop t = 1 − r e^{2πis} instead, s from t to 1.  Returns status, steps, the
     endgame ring buffers (hist_X, hist_t, nhist) and the work per path (evaluations, factorisations,
     coefficient evaluations)."""
     N, m = X.shape
@@ -214,7 +215,8 @@ def run(fn, sp: SparseHomotopy, X: np.ndarray, chart: np.ndarray, t: np.ndarray,
     work = np.zeros((N, 3), dtype=np.int64)
     # one specialisation for every call: each field converted to its type in the compiled signature
     scalars = [_TYPES.get(f, float)(getattr(opts, f)) for f in _SCALARS]
-    fn(sp.kind, sp.gamma, sp.row, sp.col_a, sp.col_b, sp.vals, X, chart, t, h, status, steps, hist_X,
+    radius = np.zeros(N) if radius is None else np.ascontiguousarray(radius, dtype=float)
+    fn(sp.kind, sp.gamma, sp.row, sp.col_a, sp.col_b, sp.vals, radius, X, chart, t, h, status, steps, hist_X,
        hist_t, nhist, work, *scalars)
     return status, steps, hist_X, hist_t, nhist, work
 

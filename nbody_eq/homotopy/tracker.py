@@ -228,9 +228,11 @@ def track_paths(
         Endpoint (or last point), last t, PathStatus, steps and endgame history of every path.
     """
     opts = options or SolveOptions()
-    if (isinstance(hom, QuadricHomotopy)
+    # the compiled kernel tracks a QuadricHomotopy, and loops about t = 1 on one (``loop_of``, radii ``r``)
+    base = hom if isinstance(hom, QuadricHomotopy) else getattr(hom, "loop_of", None)
+    if (isinstance(base, QuadricHomotopy)
             and kernel.choose(opts.kernel, X0.size * X0.shape[1], opts.kernel_min_work) == "numba"):
-        return _track_compiled(hom, X0, chart, opts)
+        return _track_compiled(base, X0, chart, opts, None if base is hom else hom.r)
     h0, h_max, h_min, newton_tol = opts.h0, opts.h_max, opts.h_min, opts.newton_tol
     max_newton, max_steps, history = opts.max_newton, opts.max_steps, opts.history
     endgame_start, history_ratio = opts.endgame_start, opts.history_ratio
@@ -373,9 +375,10 @@ WORK = {"paths": 0, "evaluations": 0, "factorisations": 0, "flops": 0.0, "second
 :func:`kernel.flops`)."""
 
 
-def _track_compiled(hom: QuadricHomotopy, X0: np.ndarray, chart: np.ndarray,
-                    opts: SolveOptions) -> TrackResult:
-    """track_paths by the compiled kernel (same algorithm, per path; see :mod:`nbody_eq.homotopy.kernel`)."""
+def _track_compiled(hom: QuadricHomotopy, X0: np.ndarray, chart: np.ndarray, opts: SolveOptions,
+                    radius: np.ndarray | None = None) -> TrackResult:
+    """track_paths by the compiled kernel (same algorithm, per path; see :mod:`nbody_eq.homotopy.kernel`);
+    with ``radius``, once around the loops t = 1 − r e^{2πiσ} of those radii instead (σ from 0 to 1)."""
     fn, _ = kernel.load()
     X = np.array(X0, dtype=np.complex128, order="C")
     ch = np.ascontiguousarray(chart, dtype=np.complex128)
@@ -383,7 +386,7 @@ def _track_compiled(hom: QuadricHomotopy, X0: np.ndarray, chart: np.ndarray,
     t = np.zeros(N)
     t0 = time.process_time()
     status, steps, hist_X, hist_t, nhist, work = kernel.run(fn, hom.sparse(), X, ch, t, np.full(N, opts.h0),
-                                                            opts)
+                                                            opts, radius)
     chart[...] = ch
     WORK["paths"] += N
     WORK["evaluations"] += int(work[:, 0].sum())
