@@ -35,7 +35,8 @@ repeated with a new γ (or a new bent parameter path) and chart; regular solutio
 the certificate (:class:`~nbody_eq.homotopy.certificate.Certificate`) is that of the best run.
 
 *Refinement.*  Finite endpoints are refined by Newton on the affine system with residuals
-accumulated in extended precision (np.longdouble); real ones (|Im x| <= ``real_tol`` |x|) are then
+accumulated in extended precision (np.longdouble; in the compiled kernel compensated double-double
+sums, at least as accurate); real ones (|Im x| <= ``real_tol`` |x|) are then
 refined in real arithmetic the same way.  All tolerances are relative (the forms are scaled, the
 unknowns of the callers are O(1)), so the answer does not depend on the units of the data; every one
 is a field of the one options object :class:`~nbody_eq.homotopy.options.SolveOptions`, passed down to
