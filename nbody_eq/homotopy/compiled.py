@@ -3,6 +3,9 @@
 
 import numba
 import numpy as np
+from llvmlite import ir
+from numba import types
+from numba.core.extending import intrinsic
 
 from nbody_eq.homotopy.options import TINY
 
@@ -385,24 +388,30 @@ def newton_at(kind, gamma, row, col_a, col_b, vals, Xall, t_all, chart_all, iter
         inv_out[p] = inverse_frobenius(Jac, piv, d)
 
 
-# Error-free transformations (Dekker's product, Knuth's sum): exact in IEEE double arithmetic, so compiled
+# Error-free transformations (the FMA product, Knuth's sum): exact in IEEE double arithmetic, so compiled
 # without fastmath (reassociation or contraction would cancel the error terms), and so is every function
 # that calls them (numba may compile a callee with its caller's flags).
 exact = numba.njit(cache=True, boundscheck=False, error_model="numpy")
-SPLIT = 134217729.0  # 2**27 + 1, Dekker's splitting constant for 53-bit significands
+
+
+@intrinsic
+def fma(typingctx, a, b, c):
+    """a b + c rounded once (LLVM's llvm.fma: the instruction where the CPU has it, else libm's fma)."""
+    sig = types.float64(types.float64, types.float64, types.float64)
+
+    def codegen(context, builder, signature, args):
+        d = ir.DoubleType()
+        fn = builder.module.declare_intrinsic("llvm.fma", [d], ir.FunctionType(d, [d, d, d]))
+        return builder.call(fn, args)
+
+    return sig, codegen
 
 
 @exact
 def two_prod(a, b):
     """p, e with p = fl(a b) and p + e = a b exactly."""
     p = a * b
-    c = SPLIT * a
-    ah = c - (c - a)
-    al = a - ah
-    c = SPLIT * b
-    bh = c - (c - b)
-    bl = b - bh
-    return p, ((ah * bh - p) + ah * bl + al * bh) + al * bl
+    return p, fma(a, b, -p)
 
 
 @exact
