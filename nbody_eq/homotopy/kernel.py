@@ -12,9 +12,13 @@ round-off) and every corrector solve also gives the tangent at its point.  It is
 fastmath's reassociation and contraction (not its no-nan/no-inf assumptions: the finiteness checks
 stay), so endpoints agree with the numpy tracker's to the corrector's tolerance, not bit for bit.
 
-Compiling takes 7–13 s (2 shared cores), once per install; loading it from the disk cache 0.4–0.8 CPU
-s (import numba, which imports scipy.linalg, and the cached code), which is why ``kernel="auto"``
-tracks small solves with numpy (``SolveOptions.kernel_min_work``).
+The same module compiles the endpoint work: the endgame's Newton at t = 1 with the conditioning bounds
+(:func:`newton_at`, :func:`rcond_bounds`), and Newton refinement and residuals of the affine system in
+compensated double-double arithmetic (:func:`refine`, :func:`residuals`); the Cauchy loops about t = 1
+are tracked by the same ``track`` (``radius``).  Compiling all of it takes 10–30 s (2 shared cores,
+depending on their load), once per install; loading it from the disk cache 0.4–1.0 CPU s (import
+numba, which imports scipy.linalg, and the cached code), which is why ``kernel="auto"`` tracks small
+solves with numpy (``SolveOptions.kernel_min_work``).
 
 Numba is imported on first use only (:func:`load`), never by ``import nbody_eq``; the compiled code is
 cached on disk (``cache=True``): in the package's ``__pycache__`` when the package directory is
