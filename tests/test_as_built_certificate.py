@@ -161,13 +161,13 @@ def test_every_point_of_the_search_and_of_the_oracle_is_proven(seed: int, hinges
 def test_the_solve_carries_a_krawczyk_certificate_per_equilibrium() -> None:
     _, system = _system(1, 1, False, True)
     result = solve(system, stability=False)
-    assert result.equilibria and not result.complete
+    assert result.equilibria and result.complete
     for e in result.equilibria:
         assert e.certificate["method"] == "krawczyk" and e.certificate["real"] == "proven"
         assert e.certificate["radius"] in KRAWCZYK_POINT_RADII
     scope = result.scope[0]
-    assert scope.proof == "none" and scope.certified_distinct == sum(e.multiplicity for e in result.equilibria)
-    assert "Krawczyk" in scope.reason
+    assert scope.proof == "proven" and scope.certified_distinct == sum(e.multiplicity for e in result.equilibria)
+    assert scope.reason is None
 
 
 @pytest.mark.slow
@@ -184,15 +184,28 @@ def test_a_free_spin_is_a_continuum_and_the_rest_is_proven_complete() -> None:
     assert all(e.certificate["method"] == "krawczyk" for e in result.equilibria)
 
 
-def test_beyond_the_size_limit_the_proof_of_completeness_is_not_attempted_and_says_so() -> None:
-    from nbody_eq.equilibria.as_built import CERTIFY_MAX_COORDINATES, prove_all
+def test_beyond_three_coordinates_the_reduced_proof_decides_and_a_spent_budget_says_so() -> None:
+    """Over 3 chart coordinates the whole-domain branch and prune is not run: the reduced one over the
+    joint variables proves the search's set complete — and with a budget too small for it, says that the
+    budget ran out, and keeps every point of the search with its own proof."""
+    from nbody_eq.equilibria.as_built import (
+        CERTIFY_MAX_COORDINATES,
+        OVER_JOINTS,
+        prove,
+        prove_all,
+        prove_reduced,
+    )
 
     _, system = _system(0, 1, False, False)
     found = search(system.canonical)
     assert found.mechanism.dim > CERTIFY_MAX_COORDINATES
     proof = prove_all(found)
-    assert not proof.complete and "not run beyond" in proof.account
-    assert proof.distinct == len(found.states)
+    assert proof.complete and proof.over == OVER_JOINTS and "proven complete" in proof.account
+    assert proof.distinct == len(proof.states) == len(found.states)
+    records, distinct, _ = prove(found)
+    short = prove_reduced(found, records, distinct, "points proven", budget=3)
+    assert short is not None and not short.complete and "--proof-budget 3" in short.account
+    assert len(short.states) == len(found.states) and short.distinct == distinct
 
 
 def test_a_small_box_budget_leaves_boxes_and_names_them() -> None:

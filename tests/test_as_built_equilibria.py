@@ -69,16 +69,17 @@ def test_a_ball_joint_equilibrium_built_in_stays_one(seed: int, kind: str) -> No
         assert any(np.max(np.abs(e.rotations - E)) < 1e-7 for e in listed)
 
 
-def test_the_solve_reports_its_model_and_that_it_is_not_certified() -> None:
+def test_the_solve_reports_its_model_and_its_proof_of_completeness() -> None:
     cfg = {"bodies": [{"name": "bus", "mass": 10, "inertia": [3, 4, 5]},
                       {"name": "panel", "mass": 1, "inertia": [0.2, 1.0, 1.1]}],
            "joints": [{"name": "sada", "bodies": ["bus", "panel"], "points": [[1, 0, 0.2], [-1, 0, 0]],
                        "type": "hinge", "axis": [1, 0, 0], "built": np.eye(3).tolist(), "stiffness": 0.5,
                        "rest": 30}]}
     result = solve(System.from_config(parse_config(cfg)))
-    assert not result.complete
+    assert result.complete and result.proven
     assert [s.family for s in result.scope] == [MODEL]
-    assert "not certified" in result.scope[0].reason
+    assert result.scope[0].proof == "proven" and result.scope[0].reason is None
+    assert "joint variables" in result.summary[0].method
     assert result.equilibria and all(e.branch == MODEL for e in result.equilibria)
     ids = [e.id for e in result.equilibria]
     assert ids == sorted(set(ids))

@@ -5,7 +5,6 @@ certificates — as in this process."""
 
 from __future__ import annotations
 
-import json
 from pathlib import Path
 
 import numpy as np
@@ -15,6 +14,7 @@ import yaml
 from nbody_eq.config import parse_config
 from nbody_eq.equilibria.as_built import WORK_CHUNK, search
 from nbody_eq.model import System
+from nbody_eq.render import documents
 from nbody_eq.sweep.executors import Executor
 from tests.test_as_built_equilibria import random_as_built
 
@@ -60,7 +60,7 @@ def as_built_file(tmp_path_factory) -> tuple[Path, bytes]:
     path = tmp_path_factory.mktemp("asexec") / "mech.yaml"
     path.write_text(yaml.safe_dump(cfg))
     out = tmp_path_factory.getbasetemp() / "serial.json"
-    assert _cli("solve", path, "--format", "json", "-o", out, "-q").exit_code == 1  # searched, not proven
+    assert _cli("solve", path, "--format", "json", "-o", out, "-q").exit_code == 0  # searched and proven
     return path, out.read_bytes()
 
 
@@ -68,7 +68,7 @@ def test_solve_jobs_on_one_as_built_file_gives_the_same_bytes(as_built_file, tmp
     """--jobs on one file: its search and proofs in worker processes (the ProcessExecutor)."""
     path, serial = as_built_file
     out = tmp_path / "jobs.json"
-    assert _cli("solve", path, "--format", "json", "-o", out, "-q", "--jobs", "2").exit_code == 1
+    assert _cli("solve", path, "--format", "json", "-o", out, "-q", "--jobs", "2").exit_code == 0
     assert out.read_bytes() == serial
 
 
@@ -79,9 +79,9 @@ def test_solve_on_a_dask_cluster_gives_the_same_bytes(as_built_file, tmp_path: P
     with distributed.LocalCluster(n_workers=2, threads_per_worker=1, processes=False,
                                   dashboard_address=None) as cluster:
         r = _cli("solve", path, "--format", "json", "-o", out, "-q", "--dask-scheduler", cluster.scheduler_address)
-    assert r.exit_code == 1, r.output
+    assert r.exit_code == 0, r.output
     assert out.read_bytes() == serial
-    assert json.loads(serial)["equilibria"]
+    assert documents.loads(serial)["equilibria"]
 
 
 @pytest.mark.parametrize(("args", "message"), [

@@ -37,9 +37,9 @@ def test_json_and_table_carry_the_joints(tmp_path) -> None:
     path = write(tmp_path, PANEL)
     out = tmp_path / "out.json"
     run = CliRunner().invoke(main, ["solve", str(path), "--format", "json", "-o", str(out)])
-    assert run.exit_code == 1  # not certified complete
+    assert run.exit_code == 0  # proven complete (the reduced branch and prune over the hinge angle)
     doc = documents.loads(out.read_text())
-    assert doc["complete"] is False and doc["scope"][0]["family"] == "as built"
+    assert doc["complete"] is True and doc["proven"] is True and doc["scope"][0]["family"] == "as built"
     for e in doc["equilibria"]:
         (j,) = e["joints"]
         assert set(j) >= {"angles_deg", "spring_torque", "constraint_torque", "force"}
@@ -69,11 +69,11 @@ def test_sweep_over_rest_and_stiffness(tmp_path, vary: str) -> None:
     path = write(tmp_path, PANEL)
     out = tmp_path / "sweep.json"
     run = CliRunner().invoke(main, ["sweep", str(path), "--vary", vary, "--format", "json", "-o", str(out)])
-    assert run.exit_code == 1, run.output  # samples are not certified
+    assert run.exit_code == 0, run.output  # every sample proven complete
     doc = documents.loads(out.read_text())
     totals = [s["total"] for s in doc["samples"]]
     assert len(totals) == 2 and min(totals) > 0
-    assert all(s["complete"] is False for s in doc["samples"])
+    assert all(s["complete"] is True for s in doc["samples"])
 
 
 @pytest.mark.slow

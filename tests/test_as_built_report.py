@@ -277,7 +277,7 @@ def panel_file(tmp_path_factory) -> Path:
 
 def test_the_command_reports_solves_ids_and_verdicts_with_units(panel_file: Path) -> None:
     solved = documents.loads(run("solve", str(panel_file), "--format", "json").stdout)
-    doc = json.loads(run("stability", str(panel_file), "--format", "json").stdout)
+    doc = documents.loads(run("stability", str(panel_file), "--format", "json").stdout)
     assert doc["schema"] == "nbody-eq/stability/3"
     assert [e["id"] for e in doc["equilibria"]] == [e["id"] for e in solved["equilibria"]]
     assert [e["stability"]["verdict"] for e in doc["equilibria"]] == [e["verdict"] for e in solved["equilibria"]]
@@ -295,7 +295,7 @@ def test_the_command_reports_solves_ids_and_verdicts_with_units(panel_file: Path
         assert np.allclose(ours["gamma_eigenvalues"], ev, atol=1e-9 * np.abs(ev).max())
     stable = next(e["id"] for e in solved["equilibria"] if e["verdict"] == "stable")
     table = run("stability", str(panel_file), "-e", stable[1:].lstrip("0"))
-    assert table.exit_code == 1  # the search is not certified
+    assert table.exit_code == 0  # proven complete: the reduced branch and prune over the drive angle
     assert f"{stable}  [" in table.stdout and table.stdout.count("verdict:") == 1
     for words in ("mechanism as built: 4 coordinates (bus.x1, bus.x2, bus.x3, drive)",
                   "Hessian of V, springs included [N·m/rad]:", "gyroscopic matrix [N·m·s/rad]:",
@@ -332,8 +332,8 @@ def test_modes_are_the_bodies_motions_of_each_root(panel_file: Path) -> None:
 @pytest.fixture(scope="module")
 def panel_saved(panel_file: Path, tmp_path_factory) -> tuple[Path, dict]:
     saved = tmp_path_factory.mktemp("asreport-saved") / "panel.json"
-    assert run("solve", str(panel_file), "--format", "json", "-o", str(saved)).exit_code == 1
-    return saved, json.loads(saved.read_text())
+    assert run("solve", str(panel_file), "--format", "json", "-o", str(saved)).exit_code == 0  # proven
+    return saved, documents.loads(saved.read_text())
 
 
 def test_a_saved_as_built_result_is_read_back_with_its_ids_verdicts_loads_and_proofs(
@@ -343,8 +343,8 @@ def test_a_saved_as_built_result_is_read_back_with_its_ids_verdicts_loads_and_pr
     re-rendered document lists the same ids, verdicts, certificates and joint loads."""
     saved, before = panel_saved
     out = run("solve", str(panel_file), "--from", str(saved), "--format", "json")
-    assert out.exit_code == 1  # as incomplete as it was
-    after = json.loads(out.stdout)
+    assert out.exit_code == 0  # as complete as it was
+    after = documents.loads(out.stdout)
     assert [e["id"] for e in after["equilibria"]] == [e["id"] for e in before["equilibria"]]
     for a, b in zip(before["equilibria"], after["equilibria"], strict=True):
         assert (a["verdict"], a["families"], a["multiplicity"], a["interference"]) == \
@@ -355,10 +355,10 @@ def test_a_saved_as_built_result_is_read_back_with_its_ids_verdicts_loads_and_pr
                            rtol=1e-6, atol=1e-15)
     assert after["scope"] == before["scope"] and after["summary"] == before["summary"]
     # stability --from: the same equilibria and verdicts as without
-    fresh = json.loads(run("stability", str(panel_file), "--format", "json").stdout)
+    fresh = documents.loads(run("stability", str(panel_file), "--format", "json").stdout)
     reused = run("stability", str(panel_file), "--from", str(saved), "--format", "json")
-    assert reused.exit_code == 1
-    reused = json.loads(reused.stdout)
+    assert reused.exit_code == 0
+    reused = documents.loads(reused.stdout)
     assert [(e["id"], e["stability"]["verdict"]) for e in reused["equilibria"]] == \
         [(e["id"], e["stability"]["verdict"]) for e in fresh["equilibria"]]
     for a, b in zip(fresh["equilibria"], reused["equilibria"], strict=True):
@@ -369,7 +369,7 @@ def test_a_saved_as_built_result_is_read_back_with_its_ids_verdicts_loads_and_pr
 def test_a_tampered_as_built_result_is_refused_in_one_line(panel_file: Path, panel_saved, tmp_path: Path,
                                                            tamper: str) -> None:
     saved, doc = panel_saved
-    doc = json.loads(json.dumps(doc))
+    doc = documents.loads(json.dumps(doc))
     e = doc["equilibria"][1]
     c, s_ = np.cos(0.01), np.sin(0.01)
     turn = {"across": [[c, -s_, 0], [s_, c, 0], [0, 0, 1]],  # about the panel's x3: across the hinge

@@ -88,7 +88,7 @@ def _gates(values: tuple[str, ...]):
                    "'nbody-eq[cluster]'.")
 @click.option("--proof-budget", "proof_budget", type=click.IntRange(1, 10**9), default=None, metavar="N",
               help="A file with a joint 'built': boxes the proof of completeness may spend per assignment "
-                   "of the principal axes (default 20000; the proof says when it ran out).")
+                   "of the principal axes (default 3000; the proof says when it ran out).")
 @from_option
 @quiet_option
 def solve(paths: tuple[str, ...], fmt: str, output: str | None, seed: int, families: tuple[str, ...],

@@ -57,7 +57,7 @@ CERTIFY_MAX_COORDINATES = 3  # the branch and prune over the whole domain is run
 # coordinates (root attitude + joint angles less free spins): beyond, its enclosures are too wide yet
 CERTIFY_BOXES = 60_000  # its box budget
 OVER_JOINTS = "joint variables x 6 assignments of the principal axes"
-REDUCED_BOXES = 20_000  # the box budget of the reduced proof over the joint variables, per assignment of
+REDUCED_BOXES = 3_000  # the box budget of the reduced proof over the joint variables, per assignment of
 # the principal axes (as_built_reduced)
 
 

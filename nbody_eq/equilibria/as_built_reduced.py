@@ -61,6 +61,8 @@ from nbody_eq.model.as_built import State
 
 PERMUTATIONS = tuple(itertools.permutations(range(3)))  # σ: orbit axis a carries eigenvector σ(a)
 EIGENVECTOR_SWEEPS = 3  # refinements of the eigenvector bounds |w_l| ≤ Σ |N_lj| |w_j| / dist
+REDUCED_MIN_WIDTH = 1e-6  # boxes of joint angles narrower than this (× the domain's) are left over: at an
+# eigenvalue crossing no width isolates the frames, and a regular zero is certified long before
 ISOLATION_TRIES = 4  # guesses of the eigenvalue radii ρ the bootstrap of _isolate tries
 
 
@@ -335,7 +337,8 @@ def certify_reduced(form: Formulation, *, max_boxes: int = MAX_BOXES) -> Reduced
             def enclose(X, sigma=sigma):
                 return red.enclose(X, sigma)
 
-            out = branch_and_prune(enclose, low, high, max_boxes=max_boxes, weights=sensitivity)
+            out = branch_and_prune(enclose, low, high, max_boxes=max_boxes, weights=sensitivity,
+                                   min_width=REDUCED_MIN_WIDTH)
             out = inflate_leftovers(enclose, out, high.max(axis=0) - low.min(axis=0))
             cert = out.certified
             zlo, zhi = refine(enclose, cert.zero_low, cert.zero_high)
