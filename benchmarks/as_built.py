@@ -21,10 +21,11 @@ against the oracle's in the same process.  If the library does not accept the as
 nbody_eq from another checkout.  Progress goes to stderr.  Prints figures; not a timed test.
 
 Targets (issue 20): 5 coordinates ≤ 10 s, 7 coordinates ≤ 2 min, peak memory ≤ 2 GB — met by the solve
-with its per-point Krawczyk proofs (quiet machine: 2 arrays 1.2 s; 4 arrays 12 s, of it 1.0 s of proofs;
-2 arrays + boom 6.2 s; 107 MB).  Not met: the proof of completeness — the branch and prune over the
-4-coordinate mechanism (1 array) leaves 14 848 boxes after 51 284 (22 s, ``--cases 1 --boxes 50000``);
-docs/physics.md says why.
+with its per-point Krawczyk proofs and the reduced proof of completeness (as_built_reduced: branch and
+prune over the joint angles per assignment of the principal axes): 1…4 arrays proven complete in
+1.3/1.6/3.3/7.8 s (loaded machine).  Not proven within the default budget: 2 arrays + boom (the
+column ``complete`` says no); the branch and prune over the whole domain (``--boxes N``) for 4
+coordinates still leaves thousands of boxes — docs/physics.md says why.
 """
 
 from __future__ import annotations
