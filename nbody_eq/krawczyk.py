@@ -25,6 +25,8 @@ from dataclasses import dataclass
 import numpy as np
 
 from nbody_eq.intervals import Ball
+from nbody_eq.tolerances import KRAWCZYK_INFLATE_BELOW as INFLATE_BELOW
+from nbody_eq.tolerances import KRAWCZYK_INFLATE_BY as INFLATE_BY
 from nbody_eq.tolerances import KRAWCZYK_MIN_WIDTH
 
 SPLIT_FRACTION = 0.4609375  # where a side is cut (from its low end): 59/128, not ½
@@ -32,8 +34,6 @@ CONTRACTION = 0.75  # X ∩ K(X) replaces X (no bisection) when its largest rela
 BATCH = 2048  # boxes evaluated together
 MAX_BOXES = 400_000  # boxes processed at most (the budget)
 REFINE_STEPS = 4  # Krawczyk steps that tighten a certified zero's enclosure
-INFLATE_BELOW = 1e-6  # left-over boxes with every side below this (× the domain's) are retried inflated
-INFLATE_BY = 1e-7  # by this much (× the domain's side) on each side
 TINY = np.finfo(float).tiny
 
 Enclosure = Callable[[Ball], tuple[Ball, Ball]]

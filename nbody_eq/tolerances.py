@@ -283,6 +283,23 @@ KRAWCZYK_MIN_WIDTH = 1e-9
 fraction of the domain's: such a box, neither excluded nor certified, is left over (a singular zero, a
 continuum, or a zero on the domain's boundary) and the enumeration is not complete."""
 
+ROUNDING_SLACK = 1e-12
+"""A bound computed in a few floating-point operations outside ``nbody_eq.intervals`` (the reduced
+proof's eigenvalue isolation, the springs' angle bounds) is multiplied by (1 ± this): far above the
+rounding of those operations (~10⁻¹⁵ relative), far below anything that decides a box."""
+
+REDUCED_MIN_WIDTH = 1e-6
+"""The reduced proof of completeness (``as_built_reduced``) leaves over a box of joint angles whose sides
+are all below this fraction of the domain's: at an eigenvalue crossing of the frozen system no width
+isolates the frames, and a regular zero is certified long before."""
+
+KRAWCZYK_INFLATE_BELOW = 1e-6
+"""Left-over boxes of a branch and prune with every side below this (× the domain's) are retried
+ε-inflated (Rump): a zero on a face of the splitting is then certified in one box across the face."""
+
+KRAWCZYK_INFLATE_BY = 1e-7
+"""The ε of that inflation: each side grows by this × the domain's side on both ends."""
+
 KRAWCZYK_POINT_RADII = (1e-3, 1e-5, 1e-7, 1e-9)
 """The as-built certificate of one computed equilibrium: the Krawczyk test is tried on the boxes of these
 half-widths (chart coordinates: the root quaternion's vector part v, radians) around it, widest first;

@@ -58,11 +58,11 @@ from nbody_eq.krawczyk import (
     refine,
 )
 from nbody_eq.model.as_built import State
+from nbody_eq.tolerances import REDUCED_MIN_WIDTH, ROUNDING_SLACK
 
 PERMUTATIONS = tuple(itertools.permutations(range(3)))  # σ: orbit axis a carries eigenvector σ(a)
 EIGENVECTOR_SWEEPS = 3  # refinements of the eigenvector bounds |w_l| ≤ Σ |N_lj| |w_j| / dist
-REDUCED_MIN_WIDTH = 1e-6  # boxes of joint angles narrower than this (× the domain's) are left over: at an
-# eigenvalue crossing no width isolates the frames, and a regular zero is certified long before
+UP, DOWN = 1.0 + ROUNDING_SLACK, 1.0 - ROUNDING_SLACK  # a float bound rounded outward
 ISOLATION_TRIES = 4  # guesses of the eigenvalue radii ρ the bootstrap of _isolate tries
 
 
@@ -103,7 +103,7 @@ def _rotate(X: Ball, Vh: np.ndarray, t: np.ndarray) -> Ball:
     N = V.T @ X @ V
     norm = sqrt(Ball(N.mag).sqr().sum(axis=-1).sum(axis=-1)).hi  # ‖N‖_F ≥ ‖N‖_2
     tt = t.reshape(t.shape + (1,) * extra)
-    widen = Ball(0.0, ((2.0 + tt) * tt * norm)[..., None, None] * (1.0 + 1e-12))
+    widen = Ball(0.0, ((2.0 + tt) * tt * norm)[..., None, None] * UP)
     return N + widen
 
 
@@ -117,8 +117,8 @@ def _eigenvector_bounds(off: np.ndarray, diag: Ball, lo: np.ndarray, hi: np.ndar
     dist = np.nextafter(np.maximum(np.maximum(above, below), 0.0), 0.0)
     with np.errstate(divide="ignore", invalid="ignore"):
         for _ in range(EIGENVECTOR_SWEEPS):
-            num = np.einsum("blj,bkj->bkl", off, u) * (1.0 + 1e-12)  # Σ_{j≠l} |N_lj| u_kj
-            new = np.where(dist > 0.0, num / dist * (1.0 + 1e-12), np.inf)
+            num = np.einsum("blj,bkj->bkl", off, u) * UP  # Σ_{j≠l} |N_lj| u_kj
+            new = np.where(dist > 0.0, num / dist * UP, np.inf)
             new[:, np.arange(3), np.arange(3)] = 1.0
             u = np.minimum(u, new)
     return u
@@ -146,11 +146,11 @@ def _isolate(diag: Ball, off: np.ndarray, start: np.ndarray) -> tuple[np.ndarray
         disjoint = (hi[:, 0] < lo[:, 1]) & (hi[:, 1] < lo[:, 2])
         u = _eigenvector_bounds(off, diag, lo, hi, np.ones((B, 3, 3)))
         small = u * (1.0 - np.eye(3))
-        rest = (small * small).sum(axis=-1) * (1.0 + 1e-12)  # Σ_{l≠k} |w_l|² ≤ rest_k
+        rest = (small * small).sum(axis=-1) * UP  # Σ_{l≠k} |w_l|² ≤ rest_k
         good = np.all(np.isfinite(rest) & (rest < 1.0), axis=1)
         with np.errstate(invalid="ignore"):
-            wkk_min = np.sqrt(np.where(good[:, None], 1.0 - rest, 1.0)) * (1.0 - 1e-12)
-            new = np.where(good[:, None], (off * small).sum(axis=-1) / wkk_min * (1.0 + 1e-12), np.inf)
+            wkk_min = np.sqrt(np.where(good[:, None], 1.0 - rest, 1.0)) * DOWN
+            new = np.where(good[:, None], (off * small).sum(axis=-1) / wkk_min * UP, np.inf)
         proven = disjoint & good & np.all(new < rho, axis=1) & np.all(start < rho, axis=1) & ~done
         out_rho[proven], out_u[proven] = new[proven], u[proven]
         done |= proven
@@ -170,7 +170,7 @@ def eigen_enclosure(M: Ball, dM: Ball, d2M: Ball, Vh: np.ndarray, centre: Ball |
     diag = Ball(np.diagonal(N.mid, axis1=-2, axis2=-1), np.diagonal(N.rad, axis1=-2, axis2=-1))
     off = N.mag * (1.0 - np.eye(3))
     Nc = N if centre is None else _rotate(centre, Vh, t)
-    start = (Nc.mag * (1.0 - np.eye(3))).sum(axis=-1) * (1.0 + 1e-12)  # the centre's Gershgorin radii
+    start = (Nc.mag * (1.0 - np.eye(3))).sum(axis=-1) * UP  # the centre's Gershgorin radii
     rho, u, ok = _isolate(diag, off, start)
     lo, hi = np.nextafter(diag.lo - rho, -np.inf), np.nextafter(diag.hi + rho, np.inf)
     lo, hi = np.where(ok[:, None], lo, 0.0), np.where(ok[:, None], hi, 0.0)
@@ -179,10 +179,10 @@ def eigen_enclosure(M: Ball, dM: Ball, d2M: Ball, Vh: np.ndarray, centre: Ball |
     B = M.shape[0]
     small = u.copy()
     small[:, np.arange(3), np.arange(3)] = 0.0
-    rest = (small * small).sum(axis=-1) * (1.0 + 1e-12)  # Σ_{l≠k} |w_l|² ≤ rest_k
+    rest = (small * small).sum(axis=-1) * UP  # Σ_{l≠k} |w_l|² ≤ rest_k
     ok &= np.all(rest < 1.0, axis=1)
     rest = np.where(np.isfinite(rest) & (rest < 1.0), rest, 0.0)
-    wkk = Ball.from_bounds(np.nextafter(np.sqrt(1.0 - rest) * (1.0 - 1e-12), 0.0), np.ones_like(rest))
+    wkk = Ball.from_bounds(np.nextafter(np.sqrt(1.0 - rest) * DOWN, 0.0), np.ones_like(rest))
     # W[b, :, k] = w_k
     W = Ball(np.zeros((B, 3, 3)), np.where(np.isfinite(small), small, 0.0).transpose(0, 2, 1))
     eye = np.eye(3, dtype=bool)
