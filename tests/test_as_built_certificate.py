@@ -443,3 +443,44 @@ def test_sign_images_are_distinct_proven_points() -> None:
     proofs = prove_points(form, *form.chart(sign_images(one)))
     # the four turns of one equilibrium share its chart point, yet are four critical points
     assert proofs.proven.all() and proven_distinct(form, proofs) == 4
+
+
+def _gravity_torques(mech: Mechanism, form: Formulation, x: np.ndarray) -> np.ndarray:
+    """∂U/∂θ (N, m) by central differences of the model's own V, less the springs' k (θ − rest)."""
+    k, rest = form.springs
+    h = 1e-6
+    eye = np.eye(form.n)[3:] * h
+    dV = np.stack([(mech.potential(form.state(x + e)) - mech.potential(form.state(x - e))) / (2 * h)
+                   for e in eye], axis=1)
+    return dV - k * (x[:, 3:] - rest)
+
+
+@pytest.mark.parametrize(("seed", "hinges", "universal"), [
+    (0, 1, False), (4, 3, False), pytest.param(1, 2, True, marks=pytest.mark.slow)])
+def test_the_springs_reach_holds_every_gravity_torque_and_every_critical_point(seed, hinges, universal):
+    """|∂U/∂θ_s| ≤ k_s r_s at sampled states (any attitude, angles within the reach: the bound's last
+    round is over that domain), and every critical point of the search lies within r_s of rest_s — while
+    r_s is a useful bound (below π)."""
+    cfg, system = _system(seed, hinges, universal, True)
+    for joint in cfg["joints"]:  # soft springs make the bound below π: gravity and spring compete
+        if "stiffness" in joint:
+            stiff = joint["stiffness"]
+            joint["stiffness"] = [200.0 * v for v in stiff] if isinstance(stiff, list) else 200.0 * stiff
+    system = System.from_config(parse_config(cfg))
+    mech = Mechanism(system.canonical)
+    form = Formulation.of(mech)
+    k, rest = form.springs
+    reach = form.spring_reach
+    sprung = k > 0
+    assert np.all(reach[sprung] < np.pi) and np.all(reach[~sprung] == np.pi)
+    rng = np.random.default_rng(seed)
+    x = np.concatenate([rng.uniform(-0.6, 0.6, (4000, 3)),
+                        rest + rng.uniform(-1.0, 1.0, (4000, form.n - 3)) * np.minimum(reach, 3.0)], axis=1)
+    torque = np.abs(_gravity_torques(mech, form, x))
+    assert np.all(torque[:, sprung] <= (k * reach)[sprung])
+    found = search(system)
+    angles = form.chart(found.states)[0][:, 3:]
+    assert len(angles)
+    assert np.all(np.abs(angles - rest)[:, sprung] < reach[sprung])
+    low, high = form.joint_boxes()
+    assert np.all((angles >= low.min(axis=0)) & (angles <= high.max(axis=0)))

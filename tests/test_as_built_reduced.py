@@ -162,7 +162,8 @@ def bus_with_arrays(count: int) -> dict:
     return {"name": "bus", "bodies": bodies, "joints": joints, "orbit": {"radius": 7.0e6}}
 
 
-@pytest.mark.parametrize("case", ["random-1", "bus-2", pytest.param("bus-3", marks=pytest.mark.slow)])
+@pytest.mark.parametrize("case", ["random-1", "bus-2", pytest.param("bus-3", marks=pytest.mark.slow),
+                                  pytest.param("bus-arrays-as-built", marks=pytest.mark.slow)])
 def test_the_reduced_proof_holds_every_critical_point_the_oracle_finds(case: str) -> None:
     """Complete, every point proven in the full coordinates, and the independent oracle's multi-start
     Newton (its own model of V, full and reduced starts) finds exactly the same set."""
@@ -173,6 +174,14 @@ def test_the_reduced_proof_holds_every_critical_point_the_oracle_finds(case: str
     if case == "random-1":
         cfg, system = _system(0, 1, False, False)
         seed = 0
+    elif case == "bus-arrays-as-built":  # the example file: its drives' springs bound their angles
+        import pathlib
+
+        import yaml
+
+        path = pathlib.Path(__file__).parent.parent / "configs" / f"{case}.yaml"
+        cfg, seed = yaml.safe_load(path.read_text()), 0
+        system = System.from_config(parse_config(cfg))
     else:
         cfg, seed = bus_with_arrays(int(case[-1])), 1
         system = System.from_config(parse_config(cfg))

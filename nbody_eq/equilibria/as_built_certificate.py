@@ -40,14 +40,32 @@ from functools import cached_property
 import numpy as np
 
 from nbody_eq.equilibria.as_built_jets import BALLS, FLOATS, Jet, Numbers, stack
+from nbody_eq.intervals import Ball
 from nbody_eq.krawczyk import Outcome
 from nbody_eq.model.as_built import HALF_TURNS, BallSpin, Mechanism, Slot, State, wrap
 from nbody_eq.model.so3 import skew
-from nbody_eq.tolerances import ANGLE_MARGIN, BALL_CHART_MARGIN, CHART_MARGIN, CHART_REGION_MARGIN, EPS
+from nbody_eq.tolerances import (
+    ANGLE_MARGIN,
+    BALL_CHART_MARGIN,
+    CHART_MARGIN,
+    CHART_REGION_MARGIN,
+    EPS,
+    ROUNDING_SLACK,
+)
 
 GRAVITY_WEIGHTS = np.diag([0.0, 1.0, -3.0])  # G = R_0ᵀ diag(0, 1, −3) R_0
 TURN_AXES = np.eye(3)  # the 180° turns of the whole system: about x1, x2, x3
 BALL_CHART_STRIDE = 4.0  # a ball's chart k lives at g_1 + k·this (the charts' boxes side by side, apart)
+REACH_WORK = 150_000  # sub-boxes × terms of M's expansion evaluated at most to bound the largest gravity
+# torque on the sprung angles (per round of :meth:`Formulation.spring_reach`: a quarter on a grid, then
+# the branch and bound); 2 000 boxes for a bus with arrays and a boom (69 terms)
+REACH_MIN_BOXES = 64
+REACH_ROUNDS = 3  # rounds of that bound, each over the domain the previous one left, while it shrinks
+REACH_SHRINK = 0.999  # ... by a factor below this
+REACH_RTOL = 0.25  # a sub-box is settled when its torque bound is within this of the best value seen at a
+# sub-box's centre (interval branch and bound of the largest torque); the others are halved
+UP = 1.0 + ROUNDING_SLACK  # a float bound rounded outward
+TINY = np.finfo(float).tiny
 
 
 class NotCertifiable(Exception):
@@ -90,6 +108,19 @@ def chart_coordinates(R0: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         qk = q[sel] @ turn_quaternion_map(k).T
         out[sel] = qk[:, 1:] * np.sign(qk[:, :1])
     return out, c
+
+
+def _subdivide(low: np.ndarray, high: np.ndarray, most: int) -> tuple[np.ndarray, np.ndarray]:
+    """Each box (k, m) cut into n^m equal sub-boxes, n ≥ 1 the largest with k·n^m ≤ ``most``."""
+    k, m = low.shape
+    n = 1
+    while m and k * (n + 1) ** m <= most:
+        n += 1
+    grid = np.stack(np.meshgrid(*[np.arange(n)] * m, indexing="ij"), axis=-1).reshape(-1, m)
+    step = (high - low)[:, None] / n
+    lo = low[:, None] + step * grid[None]  # neighbours share their faces' floats exactly
+    hi = np.where(grid[None] == n - 1, high[:, None], low[:, None] + step * (grid[None] + 1))
+    return lo.reshape(-1, m), hi.reshape(-1, m)
 
 
 @dataclass(frozen=True)
@@ -170,9 +201,10 @@ class Formulation:
     def _ball_sprung(self, slot: Slot) -> bool:
         return bool(np.any(self.mech.spring[0][slot.column:slot.column + 3] > 0))
 
-    def _pieces(self) -> list[tuple[list[int], np.ndarray, np.ndarray]]:
+    def _pieces(self, reach: np.ndarray) -> list[tuple[list[int], np.ndarray, np.ndarray]]:
         """Per joint: (its variables' indices among the joint ones, low (p, size), high): the boxes whose
-        union holds its coordinates at every critical point.  An angle: one box (module docstring).  A
+        union holds its coordinates at every critical point.  An angle: one box (module docstring; a
+        sprung one within ``reach`` of its rest angle).  A
         ball: its charts k = 0…3 side by side (g_1 shifted by k·BALL_CHART_STRIDE), each |g_i| ≤ 1 +
         BALL_CHART_MARGIN; with a spring, charts 1–3 cut at g_k = 0, the cut locus |φ| = π where the
         spring's energy is not smooth (each half has its own smooth formula)."""
@@ -203,10 +235,34 @@ class Formulation:
                         highs.append(hi)
                 out.append(([j, j + 1, j + 2], np.array(lows), np.array(highs)))
             elif self._slot(c).kind == "angles":
-                lo = rest[j] - math.pi if k[j] > 0 else -math.pi - ANGLE_MARGIN
-                hi = rest[j] + math.pi if k[j] > 0 else math.pi + ANGLE_MARGIN
+                lo = rest[j] - reach[j] if k[j] > 0 else -math.pi - ANGLE_MARGIN
+                hi = rest[j] + reach[j] if k[j] > 0 else math.pi + ANGLE_MARGIN
                 out.append(([j], np.array([[lo]]), np.array([[hi]])))
         return out
+
+    @cached_property
+    def spring_reach(self) -> np.ndarray:
+        """Per joint variable, a bound r_s on |θ_s − rest_s| at every critical point (π where none is
+        proven, and for every variable without a spring): at a critical point the spring balances the
+        gravity torque, k_s |θ_s − rest_s| = |∂U/∂θ_s| = ½ |⟨∂_s M, G⟩|, G = R_0ᵀ diag(0, 1, −3) R_0, whose
+        largest value over all attitudes is ½ max(λ_1 − 3λ_3, 3λ_1 − λ_3), λ_1 ≥ λ_2 ≥ λ_3 the eigenvalues
+        of ∂_s M (Schur–Horn: the diagonals of R_0 ∂_s M R_0ᵀ are the eigenvalues' mixtures).  Bounded
+        over the domain by :meth:`_largest_torque`, in REACH_ROUNDS rounds, each over the domain the
+        previous one left (the critical points lie in it)."""
+        k, _ = self.springs
+        reach = np.full(len(self.columns), math.pi)
+        sprung = np.flatnonzero((k > 0) & self.is_angle)
+        terms = len(self.trigonometric.keys) if self.trigonometric is not None else 9 ** len(self.columns)
+        budget = max(REACH_MIN_BOXES, REACH_WORK // terms)
+        for _ in range(REACH_ROUNDS if len(sprung) else 0):
+            bound = self._largest_torque(*self._joint_boxes(reach), sprung, budget) / k[sprung] * UP
+            new = reach.copy()
+            new[sprung] = np.minimum(reach[sprung], np.where(np.isfinite(bound), bound, math.pi))
+            shrunk = np.any(new < reach * REACH_SHRINK)
+            reach = new
+            if not shrunk:
+                break
+        return reach
 
     def domain(self) -> tuple[np.ndarray, np.ndarray]:
         """(low, high): the bounding box of the search domain (module docstring; with ball joints the
@@ -220,6 +276,67 @@ class Formulation:
         side = math.sqrt(0.5) + CHART_MARGIN
         root = np.full((len(jlo), 3), side)
         return np.concatenate([-root, jlo], axis=1), np.concatenate([root, jhi], axis=1)
+
+    def _torque_bounds(self, lo: np.ndarray, hi: np.ndarray, sprung: np.ndarray
+                       ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """(upper, at_mid, smear): max over attitudes of |∂U/∂θ_s| bounded over each box (B, s), its value
+        at the box's centre c (a lower bound of the largest), and how much each side of the box widens
+        the bound (B, m).  ∂_s M over the box lies in its enclosure and in the mean-value form
+        ∂_s M(c) + Σ_j ∂_sj M(X)(X_j − c_j) (the tighter bound of the two is taken); the eigenvalues
+        within ‖radius‖_F (Weyl) of the midpoint's, those from LAPACK widened by
+        ROUNDING_SLACK·‖midpoint‖_F."""
+        def largest(lam: np.ndarray, widen) -> np.ndarray:
+            l1, l3 = lam[..., 2] + widen, lam[..., 0] - widen
+            return 0.5 * np.maximum(l1 - 3.0 * l3, 3.0 * l1 - l3)
+
+        def bound(mid: np.ndarray, rad: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+            sym = 0.5 * (mid + np.swapaxes(mid, -1, -2))
+            widen = (np.sqrt((rad ** 2).sum(axis=(-1, -2))) + np.abs(mid - sym).sum(axis=(-1, -2))
+                     + ROUNDING_SLACK * np.sqrt((sym ** 2).sum(axis=(-1, -2)))) * UP
+            lam = np.linalg.eigvalsh(sym)
+            upper = largest(lam, widen) * UP
+            return np.where(np.isfinite(upper), upper, np.inf), largest(lam, 0.0)
+
+        c = 0.5 * (lo + hi)
+        half = np.maximum(hi - c, c - lo) * UP
+        over = self.joint_terms(Ball.from_bounds(lo, hi), BALLS)[0]
+        direct, _ = bound(over.g.mid[:, sprung], over.g.rad[:, sprung])
+        A = self.joint_terms(Ball(c), BALLS)[0].g[:, sprung]  # (B, s, 3, 3) at the centres
+        Hmag = over.H.mag[:, sprung]  # (B, s, m, 3, 3)
+        centred, at_mid = bound(A.mid, A.rad + np.einsum("bsjkl,bj->bskl", Hmag, half))
+        upper = np.minimum(direct, centred)
+        scale = np.maximum(upper, TINY)[:, :, None]
+        smear = np.nan_to_num((np.sqrt((Hmag ** 2).sum(axis=(-1, -2))) * half[:, None] / scale).sum(axis=1),
+                              nan=np.inf, posinf=np.inf)
+        return upper, at_mid, smear
+
+    def _largest_torque(self, low: np.ndarray, high: np.ndarray, sprung: np.ndarray, budget: int
+                        ) -> np.ndarray:
+        """An upper bound (s,) of max |∂U/∂θ_s| over the boxes (low, high) and every attitude: interval
+        branch and bound — sub-boxes whose bound is within REACH_RTOL of the best value seen at a centre
+        are settled, the others halved across the side that widens their bound most, while at most
+        ``budget`` boxes are evaluated in all."""
+        lo, hi = _subdivide(low, high, budget // 4)
+        seen = np.zeros(len(sprung))
+        settled = np.zeros(len(sprung))
+        spent = 0
+        while True:
+            upper, at_mid, smear = self._torque_bounds(lo, hi, sprung)
+            spent += len(lo)
+            seen = np.maximum(seen, at_mid.max(axis=0))
+            hot = np.any(upper > seen * (1.0 + REACH_RTOL), axis=1)
+            if (~hot).any():
+                settled = np.maximum(settled, upper[~hot].max(axis=0))
+            if not hot.any():
+                return np.maximum(settled, seen)
+            if spent + 2 * hot.sum() > budget:
+                return np.maximum(settled, upper[hot].max(axis=0))
+            lo, hi, smear = lo[hot], hi[hot], smear[hot]
+            side = np.argmax(np.where(np.isfinite(smear), smear, (hi - lo) * 1e300), axis=1)
+            cut = np.take_along_axis(0.5 * (lo + hi), side[:, None], axis=1)[:, 0]
+            one = np.eye(lo.shape[1], dtype=bool)[side]
+            lo, hi = np.concatenate([lo, np.where(one, cut[:, None], lo)]), np.concatenate(
+                [np.where(one, cut[:, None], hi), hi])
 
     @staticmethod
     def in_region(low: np.ndarray, high: np.ndarray) -> np.ndarray:
@@ -302,10 +419,14 @@ class Formulation:
 
     def joint_boxes(self) -> tuple[np.ndarray, np.ndarray]:
         """(low, high) (k, m): boxes of the joint variables whose union holds every critical point's
-        joint coordinates: the product of every joint's pieces (:meth:`_pieces`)."""
+        joint coordinates: the product of every joint's pieces (:meth:`_pieces`), a sprung angle within
+        its :attr:`spring_reach` of its rest angle."""
+        return self._joint_boxes(self.spring_reach)
+
+    def _joint_boxes(self, reach: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         import itertools
 
-        pieces = self._pieces()
+        pieces = self._pieces(reach)
         m = len(self.columns)
         lows, highs = [], []
         for choice in itertools.product(*(range(len(p[1])) for p in pieces)):
@@ -487,7 +608,8 @@ class Formulation:
     def chart(self, state: State) -> tuple[np.ndarray, np.ndarray]:
         """(x, turn): :meth:`coordinates` and the turn c with state = D_c · (the state at x)."""
         p, turn = chart_coordinates(state.root)
-        low, _ = self.domain()
+        low = np.concatenate([np.full(3, -np.inf), self._joint_boxes(np.full(self.n - 3, math.pi))[0].min(
+            axis=0)])  # angles into one turn from the domain's low end (without the springs' reach)
         x = np.zeros((len(state), self.n))
         x[:, :3] = p
         balls = {slot.column for slot, _ in self._ball_slots()}

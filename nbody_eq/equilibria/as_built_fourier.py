@@ -108,9 +108,10 @@ class TrigonometricM:
         coef = stack(list(terms.values()), axis=0)
         return TrigonometricM(keys, coef)
 
-    def jet(self, theta, nums: Numbers) -> Jet:
+    def jet(self, theta, nums: Numbers, *, order: int = 2) -> Jet:
         """M, ∂M, ∂²M at the points or boxes θ (B, m) — a Jet of number type ``nums``.  A derivative in
-        θ_i takes only the terms that depend on θ_i (the others are constant in it)."""
+        θ_i takes only the terms that depend on θ_i (the others are constant in it).  ``order`` 0: M alone
+        (the derivatives' entries are zeros, not computed)."""
         balls = nums.name == "balls"
         X = theta if balls else Ball(np.asarray(theta, float))
         B, m = X.shape
@@ -138,9 +139,14 @@ class TrigonometricM:
             return (prod(factors, axis=-1) @ coef[sel]).reshape(B, 3, 3)
 
         value = term_sum({})
-        g = stack([term_sum({i: 1}) for i in range(m)], axis=1)
-        pairs = {(i, k): term_sum({i: 2} if i == k else {i: 1, k: 1}) for i in range(m) for k in range(i, m)}
-        H = stack([stack([pairs[min(i, k), max(i, k)] for k in range(m)], axis=1) for i in range(m)], axis=1)
+        if order == 0:
+            g, H = Ball(np.zeros((B, m, 3, 3))), Ball(np.zeros((B, m, m, 3, 3)))
+        else:
+            g = stack([term_sum({i: 1}) for i in range(m)], axis=1)
+            pairs = {(i, k): term_sum({i: 2} if i == k else {i: 1, k: 1}) for i in range(m)
+                     for k in range(i, m)}
+            H = stack([stack([pairs[min(i, k), max(i, k)] for k in range(m)], axis=1) for i in range(m)],
+                      axis=1)
         if balls:
             return Jet(value, g, H, nums)
         return Jet(value.mid, g.mid, H.mid, nums)

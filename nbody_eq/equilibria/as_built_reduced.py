@@ -232,13 +232,20 @@ class Reduced:
         k, rest = self.form.springs
         return trig.jet(X, nums), ((X - rest) * k, np.diag(k))
 
+    def centre_matrix(self, X: Ball) -> Ball:
+        """An enclosure of M alone (no derivatives) at the points X (B, m)."""
+        trig = self.trigonometric
+        if trig is None:
+            return self.form.joint_terms(X, BALLS)[0].v
+        return trig.jet(X, BALLS, order=0).v
+
     def enclose(self, X: Ball, sigma: tuple[int, ...]) -> tuple[Ball, Ball]:
         """(F_σ(X), ∇F_σ(X)) over the boxes X (B, m); whole lines where the gaps are not proven."""
         M, (Sg, SH) = self.terms(X, BALLS)
         point = not np.any(X.rad)
-        Mc = M if point else self.terms(Ball(X.mid), BALLS)[0]
-        _, Vh = np.linalg.eigh(Mc.v.mid)
-        eig = eigen_enclosure(M.v, M.g, M.H, Vh, None if point else Mc.v)
+        Mc = M.v if point else self.centre_matrix(Ball(X.mid))
+        _, Vh = np.linalg.eigh(Mc.mid)
+        eig = eigen_enclosure(M.v, M.g, M.H, Vh, None if point else Mc)
         kappa = weights(sigma)
         F = (eig.gradient * kappa[None, :, None]).sum(axis=1) + Sg
         J = (eig.hessian * kappa[None, :, None, None]).sum(axis=1) + SH
