@@ -437,13 +437,21 @@ def solve_as_built(system: System, *, seed: int = 0, stability: bool = True,
     from nbody_eq.equilibria.equivalence import cluster, features
     from nbody_eq.equilibria.residual import inertia_off_diagonality
 
-    if progress:
-        progress(f"{MODEL}: multi-start Newton search")
-    found = search(system.canonical, seed=seed, executor=executor)
+    canon = Mechanism(system.canonical)
+    spins = free_spin_columns(canon)
+    balls = free_spin_balls(canon, spins)
+    reduced = reduced_certificate(canon, spins, balls, progress, proof_budget)
+    if reduced is not None and reduced.complete:  # the proof is the enumeration: no search needed
+        found = AsBuiltSearch(canon, reduced.states, 0, spins, 0, True, balls)
+        proof = proven_by_reduction(reduced)
+    else:
+        if progress:
+            progress(f"{MODEL}: multi-start Newton search")
+        found = search(system.canonical, seed=seed, executor=executor)
+        if progress:
+            progress(f"{MODEL}: Krawczyk proofs of {len(found.states)} critical points")
+        proof = prove_all(found, progress, executor, proof_budget, reduced)
     mech = Mechanism(system)  # the same coordinates in the file's units: loads, verdicts
-    if progress:
-        progress(f"{MODEL}: Krawczyk proofs of {len(found.states)} critical points")
-    proof = prove_all(found, progress, executor, proof_budget)
     states, records, distinct = proof.states, proof.records, proof.distinct
     R = mech.attitudes(states)
     residual = found.mechanism.residual(states)
@@ -566,11 +574,13 @@ class Proof:
 
 
 def prove_all(found: AsBuiltSearch, progress: Callable[[str], None] | None = None, executor=None,
-              proof_budget: int | None = None) -> Proof:
-    """Krawczyk proofs of the search's points (:func:`prove`) and, for mechanisms of at most
-    CERTIFY_MAX_COORDINATES chart coordinates, the branch and prune over the whole fundamental domain
-    (``as_built_certificate.certify``, CERTIFY_BOXES boxes at most): when it is complete and holds every
-    point of the search, its set is the answer, proven complete."""
+              proof_budget: int | None = None, reduced=None) -> Proof:
+    """Krawczyk proofs of the search's points (:func:`prove`), with the reduced proof of completeness
+    (``reduced``, a :class:`~nbody_eq.equilibria.as_built_reduced.ReducedCertificate` already computed,
+    or computed here) and, for mechanisms of at most CERTIFY_MAX_COORDINATES chart coordinates, the
+    branch and prune over the whole fundamental domain (``as_built_certificate.certify``, CERTIFY_BOXES
+    boxes at most): when one is complete and holds every point of the search, its set is the answer,
+    proven complete."""
     from nbody_eq.equilibria.as_built_certificate import NotCertifiable, certify
 
     records, distinct, why_not = prove(found, executor)
@@ -580,7 +590,7 @@ def prove_all(found: AsBuiltSearch, progress: Callable[[str], None] | None = Non
     size = found.mechanism.dim - len(found.spins) - len(found.ball_spins)
     if why_not is not None:
         return Proof(found.states, records, distinct, False, account)
-    reduced = prove_reduced(found, records, distinct, account, progress, proof_budget)
+    reduced = prove_reduced(found, records, distinct, account, progress, proof_budget, reduced)
     if reduced is not None and (reduced.complete or size > CERTIFY_MAX_COORDINATES):
         return reduced
     if size > CERTIFY_MAX_COORDINATES:
@@ -619,29 +629,53 @@ def prove_all(found: AsBuiltSearch, progress: Callable[[str], None] | None = Non
                  f"{len(cert.states)} critical points each proven and pairwise distinct", boxes, size)
 
 
-def prove_reduced(found: AsBuiltSearch, records: list[dict], distinct: int, account: str,
-                  progress: Callable[[str], None] | None = None, budget: int | None = None) -> Proof | None:
+def reduced_certificate(mech: Mechanism, spins: tuple[int, ...], balls: tuple[BallSpin, ...],
+                        progress: Callable[[str], None] | None = None, budget: int | None = None):
     """The reduced proof of completeness (``as_built_reduced.certify_reduced``: branch and prune over the
-    joint variables, REDUCED_BOXES boxes at most per assignment of the principal axes), for mechanisms
-    whose joint variables are all hinge and universal angles (None otherwise): when it is complete and
-    holds every point of the search, its set is the answer, proven complete; otherwise the search's
-    points with their own proofs (``records``, ``account``) and why completeness is not proven."""
-    from nbody_eq.equilibria.as_built_certificate import Formulation
-    from nbody_eq.equilibria.as_built_fourier import NotTrigonometric, TrigonometricM
+    joint variables, ``budget`` — default REDUCED_BOXES — boxes at most per assignment of the principal
+    axes) of the nondimensional ``mech`` with its free spins held, for mechanisms whose joint variables
+    are all hinge and universal angles (None otherwise)."""
+    from nbody_eq.equilibria.as_built_certificate import Formulation, NotCertifiable
     from nbody_eq.equilibria.as_built_reduced import certify_reduced
 
-    mech = found.mechanism
-    form = Formulation.of(mech, found.spins, found.ball_spins)
     try:
-        TrigonometricM.of(form)
-    except NotTrigonometric:
+        form = Formulation.of(mech, spins, balls)
+    except NotCertifiable:
         return None
-    m = form.n - 3
+    if form.trigonometric is None:
+        return None
     if progress:
-        progress(f"{MODEL}: proof of completeness, branch and prune over {m} joint variable(s) x 6 "
-                 "assignments of the principal axes")
+        progress(f"{MODEL}: proof of completeness, branch and prune over {form.n - 3} joint variable(s) "
+                 "x 6 assignments of the principal axes")
+    return certify_reduced(form, max_boxes=REDUCED_BOXES if budget is None else budget)
+
+
+def proven_by_reduction(cert) -> Proof:
+    """The :class:`Proof` of a complete reduced certificate: its states, each proven, the list complete."""
+    from nbody_eq.equilibria.as_built_certificate import certificate_records
+
+    m, count = cert.formulation.n - 3, len(cert.states)
+    return Proof(cert.states, certificate_records(cert.points), count, True,
+                 f"proven complete: branch and prune over the {m} joint variable(s) for each of the 6 "
+                 f"assignments of the frozen system's principal axes to the orbit axes, {cert.processed} "
+                 f"boxes: {count} critical points, each proven by the Krawczyk test in the full coordinates "
+                 "and pairwise distinct", cert.processed, m, OVER_JOINTS)
+
+
+def prove_reduced(found: AsBuiltSearch, records: list[dict], distinct: int, account: str,
+                  progress: Callable[[str], None] | None = None, budget: int | None = None,
+                  cert=None) -> Proof | None:
+    """The reduced proof of completeness (:func:`reduced_certificate`, or ``cert`` when already computed)
+    set against the search: when it is complete and holds every point of the search, its set is the
+    answer, proven complete; otherwise the search's points with their own proofs (``records``,
+    ``account``) and why completeness is not proven; None where it does not apply."""
+    mech = found.mechanism
+    if cert is None:
+        cert = reduced_certificate(mech, found.spins, found.ball_spins, progress, budget)
+    if cert is None:
+        return None
     budget = REDUCED_BOXES if budget is None else budget
-    cert = certify_reduced(form, max_boxes=budget)
+    m = cert.formulation.n - 3
     boxes = cert.processed
     if not cert.complete:
         return Proof(found.states, records, distinct, False,
@@ -655,23 +689,16 @@ def prove_reduced(found: AsBuiltSearch, records: list[dict], distinct: int, acco
         missing = np.flatnonzero(gap > DEDUPE_TOL)
     else:
         missing = np.arange(len(found.states))
-    from nbody_eq.equilibria.as_built_certificate import certificate_records
-
-    certificate = certificate_records(cert.points)
-    count = len(cert.states)
     if len(missing):  # the search found a point the proof says cannot exist: never drop it
+        from nbody_eq.equilibria.as_built_certificate import certificate_records
+
+        count = len(cert.states)
         return Proof(State.concat([cert.states, found.states.take(missing)]),
-                     certificate + [records[i] for i in missing], count, False,
+                     certificate_records(cert.points) + [records[i] for i in missing], count, False,
                      f"{account}; branch and prune over the joint variables ({boxes} boxes) complete, yet "
                      f"{len(missing)} point(s) of the search are not among its {count}: a contradiction, "
                      "so nothing is claimed", boxes, m, OVER_JOINTS)
-    added = count - len(found.states)
-    more = f" ({added} more than the search found)" if added > 0 else ""
-    return Proof(cert.states, certificate, count, True,
-                 f"proven complete: branch and prune over the {m} joint variable(s) for each of the 6 "
-                 f"assignments of the frozen system's principal axes to the orbit axes, {boxes} boxes: "
-                 f"{count} critical points{more}, each proven by the Krawczyk test in the full "
-                 f"coordinates and pairwise distinct", boxes, m, OVER_JOINTS)
+    return proven_by_reduction(cert)
 
 
 def _prove_task(system: System, frozen, ball_spins, x, turn):
