@@ -110,56 +110,94 @@ def branch_and_prune(enclose: Enclosure, low: np.ndarray, high: np.ndarray, *,
     meet the region wanted (the others are dropped unevaluated, counted as excluded) — for a region that
     is not a box.  ``weights`` (n,): how much F can change per unit of each variable, to choose the side
     to cut where J is not enclosed (default: the side widest relative to the domain's)."""
+    def one(X: Ball) -> tuple[Ball, Ball]:
+        F, J = enclose(X)
+        return F[:, None], J[:, None]
+
+    outcomes, _ = shared_branch_and_prune(one, 1, low, high, min_width=min_width, max_boxes=max_boxes,
+                                          batch=batch, keep=keep, weights=weights)
+    return outcomes[0]
+
+
+def shared_branch_and_prune(enclose: Callable[[Ball], tuple[Ball, Ball]], variants: int, low: np.ndarray,
+                            high: np.ndarray, *, min_width: float = KRAWCZYK_MIN_WIDTH,
+                            max_boxes: int = MAX_BOXES, batch: int = BATCH,
+                            keep: Callable[[np.ndarray, np.ndarray], np.ndarray] | None = None,
+                            weights: np.ndarray | None = None) -> tuple[list[Outcome], int]:
+    """:func:`branch_and_prune` for ``variants`` systems F_v on one domain whose enclosures share their
+    work: ``enclose(X)`` -> (F (B, V, n), J (B, V, n, n)), every F_v over each box at once.  A box carries
+    the systems still open in it: each is excluded or certified on its own; what is left is contracted
+    to the hull of the X ∩ K_v(X) of the open ones (every zero of F_v in X lies in its own) or bisected
+    at the side of largest smear over the open ones.  Returns one :class:`Outcome` per system (its
+    ``processed`` the boxes evaluated while it was open) and the boxes evaluated in all."""
     low, high = np.atleast_2d(np.asarray(low, float)), np.atleast_2d(np.asarray(high, float))
+    n, V = low.shape[1], variants
     scale = np.maximum(high.max(axis=0) - low.min(axis=0), TINY)  # widths are relative to the domain's
-    stack_lo, stack_hi = [low], [high]
-    cert = ([], [], [], [])
-    left_lo, left_hi = [], []
-    processed = excluded = 0
-    while sum(len(s) for s in stack_lo):
-        lo, hi = np.concatenate(stack_lo), np.concatenate(stack_hi)
-        stack_lo, stack_hi = [lo[:-batch]], [hi[:-batch]]
-        lo, hi = lo[-batch:], hi[-batch:]
+    stack = [(low, high, np.ones((len(low), V), bool))]
+    cert = [([], [], [], []) for _ in range(V)]
+    left = [([], []) for _ in range(V)]
+    processed, per, excluded = 0, np.zeros(V, int), np.zeros(V, int)
+    while sum(len(s[0]) for s in stack):
+        lo, hi, mask = (np.concatenate([s[i] for s in stack]) for i in range(3))
+        stack = [(lo[:-batch], hi[:-batch], mask[:-batch])]
+        lo, hi, mask = lo[-batch:], hi[-batch:], mask[-batch:]
         if processed >= max_boxes:
-            stack_lo, stack_hi = [np.concatenate([stack_lo[0], lo])], [np.concatenate([stack_hi[0], hi])]
+            stack = [tuple(np.concatenate([a, b]) for a, b in zip(stack[0], (lo, hi, mask), strict=True))]
             break
         if keep is not None:
             inside = keep(lo, hi)
-            excluded += int(np.sum(~inside))
-            lo, hi = lo[inside], hi[inside]
+            excluded += np.sum(mask & ~inside[:, None], axis=0)
+            lo, hi, mask = lo[inside], hi[inside], mask[inside]
             if not len(lo):
                 continue
-        processed += len(lo)
+        B = len(lo)
+        processed += B
+        per += mask.sum(axis=0)
         X = Ball.from_bounds(lo, hi)
         FX, JX = enclosures(enclose, X)
-        alive = np.all(FX.contains(0.0), axis=1)
         Fy, _ = enclosures(enclose, Ball(X.mid))
+        Xr = Ball(np.repeat(X.mid, V, axis=0), np.repeat(X.rad, V, axis=0))  # row b·V + v: box b, system v
+        FXr, Fyr = FX.reshape(B * V, n), Fy.reshape(B * V, n)
+        JXr = JX.reshape(B * V, n, n)
+        alive = mask.reshape(-1) & np.all(FXr.contains(0.0), axis=1)
         with np.errstate(invalid="ignore", over="ignore"):
-            mean_value = sane(Fy + (JX @ (X - X.mid)[..., None])[..., 0])
+            mean_value = sane(Fyr + (JXr @ (Xr - Xr.mid)[..., None])[..., 0])
         alive &= np.all(mean_value.contains(0.0), axis=1)
-        K, ok = krawczyk(X, Fy, JX)
-        inside = ok & np.all(K.interior_of(X), axis=1) & alive
-        XK, nonempty = X.intersect(K)
+        K, ok = krawczyk(Xr, Fyr, JXr)
+        inside = ok & np.all(K.interior_of(Xr), axis=1) & alive
+        XK, nonempty = Xr.intersect(K)
         alive &= np.all(nonempty, axis=1)
-        excluded += int(np.sum(~alive))
-        if inside.any():
-            for store, arr in zip(cert, (lo[inside], hi[inside], K.lo[inside], K.hi[inside]), strict=True):
+        excluded += np.sum((mask.reshape(-1) & ~alive).reshape(B, V), axis=0)
+        inside, alive = inside.reshape(B, V), alive.reshape(B, V)
+        for v in np.flatnonzero(inside.any(axis=0)):
+            rows = np.flatnonzero(inside[:, v])
+            for store, arr in zip(cert[v], (lo[rows], hi[rows], K.lo[rows * V + v], K.hi[rows * V + v]),
+                                  strict=True):
                 store.append(arr)
         todo = alive & ~inside
-        nlo, nhi = np.maximum(XK.lo[todo], lo[todo]), np.minimum(XK.hi[todo], hi[todo])
-        shrink = np.max((nhi - nlo) / np.maximum(hi[todo] - lo[todo], TINY), axis=1)
+        busy = todo.any(axis=1)
+        lo, hi, todo = lo[busy], hi[busy], todo[busy]
+        if not len(lo):
+            continue
+        klo = np.maximum(XK.lo.reshape(B, V, n)[busy], lo[:, None])
+        khi = np.minimum(XK.hi.reshape(B, V, n)[busy], hi[:, None])
+        nlo = np.min(np.where(todo[..., None], klo, np.inf), axis=1)  # the hull of the open ones
+        nhi = np.max(np.where(todo[..., None], khi, -np.inf), axis=1)
+        shrink = np.max((nhi - nlo) / np.maximum(hi - lo, TINY), axis=1)
         rel = (nhi - nlo) / scale
         small = np.max(rel, axis=1) < min_width
-        left_lo.append(nlo[small])
-        left_hi.append(nhi[small])
+        for v in range(V):
+            rows = small & todo[:, v]
+            left[v][0].append(nlo[rows])
+            left[v][1].append(nhi[rows])
         again = (shrink < CONTRACTION) & ~small
-        stack_lo.append(nlo[again])
-        stack_hi.append(nhi[again])
+        stack.append((nlo[again], nhi[again], todo[again]))
         split = ~small & ~again
         if split.any():
-            slo, shi = nlo[split], nhi[split]
+            slo, shi, smask = nlo[split], nhi[split], todo[split]
+            Jmag = np.max(JX.mag[busy][split], axis=2)  # (b, V, n): each column's largest |J| entry
             with np.errstate(invalid="ignore"):
-                smear = (shi - slo) * np.max(JX.mag[todo][split], axis=1)
+                smear = (shi - slo) * np.max(np.where(smask[..., None], Jmag, 0.0), axis=1)
             unbounded = ~np.all(np.isfinite(smear), axis=1)  # J not enclosed: the widest relative side
             fallback = rel[split] if weights is None else (shi - slo) * weights
             smear[unbounded] = fallback[unbounded]
@@ -169,16 +207,20 @@ def branch_and_prune(enclose: Enclosure, low: np.ndarray, high: np.ndarray, *,
             cut = slo[rows, k] + SPLIT_FRACTION * (shi[rows, k] - slo[rows, k])
             a_hi, b_lo = shi.copy(), slo.copy()
             a_hi[rows, k], b_lo[rows, k] = cut, cut
-            stack_lo += [slo, b_lo]
-            stack_hi += [a_hi, shi]
-    rest_lo, rest_hi = np.concatenate(stack_lo), np.concatenate(stack_hi)
-    n = low.shape[1]
+            stack += [(slo, a_hi, smask), (b_lo, shi, smask)]
+    rest_lo, rest_hi, rest_mask = (np.concatenate([s[i] for s in stack]) for i in range(3))
 
     def cat(parts):
         return np.concatenate(parts) if parts else np.zeros((0, n))
 
-    return Outcome(Certified(*(cat(c) for c in cert)), np.concatenate([cat(left_lo), rest_lo]),
-                   np.concatenate([cat(left_hi), rest_hi]), processed, excluded, len(rest_lo) > 0)
+    outcomes = []
+    for v in range(V):
+        mine = rest_mask[:, v]
+        outcomes.append(Outcome(Certified(*(cat(c) for c in cert[v])),
+                                np.concatenate([cat(left[v][0]), rest_lo[mine]]),
+                                np.concatenate([cat(left[v][1]), rest_hi[mine]]),
+                                int(per[v]), int(excluded[v]), bool(mine.any())))
+    return outcomes, processed
 
 
 def refine(enclose: Enclosure, low: np.ndarray, high: np.ndarray, steps: int = REFINE_STEPS

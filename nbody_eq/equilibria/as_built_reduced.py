@@ -52,10 +52,10 @@ from nbody_eq.intervals import Ball, sqrt
 from nbody_eq.krawczyk import (
     MAX_BOXES,
     Outcome,
-    branch_and_prune,
     identify_copies,
     inflate_leftovers,
     refine,
+    shared_branch_and_prune,
 )
 from nbody_eq.model.as_built import State
 from nbody_eq.tolerances import REDUCED_MIN_WIDTH, ROUNDING_SLACK
@@ -239,21 +239,41 @@ class Reduced:
             return self.form.joint_terms(X, BALLS)[0].v
         return trig.jet(X, BALLS, order=0).v
 
-    def enclose(self, X: Ball, sigma: tuple[int, ...]) -> tuple[Ball, Ball]:
-        """(F_σ(X), ∇F_σ(X)) over the boxes X (B, m); whole lines where the gaps are not proven."""
+    def _eigen(self, X: Ball) -> tuple[EigenEnclosure, Ball, Ball | np.ndarray]:
+        """The eigen-enclosure of M over the boxes X (B, m), and the springs' gradient and Hessian."""
         M, (Sg, SH) = self.terms(X, BALLS)
         point = not np.any(X.rad)
         Mc = M.v if point else self.centre_matrix(Ball(X.mid))
         _, Vh = np.linalg.eigh(Mc.mid)
-        eig = eigen_enclosure(M.v, M.g, M.H, Vh, None if point else Mc)
+        return eigen_enclosure(M.v, M.g, M.H, Vh, None if point else Mc), Sg, SH
+
+    @staticmethod
+    def _unknown(F: Ball, J: Ball, bad: np.ndarray) -> tuple[Ball, Ball]:
+        """F and J made the whole line on the boxes ``bad`` (the gaps not proven there)."""
+        if not bad.any():
+            return F, J
+        bf = bad.reshape(bad.shape + (1,) * (F.ndim - 1))
+        bj = bad.reshape(bad.shape + (1,) * (J.ndim - 1))
+        return (Ball(np.where(bf, 0.0, F.mid), np.where(bf, np.inf, F.rad)),
+                Ball(np.where(bj, 0.0, J.mid), np.where(bj, np.inf, J.rad)))
+
+    def enclose(self, X: Ball, sigma: tuple[int, ...]) -> tuple[Ball, Ball]:
+        """(F_σ(X), ∇F_σ(X)) over the boxes X (B, m); whole lines where the gaps are not proven."""
+        eig, Sg, SH = self._eigen(X)
         kappa = weights(sigma)
         F = (eig.gradient * kappa[None, :, None]).sum(axis=1) + Sg
         J = (eig.hessian * kappa[None, :, None, None]).sum(axis=1) + SH
-        bad = ~eig.ok
-        if bad.any():
-            F = Ball(np.where(bad[:, None], 0.0, F.mid), np.where(bad[:, None], np.inf, F.rad))
-            J = Ball(np.where(bad[:, None, None], 0.0, J.mid), np.where(bad[:, None, None], np.inf, J.rad))
-        return F, J
+        return self._unknown(F, J, ~eig.ok)
+
+    def enclose_all(self, X: Ball) -> tuple[Ball, Ball]:
+        """(F_σ(X), ∇F_σ(X)) (B, 6, m), (B, 6, m, m) for the six σ of PERMUTATIONS at once: the
+        eigen-enclosure is computed once."""
+        eig, Sg, SH = self._eigen(X)
+        kappa = np.stack([weights(sigma) for sigma in PERMUTATIONS])  # (6, 3)
+        F = (eig.gradient[:, None] * kappa[None, :, :, None]).sum(axis=2) + Sg[:, None]
+        J = (eig.hessian[:, None] * kappa[None, :, :, None, None]).sum(axis=2) + (
+            SH if isinstance(SH, np.ndarray) else SH[:, None])
+        return self._unknown(F, J, ~eig.ok)
 
     def sensitivity(self, low: np.ndarray, high: np.ndarray) -> np.ndarray:
         """max ‖∂M/∂θ_i‖ (m,) over the domain's boxes: where the eigenvalue gaps are not proven, the side
@@ -289,15 +309,12 @@ class ReducedCertificate:
     zeros: int  # distinct zeros (σ, θ*) found, before the turns
     copies: int
     undecided: int
+    processed: int  # boxes evaluated (each for every assignment still open in it)
     seconds: float
 
     @property
     def budget_spent(self) -> bool:
         return any(o.budget_spent for o in self.outcomes)
-
-    @property
-    def processed(self) -> int:
-        return sum(o.processed for o in self.outcomes)
 
     @property
     def complete(self) -> bool:
@@ -335,18 +352,23 @@ def certify_reduced(form: Formulation, *, max_boxes: int = MAX_BOXES) -> Reduced
     start = time.perf_counter()
     red = Reduced(form)
     low, high = form.joint_boxes()
-    outcomes, thetas, sigmas, copies, undecided = [], [], [], 0, 0
-    sensitivity = red.sensitivity(low, high) if red.m else None
-    for sigma in PERMUTATIONS:
-        if red.m == 0:
-            out, theta = _zero_dimensional(red, sigma)
-        else:
+    thetas, sigmas, copies, undecided = [], [], 0, 0
+    if red.m == 0:
+        solved = [_zero_dimensional(red, sigma) for sigma in PERMUTATIONS]
+        outcomes = [out for out, _ in solved]
+        thetas = [theta for _, theta in solved]
+        processed = sum(o.processed for o in outcomes)
+    else:  # the six assignments share their eigen-enclosures: one branch and prune for all of them
+        outcomes, processed = shared_branch_and_prune(
+            red.enclose_all, len(PERMUTATIONS), low, high, max_boxes=max_boxes * len(PERMUTATIONS),
+            weights=red.sensitivity(low, high), min_width=REDUCED_MIN_WIDTH)
+        for v, sigma in enumerate(PERMUTATIONS):
             def enclose(X, sigma=sigma):
                 return red.enclose(X, sigma)
 
-            out = branch_and_prune(enclose, low, high, max_boxes=max_boxes, weights=sensitivity,
-                                   min_width=REDUCED_MIN_WIDTH)
-            out = inflate_leftovers(enclose, out, high.max(axis=0) - low.min(axis=0))
+            out = inflate_leftovers(enclose, outcomes[v], high.max(axis=0) - low.min(axis=0))
+            processed += out.processed - outcomes[v].processed
+            outcomes[v] = out
             cert = out.certified
             zlo, zhi = refine(enclose, cert.zero_low, cert.zero_high)
             images = [(np.arange(len(zlo)), zlo, zhi)] + copy_images(form, zlo, zhi, root=False)
@@ -354,9 +376,8 @@ def certify_reduced(form: Formulation, *, max_boxes: int = MAX_BOXES) -> Reduced
             keep = np.flatnonzero(same == np.arange(len(same)))
             copies += len(same) - len(keep)
             undecided += undecided_here
-            theta = _polish(red, sigma, 0.5 * (zlo + zhi)[keep], cert.low[keep], cert.high[keep])
-        outcomes.append(out)
-        thetas.append(theta)
+            thetas.append(_polish(red, sigma, 0.5 * (zlo + zhi)[keep], cert.low[keep], cert.high[keep]))
+    for sigma, theta in zip(PERMUTATIONS, thetas, strict=True):
         sigmas += [sigma] * len(theta)
     theta = np.concatenate(thetas) if thetas else np.zeros((0, red.m))
     if len(theta):
@@ -369,7 +390,7 @@ def certify_reduced(form: Formulation, *, max_boxes: int = MAX_BOXES) -> Reduced
     xs, turns = form.chart(states)
     proofs = prove_points(form, xs, turns)
     return ReducedCertificate(form, states, proofs, tuple(outcomes), len(theta), copies, undecided,
-                              time.perf_counter() - start)
+                              processed, time.perf_counter() - start)
 
 
 def _zero_dimensional(red: Reduced, sigma) -> tuple[Outcome, np.ndarray]:
