@@ -184,6 +184,7 @@ def test_a_free_spin_is_a_continuum_and_the_rest_is_proven_complete() -> None:
     assert all(e.certificate["method"] == "krawczyk" for e in result.equilibria)
 
 
+@pytest.mark.slow
 def test_beyond_three_coordinates_the_reduced_proof_decides_and_a_spent_budget_says_so() -> None:
     """Over 3 chart coordinates the whole-domain branch and prune is not run: the reduced one over the
     joint variables proves the search's set complete — and with a budget too small for it, says that the
@@ -279,7 +280,8 @@ def test_ball_jets_are_the_model_potential_in_every_chart_and_enclose_their_boxe
 
 
 @pytest.mark.parametrize(("stiffness", "built"), [
-    ([1.0, 1.0, 1.0], np.eye(3)), pytest.param(None, None, marks=pytest.mark.slow)])
+    pytest.param([1.0, 1.0, 1.0], np.eye(3), marks=pytest.mark.slow),
+    pytest.param(None, None, marks=pytest.mark.slow)])
 def test_every_ball_jointed_point_of_the_search_and_of_the_oracle_is_proven(stiffness, built) -> None:
     oracle = pytest.importorskip("tests.oracles.as_built")
     cfg = _with_ball(stiffness, built)
@@ -355,7 +357,8 @@ SPHERE = {"bodies": [{"name": "bus", "mass": 10, "inertia": [3, 4, 5]},
                      {"name": "tip", "bodies": ["bus", "ball"], "points": [[1, 0, 0], [-0.5, 0.1, 0]]}]}
 
 
-@pytest.mark.parametrize("leaf_first", [False, pytest.param(True, marks=pytest.mark.slow)])
+@pytest.mark.slow
+@pytest.mark.parametrize("leaf_first", [False, True])
 def test_a_sphere_on_a_free_joint_spins_about_its_joint_line_a_continuum_held_and_proven(leaf_first) -> None:
     import copy
 
@@ -456,7 +459,8 @@ def _gravity_torques(mech: Mechanism, form: Formulation, x: np.ndarray) -> np.nd
 
 
 @pytest.mark.parametrize(("seed", "hinges", "universal"), [
-    (0, 1, False), (4, 3, False), pytest.param(1, 2, True, marks=pytest.mark.slow)])
+    (0, 1, False), pytest.param(4, 3, False, marks=pytest.mark.slow),
+    pytest.param(1, 2, True, marks=pytest.mark.slow)])
 def test_the_springs_reach_holds_every_gravity_torque_and_every_critical_point(seed, hinges, universal):
     """|∂U/∂θ_s| ≤ k_s r_s at sampled states (any attitude, angles within the reach: the bound's last
     round is over that domain), and every critical point of the search lies within r_s of rest_s — while

@@ -64,6 +64,7 @@ def as_built_file(tmp_path_factory) -> tuple[Path, bytes]:
     return path, out.read_bytes()
 
 
+@pytest.mark.slow
 def test_solve_jobs_on_one_as_built_file_gives_the_same_bytes(as_built_file, tmp_path: Path) -> None:
     """--jobs on one file: its search and proofs in worker processes (the ProcessExecutor)."""
     path, serial = as_built_file
@@ -72,6 +73,7 @@ def test_solve_jobs_on_one_as_built_file_gives_the_same_bytes(as_built_file, tmp
     assert out.read_bytes() == serial
 
 
+@pytest.mark.slow
 def test_solve_on_a_dask_cluster_gives_the_same_bytes(as_built_file, tmp_path: Path) -> None:
     distributed = pytest.importorskip("distributed")
     path, serial = as_built_file

@@ -54,6 +54,7 @@ def stable_angles(cfg: dict) -> list[float]:
     return sorted(e.joints[0]["angles_deg"][0] for e in result.equilibria if e.verdict == "stable")
 
 
+@pytest.mark.slow
 def test_the_stable_panel_follows_the_preload() -> None:
     """The gravity gradient pulls the panel towards an orbit axis, the spring towards its rest: the
     equilibrium angle lies between, and moves with the preload."""

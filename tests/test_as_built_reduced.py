@@ -32,7 +32,8 @@ def _form(seed: int, hinges: int, universal: bool, springs: bool) -> tuple[dict,
 
 
 @pytest.mark.parametrize(("seed", "hinges", "universal"), [
-    (0, 1, False), (1, 2, True), pytest.param(3, 3, False, marks=pytest.mark.slow)])
+    (0, 1, False), pytest.param(1, 2, True, marks=pytest.mark.slow),
+    pytest.param(3, 3, False, marks=pytest.mark.slow)])
 def test_the_trigonometric_expansion_is_M_and_encloses_it_tightly(seed, hinges, universal) -> None:
     _, form = _form(seed, hinges, universal, True)
     rng = np.random.default_rng(seed)
@@ -54,7 +55,8 @@ def test_the_trigonometric_expansion_is_M_and_encloses_it_tightly(seed, hinges, 
     assert np.median(box.v.rad) < np.median(wide.v.rad)  # and tighter than the products' enclosure
 
 
-@pytest.mark.parametrize(("seed", "hinges", "universal"), [(0, 1, False), (1, 2, True)])
+@pytest.mark.parametrize(("seed", "hinges", "universal"), [
+    (0, 1, False), pytest.param(1, 2, True, marks=pytest.mark.slow)])
 def test_F_sigma_is_the_full_gradient_at_the_eigenframe_and_its_jacobian_the_derivative(seed, hinges,
                                                                                         universal) -> None:
     """At the attitude whose rows are M's eigenvectors in the order σ the full potential's attitude
@@ -162,7 +164,8 @@ def bus_with_arrays(count: int) -> dict:
     return {"name": "bus", "bodies": bodies, "joints": joints, "orbit": {"radius": 7.0e6}}
 
 
-@pytest.mark.parametrize("case", ["random-1", "bus-2", pytest.param("bus-3", marks=pytest.mark.slow),
+@pytest.mark.parametrize("case", ["random-1", pytest.param("bus-2", marks=pytest.mark.slow),
+                                  pytest.param("bus-3", marks=pytest.mark.slow),
                                   pytest.param("bus-arrays-as-built", marks=pytest.mark.slow)])
 def test_the_reduced_proof_holds_every_critical_point_the_oracle_finds(case: str) -> None:
     """Complete, every point proven in the full coordinates, and the independent oracle's multi-start
@@ -201,6 +204,7 @@ def test_the_reduced_proof_holds_every_critical_point_the_oracle_finds(case: str
     assert len(found.states) == len(cert.states)
 
 
+@pytest.mark.slow
 def test_near_an_eigenvalue_crossing_the_budget_runs_out_and_the_proof_says_where() -> None:
     """A strongly coupled mechanism whose frozen moments nearly cross (gap ~1e-3 of their spread): the
     reduced proof cannot isolate the frames there, spends its budget and names it — never complete."""

@@ -241,6 +241,7 @@ def check_units(cfg: dict, mass: float = 1e6, length: float = 1e-3, rate: float 
                                atol=1e-7 * big * force / torque / system_of(cfg).length_scale)
 
 
+@pytest.mark.slow
 def test_a_change_of_units_scales_the_loads_and_nothing_else() -> None:
     """A bus with a preloaded panel drive (SI, a 90-minute orbit) written with masses ×1e6, lengths
     ×1e-3 and an orbit turning half as fast (springs and dampers in step): the same equilibria, ids
@@ -275,6 +276,7 @@ def panel_file(tmp_path_factory) -> Path:
     return path
 
 
+@pytest.mark.slow
 def test_the_command_reports_solves_ids_and_verdicts_with_units(panel_file: Path) -> None:
     solved = documents.loads(run("solve", str(panel_file), "--format", "json").stdout)
     doc = documents.loads(run("stability", str(panel_file), "--format", "json").stdout)
@@ -314,6 +316,7 @@ def test_options_of_the_ball_joint_report_are_refused_before_the_solve(panel_fil
     assert "Traceback" not in out.stderr
 
 
+@pytest.mark.slow
 def test_modes_are_the_bodies_motions_of_each_root(panel_file: Path) -> None:
     """``--modes``: one shape per conjugate pair, φ per body; the panel's φ minus the bus's is a turn
     about the drive's axis only (the hinge allows nothing else)."""
@@ -336,6 +339,7 @@ def panel_saved(panel_file: Path, tmp_path_factory) -> tuple[Path, dict]:
     return saved, documents.loads(saved.read_text())
 
 
+@pytest.mark.slow
 def test_a_saved_as_built_result_is_read_back_with_its_ids_verdicts_loads_and_proofs(
         panel_file: Path, panel_saved) -> None:
     """``--from`` on a document of the mechanism as built: every equilibrium is verified against the

@@ -130,6 +130,7 @@ def test_an_uncertified_branch_exits_1_and_still_writes_the_output(monkeypatch):
     assert "simulated" in result.stderr
 
 
+@pytest.mark.slow
 def test_progress_goes_to_stderr_only_and_quiet_silences_it(monkeypatch):
     """Every progress message on stderr (here without the 5 s delay before the first line and the
     thinning of a plain stderr), stdout exactly the document, and nothing at all on stderr with --quiet."""

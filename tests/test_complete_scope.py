@@ -44,6 +44,7 @@ def chain4(tmp_path_factory) -> Path:
     return path
 
 
+@pytest.mark.slow
 def test_default_three_body_search_is_not_complete():
     code, doc, stderr = solved(THREE)
     assert not spatial_scope(doc)["searched"] and "not searched by default" in spatial_scope(doc)["reason"]

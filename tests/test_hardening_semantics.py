@@ -158,6 +158,7 @@ def test_item8_solve_gives_gimbal_locked_equilibria_an_undetermined_verdict(gimb
     assert table.stdout.count("undetermined (ball joints:") == 48
 
 
+@pytest.mark.slow
 def test_item8_stability_lists_the_locked_equilibria_too(gimbal):
     result = run("stability", gimbal, "--skip", "spatial", "--format", "json", "--quiet")
     assert result.exit_code == 1, result.output

@@ -132,6 +132,7 @@ def test_planar_branch_same_solutions_with_either_kernel(n, pattern):
     _assert_same_answer(res["numba"], res["numpy"])
 
 
+@pytest.mark.slow
 @numba_only
 def test_spatial_pair_same_solutions_with_either_kernel():
     """A generic pair: the parameter homotopy from the stored member (forms polynomial in t) and one

@@ -90,6 +90,7 @@ def test_collinear_within_the_budget_is_complete():
     assert not refused.complete and len(refused.rotations) == 0
 
 
+@pytest.mark.slow
 def test_special_chain_of_11_is_refused_before_it_is_expanded():
     """The 11-body special chain: 1 264 008 tuples per plane, counted from the solved sines before any
     cosine sign is expanded (was > 590 s and 11.9 GB with verdicts and JSON)."""
@@ -142,6 +143,7 @@ def test_memory_limit_respects_rlimit():
     assert int(out.stdout) == int(0.5 * (3 << 30))
 
 
+@pytest.mark.slow
 def test_limit_cases_in_a_subprocess_with_little_memory(tmp_path):
     """The 64-body reproducers through the CLI, each under RLIMIT_AS = 1.5 GB (the interpreter, numpy
     and its BLAS reserve ~0.5 GB of address space; the resident peak is < 100 MB), within 20 s, exit 1

@@ -97,6 +97,7 @@ def test_item1_progress_reports_every_bisection_step(pitchfork):
     assert any("confirming events" in m for m in messages)
 
 
+@pytest.mark.slow
 def test_item1_no_event_is_confirmed_by_an_incomplete_solve(monkeypatch):
     """Every solve inside the gap is incomplete: the event is found but cannot be confirmed, and its
     note says why and what to do (on main: 'confirmed yes' next to 'bisection stopped … incomplete')."""

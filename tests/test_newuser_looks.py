@@ -83,6 +83,7 @@ def test_item4_table_fits_the_width_and_wide_prints_everything():
     assert tables.solve_table(doc, width=None) == wide
 
 
+@pytest.mark.slow
 def test_item4_cli_fits_columns_and_wide_does_not(tmp_path):
     narrow = run("solve", CONFIGS / "hinged-panels.yaml", "-q", env={"COLUMNS": "110"})
     wide = run("solve", CONFIGS / "hinged-panels.yaml", "-q", "--wide", env={"COLUMNS": "110"})
@@ -192,6 +193,7 @@ def test_item8_hinge_and_universal_axes_are_drawn(figures):
     assert any(np.allclose(m, hinge["at"][[0, 1]]) for m in mids)
 
 
+@pytest.mark.slow
 def test_item8_cm_labels_do_not_overlap(figures):
     half = 1.0
     placed = [(np.array([0.0, 0.0]), ["bus"]), (np.array([0.12, 0.01]), ["panel1"]),

@@ -82,6 +82,7 @@ def test_hull_2d_square_and_degenerate():
 
 
 # --------------------------------------------------------------------------------------------- plot CLI
+@pytest.mark.slow
 def test_plot_png_has_size_and_content(tmp_path):
     out = tmp_path / "e18.png"
     res = run(plot, PAPER_36, "--equilibrium", "E0018", "-o", out)
@@ -147,6 +148,7 @@ def test_bad_extension_and_bad_config(tmp_path):
     assert res.exit_code == 2 and "bodies[0].mass" in res.stderr
 
 
+@pytest.mark.slow
 def test_cylinder_sphere_and_inertia_only_bodies(tmp_path):
     cfg = tmp_path / "mixed.yaml"
     cfg.write_text("""name: mixed

@@ -28,6 +28,7 @@ def dumbbell():
     return system, solve_system(system).equilibria
 
 
+@pytest.mark.slow
 def test_equilibria_hold(dumbbell):
     """Undisturbed, the listed equilibria stay put (also a check of the oracle)."""
     system, eqs = dumbbell

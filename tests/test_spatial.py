@@ -123,6 +123,7 @@ def test_several_stable_and_every_class_has_a_verdict():
     assert verdicts["stable"] >= 4
 
 
+@pytest.mark.slow
 def test_multistart_newton_finds_nothing_outside_the_reported_set(pair):
     system, res = pair
     starts = random_rotations(np.random.default_rng(7), 2, 150)
@@ -236,6 +237,7 @@ def _spinner_pair(tank_points):
         "joints": [{"bodies": ["bus", "tank"], "points": [[1.0, 0.3, 0.2], tank_points]}]}))
 
 
+@pytest.mark.slow
 def test_free_spinner_reported_once_per_class_and_no_path_lost():
     system = _spinner_pair([-1.5, 0, 0])
     assert len(spin_axes(system, 1)) == 1 and len(spin_axes(system, 0)) == 0

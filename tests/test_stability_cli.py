@@ -116,6 +116,7 @@ def test_missing_config_exit_2(cli, tmp_path):
     assert result.exit_code == 2 and "missing.yaml" in result.output
 
 
+@pytest.mark.slow
 def test_table_has_no_leaked_keys_tuples_or_zero_modes():
     """dumbbell (real enumeration): forces in newton columns, no `force_n`, no tuple cells, no mode of
     numerically zero frequency (the free spins are removed, not listed as modes)."""

@@ -69,6 +69,7 @@ def same(a: V.StabilityVerdict, b: V.StabilityVerdict, scale: float) -> bool:
 
 
 # ------------------------------------------------------------------------------------------- blocks
+@pytest.mark.slow
 def test_parts_are_the_linearisation_and_the_zeros_exact(workloads):
     """Every block the structure calls zero is an exact zero of :func:`linearise`; the parts equal its
     restrictions; the μ-form's roots are the pencil's."""

@@ -58,6 +58,7 @@ def sweep36(tmp_path_factory):
     return json.loads(out.read_text())
 
 
+@pytest.mark.slow
 def test_36_the_files_sample_reproduces_solve_exactly(sweep36):
     param = sweep36["parameters"][0]
     assert param["file_value"] == 2.0 and param["file_sample"] == 7
@@ -130,6 +131,7 @@ def mass_sweeps(tmp_path_factory):
     return docs
 
 
+@pytest.mark.slow
 def test_tracking_gives_the_counts_of_solving_every_sample(mass_sweeps):
     t, s = (json.loads(mass_sweeps[k]) for k in ("tracked", "solved"))
     assert {x["method"] for x in s["samples"]} == {"solved"}
@@ -174,6 +176,7 @@ def test_dask_local_cluster_gives_the_same_bytes(mass_sweeps, tmp_path):
 
 
 # ------------------------------------------------------------------------------------------ streaming
+@pytest.mark.slow
 def test_jsonl_streams_in_sample_order_and_resume_continues_byte_for_byte(tmp_path):
     full = tmp_path / "full.jsonl"
     args = ("--vary", "bodies.box2.mass=8:14:13", "--format", "jsonl", "-q")

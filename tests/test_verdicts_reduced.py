@@ -94,6 +94,7 @@ def boom_vertical(system: System, R: np.ndarray) -> bool:
     return abs(abs((R[boom] @ [1.0, 0, 0])[2]) - 1) < 1e-9
 
 
+@pytest.mark.slow
 def test_dumbbell_acceptance(solved):
     """No `undetermined`; every equilibrium with a root of positive real part `unstable`, the others
     stable, and those have the boom along the local vertical (issue 13, acceptance)."""
@@ -180,6 +181,7 @@ def test_configured_mechanisms_match_the_oracle(solved):
     assert [e.stability for e in result.equilibria] == configured  # solve judges the configured system
 
 
+@pytest.mark.slow
 def test_solve_agrees_with_stability_command(solved):
     """`solve` (what --require stable counts) and `stability` judge the same satellite, for every
     equilibrium of hinged-panels."""
