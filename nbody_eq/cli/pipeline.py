@@ -27,7 +27,7 @@ class SolveRequest:
     stdin: str | None = None  # standard input's text, read once by the parent: "-" in a worker process
     workers: int = 1  # worker processes for one file's as-built search and proofs (solve --jobs, one file)
     dask_scheduler: str | None = None  # or a Dask cluster for them (solve --dask-scheduler)
-    proof_budget: int | None = None  # boxes per assignment for the as-built proof of completeness
+    proof_budget: int | None = None  # boxes for the as-built proof of completeness
 
     def check(self, *, seed_given: bool = False) -> None:
         """Refuse, before any work, solver options that a saved result (``--from``) would silently ignore: it

@@ -87,8 +87,8 @@ def _gates(values: tuple[str, ...]):
                    "existing Dask cluster (tcp://host:8786), with the same answer; needs pip install "
                    "'nbody-eq[cluster]'.")
 @click.option("--proof-budget", "proof_budget", type=click.IntRange(1, 10**9), default=None, metavar="N",
-              help="A file with a joint 'built': boxes the proof of completeness may spend per assignment "
-                   "of the principal axes (default 3000; the proof says when it ran out).")
+              help="A file with a joint 'built': boxes of joint angles the proof of completeness may "
+                   "evaluate (default 150000; the proof says when it ran out).")
 @from_option
 @quiet_option
 def solve(paths: tuple[str, ...], fmt: str, output: str | None, seed: int, families: tuple[str, ...],

@@ -24,7 +24,7 @@ from __future__ import annotations
 import itertools
 import math
 from collections.abc import Callable
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 
 import numpy as np
 
@@ -57,8 +57,8 @@ CERTIFY_MAX_COORDINATES = 3  # the branch and prune over the whole domain is run
 # coordinates (root attitude + joint angles less free spins): beyond, its enclosures are too wide yet
 CERTIFY_BOXES = 60_000  # its box budget
 OVER_JOINTS = "joint variables x 6 assignments of the principal axes"
-REDUCED_BOXES = 3_000  # the box budget of the reduced proof over the joint variables, per assignment of
-# the principal axes (as_built_reduced)
+REDUCED_BOXES = 150_000  # the box budget of the reduced proof over the joint variables, all six assignments
+# of the principal axes together (as_built_reduced; configs/bus-two-arrays.yaml needs 90 000, ~40 s)
 
 
 @dataclass(frozen=True)
@@ -442,8 +442,14 @@ def solve_as_built(system: System, *, seed: int = 0, stability: bool = True,
     balls = free_spin_balls(canon, spins)
     reduced = reduced_certificate(canon, spins, balls, progress, proof_budget)
     if reduced is not None and reduced.complete:  # the proof is the enumeration: no search needed
-        found = AsBuiltSearch(canon, reduced.states, 0, spins, 0, True, balls)
         proof = proven_by_reduction(reduced)
+        polished, _ = spread_newton(canon, proof.states, None, frozen=spins, iters=2, ball_spins=balls)
+        better = canon.residual(polished) < canon.residual(proof.states)  # the same zeros, to round-off
+        states = State(*(np.where(better.reshape((-1,) + (1,) * (a.ndim - 1)), a, b) for a, b in zip(
+            (polished.root, polished.angles, polished.relative),
+            (proof.states.root, proof.states.angles, proof.states.relative), strict=True)))
+        proof = replace(proof, states=states)
+        found = AsBuiltSearch(canon, states, 0, spins, 0, True, balls)
     else:
         if progress:
             progress(f"{MODEL}: multi-start Newton search")
@@ -632,9 +638,9 @@ def prove_all(found: AsBuiltSearch, progress: Callable[[str], None] | None = Non
 def reduced_certificate(mech: Mechanism, spins: tuple[int, ...], balls: tuple[BallSpin, ...],
                         progress: Callable[[str], None] | None = None, budget: int | None = None):
     """The reduced proof of completeness (``as_built_reduced.certify_reduced``: branch and prune over the
-    joint variables, ``budget`` — default REDUCED_BOXES — boxes at most per assignment of the principal
-    axes) of the nondimensional ``mech`` with its free spins held, for mechanisms whose joint variables
-    are all hinge and universal angles (None otherwise)."""
+    joint variables, ``budget`` — default REDUCED_BOXES — boxes at most for the six assignments of the
+    principal axes together) of the nondimensional ``mech`` with its free spins held, for mechanisms
+    whose joint variables are all hinge and universal angles (None otherwise)."""
     from nbody_eq.equilibria.as_built_certificate import Formulation, NotCertifiable
     from nbody_eq.equilibria.as_built_reduced import certify_reduced
 
@@ -680,7 +686,7 @@ def prove_reduced(found: AsBuiltSearch, records: list[dict], distinct: int, acco
     if not cert.complete:
         return Proof(found.states, records, distinct, False,
                      f"{account}; branch and prune over the {m} joint variable(s), {boxes} boxes: "
-                     f"{cert.reason()}" + (f" (--proof-budget {budget} boxes per assignment; more may "
+                     f"{cert.reason()}" + (f" (--proof-budget {budget} boxes; more may "
                                            "finish the proof)" if cert.budget_spent else ""),
                      boxes, m, OVER_JOINTS)
     if len(found.states) and len(cert.states):

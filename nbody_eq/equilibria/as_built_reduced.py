@@ -346,7 +346,8 @@ class ReducedCertificate:
 
 def certify_reduced(form: Formulation, *, max_boxes: int = MAX_BOXES) -> ReducedCertificate:
     """Every critical point of V for ``form``'s mechanism (hinges and universal joints), by branch and
-    prune over the joint variables, once per permutation σ (module docstring)."""
+    prune over the joint variables for the six permutations σ together (module docstring), ``max_boxes``
+    box evaluations at most."""
     from nbody_eq.equilibria.as_built import sign_images
 
     start = time.perf_counter()
@@ -360,7 +361,7 @@ def certify_reduced(form: Formulation, *, max_boxes: int = MAX_BOXES) -> Reduced
         processed = sum(o.processed for o in outcomes)
     else:  # the six assignments share their eigen-enclosures: one branch and prune for all of them
         outcomes, processed = shared_branch_and_prune(
-            red.enclose_all, len(PERMUTATIONS), low, high, max_boxes=max_boxes * len(PERMUTATIONS),
+            red.enclose_all, len(PERMUTATIONS), low, high, max_boxes=max_boxes,
             weights=red.sensitivity(low, high), min_width=REDUCED_MIN_WIDTH)
         for v, sigma in enumerate(PERMUTATIONS):
             def enclose(X, sigma=sigma):

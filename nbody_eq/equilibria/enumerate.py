@@ -479,8 +479,8 @@ def solve(system: System, *, families: Iterable[str] | None = None, seed: int = 
         Where the mechanism as built spreads its search's Newton rounds and its proofs (worker
         processes, a Dask cluster); the answer does not depend on it.  Other models ignore it.
     proof_budget : int, optional
-        The mechanism as built: boxes per assignment of the principal axes that its proof of
-        completeness may spend (default ``as_built.REDUCED_BOXES``).  Other models ignore it.
+        The mechanism as built: boxes of joint angles that its proof of completeness may
+        evaluate (default ``as_built.REDUCED_BOXES``).  Other models ignore it.
 
     Returns
     -------
