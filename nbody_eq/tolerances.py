@@ -261,6 +261,12 @@ LIBM_ULPS = 2
 value (glibc's are correctly rounded or within 1 ulp); their enclosures are widened by it."""
 
 # ------------------------------------------------------------------ reports for people
+OUTPUT_UNDERFLOW = 1e-150
+"""A number of smaller magnitude is written 0 in the JSON documents: the left-over of an iteration that
+converged quadratically on an exact zero (1e-16, 1e-32, … 1e-256), whose digits depend on the batch's
+arithmetic (and so on ``--jobs``), never a quantity of the model (a file's inputs are refused below
+1e-30)."""
+
 MATRIX_SHOW_RTOL = 1e-9
 """In the ``stability`` table of the mechanism as built, a matrix entry at most this times the matrix's
 largest, a root's part at most this times the largest |λ|, and a joint load at most this times the

@@ -126,14 +126,14 @@ def test_validate(designs, tmp_path):
     for p in sorted(CONFIGS.glob("*.yaml"))])
 def test_every_example_config_solves_completely(config):
     """Every searched family certified; complete (exit 0) only up to two bodies, where the default
-    search covers every family."""
+    search covers every family — and for the mechanisms as built (hinges and universal joints)."""
     result = run("solve", CONFIGS / config, "--format", "json", spatial=True)  # the default search
     doc = documents.loads(result.stdout)
     assert doc["equilibria"]
-    if "built:" in (CONFIGS / config).read_text():  # issue 20: the mechanism as built is searched, not certified
-        assert result.exit_code == 1, result.stderr
-        assert not doc["complete"] and doc["scope"][0]["family"] == "as built"
-        assert "not certified" in doc["scope"][0]["reason"]
+    if "built:" in (CONFIGS / config).read_text():  # issue 20: hinges and universal joints, proven complete
+        assert result.exit_code == 0, result.stderr
+        assert doc["complete"] and doc["scope"][0]["family"] == "as built"
+        assert doc["scope"][0]["proof"] == "proven" and doc["scope"][0]["reason"] is None
     else:
         assert doc["complete_searched"]
         bodies = len(doc["system"]["bodies"])

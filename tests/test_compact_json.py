@@ -119,3 +119,12 @@ def test_from_refuses_a_malformed_table_in_one_line(p33, tmp_path, tamper, why):
     assert r.exit_code == 2
     line = r.stderr.strip().splitlines()[-1]
     assert line.startswith(f"nbody-eq: error: {bad}") and why in line, r.stderr
+
+
+def test_numbers_below_the_underflow_are_written_zero_and_others_keep_their_digits():
+    """The left-overs of a quadratically converged iteration (1e-200 and below) differ with the batch's
+    arithmetic (--jobs): they are written 0, while round-off-level numbers keep their 12 digits."""
+    from nbody_eq.render.documents import number
+
+    assert number(-2.13119735391e-255) == 0.0 and number(7.0e-264) == 0.0
+    assert number(1.23456789012345e-17) == 1.23456789012e-17 and number(-3.0e-120) == -3.0e-120

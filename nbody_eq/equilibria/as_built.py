@@ -579,6 +579,15 @@ class Proof:
     over: str = "chart coordinates"  # what the branch and prune ran over
 
 
+def _not_among(mech: Mechanism, found: State, proven: State) -> np.ndarray:
+    """Indices of the states ``found`` that are none of the states ``proven`` (within DEDUPE_TOL)."""
+    if not (len(found) and len(proven)):
+        return np.arange(len(found))
+    mine, theirs = keys(mech, proven), keys(mech, found)
+    gap = np.max(np.abs(theirs[:, None] - mine[None]), axis=2).min(axis=1)
+    return np.flatnonzero(gap > DEDUPE_TOL)
+
+
 def prove_all(found: AsBuiltSearch, progress: Callable[[str], None] | None = None, executor=None,
               proof_budget: int | None = None, reduced=None) -> Proof:
     """Krawczyk proofs of the search's points (:func:`prove`), with the reduced proof of completeness
@@ -616,12 +625,7 @@ def prove_all(found: AsBuiltSearch, progress: Callable[[str], None] | None = Non
                      f"{account}; branch and prune over {size} chart coordinates, {boxes} boxes: "
                      f"{cert.reason()}", boxes, size)
     mech = found.mechanism
-    if len(found.states) and len(cert.states):
-        mine, theirs = keys(mech, cert.states), keys(mech, found.states)
-        gap = np.max(np.abs(theirs[:, None] - mine[None]), axis=2).min(axis=1)
-        missing = np.flatnonzero(gap > DEDUPE_TOL)
-    else:
-        missing = np.arange(len(found.states))
+    missing = _not_among(mech, found.states, cert.states)
     certificate = [{"method": "krawczyk", "alpha": None, "beta": None, "gamma": None, "radius": float(r),
                     "real": "proven"} for r in cert.radius]
     if len(missing):  # the search found a point the proof says cannot exist: never drop it
@@ -689,12 +693,7 @@ def prove_reduced(found: AsBuiltSearch, records: list[dict], distinct: int, acco
                      f"{cert.reason()}" + (f" (--proof-budget {budget} boxes; more may "
                                            "finish the proof)" if cert.budget_spent else ""),
                      boxes, m, OVER_JOINTS)
-    if len(found.states) and len(cert.states):
-        mine, theirs = keys(mech, cert.states), keys(mech, found.states)
-        gap = np.max(np.abs(theirs[:, None] - mine[None]), axis=2).min(axis=1)
-        missing = np.flatnonzero(gap > DEDUPE_TOL)
-    else:
-        missing = np.arange(len(found.states))
+    missing = _not_among(mech, found.states, cert.states)
     if len(missing):  # the search found a point the proof says cannot exist: never drop it
         from nbody_eq.equilibria.as_built_certificate import certificate_records
 

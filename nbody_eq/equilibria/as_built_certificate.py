@@ -41,7 +41,7 @@ import numpy as np
 
 from nbody_eq.equilibria.as_built_jets import BALLS, FLOATS, Jet, Numbers, stack
 from nbody_eq.intervals import Ball
-from nbody_eq.krawczyk import Outcome
+from nbody_eq.krawczyk import Outcome, identify_copies
 from nbody_eq.model.as_built import HALF_TURNS, BallSpin, Mechanism, Slot, State, wrap
 from nbody_eq.model.so3 import skew
 from nbody_eq.tolerances import (
@@ -919,25 +919,9 @@ def _copies(form: Formulation, zlo: np.ndarray, zhi: np.ndarray, low: np.ndarray
     Rigour: zero j's enclosure, mapped, lies in the box where zero i is unique ⇒ they are one critical
     point; it misses zero i's enclosure ⇒ not that one.  (Two zeros in the same coordinates are distinct:
     their certified boxes have disjoint interiors and each zero lies inside its own.)"""
-    k = len(zlo)
-    same = np.arange(k)
-    if k == 0:
-        return same, 0
-    undecided = 0
-    for src, a, b in copy_images(form, zlo, zhi):
-        for j, lo_j, hi_j in zip(src, a, b, strict=True):
-            if not (np.all(np.isfinite(lo_j)) and np.all(np.isfinite(hi_j))):
-                undecided += 1  # an image not enclosed: it might be any other zero
-                continue
-            hit = np.all((hi_j >= zlo) & (lo_j <= zhi), axis=1)
-            hit[j] = False
-            for i in np.flatnonzero(hit):
-                if np.all((lo_j > low[i]) & (hi_j < high[i])):
-                    si, sj = same[i], same[j]
-                    same[(same == si) | (same == sj)] = min(si, sj)
-                else:
-                    undecided += 1
-    return same, undecided
+    if len(zlo) == 0:
+        return np.arange(0), 0
+    return identify_copies(copy_images(form, zlo, zhi), zlo, zhi, low, high)
 
 
 # ----------------------------------------------------------------------------------------- one point

@@ -3,7 +3,8 @@ back: a saved solve document read as a :class:`~nbody_eq.equilibria.enumerate.So
 (:mod:`nbody_eq.render.saved`).
 
 Within a schema version keys may be added, never change meaning.  Numbers are rounded to
-``DIGITS`` significant digits (residuals to 3); non-finite numbers are written as ``null``."""
+``DIGITS`` significant digits (residuals to 3), below ``UNDERFLOW`` in magnitude written 0; non-finite
+numbers are written as ``null``."""
 
 from __future__ import annotations
 
@@ -22,6 +23,7 @@ from nbody_eq.equilibria.enumerate import (
     SolveResult,
 )
 from nbody_eq.model import System
+from nbody_eq.tolerances import OUTPUT_UNDERFLOW as UNDERFLOW
 
 SOLVE_SCHEMA = "nbody-eq/solve/5"
 # solve/4 is solve/5 with the equilibria as a list of objects (the form solve/5 unpacks to: `unpack`);
@@ -50,11 +52,13 @@ def number(x: float, digits: int = DIGITS) -> float | None:
     Returns
     -------
     float or None
-        ``x`` rounded, None for a non-finite value.
+        ``x`` rounded (0 below UNDERFLOW in magnitude), None for a non-finite value.
     """
     x = float(x)
     if not math.isfinite(x):
         return None
+    if abs(x) < UNDERFLOW:
+        return 0.0
     return float(f"{x:.{digits}g}")
 
 
