@@ -20,8 +20,8 @@ GOLDEN = sorted((ROOT / "tests" / "data" / "house_golden").glob("*.json"))
 
 def test_every_example_config_has_a_golden_document():
     """A config added to configs/ (or one that became too slow) is noticed, not silently untested. Files
-    of a mechanism as built (a joint with `built`) are searched by seeded multi-start Newton and covered
-    by tests/test_as_built_*.py instead (seconds each)."""
+    of a mechanism as built (a joint with `built`: proven by branch and prune, seconds to a minute each)
+    are covered by tests/test_as_built_*.py and tests/test_batch.py instead."""
     configs = {p.stem for p in (ROOT / "configs").glob("*.yaml") if "built:" not in p.read_text()}
     assert {p.stem for p in GOLDEN} == configs
 
