@@ -77,6 +77,20 @@ def test_sweep_over_rest_and_stiffness(tmp_path, vary: str) -> None:
     assert all(s["complete"] is True for s in doc["samples"])
 
 
+def test_a_sweep_passes_its_proof_budget_to_every_sample(tmp_path) -> None:
+    """--proof-budget reaches each sample's solve: one box cannot prove the panel preloaded to 20° or 40°
+    complete (at 0° it can: one zero per assignment), so every sample is incomplete (exit 1), the
+    search's points still counted, and the header says so."""
+    path = write(tmp_path, PANEL)
+    out = tmp_path / "sweep.json"
+    run = CliRunner().invoke(main, ["sweep", str(path), "--vary", "joints.sada.rest=20:40:2", "--no-events",
+                                    "--proof-budget", "1", "--format", "json", "-o", str(out)])
+    assert run.exit_code == 1, run.output
+    doc = documents.loads(out.read_text())
+    assert doc["settings"]["proof_budget"] == 1
+    assert all(s["status"] == "incomplete" and s["total"] > 0 for s in doc["samples"])
+
+
 @pytest.mark.slow
 def test_verdicts_confirmed_by_the_constrained_simulator() -> None:
     oracle = pytest.importorskip("tests.oracles.as_built")

@@ -448,6 +448,26 @@ def quiet_option(f: Callable) -> Callable:
     return click.option("-q", "--quiet", is_flag=True, help=QUIET_HELP)(f)
 
 
+def proof_budget_option(f: Callable) -> Callable:
+    """``--proof-budget N``: box evaluations the as-built proof of completeness may spend.
+
+    Parameters
+    ----------
+    f : callable
+        The command function.
+
+    Returns
+    -------
+    callable
+        ``f`` with the option added.
+    """
+    return click.option("--proof-budget", "proof_budget", type=click.IntRange(1, 10**9), default=None,
+                        metavar="N",
+                        help="A file with a joint 'built': boxes of joint angles the proof of completeness "
+                             "may evaluate (default 150000; the proof says when it ran out, and the search's "
+                             "points are listed instead).")(f)
+
+
 def from_option(f: Callable) -> Callable:
     """``--from``: reuse a saved ``solve --format json`` result instead of solving again.
 

@@ -20,6 +20,7 @@ from nbody_eq.cli.options import (
     limit_option,
     note,
     output_options,
+    proof_budget_option,
     quiet_option,
     seed_given,
     seed_option,
@@ -86,9 +87,7 @@ def _gates(values: tuple[str, ...]):
               help="Run the search and proofs of a file with a joint 'built' (the mechanism as built) on an "
                    "existing Dask cluster (tcp://host:8786), with the same answer; needs pip install "
                    "'nbody-eq[cluster]'.")
-@click.option("--proof-budget", "proof_budget", type=click.IntRange(1, 10**9), default=None, metavar="N",
-              help="A file with a joint 'built': boxes of joint angles the proof of completeness may "
-                   "evaluate (default 150000; the proof says when it ran out).")
+@proof_budget_option
 @from_option
 @quiet_option
 def solve(paths: tuple[str, ...], fmt: str, output: str | None, seed: int, families: tuple[str, ...],

@@ -15,6 +15,7 @@ from nbody_eq.cli.options import (
     note,
     output_options,
     output_path_option,
+    proof_budget_option,
     quiet_option,
     seed_option,
     warn,
@@ -101,6 +102,7 @@ from nbody_eq.cli.options import (
     default=None,
     help="Search (or skip) the fully three-dimensional equilibria at every solved sample; default: as solve.",
 )
+@proof_budget_option
 @quiet_option
 def sweep(
     config: str,
@@ -119,6 +121,7 @@ def sweep(
     require: tuple[str, ...],
     seed: int,
     spatial: bool | None,
+    proof_budget: int | None,
     quiet: bool,
 ) -> None:
     """Follow every equilibrium of CONFIG while one or two numeric fields vary: per sample the number
@@ -177,6 +180,7 @@ def sweep(
         coordinate=coordinate,
         seed=seed,
         spatial=spatial,
+        proof_budget=proof_budget,
     )
     sw = make_sweep(config, varies, settings)
     resumed = read_partial(output, sw) if resume else Resumable()

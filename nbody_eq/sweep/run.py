@@ -56,6 +56,7 @@ class Settings:
     coordinate: str | None = None
     seed: int = 0
     spatial: bool | None = None
+    proof_budget: int | None = None  # the as-built proof of completeness (None: its default)
 
     def as_dict(self) -> dict:
         """The settings as the output's header records them.
@@ -74,6 +75,7 @@ class Settings:
             "coordinate": self.coordinate,
             "seed": self.seed,
             "spatial": self.spatial,
+            "proof_budget": self.proof_budget,
         }
 
 
@@ -231,7 +233,8 @@ def make_sweep(config: str, varies: Sequence[str], settings: Settings) -> Sweep:
         raise UsageError(f"--coordinate: {exc}") from None
     if settings.anchor_every < 1:
         raise UsageError("--anchor-every must be at least 1")
-    problem = Problem(raw, source, params, settings.seed, settings.spatial, settings.coordinate)
+    problem = Problem(raw, source, params, settings.seed, settings.spatial, settings.coordinate,
+                      settings.proof_budget)
     return Sweep(problem, settings, system_dict(system))
 
 

@@ -25,6 +25,7 @@ class Problem:
     seed: int = 0
     spatial: bool | None = None
     coordinate: str | None = None  # Coordinate text (None: the default)
+    proof_budget: int | None = None  # boxes of the as-built proof of completeness (None: its default)
 
     def system(self, values: Sequence[float]):
         """The system at one sample.
@@ -154,7 +155,8 @@ def solve_values(problem: Problem, values: Sequence[float]) -> Solution:
     except ConfigError as exc:
         return Solution(values, "invalid", str(exc))
     try:
-        result = solve(system, seed=problem.seed, spatial=problem.spatial, stability=True)
+        result = solve(system, seed=problem.seed, spatial=problem.spatial, stability=True,
+                       proof_budget=problem.proof_budget)
         R = np.array([e.rotations for e in result.equilibria], float).reshape(-1, system.n, 3, 3)
         coord = problem.coordinate_of(system)
         return Solution(
