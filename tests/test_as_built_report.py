@@ -206,16 +206,19 @@ def rescaled(cfg: dict, mass: float, length: float, rate: float) -> dict:
     return out
 
 
-def reports(cfg: dict, every: int):
-    """The solve of ``cfg`` and the reports of every ``every``-th of its equilibria."""
+def reports(cfg: dict, every: int, budget: int | None = None):
+    """The solve of ``cfg`` (its proof of completeness spending at most ``budget`` boxes) and the reports
+    of every ``every``-th of its equilibria."""
     system = system_of(cfg)
-    result = nbody_eq.solve(system)
+    result = nbody_eq.solve(system, proof_budget=budget)
     return result, [nbody_eq.analyse(system, e).as_dict() for e in result.equilibria[::every]]
 
 
-def check_units(cfg: dict, mass: float = 1e6, length: float = 1e-3, rate: float = 0.5, every: int = 1) -> None:
-    base, base_reports = reports(cfg, every)
-    other, other_reports = reports(rescaled(cfg, mass, length, rate), every)
+def check_units(cfg: dict, mass: float = 1e6, length: float = 1e-3, rate: float = 0.5, every: int = 1,
+                budget: int | None = None) -> None:
+    base, base_reports = reports(cfg, every, budget)
+    other, other_reports = reports(rescaled(cfg, mass, length, rate), every, budget)
+    assert base.complete == other.complete
     assert [e.id for e in base.equilibria] == [e.id for e in other.equilibria]
     torque, force = mass * length**2 * rate**2, mass * length * rate**2
     w0 = system_of(cfg).mean_motion
@@ -252,9 +255,10 @@ def test_a_change_of_units_scales_the_loads_and_nothing_else() -> None:
 
 
 @pytest.mark.slow
-@pytest.mark.parametrize("name", ["bus-arrays-as-built.yaml", "bus-two-arrays.yaml"])
-def test_a_change_of_units_on_the_shipped_as_built_configs(name: str) -> None:
-    check_units(yaml.safe_load((ROOT / "configs" / name).read_text()))
+@pytest.mark.parametrize(("name", "budget"), [("bus-arrays-as-built.yaml", None),  # proven: 7 s a solve
+                                              ("bus-two-arrays.yaml", 1)])  # the search's way: 66 s proven
+def test_a_change_of_units_on_the_shipped_as_built_configs(name: str, budget: int | None) -> None:
+    check_units(yaml.safe_load((ROOT / "configs" / name).read_text()), budget=budget)
 
 
 # ------------------------------------------------------------------------------------ the command

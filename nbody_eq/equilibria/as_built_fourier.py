@@ -139,7 +139,7 @@ class TrigonometricM:
             return (prod(factors, axis=-1) @ coef[sel]).reshape(B, 3, 3)
 
         value = term_sum({})
-        if order == 0:
+        if order == 0 or m == 0:  # M alone, or M of no variable
             g, H = Ball(np.zeros((B, m, 3, 3))), Ball(np.zeros((B, m, m, 3, 3)))
         else:
             g = stack([term_sum({i: 1}) for i in range(m)], axis=1)
