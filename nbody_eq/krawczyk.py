@@ -33,6 +33,7 @@ SPLIT_FRACTION = 0.4609375  # where a side is cut (from its low end): 59/128, no
 CONTRACTION = 0.75  # X ∩ K(X) replaces X (no bisection) when its largest relative side shrank below this
 BATCH = 2048  # boxes evaluated together
 MAX_BOXES = 400_000  # boxes processed at most (the budget)
+HOPELESS = 2  # evaluations a waiting box costs at least, for the test that the budget cannot finish
 REFINE_STEPS = 4  # Krawczyk steps that tighten a certified zero's enclosure
 TINY = np.finfo(float).tiny
 
@@ -79,6 +80,17 @@ def sane(b: Ball) -> Ball:
     return Ball(np.where(bad, 0.0, b.mid), np.where(bad, np.inf, b.rad))
 
 
+@dataclass(frozen=True)
+class Shared:
+    """What :func:`shared_branch_and_prune` proved: an :class:`Outcome` per system, the boxes evaluated in
+    all, and why it stopped early (None: it did not; "budget": the budget could not cover the boxes
+    waiting; "left": too many boxes left over at the minimum width)."""
+
+    outcomes: list[Outcome]
+    processed: int
+    stopped: str | None
+
+
 def enclosures(enclose: Enclosure, X: Ball) -> tuple[Ball, Ball]:
     """(F(X), J(X)) from ``enclose``, every non-finite entry made the whole line (:func:`sane`)."""
     with np.errstate(invalid="ignore", over="ignore"):  # inf·0 and overflows: made the whole line below
@@ -114,34 +126,41 @@ def branch_and_prune(enclose: Enclosure, low: np.ndarray, high: np.ndarray, *,
         F, J = enclose(X)
         return F[:, None], J[:, None]
 
-    outcomes, _ = shared_branch_and_prune(one, 1, low, high, min_width=min_width, max_boxes=max_boxes,
-                                          batch=batch, keep=keep, weights=weights)
-    return outcomes[0]
+    return shared_branch_and_prune(one, 1, low, high, min_width=min_width, max_boxes=max_boxes, batch=batch,
+                                   keep=keep, weights=weights).outcomes[0]
 
 
 def shared_branch_and_prune(enclose: Callable[[Ball], tuple[Ball, Ball]], variants: int, low: np.ndarray,
                             high: np.ndarray, *, min_width: float = KRAWCZYK_MIN_WIDTH,
                             max_boxes: int = MAX_BOXES, batch: int = BATCH,
                             keep: Callable[[np.ndarray, np.ndarray], np.ndarray] | None = None,
-                            weights: np.ndarray | None = None) -> tuple[list[Outcome], int]:
+                            weights: np.ndarray | None = None, max_left: int | None = None
+                            ) -> Shared:
     """:func:`branch_and_prune` for ``variants`` systems F_v on one domain whose enclosures share their
     work: ``enclose(X)`` -> (F (B, V, n), J (B, V, n, n)), every F_v over each box at once.  A box carries
     the systems still open in it: each is excluded or certified on its own; what is left is contracted
     to the hull of the X ∩ K_v(X) of the open ones (every zero of F_v in X lies in its own) or bisected
-    at the side of largest smear over the open ones.  Returns one :class:`Outcome` per system (its
-    ``processed`` the boxes evaluated while it was open) and the boxes evaluated in all."""
+    at the side of largest smear over the open ones.  It stops as soon as the boxes waiting would need
+    more than the budget ``max_boxes`` has left (HOPELESS evaluations each: a box is evaluated, and
+    those not excluded or certified at once have two children), and, with ``max_left``,
+    once more boxes than that are left over at the minimum width — where no width decides, going on
+    only spends the budget (:class:`Shared` says why it stopped)."""
     low, high = np.atleast_2d(np.asarray(low, float)), np.atleast_2d(np.asarray(high, float))
     n, V = low.shape[1], variants
     scale = np.maximum(high.max(axis=0) - low.min(axis=0), TINY)  # widths are relative to the domain's
     stack = [(low, high, np.ones((len(low), V), bool))]
     cert = [([], [], [], []) for _ in range(V)]
     left = [([], []) for _ in range(V)]
-    processed, per, excluded = 0, np.zeros(V, int), np.zeros(V, int)
-    while sum(len(s[0]) for s in stack):
+    processed, per, excluded, small_left, why = 0, np.zeros(V, int), np.zeros(V, int), 0, None
+    while pending := sum(len(s[0]) for s in stack):
         lo, hi, mask = (np.concatenate([s[i] for s in stack]) for i in range(3))
         stack = [(lo[:-batch], hi[:-batch], mask[:-batch])]
         lo, hi, mask = lo[-batch:], hi[-batch:], mask[-batch:]
-        if processed >= max_boxes:
+        if processed + HOPELESS * pending > max_boxes:  # a waiting box costs HOPELESS evaluations at least
+            why = "budget"
+        elif max_left is not None and small_left > max_left:
+            why = "left"
+        if why is not None:
             stack = [tuple(np.concatenate([a, b]) for a, b in zip(stack[0], (lo, hi, mask), strict=True))]
             break
         if keep is not None:
@@ -186,6 +205,7 @@ def shared_branch_and_prune(enclose: Callable[[Ball], tuple[Ball, Ball]], varian
         shrink = np.max((nhi - nlo) / np.maximum(hi - lo, TINY), axis=1)
         rel = (nhi - nlo) / scale
         small = np.max(rel, axis=1) < min_width
+        small_left += int(small.sum())
         for v in range(V):
             rows = small & todo[:, v]
             left[v][0].append(nlo[rows])
@@ -220,7 +240,7 @@ def shared_branch_and_prune(enclose: Callable[[Ball], tuple[Ball, Ball]], varian
                                 np.concatenate([cat(left[v][0]), rest_lo[mine]]),
                                 np.concatenate([cat(left[v][1]), rest_hi[mine]]),
                                 int(per[v]), int(excluded[v]), bool(mine.any())))
-    return outcomes, processed
+    return Shared(outcomes, processed, why)
 
 
 def refine(enclose: Enclosure, low: np.ndarray, high: np.ndarray, steps: int = REFINE_STEPS

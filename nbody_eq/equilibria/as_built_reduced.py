@@ -63,6 +63,9 @@ from nbody_eq.tolerances import REDUCED_MIN_WIDTH, ROUNDING_SLACK
 PERMUTATIONS = tuple(itertools.permutations(range(3)))  # σ: orbit axis a carries eigenvector σ(a)
 EIGENVECTOR_SWEEPS = 3  # refinements of the eigenvector bounds |w_l| ≤ Σ |N_lj| |w_j| / dist
 UP, DOWN = 1.0 + ROUNDING_SLACK, 1.0 - ROUNDING_SLACK  # a float bound rounded outward
+REDUCED_MAX_LEFT = 256  # boxes left over at the minimum width after which the proof stops: a few per zero on
+# a face of the splitting (ε-inflation certifies those), hundreds along an eigenvalue crossing, which no
+# width decides — the budget is not spent on it
 ISOLATION_TRIES = 4  # guesses of the eigenvalue radii ρ the bootstrap of _isolate tries
 
 
@@ -311,10 +314,12 @@ class ReducedCertificate:
     undecided: int
     processed: int  # boxes evaluated (each for every assignment still open in it)
     seconds: float
+    stuck: bool = False  # stopped at REDUCED_MAX_LEFT boxes of the minimum width, not by the budget
 
     @property
     def budget_spent(self) -> bool:
-        return any(o.budget_spent for o in self.outcomes)
+        """The box budget ran out (a larger one may finish the proof)."""
+        return not self.stuck and any(o.budget_spent for o in self.outcomes)
 
     @property
     def complete(self) -> bool:
@@ -332,7 +337,8 @@ class ReducedCertificate:
             hi = np.max([o.left_high.max(axis=0) for _, o in left], axis=0)
             names = self.formulation.names[3:]
             where = ", ".join(f"{nm} in [{a:.4g}, {b:.4g}]" for nm, a, b in zip(names, lo, hi, strict=True))
-            why = ("the box budget ran out" if any(o.budget_spent for _, o in left) else
+            why = ("the box budget ran out" if self.budget_spent else
+                   ("stopped at " if self.stuck else "") +
                    "boxes at the minimum width: an eigenvalue crossing of the frozen system, a singular "
                    "critical point or a continuum")
             parts.append(f"{count} box(es) of joint angles neither excluded nor certified ({why}; {where})")
@@ -353,16 +359,17 @@ def certify_reduced(form: Formulation, *, max_boxes: int = MAX_BOXES) -> Reduced
     start = time.perf_counter()
     red = Reduced(form)
     low, high = form.joint_boxes()
-    thetas, sigmas, copies, undecided = [], [], 0, 0
+    thetas, sigmas, copies, undecided, stuck = [], [], 0, 0, False
     if red.m == 0:
         solved = [_zero_dimensional(red, sigma) for sigma in PERMUTATIONS]
         outcomes = [out for out, _ in solved]
         thetas = [theta for _, theta in solved]
         processed = sum(o.processed for o in outcomes)
     else:  # the six assignments share their eigen-enclosures: one branch and prune for all of them
-        outcomes, processed = shared_branch_and_prune(
-            red.enclose_all, len(PERMUTATIONS), low, high, max_boxes=max_boxes,
+        shared = shared_branch_and_prune(
+            red.enclose_all, len(PERMUTATIONS), low, high, max_boxes=max_boxes, max_left=REDUCED_MAX_LEFT,
             weights=red.sensitivity(low, high), min_width=REDUCED_MIN_WIDTH)
+        outcomes, processed, stuck = shared.outcomes, shared.processed, shared.stopped == "left"
         for v, sigma in enumerate(PERMUTATIONS):
             def enclose(X, sigma=sigma):
                 return red.enclose(X, sigma)
@@ -391,7 +398,7 @@ def certify_reduced(form: Formulation, *, max_boxes: int = MAX_BOXES) -> Reduced
     xs, turns = form.chart(states)
     proofs = prove_points(form, xs, turns)
     return ReducedCertificate(form, states, proofs, tuple(outcomes), len(theta), copies, undecided,
-                              processed, time.perf_counter() - start)
+                              processed, time.perf_counter() - start, stuck)
 
 
 def _zero_dimensional(red: Reduced, sigma) -> tuple[Outcome, np.ndarray]:
