@@ -134,8 +134,8 @@ def shared_branch_and_prune(enclose: Callable[[Ball], tuple[Ball, Ball]], varian
                             high: np.ndarray, *, min_width: float = KRAWCZYK_MIN_WIDTH,
                             max_boxes: int = MAX_BOXES, batch: int = BATCH,
                             keep: Callable[[np.ndarray, np.ndarray], np.ndarray] | None = None,
-                            weights: np.ndarray | None = None, max_left: int | None = None
-                            ) -> Shared:
+                            weights: np.ndarray | None = None, max_left: int | None = None,
+                            enclose_point: Callable[[Ball], tuple[Ball, Ball]] | None = None) -> Shared:
     """:func:`branch_and_prune` for ``variants`` systems F_v on one domain whose enclosures share their
     work: ``enclose(X)`` -> (F (B, V, n), J (B, V, n, n)), every F_v over each box at once.  A box carries
     the systems still open in it: each is excluded or certified on its own; what is left is contracted
@@ -144,7 +144,8 @@ def shared_branch_and_prune(enclose: Callable[[Ball], tuple[Ball, Ball]], varian
     more than the budget ``max_boxes`` has left (HOPELESS evaluations each: a box is evaluated, and
     those not excluded or certified at once have two children), and, with ``max_left``,
     once more boxes than that are left over at the minimum width — where no width decides, going on
-    only spends the budget (:class:`Shared` says why it stopped)."""
+    only spends the budget (:class:`Shared` says why it stopped).  ``enclose_point``: F (its J unused)
+    at the boxes' centres, when that is cheaper than ``enclose``."""
     low, high = np.atleast_2d(np.asarray(low, float)), np.atleast_2d(np.asarray(high, float))
     n, V = low.shape[1], variants
     scale = np.maximum(high.max(axis=0) - low.min(axis=0), TINY)  # widths are relative to the domain's
@@ -174,7 +175,7 @@ def shared_branch_and_prune(enclose: Callable[[Ball], tuple[Ball, Ball]], varian
         per += mask.sum(axis=0)
         X = Ball.from_bounds(lo, hi)
         FX, JX = enclosures(enclose, X)
-        Fy, _ = enclosures(enclose, Ball(X.mid))
+        Fy, _ = enclosures(enclose_point or enclose, Ball(X.mid))
         Xr = Ball(np.repeat(X.mid, V, axis=0), np.repeat(X.rad, V, axis=0))  # row b·V + v: box b, system v
         FXr, Fyr = FX.reshape(B * V, n), Fy.reshape(B * V, n)
         JXr = JX.reshape(B * V, n, n)

@@ -110,8 +110,8 @@ class TrigonometricM:
 
     def jet(self, theta, nums: Numbers, *, order: int = 2) -> Jet:
         """M, ∂M, ∂²M at the points or boxes θ (B, m) — a Jet of number type ``nums``.  A derivative in
-        θ_i takes only the terms that depend on θ_i (the others are constant in it).  ``order`` 0: M alone
-        (the derivatives' entries are zeros, not computed)."""
+        θ_i takes only the terms that depend on θ_i (the others are constant in it).  ``order`` 0: M alone,
+        1: M and ∂M (the derivatives not asked for are zeros, not computed)."""
         balls = nums.name == "balls"
         X = theta if balls else Ball(np.asarray(theta, float))
         B, m = X.shape
@@ -143,10 +143,13 @@ class TrigonometricM:
             g, H = Ball(np.zeros((B, m, 3, 3))), Ball(np.zeros((B, m, m, 3, 3)))
         else:
             g = stack([term_sum({i: 1}) for i in range(m)], axis=1)
-            pairs = {(i, k): term_sum({i: 2} if i == k else {i: 1, k: 1}) for i in range(m)
-                     for k in range(i, m)}
-            H = stack([stack([pairs[min(i, k), max(i, k)] for k in range(m)], axis=1) for i in range(m)],
-                      axis=1)
+            if order == 1:
+                H = Ball(np.zeros((B, m, m, 3, 3)))
+            else:
+                pairs = {(i, k): term_sum({i: 2} if i == k else {i: 1, k: 1}) for i in range(m)
+                         for k in range(i, m)}
+                H = stack([stack([pairs[min(i, k), max(i, k)] for k in range(m)], axis=1)
+                           for i in range(m)], axis=1)
         if balls:
             return Jet(value, g, H, nums)
         return Jet(value.mid, g.mid, H.mid, nums)

@@ -163,8 +163,8 @@ def _isolate(diag: Ball, off: np.ndarray, start: np.ndarray) -> tuple[np.ndarray
     return out_rho, out_u, done
 
 
-def eigen_enclosure(M: Ball, dM: Ball, d2M: Ball, Vh: np.ndarray, centre: Ball | None = None
-                    ) -> EigenEnclosure:
+def eigen_enclosure(M: Ball, dM: Ball, d2M: Ball, Vh: np.ndarray, centre: Ball | None = None, *,
+                    hessian: bool = True) -> EigenEnclosure:
     """λ_k, ∇λ_k, ∇²λ_k over each box (module docstring): M (B, 3, 3), dM (B, m, 3, 3), d2M (B, m, m, 3, 3)
     enclosures over the boxes, V̂ (B, 3, 3) floating eigenvectors (columns) of M at their midpoints,
     ``centre`` an enclosure of M at the midpoints (default: the boxes are points, M itself)."""
@@ -194,6 +194,9 @@ def eigen_enclosure(M: Ball, dM: Ball, d2M: Ball, Vh: np.ndarray, centre: Ball |
     P = Wb.T @ _rotate(dM, Vh, t) @ Wb  # (B, m, 3, 3): w_kᵀ ∂_i N w_l
     idx = np.arange(3)
     grad = Ball(P.mid[:, :, idx, idx], P.rad[:, :, idx, idx]).transpose((0, 2, 1))  # (B, 3, m)
+    if not hessian:  # ∇²λ not asked for: zeros, not computed
+        m = dM.shape[1]
+        return EigenEnclosure(values, grad, Ball(np.zeros((B, 3, m, m))), ok)
     Pp = W[:, None, None].T @ _rotate(d2M, Vh, t) @ W[:, None, None]  # (B, m, m, 3, 3)
     second = Ball(Pp.mid[..., idx, idx], Pp.rad[..., idx, idx])  # (B, m, m, 3)
     gaps = values[:, :, None] - values[:, None, :]  # λ_k − λ_l (B, 3, 3)
@@ -226,14 +229,15 @@ class Reduced:
         except NotTrigonometric:
             return None
 
-    def terms(self, X, nums) -> tuple[Jet, tuple]:
-        """(M, (S′, S″)): the jet of M and the springs' gradient and Hessian at the points or boxes X."""
+    def terms(self, X, nums, order: int = 2) -> tuple[Jet, tuple]:
+        """(M, (S′, S″)): the jet of M (to ``order``: the trigonometric expansion skips ∂²M for 1) and the
+        springs' gradient and Hessian at the points or boxes X."""
         trig = self.trigonometric
         if trig is None:
             M, S = self.form.joint_terms(X, nums)
             return M, (S.g, S.H)
         k, rest = self.form.springs
-        return trig.jet(X, nums), ((X - rest) * k, np.diag(k))
+        return trig.jet(X, nums, order=order), ((X - rest) * k, np.diag(k))
 
     def centre_matrix(self, X: Ball) -> Ball:
         """An enclosure of M alone (no derivatives) at the points X (B, m)."""
@@ -242,13 +246,14 @@ class Reduced:
             return self.form.joint_terms(X, BALLS)[0].v
         return trig.jet(X, BALLS, order=0).v
 
-    def _eigen(self, X: Ball) -> tuple[EigenEnclosure, Ball, Ball | np.ndarray]:
-        """The eigen-enclosure of M over the boxes X (B, m), and the springs' gradient and Hessian."""
-        M, (Sg, SH) = self.terms(X, BALLS)
+    def _eigen(self, X: Ball, hessian: bool = True) -> tuple[EigenEnclosure, Ball, Ball | np.ndarray]:
+        """The eigen-enclosure of M over the boxes X (B, m) (without ∇²λ unless ``hessian``), and the
+        springs' gradient and Hessian."""
+        M, (Sg, SH) = self.terms(X, BALLS, order=2 if hessian else 1)
         point = not np.any(X.rad)
         Mc = M.v if point else self.centre_matrix(Ball(X.mid))
         _, Vh = np.linalg.eigh(Mc.mid)
-        return eigen_enclosure(M.v, M.g, M.H, Vh, None if point else Mc), Sg, SH
+        return eigen_enclosure(M.v, M.g, M.H, Vh, None if point else Mc, hessian=hessian), Sg, SH
 
     @staticmethod
     def _unknown(F: Ball, J: Ball, bad: np.ndarray) -> tuple[Ball, Ball]:
@@ -268,10 +273,11 @@ class Reduced:
         J = (eig.hessian * kappa[None, :, None, None]).sum(axis=1) + SH
         return self._unknown(F, J, ~eig.ok)
 
-    def enclose_all(self, X: Ball) -> tuple[Ball, Ball]:
+    def enclose_all(self, X: Ball, jacobian: bool = True) -> tuple[Ball, Ball]:
         """(F_σ(X), ∇F_σ(X)) (B, 6, m), (B, 6, m, m) for the six σ of PERMUTATIONS at once: the
-        eigen-enclosure is computed once."""
-        eig, Sg, SH = self._eigen(X)
+        eigen-enclosure is computed once.  Without ``jacobian`` (the branch and prune's F at the boxes'
+        centres) ∇F is not computed: its entries are then meaningless zeros."""
+        eig, Sg, SH = self._eigen(X, hessian=jacobian)
         kappa = np.stack([weights(sigma) for sigma in PERMUTATIONS])  # (6, 3)
         F = (eig.gradient[:, None] * kappa[None, :, :, None]).sum(axis=2) + Sg[:, None]
         J = (eig.hessian[:, None] * kappa[None, :, :, None, None]).sum(axis=2) + (
@@ -368,6 +374,7 @@ def certify_reduced(form: Formulation, *, max_boxes: int = MAX_BOXES) -> Reduced
     else:  # the six assignments share their eigen-enclosures: one branch and prune for all of them
         shared = shared_branch_and_prune(
             red.enclose_all, len(PERMUTATIONS), low, high, max_boxes=max_boxes, max_left=REDUCED_MAX_LEFT,
+            enclose_point=lambda X: red.enclose_all(X, jacobian=False),
             weights=red.sensitivity(low, high), min_width=REDUCED_MIN_WIDTH)
         outcomes, processed, stuck = shared.outcomes, shared.processed, shared.stopped == "left"
         for v, sigma in enumerate(PERMUTATIONS):
