@@ -33,6 +33,19 @@ def _system(seed: int, hinges: int, universal: bool, springs: bool) -> tuple[dic
     return cfg, System.from_config(parse_config(cfg))
 
 
+def _central(f, x: np.ndarray, directions: np.ndarray) -> np.ndarray:
+    """Central differences (step 1e-6) of f at the points x along each of ``directions``, stacked last."""
+    h = 1e-6
+    return np.stack([(f(x + e) - f(x - e)) / (2 * h) for e in directions * h], axis=-1)
+
+
+def _differences(mech: Mechanism, form: Formulation, x: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """Central differences of the model's own V (N, n) and of the formulation's F (N, n, n)."""
+    eye = np.eye(form.n)
+    return (_central(lambda y: mech.potential(form.state(y)), x, eye),
+            _central(lambda y: form.f_and_jacobian(y)[0], x, eye))
+
+
 @pytest.mark.parametrize(("seed", "hinges", "universal"), [(0, 1, False), (1, 2, True)])
 def test_jets_are_the_model_potential_and_its_derivatives(seed: int, hinges: int, universal: bool) -> None:
     _, system = _system(seed, hinges, universal, True)
@@ -42,12 +55,7 @@ def test_jets_are_the_model_potential_and_its_derivatives(seed: int, hinges: int
     x = rng.uniform(-1.0, 1.0, (6, form.n)) * np.r_[np.full(3, 0.5), np.full(form.n - 3, 2.5)]  # |v| < 1
     V, F, J = form.potential(x)
     assert np.allclose(V, mech.potential(form.state(x)), rtol=0, atol=1e-13)  # the model's own V
-    h = 1e-6
-    eye = np.eye(form.n) * h
-    dV = np.stack([(mech.potential(form.state(x + e)) - mech.potential(form.state(x - e))) / (2 * h)
-                   for e in eye], axis=1)
-    dF = np.stack([(form.f_and_jacobian(x + e)[0] - form.f_and_jacobian(x - e)[0]) / (2 * h) for e in eye],
-                  axis=2)
+    dV, dF = _differences(mech, form, x)
     assert np.max(np.abs(F - dV)) < 1e-7 * max(1.0, np.abs(F).max())
     assert np.max(np.abs(J - dF)) < 1e-7 * max(1.0, np.abs(J).max())
     assert np.max(np.abs(J - np.swapaxes(J, 1, 2))) < 1e-12 * np.abs(J).max()
@@ -253,12 +261,7 @@ def test_ball_jets_are_the_model_potential_in_every_chart_and_enclose_their_boxe
     V, F, J = form.potential(x)
     states = form.state(x)
     assert np.allclose(V, mech.potential(states), rtol=0, atol=1e-12)  # the model's V, springs and all
-    h = 1e-6
-    eye = np.eye(form.n) * h
-    dV = np.stack([(mech.potential(form.state(x + e)) - mech.potential(form.state(x - e))) / (2 * h)
-                   for e in eye], axis=1)
-    dF = np.stack([(form.f_and_jacobian(x + e)[0] - form.f_and_jacobian(x - e)[0]) / (2 * h) for e in eye],
-                  axis=2)
+    dV, dF = _differences(mech, form, x)
     assert np.max(np.abs(F - dV)) < 1e-7 * max(1.0, np.abs(F).max())
     assert np.max(np.abs(J - dF)) < 1e-7 * max(1.0, np.abs(J).max())
     # boxes of every chart: the enclosures hold the values at points inside
@@ -451,10 +454,7 @@ def test_sign_images_are_distinct_proven_points() -> None:
 def _gravity_torques(mech: Mechanism, form: Formulation, x: np.ndarray) -> np.ndarray:
     """∂U/∂θ (N, m) by central differences of the model's own V, less the springs' k (θ − rest)."""
     k, rest = form.springs
-    h = 1e-6
-    eye = np.eye(form.n)[3:] * h
-    dV = np.stack([(mech.potential(form.state(x + e)) - mech.potential(form.state(x - e))) / (2 * h)
-                   for e in eye], axis=1)
+    dV = _central(lambda y: mech.potential(form.state(y)), x, np.eye(form.n)[3:])
     return dV - k * (x[:, 3:] - rest)
 
 
