@@ -8,6 +8,7 @@ from pathlib import Path
 
 import numpy as np
 import pytest
+import yaml
 from hypothesis import HealthCheck, example, given, settings
 from hypothesis import strategies as st
 from oracles.newton import newton_critical_points
@@ -406,6 +407,24 @@ def test_a_body_attached_at_its_centre_is_decoupled_exactly():
     assert res.complete and len(res.rotations) == 24 * 24  # bus alone (3.1) x sensor alone (3.1)
     assert any("attached at its CM" in n for n in res.notes)
     assert relative_residual(system, res.rotations).max() < 1e-10
+
+
+def test_two_nearby_roots_next_to_a_pitchfork_are_not_confused():
+    """1e-4 beside the pitchfork of paper-3.6 (j1's point y = 1.8208679…) two real solutions lie 6e-3
+    apart; paths heading for them used to stop early ("settled") near t = 1 and Newton then chose the
+    wrong root of the pair, in every re-track and every bent parameter path: the parameter homotopy was
+    never clean and each solve there fell back to total degree.  Re-tracking without the early stop
+    finds both; the set is total degree's."""
+    text = (CONFIGS / "paper-3.6-all-branches.yaml").read_text()
+    assert "[[4, 2, 0]" in text
+    system = System.from_config(parse_config(yaml.safe_load(text.replace("[[4, 2, 0]", "[[4, 1.82076792, 0]"))))
+    res = spatial_equilibria(system, method="parameter")
+    assert res.complete, res.diagnostics
+    assert not any("path jumping" in n or "not clean" in n for n in res.notes), res.notes
+    td = spatial_equilibria(system, method="total-degree")
+    assert len(res.rotations) == len(td.rotations) == 408  # tuples, the planar ones among them
+    ours, theirs = features(system, res.rotations), features(system, td.rotations)
+    assert np.abs(ours[:, None] - theirs[None]).max(axis=2).min(axis=1).max() < 1e-9
 
 
 @pytest.mark.slow

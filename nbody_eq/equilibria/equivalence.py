@@ -260,7 +260,7 @@ def _torques_ld(A: np.ndarray, R: np.ndarray, n: int) -> tuple[np.ndarray, np.nd
     u2, u3 = R[:, :, 1, :], R[:, :, 2, :]
     w2 = (u2.reshape(len(R), 3 * n) @ A).reshape(u2.shape)
     w3 = (u3.reshape(len(R), 3 * n) @ A).reshape(u3.shape)
-    tau = np.cross(u2, w2) - 3.0 * np.cross(u3, w3)
+    tau = so3.cross(u2, w2) - 3.0 * so3.cross(u3, w3)
     scale = np.sqrt(np.einsum("mix,mix->mi", w2, w2)) + 3.0 * np.sqrt(np.einsum("mix,mix->mi", w3, w3))
     return tau.reshape(len(R), 3 * n), scale.max(axis=1)
 

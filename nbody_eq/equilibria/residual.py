@@ -8,7 +8,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from nbody_eq.model import System
+from nbody_eq.model import System, so3
 from nbody_eq.tolerances import RESIDUAL_TOL
 
 
@@ -61,7 +61,7 @@ def _torques_and_scale(system: System, rotations: np.ndarray) -> tuple[np.ndarra
     w2 = (u2.reshape(*lead, 3 * system.n) @ system.A).reshape(u2.shape)  # A is symmetric
     w3 = (u3.reshape(*lead, 3 * system.n) @ system.A).reshape(u3.shape)
     scale = np.linalg.norm(w2, axis=-1) + 3.0 * np.linalg.norm(w3, axis=-1)
-    return np.cross(u2, w2) - 3.0 * np.cross(u3, w3), scale
+    return so3.cross(u2, w2) - 3.0 * so3.cross(u3, w3), scale
 
 
 def relative_residual(system: System, rotations: np.ndarray) -> np.ndarray:

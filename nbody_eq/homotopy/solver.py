@@ -30,7 +30,9 @@ x_0, Gauss–Newton on singular ends and Cauchy loops; see :mod:`nbody_eq.homoto
 
 *Re-tracking and restarts.*  Regular endpoints reached by two paths (x_p = g x_q for a group element
 g: a path jumped) and failed paths are re-tracked with the *same* homotopy and tighter step control
-(the start -> end bijection is a property of one homotopy), and if problems remain the whole run is
+(the start -> end bijection is a property of one homotopy), tracked all the way to t = 1 (no early
+hand-over of a settled path to Newton at t = 1, which beside two nearby roots may pick the other
+one), and if problems remain the whole run is
 repeated with a new γ (or a new bent parameter path) and chart; regular solutions are merged over runs,
 the certificate (:class:`~nbody_eq.homotopy.certificate.Certificate`) is that of the best run.
 
@@ -172,8 +174,10 @@ def _run(system: QuadricSystem, start, starts: np.ndarray, order: int, rng, atte
         # re-track with the same homotopy and tighter steps (the bijection start -> end is per homotopy)
         retracked += bad.size
         shrink = opts.retrack_shrink ** (rnd + 1)
+        # ... and no early stop near t = 1: a path that settled there on the way to one of two nearby
+        # roots may have been handed to the endgame's Newton in the other one's basin
         tighter = opts.replace(h0=opts.h0 / shrink, h_max=opts.h_max / shrink,
-                               newton_tol=opts.retrack_newton_tol)
+                               newton_tol=opts.retrack_newton_tol, endgame_stop=0.0)
         ch2 = np.tile(a, (bad.size, 1))
         tr2 = _track_chunked(hom, X0[bad], ch2, tighter, progress, f"attempt {attempt} re-track")
         labels[bad], xs[bad] = classify(hom, system, tr2, ch2, opts)

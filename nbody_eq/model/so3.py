@@ -18,7 +18,8 @@ import numpy as np
 
 from nbody_eq.tolerances import ROTATION_TOL, SO3_SERIES_CUTOFF
 
-__all__ = ["angle_between", "exp", "is_rotation", "log", "nearest_rotation", "rodrigues", "skew", "vee"]
+__all__ = ["angle_between", "cross", "exp", "is_rotation", "log", "nearest_rotation", "rodrigues", "skew",
+           "vee"]
 
 
 def skew(v: np.ndarray) -> np.ndarray:
@@ -50,6 +51,32 @@ def skew(v: np.ndarray) -> np.ndarray:
     T[..., 0, 1], T[..., 0, 2], T[..., 1, 2] = -v[..., 2], v[..., 1], -v[..., 0]
     T[..., 1, 0], T[..., 2, 0], T[..., 2, 1] = v[..., 2], -v[..., 1], v[..., 0]
     return T
+
+
+def cross(a: np.ndarray, b: np.ndarray) -> np.ndarray:
+    """a × b over the last axis of (..., 3) arrays (broadcast; the dtype is kept): ``np.cross`` without
+    its per-call overhead (moving axes), which dominates for the small batches of a continuation.
+
+    Parameters
+    ----------
+    a, b : (..., 3) ndarray
+        Vectors.
+
+    Returns
+    -------
+    (..., 3) ndarray
+        Their cross products.
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> from nbody_eq.model import so3
+    >>> so3.cross(np.array([1.0, 0.0, 0.0]), np.array([0.0, 1.0, 0.0]))
+    array([0., 0., 1.])
+    """
+    a1, a2, a3 = a[..., 0], a[..., 1], a[..., 2]
+    b1, b2, b3 = b[..., 0], b[..., 1], b[..., 2]
+    return np.stack([a2 * b3 - a3 * b2, a3 * b1 - a1 * b3, a1 * b2 - a2 * b1], axis=-1)
 
 
 def vee(K: np.ndarray) -> np.ndarray:
