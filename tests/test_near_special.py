@@ -13,6 +13,7 @@ from nbody_eq.equilibria.enumerate import solve_system
 from nbody_eq.equilibria.equivalence import (
     attitude_accuracy,
     equivalence_classes,
+    features,
     refine_tuples,
     torque_jacobian,
 )
@@ -105,3 +106,44 @@ def test_unresolvable_pair_is_a_diagnostic_not_a_merge(monkeypatch):
     merged = equivalence_classes(system, np.concatenate([R, near]))
     assert merged.labels.tolist() == [0, 1]
     assert merged.diagnostics and "may be one equilibrium or two" in merged.diagnostics[0]
+
+
+PAPER_36 = (CONFIGS / "paper-3.6-all-branches.yaml").read_text()
+
+
+def beside_the_fold(y: float) -> System:
+    """§3.6 with joint j1's point at (4, y, 0): a fold of planar-x2x3 equilibria at y = 0.66967…"""
+    return System.from_config(parse_yaml(PAPER_36.replace("[[4, 2, 0]", f"[[4, {y!r}, 0]")))
+
+
+def test_copies_off_the_rotation_group_by_round_off_refine_onto_one_equilibrium():
+    """Newton by right factors exp(ψ̃) keeps a start's defect |RᵀR − E|; beside a fold (σ_min of the
+    torque Jacobian 3e-3) a defect of 1e-16 moves the residual's zero by ~4e-14, which kept two copies
+    of one equilibrium (from the planar and the spatial solver) apart.  Refinement works on rotations."""
+    system = beside_the_fold(0.669775).canonical
+    result = solve_system(system, stability=False, families=("planar-x2x3",))
+    R = np.array([e.rotations for e in result.equilibria])
+    sv = np.linalg.svd(torque_jacobian(system, R), compute_uv=False)
+    worst = int(np.argmin(sv[:, -1] / sv[:, 0]))
+    R = R[worst:worst + 1]
+    assert sv[worst, -1] / sv[worst, 0] < 0.05  # the ill-conditioned one
+    skewed = R @ (np.eye(3) + 1e-15 * np.array([[1.0, 0.3, 0.0], [0.3, -1.0, 0.2], [0.0, 0.2, 0.5]]))
+    assert np.abs(np.swapaxes(skewed, -1, -2) @ skewed - np.eye(3)).max() > 1e-15
+    refined, acc = refine_tuples(system, np.concatenate([R, skewed]))
+    f = features(system, refined)
+    # before: 1.1e-13 apart, beyond MERGE_FACTOR x the accuracies (2.8e-14): two classes
+    assert np.abs(f[0] - f[1]).max() <= acc.sum()
+
+
+def test_one_class_per_equilibrium_beside_a_fold():
+    """Beside the fold the planar and the spatial solver each find the same 56 planar-x2x3 tuples; the
+    union used to count 8 of them twice at some parameters (416 or 412 classes) and not at others (408):
+    a count that flickered from solve to solve.  Every value past the fold has 408, each class once."""
+    counts = []
+    for y in (0.6697, 0.669775, 0.669875605):
+        result = solve_system(beside_the_fold(y), stability=False)
+        assert result.complete_searched
+        counts.append(len(result.equilibria))
+        planar = [e for e in result.equilibria if "planar-x2x3" in e.families]
+        assert len(planar) == 56 and not any(e.branch == "spatial" for e in planar)
+    assert counts == [408, 408, 408]

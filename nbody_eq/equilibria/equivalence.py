@@ -294,7 +294,7 @@ def refine_tuples(system: System, rotations: np.ndarray, iters: int = 3) -> tupl
     if m == 0:
         return R.copy(), np.zeros(0)
     A = system.A.astype(np.longdouble)
-    X = R.astype(np.longdouble)
+    X = _orthonormal(R.astype(np.longdouble))
     eps_ld = float(np.finfo(np.longdouble).eps)
     acc = np.zeros(m)
     for k in range(iters + 1):
@@ -309,8 +309,21 @@ def refine_tuples(system: System, rotations: np.ndarray, iters: int = 3) -> tupl
             noise = 4.0 * np.sqrt(n) * eps_ld * scale.astype(float) / smallest
             acc = np.abs(step).max(axis=1) + noise + 4.0 * EPS
             break
-        X = X @ so3.exp(step.reshape(m, n, 3).astype(np.longdouble))
+        X = _orthonormal(X @ so3.exp(step.reshape(m, n, 3).astype(np.longdouble)))
     return X.astype(float), acc
+
+
+def _orthonormal(X: np.ndarray) -> np.ndarray:
+    """The rotations nearest to nearly orthogonal matrices (..., 3, 3), in their dtype: two steps of the
+    Newton–Schulz polar iteration X <- X (3E − XᵀX) / 2, each squaring the defect |XᵀX − E| (round-off of
+    double, 1e-16, is below extended precision after two).  Newton on (2.3-1) by right factors exp(ψ̃)
+    keeps whatever defect its start has, and a zero of the residual among matrices 1e-16 off SO(3) lies
+    1e-16 / σ_min away from the equilibrium: 4e-14 beside a fold (σ_min 3e-3), enough to keep two copies
+    of one equilibrium apart."""
+    E = np.eye(3, dtype=X.dtype)
+    for _ in range(2):
+        X = 0.5 * X @ (3.0 * E - np.swapaxes(X, -1, -2) @ X)
+    return X
 
 
 def attitude_accuracy(system: System, rotations: np.ndarray, chunk: int = 2048) -> np.ndarray:
