@@ -98,6 +98,36 @@ def test_item1_progress_reports_every_bisection_step(pitchfork):
 
 
 @pytest.mark.slow
+def test_item1_the_last_bisection_trials_do_not_halve_their_steps_five_times(monkeypatch):
+    """Where continuation locates the change at paper-3.3's symmetric configuration (branches running
+    into one another at the sample), a trial as narrow as the width aimed at is no longer split into 32
+    sub-steps: 28 Newton corrections in all instead of 89 (counted, not timed), the same event."""
+    from nbody_eq.sweep import track
+
+    corrections = [0]
+    inside = [False]
+    plain_correct, plain_where = track.correct, ev._where
+
+    def correct(*args, **kwargs):
+        corrections[0] += inside[0]
+        return plain_correct(*args, **kwargs)
+
+    def where(*args, **kwargs):
+        inside[0] = True
+        try:
+            return plain_where(*args, **kwargs)
+        finally:
+            inside[0] = False
+
+    monkeypatch.setattr(track, "correct", correct)
+    monkeypatch.setattr(ev, "_where", where)
+    result = run_sweep(make_sweep(P33, ["joints.j1.points[0][1]=0:0.05:2"], Settings()))
+    (e,) = result.events
+    assert e.confirmed and e.parameter == 0.0 and (e.below.total, e.above.total) == (48, 144)
+    assert 0 < corrections[0] <= 45
+
+
+@pytest.mark.slow
 def test_item1_no_event_is_confirmed_by_an_incomplete_solve(monkeypatch):
     """Every solve inside the gap is incomplete: the event is found but cannot be confirmed, and its
     note says why and what to do (on main: 'confirmed yes' next to 'bisection stopped … incomplete')."""

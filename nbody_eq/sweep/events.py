@@ -32,7 +32,7 @@ import numpy as np
 from nbody_eq.sweep import track
 from nbody_eq.sweep.records import Counts, Event, SampleRecord
 from nbody_eq.sweep.tasks import Problem, Solution, solve_values
-from nbody_eq.sweep.tolerances import BRACKET_SLACK
+from nbody_eq.sweep.tolerances import BRACKET_SLACK, MAX_HALVINGS
 
 MAX_SPLITS = 6  # nested bisections when a bracket holds several events (full-solve bisection)
 MAX_BISECTIONS = 60
@@ -192,7 +192,10 @@ def _ending(build, sol: Solution, p0: float, other: Solution, p1: float) -> np.n
 
 def _where(build, R: np.ndarray, alive: float, dead: float, tol: float, step: _Steps) -> list[tuple]:
     """Bisect where the branches ``R`` (alive at ``alive``) end on the way to ``dead``: a list of
-    (last parameter reached, first parameter not reached, number of branches)."""
+    (last parameter reached, first parameter not reached, number of branches).  A trial's failed step is
+    halved down to about ``tol`` (at most MAX_HALVINGS times): a trial that cannot reach its parameter
+    by steps of that size counts as not reaching it (finer steps would only cost time: the last
+    trials are themselves no wider than ``tol``)."""
     out = []
     stack = [(track.Branches.start(build(alive), R), alive, dead)]
     while stack:
@@ -200,7 +203,8 @@ def _where(build, R: np.ndarray, alive: float, dead: float, tol: float, step: _S
         while abs(d - a) > tol:
             mid = 0.5 * (a + d)
             step(min(a, d), max(a, d))
-            new, keep = track.follow(br, a, mid, build, strict=True)
+            halvings = int(np.clip(np.floor(np.log2(abs(mid - a) / tol)), 1, MAX_HALVINGS))
+            new, keep = track.follow(br, a, mid, build, strict=True, halvings=halvings)
             if len(keep) == 0:
                 d = mid
                 continue
