@@ -484,14 +484,10 @@ class Branches:
 
 @dataclass(frozen=True)
 class StepFailure:
-    """Why a step could not be accepted, for which branches, and where: the last sub-step tried (after
-    the halvings) ran from ``reached`` (where the branches returned with the failure are) to
-    ``failed_at`` — the lost branches end in between, as far as continuation can tell."""
+    """Why a step could not be accepted, for which branches."""
 
     lost: np.ndarray  # indices of the branches that failed
     reason: str
-    reached: float = float("nan")
-    failed_at: float = float("nan")
 
 
 def _check(
@@ -590,7 +586,7 @@ def advance(
         "Newton" in r or "turned" in r or "ran into" in r for r in reasons
     )
     if depth >= MAX_HALVINGS or (structural and depth >= 1):  # halving cannot undo a change of index
-        return old, StepFailure(np.flatnonzero(fail), "; ".join(reasons), p_from, p_to)
+        return old, StepFailure(np.flatnonzero(fail), "; ".join(reasons))
     mid = 0.5 * (p_from + p_to)
     half, failure = advance(old, p_from, mid, build, depth + 1, strict=strict)
     if failure is not None:
