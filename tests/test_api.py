@@ -86,6 +86,7 @@ def test_analyse_explains_one_equilibrium():
     assert len(report.gamma_eigenvalues) == 3 * system.n
 
 
+@pytest.mark.slow
 def test_the_library_does_not_import_click():
     code = ("import sys, nbody_eq as n; r = n.solve(n.load_system('configs/paper-3.3.yaml')); "
             "n.analyse(r.system, r.equilibria[0]); print('click' in sys.modules)")

@@ -166,6 +166,7 @@ def test_every_point_of_the_search_and_of_the_oracle_is_proven(seed: int, hinges
     assert prove_points(Formulation.of(Mechanism(system.canonical)), theirs_x).proven.all()
 
 
+@pytest.mark.slow
 def test_the_solve_carries_a_krawczyk_certificate_per_equilibrium() -> None:
     _, system = _system(1, 1, False, True)
     result = solve(system, stability=False)
@@ -304,6 +305,7 @@ def test_every_ball_jointed_point_of_the_search_and_of_the_oracle_is_proven(stif
     assert prove_points(mine, *mine.chart(mech.state_from_attitudes(R))).proven.all()
 
 
+@pytest.mark.slow
 def test_one_critical_point_in_two_ball_charts_is_identified_as_one() -> None:
     from nbody_eq.equilibria.as_built import _aligned_roots, newton
     from nbody_eq.equilibria.as_built_certificate import _copies, copy_images
@@ -338,6 +340,7 @@ def test_one_critical_point_in_two_ball_charts_is_identified_as_one() -> None:
     assert (2, 0) in hits and not any(i == 1 or j == 1 for j, i in hits)
 
 
+@pytest.mark.slow
 def test_branch_and_prune_runs_over_every_ball_chart_and_names_what_is_left() -> None:
     from nbody_eq.equilibria.as_built_certificate import BALL_CHART_STRIDE, certify
 

@@ -69,6 +69,7 @@ def test_a_ball_joint_equilibrium_built_in_stays_one(seed: int, kind: str) -> No
         assert any(np.max(np.abs(e.rotations - E)) < 1e-7 for e in listed)
 
 
+@pytest.mark.slow
 def test_the_solve_reports_its_model_and_its_proof_of_completeness() -> None:
     cfg = {"bodies": [{"name": "bus", "mass": 10, "inertia": [3, 4, 5]},
                       {"name": "panel", "mass": 1, "inertia": [0.2, 1.0, 1.1]}],

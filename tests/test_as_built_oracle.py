@@ -211,6 +211,7 @@ def scan_one_hinge(mech: AsBuilt, grid: int = 2000) -> list[float]:
     return roots
 
 
+@pytest.mark.slow
 def test_newton_finds_what_a_scan_of_the_rigid_body_reduction_finds_on_one_hinge():
     rng = np.random.default_rng(24)
     mech = AsBuilt(random_config(rng, ["hinge"]))
@@ -226,6 +227,7 @@ def test_newton_finds_what_a_scan_of_the_rigid_body_reduction_finds_on_one_hinge
 
 
 # ----------------------------------------------------------------------------------------- motion
+@pytest.mark.slow
 def test_jacobi_integral_is_conserved_and_dampers_dissipate_it():
     cfg = {"bodies": [{"name": "bus", "mass": 4.0, "shape": {"box": [1.0, 1.2, 0.8]}},
                       {"name": "panel", "mass": 1.0, "shape": {"box": [2.0, 1.0, 0.1]}}],

@@ -31,6 +31,7 @@ def write(tmp_path, cfg: dict, name: str = "panel.yaml"):
     return path
 
 
+@pytest.mark.slow
 def test_json_and_table_carry_the_joints(tmp_path) -> None:
     from nbody_eq.render.tables import solve_table
 
@@ -77,6 +78,7 @@ def test_sweep_over_rest_and_stiffness(tmp_path, vary: str) -> None:
     assert all(s["complete"] is True for s in doc["samples"])
 
 
+@pytest.mark.slow
 def test_a_sweep_passes_its_proof_budget_to_every_sample(tmp_path) -> None:
     """--proof-budget reaches each sample's solve: one box cannot prove the panel preloaded to 20° or 40°
     complete (at 0° it can: one zero per assignment), so every sample is incomplete (exit 1), the

@@ -84,6 +84,7 @@ def test_invalid_beats_gate_beats_incomplete(designs):
     assert run("solve", designs, "--require", "stable").exit_code == 3
 
 
+@pytest.mark.slow
 def test_jobs_give_byte_identical_json(designs):
     one = run("solve", designs, "--format", "json", "--jobs", "1", spatial=True)
     two = run("solve", designs, "--format", "json", "--jobs", "2", spatial=True)
@@ -91,6 +92,7 @@ def test_jobs_give_byte_identical_json(designs):
     assert one.stdout == two.stdout
 
 
+@pytest.mark.slow
 def test_batch_formats_agree(designs):
     doc = documents.loads(run("solve", designs, "--format", "json").stdout)
     rows = list(csv.DictReader(io.StringIO(run("solve", designs, "--format", "csv").stdout)))

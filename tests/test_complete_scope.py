@@ -71,6 +71,7 @@ def test_skip_spatial_on_a_two_body_file_is_not_complete():
     assert skipped_plane.exit_code == 3 and "planar-x2x3 equilibria were not searched" in skipped_plane.stderr
 
 
+@pytest.mark.slow
 def test_four_bodies_are_never_complete(chain4):
     code, doc, _ = solved(chain4, "--spatial")
     assert spatial_scope(doc) == {"family": "spatial", "searched": False,
@@ -83,6 +84,7 @@ def test_four_bodies_are_never_complete(chain4):
     assert end["incompleteness"] == "incomplete: the 3-D equilibria were not searched (n = 4 > 3 bodies)"
 
 
+@pytest.mark.slow
 def test_a_batch_says_complete_per_file(chain4, tmp_path):
     for path in (ONE, THREE, chain4):
         shutil.copy(path, tmp_path / path.name)

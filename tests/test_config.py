@@ -135,6 +135,7 @@ def _mutations():
     return st.tuples(st.just(base), paths, scalars)
 
 
+@pytest.mark.slow
 @settings(max_examples=150, deadline=None, suppress_health_check=[HealthCheck.too_slow])
 @given(_mutations())
 def test_mutated_configs_never_raise_anything_but_config_error(case):

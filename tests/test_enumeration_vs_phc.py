@@ -177,6 +177,7 @@ def test_seed_makes_runs_reproducible():
     assert len(c.equilibria) == len(a.equilibria)
 
 
+@pytest.mark.slow
 def test_trees_go_through_the_general_solver():
     rng = np.random.default_rng(5)
     system = random_system(rng, 4, planar=True, chain=False)

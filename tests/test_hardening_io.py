@@ -304,6 +304,7 @@ def _counts(doc: dict) -> tuple:
     return doc["system"]["name"], doc["total"], [e["id"] for e in doc["equilibria"]]
 
 
+@pytest.mark.slow
 def test_item7_stdin_in_a_parallel_batch_is_read(tmp_path):
     other = CONFIGS / "paper-3.3.yaml"
     proc = cli("solve", "-", other, "--jobs", "2", "--no-spatial", "--format", "json", "-q",

@@ -6,6 +6,8 @@ import ast
 from functools import cache, lru_cache
 from pathlib import Path
 
+import pytest
+
 PACKAGE = Path(__file__).parent.parent / "nbody_eq"
 ENTRY_POINTS = {"__main__.py"}  # ``python -m nbody_eq`` runs the command line: it is above cli/
 
@@ -57,6 +59,7 @@ def _package_sources() -> dict[str, str]:
     return {_relative(p): p.read_text() for p in _modules()}
 
 
+@pytest.mark.slow
 def test_no_module_outside_cli_imports_cli():
     assert upward_imports(_package_sources()) == []
 

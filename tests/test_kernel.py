@@ -220,6 +220,7 @@ def test_help_validate_and_a_small_solve_import_neither_numba_nor_scipy_sparse()
     assert _run(code).split("\n") == ["[]", "[]"]
 
 
+@pytest.mark.slow
 @numba_only
 def test_a_second_process_reuses_the_compiled_code_from_the_disk_cache():
     code = ("from nbody_eq.homotopy import kernel\n"
@@ -280,6 +281,7 @@ def test_planar_parameter_path_runs_from_the_member_to_the_target():
     assert len(C) == 3 and np.abs(C[2]).max() > 0.1  # a restart bends the path
 
 
+@pytest.mark.slow
 @numba_only
 def test_planar_parameter_homotopy_equals_total_degree_with_fewer_steps():
     """n = 5: the same real and complex solutions and the same path accounting in meaning (4^n start

@@ -72,6 +72,7 @@ def test_sign_patterns_refuse_astronomic_counts():
         sign_patterns(63)
 
 
+@pytest.mark.slow
 def test_collinear_is_capped_by_the_budget():
     """14 bodies: 98304 collinear classes (was 223 s, 3.7 GB, a 417 MB JSON); the count is taken pattern
     by pattern and the family refused once it passes the budget."""

@@ -69,6 +69,7 @@ def test_item4_solve_json_file_is_the_compact_document(tmp_path):
                for e in documents.unpack(doc)["equilibria"])
 
 
+@pytest.mark.slow
 def test_item4_table_fits_the_width_and_wide_prints_everything():
     _, result = solved("hinged-panels")
     doc = documents.solve_dict(result)

@@ -91,6 +91,7 @@ def test_plot_png_has_size_and_content(tmp_path):
     assert w > 2 * h  # three projections side by side
 
 
+@pytest.mark.slow
 def test_plot_svg(tmp_path):
     out = tmp_path / "e1.svg"
     res = run(plot, PAPER_36, "-e", "1", "-o", out)  # '1' names E0001
@@ -175,6 +176,7 @@ def _band_pixels(rgb):
     return int(np.sum(np.abs(rgb - band).max(axis=2) < 0.04))
 
 
+@pytest.mark.slow
 def test_shell_plot_with_friction_band(tmp_path):
     out = tmp_path / "v.png"
     res = run(shell, *SPHERE, *FRICTION, "--plot", out)

@@ -357,6 +357,7 @@ def test_macro_reduces_to_homogeneous(name):
     assert errors[2] < 1e-8
 
 
+@pytest.mark.slow
 def test_macro_sphere_closed_forms_equal_general_macro():
     RK, Rp = 2.0, 5.0
     field = planet_with_surface_gravity(Rp)

@@ -256,6 +256,7 @@ def test_plot_data_is_dense_and_marks_limits_and_target():
     assert data["target"] == ("omega", 8.0) and data["intervals"]
 
 
+@pytest.mark.slow
 def test_plot_svg_labels(tmp_path):
     pytest.importorskip("matplotlib")
     out = tmp_path / "w.svg"

@@ -409,6 +409,7 @@ def test_a_body_attached_at_its_centre_is_decoupled_exactly():
     assert relative_residual(system, res.rotations).max() < 1e-10
 
 
+@pytest.mark.slow
 def test_two_nearby_roots_next_to_a_pitchfork_are_not_confused():
     """1e-4 beside the pitchfork of paper-3.6 (j1's point y = 1.8208679…) two real solutions lie 6e-3
     apart; paths heading for them used to stop early ("settled") near t = 1 and Newton then chose the

@@ -143,6 +143,7 @@ def test_no_gyroscopic_class_for_3_4_2():
     assert Counter(r.verdict for r in res) == {"stable": 4, "unstable": 20}
 
 
+@pytest.mark.slow
 def test_debra_delp_region_boundary():
     """Moments along x1, x2, x3 with I11 > I33 > I22: gyroscopic iff 1 + 3kR + kR kY > 4 sqrt(kR kY)."""
     rng = np.random.default_rng(7)

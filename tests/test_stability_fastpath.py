@@ -106,6 +106,7 @@ def test_parts_are_the_linearisation_and_the_zeros_exact(workloads):
 
 
 # ------------------------------------------------------------------------------------------- verdicts
+@pytest.mark.slow
 def test_fast_path_gives_the_general_paths_verdicts(workloads):
     """Every verdict field of the fast path equals the general path's (floats to round-off)."""
     seen = set()

@@ -69,6 +69,7 @@ def test_36_the_files_sample_reproduces_solve_exactly(sweep36):
     assert sample_counts(sample) == direct
 
 
+@pytest.mark.slow
 def test_36_counts_change_only_at_events_confirmed_by_solves_either_side(sweep36):
     samples, events = sweep36["samples"], sweep36["events"]
     changes = [(a["index"], b["index"]) for a, b in zip(samples, samples[1:], strict=False)
@@ -84,6 +85,7 @@ def test_36_counts_change_only_at_events_confirmed_by_solves_either_side(sweep36
         assert signature(direct) == signature(sample_counts(side)), x
 
 
+@pytest.mark.slow
 def test_36_tracked_samples_are_certified_and_say_by_whom(sweep36):
     tracked = [s for s in sweep36["samples"] if s["method"] == "tracked"]
     assert tracked, "nothing was tracked: the test would prove nothing"
@@ -96,6 +98,7 @@ def test_36_tracked_samples_are_certified_and_say_by_whom(sweep36):
     assert sweep36["summary"]["re_solved"] == [s["index"] for s in sweep36["samples"] if s["method"] == "re-solved"]
 
 
+@pytest.mark.slow
 def test_36_a_tracked_sample_equals_an_independent_solve(sweep36):
     s = next(s for s in sweep36["samples"] if s["method"] == "tracked")
     x = s["values"][0]
@@ -141,6 +144,7 @@ def test_tracking_gives_the_counts_of_solving_every_sample(mass_sweeps):
         [(e["kind"], e["between"], e["parameter"]) for e in s["events"]]
 
 
+@pytest.mark.slow
 def test_pitchfork_between_samples_and_curves(mass_sweeps):
     doc = json.loads(mass_sweeps["tracked"])
     (e,) = [e for e in doc["events"] if e["kind"] != "stability"]
@@ -158,6 +162,7 @@ def test_pitchfork_between_samples_and_curves(mass_sweeps):
 
 
 # ------------------------------------------------------------------------------------------ executors
+@pytest.mark.slow
 def test_local_processes_give_the_same_bytes(mass_sweeps, tmp_path):
     r = run(P33, "--vary", MASS, "--format", "json", "-o", tmp_path / "j2.json", "-q", "--jobs", "2")
     assert r.exit_code == 0, r.output
@@ -197,6 +202,7 @@ def test_jsonl_streams_in_sample_order_and_resume_continues_byte_for_byte(tmp_pa
     assert other.exit_code == 2 and "another sweep" in other.stderr
 
 
+@pytest.mark.slow
 def test_csv_has_one_row_per_sample(tmp_path):
     pytest.importorskip("matplotlib")
     r = run(P33, "--vary", "bodies.box2.mass=8:14:4", "--vary", "joints.j1.points[0][0]=3.5:4:2",
@@ -208,6 +214,7 @@ def test_csv_has_one_row_per_sample(tmp_path):
 
 
 # ------------------------------------------------------------------------------------------ gates, errors
+@pytest.mark.slow
 def test_gates_on_sweeps():
     ok = run(P33, "--vary", "bodies.box2.mass=12:20:3", "--require", "stable", "--require", "count:any>=48",
              "--no-events", "-q")

@@ -159,6 +159,7 @@ def hinged_coordinates(system: System, R: np.ndarray) -> tuple[np.ndarray, np.nd
     return P, np.array([0, 0, 0, 0.05, 0.05, 0.02]) / w0**2
 
 
+@pytest.mark.slow
 def test_configured_mechanisms_match_the_oracle(solved):
     """hinged-panels: the configured verdict (hinge, universal joint, springs) and the ball-joint one
     against the oracle in hand-built joint coordinates; where they differ `ball_joint` says so."""
