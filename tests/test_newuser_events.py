@@ -98,10 +98,16 @@ def test_item1_progress_reports_every_bisection_step(pitchfork):
 
 
 @pytest.mark.slow
-def test_item1_the_last_bisection_trials_do_not_halve_their_steps_five_times(monkeypatch):
-    """Where continuation locates the change at paper-3.3's symmetric configuration (branches running
-    into one another at the sample), a trial as narrow as the width aimed at is no longer split into 32
-    sub-steps: 28 Newton corrections in all instead of 89 (counted, not timed), the same event."""
+@pytest.mark.parametrize("config, vary, events, most", [
+    ("paper-3.3.yaml", "joints.j1.points[0][1]=0:0.05:2", [("bifurcation", 0.0, 48, 144)], 45),
+    ("paper-3.6-all-branches.yaml", "joints.j1.points[0][1]=0.6:2:8",
+     [("fold", 0.669671630859375, 400, 408), ("pitchfork", 1.8208679199218747, 408, 392)], 100),
+])
+def test_item1_bisection_trials_spend_few_newton_corrections(monkeypatch, config, vary, events, most):
+    """Counted, not timed.  At paper-3.3's symmetric configuration (branches running into one another at
+    the sample) a trial as narrow as the width aimed at is no longer split into 32 sub-steps: 28 Newton
+    corrections instead of 89.  At paper-3.6's fold and pitchfork a failed trial's halvings also move
+    the live end and place the next trial: 74 instead of 155.  The same events either way."""
     from nbody_eq.sweep import track
 
     corrections = [0]
@@ -121,10 +127,11 @@ def test_item1_the_last_bisection_trials_do_not_halve_their_steps_five_times(mon
 
     monkeypatch.setattr(track, "correct", correct)
     monkeypatch.setattr(ev, "_where", where)
-    result = run_sweep(make_sweep(P33, ["joints.j1.points[0][1]=0:0.05:2"], Settings()))
-    (e,) = result.events
-    assert e.confirmed and e.parameter == 0.0 and (e.below.total, e.above.total) == (48, 144)
-    assert 0 < corrections[0] <= 45
+    result = run_sweep(make_sweep(str(ROOT / "configs" / config), [vary], Settings()))
+    assert [(e.kind, e.below.total, e.above.total) for e in result.events] == [(k, a, b) for k, _, a, b in events]
+    for e, (_, at, _, _) in zip(result.events, events, strict=True):
+        assert e.confirmed and e.parameter == pytest.approx(at, abs=e.tolerance)
+    assert 0 < corrections[0] <= most
 
 
 @pytest.mark.slow

@@ -40,7 +40,7 @@ MAX_STEPS = 4000  # continuation steps of one gap's bracketing, in all (a safety
 AT_SAMPLE_SHARE = 2  # branches ending within tolerance / AT_SAMPLE_SHARE of a sample end at the sample
 LOCATE_SHARE = 16  # continuation locates an event to tolerance / LOCATE_SHARE; its bracket is then
 #                    widened about that point to the tolerance (the confirming solves as far from it as
-#                    allowed: next to a pitchfork a full solve is ten times slower at 1e-4 of it)
+#                    allowed: next to a pitchfork or fold two roots nearly coincide)
 
 Report = Callable[[str], None]
 
@@ -177,40 +177,64 @@ class _Candidate:
 
 def _ending(build, sol: Solution, p0: float, other: Solution, p1: float) -> np.ndarray:
     """Indices of the classes of ``sol`` (at p0) that cannot be continued to a class of ``other`` at p1
-    (strict continuation: a change of Morse index or a nearly singular γ ends a branch)."""
+    (strict continuation: a change of Morse index or a nearly singular γ ends a branch).  One step
+    across the gap first, for all: those it fails are followed on their own with halved steps, so the
+    halvings are not paid for every class (hundreds) when a few end."""
     if sol.total == 0:
         return np.zeros(0, dtype=int)
     start = track.Branches.start(build(p0), sol.rotations)
-    end, keep = track.follow(start, p0, p1, build, strict=True)
+    ends, reached_by = [], []
+    _, failure = track.advance(start, p0, p1, build, MAX_HALVINGS, strict=True)
+    groups = [np.arange(sol.total)] if failure is None else [
+        np.setdiff1d(np.arange(sol.total), failure.lost), np.asarray(failure.lost)]
+    for idx in groups:
+        if len(idx):
+            end, keep = track.follow(start.take(idx), p0, p1, build, strict=True)
+            ends.append(end.rotations)
+            reached_by.append(idx[keep])
+    keep = np.concatenate(reached_by) if reached_by else np.zeros(0, dtype=int)
     reached = np.zeros(sol.total, dtype=bool)
     if len(keep) and other.total:
         system = build(p1)
-        link = track.match(track.features(system, end.rotations), track.features(system, other.rotations))
+        rotations = np.concatenate(ends)
+        link = track.match(track.features(system, rotations), track.features(system, other.rotations))
         reached[keep[link >= 0]] = True
     return np.flatnonzero(~reached)
 
 
 def _where(build, R: np.ndarray, alive: float, dead: float, tol: float, step: _Steps) -> list[tuple]:
     """Bisect where the branches ``R`` (alive at ``alive``) end on the way to ``dead``: a list of
-    (last parameter reached, first parameter not reached, number of branches).  A trial's failed step is
-    halved down to about ``tol`` (at most MAX_HALVINGS times): a trial that cannot reach its parameter
-    by steps of that size counts as not reaching it (finer steps would only cost time: the last
-    trials are themselves no wider than ``tol``)."""
+    (last parameter reached, first parameter not reached, number of branches).
+
+    A trial's failed step is halved down to about ``tol`` (at most MAX_HALVINGS times): a branch that
+    cannot be continued by steps of the width aimed at has ended there.  A trial that fails still
+    reached the start of the sub-step its halvings failed on (:class:`track.StepFailure`): the alive end
+    moves there, and the next trial is two such sub-steps beyond it (the end is most likely in the
+    first) rather than in the middle, when that at least halves the bracket.  Branches that end before
+    the others are bisected separately."""
     out = []
-    stack = [(track.Branches.start(build(alive), R), alive, dead)]
+    stack = [(track.Branches.start(build(alive), R), alive, dead, None)]
     while stack:
-        br, a, d = stack.pop()
+        br, a, d, hint = stack.pop()
         while abs(d - a) > tol:
-            mid = 0.5 * (a + d)
+            x = hint if hint is not None and abs(hint - a) <= 0.5 * abs(d - a) else 0.5 * (a + d)
+            hint = None
             step(min(a, d), max(a, d))
-            halvings = int(np.clip(np.floor(np.log2(abs(mid - a) / tol)), 1, MAX_HALVINGS))
-            new, keep = track.follow(br, a, mid, build, strict=True, halvings=halvings)
-            if len(keep) == 0:
-                d = mid
+            halvings = int(np.clip(np.floor(np.log2(abs(x - a) / tol)), 1, MAX_HALVINGS))
+            new, failure = track.advance(br, a, x, build, MAX_HALVINGS - halvings, strict=True)
+            if failure is None:
+                br, a = new, x
                 continue
-            if len(keep) < len(br):  # these end before mid: another event
-                stack.append((br.take(np.setdiff1d(np.arange(len(br)), keep)), a, mid))
-            br, a = new, mid
+            lost = np.zeros(len(br), dtype=bool)
+            lost[failure.lost] = True
+            r = failure.reached
+            beyond = r + 2.0 * (failure.failed_at - r)
+            if lost.all():
+                br, a, d = new, r, x
+                hint = beyond if abs(beyond - r) < abs(x - r) else None
+            else:  # these end before x; the others go on from r
+                stack.append((new.take(np.flatnonzero(lost)), r, x, beyond))
+                br, a = new.take(np.flatnonzero(~lost)), r
         out.append((a, d, len(br)))
     return out
 

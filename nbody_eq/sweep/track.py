@@ -484,10 +484,14 @@ class Branches:
 
 @dataclass(frozen=True)
 class StepFailure:
-    """Why a step could not be accepted, for which branches."""
+    """Why a step could not be accepted, for which branches, and where: its last sub-step (after the
+    halvings) ran from ``reached`` — where the branches returned with the failure are — to
+    ``failed_at``."""
 
     lost: np.ndarray  # indices of the branches that failed
     reason: str
+    reached: float = float("nan")
+    failed_at: float = float("nan")
 
 
 def _check(
@@ -586,7 +590,7 @@ def advance(
         "Newton" in r or "turned" in r or "ran into" in r for r in reasons
     )
     if depth >= MAX_HALVINGS or (structural and depth >= 1):  # halving cannot undo a change of index
-        return old, StepFailure(np.flatnonzero(fail), "; ".join(reasons))
+        return old, StepFailure(np.flatnonzero(fail), "; ".join(reasons), p_from, p_to)
     mid = 0.5 * (p_from + p_to)
     half, failure = advance(old, p_from, mid, build, depth + 1, strict=strict)
     if failure is not None:
@@ -598,7 +602,7 @@ def follow(
     old: Branches, p_from: float, p_to: float, build, *, strict: bool = True, halvings: int = MAX_HALVINGS
 ) -> tuple[Branches, np.ndarray]:
     """Like :func:`advance`, but for linking two solved samples: branches that fail are dropped instead of
-    failing the step.
+    failing the step (the others go on from the start of the sub-step that failed).
 
     Parameters
     ----------
@@ -619,15 +623,15 @@ def follow(
         The surviving branches and their indices into ``old``.
     """
     keep = np.arange(len(old))
-    current = old
+    current, p = old, p_from
     for _ in range(4):
-        new, failure = advance(current, p_from, p_to, build, MAX_HALVINGS - min(halvings, MAX_HALVINGS),
+        new, failure = advance(current, p, p_to, build, MAX_HALVINGS - min(halvings, MAX_HALVINGS),
                                strict=strict)
         if failure is None:
             return new, keep
         alive = np.setdiff1d(np.arange(len(current)), failure.lost)
         keep = keep[alive]
-        current = current.take(alive)
+        current, p = new.take(alive), failure.reached  # the others go on from where the step failed
         if len(current) == 0:
             break
     return old.take(np.zeros(0, dtype=int)), keep[:0]
