@@ -226,6 +226,7 @@ def run(*args):
     return CliRunner().invoke(main, [str(a) for a in args])
 
 
+@pytest.mark.slow
 def test_outputs_carry_the_certificate_and_the_gate_reads_the_proof(tmp_path):
     out = tmp_path / "box.json"
     ok = run("solve", CONFIGS / "single-box.yaml", "--format", "json", "-o", out, "--require", "certified", "-q")

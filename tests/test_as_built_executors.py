@@ -35,6 +35,7 @@ class Counting(Executor):
         return super().submit(fn, *args)
 
 
+@pytest.mark.slow
 def test_the_search_goes_through_the_executor_in_chunks_with_the_same_answer() -> None:
     _, system = _system()
     plain = search(system.canonical)

@@ -67,6 +67,7 @@ def test_require_stable_gate_names_the_file(tmp_path):
     assert run("solve", tmp_path / "single-box.yaml", "--require", "stable").exit_code == 0
 
 
+@pytest.mark.slow
 def test_count_gates():
     cfg = CONFIGS / "paper-3.3.yaml"
     # a gate that passes leaves the exit code of the result: 1, its 3-D equilibria not searched

@@ -107,6 +107,7 @@ def test_a_batch_says_complete_per_file(chain4, tmp_path):
                                                            ("single-box.yaml", "ok", "yes")]
 
 
+@pytest.mark.slow
 def test_a_searched_and_certified_two_body_file_is_complete():
     code, doc, _ = solved(TWO, "--require", "complete")
     assert code == 0 and doc["complete"] is True and doc["complete_searched"] is True

@@ -103,6 +103,7 @@ def test_stability_and_plot_name_the_same_equilibrium(reference, monkeypatch, tm
     assert all(same_equilibrium(system, reference[e.id], e.rotations) for e in drawn)
 
 
+@pytest.mark.slow
 def test_saved_results_are_reused_and_refused_for_another_system(reference, tmp_path):
     saved = tmp_path / "eq.json"
     assert run("solve", SYSTEM, "--format", "json", "-o", saved).exit_code == 0

@@ -201,6 +201,7 @@ def _run(code: str) -> str:
     return out.stdout.strip()
 
 
+@pytest.mark.slow
 def test_help_validate_and_a_small_solve_import_neither_numba_nor_scipy_sparse():
     """The light commands never load numba; a small solve (one body: no homotopy worth the kernel)
     neither: loading it would cost more than it saves; nor does it import scipy.sparse, matplotlib or

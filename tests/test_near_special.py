@@ -135,6 +135,7 @@ def test_copies_off_the_rotation_group_by_round_off_refine_onto_one_equilibrium(
     assert np.abs(f[0] - f[1]).max() <= acc.sum()
 
 
+@pytest.mark.slow
 def test_one_class_per_equilibrium_beside_a_fold():
     """Beside the fold the planar and the spatial solver each find the same 56 planar-x2x3 tuples; the
     union used to count 8 of them twice at some parameters (416 or 412 classes) and not at others (408):

@@ -141,6 +141,7 @@ def two_box_system(x: float) -> System:
         "joints": [{"bodies": ["box1", "plate"], "points": [[4, 0, 0], [x, 0, 0]]}]}))
 
 
+@pytest.mark.slow
 def test_two_body_continuum_condition_after_3_3_5():
     """(K11-K22)(1) (K11-K22)(2) = A12,11^2 makes the sine system singular: a one-parameter family."""
     def det(x):
