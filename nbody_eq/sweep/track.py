@@ -599,7 +599,7 @@ def advance(
 
 
 def follow(
-    old: Branches, p_from: float, p_to: float, build, *, strict: bool = True, halvings: int = MAX_HALVINGS
+    old: Branches, p_from: float, p_to: float, build, *, strict: bool = True
 ) -> tuple[Branches, np.ndarray]:
     """Like :func:`advance`, but for linking two solved samples: branches that fail are dropped instead of
     failing the step (the others go on from the start of the sub-step that failed).
@@ -614,8 +614,6 @@ def follow(
         ``build(p)`` gives the System at p.
     strict : bool
         As for :func:`advance`.
-    halvings : int
-        Halvings allowed for a failed step (at most MAX_HALVINGS, the default).
 
     Returns
     -------
@@ -625,8 +623,7 @@ def follow(
     keep = np.arange(len(old))
     current, p = old, p_from
     for _ in range(4):
-        new, failure = advance(current, p, p_to, build, MAX_HALVINGS - min(halvings, MAX_HALVINGS),
-                               strict=strict)
+        new, failure = advance(current, p, p_to, build, strict=strict)
         if failure is None:
             return new, keep
         alive = np.setdiff1d(np.arange(len(current)), failure.lost)
