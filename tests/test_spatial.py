@@ -369,12 +369,14 @@ def test_random_triple_complete_and_verified():
 
 @pytest.mark.long
 @pytest.mark.parametrize("config, certified", [("chain-3.yaml", True), ("dumbbell.yaml", False),
-                                               ("cylinder-chain.yaml", True)])
+                                               ("cylinder-chain.yaml", True), ("hinged-panels.yaml", False)])
 def test_three_body_configs_union_without_duplicates(config, certified):
-    """Minutes each.  These special-class chains have planar structure: 512 of the 38,912 parameter
-    paths go to infinity (x_0 ~ (1 - t)^2, the step size dies in round-off), counted as diverging by
-    the Cauchy-loop endgame, so chain-3 and cylinder-chain are certified complete.  The dumbbell (two
-    free spinners, solved spin-broken) may still leave a few paths unresolved, and must then say so."""
+    """Half a minute to minutes each.  These special-class chains have planar structure: 512 of the
+    38,912 parameter paths go to infinity (x_0 ~ (1 - t)^2, the step size dies in round-off), counted as
+    diverging by the Cauchy-loop endgame, so chain-3 and cylinder-chain are certified complete.  The
+    dumbbell (two free spinners, solved spin-broken) may still leave a few paths unresolved, and must
+    then say so; so may hinged-panels (its two panels are mirror images about the bus: 476 singular
+    endpoints, and paths that reach |x| ~ 1e8 long before t = 1, where the step size dies)."""
     system = load(config)
     full = solve_system(system, spatial=True, stability=False)
     exact = solved(config, PLANAR_AND_COLLINEAR)
