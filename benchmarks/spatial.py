@@ -2,14 +2,17 @@
 n = 3, on random generic systems (joint points off every principal plane), measured in one run.
 
     python benchmarks/spatial.py [--seed 1] [--repeat 3] [--no-phc] [--no-n3] [--total-degree] [--no-numpy]
+                                 [--threads N]
 
 Prints one row per solve: wall and CPU seconds (best of ``--repeat`` for n = 2, one run for n = 3),
 the tracker (the compiled kernel or numpy; n = 3 by the kernel only), paths tracked, the certificate's
 accounting, real solutions (isolated equilibrium attitudes), whether they equal phc's, the kernel's
 GFLOP/s, and the peak RSS of this process (resource.getrusage); then the ratio of phc's CPU time to
-ours and a numpy matmul peak measured in the same run.  ``--total-degree`` adds the total-degree
-homotopy (Bézout accounting) for n = 2.  Progress of long solves goes to stderr.  Prints figures; not
-a timed test.
+ours and a numpy matmul peak measured in the same run.  ``--threads N`` also solves n = 3 on N tracker
+threads (``homotopy.tracker_threads``, what ``solve --jobs N`` does for one file): the same answer, the
+wall time divided by up to N on an idle machine, the CPU time the same.  ``--total-degree`` adds the
+total-degree homotopy (Bézout accounting) for n = 2.  Progress of long solves goes to stderr.  Prints
+figures; not a timed test.
 """
 
 from __future__ import annotations
@@ -28,7 +31,7 @@ from systems import random_system  # noqa: E402
 from vs_phc import children_cpu, matmul_peak  # noqa: E402
 
 from nbody_eq.equilibria.spatial import family_of, spatial_equilibria, spatial_system, unknowns  # noqa: E402
-from nbody_eq.homotopy import SolveOptions, kernel, tracker  # noqa: E402
+from nbody_eq.homotopy import SolveOptions, kernel, tracker, tracker_threads  # noqa: E402
 
 
 def _progress(msg: str) -> None:
@@ -43,14 +46,16 @@ def _row(n, solver, wall, cpu, c, real, same="", complete="", gflops="", rss="")
     return " ".join(cells)
 
 
-def _solve(system, method: str, name: str, repeat: int = 1):
-    """Best of ``repeat`` solves with the tracker ``name``: result, wall, CPU seconds, kernel GFLOP/s."""
+def _solve(system, method: str, name: str, repeat: int = 1, threads: int = 1):
+    """Best of ``repeat`` solves with the tracker ``name`` on ``threads`` tracker threads: result, wall,
+    CPU seconds, kernel GFLOP/s."""
     best = (np.inf, np.inf, "")
     for _ in range(repeat):
         before = dict(tracker.WORK)
         w, c = time.perf_counter(), time.process_time()
-        res = spatial_equilibria(system, method=method, progress=_progress,
-                                 options=SolveOptions(kernel=name))
+        with tracker_threads(threads):
+            res = spatial_equilibria(system, method=method, progress=_progress,
+                                     options=SolveOptions(kernel=name))
         wall, cpu = time.perf_counter() - w, time.process_time() - c
         secs = tracker.WORK["seconds"] - before["seconds"]
         gflops = f"{(tracker.WORK['flops'] - before['flops']) / secs / 1e9:.2f}" if secs > 0 else "-"
@@ -67,6 +72,7 @@ def main(argv=None) -> int:
     ap.add_argument("--no-n3", action="store_true", help="skip n = 3")
     ap.add_argument("--no-numpy", action="store_true", help="skip the numpy tracker")
     ap.add_argument("--total-degree", action="store_true", help="also the total-degree homotopy for n = 2")
+    ap.add_argument("--threads", type=int, default=1, help="also solve n = 3 on this many tracker threads")
     args = ap.parse_args(argv)
     have_phc = phc_available() is not None and not args.no_phc
     _, info = kernel.load()
@@ -116,6 +122,15 @@ def main(argv=None) -> int:
                     gflops, f"{peak_mb():.0f}")
         rows.append(line)
         print(line, flush=True)
+        if args.threads > 1:
+            res2, wall2, cpu2, _ = _solve(triple, "auto", "numba", threads=args.threads)
+            c2 = res2.summary[0]["certificate"]
+            same = "yes" if np.array_equal(unknowns(res2.rotations), unknowns(res.rotations)) else "NO"
+            line = _row(3, f"{solver} ({args.threads} threads)", wall2, f"{cpu2:.2f}", c2,
+                        len(res2.rotations), same, str(res2.complete), "-", f"{peak_mb():.0f}")
+            rows += [line, f"   n = 3 on {args.threads} tracker threads: wall {wall / wall2:.2f}x shorter, "
+                           f"CPU {cpu2 / cpu:.2f}x, the same solutions: {same}"]
+            print(line, flush=True)
     rows.append(f"numpy matmul peak (float64, one thread, same run): {peak:.1f} GFLOP/s")
     print("\n" + "\n".join(rows))
     return 0

@@ -148,3 +148,26 @@ def test_progress_goes_to_stderr_only_and_quiet_silences_it(monkeypatch):
     assert any("spatial n = 2" in x and "regular=" in x for x in lines)  # the homotopy's own path counts
     quiet = CliRunner().invoke(main, ["solve", str(config), "--format", "json", "--quiet"])
     assert quiet.exit_code == 0 and quiet.stderr == "" and quiet.stdout == loud.stdout
+
+
+def test_jobs_on_one_file_tracks_on_that_many_threads_with_the_same_document(monkeypatch):
+    """`solve -j 3` on one file runs its homotopy solves inside tracker_threads(3) (several files: one
+    thread each, the files are the parallel work); the document is -j 1's."""
+    from nbody_eq.homotopy import solver
+
+    asked: list[int] = []
+    real = solver._threads_for
+
+    def spy(*args, **kwargs):
+        asked.append(solver._THREADS.get())
+        return real(*args, **kwargs)
+
+    monkeypatch.setattr(solver, "_threads_for", spy)
+    one = run("solve", CONFIGS / "generic-pair.yaml", "--format", "json", "-j", "1")
+    assert one.exit_code == 0, one.output
+    assert asked and set(asked) == {1}
+    asked.clear()
+    three = run("solve", CONFIGS / "generic-pair.yaml", "--format", "json", "-j", "3")
+    assert three.exit_code == 0, three.output
+    assert asked and set(asked) == {3}
+    assert three.stdout == one.stdout

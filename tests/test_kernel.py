@@ -406,3 +406,49 @@ def test_rcond_bounds_bracket_the_svd_and_the_decision_is_the_svds():
 
     assert np.array_equal(well_conditioned(inv, m, tol, jacobians), exact > tol)
     assert 0 < len(asked) < len(J) // 2  # the SVD only where the bounds straddle the threshold
+
+
+# ------------------------------------------------------------------------------- tracker threads
+@numba_only
+def test_tracker_threads_track_the_chunks_at_once_and_give_the_same_answer(monkeypatch):
+    """A generic pair in chunks of 48 paths (5 chunks): on three tracker threads the chunks are tracked
+    on the pool's threads, and every endpoint, every count and the certificate are those of one thread,
+    bit for bit (each path is tracked alone).  With numpy chosen the threads are not used."""
+    from nbody_eq.homotopy import solver, tracker, tracker_threads
+
+    system = random_system(np.random.default_rng(1), 2)
+    _, fam = family_of(system)
+    qs = spatial_system(fam.A_blocks())
+    names: list[str] = []
+    real_track = solver.track_paths
+
+    def recording(*args, **kwargs):
+        import threading
+
+        names.append(threading.current_thread().name)
+        return real_track(*args, **kwargs)
+
+    monkeypatch.setattr(solver, "track_paths", recording)
+
+    def run(threads: int, kernel_name: str = "numba"):
+        names.clear()
+        with tracker_threads(threads):
+            res = solve_quadric_system(qs, parameter_start(start_data(2), fam),
+                                       options=SolveOptions(kernel=kernel_name, chunk=48))
+        return res, list(names)
+
+    one, seen_one = run(1)
+    before = tracker.WORK["paths"]
+    three, seen_three = run(3)
+    assert tracker.WORK["paths"] - before >= 240  # every path counted once, under the lock
+    assert len(seen_one) >= 5 and all(not n.startswith("tracker") for n in seen_one)
+    assert len(seen_three) == len(seen_one) and all(n.startswith("tracker") for n in seen_three)
+    assert len({n for n in seen_three}) > 1
+    np.testing.assert_array_equal(three.real_solutions, one.real_solutions)
+    np.testing.assert_array_equal(three.complex_solutions, one.complex_solutions)
+    assert three.certificate == one.certificate
+    _, seen_numpy = run(3, "numpy")
+    assert seen_numpy and all(not n.startswith("tracker") for n in seen_numpy)
+    with pytest.raises(ValueError, match="at least 1"):
+        with tracker_threads(0):
+            pass

@@ -103,10 +103,13 @@ def equilibria_for(system: System, request: SolveRequest,
         return result.filtered(families=request.families) if request.families else result
 
     def run(executor=None) -> SolveResult:
-        return solve(system, families=request.families or None, seed=request.seed,
-                     stability=request.stability, spatial=request.spatial, skip=request.skip,
-                     max_equilibria=request.max_equilibria, progress=progress, executor=executor,
-                     proof_budget=request.proof_budget)
+        from nbody_eq.homotopy.solver import tracker_threads
+
+        with tracker_threads(request.workers):  # solve --jobs N on one file: N tracker threads too
+            return solve(system, families=request.families or None, seed=request.seed,
+                         stability=request.stability, spatial=request.spatial, skip=request.skip,
+                         max_equilibria=request.max_equilibria, progress=progress, executor=executor,
+                         proof_budget=request.proof_budget)
 
     if system.as_built and (request.dask_scheduler or request.workers > 1):  # the same answer, spread
         from nbody_eq.sweep.executors import make_executor

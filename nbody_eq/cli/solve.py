@@ -81,8 +81,9 @@ def _gates(values: tuple[str, ...]):
                    "distinct; docs/physics.md) or 'count:FAMILY>=N' (also <=, ==, >, <; FAMILY may be "
                    "'any'). A failed gate makes the exit code 3.")
 @click.option("--jobs", "-j", type=click.IntRange(1, 64), default=1, show_default=True,
-              help="Files solved in parallel; for one file with a joint 'built', worker processes for its "
-                   "search and proofs.")
+              help="Files solved in parallel; for one file, threads that track its homotopy paths (the "
+                   "same answer, sooner) and, with a joint 'built', worker processes for its search and "
+                   "proofs.")
 @click.option("--dask-scheduler", "dask_scheduler", default=None, metavar="ADDRESS",
               help="Run the search and proofs of a file with a joint 'built' (the mechanism as built) on an "
                    "existing Dask cluster (tcp://host:8786), with the same answer; needs pip install "

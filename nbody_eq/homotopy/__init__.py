@@ -9,7 +9,8 @@ spatial equilibrium systems share it):
   Cauchy loops);
 - :mod:`~nbody_eq.homotopy.orbits`: endpoints up to the sign symmetry (jumps, dedupe, orbits);
 - :mod:`~nbody_eq.homotopy.certificate`: the path accounting;
-- :mod:`~nbody_eq.homotopy.solver`: the orchestration (runs, re-tracking, restarts, merging);
+- :mod:`~nbody_eq.homotopy.solver`: the orchestration (runs, re-tracking, restarts, merging; tracker
+  threads);
 - :mod:`~nbody_eq.homotopy.blas`: single-threaded BLAS while tracking.
 
 The planar adapters (``planar_system``, ``solve_planar_system``, ...) live next to the planar family,
@@ -23,7 +24,7 @@ from nbody_eq.homotopy.certificate import Certificate
 from nbody_eq.homotopy.endgame import Endpoint, cauchy_loops, classify, rcond, refine
 from nbody_eq.homotopy.options import SolveOptions
 from nbody_eq.homotopy.orbits import dedupe, jumped, orbit_pairs, orbits
-from nbody_eq.homotopy.solver import ParameterStart, QuadricSolveResult, solve_quadric_system
+from nbody_eq.homotopy.solver import ParameterStart, QuadricSolveResult, solve_quadric_system, tracker_threads
 from nbody_eq.homotopy.system import (
     QuadricSystem,
     SignSymmetry,
@@ -40,7 +41,7 @@ __all__ = [
     "Certificate", "Endpoint", "ParameterStart", "PathStatus", "QuadricHomotopy", "QuadricSolveResult",
     "QuadricSystem", "SignSymmetry", "SolveOptions", "StartSystem", "TrackResult", "cauchy_loops",
     "classify", "dedupe", "jumped", "orbit_pairs", "orbits", "product_start", "rcond", "refine",
-    "solve_batched", "solve_quadric_system", "total_degree_start", "track_paths", *_PLANAR,
+    "solve_batched", "solve_quadric_system", "total_degree_start", "track_paths", "tracker_threads", *_PLANAR,
 ]
 
 

@@ -1,5 +1,7 @@
 """The numba-compiled code of :mod:`nbody_eq.homotopy.kernel`, imported by its ``load()`` only
-(importing this module imports numba).  Module-level functions, so that ``cache=True`` can key them."""
+(importing this module imports numba).  Module-level functions, so that ``cache=True`` can key them;
+compiled with ``nogil``: they touch no Python object, so tracker threads run them at once
+(:func:`nbody_eq.homotopy.solver.tracker_threads`)."""
 
 import numba
 import numpy as np
@@ -9,7 +11,7 @@ from numba.core.extending import intrinsic
 
 from nbody_eq.homotopy.options import TINY
 
-jit = numba.njit(cache=True, fastmath={"nsz", "arcp", "contract", "reassoc"}, boundscheck=False,
+jit = numba.njit(cache=True, nogil=True, fastmath={"nsz", "arcp", "contract", "reassoc"}, boundscheck=False,
                  error_model="numpy")
 
 
@@ -391,7 +393,7 @@ def newton_at(kind, gamma, row, col_a, col_b, vals, Xall, t_all, chart_all, iter
 # Error-free transformations (the FMA product, Knuth's sum): exact in IEEE double arithmetic, so compiled
 # without fastmath (reassociation or contraction would cancel the error terms), and so is every function
 # that calls them (numba may compile a callee with its caller's flags).
-exact = numba.njit(cache=True, boundscheck=False, error_model="numpy")
+exact = numba.njit(cache=True, nogil=True, boundscheck=False, error_model="numpy")
 
 
 @intrinsic

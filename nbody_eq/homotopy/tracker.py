@@ -7,6 +7,7 @@ one :class:`~nbody_eq.homotopy.options.SolveOptions`."""
 from __future__ import annotations
 
 import itertools
+import threading
 import time
 from dataclasses import dataclass
 from enum import IntEnum
@@ -371,8 +372,9 @@ def _result(X, t, status, steps, hist_X, hist_t, nhist) -> TrackResult:
 
 
 WORK = {"paths": 0, "evaluations": 0, "factorisations": 0, "flops": 0.0, "seconds": 0.0}
-"""What the compiled kernel did in this process, seconds in CPU time (the benchmarks' GFLOP/s; see
-:func:`kernel.flops`)."""
+"""What the compiled kernel did in this process, seconds in CPU time of the threads that tracked (the
+benchmarks' GFLOP/s; see :func:`kernel.flops`)."""
+_WORK_LOCK = threading.Lock()  # tracker threads add to WORK
 
 
 def _track_compiled(hom: QuadricHomotopy, X0: np.ndarray, chart: np.ndarray, opts: SolveOptions,
@@ -384,13 +386,16 @@ def _track_compiled(hom: QuadricHomotopy, X0: np.ndarray, chart: np.ndarray, opt
     ch = np.ascontiguousarray(chart, dtype=np.complex128)
     N = len(X)
     t = np.zeros(N)
-    t0 = time.process_time()
+    t0 = time.thread_time()
     status, steps, hist_X, hist_t, nhist, work = kernel.run(fn, hom.sparse(), X, ch, t, np.full(N, opts.h0),
                                                             opts, radius)
     chart[...] = ch
-    WORK["paths"] += N
-    WORK["evaluations"] += int(work[:, 0].sum())
-    WORK["factorisations"] += int(work[:, 1].sum())
-    WORK["flops"] += kernel.flops(hom.sparse(), X.shape[1], *(int(v) for v in work.sum(axis=0)))
-    WORK["seconds"] += time.process_time() - t0
+    seconds = time.thread_time() - t0  # this thread's CPU time: tracker threads run chunks at once
+    flops = kernel.flops(hom.sparse(), X.shape[1], *(int(v) for v in work.sum(axis=0)))
+    with _WORK_LOCK:
+        WORK["paths"] += N
+        WORK["evaluations"] += int(work[:, 0].sum())
+        WORK["factorisations"] += int(work[:, 1].sum())
+        WORK["flops"] += flops
+        WORK["seconds"] += seconds
     return _result(X, t, status, steps, hist_X, hist_t, nhist)
