@@ -153,13 +153,13 @@ def test_progress_goes_to_stderr_only_and_quiet_silences_it(monkeypatch):
 def test_jobs_on_one_file_tracks_on_that_many_threads_with_the_same_document(monkeypatch):
     """`solve -j 3` on one file runs its homotopy solves inside tracker_threads(3) (several files: one
     thread each, the files are the parallel work); the document is -j 1's."""
-    from nbody_eq.homotopy import solver
+    from nbody_eq.homotopy import solver, threads
 
     asked: list[int] = []
     real = solver._threads_for
 
     def spy(*args, **kwargs):
-        asked.append(solver._THREADS.get())
+        asked.append(threads.current())
         return real(*args, **kwargs)
 
     monkeypatch.setattr(solver, "_threads_for", spy)

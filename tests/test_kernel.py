@@ -411,10 +411,13 @@ def test_rcond_bounds_bracket_the_svd_and_the_decision_is_the_svds():
 # ------------------------------------------------------------------------------- tracker threads
 @numba_only
 def test_tracker_threads_track_the_chunks_at_once_and_give_the_same_answer(monkeypatch):
-    """A generic pair in chunks of 48 paths (5 chunks): on three tracker threads the chunks are tracked
-    on the pool's threads, and every endpoint, every count and the certificate are those of one thread,
-    bit for bit (each path is tracked alone).  With numpy chosen the threads are not used."""
+    """A generic pair in chunks of 48 paths (5 chunks; the endpoint work, Newton at t = 1 and refinement,
+    in chunks of 48 rows too): on three tracker threads the chunks are tracked on the pool's threads, and
+    every endpoint, every count and the certificate are those of one thread, bit for bit (each path is
+    tracked alone).  With numpy chosen the threads are not used."""
     from nbody_eq.homotopy import solver, tracker, tracker_threads
+
+    monkeypatch.setattr(kernel, "ROWS", 48)
 
     system = random_system(np.random.default_rng(1), 2)
     _, fam = family_of(system)

@@ -103,7 +103,7 @@ def equilibria_for(system: System, request: SolveRequest,
         return result.filtered(families=request.families) if request.families else result
 
     def run(executor=None) -> SolveResult:
-        from nbody_eq.homotopy.solver import tracker_threads
+        from nbody_eq.homotopy.threads import tracker_threads
 
         with tracker_threads(request.workers):  # solve --jobs N on one file: N tracker threads too
             return solve(system, families=request.families or None, seed=request.seed,

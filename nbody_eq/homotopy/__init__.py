@@ -9,8 +9,8 @@ spatial equilibrium systems share it):
   Cauchy loops);
 - :mod:`~nbody_eq.homotopy.orbits`: endpoints up to the sign symmetry (jumps, dedupe, orbits);
 - :mod:`~nbody_eq.homotopy.certificate`: the path accounting;
-- :mod:`~nbody_eq.homotopy.solver`: the orchestration (runs, re-tracking, restarts, merging; tracker
-  threads);
+- :mod:`~nbody_eq.homotopy.solver`: the orchestration (runs, re-tracking, restarts, merging);
+- :mod:`~nbody_eq.homotopy.threads`: the row-wise work on several threads, with the same answer;
 - :mod:`~nbody_eq.homotopy.blas`: single-threaded BLAS while tracking.
 
 The planar adapters (``planar_system``, ``solve_planar_system``, ...) live next to the planar family,
@@ -24,7 +24,7 @@ from nbody_eq.homotopy.certificate import Certificate
 from nbody_eq.homotopy.endgame import Endpoint, cauchy_loops, classify, rcond, refine
 from nbody_eq.homotopy.options import SolveOptions
 from nbody_eq.homotopy.orbits import dedupe, jumped, orbit_pairs, orbits
-from nbody_eq.homotopy.solver import ParameterStart, QuadricSolveResult, solve_quadric_system, tracker_threads
+from nbody_eq.homotopy.solver import ParameterStart, QuadricSolveResult, solve_quadric_system
 from nbody_eq.homotopy.system import (
     QuadricSystem,
     SignSymmetry,
@@ -32,6 +32,7 @@ from nbody_eq.homotopy.system import (
     product_start,
     total_degree_start,
 )
+from nbody_eq.homotopy.threads import tracker_threads
 from nbody_eq.homotopy.tracker import PathStatus, QuadricHomotopy, TrackResult, solve_batched, track_paths
 
 _PLANAR = ("PlanarSolveResult", "block_system", "planar_residuals", "planar_system", "random_planar_system",

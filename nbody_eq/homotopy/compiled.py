@@ -1,7 +1,7 @@
 """The numba-compiled code of :mod:`nbody_eq.homotopy.kernel`, imported by its ``load()`` only
 (importing this module imports numba).  Module-level functions, so that ``cache=True`` can key them;
 compiled with ``nogil``: they touch no Python object, so tracker threads run them at once
-(:func:`nbody_eq.homotopy.solver.tracker_threads`)."""
+(:mod:`nbody_eq.homotopy.threads`)."""
 
 import numba
 import numpy as np

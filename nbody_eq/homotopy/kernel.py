@@ -36,6 +36,7 @@ from pathlib import Path
 
 import numpy as np
 
+from nbody_eq.homotopy import threads
 from nbody_eq.homotopy.options import SolveOptions
 
 __all__ = [
@@ -49,6 +50,7 @@ KERNEL_ENV = "NBODY_EQ_KERNEL"
 LINEAR, POLYNOMIAL = 0, 1  # the homotopy's kind: φ = ((1 − t) γ, t) or φ_j = t^j
 
 _ACTIVE = -1  # still being tracked; the final codes are tracker.PathStatus's
+ROWS = 512  # rows per chunk of the endpoint work on tracker threads (homotopy.threads; not a threshold)
 
 
 @dataclass(frozen=True)
@@ -234,9 +236,15 @@ def newton_at(sp: SparseHomotopy, X: np.ndarray, t: np.ndarray, chart: np.ndarra
     X = np.array(X, dtype=np.complex128, order="C")
     N = len(X)
     nd, ok, inv = np.zeros(N), np.zeros(N, dtype=np.bool_), np.zeros(N)
-    c.newton_at(sp.kind, sp.gamma, sp.row, sp.col_a, sp.col_b, sp.vals,
-                X, np.ascontiguousarray(t, dtype=float), np.ascontiguousarray(chart, dtype=np.complex128),
-                int(iters), nd, ok, inv)
+    t = np.ascontiguousarray(t, dtype=float)
+    chart = np.ascontiguousarray(chart, dtype=np.complex128)
+
+    def rows(lo: int, hi: int) -> None:  # each row alone, in place: any chunks, any threads
+        c.newton_at(sp.kind, sp.gamma, sp.row, sp.col_a, sp.col_b, sp.vals, X[lo:hi], t[lo:hi], chart[lo:hi],
+                    int(iters), nd[lo:hi], ok[lo:hi], inv[lo:hi])
+
+    for _ in threads.chunks(rows, N, ROWS):
+        pass
     return X, nd, ok, inv
 
 
@@ -265,8 +273,14 @@ def refine(sp: SparseHomotopy, x: np.ndarray, iters: int) -> tuple[np.ndarray, n
     c = _compiled()
     X, cplx, out = _affine_arrays(sp, x)
     last = np.zeros(len(X))
-    c.refine_affine(sp.row, sp.col_a, sp.col_b, np.ascontiguousarray(sp.vals[0]), X, int(iters),
-                    int(iters) - 2, cplx, last)
+    v = np.ascontiguousarray(sp.vals[0])
+
+    def rows(lo: int, hi: int) -> None:  # each row alone, in place: any chunks, any threads
+        c.refine_affine(sp.row, sp.col_a, sp.col_b, v, X[lo:hi], int(iters), int(iters) - 2, cplx,
+                        last[lo:hi])
+
+    for _ in threads.chunks(rows, len(X), ROWS):
+        pass
     return (X if np.issubdtype(out, np.complexfloating) else X.real.copy()), last
 
 

@@ -47,17 +47,14 @@ the tracker and the endgame.
 
 from __future__ import annotations
 
-import contextlib
-import contextvars
 import dataclasses
 import time
 from collections.abc import Callable
-from concurrent.futures import ThreadPoolExecutor
 from dataclasses import dataclass
 
 import numpy as np
 
-from nbody_eq.homotopy import kernel
+from nbody_eq.homotopy import kernel, threads
 from nbody_eq.homotopy.alpha import AlphaResult, certify_points, distinct_count, proof_of
 from nbody_eq.homotopy.blas import single_threaded_blas
 from nbody_eq.homotopy.certificate import Certificate
@@ -67,7 +64,7 @@ from nbody_eq.homotopy.orbits import dedupe, jumped, orbit_members, orbits
 from nbody_eq.homotopy.system import QuadricSystem, StartSystem, total_degree_start
 from nbody_eq.homotopy.tracker import QuadricHomotopy, TrackResult, track_paths
 
-__all__ = ["ParameterStart", "Progress", "QuadricSolveResult", "solve_quadric_system", "tracker_threads"]
+__all__ = ["ParameterStart", "Progress", "QuadricSolveResult", "solve_quadric_system"]
 
 Progress = Callable[[str], None] | None
 
@@ -122,70 +119,41 @@ class _RunOutcome:
         return self.counts[Endpoint.FAILED]
 
 
-_THREADS = contextvars.ContextVar("tracker_threads", default=1)
-
-
-@contextlib.contextmanager
-def tracker_threads(n: int):
-    """Inside the block, solves track their chunks of paths on ``n`` threads at once (default 1), when
-    the compiled kernel tracks them (it runs without the GIL).  Each path is tracked alone, whatever the
-    chunk or thread, so the answer does not depend on ``n``; the CPU time does not either, only the
-    wall time.  ``solve --jobs N`` on one file uses N.
-
-    >>> with tracker_threads(2):
-    ...     pass
-    """
-    if int(n) < 1:
-        raise ValueError(f"tracker threads: expected at least 1, got {n}")
-    token = _THREADS.set(int(n))
-    try:
-        yield
-    finally:
-        _THREADS.reset(token)
-
-
 def _threads_for(hom, N: int, m: int, opts: SolveOptions) -> int:
-    """How many threads track the chunks of this solve: 1 unless :func:`tracker_threads` asks for more,
-    there are several chunks and the compiled kernel tracks them (then loaded here, in this thread)."""
-    threads = min(_THREADS.get(), -(-N // opts.chunk))
-    if threads <= 1 or not isinstance(hom, QuadricHomotopy):
+    """How many threads track the chunks of this solve: 1 unless
+    :func:`~nbody_eq.homotopy.threads.tracker_threads` allows more, there are several chunks and the
+    compiled kernel tracks them (then loaded here, in this thread)."""
+    n = min(threads.current(), -(-N // opts.chunk))
+    if n <= 1 or not isinstance(hom, QuadricHomotopy):
         return 1
     if kernel.choose(opts.kernel, min(N, opts.chunk) * m * m, opts.kernel_min_work) != "numba":
         return 1
     kernel.load()
     hom.sparse()  # built once, before the threads share it
-    return threads
+    return n
 
 
 def _track_chunked(hom, X0, chart, opts: SolveOptions, progress: Progress, label: str) -> TrackResult:
-    """track_paths over chunks of ``opts.chunk`` paths (on :func:`tracker_threads` threads); one
+    """track_paths over chunks of ``opts.chunk`` paths (on
+    :func:`~nbody_eq.homotopy.threads.tracker_threads` threads when the compiled kernel tracks them); one
     TrackResult for all, in the order of the paths."""
     N = len(X0)
-    bounds = [(lo, min(N, lo + opts.chunk)) for lo in range(0, N, opts.chunk)]
-    charts = [chart[lo:hi].copy() for lo, hi in bounds]
-    threads = _threads_for(hom, N, X0.shape[1], opts)
-    pool = ThreadPoolExecutor(threads, thread_name_prefix="tracker") if threads > 1 else None
-    try:
-        if pool is None:
-            pending = ((lambda k=k, lo=lo, hi=hi: track_paths(hom, X0[lo:hi], charts[k], opts))
-                       for k, (lo, hi) in enumerate(bounds))
-        else:
-            futures = [pool.submit(track_paths, hom, X0[lo:hi], charts[k], opts)
-                       for k, (lo, hi) in enumerate(bounds)]
-            pending = (f.result for f in futures)
-        parts = []
-        t0 = last = time.perf_counter()
-        for (lo, hi), ch, result in zip(bounds, charts, pending, strict=True):
-            parts.append(result())
-            chart[lo:hi] = ch
-            now = time.perf_counter()
-            if progress and N > opts.chunk and (now - last >= opts.progress_every or hi == N):
-                left = "" if hi == N else f", about {(now - t0) * (N - hi) / hi:.0f} s left"
-                progress(f"{label}: {hi}/{N} paths tracked ({now - t0:.1f} s{left})")
-                last = now
-    finally:
-        if pool is not None:
-            pool.shutdown(wait=True, cancel_futures=True)
+    charts = {}
+
+    def work(lo: int, hi: int) -> TrackResult:
+        charts[lo] = ch = chart[lo:hi].copy()
+        return track_paths(hom, X0[lo:hi], ch, opts)
+
+    parts = []
+    t0 = last = time.perf_counter()
+    for lo, hi, part in threads.chunks(work, N, opts.chunk, _threads_for(hom, N, X0.shape[1], opts)):
+        parts.append(part)
+        chart[lo:hi] = charts.pop(lo)
+        now = time.perf_counter()
+        if progress and N > opts.chunk and (now - last >= opts.progress_every or hi == N):
+            left = "" if hi == N else f", about {(now - t0) * (N - hi) / hi:.0f} s left"
+            progress(f"{label}: {hi}/{N} paths tracked ({now - t0:.1f} s{left})")
+            last = now
     if len(parts) == 1:
         return parts[0]
     return TrackResult(*(np.concatenate([getattr(p, f.name) for p in parts])
