@@ -368,15 +368,16 @@ def test_random_triple_complete_and_verified():
 
 
 @pytest.mark.long
-@pytest.mark.parametrize("config, certified", [("chain-3.yaml", True), ("dumbbell.yaml", False),
+@pytest.mark.parametrize("config, certified", [("chain-3.yaml", True), ("dumbbell.yaml", True),
                                                ("cylinder-chain.yaml", True), ("hinged-panels.yaml", False)])
 def test_three_body_configs_union_without_duplicates(config, certified):
     """Half a minute to minutes each.  These special-class chains have planar structure: 512 of the
     38,912 parameter paths go to infinity (x_0 ~ (1 - t)^2, the step size dies in round-off), counted as
     diverging by the Cauchy-loop endgame, so chain-3 and cylinder-chain are certified complete.  The
-    dumbbell (two free spinners, solved spin-broken) may still leave a few paths unresolved, and must
-    then say so; so may hinged-panels (its two panels are mirror images about the bus: 476 singular
-    endpoints, and paths that reach |x| ~ 1e8 long before t = 1, where the step size dies)."""
+    dumbbell (two free spinners, solved spin-broken) is certified too: its 532 ends at |x| ~ 1e8 and
+    beyond, whose steps die just outside the stall zone, are counted by endgame rule 4 (numerically at
+    infinity and receding).  hinged-panels (a heavy bus, two mirror-image panels: 476 singular endpoints,
+    and paths that reach |x| ~ 1e8 long before t = 1, where the step size dies) must say it is not."""
     system = load(config)
     full = solve_system(system, spatial=True, stability=False)
     exact = solved(config, PLANAR_AND_COLLINEAR)

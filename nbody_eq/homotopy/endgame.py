@@ -19,7 +19,15 @@
      zeros in the disc of the Puiseux parameter (1 − t)^(1/c)) are computed at successive radii and
      decide once two agree: k >= 1 *diverging* (x_0 ~ (1 − t)^(k/c)), k = 0 finite — the Cauchy
      integral of the loop, refined by Gauss–Newton at t = 1, is *singular* or *regular* as in 2.
-  4. A path whose endpoint could not be classified by any of these (for instance its step size
+  4. A path the loops leave undecided whose step collapsed within ``loop_zone`` of t = 1 numerically
+     at infinity (|x_0| / |X| < ``inf_tol_rate``: no real solution lives there, the callers' unknowns
+     are O(1)) and *receding* — |x_0| / |X| falling at every one of its last ``power_points`` recorded
+     points, with slopes d log|x_0| / d log(1 − t) above ``power_min``, over a factor ``power_span`` in
+     1 − t — is *diverging*: the rule of 2. for a stalled end, which it only misses by dying just outside
+     ``stall_zone``, with the fall required besides (a nearly degenerate target, such as a heavy bus
+     with light appendages, has complex solutions of |x| ~ 1e10 whose paths die there; their slopes
+     wander between 2 and 2.5, too unsteady for the power-law test).
+  5. A path whose endpoint could not be classified by any of these (for instance its step size
      collapsed before the endgame zone) is *failed*.
 
 Every threshold is a field of :class:`~nbody_eq.homotopy.options.SolveOptions`.
@@ -217,7 +225,34 @@ def classify(hom, system: QuadricSystem, tr: TrackResult, chart: np.ndarray,
     if todo.size and opts.loop_radii:
         lab, xl = _loop_endgame(hom, system, tr, todo, opts)
         labels[todo], xs[todo] = lab, xl
+
+    # 4. still undecided within loop_zone of t = 1, numerically at infinity and receding: diverging
+    left = np.nonzero((labels == Endpoint.FAILED) & (1.0 - tr.t < opts.loop_zone)
+                      & (x0rel < opts.inf_tol_rate))[0]
+    for p in left:
+        if _receding(tr.history[p], 1.0 - tr.history_t[p], opts):
+            labels[p] = Endpoint.DIVERGING
     return labels, xs
+
+
+def _receding(history: np.ndarray, r: np.ndarray, opts: SolveOptions) -> bool:
+    """Whether |x_0| / |X| falls at each of the last ``power_points`` distinct recorded points of a path
+    (``history`` (k, m), ``r`` = 1 − t of each), with every slope d log|x_0| / d log(1 − t) above
+    ``power_min`` and the points spanning a factor ``power_span`` in 1 − t."""
+    ok = np.all(np.isfinite(history), axis=1) & np.isfinite(r) & (r > 0)
+    h = np.abs(history[ok, 0]) / np.maximum(np.linalg.norm(history[ok], axis=1), TINY)
+    rr = r[ok]
+    order = np.argsort(-rr)  # chronological: 1 - t falling
+    h, rr = h[order], rr[order]
+    if len(rr) < 2:
+        return False
+    keep = np.concatenate([[True], np.diff(np.log(rr)) < -opts.distinct_log_step])
+    h, rr = h[keep], rr[keep]
+    k = opts.power_points
+    if len(h) < k or rr[-k] < opts.power_span * rr[-1] or np.any(h[-k:] <= 0):
+        return False
+    slopes = np.diff(np.log(h[-k:])) / np.diff(np.log(rr[-k:]))
+    return bool(np.all(slopes > opts.power_min))
 
 
 def well_conditioned(inverse_frobenius: np.ndarray, m: int, tol: float,

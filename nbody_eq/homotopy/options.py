@@ -94,8 +94,9 @@ class SolveOptions:
     inf_tol_rate: float = 1e-3
     """|x_0| / |X| below this: numerically at infinity (|x| > 1e3; the callers' unknowns are O(1), so no
     real solution lives there).  The tracker stops a path there once x_0 falls as a steady power of
-    (1 − t) (below); such ends count as *diverging* — which may include complex finite solutions of huge
-    norm in nearly degenerate systems."""
+    (1 − t) (below); the endgame counts a stalled end there, and a failed one within ``loop_zone`` of
+    t = 1 still receding (endgame.py, rules 2 and 4), as *diverging* — which may include complex
+    finite solutions of huge norm in nearly degenerate systems."""
     stop_at_infinity: bool = True
     """Whether the tracker applies the power-law test below and stops such paths as AT_INFINITY."""
     power_min: float = 0.05
