@@ -409,6 +409,7 @@ def test_rcond_bounds_bracket_the_svd_and_the_decision_is_the_svds():
 
 
 # ------------------------------------------------------------------------------- tracker threads
+@pytest.mark.slow
 @numba_only
 def test_tracker_threads_track_the_chunks_at_once_and_give_the_same_answer(monkeypatch):
     """A generic pair in chunks of 48 paths (5 chunks; the endpoint work, Newton at t = 1 and refinement,
