@@ -206,11 +206,8 @@ def classify(hom, system: QuadricSystem, tr: TrackResult, chart: np.ndarray,
                 # slopes d log|x0| / d log(1 - t) between consecutive points: x0 ~ (1 - t)^w, w > 0, steady
                 # over the recorded points (a finite end has x0 -> const, slopes -> 0, not steady); a
                 # slow power (small w) may leave |x0| far from 0 at the last point
-                # distinct points only
-                keep = np.concatenate([[True], np.diff(np.log(rr)) < -opts.distinct_log_step])
-                h, rr = h[keep], rr[keep]
-                if len(h) >= 4 and rr[-4] >= opts.power_span * rr[-1]:
-                    slopes = (np.diff(np.log(np.maximum(h, TINY))) / np.diff(np.log(rr)))[-3:]
+                _, slopes = _last_slopes(h, rr, 4, opts)
+                if slopes is not None:
                     diverge = bool(np.all(slopes > opts.power_min)
                                    and np.ptp(slopes) <= 2 * opts.power_spread * np.mean(slopes))
             if diverge:
@@ -226,33 +223,35 @@ def classify(hom, system: QuadricSystem, tr: TrackResult, chart: np.ndarray,
         lab, xl = _loop_endgame(hom, system, tr, todo, opts)
         labels[todo], xs[todo] = lab, xl
 
-    # 4. still undecided within loop_zone of t = 1, numerically at infinity and receding: diverging
+    # 4. still undecided within loop_zone of t = 1, numerically at infinity and receding (x0 falling at
+    # each of the last power_points distinct recorded points): diverging
     left = np.nonzero((labels == Endpoint.FAILED) & (1.0 - tr.t < opts.loop_zone)
                       & (x0rel < opts.inf_tol_rate))[0]
-    for p in left:
-        if _receding(tr.history[p], 1.0 - tr.history_t[p], opts):
-            labels[p] = Endpoint.DIVERGING
+    if left.size:
+        hist = tr.history[left]
+        r = 1.0 - tr.history_t[left]
+        hx0 = np.abs(hist[:, :, 0]) / np.linalg.norm(hist, axis=2)
+        for j, p in enumerate(left):
+            fin = np.isfinite(hx0[j]) & (r[j] > 0)
+            last, slopes = _last_slopes(hx0[j][fin], r[j][fin], opts.power_points, opts)
+            if slopes is not None and np.all(last > 0) and np.all(slopes > opts.power_min):
+                labels[p] = Endpoint.DIVERGING
     return labels, xs
 
 
-def _receding(history: np.ndarray, r: np.ndarray, opts: SolveOptions) -> bool:
-    """Whether |x_0| / |X| falls at each of the last ``power_points`` distinct recorded points of a path
-    (``history`` (k, m), ``r`` = 1 − t of each), with every slope d log|x_0| / d log(1 − t) above
-    ``power_min`` and the points spanning a factor ``power_span`` in 1 − t."""
-    ok = np.all(np.isfinite(history), axis=1) & np.isfinite(r) & (r > 0)
-    h = np.abs(history[ok, 0]) / np.maximum(np.linalg.norm(history[ok], axis=1), TINY)
-    rr = r[ok]
-    order = np.argsort(-rr)  # chronological: 1 - t falling
-    h, rr = h[order], rr[order]
-    if len(rr) < 2:
-        return False
-    keep = np.concatenate([[True], np.diff(np.log(rr)) < -opts.distinct_log_step])
-    h, rr = h[keep], rr[keep]
-    k = opts.power_points
-    if len(h) < k or rr[-k] < opts.power_span * rr[-1] or np.any(h[-k:] <= 0):
-        return False
-    slopes = np.diff(np.log(h[-k:])) / np.diff(np.log(rr[-k:]))
-    return bool(np.all(slopes > opts.power_min))
+def _last_slopes(h: np.ndarray, r: np.ndarray, k: int,
+                 opts: SolveOptions) -> tuple[np.ndarray, np.ndarray | None]:
+    """A path's |x_0| / |X| ``h`` at its recorded points (finite, oldest first) with 1 − t = ``r``: the
+    last ``k`` distinct points' h (consecutive points whose log(1 − t) differ by less than
+    ``distinct_log_step`` are one) and the slopes d log h / d log(1 − t) between them, or None when there
+    are fewer than k or they span less than a factor ``power_span`` in 1 − t."""
+    if len(h) < k:
+        return h, None
+    keep = np.concatenate([[True], np.diff(np.log(r)) < -opts.distinct_log_step])
+    h, r = h[keep], r[keep]
+    if len(h) < k or r[-k] < opts.power_span * r[-1]:
+        return h, None
+    return h[-k:], np.diff(np.log(np.maximum(h[-k:], TINY))) / np.diff(np.log(r[-k:]))
 
 
 def well_conditioned(inverse_frobenius: np.ndarray, m: int, tol: float,
