@@ -243,8 +243,7 @@ def newton_at(sp: SparseHomotopy, X: np.ndarray, t: np.ndarray, chart: np.ndarra
         c.newton_at(sp.kind, sp.gamma, sp.row, sp.col_a, sp.col_b, sp.vals, X[lo:hi], t[lo:hi], chart[lo:hi],
                     int(iters), nd[lo:hi], ok[lo:hi], inv[lo:hi])
 
-    for _ in threads.chunks(rows, N, ROWS):
-        pass
+    threads.run_chunks(rows, N, ROWS)
     return X, nd, ok, inv
 
 
@@ -279,8 +278,7 @@ def refine(sp: SparseHomotopy, x: np.ndarray, iters: int) -> tuple[np.ndarray, n
         c.refine_affine(sp.row, sp.col_a, sp.col_b, v, X[lo:hi], int(iters), int(iters) - 2, cplx,
                         last[lo:hi])
 
-    for _ in threads.chunks(rows, len(X), ROWS):
-        pass
+    threads.run_chunks(rows, len(X), ROWS)
     return (X if np.issubdtype(out, np.complexfloating) else X.real.copy()), last
 
 

@@ -62,7 +62,7 @@ from nbody_eq.homotopy.endgame import Endpoint, classify, refine
 from nbody_eq.homotopy.options import SolveOptions
 from nbody_eq.homotopy.orbits import dedupe, jumped, orbit_members, orbits
 from nbody_eq.homotopy.system import QuadricSystem, StartSystem, total_degree_start
-from nbody_eq.homotopy.tracker import QuadricHomotopy, TrackResult, track_paths
+from nbody_eq.homotopy.tracker import QuadricHomotopy, TrackResult, kernel_homotopy, track_paths
 
 __all__ = ["ParameterStart", "Progress", "QuadricSolveResult", "solve_quadric_system"]
 
@@ -124,12 +124,11 @@ def _threads_for(hom, N: int, m: int, opts: SolveOptions) -> int:
     :func:`~nbody_eq.homotopy.threads.tracker_threads` allows more, there are several chunks and the
     compiled kernel tracks them (then loaded here, in this thread)."""
     n = min(threads.current(), -(-N // opts.chunk))
-    if n <= 1 or not isinstance(hom, QuadricHomotopy):
-        return 1
-    if kernel.choose(opts.kernel, min(N, opts.chunk) * m * m, opts.kernel_min_work) != "numba":
+    base = kernel_homotopy(hom, min(N, opts.chunk), m, opts) if n > 1 else None
+    if base is None:
         return 1
     kernel.load()
-    hom.sparse()  # built once, before the threads share it
+    base.sparse()  # built once, before the threads share it
     return n
 
 
@@ -138,17 +137,14 @@ def _track_chunked(hom, X0, chart, opts: SolveOptions, progress: Progress, label
     :func:`~nbody_eq.homotopy.threads.tracker_threads` threads when the compiled kernel tracks them); one
     TrackResult for all, in the order of the paths."""
     N = len(X0)
-    charts = {}
 
-    def work(lo: int, hi: int) -> TrackResult:
-        charts[lo] = ch = chart[lo:hi].copy()
-        return track_paths(hom, X0[lo:hi], ch, opts)
+    def work(lo: int, hi: int) -> TrackResult:  # re-chosen charts are written into chart's own rows
+        return track_paths(hom, X0[lo:hi], chart[lo:hi], opts)
 
     parts = []
     t0 = last = time.perf_counter()
-    for lo, hi, part in threads.chunks(work, N, opts.chunk, _threads_for(hom, N, X0.shape[1], opts)):
+    for _, hi, part in threads.chunks(work, N, opts.chunk, _threads_for(hom, N, X0.shape[1], opts)):
         parts.append(part)
-        chart[lo:hi] = charts.pop(lo)
         now = time.perf_counter()
         if progress and N > opts.chunk and (now - last >= opts.progress_every or hi == N):
             left = "" if hi == N else f", about {(now - t0) * (N - hi) / hi:.0f} s left"

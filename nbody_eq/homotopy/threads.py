@@ -17,7 +17,7 @@ from collections.abc import Callable, Iterator
 from concurrent.futures import ThreadPoolExecutor
 from typing import TypeVar
 
-__all__ = ["chunks", "current", "tracker_threads"]
+__all__ = ["chunks", "current", "run_chunks", "tracker_threads"]
 
 T = TypeVar("T")
 
@@ -67,3 +67,9 @@ def chunks(work: Callable[[int, int], T], rows: int, size: int,
         finally:
             for f in futures:
                 f.cancel()
+
+
+def run_chunks(work: Callable[[int, int], object], rows: int, size: int) -> None:
+    """:func:`chunks` for work done for its effect on its own rows (results dropped), to the end."""
+    for _ in chunks(work, rows, size):
+        pass

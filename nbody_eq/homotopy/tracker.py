@@ -186,6 +186,17 @@ def solve_batched(J: np.ndarray, b: np.ndarray) -> tuple[np.ndarray, np.ndarray]
     return (x[..., 0] if vec else x), ok
 
 
+def kernel_homotopy(hom, paths: int, m: int, opts: SolveOptions) -> QuadricHomotopy | None:
+    """The QuadricHomotopy the compiled kernel would track ``paths`` paths of size ``m`` of ``hom`` on
+    (``hom`` itself, or the one its loops about t = 1 run on: ``loop_of``), or None when
+    :func:`track_paths` tracks them with numpy (:func:`kernel.choose` on paths × m² of work)."""
+    base = hom if isinstance(hom, QuadricHomotopy) else getattr(hom, "loop_of", None)
+    if isinstance(base, QuadricHomotopy) and kernel.choose(opts.kernel, paths * m * m,
+                                                           opts.kernel_min_work) == "numba":
+        return base
+    return None
+
+
 def track_paths(
     hom: QuadricHomotopy | object,
     X0: np.ndarray,
@@ -229,10 +240,8 @@ def track_paths(
         Endpoint (or last point), last t, PathStatus, steps and endgame history of every path.
     """
     opts = options or SolveOptions()
-    # the compiled kernel tracks a QuadricHomotopy, and loops about t = 1 on one (``loop_of``, radii ``r``)
-    base = hom if isinstance(hom, QuadricHomotopy) else getattr(hom, "loop_of", None)
-    if (isinstance(base, QuadricHomotopy)
-            and kernel.choose(opts.kernel, X0.size * X0.shape[1], opts.kernel_min_work) == "numba"):
+    base = kernel_homotopy(hom, len(X0), X0.shape[1], opts)
+    if base is not None:
         return _track_compiled(base, X0, chart, opts, None if base is hom else hom.r)
     h0, h_max, h_min, newton_tol = opts.h0, opts.h_max, opts.h_min, opts.newton_tol
     max_newton, max_steps, history = opts.max_newton, opts.max_steps, opts.history
