@@ -7,7 +7,9 @@ n = 3, on random generic systems (joint points off every principal plane), measu
 Prints one row per solve: wall and CPU seconds (best of ``--repeat`` for n = 2, one run for n = 3),
 the tracker (the compiled kernel or numpy; n = 3 by the kernel only), paths tracked, the certificate's
 accounting, real solutions (isolated equilibrium attitudes), whether they equal phc's, the kernel's
-GFLOP/s, and the peak RSS of this process (resource.getrusage); then the ratio of phc's CPU time to
+GFLOP/s, its factorisations per path it tracked (each with an evaluation; the endgame's loops and the
+re-tracks included: a measure of the tracker's work that does not depend on how fast the shared machine
+is that hour), and the peak RSS of this process (resource.getrusage); then the ratio of phc's CPU time to
 ours and a numpy matmul peak measured in the same run.  ``--threads N`` also solves n = 3 on N tracker
 threads (``homotopy.tracker_threads``, what ``solve --jobs N`` does for one file): the same answer, the
 wall time divided by up to N on an idle machine, the CPU time the same.  ``--total-degree`` adds the
@@ -38,18 +40,19 @@ def _progress(msg: str) -> None:
     print(msg, file=sys.stderr, flush=True)
 
 
-def _row(n, solver, wall, cpu, c, real, same="", complete="", gflops="", rss="") -> str:
+def _row(n, solver, wall, cpu, c, real, same="", complete="", gflops="", rss="", work="") -> str:
     """One table row; ``c`` holds paths_tracked, finite_regular, singular, diverging, failed."""
     cells = [f"{n:>2}", f"{solver:<22}", f"{wall:>9.2f}", f"{cpu:>8}", f"{c['paths_tracked']:>6}",
              f"{c['finite_regular']:>6}", f"{c['singular']:>5}", f"{c['diverging']:>6}", f"{c['failed']:>4}",
-             f"{real:>5}", f"{same:>5}", f"{complete:>8}", f"{gflops:>7}", f"{rss:>7}"]
+             f"{real:>5}", f"{same:>5}", f"{complete:>8}", f"{gflops:>7}", f"{work:>7}", f"{rss:>7}"]
     return " ".join(cells)
 
 
 def _solve(system, method: str, name: str, repeat: int = 1, threads: int = 1):
     """Best of ``repeat`` solves with the tracker ``name`` on ``threads`` tracker threads: result, wall,
-    CPU seconds, kernel GFLOP/s."""
-    best = (np.inf, np.inf, "")
+    CPU seconds, kernel GFLOP/s, and the kernel's factorisations (each with an evaluation) per path
+    tracked, the machine-independent measure of its work."""
+    best = (np.inf, np.inf, "", "")
     for _ in range(repeat):
         before = dict(tracker.WORK)
         w, c = time.perf_counter(), time.process_time()
@@ -59,8 +62,10 @@ def _solve(system, method: str, name: str, repeat: int = 1, threads: int = 1):
         wall, cpu = time.perf_counter() - w, time.process_time() - c
         secs = tracker.WORK["seconds"] - before["seconds"]
         gflops = f"{(tracker.WORK['flops'] - before['flops']) / secs / 1e9:.2f}" if secs > 0 else "-"
+        paths = tracker.WORK["paths"] - before["paths"]
+        work = f"{(tracker.WORK['factorisations'] - before['factorisations']) / paths:.0f}" if paths else "-"
         if cpu < best[1]:
-            best = (wall, cpu, gflops)
+            best = (wall, cpu, gflops, work)
     return (res, *best)
 
 
@@ -79,7 +84,8 @@ def main(argv=None) -> int:
     _progress(info.describe())
     peak = matmul_peak()
     hdr = (f"{'n':>2} {'solver':<22} {'wall [s]':>9} {'cpu [s]':>8} {'paths':>6} {'finite':>6} {'sing':>5} "
-           f"{'diverg':>6} {'fail':>4} {'real':>5} {'same':>5} {'complete':>8} {'GFLOP/s':>7} {'RSS MB':>7}")
+           f"{'diverg':>6} {'fail':>4} {'real':>5} {'same':>5} {'complete':>8} {'GFLOP/s':>7} {'LU/path':>7} "
+           f"{'RSS MB':>7}")
     rows = [hdr, "-" * len(hdr)]
     print(hdr, flush=True)
     pair = random_system(np.random.default_rng([args.seed, 2]), 2)
@@ -88,11 +94,12 @@ def main(argv=None) -> int:
     ours = {}
     for method in methods:
         for name in names:
-            res, wall, cpu, gflops = _solve(pair, method, name, args.repeat)
+            res, wall, cpu, gflops, work = _solve(pair, method, name, args.repeat)
             c = res.summary[0]["certificate"]
             ours[method, name] = (res, cpu)
             line = _row(2, f"{method} ({name})", wall, f"{cpu:.2f}", c, len(res.rotations), "",
-                        str(res.complete), gflops if name == "numba" else "-", f"{peak_mb():.0f}")
+                        str(res.complete), gflops if name == "numba" else "-", f"{peak_mb():.0f}",
+                        work if name == "numba" else "-")
             rows.append(line)
             print(line, flush=True)
     if have_phc:
@@ -115,19 +122,19 @@ def main(argv=None) -> int:
             print(rows[-1], flush=True)
     if not args.no_n3:
         triple = random_system(np.random.default_rng([args.seed, 3]), 3)
-        res, wall, cpu, gflops = _solve(triple, "auto", "numba")
+        res, wall, cpu, gflops, work = _solve(triple, "auto", "numba")
         c = res.summary[0]["certificate"]
         solver = "parameter" if c["bezout"] < 2**18 else "total-degree"
         line = _row(3, f"{solver} (numba)", wall, f"{cpu:.2f}", c, len(res.rotations), "", str(res.complete),
-                    gflops, f"{peak_mb():.0f}")
+                    gflops, f"{peak_mb():.0f}", work)
         rows.append(line)
         print(line, flush=True)
         if args.threads > 1:
-            res2, wall2, cpu2, _ = _solve(triple, "auto", "numba", threads=args.threads)
+            res2, wall2, cpu2, _, work2 = _solve(triple, "auto", "numba", threads=args.threads)
             c2 = res2.summary[0]["certificate"]
             same = "yes" if np.array_equal(unknowns(res2.rotations), unknowns(res.rotations)) else "NO"
             line = _row(3, f"{solver} ({args.threads} threads)", wall2, f"{cpu2:.2f}", c2,
-                        len(res2.rotations), same, str(res2.complete), "-", f"{peak_mb():.0f}")
+                        len(res2.rotations), same, str(res2.complete), "-", f"{peak_mb():.0f}", work2)
             rows += [line, f"   n = 3 on {args.threads} tracker threads: wall {wall / wall2:.2f}x shorter, "
                            f"CPU {cpu2 / cpu:.2f}x, the same solutions: {same}"]
             print(line, flush=True)
