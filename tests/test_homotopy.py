@@ -356,3 +356,49 @@ def test_a_failed_end_numerically_at_infinity_and_receding_is_diverging():
     assert np.all(labels == Endpoint.FAILED)
     labels, _ = classify(hom, system, end, np.tile(a, (len(S), 1)), opts.replace(inf_tol_rate=1e-3))
     assert np.all(labels == Endpoint.FAILED)  # |x0|/|X| ~ 2e-3: not numerically at infinity
+
+
+def test_a_stalled_end_receding_without_a_steady_power_is_decided_by_the_loops(monkeypatch):
+    """Endgame rule 2 -> 3: a stalled end whose |x0|/|X| falls at each of its last recorded points, but not
+    yet as a steady power of (1 - t), goes to the Cauchy loops before any Gauss-Newton at t = 1.  On
+    hinged-panels 116 paths to infinity with cycle number 3 stall at 1 - t ~ 1e-9 with |x0|/|X| ~ 2e-3 and
+    slopes 0.27 ... 0.33; Gauss-Newton at t = 1 found small residuals near the isotropic cone at infinity
+    there, and they were counted singular.  Here x0^2 = 0 (both paths at infinity, cycle number 2) with a
+    power-law test made too strict to pass, and Gauss-Newton replaced by one that calls every end it is
+    given singular, as it did there: the loops count both diverging; with the loops off, Gauss-Newton
+    decides."""
+    from nbody_eq.homotopy import QuadricHomotopy, SolveOptions, TrackResult, endgame
+    from nbody_eq.homotopy.endgame import Endpoint, classify
+    from nbody_eq.homotopy.system import QuadricSystem
+    from nbody_eq.homotopy.tracker import PathStatus
+
+    def settle_as_singular(system, idx, x, labels, xs, opts):
+        labels[idx] = Endpoint.SINGULAR
+        xs[idx] = x
+
+    monkeypatch.setattr(endgame, "_settle", settle_as_singular)
+    A = np.zeros((1, 2, 2))
+    A[0, 0, 0] = 1.0
+    hom = QuadricHomotopy(A, np.exp(0.7j))
+    system = QuadricSystem.from_forms(A)
+    S = hom.start_solutions(half=False)
+    a = np.array([1.0, 0.3 + 0.2j])
+    tr = track_paths(hom, S / (S @ a)[:, None], np.tile(a, (len(S), 1)),
+                     SolveOptions(h_max=1e-3, endgame_start=1.0, history=64, history_ratio=2.0,
+                                  stop_at_infinity=False))
+    r = 1.0 - tr.history_t
+    keep = np.isfinite(r) & (r >= 5e-7)
+    hist = np.where(keep[:, :, None], tr.history, np.nan)
+    ht = np.where(keep, tr.history_t, np.nan)
+    last = np.nanargmax(ht, axis=1)
+    k = np.arange(len(S))
+    end = TrackResult(X=hist[k, last].copy(), t=ht[k, last], status=np.full(len(S), PathStatus.STALLED),
+                      steps=tr.steps, history=hist, history_t=ht)
+    opts = SolveOptions(power_spread=1e-9, inf_tol_rate=1e-5)  # no steady power, not at infinity yet
+    x0rel = np.abs(end.X[:, 0]) / np.linalg.norm(end.X, axis=1)
+    assert np.all(1.0 - end.t < opts.stall_zone)
+    assert np.all((x0rel > opts.inf_tol_rate) & (x0rel < opts.finite_x0))
+    labels, _ = classify(hom, system, end, np.tile(a, (len(S), 1)), opts)
+    assert np.all(labels == Endpoint.DIVERGING)
+    labels, _ = classify(hom, system, end, np.tile(a, (len(S), 1)), opts.replace(loop_radii=0))
+    assert np.all(labels == Endpoint.SINGULAR)

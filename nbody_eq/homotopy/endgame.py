@@ -7,10 +7,15 @@
   2. Otherwise (the step size collapsed in the endgame zone, or the endpoint is ill-conditioned)
      the checkpoint history decides: |x_0|/|X| below ``inf_tol_rate`` (numerically at infinity:
      the callers' unknowns are O(1)), or falling as a steady power of (1 − t) over the last
-     recorded points, means *diverging*; else the affine point is refined with Gauss–Newton
-     (least-squares steps onto a solution component of constant rank, :func:`refine`) at t = 1;
-     small residual and small rcond means *singular* (positive-dimensional component or multiple
-     root).  Singular endpoints are never reported as isolated solutions.
+     recorded points, means *diverging*; a candidate *receding* (the test of 4. below, with
+     |x_0| / |X| < ``finite_x0``) without a steady power yet goes to the loops of 3. first, and only
+     if they leave it undecided on to what follows (hinged-panels' paths to infinity with cycle
+     number 3 stall at 1 − t ~ 1e-9 with |x_0| / |X| ~ 2e-3 and slopes still growing to 1/3, where
+     Gauss–Newton at t = 1 finds small residuals near the isotropic cone at infinity); else the affine
+     point is refined with Gauss–Newton (least-squares steps onto a solution component of constant
+     rank, :func:`refine`) at t = 1; small residual and small rcond means *singular*
+     (positive-dimensional component or multiple root).  Singular endpoints are never reported as
+     isolated solutions.
   3. A path still unclassified — typically its step size collapsed in round-off near a singular end
      (at infinity the Jacobian degenerates as x_0 -> 0) before the tests of 2. could decide — gets
      the *Cauchy-loop endgame* (:func:`cauchy_loops`): from its recorded endgame points (a
@@ -192,6 +197,7 @@ def classify(hom, system: QuadricSystem, tr: TrackResult, chart: np.ndarray,
     labels[tr.status == AT_INFINITY] = Endpoint.DIVERGING  # the tracker's power-law test
 
     # 2. endgame candidates: convergence-rate test of x0 -> 0 against 1 - t over the last points
+    loop_first = []  # candidates receding towards infinity without a steady power yet
     if cand.size:
         hist = tr.history[cand]
         r = 1.0 - tr.history_t[cand]
@@ -212,7 +218,9 @@ def classify(hom, system: QuadricSystem, tr: TrackResult, chart: np.ndarray,
                                    and np.ptp(slopes) <= 2 * opts.power_spread * np.mean(slopes))
             if diverge:
                 labels[p] = Endpoint.DIVERGING
-        rest = cand[labels[cand] != Endpoint.DIVERGING]
+            elif x0rel[p] < opts.finite_x0 and _receding(h, rr, opts):
+                loop_first.append(p)  # falling, but not yet as a steady power: the loops decide
+        rest = np.setdiff1d(cand[labels[cand] != Endpoint.DIVERGING], loop_first)
         if rest.size:
             _settle(system, rest, X[rest, 1:] / X[rest, :1], labels, xs, opts)
 
@@ -222,6 +230,10 @@ def classify(hom, system: QuadricSystem, tr: TrackResult, chart: np.ndarray,
     if todo.size and opts.loop_radii:
         lab, xl = _loop_endgame(hom, system, tr, todo, opts)
         labels[todo], xs[todo] = lab, xl
+    # ... a receding candidate the loops leave undecided is settled at t = 1 as any other candidate
+    unsettled = np.array([p for p in loop_first if labels[p] == Endpoint.FAILED], dtype=np.int64)
+    if unsettled.size:
+        _settle(system, unsettled, X[unsettled, 1:] / X[unsettled, :1], labels, xs, opts)
 
     # 4. still undecided within loop_zone of t = 1, numerically at infinity and receding (x0 falling at
     # each of the last power_points distinct recorded points): diverging
@@ -233,10 +245,17 @@ def classify(hom, system: QuadricSystem, tr: TrackResult, chart: np.ndarray,
         hx0 = np.abs(hist[:, :, 0]) / np.linalg.norm(hist, axis=2)
         for j, p in enumerate(left):
             fin = np.isfinite(hx0[j]) & (r[j] > 0)
-            last, slopes = _last_slopes(hx0[j][fin], r[j][fin], opts.power_points, opts)
-            if slopes is not None and np.all(last > 0) and np.all(slopes > opts.power_min):
+            if _receding(hx0[j][fin], r[j][fin], opts):
                 labels[p] = Endpoint.DIVERGING
     return labels, xs
+
+
+def _receding(h: np.ndarray, r: np.ndarray, opts: SolveOptions) -> bool:
+    """Whether |x_0| / |X| (``h``, at 1 − t = ``r``, oldest first) falls at each of the last
+    ``power_points`` distinct recorded points, with slopes d log|x_0| / d log(1 − t) above ``power_min``,
+    over a factor ``power_span`` in 1 − t (:func:`_last_slopes`)."""
+    last, slopes = _last_slopes(h, r, opts.power_points, opts)
+    return bool(slopes is not None and np.all(last > 0) and np.all(slopes > opts.power_min))
 
 
 def _last_slopes(h: np.ndarray, r: np.ndarray, k: int,
