@@ -312,49 +312,54 @@ def test_cauchy_loops_count_cycle_and_winding_of_x0(form, cycle, winding, tracke
     assert np.allclose(L.X_mean[fin, 1] / L.X_mean[fin, 0], 2.0, atol=1e-8)
 
 
-def test_a_failed_end_numerically_at_infinity_and_receding_is_diverging():
-    """Endgame rule 4: a path whose step died just outside the stall zone, within loop_zone of t = 1,
-    with |x0|/|X| below inf_tol_rate and falling at each of its last recorded points, counts as
-    diverging (here with the loops off, so that only the rule decides).  The same end with x0 no longer
-    falling, or not numerically at infinity, stays failed."""
+def _x0_squared_ends(r_end: float, status: int, flat: bool = False):
+    """x0^2 = 0 from a gamma-trick start: both paths go to infinity as x0 ~ (1 - t)^(1/2) (cycle number
+    2), tracked with a dense endgame history and cut at their last recorded point with 1 - t >= r_end,
+    given ``status``; ``flat``: x0 frozen at its last value there (no longer receding).  Returns the
+    homotopy, the target, the charts and the cut TrackResult."""
     from nbody_eq.homotopy import QuadricHomotopy, SolveOptions, TrackResult
-    from nbody_eq.homotopy.endgame import Endpoint, classify
     from nbody_eq.homotopy.system import QuadricSystem
-    from nbody_eq.homotopy.tracker import PathStatus
 
     A = np.zeros((1, 2, 2))
-    A[0, 0, 0] = 1.0  # x0^2 = 0: both paths go to infinity as x0 ~ (1 - t)^(1/2)
+    A[0, 0, 0] = 1.0
     hom = QuadricHomotopy(A, np.exp(0.7j))
-    system = QuadricSystem.from_forms(A)
     S = hom.start_solutions(half=False)
     a = np.array([1.0, 0.3 + 0.2j])
     tr = track_paths(hom, S / (S @ a)[:, None], np.tile(a, (len(S), 1)),
                      SolveOptions(h_max=1e-3, endgame_start=1.0, history=64, history_ratio=2.0,
                                   stop_at_infinity=False))
+    r = 1.0 - tr.history_t
+    keep = np.isfinite(r) & (r >= r_end)
+    hist = np.where(keep[:, :, None], tr.history, np.nan)
+    ht = np.where(keep, tr.history_t, np.nan)
+    last = np.nanargmax(ht, axis=1)
+    k = np.arange(len(S))
+    if flat:
+        hist[..., 0] = np.where(keep, hist[k, last, 0][:, None], np.nan)
+    end = TrackResult(X=hist[k, last].copy(), t=ht[k, last], status=np.full(len(S), status),
+                      steps=tr.steps, history=hist, history_t=ht)
+    return hom, QuadricSystem.from_forms(A), np.tile(a, (len(S), 1)), end
 
-    def died_at(r_end: float, flat: bool = False) -> TrackResult:
-        """The tracked paths cut at their last recorded point with 1 - t >= r_end, status FAILED."""
-        r = 1.0 - tr.history_t
-        keep = np.isfinite(r) & (r >= r_end)
-        hist = np.where(keep[:, :, None], tr.history, np.nan)
-        ht = np.where(keep, tr.history_t, np.nan)
-        last = np.nanargmax(ht, axis=1)
-        k = np.arange(len(S))
-        if flat:  # x0 frozen at its last value: not receding
-            hist[..., 0] = np.where(keep, hist[k, last, 0][:, None], np.nan)
-        return TrackResult(X=hist[k, last].copy(), t=ht[k, last], status=np.full(len(S), PathStatus.FAILED),
-                           steps=tr.steps, history=hist, history_t=ht)
 
+def test_a_failed_end_numerically_at_infinity_and_receding_is_diverging():
+    """Endgame rule 4: a path whose step died just outside the stall zone, within loop_zone of t = 1,
+    with |x0|/|X| below inf_tol_rate and falling at each of its last recorded points, counts as
+    diverging (here with the loops off, so that only the rule decides).  The same end with x0 no longer
+    falling, or not numerically at infinity, stays failed."""
+    from nbody_eq.homotopy import SolveOptions
+    from nbody_eq.homotopy.endgame import Endpoint, classify
+    from nbody_eq.homotopy.tracker import PathStatus
+
+    hom, system, chart, end = _x0_squared_ends(5e-6, PathStatus.FAILED)
     opts = SolveOptions(loop_radii=0, inf_tol_rate=1e-2)
-    end = died_at(5e-6)
     x0rel = np.abs(end.X[:, 0]) / np.linalg.norm(end.X, axis=1)
     assert np.all(1.0 - end.t < opts.loop_zone) and np.all(1.0 - end.t > opts.stall_zone)
     assert np.all(x0rel < opts.inf_tol_rate)
-    labels, _ = classify(hom, system, end, np.tile(a, (len(S), 1)), opts)
+    labels, _ = classify(hom, system, end, chart, opts)
     assert np.all(labels == Endpoint.DIVERGING)
-    labels, _ = classify(hom, system, died_at(5e-6, flat=True), np.tile(a, (len(S), 1)), opts)
+    labels, _ = classify(hom, system, _x0_squared_ends(5e-6, PathStatus.FAILED, flat=True)[3], chart, opts)
     assert np.all(labels == Endpoint.FAILED)
-    labels, _ = classify(hom, system, end, np.tile(a, (len(S), 1)), opts.replace(inf_tol_rate=1e-3))
+    labels, _ = classify(hom, system, end, chart, opts.replace(inf_tol_rate=1e-3))
     assert np.all(labels == Endpoint.FAILED)  # |x0|/|X| ~ 2e-3: not numerically at infinity
 
 
@@ -367,9 +372,8 @@ def test_a_stalled_end_receding_without_a_steady_power_is_decided_by_the_loops(m
     power-law test made too strict to pass, and Gauss-Newton replaced by one that calls every end it is
     given singular, as it did there: the loops count both diverging; with the loops off, Gauss-Newton
     decides."""
-    from nbody_eq.homotopy import QuadricHomotopy, SolveOptions, TrackResult, endgame
+    from nbody_eq.homotopy import SolveOptions, endgame
     from nbody_eq.homotopy.endgame import Endpoint, classify
-    from nbody_eq.homotopy.system import QuadricSystem
     from nbody_eq.homotopy.tracker import PathStatus
 
     def settle_as_singular(system, idx, x, labels, xs, opts):
@@ -377,28 +381,12 @@ def test_a_stalled_end_receding_without_a_steady_power_is_decided_by_the_loops(m
         xs[idx] = x
 
     monkeypatch.setattr(endgame, "_settle", settle_as_singular)
-    A = np.zeros((1, 2, 2))
-    A[0, 0, 0] = 1.0
-    hom = QuadricHomotopy(A, np.exp(0.7j))
-    system = QuadricSystem.from_forms(A)
-    S = hom.start_solutions(half=False)
-    a = np.array([1.0, 0.3 + 0.2j])
-    tr = track_paths(hom, S / (S @ a)[:, None], np.tile(a, (len(S), 1)),
-                     SolveOptions(h_max=1e-3, endgame_start=1.0, history=64, history_ratio=2.0,
-                                  stop_at_infinity=False))
-    r = 1.0 - tr.history_t
-    keep = np.isfinite(r) & (r >= 5e-7)
-    hist = np.where(keep[:, :, None], tr.history, np.nan)
-    ht = np.where(keep, tr.history_t, np.nan)
-    last = np.nanargmax(ht, axis=1)
-    k = np.arange(len(S))
-    end = TrackResult(X=hist[k, last].copy(), t=ht[k, last], status=np.full(len(S), PathStatus.STALLED),
-                      steps=tr.steps, history=hist, history_t=ht)
+    hom, system, chart, end = _x0_squared_ends(5e-7, PathStatus.STALLED)
     opts = SolveOptions(power_spread=1e-9, inf_tol_rate=1e-5)  # no steady power, not at infinity yet
     x0rel = np.abs(end.X[:, 0]) / np.linalg.norm(end.X, axis=1)
     assert np.all(1.0 - end.t < opts.stall_zone)
     assert np.all((x0rel > opts.inf_tol_rate) & (x0rel < opts.finite_x0))
-    labels, _ = classify(hom, system, end, np.tile(a, (len(S), 1)), opts)
+    labels, _ = classify(hom, system, end, chart, opts)
     assert np.all(labels == Endpoint.DIVERGING)
-    labels, _ = classify(hom, system, end, np.tile(a, (len(S), 1)), opts.replace(loop_radii=0))
+    labels, _ = classify(hom, system, end, chart, opts.replace(loop_radii=0))
     assert np.all(labels == Endpoint.SINGULAR)
