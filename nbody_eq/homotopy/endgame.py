@@ -199,12 +199,7 @@ def classify(hom, system: QuadricSystem, tr: TrackResult, chart: np.ndarray,
     # 2. endgame candidates: convergence-rate test of x0 -> 0 against 1 - t over the last points
     loop_first = []  # candidates receding towards infinity without a steady power yet
     if cand.size:
-        hist = tr.history[cand]
-        r = 1.0 - tr.history_t[cand]
-        hx0 = np.abs(hist[:, :, 0]) / np.linalg.norm(hist, axis=2)
-        for j, p in enumerate(cand):
-            fin = np.isfinite(hx0[j]) & (r[j] > 0)
-            h, rr = hx0[j][fin], r[j][fin]
+        for p, h, rr in _x0_histories(tr, cand):
             # numerically at infinity: |x| > 1 / inf_tol_rate (the callers' unknowns are O(1): unit
             # vectors, points on circles; nothing real lives there)
             diverge = x0rel[p] < opts.inf_tol_rate
@@ -231,7 +226,8 @@ def classify(hom, system: QuadricSystem, tr: TrackResult, chart: np.ndarray,
         lab, xl = _loop_endgame(hom, system, tr, todo, opts)
         labels[todo], xs[todo] = lab, xl
     # ... a receding candidate the loops leave undecided is settled at t = 1 as any other candidate
-    unsettled = np.array([p for p in loop_first if labels[p] == Endpoint.FAILED], dtype=np.int64)
+    loop_first = np.array(loop_first, dtype=np.int64)
+    unsettled = loop_first[labels[loop_first] == Endpoint.FAILED]
     if unsettled.size:
         _settle(system, unsettled, X[unsettled, 1:] / X[unsettled, :1], labels, xs, opts)
 
@@ -239,15 +235,23 @@ def classify(hom, system: QuadricSystem, tr: TrackResult, chart: np.ndarray,
     # each of the last power_points distinct recorded points): diverging
     left = np.nonzero((labels == Endpoint.FAILED) & (1.0 - tr.t < opts.loop_zone)
                       & (x0rel < opts.inf_tol_rate))[0]
-    if left.size:
-        hist = tr.history[left]
-        r = 1.0 - tr.history_t[left]
-        hx0 = np.abs(hist[:, :, 0]) / np.linalg.norm(hist, axis=2)
-        for j, p in enumerate(left):
-            fin = np.isfinite(hx0[j]) & (r[j] > 0)
-            if _receding(hx0[j][fin], r[j][fin], opts):
-                labels[p] = Endpoint.DIVERGING
+    for p, h, rr in _x0_histories(tr, left):
+        if _receding(h, rr, opts):
+            labels[p] = Endpoint.DIVERGING
     return labels, xs
+
+
+def _x0_histories(tr: TrackResult, idx: np.ndarray):
+    """For each path p of ``idx``: p, |x_0| / |X| at its recorded endgame points and their 1 − t (the
+    finite points with t < 1, oldest first)."""
+    if not len(idx):
+        return
+    hist = tr.history[idx]
+    r = 1.0 - tr.history_t[idx]
+    hx0 = np.abs(hist[:, :, 0]) / np.linalg.norm(hist, axis=2)
+    for j, p in enumerate(idx):
+        fin = np.isfinite(hx0[j]) & (r[j] > 0)
+        yield p, hx0[j][fin], r[j][fin]
 
 
 def _receding(h: np.ndarray, r: np.ndarray, opts: SolveOptions) -> bool:
